@@ -1,0 +1,1 @@
+//! Generic FMI layer shared by the plant and controller units (see ARCHITECTURE.md).

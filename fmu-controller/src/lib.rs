@@ -1,0 +1,1 @@
+//! The fmu-controller FMU (model adapter and variable table over `fmi-glue`).

@@ -1,0 +1,1 @@
+//! The fmu-plant FMU (model adapter and variable table over `fmi-glue`).

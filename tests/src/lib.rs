@@ -1,0 +1,1 @@
+//! Integration tests that load the packaged FMUs (see tests/tests/).
