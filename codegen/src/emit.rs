@@ -1,0 +1,499 @@
+//! Emission of straight-line Rust in SSA form, through tera templates.
+//!
+//! For each [`Function`]:
+//! 1. the nodes reachable from its outputs are collected (everything else is dead and never
+//!    emitted);
+//! 2. if the function takes a parameter vector, every reachable node that depends on parameters
+//!    only is moved into a separate `<name>_precompute(params) -> [f64; K]` function, and the
+//!    `K` values the run-time part needs are read back from that array (`pc`);
+//! 3. the remaining nodes are emitted in arena (topological) order, one `let` per node, with
+//!    `sin`/`cos` of the same argument fused into one `sin_cos()` call.
+
+use std::collections::{HashMap, HashSet};
+use std::fmt::Write as _;
+
+use serde::Serialize;
+use tera::{Context, Tera};
+
+use crate::graph::{Graph, Node, NodeId, Sym, VarKind};
+
+const MODULE_TEMPLATE: &str = include_str!("../templates/module.rs.tera");
+const FUNCTION_TEMPLATE: &str = include_str!("../templates/function.rs.tera");
+
+/// A run-time argument: a fixed-size `f64` array whose slots are the given variables.
+#[derive(Clone)]
+pub struct Argument {
+    pub name: String,
+    pub doc: String,
+    pub vars: Vec<Sym>,
+}
+
+/// An output: a fixed-size `&mut [f64; N]` filled with the entries (row-major when a matrix).
+#[derive(Clone)]
+pub struct Output {
+    pub name: String,
+    pub doc: String,
+    pub rows: usize,
+    pub cols: usize,
+    pub entries: Vec<Sym>,
+}
+
+impl Output {
+    /// A column vector output.
+    pub fn vector(name: &str, doc: &str, entries: Vec<Sym>) -> Self {
+        let rows = entries.len();
+        Self { name: name.into(), doc: doc.into(), rows, cols: 1, entries }
+    }
+
+    /// A matrix output, stored row-major.
+    pub fn matrix(name: &str, doc: &str, m: &crate::SymMatrix) -> Self {
+        Self {
+            name: name.into(),
+            doc: doc.into(),
+            rows: m.rows(),
+            cols: m.cols(),
+            entries: m.entries().to_vec(),
+        }
+    }
+}
+
+/// One generated function.
+#[derive(Clone)]
+pub struct Function {
+    pub name: String,
+    pub doc: String,
+    /// The parameter vector, if the function has a precompute step. Its variables must be of
+    /// kind [`VarKind::Parameter`].
+    pub params: Option<Argument>,
+    pub inputs: Vec<Argument>,
+    pub outputs: Vec<Output>,
+}
+
+/// Operation counts of an emitted function (the cost model the docs and benchmarks quote).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
+pub struct Stats {
+    /// `let` statements in the precompute function.
+    pub precompute_ops: usize,
+    /// Values handed from precompute to the run-time function.
+    pub precomputed_values: usize,
+    /// `let` statements in the run-time function (fused `sin_cos` counts once).
+    pub runtime_ops: usize,
+}
+
+#[derive(Serialize)]
+struct FnView {
+    name: String,
+    doc: Vec<String>,
+    args: Vec<String>,
+    lines: Vec<String>,
+}
+
+#[derive(Serialize)]
+struct PrecomputeView {
+    name: String,
+    len: usize,
+    const_name: String,
+    params_len: usize,
+    lines: Vec<String>,
+    values: Vec<String>,
+}
+
+/// Errors are generator bugs or template errors; build scripts report them and stop.
+#[derive(Debug)]
+pub struct EmitError(pub String);
+
+impl std::fmt::Display for EmitError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for EmitError {}
+
+fn tera_error(e: tera::Error) -> EmitError {
+    let mut msg = e.to_string();
+    let mut source = std::error::Error::source(&e);
+    while let Some(s) = source {
+        let _ = write!(msg, ": {s}");
+        source = s.source();
+    }
+    EmitError(msg)
+}
+
+/// Renders a whole module: the header, the `sign` helper, and every function (with its
+/// precompute step). Returns the source text and the statistics of each function.
+pub fn emit_module(
+    header: &str,
+    functions: &[Function],
+) -> Result<(String, Vec<(String, Stats)>), EmitError> {
+    let mut tera = Tera::default();
+    tera.add_raw_template("module.rs", MODULE_TEMPLATE).map_err(tera_error)?;
+    tera.add_raw_template("function.rs", FUNCTION_TEMPLATE).map_err(tera_error)?;
+
+    let mut rendered = Vec::new();
+    let mut stats = Vec::new();
+    for f in functions {
+        let (pre, main, st) = lower(f)?;
+        let mut ctx = Context::new();
+        ctx.insert("precompute", &pre);
+        ctx.insert("function", &main);
+        rendered.push(tera.render("function.rs", &ctx).map_err(tera_error)?);
+        stats.push((f.name.clone(), st));
+    }
+    let mut ctx = Context::new();
+    ctx.insert("header", &header.lines().collect::<Vec<_>>());
+    ctx.insert("functions", &rendered);
+    let text = tera.render("module.rs", &ctx).map_err(tera_error)?;
+    Ok((text, stats))
+}
+
+/// Name table for one emitted function body.
+struct Names {
+    taken: HashSet<String>,
+    of: HashMap<NodeId, String>,
+    counter: usize,
+    /// Prefix of unnamed temporaries: `p` in precompute, `t` at run time.
+    prefix: char,
+}
+
+impl Names {
+    fn new(prefix: char, reserved: &[&str]) -> Self {
+        Self {
+            taken: reserved.iter().map(|s| s.to_string()).collect(),
+            of: HashMap::new(),
+            counter: 0,
+            prefix,
+        }
+    }
+
+    fn fresh(&mut self, wish: Option<&str>) -> String {
+        let base = match wish {
+            Some(w) => sanitize(w),
+            None => {
+                self.counter += 1;
+                format!("{}{}", self.prefix, self.counter)
+            }
+        };
+        let mut name = base.clone();
+        let mut k = 2;
+        while self.taken.contains(&name) {
+            name = format!("{base}_{k}");
+            k += 1;
+        }
+        self.taken.insert(name.clone());
+        name
+    }
+}
+
+/// Lower-case identifier from a free-form name (`M_eta[1][2]` -> `m_eta_1_2`).
+fn sanitize(s: &str) -> String {
+    let mut out = String::new();
+    for ch in s.chars() {
+        if ch.is_ascii_alphanumeric() {
+            out.push(ch.to_ascii_lowercase());
+        } else if !out.ends_with('_') {
+            out.push('_');
+        }
+    }
+    let out = out.trim_matches('_').to_string();
+    if out.is_empty() || out.starts_with(|c: char| c.is_ascii_digit()) {
+        format!("v_{out}")
+    } else {
+        out
+    }
+}
+
+fn literal(v: f64) -> String {
+    if v.is_nan() {
+        "f64::NAN".into()
+    } else if v.is_infinite() {
+        if v > 0.0 {
+            "f64::INFINITY".into()
+        } else {
+            "f64::NEG_INFINITY".into()
+        }
+    } else {
+        let s = format!("{v:?}");
+        if v < 0.0 {
+            format!("({s})")
+        } else {
+            s
+        }
+    }
+}
+
+/// Nodes reachable from `roots`, as a sorted list (arena order = topological order).
+fn reachable(graph: &Graph, roots: impl IntoIterator<Item = NodeId>) -> Vec<NodeId> {
+    let mut seen = HashSet::new();
+    let mut stack: Vec<NodeId> = roots.into_iter().collect();
+    while let Some(n) = stack.pop() {
+        if !seen.insert(n) {
+            continue;
+        }
+        let (a, b) = graph.node(n).children();
+        stack.extend([a, b].into_iter().flatten());
+    }
+    let mut v: Vec<NodeId> = seen.into_iter().collect();
+    v.sort();
+    v
+}
+
+/// Renders the body of one part (precompute or run-time): `let` lines for `nodes`, in order.
+/// `leaf` gives the expression of a node that is read, not computed (variables, precomputed
+/// values); constants are inlined.
+fn body_lines(
+    graph: &Graph,
+    nodes: &[NodeId],
+    names: &mut Names,
+    leaf: &dyn Fn(NodeId) -> Option<String>,
+    leaf_hint: &dyn Fn(NodeId) -> Option<String>,
+    lines: &mut Vec<String>,
+) -> usize {
+    let preferred: HashMap<NodeId, String> = graph.inner.borrow().names.clone();
+    // sin and cos of the same argument, to fuse into one sin_cos call.
+    let mut sin_of = HashMap::new();
+    let mut cos_of = HashMap::new();
+    for &n in nodes {
+        match graph.node(n) {
+            Node::Sin(a) => {
+                sin_of.insert(a, n);
+            }
+            Node::Cos(a) => {
+                cos_of.insert(a, n);
+            }
+            _ => {}
+        }
+    }
+    let mut ops = 0;
+    let mut fused_done = HashSet::new();
+    for &n in nodes {
+        let node = graph.node(n);
+        if let Node::Const(_) = node {
+            continue;
+        }
+        if let Some(expr) = leaf(n) {
+            let hint = leaf_hint(n).unwrap_or_else(|| expr_name_hint(graph, n, &preferred));
+            let name = names.fresh(Some(&hint));
+            lines.push(format!("let {name} = {expr};"));
+            names.of.insert(n, name);
+            continue;
+        }
+        let r = |c: NodeId| -> String {
+            match graph.const_value(c) {
+                Some(v) => literal(v),
+                None => names.of[&c].clone(),
+            }
+        };
+        // Fused sin_cos.
+        let fuse_arg = match node {
+            Node::Sin(a) if cos_of.contains_key(&a) => Some(a),
+            Node::Cos(a) if sin_of.contains_key(&a) => Some(a),
+            _ => None,
+        };
+        if let Some(a) = fuse_arg {
+            if !fused_done.insert(a) {
+                continue;
+            }
+            let (s, c) = (sin_of[&a], cos_of[&a]);
+            let arg = r(a);
+            let sn = names.fresh(Some(&preferred.get(&s).cloned().unwrap_or(format!("sin_{arg}"))));
+            let cn = names.fresh(Some(&preferred.get(&c).cloned().unwrap_or(format!("cos_{arg}"))));
+            lines.push(format!("let ({sn}, {cn}) = {arg}.sin_cos();"));
+            names.of.insert(s, sn);
+            names.of.insert(c, cn);
+            ops += 1;
+            continue;
+        }
+        use Node::*;
+        let expr = match node {
+            Add(a, b) => format!("{} + {}", r(a), r(b)),
+            Sub(a, b) => format!("{} - {}", r(a), r(b)),
+            Mul(a, b) => format!("{} * {}", r(a), r(b)),
+            Div(a, b) => format!("{} / {}", r(a), r(b)),
+            Neg(a) => format!("-{}", r(a)),
+            Sin(a) => format!("{}.sin()", r(a)),
+            Cos(a) => format!("{}.cos()", r(a)),
+            Tan(a) => format!("{}.tan()", r(a)),
+            Abs(a) => format!("{}.abs()", r(a)),
+            Sign(a) => format!("sign({})", r(a)),
+            Sqrt(a) => format!("{}.sqrt()", r(a)),
+            Powi(a, 2) => format!("{0} * {0}", r(a)),
+            Powi(a, k) => format!("{}.powi({k})", r(a)),
+            Const(_) | Var(_) => {
+                return usize::MAX; // unreachable: leaves are handled above
+            }
+        };
+        let name = names.fresh(preferred.get(&n).map(String::as_str));
+        lines.push(format!("let {name} = {expr};"));
+        names.of.insert(n, name);
+        ops += 1;
+    }
+    ops
+}
+
+fn expr_name_hint(graph: &Graph, n: NodeId, preferred: &HashMap<NodeId, String>) -> String {
+    match graph.node(n) {
+        Node::Var(v) => graph.var_name(v),
+        _ => preferred.get(&n).cloned().unwrap_or_else(|| "pc".into()),
+    }
+}
+
+fn entry_label(out: &Output, i: usize) -> String {
+    if out.cols == 1 {
+        format!("{}[{}]", out.name, i)
+    } else {
+        format!("{}[{}][{}]", out.name, i / out.cols, i % out.cols)
+    }
+}
+
+fn lower(f: &Function) -> Result<(Option<PrecomputeView>, FnView, Stats), EmitError> {
+    let graph = match f.outputs.iter().flat_map(|o| o.entries.iter()).next() {
+        Some(s) => s.graph().clone(),
+        None => return Err(EmitError(format!("function `{}` has no outputs", f.name))),
+    };
+    let roots: Vec<NodeId> = f.outputs.iter().flat_map(|o| o.entries.iter().map(|e| e.id)).collect();
+    let live = reachable(&graph, roots.iter().copied());
+    let param_only = graph.parameter_only_flags();
+
+    // Where each variable is read from.
+    let mut var_slot: HashMap<NodeId, String> = HashMap::new();
+    for arg in &f.inputs {
+        for (i, v) in arg.vars.iter().enumerate() {
+            var_slot.insert(v.id, format!("{}[{i}]", arg.name));
+        }
+    }
+    if let Some(p) = &f.params {
+        for (i, v) in p.vars.iter().enumerate() {
+            if let Node::Var(k) = graph.node(v.id) {
+                if graph.var_kind(k) != VarKind::Parameter {
+                    return Err(EmitError(format!(
+                        "`{}`: parameter slot {i} is not a parameter variable",
+                        f.name
+                    )));
+                }
+            }
+            var_slot.insert(v.id, format!("params[{i}]"));
+        }
+    }
+    for &n in &live {
+        if let Node::Var(k) = graph.node(n) {
+            if !var_slot.contains_key(&n) {
+                return Err(EmitError(format!(
+                    "`{}` uses variable `{}`, which is in none of its arguments",
+                    f.name,
+                    graph.var_name(k)
+                )));
+            }
+        }
+    }
+
+    let split = f.params.is_some();
+    let is_pre = |n: NodeId| split && param_only[n.0 as usize] && graph.const_value(n).is_none();
+
+    // Boundary: precomputable nodes that the run-time part reads (or that are outputs).
+    let mut boundary: Vec<NodeId> = Vec::new();
+    if split {
+        let mut set = HashSet::new();
+        for &n in &live {
+            if is_pre(n) {
+                continue;
+            }
+            let (a, b) = graph.node(n).children();
+            for c in [a, b].into_iter().flatten() {
+                if is_pre(c) {
+                    set.insert(c);
+                }
+            }
+        }
+        for &r in &roots {
+            if is_pre(r) {
+                set.insert(r);
+            }
+        }
+        boundary = set.into_iter().collect();
+        boundary.sort();
+    }
+    let boundary_index: HashMap<NodeId, usize> =
+        boundary.iter().enumerate().map(|(i, &n)| (n, i)).collect();
+
+    let mut stats = Stats::default();
+    let const_name = format!("{}_PRECOMPUTED_LEN", f.name.to_ascii_uppercase());
+    let mut pre_names: HashMap<NodeId, String> = HashMap::new();
+    let pre_view = if split {
+        let pre_nodes = reachable(&graph, boundary.iter().copied());
+        let mut names = Names::new('p', &["params", "sign"]);
+        let mut lines = Vec::new();
+        let leaf = |n: NodeId| var_slot.get(&n).cloned();
+        stats.precompute_ops =
+            body_lines(&graph, &pre_nodes, &mut names, &leaf, &|_| None, &mut lines);
+        let values: Vec<String> = boundary.iter().map(|n| names.of[n].clone()).collect();
+        pre_names = boundary.iter().copied().zip(values.iter().cloned()).collect();
+        stats.precomputed_values = boundary.len();
+        let params_len = f.params.as_ref().map_or(0, |p| p.vars.len());
+        Some(PrecomputeView {
+            name: format!("{}_precompute", f.name),
+            len: boundary.len(),
+            const_name: const_name.clone(),
+            params_len,
+            lines,
+            values,
+        })
+    } else {
+        None
+    };
+
+    // Run-time part: every live node that is not precomputed, plus the boundary reads.
+    let main_nodes: Vec<NodeId> = live
+        .iter()
+        .copied()
+        .filter(|&n| !is_pre(n) || boundary_index.contains_key(&n))
+        .collect();
+    let mut reserved: Vec<&str> = vec!["pc", "sign"];
+    reserved.extend(f.inputs.iter().map(|a| a.name.as_str()));
+    reserved.extend(f.outputs.iter().map(|o| o.name.as_str()));
+    let mut names = Names::new('t', &reserved);
+    let mut lines = Vec::new();
+    let leaf = |n: NodeId| -> Option<String> {
+        if let Some(&k) = boundary_index.get(&n) {
+            return Some(format!("pc[{k}]"));
+        }
+        if matches!(graph.node(n), Node::Var(_)) {
+            return var_slot.get(&n).cloned();
+        }
+        None
+    };
+    let hint = |n: NodeId| pre_names.get(&n).cloned();
+    stats.runtime_ops = body_lines(&graph, &main_nodes, &mut names, &leaf, &hint, &mut lines);
+    for out in &f.outputs {
+        for (i, e) in out.entries.iter().enumerate() {
+            let value = match graph.const_value(e.id) {
+                Some(v) => literal(v),
+                None => names.of[&e.id].clone(),
+            };
+            lines.push(format!("{}[{i}] = {value}; // {}", out.name, entry_label(out, i)));
+        }
+    }
+
+    let mut args = Vec::new();
+    let mut doc: Vec<String> = f.doc.lines().map(String::from).collect();
+    doc.push(String::new());
+    doc.push("# Arguments".into());
+    for a in &f.inputs {
+        args.push(format!("{}: &[f64; {}]", a.name, a.vars.len()));
+        doc.push(format!("- `{}`: {}", a.name, a.doc));
+    }
+    if split {
+        args.push(format!("pc: &[f64; {const_name}]"));
+        doc.push(format!("- `pc`: the values of `{}_precompute(params)`", f.name));
+    }
+    for o in &f.outputs {
+        args.push(format!("{}: &mut [f64; {}]", o.name, o.entries.len()));
+        let shape = if o.cols == 1 {
+            format!("{} entries", o.rows)
+        } else {
+            format!("{}×{}, row-major", o.rows, o.cols)
+        };
+        doc.push(format!("- `{}` ({shape}): {}", o.name, o.doc));
+    }
+    Ok((pre_view, FnView { name: f.name.clone(), doc, args, lines }, stats))
+}
