@@ -38,3 +38,10 @@
 pub mod vehicle;
 
 pub use vehicle::{ParamError, VehicleParams, N_PARAMETERS, PARAMETERS};
+
+/// The generated straight-line code (see `build.rs`). Prefer the safe API in [`physics`].
+#[doc(hidden)]
+pub mod generated {
+    #![allow(clippy::all, clippy::pedantic, unused_variables)]
+    include!(concat!(env!("OUT_DIR"), "/vehicle_generated.rs"));
+}

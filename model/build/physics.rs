@@ -1,0 +1,350 @@
+//! The vehicle's equations, written once, symbolically (see the crate docs for the math).
+//!
+//! Everything here builds expressions in a `codegen::Graph`; nothing is evaluated. The
+//! parameters are symbols too, so the emitted code works for any vehicle of this form, and the
+//! emitter moves the parameter-only work (for example `M⁻¹`) into a precompute step.
+
+use std::collections::HashMap;
+
+use codegen::{Graph, Sym, SymMatrix, VarKind};
+
+/// All symbols of the vehicle model.
+pub struct Vehicle {
+    pub graph: Graph,
+    /// Parameters in table order.
+    pub params: Vec<Sym>,
+    by_name: HashMap<&'static str, Sym>,
+    /// `η = [x y z φ θ ψ]`.
+    pub eta: Vec<Sym>,
+    /// `ν = [u v w p q r]` (relative to the earth).
+    pub nu: Vec<Sym>,
+    /// `[thrust, stern_plane, rudder]`.
+    pub u_in: Vec<Sym>,
+    /// Current in NED `[north, east, down]`.
+    pub current: Vec<Sym>,
+}
+
+impl Vehicle {
+    pub fn new(parameter_names: &[&'static str]) -> Self {
+        let graph = Graph::new();
+        let params: Vec<Sym> =
+            parameter_names.iter().map(|n| graph.var(n, VarKind::Parameter)).collect();
+        let by_name = parameter_names.iter().copied().zip(params.iter().cloned()).collect();
+        let vars = |names: &[&str]| -> Vec<Sym> {
+            names.iter().map(|n| graph.var(n, VarKind::Runtime)).collect()
+        };
+        let eta = vars(&["x", "y", "z", "phi", "theta", "psi"]);
+        let nu = vars(&["u", "v", "w", "p", "q", "r"]);
+        let u_in = vars(&["thrust", "stern_plane", "rudder"]);
+        let current = vars(&["current_north", "current_east", "current_down"]);
+        Self { graph, params, by_name, eta, nu, u_in, current }
+    }
+
+    /// A parameter by its table name.
+    ///
+    /// # Panics
+    /// On a name that is not in the table: a bug in this file, caught at build time.
+    pub fn p(&self, name: &str) -> Sym {
+        self.by_name.get(name).cloned().unwrap_or_else(|| panic!("no parameter `{name}`"))
+    }
+
+    fn zero(&self) -> Sym {
+        self.graph.constant(0.0)
+    }
+
+    /// Trigonometric terms of the Euler angles, each computed once.
+    fn trig(&self) -> Trig {
+        let (phi, theta, psi) = (&self.eta[3], &self.eta[4], &self.eta[5]);
+        let ct = theta.cos();
+        let inv_ct = (1.0 / &ct).named("inv_cos_theta");
+        let st = theta.sin();
+        Trig {
+            sphi: phi.sin(),
+            cphi: phi.cos(),
+            tt: (&st * &inv_ct).named("tan_theta"),
+            sth: st,
+            cth: ct,
+            inv_ct,
+            spsi: psi.sin(),
+            cpsi: psi.cos(),
+        }
+    }
+
+    /// `R(Θ)`, body to NED, ZYX Euler angles (Fossen 2011, eq. 2.18).
+    pub fn rotation(&self) -> SymMatrix {
+        let t = self.trig();
+        let (sf, cf, st, ct, sp, cp) = (&t.sphi, &t.cphi, &t.sth, &t.cth, &t.spsi, &t.cpsi);
+        SymMatrix::from_vec(
+            3,
+            3,
+            vec![
+                cp * ct,
+                -(sp * cf) + cp * st * sf,
+                sp * sf + cp * cf * st,
+                sp * ct,
+                cp * cf + sf * st * sp,
+                -(cp * sf) + st * sp * cf,
+                -st,
+                ct * sf,
+                ct * cf,
+            ],
+        )
+    }
+
+    /// `T(Θ)`: body rates to Euler-angle rates; singular at θ = ±90°.
+    pub fn transform_t(&self) -> SymMatrix {
+        let t = self.trig();
+        let (sf, cf, tt, ic) = (&t.sphi, &t.cphi, &t.tt, &t.inv_ct);
+        let (one, z) = (self.graph.constant(1.0), self.zero());
+        SymMatrix::from_vec(
+            3,
+            3,
+            vec![one, sf * tt, cf * tt, z.clone(), cf.clone(), -sf, z, sf * ic, cf * ic],
+        )
+    }
+
+    /// `T(Θ)⁻¹` in closed form.
+    pub fn transform_t_inverse(&self) -> SymMatrix {
+        let t = self.trig();
+        let (sf, cf, st, ct) = (&t.sphi, &t.cphi, &t.sth, &t.cth);
+        let (one, z) = (self.graph.constant(1.0), self.zero());
+        SymMatrix::from_vec(
+            3,
+            3,
+            vec![one, z.clone(), -st, z.clone(), cf.clone(), ct * sf, z, -sf, ct * cf],
+        )
+    }
+
+    /// `J(η) = diag(R, T)`.
+    pub fn jacobian_j(&self) -> SymMatrix {
+        let z = SymMatrix::zeros(&self.graph, 3, 3);
+        SymMatrix::from_blocks(&[&[&self.rotation(), &z], &[&z, &self.transform_t()]])
+    }
+
+    /// `J(η)⁻¹ = diag(Rᵀ, T⁻¹)`.
+    pub fn jacobian_j_inverse(&self) -> SymMatrix {
+        let z = SymMatrix::zeros(&self.graph, 3, 3);
+        SymMatrix::from_blocks(&[
+            &[&self.rotation().transpose(), &z],
+            &[&z, &self.transform_t_inverse()],
+        ])
+    }
+
+    /// `M_RB = [m I, −m S(r_G); m S(r_G), I_o]`.
+    pub fn rigid_body_mass(&self) -> SymMatrix {
+        let m = self.p("mass");
+        let r_g = [self.p("x_g"), self.p("y_g"), self.p("z_g")];
+        let ms = SymMatrix::skew(&r_g).scale(&m);
+        let mi = SymMatrix::identity(&self.graph, 3).scale(&m);
+        let (ixy, ixz, iyz) = (self.p("I_xy"), self.p("I_xz"), self.p("I_yz"));
+        let io = SymMatrix::from_vec(
+            3,
+            3,
+            vec![self.p("I_xx"), -&ixy, -&ixz, -&ixy, self.p("I_yy"), -&iyz, -&ixz, -&iyz, self.p("I_zz")],
+        );
+        SymMatrix::from_blocks(&[&[&mi, &(-&ms)], &[&ms, &io]])
+    }
+
+    /// `M_A = −[hydrodynamic derivatives]` (Prestero's ten non-zero entries).
+    pub fn added_mass(&self) -> SymMatrix {
+        let mut a = SymMatrix::zeros(&self.graph, 6, 6);
+        for (i, j, name) in [
+            (0, 0, "X_udot"),
+            (1, 1, "Y_vdot"),
+            (1, 5, "Y_rdot"),
+            (2, 2, "Z_wdot"),
+            (2, 4, "Z_qdot"),
+            (3, 3, "K_pdot"),
+            (4, 2, "M_wdot"),
+            (4, 4, "M_qdot"),
+            (5, 1, "N_vdot"),
+            (5, 5, "N_rdot"),
+        ] {
+            a.set(i, j, -self.p(name));
+        }
+        a
+    }
+
+    /// `M = M_RB + M_A`.
+    pub fn mass(&self) -> SymMatrix {
+        &self.rigid_body_mass() + &self.added_mass()
+    }
+
+    /// Fossen's momentum construction of the Coriolis–centripetal matrix of a mass matrix; it
+    /// is linear in the mass matrix, so `C_RB + C_A = coriolis(M_RB + M_A)`.
+    pub fn coriolis(&self, mass: &SymMatrix, nu: &[Sym]) -> SymMatrix {
+        let nu1 = SymMatrix::column(nu[0..3].to_vec());
+        let nu2 = SymMatrix::column(nu[3..6].to_vec());
+        let m11 = mass.block(0, 0, 3, 3);
+        let m12 = mass.block(0, 3, 3, 3);
+        let m21 = mass.block(3, 0, 3, 3);
+        let m22 = mass.block(3, 3, 3, 3);
+        let a = &(&m11 * &nu1) + &(&m12 * &nu2);
+        let b = &(&m21 * &nu1) + &(&m22 * &nu2);
+        let sa = -&SymMatrix::skew(a.entries());
+        let sb = -&SymMatrix::skew(b.entries());
+        let z = SymMatrix::zeros(&self.graph, 3, 3);
+        SymMatrix::from_blocks(&[&[&z, &sa], &[&sa, &sb]])
+    }
+
+    /// The lift coefficients `D` uses: Prestero's combined values minus the part `C_A`
+    /// already produces (derived from the momentum construction; see the crate docs).
+    /// Parameter-only, so they end up in the precompute step.
+    pub fn lift_for_damping(&self) -> HashMap<&'static str, Sym> {
+        let p = |n: &str| self.p(n);
+        HashMap::from([
+            ("Y_uv", p("Y_uv")),
+            ("Y_ur", (p("Y_ur") - p("X_udot")).named("Y_ur_lift")),
+            ("Z_uw", p("Z_uw")),
+            ("Z_uq", (p("Z_uq") + p("X_udot")).named("Z_uq_lift")),
+            ("M_uw", (p("M_uw") - p("X_udot") + p("Z_wdot")).named("M_uw_lift")),
+            ("M_uq", (p("M_uq") + p("Z_qdot")).named("M_uq_lift")),
+            ("N_uv", (p("N_uv") - p("Y_vdot") + p("X_udot")).named("N_uv_lift")),
+            ("N_ur", (p("N_ur") - p("Y_rdot")).named("N_ur_lift")),
+        ])
+    }
+
+    /// `D(ν)`: quadratic drag and lift, factored so that the force is `−D(ν) ν`.
+    pub fn damping(&self, nu: &[Sym]) -> SymMatrix {
+        let l = self.lift_for_damping();
+        let p = |n: &str| self.p(n);
+        let (u, v, w, pp, q, r) = (&nu[0], &nu[1], &nu[2], &nu[3], &nu[4], &nu[5]);
+        let mut d = SymMatrix::zeros(&self.graph, 6, 6);
+        d.set(0, 0, -(p("X_uu") * u.abs()));
+        d.set(1, 1, -(p("Y_vv") * v.abs() + &l["Y_uv"] * u));
+        d.set(1, 5, -(p("Y_rr") * r.abs() + &l["Y_ur"] * u));
+        d.set(2, 2, -(p("Z_ww") * w.abs() + &l["Z_uw"] * u));
+        d.set(2, 4, -(p("Z_qq") * q.abs() + &l["Z_uq"] * u));
+        d.set(3, 3, -(p("K_pp") * pp.abs()));
+        d.set(4, 2, -(p("M_ww") * w.abs() + &l["M_uw"] * u));
+        d.set(4, 4, -(p("M_qq") * q.abs() + &l["M_uq"] * u));
+        d.set(5, 1, -(p("N_vv") * v.abs() + &l["N_uv"] * u));
+        d.set(5, 5, -(p("N_rr") * r.abs() + &l["N_ur"] * u));
+        d
+    }
+
+    /// `g(η) = −[f_g + f_b; r_G × f_g + r_B × f_b]` with `f_g = W k`, `f_b = −B k` and `k = Rᵀ[0,0,1]`
+    /// the NED "down" axis in body coordinates; written as `−[(W − B) k; (W r_G − B r_B) × k]` so
+    /// the parameter-only factors are precomputed.
+    pub fn restoring(&self) -> Vec<Sym> {
+        let rt = self.rotation().transpose();
+        let down = SymMatrix::column(vec![self.zero(), self.zero(), self.graph.constant(1.0)]);
+        let k = &rt * &down;
+        let weight = (self.p("mass") * self.p("gravity")).named("weight");
+        let buoyancy = self.p("buoyancy");
+        let net = (&weight - &buoyancy).named("net_weight");
+        let arm: Vec<Sym> = ["x", "y", "z"]
+            .iter()
+            .map(|a| {
+                (&weight * self.p(&format!("{a}_g")) - &buoyancy * self.p(&format!("{a}_b")))
+                    .named(&format!("restoring_arm_{a}"))
+            })
+            .collect();
+        let force = k.scale(&net);
+        let moment = &SymMatrix::skew(&arm) * &k;
+        force.entries().iter().chain(moment.entries()).map(|e| -e).collect()
+    }
+
+    /// `B(ν)` (6×3): columns thrust, stern plane, rudder; fins act as `u² δ`.
+    pub fn input_matrix(&self, nu: &[Sym]) -> SymMatrix {
+        let u2 = nu[0].powi(2);
+        let p = |n: &str| self.p(n);
+        let mut b = SymMatrix::zeros(&self.graph, 6, 3);
+        b.set(0, 0, self.graph.constant(1.0));
+        b.set(3, 0, (p("K_prop") / p("X_prop")).named("roll_torque_per_thrust"));
+        b.set(2, 1, p("Z_uuds") * &u2);
+        b.set(4, 1, p("M_uuds") * &u2);
+        b.set(1, 2, p("Y_uudr") * &u2);
+        b.set(5, 2, p("N_uudr") * &u2);
+        b
+    }
+
+    /// The plant right-hand side `x' = f(x, u_in, v_c)` (see the crate docs).
+    pub fn rhs(&self) -> Vec<Sym> {
+        let rt = self.rotation().transpose();
+        let current_body = &rt * &SymMatrix::column(self.current.clone());
+        let mut nu_r: Vec<Sym> = Vec::with_capacity(6);
+        for (i, name) in ["u_r", "v_r", "w_r"].iter().enumerate() {
+            nu_r.push((&self.nu[i] - current_body.get(i, 0)).named(name));
+        }
+        nu_r.extend(self.nu[3..6].iter().cloned());
+        let nu_r_col = SymMatrix::column(nu_r.clone());
+        let m = self.mass();
+        let c = self.coriolis(&m, &nu_r);
+        let d = self.damping(&nu_r);
+        let g = self.restoring();
+        let b = self.input_matrix(&nu_r);
+        let control = &b * &SymMatrix::column(self.u_in.clone());
+        let cv = &c * &nu_r_col;
+        let dv = &d * &nu_r_col;
+        let names = ["tau_surge", "tau_sway", "tau_heave", "tau_roll", "tau_pitch", "tau_yaw"];
+        let tau: Vec<Sym> = (0..6)
+            .map(|i| {
+                (control.get(i, 0) - cv.get(i, 0) - dv.get(i, 0) - &g[i]).named(names[i])
+            })
+            .collect();
+        let m_inv = m.inverse_spd();
+        let m_inv = SymMatrix::from_fn(6, 6, |i, j| {
+            m_inv.get(i, j).clone().named(&format!("m_inv_{i}{j}"))
+        });
+        let nu_r_dot = &m_inv * &SymMatrix::column(tau);
+        // The body-frame current turns with the body: d/dt (Rᵀ v_c) = −ω × (Rᵀ v_c).
+        let omega = SymMatrix::column(self.nu[3..6].to_vec());
+        let turn = &SymMatrix::skew(omega.entries()) * &current_body;
+        let eta_dot = &self.jacobian_j() * &SymMatrix::column(self.nu.clone());
+        let mut out: Vec<Sym> = eta_dot.entries().to_vec();
+        for i in 0..6 {
+            let acc = if i < 3 {
+                nu_r_dot.get(i, 0) - turn.get(i, 0)
+            } else {
+                nu_r_dot.get(i, 0).clone()
+            };
+            out.push(acc);
+        }
+        out
+    }
+
+    /// The state vector `[η, ν]`.
+    pub fn state(&self) -> Vec<Sym> {
+        self.eta.iter().chain(self.nu.iter()).cloned().collect()
+    }
+
+    /// Earth-fixed terms for the controller, at `ν` with no current:
+    /// `(M_η, C_η, D_η, g_η, B_η)` (see DESIGN §4).
+    pub fn earth_fixed(&self) -> (SymMatrix, SymMatrix, SymMatrix, Vec<Sym>, SymMatrix) {
+        let j = self.jacobian_j();
+        let j_inv = self.jacobian_j_inverse();
+        let j_inv_t = j_inv.transpose();
+        let nu_col = SymMatrix::column(self.nu.clone());
+        let eta_dot = &j * &nu_col;
+        // J' = Σ_k ∂J/∂η_k η'_k (only the angles appear in J).
+        let mut j_dot = SymMatrix::zeros(&self.graph, 6, 6);
+        for k in 3..6 {
+            let dj = j.diff(&self.eta[k]).scale(eta_dot.get(k, 0));
+            j_dot = &j_dot + &dj;
+        }
+        let m = self.mass();
+        let c = self.coriolis(&m, &self.nu);
+        let d = self.damping(&self.nu);
+        let g = SymMatrix::column(self.restoring());
+        let b = self.input_matrix(&self.nu);
+        let m_eta = &(&j_inv_t * &m) * &j_inv;
+        let c_inner = &c - &(&(&m * &j_inv) * &j_dot);
+        let c_eta = &(&j_inv_t * &c_inner) * &j_inv;
+        let d_eta = &(&j_inv_t * &d) * &j_inv;
+        let g_eta = (&j_inv_t * &g).entries().to_vec();
+        let b_eta = &j_inv_t * &b;
+        (m_eta, c_eta, d_eta, g_eta, b_eta)
+    }
+}
+
+struct Trig {
+    sphi: Sym,
+    cphi: Sym,
+    sth: Sym,
+    cth: Sym,
+    tt: Sym,
+    inv_ct: Sym,
+    spsi: Sym,
+    cpsi: Sym,
+}
