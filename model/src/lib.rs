@@ -37,8 +37,10 @@
 
 #[doc(hidden)]
 pub mod reference;
+pub mod physics;
 pub mod vehicle;
 
+pub use physics::{Current, EarthFixed, Input, Linearization, PhysicsError, State, Vehicle};
 pub use vehicle::{ParamError, VehicleParams, N_PARAMETERS, PARAMETERS};
 
 /// The generated straight-line code (see `build.rs`). Prefer the safe API in [`physics`].

@@ -392,12 +392,35 @@ pub fn input_matrix(p: &VehicleParams, nu: &Vector6<f64>) -> Matrix6x3<f64> {
 /// The full state derivative `x' = [η'; ν']`.
 ///
 /// `ν_r = ν − [Rᵀ v_c; 0]`, `ν_r' = M⁻¹ (B(ν_r) u_in − C(ν_r) ν_r − D(ν_r) ν_r − g(η))`,
-/// `ν' = ν_r' − [ω × Rᵀ v_c; 0]`, `η' = J(η) ν`.
+/// `ν' = ν_r' − [ω × Rᵀ v_c; 0]`, `η' = J(η) ν`. `M` is solved by LU at every call.
 pub fn rhs(
     p: &VehicleParams,
     x: &[f64; 12],
     u_in: &[f64; 3],
     current: &[f64; 3],
+) -> Result<[f64; 12], ReferenceError> {
+    rhs_with(p, x, u_in, current, |forces| {
+        mass_matrix(p).lu().solve(forces).ok_or(ReferenceError::SingularMass)
+    })
+}
+
+/// [`rhs`] with a precomputed `M⁻¹` (the fair baseline for benchmarks).
+pub fn rhs_with_mass_inverse(
+    p: &VehicleParams,
+    mass_inverse: &Matrix6<f64>,
+    x: &[f64; 12],
+    u_in: &[f64; 3],
+    current: &[f64; 3],
+) -> Result<[f64; 12], ReferenceError> {
+    rhs_with(p, x, u_in, current, |forces| Ok(mass_inverse * forces))
+}
+
+fn rhs_with(
+    p: &VehicleParams,
+    x: &[f64; 12],
+    u_in: &[f64; 3],
+    current: &[f64; 3],
+    solve: impl Fn(&Vector6<f64>) -> Result<Vector6<f64>, ReferenceError>,
 ) -> Result<[f64; 12], ReferenceError> {
     let eta = Vector6::from_column_slice(&x[0..6]);
     let nu = Vector6::from_column_slice(&x[6..12]);
@@ -411,10 +434,7 @@ pub fn rhs(
         - coriolis(p, &nu_r) * nu_r
         - damping(p, &nu_r) * nu_r
         - restoring(p, &eta);
-    let nu_r_dot = mass_matrix(p)
-        .lu()
-        .solve(&forces)
-        .ok_or(ReferenceError::SingularMass)?;
+    let nu_r_dot = solve(&forces)?;
 
     let current_turn = angular(&nu).cross(&current_body);
     let nu_dot = nu_r_dot - stack(&current_turn, &Vector3::zeros());

@@ -1,0 +1,325 @@
+//! Safe API over the generated vehicle code: checked inputs, precomputed parameter work, RK4.
+//!
+//! A [`Vehicle`] holds one validated parameter set and the parameter-only values the generated
+//! functions need (computed once in [`Vehicle::new`]). Every call checks its inputs: NaN or
+//! infinite values and the pitch singularity of the Euler-angle kinematics (θ = ±90°) come back
+//! as a [`PhysicsError`], never as NaN.
+
+use std::fmt;
+
+use crate::generated as gen;
+use crate::vehicle::{ParamError, VehicleParams};
+
+/// Names of the 12 states, in vector order (also the plant FMU's output names).
+pub const STATE_NAMES: [&str; 12] =
+    ["x", "y", "z", "phi", "theta", "psi", "u", "v", "w", "p", "q", "r"];
+
+/// Names of the 3 inputs, in vector order (also the plant FMU's input names).
+pub const INPUT_NAMES: [&str; 3] = ["thrust", "stern_plane", "rudder"];
+
+/// `[x y z φ θ ψ u v w p q r]`: NED position (m), ZYX Euler angles (rad), body velocity
+/// relative to the earth (m/s) and body angular rate (rad/s).
+pub type State = [f64; 12];
+
+/// `[thrust (N), stern_plane δs (rad), rudder δr (rad)]`.
+pub type Input = [f64; 3];
+
+/// Ocean current in NED `[north, east, down]` (m/s), constant in the earth frame.
+pub type Current = [f64; 3];
+
+/// Indices into [`State`].
+pub mod index {
+    pub const X: usize = 0;
+    pub const Y: usize = 1;
+    pub const Z: usize = 2;
+    pub const PHI: usize = 3;
+    pub const THETA: usize = 4;
+    pub const PSI: usize = 5;
+    pub const U: usize = 6;
+    pub const V: usize = 7;
+    pub const W: usize = 8;
+    pub const P: usize = 9;
+    pub const Q: usize = 10;
+    pub const R: usize = 11;
+}
+
+/// |cos θ| below this is treated as the pitch singularity (θ within about 0.06° of ±90°).
+pub const PITCH_SINGULARITY_COS: f64 = 1e-3;
+
+/// Why a physics call was refused or failed.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum PhysicsError {
+    /// θ is (numerically) at ±90°, where the Euler-angle rates are undefined.
+    PitchSingularity { theta: f64 },
+    /// An argument is NaN or infinite.
+    NotFinite { argument: &'static str, index: usize, value: f64 },
+    /// A step produced a non-finite state: the integration diverged.
+    Diverged { step: f64 },
+    /// The time step is not positive and finite.
+    BadStep { step: f64 },
+}
+
+impl fmt::Display for PhysicsError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match *self {
+            PhysicsError::PitchSingularity { theta } => write!(
+                f,
+                "pitch theta = {:.4} deg is at the +-90 deg singularity of the Euler-angle kinematics",
+                theta.to_degrees()
+            ),
+            PhysicsError::NotFinite { argument, index, value } => {
+                let name = match argument {
+                    "state" => STATE_NAMES.get(index).copied().unwrap_or("?"),
+                    "input" => INPUT_NAMES.get(index).copied().unwrap_or("?"),
+                    "current" => ["current_north", "current_east", "current_down"]
+                        .get(index)
+                        .copied()
+                        .unwrap_or("?"),
+                    _ => "?",
+                };
+                write!(f, "{argument} `{name}` is not finite ({value})")
+            }
+            PhysicsError::Diverged { step } => {
+                write!(f, "the integration diverged (non-finite state) in a step of {step} s")
+            }
+            PhysicsError::BadStep { step } => {
+                write!(f, "the time step must be positive and finite, got {step}")
+            }
+        }
+    }
+}
+
+impl std::error::Error for PhysicsError {}
+
+/// Earth-fixed terms of the vehicle at one `(η, ν)` (DESIGN §4), row-major arrays.
+#[derive(Debug, Clone, PartialEq)]
+pub struct EarthFixed {
+    /// `M_η = J⁻ᵀ M J⁻¹` (6×6).
+    pub m_eta: [f64; 36],
+    /// `C_η = J⁻ᵀ (C − M J⁻¹ J') J⁻¹` (6×6).
+    pub c_eta: [f64; 36],
+    /// `D_η = J⁻ᵀ D J⁻¹` (6×6).
+    pub d_eta: [f64; 36],
+    /// `g_η = J⁻ᵀ g`.
+    pub g_eta: [f64; 6],
+    /// `B_η = J⁻ᵀ B` (6×3; columns thrust, stern plane, rudder).
+    pub b_eta: [f64; 18],
+}
+
+/// The right-hand side and its Jacobians at one point.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Linearization {
+    pub dx: State,
+    /// `∂f/∂x`, row-major 12×12.
+    pub dfdx: [f64; 144],
+    /// `∂f/∂u_in`, row-major 12×3.
+    pub dfdu: [f64; 36],
+}
+
+/// A vehicle: validated parameters plus the precomputed parameter-only values.
+#[derive(Debug, Clone)]
+pub struct Vehicle {
+    params: VehicleParams,
+    rhs_pc: [f64; gen::RHS_PRECOMPUTED_LEN],
+    jacobian_pc: [f64; gen::RHS_JACOBIAN_PRECOMPUTED_LEN],
+    earth_fixed_pc: [f64; gen::EARTH_FIXED_PRECOMPUTED_LEN],
+}
+
+fn check_finite(argument: &'static str, values: &[f64]) -> Result<(), PhysicsError> {
+    match values.iter().position(|v| !v.is_finite()) {
+        Some(index) => Err(PhysicsError::NotFinite { argument, index, value: values[index] }),
+        None => Ok(()),
+    }
+}
+
+fn check_pitch(theta: f64) -> Result<(), PhysicsError> {
+    if theta.cos().abs() < PITCH_SINGULARITY_COS {
+        Err(PhysicsError::PitchSingularity { theta })
+    } else {
+        Ok(())
+    }
+}
+
+impl Vehicle {
+    /// Validates the parameters and runs the precompute steps.
+    pub fn new(params: VehicleParams) -> Result<Self, ParamError> {
+        params.validate()?;
+        let p = params.to_array();
+        Ok(Self {
+            params,
+            rhs_pc: gen::rhs_precompute(&p),
+            jacobian_pc: gen::rhs_jacobian_precompute(&p),
+            earth_fixed_pc: gen::earth_fixed_precompute(&p),
+        })
+    }
+
+    /// The default vehicle, REMUS 100 (Prestero 2001).
+    pub fn remus100() -> Self {
+        Self::new(VehicleParams::remus100()).expect("the shipped preset is valid")
+    }
+
+    pub fn params(&self) -> &VehicleParams {
+        &self.params
+    }
+
+    fn check(x: &State, u_in: &Input, current: &Current) -> Result<(), PhysicsError> {
+        check_finite("state", x)?;
+        check_finite("input", u_in)?;
+        check_finite("current", current)?;
+        check_pitch(x[index::THETA])
+    }
+
+    /// `x' = f(x, u_in, v_c)`.
+    pub fn rhs(&self, x: &State, u_in: &Input, current: &Current) -> Result<State, PhysicsError> {
+        Self::check(x, u_in, current)?;
+        let mut dx = [0.0; 12];
+        gen::rhs(x, u_in, current, &self.rhs_pc, &mut dx);
+        Ok(dx)
+    }
+
+    /// `x'` with `∂f/∂x` and `∂f/∂u_in` from the symbolic Jacobian.
+    pub fn linearize(
+        &self,
+        x: &State,
+        u_in: &Input,
+        current: &Current,
+    ) -> Result<Linearization, PhysicsError> {
+        Self::check(x, u_in, current)?;
+        let mut lin = Linearization { dx: [0.0; 12], dfdx: [0.0; 144], dfdu: [0.0; 36] };
+        gen::rhs_jacobian(
+            x,
+            u_in,
+            current,
+            &self.jacobian_pc,
+            &mut lin.dx,
+            &mut lin.dfdx,
+            &mut lin.dfdu,
+        );
+        Ok(lin)
+    }
+
+    /// Earth-fixed terms at `(η, ν)` for a controller that neglects the current.
+    pub fn earth_fixed(&self, eta: &[f64; 6], nu: &[f64; 6]) -> Result<EarthFixed, PhysicsError> {
+        check_finite("state", eta)?;
+        check_finite("state", nu).map_err(|e| match e {
+            PhysicsError::NotFinite { argument, index, value } => {
+                PhysicsError::NotFinite { argument, index: index + 6, value }
+            }
+            other => other,
+        })?;
+        check_pitch(eta[4])?;
+        let mut ef = EarthFixed {
+            m_eta: [0.0; 36],
+            c_eta: [0.0; 36],
+            d_eta: [0.0; 36],
+            g_eta: [0.0; 6],
+            b_eta: [0.0; 18],
+        };
+        gen::earth_fixed(
+            eta,
+            nu,
+            &self.earth_fixed_pc,
+            &mut ef.m_eta,
+            &mut ef.c_eta,
+            &mut ef.d_eta,
+            &mut ef.g_eta,
+            &mut ef.b_eta,
+        );
+        Ok(ef)
+    }
+
+    /// One classical fourth-order Runge–Kutta step of length `h` (s) with inputs and current
+    /// held constant over the step (zero-order hold, as a co-simulation master applies them).
+    ///
+    /// Checks the arguments once, then runs the four stages unchecked and checks that the new
+    /// state is finite; a stage that crosses the pitch singularity shows up there.
+    pub fn rk4_step(
+        &self,
+        x: &State,
+        u_in: &Input,
+        current: &Current,
+        h: f64,
+    ) -> Result<State, PhysicsError> {
+        if !(h.is_finite() && h > 0.0) {
+            return Err(PhysicsError::BadStep { step: h });
+        }
+        Self::check(x, u_in, current)?;
+        let x_next = self.rk4_unchecked(x, u_in, current, h);
+        check_finite("state", &x_next).map_err(|_| PhysicsError::Diverged { step: h })?;
+        check_pitch(x_next[index::THETA])?;
+        Ok(x_next)
+    }
+
+    #[inline]
+    fn rk4_unchecked(&self, x: &State, u_in: &Input, current: &Current, h: f64) -> State {
+        let f = |s: &State| {
+            let mut d = [0.0; 12];
+            gen::rhs(s, u_in, current, &self.rhs_pc, &mut d);
+            d
+        };
+        let axpy = |a: &State, k: &State, c: f64| -> State {
+            let mut out = [0.0; 12];
+            for i in 0..12 {
+                out[i] = a[i] + c * k[i];
+            }
+            out
+        };
+        let k1 = f(x);
+        let k2 = f(&axpy(x, &k1, 0.5 * h));
+        let k3 = f(&axpy(x, &k2, 0.5 * h));
+        let k4 = f(&axpy(x, &k3, h));
+        let mut out = [0.0; 12];
+        for i in 0..12 {
+            out[i] = x[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+        }
+        out
+    }
+
+    /// Integrates over `duration` (s) in the fewest equal RK4 steps no longer than `max_step`
+    /// (how the plant FMU sub-steps a communication step: 0.02 s steps for a 0.02 s or 0.1 s
+    /// step; a 0.03 s step becomes two of 0.015 s, never 0.02 + 0.01).
+    pub fn integrate(
+        &self,
+        x: &State,
+        u_in: &Input,
+        current: &Current,
+        duration: f64,
+        max_step: f64,
+    ) -> Result<State, PhysicsError> {
+        if !(max_step.is_finite() && max_step > 0.0) {
+            return Err(PhysicsError::BadStep { step: max_step });
+        }
+        if !(duration.is_finite() && duration > 0.0) {
+            return Err(PhysicsError::BadStep { step: duration });
+        }
+        // Steps of equal length no longer than max_step (a tiny remainder would be ill-conditioned).
+        let n = (duration / max_step - 1e-9).ceil().max(1.0) as u64;
+        let h = duration / n as f64;
+        let mut state = *x;
+        for _ in 0..n {
+            state = self.rk4_step(&state, u_in, current, h)?;
+        }
+        Ok(state)
+    }
+
+    /// Kinetic energy `½ νᵀ M ν` (J) of a state (with `M` from the parameters).
+    pub fn kinetic_energy(&self, x: &State) -> f64 {
+        let m = self.params.mass_matrix();
+        let nu = &x[6..12];
+        let mut e = 0.0;
+        for i in 0..6 {
+            for j in 0..6 {
+                e += nu[i] * m[i][j] * nu[j];
+            }
+        }
+        0.5 * e
+    }
+}
+
+/// The generated `rhs` with the REMUS 100 preset baked in as constants (benchmarks only).
+#[doc(hidden)]
+pub fn rhs_baked_remus100(x: &State, u_in: &Input, current: &Current) -> State {
+    let mut d = [0.0; 12];
+    gen::rhs_baked_remus100(x, u_in, current, &mut d);
+    d
+}
