@@ -22,22 +22,51 @@ macro_rules! parameter_names {
 }
 vehicle_parameter_table!(parameter_names);
 
+/// Parameters that are zero for a port/starboard-symmetric vehicle with its body origin at the
+/// centre of buoyancy (see `rhs_symmetric`).
+const SYMMETRIC_ZERO_PARAMETERS: &[&str] = &["y_g", "x_b", "y_b", "z_b", "I_xy", "I_yz"];
+
 fn arg(name: &str, doc: &str, vars: &[Sym]) -> Argument {
-    Argument { name: name.into(), doc: doc.into(), vars: vars.to_vec() }
+    Argument {
+        name: name.into(),
+        doc: doc.into(),
+        vars: vars.to_vec(),
+    }
 }
 
 fn main() {
-    for path in ["build.rs", "build/physics.rs", "src/vehicle/table.rs", "presets/remus100.toml"] {
+    for path in [
+        "build.rs",
+        "build/physics.rs",
+        "src/vehicle/table.rs",
+        "presets/remus100.toml",
+    ] {
         println!("cargo:rerun-if-changed={path}");
     }
     println!("cargo:rerun-if-env-changed=MODEL_CODEGEN_DUMP");
 
     let v = physics::Vehicle::new(PARAMETER_NAMES);
-    let params = arg("params", "vehicle parameters in `PARAMETERS` order", &v.params);
+    let params = arg(
+        "params",
+        "vehicle parameters in `PARAMETERS` order",
+        &v.params,
+    );
     let state = v.state();
-    let x = arg("x", "state `[x y z φ θ ψ u v w p q r]` (m, rad, m/s, rad/s)", &state);
-    let u_in = arg("u_in", "inputs `[thrust (N), stern_plane (rad), rudder (rad)]`", &v.u_in);
-    let current = arg("current", "ocean current in NED `[north, east, down]` (m/s)", &v.current);
+    let x = arg(
+        "x",
+        "state `[x y z φ θ ψ u v w p q r]` (m, rad, m/s, rad/s)",
+        &state,
+    );
+    let u_in = arg(
+        "u_in",
+        "inputs `[thrust (N), stern_plane (rad), rudder (rad)]`",
+        &v.u_in,
+    );
+    let current = arg(
+        "current",
+        "ocean current in NED `[north, east, down]` (m/s)",
+        &v.current,
+    );
     let eta = arg("eta", "pose `[x y z φ θ ψ]` (m, rad)", &v.eta);
     let nu = arg("nu", "body velocity `[u v w p q r]` (m/s, rad/s)", &v.nu);
 
@@ -65,6 +94,16 @@ fn main() {
         .collect();
     let rhs_baked = v.graph.substitute(&rhs, &bake);
 
+    // Most vehicles are port/starboard symmetric with the origin at the centre of buoyancy.
+    // Folding those zeros in (values of all other parameters stay run-time inputs) decouples
+    // the lateral and longitudinal blocks of M⁻¹; `Vehicle::new` picks this variant when the
+    // parameters fit the pattern.
+    let symmetric_zeros: Vec<(Sym, Sym)> = SYMMETRIC_ZERO_PARAMETERS
+        .iter()
+        .map(|name| (v.p(name), v.graph.constant(0.0)))
+        .collect();
+    let rhs_symmetric = v.graph.substitute(&rhs, &symmetric_zeros);
+
     let functions = vec![
         Function {
             name: "rhs".into(),
@@ -72,6 +111,15 @@ fn main() {
             params: Some(params.clone()),
             inputs: vec![x.clone(), u_in.clone(), current.clone()],
             outputs: vec![Output::vector("dx", "state derivative `x'`", rhs.clone())],
+        },
+        Function {
+            name: "rhs_symmetric".into(),
+            doc: "`rhs` for a port/starboard-symmetric vehicle with its origin at the centre of \
+                  buoyancy (the parameters in `SYMMETRIC_ZERO_PARAMETERS` are zero)."
+                .into(),
+            params: Some(params.clone()),
+            inputs: vec![x.clone(), u_in.clone(), current.clone()],
+            outputs: vec![Output::vector("dx", "state derivative `x'`", rhs_symmetric)],
         },
         Function {
             name: "rhs_jacobian".into(),
@@ -94,12 +142,17 @@ fn main() {
                 Output::matrix("c_eta", "`C_η = J⁻ᵀ (C − M J⁻¹ J') J⁻¹`", &c_eta),
                 Output::matrix("d_eta", "`D_η = J⁻ᵀ D J⁻¹`", &d_eta),
                 Output::vector("g_eta", "`g_η = J⁻ᵀ g`", g_eta),
-                Output::matrix("b_eta", "`B_η = J⁻ᵀ B` (columns thrust, stern plane, rudder)", &b_eta),
+                Output::matrix(
+                    "b_eta",
+                    "`B_η = J⁻ᵀ B` (columns thrust, stern plane, rudder)",
+                    &b_eta,
+                ),
             ],
         },
         Function {
             name: "rhs_baked_remus100".into(),
-            doc: "`rhs` with the REMUS 100 preset folded in as constants (benchmark baseline).".into(),
+            doc: "`rhs` with the REMUS 100 preset folded in as constants (benchmark baseline)."
+                .into(),
             params: None,
             inputs: vec![x, u_in, current],
             outputs: vec![Output::vector("dx", "state derivative `x'`", rhs_baked)],
@@ -119,8 +172,13 @@ fn main() {
         ));
     }
     text.push_str("];\n");
+    text.push_str("\n/// Parameters that `rhs_symmetric` assumes to be zero.\n");
+    text.push_str(&format!(
+        "pub const SYMMETRIC_ZERO_PARAMETERS: &[&str] = &{SYMMETRIC_ZERO_PARAMETERS:?};\n"
+    ));
 
-    let out = PathBuf::from(std::env::var("OUT_DIR").expect("OUT_DIR")).join("vehicle_generated.rs");
+    let out =
+        PathBuf::from(std::env::var("OUT_DIR").expect("OUT_DIR")).join("vehicle_generated.rs");
     write_if_changed(&out, &text);
     if let Some(dir) = std::env::var_os("MODEL_CODEGEN_DUMP") {
         let dir = PathBuf::from(dir);

@@ -42,7 +42,13 @@ impl Output {
     /// A column vector output.
     pub fn vector(name: &str, doc: &str, entries: Vec<Sym>) -> Self {
         let rows = entries.len();
-        Self { name: name.into(), doc: doc.into(), rows, cols: 1, entries }
+        Self {
+            name: name.into(),
+            doc: doc.into(),
+            rows,
+            cols: 1,
+            entries,
+        }
     }
 
     /// A matrix output, stored row-major.
@@ -127,8 +133,10 @@ pub fn emit_module(
     functions: &[Function],
 ) -> Result<(String, Vec<(String, Stats)>), EmitError> {
     let mut tera = Tera::default();
-    tera.add_raw_template("module.rs", MODULE_TEMPLATE).map_err(tera_error)?;
-    tera.add_raw_template("function.rs", FUNCTION_TEMPLATE).map_err(tera_error)?;
+    tera.add_raw_template("module.rs", MODULE_TEMPLATE)
+        .map_err(tera_error)?;
+    tera.add_raw_template("function.rs", FUNCTION_TEMPLATE)
+        .map_err(tera_error)?;
 
     let mut rendered = Vec::new();
     let mut stats = Vec::new();
@@ -296,8 +304,12 @@ fn body_lines(
             }
             let (s, c) = (sin_of[&a], cos_of[&a]);
             let arg = r(a);
-            let sn = names.fresh(Some(&preferred.get(&s).cloned().unwrap_or(format!("sin_{arg}"))));
-            let cn = names.fresh(Some(&preferred.get(&c).cloned().unwrap_or(format!("cos_{arg}"))));
+            let sn = names.fresh(Some(
+                &preferred.get(&s).cloned().unwrap_or(format!("sin_{arg}")),
+            ));
+            let cn = names.fresh(Some(
+                &preferred.get(&c).cloned().unwrap_or(format!("cos_{arg}")),
+            ));
             lines.push(format!("let ({sn}, {cn}) = {arg}.sin_cos();"));
             names.of.insert(s, sn);
             names.of.insert(c, cn);
@@ -351,7 +363,11 @@ fn lower(f: &Function) -> Result<(Option<PrecomputeView>, FnView, Stats), EmitEr
         Some(s) => s.graph().clone(),
         None => return Err(EmitError(format!("function `{}` has no outputs", f.name))),
     };
-    let roots: Vec<NodeId> = f.outputs.iter().flat_map(|o| o.entries.iter().map(|e| e.id)).collect();
+    let roots: Vec<NodeId> = f
+        .outputs
+        .iter()
+        .flat_map(|o| o.entries.iter().map(|e| e.id))
+        .collect();
     let live = reachable(&graph, roots.iter().copied());
     let param_only = graph.parameter_only_flags();
 
@@ -427,7 +443,11 @@ fn lower(f: &Function) -> Result<(Option<PrecomputeView>, FnView, Stats), EmitEr
         stats.precompute_ops =
             body_lines(&graph, &pre_nodes, &mut names, &leaf, &|_| None, &mut lines);
         let values: Vec<String> = boundary.iter().map(|n| names.of[n].clone()).collect();
-        pre_names = boundary.iter().copied().zip(values.iter().cloned()).collect();
+        pre_names = boundary
+            .iter()
+            .copied()
+            .zip(values.iter().cloned())
+            .collect();
         stats.precomputed_values = boundary.len();
         let params_len = f.params.as_ref().map_or(0, |p| p.vars.len());
         Some(PrecomputeView {
@@ -470,7 +490,11 @@ fn lower(f: &Function) -> Result<(Option<PrecomputeView>, FnView, Stats), EmitEr
                 Some(v) => literal(v),
                 None => names.of[&e.id].clone(),
             };
-            lines.push(format!("{}[{i}] = {value}; // {}", out.name, entry_label(out, i)));
+            lines.push(format!(
+                "{}[{i}] = {value}; // {}",
+                out.name,
+                entry_label(out, i)
+            ));
         }
     }
 
@@ -484,7 +508,10 @@ fn lower(f: &Function) -> Result<(Option<PrecomputeView>, FnView, Stats), EmitEr
     }
     if split {
         args.push(format!("pc: &[f64; {const_name}]"));
-        doc.push(format!("- `pc`: the values of `{}_precompute(params)`", f.name));
+        doc.push(format!(
+            "- `pc`: the values of `{}_precompute(params)`",
+            f.name
+        ));
     }
     for o in &f.outputs {
         args.push(format!("{}: &mut [f64; {}]", o.name, o.entries.len()));
@@ -495,5 +522,14 @@ fn lower(f: &Function) -> Result<(Option<PrecomputeView>, FnView, Stats), EmitEr
         };
         doc.push(format!("- `{}` ({shape}): {}", o.name, o.doc));
     }
-    Ok((pre_view, FnView { name: f.name.clone(), doc, args, lines }, stats))
+    Ok((
+        pre_view,
+        FnView {
+            name: f.name.clone(),
+            doc,
+            args,
+            lines,
+        },
+        stats,
+    ))
 }

@@ -122,7 +122,10 @@ impl Graph {
     }
 
     pub(crate) fn sym(&self, id: NodeId) -> Sym {
-        Sym { graph: self.clone(), id }
+        Sym {
+            graph: self.clone(),
+            id,
+        }
     }
 
     pub(crate) fn node(&self, id: NodeId) -> Node {
@@ -143,7 +146,10 @@ impl Graph {
             );
             g.vars.len() as u32
         };
-        self.inner.borrow_mut().vars.push(VarInfo { name: name.to_string(), kind });
+        self.inner.borrow_mut().vars.push(VarInfo {
+            name: name.to_string(),
+            kind,
+        });
         let id = self.intern(Node::Var(index));
         self.inner.borrow_mut().var_nodes.push(id);
         self.sym(id)
@@ -483,7 +489,12 @@ impl Graph {
         let n = self.len();
         // Arena order is topological, so one forward sweep over the prefix that the roots use
         // suffices.
-        let max = roots.iter().map(|r| r.id.0 as usize).max().unwrap_or(0).min(n);
+        let max = roots
+            .iter()
+            .map(|r| r.id.0 as usize)
+            .max()
+            .unwrap_or(0)
+            .min(n);
         for i in 0..=max.min(n.saturating_sub(1)) {
             let id = NodeId(i as u32);
             if memo.contains_key(&id) {

@@ -21,7 +21,11 @@ impl SymMatrix {
     /// # Panics
     /// If `data.len() != rows * cols` (a generator bug).
     pub fn from_vec(rows: usize, cols: usize, data: Vec<Sym>) -> Self {
-        assert_eq!(data.len(), rows * cols, "SymMatrix::from_vec: wrong entry count");
+        assert_eq!(
+            data.len(),
+            rows * cols,
+            "SymMatrix::from_vec: wrong entry count"
+        );
         Self { rows, cols, data }
     }
 
@@ -185,7 +189,10 @@ impl SymMatrix {
 impl Mul<&SymMatrix> for &SymMatrix {
     type Output = SymMatrix;
     fn mul(self, rhs: &SymMatrix) -> SymMatrix {
-        assert_eq!(self.cols, rhs.rows, "matrix product: inner dimensions differ");
+        assert_eq!(
+            self.cols, rhs.rows,
+            "matrix product: inner dimensions differ"
+        );
         let g = self.graph();
         SymMatrix::from_fn(self.rows, rhs.cols, |i, j| {
             let mut acc = g.constant(0.0);
@@ -204,7 +211,11 @@ impl Mul<&SymMatrix> for &SymMatrix {
 impl Add<&SymMatrix> for &SymMatrix {
     type Output = SymMatrix;
     fn add(self, rhs: &SymMatrix) -> SymMatrix {
-        assert_eq!((self.rows, self.cols), (rhs.rows, rhs.cols), "matrix sum: shapes differ");
+        assert_eq!(
+            (self.rows, self.cols),
+            (rhs.rows, rhs.cols),
+            "matrix sum: shapes differ"
+        );
         SymMatrix::from_fn(self.rows, self.cols, |i, j| self.get(i, j) + rhs.get(i, j))
     }
 }
@@ -212,7 +223,11 @@ impl Add<&SymMatrix> for &SymMatrix {
 impl Sub<&SymMatrix> for &SymMatrix {
     type Output = SymMatrix;
     fn sub(self, rhs: &SymMatrix) -> SymMatrix {
-        assert_eq!((self.rows, self.cols), (rhs.rows, rhs.cols), "matrix difference: shapes differ");
+        assert_eq!(
+            (self.rows, self.cols),
+            (rhs.rows, rhs.cols),
+            "matrix difference: shapes differ"
+        );
         SymMatrix::from_fn(self.rows, self.cols, |i, j| self.get(i, j) - rhs.get(i, j))
     }
 }

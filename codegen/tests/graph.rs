@@ -14,7 +14,11 @@ fn hash_consing_shares_equal_expressions() {
     let before = g.node_count();
     let e2 = (&b * &a).sin() + &a; // commuted product: same node
     assert_eq!(e1, e2);
-    assert_eq!(g.node_count(), before, "rebuilding an expression must not add nodes");
+    assert_eq!(
+        g.node_count(),
+        before,
+        "rebuilding an expression must not add nodes"
+    );
 }
 
 #[test]
@@ -80,7 +84,10 @@ fn evaluator_matches_plain_rust() {
             (xv * yv).sin() * xv.cos() / (1.0 + yv.powi(2)),
         ];
         for (k, (a, b)) in got.iter().zip(want).enumerate() {
-            assert!((a - b).abs() <= 1e-14 * (1.0 + b.abs()), "expr {k}: {a} vs {b}");
+            assert!(
+                (a - b).abs() <= 1e-14 * (1.0 + b.abs()),
+                "expr {k}: {a} vs {b}"
+            );
         }
     }
 }
@@ -101,7 +108,7 @@ fn derivatives_match_central_differences() {
     let y = g.var("y", VarKind::Runtime);
     let f = (&x * &y).sin() * x.cos() / (2.0 + y.powi(2))
         + (&x * &x + 1.0).sqrt()
-        + x.tan() * (&y).abs() * &y
+        + x.tan() * y.abs() * &y
         - y.powi(3) / (1.5 + x.cos());
     let fx = f.diff(&x);
     let fy = f.diff(&y);
@@ -109,12 +116,20 @@ fn derivatives_match_central_differences() {
     for _ in 0..200 {
         let (xv, yv): (f64, f64) = (rng.gen_range(-1.2..1.2), rng.gen_range(-2.0..2.0));
         let h = 1e-6;
-        let at = |a: f64, b: f64| evaluate(&[f.clone()], &[(&x, a), (&y, b)])[0];
+        let at = |a: f64, b: f64| evaluate(std::slice::from_ref(&f), &[(&x, a), (&y, b)])[0];
         let dx = (at(xv + h, yv) - at(xv - h, yv)) / (2.0 * h);
         let dy = (at(xv, yv + h) - at(xv, yv - h)) / (2.0 * h);
         let got = evaluate(&[fx.clone(), fy.clone()], &[(&x, xv), (&y, yv)]);
-        assert!((got[0] - dx).abs() < 1e-6 * (1.0 + dx.abs()), "df/dx {} vs {dx}", got[0]);
-        assert!((got[1] - dy).abs() < 1e-6 * (1.0 + dy.abs()), "df/dy {} vs {dy}", got[1]);
+        assert!(
+            (got[0] - dx).abs() < 1e-6 * (1.0 + dx.abs()),
+            "df/dx {} vs {dx}",
+            got[0]
+        );
+        assert!(
+            (got[1] - dy).abs() < 1e-6 * (1.0 + dy.abs()),
+            "df/dy {} vs {dy}",
+            got[1]
+        );
     }
 }
 
@@ -137,7 +152,9 @@ fn spd_inverse_times_matrix_is_identity() {
     let g = Graph::new();
     let mut rng = ChaCha8Rng::seed_from_u64(3);
     // A random SPD 6x6 with symbolic entries: A = L Lᵀ + I.
-    let vars: Vec<_> = (0..36).map(|k| g.var(&format!("a{k}"), VarKind::Parameter)).collect();
+    let vars: Vec<_> = (0..36)
+        .map(|k| g.var(&format!("a{k}"), VarKind::Parameter))
+        .collect();
     let a = SymMatrix::from_fn(6, 6, |i, j| vars[i * 6 + j].clone());
     let inv = a.inverse_spd();
     let prod = &a * &inv;
@@ -156,7 +173,11 @@ fn spd_inverse_times_matrix_is_identity() {
     for i in 0..6 {
         for j in 0..6 {
             let want = if i == j { 1.0 } else { 0.0 };
-            assert!((got[i * 6 + j] - want).abs() < 1e-12, "({i},{j}) = {}", got[i * 6 + j]);
+            assert!(
+                (got[i * 6 + j] - want).abs() < 1e-12,
+                "({i},{j}) = {}",
+                got[i * 6 + j]
+            );
         }
     }
 }
@@ -164,8 +185,14 @@ fn spd_inverse_times_matrix_is_identity() {
 #[test]
 fn skew_matrix_is_the_cross_product() {
     let g = Graph::new();
-    let a: Vec<_> = ["a0", "a1", "a2"].iter().map(|n| g.var(n, VarKind::Runtime)).collect();
-    let b: Vec<_> = ["b0", "b1", "b2"].iter().map(|n| g.var(n, VarKind::Runtime)).collect();
+    let a: Vec<_> = ["a0", "a1", "a2"]
+        .iter()
+        .map(|n| g.var(n, VarKind::Runtime))
+        .collect();
+    let b: Vec<_> = ["b0", "b1", "b2"]
+        .iter()
+        .map(|n| g.var(n, VarKind::Runtime))
+        .collect();
     let axb = &SymMatrix::skew(&a) * &SymMatrix::column(b.clone());
     let (av, bv) = ([1.0, -2.0, 0.5], [0.3, 4.0, -1.0]);
     let vals: Vec<_> = a.iter().zip(av).chain(b.iter().zip(bv)).collect();
@@ -187,9 +214,12 @@ fn substitution_bakes_values_and_refolds() {
     let x = g.var("x", VarKind::Runtime);
     let k = g.var("k", VarKind::Parameter);
     let f = &k * x.sin() + k.powi(2);
-    let baked = g.substitute(&[f.clone()], &[(k.clone(), g.constant(0.0))]);
-    assert!(baked[0].is_zero(), "k = 0 must fold the whole expression away");
-    let baked = g.substitute(&[f.clone()], &[(k.clone(), g.constant(2.0))]);
+    let baked = g.substitute(std::slice::from_ref(&f), &[(k.clone(), g.constant(0.0))]);
+    assert!(
+        baked[0].is_zero(),
+        "k = 0 must fold the whole expression away"
+    );
+    let baked = g.substitute(std::slice::from_ref(&f), &[(k.clone(), g.constant(2.0))]);
     let v = evaluate(&baked, &[(&x, 0.3)]);
     assert!((v[0] - (2.0 * 0.3f64.sin() + 4.0)).abs() < 1e-15);
 }

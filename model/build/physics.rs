@@ -27,17 +27,34 @@ pub struct Vehicle {
 impl Vehicle {
     pub fn new(parameter_names: &[&'static str]) -> Self {
         let graph = Graph::new();
-        let params: Vec<Sym> =
-            parameter_names.iter().map(|n| graph.var(n, VarKind::Parameter)).collect();
-        let by_name = parameter_names.iter().copied().zip(params.iter().cloned()).collect();
+        let params: Vec<Sym> = parameter_names
+            .iter()
+            .map(|n| graph.var(n, VarKind::Parameter))
+            .collect();
+        let by_name = parameter_names
+            .iter()
+            .copied()
+            .zip(params.iter().cloned())
+            .collect();
         let vars = |names: &[&str]| -> Vec<Sym> {
-            names.iter().map(|n| graph.var(n, VarKind::Runtime)).collect()
+            names
+                .iter()
+                .map(|n| graph.var(n, VarKind::Runtime))
+                .collect()
         };
         let eta = vars(&["x", "y", "z", "phi", "theta", "psi"]);
         let nu = vars(&["u", "v", "w", "p", "q", "r"]);
         let u_in = vars(&["thrust", "stern_plane", "rudder"]);
         let current = vars(&["current_north", "current_east", "current_down"]);
-        Self { graph, params, by_name, eta, nu, u_in, current }
+        Self {
+            graph,
+            params,
+            by_name,
+            eta,
+            nu,
+            u_in,
+            current,
+        }
     }
 
     /// A parameter by its table name.
@@ -45,7 +62,10 @@ impl Vehicle {
     /// # Panics
     /// On a name that is not in the table: a bug in this file, caught at build time.
     pub fn p(&self, name: &str) -> Sym {
-        self.by_name.get(name).cloned().unwrap_or_else(|| panic!("no parameter `{name}`"))
+        self.by_name
+            .get(name)
+            .cloned()
+            .unwrap_or_else(|| panic!("no parameter `{name}`"))
     }
 
     fn zero(&self) -> Sym {
@@ -99,7 +119,17 @@ impl Vehicle {
         SymMatrix::from_vec(
             3,
             3,
-            vec![one, sf * tt, cf * tt, z.clone(), cf.clone(), -sf, z, sf * ic, cf * ic],
+            vec![
+                one,
+                sf * tt,
+                cf * tt,
+                z.clone(),
+                cf.clone(),
+                -sf,
+                z,
+                sf * ic,
+                cf * ic,
+            ],
         )
     }
 
@@ -111,7 +141,17 @@ impl Vehicle {
         SymMatrix::from_vec(
             3,
             3,
-            vec![one, z.clone(), -st, z.clone(), cf.clone(), ct * sf, z, -sf, ct * cf],
+            vec![
+                one,
+                z.clone(),
+                -st,
+                z.clone(),
+                cf.clone(),
+                ct * sf,
+                z,
+                -sf,
+                ct * cf,
+            ],
         )
     }
 
@@ -140,7 +180,17 @@ impl Vehicle {
         let io = SymMatrix::from_vec(
             3,
             3,
-            vec![self.p("I_xx"), -&ixy, -&ixz, -&ixy, self.p("I_yy"), -&iyz, -&ixz, -&iyz, self.p("I_zz")],
+            vec![
+                self.p("I_xx"),
+                -&ixy,
+                -&ixz,
+                -&ixy,
+                self.p("I_yy"),
+                -&iyz,
+                -&ixz,
+                -&iyz,
+                self.p("I_zz"),
+            ],
         );
         SymMatrix::from_blocks(&[&[&mi, &(-&ms)], &[&ms, &io]])
     }
@@ -197,9 +247,15 @@ impl Vehicle {
             ("Y_ur", (p("Y_ur") - p("X_udot")).named("Y_ur_lift")),
             ("Z_uw", p("Z_uw")),
             ("Z_uq", (p("Z_uq") + p("X_udot")).named("Z_uq_lift")),
-            ("M_uw", (p("M_uw") - p("X_udot") + p("Z_wdot")).named("M_uw_lift")),
+            (
+                "M_uw",
+                (p("M_uw") - p("X_udot") + p("Z_wdot")).named("M_uw_lift"),
+            ),
             ("M_uq", (p("M_uq") + p("Z_qdot")).named("M_uq_lift")),
-            ("N_uv", (p("N_uv") - p("Y_vdot") + p("X_udot")).named("N_uv_lift")),
+            (
+                "N_uv",
+                (p("N_uv") - p("Y_vdot") + p("X_udot")).named("N_uv_lift"),
+            ),
             ("N_ur", (p("N_ur") - p("Y_rdot")).named("N_ur_lift")),
         ])
     }
@@ -242,7 +298,12 @@ impl Vehicle {
             .collect();
         let force = k.scale(&net);
         let moment = &SymMatrix::skew(&arm) * &k;
-        force.entries().iter().chain(moment.entries()).map(|e| -e).collect()
+        force
+            .entries()
+            .iter()
+            .chain(moment.entries())
+            .map(|e| -e)
+            .collect()
     }
 
     /// `B(ν)` (6×3): columns thrust, stern plane, rudder; fins act as `u² δ`.
@@ -251,7 +312,11 @@ impl Vehicle {
         let p = |n: &str| self.p(n);
         let mut b = SymMatrix::zeros(&self.graph, 6, 3);
         b.set(0, 0, self.graph.constant(1.0));
-        b.set(3, 0, (p("K_prop") / p("X_prop")).named("roll_torque_per_thrust"));
+        b.set(
+            3,
+            0,
+            (p("K_prop") / p("X_prop")).named("roll_torque_per_thrust"),
+        );
         b.set(2, 1, p("Z_uuds") * &u2);
         b.set(4, 1, p("M_uuds") * &u2);
         b.set(1, 2, p("Y_uudr") * &u2);
@@ -277,11 +342,16 @@ impl Vehicle {
         let control = &b * &SymMatrix::column(self.u_in.clone());
         let cv = &c * &nu_r_col;
         let dv = &d * &nu_r_col;
-        let names = ["tau_surge", "tau_sway", "tau_heave", "tau_roll", "tau_pitch", "tau_yaw"];
+        let names = [
+            "tau_surge",
+            "tau_sway",
+            "tau_heave",
+            "tau_roll",
+            "tau_pitch",
+            "tau_yaw",
+        ];
         let tau: Vec<Sym> = (0..6)
-            .map(|i| {
-                (control.get(i, 0) - cv.get(i, 0) - dv.get(i, 0) - &g[i]).named(names[i])
-            })
+            .map(|i| (control.get(i, 0) - cv.get(i, 0) - dv.get(i, 0) - &g[i]).named(names[i]))
             .collect();
         let m_inv = m.inverse_spd();
         let m_inv = SymMatrix::from_fn(6, 6, |i, j| {

@@ -35,9 +35,10 @@
 //! - `B(ν) u_in = [thrust, Y_uudr u² δr, Z_uuds u² δs, (K_prop / X_prop) thrust, M_uuds u² δs,
 //!   N_uudr u² δr]`, with `u` the relative surge speed.
 
+pub mod open_loop;
+pub mod physics;
 #[doc(hidden)]
 pub mod reference;
-pub mod physics;
 pub mod vehicle;
 
 pub use physics::{Current, EarthFixed, Input, Linearization, PhysicsError, State, Vehicle};

@@ -11,8 +11,9 @@ use crate::generated as gen;
 use crate::vehicle::{ParamError, VehicleParams};
 
 /// Names of the 12 states, in vector order (also the plant FMU's output names).
-pub const STATE_NAMES: [&str; 12] =
-    ["x", "y", "z", "phi", "theta", "psi", "u", "v", "w", "p", "q", "r"];
+pub const STATE_NAMES: [&str; 12] = [
+    "x", "y", "z", "phi", "theta", "psi", "u", "v", "w", "p", "q", "r",
+];
 
 /// Names of the 3 inputs, in vector order (also the plant FMU's input names).
 pub const INPUT_NAMES: [&str; 3] = ["thrust", "stern_plane", "rudder"];
@@ -52,7 +53,11 @@ pub enum PhysicsError {
     /// θ is (numerically) at ±90°, where the Euler-angle rates are undefined.
     PitchSingularity { theta: f64 },
     /// An argument is NaN or infinite.
-    NotFinite { argument: &'static str, index: usize, value: f64 },
+    NotFinite {
+        argument: &'static str,
+        index: usize,
+        value: f64,
+    },
     /// A step produced a non-finite state: the integration diverged.
     Diverged { step: f64 },
     /// The time step is not positive and finite.
@@ -120,20 +125,66 @@ pub struct Linearization {
 #[derive(Debug, Clone)]
 pub struct Vehicle {
     params: VehicleParams,
-    rhs_pc: [f64; gen::RHS_PRECOMPUTED_LEN],
+    rhs: RhsVariant,
     jacobian_pc: [f64; gen::RHS_JACOBIAN_PRECOMPUTED_LEN],
     earth_fixed_pc: [f64; gen::EARTH_FIXED_PRECOMPUTED_LEN],
 }
 
+/// Which generated right-hand side a vehicle uses, with its precomputed values.
+// Both variants are inline arrays on purpose: no indirection on the hot path.
+#[allow(clippy::large_enum_variant)]
+#[derive(Debug, Clone)]
+enum RhsVariant {
+    General([f64; gen::RHS_PRECOMPUTED_LEN]),
+    /// The parameters in `SYMMETRIC_ZERO_PARAMETERS` are exactly zero.
+    Symmetric([f64; gen::RHS_SYMMETRIC_PRECOMPUTED_LEN]),
+}
+
+impl RhsVariant {
+    fn for_params(params: &VehicleParams) -> Self {
+        let p = params.to_array();
+        let symmetric = gen::SYMMETRIC_ZERO_PARAMETERS.iter().all(|name| {
+            crate::PARAMETERS
+                .iter()
+                .position(|info| info.name == *name)
+                .map(|i| p[i])
+                == Some(0.0)
+        });
+        if symmetric {
+            RhsVariant::Symmetric(gen::rhs_symmetric_precompute(&p))
+        } else {
+            RhsVariant::General(gen::rhs_precompute(&p))
+        }
+    }
+
+    #[inline(always)]
+    fn eval(&self, x: &State, u_in: &Input, current: &Current, dx: &mut State) {
+        match self {
+            RhsVariant::General(pc) => gen::rhs(x, u_in, current, pc, dx),
+            RhsVariant::Symmetric(pc) => gen::rhs_symmetric(x, u_in, current, pc, dx),
+        }
+    }
+}
+
+#[inline]
 fn check_finite(argument: &'static str, values: &[f64]) -> Result<(), PhysicsError> {
+    if values.iter().all(|v| v.is_finite()) {
+        return Ok(());
+    }
     match values.iter().position(|v| !v.is_finite()) {
-        Some(index) => Err(PhysicsError::NotFinite { argument, index, value: values[index] }),
+        Some(index) => Err(PhysicsError::NotFinite {
+            argument,
+            index,
+            value: values[index],
+        }),
         None => Ok(()),
     }
 }
 
+#[inline]
 fn check_pitch(theta: f64) -> Result<(), PhysicsError> {
-    if theta.cos().abs() < PITCH_SINGULARITY_COS {
+    // |θ| < 1.5 rad is far from the singularity: skip the cosine on the hot path.
+    if theta.abs() >= 1.5 && theta.cos().abs() < PITCH_SINGULARITY_COS {
         Err(PhysicsError::PitchSingularity { theta })
     } else {
         Ok(())
@@ -147,7 +198,7 @@ impl Vehicle {
         let p = params.to_array();
         Ok(Self {
             params,
-            rhs_pc: gen::rhs_precompute(&p),
+            rhs: RhsVariant::for_params(&params),
             jacobian_pc: gen::rhs_jacobian_precompute(&p),
             earth_fixed_pc: gen::earth_fixed_precompute(&p),
         })
@@ -162,6 +213,12 @@ impl Vehicle {
         &self.params
     }
 
+    /// Whether this vehicle runs the port/starboard-symmetric specialisation of the rhs.
+    pub fn uses_symmetric_rhs(&self) -> bool {
+        matches!(self.rhs, RhsVariant::Symmetric(_))
+    }
+
+    #[inline]
     fn check(x: &State, u_in: &Input, current: &Current) -> Result<(), PhysicsError> {
         check_finite("state", x)?;
         check_finite("input", u_in)?;
@@ -173,7 +230,7 @@ impl Vehicle {
     pub fn rhs(&self, x: &State, u_in: &Input, current: &Current) -> Result<State, PhysicsError> {
         Self::check(x, u_in, current)?;
         let mut dx = [0.0; 12];
-        gen::rhs(x, u_in, current, &self.rhs_pc, &mut dx);
+        self.rhs.eval(x, u_in, current, &mut dx);
         Ok(dx)
     }
 
@@ -185,7 +242,11 @@ impl Vehicle {
         current: &Current,
     ) -> Result<Linearization, PhysicsError> {
         Self::check(x, u_in, current)?;
-        let mut lin = Linearization { dx: [0.0; 12], dfdx: [0.0; 144], dfdu: [0.0; 36] };
+        let mut lin = Linearization {
+            dx: [0.0; 12],
+            dfdx: [0.0; 144],
+            dfdu: [0.0; 36],
+        };
         gen::rhs_jacobian(
             x,
             u_in,
@@ -202,9 +263,15 @@ impl Vehicle {
     pub fn earth_fixed(&self, eta: &[f64; 6], nu: &[f64; 6]) -> Result<EarthFixed, PhysicsError> {
         check_finite("state", eta)?;
         check_finite("state", nu).map_err(|e| match e {
-            PhysicsError::NotFinite { argument, index, value } => {
-                PhysicsError::NotFinite { argument, index: index + 6, value }
-            }
+            PhysicsError::NotFinite {
+                argument,
+                index,
+                value,
+            } => PhysicsError::NotFinite {
+                argument,
+                index: index + 6,
+                value,
+            },
             other => other,
         })?;
         check_pitch(eta[4])?;
@@ -254,7 +321,7 @@ impl Vehicle {
     fn rk4_unchecked(&self, x: &State, u_in: &Input, current: &Current, h: f64) -> State {
         let f = |s: &State| {
             let mut d = [0.0; 12];
-            gen::rhs(s, u_in, current, &self.rhs_pc, &mut d);
+            self.rhs.eval(s, u_in, current, &mut d);
             d
         };
         let axpy = |a: &State, k: &State, c: f64| -> State {

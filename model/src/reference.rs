@@ -400,7 +400,10 @@ pub fn rhs(
     current: &[f64; 3],
 ) -> Result<[f64; 12], ReferenceError> {
     rhs_with(p, x, u_in, current, |forces| {
-        mass_matrix(p).lu().solve(forces).ok_or(ReferenceError::SingularMass)
+        mass_matrix(p)
+            .lu()
+            .solve(forces)
+            .ok_or(ReferenceError::SingularMass)
     })
 }
 

@@ -28,8 +28,16 @@ fn random_state(rng: &mut ChaCha8Rng) -> [f64; 12] {
 
 fn random_input(rng: &mut ChaCha8Rng) -> ([f64; 3], [f64; 3]) {
     (
-        [rng.gen_range(-5.0..20.0), rng.gen_range(-0.3..0.3), rng.gen_range(-0.3..0.3)],
-        [rng.gen_range(-0.5..0.5), rng.gen_range(-0.5..0.5), rng.gen_range(-0.1..0.1)],
+        [
+            rng.gen_range(-5.0..20.0),
+            rng.gen_range(-0.3..0.3),
+            rng.gen_range(-0.3..0.3),
+        ],
+        [
+            rng.gen_range(-0.5..0.5),
+            rng.gen_range(-0.5..0.5),
+            rng.gen_range(-0.1..0.1),
+        ],
     )
 }
 
@@ -60,7 +68,10 @@ fn random_vehicle(rng: &mut ChaCha8Rng) -> VehicleParams {
 
 fn max_rel(a: &[f64], b: &[f64]) -> f64 {
     let scale = b.iter().fold(0.0f64, |m, v| m.max(v.abs())).max(1e-300);
-    a.iter().zip(b).fold(0.0f64, |m, (x, y)| m.max((x - y).abs())) / scale
+    a.iter()
+        .zip(b)
+        .fold(0.0f64, |m, (x, y)| m.max((x - y).abs()))
+        / scale
 }
 
 #[test]
@@ -68,8 +79,14 @@ fn rhs_equals_reference_on_random_states_and_vehicles() {
     let mut rng = ChaCha8Rng::seed_from_u64(2026);
     let mut worst = 0.0f64;
     for k in 0..2000 {
-        let params = if k % 2 == 0 { VehicleParams::remus100() } else { random_vehicle(&mut rng) };
+        let params = if k % 2 == 0 {
+            VehicleParams::remus100()
+        } else {
+            random_vehicle(&mut rng)
+        };
         let vehicle = Vehicle::new(params).unwrap();
+        // REMUS runs the symmetric specialisation, the perturbed vehicles the general code.
+        assert_eq!(vehicle.uses_symmetric_rhs(), k % 2 == 0);
         let x = random_state(&mut rng);
         let (u, c) = random_input(&mut rng);
         let got = vehicle.rhs(&x, &u, &c).unwrap();
@@ -77,7 +94,10 @@ fn rhs_equals_reference_on_random_states_and_vehicles() {
         // Compare kinematic and kinetic halves on their own scales.
         let e = max_rel(&got[..6], &want[..6]).max(max_rel(&got[6..], &want[6..]));
         worst = worst.max(e);
-        assert!(e < 1e-12, "case {k}: relative error {e:e}\n got {got:?}\nwant {want:?}");
+        assert!(
+            e < 1e-12,
+            "case {k}: relative error {e:e}\n got {got:?}\nwant {want:?}"
+        );
     }
     println!("worst relative error over 2000 cases: {worst:e}");
 }
@@ -86,7 +106,11 @@ fn rhs_equals_reference_on_random_states_and_vehicles() {
 fn earth_fixed_terms_equal_reference() {
     let mut rng = ChaCha8Rng::seed_from_u64(77);
     for k in 0..1000 {
-        let params = if k % 2 == 0 { VehicleParams::remus100() } else { random_vehicle(&mut rng) };
+        let params = if k % 2 == 0 {
+            VehicleParams::remus100()
+        } else {
+            random_vehicle(&mut rng)
+        };
         let vehicle = Vehicle::new(params).unwrap();
         let x = random_state(&mut rng);
         let eta: [f64; 6] = x[..6].try_into().unwrap();
@@ -104,7 +128,11 @@ fn earth_fixed_terms_equal_reference() {
             ("C_eta", got.c_eta.to_vec(), row_major(&want.c_eta)),
             ("D_eta", got.d_eta.to_vec(), row_major(&want.d_eta)),
             ("g_eta", got.g_eta.to_vec(), want.g_eta.as_slice().to_vec()),
-            ("B_eta", got.b_eta.to_vec(), want.b_eta.transpose().as_slice().to_vec()),
+            (
+                "B_eta",
+                got.b_eta.to_vec(),
+                want.b_eta.transpose().as_slice().to_vec(),
+            ),
         ] {
             let e = max_rel(&g, &w);
             assert!(e < 1e-12, "case {k} {name}: relative error {e:e}");
@@ -116,12 +144,20 @@ fn earth_fixed_terms_equal_reference() {
 fn jacobians_equal_central_differences() {
     let mut rng = ChaCha8Rng::seed_from_u64(5);
     for k in 0..200 {
-        let params = if k % 2 == 0 { VehicleParams::remus100() } else { random_vehicle(&mut rng) };
+        let params = if k % 2 == 0 {
+            VehicleParams::remus100()
+        } else {
+            random_vehicle(&mut rng)
+        };
         let vehicle = Vehicle::new(params).unwrap();
         let x = random_state(&mut rng);
         let (u, c) = random_input(&mut rng);
         let lin = vehicle.linearize(&x, &u, &c).unwrap();
-        assert_eq!(lin.dx, vehicle.rhs(&x, &u, &c).unwrap(), "rhs_jacobian's dx must equal rhs");
+        assert_eq!(
+            lin.dx,
+            vehicle.rhs(&x, &u, &c).unwrap(),
+            "rhs_jacobian's dx must equal rhs"
+        );
         for j in 0..15 {
             let h = 1e-6 * (1.0 + if j < 12 { x[j].abs() } else { u[j - 12].abs() });
             let (mut xp, mut xm, mut up, mut um) = (x, x, u, u);
@@ -136,7 +172,11 @@ fn jacobians_equal_central_differences() {
             let fm = vehicle.rhs(&xm, &um, &c).unwrap();
             for i in 0..12 {
                 let fd = (fp[i] - fm[i]) / (2.0 * h);
-                let sym = if j < 12 { lin.dfdx[i * 12 + j] } else { lin.dfdu[i * 3 + j - 12] };
+                let sym = if j < 12 {
+                    lin.dfdx[i * 12 + j]
+                } else {
+                    lin.dfdu[i * 3 + j - 12]
+                };
                 assert!(
                     (fd - sym).abs() < 2e-6 * (1.0 + fd.abs()),
                     "case {k}: d f[{i}] / d var[{j}]: symbolic {sym} vs finite difference {fd}"
@@ -151,8 +191,18 @@ fn jacobians_equal_central_differences() {
 fn conservative_vehicle() -> Vehicle {
     let mut p = VehicleParams::remus100();
     for v in [
-        &mut p.X_uu, &mut p.Y_vv, &mut p.Y_rr, &mut p.Z_ww, &mut p.Z_qq, &mut p.K_pp, &mut p.M_ww,
-        &mut p.M_qq, &mut p.N_vv, &mut p.N_rr, &mut p.Y_uv, &mut p.Z_uw,
+        &mut p.X_uu,
+        &mut p.Y_vv,
+        &mut p.Y_rr,
+        &mut p.Z_ww,
+        &mut p.Z_qq,
+        &mut p.K_pp,
+        &mut p.M_ww,
+        &mut p.M_qq,
+        &mut p.N_vv,
+        &mut p.N_rr,
+        &mut p.Y_uv,
+        &mut p.Z_uw,
     ] {
         *v = 0.0;
     }
@@ -191,13 +241,20 @@ fn kinetic_energy_is_conserved_and_rk4_is_fourth_order() {
     let vehicle = conservative_vehicle();
     let d1 = energy_drift(&vehicle, 0.01);
     let d2 = energy_drift(&vehicle, 0.005);
-    println!("relative energy drift over 100 s: h=0.01 {d1:e}, h=0.005 {d2:e}, ratio {}", d1 / d2);
+    println!(
+        "relative energy drift over 100 s: h=0.01 {d1:e}, h=0.005 {d2:e}, ratio {}",
+        d1 / d2
+    );
     assert!(d1 < 1e-6, "drift {d1:e} at h = 0.01 s");
     // RK4's global error is O(h⁴); on this nearly oscillatory conservative motion the energy
     // error even falls as h⁵ (|R(iωh)|² = 1 − (ωh)⁶/72 per step), so the observed order of the
     // drift must lie between 4 and 5 (ratio 16 to 32), never below 4.
     let order = (d1 / d2).log2();
-    assert!((3.8..5.3).contains(&order), "observed order {order} (ratio {})", d1 / d2);
+    assert!(
+        (3.8..5.3).contains(&order),
+        "observed order {order} (ratio {})",
+        d1 / d2
+    );
 }
 
 #[test]
@@ -210,8 +267,14 @@ fn earth_fixed_mass_is_spd_and_skew_property_holds() {
         let nu: [f64; 6] = x[6..].try_into().unwrap();
         let ef = vehicle.earth_fixed(&eta, &nu).unwrap();
         let m = Matrix6::from_row_slice(&ef.m_eta);
-        assert!((m - m.transpose()).norm() <= 1e-12 * m.norm(), "M_eta not symmetric");
-        assert!(m.cholesky().is_some(), "M_eta not positive definite at {eta:?}");
+        assert!(
+            (m - m.transpose()).norm() <= 1e-12 * m.norm(),
+            "M_eta not symmetric"
+        );
+        assert!(
+            m.cholesky().is_some(),
+            "M_eta not positive definite at {eta:?}"
+        );
         // sᵀ(M_η' − 2C_η)s = 0, with M_η' by central differences along η' = J ν.
         let eta_dot = &vehicle.rhs(&x, &[0.0; 3], &[0.0; 3]).unwrap()[..6];
         let h = 1e-6;
@@ -224,7 +287,10 @@ fn earth_fixed_mass_is_spd_and_skew_property_holds() {
         let s = Vector6::from_fn(|_, _| rng.gen_range(-1.0..1.0));
         let q = (s.transpose() * (m_dot - 2.0 * c) * s)[0];
         let scale = (s.abs().transpose() * (m_dot.abs() + 2.0 * c.abs()) * s.abs())[0];
-        assert!(q.abs() < 1e-6 * scale.max(1e-9), "s'(M'-2C)s = {q} (scale {scale})");
+        assert!(
+            q.abs() < 1e-6 * scale.max(1e-9),
+            "s'(M'-2C)s = {q} (scale {scale})"
+        );
     }
 }
 
@@ -245,7 +311,9 @@ fn cruise_trim_is_an_exact_equilibrium() {
     let mut x = [0.0; 12];
     x[index::U] = u0;
     x[index::Z] = 10.0;
-    let dx = vehicle.rhs(&x, &[vehicle.params().X_prop, 0.0, 0.0], &[0.0; 3]).unwrap();
+    let dx = vehicle
+        .rhs(&x, &[vehicle.params().X_prop, 0.0, 0.0], &[0.0; 3])
+        .unwrap();
     assert!((dx[index::X] - u0).abs() < 1e-15);
     for (i, d) in dx.iter().enumerate().skip(1) {
         assert!(d.abs() < 1e-12, "x'[{i}] = {d} at trim");
@@ -257,20 +325,35 @@ fn propeller_torque_balances_at_prestero_roll_offset() {
     let (vehicle, u0) = trim_vehicle(true);
     let p = *vehicle.params();
     let phi = (p.K_prop / (p.z_g * p.weight())).asin();
-    assert!((phi.to_degrees() + 5.3).abs() < 0.1, "roll offset {} deg", phi.to_degrees());
+    assert!(
+        (phi.to_degrees() + 5.3).abs() < 0.1,
+        "roll offset {} deg",
+        phi.to_degrees()
+    );
     let mut x = [0.0; 12];
     x[index::U] = u0;
     let level = vehicle.rhs(&x, &[p.X_prop, 0.0, 0.0], &[0.0; 3]).unwrap();
-    assert!(level[index::P].abs() > 0.1, "the torque must roll a level vehicle");
+    assert!(
+        level[index::P].abs() > 0.1,
+        "the torque must roll a level vehicle"
+    );
     x[index::PHI] = phi;
     let dx = vehicle.rhs(&x, &[p.X_prop, 0.0, 0.0], &[0.0; 3]).unwrap();
-    assert!(dx[index::P].abs() < 1e-12, "p' = {} at phi = {phi}", dx[index::P]);
+    assert!(
+        dx[index::P].abs() < 1e-12,
+        "p' = {} at phi = {phi}",
+        dx[index::P]
+    );
 }
 
 #[test]
 fn pitch_singularity_is_an_error_not_nan() {
     let vehicle = Vehicle::remus100();
-    for theta in [std::f64::consts::FRAC_PI_2, -std::f64::consts::FRAC_PI_2, 1.5707] {
+    for theta in [
+        std::f64::consts::FRAC_PI_2,
+        -std::f64::consts::FRAC_PI_2,
+        std::f64::consts::FRAC_PI_2 - 1e-4,
+    ] {
         let mut x = [0.0; 12];
         x[index::THETA] = theta;
         x[index::U] = 1.0;
@@ -279,7 +362,9 @@ fn pitch_singularity_is_an_error_not_nan() {
         assert!(matches!(e, PhysicsError::PitchSingularity { .. }), "{e}");
         assert!(e.to_string().contains("singularity"));
         assert!(vehicle.rk4_step(&x, &[0.0; 3], &[0.0; 3], 0.02).is_err());
-        assert!(vehicle.earth_fixed(&x[..6].try_into().unwrap(), &[0.0; 6]).is_err());
+        assert!(vehicle
+            .earth_fixed(&x[..6].try_into().unwrap(), &[0.0; 6])
+            .is_err());
     }
 }
 
@@ -290,9 +375,13 @@ fn non_finite_arguments_are_named_errors() {
     x[index::Q] = f64::NAN;
     let e = vehicle.rhs(&x, &[0.0; 3], &[0.0; 3]).unwrap_err();
     assert!(e.to_string().contains("`q`"), "{e}");
-    let e = vehicle.rhs(&[0.0; 12], &[0.0, f64::INFINITY, 0.0], &[0.0; 3]).unwrap_err();
+    let e = vehicle
+        .rhs(&[0.0; 12], &[0.0, f64::INFINITY, 0.0], &[0.0; 3])
+        .unwrap_err();
     assert!(e.to_string().contains("stern_plane"), "{e}");
-    let e = vehicle.rk4_step(&[0.0; 12], &[0.0; 3], &[0.0; 3], -0.1).unwrap_err();
+    let e = vehicle
+        .rk4_step(&[0.0; 12], &[0.0; 3], &[0.0; 3], -0.1)
+        .unwrap_err();
     assert!(matches!(e, PhysicsError::BadStep { .. }));
 }
 
