@@ -35,6 +35,8 @@
 //! - `B(ν) u_in = [thrust, Y_uudr u² δr, Z_uuds u² δs, (K_prop / X_prop) thrust, M_uuds u² δs,
 //!   N_uudr u² δr]`, with `u` the relative surge speed.
 
+pub mod guidance;
+pub mod trajectory;
 pub mod vehicle;
 
 pub use vehicle::{ParamError, VehicleParams, N_PARAMETERS, PARAMETERS};

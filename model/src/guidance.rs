@@ -1,0 +1,396 @@
+//! Line-of-sight (LOS) guidance: desired heading and pitch, with their first and second time
+//! derivatives, from the trajectory reference and the vehicle's position.
+//!
+//! # Frames, units, signs
+//! NED earth frame (metres, `z` down), Euler ZYX angles in radians: ψ is the heading (0 north,
+//! positive turning to starboard), θ the pitch, **positive nose up** (at forward speed a
+//! negative θ makes `z` increase: the vehicle goes deeper). Path errors are those of
+//! [`PathErrors`]: `cross_track` `e_y > 0` when the vehicle is to starboard of the path,
+//! `vertical` `e_z > 0` when it is below (deeper than) the path.
+//!
+//! # Law
+//! With lookaheads `Δ_h`, `Δ_v` [m] and the (optional) integral states `y_i`, `z_i` [m]:
+//!
+//! - `ψ_d = ψ_p − atan((e_y + κ y_i)/Δ_h)`: a vehicle to starboard (`e_y > 0`) is steered to
+//!   port, back onto the path;
+//! - `θ_d = θ_p + atan((e_z + κ z_i)/Δ_v)`: a vehicle below the path (`e_z > 0`) pitches up; one
+//!   above it (too shallow, `e_z < 0`) pitches nose down and goes deeper. `θ_d` is limited to
+//!   `±θ_max` (default 30°) because the vehicle's pitch must stay far from the ±90° singularity
+//!   of the Euler kinematics.
+//!
+//! **Integral LOS** (ILOS, off by default, `κ = 0`): `ẏ_i = U Δ_h e_y / ((e_y + κ y_i)² + Δ_h²)`
+//! (the same for `z_i` with `e_z`, `Δ_v`), where `U = |v|` is the vehicle's speed over ground.
+//! The rate is largest near the path and fades far from it, so the integral does not wind up
+//! during large transients; it makes a constant side-slip (current) compensable with zero
+//! steady cross-track error. It is integrated with explicit Euler, limited to `|κ y_i| ≤ Δ`
+//! (at most a 45° crab angle), and the vertical one is frozen while `θ_d` is saturated.
+//!
+//! # Derivatives: exact path feed-forward + filtered LOS correction
+//! The attitude controller needs `ψ_d, ψ̇_d, ψ̈_d` (and the same for θ). We split
+//! `ψ_d = ψ_p + c_ψ` with the correction `c_ψ = −atan((e_y + κ y_i)/Δ_h)`:
+//!
+//! - the path part `ψ_p, ψ̇_p, ψ̈_p` comes analytically from the trajectory ([`Reference`]),
+//!   with no lag and no noise;
+//! - the correction is passed through a critically damped second-order filter
+//!   ([`SecondOrderFilter`], `c̈_f = ω_f²(c − c_f) − 2ω_f ċ_f`), whose state gives `c_f, ċ_f, c̈_f`.
+//!
+//! Why not differentiate `c_ψ` analytically? `ċ_ψ` needs `ė_y = n_hᵀ(v − v_d) + ṅ_hᵀ(p − p_d)`,
+//! which the measured velocity provides, but `c̈_ψ` needs `ë_y`, i.e. the vehicle's
+//! *acceleration*, which depends on the control being computed (an algebraic loop) and would
+//! differentiate measurement noise twice. Why not filter the whole `ψ_d`? The filter would then
+//! lag the path's own turn rate by about `2/ω_f`, a steady cross-track error in every turn. The
+//! split keeps the nominal trajectory exact (on the path, `ψ_d = ψ_p` with its exact
+//! derivatives) and gives smooth, mutually consistent derivatives of the correction. The filter
+//! adds phase lag only near `ω_f`, so `ω_f` should be several times the LOS bandwidth `U/Δ`
+//! (0.15 rad/s for 1.5 m/s and Δ = 10 m); the default `ω_f = 1 rad/s`.
+//!
+//! `ψ_d` is unwrapped like `ψ_p` (continuous, it may leave `(−π, π]`): compare it with the
+//! vehicle's heading through [`wrap_to_pi`]`(ψ − ψ_d)`.
+
+use std::fmt;
+
+use serde::Deserialize;
+
+pub use crate::trajectory::wrap_to_pi;
+use crate::trajectory::{PathErrors, Reference};
+
+/// LOS guidance parameters. All finite; lookaheads and `filter_omega` positive, `integral_gain`
+/// ≥ 0, `max_pitch` in `(0, 80°]`.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct LosParams {
+    /// Horizontal lookahead distance `Δ_h` [m] (larger: gentler, slower convergence).
+    pub lookahead_horizontal: f64,
+    /// Vertical lookahead distance `Δ_v` [m].
+    pub lookahead_vertical: f64,
+    /// ILOS gain `κ` [–]; 0 turns the integral action off.
+    pub integral_gain: f64,
+    /// Limit on `|θ_d|` [rad].
+    pub max_pitch: f64,
+    /// Natural frequency `ω_f` of the critically damped correction filter [rad/s].
+    pub filter_omega: f64,
+}
+
+impl Default for LosParams {
+    /// `Δ_h = Δ_v = 10 m`, ILOS off, `θ_max = 30°`, `ω_f = 1 rad/s`.
+    fn default() -> Self {
+        Self {
+            lookahead_horizontal: 10.0,
+            lookahead_vertical: 10.0,
+            integral_gain: 0.0,
+            max_pitch: 30f64.to_radians(),
+            filter_omega: 1.0,
+        }
+    }
+}
+
+/// A rejected guidance parameter; the message names it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GuidanceError {
+    /// Field of [`LosParams`].
+    pub field: &'static str,
+    /// The rejected value.
+    pub value: f64,
+    /// What it must be.
+    pub requirement: &'static str,
+}
+
+impl fmt::Display for GuidanceError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "guidance parameter `{}` = {} must be {}",
+            self.field, self.value, self.requirement
+        )
+    }
+}
+
+impl std::error::Error for GuidanceError {}
+
+impl LosParams {
+    /// Checks every field (see the type docs).
+    pub fn validate(&self) -> Result<(), GuidanceError> {
+        let checks: [(&'static str, f64, bool, &'static str); 5] = [
+            (
+                "lookahead_horizontal",
+                self.lookahead_horizontal,
+                self.lookahead_horizontal > 0.0,
+                "finite and positive [m]",
+            ),
+            (
+                "lookahead_vertical",
+                self.lookahead_vertical,
+                self.lookahead_vertical > 0.0,
+                "finite and positive [m]",
+            ),
+            (
+                "integral_gain",
+                self.integral_gain,
+                self.integral_gain >= 0.0,
+                "finite and non-negative",
+            ),
+            (
+                "max_pitch",
+                self.max_pitch,
+                self.max_pitch > 0.0 && self.max_pitch <= 80f64.to_radians(),
+                "in (0, 80°] [rad]",
+            ),
+            (
+                "filter_omega",
+                self.filter_omega,
+                self.filter_omega > 0.0,
+                "finite and positive [rad/s]",
+            ),
+        ];
+        for (field, value, ok, requirement) in checks {
+            if !(value.is_finite() && ok) {
+                return Err(GuidanceError {
+                    field,
+                    value,
+                    requirement,
+                });
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Output of [`SecondOrderFilter::update`]: the filtered value and its first two time
+/// derivatives (units of the input, per second, per second²).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FilterOutput {
+    /// `x_f`.
+    pub value: f64,
+    /// `ẋ_f`.
+    pub rate: f64,
+    /// `ẍ_f = ω²(r − x_f) − 2ω ẋ_f`.
+    pub accel: f64,
+}
+
+/// Critically damped second-order low-pass `ẍ = ω²(r − x) − 2ω ẋ` (unit DC gain, no overshoot
+/// for a step).
+///
+/// Discretised exactly for an input held constant over each step (zero-order hold), so it is
+/// stable and accurate for any step `dt`: with `e = x − r`, `B = ẋ + ω e`,
+/// `x(dt) = r + (e + B dt) e^{−ω dt}`, `ẋ(dt) = (ẋ − ω B dt) e^{−ω dt}`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SecondOrderFilter {
+    omega: f64,
+    x: f64,
+    v: f64,
+}
+
+impl SecondOrderFilter {
+    /// A filter of natural frequency `omega` [rad/s] at rest at 0.
+    pub fn new(omega: f64) -> Self {
+        Self {
+            omega,
+            x: 0.0,
+            v: 0.0,
+        }
+    }
+
+    /// Sets the state to `x` at rest (`ẋ = 0`).
+    pub fn reset(&mut self, x: f64) {
+        self.x = x;
+        self.v = 0.0;
+    }
+
+    /// Natural frequency [rad/s].
+    pub fn omega(&self) -> f64 {
+        self.omega
+    }
+
+    /// Current `(x, ẋ)`.
+    pub fn state(&self) -> (f64, f64) {
+        (self.x, self.v)
+    }
+
+    /// Advances by `dt` [s] with the input `r` held over the step and returns the new output.
+    /// A non-positive or non-finite `dt` does not advance; a non-finite `r` is ignored (the
+    /// input is taken as the current output).
+    pub fn update(&mut self, dt: f64, r: f64) -> FilterOutput {
+        let w = self.omega;
+        let r = if r.is_finite() { r } else { self.x };
+        if dt.is_finite() && dt > 0.0 {
+            if w * dt > 700.0 {
+                self.x = r;
+                self.v = 0.0;
+            } else {
+                let e = self.x - r;
+                let b = self.v + w * e;
+                let decay = (-w * dt).exp();
+                self.x = r + (e + b * dt) * decay;
+                self.v = (self.v - w * b * dt) * decay;
+            }
+        }
+        FilterOutput {
+            value: self.x,
+            rate: self.v,
+            accel: w * w * (r - self.x) - 2.0 * w * self.v,
+        }
+    }
+}
+
+/// Desired attitude for the autopilot: Euler ZYX angles [rad] and their time derivatives
+/// [rad/s, rad/s²].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AttitudeReference {
+    /// Desired pitch `θ_d` [rad], positive nose up, `|θ_d| ≤ θ_max`.
+    pub theta: f64,
+    /// `θ̇_d` [rad/s] (0 while `θ_d` is clamped at `±θ_max`).
+    pub theta_rate: f64,
+    /// `θ̈_d` [rad/s²] (0 while clamped).
+    pub theta_accel: f64,
+    /// Desired heading `ψ_d` [rad], unwrapped (continuous; wrap `ψ − ψ_d` before use).
+    pub psi: f64,
+    /// `ψ̇_d` [rad/s].
+    pub psi_rate: f64,
+    /// `ψ̈_d` [rad/s²].
+    pub psi_accel: f64,
+    /// The path errors the command was computed from.
+    pub errors: PathErrors,
+}
+
+/// LOS / ILOS guidance with its filter and integral states (see the module docs).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Guidance {
+    params: LosParams,
+    psi_filter: SecondOrderFilter,
+    theta_filter: SecondOrderFilter,
+    integral: [f64; 2],
+    initialised: bool,
+}
+
+impl Guidance {
+    /// Guidance with validated parameters, filters and integrators at rest (the filters start
+    /// on the first command at the first [`update`](Self::update)).
+    pub fn new(params: LosParams) -> Result<Self, GuidanceError> {
+        params.validate()?;
+        Ok(Self {
+            params,
+            psi_filter: SecondOrderFilter::new(params.filter_omega),
+            theta_filter: SecondOrderFilter::new(params.filter_omega),
+            integral: [0.0; 2],
+            initialised: false,
+        })
+    }
+
+    /// The parameters.
+    pub fn params(&self) -> &LosParams {
+        &self.params
+    }
+
+    /// ILOS integral states `[y_i, z_i]` [m].
+    pub fn integral_state(&self) -> [f64; 2] {
+        self.integral
+    }
+
+    /// Back to the initial state (integrals 0; filters restart on the next update).
+    pub fn reset(&mut self) {
+        self.integral = [0.0; 2];
+        self.initialised = false;
+    }
+
+    /// The LOS corrections `(c_ψ, c_θ, θ_unsaturated)` for the errors and current integrals.
+    fn corrections(&self, reference: &Reference, e: &PathErrors) -> (f64, f64, f64) {
+        let p = &self.params;
+        let k = p.integral_gain;
+        let c_psi = -((e.cross_track + k * self.integral[0]) / p.lookahead_horizontal).atan();
+        let theta_raw = reference.theta_path
+            + ((e.vertical + k * self.integral[1]) / p.lookahead_vertical).atan();
+        let theta_target = theta_raw.clamp(-p.max_pitch, p.max_pitch);
+        (c_psi, theta_target - reference.theta_path, theta_raw)
+    }
+
+    /// One guidance step.
+    ///
+    /// - `dt` [s]: time since the previous call (ignored on the first call; a non-positive or
+    ///   non-finite value does not advance the states);
+    /// - `reference`: the trajectory reference at the current time
+    ///   ([`Trajectory::reference`](crate::trajectory::Trajectory::reference));
+    /// - `vehicle_position` [m], NED;
+    /// - `vehicle_velocity_ned` [m/s], NED velocity over ground (only its magnitude is used,
+    ///   for the ILOS rate).
+    ///
+    /// Non-finite positions are treated as being on the path and non-finite velocities as zero,
+    /// so the output is always finite for a finite reference.
+    pub fn update(
+        &mut self,
+        dt: f64,
+        reference: &Reference,
+        vehicle_position: [f64; 3],
+        vehicle_velocity_ned: [f64; 3],
+    ) -> AttitudeReference {
+        let p = self.params;
+        let mut errors = PathErrors::new(reference, vehicle_position);
+        for value in [
+            &mut errors.along_track,
+            &mut errors.cross_track,
+            &mut errors.vertical,
+        ] {
+            if !value.is_finite() {
+                *value = 0.0;
+            }
+        }
+        let speed = {
+            let [vx, vy, vz] = vehicle_velocity_ned;
+            let u = (vx * vx + vy * vy + vz * vz).sqrt();
+            if u.is_finite() {
+                u
+            } else {
+                0.0
+            }
+        };
+        let dt = if self.initialised && dt.is_finite() && dt > 0.0 {
+            dt
+        } else {
+            0.0
+        };
+
+        let (c_psi, c_theta, theta_raw) = self.corrections(reference, &errors);
+
+        // ILOS integration (explicit Euler) for the next step.
+        if p.integral_gain > 0.0 && dt > 0.0 {
+            let k = p.integral_gain;
+            let pitch_saturated = theta_raw.abs() > p.max_pitch;
+            let terms = [
+                (errors.cross_track, p.lookahead_horizontal, true),
+                (errors.vertical, p.lookahead_vertical, !pitch_saturated),
+            ];
+            for (state, (e, delta, active)) in self.integral.iter_mut().zip(terms) {
+                if active {
+                    let shifted = e + k * *state;
+                    let rate = speed * delta * e / (shifted * shifted + delta * delta);
+                    *state = (*state + dt * rate).clamp(-delta / k, delta / k);
+                }
+            }
+        }
+
+        if !self.initialised {
+            self.psi_filter.reset(c_psi);
+            self.theta_filter.reset(c_theta);
+            self.initialised = true;
+        }
+        let fp = self.psi_filter.update(dt, c_psi);
+        let ft = self.theta_filter.update(dt, c_theta);
+
+        let mut theta = reference.theta_path + ft.value;
+        let mut theta_rate = reference.theta_path_rate + ft.rate;
+        let mut theta_accel = reference.theta_path_accel + ft.accel;
+        if theta.abs() > p.max_pitch {
+            theta = theta.clamp(-p.max_pitch, p.max_pitch);
+            theta_rate = 0.0;
+            theta_accel = 0.0;
+        }
+        AttitudeReference {
+            theta,
+            theta_rate,
+            theta_accel,
+            psi: reference.psi_path + fp.value,
+            psi_rate: reference.psi_path_rate + fp.rate,
+            psi_accel: reference.psi_path_accel + fp.accel,
+            errors,
+        }
+    }
+}
