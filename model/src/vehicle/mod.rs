@@ -81,7 +81,12 @@ pub enum ParamError {
     /// A field that must be positive is not.
     NotPositive { field: &'static str, value: f64 },
     /// A pair that must be equal for `M_A` to be symmetric differs.
-    Asymmetric { a: &'static str, b: &'static str, va: f64, vb: f64 },
+    Asymmetric {
+        a: &'static str,
+        b: &'static str,
+        va: f64,
+        vb: f64,
+    },
     /// The total mass matrix `M = M_RB + M_A` is not positive definite.
     MassMatrixNotPositiveDefinite { detail: String },
     /// A value is not allowed for another reason.
@@ -191,7 +196,10 @@ impl VehicleParams {
     pub fn validate(&self) -> Result<(), ParamError> {
         for (info, value) in PARAMETERS.iter().zip(self.to_array()) {
             if !value.is_finite() {
-                return Err(ParamError::NotFinite { field: info.name, value });
+                return Err(ParamError::NotFinite {
+                    field: info.name,
+                    value,
+                });
             }
         }
         for (field, value) in [
