@@ -9,7 +9,7 @@
 //! `vertical` `e_z > 0` when it is below (deeper than) the path.
 //!
 //! # Law
-//! With lookaheads `Δ_h`, `Δ_v` [m] and the (optional) integral states `y_i`, `z_i` [m]:
+//! With lookaheads `Δ_h`, `Δ_v` \[m\] and the (optional) integral states `y_i`, `z_i` \[m\]:
 //!
 //! - `ψ_d = ψ_p − atan((e_y + κ y_i)/Δ_h)`: a vehicle to starboard (`e_y > 0`) is steered to
 //!   port, back onto the path;
@@ -59,15 +59,15 @@ use crate::trajectory::{PathErrors, Reference};
 #[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct LosParams {
-    /// Horizontal lookahead distance `Δ_h` [m] (larger: gentler, slower convergence).
+    /// Horizontal lookahead distance `Δ_h` \[m\] (larger: gentler, slower convergence).
     pub lookahead_horizontal: f64,
-    /// Vertical lookahead distance `Δ_v` [m].
+    /// Vertical lookahead distance `Δ_v` \[m\].
     pub lookahead_vertical: f64,
-    /// ILOS gain `κ` [–]; 0 turns the integral action off.
+    /// ILOS gain `κ` \[–\]; 0 turns the integral action off.
     pub integral_gain: f64,
-    /// Limit on `|θ_d|` [rad].
+    /// Limit on `|θ_d|` \[rad\].
     pub max_pitch: f64,
-    /// Natural frequency `ω_f` of the critically damped correction filter [rad/s].
+    /// Natural frequency `ω_f` of the critically damped correction filter \[rad/s\].
     pub filter_omega: f64,
 }
 
@@ -181,7 +181,7 @@ pub struct SecondOrderFilter {
 }
 
 impl SecondOrderFilter {
-    /// A filter of natural frequency `omega` [rad/s] at rest at 0.
+    /// A filter of natural frequency `omega` \[rad/s\] at rest at 0.
     pub fn new(omega: f64) -> Self {
         Self {
             omega,
@@ -196,7 +196,7 @@ impl SecondOrderFilter {
         self.v = 0.0;
     }
 
-    /// Natural frequency [rad/s].
+    /// Natural frequency \[rad/s\].
     pub fn omega(&self) -> f64 {
         self.omega
     }
@@ -206,7 +206,7 @@ impl SecondOrderFilter {
         (self.x, self.v)
     }
 
-    /// Advances by `dt` [s] with the input `r` held over the step and returns the new output.
+    /// Advances by `dt` \[s\] with the input `r` held over the step and returns the new output.
     /// A non-positive or non-finite `dt` does not advance; a non-finite `r` is ignored (the
     /// input is taken as the current output).
     pub fn update(&mut self, dt: f64, r: f64) -> FilterOutput {
@@ -232,21 +232,21 @@ impl SecondOrderFilter {
     }
 }
 
-/// Desired attitude for the autopilot: Euler ZYX angles [rad] and their time derivatives
-/// [rad/s, rad/s²].
+/// Desired attitude for the autopilot: Euler ZYX angles \[rad\] and their time derivatives
+/// \[rad/s, rad/s²\].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct AttitudeReference {
-    /// Desired pitch `θ_d` [rad], positive nose up, `|θ_d| ≤ θ_max`.
+    /// Desired pitch `θ_d` \[rad\], positive nose up, `|θ_d| ≤ θ_max`.
     pub theta: f64,
-    /// `θ̇_d` [rad/s] (0 while `θ_d` is clamped at `±θ_max`).
+    /// `θ̇_d` \[rad/s\] (0 while `θ_d` is clamped at `±θ_max`).
     pub theta_rate: f64,
-    /// `θ̈_d` [rad/s²] (0 while clamped).
+    /// `θ̈_d` \[rad/s²\] (0 while clamped).
     pub theta_accel: f64,
-    /// Desired heading `ψ_d` [rad], unwrapped (continuous; wrap `ψ − ψ_d` before use).
+    /// Desired heading `ψ_d` \[rad\], unwrapped (continuous; wrap `ψ − ψ_d` before use).
     pub psi: f64,
-    /// `ψ̇_d` [rad/s].
+    /// `ψ̇_d` \[rad/s\].
     pub psi_rate: f64,
-    /// `ψ̈_d` [rad/s²].
+    /// `ψ̈_d` \[rad/s²\].
     pub psi_accel: f64,
     /// The path errors the command was computed from.
     pub errors: PathErrors,
@@ -281,7 +281,7 @@ impl Guidance {
         &self.params
     }
 
-    /// ILOS integral states `[y_i, z_i]` [m].
+    /// ILOS integral states `[y_i, z_i]` \[m\].
     pub fn integral_state(&self) -> [f64; 2] {
         self.integral
     }
@@ -305,12 +305,12 @@ impl Guidance {
 
     /// One guidance step.
     ///
-    /// - `dt` [s]: time since the previous call (ignored on the first call; a non-positive or
+    /// - `dt` \[s\]: time since the previous call (ignored on the first call; a non-positive or
     ///   non-finite value does not advance the states);
     /// - `reference`: the trajectory reference at the current time
     ///   ([`Trajectory::reference`](crate::trajectory::Trajectory::reference));
-    /// - `vehicle_position` [m], NED;
-    /// - `vehicle_velocity_ned` [m/s], NED velocity over ground (only its magnitude is used,
+    /// - `vehicle_position` \[m\], NED;
+    /// - `vehicle_velocity_ned` \[m/s\], NED velocity over ground (only its magnitude is used,
     ///   for the ILOS rate).
     ///
     /// Non-finite positions are treated as being on the path and non-finite velocities as zero,

@@ -56,6 +56,24 @@
 //!    `ṗ = p_s ṡ`, `p̈ = p_ss ṡ² + p_s s̈`, `p⃛ = p_sss ṡ³ + 3 p_ss ṡ s̈ + p_s s⃛`,
 //!    `ψ̇_p = ψ_s ṡ`, `ψ̈_p = ψ_ss ṡ² + ψ_s s̈` (same for θ).
 //! 7. **Path errors** ([`PathErrors`]) in the path frame at the current reference point.
+//!
+//! # Example
+//! ```
+//! use model::guidance::{Guidance, LosParams};
+//! use model::trajectory::{Trajectory, Waypoints};
+//!
+//! let waypoints = Waypoints::parse("0,0,5; 60,0,5; 100,40,10; 100,120,15;")?;
+//! let trajectory = Trajectory::new(waypoints, 1.5, 50.0)?; // 1.5 m/s after a 50 s ramp
+//! let mut guidance = Guidance::new(LosParams::default())?;
+//!
+//! let r = trajectory.reference(80.0); // desired position, velocity, path angles at t = 80 s
+//! let vehicle = [r.position[0], r.position[1] + 2.0, r.position[2]]; // 2 m east of it
+//! let errors = trajectory.path_errors(vehicle, 80.0);
+//! assert!(errors.cross_track > 0.0); // east of a path heading north-east-ish: starboard
+//! let cmd = guidance.update(0.1, &r, vehicle, r.velocity);
+//! assert!(cmd.psi < r.psi_path); // steer to port, back onto the path
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
 
 use std::fmt;
 use std::path::Path as FsPath;
@@ -67,14 +85,14 @@ use nalgebra::Vector3;
 pub const MAX_INPUT_BYTES: usize = 2 * 1024 * 1024;
 /// Largest accepted number of waypoints.
 pub const MAX_WAYPOINTS: usize = 10_000;
-/// Largest accepted absolute coordinate [m] (keeps chord sums well conditioned).
+/// Largest accepted absolute coordinate \[m\] (keeps chord sums well conditioned).
 pub const MAX_COORDINATE: f64 = 1.0e6;
-/// Two consecutive waypoints closer than this [m] are duplicates.
+/// Two consecutive waypoints closer than this \[m\] are duplicates.
 pub const DUPLICATE_TOLERANCE: f64 = 1.0e-6;
-/// Largest accepted turn between two consecutive legs at a waypoint [deg]. A leg that goes
+/// Largest accepted turn between two consecutive legs at a waypoint \[deg\]. A leg that goes
 /// (almost) straight back makes the chord-length spline form a cusp.
 pub const MAX_TURN_ANGLE_DEG: f64 = 175.0;
-/// Steepest accepted path slope `|θ_p|` [deg]; near ±90° the course `ψ_p` is undefined.
+/// Steepest accepted path slope `|θ_p|` \[deg\]; near ±90° the course `ψ_p` is undefined.
 pub const MAX_PATH_SLOPE_DEG: f64 = 85.0;
 
 /// The shipped default mission (`presets/waypoints.txt`), in the FMU string format.
@@ -135,7 +153,7 @@ pub enum WaypointError {
         axis: char,
         token: String,
     },
-    /// A coordinate larger than [`MAX_COORDINATE`] in magnitude [m].
+    /// A coordinate larger than [`MAX_COORDINATE`] in magnitude \[m\].
     OutOfRange {
         at: Location,
         axis: char,
@@ -219,7 +237,7 @@ impl fmt::Display for WaypointError {
 
 impl std::error::Error for WaypointError {}
 
-/// A validated list of waypoints `[x, y, z]` in NED [m] (`z` = depth, positive down).
+/// A validated list of waypoints `[x, y, z]` in NED \[m\] (`z` = depth, positive down).
 ///
 /// Invariants (checked by every constructor): 2 ≤ len ≤ [`MAX_WAYPOINTS`], every coordinate
 /// finite with `|c| ≤` [`MAX_COORDINATE`], consecutive points more than
@@ -239,7 +257,7 @@ fn truncate(s: &str, max: usize) -> String {
 }
 
 impl Waypoints {
-    /// Validates a list of NED points [m]; see the type's invariants.
+    /// Validates a list of NED points \[m\]; see the type's invariants.
     pub fn new(points: Vec<[f64; 3]>) -> Result<Self, WaypointError> {
         let lines = vec![None; points.len()];
         Self::validated(points, &lines)
@@ -375,15 +393,19 @@ impl Waypoints {
 
     /// The shipped default mission ([`DEFAULT_MISSION`], `presets/waypoints.txt`).
     ///
-    /// About 407 m of path: start at (0, 0, 5) heading north, two right turns of 90° of about
-    /// 30 m radius (to east, then to south), depth 5 m → 20 m → 10 m, slopes ≤ ~7°. The numbers
-    /// are checked by the tests (`tests/trajectory.rs`, `default_mission_requirements`).
+    /// 17 waypoints, 404.7 m of spline (402.9 m of polyline), 319.8 s at 1.5 m/s with 50 s
+    /// ramps. Starts at (0, 0, 5) heading north and level; leg A north 100 m descending to 12 m;
+    /// a 90° turn to starboard (to east) on waypoints placed on a 30 m radius arc; leg B east
+    /// 110 m descending to 20 m; a second 90° starboard turn (to south); leg C south 100 m
+    /// climbing to 10 m. Waypoint depths 5–20 m (the spline spans 4.88–20.18 m), slopes ≤ 7.1°,
+    /// smallest spline radius of curvature 21.2 m, net course change 180°. The numbers are
+    /// checked by `default_mission_requirements` in `tests/trajectory.rs`.
     pub fn default_mission() -> Self {
         // The preset is part of the crate and checked by its tests, so this cannot fail.
         Self::parse(DEFAULT_MISSION).expect("the shipped default mission is valid")
     }
 
-    /// The points, NED [m].
+    /// The points, NED \[m\].
     pub fn points(&self) -> &[[f64; 3]] {
         &self.points
     }
@@ -398,13 +420,13 @@ impl Waypoints {
         self.points.is_empty()
     }
 
-    /// Turn angle at each interior waypoint [rad, in `[0, π]`]: the angle between the incoming
+    /// Turn angle at each interior waypoint \[rad\], in `[0, π]`: the angle between the incoming
     /// and the outgoing leg (0 = straight on). Element `k` belongs to point `k + 1` (0-based).
     pub fn turn_angles(&self) -> Vec<f64> {
         turn_angles(&self.points)
     }
 
-    /// Total length of the polyline through the points [m] (the spline is slightly longer).
+    /// Total length of the polyline through the points \[m\] (the spline is slightly longer).
     pub fn polyline_length(&self) -> f64 {
         self.points
             .windows(2)
@@ -511,21 +533,21 @@ pub enum SplineEnd {
 /// 1/m²], NED.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SplineDerivatives {
-    /// `p(σ)` [m].
+    /// `p(σ)` \[m\].
     pub position: [f64; 3],
-    /// `dp/dσ` [–].
+    /// `dp/dσ` \[–\].
     pub d1: [f64; 3],
-    /// `d²p/dσ²` [1/m].
+    /// `d²p/dσ²` \[1/m\].
     pub d2: [f64; 3],
-    /// `d³p/dσ³` [1/m²] (piecewise constant, jumps at the waypoints).
+    /// `d³p/dσ³` \[1/m²\] (piecewise constant, jumps at the waypoints).
     pub d3: [f64; 3],
 }
 
 /// A C² cubic spline through the waypoints, one cubic per coordinate, parametrised by the
-/// cumulative chord length σ [m] (see the module docs for the equations).
+/// cumulative chord length σ \[m\] (see the module docs for the equations).
 #[derive(Debug, Clone, PartialEq)]
 pub struct CubicSpline3 {
-    /// `σ_i` at each waypoint [m]; `σ_0 = 0`.
+    /// `σ_i` at each waypoint \[m\]; `σ_0 = 0`.
     knots: Vec<f64>,
     /// Per segment the coefficients `[a, b, c, d]` of `a + bτ + cτ² + dτ³`, τ = σ − σ_i.
     coeffs: Vec<[Vector3<f64>; 4]>,
@@ -605,12 +627,12 @@ impl CubicSpline3 {
         self.coeffs.len()
     }
 
-    /// `σ_i` at each waypoint [m] (cumulative chord length, `σ_0 = 0`).
+    /// `σ_i` at each waypoint \[m\] (cumulative chord length, `σ_0 = 0`).
     pub fn knots(&self) -> &[f64] {
         &self.knots
     }
 
-    /// Total chord length `σ_N` [m].
+    /// Total chord length `σ_N` \[m\].
     pub fn chord_length(&self) -> f64 {
         self.knots[self.knots.len() - 1]
     }
@@ -622,7 +644,7 @@ impl CubicSpline3 {
     }
 
     /// Evaluates segment `segment` (clamped to the valid range) at local parameter
-    /// `local = σ − σ_segment` [m]. Evaluating segment `i − 1` at `local = h_{i−1}` and segment
+    /// `local = σ − σ_segment` \[m\]. Evaluating segment `i − 1` at `local = h_{i−1}` and segment
     /// `i` at 0 gives the left and right limits at knot `i`.
     pub fn evaluate_on_segment(&self, segment: usize, local: f64) -> SplineDerivatives {
         let e = self.eval_v(segment, local);
@@ -634,7 +656,7 @@ impl CubicSpline3 {
         }
     }
 
-    /// Evaluates at σ [m] (clamped to `[0, σ_N]`).
+    /// Evaluates at σ \[m\] (clamped to `[0, σ_N]`).
     pub fn evaluate(&self, sigma: f64) -> SplineDerivatives {
         let sigma = sigma.clamp(0.0, self.chord_length());
         let seg = self.segment_of(sigma);
@@ -660,7 +682,7 @@ impl CubicSpline3 {
 // Arc-length parametrised path
 // ---------------------------------------------------------------------------------------------
 
-/// 5-point Gauss–Legendre nodes on [−1, 1] and weights.
+/// 5-point Gauss–Legendre nodes on \[−1, 1\] and weights.
 const GL_NODES: [f64; 5] = [
     -0.906_179_845_938_664,
     -0.538_469_310_105_683_1,
@@ -684,13 +706,13 @@ fn subdivisions(h: f64) -> usize {
 /// One row of the arc-length table.
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct Station {
-    /// Spline parameter σ [m].
+    /// Spline parameter σ \[m\].
     sigma: f64,
-    /// Arc length s(σ) [m].
+    /// Arc length s(σ) \[m\].
     s: f64,
     /// Segment of the interval that starts here.
     segment: usize,
-    /// Unwrapped path course ψ_p at this station [rad].
+    /// Unwrapped path course ψ_p at this station \[rad\].
     psi: f64,
 }
 
@@ -698,13 +720,13 @@ struct Station {
 #[derive(Debug, Clone, PartialEq)]
 pub enum TrajectoryError {
     /// The spline's parameter speed |dp/dσ| nearly vanishes (a cusp) or the course turns by
-    /// more than 90° between two samples, near this arc length [m].
+    /// more than 90° between two samples, near this arc length \[m\].
     DegenerateSpline { arc_length: f64, detail: String },
-    /// The path is steeper than [`MAX_PATH_SLOPE_DEG`] near this arc length [m].
+    /// The path is steeper than [`MAX_PATH_SLOPE_DEG`] near this arc length \[m\].
     TooSteep { arc_length: f64, slope_deg: f64 },
-    /// The cruise speed [m/s] is not finite and positive.
+    /// The cruise speed \[m/s\] is not finite and positive.
     InvalidCruiseSpeed(f64),
-    /// The acceleration time [s] is not finite and positive.
+    /// The acceleration time \[s\] is not finite and positive.
     InvalidAccelTime(f64),
 }
 
@@ -739,46 +761,46 @@ impl std::error::Error for TrajectoryError {}
 /// curvature and path angles. NED frame, metres, radians.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PathPoint {
-    /// Arc length from the first waypoint [m].
+    /// Arc length from the first waypoint \[m\].
     pub arc_length: f64,
-    /// `p(s)` [m], NED.
+    /// `p(s)` \[m\], NED.
     pub position: [f64; 3],
-    /// Unit tangent `t = dp/ds` [–] (direction of travel).
+    /// Unit tangent `t = dp/ds` \[–\] (direction of travel).
     pub tangent: [f64; 3],
-    /// `d²p/ds²` [1/m]: curvature vector, normal to `t`, pointing to the centre of curvature.
+    /// `d²p/ds²` \[1/m\]: curvature vector, normal to `t`, pointing to the centre of curvature.
     pub second_derivative: [f64; 3],
-    /// `d³p/ds³` [1/m²] (jumps at the waypoints: the spline is C², not C³).
+    /// `d³p/ds³` \[1/m²\] (jumps at the waypoints: the spline is C², not C³).
     pub third_derivative: [f64; 3],
-    /// Curvature `κ = |d²p/ds²|` [1/m]; radius of curvature `1/κ`.
+    /// Curvature `κ = |d²p/ds²|` \[1/m\]; radius of curvature `1/κ`.
     pub curvature: f64,
-    /// Path course `ψ_p = atan2(t_y, t_x)` [rad], unwrapped along the path (continuous).
+    /// Path course `ψ_p = atan2(t_y, t_x)` \[rad\], unwrapped along the path (continuous).
     pub psi: f64,
-    /// Path pitch `θ_p = −atan2(t_z, hypot(t_x, t_y))` [rad], positive nose up (climbing).
+    /// Path pitch `θ_p = −atan2(t_z, hypot(t_x, t_y))` \[rad\], positive nose up (climbing).
     pub theta: f64,
-    /// `dψ_p/ds` [rad/m] (positive: turning to starboard).
+    /// `dψ_p/ds` \[rad/m\] (positive: turning to starboard).
     pub psi_s: f64,
-    /// `dθ_p/ds` [rad/m].
+    /// `dθ_p/ds` \[rad/m\].
     pub theta_s: f64,
-    /// `d²ψ_p/ds²` [rad/m²].
+    /// `d²ψ_p/ds²` \[rad/m²\].
     pub psi_ss: f64,
-    /// `d²θ_p/ds²` [rad/m²].
+    /// `d²θ_p/ds²` \[rad/m²\].
     pub theta_ss: f64,
 }
 
 /// Summary numbers of a path (sampled on the quadrature nodes, about every 0.4 m).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PathStats {
-    /// Arc length [m].
+    /// Arc length \[m\].
     pub length: f64,
-    /// Smallest radius of curvature `1/κ` [m] (infinite for a straight line).
+    /// Smallest radius of curvature `1/κ` \[m\] (infinite for a straight line).
     pub min_radius: f64,
-    /// Largest `|θ_p|` [rad].
+    /// Largest `|θ_p|` \[rad\].
     pub max_slope: f64,
-    /// Shallowest and deepest `z` [m].
+    /// Shallowest and deepest `z` \[m\].
     pub depth_range: [f64; 2],
-    /// Net course change `ψ_p(L) − ψ_p(0)` [rad] (positive = to starboard overall).
+    /// Net course change `ψ_p(L) − ψ_p(0)` \[rad\] (positive = to starboard overall).
     pub net_turn: f64,
-    /// Total course change `∫ |dψ_p/ds| ds` [rad].
+    /// Total course change `∫ |dψ_p/ds| ds` \[rad\].
     pub total_turn: f64,
 }
 
@@ -976,12 +998,12 @@ impl Path {
         })
     }
 
-    /// Total arc length `L` [m].
+    /// Total arc length `L` \[m\].
     pub fn length(&self) -> f64 {
         self.stats.length
     }
 
-    /// Arc length at each waypoint [m] (`0` first, `L` last).
+    /// Arc length at each waypoint \[m\] (`0` first, `L` last).
     pub fn knot_arc_lengths(&self) -> &[f64] {
         &self.knot_arc_lengths
     }
@@ -996,7 +1018,7 @@ impl Path {
         self.stats
     }
 
-    /// Spline parameter σ [m] at arc length `s` [m] (clamped to `[0, L]`; NaN gives 0).
+    /// Spline parameter σ \[m\] at arc length `s` \[m\] (clamped to `[0, L]`; NaN gives 0).
     pub fn sigma_at(&self, s: f64) -> f64 {
         self.locate(s).1
     }
@@ -1059,7 +1081,7 @@ impl Path {
         (j, sigma)
     }
 
-    /// The path at arc length `s` [m], clamped to `[0, L]` (NaN gives the start).
+    /// The path at arc length `s` \[m\], clamped to `[0, L]` (NaN gives the start).
     pub fn sample(&self, s: f64) -> PathPoint {
         let (j, sigma) = self.locate(s);
         let station = self.stations[j];
@@ -1093,17 +1115,17 @@ impl Path {
 // Speed profile
 // ---------------------------------------------------------------------------------------------
 
-/// Along-track motion `s(t)` at one time: arc length [m] and its first three time derivatives
-/// [m/s, m/s², m/s³].
+/// Along-track motion `s(t)` at one time: arc length \[m\] and its first three time derivatives
+/// \[m/s, m/s², m/s³\].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SpeedSample {
-    /// `s(t)` [m].
+    /// `s(t)` \[m\].
     pub arc_length: f64,
-    /// `ṡ` [m/s] (≥ 0).
+    /// `ṡ` \[m/s\] (≥ 0).
     pub speed: f64,
-    /// `s̈` [m/s²].
+    /// `s̈` \[m/s²\].
     pub acceleration: f64,
-    /// `s⃛` [m/s³].
+    /// `s⃛` \[m/s³\].
     pub jerk: f64,
 }
 
@@ -1130,8 +1152,8 @@ fn smoothstep(tau: f64) -> [f64; 4] {
 }
 
 impl SpeedProfile {
-    /// A profile over a path of `length` [m] (≥ 0) with cruise speed `cruise_speed` [m/s] and
-    /// ramp time `accel_time` [s] (both finite and positive). If `length < U T_acc` the peak
+    /// A profile over a path of `length` \[m\] (≥ 0) with cruise speed `cruise_speed` \[m/s\] and
+    /// ramp time `accel_time` \[s\] (both finite and positive). If `length < U T_acc` the peak
     /// speed is lowered to `length / T_acc`.
     pub fn new(length: f64, cruise_speed: f64, accel_time: f64) -> Result<Self, TrajectoryError> {
         if !(cruise_speed.is_finite() && cruise_speed > 0.0) {
@@ -1159,22 +1181,22 @@ impl SpeedProfile {
         })
     }
 
-    /// Peak (cruise) speed actually used [m/s].
+    /// Peak (cruise) speed actually used \[m/s\].
     pub fn cruise_speed(&self) -> f64 {
         self.cruise_speed
     }
 
-    /// Ramp time [s].
+    /// Ramp time \[s\].
     pub fn accel_time(&self) -> f64 {
         self.accel_time
     }
 
-    /// Time at which the deceleration ramp starts [s].
+    /// Time at which the deceleration ramp starts \[s\].
     pub fn decel_start(&self) -> f64 {
         self.decel_start
     }
 
-    /// Time at which the end of the path is reached and the reference stops [s].
+    /// Time at which the end of the path is reached and the reference stops \[s\].
     pub fn duration(&self) -> f64 {
         self.decel_start + self.accel_time
     }
@@ -1234,37 +1256,37 @@ impl SpeedProfile {
 /// The desired motion at one time. NED frame, metres, seconds, radians.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Reference {
-    /// Time [s].
+    /// Time \[s\].
     pub time: f64,
-    /// Arc length of the reference point `s(t)` [m].
+    /// Arc length of the reference point `s(t)` \[m\].
     pub arc_length: f64,
-    /// `ṡ` [m/s]: the commanded speed along the path.
+    /// `ṡ` \[m/s\]: the commanded speed along the path.
     pub along_track_speed: f64,
-    /// `s̈` [m/s²].
+    /// `s̈` \[m/s²\].
     pub along_track_accel: f64,
-    /// Desired position `p_d = p(s(t))` [m], NED.
+    /// Desired position `p_d = p(s(t))` \[m\], NED.
     pub position: [f64; 3],
-    /// `ṗ_d` [m/s], NED.
+    /// `ṗ_d` \[m/s\], NED.
     pub velocity: [f64; 3],
-    /// `p̈_d` [m/s²], NED.
+    /// `p̈_d` \[m/s²\], NED.
     pub acceleration: [f64; 3],
-    /// `p⃛_d` [m/s³], NED (jumps at the waypoints, where the spline is only C²).
+    /// `p⃛_d` \[m/s³\], NED (jumps at the waypoints, where the spline is only C²).
     pub jerk: [f64; 3],
     /// Unit tangent of the path at `s(t)` (defined also at rest).
     pub tangent: [f64; 3],
-    /// Path curvature `κ` [1/m].
+    /// Path curvature `κ` \[1/m\].
     pub curvature: f64,
-    /// Path course `ψ_p` [rad] (0 north, π/2 east), unwrapped (continuous along the path).
+    /// Path course `ψ_p` \[rad\] (0 north, π/2 east), unwrapped (continuous along the path).
     pub psi_path: f64,
-    /// Path pitch `θ_p` [rad], positive nose up (a descending path has θ_p < 0).
+    /// Path pitch `θ_p` \[rad\], positive nose up (a descending path has θ_p < 0).
     pub theta_path: f64,
-    /// `ψ̇_p` [rad/s].
+    /// `ψ̇_p` \[rad/s\].
     pub psi_path_rate: f64,
-    /// `θ̇_p` [rad/s].
+    /// `θ̇_p` \[rad/s\].
     pub theta_path_rate: f64,
-    /// `ψ̈_p` [rad/s²].
+    /// `ψ̈_p` \[rad/s²\].
     pub psi_path_accel: f64,
-    /// `θ̈_p` [rad/s²].
+    /// `θ̈_p` \[rad/s²\].
     pub theta_path_accel: f64,
 }
 
@@ -1282,15 +1304,15 @@ pub struct Reference {
 /// up; one above it pitches nose down, θ < 0, and goes deeper).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PathErrors {
-    /// `tᵀ(p_d − p)` [m], positive = vehicle behind the reference.
+    /// `tᵀ(p_d − p)` \[m\], positive = vehicle behind the reference.
     pub along_track: f64,
-    /// `n_hᵀ(p − p_d)` [m], positive = vehicle to starboard of the path.
+    /// `n_hᵀ(p − p_d)` \[m\], positive = vehicle to starboard of the path.
     pub cross_track: f64,
-    /// `bᵀ(p − p_d)` [m], positive = vehicle below the path.
+    /// `bᵀ(p − p_d)` \[m\], positive = vehicle below the path.
     pub vertical: f64,
 }
 
-/// The path-frame axes `[t, n_h, b]` (NED unit vectors) for course ψ and pitch θ [rad].
+/// The path-frame axes `[t, n_h, b]` (NED unit vectors) for course ψ and pitch θ \[rad\].
 pub fn path_frame(psi: f64, theta: f64) -> [[f64; 3]; 3] {
     let (sp, cp) = psi.sin_cos();
     let (st, ct) = theta.sin_cos();
@@ -1302,7 +1324,7 @@ pub fn path_frame(psi: f64, theta: f64) -> [[f64; 3]; 3] {
 }
 
 impl PathErrors {
-    /// The errors of a vehicle at `position` (NED [m]) relative to `reference`.
+    /// The errors of a vehicle at `position` (NED \[m\]) relative to `reference`.
     pub fn new(reference: &Reference, position: [f64; 3]) -> Self {
         let [t, n, b] = path_frame(reference.psi_path, reference.theta_path);
         let d = v3(position) - v3(reference.position);
@@ -1324,7 +1346,7 @@ pub struct Trajectory {
 
 impl Trajectory {
     /// A trajectory through `waypoints` (chord-tangent spline ends) flown from rest at
-    /// `cruise_speed` [m/s] after a smooth ramp of `accel_time` [s], stopping at the end.
+    /// `cruise_speed` \[m/s\] after a smooth ramp of `accel_time` \[s\], stopping at the end.
     pub fn new(
         waypoints: Waypoints,
         cruise_speed: f64,
@@ -1372,12 +1394,12 @@ impl Trajectory {
         &self.profile
     }
 
-    /// Time at which the reference reaches the last waypoint and stops [s].
+    /// Time at which the reference reaches the last waypoint and stops \[s\].
     pub fn duration(&self) -> f64 {
         self.profile.duration()
     }
 
-    /// The reference at time `t` [s] (before 0: the start at rest; after
+    /// The reference at time `t` \[s\] (before 0: the start at rest; after
     /// [`duration`](Self::duration): the last waypoint at rest). Every output is finite for any
     /// `t`, including NaN (treated as 0).
     pub fn reference(&self, t: f64) -> Reference {
@@ -1409,7 +1431,7 @@ impl Trajectory {
         }
     }
 
-    /// Errors of a vehicle at `position_ned` [m] relative to the reference at time `t` [s]; see
+    /// Errors of a vehicle at `position_ned` \[m\] relative to the reference at time `t` \[s\]; see
     /// [`PathErrors`] for the frame and signs.
     pub fn path_errors(&self, position_ned: [f64; 3], t: f64) -> PathErrors {
         PathErrors::new(&self.reference(t), position_ned)

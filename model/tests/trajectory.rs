@@ -541,7 +541,7 @@ fn assert_mentions(message: &str, words: &[&str]) {
 
 #[test]
 fn parser_accepts_the_documented_forms() {
-    let expected = vec![[0.0, 0.0, 5.0], [10.0, -2.5, 6.0], [20.0, 1e1, 7.0]];
+    let expected = [[0.0, 0.0, 5.0], [10.0, -2.5, 6.0], [20.0, 1e1, 7.0]];
     for s in [
         "0,0,5;10,-2.5,6;20,1e1,7",
         " 0 , 0 , 5 ; 10,-2.5,6 ;\t20, 1e1 ,7 ; ",
@@ -727,6 +727,30 @@ fn parser_and_planner_never_panic_on_garbage() {
             exercise(w, &mut rng);
         }
     }
+    // Random edits of a valid mission string: most stay parseable, some break in every way.
+    let base: Vec<char> = Waypoints::default_mission()
+        .to_fmu_string()
+        .chars()
+        .collect();
+    let mut mutated_ok = 0;
+    for _ in 0..1500 {
+        let mut chars = base.clone();
+        for _ in 0..rng.gen_range(1..6) {
+            let i = rng.gen_range(0..chars.len());
+            match rng.gen_range(0..3) {
+                0 => {
+                    chars.remove(i);
+                }
+                1 => chars.insert(i, alphabet[rng.gen_range(0..alphabet.len())]),
+                _ => chars[i] = alphabet[rng.gen_range(0..alphabet.len())],
+            }
+        }
+        let s: String = chars.into_iter().collect();
+        if let Ok(w) = Waypoints::parse(&s) {
+            mutated_ok += 1;
+            exercise(w, &mut rng);
+        }
+    }
     // Structured random point lists (valid syntax, wild geometry: tiny legs, huge legs,
     // hairpins, vertical climbs) reach the spline and the guidance.
     let mut built = 0;
@@ -749,7 +773,14 @@ fn parser_and_planner_never_panic_on_garbage() {
             exercise(w, &mut rng);
         }
     }
-    println!("garbage accepted by the parser: {accepted}; random geometries built: {built}");
+    println!(
+        "garbage accepted by the parser: {accepted}; edited missions accepted: {mutated_ok}; \
+         random geometries built: {built}"
+    );
+    assert!(
+        mutated_ok > 100,
+        "the edited missions should often stay valid"
+    );
     assert!(
         built > 50,
         "the structured inputs should mostly be valid paths"
