@@ -258,7 +258,7 @@ fn speed_profile_ramps_cruises_and_stops() {
         let (a, b) = (sp.at(t - h), sp.at(t + h));
         let c = sp.at(t);
         assert!(
-            (b.arc_length - a.arc_length) / (2.0 * h) - c.speed < 1e-7,
+            ((b.arc_length - a.arc_length) / (2.0 * h) - c.speed).abs() < 1e-7,
             "ṡ at {t}"
         );
         assert!(
