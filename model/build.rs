@@ -74,6 +74,9 @@ fn main() {
     let dfdx = SymMatrix::jacobian(&rhs, &state);
     let dfdu = SymMatrix::jacobian(&rhs, &v.u_in);
     let (m_eta, c_eta, d_eta, g_eta, b_eta) = v.earth_fixed();
+    let eta_dot = (&v.jacobian_j() * &SymMatrix::column(v.nu.clone()))
+        .entries()
+        .to_vec();
 
     // The same rhs with the REMUS 100 preset baked in as constants: a benchmark baseline that
     // shows what the precompute split costs.
@@ -136,7 +139,7 @@ fn main() {
             name: "earth_fixed".into(),
             doc: "Earth-fixed terms `M_η, C_η, D_η, g_η, B_η` at `(η, ν)`, no current.".into(),
             params: Some(params),
-            inputs: vec![eta, nu],
+            inputs: vec![eta.clone(), nu.clone()],
             outputs: vec![
                 Output::matrix("m_eta", "`M_η = J⁻ᵀ M J⁻¹`", &m_eta),
                 Output::matrix("c_eta", "`C_η = J⁻ᵀ (C − M J⁻¹ J') J⁻¹`", &c_eta),
@@ -148,6 +151,17 @@ fn main() {
                     &b_eta,
                 ),
             ],
+        },
+        Function {
+            name: "kinematics".into(),
+            doc: "Kinematics `η' = J(η) ν` (no parameters).".into(),
+            params: None,
+            inputs: vec![eta.clone(), nu.clone()],
+            outputs: vec![Output::vector(
+                "eta_dot",
+                "`η' = J(η) ν` (m/s, rad/s)",
+                eta_dot,
+            )],
         },
         Function {
             name: "rhs_baked_remus100".into(),

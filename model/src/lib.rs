@@ -35,7 +35,9 @@
 //! - `B(ν) u_in = [thrust, Y_uudr u² δr, Z_uuds u² δs, (K_prop / X_prop) thrust, M_uuds u² δs,
 //!   N_uudr u² δr]`, with `u` the relative surge speed.
 
+pub mod control;
 pub mod guidance;
+pub mod mission;
 pub mod open_loop;
 pub mod physics;
 #[doc(hidden)]

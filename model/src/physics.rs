@@ -383,6 +383,16 @@ impl Vehicle {
     }
 }
 
+/// Kinematics `η' = J(η) ν` (position rates in NED, Euler-angle rates).
+pub fn kinematics(eta: &[f64; 6], nu: &[f64; 6]) -> Result<[f64; 6], PhysicsError> {
+    check_finite("state", eta)?;
+    check_finite("state", nu)?;
+    check_pitch(eta[4])?;
+    let mut out = [0.0; 6];
+    gen::kinematics(eta, nu, &mut out);
+    Ok(out)
+}
+
 /// The generated `rhs` with the REMUS 100 preset baked in as constants (benchmarks only).
 #[doc(hidden)]
 pub fn rhs_baked_remus100(x: &State, u_in: &Input, current: &Current) -> State {

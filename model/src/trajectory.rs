@@ -1342,6 +1342,19 @@ pub struct Trajectory {
     waypoints: Waypoints,
     path: Path,
     profile: SpeedProfile,
+    end: EndOfPath,
+}
+
+/// What the reference does at the end of the path.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum EndOfPath {
+    /// Decelerate with the mirrored ramp and stop at the last waypoint.
+    #[default]
+    Stop,
+    /// Keep the cruise speed and continue straight along the final tangent (the paper's
+    /// profile: accelerate, then constant). A positively buoyant vehicle at rest has no fin
+    /// authority and floats up, so missions that run past the end of the path use this.
+    Continue,
 }
 
 impl Trajectory {
@@ -1370,7 +1383,57 @@ impl Trajectory {
             waypoints,
             path,
             profile,
+            end: EndOfPath::Stop,
         })
+    }
+
+    /// The same trajectory with another end-of-path behaviour.
+    pub fn with_end_of_path(mut self, end: EndOfPath) -> Self {
+        self.end = end;
+        self
+    }
+
+    /// What the reference does at the end of the path.
+    pub fn end_of_path(&self) -> EndOfPath {
+        self.end
+    }
+
+    /// Arc length `s(t)` and its derivatives, and the path point there (extrapolated straight
+    /// past the end for [`EndOfPath::Continue`]).
+    fn motion(&self, t: f64) -> (SpeedSample, PathPoint) {
+        let t0 = self.profile.decel_start();
+        if self.end == EndOfPath::Continue && t > t0 {
+            let u = self.profile.cruise_speed();
+            let s = self.profile.at(t0).arc_length + u * (t - t0);
+            let sp = SpeedSample {
+                arc_length: s,
+                speed: u,
+                acceleration: 0.0,
+                jerk: 0.0,
+            };
+            let length = self.path.length();
+            if s <= length {
+                return (sp, self.path.sample(s));
+            }
+            let end = self.path.sample(length);
+            let beyond = s - length;
+            let position = std::array::from_fn(|i| end.position[i] + end.tangent[i] * beyond);
+            let pp = PathPoint {
+                arc_length: s,
+                position,
+                second_derivative: [0.0; 3],
+                third_derivative: [0.0; 3],
+                curvature: 0.0,
+                psi_s: 0.0,
+                theta_s: 0.0,
+                psi_ss: 0.0,
+                theta_ss: 0.0,
+                ..end
+            };
+            return (sp, pp);
+        }
+        let sp = self.profile.at(t);
+        (sp, self.path.sample(sp.arc_length))
     }
 
     /// The default mission at 1.5 m/s with a 50 s ramp.
@@ -1403,8 +1466,7 @@ impl Trajectory {
     /// [`duration`](Self::duration): the last waypoint at rest). Every output is finite for any
     /// `t`, including NaN (treated as 0).
     pub fn reference(&self, t: f64) -> Reference {
-        let sp = self.profile.at(t);
-        let pp = self.path.sample(sp.arc_length);
+        let (sp, pp) = self.motion(t);
         let (sd, sdd, sddd) = (sp.speed, sp.acceleration, sp.jerk);
         let (t1, t2, t3) = (
             v3(pp.tangent),

@@ -1,0 +1,674 @@
+//! The paper's dynamic state feedback ("adaptive") controller, its PID baseline, and the
+//! extended law — all through the same actuated-coordinate model and `B_a⁻¹`.
+//!
+//! # Actuated coordinates
+//! Three of the six earth-fixed coordinates are actuated: the along-track position, pitch θ
+//! and yaw ψ. With the unit path tangent `t` (NED) the selection is
+//! `S = [tᵀ 0; 0 0 0 0 1 0; 0 0 0 0 0 1]` (3×6), `η_a = S η`, and the actuated model is
+//! `M_a = S M_η Sᵀ`, `C_a = S C_η Sᵀ`, `D_a = S D_η Sᵀ`, `B_a = S B_η` (3×3, from the
+//! generated earth-fixed terms of the controller's own vehicle model). Cross-track and vertical
+//! errors are unactuated; LOS guidance turns them into θ and ψ references. `S` is taken as
+//! constant over a step (its rate is curvature × speed).
+//!
+//! Errors `e = η_a,d − η_a`: `[tᵀ(p_d − p), θ_d − θ, wrap(ψ_d − ψ)]` (m, rad, rad) and
+//! `e' = [tᵀ(v_d − ṗ), θ̇_d − θ̇, ψ̇_d − ψ̇]`, with `ṗ, θ̇, ψ̇` from `η' = J(η) ν`.
+//!
+//! # Law 1: dynamic state feedback (paper eq. 12, corrected, DESIGN §4)
+//! `τ_a = M_a (η̈_a,d + K_D e' + K_P e) + S (C_η + D_η) η' + S g_η − (C_a + D_a) γ`,
+//! `u_in = B_a⁻¹ τ_a`, with one filter state ξ per axis:
+//! `ξ' = −λ ξ + (λ − K_D) e' − K_P e`, `γ = ξ − e'`, `ξ(0) = e'(0)`. With an exact model the
+//! closed loop obeys `M_a (γ' + λγ) + (C_a + D_a) γ = 0`, so `γ ≡ 0` and
+//! `e'' + K_D e' + K_P e = 0`. Nothing adapts: "adaptive" is the paper's word.
+//!
+//! # Law 2: PID (paper eq. 28)
+//! `τ_a = K_p e + K_d e' + K_i ∫e`, `u_in = B_a⁻¹ τ_a`, integral frozen while its actuator
+//! saturates (anti-windup). Gains come from the AC gains so that the linearised closed loop at
+//! cruise has the same poles (see [`PidGains::matching`]).
+//!
+//! # Law 3: extended (beyond the paper)
+//! Law 1 with integral action: `K_P e` becomes `K₁ e + K₀ ∫e` both in the `M_a(…)` term and in
+//! the ξ filter (`ξ' = −λξ + (λ − K₂)e' − K₁ e − K₀ ∫e`, with `K₂` in place of `K_D`), so the same
+//! argument gives `γ ≡ 0` and `e''' + K₂ e'' + K₁ e' + K₀ e = 0`; plus integral LOS for the
+//! cross-track and vertical errors. The gains are derived, not free: `K₂ = K_D + λ`,
+//! `K₁ = K_P + K_D λ`, `K₀ = K_P λ`, i.e. the error polynomial is `(s² + K_D s + K_P)(s + λ)`,
+//! exactly the closed-loop polynomial of the matched PID. The extended law therefore differs
+//! from PID only by its model-based terms, which is the fair way to ask what the model buys.
+//! The stability argument for γ is unchanged (the polynomial is Hurwitz for positive gains);
+//! the integral is frozen while its actuator saturates, which is the usual anti-windup and is
+//! outside the argument.
+//!
+//! # Actuators and low speed
+//! Fin authority goes as `u²`, so `B_a` is singular at rest. `B_a` is evaluated with the surge
+//! speed floored at `speed_floor` (default 0.5 m/s); commands are then clipped to the fin range
+//! (±13.6°, Prestero) and fin rate (default 30°/s), and thrust to `[0, max_thrust]`.
+
+use std::fmt;
+
+use nalgebra::{Matrix3, Matrix3x6, Matrix6, Matrix6x3, Vector3, Vector6};
+
+use crate::guidance::{wrap_to_pi, Guidance, GuidanceError, LosParams};
+use crate::physics::{index, kinematics, PhysicsError, State, Vehicle};
+use crate::trajectory::{PathErrors, Reference, Trajectory};
+use crate::vehicle::{ParamError, VehicleParams};
+
+/// Which control law.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Law {
+    /// The paper's dynamic state feedback ("AC").
+    DynamicStateFeedback = 1,
+    /// PID baseline.
+    Pid = 2,
+    /// Law 1 with integral action and integral LOS.
+    Extended = 3,
+}
+
+impl Law {
+    /// From the FMU's `law` integer (1, 2, 3).
+    pub fn from_index(i: i32) -> Option<Law> {
+        match i {
+            1 => Some(Law::DynamicStateFeedback),
+            2 => Some(Law::Pid),
+            3 => Some(Law::Extended),
+            _ => None,
+        }
+    }
+
+    pub fn short_name(self) -> &'static str {
+        match self {
+            Law::DynamicStateFeedback => "AC",
+            Law::Pid => "PID",
+            Law::Extended => "extended",
+        }
+    }
+}
+
+/// Actuator limits.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ActuatorLimits {
+    /// Fin deflection limit (rad), both fins.
+    pub max_fin: f64,
+    /// Fin rate limit (rad/s).
+    pub max_fin_rate: f64,
+    /// Thrust range (N).
+    pub min_thrust: f64,
+    pub max_thrust: f64,
+}
+
+impl Default for ActuatorLimits {
+    fn default() -> Self {
+        Self {
+            max_fin: 13.6f64.to_radians(),
+            max_fin_rate: 30f64.to_radians(),
+            min_thrust: 0.0,
+            // About twice the cruise thrust (REMUS tops out near 2.3 m/s).
+            max_thrust: 10.0,
+        }
+    }
+}
+
+/// Everything that configures a controller.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ControllerParams {
+    pub law: Law,
+    /// Error-dynamics stiffness per axis `[along, pitch, yaw]` (1/s²).
+    pub k_p: [f64; 3],
+    /// Error-dynamics damping per axis (1/s).
+    pub k_d: [f64; 3],
+    /// Pole of the γ filter per axis (1/s).
+    pub lambda: [f64; 3],
+    /// ILOS gain used by the extended law (the other laws use plain LOS).
+    pub ilos_gain: f64,
+    pub los: LosParams,
+    /// Relative error applied to the controller's own vehicle model (0.1 = +10 %).
+    pub model_error: f64,
+    pub limits: ActuatorLimits,
+    /// Surge speed floor for `B_a` (m/s).
+    pub speed_floor: f64,
+}
+
+impl Default for ControllerParams {
+    fn default() -> Self {
+        Self {
+            law: Law::DynamicStateFeedback,
+            k_p: [0.16, 1.0, 1.0],
+            k_d: [0.8, 2.0, 2.0],
+            lambda: [1.0, 2.0, 2.0],
+            ilos_gain: 0.1,
+            los: LosParams::default(),
+            model_error: 0.0,
+            limits: ActuatorLimits::default(),
+            speed_floor: 0.5,
+        }
+    }
+}
+
+/// Why a controller could not be built or could not compute a command.
+#[derive(Debug, Clone, PartialEq)]
+pub enum ControlError {
+    /// The controller's vehicle model is invalid (possibly after `model_error`).
+    Model(ParamError),
+    Guidance(GuidanceError),
+    /// A gain or limit is out of range.
+    BadParameter {
+        name: &'static str,
+        value: f64,
+        requirement: &'static str,
+    },
+    /// The measured state is unusable (NaN, pitch singularity).
+    Physics(PhysicsError),
+    /// `B_a` cannot be inverted.
+    SingularInputMatrix,
+}
+
+impl fmt::Display for ControlError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            ControlError::Model(e) => write!(f, "controller model: {e}"),
+            ControlError::Guidance(e) => write!(f, "guidance: {e}"),
+            ControlError::BadParameter {
+                name,
+                value,
+                requirement,
+            } => {
+                write!(f, "controller parameter `{name}` = {value}: {requirement}")
+            }
+            ControlError::Physics(e) => write!(f, "measured state: {e}"),
+            ControlError::SingularInputMatrix => {
+                write!(f, "the actuated input matrix B_a is singular")
+            }
+        }
+    }
+}
+
+impl std::error::Error for ControlError {}
+
+impl From<PhysicsError> for ControlError {
+    fn from(e: PhysicsError) -> Self {
+        ControlError::Physics(e)
+    }
+}
+
+/// PID gains per axis `[along, pitch, yaw]` in actuated units (N/m, N·m/rad, …).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PidGains {
+    pub k_p: [f64; 3],
+    pub k_d: [f64; 3],
+    pub k_i: [f64; 3],
+}
+
+impl PidGains {
+    /// PID gains with the same linear closed-loop poles at cruise as the AC law.
+    ///
+    /// Per axis, linearised at cruise (straight and level along north at speed `u0`), the
+    /// actuated dynamics are `m ë + n ė + k e = τ` with `m = (M_a)_ii`, `n` the derivative of
+    /// `S (C_η + D_η) η'` with respect to that axis' rate and `k` the derivative of `S g_η` with
+    /// respect to its coordinate (the pitch restoring stiffness). The AC closed loop has the
+    /// poles of `s² + K_D s + K_P` and the γ pole near `λ`; the PID loop
+    /// `m s³ + (n + k_d) s² + (k + k_p) s + k_i` has the same three when
+    /// `k_d = m (K_D + λ) − n`, `k_p = m (K_P + K_D λ) − k`, `k_i = m K_P λ`.
+    pub fn matching(model: &Vehicle, ac: &ControllerParams, u0: f64) -> Result<Self, ControlError> {
+        let eta = [0.0; 6];
+        let mut nu = [0.0; 6];
+        nu[0] = u0;
+        let s = selection(&[1.0, 0.0, 0.0]);
+        let ef = model.earth_fixed(&eta, &nu)?;
+        let m_a = s * mat6(&ef.m_eta) * s.transpose();
+        // Velocity-dependent force along each actuated axis, as a function of η'.
+        let drag = |eta_dot: &[f64; 6]| -> Result<Vector3<f64>, ControlError> {
+            // η' → ν at the level attitude: J = I there.
+            let ef = model.earth_fixed(&eta, eta_dot)?;
+            let v = Vector6::from_column_slice(eta_dot);
+            Ok(s * ((mat6(&ef.c_eta) + mat6(&ef.d_eta)) * v))
+        };
+        let restoring = |eta: &[f64; 6]| -> Result<Vector3<f64>, ControlError> {
+            let ef = model.earth_fixed(eta, &nu)?;
+            Ok(s * Vector6::from_column_slice(&ef.g_eta))
+        };
+        let axes = [0usize, 4, 5];
+        let h = 1e-6;
+        let mut gains = PidGains {
+            k_p: [0.0; 3],
+            k_d: [0.0; 3],
+            k_i: [0.0; 3],
+        };
+        for (i, &axis) in axes.iter().enumerate() {
+            let (mut vp, mut vm) = (nu, nu);
+            vp[axis] += h;
+            vm[axis] -= h;
+            let n = (drag(&vp)?[i] - drag(&vm)?[i]) / (2.0 * h);
+            let (mut ep, mut em) = (eta, eta);
+            ep[axis] += h;
+            em[axis] -= h;
+            let k = (restoring(&ep)?[i] - restoring(&em)?[i]) / (2.0 * h);
+            let m = m_a[(i, i)];
+            let (kp, kd, l) = (ac.k_p[i], ac.k_d[i], ac.lambda[i]);
+            gains.k_d[i] = m * (kd + l) - n;
+            gains.k_p[i] = m * (kp + kd * l) - k;
+            gains.k_i[i] = m * kp * l;
+        }
+        Ok(gains)
+    }
+}
+
+fn mat6(a: &[f64; 36]) -> Matrix6<f64> {
+    Matrix6::from_row_slice(a)
+}
+
+/// `S` for a unit path tangent `t`.
+fn selection(t: &[f64; 3]) -> Matrix3x6<f64> {
+    let mut s = Matrix3x6::zeros();
+    s[(0, 0)] = t[0];
+    s[(0, 1)] = t[1];
+    s[(0, 2)] = t[2];
+    s[(1, 4)] = 1.0;
+    s[(2, 5)] = 1.0;
+    s
+}
+
+/// The controller's own vehicle model: the nominal parameters scaled by `1 + model_error`
+/// (mass, buoyancy, inertia and every hydrodynamic coefficient; geometry, gravity and the
+/// propeller reference are kept).
+pub fn perturbed_model(
+    nominal: &VehicleParams,
+    model_error: f64,
+) -> Result<VehicleParams, ParamError> {
+    const KEEP: [&str; 9] = [
+        "gravity", "x_g", "y_g", "z_g", "x_b", "y_b", "z_b", "X_prop", "K_prop",
+    ];
+    let mut a = nominal.to_array();
+    for (info, v) in crate::PARAMETERS.iter().zip(a.iter_mut()) {
+        if !KEEP.contains(&info.name) {
+            *v *= 1.0 + model_error;
+        }
+    }
+    let p = VehicleParams::from_array(&a);
+    p.validate()?;
+    Ok(p)
+}
+
+/// Actuator commands.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Command {
+    /// Propeller thrust (N).
+    pub thrust: f64,
+    /// Stern-plane deflection δs (rad).
+    pub stern_plane: f64,
+    /// Rudder deflection δr (rad).
+    pub rudder: f64,
+}
+
+impl Command {
+    pub fn as_array(&self) -> [f64; 3] {
+        [self.thrust, self.stern_plane, self.rudder]
+    }
+}
+
+/// What a controller reports beside its command (the FMU's diagnostic outputs).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Diagnostics {
+    /// Reference position (NED, m).
+    pub position_ref: [f64; 3],
+    /// Desired pitch and heading after guidance (rad).
+    pub theta_ref: f64,
+    pub psi_ref: f64,
+    /// Reference speed along the path (m/s).
+    pub u_ref: f64,
+    /// Path errors (m): along-track `tᵀ(p_d − p)`, cross-track (> 0 to starboard), vertical
+    /// (> 0 below the path).
+    pub errors: PathErrors,
+    /// Attitude errors θ_d − θ and wrap(ψ_d − ψ) (rad).
+    pub pitch_error: f64,
+    pub yaw_error: f64,
+    /// Which actuators are at a limit: thrust, stern plane, rudder.
+    pub saturated: [bool; 3],
+    /// `γ` of laws 1 and 3 (zero for PID).
+    pub gamma: [f64; 3],
+}
+
+/// Per-axis gains of the shaped error dynamics.
+#[derive(Debug, Clone, Copy)]
+struct ErrorGains {
+    p: [f64; 3],
+    d: [f64; 3],
+    i: [f64; 3],
+}
+
+/// What the last output computation left for the state advance.
+#[derive(Debug, Clone, Copy)]
+struct Pending {
+    time: f64,
+    reference: Reference,
+    position: [f64; 3],
+    velocity_ned: [f64; 3],
+    e: [f64; 3],
+    e_dot: [f64; 3],
+    saturated: [bool; 3],
+    command: Command,
+}
+
+/// A controller instance: law, its own model, trajectory, guidance and filter states.
+///
+/// Use as a sampled controller: [`Controller::output`] at `t_k` with the measured state, then
+/// [`Controller::advance`] by the step `h` (internal states move with the inputs of `t_k` held).
+#[derive(Debug, Clone)]
+pub struct Controller {
+    params: ControllerParams,
+    model: Vehicle,
+    trajectory: Trajectory,
+    guidance: Guidance,
+    pid: PidGains,
+    /// γ filter state ξ (laws 1 and 3).
+    xi: [f64; 3],
+    /// ∫e (laws 2 and 3).
+    integral: [f64; 3],
+    /// The command last applied and when (for the fin rate limit).
+    last_command: Option<(f64, Command)>,
+    started: bool,
+    pending: Option<Pending>,
+}
+
+impl Controller {
+    /// Builds a controller: validates gains and limits, applies `model_error` to the nominal
+    /// vehicle, and derives the PID gains from the AC gains on the nominal model.
+    pub fn new(
+        params: ControllerParams,
+        nominal: &VehicleParams,
+        trajectory: Trajectory,
+    ) -> Result<Self, ControlError> {
+        let positive = |name: &'static str, v: f64| {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                Err(ControlError::BadParameter {
+                    name,
+                    value: v,
+                    requirement: "must be positive and finite",
+                })
+            }
+        };
+        for i in 0..3 {
+            positive("k_p", params.k_p[i])?;
+            positive("k_d", params.k_d[i])?;
+            positive("lambda", params.lambda[i])?;
+        }
+        positive("max_fin", params.limits.max_fin)?;
+        positive("max_fin_rate", params.limits.max_fin_rate)?;
+        positive("max_thrust", params.limits.max_thrust)?;
+        positive("speed_floor", params.speed_floor)?;
+        if !(params.limits.min_thrust.is_finite()
+            && params.limits.min_thrust < params.limits.max_thrust)
+        {
+            return Err(ControlError::BadParameter {
+                name: "min_thrust",
+                value: params.limits.min_thrust,
+                requirement: "must be finite and below max_thrust",
+            });
+        }
+        if !(params.model_error.is_finite()
+            && params.model_error > -0.9
+            && params.model_error < 10.0)
+        {
+            return Err(ControlError::BadParameter {
+                name: "model_error",
+                value: params.model_error,
+                requirement: "must be in (-0.9, 10)",
+            });
+        }
+        if !(params.ilos_gain.is_finite() && params.ilos_gain >= 0.0) {
+            return Err(ControlError::BadParameter {
+                name: "ilos_gain",
+                value: params.ilos_gain,
+                requirement: "must be finite and >= 0",
+            });
+        }
+        let nominal_vehicle = Vehicle::new(*nominal).map_err(ControlError::Model)?;
+        let model = Vehicle::new(
+            perturbed_model(nominal, params.model_error).map_err(ControlError::Model)?,
+        )
+        .map_err(ControlError::Model)?;
+        let cruise = trajectory.speed_profile().cruise_speed();
+        let pid = PidGains::matching(&nominal_vehicle, &params, cruise.max(params.speed_floor))?;
+        let mut los = params.los;
+        los.integral_gain = if params.law == Law::Extended {
+            params.ilos_gain
+        } else {
+            0.0
+        };
+        let guidance = Guidance::new(los).map_err(ControlError::Guidance)?;
+        Ok(Self {
+            params,
+            model,
+            trajectory,
+            guidance,
+            pid,
+            xi: [0.0; 3],
+            integral: [0.0; 3],
+            last_command: None,
+            started: false,
+            pending: None,
+        })
+    }
+
+    pub fn params(&self) -> &ControllerParams {
+        &self.params
+    }
+
+    pub fn pid_gains(&self) -> &PidGains {
+        &self.pid
+    }
+
+    pub fn trajectory(&self) -> &Trajectory {
+        &self.trajectory
+    }
+
+    /// Gains of the shaped error dynamics `e'' + d e' + p e + i ∫e` of laws 1 and 3.
+    fn error_gains(&self) -> ErrorGains {
+        let (kp, kd, l) = (self.params.k_p, self.params.k_d, self.params.lambda);
+        match self.params.law {
+            Law::Extended => ErrorGains {
+                p: std::array::from_fn(|i| kp[i] + kd[i] * l[i]),
+                d: std::array::from_fn(|i| kd[i] + l[i]),
+                i: std::array::from_fn(|i| kp[i] * l[i]),
+            },
+            _ => ErrorGains {
+                p: kp,
+                d: kd,
+                i: [0.0; 3],
+            },
+        }
+    }
+
+    /// Back to the state before the first output.
+    pub fn reset(&mut self) {
+        self.guidance.reset();
+        self.xi = [0.0; 3];
+        self.integral = [0.0; 3];
+        self.last_command = None;
+        self.started = false;
+        self.pending = None;
+    }
+
+    /// The command at time `t` (s) for the measured state `x`. Does not advance the internal
+    /// states; calling it again with other inputs recomputes.
+    pub fn output(&mut self, t: f64, x: &State) -> Result<(Command, Diagnostics), ControlError> {
+        if !t.is_finite() {
+            return Err(ControlError::BadParameter {
+                name: "time",
+                value: t,
+                requirement: "must be finite",
+            });
+        }
+        let eta: [f64; 6] = std::array::from_fn(|i| x[i]);
+        let nu: [f64; 6] = std::array::from_fn(|i| x[6 + i]);
+        let eta_dot = kinematics(&eta, &nu)?;
+        let reference = self.trajectory.reference(t);
+        let position = [x[index::X], x[index::Y], x[index::Z]];
+        let velocity_ned = [eta_dot[0], eta_dot[1], eta_dot[2]];
+        // dt = 0: evaluate guidance at its current filter state (advance() moves it).
+        let att = self
+            .guidance
+            .update(0.0, &reference, position, velocity_ned);
+        let tangent = reference.tangent;
+        let dot = |a: &[f64; 3], b: &[f64; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+        let diff = |a: &[f64; 3], b: &[f64; 3]| [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
+        let e = [
+            dot(&tangent, &diff(&reference.position, &position)),
+            att.theta - x[index::THETA],
+            wrap_to_pi(att.psi - x[index::PSI]),
+        ];
+        let e_dot = [
+            dot(&tangent, &diff(&reference.velocity, &velocity_ned)),
+            att.theta_rate - eta_dot[4],
+            att.psi_rate - eta_dot[5],
+        ];
+        let accel_d = [
+            dot(&tangent, &reference.acceleration),
+            att.theta_accel,
+            att.psi_accel,
+        ];
+        if !self.started {
+            // ξ(0) = e'(0), so γ(0) = 0.
+            self.xi = e_dot;
+            self.started = true;
+        }
+
+        let s = selection(&tangent);
+        let ef = self.model.earth_fixed(&eta, &nu)?;
+        let b_eta = if nu[0] < self.params.speed_floor {
+            let mut floored = nu;
+            floored[0] = self.params.speed_floor;
+            self.model.earth_fixed(&eta, &floored)?.b_eta
+        } else {
+            ef.b_eta
+        };
+        let b_a = s * Matrix6x3::from_row_slice(&b_eta);
+        let e_dot_v = Vector3::from(e_dot);
+        let mut gamma = [0.0; 3];
+        let tau_a = match self.params.law {
+            Law::Pid => Vector3::from_fn(|i, _| {
+                self.pid.k_p[i] * e[i]
+                    + self.pid.k_d[i] * e_dot[i]
+                    + self.pid.k_i[i] * self.integral[i]
+            }),
+            Law::DynamicStateFeedback | Law::Extended => {
+                let m_a = s * mat6(&ef.m_eta) * s.transpose();
+                let cd = mat6(&ef.c_eta) + mat6(&ef.d_eta);
+                let cd_a = s * cd * s.transpose();
+                let eta_dot_v = Vector6::from_column_slice(&eta_dot);
+                let g_eta = Vector6::from_column_slice(&ef.g_eta);
+                let k = self.error_gains();
+                let shaped = Vector3::from_fn(|i, _| {
+                    accel_d[i] + k.d[i] * e_dot[i] + k.p[i] * e[i] + k.i[i] * self.integral[i]
+                });
+                let g = Vector3::from(self.xi) - e_dot_v;
+                gamma = [g[0], g[1], g[2]];
+                m_a * shaped + s * (cd * eta_dot_v) + s * g_eta - cd_a * g
+            }
+        };
+        let raw = solve3(&b_a, &tau_a).ok_or(ControlError::SingularInputMatrix)?;
+        let (command, saturated) = self.limit(t, [raw[0], raw[1], raw[2]]);
+        let diagnostics = Diagnostics {
+            position_ref: reference.position,
+            theta_ref: att.theta,
+            psi_ref: att.psi,
+            u_ref: reference.along_track_speed,
+            errors: att.errors,
+            pitch_error: e[1],
+            yaw_error: e[2],
+            saturated,
+            gamma,
+        };
+        self.pending = Some(Pending {
+            time: t,
+            reference,
+            position,
+            velocity_ned,
+            e,
+            e_dot,
+            saturated,
+            command,
+        });
+        Ok((command, diagnostics))
+    }
+
+    /// Clips to the actuator range and the fin rate limit (relative to the last applied
+    /// command and the time since it).
+    fn limit(&self, t: f64, raw: [f64; 3]) -> (Command, [bool; 3]) {
+        let l = &self.params.limits;
+        let mut sat = [false; 3];
+        let thrust = raw[0].clamp(l.min_thrust, l.max_thrust);
+        sat[0] = thrust != raw[0];
+        let mut fins = [raw[1], raw[2]];
+        for (k, fin) in fins.iter_mut().enumerate() {
+            let mut v = fin.clamp(-l.max_fin, l.max_fin);
+            let mut hit = v != *fin;
+            if let Some((last_time, last)) = self.last_command {
+                let dt = (t - last_time).max(0.0);
+                let prev = if k == 0 {
+                    last.stern_plane
+                } else {
+                    last.rudder
+                };
+                let max_change = l.max_fin_rate * dt;
+                let limited = v.clamp(prev - max_change, prev + max_change);
+                hit |= limited != v;
+                v = limited;
+            }
+            *fin = v;
+            sat[k + 1] = hit;
+        }
+        (
+            Command {
+                thrust,
+                stern_plane: fins[0],
+                rudder: fins[1],
+            },
+            sat,
+        )
+    }
+
+    /// Advances the internal states by `h` (s) with the errors of the last [`output`] held
+    /// (zero-order hold): the γ filter exactly, the integrals by explicit Euler (frozen for a
+    /// saturated actuator), the guidance filter and ILOS.
+    ///
+    /// [`output`]: Controller::output
+    pub fn advance(&mut self, h: f64) -> Result<(), ControlError> {
+        if !(h.is_finite() && h > 0.0) {
+            return Err(ControlError::BadParameter {
+                name: "step",
+                value: h,
+                requirement: "must be positive and finite",
+            });
+        }
+        let Some(p) = self.pending else {
+            return Ok(()); // nothing computed yet: nothing to advance
+        };
+        let _ = self
+            .guidance
+            .update(h, &p.reference, p.position, p.velocity_ned);
+        let uses_integral = matches!(self.params.law, Law::Pid | Law::Extended);
+        let k = self.error_gains();
+        for i in 0..3 {
+            // ξ' = −λξ + (λ − K_D) e' − K_P e − K_I ∫e, exact for a held input.
+            let l = self.params.lambda[i];
+            let input = (l - k.d[i]) * p.e_dot[i] - k.p[i] * p.e[i] - k.i[i] * self.integral[i];
+            let decay = (-l * h).exp();
+            self.xi[i] = decay * self.xi[i] + (1.0 - decay) / l * input;
+            if uses_integral && !p.saturated[i] {
+                self.integral[i] += h * p.e[i];
+            }
+        }
+        self.last_command = Some((p.time, p.command));
+        self.pending = None;
+        Ok(())
+    }
+}
+
+fn solve3(a: &Matrix3<f64>, b: &Vector3<f64>) -> Option<Vector3<f64>> {
+    let det = a.determinant();
+    let scale = a.abs().max().powi(3);
+    if !(det.is_finite() && det.abs() > 1e-12 * scale.max(1e-300)) {
+        return None;
+    }
+    a.lu().solve(b).filter(|x| x.iter().all(|v| v.is_finite()))
+}
