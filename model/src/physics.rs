@@ -181,6 +181,24 @@ fn check_finite(argument: &'static str, values: &[f64]) -> Result<(), PhysicsErr
     }
 }
 
+/// Checks a state given as `(η, ν)` halves, naming entries by their state index.
+fn check_pose_velocity(eta: &[f64; 6], nu: &[f64; 6]) -> Result<(), PhysicsError> {
+    check_finite("state", eta)?;
+    check_finite("state", nu).map_err(|e| match e {
+        PhysicsError::NotFinite {
+            argument,
+            index,
+            value,
+        } => PhysicsError::NotFinite {
+            argument,
+            index: index + 6,
+            value,
+        },
+        other => other,
+    })?;
+    check_pitch(eta[4])
+}
+
 #[inline]
 fn check_pitch(theta: f64) -> Result<(), PhysicsError> {
     // |θ| < 1.5 rad is far from the singularity: skip the cosine on the hot path.
@@ -261,20 +279,7 @@ impl Vehicle {
 
     /// Earth-fixed terms at `(η, ν)` for a controller that neglects the current.
     pub fn earth_fixed(&self, eta: &[f64; 6], nu: &[f64; 6]) -> Result<EarthFixed, PhysicsError> {
-        check_finite("state", eta)?;
-        check_finite("state", nu).map_err(|e| match e {
-            PhysicsError::NotFinite {
-                argument,
-                index,
-                value,
-            } => PhysicsError::NotFinite {
-                argument,
-                index: index + 6,
-                value,
-            },
-            other => other,
-        })?;
-        check_pitch(eta[4])?;
+        check_pose_velocity(eta, nu)?;
         let mut ef = EarthFixed {
             m_eta: [0.0; 36],
             c_eta: [0.0; 36],
@@ -385,9 +390,7 @@ impl Vehicle {
 
 /// Kinematics `η' = J(η) ν` (position rates in NED, Euler-angle rates).
 pub fn kinematics(eta: &[f64; 6], nu: &[f64; 6]) -> Result<[f64; 6], PhysicsError> {
-    check_finite("state", eta)?;
-    check_finite("state", nu)?;
-    check_pitch(eta[4])?;
+    check_pose_velocity(eta, nu)?;
     let mut out = [0.0; 6];
     gen::kinematics(eta, nu, &mut out);
     Ok(out)
