@@ -195,6 +195,21 @@ pub fn report(p: &VehicleParams) -> Result<String, crate::PhysicsError> {
         fmt_eigs(&pitch_only)
     );
     s += &format!("- lateral plane (v, r): {}\n", fmt_eigs(&lateral));
+    let munk = p.X_udot - p.Z_wdot;
+    let lift = p.M_uw - munk;
+    let u0 = cruise_speed(&pc);
+    s += &format!(
+        "\n**Why unstable.** In heave–pitch the destabilising Munk moment `M_uwa = X_udot − Z_wdot = {munk:.1} kg` \
+         outweighs the stabilising body and fin lift moment (`{lift:.1} kg`), so `M_w = M_uw u = {:.1} kg·m/s` \
+         at cruise is positive (Prestero's Table 9.3 also has M_w = +30.7): a nose-up angle of attack \
+         raises the nose further. The thesis's stable pitch transfer function freezes heave (w = 0), \
+         which removes exactly that coupling; our pitch-only eigenvalues are stable as well, and the \
+         full depth plane is not. The lateral plane is the mirror case (N_uv). Quadratic drag and the \
+         pitch restoring moment limit the divergence to a bounded turn or pitch excursion in the \
+         nonlinear responses above, but the controller must stabilise what it tracks; the trim \
+         checks are equilibria, not attractors.\n",
+        p.M_uw * u0
+    );
     s += "\nQuadratic drag (`Z_ww`, `M_qq`, ...) vanishes in the linearisation at w = q = 0, so the \
           eigenvalues depend only on the linear lift, Munk and added-mass terms.\n";
     Ok(s)

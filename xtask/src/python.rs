@@ -1,0 +1,49 @@
+//! The Python side of the tests: a local venv with fmpy, pythonfmu and pytest.
+
+use std::path::PathBuf;
+
+use crate::util::{project_root, run, Result};
+
+/// `.venv` in the project root, created and filled from `tests/python/requirements.txt` when
+/// missing or when the requirements changed.
+pub fn venv() -> Result<PathBuf> {
+    let root = project_root();
+    let venv = root.join(".venv");
+    let python = venv.join("bin/python");
+    let req = root.join("tests/python/requirements.txt");
+    let stamp = venv.join("requirements.stamp");
+    let wanted =
+        std::fs::read_to_string(&req).map_err(|e| format!("read {}: {e}", req.display()))?;
+    if !python.exists() {
+        run("python3", &["-m", "venv", &venv.to_string_lossy()])?;
+    }
+    if std::fs::read_to_string(&stamp).ok().as_deref() != Some(wanted.as_str()) {
+        let py = python.to_string_lossy().to_string();
+        run(
+            &py,
+            &["-m", "pip", "install", "--quiet", "--upgrade", "pip"],
+        )?;
+        run(
+            &py,
+            &[
+                "-m",
+                "pip",
+                "install",
+                "--quiet",
+                "-r",
+                &req.to_string_lossy(),
+            ],
+        )?;
+        std::fs::write(&stamp, wanted).map_err(|e| e.to_string())?;
+    }
+    Ok(python)
+}
+
+/// Runs the pytest suite under `tests/python` with the venv's interpreter.
+pub fn pytest() -> Result<()> {
+    let python = venv()?;
+    run(
+        &python.to_string_lossy(),
+        &["-m", "pytest", "-q", "tests/python"],
+    )
+}
