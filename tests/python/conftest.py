@@ -1,0 +1,47 @@
+"""Shared fixtures: the packaged FMUs (built by `cargo xtask fmu` into target/fmu/) and the
+third-party units built with pythonfmu from tests/python/units/."""
+import pathlib
+import subprocess
+import sys
+
+import pytest
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+FMU_DIR = ROOT / "target" / "fmu"
+
+
+def _packaged(name):
+    path = FMU_DIR / name
+    if not path.exists():
+        pytest.fail(f"{path} is missing: run `cargo xtask fmu` first (cargo xtask test does)")
+    return str(path)
+
+
+@pytest.fixture(scope="session")
+def plant_fmu():
+    return _packaged("auv_plant.fmu")
+
+
+@pytest.fixture(scope="session")
+def controller_fmu():
+    return _packaged("auv_controller.fmu")
+
+
+def _build_python_unit(tmp_dir, script):
+    pythonfmu = pathlib.Path(sys.executable).parent / "pythonfmu"
+    subprocess.run(
+        [str(pythonfmu), "build", "-f", str(ROOT / "tests/python/units" / script), "-d", str(tmp_dir)],
+        check=True,
+        capture_output=True,
+    )
+    return str(tmp_dir / script.replace(".py", ".fmu"))
+
+
+@pytest.fixture(scope="session")
+def third_party_controller_fmu(tmp_path_factory):
+    return _build_python_unit(tmp_path_factory.mktemp("pid"), "simple_pid_controller.py")
+
+
+@pytest.fixture(scope="session")
+def third_party_plant_fmu(tmp_path_factory):
+    return _build_python_unit(tmp_path_factory.mktemp("plant"), "simple_auv_plant.py")

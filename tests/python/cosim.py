@@ -1,0 +1,75 @@
+"""A small fmpy-based master for the tests: Gauss-Seidel with controller feed-through, the same
+scheme as the project's Rust runner (plant outputs -> controller inputs -> controller outputs ->
+plant inputs -> doStep both)."""
+import shutil
+
+import fmpy
+from fmpy.fmi2 import FMU2Slave
+
+
+class Unit:
+    def __init__(self, path, name):
+        self.md = fmpy.read_model_description(path)
+        self.dir = fmpy.extract(path)
+        self.fmu = FMU2Slave(
+            guid=self.md.guid,
+            unzipDirectory=self.dir,
+            modelIdentifier=self.md.coSimulation.modelIdentifier,
+            instanceName=name,
+        )
+        self.vr = {v.name: v.valueReference for v in self.md.modelVariables}
+        self.var = {v.name: v for v in self.md.modelVariables}
+        self.fmu.instantiate()
+
+    def names(self, causality):
+        return [v.name for v in self.md.modelVariables if v.causality == causality]
+
+    def set(self, name, value):
+        v = self.var[name]
+        if v.type == "Real":
+            self.fmu.setReal([v.valueReference], [float(value)])
+        elif v.type == "Integer":
+            self.fmu.setInteger([v.valueReference], [int(value)])
+        elif v.type == "Boolean":
+            self.fmu.setBoolean([v.valueReference], [bool(value)])
+        else:
+            self.fmu.setString([v.valueReference], [str(value)])
+
+    def get(self, names):
+        return self.fmu.getReal([self.vr[n] for n in names])
+
+    def put(self, names, values):
+        self.fmu.setReal([self.vr[n] for n in names], list(values))
+
+    def initialize(self, start=0.0, **parameters):
+        self.fmu.setupExperiment(startTime=start)
+        for k, v in parameters.items():
+            self.set(k, v)
+        self.fmu.enterInitializationMode()
+        self.fmu.exitInitializationMode()
+
+    def close(self):
+        self.fmu.terminate()
+        self.fmu.freeInstance()
+        shutil.rmtree(self.dir, ignore_errors=True)
+
+
+def closed_loop(plant, controller, stop, step=0.02, start=0.0, record=None):
+    """Couples by name and runs; returns a list of (t, plant outputs dict, controller outputs dict)."""
+    p_out = [n for n in plant.names("output") if n in controller.names("input")]
+    c_out = [n for n in controller.names("output") if n in plant.names("input")]
+    c_diag = controller.names("output")
+    rows = []
+    n = int(round((stop - start) / step))
+    for k in range(n + 1):
+        t = start + k * step
+        y = plant.get(p_out)
+        controller.put(p_out, y)
+        u = controller.get(c_out)
+        plant.put(c_out, u)
+        rows.append((t, dict(zip(p_out, y)), dict(zip(c_diag, controller.get(c_diag)))))
+        if k == n:
+            break
+        plant.fmu.doStep(currentCommunicationPoint=t, communicationStepSize=step)
+        controller.fmu.doStep(currentCommunicationPoint=t, communicationStepSize=step)
+    return rows
