@@ -1,0 +1,303 @@
+//! The FMI 2.0 life cycle as data: instance states as bit flags and, per function, the mask of
+//! states in which it may be called (FMI 2.0 sections 3.2.3 and 4.2.4, as in the Reference-FMUs).
+//!
+//! Deviations, on purpose: `fmi2FreeInstance` is accepted in every state (also Fatal), since
+//! releasing memory is always safe; `Error` and `Fatal` are states of their own (the
+//! Reference-FMUs fold them into Terminated/StartAndEnd).
+
+/// Life-cycle state of an instance.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[repr(u16)]
+pub enum ModelState {
+    /// After `fmi2Instantiate` / `fmi2Reset`.
+    Instantiated = 1 << 0,
+    /// After `fmi2EnterInitializationMode`.
+    InitializationMode = 1 << 1,
+    /// Model Exchange event mode (never entered: Co-Simulation only).
+    EventMode = 1 << 2,
+    /// Model Exchange continuous-time mode (never entered).
+    ContinuousTimeMode = 1 << 3,
+    /// After `fmi2ExitInitializationMode` or a successful `fmi2DoStep`.
+    StepComplete = 1 << 4,
+    /// Asynchronous step running (never entered: steps are synchronous).
+    StepInProgress = 1 << 5,
+    /// After `fmi2DoStep` returned `fmi2Discard`.
+    StepFailed = 1 << 6,
+    /// After `fmi2CancelStep` (never entered).
+    StepCanceled = 1 << 7,
+    /// After `fmi2Terminate`.
+    Terminated = 1 << 8,
+    /// After a call returned `fmi2Error`.
+    Error = 1 << 9,
+    /// After a call returned `fmi2Fatal`.
+    Fatal = 1 << 10,
+}
+
+impl ModelState {
+    /// Name used in messages.
+    pub fn name(self) -> &'static str {
+        match self {
+            ModelState::Instantiated => "Instantiated",
+            ModelState::InitializationMode => "InitializationMode",
+            ModelState::EventMode => "EventMode",
+            ModelState::ContinuousTimeMode => "ContinuousTimeMode",
+            ModelState::StepComplete => "StepComplete",
+            ModelState::StepInProgress => "StepInProgress",
+            ModelState::StepFailed => "StepFailed",
+            ModelState::StepCanceled => "StepCanceled",
+            ModelState::Terminated => "Terminated",
+            ModelState::Error => "Error",
+            ModelState::Fatal => "Fatal",
+        }
+    }
+
+    /// Code used in serialized FMU states.
+    pub(crate) fn code(self) -> u16 {
+        self as u16
+    }
+
+    /// Inverse of [`ModelState::code`].
+    pub(crate) fn from_code(code: u16) -> Option<ModelState> {
+        ALL_STATES.into_iter().find(|s| s.code() == code)
+    }
+}
+
+const ALL_STATES: [ModelState; 11] = [
+    ModelState::Instantiated,
+    ModelState::InitializationMode,
+    ModelState::EventMode,
+    ModelState::ContinuousTimeMode,
+    ModelState::StepComplete,
+    ModelState::StepInProgress,
+    ModelState::StepFailed,
+    ModelState::StepCanceled,
+    ModelState::Terminated,
+    ModelState::Error,
+    ModelState::Fatal,
+];
+
+/// A set of [`ModelState`]s.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct StateMask(u16);
+
+impl StateMask {
+    /// Whether `s` is in the set.
+    pub const fn contains(self, s: ModelState) -> bool {
+        self.0 & (s as u16) != 0
+    }
+}
+
+macro_rules! mask {
+    ($($s:ident)|*) => { StateMask(0 $(| ModelState::$s as u16)*) };
+}
+
+/// Every FMI 2.0 function that takes an instance.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[allow(missing_docs)]
+pub enum Fmi2Function {
+    SetDebugLogging,
+    FreeInstance,
+    SetupExperiment,
+    EnterInitializationMode,
+    ExitInitializationMode,
+    Terminate,
+    Reset,
+    GetReal,
+    GetInteger,
+    GetBoolean,
+    GetString,
+    SetReal,
+    SetInteger,
+    SetBoolean,
+    SetString,
+    GetFMUstate,
+    SetFMUstate,
+    FreeFMUstate,
+    SerializedFMUstateSize,
+    SerializeFMUstate,
+    DeSerializeFMUstate,
+    GetDirectionalDerivative,
+    // Co-Simulation
+    SetRealInputDerivatives,
+    GetRealOutputDerivatives,
+    DoStep,
+    CancelStep,
+    GetStatus,
+    GetRealStatus,
+    GetIntegerStatus,
+    GetBooleanStatus,
+    GetStringStatus,
+    // Model Exchange
+    EnterEventMode,
+    NewDiscreteStates,
+    EnterContinuousTimeMode,
+    CompletedIntegratorStep,
+    SetTime,
+    SetContinuousStates,
+    GetDerivatives,
+    GetEventIndicators,
+    GetContinuousStates,
+    GetNominalsOfContinuousStates,
+}
+
+const ANY: StateMask = mask!(
+    Instantiated
+        | InitializationMode
+        | EventMode
+        | ContinuousTimeMode
+        | StepComplete
+        | StepInProgress
+        | StepFailed
+        | StepCanceled
+        | Terminated
+        | Error
+        | Fatal
+);
+const NOT_FATAL_OR_RUNNING: StateMask = mask!(
+    Instantiated
+        | InitializationMode
+        | EventMode
+        | ContinuousTimeMode
+        | StepComplete
+        | StepFailed
+        | StepCanceled
+        | Terminated
+        | Error
+);
+const GETTERS: StateMask = mask!(
+    InitializationMode
+        | EventMode
+        | ContinuousTimeMode
+        | StepComplete
+        | StepFailed
+        | StepCanceled
+        | Terminated
+        | Error
+);
+const CS_STATUS: StateMask = mask!(StepComplete | StepInProgress | StepFailed | Terminated);
+
+impl Fmi2Function {
+    /// The C name, e.g. `fmi2DoStep`.
+    pub fn name(self) -> &'static str {
+        use Fmi2Function::*;
+        match self {
+            SetDebugLogging => "fmi2SetDebugLogging",
+            FreeInstance => "fmi2FreeInstance",
+            SetupExperiment => "fmi2SetupExperiment",
+            EnterInitializationMode => "fmi2EnterInitializationMode",
+            ExitInitializationMode => "fmi2ExitInitializationMode",
+            Terminate => "fmi2Terminate",
+            Reset => "fmi2Reset",
+            GetReal => "fmi2GetReal",
+            GetInteger => "fmi2GetInteger",
+            GetBoolean => "fmi2GetBoolean",
+            GetString => "fmi2GetString",
+            SetReal => "fmi2SetReal",
+            SetInteger => "fmi2SetInteger",
+            SetBoolean => "fmi2SetBoolean",
+            SetString => "fmi2SetString",
+            GetFMUstate => "fmi2GetFMUstate",
+            SetFMUstate => "fmi2SetFMUstate",
+            FreeFMUstate => "fmi2FreeFMUstate",
+            SerializedFMUstateSize => "fmi2SerializedFMUstateSize",
+            SerializeFMUstate => "fmi2SerializeFMUstate",
+            DeSerializeFMUstate => "fmi2DeSerializeFMUstate",
+            GetDirectionalDerivative => "fmi2GetDirectionalDerivative",
+            SetRealInputDerivatives => "fmi2SetRealInputDerivatives",
+            GetRealOutputDerivatives => "fmi2GetRealOutputDerivatives",
+            DoStep => "fmi2DoStep",
+            CancelStep => "fmi2CancelStep",
+            GetStatus => "fmi2GetStatus",
+            GetRealStatus => "fmi2GetRealStatus",
+            GetIntegerStatus => "fmi2GetIntegerStatus",
+            GetBooleanStatus => "fmi2GetBooleanStatus",
+            GetStringStatus => "fmi2GetStringStatus",
+            EnterEventMode => "fmi2EnterEventMode",
+            NewDiscreteStates => "fmi2NewDiscreteStates",
+            EnterContinuousTimeMode => "fmi2EnterContinuousTimeMode",
+            CompletedIntegratorStep => "fmi2CompletedIntegratorStep",
+            SetTime => "fmi2SetTime",
+            SetContinuousStates => "fmi2SetContinuousStates",
+            GetDerivatives => "fmi2GetDerivatives",
+            GetEventIndicators => "fmi2GetEventIndicators",
+            GetContinuousStates => "fmi2GetContinuousStates",
+            GetNominalsOfContinuousStates => "fmi2GetNominalsOfContinuousStates",
+        }
+    }
+
+    /// The states in which the function may be called.
+    pub fn allowed(self) -> StateMask {
+        use Fmi2Function::*;
+        match self {
+            SetDebugLogging => mask!(
+                Instantiated
+                    | InitializationMode
+                    | EventMode
+                    | ContinuousTimeMode
+                    | StepComplete
+                    | StepInProgress
+                    | StepFailed
+                    | StepCanceled
+                    | Terminated
+                    | Error
+            ),
+            FreeInstance => ANY,
+            SetupExperiment | EnterInitializationMode => mask!(Instantiated),
+            ExitInitializationMode => mask!(InitializationMode),
+            Terminate => mask!(EventMode | ContinuousTimeMode | StepComplete | StepFailed),
+            Reset => NOT_FATAL_OR_RUNNING,
+            GetReal | GetInteger | GetBoolean | GetString => GETTERS,
+            SetReal => mask!(
+                Instantiated | InitializationMode | EventMode | ContinuousTimeMode | StepComplete
+            ),
+            SetInteger | SetBoolean | SetString => {
+                mask!(Instantiated | InitializationMode | EventMode | StepComplete)
+            }
+            GetFMUstate
+            | SetFMUstate
+            | FreeFMUstate
+            | SerializedFMUstateSize
+            | SerializeFMUstate
+            | DeSerializeFMUstate => NOT_FATAL_OR_RUNNING,
+            GetDirectionalDerivative => GETTERS,
+            SetRealInputDerivatives => mask!(Instantiated | InitializationMode | StepComplete),
+            GetRealOutputDerivatives => {
+                mask!(StepComplete | StepFailed | StepCanceled | Terminated | Error)
+            }
+            DoStep => mask!(StepComplete),
+            CancelStep => mask!(StepInProgress),
+            GetStatus | GetRealStatus | GetIntegerStatus | GetBooleanStatus | GetStringStatus => {
+                CS_STATUS
+            }
+            EnterEventMode => mask!(EventMode | ContinuousTimeMode),
+            NewDiscreteStates | EnterContinuousTimeMode => mask!(EventMode),
+            CompletedIntegratorStep | SetContinuousStates => mask!(ContinuousTimeMode),
+            SetTime => mask!(EventMode | ContinuousTimeMode),
+            GetEventIndicators | GetContinuousStates => {
+                mask!(InitializationMode | EventMode | ContinuousTimeMode | Terminated | Error)
+            }
+            GetDerivatives => mask!(EventMode | ContinuousTimeMode | Terminated | Error),
+            GetNominalsOfContinuousStates => {
+                mask!(Instantiated | EventMode | ContinuousTimeMode | Terminated | Error)
+            }
+        }
+    }
+
+    /// Whether the function belongs to the Model Exchange interface only.
+    pub fn is_model_exchange_only(self) -> bool {
+        use Fmi2Function::*;
+        matches!(
+            self,
+            EnterEventMode
+                | NewDiscreteStates
+                | EnterContinuousTimeMode
+                | CompletedIntegratorStep
+                | SetTime
+                | SetContinuousStates
+                | GetDerivatives
+                | GetEventIndicators
+                | GetContinuousStates
+                | GetNominalsOfContinuousStates
+        )
+    }
+}
