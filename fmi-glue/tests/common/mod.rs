@@ -1,0 +1,678 @@
+//! Test model and a minimal "C master" harness shared by the integration tests.
+//!
+//! The model is a first-order lag `x' = (u - x) / tau` (exact per step for constant input:
+//! `x(t+h) = u + (x - u) exp(-h/tau)`), plus a direct feed-through output `y = k u`, an Integer
+//! step counter, a String, an Integer and a Boolean parameter, and a calculated parameter.
+//!
+//! **The logger.** `fmi2CallbackLogger` is a C variadic function pointer; stable Rust cannot
+//! define a variadic function. The test logger is an ordinary `extern "C"` function with the
+//! fixed signature `(env, instanceName, status, category, format, arg1)` cast to the variadic
+//! pointer type. The glue always calls the logger with format `"%s"` and exactly one string
+//! argument, and on x86_64 System V (and AArch64 Linux) a variadic call with these argument types
+//! passes them in the same registers as the non-variadic call, so the test logger receives the
+//! message as its sixth argument. It records the format too, so the tests check it is `"%s"`.
+#![allow(dead_code)]
+
+use std::ffi::{c_char, c_void, CStr, CString};
+use std::sync::Mutex;
+
+use fmi_glue::fmi2::api;
+use fmi_glue::fmi2::types::*;
+use fmi_glue::state_bytes::{StateReader, StateWriter};
+use fmi_glue::{
+    Capabilities, Causality, CoSimModel, DefaultExperiment, Experiment, Logger, ModelError,
+    ModelInfo, StepOutcome, VarKind, Variability, Variable,
+};
+
+pub mod vr {
+    pub const TIME: u32 = 0;
+    pub const U: u32 = 1;
+    pub const X: u32 = 2;
+    pub const TAU: u32 = 3;
+    pub const X0: u32 = 4;
+    pub const K: u32 = 5;
+    pub const Y: u32 = 6;
+    pub const STEPS: u32 = 7;
+    pub const LABEL: u32 = 8;
+    pub const MODE: u32 = 9;
+    pub const ENABLED: u32 = 10;
+    pub const RATE: u32 = 11;
+}
+
+pub const LABEL_START: &str = "lag <&> \"one\" 100%";
+
+pub const VARIABLES: &[Variable] = &[
+    Variable::new(
+        "time",
+        vr::TIME,
+        Causality::Independent,
+        Variability::Continuous,
+        VarKind::Real {
+            start: 0.0,
+            unit: Some("s"),
+            min: None,
+            max: None,
+            nominal: None,
+        },
+    )
+    .description("simulation time"),
+    Variable::real_input("u", vr::U, 0.0).description("input"),
+    Variable::real_output("x", vr::X, 0.0)
+        .depends_on(&[])
+        .initial_depends_on(&[vr::X0])
+        .description("lag state"),
+    Variable::real_parameter("tau", vr::TAU, 2.0)
+        .unit("s")
+        .min(1e-9)
+        .description("time constant"),
+    Variable::real_parameter("x0", vr::X0, 0.5).description("initial state"),
+    Variable::real_parameter("k", vr::K, 3.0)
+        .tunable()
+        .description("feed-through gain"),
+    Variable::real_output("y", vr::Y, 0.0)
+        .depends_on(&[vr::U])
+        .description("k * u"),
+    Variable::new(
+        "steps",
+        vr::STEPS,
+        Causality::Output,
+        Variability::Discrete,
+        VarKind::Integer {
+            start: 0,
+            min: None,
+            max: None,
+        },
+    )
+    .depends_on(&[])
+    .description("completed steps"),
+    Variable::string_parameter("label", vr::LABEL, LABEL_START)
+        .description("free text with XML special characters"),
+    Variable::integer_parameter("mode", vr::MODE, 1)
+        .range(1, 4)
+        .tunable()
+        .description("1 normal, 2 discard+terminate, 3 panic, 4 model error"),
+    Variable::boolean_parameter("enabled", vr::ENABLED, true)
+        .tunable()
+        .description("integrate when true, hold when false"),
+    Variable::new(
+        "rate",
+        vr::RATE,
+        Causality::CalculatedParameter,
+        Variability::Fixed,
+        VarKind::Real {
+            start: 0.5,
+            unit: Some("1/s"),
+            min: None,
+            max: None,
+            nominal: None,
+        },
+    )
+    .initial_depends_on(&[vr::TAU])
+    .description("1 / tau"),
+];
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Lag {
+    pub t: f64,
+    pub u: f64,
+    pub x: f64,
+    pub tau: f64,
+    pub x0: f64,
+    pub k: f64,
+    pub y: f64,
+    pub steps: i32,
+    pub label: String,
+    pub mode: i32,
+    pub enabled: bool,
+    pub rate: f64,
+    pub initialized: bool,
+}
+
+impl CoSimModel for Lag {
+    const INFO: ModelInfo = ModelInfo {
+        default_experiment: Some(DefaultExperiment {
+            start_time: 0.0,
+            stop_time: 10.0,
+            step_size: 0.01,
+            tolerance: None,
+        }),
+        capabilities: Capabilities::ALL,
+        author: "tests",
+        ..ModelInfo::new("lag", "First-order lag test model", "1.0")
+    };
+    const VARIABLES: &'static [Variable] = VARIABLES;
+
+    fn new() -> Self {
+        Lag {
+            t: 0.0,
+            u: 0.0,
+            x: 0.0,
+            tau: 2.0,
+            x0: 0.5,
+            k: 3.0,
+            y: 0.0,
+            steps: 0,
+            label: LABEL_START.to_string(),
+            mode: 1,
+            enabled: true,
+            rate: 0.5,
+            initialized: false,
+        }
+    }
+
+    fn get_real(&self, vr: u32) -> Result<f64, String> {
+        Ok(match vr {
+            vr::TIME => self.t,
+            vr::U => self.u,
+            vr::X => self.x,
+            vr::TAU => self.tau,
+            vr::X0 => self.x0,
+            vr::K => self.k,
+            vr::Y => self.y,
+            vr::RATE => self.rate,
+            _ => return Err(fmi_glue::no_such_variable(vr)),
+        })
+    }
+
+    fn set_real(&mut self, vr: u32, v: f64) -> Result<(), String> {
+        match vr {
+            vr::U => self.u = v,
+            vr::TAU if v > 0.0 => self.tau = v,
+            vr::TAU => return Err(format!("tau must be > 0, got {v}")),
+            vr::X0 => self.x0 = v,
+            vr::K => self.k = v,
+            _ => return Err(fmi_glue::no_such_variable(vr)),
+        }
+        Ok(())
+    }
+
+    fn get_integer(&self, vr: u32) -> Result<i32, String> {
+        match vr {
+            vr::STEPS => Ok(self.steps),
+            vr::MODE => Ok(self.mode),
+            _ => Err(fmi_glue::no_such_variable(vr)),
+        }
+    }
+
+    fn set_integer(&mut self, vr: u32, v: i32) -> Result<(), String> {
+        match vr {
+            vr::MODE if (1..=4).contains(&v) => self.mode = v,
+            vr::MODE => return Err(format!("mode {v} not in 1..=4")),
+            _ => return Err(fmi_glue::no_such_variable(vr)),
+        }
+        Ok(())
+    }
+
+    fn get_boolean(&self, vr: u32) -> Result<bool, String> {
+        match vr {
+            vr::ENABLED => Ok(self.enabled),
+            _ => Err(fmi_glue::no_such_variable(vr)),
+        }
+    }
+
+    fn set_boolean(&mut self, vr: u32, v: bool) -> Result<(), String> {
+        match vr {
+            vr::ENABLED => self.enabled = v,
+            _ => return Err(fmi_glue::no_such_variable(vr)),
+        }
+        Ok(())
+    }
+
+    fn get_string(&self, vr: u32) -> Result<String, String> {
+        match vr {
+            vr::LABEL => Ok(self.label.clone()),
+            _ => Err(fmi_glue::no_such_variable(vr)),
+        }
+    }
+
+    fn set_string(&mut self, vr: u32, v: &str) -> Result<(), String> {
+        match vr {
+            vr::LABEL => self.label = v.to_string(),
+            _ => return Err(fmi_glue::no_such_variable(vr)),
+        }
+        Ok(())
+    }
+
+    fn enter_initialization(&mut self, e: &Experiment, log: &Logger) -> Result<(), ModelError> {
+        self.t = e.start_time;
+        log.event(format_args!(
+            "entering initialization at t = {} (100% sure)",
+            e.start_time
+        ));
+        Ok(())
+    }
+
+    fn exit_initialization(&mut self, _log: &Logger) -> Result<(), ModelError> {
+        self.x = self.x0;
+        self.rate = 1.0 / self.tau;
+        self.initialized = true;
+        Ok(())
+    }
+
+    fn calculate_values(&mut self, _log: &Logger) -> Result<(), ModelError> {
+        if !self.initialized {
+            self.x = self.x0;
+            self.rate = 1.0 / self.tau;
+        }
+        self.y = self.k * self.u;
+        Ok(())
+    }
+
+    fn do_step(&mut self, t: f64, h: f64, log: &Logger) -> Result<StepOutcome, ModelError> {
+        match self.mode {
+            2 => {
+                return Ok(StepOutcome::Discard {
+                    message: "mode 2 asks to stop".into(),
+                    reached_time: t,
+                    terminate: true,
+                })
+            }
+            3 => panic!("deliberate panic in do_step"),
+            4 => return Err(ModelError::Error("mode 4 is a model error".into())),
+            _ => {}
+        }
+        if self.u.is_nan() {
+            return Ok(StepOutcome::Discard {
+                message: "input u is NaN".into(),
+                reached_time: t,
+                terminate: false,
+            });
+        }
+        if self.u.abs() > 1e6 {
+            log.warning("input u is very large");
+        }
+        if self.enabled {
+            self.x = self.u + (self.x - self.u) * (-h / self.tau).exp();
+        }
+        self.t = t + h;
+        self.steps += 1;
+        Ok(StepOutcome::Complete)
+    }
+
+    fn serialize_state(&self) -> Result<Vec<u8>, String> {
+        let mut w = StateWriter::new();
+        w.f64(self.t)
+            .f64(self.u)
+            .f64(self.x)
+            .f64(self.tau)
+            .f64(self.x0)
+            .f64(self.k)
+            .f64(self.y)
+            .i32(self.steps)
+            .str(&self.label)
+            .i32(self.mode)
+            .bool(self.enabled)
+            .f64(self.rate)
+            .bool(self.initialized);
+        Ok(w.finish())
+    }
+
+    fn deserialize_state(bytes: &[u8]) -> Result<Self, String> {
+        let mut r = StateReader::new(bytes);
+        let m = Lag {
+            t: r.f64()?,
+            u: r.f64()?,
+            x: r.f64()?,
+            tau: r.f64()?,
+            x0: r.f64()?,
+            k: r.f64()?,
+            y: r.f64()?,
+            steps: r.i32()?,
+            label: r.string()?,
+            mode: r.i32()?,
+            enabled: r.bool()?,
+            rate: r.f64()?,
+            initialized: r.bool()?,
+        };
+        r.finish()?;
+        Ok(m)
+    }
+
+    fn directional_derivative(
+        &mut self,
+        unknowns: &[u32],
+        knowns: &[u32],
+        dv_known: &[f64],
+        dv_unknown: &mut [f64],
+    ) -> Result<(), String> {
+        for (out, &unk) in dv_unknown.iter_mut().zip(unknowns) {
+            *out = 0.0;
+            for (&kn, &seed) in knowns.iter().zip(dv_known) {
+                let d = match (unk, kn) {
+                    (vr::Y, vr::U) => self.k,
+                    (vr::Y, vr::K) => self.u,
+                    _ => 0.0,
+                };
+                *out += d * seed;
+            }
+        }
+        Ok(())
+    }
+}
+
+/// A second model type, to check that a handle of one model is rejected by another.
+#[derive(Clone)]
+pub struct Other;
+
+impl CoSimModel for Other {
+    const INFO: ModelInfo = ModelInfo::new("other", "", "1");
+    const VARIABLES: &'static [Variable] = &[Variable::real_input("v", 0, 0.0)];
+    fn new() -> Self {
+        Other
+    }
+    fn do_step(&mut self, _t: f64, _h: f64, _l: &Logger) -> Result<StepOutcome, ModelError> {
+        Ok(StepOutcome::Complete)
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Logger and master harness
+// ---------------------------------------------------------------------------------------------
+
+#[derive(Clone, Debug)]
+pub struct Record {
+    pub instance: String,
+    pub status: i32,
+    pub category: String,
+    pub format: String,
+    pub message: String,
+}
+
+#[derive(Default)]
+pub struct Log {
+    pub records: Mutex<Vec<Record>>,
+}
+
+fn lossy(p: *const c_char) -> String {
+    if p.is_null() {
+        "<NULL>".into()
+    } else {
+        // SAFETY: the glue passes NUL-terminated strings.
+        unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned()
+    }
+}
+
+extern "C" fn test_logger(
+    env: *mut c_void,
+    instance: *const c_char,
+    status: i32,
+    category: *const c_char,
+    format: *const c_char,
+    arg: *const c_char,
+) {
+    if env.is_null() {
+        return;
+    }
+    // SAFETY: env is the address of a Log owned by the test for the instance's lifetime.
+    let log = unsafe { &*(env as *const Log) };
+    let rec = Record {
+        instance: lossy(instance),
+        status,
+        category: lossy(category),
+        format: lossy(format),
+        message: lossy(arg),
+    };
+    if let Ok(mut v) = log.records.lock() {
+        v.push(rec);
+    }
+}
+
+type FixedLogger =
+    extern "C" fn(*mut c_void, *const c_char, i32, *const c_char, *const c_char, *const c_char);
+
+/// The test logger as the variadic `fmi2CallbackLogger` pointer type (see module docs).
+pub fn variadic_logger() -> fmi2CallbackLogger {
+    let f: FixedLogger = test_logger;
+    // SAFETY: same size; calling convention compatible for the "%s" + one pointer call the glue
+    // makes (see module docs).
+    Some(unsafe {
+        std::mem::transmute::<
+            FixedLogger,
+            unsafe extern "C" fn(
+                fmi2ComponentEnvironment,
+                fmi2String,
+                fmi2Status,
+                fmi2String,
+                fmi2String,
+                ...
+            ),
+        >(f)
+    })
+}
+
+pub fn token() -> CString {
+    CString::new(Lag::INSTANTIATION_TOKEN.as_str()).unwrap()
+}
+
+pub fn callbacks(log: &Log) -> fmi2CallbackFunctions {
+    fmi2CallbackFunctions {
+        logger: variadic_logger(),
+        allocateMemory: None,
+        freeMemory: None,
+        stepFinished: None,
+        componentEnvironment: log as *const Log as *mut c_void,
+    }
+}
+
+pub const OK: fmi2Status = fmi2Status::OK;
+pub const ERROR: fmi2Status = fmi2Status::Error;
+pub const DISCARD: fmi2Status = fmi2Status::Discard;
+pub const WARNING: fmi2Status = fmi2Status::Warning;
+pub const FATAL: fmi2Status = fmi2Status::Fatal;
+
+/// One instance of `Lag`, driven through the generic FMI functions with raw pointers.
+pub struct Master {
+    pub log: Box<Log>,
+    pub c: fmi2Component,
+}
+
+impl Master {
+    pub fn new(name: &str) -> Master {
+        Self::with_logging(name, true)
+    }
+
+    pub fn with_logging(name: &str, logging_on: bool) -> Master {
+        let log = Box::<Log>::default();
+        let cb = callbacks(&log);
+        let n = CString::new(name).unwrap();
+        let g = token();
+        let c = unsafe {
+            api::instantiate::<Lag>(
+                n.as_ptr(),
+                fmi2CoSimulation,
+                g.as_ptr(),
+                std::ptr::null(),
+                &cb,
+                fmi2False,
+                if logging_on { fmi2True } else { fmi2False },
+            )
+        };
+        assert!(
+            !c.is_null(),
+            "instantiate failed: {:?}",
+            log.records.lock().unwrap()
+        );
+        Master { log, c }
+    }
+
+    pub fn records(&self) -> Vec<Record> {
+        self.log.records.lock().unwrap().clone()
+    }
+
+    pub fn messages(&self) -> Vec<String> {
+        self.records().into_iter().map(|r| r.message).collect()
+    }
+
+    pub fn logged(&self, needle: &str) -> bool {
+        self.messages().iter().any(|m| m.contains(needle))
+    }
+
+    pub fn clear_log(&self) {
+        self.log.records.lock().unwrap().clear();
+    }
+
+    pub fn errors(&self) -> Vec<String> {
+        self.records()
+            .into_iter()
+            .filter(|r| r.status >= fmi2Status::Error as i32)
+            .map(|r| r.message)
+            .collect()
+    }
+
+    pub fn setup(&self, start: f64, stop: Option<f64>) -> fmi2Status {
+        unsafe {
+            api::setup_experiment::<Lag>(
+                self.c,
+                fmi2False,
+                0.0,
+                start,
+                stop.is_some() as i32,
+                stop.unwrap_or(0.0),
+            )
+        }
+    }
+
+    pub fn enter_init(&self) -> fmi2Status {
+        unsafe { api::enter_initialization_mode::<Lag>(self.c) }
+    }
+
+    pub fn exit_init(&self) -> fmi2Status {
+        unsafe { api::exit_initialization_mode::<Lag>(self.c) }
+    }
+
+    /// Setup, enter and exit initialization, asserting OK.
+    pub fn init(&self, start: f64, stop: Option<f64>) {
+        assert_eq!(self.setup(start, stop), OK);
+        assert_eq!(self.enter_init(), OK);
+        assert_eq!(self.exit_init(), OK, "{:?}", self.messages());
+    }
+
+    pub fn step(&self, t: f64, h: f64) -> fmi2Status {
+        unsafe { api::do_step::<Lag>(self.c, t, h, fmi2False) }
+    }
+
+    pub fn terminate(&self) -> fmi2Status {
+        unsafe { api::terminate::<Lag>(self.c) }
+    }
+
+    pub fn reset(&self) -> fmi2Status {
+        unsafe { api::reset::<Lag>(self.c) }
+    }
+
+    pub fn set_real(&self, vrs: &[u32], vals: &[f64]) -> fmi2Status {
+        assert_eq!(vrs.len(), vals.len());
+        unsafe { api::set_real::<Lag>(self.c, vrs.as_ptr(), vrs.len(), vals.as_ptr()) }
+    }
+
+    pub fn get_real(&self, vrs: &[u32]) -> (fmi2Status, Vec<f64>) {
+        let mut out = vec![f64::NAN; vrs.len()];
+        let s = unsafe { api::get_real::<Lag>(self.c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) };
+        (s, out)
+    }
+
+    pub fn real(&self, vr: u32) -> f64 {
+        let (s, v) = self.get_real(&[vr]);
+        assert_eq!(s, OK, "get_real({vr}): {:?}", self.messages());
+        v[0]
+    }
+
+    pub fn set_integer(&self, vrs: &[u32], vals: &[i32]) -> fmi2Status {
+        unsafe { api::set_integer::<Lag>(self.c, vrs.as_ptr(), vrs.len(), vals.as_ptr()) }
+    }
+
+    pub fn get_integer(&self, vrs: &[u32]) -> (fmi2Status, Vec<i32>) {
+        let mut out = vec![-999; vrs.len()];
+        let s =
+            unsafe { api::get_integer::<Lag>(self.c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) };
+        (s, out)
+    }
+
+    pub fn set_boolean(&self, vrs: &[u32], vals: &[i32]) -> fmi2Status {
+        unsafe { api::set_boolean::<Lag>(self.c, vrs.as_ptr(), vrs.len(), vals.as_ptr()) }
+    }
+
+    pub fn get_boolean(&self, vrs: &[u32]) -> (fmi2Status, Vec<i32>) {
+        let mut out = vec![-999; vrs.len()];
+        let s =
+            unsafe { api::get_boolean::<Lag>(self.c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) };
+        (s, out)
+    }
+
+    pub fn set_string(&self, vrs: &[u32], vals: &[&str]) -> fmi2Status {
+        let owned: Vec<CString> = vals.iter().map(|s| CString::new(*s).unwrap()).collect();
+        let ptrs: Vec<fmi2String> = owned.iter().map(|s| s.as_ptr()).collect();
+        unsafe { api::set_string::<Lag>(self.c, vrs.as_ptr(), vrs.len(), ptrs.as_ptr()) }
+    }
+
+    /// Raw pointers as returned by fmi2GetString.
+    pub fn get_string_raw(&self, vrs: &[u32]) -> (fmi2Status, Vec<fmi2String>) {
+        let mut out = vec![std::ptr::null(); vrs.len()];
+        let s =
+            unsafe { api::get_string::<Lag>(self.c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) };
+        (s, out)
+    }
+
+    pub fn get_string(&self, vrs: &[u32]) -> (fmi2Status, Vec<String>) {
+        let (s, ptrs) = self.get_string_raw(vrs);
+        (s, ptrs.into_iter().map(lossy).collect())
+    }
+
+    pub fn get_fmu_state(&self, state: &mut fmi2FMUstate) -> fmi2Status {
+        unsafe { api::get_fmu_state::<Lag>(self.c, state) }
+    }
+
+    pub fn set_fmu_state(&self, state: fmi2FMUstate) -> fmi2Status {
+        unsafe { api::set_fmu_state::<Lag>(self.c, state) }
+    }
+
+    pub fn free_fmu_state(&self, state: &mut fmi2FMUstate) -> fmi2Status {
+        unsafe { api::free_fmu_state::<Lag>(self.c, state) }
+    }
+
+    pub fn serialize(&self, state: fmi2FMUstate) -> (fmi2Status, Vec<u8>) {
+        let mut size = 0usize;
+        let s = unsafe { api::serialized_fmu_state_size::<Lag>(self.c, state, &mut size) };
+        if s != OK {
+            return (s, Vec::new());
+        }
+        let mut buf = vec![0u8; size];
+        let s = unsafe {
+            api::serialize_fmu_state::<Lag>(self.c, state, buf.as_mut_ptr().cast(), buf.len())
+        };
+        (s, buf)
+    }
+
+    pub fn deserialize(&self, bytes: &[u8], state: &mut fmi2FMUstate) -> fmi2Status {
+        unsafe {
+            api::deserialize_fmu_state::<Lag>(self.c, bytes.as_ptr().cast(), bytes.len(), state)
+        }
+    }
+
+    pub fn real_status(&self, kind: i32) -> (fmi2Status, f64) {
+        let mut v = f64::NAN;
+        let s = unsafe { api::get_real_status::<Lag>(self.c, kind, &mut v) };
+        (s, v)
+    }
+
+    pub fn boolean_status(&self, kind: i32) -> (fmi2Status, i32) {
+        let mut v = -1;
+        let s = unsafe { api::get_boolean_status::<Lag>(self.c, kind, &mut v) };
+        (s, v)
+    }
+
+    pub fn free(&self) {
+        unsafe { api::free_instance::<Lag>(self.c) }
+    }
+}
+
+impl Drop for Master {
+    fn drop(&mut self) {
+        // Freeing twice is harmless: the second call finds no live handle.
+        self.free();
+    }
+}
+
+/// Analytic lag response from x0 with constant input u after time t.
+pub fn lag(x0: f64, u: f64, tau: f64, t: f64) -> f64 {
+    u + (x0 - u) * (-t / tau).exp()
+}

@@ -1,0 +1,645 @@
+//! Misuse: illegal call sequences, bad pointers, bad value references, bad times.
+
+mod common;
+
+use std::ptr;
+
+use common::*;
+use fmi_glue::fmi2::api;
+use fmi_glue::fmi2::types::*;
+
+/// States an instance can be driven into for the illegal-sequence table.
+#[derive(Clone, Copy, Debug)]
+enum At {
+    Instantiated,
+    Initialization,
+    StepComplete,
+    StepFailed,
+    Terminated,
+    Error,
+}
+
+fn instance_at(at: At) -> Master {
+    let m = Master::new("seq");
+    match at {
+        At::Instantiated => {}
+        At::Initialization => assert_eq!(m.enter_init(), OK),
+        At::StepComplete => m.init(0.0, None),
+        At::StepFailed => {
+            m.init(0.0, None);
+            assert_eq!(m.set_real(&[vr::U], &[f64::NAN]), OK);
+            assert_eq!(m.step(0.0, 0.1), DISCARD);
+        }
+        At::Terminated => {
+            m.init(0.0, None);
+            assert_eq!(m.terminate(), OK);
+        }
+        At::Error => {
+            m.init(0.0, None);
+            assert_eq!(m.step(99.0, 0.1), ERROR);
+        }
+    }
+    m.clear_log();
+    m
+}
+
+type Call = fn(&Master) -> fmi2Status;
+
+fn calls() -> Vec<(&'static str, Call)> {
+    vec![
+        ("fmi2SetupExperiment", |m| m.setup(0.0, None)),
+        ("fmi2EnterInitializationMode", |m| m.enter_init()),
+        ("fmi2ExitInitializationMode", |m| m.exit_init()),
+        ("fmi2DoStep", |m| m.step(0.0, 0.1)),
+        ("fmi2Terminate", |m| m.terminate()),
+        ("fmi2GetReal", |m| m.get_real(&[vr::X]).0),
+        ("fmi2GetString", |m| m.get_string(&[vr::LABEL]).0),
+        ("fmi2SetReal", |m| m.set_real(&[vr::U], &[1.0])),
+        ("fmi2SetInteger", |m| m.set_integer(&[vr::MODE], &[1])),
+        ("fmi2SetBoolean", |m| m.set_boolean(&[vr::ENABLED], &[1])),
+        ("fmi2SetString", |m| m.set_string(&[vr::LABEL], &["x"])),
+        ("fmi2CancelStep", |m| unsafe {
+            api::cancel_step::<Lag>(m.c)
+        }),
+        ("fmi2GetRealStatus", |m| {
+            m.real_status(fmi2LastSuccessfulTime).0
+        }),
+        ("fmi2GetDirectionalDerivative", |m| {
+            let (u, k, s) = ([vr::Y], [vr::U], [1.0]);
+            let mut o = [0.0];
+            unsafe {
+                api::get_directional_derivative::<Lag>(
+                    m.c,
+                    u.as_ptr(),
+                    1,
+                    k.as_ptr(),
+                    1,
+                    s.as_ptr(),
+                    o.as_mut_ptr(),
+                )
+            }
+        }),
+    ]
+}
+
+#[test]
+fn every_illegal_call_sequence_is_an_error_with_a_logged_message() {
+    // (state, call) pairs the FMI 2.0 Co-Simulation state machine forbids.
+    let forbidden: &[(At, &[&str])] = &[
+        (
+            At::Instantiated,
+            &[
+                "fmi2ExitInitializationMode",
+                "fmi2DoStep",
+                "fmi2Terminate",
+                "fmi2GetReal",
+                "fmi2GetString",
+                "fmi2CancelStep",
+                "fmi2GetRealStatus",
+                "fmi2GetDirectionalDerivative",
+            ],
+        ),
+        (
+            At::Initialization,
+            &[
+                "fmi2SetupExperiment",
+                "fmi2EnterInitializationMode",
+                "fmi2DoStep",
+                "fmi2Terminate",
+                "fmi2CancelStep",
+                "fmi2GetRealStatus",
+            ],
+        ),
+        (
+            At::StepComplete,
+            &[
+                "fmi2SetupExperiment",
+                "fmi2EnterInitializationMode",
+                "fmi2ExitInitializationMode",
+                "fmi2CancelStep",
+            ],
+        ),
+        (
+            At::StepFailed,
+            &[
+                "fmi2SetupExperiment",
+                "fmi2EnterInitializationMode",
+                "fmi2ExitInitializationMode",
+                "fmi2DoStep",
+                "fmi2SetReal",
+                "fmi2SetInteger",
+                "fmi2SetBoolean",
+                "fmi2SetString",
+                "fmi2CancelStep",
+            ],
+        ),
+        (
+            At::Terminated,
+            &[
+                "fmi2SetupExperiment",
+                "fmi2EnterInitializationMode",
+                "fmi2ExitInitializationMode",
+                "fmi2DoStep",
+                "fmi2Terminate",
+                "fmi2SetReal",
+                "fmi2SetString",
+                "fmi2CancelStep",
+            ],
+        ),
+        (
+            At::Error,
+            &[
+                "fmi2SetupExperiment",
+                "fmi2EnterInitializationMode",
+                "fmi2ExitInitializationMode",
+                "fmi2DoStep",
+                "fmi2Terminate",
+                "fmi2SetReal",
+                "fmi2SetBoolean",
+                "fmi2CancelStep",
+                "fmi2GetRealStatus",
+            ],
+        ),
+    ];
+    let table = calls();
+    let mut checked = 0;
+    for (at, names) in forbidden {
+        for name in *names {
+            let (_, call) = table.iter().find(|(n, _)| n == name).unwrap();
+            let m = instance_at(*at);
+            let state = match at {
+                At::Initialization => "InitializationMode".to_string(),
+                other => format!("{other:?}"),
+            };
+            assert_eq!(call(&m), ERROR, "{name} in {at:?}");
+            let expected = format!("Illegal call sequence: {name} is not allowed in state {state}");
+            let errs = m.errors();
+            assert!(
+                errs.iter().any(|e| e == &expected),
+                "{name} in {at:?}: expected {expected:?}, got {errs:?}"
+            );
+            // The instance is now in the Error state; Reset brings it back.
+            assert_eq!(m.step(0.0, 0.1), ERROR);
+            assert!(m.logged("not allowed in state Error"));
+            assert_eq!(m.reset(), OK);
+            m.init(0.0, None);
+            assert_eq!(m.step(0.0, 0.1), OK);
+            checked += 1;
+        }
+    }
+    assert!(checked >= 40, "{checked}");
+}
+
+#[test]
+fn allowed_calls_in_special_states() {
+    // Getters work after an error (for debugging) and after terminate.
+    let m = instance_at(At::Error);
+    assert_eq!(m.get_real(&[vr::X]).0, OK);
+    assert_eq!(m.get_string(&[vr::LABEL]).0, OK);
+    let m = instance_at(At::Terminated);
+    assert_eq!(m.get_real(&[vr::X]).0, OK);
+    assert_eq!(m.reset(), OK);
+    // Parameters and inputs before initialization.
+    let m = instance_at(At::Instantiated);
+    assert_eq!(
+        m.set_real(&[vr::U, vr::TAU, vr::X0, vr::K], &[1.0, 2.0, 3.0, 4.0]),
+        OK
+    );
+    assert_eq!(m.set_string(&[vr::LABEL], &["a"]), OK);
+    assert_eq!(m.set_integer(&[vr::MODE], &[2]), OK);
+}
+
+#[test]
+fn null_foreign_and_freed_component_pointers_are_rejected() {
+    let mut local = 0u64;
+    let foreign = &mut local as *mut u64 as fmi2Component;
+    let odd = 0x1234_5678usize as fmi2Component;
+    for c in [ptr::null_mut(), foreign, odd] {
+        let x = [0u32];
+        let mut v = [0.0];
+        unsafe {
+            assert_eq!(api::do_step::<Lag>(c, 0.0, 0.1, 0), ERROR);
+            assert_eq!(api::enter_initialization_mode::<Lag>(c), ERROR);
+            assert_eq!(
+                api::get_real::<Lag>(c, x.as_ptr(), 1, v.as_mut_ptr()),
+                ERROR
+            );
+            assert_eq!(api::reset::<Lag>(c), ERROR);
+            assert_eq!(
+                api::set_debug_logging::<Lag>(c, fmi2True, 0, ptr::null()),
+                ERROR
+            );
+            api::free_instance::<Lag>(c); // ignored, no crash
+        }
+    }
+    assert_eq!(local, 0, "the foreign pointer was never written through");
+
+    // A freed instance is rejected, even after other instances were created.
+    let m = Master::new("freed");
+    m.init(0.0, None);
+    let stale = m.c;
+    m.free();
+    m.clear_log();
+    let _others: Vec<Master> = (0..8).map(|i| Master::new(&format!("o{i}"))).collect();
+    unsafe {
+        assert_eq!(api::do_step::<Lag>(stale, 0.0, 0.1, 0), ERROR);
+        assert_eq!(api::terminate::<Lag>(stale), ERROR);
+        api::free_instance::<Lag>(stale); // double free is harmless
+    }
+    assert!(
+        m.records().is_empty(),
+        "nothing is logged for a dead instance"
+    );
+
+    // A handle of one model type is not accepted by another model's functions.
+    let m = Master::new("typed");
+    unsafe {
+        assert_eq!(api::enter_initialization_mode::<Other>(m.c), ERROR);
+        api::free_instance::<Other>(m.c); // not freed: wrong type
+    }
+    assert_eq!(m.enter_init(), OK, "still alive after a wrong-type free");
+}
+
+#[test]
+fn null_value_and_reference_arrays() {
+    let m = instance_at(At::StepComplete);
+    let vrs = [vr::X];
+    let mut out = [0.0];
+    unsafe {
+        assert_eq!(
+            api::get_real::<Lag>(m.c, ptr::null(), 1, out.as_mut_ptr()),
+            ERROR
+        );
+    }
+    assert!(
+        m.logged("argument vr[] is NULL (n = 1)"),
+        "{:?}",
+        m.messages()
+    );
+    let m = instance_at(At::StepComplete);
+    unsafe {
+        assert_eq!(
+            api::get_real::<Lag>(m.c, vrs.as_ptr(), 1, ptr::null_mut()),
+            ERROR
+        );
+    }
+    assert!(m.logged("argument value[] is NULL"));
+    let m = instance_at(At::StepComplete);
+    unsafe {
+        assert_eq!(
+            api::set_real::<Lag>(m.c, vrs.as_ptr(), 1, ptr::null()),
+            ERROR
+        );
+    }
+    let m = instance_at(At::StepComplete);
+    let s = [ptr::null()];
+    unsafe {
+        assert_eq!(
+            api::set_string::<Lag>(m.c, [vr::LABEL].as_ptr(), 1, s.as_ptr()),
+            ERROR
+        );
+    }
+    let m = instance_at(At::StepComplete);
+    unsafe {
+        assert_eq!(api::get_fmu_state::<Lag>(m.c, ptr::null_mut()), ERROR);
+    }
+    let m = instance_at(At::StepComplete);
+    unsafe {
+        assert_eq!(
+            api::get_real_status::<Lag>(m.c, fmi2LastSuccessfulTime, ptr::null_mut()),
+            ERROR
+        );
+    }
+    let m = instance_at(At::StepComplete);
+    unsafe {
+        // Misaligned value array.
+        let mut buf = [0u8; 16];
+        let p = buf.as_mut_ptr().add(1) as *mut f64;
+        assert_eq!(api::get_real::<Lag>(m.c, vrs.as_ptr(), 1, p), ERROR);
+    }
+    assert!(m.logged("misaligned"));
+}
+
+#[test]
+fn unknown_and_wrongly_typed_value_references() {
+    let m = instance_at(At::StepComplete);
+    assert_eq!(m.get_real(&[vr::X, 999]).0, ERROR);
+    assert!(
+        m.logged("fmi2GetReal: unknown value reference 999"),
+        "{:?}",
+        m.messages()
+    );
+    let m = instance_at(At::StepComplete);
+    assert_eq!(m.get_integer(&[vr::U]).0, ERROR);
+    assert!(m.logged("value reference 1 is the Real variable \"u\", not a Integer variable"));
+    let m = instance_at(At::StepComplete);
+    assert_eq!(m.set_string(&[vr::TAU], &["1"]), ERROR);
+    assert!(m.logged("not a String variable"));
+}
+
+#[test]
+fn settability_is_enforced_from_the_table() {
+    // Outputs: never (initial calculated).
+    let m = instance_at(At::Instantiated);
+    assert_eq!(m.set_real(&[vr::X], &[1.0]), ERROR);
+    assert!(m.logged("\"x\" (causality output"), "{:?}", m.messages());
+    let m = instance_at(At::StepComplete);
+    assert_eq!(m.set_real(&[vr::Y], &[1.0]), ERROR);
+    // Independent variable and calculated parameter: never.
+    let m = instance_at(At::Instantiated);
+    assert_eq!(m.set_real(&[vr::TIME], &[1.0]), ERROR);
+    let m = instance_at(At::Instantiated);
+    assert_eq!(m.set_real(&[vr::RATE], &[1.0]), ERROR);
+    // Fixed parameters: before and in initialization (initial exact), not after.
+    let m = instance_at(At::Initialization);
+    assert_eq!(m.set_real(&[vr::TAU], &[1.0]), OK);
+    assert_eq!(m.set_string(&[vr::LABEL], &["init"]), OK);
+    let m = instance_at(At::StepComplete);
+    assert_eq!(m.set_real(&[vr::TAU], &[1.0]), ERROR);
+    assert!(m.logged("after initialization (only inputs and tunable parameters can be set)"));
+    let m = instance_at(At::StepComplete);
+    assert_eq!(m.set_string(&[vr::LABEL], &["late"]), ERROR);
+    // Tunable parameters and inputs: also while stepping.
+    let m = instance_at(At::StepComplete);
+    assert_eq!(m.set_real(&[vr::K, vr::U], &[1.0, 2.0]), OK);
+    assert_eq!(m.set_integer(&[vr::MODE], &[1]), OK);
+}
+
+#[test]
+fn model_rejections_become_errors() {
+    let m = instance_at(At::Instantiated);
+    assert_eq!(m.set_real(&[vr::TAU], &[-1.0]), ERROR);
+    assert!(
+        m.logged("value reference 3 (\"tau\"): tau must be > 0, got -1"),
+        "{:?}",
+        m.messages()
+    );
+    let m = instance_at(At::StepComplete);
+    assert_eq!(m.set_integer(&[vr::MODE], &[4]), OK);
+    assert_eq!(m.step(0.0, 0.1), ERROR);
+    assert!(m.logged("fmi2DoStep: mode 4 is a model error"));
+}
+
+#[test]
+fn a_panic_in_the_model_becomes_fatal() {
+    let m = instance_at(At::StepComplete);
+    assert_eq!(m.set_integer(&[vr::MODE], &[3]), OK);
+    assert_eq!(m.step(0.0, 0.1), FATAL);
+    assert!(
+        m.logged("fmi2DoStep: panic: deliberate panic in do_step"),
+        "{:?}",
+        m.messages()
+    );
+    // Fatal: nothing but FreeInstance.
+    assert_eq!(m.get_real(&[vr::X]).0, ERROR);
+    assert!(m.logged("not allowed in state Fatal"));
+    assert_eq!(m.reset(), ERROR);
+    m.free();
+}
+
+#[test]
+fn do_step_time_checks() {
+    let m = instance_at(At::StepComplete);
+    assert_eq!(m.step(0.5, 0.1), ERROR);
+    assert!(
+        m.logged("currentCommunicationPoint 0.5 does not match the FMU's time 0"),
+        "{:?}",
+        m.messages()
+    );
+    // Round-off is tolerated.
+    let m = instance_at(At::StepComplete);
+    assert_eq!(m.step(1e-13, 0.1), OK);
+    assert_eq!(m.step(0.1 - 1e-13, 0.1), OK);
+    // ... but not a repeated step.
+    assert_eq!(m.step(0.1, 0.1), ERROR);
+    for (h, what) in [
+        (-0.1, "-0.1"),
+        (0.0, "0"),
+        (f64::NAN, "NaN"),
+        (f64::INFINITY, "inf"),
+    ] {
+        let m = instance_at(At::StepComplete);
+        assert_eq!(m.step(0.0, h), ERROR, "h = {h}");
+        assert!(
+            m.logged(&format!(
+                "communicationStepSize {what} must be finite and > 0"
+            )),
+            "{:?}",
+            m.messages()
+        );
+    }
+    let m = instance_at(At::StepComplete);
+    assert_eq!(m.step(f64::NAN, 0.1), ERROR);
+}
+
+#[test]
+fn stop_time_is_enforced() {
+    let m = Master::new("stop");
+    m.init(0.0, Some(0.25));
+    assert_eq!(m.step(0.0, 0.1), OK);
+    assert_eq!(m.step(0.1, 0.1), OK);
+    assert_eq!(m.step(0.2, 0.1), ERROR);
+    assert!(m.logged("passes the stop time 0.25"));
+    let m = Master::new("stop2");
+    m.init(0.0, Some(0.3));
+    for n in 0..3 {
+        assert_eq!(
+            m.step(n as f64 * 0.1, 0.1),
+            OK,
+            "0.1+0.1+0.1 > 0.3 by round-off is fine"
+        );
+    }
+}
+
+#[test]
+fn setup_experiment_checks() {
+    let m = instance_at(At::Instantiated);
+    assert_eq!(m.setup(f64::NAN, None), ERROR);
+    let m = instance_at(At::Instantiated);
+    assert_eq!(m.setup(1.0, Some(0.5)), ERROR);
+    assert!(m.logged("before startTime"));
+    let m = instance_at(At::Instantiated);
+    let s = unsafe { api::setup_experiment::<Lag>(m.c, fmi2True, -1.0, 0.0, fmi2False, 0.0) };
+    assert_eq!(s, ERROR);
+}
+
+#[test]
+fn instantiate_failures() {
+    let log = Log::default();
+    let cb = callbacks(&log);
+    let g = token();
+    let name = c"inst".as_ptr();
+    let call = |name: fmi2String,
+                ty: i32,
+                guid: fmi2String,
+                functions: *const fmi2CallbackFunctions| unsafe {
+        api::instantiate::<Lag>(name, ty, guid, ptr::null(), functions, fmi2False, fmi2False)
+    };
+    let last = || {
+        log.records
+            .lock()
+            .unwrap()
+            .last()
+            .cloned()
+            .map(|r| r.message)
+    };
+
+    assert!(call(name, fmi2CoSimulation, g.as_ptr(), ptr::null()).is_null());
+    assert!(call(ptr::null(), fmi2CoSimulation, g.as_ptr(), &cb).is_null());
+    assert!(last().unwrap().contains("missing instance name"));
+    assert!(call(c"".as_ptr(), fmi2CoSimulation, g.as_ptr(), &cb).is_null());
+    assert!(call(name, fmi2ModelExchange, g.as_ptr(), &cb).is_null());
+    assert!(last().unwrap().contains("Co-Simulation only"));
+    assert!(call(name, 7, g.as_ptr(), &cb).is_null());
+    assert!(last().unwrap().contains("invalid fmuType 7"));
+    assert!(call(name, fmi2CoSimulation, ptr::null(), &cb).is_null());
+    assert!(last().unwrap().contains("fmuGUID is NULL"));
+    let wrong = c"{00000000-0000-0000-0000-000000000000}";
+    assert!(call(name, fmi2CoSimulation, wrong.as_ptr(), &cb).is_null());
+    assert!(last()
+        .unwrap()
+        .contains("does not match this binary's instantiation token"));
+    // Errors are logged with status fmi2Error and category logStatusError although loggingOn
+    // was false.
+    let recs = log.records.lock().unwrap().clone();
+    assert!(recs
+        .iter()
+        .all(|r| r.status == 3 && r.category == "logStatusError"));
+    assert!(recs.iter().all(|r| r.format == "%s"));
+}
+
+#[test]
+fn fmu_state_handle_checks() {
+    let m = instance_at(At::StepComplete);
+    let bogus = 0xdead_0000usize as fmi2FMUstate;
+    assert_eq!(m.set_fmu_state(bogus), ERROR);
+    let m = instance_at(At::StepComplete);
+    let mut s = bogus;
+    assert_eq!(
+        m.get_fmu_state(&mut s),
+        ERROR,
+        "*state must be NULL or ours"
+    );
+    let m = instance_at(At::StepComplete);
+    let mut s = bogus;
+    assert_eq!(m.free_fmu_state(&mut s), ERROR);
+    // A state of one instance is not usable by another.
+    let a = instance_at(At::StepComplete);
+    let b = instance_at(At::StepComplete);
+    let mut sa: fmi2FMUstate = ptr::null_mut();
+    assert_eq!(a.get_fmu_state(&mut sa), OK);
+    assert_eq!(b.set_fmu_state(sa), ERROR);
+    // Freeing the instance frees its states; the handle dies with it.
+    a.free();
+    assert_eq!(a.set_fmu_state(sa), ERROR);
+}
+
+#[test]
+fn status_queries() {
+    let m = instance_at(At::StepComplete);
+    let mut st = fmi2Status::OK;
+    unsafe {
+        assert_eq!(
+            api::get_status::<Lag>(m.c, fmi2DoStepStatus, &mut st),
+            DISCARD
+        );
+        let mut i = 0;
+        assert_eq!(
+            api::get_integer_status::<Lag>(m.c, fmi2DoStepStatus, &mut i),
+            DISCARD
+        );
+        let mut s: fmi2String = ptr::null();
+        assert_eq!(
+            api::get_string_status::<Lag>(m.c, fmi2PendingStatus, &mut s),
+            DISCARD
+        );
+        let mut r = 0.0;
+        assert_eq!(
+            api::get_real_status::<Lag>(m.c, fmi2Terminated, &mut r),
+            DISCARD
+        );
+    }
+    assert_eq!(m.boolean_status(fmi2Terminated), (OK, fmi2False));
+    assert_eq!(m.real_status(fmi2LastSuccessfulTime), (OK, 0.0));
+    // Discard does not change the state.
+    assert_eq!(m.step(0.0, 0.1), OK);
+    // An invalid kind is an error.
+    assert_eq!(m.real_status(17).0, ERROR);
+    assert!(m.logged("invalid fmi2StatusKind 17"));
+}
+
+#[test]
+fn unsupported_derivative_functions() {
+    let m = instance_at(At::StepComplete);
+    let s = unsafe {
+        api::set_real_input_derivatives::<Lag>(m.c, ptr::null(), 0, ptr::null(), ptr::null())
+    };
+    assert_eq!(s, ERROR);
+    assert!(m.logged("canInterpolateInputs"));
+    let m = instance_at(At::StepComplete);
+    let s = unsafe {
+        api::get_real_output_derivatives::<Lag>(m.c, ptr::null(), 0, ptr::null(), ptr::null_mut())
+    };
+    assert_eq!(s, ERROR);
+    assert!(m.logged("maxOutputDerivativeOrder"));
+}
+
+#[test]
+fn capabilities_are_enforced() {
+    // `Other` declares no optional capabilities.
+    let log = Log::default();
+    let cb = callbacks(&log);
+    let g = std::ffi::CString::new(<Other as fmi_glue::CoSimModel>::INSTANTIATION_TOKEN.as_str())
+        .unwrap();
+    let c = unsafe {
+        api::instantiate::<Other>(
+            c"o".as_ptr(),
+            fmi2CoSimulation,
+            g.as_ptr(),
+            ptr::null(),
+            &cb,
+            fmi2False,
+            fmi2False,
+        )
+    };
+    assert!(!c.is_null());
+    unsafe {
+        assert_eq!(api::enter_initialization_mode::<Other>(c), OK);
+        assert_eq!(api::exit_initialization_mode::<Other>(c), OK);
+        assert_eq!(api::do_step::<Other>(c, 0.0, 0.1, 0), OK);
+        assert_eq!(api::do_step::<Other>(c, 0.1, 0.2, 0), ERROR);
+    }
+    let msgs: Vec<String> = log
+        .records
+        .lock()
+        .unwrap()
+        .iter()
+        .map(|r| r.message.clone())
+        .collect();
+    assert!(
+        msgs.iter()
+            .any(|m| m.contains("cannot handle variable communication step sizes")),
+        "{msgs:?}"
+    );
+    unsafe {
+        assert_eq!(api::reset::<Other>(c), OK);
+        let mut s: fmi2FMUstate = ptr::null_mut();
+        assert_eq!(api::get_fmu_state::<Other>(c, &mut s), ERROR);
+        assert_eq!(api::reset::<Other>(c), OK);
+        let mut size = 0;
+        assert_eq!(
+            api::serialized_fmu_state_size::<Other>(c, s, &mut size),
+            ERROR
+        );
+        api::free_instance::<Other>(c);
+    }
+    let msgs: Vec<String> = log
+        .records
+        .lock()
+        .unwrap()
+        .iter()
+        .map(|r| r.message.clone())
+        .collect();
+    assert!(msgs.iter().any(|m| m.contains("canGetAndSetFMUstate")));
+    assert!(msgs.iter().any(|m| m.contains("canSerializeFMUstate")));
+}
