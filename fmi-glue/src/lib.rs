@@ -65,6 +65,8 @@
 )]
 #![warn(missing_docs)]
 
+#[cfg(feature = "demo")]
+pub mod demo;
 pub mod fmi2;
 mod logger;
 mod model;

@@ -1,0 +1,7 @@
+//! The demo model (`fmi_glue::demo::Lag`) as a real FMU binary: this one macro call is all an
+//! FMU crate adds to its model adapter and variable table.
+//!
+//! `cargo build --release -p fmi-glue --example lag_fmu --features demo` gives
+//! `target/release/examples/liblag_fmu.so`; `cargo xtask fmu-demo` packages it as `lag.fmu`.
+
+fmi_glue::export_fmi2!(fmi_glue::demo::Lag);

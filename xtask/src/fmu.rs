@@ -1,0 +1,417 @@
+//! Packaging FMI 2.0 Co-Simulation units: build the cdylibs, write `modelDescription.xml` and
+//! `documentation/index.html` from the model's table, check the binary's exported symbols, zip.
+//!
+//! Generic over the model: the inputs are [`FmuSpec`]s (`ModelInfo` + variable table + path of the
+//! built shared library), so this module knows nothing about the plant or the controller. The
+//! intended wiring (once the FMU crates exist, as `crate-type = ["cdylib", "rlib"]` dependencies
+//! of xtask exposing their `ModelInfo` and table):
+//!
+//! ```ignore
+//! build_cdylibs(&["fmu-plant", "fmu-controller"])?;
+//! let dir = target_dir().join("release");
+//! let specs = [
+//!     FmuSpec::new(&fmu_plant::Plant::INFO, fmu_plant::Plant::VARIABLES, cdylib_path(&dir, "fmu-plant")),
+//!     FmuSpec::new(&fmu_controller::Controller::INFO, fmu_controller::Controller::VARIABLES,
+//!                  cdylib_path(&dir, "fmu-controller")),
+//! ];
+//! for s in &specs { write_fmu(s, &target_dir().join("fmu"))?; }
+//! ```
+//!
+//! Archive layout (FMI 2.0 section 2.3): `modelDescription.xml`, `binaries/linux64/<id>.so`,
+//! `documentation/index.html`; entry names are relative, `/`-separated, never `./`-prefixed.
+//! Entries are deflated with a fixed timestamp (1980-01-01) in a fixed order, so the same inputs
+//! give a byte-identical `.fmu`.
+
+use std::fs;
+use std::io::{Read, Write};
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use fmi_glue::xml::{documentation_html, model_description_fmi2};
+use fmi_glue::{ModelInfo, Variable};
+use zip::write::SimpleFileOptions;
+use zip::{CompressionMethod, DateTime, ZipArchive, ZipWriter};
+
+/// FMI 2.0 platform folder of the binary.
+pub const PLATFORM_DIR: &str = "binaries/linux64";
+
+/// What goes into one `.fmu`.
+#[derive(Clone, Debug)]
+pub struct FmuSpec<'a> {
+    /// Model-level facts (identifier, flags, ...).
+    pub info: &'a ModelInfo,
+    /// The variable table.
+    pub variables: &'a [Variable],
+    /// The built shared library (any file name; it is stored as `<modelIdentifier>.so`).
+    pub shared_library: PathBuf,
+    /// Check that the library exports every FMI 2.0 function (on for real builds).
+    pub check_symbols: bool,
+}
+
+impl<'a> FmuSpec<'a> {
+    /// A spec with the symbol check on.
+    pub fn new(info: &'a ModelInfo, variables: &'a [Variable], shared_library: PathBuf) -> Self {
+        FmuSpec {
+            info,
+            variables,
+            shared_library,
+            check_symbols: true,
+        }
+    }
+}
+
+/// The workspace root (parent of this crate's manifest directory).
+pub fn workspace_root() -> PathBuf {
+    let manifest = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    manifest.parent().map(Path::to_path_buf).unwrap_or(manifest)
+}
+
+/// Cargo's target directory (`CARGO_TARGET_DIR` or `<root>/target`).
+pub fn target_dir() -> PathBuf {
+    std::env::var_os("CARGO_TARGET_DIR")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| workspace_root().join("target"))
+}
+
+/// Path of the cdylib cargo builds for `package` in `profile_dir` (e.g. `target/release`):
+/// `lib<package with - as _>.so`.
+pub fn cdylib_path(profile_dir: &Path, package: &str) -> PathBuf {
+    profile_dir.join(format!("lib{}.so", package.replace('-', "_")))
+}
+
+/// `cargo build --release -p <each package>` (the cdylibs).
+pub fn build_cdylibs(packages: &[&str]) -> Result<(), String> {
+    let mut args = vec!["build", "--release"];
+    for p in packages {
+        args.extend(["-p", p]);
+    }
+    cargo(&args)
+}
+
+/// Run cargo (the one running xtask, via `$CARGO`) in the workspace root.
+pub fn cargo(args: &[&str]) -> Result<(), String> {
+    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+    let status = Command::new(cargo)
+        .current_dir(workspace_root())
+        .args(args)
+        .status()
+        .map_err(|e| format!("cannot run cargo: {e}"))?;
+    if status.success() {
+        Ok(())
+    } else {
+        Err(format!("cargo {} failed ({status})", args.join(" ")))
+    }
+}
+
+/// `cargo xtask fmu-demo`: build the glue's demo model as a cdylib (the `lag_fmu` example),
+/// package it as `target/fmu/lag.fmu` and check the result. Exercises the whole pipeline before
+/// the real FMU crates exist.
+pub fn fmu_demo() -> Result<PathBuf, String> {
+    use fmi_glue::CoSimModel;
+    type Demo = fmi_glue::demo::Lag;
+    cargo(&[
+        "build",
+        "--release",
+        "-p",
+        "fmi-glue",
+        "--example",
+        "lag_fmu",
+        "--features",
+        "demo",
+    ])?;
+    let so = target_dir().join("release/examples/liblag_fmu.so");
+    let spec = FmuSpec::new(&Demo::INFO, Demo::VARIABLES, so);
+    let path = write_fmu(&spec, &target_dir().join("fmu"))?;
+    check_fmu(&path, true)?;
+    Ok(path)
+}
+
+/// The FMI 2.0 functions missing from the dynamic symbol table of an ELF shared library.
+pub fn missing_fmi2_symbols(elf: &[u8]) -> Result<Vec<&'static str>, String> {
+    use object::read::elf::ElfFile64;
+    use object::{Object, ObjectSymbol};
+    let file = ElfFile64::<object::Endianness>::parse(elf)
+        .map_err(|e| format!("not a 64-bit ELF shared library: {e}"))?;
+    let defined: std::collections::BTreeSet<&str> = file
+        .dynamic_symbols()
+        .filter(|s| !s.is_undefined() && s.is_global())
+        .filter_map(|s| s.name().ok())
+        .collect();
+    Ok(fmi_glue::fmi2::EXPORTED_FUNCTIONS
+        .iter()
+        .copied()
+        .filter(|f| !defined.contains(f))
+        .collect())
+}
+
+/// The three archive entries `(name, bytes)` of an FMU, in archive order.
+pub fn fmu_entries(spec: &FmuSpec) -> Result<Vec<(String, Vec<u8>)>, String> {
+    let id = spec.info.model_identifier;
+    let xml = model_description_fmi2(spec.info, spec.variables)
+        .map_err(|e| format!("{id}: invalid model description:\n  {}", e.join("\n  ")))?;
+    let binary = fs::read(&spec.shared_library)
+        .map_err(|e| format!("{id}: cannot read {}: {e}", spec.shared_library.display()))?;
+    if spec.check_symbols {
+        let missing = missing_fmi2_symbols(&binary)
+            .map_err(|e| format!("{id}: {}: {e}", spec.shared_library.display()))?;
+        if !missing.is_empty() {
+            return Err(format!(
+                "{id}: {} does not export {}",
+                spec.shared_library.display(),
+                missing.join(", ")
+            ));
+        }
+    }
+    Ok(vec![
+        ("modelDescription.xml".to_string(), xml.into_bytes()),
+        (format!("{PLATFORM_DIR}/{id}.so"), binary),
+        (
+            "documentation/index.html".to_string(),
+            documentation_html(spec.info, spec.variables).into_bytes(),
+        ),
+    ])
+}
+
+/// Zip entries into `.fmu` bytes (deflate, fixed timestamp; `.so` files executable).
+pub fn zip_entries(entries: &[(String, Vec<u8>)]) -> Result<Vec<u8>, String> {
+    let mut zw = ZipWriter::new(std::io::Cursor::new(Vec::new()));
+    for (name, bytes) in entries {
+        check_entry_name(name)?;
+        let mode = if name.ends_with(".so") { 0o755 } else { 0o644 };
+        let options = SimpleFileOptions::default()
+            .compression_method(CompressionMethod::Deflated)
+            .last_modified_time(DateTime::default())
+            .unix_permissions(mode);
+        zw.start_file(name.as_str(), options)
+            .map_err(|e| format!("zip {name}: {e}"))?;
+        zw.write_all(bytes)
+            .map_err(|e| format!("zip {name}: {e}"))?;
+    }
+    let cursor = zw.finish().map_err(|e| format!("zip: {e}"))?;
+    Ok(cursor.into_inner())
+}
+
+/// FMI archive paths: relative, `/`-separated, no `.`/`..` components, no leading `./` or `/`.
+pub fn check_entry_name(name: &str) -> Result<(), String> {
+    let bad = name.is_empty()
+        || name.starts_with('/')
+        || name.contains('\\')
+        || name
+            .split('/')
+            .any(|c| c.is_empty() || c == "." || c == "..");
+    if bad {
+        Err(format!("invalid archive entry name {name:?}"))
+    } else {
+        Ok(())
+    }
+}
+
+/// Write `<out_dir>/<modelIdentifier>.fmu` (via a temporary file and rename); returns its path.
+pub fn write_fmu(spec: &FmuSpec, out_dir: &Path) -> Result<PathBuf, String> {
+    let bytes = zip_entries(&fmu_entries(spec)?)?;
+    fs::create_dir_all(out_dir).map_err(|e| format!("create {}: {e}", out_dir.display()))?;
+    let path = out_dir.join(format!("{}.fmu", spec.info.model_identifier));
+    let tmp = path.with_extension("fmu.tmp");
+    fs::write(&tmp, &bytes).map_err(|e| format!("write {}: {e}", tmp.display()))?;
+    fs::rename(&tmp, &path).map_err(|e| format!("rename to {}: {e}", path.display()))?;
+    Ok(path)
+}
+
+/// What [`check_fmu`] found in an archive.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct FmuReport {
+    /// Entry names in archive order.
+    pub entries: Vec<String>,
+    /// `modelIdentifier` from the XML.
+    pub model_identifier: String,
+    /// `guid` from the XML.
+    pub guid: String,
+}
+
+/// Attribute `name` of the first element `element` in `xml`.
+fn xml_attribute(xml: &str, element: &str, name: &str) -> Result<Option<String>, String> {
+    use quick_xml::events::Event;
+    let mut r = quick_xml::Reader::from_str(xml);
+    loop {
+        match r
+            .read_event()
+            .map_err(|e| format!("modelDescription.xml: {e}"))?
+        {
+            Event::Start(e) | Event::Empty(e) if e.name().as_ref() == element.as_bytes() => {
+                for a in e.attributes() {
+                    let a = a.map_err(|e| format!("modelDescription.xml: {e}"))?;
+                    if a.key.as_ref() == name.as_bytes() {
+                        let v = a
+                            .unescape_value()
+                            .map_err(|e| format!("modelDescription.xml: {e}"))?;
+                        return Ok(Some(v.into_owned()));
+                    }
+                }
+                return Ok(None);
+            }
+            Event::Eof => return Ok(None),
+            _ => {}
+        }
+    }
+}
+
+/// Check an `.fmu` file: entry names, `modelDescription.xml` present and parseable, the
+/// `binaries/linux64/<modelIdentifier>.so` present and exporting every FMI 2.0 function (when
+/// `check_symbols`).
+pub fn check_fmu(path: &Path, check_symbols: bool) -> Result<FmuReport, String> {
+    let file = fs::File::open(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let mut zip = ZipArchive::new(file).map_err(|e| format!("{}: {e}", path.display()))?;
+    let mut entries = Vec::new();
+    for i in 0..zip.len() {
+        let f = zip
+            .by_index(i)
+            .map_err(|e| format!("{}: {e}", path.display()))?;
+        check_entry_name(f.name())?;
+        entries.push(f.name().to_string());
+    }
+    let read = |zip: &mut ZipArchive<fs::File>, name: &str| -> Result<Vec<u8>, String> {
+        let mut f = zip
+            .by_name(name)
+            .map_err(|e| format!("{}: no {name}: {e}", path.display()))?;
+        let mut buf = Vec::new();
+        f.read_to_end(&mut buf)
+            .map_err(|e| format!("{}: read {name}: {e}", path.display()))?;
+        Ok(buf)
+    };
+    let xml = String::from_utf8(read(&mut zip, "modelDescription.xml")?)
+        .map_err(|e| format!("modelDescription.xml is not UTF-8: {e}"))?;
+    let fmi_version = xml_attribute(&xml, "fmiModelDescription", "fmiVersion")?;
+    if fmi_version.as_deref() != Some("2.0") {
+        return Err(format!("fmiVersion is {fmi_version:?}, expected \"2.0\""));
+    }
+    let guid = xml_attribute(&xml, "fmiModelDescription", "guid")?
+        .ok_or("modelDescription.xml has no guid")?;
+    let id = xml_attribute(&xml, "CoSimulation", "modelIdentifier")?
+        .ok_or("modelDescription.xml has no <CoSimulation modelIdentifier=...>")?;
+    let so = read(&mut zip, &format!("{PLATFORM_DIR}/{id}.so"))?;
+    if check_symbols {
+        let missing = missing_fmi2_symbols(&so)?;
+        if !missing.is_empty() {
+            return Err(format!("{id}.so does not export {}", missing.join(", ")));
+        }
+    }
+    Ok(FmuReport {
+        entries,
+        model_identifier: id,
+        guid,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use fmi_glue::{Capabilities, Variable};
+
+    const INFO: ModelInfo = ModelInfo {
+        capabilities: Capabilities::ALL_BUT_DIRECTIONAL_DERIVATIVE,
+        ..ModelInfo::new("demo_unit", "packaging test", "0.1")
+    };
+    const VARS: &[Variable] = &[
+        Variable::real_input("u", 0, 0.0).unit("N"),
+        Variable::real_output("y", 1, 0.0)
+            .unit("m")
+            .depends_on(&[0]),
+    ];
+
+    fn temp_dir(tag: &str) -> PathBuf {
+        let d = std::env::temp_dir().join(format!("xtask-fmu-{tag}-{}", std::process::id()));
+        let _ = fs::remove_dir_all(&d);
+        fs::create_dir_all(&d).unwrap();
+        d
+    }
+
+    fn fake_spec(dir: &Path) -> FmuSpec<'static> {
+        let so = dir.join("libdemo.so");
+        fs::write(&so, b"\x7fELF not really").unwrap();
+        FmuSpec {
+            check_symbols: false,
+            ..FmuSpec::new(&INFO, VARS, so)
+        }
+    }
+
+    #[test]
+    fn writes_a_well_formed_reproducible_archive() {
+        let dir = temp_dir("write");
+        let spec = fake_spec(&dir);
+        let path = write_fmu(&spec, &dir.join("out")).unwrap();
+        assert_eq!(path.file_name().unwrap(), "demo_unit.fmu");
+        let report = check_fmu(&path, false).unwrap();
+        assert_eq!(
+            report.entries,
+            [
+                "modelDescription.xml",
+                "binaries/linux64/demo_unit.so",
+                "documentation/index.html"
+            ]
+        );
+        assert_eq!(report.model_identifier, "demo_unit");
+        assert_eq!(
+            report.guid,
+            fmi_glue::token::instantiation_token(&INFO, VARS).as_str()
+        );
+        // Binary stored unchanged, deflated, executable.
+        let mut zip = ZipArchive::new(fs::File::open(&path).unwrap()).unwrap();
+        let mut so = zip.by_name("binaries/linux64/demo_unit.so").unwrap();
+        assert_eq!(so.compression(), CompressionMethod::Deflated);
+        assert_eq!(so.unix_mode().map(|m| m & 0o777), Some(0o755));
+        let mut bytes = Vec::new();
+        so.read_to_end(&mut bytes).unwrap();
+        assert_eq!(bytes, b"\x7fELF not really");
+        drop(so);
+        // Same inputs, same bytes.
+        let first = fs::read(&path).unwrap();
+        write_fmu(&spec, &dir.join("out")).unwrap();
+        assert_eq!(fs::read(&path).unwrap(), first);
+        let _ = fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn symbol_check_rejects_binaries_without_the_fmi_functions() {
+        // Not an ELF at all.
+        let dir = temp_dir("sym");
+        let spec = FmuSpec::new(&INFO, VARS, fake_spec(&dir).shared_library);
+        let e = write_fmu(&spec, &dir).unwrap_err();
+        assert!(e.contains("not a 64-bit ELF"), "{e}");
+        // A real ELF (this test binary) that exports none of them.
+        let exe = fs::read(std::env::current_exe().unwrap()).unwrap();
+        let missing = missing_fmi2_symbols(&exe).unwrap();
+        assert_eq!(missing.len(), fmi_glue::fmi2::EXPORTED_FUNCTIONS.len());
+        let _ = fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn invalid_tables_and_paths_are_reported() {
+        let dir = temp_dir("bad");
+        const BAD: &[Variable] = &[Variable::real_input("u", 0, 0.0).unit("furlong")];
+        let spec = FmuSpec {
+            variables: BAD,
+            ..fake_spec(&dir)
+        };
+        let e = write_fmu(&spec, &dir).unwrap_err();
+        assert!(e.contains("furlong"), "{e}");
+        for bad in ["/abs", "./rel", "a\\b", "a//b", "a/../b", ""] {
+            assert!(check_entry_name(bad).is_err(), "{bad:?}");
+        }
+        check_entry_name("binaries/linux64/x.so").unwrap();
+        let missing = dir.join("nope.so");
+        let spec = FmuSpec {
+            shared_library: missing,
+            ..fake_spec(&dir)
+        };
+        assert!(write_fmu(&spec, &dir).unwrap_err().contains("cannot read"));
+        let _ = fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn cdylib_paths() {
+        assert_eq!(
+            cdylib_path(Path::new("/t/release"), "fmu-plant"),
+            PathBuf::from("/t/release/libfmu_plant.so")
+        );
+    }
+}
