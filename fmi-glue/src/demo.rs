@@ -56,19 +56,9 @@ pub const VARIABLES: &[Variable] = &[
         .tunable()
         .description("feed-through gain"),
     Variable::string_parameter("label", vr::LABEL, "demo").description("free text"),
-    Variable::new(
-        "steps",
-        vr::STEPS,
-        crate::Causality::Output,
-        crate::Variability::Discrete,
-        crate::VarKind::Integer {
-            start: 0,
-            min: None,
-            max: None,
-        },
-    )
-    .depends_on(&[])
-    .description("completed communication steps"),
+    Variable::integer_output("steps", vr::STEPS, 0)
+        .depends_on(&[])
+        .description("completed communication steps"),
 ];
 
 /// The demo model's state.

@@ -281,6 +281,60 @@ impl Variable {
         )
     }
 
+    /// Discrete Integer output (initial calculated).
+    pub const fn integer_output(name: &'static str, vr: ValueReference, start: i32) -> Self {
+        Self::new(
+            name,
+            vr,
+            Causality::Output,
+            Variability::Discrete,
+            VarKind::Integer {
+                start,
+                min: None,
+                max: None,
+            },
+        )
+    }
+
+    /// Discrete Boolean output (initial calculated).
+    pub const fn boolean_output(name: &'static str, vr: ValueReference, start: bool) -> Self {
+        Self::new(
+            name,
+            vr,
+            Causality::Output,
+            Variability::Discrete,
+            VarKind::Boolean { start },
+        )
+    }
+
+    /// The independent variable (time, unit s).
+    pub const fn independent_time(name: &'static str, vr: ValueReference) -> Self {
+        Self::new(
+            name,
+            vr,
+            Causality::Independent,
+            Variability::Continuous,
+            VarKind::Real {
+                start: 0.0,
+                unit: Some("s"),
+                min: None,
+                max: None,
+                nominal: None,
+            },
+        )
+    }
+
+    /// Real parameter computed by the model during initialization (fixed, initial calculated).
+    pub const fn real_calculated_parameter(name: &'static str, vr: ValueReference) -> Self {
+        Self::new(
+            name,
+            vr,
+            Causality::CalculatedParameter,
+            Variability::Fixed,
+            Self::real(0.0),
+        )
+    }
+
     /// Fixed Integer parameter.
     pub const fn integer_parameter(name: &'static str, vr: ValueReference, start: i32) -> Self {
         Self::new(

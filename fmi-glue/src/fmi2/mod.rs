@@ -11,7 +11,7 @@ pub use api::*;
 pub use state::{Fmi2Function, ModelState, StateMask};
 
 /// Export every FMI 2.0 function (common, Co-Simulation and Model Exchange) for a model type,
-/// as `#[no_mangle] extern "C"` symbols of the crate that invokes it (once, in a cdylib).
+/// as `#[unsafe(no_mangle)] extern "C"` symbols of the crate that invokes it (once, in a cdylib).
 ///
 /// ```ignore
 /// fmi_glue::export_fmi2!(MyModel);
@@ -26,7 +26,7 @@ macro_rules! export_fmi2 {
         type __Fmi2ExportedModel = $model;
 
         #[doc(hidden)]
-        #[allow(non_snake_case, clippy::missing_safety_doc)]
+        #[allow(non_snake_case, missing_docs, clippy::missing_safety_doc)]
         pub mod __fmi2_exports {
             use ::std::ffi::{c_char, c_int};
             use $crate::fmi2::api as glue;
@@ -35,17 +35,17 @@ macro_rules! export_fmi2 {
 
             type Model = super::__Fmi2ExportedModel;
 
-            #[no_mangle]
+            #[unsafe(no_mangle)]
             pub extern "C" fn fmi2GetTypesPlatform() -> *const c_char {
                 glue::guard_const_ptr(glue::get_types_platform)
             }
 
-            #[no_mangle]
+            #[unsafe(no_mangle)]
             pub extern "C" fn fmi2GetVersion() -> *const c_char {
                 glue::guard_const_ptr(glue::get_version)
             }
 
-            #[no_mangle]
+            #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2SetDebugLogging(
                 c: fmi2Component,
                 loggingOn: fmi2Boolean,
@@ -57,7 +57,7 @@ macro_rules! export_fmi2 {
                 })
             }
 
-            #[no_mangle]
+            #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2Instantiate(
                 instanceName: fmi2String,
                 fmuType: c_int,
@@ -80,12 +80,12 @@ macro_rules! export_fmi2 {
                 })
             }
 
-            #[no_mangle]
+            #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2FreeInstance(c: fmi2Component) {
                 glue::guard_unit(|| unsafe { glue::free_instance::<Model>(c) })
             }
 
-            #[no_mangle]
+            #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2SetupExperiment(
                 c: fmi2Component,
                 toleranceDefined: fmi2Boolean,
@@ -106,27 +106,27 @@ macro_rules! export_fmi2 {
                 })
             }
 
-            #[no_mangle]
+            #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2EnterInitializationMode(c: fmi2Component) -> fmi2Status {
                 glue::guard_status(|| unsafe { glue::enter_initialization_mode::<Model>(c) })
             }
 
-            #[no_mangle]
+            #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2ExitInitializationMode(c: fmi2Component) -> fmi2Status {
                 glue::guard_status(|| unsafe { glue::exit_initialization_mode::<Model>(c) })
             }
 
-            #[no_mangle]
+            #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2Terminate(c: fmi2Component) -> fmi2Status {
                 glue::guard_status(|| unsafe { glue::terminate::<Model>(c) })
             }
 
-            #[no_mangle]
+            #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2Reset(c: fmi2Component) -> fmi2Status {
                 glue::guard_status(|| unsafe { glue::reset::<Model>(c) })
             }
 
-            #[no_mangle]
+            #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2GetReal(
                 c: fmi2Component,
                 vr: *const fmi2ValueReference,
@@ -136,7 +136,7 @@ macro_rules! export_fmi2 {
                 glue::guard_status(|| unsafe { glue::get_real::<Model>(c, vr, nvr, value) })
             }
 
-            #[no_mangle]
+            #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2GetInteger(
                 c: fmi2Component,
                 vr: *const fmi2ValueReference,
@@ -146,7 +146,7 @@ macro_rules! export_fmi2 {
                 glue::guard_status(|| unsafe { glue::get_integer::<Model>(c, vr, nvr, value) })
             }
 
-            #[no_mangle]
+            #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2GetBoolean(
                 c: fmi2Component,
                 vr: *const fmi2ValueReference,
@@ -156,7 +156,7 @@ macro_rules! export_fmi2 {
                 glue::guard_status(|| unsafe { glue::get_boolean::<Model>(c, vr, nvr, value) })
             }
 
-            #[no_mangle]
+            #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2GetString(
                 c: fmi2Component,
                 vr: *const fmi2ValueReference,
@@ -166,7 +166,7 @@ macro_rules! export_fmi2 {
                 glue::guard_status(|| unsafe { glue::get_string::<Model>(c, vr, nvr, value) })
             }
 
-            #[no_mangle]
+            #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2SetReal(
                 c: fmi2Component,
                 vr: *const fmi2ValueReference,
@@ -176,7 +176,7 @@ macro_rules! export_fmi2 {
                 glue::guard_status(|| unsafe { glue::set_real::<Model>(c, vr, nvr, value) })
             }
 
-            #[no_mangle]
+            #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2SetInteger(
                 c: fmi2Component,
                 vr: *const fmi2ValueReference,
@@ -186,7 +186,7 @@ macro_rules! export_fmi2 {
                 glue::guard_status(|| unsafe { glue::set_integer::<Model>(c, vr, nvr, value) })
             }
 
-            #[no_mangle]
+            #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2SetBoolean(
                 c: fmi2Component,
                 vr: *const fmi2ValueReference,
@@ -196,7 +196,7 @@ macro_rules! export_fmi2 {
                 glue::guard_status(|| unsafe { glue::set_boolean::<Model>(c, vr, nvr, value) })
             }
 
-            #[no_mangle]
+            #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2SetString(
                 c: fmi2Component,
                 vr: *const fmi2ValueReference,
@@ -206,7 +206,7 @@ macro_rules! export_fmi2 {
                 glue::guard_status(|| unsafe { glue::set_string::<Model>(c, vr, nvr, value) })
             }
 
-            #[no_mangle]
+            #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2GetFMUstate(
                 c: fmi2Component,
                 state: *mut fmi2FMUstate,
@@ -214,7 +214,7 @@ macro_rules! export_fmi2 {
                 glue::guard_status(|| unsafe { glue::get_fmu_state::<Model>(c, state) })
             }
 
-            #[no_mangle]
+            #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2SetFMUstate(
                 c: fmi2Component,
                 state: fmi2FMUstate,
@@ -222,7 +222,7 @@ macro_rules! export_fmi2 {
                 glue::guard_status(|| unsafe { glue::set_fmu_state::<Model>(c, state) })
             }
 
-            #[no_mangle]
+            #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2FreeFMUstate(
                 c: fmi2Component,
                 state: *mut fmi2FMUstate,
@@ -230,7 +230,7 @@ macro_rules! export_fmi2 {
                 glue::guard_status(|| unsafe { glue::free_fmu_state::<Model>(c, state) })
             }
 
-            #[no_mangle]
+            #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2SerializedFMUstateSize(
                 c: fmi2Component,
                 state: fmi2FMUstate,
@@ -241,7 +241,7 @@ macro_rules! export_fmi2 {
                 })
             }
 
-            #[no_mangle]
+            #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2SerializeFMUstate(
                 c: fmi2Component,
                 state: fmi2FMUstate,
@@ -253,7 +253,7 @@ macro_rules! export_fmi2 {
                 })
             }
 
-            #[no_mangle]
+            #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
                 c: fmi2Component,
                 serializedState: *const fmi2Byte,
@@ -265,7 +265,7 @@ macro_rules! export_fmi2 {
                 })
             }
 
-            #[no_mangle]
+            #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2GetDirectionalDerivative(
                 c: fmi2Component,
                 vUnknown_ref: *const fmi2ValueReference,
@@ -288,7 +288,7 @@ macro_rules! export_fmi2 {
                 })
             }
 
-            #[no_mangle]
+            #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2SetRealInputDerivatives(
                 c: fmi2Component,
                 vr: *const fmi2ValueReference,
@@ -301,7 +301,7 @@ macro_rules! export_fmi2 {
                 })
             }
 
-            #[no_mangle]
+            #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2GetRealOutputDerivatives(
                 c: fmi2Component,
                 vr: *const fmi2ValueReference,
@@ -314,7 +314,7 @@ macro_rules! export_fmi2 {
                 })
             }
 
-            #[no_mangle]
+            #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2DoStep(
                 c: fmi2Component,
                 currentCommunicationPoint: fmi2Real,
@@ -331,12 +331,12 @@ macro_rules! export_fmi2 {
                 })
             }
 
-            #[no_mangle]
+            #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2CancelStep(c: fmi2Component) -> fmi2Status {
                 glue::guard_status(|| unsafe { glue::cancel_step::<Model>(c) })
             }
 
-            #[no_mangle]
+            #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2GetStatus(
                 c: fmi2Component,
                 s: c_int,
@@ -345,7 +345,7 @@ macro_rules! export_fmi2 {
                 glue::guard_status(|| unsafe { glue::get_status::<Model>(c, s, value) })
             }
 
-            #[no_mangle]
+            #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2GetRealStatus(
                 c: fmi2Component,
                 s: c_int,
@@ -354,7 +354,7 @@ macro_rules! export_fmi2 {
                 glue::guard_status(|| unsafe { glue::get_real_status::<Model>(c, s, value) })
             }
 
-            #[no_mangle]
+            #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2GetIntegerStatus(
                 c: fmi2Component,
                 s: c_int,
@@ -363,7 +363,7 @@ macro_rules! export_fmi2 {
                 glue::guard_status(|| unsafe { glue::get_integer_status::<Model>(c, s, value) })
             }
 
-            #[no_mangle]
+            #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2GetBooleanStatus(
                 c: fmi2Component,
                 s: c_int,
@@ -372,7 +372,7 @@ macro_rules! export_fmi2 {
                 glue::guard_status(|| unsafe { glue::get_boolean_status::<Model>(c, s, value) })
             }
 
-            #[no_mangle]
+            #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2GetStringStatus(
                 c: fmi2Component,
                 s: c_int,
@@ -383,14 +383,14 @@ macro_rules! export_fmi2 {
 
             // Model Exchange: exported so no symbol is missing; always fmi2Error.
 
-            #[no_mangle]
+            #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2EnterEventMode(c: fmi2Component) -> fmi2Status {
                 glue::guard_status(|| unsafe {
                     glue::model_exchange_unsupported::<Model>(c, F::EnterEventMode)
                 })
             }
 
-            #[no_mangle]
+            #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2NewDiscreteStates(
                 c: fmi2Component,
                 _eventInfo: *mut fmi2EventInfo,
@@ -400,14 +400,14 @@ macro_rules! export_fmi2 {
                 })
             }
 
-            #[no_mangle]
+            #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2EnterContinuousTimeMode(c: fmi2Component) -> fmi2Status {
                 glue::guard_status(|| unsafe {
                     glue::model_exchange_unsupported::<Model>(c, F::EnterContinuousTimeMode)
                 })
             }
 
-            #[no_mangle]
+            #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2CompletedIntegratorStep(
                 c: fmi2Component,
                 _noSetFMUStatePriorToCurrentPoint: fmi2Boolean,
@@ -419,14 +419,14 @@ macro_rules! export_fmi2 {
                 })
             }
 
-            #[no_mangle]
+            #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2SetTime(c: fmi2Component, _time: fmi2Real) -> fmi2Status {
                 glue::guard_status(|| unsafe {
                     glue::model_exchange_unsupported::<Model>(c, F::SetTime)
                 })
             }
 
-            #[no_mangle]
+            #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2SetContinuousStates(
                 c: fmi2Component,
                 _x: *const fmi2Real,
@@ -437,7 +437,7 @@ macro_rules! export_fmi2 {
                 })
             }
 
-            #[no_mangle]
+            #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2GetDerivatives(
                 c: fmi2Component,
                 _derivatives: *mut fmi2Real,
@@ -448,7 +448,7 @@ macro_rules! export_fmi2 {
                 })
             }
 
-            #[no_mangle]
+            #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2GetEventIndicators(
                 c: fmi2Component,
                 _eventIndicators: *mut fmi2Real,
@@ -459,7 +459,7 @@ macro_rules! export_fmi2 {
                 })
             }
 
-            #[no_mangle]
+            #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2GetContinuousStates(
                 c: fmi2Component,
                 _x: *mut fmi2Real,
@@ -470,7 +470,7 @@ macro_rules! export_fmi2 {
                 })
             }
 
-            #[no_mangle]
+            #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2GetNominalsOfContinuousStates(
                 c: fmi2Component,
                 _x_nominal: *mut fmi2Real,

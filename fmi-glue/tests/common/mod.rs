@@ -20,8 +20,8 @@ use fmi_glue::fmi2::api;
 use fmi_glue::fmi2::types::*;
 use fmi_glue::state_bytes::{StateReader, StateWriter};
 use fmi_glue::{
-    Capabilities, Causality, CoSimModel, DefaultExperiment, Experiment, Logger, ModelError,
-    ModelInfo, StepOutcome, VarKind, Variability, Variable,
+    Capabilities, CoSimModel, DefaultExperiment, Experiment, Logger, ModelError, ModelInfo,
+    StepOutcome, Variable,
 };
 
 pub mod vr {
@@ -42,20 +42,7 @@ pub mod vr {
 pub const LABEL_START: &str = "lag <&> \"one\" 100%";
 
 pub const VARIABLES: &[Variable] = &[
-    Variable::new(
-        "time",
-        vr::TIME,
-        Causality::Independent,
-        Variability::Continuous,
-        VarKind::Real {
-            start: 0.0,
-            unit: Some("s"),
-            min: None,
-            max: None,
-            nominal: None,
-        },
-    )
-    .description("simulation time"),
+    Variable::independent_time("time", vr::TIME).description("simulation time"),
     Variable::real_input("u", vr::U, 0.0).description("input"),
     Variable::real_output("x", vr::X, 0.0)
         .depends_on(&[])
@@ -72,19 +59,9 @@ pub const VARIABLES: &[Variable] = &[
     Variable::real_output("y", vr::Y, 0.0)
         .depends_on(&[vr::U])
         .description("k * u"),
-    Variable::new(
-        "steps",
-        vr::STEPS,
-        Causality::Output,
-        Variability::Discrete,
-        VarKind::Integer {
-            start: 0,
-            min: None,
-            max: None,
-        },
-    )
-    .depends_on(&[])
-    .description("completed steps"),
+    Variable::integer_output("steps", vr::STEPS, 0)
+        .depends_on(&[])
+        .description("completed steps"),
     Variable::string_parameter("label", vr::LABEL, LABEL_START)
         .description("free text with XML special characters"),
     Variable::integer_parameter("mode", vr::MODE, 1)
@@ -94,21 +71,10 @@ pub const VARIABLES: &[Variable] = &[
     Variable::boolean_parameter("enabled", vr::ENABLED, true)
         .tunable()
         .description("integrate when true, hold when false"),
-    Variable::new(
-        "rate",
-        vr::RATE,
-        Causality::CalculatedParameter,
-        Variability::Fixed,
-        VarKind::Real {
-            start: 0.5,
-            unit: Some("1/s"),
-            min: None,
-            max: None,
-            nominal: None,
-        },
-    )
-    .initial_depends_on(&[vr::TAU])
-    .description("1 / tau"),
+    Variable::real_calculated_parameter("rate", vr::RATE)
+        .unit("1/s")
+        .initial_depends_on(&[vr::TAU])
+        .description("1 / tau"),
 ];
 
 #[derive(Clone, Debug, PartialEq)]
