@@ -7,11 +7,11 @@ use crate::variables::{Unit, ValueReference, Variable};
 /// `<DefaultExperiment>`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct DefaultExperiment {
-    /// Start time [s].
+    /// Start time, in s.
     pub start_time: f64,
-    /// Stop time [s].
+    /// Stop time, in s.
     pub stop_time: f64,
-    /// Communication step size [s].
+    /// Communication step size, in s.
     pub step_size: f64,
     /// Relative tolerance, if meaningful.
     pub tolerance: Option<f64>,
@@ -113,7 +113,7 @@ impl ModelInfo {
 /// time 0 and nothing else defined if the master never called it).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Experiment {
-    /// Start time [s].
+    /// Start time, in s.
     pub start_time: f64,
     /// Stop time, if defined by the master.
     pub stop_time: Option<f64>,
