@@ -643,3 +643,158 @@ fn capabilities_are_enforced() {
     assert!(msgs.iter().any(|m| m.contains("canGetAndSetFMUstate")));
     assert!(msgs.iter().any(|m| m.contains("canSerializeFMUstate")));
 }
+
+/// Deterministic xorshift, so the random walk is reproducible.
+struct Rng(u64);
+
+impl Rng {
+    fn next(&mut self) -> u64 {
+        self.0 ^= self.0 << 13;
+        self.0 ^= self.0 >> 7;
+        self.0 ^= self.0 << 17;
+        self.0
+    }
+    fn below(&mut self, n: u64) -> u64 {
+        self.next() % n
+    }
+    fn pick<T: Copy>(&mut self, xs: &[T]) -> T {
+        xs[self.below(xs.len() as u64) as usize]
+    }
+}
+
+/// A random walk of calls (valid and invalid, with good and bad arguments) against the test's
+/// own model of the FMI 2.0 state machine: a call the state machine forbids must return
+/// fmi2Error; every status moves the tracked state as the standard says; nothing crashes, and at
+/// the end a Reset (unless Fatal) gives a working instance.
+#[test]
+fn random_call_sequences_follow_the_state_machine() {
+    use fmi_glue::fmi2::{Fmi2Function as F, ModelState as S};
+    let mut rng = Rng(0x9e37_79b9_7f4a_7c15);
+    for walk in 0..20 {
+        let m = Master::with_logging(&format!("walk{walk}"), false);
+        let mut state = S::Instantiated;
+        // Saved FMU states with the tracked (state, time, start time) at the time of saving.
+        let mut saved: Vec<(fmi2FMUstate, S, f64, f64)> = Vec::new();
+        let mut time = 0.0;
+        let mut start = 0.0;
+        let mut trace = Vec::new();
+        for _ in 0..300 {
+            let before = state;
+            let mut step_end = None;
+            let mut setup_start = None;
+            // Bias the walk towards progress so that every state is visited often.
+            let op = match (state, rng.below(3)) {
+                (S::Error, 0) => 5,
+                (S::Instantiated, 0) => 1,
+                (S::InitializationMode, 0) => 2,
+                (S::StepComplete, 0) => 3,
+                _ => rng.below(14),
+            };
+            let (f, status) = match op {
+                0 => {
+                    let t0 = rng.pick(&[0.0, 1.0, f64::NAN]);
+                    setup_start = Some(t0);
+                    (F::SetupExperiment, m.setup(t0, None))
+                }
+                1 => (F::EnterInitializationMode, m.enter_init()),
+                2 => (F::ExitInitializationMode, m.exit_init()),
+                3 => {
+                    let t = rng.pick(&[time, time, time, time, time + 1.0]);
+                    let h = rng.pick(&[0.1, 0.1, 0.1, 0.1, 0.1, 0.1, -1.0, f64::NAN]);
+                    step_end = Some(t + h);
+                    (F::DoStep, m.step(t, h))
+                }
+                4 => (F::Terminate, m.terminate()),
+                5 => (F::Reset, m.reset()),
+                6 => {
+                    let r = rng.pick(&[vr::U, vr::U, vr::K, vr::TAU, vr::X, 99]);
+                    let v = rng.pick(&[1.0, 1.0, -1.0, f64::NAN, 0.5]);
+                    (F::SetReal, m.set_real(&[r], &[v]))
+                }
+                7 => {
+                    let r = rng.below(13) as u32;
+                    (F::GetReal, m.get_real(&[r]).0)
+                }
+                8 => {
+                    let v = rng.pick(&[1, 1, 1, 1, 2, 4, 9]);
+                    (F::SetInteger, m.set_integer(&[vr::MODE], &[v]))
+                }
+                9 => (F::GetString, m.get_string(&[vr::LABEL]).0),
+                10 => {
+                    let mut s: fmi2FMUstate = ptr::null_mut();
+                    let st = m.get_fmu_state(&mut s);
+                    if st == OK {
+                        saved.push((s, before, time, start));
+                    }
+                    (F::GetFMUstate, st)
+                }
+                11 if !saved.is_empty() => {
+                    let (s, snap_state, snap_time, snap_start) =
+                        saved[rng.below(saved.len() as u64) as usize];
+                    let st = m.set_fmu_state(s);
+                    if st == OK {
+                        state = snap_state;
+                        time = snap_time;
+                        start = snap_start;
+                    }
+                    (F::SetFMUstate, st)
+                }
+                12 => (F::GetRealStatus, m.real_status(fmi2LastSuccessfulTime).0),
+                _ => (F::CancelStep, unsafe { api::cancel_step::<Lag>(m.c) }),
+            };
+            trace.push(format!("{} in {before:?} -> {status:?}", f.name()));
+            if std::env::var_os("WALK_STATS").is_some() {
+                eprintln!(
+                    "STAT {:?} {} {}",
+                    before,
+                    f.name(),
+                    f.allowed().contains(before)
+                );
+            }
+            if !f.allowed().contains(before) {
+                assert_eq!(
+                    status,
+                    ERROR,
+                    "{} in {before:?} must fail; trace: {:#?}",
+                    f.name(),
+                    &trace[trace.len().saturating_sub(8)..]
+                );
+            }
+            // Transitions of the standard's state machine.
+            match status {
+                fmi2Status::Fatal => state = S::Fatal,
+                fmi2Status::Error if state != S::Fatal => state = S::Error,
+                fmi2Status::OK | fmi2Status::Warning => match f {
+                    F::SetupExperiment => start = setup_start.unwrap_or(0.0),
+                    F::EnterInitializationMode => {
+                        state = S::InitializationMode;
+                        time = start;
+                    }
+                    F::ExitInitializationMode => state = S::StepComplete,
+                    F::DoStep => {
+                        state = S::StepComplete;
+                        time = step_end.unwrap_or(time);
+                    }
+                    F::Terminate => state = S::Terminated,
+                    F::Reset => {
+                        state = S::Instantiated;
+                        time = 0.0;
+                        start = 0.0;
+                    }
+                    _ => {}
+                },
+                fmi2Status::Discard if f == F::DoStep => state = S::StepFailed,
+                _ => {}
+            }
+            if state == S::Fatal {
+                break;
+            }
+        }
+        if state != S::Fatal {
+            assert_eq!(m.reset(), OK);
+            assert_eq!(m.set_integer(&[vr::MODE], &[1]), OK);
+            m.init(0.0, None);
+            assert_eq!(m.step(0.0, 0.1), OK, "{:?}", m.errors().last());
+        }
+    }
+}
