@@ -186,6 +186,31 @@ fn main() {
         ));
     }
     text.push_str("];\n");
+    text.push_str("\n/// The REMUS 100 preset's values in parameter order (as parsed from the TOML at build time).\n");
+    text.push_str(&format!(
+        "pub const REMUS100_VALUES: [f64; {}] = [\n",
+        bake.len()
+    ));
+    for (_, value) in &bake {
+        text.push_str(&format!(
+            "    {:?},\n",
+            value.as_const().expect("baked values are constants")
+        ));
+    }
+    text.push_str("];\n");
+    // The default mission as one "x,y,z;..." line (comments and line breaks removed), the form
+    // an FMU String parameter carries.
+    let mission =
+        std::fs::read_to_string("presets/waypoints.txt").expect("read presets/waypoints.txt");
+    let compact: String = mission
+        .lines()
+        .map(|l| l.split('#').next().unwrap_or("").trim())
+        .filter(|l| !l.is_empty())
+        .collect::<Vec<_>>()
+        .join("");
+    text.push_str(&format!(
+        "\n/// `presets/waypoints.txt` as one line, for the FMU `waypoints` parameter.\npub const DEFAULT_WAYPOINTS: &str = {compact:?};\n"
+    ));
     text.push_str("\n/// Parameters that `rhs_symmetric` assumes to be zero.\n");
     text.push_str(&format!(
         "pub const SYMMETRIC_ZERO_PARAMETERS: &[&str] = &{SYMMETRIC_ZERO_PARAMETERS:?};\n"

@@ -1,1 +1,360 @@
-//! The fmu-plant FMU (model adapter and variable table over `fmi-glue`).
+//! The vehicle as an FMI 2.0 co-simulation unit, `auv_plant`: a model adapter and its variable
+//! table over [`fmi_glue`]. All physics is in [`model`].
+//!
+//! | value references | variables |
+//! |---|---|
+//! | 1–6 | inputs `thrust` (N), `stern_plane`, `rudder` (rad), `current_north/east/down` (m/s) |
+//! | 11–22 | outputs `x y z` (m), `phi theta psi` (rad), `u v w` (m/s), `p q r` (rad/s) |
+//! | 31–42 | parameters `x0 … r0`: the initial state |
+//! | 50 | parameter `step`: the internal RK4 step (s) |
+//! | 100… | parameters: every vehicle coefficient, in `model::PARAMETERS` order |
+//!
+//! A communication step of length `h` is integrated in the fewest equal RK4 steps no longer
+//! than `step` ([`model::Vehicle::integrate`]), so any step size works. Outputs are states and
+//! depend on no input (no algebraic loop for any master).
+
+use fmi_glue::state_bytes::{StateReader, StateWriter};
+use fmi_glue::{
+    no_such_variable, Capabilities, CoSimModel, DefaultExperiment, Logger, ModelError, ModelInfo,
+    StepOutcome, Variable,
+};
+use model::physics::{State, STATE_NAMES};
+use model::vehicle::REMUS100_VALUES;
+use model::{Vehicle, VehicleParams, N_PARAMETERS, PARAMETERS};
+
+/// Value references.
+pub mod vr {
+    pub const INPUTS: u32 = 1;
+    pub const OUTPUTS: u32 = 11;
+    pub const INITIAL_STATE: u32 = 31;
+    pub const STEP: u32 = 50;
+    pub const PARAMETERS: u32 = 100;
+}
+
+const N_INPUTS: usize = 6;
+const N_VARIABLES: usize = N_INPUTS + 12 + 12 + 1 + N_PARAMETERS;
+const INPUT_NAMES: [&str; N_INPUTS] = [
+    "thrust",
+    "stern_plane",
+    "rudder",
+    "current_north",
+    "current_east",
+    "current_down",
+];
+const INPUT_UNITS: [&str; N_INPUTS] = ["N", "rad", "rad", "m/s", "m/s", "m/s"];
+const INPUT_DOCS: [&str; N_INPUTS] = [
+    "propeller thrust along body x",
+    "stern-plane deflection (positive: trailing edge down, pitches the nose down)",
+    "rudder deflection (positive: turns to port)",
+    "ocean current, north component (constant in NED)",
+    "ocean current, east component",
+    "ocean current, down component",
+];
+const STATE_UNITS: [&str; 12] = [
+    "m", "m", "m", "rad", "rad", "rad", "m/s", "m/s", "m/s", "rad/s", "rad/s", "rad/s",
+];
+const STATE_DOCS: [&str; 12] = [
+    "north position of the body origin (centre of buoyancy)",
+    "east position",
+    "depth (positive down)",
+    "roll (ZYX Euler)",
+    "pitch, positive nose up (ZYX Euler)",
+    "heading from north, positive to starboard (ZYX Euler)",
+    "surge velocity relative to the earth, body frame",
+    "sway velocity relative to the earth, body frame",
+    "heave velocity relative to the earth, body frame",
+    "roll rate, body frame",
+    "pitch rate, body frame",
+    "yaw rate, body frame",
+];
+const INITIAL_NAMES: [&str; 12] = [
+    "x0", "y0", "z0", "phi0", "theta0", "psi0", "u0", "v0", "w0", "p0", "q0", "r0",
+];
+const INITIAL_START: [f64; 12] = [0.0, 0.0, 5.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0];
+/// The value reference of each output's initial-state parameter (an output's initial value
+/// depends on it).
+static INITIAL_VRS: [u32; 12] = {
+    let mut a = [0u32; 12];
+    let mut i = 0;
+    while i < 12 {
+        a[i] = vr::INITIAL_STATE + i as u32;
+        i += 1;
+    }
+    a
+};
+
+const fn table() -> [Variable; N_VARIABLES] {
+    let mut t = [Variable::real_input("", 0, 0.0); N_VARIABLES];
+    let mut k = 0;
+    let mut i = 0;
+    while i < N_INPUTS {
+        t[k] = Variable::real_input(INPUT_NAMES[i], vr::INPUTS + i as u32, 0.0)
+            .unit(INPUT_UNITS[i])
+            .description(INPUT_DOCS[i]);
+        k += 1;
+        i += 1;
+    }
+    i = 0;
+    while i < 12 {
+        t[k] = Variable::real_output(STATE_NAMES[i], vr::OUTPUTS + i as u32, INITIAL_START[i])
+            .unit(STATE_UNITS[i])
+            .depends_on(&[])
+            .initial_depends_on(std::slice::from_ref(&INITIAL_VRS[i]))
+            .description(STATE_DOCS[i]);
+        k += 1;
+        i += 1;
+    }
+    i = 0;
+    while i < 12 {
+        t[k] = Variable::real_parameter(
+            INITIAL_NAMES[i],
+            vr::INITIAL_STATE + i as u32,
+            INITIAL_START[i],
+        )
+        .unit(STATE_UNITS[i])
+        .description("initial value of the state of the same name without the 0");
+        k += 1;
+        i += 1;
+    }
+    t[k] = Variable::real_parameter("step", vr::STEP, 0.02)
+        .unit("s")
+        .min(1e-6)
+        .description("internal RK4 step: each communication step is split into equal steps no longer than this");
+    k += 1;
+    i = 0;
+    while i < N_PARAMETERS {
+        t[k] = Variable::real_parameter(
+            PARAMETERS[i].name,
+            vr::PARAMETERS + i as u32,
+            REMUS100_VALUES[i],
+        )
+        .unit(PARAMETERS[i].unit)
+        .description(PARAMETERS[i].description);
+        k += 1;
+        i += 1;
+    }
+    t
+}
+
+/// The variable table: the single source of value references, the XML and the docs.
+pub static VARIABLES: [Variable; N_VARIABLES] = table();
+
+/// One plant instance.
+#[derive(Clone, Debug)]
+pub struct Plant {
+    params: [f64; N_PARAMETERS],
+    initial: State,
+    step: f64,
+    inputs: [f64; N_INPUTS],
+    state: State,
+    vehicle: Option<Vehicle>,
+}
+
+impl Plant {
+    fn input(&self) -> ([f64; 3], [f64; 3]) {
+        let i = &self.inputs;
+        ([i[0], i[1], i[2]], [i[3], i[4], i[5]])
+    }
+}
+
+fn index(vr: u32, base: u32, len: usize) -> Option<usize> {
+    vr.checked_sub(base)
+        .map(|i| i as usize)
+        .filter(|&i| i < len)
+}
+
+impl CoSimModel for Plant {
+    const INFO: ModelInfo = ModelInfo {
+        default_experiment: Some(DefaultExperiment {
+            start_time: 0.0,
+            stop_time: 400.0,
+            step_size: 0.02,
+            tolerance: None,
+        }),
+        capabilities: Capabilities::ALL_BUT_DIRECTIONAL_DERIVATIVE,
+        ..ModelInfo::new(
+            "auv_plant",
+            "REMUS 100 AUV, 6-DOF Fossen model with Prestero's coefficients (generated code, RK4)",
+            env!("CARGO_PKG_VERSION"),
+        )
+    };
+    const VARIABLES: &'static [Variable] = &VARIABLES;
+
+    fn new() -> Self {
+        let mut initial = [0.0; 12];
+        initial.copy_from_slice(&INITIAL_START);
+        Plant {
+            params: REMUS100_VALUES,
+            initial,
+            step: 0.02,
+            inputs: [0.0; N_INPUTS],
+            state: initial,
+            vehicle: None,
+        }
+    }
+
+    fn get_real(&self, r: u32) -> Result<f64, String> {
+        if let Some(i) = index(r, vr::INPUTS, N_INPUTS) {
+            return Ok(self.inputs[i]);
+        }
+        if let Some(i) = index(r, vr::OUTPUTS, 12) {
+            return Ok(if self.vehicle.is_some() {
+                self.state[i]
+            } else {
+                self.initial[i]
+            });
+        }
+        if let Some(i) = index(r, vr::INITIAL_STATE, 12) {
+            return Ok(self.initial[i]);
+        }
+        if r == vr::STEP {
+            return Ok(self.step);
+        }
+        if let Some(i) = index(r, vr::PARAMETERS, N_PARAMETERS) {
+            return Ok(self.params[i]);
+        }
+        Err(no_such_variable(r))
+    }
+
+    fn set_real(&mut self, r: u32, v: f64) -> Result<(), String> {
+        if let Some(i) = index(r, vr::INPUTS, N_INPUTS) {
+            if !v.is_finite() {
+                return Err(format!(
+                    "input `{}` must be finite, got {v}",
+                    INPUT_NAMES[i]
+                ));
+            }
+            self.inputs[i] = v;
+            return Ok(());
+        }
+        if !v.is_finite() {
+            return Err(format!(
+                "value reference {r}: parameters must be finite, got {v}"
+            ));
+        }
+        if let Some(i) = index(r, vr::INITIAL_STATE, 12) {
+            self.initial[i] = v;
+            return Ok(());
+        }
+        if r == vr::STEP {
+            if v <= 0.0 {
+                return Err(format!("`step` must be positive, got {v}"));
+            }
+            self.step = v;
+            return Ok(());
+        }
+        if let Some(i) = index(r, vr::PARAMETERS, N_PARAMETERS) {
+            self.params[i] = v;
+            return Ok(());
+        }
+        Err(no_such_variable(r))
+    }
+
+    fn exit_initialization(&mut self, log: &Logger) -> Result<(), ModelError> {
+        let params = VehicleParams::from_array(&self.params);
+        let vehicle = Vehicle::new(params).map_err(|e| ModelError::Error(e.to_string()))?;
+        // Reject an initial state the physics cannot start from (NaN, pitch singularity).
+        vehicle
+            .rhs(&self.initial, &[0.0; 3], &[0.0; 3])
+            .map_err(|e| ModelError::Error(format!("initial state: {e}")))?;
+        log.event(format_args!(
+            "auv_plant initialised (symmetric rhs: {})",
+            vehicle.uses_symmetric_rhs()
+        ));
+        self.state = self.initial;
+        self.vehicle = Some(vehicle);
+        Ok(())
+    }
+
+    fn reset(&mut self) {
+        *self = Self::new();
+    }
+
+    fn do_step(&mut self, t: f64, h: f64, _log: &Logger) -> Result<StepOutcome, ModelError> {
+        let vehicle = self
+            .vehicle
+            .as_ref()
+            .ok_or_else(|| ModelError::Error("doStep before initialization".into()))?;
+        let (u, c) = self.input();
+        match vehicle.integrate(&self.state, &u, &c, h, self.step) {
+            Ok(next) => {
+                self.state = next;
+                Ok(StepOutcome::Complete)
+            }
+            Err(e) => Ok(StepOutcome::Discard {
+                message: format!("step from t = {t} s: {e}"),
+                reached_time: t,
+                terminate: false,
+            }),
+        }
+    }
+
+    fn serialize_state(&self) -> Result<Vec<u8>, String> {
+        let mut w = StateWriter::new();
+        w.f64_slice(&self.params)
+            .f64_slice(&self.initial)
+            .f64(self.step)
+            .f64_slice(&self.inputs)
+            .f64_slice(&self.state)
+            .bool(self.vehicle.is_some());
+        Ok(w.finish())
+    }
+
+    fn deserialize_state(bytes: &[u8]) -> Result<Self, String> {
+        let mut r = StateReader::new(bytes);
+        let array = |v: Vec<f64>, what: &str| -> Result<Vec<f64>, String> {
+            if v.iter().all(|x| x.is_finite()) {
+                Ok(v)
+            } else {
+                Err(format!("serialized {what} is not finite"))
+            }
+        };
+        let params: [f64; N_PARAMETERS] = array(r.f64_vec()?, "parameters")?
+            .try_into()
+            .map_err(|_| "wrong parameter count in the serialized state".to_string())?;
+        let initial: State = array(r.f64_vec()?, "initial state")?
+            .try_into()
+            .map_err(|_| "wrong initial-state length".to_string())?;
+        let step = r.f64()?;
+        let inputs: [f64; N_INPUTS] = array(r.f64_vec()?, "inputs")?
+            .try_into()
+            .map_err(|_| "wrong input count".to_string())?;
+        let state: State = array(r.f64_vec()?, "state")?
+            .try_into()
+            .map_err(|_| "wrong state length".to_string())?;
+        let initialised = r.bool()?;
+        r.finish()?;
+        let vehicle = if initialised {
+            Some(Vehicle::new(VehicleParams::from_array(&params)).map_err(|e| e.to_string())?)
+        } else {
+            None
+        };
+        Ok(Plant {
+            params,
+            initial,
+            step,
+            inputs,
+            state,
+            vehicle,
+        })
+    }
+}
+
+fmi_glue::export_fmi2!(Plant);
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn table_is_valid_and_names_are_the_bound_ones() {
+        fmi_glue::variables::validate_variables(&VARIABLES).unwrap();
+        fmi_glue::fmi2::check_start_values::<Plant>().unwrap();
+        let outputs: Vec<_> = VARIABLES
+            .iter()
+            .filter(|v| v.causality == fmi_glue::Causality::Output)
+            .map(|v| v.name)
+            .collect();
+        assert_eq!(outputs, STATE_NAMES);
+    }
+}

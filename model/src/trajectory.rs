@@ -98,6 +98,10 @@ pub const MAX_PATH_SLOPE_DEG: f64 = 85.0;
 /// The shipped default mission (`presets/waypoints.txt`), in the FMU string format.
 pub const DEFAULT_MISSION: &str = include_str!("../presets/waypoints.txt");
 
+/// [`DEFAULT_MISSION`] as one `"x,y,z;x,y,z;…"` line without comments (generated at build
+/// time from the same file), the form an FMU `String` parameter carries.
+pub const DEFAULT_WAYPOINTS: &str = crate::generated::DEFAULT_WAYPOINTS;
+
 // ---------------------------------------------------------------------------------------------
 // Waypoints
 // ---------------------------------------------------------------------------------------------

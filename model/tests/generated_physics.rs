@@ -428,3 +428,11 @@ fn parameter_files_are_validated_with_the_field_named() {
     let e = VehicleParams::from_toml_str(&bad).unwrap_err().to_string();
     assert!(e.contains("K_pp"), "{e}");
 }
+
+#[test]
+fn preset_constant_equals_the_parsed_preset() {
+    assert_eq!(
+        VehicleParams::from_array(&model::vehicle::REMUS100_VALUES),
+        VehicleParams::remus100()
+    );
+}

@@ -1124,3 +1124,13 @@ fn guidance_rejects_bad_parameters_and_survives_bad_inputs() {
     assert_eq!(p.lookahead_horizontal, 15.0);
     assert_eq!(p.filter_omega, LosParams::default().filter_omega);
 }
+
+#[test]
+fn compact_default_waypoints_equal_the_preset_file() {
+    use model::trajectory::{Waypoints, DEFAULT_WAYPOINTS};
+    assert!(!DEFAULT_WAYPOINTS.contains('#') && !DEFAULT_WAYPOINTS.contains('\n'));
+    assert_eq!(
+        Waypoints::parse(DEFAULT_WAYPOINTS).unwrap(),
+        Waypoints::default_mission()
+    );
+}

@@ -3,6 +3,7 @@ the closed loop coupled by hand, FMU state, and swaps with third-party units."""
 import math
 
 import fmpy
+from fmpy.validation import validate_fmu
 import pytest
 
 from cosim import Unit, closed_loop
@@ -13,7 +14,7 @@ WEIGHT = 30.479103 * 9.81
 
 def test_both_units_validate(plant_fmu, controller_fmu):
     for path in (plant_fmu, controller_fmu):
-        problems = fmpy.validate_fmu(path)
+        problems = validate_fmu(path)
         assert problems == [], f"{path}: {problems}"
 
 
@@ -32,19 +33,34 @@ def test_units_have_the_bound_names(plant_fmu, controller_fmu):
     assert ctrl.coSimulation.modelIdentifier == "auv_controller"
 
 
-def test_plant_alone_stays_at_trim_for_100_s(plant_fmu):
-    result = fmpy.simulate_fmu(
-        plant_fmu,
+def _trim_run(thrust):
+    return fmpy.simulate_fmu(
+        PLANT_FMU_HOLDER[0],
         stop_time=100.0,
         output_interval=1.0,
-        start_values={"buoyancy": WEIGHT, "K_prop": 0.0, "u0": TRIM_SPEED, "z0": 10.0, "thrust": 3.86},
-    )
-    last = result[-1]
+        start_values={"buoyancy": WEIGHT, "K_prop": 0.0, "u0": TRIM_SPEED, "z0": 10.0, "thrust": thrust},
+    )[-1]
+
+
+PLANT_FMU_HOLDER = [None]
+
+
+def test_plant_alone_stays_at_trim_for_100_s(plant_fmu):
+    # Cruise trim (W = B, no propeller torque) is an exact equilibrium of the model but not an
+    # attractor: the depth plane is open-loop unstable (eigenvalue ~0.44/s, docs/OPEN-LOOP.md).
+    # With the thrust that balances the drag to the last bit (3.86 N minus one ulp), nothing
+    # moves at all; with 3.86 N the one-ulp surge imbalance couples into pitch and grows by
+    # e^(0.44 t) until it is visible: both are checked.
+    PLANT_FMU_HOLDER[0] = plant_fmu
+    exact_thrust = -((-1.62 * abs(TRIM_SPEED)) * TRIM_SPEED)
+    last = _trim_run(exact_thrust)
     assert abs(last["u"] - TRIM_SPEED) < 1e-9
     assert abs(last["z"] - 10.0) < 1e-9
     assert abs(last["x"] - 100.0 * TRIM_SPEED) < 1e-6
     for name in ["theta", "phi", "psi", "v", "w", "p", "q", "r", "y"]:
         assert abs(last[name]) < 1e-9, (name, last[name])
+    perturbed = _trim_run(3.86)
+    assert abs(perturbed["theta"]) > 1e-3, "an unstable trim must amplify a one-ulp perturbation"
 
 
 def test_closed_loop_by_hand_tracks_the_path(plant_fmu, controller_fmu):

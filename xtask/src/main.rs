@@ -14,7 +14,10 @@ const HELP: &str = "\
 cargo xtask <task>
 
 tasks:
-  test        everything CI runs: fmt check, clippy -D warnings, all Rust tests,
+  fmu         build both units in release and package target/fmu/auv_plant.fmu and
+              target/fmu/auv_controller.fmu (FMI 2.0 Co-Simulation)
+  fmu-check FILE.fmu...   check archive layout, modelDescription.xml, exported symbols
+  test        everything CI runs: fmt check, clippy -D warnings, all Rust tests, the FMUs,
               then the Python (fmpy) tests in a local venv (.venv, created if missing)
   open-loop   regenerate docs/OPEN-LOOP.md (Prestero's manoeuvres, plane eigenvalues)
   help        this text
@@ -25,6 +28,8 @@ fn main() -> ExitCode {
     let task = args.first().map(String::as_str).unwrap_or("help");
     let result = match task {
         "test" => test(),
+        "fmu" => fmu().map(|_| ()),
+        "fmu-check" => fmu_check(&args[1..]),
         "open-loop" => open_loop(),
         "help" | "--help" | "-h" => {
             print!("{HELP}");
@@ -41,6 +46,42 @@ fn main() -> ExitCode {
     }
 }
 
+/// The project's FMU crates: (package, modelIdentifier).
+const UNITS: [(&str, &str); 2] = [
+    ("fmu-plant", "auv_plant"),
+    ("fmu-controller", "auv_controller"),
+];
+
+fn fmu() -> Result<Vec<std::path::PathBuf>> {
+    let packages: Vec<&str> = UNITS.iter().map(|u| u.0).collect();
+    xtask::fmu::build_cdylibs(&packages)?;
+    let out = xtask::fmu::target_dir().join("fmu");
+    let mut paths = Vec::new();
+    for (package, id) in UNITS {
+        let path = xtask::fmu::package_crate(package, id, &out)?;
+        let report = xtask::fmu::check_fmu(&path, true)?;
+        println!("wrote {} (guid {})", path.display(), report.guid);
+        paths.push(path);
+    }
+    Ok(paths)
+}
+
+fn fmu_check(paths: &[String]) -> Result<()> {
+    if paths.is_empty() {
+        return Err("usage: cargo xtask fmu-check FILE.fmu...".into());
+    }
+    for p in paths {
+        let r = xtask::fmu::check_fmu(std::path::Path::new(p), true)?;
+        println!(
+            "{p}: ok ({}, guid {}, {} entries)",
+            r.model_identifier,
+            r.guid,
+            r.entries.len()
+        );
+    }
+    Ok(())
+}
+
 fn test() -> Result<()> {
     cargo(&["fmt", "--all", "--", "--check"])?;
     cargo(&[
@@ -51,6 +92,7 @@ fn test() -> Result<()> {
         "-D",
         "warnings",
     ])?;
+    fmu()?; // the Rust integration tests and the Python tests load the packaged units
     cargo(&["test", "--workspace"])?;
     python::pytest()
 }

@@ -71,6 +71,10 @@ pub struct ParameterInfo {
 /// The REMUS 100 preset (Prestero 2001), as shipped in `presets/remus100.toml`.
 pub const REMUS100_TOML: &str = include_str!("../../presets/remus100.toml");
 
+/// The REMUS 100 preset's values in [`PARAMETERS`] order, as a constant (read from the same
+/// TOML file at build time; FMU variable tables use it for start values).
+pub const REMUS100_VALUES: [f64; N_PARAMETERS] = crate::generated::REMUS100_VALUES;
+
 /// Why a parameter set was rejected. The message names the offending field.
 #[derive(Debug, Clone, PartialEq)]
 pub enum ParamError {
