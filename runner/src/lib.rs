@@ -1,1 +1,58 @@
-//! placeholder
+//! Co-simulation runner for FMI 2.0 Co-Simulation FMUs (the AUV plant and controller).
+//!
+//! - [`Unit`]: one FMU, unzipped, its `modelDescription.xml` parsed, the binary loaded and
+//!   instantiated through [`fmi_rs`] (`fmi_rs::fmi2::FMU2<CS>`), with a logger that keeps
+//!   the FMU's messages (and echoes problems to stderr). Typed get/set by variable name.
+//! - [`connect_by_name`], [`Connection`]: output → input couplings.
+//! - [`Master`]: the fixed-step master; [`Recorder`] receives the outputs at every
+//!   communication point, [`CsvWriter`] and [`Trajectory`] are two recorders.
+//! - The `cosim` binary: `cosim PLANT.fmu CONTROLLER.fmu --stop 400 --step 0.02 --out results.csv`.
+//!
+//! # Master scheme: fixed-step Gauss–Seidel with feed-through
+//!
+//! The units are put in an *execution order* such that a unit comes after every unit
+//! that feeds one of its *direct-feedthrough* inputs, i.e. an input that some output
+//! depends on within the same communication point (`ModelStructure/Outputs/Unknown/@dependencies`;
+//! an output without that attribute depends on all inputs, as FMI 2.0 defines). The
+//! order is found by a topological sort that otherwise keeps the caller's order; a cycle
+//! (an algebraic loop, or FMUs that declare no dependencies) is broken at the unit that
+//! the caller listed first, and reported in [`Master::warnings`]. [`Master::with_order`]
+//! takes an explicit order instead.
+//!
+//! Each connection is then *forward* (its source comes earlier in the order) or
+//! *backward* (same or later unit). With the communication points `t_k = start + k h`,
+//! the master does at each `t_k`:
+//!
+//! 1. for each unit in order: set its forward inputs from the values already read at
+//!    `t_k`, then read its outputs;
+//! 2. record `t_k` and all outputs;
+//! 3. set every unit's backward inputs from the outputs read at `t_k`;
+//! 4. `fmi2DoStep(t_k, h)` on every unit, in order.
+//!
+//! So every input holds its source's value at `t_k` during the step from `t_k` to
+//! `t_k + h`, and a feed-through unit sees its sources' outputs at `t_k` before its own
+//! outputs at `t_k` are read. For the plant `P` (outputs depend on its state only) and
+//! the controller `C` (outputs depend directly on its inputs) that is: get P outputs →
+//! set C inputs → get C outputs → set P inputs → `doStep` P, `doStep` C. A unit in a
+//! broken loop reads its outputs at `t_k` with the backward inputs of `t_(k-1)`.
+//!
+//! Initialization: `fmi2SetupExperiment(start, stop)` and `fmi2EnterInitializationMode`
+//! on every unit, one pass of steps 1 and 3 (inputs get the values computed from the
+//! other units' initial outputs), `fmi2ExitInitializationMode`. The final point
+//! `t_N = stop` is read and recorded too (`N + 1` records), then every unit is
+//! terminated. `fmi2Discard` from `doStep` is an error (there is no step rejection).
+//! Values are exchanged as `f64`; Integer, Enumeration and Boolean variables are
+//! converted at the FMI boundary. String outputs are neither recorded nor connected.
+
+mod csv;
+mod error;
+mod master;
+mod unit;
+
+pub use crate::csv::CsvWriter;
+pub use crate::error::RunnerError;
+pub use crate::master::{connect_by_name, Connection, Master, Recorder, RunSummary, Trajectory};
+pub use crate::unit::{
+    Causality, Echo, LoadOptions, LogMessage, Unit, UnitState, VarKind, Variability, Variable,
+    MESSAGES_ATTACHED,
+};

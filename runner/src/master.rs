@@ -1,0 +1,737 @@
+//! Connections and the fixed-step Gauss–Seidel master (see the crate docs for the scheme).
+
+use std::collections::HashMap;
+use std::fmt;
+use std::path::Path;
+use std::time::{Duration, Instant};
+
+use crate::csv::CsvWriter;
+use crate::error::RunnerError;
+use crate::unit::{Causality, Unit, UnitState, VarKind};
+
+/// A coupling: the value of output `from_unit.from_var` is given to input
+/// `to_unit.to_var` at every communication point.
+#[derive(Debug, Clone, PartialEq, Eq, Hash)]
+pub struct Connection {
+    pub from_unit: String,
+    pub from_var: String,
+    pub to_unit: String,
+    pub to_var: String,
+}
+
+impl Connection {
+    pub fn new(from_unit: &str, from_var: &str, to_unit: &str, to_var: &str) -> Connection {
+        Connection {
+            from_unit: from_unit.to_owned(),
+            from_var: from_var.to_owned(),
+            to_unit: to_unit.to_owned(),
+            to_var: to_var.to_owned(),
+        }
+    }
+}
+
+impl fmt::Display for Connection {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "{}.{} -> {}.{}",
+            self.from_unit, self.from_var, self.to_unit, self.to_var
+        )
+    }
+}
+
+/// Every output of one unit whose name equals the name of an input of the other, in
+/// both directions (`a`'s outputs first, each side in model-description order). Types
+/// are not checked here; [`Master::new`] rejects mismatches with a clear error.
+pub fn connect_by_name(a: &Unit, b: &Unit) -> Vec<Connection> {
+    let mut out = Vec::new();
+    for (src, dst) in [(a, b), (b, a)] {
+        for o in src.outputs() {
+            if dst.inputs().any(|i| i.name == o.name) {
+                out.push(Connection::new(src.name(), &o.name, dst.name(), &o.name));
+            }
+        }
+    }
+    out
+}
+
+/// Receives the recorded values: the time and one value per [`Master::columns`] entry.
+pub trait Recorder {
+    fn record(&mut self, t: f64, values: &[f64]) -> Result<(), RunnerError>;
+}
+
+impl<F: FnMut(f64, &[f64])> Recorder for F {
+    fn record(&mut self, t: f64, values: &[f64]) -> Result<(), RunnerError> {
+        self(t, values);
+        Ok(())
+    }
+}
+
+/// An in-memory recording.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Trajectory {
+    pub columns: Vec<String>,
+    pub time: Vec<f64>,
+    pub rows: Vec<Vec<f64>>,
+}
+
+impl Trajectory {
+    pub fn new(columns: Vec<String>) -> Trajectory {
+        Trajectory {
+            columns,
+            ..Trajectory::default()
+        }
+    }
+
+    /// The samples of one column (`unit.var`).
+    pub fn column(&self, name: &str) -> Option<Vec<f64>> {
+        let i = self.columns.iter().position(|c| c == name)?;
+        self.rows.iter().map(|r| r.get(i).copied()).collect()
+    }
+}
+
+impl Recorder for Trajectory {
+    fn record(&mut self, t: f64, values: &[f64]) -> Result<(), RunnerError> {
+        self.time.push(t);
+        self.rows.push(values.to_vec());
+        Ok(())
+    }
+}
+
+/// What a run did and what it cost.
+#[derive(Debug, Clone)]
+pub struct RunSummary {
+    /// Communication steps (`doStep` calls per unit).
+    pub steps: usize,
+    pub start: f64,
+    pub stop: f64,
+    pub step: f64,
+    /// Execution order (instance names).
+    pub order: Vec<String>,
+    /// Setup and initialization of all units.
+    pub init_wall: Duration,
+    /// The stepping loop (output exchange, recording, `doStep`s).
+    pub wall: Duration,
+    /// Simulated seconds per wall-clock second of the stepping loop.
+    pub realtime_factor: f64,
+    /// Wall time of one master step (the loop's wall time over `steps`).
+    pub step_cost: Duration,
+    /// Ordering warnings (algebraic loops, explicit orders against dependencies).
+    pub warnings: Vec<String>,
+}
+
+impl fmt::Display for RunSummary {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        writeln!(f, "order:           {}", self.order.join(" -> "))?;
+        writeln!(
+            f,
+            "steps:           {} (t = {} .. {}, h = {})",
+            self.steps, self.start, self.stop, self.step
+        )?;
+        writeln!(f, "initialization:  {:.3} ms", self.init_wall.as_secs_f64() * 1e3)?;
+        writeln!(f, "wall time:       {:.3} s", self.wall.as_secs_f64())?;
+        writeln!(f, "realtime factor: {:.1}", self.realtime_factor)?;
+        write!(
+            f,
+            "per master step: {:.2} µs",
+            self.step_cost.as_secs_f64() * 1e6
+        )?;
+        for w in &self.warnings {
+            write!(f, "\nwarning: {w}")?;
+        }
+        Ok(())
+    }
+}
+
+/// Value references of one type and the value columns they go to or come from.
+#[derive(Debug, Default)]
+struct Group {
+    vrs: Vec<u32>,
+    cols: Vec<usize>,
+}
+
+impl Group {
+    fn push(&mut self, vr: u32, col: usize) {
+        self.vrs.push(vr);
+        self.cols.push(col);
+    }
+}
+
+#[derive(Debug, Default)]
+struct Typed {
+    real: Group,
+    /// Integer and Enumeration.
+    integer: Group,
+    boolean: Group,
+}
+
+impl Typed {
+    fn group(&mut self, kind: VarKind) -> Option<&mut Group> {
+        match kind {
+            VarKind::Real => Some(&mut self.real),
+            VarKind::Integer | VarKind::Enumeration => Some(&mut self.integer),
+            VarKind::Boolean => Some(&mut self.boolean),
+            VarKind::String => None,
+        }
+    }
+}
+
+/// What the master does for one unit, at its position in the execution order.
+#[derive(Debug, Default)]
+struct Plan {
+    unit: usize,
+    /// Outputs read at each communication point, into their value columns.
+    outputs: Typed,
+    /// Inputs fed by units earlier in the order: set before reading this unit's outputs.
+    forward: Typed,
+    /// Inputs fed by this unit or later ones: set after all outputs are read, before
+    /// the `doStep`s.
+    backward: Typed,
+}
+
+/// A connection resolved to unit and variable indices.
+#[derive(Debug, Clone, Copy)]
+struct Resolved {
+    /// Index into the connection list.
+    conn: usize,
+    from: usize,
+    from_col: usize,
+    to: usize,
+    to_vr: u32,
+    kind: VarKind,
+    feedthrough: bool,
+}
+
+/// The fixed-step Gauss–Seidel co-simulation master over a set of units.
+pub struct Master {
+    units: Vec<Unit>,
+    connections: Vec<Connection>,
+    order: Vec<usize>,
+    columns: Vec<String>,
+    plans: Vec<Plan>,
+    warnings: Vec<String>,
+    values: Vec<f64>,
+    scratch_real: Vec<f64>,
+    scratch_int: Vec<i32>,
+    ran: bool,
+}
+
+impl fmt::Debug for Master {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.debug_struct("Master")
+            .field("units", &self.units)
+            .field("connections", &self.connections)
+            .field("order", &self.order())
+            .field("warnings", &self.warnings)
+            .finish()
+    }
+}
+
+impl Master {
+    /// Wires the units and orders them from the FMUs' declared output dependencies: a
+    /// unit comes after every unit that feeds one of its direct-feedthrough inputs. An
+    /// algebraic loop (or undeclared dependencies, which count as "all inputs") is broken
+    /// at the unit that comes first in `units`, with a warning (see [`Master::warnings`]).
+    pub fn new(units: Vec<Unit>, connections: Vec<Connection>) -> Result<Master, RunnerError> {
+        Master::build(units, connections, None)
+    }
+
+    /// Like [`Master::new`] with an explicit execution order (every instance name once).
+    /// Connections into direct-feedthrough inputs from later units produce warnings.
+    pub fn with_order(
+        units: Vec<Unit>,
+        connections: Vec<Connection>,
+        order: &[&str],
+    ) -> Result<Master, RunnerError> {
+        let mut idx = Vec::with_capacity(order.len());
+        for name in order {
+            let i = units
+                .iter()
+                .position(|u| u.name() == *name)
+                .ok_or_else(|| RunnerError::UnitNotFound {
+                    name: (*name).to_owned(),
+                })?;
+            if idx.contains(&i) {
+                return Err(RunnerError::InvalidArgument(format!(
+                    "unit '{name}' appears twice in the order"
+                )));
+            }
+            idx.push(i);
+        }
+        if idx.len() != units.len() {
+            return Err(RunnerError::InvalidArgument(format!(
+                "the order names {} of {} units",
+                idx.len(),
+                units.len()
+            )));
+        }
+        Master::build(units, connections, Some(idx))
+    }
+
+    fn build(
+        units: Vec<Unit>,
+        connections: Vec<Connection>,
+        order: Option<Vec<usize>>,
+    ) -> Result<Master, RunnerError> {
+        for (i, u) in units.iter().enumerate() {
+            if units.iter().take(i).any(|o| o.name() == u.name()) {
+                return Err(RunnerError::InvalidArgument(format!(
+                    "two units are named '{}'",
+                    u.name()
+                )));
+            }
+        }
+        // Value columns: every numeric output of every unit, units in the given order.
+        let mut columns = Vec::new();
+        let mut col_of: HashMap<(usize, u32), usize> = HashMap::new();
+        for (ui, u) in units.iter().enumerate() {
+            for o in u.outputs().filter(|o| o.kind.is_numeric()) {
+                col_of.insert((ui, o.value_reference), columns.len());
+                columns.push(format!("{}.{}", u.name(), o.name));
+            }
+        }
+        let resolved = resolve(&units, &connections, &col_of)?;
+        let mut warnings = Vec::new();
+        let order = match order {
+            Some(order) => order,
+            None => dependency_order(&units, &resolved, &mut warnings),
+        };
+        let mut position = vec![0; units.len()];
+        for (p, &u) in order.iter().enumerate() {
+            position[u] = p;
+        }
+        let mut plans = Vec::with_capacity(order.len());
+        for &ui in &order {
+            let mut plan = Plan {
+                unit: ui,
+                ..Plan::default()
+            };
+            let u = &units[ui];
+            for o in u.outputs() {
+                if let (Some(g), Some(&c)) = (
+                    plan.outputs.group(o.kind),
+                    col_of.get(&(ui, o.value_reference)),
+                ) {
+                    g.push(o.value_reference, c);
+                }
+            }
+            for r in resolved.iter().filter(|r| r.to == ui) {
+                let forward = position[r.from] < position[ui];
+                if !forward && r.feedthrough {
+                    warnings.push(format!(
+                        "connection {} feeds a direct-feedthrough input of '{}' but does not come before it: \
+                         '{}' reads its outputs with that input from the previous communication point",
+                        connections[r.conn],
+                        u.name(),
+                        u.name()
+                    ));
+                }
+                let typed = if forward {
+                    &mut plan.forward
+                } else {
+                    &mut plan.backward
+                };
+                if let Some(g) = typed.group(r.kind) {
+                    g.push(r.to_vr, r.from_col);
+                }
+            }
+            plans.push(plan);
+        }
+        let n = columns.len();
+        Ok(Master {
+            units,
+            connections,
+            order,
+            columns,
+            plans,
+            warnings,
+            values: vec![0.0; n],
+            scratch_real: Vec::new(),
+            scratch_int: Vec::new(),
+            ran: false,
+        })
+    }
+
+    pub fn units(&self) -> &[Unit] {
+        &self.units
+    }
+
+    pub fn unit(&self, name: &str) -> Result<&Unit, RunnerError> {
+        self.units
+            .iter()
+            .find(|u| u.name() == name)
+            .ok_or_else(|| RunnerError::UnitNotFound {
+                name: name.to_owned(),
+            })
+    }
+
+    /// For setting parameters before [`Master::run`].
+    pub fn unit_mut(&mut self, name: &str) -> Result<&mut Unit, RunnerError> {
+        self.units
+            .iter_mut()
+            .find(|u| u.name() == name)
+            .ok_or_else(|| RunnerError::UnitNotFound {
+                name: name.to_owned(),
+            })
+    }
+
+    pub fn into_units(self) -> Vec<Unit> {
+        self.units
+    }
+
+    pub fn connections(&self) -> &[Connection] {
+        &self.connections
+    }
+
+    /// The execution order (instance names).
+    pub fn order(&self) -> Vec<&str> {
+        self.order.iter().map(|&i| self.units[i].name()).collect()
+    }
+
+    /// The recorded columns, `unit.var` for every numeric output of every unit (units in
+    /// the order given to the constructor). The time is not a column.
+    pub fn columns(&self) -> &[String] {
+        &self.columns
+    }
+
+    /// Ordering warnings found while wiring.
+    pub fn warnings(&self) -> &[String] {
+        &self.warnings
+    }
+
+    /// Runs from `start` to `stop` with communication step `step`, recording the outputs
+    /// at every communication point including both ends (`steps + 1` records), then
+    /// terminates the units. A master runs once.
+    pub fn run<R: Recorder + ?Sized>(
+        &mut self,
+        start: f64,
+        stop: f64,
+        step: f64,
+        recorder: &mut R,
+    ) -> Result<RunSummary, RunnerError> {
+        let steps = step_count(start, stop, step)?;
+        if self.ran {
+            return Err(RunnerError::State {
+                unit: self.order().join(","),
+                message: "this master has already run; load the units again".into(),
+            });
+        }
+        for u in &self.units {
+            if u.state() != UnitState::Instantiated {
+                return Err(RunnerError::State {
+                    unit: u.name().to_owned(),
+                    message: format!("cannot run: the unit is {:?}", u.state()),
+                });
+            }
+        }
+        self.ran = true;
+
+        let init_start = Instant::now();
+        for &ui in &self.order {
+            let u = &mut self.units[ui];
+            u.setup_experiment(start, Some(stop))?;
+            u.enter_initialization()?;
+        }
+        // One Gauss–Seidel pass in initialization mode, so that inputs computed from
+        // other units' initial outputs are in place when initialization ends.
+        self.exchange_outputs()?;
+        self.set_backward()?;
+        for &ui in &self.order {
+            self.units[ui].exit_initialization()?;
+        }
+        let init_wall = init_start.elapsed();
+
+        let loop_start = Instant::now();
+        for k in 0..=steps {
+            let t = if k == steps {
+                stop
+            } else {
+                start + k as f64 * step
+            };
+            self.exchange_outputs()?;
+            recorder.record(t, &self.values)?;
+            if k == steps {
+                break;
+            }
+            self.set_backward()?;
+            for plan in &self.plans {
+                self.units[plan.unit].step(t, step)?;
+            }
+        }
+        let wall = loop_start.elapsed();
+
+        for &ui in &self.order {
+            self.units[ui].terminate()?;
+        }
+
+        let secs = wall.as_secs_f64();
+        Ok(RunSummary {
+            steps,
+            start,
+            stop,
+            step,
+            order: self.order().iter().map(|s| s.to_string()).collect(),
+            init_wall,
+            wall,
+            realtime_factor: if secs > 0.0 {
+                (stop - start) / secs
+            } else {
+                f64::INFINITY
+            },
+            step_cost: if steps > 0 {
+                wall / u32::try_from(steps).unwrap_or(u32::MAX)
+            } else {
+                Duration::ZERO
+            },
+            warnings: self.warnings.clone(),
+        })
+    }
+
+    /// [`Master::run`] into a CSV file with a `time` column and [`Master::columns`].
+    pub fn run_to_csv(
+        &mut self,
+        start: f64,
+        stop: f64,
+        step: f64,
+        path: &Path,
+    ) -> Result<RunSummary, RunnerError> {
+        let mut csv = CsvWriter::create(path, &self.columns)?;
+        let summary = self.run(start, stop, step, &mut csv)?;
+        csv.finish()?;
+        Ok(summary)
+    }
+
+    /// In execution order: set the unit's forward inputs, then read its outputs.
+    fn exchange_outputs(&mut self) -> Result<(), RunnerError> {
+        for plan in &self.plans {
+            let u = &self.units[plan.unit];
+            set_inputs(
+                u,
+                &plan.forward,
+                &self.values,
+                &mut self.scratch_real,
+                &mut self.scratch_int,
+            )?;
+            get_outputs(
+                u,
+                &plan.outputs,
+                &mut self.values,
+                &mut self.scratch_real,
+                &mut self.scratch_int,
+            )?;
+        }
+        Ok(())
+    }
+
+    /// Set every unit's backward inputs from the values of this communication point.
+    fn set_backward(&mut self) -> Result<(), RunnerError> {
+        for plan in &self.plans {
+            set_inputs(
+                &self.units[plan.unit],
+                &plan.backward,
+                &self.values,
+                &mut self.scratch_real,
+                &mut self.scratch_int,
+            )?;
+        }
+        Ok(())
+    }
+}
+
+fn set_inputs(
+    u: &Unit,
+    g: &Typed,
+    values: &[f64],
+    real: &mut Vec<f64>,
+    int: &mut Vec<i32>,
+) -> Result<(), RunnerError> {
+    if !g.real.vrs.is_empty() {
+        real.clear();
+        real.extend(g.real.cols.iter().map(|&c| values[c]));
+        u.set_reals(&g.real.vrs, real)?;
+    }
+    if !g.integer.vrs.is_empty() {
+        int.clear();
+        int.extend(g.integer.cols.iter().map(|&c| values[c] as i32));
+        u.set_integers(&g.integer.vrs, int)?;
+    }
+    if !g.boolean.vrs.is_empty() {
+        int.clear();
+        int.extend(g.boolean.cols.iter().map(|&c| i32::from(values[c] != 0.0)));
+        u.set_booleans(&g.boolean.vrs, int)?;
+    }
+    Ok(())
+}
+
+fn get_outputs(
+    u: &Unit,
+    g: &Typed,
+    values: &mut [f64],
+    real: &mut Vec<f64>,
+    int: &mut Vec<i32>,
+) -> Result<(), RunnerError> {
+    if !g.real.vrs.is_empty() {
+        real.clear();
+        real.resize(g.real.vrs.len(), 0.0);
+        u.get_reals(&g.real.vrs, real)?;
+        for (&c, &v) in g.real.cols.iter().zip(real.iter()) {
+            values[c] = v;
+        }
+    }
+    if !g.integer.vrs.is_empty() {
+        int.clear();
+        int.resize(g.integer.vrs.len(), 0);
+        u.get_integers(&g.integer.vrs, int)?;
+        for (&c, &v) in g.integer.cols.iter().zip(int.iter()) {
+            values[c] = f64::from(v);
+        }
+    }
+    if !g.boolean.vrs.is_empty() {
+        int.clear();
+        int.resize(g.boolean.vrs.len(), 0);
+        u.get_booleans(&g.boolean.vrs, int)?;
+        for (&c, &v) in g.boolean.cols.iter().zip(int.iter()) {
+            values[c] = if v != 0 { 1.0 } else { 0.0 };
+        }
+    }
+    Ok(())
+}
+
+/// The number of steps of `step` from `start` to `stop`; `stop - start` must be a whole
+/// number of steps (to 1e-6 of a step).
+pub(crate) fn step_count(start: f64, stop: f64, step: f64) -> Result<usize, RunnerError> {
+    if !(start.is_finite() && stop.is_finite() && step.is_finite()) {
+        return Err(RunnerError::InvalidArgument(
+            "start, stop and step must be finite".into(),
+        ));
+    }
+    if step <= 0.0 {
+        return Err(RunnerError::InvalidArgument(format!(
+            "the step must be positive (got {step})"
+        )));
+    }
+    if stop < start {
+        return Err(RunnerError::InvalidArgument(format!(
+            "stop ({stop}) is before start ({start})"
+        )));
+    }
+    let n = ((stop - start) / step).round();
+    if n > 1e12 {
+        return Err(RunnerError::InvalidArgument(format!(
+            "{n} steps are too many"
+        )));
+    }
+    if ((start + n * step) - stop).abs() > 1e-6 * step {
+        return Err(RunnerError::InvalidArgument(format!(
+            "stop - start = {} is not a whole number of steps of {step}",
+            stop - start
+        )));
+    }
+    Ok(n as usize)
+}
+
+fn resolve(
+    units: &[Unit],
+    connections: &[Connection],
+    col_of: &HashMap<(usize, u32), usize>,
+) -> Result<Vec<Resolved>, RunnerError> {
+    let find = |name: &str| {
+        units
+            .iter()
+            .position(|u| u.name() == name)
+            .ok_or_else(|| RunnerError::UnitNotFound {
+                name: name.to_owned(),
+            })
+    };
+    let mut out: Vec<Resolved> = Vec::with_capacity(connections.len());
+    let mut fed: HashMap<(usize, String), &Connection> = HashMap::new();
+    for (conn, c) in connections.iter().enumerate() {
+        let from = find(&c.from_unit)?;
+        let to = find(&c.to_unit)?;
+        let src = units[from].variable(&c.from_var)?;
+        let dst = units[to].variable(&c.to_var)?;
+        if src.causality != Causality::Output {
+            return Err(RunnerError::Connection(format!(
+                "{c}: '{}.{}' is not an output (it is {:?})",
+                c.from_unit, c.from_var, src.causality
+            )));
+        }
+        if dst.causality != Causality::Input {
+            return Err(RunnerError::Connection(format!(
+                "{c}: '{}.{}' is not an input (it is {:?})",
+                c.to_unit, c.to_var, dst.causality
+            )));
+        }
+        if src.kind != dst.kind {
+            return Err(RunnerError::TypeMismatch {
+                unit: c.to_unit.clone(),
+                name: c.to_var.clone(),
+                expected: src.kind,
+                actual: dst.kind,
+            });
+        }
+        if !src.kind.is_numeric() {
+            return Err(RunnerError::Connection(format!(
+                "{c}: String connections are not supported"
+            )));
+        }
+        if let Some(previous) = fed.insert((to, c.to_var.clone()), c) {
+            return Err(RunnerError::Connection(format!(
+                "input '{}.{}' is fed twice ({previous} and {c})",
+                c.to_unit, c.to_var
+            )));
+        }
+        let from_col = *col_of.get(&(from, src.value_reference)).ok_or_else(|| {
+            RunnerError::Connection(format!("{c}: the output has no value column"))
+        })?;
+        out.push(Resolved {
+            conn,
+            from,
+            from_col,
+            to,
+            to_vr: dst.value_reference,
+            kind: dst.kind,
+            feedthrough: units[to].has_direct_feedthrough(&c.to_var),
+        });
+    }
+    Ok(out)
+}
+
+/// Kahn's algorithm over "`a` feeds a direct-feedthrough input of `b`" edges, taking the
+/// ready unit that comes first in `units`; a cycle is broken at its first unit in
+/// `units`, with a warning.
+fn dependency_order(units: &[Unit], resolved: &[Resolved], warnings: &mut Vec<String>) -> Vec<usize> {
+    let n = units.len();
+    let mut preds: Vec<Vec<usize>> = vec![Vec::new(); n];
+    for r in resolved.iter().filter(|r| r.feedthrough && r.from != r.to) {
+        if !preds[r.to].contains(&r.from) {
+            preds[r.to].push(r.from);
+        }
+    }
+    let mut placed = vec![false; n];
+    let mut order = Vec::with_capacity(n);
+    while order.len() < n {
+        let ready = (0..n).find(|&u| !placed[u] && preds[u].iter().all(|&p| placed[p]));
+        let next = match ready {
+            Some(u) => u,
+            None => {
+                let remaining: Vec<&str> = (0..n)
+                    .filter(|&u| !placed[u])
+                    .map(|u| units[u].name())
+                    .collect();
+                let first = (0..n).find(|&u| !placed[u]).unwrap_or(0);
+                warnings.push(format!(
+                    "algebraic loop (or undeclared output dependencies) among units [{}]: \
+                     breaking it at '{}', whose outputs use inputs from the previous \
+                     communication point",
+                    remaining.join(", "),
+                    units[first].name()
+                ));
+                first
+            }
+        };
+        placed[next] = true;
+        order.push(next);
+    }
+    order
+}

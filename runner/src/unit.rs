@@ -1,0 +1,852 @@
+//! One FMU, loaded and instantiated as an FMI 2.0 Co-Simulation slave.
+
+use std::cell::Cell;
+use std::collections::{HashMap, VecDeque};
+use std::fmt;
+use std::mem::ManuallyDrop;
+use std::path::{Path, PathBuf};
+use std::sync::{Arc, Mutex};
+
+use fmi_rs::fmi2::log::Logger;
+use fmi_rs::fmi2::types::{fmi2False, fmi2Status, fmi2True, fmi2ValueReference};
+use fmi_rs::fmi2::{CS, FMU2, PLATFORM};
+use fmi_rs::model_description::fmi2 as md;
+use fmi_rs::model_description::{peek_fmi_major_version, FMIMajorVersion};
+use fmi_rs::sim::SimulationError;
+
+use crate::error::RunnerError;
+
+/// How many of the FMU's most recent log messages an error carries.
+pub const MESSAGES_ATTACHED: usize = 50;
+/// How many log messages a unit keeps (older ones are dropped first).
+const MESSAGES_KEPT: usize = 10_000;
+
+/// The FMI 2.0 base type of a variable.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum VarKind {
+    Real,
+    Integer,
+    Boolean,
+    String,
+    /// Read and written through the Integer functions.
+    Enumeration,
+}
+
+impl VarKind {
+    /// Whether values of this kind are recorded and can be connected (everything but
+    /// String; Integer, Boolean and Enumeration are carried as `f64`).
+    pub fn is_numeric(self) -> bool {
+        !matches!(self, VarKind::String)
+    }
+}
+
+/// FMI 2.0 causality.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Causality {
+    Parameter,
+    CalculatedParameter,
+    Input,
+    Output,
+    Local,
+    Independent,
+}
+
+/// FMI 2.0 variability.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Variability {
+    Constant,
+    Fixed,
+    Tunable,
+    Discrete,
+    Continuous,
+}
+
+/// One scalar variable of a unit, as declared in its `modelDescription.xml`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Variable {
+    pub name: String,
+    pub kind: VarKind,
+    pub causality: Causality,
+    pub variability: Variability,
+    pub value_reference: u32,
+    pub start: Option<String>,
+    pub description: Option<String>,
+    /// For outputs: the inputs this output depends on *directly* (within one
+    /// communication point), from `ModelStructure/Outputs`. `None` when the FMU does not
+    /// declare them, which FMI 2.0 defines as "depends on every input". Always `None`
+    /// for non-outputs.
+    pub dependencies: Option<Vec<String>>,
+    /// Whether `initial` is `exact` or `approx` (the start value may be set before
+    /// initialization).
+    pub start_settable: bool,
+}
+
+/// A message the FMU sent through the FMI logger callback.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct LogMessage {
+    /// `fmi2OK`, `fmi2Warning`, `fmi2Error`, ...
+    pub status: String,
+    pub category: String,
+    pub message: String,
+}
+
+impl fmt::Display for LogMessage {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "[{}] [{}] {}", self.status, self.category, self.message)
+    }
+}
+
+/// Which FMU log messages are also written to stderr (all are kept in the unit).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Echo {
+    Nothing,
+    /// Messages logged with `fmi2Warning` or worse.
+    Problems,
+    All,
+}
+
+/// Options for [`Unit::load_with`].
+#[derive(Debug, Clone, Copy)]
+pub struct LoadOptions {
+    /// The `loggingOn` argument of `fmi2Instantiate`.
+    pub logging_on: bool,
+    pub echo: Echo,
+}
+
+impl Default for LoadOptions {
+    fn default() -> Self {
+        LoadOptions {
+            logging_on: true,
+            echo: Echo::Problems,
+        }
+    }
+}
+
+/// Life-cycle state of a unit (the FMI 2.0 Co-Simulation state machine, coarsened).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum UnitState {
+    /// After `fmi2Instantiate`: parameters and start values may be set.
+    Instantiated,
+    /// Between `fmi2EnterInitializationMode` and `fmi2ExitInitializationMode`.
+    InitializationMode,
+    /// Ready to step.
+    Initialized,
+    Terminated,
+    /// A call returned `fmi2Error`: only freeing the instance is allowed.
+    Failed,
+    /// A call returned `fmi2Fatal`: not even freeing is allowed; the instance is leaked.
+    Fatal,
+}
+
+/// Collects the FMU's log messages (the logger fmi-rs calls from the FMI callback).
+struct UnitLogger {
+    unit: String,
+    echo: Echo,
+    messages: Mutex<VecDeque<LogMessage>>,
+}
+
+impl Logger for UnitLogger {
+    fn log_call(&self, _status: fmi2Status, _message: &str) {
+        // Call logging (`logCalls`) is never enabled.
+    }
+
+    fn log_message(&self, status: fmi2Status, category: &str, message: &str) {
+        let entry = LogMessage {
+            status: format!("{status:?}"),
+            category: category.to_owned(),
+            message: message.trim_end().to_owned(),
+        };
+        let echo = match self.echo {
+            Echo::Nothing => false,
+            Echo::Problems => status != fmi2Status::Ok,
+            Echo::All => true,
+        };
+        if echo {
+            eprintln!("[{}] {entry}", self.unit);
+        }
+        let mut guard = self.messages.lock().unwrap_or_else(|e| e.into_inner());
+        if guard.len() >= MESSAGES_KEPT {
+            guard.pop_front();
+        }
+        guard.push_back(entry);
+    }
+}
+
+/// One loaded and instantiated FMU (FMI 2.0 Co-Simulation).
+///
+/// The FMU is extracted into a temporary directory that lives as long as the unit. Dropping
+/// the unit terminates an initialised instance, frees it (`fmi2FreeInstance`), unloads the
+/// binary and removes the directory; after `fmi2Fatal` the instance and its binary are
+/// leaked instead, since FMI 2.0 allows no further call.
+pub struct Unit {
+    // Declared before `_dir`: fields drop in order, so the binary is unloaded before its
+    // directory is removed.
+    fmu: ManuallyDrop<Arc<FMU2<CS>>>,
+    name: String,
+    path: PathBuf,
+    model_name: String,
+    variables: Vec<Variable>,
+    by_name: HashMap<String, usize>,
+    logger: Arc<UnitLogger>,
+    state: Cell<UnitState>,
+    time: Cell<Option<f64>>,
+    can_handle_variable_step: bool,
+    default_step: Option<f64>,
+    _dir: tempfile::TempDir,
+}
+
+fn convert_causality(c: md::Causality) -> Causality {
+    match c {
+        md::Causality::Parameter => Causality::Parameter,
+        md::Causality::CalculatedParameter => Causality::CalculatedParameter,
+        md::Causality::Input => Causality::Input,
+        md::Causality::Output => Causality::Output,
+        md::Causality::Local => Causality::Local,
+        md::Causality::Independent => Causality::Independent,
+    }
+}
+
+fn convert_variability(v: md::Variability) -> Variability {
+    match v {
+        md::Variability::Constant => Variability::Constant,
+        md::Variability::Fixed => Variability::Fixed,
+        md::Variability::Tunable => Variability::Tunable,
+        md::Variability::Discrete => Variability::Discrete,
+        md::Variability::Continuous => Variability::Continuous,
+    }
+}
+
+fn kind_of(t: &md::VariableType) -> VarKind {
+    match t {
+        md::VariableType::Real { .. } => VarKind::Real,
+        md::VariableType::Integer { .. } => VarKind::Integer,
+        md::VariableType::Boolean { .. } => VarKind::Boolean,
+        md::VariableType::String { .. } => VarKind::String,
+        md::VariableType::Enumeration { .. } => VarKind::Enumeration,
+    }
+}
+
+/// The variable table of a model description, with each output's direct input
+/// dependencies resolved to names.
+fn variables_of(model: &md::ModelDescription) -> Vec<Variable> {
+    let mut deps: HashMap<u32, Option<Vec<u32>>> = HashMap::new();
+    for unknown in &model.outputs {
+        deps.insert(unknown.index, unknown.dependencies.clone());
+    }
+    let mut variables = Vec::with_capacity(model.modelVariables.len());
+    for (i, v) in model.modelVariables.iter().enumerate() {
+        let causality = convert_causality(v.causality);
+        let dependencies = if causality == Causality::Output {
+            let index = u32::try_from(i).ok().and_then(|i| i.checked_add(1));
+            match index.and_then(|index| deps.get(&index)) {
+                Some(Some(list)) => Some(
+                    list.iter()
+                        .filter_map(|&j| model.variable_by_index(j).ok())
+                        .filter(|d| d.causality == md::Causality::Input)
+                        .map(|d| d.name.clone())
+                        .collect(),
+                ),
+                // Declared without `dependencies`, or (invalidly) not listed at all.
+                _ => None,
+            }
+        } else {
+            None
+        };
+        variables.push(Variable {
+            name: v.name.clone(),
+            kind: kind_of(&v.variableType),
+            causality,
+            variability: convert_variability(v.variability),
+            value_reference: v.valueReference,
+            start: v.variableType.start().clone(),
+            description: v.description.clone(),
+            dependencies,
+            start_settable: matches!(v.initial, Some(md::Initial::Exact | md::Initial::Approx)),
+        });
+    }
+    variables
+}
+
+/// Instance names become CSV column prefixes and `--set unit.var` prefixes.
+fn check_instance_name(name: &str) -> Result<(), RunnerError> {
+    let ok = !name.is_empty()
+        && name
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-');
+    if ok {
+        Ok(())
+    } else {
+        Err(RunnerError::InvalidArgument(format!(
+            "instance name '{name}' must be non-empty and use only ASCII letters, digits, '_' and '-'"
+        )))
+    }
+}
+
+impl Unit {
+    /// Loads an FMU with the default [`LoadOptions`] (logging on, warnings and errors
+    /// echoed to stderr).
+    pub fn load(fmu_path: &Path, instance_name: &str) -> Result<Unit, RunnerError> {
+        Unit::load_with(fmu_path, instance_name, LoadOptions::default())
+    }
+
+    /// Unzips the FMU, parses its `modelDescription.xml`, loads the platform binary and
+    /// calls `fmi2Instantiate` (Co-Simulation).
+    pub fn load_with(
+        fmu_path: &Path,
+        instance_name: &str,
+        options: LoadOptions,
+    ) -> Result<Unit, RunnerError> {
+        check_instance_name(instance_name)?;
+        let path = fmu_path.to_path_buf();
+        if !fmu_path.exists() {
+            return Err(RunnerError::FileNotFound { path });
+        }
+        if !fmu_path.is_file() {
+            return Err(RunnerError::NotAnFmu {
+                path,
+                reason: "not a regular file".into(),
+            });
+        }
+        let dir = tempfile::Builder::new()
+            .prefix("runner-fmu-")
+            .tempdir()
+            .map_err(|source| RunnerError::Io { path: None, source })?;
+        fmi_rs::zip::extract_zip_archive(fmu_path, dir.path()).map_err(|e| {
+            RunnerError::NotAnFmu {
+                path: path.clone(),
+                reason: format!("cannot extract it as a ZIP archive ({e})"),
+            }
+        })?;
+        let md_path = dir.path().join("modelDescription.xml");
+        if !md_path.is_file() {
+            return Err(RunnerError::NotAnFmu {
+                path,
+                reason: "the archive has no modelDescription.xml".into(),
+            });
+        }
+        match peek_fmi_major_version(&md_path) {
+            Ok(FMIMajorVersion::V2) => {}
+            Ok(FMIMajorVersion::V3) => {
+                return Err(RunnerError::Unsupported {
+                    path,
+                    reason: "it is an FMI 3.0 FMU; only FMI 2.0 is supported".into(),
+                })
+            }
+            Err(e) => {
+                return Err(RunnerError::NotAnFmu {
+                    path,
+                    reason: format!("bad modelDescription.xml: {e}"),
+                })
+            }
+        }
+        let model =
+            md::ModelDescription::from_path(&md_path).map_err(|e| RunnerError::NotAnFmu {
+                path: path.clone(),
+                reason: format!("bad modelDescription.xml: {e}"),
+            })?;
+        let Some(cs) = model.coSimulation.as_ref() else {
+            return Err(RunnerError::Unsupported {
+                path,
+                reason: "the FMU has no Co-Simulation interface".into(),
+            });
+        };
+        let binary = dir
+            .path()
+            .join("binaries")
+            .join(PLATFORM)
+            .join(format!(
+                "{}{}",
+                cs.modelIdentifier,
+                fmi_rs::SHARED_LIBRARY_EXTENSION
+            ));
+        if !binary.is_file() {
+            return Err(RunnerError::Unsupported {
+                path,
+                reason: format!(
+                    "no binary for platform {PLATFORM} (binaries/{PLATFORM}/{}{})",
+                    cs.modelIdentifier,
+                    fmi_rs::SHARED_LIBRARY_EXTENSION
+                ),
+            });
+        }
+        let variables = variables_of(&model);
+        let mut by_name = HashMap::with_capacity(variables.len());
+        for (i, v) in variables.iter().enumerate() {
+            if by_name.insert(v.name.clone(), i).is_some() {
+                return Err(RunnerError::NotAnFmu {
+                    path,
+                    reason: format!("variable name '{}' is declared twice", v.name),
+                });
+            }
+        }
+        let logger = Arc::new(UnitLogger {
+            unit: instance_name.to_owned(),
+            echo: options.echo,
+            messages: Mutex::new(VecDeque::new()),
+        });
+        let dyn_logger: Arc<dyn Logger> = logger.clone();
+        let fmu = FMU2::<CS>::new(
+            dir.path(),
+            &cs.modelIdentifier,
+            instance_name,
+            &model.guid,
+            false,
+            options.logging_on,
+            false,
+            dyn_logger,
+            !cs.canNotUseMemoryManagementFunctions,
+        )
+        .map_err(|e| match e {
+            SimulationError::FMICall => RunnerError::Instantiate {
+                unit: instance_name.to_owned(),
+                messages: drain_messages(&logger),
+            },
+            other => RunnerError::Load {
+                path: path.clone(),
+                reason: error_chain(&other),
+            },
+        })?;
+        let default_step = model
+            .defaultExperiment
+            .as_ref()
+            .and_then(|d| d.stepSize.as_deref())
+            .and_then(|s| s.trim().parse().ok());
+        Ok(Unit {
+            fmu: ManuallyDrop::new(fmu),
+            name: instance_name.to_owned(),
+            path,
+            model_name: model.modelName.clone(),
+            variables,
+            by_name,
+            logger,
+            state: Cell::new(UnitState::Instantiated),
+            time: Cell::new(None),
+            can_handle_variable_step: cs.canHandleVariableCommunicationStepSize,
+            default_step,
+            _dir: dir,
+        })
+    }
+
+    /// The instance name.
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// The `.fmu` file this unit was loaded from.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// `modelName` from the model description.
+    pub fn model_name(&self) -> &str {
+        &self.model_name
+    }
+
+    /// `canHandleVariableCommunicationStepSize`.
+    pub fn can_handle_variable_step(&self) -> bool {
+        self.can_handle_variable_step
+    }
+
+    /// `DefaultExperiment/@stepSize`, when given.
+    pub fn default_step(&self) -> Option<f64> {
+        self.default_step
+    }
+
+    pub fn state(&self) -> UnitState {
+        self.state.get()
+    }
+
+    /// Every variable, in model-description order.
+    pub fn variables(&self) -> &[Variable] {
+        &self.variables
+    }
+
+    /// The variable with this name.
+    pub fn variable(&self, name: &str) -> Result<&Variable, RunnerError> {
+        self.by_name
+            .get(name)
+            .and_then(|&i| self.variables.get(i))
+            .ok_or_else(|| RunnerError::VariableNotFound {
+                unit: self.name.clone(),
+                name: name.to_owned(),
+            })
+    }
+
+    pub fn inputs(&self) -> impl Iterator<Item = &Variable> {
+        self.variables
+            .iter()
+            .filter(|v| v.causality == Causality::Input)
+    }
+
+    pub fn outputs(&self) -> impl Iterator<Item = &Variable> {
+        self.variables
+            .iter()
+            .filter(|v| v.causality == Causality::Output)
+    }
+
+    /// Whether some output depends directly on this input (undeclared dependencies count
+    /// as "depends on all inputs").
+    pub fn has_direct_feedthrough(&self, input: &str) -> bool {
+        self.outputs().any(|o| match &o.dependencies {
+            None => true,
+            Some(list) => list.iter().any(|d| d == input),
+        })
+    }
+
+    /// The messages the FMU logged so far (those attached to a returned error are no
+    /// longer here).
+    pub fn messages(&self) -> Vec<LogMessage> {
+        let guard = self.logger.messages.lock().unwrap_or_else(|e| e.into_inner());
+        guard.iter().cloned().collect()
+    }
+
+    /// Removes and returns the messages logged so far.
+    pub fn take_messages(&self) -> Vec<LogMessage> {
+        let mut guard = self.logger.messages.lock().unwrap_or_else(|e| e.into_inner());
+        guard.drain(..).collect()
+    }
+
+    fn check(&self, call: &'static str, status: fmi2Status) -> Result<(), RunnerError> {
+        match status {
+            fmi2Status::Ok | fmi2Status::Warning => Ok(()),
+            other => {
+                match other {
+                    fmi2Status::Fatal => self.state.set(UnitState::Fatal),
+                    fmi2Status::Error => self.state.set(UnitState::Failed),
+                    _ => {}
+                }
+                Err(RunnerError::Fmi {
+                    unit: self.name.clone(),
+                    call,
+                    status: format!("{other:?}"),
+                    time: self.time.get(),
+                    messages: drain_messages(&self.logger),
+                })
+            }
+        }
+    }
+
+    fn state_error(&self, message: String) -> RunnerError {
+        RunnerError::State {
+            unit: self.name.clone(),
+            message,
+        }
+    }
+
+    fn require_usable(&self, what: &str) -> Result<(), RunnerError> {
+        match self.state.get() {
+            UnitState::Failed | UnitState::Fatal | UnitState::Terminated => Err(
+                self.state_error(format!("cannot {what}: the unit is {:?}", self.state.get())),
+            ),
+            _ => Ok(()),
+        }
+    }
+
+    fn typed(&self, name: &str, kinds: &[VarKind]) -> Result<&Variable, RunnerError> {
+        let v = self.variable(name)?;
+        if kinds.contains(&v.kind) {
+            Ok(v)
+        } else {
+            Err(RunnerError::TypeMismatch {
+                unit: self.name.clone(),
+                name: name.to_owned(),
+                expected: kinds.first().copied().unwrap_or(VarKind::Real),
+                actual: v.kind,
+            })
+        }
+    }
+
+    /// Checks that the variable may be set in the current state (FMI 2.0, section 4.2.4:
+    /// inputs always, tunable parameters until termination, fixed parameters and other
+    /// `exact`/`approx` start values only before initialization ends).
+    fn settable(&self, name: &str, kinds: &[VarKind]) -> Result<u32, RunnerError> {
+        self.require_usable("set a variable")?;
+        let v = self.typed(name, kinds)?;
+        let before_init = matches!(
+            self.state.get(),
+            UnitState::Instantiated | UnitState::InitializationMode
+        );
+        let refuse = |reason: &'static str| RunnerError::NotSettable {
+            unit: self.name.clone(),
+            name: name.to_owned(),
+            causality: v.causality,
+            reason,
+        };
+        if v.variability == Variability::Constant {
+            return Err(refuse("it is a constant"));
+        }
+        match v.causality {
+            Causality::Input => {}
+            Causality::Parameter => {
+                if v.variability != Variability::Tunable && !before_init {
+                    return Err(refuse(
+                        "a fixed parameter can only be set before initialization ends",
+                    ));
+                }
+            }
+            Causality::Local => {
+                if !v.start_settable || !before_init {
+                    return Err(refuse(
+                        "a local variable can only get a start value (initial = exact or approx) before initialization",
+                    ));
+                }
+            }
+            Causality::Output | Causality::CalculatedParameter | Causality::Independent => {
+                return Err(refuse("it is computed by the FMU"));
+            }
+        }
+        Ok(v.value_reference)
+    }
+
+    pub fn get_real(&self, name: &str) -> Result<f64, RunnerError> {
+        let vr = self.typed(name, &[VarKind::Real])?.value_reference;
+        let mut out = [0.0];
+        self.get_reals(&[vr], &mut out)?;
+        Ok(out[0])
+    }
+
+    /// Integer or Enumeration.
+    pub fn get_integer(&self, name: &str) -> Result<i32, RunnerError> {
+        let vr = self
+            .typed(name, &[VarKind::Integer, VarKind::Enumeration])?
+            .value_reference;
+        let mut out = [0];
+        self.get_integers(&[vr], &mut out)?;
+        Ok(out[0])
+    }
+
+    pub fn get_boolean(&self, name: &str) -> Result<bool, RunnerError> {
+        let vr = self.typed(name, &[VarKind::Boolean])?.value_reference;
+        let mut out = [0];
+        self.get_booleans(&[vr], &mut out)?;
+        Ok(out[0] != fmi2False)
+    }
+
+    pub fn set_real(&mut self, name: &str, value: f64) -> Result<(), RunnerError> {
+        let vr = self.settable(name, &[VarKind::Real])?;
+        self.set_reals(&[vr], &[value])
+    }
+
+    /// Integer or Enumeration.
+    pub fn set_integer(&mut self, name: &str, value: i32) -> Result<(), RunnerError> {
+        let vr = self.settable(name, &[VarKind::Integer, VarKind::Enumeration])?;
+        self.set_integers(&[vr], &[value])
+    }
+
+    pub fn set_boolean(&mut self, name: &str, value: bool) -> Result<(), RunnerError> {
+        let vr = self.settable(name, &[VarKind::Boolean])?;
+        self.set_booleans(&[vr], &[if value { fmi2True } else { fmi2False }])
+    }
+
+    pub fn set_string(&mut self, name: &str, value: &str) -> Result<(), RunnerError> {
+        let vr = self.settable(name, &[VarKind::String])?;
+        if value.contains('\0') {
+            return Err(RunnerError::InvalidValue {
+                unit: self.name.clone(),
+                name: name.to_owned(),
+                value: value.escape_debug().to_string(),
+                kind: VarKind::String,
+            });
+        }
+        let status = self.fmu.setString(&[vr], &[value]);
+        self.check("fmi2SetString", status)
+    }
+
+    /// Sets a variable from text, parsed as the variable's type: a number for Real,
+    /// an integer for Integer and Enumeration, `true`/`false`/`1`/`0` for Boolean, the
+    /// text itself for String.
+    pub fn set_from_str(&mut self, name: &str, value: &str) -> Result<(), RunnerError> {
+        let kind = self.variable(name)?.kind;
+        let invalid = || RunnerError::InvalidValue {
+            unit: self.name.clone(),
+            name: name.to_owned(),
+            value: value.to_owned(),
+            kind,
+        };
+        let text = value.trim();
+        match kind {
+            VarKind::Real => {
+                let v: f64 = text.parse().map_err(|_| invalid())?;
+                self.set_real(name, v)
+            }
+            VarKind::Integer | VarKind::Enumeration => {
+                let v: i32 = text.parse().map_err(|_| invalid())?;
+                self.set_integer(name, v)
+            }
+            VarKind::Boolean => {
+                let v = match text {
+                    "true" | "1" => true,
+                    "false" | "0" => false,
+                    _ => return Err(invalid()),
+                };
+                self.set_boolean(name, v)
+            }
+            VarKind::String => self.set_string(name, value),
+        }
+    }
+
+    pub(crate) fn get_reals(&self, vrs: &[fmi2ValueReference], out: &mut [f64]) -> Result<(), RunnerError> {
+        if vrs.is_empty() {
+            return Ok(());
+        }
+        self.require_usable("get values")?;
+        let status = self.fmu.getReal(vrs, out);
+        self.check("fmi2GetReal", status)
+    }
+
+    pub(crate) fn get_integers(&self, vrs: &[fmi2ValueReference], out: &mut [i32]) -> Result<(), RunnerError> {
+        if vrs.is_empty() {
+            return Ok(());
+        }
+        self.require_usable("get values")?;
+        let status = self.fmu.getInteger(vrs, out);
+        self.check("fmi2GetInteger", status)
+    }
+
+    pub(crate) fn get_booleans(&self, vrs: &[fmi2ValueReference], out: &mut [i32]) -> Result<(), RunnerError> {
+        if vrs.is_empty() {
+            return Ok(());
+        }
+        self.require_usable("get values")?;
+        let status = self.fmu.getBoolean(vrs, out);
+        self.check("fmi2GetBoolean", status)
+    }
+
+    pub(crate) fn set_reals(&self, vrs: &[fmi2ValueReference], values: &[f64]) -> Result<(), RunnerError> {
+        if vrs.is_empty() {
+            return Ok(());
+        }
+        let status = self.fmu.setReal(vrs, values);
+        self.check("fmi2SetReal", status)
+    }
+
+    pub(crate) fn set_integers(&self, vrs: &[fmi2ValueReference], values: &[i32]) -> Result<(), RunnerError> {
+        if vrs.is_empty() {
+            return Ok(());
+        }
+        let status = self.fmu.setInteger(vrs, values);
+        self.check("fmi2SetInteger", status)
+    }
+
+    pub(crate) fn set_booleans(&self, vrs: &[fmi2ValueReference], values: &[i32]) -> Result<(), RunnerError> {
+        if vrs.is_empty() {
+            return Ok(());
+        }
+        let status = self.fmu.setBoolean(vrs, values);
+        self.check("fmi2SetBoolean", status)
+    }
+
+    fn expect_state(&self, wanted: UnitState, what: &str) -> Result<(), RunnerError> {
+        if self.state.get() == wanted {
+            Ok(())
+        } else {
+            Err(self.state_error(format!(
+                "cannot {what}: the unit is {:?}, not {wanted:?}",
+                self.state.get()
+            )))
+        }
+    }
+
+    /// `fmi2SetupExperiment` (no tolerance).
+    pub fn setup_experiment(&mut self, start: f64, stop: Option<f64>) -> Result<(), RunnerError> {
+        self.expect_state(UnitState::Instantiated, "set up the experiment")?;
+        self.time.set(Some(start));
+        let status = self.fmu.setupExperiment(None, start, stop);
+        self.check("fmi2SetupExperiment", status)
+    }
+
+    /// `fmi2EnterInitializationMode`.
+    pub fn enter_initialization(&mut self) -> Result<(), RunnerError> {
+        self.expect_state(UnitState::Instantiated, "enter initialization mode")?;
+        let status = self.fmu.enterInitializationMode();
+        self.check("fmi2EnterInitializationMode", status)?;
+        self.state.set(UnitState::InitializationMode);
+        Ok(())
+    }
+
+    /// `fmi2ExitInitializationMode`.
+    pub fn exit_initialization(&mut self) -> Result<(), RunnerError> {
+        self.expect_state(UnitState::InitializationMode, "exit initialization mode")?;
+        let status = self.fmu.exitInitializationMode();
+        self.check("fmi2ExitInitializationMode", status)?;
+        self.state.set(UnitState::Initialized);
+        Ok(())
+    }
+
+    /// `fmi2SetupExperiment(start, stop)`, then enter and exit initialization mode.
+    pub fn setup(&mut self, start: f64, stop: f64) -> Result<(), RunnerError> {
+        self.setup_experiment(start, Some(stop))?;
+        self.enter_initialization()?;
+        self.exit_initialization()
+    }
+
+    /// `fmi2DoStep(t, h, noSetFMUStatePriorToCurrentPoint = true)`. `fmi2Discard` is an
+    /// error too: the runner does not retry with a shorter step.
+    pub fn do_step(&mut self, t: f64, h: f64) -> Result<(), RunnerError> {
+        self.expect_state(UnitState::Initialized, "step")?;
+        self.step(t, h)
+    }
+
+    pub(crate) fn step(&self, t: f64, h: f64) -> Result<(), RunnerError> {
+        self.time.set(Some(t));
+        let status = self.fmu.doStep(t, h, fmi2True);
+        self.check("fmi2DoStep", status)
+    }
+
+    /// `fmi2Terminate`.
+    pub fn terminate(&mut self) -> Result<(), RunnerError> {
+        self.expect_state(UnitState::Initialized, "terminate")?;
+        let status = self.fmu.terminate();
+        self.check("fmi2Terminate", status)?;
+        self.state.set(UnitState::Terminated);
+        Ok(())
+    }
+}
+
+/// An error and its sources, `: `-separated (libloading keeps dlerror() in the source).
+fn error_chain(e: &dyn std::error::Error) -> String {
+    let mut text = e.to_string();
+    let mut source = e.source();
+    while let Some(s) = source {
+        let part = s.to_string();
+        if !text.contains(&part) {
+            text.push_str(": ");
+            text.push_str(&part);
+        }
+        source = s.source();
+    }
+    text
+}
+
+fn drain_messages(logger: &UnitLogger) -> Vec<String> {
+    let mut guard = logger.messages.lock().unwrap_or_else(|e| e.into_inner());
+    let skip = guard.len().saturating_sub(MESSAGES_ATTACHED);
+    guard.drain(..).skip(skip).map(|m| m.to_string()).collect()
+}
+
+impl fmt::Debug for Unit {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.debug_struct("Unit")
+            .field("name", &self.name)
+            .field("path", &self.path)
+            .field("model_name", &self.model_name)
+            .field("state", &self.state.get())
+            .field("variables", &self.variables.len())
+            .finish()
+    }
+}
+
+impl Drop for Unit {
+    fn drop(&mut self) {
+        match self.state.get() {
+            UnitState::Fatal => return, // leak: FMI 2.0 forbids even fmi2FreeInstance
+            UnitState::Initialized => {
+                let _ = self.fmu.terminate();
+            }
+            _ => {}
+        }
+        // SAFETY: `fmu` is not used after this point; dropping it frees the instance and
+        // unloads the binary.
+        unsafe { ManuallyDrop::drop(&mut self.fmu) }
+    }
+}
