@@ -128,7 +128,11 @@ impl fmt::Display for RunSummary {
             "steps:           {} (t = {} .. {}, h = {})",
             self.steps, self.start, self.stop, self.step
         )?;
-        writeln!(f, "initialization:  {:.3} ms", self.init_wall.as_secs_f64() * 1e3)?;
+        writeln!(
+            f,
+            "initialization:  {:.3} ms",
+            self.init_wall.as_secs_f64() * 1e3
+        )?;
         writeln!(f, "wall time:       {:.3} s", self.wall.as_secs_f64())?;
         writeln!(f, "realtime factor: {:.1}", self.realtime_factor)?;
         write!(
@@ -700,7 +704,11 @@ fn resolve(
 /// Kahn's algorithm over "`a` feeds a direct-feedthrough input of `b`" edges, taking the
 /// ready unit that comes first in `units`; a cycle is broken at its first unit in
 /// `units`, with a warning.
-fn dependency_order(units: &[Unit], resolved: &[Resolved], warnings: &mut Vec<String>) -> Vec<usize> {
+fn dependency_order(
+    units: &[Unit],
+    resolved: &[Resolved],
+    warnings: &mut Vec<String>,
+) -> Vec<usize> {
     let n = units.len();
     let mut preds: Vec<Vec<usize>> = vec![Vec::new(); n];
     for r in resolved.iter().filter(|r| r.feedthrough && r.from != r.to) {

@@ -350,15 +350,11 @@ impl Unit {
                 reason: "the FMU has no Co-Simulation interface".into(),
             });
         };
-        let binary = dir
-            .path()
-            .join("binaries")
-            .join(PLATFORM)
-            .join(format!(
-                "{}{}",
-                cs.modelIdentifier,
-                fmi_rs::SHARED_LIBRARY_EXTENSION
-            ));
+        let binary = dir.path().join("binaries").join(PLATFORM).join(format!(
+            "{}{}",
+            cs.modelIdentifier,
+            fmi_rs::SHARED_LIBRARY_EXTENSION
+        ));
         if !binary.is_file() {
             return Err(RunnerError::Unsupported {
                 path,
@@ -496,13 +492,21 @@ impl Unit {
     /// The messages the FMU logged so far (those attached to a returned error are no
     /// longer here).
     pub fn messages(&self) -> Vec<LogMessage> {
-        let guard = self.logger.messages.lock().unwrap_or_else(|e| e.into_inner());
+        let guard = self
+            .logger
+            .messages
+            .lock()
+            .unwrap_or_else(|e| e.into_inner());
         guard.iter().cloned().collect()
     }
 
     /// Removes and returns the messages logged so far.
     pub fn take_messages(&self) -> Vec<LogMessage> {
-        let mut guard = self.logger.messages.lock().unwrap_or_else(|e| e.into_inner());
+        let mut guard = self
+            .logger
+            .messages
+            .lock()
+            .unwrap_or_else(|e| e.into_inner());
         guard.drain(..).collect()
     }
 
@@ -535,9 +539,9 @@ impl Unit {
 
     fn require_usable(&self, what: &str) -> Result<(), RunnerError> {
         match self.state.get() {
-            UnitState::Failed | UnitState::Fatal | UnitState::Terminated => Err(
-                self.state_error(format!("cannot {what}: the unit is {:?}", self.state.get())),
-            ),
+            UnitState::Failed | UnitState::Fatal | UnitState::Terminated => {
+                Err(self.state_error(format!("cannot {what}: the unit is {:?}", self.state.get())))
+            }
             _ => Ok(()),
         }
     }
@@ -685,7 +689,11 @@ impl Unit {
         }
     }
 
-    pub(crate) fn get_reals(&self, vrs: &[fmi2ValueReference], out: &mut [f64]) -> Result<(), RunnerError> {
+    pub(crate) fn get_reals(
+        &self,
+        vrs: &[fmi2ValueReference],
+        out: &mut [f64],
+    ) -> Result<(), RunnerError> {
         if vrs.is_empty() {
             return Ok(());
         }
@@ -694,7 +702,11 @@ impl Unit {
         self.check("fmi2GetReal", status)
     }
 
-    pub(crate) fn get_integers(&self, vrs: &[fmi2ValueReference], out: &mut [i32]) -> Result<(), RunnerError> {
+    pub(crate) fn get_integers(
+        &self,
+        vrs: &[fmi2ValueReference],
+        out: &mut [i32],
+    ) -> Result<(), RunnerError> {
         if vrs.is_empty() {
             return Ok(());
         }
@@ -703,7 +715,11 @@ impl Unit {
         self.check("fmi2GetInteger", status)
     }
 
-    pub(crate) fn get_booleans(&self, vrs: &[fmi2ValueReference], out: &mut [i32]) -> Result<(), RunnerError> {
+    pub(crate) fn get_booleans(
+        &self,
+        vrs: &[fmi2ValueReference],
+        out: &mut [i32],
+    ) -> Result<(), RunnerError> {
         if vrs.is_empty() {
             return Ok(());
         }
@@ -712,7 +728,11 @@ impl Unit {
         self.check("fmi2GetBoolean", status)
     }
 
-    pub(crate) fn set_reals(&self, vrs: &[fmi2ValueReference], values: &[f64]) -> Result<(), RunnerError> {
+    pub(crate) fn set_reals(
+        &self,
+        vrs: &[fmi2ValueReference],
+        values: &[f64],
+    ) -> Result<(), RunnerError> {
         if vrs.is_empty() {
             return Ok(());
         }
@@ -720,7 +740,11 @@ impl Unit {
         self.check("fmi2SetReal", status)
     }
 
-    pub(crate) fn set_integers(&self, vrs: &[fmi2ValueReference], values: &[i32]) -> Result<(), RunnerError> {
+    pub(crate) fn set_integers(
+        &self,
+        vrs: &[fmi2ValueReference],
+        values: &[i32],
+    ) -> Result<(), RunnerError> {
         if vrs.is_empty() {
             return Ok(());
         }
@@ -728,7 +752,11 @@ impl Unit {
         self.check("fmi2SetInteger", status)
     }
 
-    pub(crate) fn set_booleans(&self, vrs: &[fmi2ValueReference], values: &[i32]) -> Result<(), RunnerError> {
+    pub(crate) fn set_booleans(
+        &self,
+        vrs: &[fmi2ValueReference],
+        values: &[i32],
+    ) -> Result<(), RunnerError> {
         if vrs.is_empty() {
             return Ok(());
         }

@@ -154,7 +154,10 @@ fn run(args: Args) -> Result<(), RunnerError> {
             .ok_or_else(|| RunnerError::UnitNotFound { name: unit.clone() })?;
         u.set_from_str(var, value)?;
     }
-    let step = match args.step.or_else(|| units.first().and_then(Unit::default_step)) {
+    let step = match args
+        .step
+        .or_else(|| units.first().and_then(Unit::default_step))
+    {
         Some(h) => h,
         None => {
             return Err(RunnerError::InvalidArgument(

@@ -36,7 +36,11 @@ class Plant(Fmi2Slave):
             String("label", causality=Fmi2Causality.parameter, variability=Fmi2Variability.fixed)
         )
 
+    def enter_initialization_mode(self):
+        self.x = self.x0
+
     def exit_initialization_mode(self):
+        # x0 may have been set in initialization mode.
         self.x = self.x0
 
     def do_step(self, current_time, step_size):
