@@ -96,3 +96,34 @@ impl<W: Write> Recorder for CsvWriter<W> {
         self.write_row(t, values)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn header_rows_and_number_format() {
+        let columns = vec!["plant.x".to_owned(), "odd,\"name\"".to_owned()];
+        let mut w = CsvWriter::new(Vec::new(), &columns).unwrap();
+        w.write_row(0.0, &[1.0, 0.1]).unwrap();
+        w.write_row(0.02, &[1e-7, f64::NAN]).unwrap();
+        assert!(matches!(
+            w.write_row(0.04, &[1.0]),
+            Err(RunnerError::InvalidArgument(_))
+        ));
+        let text = String::from_utf8(w.finish().unwrap()).unwrap();
+        assert_eq!(
+            text,
+            "time,plant.x,\"odd,\"\"name\"\"\"\n0.0,1.0,0.1\n0.02,1e-7,NaN\n"
+        );
+    }
+
+    #[test]
+    fn create_makes_the_parent_directory() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("sub/dir/out.csv");
+        let w = CsvWriter::create(&path, &["u.y".to_owned()]).unwrap();
+        w.finish().unwrap();
+        assert_eq!(std::fs::read_to_string(&path).unwrap(), "time,u.y\n");
+    }
+}

@@ -743,3 +743,43 @@ fn dependency_order(
     }
     order
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn step_count_needs_a_whole_number_of_positive_steps() {
+        assert_eq!(step_count(0.0, 400.0, 0.02).unwrap(), 20_000);
+        assert_eq!(step_count(0.0, 1.0, 0.1).unwrap(), 10);
+        assert_eq!(step_count(2.0, 2.0, 0.1).unwrap(), 0);
+        assert_eq!(step_count(-1.0, 1.0, 0.5).unwrap(), 4);
+        for (start, stop, step) in [
+            (0.0, 1.0, 0.3),
+            (0.0, 1.0, 0.0),
+            (0.0, 1.0, -0.1),
+            (1.0, 0.0, 0.1),
+            (0.0, f64::INFINITY, 0.1),
+            (0.0, 1.0, f64::NAN),
+            (0.0, 1e9, 1e-9),
+        ] {
+            assert!(
+                matches!(
+                    step_count(start, stop, step),
+                    Err(RunnerError::InvalidArgument(_))
+                ),
+                "{start} {stop} {step}"
+            );
+        }
+    }
+
+    #[test]
+    fn trajectory_records_rows_and_finds_columns() {
+        let mut t = Trajectory::new(vec!["a.x".into(), "b.y".into()]);
+        t.record(0.0, &[1.0, 2.0]).unwrap();
+        t.record(0.5, &[3.0, 4.0]).unwrap();
+        assert_eq!(t.time, [0.0, 0.5]);
+        assert_eq!(t.column("b.y"), Some(vec![2.0, 4.0]));
+        assert_eq!(t.column("c.z"), None);
+    }
+}

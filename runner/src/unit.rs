@@ -11,7 +11,7 @@ use fmi_rs::fmi2::log::Logger;
 use fmi_rs::fmi2::types::{fmi2False, fmi2Status, fmi2True, fmi2ValueReference};
 use fmi_rs::fmi2::{CS, FMU2, PLATFORM};
 use fmi_rs::model_description::fmi2 as md;
-use fmi_rs::model_description::{peek_fmi_major_version, FMIMajorVersion};
+use fmi_rs::model_description::{peek_fmi_major_version, FMIMajorVersion, ModelDescriptionError};
 use fmi_rs::sim::SimulationError;
 
 use crate::error::RunnerError;
@@ -162,7 +162,9 @@ impl Logger for UnitLogger {
             Echo::All => true,
         };
         if echo {
-            eprintln!("[{}] {entry}", self.unit);
+            // Called from the FMU through C: never panic (eprintln! would on a closed stderr).
+            use std::io::Write as _;
+            let _ = writeln!(std::io::stderr().lock(), "[{}] {entry}", self.unit);
         }
         let mut guard = self.messages.lock().unwrap_or_else(|e| e.into_inner());
         if guard.len() >= MESSAGES_KEPT {
@@ -330,6 +332,15 @@ impl Unit {
                 return Err(RunnerError::Unsupported {
                     path,
                     reason: "it is an FMI 3.0 FMU; only FMI 2.0 is supported".into(),
+                })
+            }
+            Err(
+                e @ (ModelDescriptionError::UnsupportedVersion(_)
+                | ModelDescriptionError::UnknownVersion(_)),
+            ) => {
+                return Err(RunnerError::Unsupported {
+                    path,
+                    reason: format!("{e}; only FMI 2.0 is supported"),
                 })
             }
             Err(e) => {

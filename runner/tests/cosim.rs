@@ -286,6 +286,17 @@ fn missing_file_and_non_fmus_are_clear_errors() {
     let err = Unit::load(&f.no_model_description, "plant").unwrap_err();
     assert!(matches!(err, RunnerError::NotAnFmu { .. }), "{err}");
     assert!(err.to_string().contains("modelDescription.xml"), "{err}");
+
+    for (fmu, needle) in [
+        (&f.model_exchange_only, "no Co-Simulation interface"),
+        (&f.fmi3, "FMI 3.0"),
+        (&f.fmi1, "1.0"),
+        (&f.no_binary, "no binary for platform"),
+    ] {
+        let err = Unit::load(fmu, "plant").unwrap_err();
+        assert!(matches!(err, RunnerError::Unsupported { .. }), "{err}");
+        assert!(err.to_string().contains(needle), "{err}");
+    }
 }
 
 #[test]

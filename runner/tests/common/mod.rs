@@ -21,6 +21,10 @@ pub struct Fmus {
     pub controller_declared: PathBuf,
     pub faulty: PathBuf,
     pub no_model_description: PathBuf,
+    pub model_exchange_only: PathBuf,
+    pub fmi3: PathBuf,
+    pub fmi1: PathBuf,
+    pub no_binary: PathBuf,
 }
 
 pub fn workspace_root() -> PathBuf {
@@ -98,6 +102,10 @@ fn build() -> Result<Fmus, String> {
         controller_declared: out.join("ControllerDeclared.fmu"),
         faulty: out.join("Faulty.fmu"),
         no_model_description: out.join("NoModelDescription.fmu"),
+        model_exchange_only: out.join("ModelExchangeOnly.fmu"),
+        fmi3: out.join("Fmi3.fmu"),
+        fmi1: out.join("Fmi1.fmu"),
+        no_binary: out.join("NoBinary.fmu"),
     })
 }
 
