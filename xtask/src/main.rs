@@ -95,6 +95,7 @@ fn test() -> Result<()> {
         "warnings",
     ])?;
     fmu()?; // the Rust integration tests and the Python tests load the packaged units
+    python::venv()?; // before cargo test: the runner's tests build pythonfmu units with it
     cargo(&["test", "--workspace"])?;
     python::pytest()
 }
