@@ -1,0 +1,456 @@
+//! The experiments of the results table: every scenario flown with the three control laws
+//! (the paper's dynamic state feedback "AC", the PID baseline and the extended law), logged to
+//! CSV, plotted to PNG and summarised in a markdown table.
+//!
+//! # Scenarios
+//! - **E1** nominal: the default mission, exact controller model (paper Figs. 3–6).
+//! - **E2** model error: the controller's internal model scaled by +10, +20, +50, −10, −20 and
+//!   −50 % (the plant keeps the true parameters; paper Figs. 7–9).
+//! - **E3** constant ocean current of 0.2 and 0.5 m/s **from the east** (the water flows west,
+//!   `v_c = [0, −V, 0]` NED): a beam current on the northbound leg A and the southbound leg C,
+//!   a head current on the eastbound leg B.
+//! - **E4** sensor noise on the state the controller sees (position 0.1 m, attitude 0.5°,
+//!   velocity 0.02 m/s, rate 0.2°/s, seed 42; the same noise sequence for every law).
+//!
+//! # Engines
+//! The closed loop is run by an [`Engine`]: anything that turns a [`Case`] into a
+//! [`MissionLog`]. Any `Fn(&Case) -> Result<MissionLog, String> + Sync` is an engine, so the
+//! default [`rust_engine`] (the pure-Rust `model::mission::run`) can be replaced by an FMU
+//! co-simulation with a closure:
+//!
+//! ```no_run
+//! use experiments::{run_experiments, Case, Options};
+//! use model::mission::MissionLog;
+//!
+//! let fmu_engine = |case: &Case| -> Result<MissionLog, String> {
+//!     // Instantiate the plant and controller FMUs for `case` and co-simulate here.
+//!     experiments::rust_engine(case)
+//! };
+//! let report = run_experiments(&fmu_engine, &Options::default()).unwrap();
+//! println!("{}", report.markdown);
+//! ```
+//!
+//! An engine returns `Err` when it cannot run the case at all; a mission that starts but
+//! diverges returns `Ok` with [`MissionLog::failure`] set, and the table reports it.
+
+pub mod csv;
+pub mod plots;
+pub mod table;
+
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Mutex;
+
+use model::control::{Controller, ControllerParams, Law};
+use model::mission::{metrics, MissionConfig, MissionLog, Metrics, SensorNoise};
+use model::trajectory::Trajectory;
+use model::{Vehicle, VehicleParams};
+
+/// The three laws, in table order.
+pub const LAWS: [Law; 3] = [Law::DynamicStateFeedback, Law::Pid, Law::Extended];
+
+/// Metrics are taken after the acceleration ramp (s).
+pub const METRICS_FROM: f64 = 50.0;
+
+/// Mission length of a full run (s).
+pub const FULL_DURATION: f64 = 400.0;
+
+/// Mission length with `--quick` (s).
+pub const QUICK_DURATION: f64 = 150.0;
+
+/// The sensor noise of E4.
+pub const E4_NOISE: SensorNoise = SensorNoise {
+    position: 0.1,
+    attitude: 0.5 * std::f64::consts::PI / 180.0,
+    velocity: 0.02,
+    rate: 0.2 * std::f64::consts::PI / 180.0,
+    seed: 42,
+};
+
+/// One closed-loop mission: a scenario flown with one law.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Case {
+    /// The scenario's name (also its output directory).
+    pub name: String,
+    pub law: Law,
+    /// Relative error of the controller's internal model (0.1 = +10 %).
+    pub model_error: f64,
+    /// Constant ocean current, NED (m/s): the velocity of the water.
+    pub current: [f64; 3],
+    pub noise: Option<SensorNoise>,
+    /// Mission length (s).
+    pub duration: f64,
+}
+
+/// Runs a [`Case`]: the pluggable closed-loop simulator.
+///
+/// Implemented for every `Fn(&Case) -> Result<MissionLog, String> + Sync`, so a function or a
+/// closure is an engine. Engines run on several threads at once, one mission per call.
+pub trait Engine: Sync {
+    fn run(&self, case: &Case) -> Result<MissionLog, String>;
+}
+
+impl<F> Engine for F
+where
+    F: Fn(&Case) -> Result<MissionLog, String> + Sync,
+{
+    fn run(&self, case: &Case) -> Result<MissionLog, String> {
+        self(case)
+    }
+}
+
+/// A boxed engine, for choosing one at run time.
+pub type BoxedEngine = Box<dyn Engine>;
+
+/// The trajectory every case flies: the default mission, continuing straight past its end.
+pub fn trajectory() -> Trajectory {
+    model::mission::default_trajectory()
+}
+
+/// The default engine: the pure-Rust closed loop [`model::mission::run`] with the REMUS 100
+/// plant, on [`trajectory`], with the scheme of [`MissionConfig::for_trajectory`].
+pub fn rust_engine(case: &Case) -> Result<MissionLog, String> {
+    let traj = trajectory();
+    let mut config = MissionConfig::for_trajectory(&traj);
+    config.duration = case.duration;
+    config.current = case.current;
+    config.noise = case.noise;
+    let params = ControllerParams {
+        law: case.law,
+        model_error: case.model_error,
+        ..Default::default()
+    };
+    let mut controller = Controller::new(params, &VehicleParams::remus100(), traj)
+        .map_err(|e| format!("controller: {e}"))?;
+    Ok(model::mission::run(
+        &Vehicle::remus100(),
+        &mut controller,
+        &config,
+    ))
+}
+
+/// A scenario: the settings shared by the three laws' cases.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Scenario {
+    /// Directory name, e.g. `e2_model_error_p10`.
+    pub name: String,
+    /// Experiment group: `E1` … `E4`.
+    pub group: &'static str,
+    /// Human-readable title for plots and the table.
+    pub title: String,
+    pub model_error: f64,
+    pub current: [f64; 3],
+    pub noise: Option<SensorNoise>,
+    pub duration: f64,
+}
+
+impl Scenario {
+    fn new(name: String, group: &'static str, title: String, duration: f64) -> Self {
+        Self {
+            name,
+            group,
+            title,
+            model_error: 0.0,
+            current: [0.0; 3],
+            noise: None,
+            duration,
+        }
+    }
+
+    /// This scenario flown with `law`.
+    pub fn case(&self, law: Law) -> Case {
+        Case {
+            name: self.name.clone(),
+            law,
+            model_error: self.model_error,
+            current: self.current,
+            noise: self.noise,
+            duration: self.duration,
+        }
+    }
+}
+
+/// All scenarios (E1–E4) with missions of `duration` seconds.
+pub fn scenarios(duration: f64) -> Vec<Scenario> {
+    let mut all = vec![Scenario::new(
+        "e1_nominal".into(),
+        "E1",
+        "E1 nominal".into(),
+        duration,
+    )];
+    for pct in [10i32, 20, 50, -10, -20, -50] {
+        let sign = if pct > 0 { 'p' } else { 'm' };
+        let mut s = Scenario::new(
+            format!("e2_model_error_{sign}{}", pct.abs()),
+            "E2",
+            format!("E2 model error {pct:+} %"),
+            duration,
+        );
+        s.model_error = f64::from(pct) / 100.0;
+        all.push(s);
+    }
+    for (speed, tag) in [(0.2, "0p2"), (0.5, "0p5")] {
+        let mut s = Scenario::new(
+            format!("e3_current_east_{tag}"),
+            "E3",
+            format!("E3 current {speed} m/s from the east"),
+            duration,
+        );
+        s.current = [0.0, -speed, 0.0];
+        all.push(s);
+    }
+    let mut s = Scenario::new(
+        "e4_sensor_noise".into(),
+        "E4",
+        "E4 sensor noise".into(),
+        duration,
+    );
+    s.noise = Some(E4_NOISE);
+    all.push(s);
+    all
+}
+
+/// One law's outcome in a scenario.
+#[derive(Debug, Clone)]
+pub struct LawRun {
+    pub law: Law,
+    /// The engine's log, or why the engine could not run the case.
+    pub log: Result<MissionLog, String>,
+}
+
+impl LawRun {
+    /// Metrics after [`METRICS_FROM`], when the engine produced a log.
+    pub fn metrics(&self) -> Option<Metrics> {
+        self.log
+            .as_ref()
+            .ok()
+            .map(|l| metrics(&l.samples, METRICS_FROM))
+    }
+}
+
+/// A scenario's three runs, in [`LAWS`] order.
+#[derive(Debug, Clone)]
+pub struct ScenarioResult {
+    pub scenario: Scenario,
+    pub runs: Vec<LawRun>,
+}
+
+impl ScenarioResult {
+    /// The run of `law`.
+    pub fn run(&self, law: Law) -> Option<&LawRun> {
+        self.runs.iter().find(|r| r.law == law)
+    }
+}
+
+/// What to run and where to write.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Options {
+    /// Output directory (one subdirectory per scenario).
+    pub out: PathBuf,
+    /// Missions of [`QUICK_DURATION`] instead of [`FULL_DURATION`].
+    pub quick: bool,
+    /// Also write the results table here (e.g. the repository's `RESULTS.md`).
+    pub results_md: Option<PathBuf>,
+    /// Only scenarios whose name starts with one of these (all when empty).
+    pub only: Vec<String>,
+    /// The command printed at the top of the table as the way to regenerate it.
+    pub command: String,
+}
+
+impl Default for Options {
+    fn default() -> Self {
+        Self {
+            out: PathBuf::from("results"),
+            quick: false,
+            results_md: None,
+            only: Vec::new(),
+            command: "cargo run --release -p experiments".into(),
+        }
+    }
+}
+
+/// What [`run_experiments`] did.
+#[derive(Debug, Clone)]
+pub struct Report {
+    pub results: Vec<ScenarioResult>,
+    /// The results table (as written to `<out>/results.md`).
+    pub markdown: String,
+    /// Every file written.
+    pub files: Vec<PathBuf>,
+    /// Engine errors and failed missions, one line each (empty when all ran to the end).
+    pub problems: Vec<String>,
+}
+
+/// Maps `f` over `items` on all available cores (scoped threads pulling from a shared index);
+/// the results keep the order of `items`.
+pub fn parallel_map<T, R, F>(items: &[T], f: F) -> Vec<R>
+where
+    T: Sync,
+    R: Send,
+    F: Fn(&T) -> R + Sync,
+{
+    let workers = std::thread::available_parallelism()
+        .map_or(1, |n| n.get())
+        .min(items.len())
+        .max(1);
+    let next = AtomicUsize::new(0);
+    let slots: Vec<Mutex<Option<R>>> = items.iter().map(|_| Mutex::new(None)).collect();
+    std::thread::scope(|scope| {
+        for _ in 0..workers {
+            scope.spawn(|| loop {
+                let i = next.fetch_add(1, Ordering::Relaxed);
+                let Some(item) = items.get(i) else { break };
+                let r = f(item);
+                *slots[i].lock().unwrap_or_else(|e| e.into_inner()) = Some(r);
+            });
+        }
+    });
+    slots
+        .into_iter()
+        .map(|m| {
+            m.into_inner()
+                .unwrap_or_else(|e| e.into_inner())
+                .expect("every item was mapped")
+        })
+        .collect()
+}
+
+/// Runs `cases` with `engine` in parallel. A panicking engine counts as an engine error.
+pub fn run_cases(engine: &dyn Engine, cases: &[Case]) -> Vec<Result<MissionLog, String>> {
+    parallel_map(cases, |case| {
+        std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| engine.run(case))).unwrap_or_else(
+            |p| {
+                let msg = p
+                    .downcast_ref::<String>()
+                    .cloned()
+                    .or_else(|| p.downcast_ref::<&str>().map(|s| s.to_string()))
+                    .unwrap_or_else(|| "unknown panic".into());
+                Err(format!("engine panicked: {msg}"))
+            },
+        )
+    })
+}
+
+/// Runs every scenario with every law.
+pub fn run_scenarios(engine: &dyn Engine, scenarios: &[Scenario]) -> Vec<ScenarioResult> {
+    let cases: Vec<Case> = scenarios
+        .iter()
+        .flat_map(|s| LAWS.map(|law| s.case(law)))
+        .collect();
+    let mut logs = run_cases(engine, &cases).into_iter();
+    scenarios
+        .iter()
+        .map(|s| ScenarioResult {
+            scenario: s.clone(),
+            runs: LAWS
+                .iter()
+                .map(|&law| LawRun {
+                    law,
+                    log: logs.next().expect("one log per case"),
+                })
+                .collect(),
+        })
+        .collect()
+}
+
+/// The file-name stem of a law's outputs: `ac`, `pid`, `extended`.
+pub fn law_file_stem(law: Law) -> &'static str {
+    match law {
+        Law::DynamicStateFeedback => "ac",
+        Law::Pid => "pid",
+        Law::Extended => "extended",
+    }
+}
+
+fn write_file(path: &Path, text: &str) -> Result<(), String> {
+    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).map_err(|e| format!("creating {}: {e}", dir.display()))?;
+    }
+    std::fs::write(path, text).map_err(|e| format!("writing {}: {e}", path.display()))
+}
+
+/// Writes one scenario's CSV files and plots into `<out>/<scenario>/`.
+pub fn write_scenario(out: &Path, result: &ScenarioResult) -> Result<Vec<PathBuf>, String> {
+    let dir = out.join(&result.scenario.name);
+    std::fs::create_dir_all(&dir).map_err(|e| format!("creating {}: {e}", dir.display()))?;
+    let mut files = Vec::new();
+    for run in &result.runs {
+        if let Ok(log) = &run.log {
+            let path = dir.join(format!("{}.csv", law_file_stem(run.law)));
+            csv::write(&path, log)?;
+            files.push(path);
+        }
+    }
+    files.extend(plots::plot_scenario(&dir, result, &trajectory())?);
+    Ok(files)
+}
+
+/// Runs the selected scenarios with `engine`, writes CSV files, plots and the results table.
+///
+/// Fails on an I/O or plotting error (including a missing font); engine errors and failed
+/// missions do not stop the run but are listed in [`Report::problems`] and in the table.
+pub fn run_experiments(engine: &dyn Engine, options: &Options) -> Result<Report, String> {
+    plots::init_fonts()?;
+    let duration = if options.quick {
+        QUICK_DURATION
+    } else {
+        FULL_DURATION
+    };
+    let selected: Vec<Scenario> = scenarios(duration)
+        .into_iter()
+        .filter(|s| options.only.is_empty() || options.only.iter().any(|p| s.name.starts_with(p)))
+        .collect();
+    if selected.is_empty() {
+        return Err(format!("no scenario matches {:?}", options.only));
+    }
+    let results = run_scenarios(engine, &selected);
+
+    let mut problems = Vec::new();
+    for r in &results {
+        for run in &r.runs {
+            match &run.log {
+                Err(e) => problems.push(format!(
+                    "{} / {}: engine error: {e}",
+                    r.scenario.name,
+                    run.law.short_name()
+                )),
+                Ok(log) => {
+                    if let Some(f) = &log.failure {
+                        problems.push(format!(
+                            "{} / {}: mission failed: {f}",
+                            r.scenario.name,
+                            run.law.short_name()
+                        ));
+                    }
+                }
+            }
+        }
+    }
+
+    let written = parallel_map(&results, |r| write_scenario(&options.out, r));
+    let mut files = Vec::new();
+    for w in written {
+        files.extend(w?);
+    }
+    if let Some(p) = plots::plot_model_error_summary(&options.out, &results)? {
+        files.push(p);
+    }
+
+    let date = table::utc_date_today();
+    let markdown = table::results_markdown(&results, &options.command, &date, Path::new(""));
+    let md_path = options.out.join("results.md");
+    write_file(&md_path, &markdown)?;
+    files.push(md_path);
+    if let Some(extra) = &options.results_md {
+        let base = table::relative_dir(extra, &options.out);
+        let md = table::results_markdown(&results, &options.command, &date, &base);
+        write_file(extra, &md)?;
+        files.push(extra.clone());
+    }
+    Ok(Report {
+        results,
+        markdown,
+        files,
+        problems,
+    })
+}

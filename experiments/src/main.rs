@@ -1,0 +1,113 @@
+//! `experiments [--out DIR] [--quick] [--results-md PATH] [--only NAME[,NAME…]]
+//! [--command TEXT]`: runs E1–E4 with the three laws, writes CSV files, plots and the results
+//! table. See the library docs.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use experiments::{run_experiments, rust_engine, Options};
+
+const USAGE: &str = "\
+usage: experiments [--out DIR] [--quick] [--results-md PATH] [--only PREFIX[,PREFIX...]] [--command TEXT]
+
+Runs the experiments E1-E4 (nominal, model error, ocean current, sensor noise) with the AC,
+PID and extended laws and writes, per case, CSV time series and PNG plots to DIR/<case>/, and
+the results table to DIR/results.md.
+
+  --out DIR           output directory (default: results)
+  --quick             150 s missions instead of 400 s (for tests)
+  --results-md PATH   also write the results table to PATH (e.g. RESULTS.md)
+  --only PREFIXES     only the cases whose name starts with one of the comma-separated
+                      prefixes (e.g. e1,e2)
+  --command TEXT      the regeneration command printed at the top of the table
+                      (default: the command line of this run)
+  -h, --help          this text";
+
+fn parse(args: &[String]) -> Result<Option<Options>, String> {
+    let mut o = Options::default();
+    let mut command: Option<String> = None;
+    let mut it = args.iter();
+    while let Some(a) = it.next() {
+        let mut value = |name: &str| {
+            it.next()
+                .cloned()
+                .ok_or_else(|| format!("{name} needs a value"))
+        };
+        match a.as_str() {
+            "-h" | "--help" => return Ok(None),
+            "--quick" => o.quick = true,
+            "--out" => o.out = PathBuf::from(value("--out")?),
+            "--results-md" => o.results_md = Some(PathBuf::from(value("--results-md")?)),
+            "--only" => {
+                o.only = value("--only")?
+                    .split(',')
+                    .filter(|s| !s.is_empty())
+                    .map(str::to_string)
+                    .collect()
+            }
+            "--command" => command = Some(value("--command")?),
+            other => return Err(format!("unknown argument `{other}`")),
+        }
+    }
+    o.command = command.unwrap_or_else(|| {
+        let mut c = String::from("cargo run --release -p experiments --");
+        for a in args {
+            c.push(' ');
+            if a.is_empty() || a.contains(|ch: char| ch.is_whitespace() || "'\"$\\".contains(ch)) {
+                c.push_str(&format!("'{}'", a.replace('\'', r"'\''")));
+            } else {
+                c.push_str(a);
+            }
+        }
+        c
+    });
+    Ok(Some(o))
+}
+
+fn main() -> ExitCode {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let options = match parse(&args) {
+        Ok(Some(o)) => o,
+        Ok(None) => {
+            println!("{USAGE}");
+            return ExitCode::SUCCESS;
+        }
+        Err(e) => {
+            eprintln!("experiments: {e}\n\n{USAGE}");
+            return ExitCode::from(2);
+        }
+    };
+    let start = std::time::Instant::now();
+    match run_experiments(&rust_engine, &options) {
+        Ok(report) => {
+            for p in &report.problems {
+                eprintln!("warning: {p}");
+            }
+            println!(
+                "{} cases × 3 laws in {:.1} s; {} files under {}; table: {}",
+                report.results.len(),
+                start.elapsed().as_secs_f64(),
+                report.files.len(),
+                options.out.display(),
+                options.out.join("results.md").display()
+            );
+            if let Some(p) = &options.results_md {
+                println!("also wrote {}", p.display());
+            }
+            let engine_errors = report
+                .results
+                .iter()
+                .flat_map(|r| &r.runs)
+                .any(|r| r.log.is_err());
+            if engine_errors {
+                ExitCode::FAILURE
+            } else {
+                ExitCode::SUCCESS
+            }
+        }
+        Err(e) => {
+            eprintln!("experiments: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}

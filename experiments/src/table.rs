@@ -1,0 +1,533 @@
+//! The markdown results table.
+
+use std::fmt::Write as _;
+use std::path::{Component, Path, PathBuf};
+
+use model::control::Law;
+use model::mission::Metrics;
+use model::VehicleParams;
+
+use crate::{ScenarioResult, LAWS, METRICS_FROM};
+
+/// One numeric column of the per-case tables. Lower is better in every column.
+struct Column {
+    header: &'static str,
+    value: fn(&Metrics) -> f64,
+    decimals: usize,
+}
+
+const COLUMNS: &[Column] = &[
+    Column {
+        header: "along RMS (m)",
+        value: |m| m.along.rms,
+        decimals: 3,
+    },
+    Column {
+        header: "along max (m)",
+        value: |m| m.along.max,
+        decimals: 3,
+    },
+    Column {
+        header: "cross RMS (m)",
+        value: |m| m.cross.rms,
+        decimals: 3,
+    },
+    Column {
+        header: "cross max (m)",
+        value: |m| m.cross.max,
+        decimals: 3,
+    },
+    Column {
+        header: "vert RMS (m)",
+        value: |m| m.vertical.rms,
+        decimals: 3,
+    },
+    Column {
+        header: "vert max (m)",
+        value: |m| m.vertical.max,
+        decimals: 3,
+    },
+    Column {
+        header: "3D RMS (m)",
+        value: |m| m.position.rms,
+        decimals: 3,
+    },
+    Column {
+        header: "pitch RMS (°)",
+        value: |m| m.pitch.rms.to_degrees(),
+        decimals: 2,
+    },
+    Column {
+        header: "pitch max (°)",
+        value: |m| m.pitch.max.to_degrees(),
+        decimals: 2,
+    },
+    Column {
+        header: "yaw RMS (°)",
+        value: |m| m.yaw.rms.to_degrees(),
+        decimals: 2,
+    },
+    Column {
+        header: "yaw max (°)",
+        value: |m| m.yaw.max.to_degrees(),
+        decimals: 2,
+    },
+    Column {
+        header: "thrust RMS (N)",
+        value: |m| m.thrust_rms,
+        decimals: 2,
+    },
+    Column {
+        header: "stern RMS (°)",
+        value: |m| m.stern_plane_rms.to_degrees(),
+        decimals: 2,
+    },
+    Column {
+        header: "rudder RMS (°)",
+        value: |m| m.rudder_rms.to_degrees(),
+        decimals: 2,
+    },
+    Column {
+        header: "fin sat (%)",
+        value: |m| 100.0 * m.fin_saturation,
+        decimals: 1,
+    },
+];
+
+/// Today's date (UTC) as `YYYY-MM-DD`.
+pub fn utc_date_today() -> String {
+    let secs = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_secs());
+    let (y, m, d) = civil_from_days((secs / 86_400) as i64);
+    format!("{y:04}-{m:02}-{d:02}")
+}
+
+/// Proleptic Gregorian date of a day count since 1970-01-01.
+pub fn civil_from_days(days: i64) -> (i64, u32, u32) {
+    let z = days + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z.rem_euclid(146_097);
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let d = (doy - (153 * mp + 2) / 5 + 1) as u32;
+    let m = if mp < 10 { mp + 3 } else { mp - 9 } as u32;
+    let y = yoe + era * 400 + i64::from(m <= 2);
+    (y, m, d)
+}
+
+fn absolute(p: &Path) -> PathBuf {
+    let joined = if p.is_absolute() {
+        p.to_path_buf()
+    } else {
+        std::env::current_dir().unwrap_or_default().join(p)
+    };
+    let mut out = PathBuf::new();
+    for c in joined.components() {
+        match c {
+            Component::CurDir => {}
+            Component::ParentDir => {
+                out.pop();
+            }
+            other => out.push(other),
+        }
+    }
+    out
+}
+
+/// The directory `out` as seen from the directory holding `markdown_file` (lexically, for
+/// links in that file).
+pub fn relative_dir(markdown_file: &Path, out: &Path) -> PathBuf {
+    let from = absolute(markdown_file.parent().unwrap_or(Path::new("")));
+    let to = absolute(out);
+    let (f, t): (Vec<_>, Vec<_>) = (from.components().collect(), to.components().collect());
+    let common = f.iter().zip(&t).take_while(|(a, b)| a == b).count();
+    let mut rel = PathBuf::new();
+    for _ in common..f.len() {
+        rel.push("..");
+    }
+    for c in &t[common..] {
+        rel.push(c.as_os_str());
+    }
+    rel
+}
+
+fn link(base: &Path, rel: &str) -> String {
+    base.join(rel).to_string_lossy().replace('\\', "/")
+}
+
+/// Mean of the signed vertical error after [`METRICS_FROM`] (m; > 0 below the path).
+fn mean_vertical(result: &ScenarioResult, law: Law) -> Option<f64> {
+    let log = result.run(law)?.log.as_ref().ok()?;
+    let v: Vec<f64> = log
+        .samples
+        .iter()
+        .filter(|s| s.time >= METRICS_FROM)
+        .map(|s| s.diagnostics.errors.vertical)
+        .collect();
+    (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64)
+}
+
+fn position_rms(result: &ScenarioResult, law: Law) -> Option<f64> {
+    Some(result.run(law)?.metrics()?.position.rms)
+}
+
+/// "AC vs PID" sentence for one scenario.
+pub fn ac_vs_pid(result: &ScenarioResult) -> String {
+    match (
+        position_rms(result, Law::DynamicStateFeedback),
+        position_rms(result, Law::Pid),
+    ) {
+        (Some(ac), Some(pid)) => {
+            let rel = 100.0 * (ac - pid) / pid;
+            let verdict = if (ac - pid).abs() < 5e-4 {
+                "tie (within 0.5 mm)"
+            } else if ac < pid {
+                "**AC wins**"
+            } else {
+                "**PID wins** (AC loses)"
+            };
+            format!(
+                "{verdict} on 3D position RMS: AC {ac:.3} m vs PID {pid:.3} m ({rel:+.1} %)"
+            )
+        }
+        _ => "no comparison (a run is missing)".into(),
+    }
+}
+
+fn law_label(law: Law) -> &'static str {
+    law.short_name()
+}
+
+/// The per-case table: one row per law, best value of each column in bold.
+fn case_table(s: &mut String, result: &ScenarioResult) {
+    let metrics: Vec<(Law, Option<Metrics>)> =
+        result.runs.iter().map(|r| (r.law, r.metrics())).collect();
+    let cells: Vec<Vec<Option<String>>> = metrics
+        .iter()
+        .map(|(_, m)| {
+            COLUMNS
+                .iter()
+                .map(|c| m.as_ref().map(|m| format!("{:.*}", c.decimals, (c.value)(m))))
+                .collect()
+        })
+        .collect();
+    // Best = smallest value (compared as displayed, so ties at the shown precision share the
+    // mark); nothing is marked when every law shows the same value.
+    let mut best = vec![vec![false; COLUMNS.len()]; metrics.len()];
+    for (j, c) in COLUMNS.iter().enumerate() {
+        let vals: Vec<Option<f64>> = metrics
+            .iter()
+            .map(|(_, m)| m.as_ref().map(|m| (c.value)(m)))
+            .collect();
+        let Some(min) = vals.iter().flatten().copied().reduce(f64::min) else {
+            continue;
+        };
+        let min_txt = format!("{:.*}", c.decimals, min);
+        let winners: Vec<usize> = (0..vals.len())
+            .filter(|&i| cells[i][j].as_deref() == Some(min_txt.as_str()))
+            .collect();
+        let present = vals.iter().filter(|v| v.is_some()).count();
+        if winners.len() < present {
+            for i in winners {
+                best[i][j] = true;
+            }
+        }
+    }
+    s.push_str("| law |");
+    for c in COLUMNS {
+        let _ = write!(s, " {} |", c.header);
+    }
+    s.push_str(" best in |\n|---|");
+    for _ in COLUMNS {
+        s.push_str("---:|");
+    }
+    s.push_str("---:|\n");
+    for (i, (law, _)) in metrics.iter().enumerate() {
+        let _ = write!(s, "| {} |", law_label(*law));
+        for j in 0..COLUMNS.len() {
+            match &cells[i][j] {
+                Some(v) if best[i][j] => {
+                    let _ = write!(s, " **{v}** |");
+                }
+                Some(v) => {
+                    let _ = write!(s, " {v} |");
+                }
+                None => s.push_str(" — |"),
+            }
+        }
+        let _ = writeln!(s, " {} |", best[i].iter().filter(|&&b| b).count());
+    }
+    for run in &result.runs {
+        match &run.log {
+            Err(e) => {
+                let _ = writeln!(
+                    s,
+                    "\n- **{}: engine error:** {e}",
+                    law_label(run.law)
+                );
+            }
+            Ok(log) => {
+                if let Some(f) = &log.failure {
+                    let _ = writeln!(
+                        s,
+                        "\n- **{}: mission failed** ({f}); metrics over the samples before.",
+                        law_label(run.law)
+                    );
+                }
+            }
+        }
+    }
+}
+
+fn scenario_description(result: &ScenarioResult) -> String {
+    let sc = &result.scenario;
+    let mut parts = vec![format!("{:.0} s mission", sc.duration)];
+    if sc.model_error != 0.0 {
+        parts.push(format!(
+            "controller model scaled by {:+.0} % (plant exact)",
+            100.0 * sc.model_error
+        ));
+    }
+    if sc.current != [0.0; 3] {
+        let c = sc.current;
+        parts.push(format!(
+            "current NED [{:.1}, {:.1}, {:.1}] m/s (from the east: beam on legs A and C, head-on on leg B)",
+            c[0], c[1], c[2]
+        ));
+    }
+    if let Some(n) = sc.noise {
+        parts.push(format!(
+            "sensor noise σ: position {} m, attitude {:.2}°, velocity {} m/s, rate {:.2}°/s, seed {}",
+            n.position,
+            n.attitude.to_degrees(),
+            n.velocity,
+            n.rate.to_degrees(),
+            n.seed
+        ));
+    }
+    parts.join("; ")
+}
+
+const PLOTS: &[(&str, &str)] = &[
+    ("path_3d.png", "3D path"),
+    ("path_projections.png", "plan and depth"),
+    ("position_errors.png", "position errors"),
+    ("attitude_errors.png", "attitude errors"),
+    ("commands.png", "commands"),
+    ("commands_zoom.png", "commands 0–60 s"),
+];
+
+fn findings(s: &mut String, results: &[ScenarioResult]) {
+    s.push_str("## Findings\n\n");
+    let params = VehicleParams::remus100();
+    let net_buoyancy = params.buoyancy - params.weight();
+    if let Some(e1) = results.iter().find(|r| r.scenario.group == "E1") {
+        let means: Vec<String> = LAWS
+            .iter()
+            .filter_map(|&l| mean_vertical(e1, l).map(|v| format!("{} {v:+.3} m", law_label(l))))
+            .collect();
+        let _ = writeln!(
+            s,
+            "- **Steady vertical offset.** Mean signed vertical error after {METRICS_FROM:.0} s in E1 \
+             (> 0 below the path, < 0 above): {}. The vehicle is {net_buoyancy:.1} N positively \
+             buoyant; AC and PID use plain LOS in the vertical plane, which has no integral \
+             action, so they settle with a constant offset above the path, and that offset \
+             dominates their 3D position error. The extended law's integral LOS removes it.",
+            means.join(", ")
+        );
+    }
+    let compared: Vec<(&ScenarioResult, f64, f64)> = results
+        .iter()
+        .filter_map(|r| {
+            Some((
+                r,
+                position_rms(r, Law::DynamicStateFeedback)?,
+                position_rms(r, Law::Pid)?,
+            ))
+        })
+        .collect();
+    let ac_wins: Vec<&str> = compared
+        .iter()
+        .filter(|(_, a, p)| a < p)
+        .map(|(r, _, _)| r.scenario.name.as_str())
+        .collect();
+    let pid_wins: Vec<&str> = compared
+        .iter()
+        .filter(|(_, a, p)| a >= p)
+        .map(|(r, _, _)| r.scenario.name.as_str())
+        .collect();
+    let _ = writeln!(
+        s,
+        "- **AC vs PID (3D position RMS).** AC is better in {} of {} cases{}; PID is better in {}{}.",
+        ac_wins.len(),
+        compared.len(),
+        if ac_wins.is_empty() {
+            String::new()
+        } else {
+            format!(" ({})", ac_wins.join(", "))
+        },
+        pid_wins.len(),
+        if pid_wins.is_empty() {
+            String::new()
+        } else {
+            format!(" ({})", pid_wins.join(", "))
+        },
+    );
+    let e2: Vec<String> = results
+        .iter()
+        .filter(|r| r.scenario.group == "E2")
+        .filter_map(|r| {
+            let ac = r.run(Law::DynamicStateFeedback)?.metrics()?.along.rms;
+            let pid = r.run(Law::Pid)?.metrics()?.along.rms;
+            Some(format!(
+                "{:+.0} %: AC {ac:.3} m / PID {pid:.3} m",
+                100.0 * r.scenario.model_error
+            ))
+        })
+        .collect();
+    if !e2.is_empty() {
+        let _ = writeln!(
+            s,
+            "- **Model error and AC.** AC has no integral action: a wrong internal model leaves \
+             a steady along-track error (along-track RMS {}). PID's integral removes it, and the \
+             extended law (AC's model terms plus integral action and integral LOS) is the best of \
+             the three in every E2 case on 3D position RMS{}.",
+            e2.join("; "),
+            if results
+                .iter()
+                .filter(|r| r.scenario.group == "E2")
+                .all(|r| best_position_law(r) == Some(Law::Extended))
+            {
+                ""
+            } else {
+                " — **except where the table says otherwise**"
+            }
+        );
+    }
+    s.push('\n');
+}
+
+fn best_position_law(r: &ScenarioResult) -> Option<Law> {
+    LAWS.iter()
+        .filter_map(|&l| position_rms(r, l).map(|v| (l, v)))
+        .min_by(|a, b| a.1.total_cmp(&b.1))
+        .map(|(l, _)| l)
+}
+
+/// The whole results document. `base` is the output directory as seen from the markdown file
+/// (empty when the file is inside it), for the plot links.
+pub fn results_markdown(
+    results: &[ScenarioResult],
+    command: &str,
+    date: &str,
+    base: &Path,
+) -> String {
+    let mut s = String::new();
+    s.push_str("# Results: AC vs PID vs extended on the REMUS 100\n\n");
+    let _ = writeln!(s, "Generated {date} (UTC) by\n\n```sh\n{command}\n```\n");
+    let _ = writeln!(
+        s,
+        "Laws: **AC** = the paper's dynamic state feedback (\"adaptive\") law; **PID** = the \
+         baseline with gains matched to AC's linear closed-loop poles; **extended** = AC plus \
+         integral action and integral LOS. All metrics are taken after the {METRICS_FROM:.0} s \
+         acceleration ramp. Errors are in the path frame at the reference point (along-track, \
+         cross-track, vertical); 3D = the norm of the three. Lower is better in every column, \
+         effort included; the best law per column is in **bold** (no mark when all three show \
+         the same value); *best in* counts the bold cells. Fin saturation = fraction of the time \
+         either fin is at its ±13.6° limit.\n"
+    );
+
+    s.push_str("## Summary: 3D position RMS (m)\n\n");
+    s.push_str("| case | AC | PID | extended | best | AC vs PID |\n|---|---:|---:|---:|---|---|\n");
+    for r in results {
+        let v: Vec<String> = LAWS
+            .iter()
+            .map(|&l| position_rms(r, l).map_or("—".into(), |v| format!("{v:.3}")))
+            .collect();
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {} | {} | {} |",
+            r.scenario.title,
+            v[0],
+            v[1],
+            v[2],
+            best_position_law(r).map_or("—", law_label),
+            ac_vs_pid(r)
+        );
+    }
+    s.push('\n');
+    findings(&mut s, results);
+
+    let mut group = "";
+    for r in results {
+        if r.scenario.group != group {
+            group = r.scenario.group;
+            let heading = match group {
+                "E1" => "E1: nominal (paper Figs. 3–6)",
+                "E2" => "E2: controller model error (paper Figs. 7–9)",
+                "E3" => "E3: constant ocean current from the east",
+                "E4" => "E4: sensor noise",
+                other => other,
+            };
+            let _ = writeln!(s, "## {heading}\n");
+            if group == "E2" {
+                let _ = writeln!(
+                    s,
+                    "![3D position RMS vs model error]({})\n",
+                    link(base, "e2_model_error_summary.png")
+                );
+            }
+        }
+        let _ = writeln!(s, "### {} (`{}`)\n", r.scenario.title, r.scenario.name);
+        let _ = writeln!(s, "{}.\n", scenario_description(r));
+        case_table(&mut s, r);
+        let _ = writeln!(s, "\nAC vs PID: {}.\n", ac_vs_pid(r));
+        let links: Vec<String> = PLOTS
+            .iter()
+            .map(|(f, t)| format!("[{t}]({})", link(base, &format!("{}/{f}", r.scenario.name))))
+            .chain(LAWS.iter().map(|&l| {
+                format!(
+                    "[{} CSV]({})",
+                    law_label(l),
+                    link(
+                        base,
+                        &format!("{}/{}.csv", r.scenario.name, crate::law_file_stem(l))
+                    )
+                )
+            }))
+            .collect();
+        let _ = writeln!(s, "Plots and data: {}.\n", links.join(" · "));
+    }
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn dates() {
+        assert_eq!(civil_from_days(0), (1970, 1, 1));
+        assert_eq!(civil_from_days(19_723), (2024, 1, 1));
+        assert_eq!(civil_from_days(19_782), (2024, 2, 29));
+        assert_eq!(civil_from_days(-1), (1969, 12, 31));
+    }
+
+    #[test]
+    fn relative_dirs() {
+        assert_eq!(
+            relative_dir(Path::new("/a/b/RESULTS.md"), Path::new("/a/b/results")),
+            PathBuf::from("results")
+        );
+        assert_eq!(
+            relative_dir(Path::new("/a/b/RESULTS.md"), Path::new("/a/c/out")),
+            PathBuf::from("../c/out")
+        );
+        assert_eq!(
+            relative_dir(Path::new("/a/out/results.md"), Path::new("/a/out")),
+            PathBuf::new()
+        );
+    }
+}
