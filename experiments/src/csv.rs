@@ -44,7 +44,9 @@ pub fn row(s: &Sample) -> String {
     push(d.pitch_error);
     push(d.yaw_error);
     s.command.as_array().iter().for_each(|&v| push(v));
-    d.saturated.iter().for_each(|&b| push(if b { 1.0 } else { 0.0 }));
+    d.saturated
+        .iter()
+        .for_each(|&b| push(if b { 1.0 } else { 0.0 }));
     d.gamma.iter().for_each(|&v| push(v));
     line
 }

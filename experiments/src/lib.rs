@@ -42,7 +42,7 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
 
 use model::control::{Controller, ControllerParams, Law};
-use model::mission::{metrics, MissionConfig, MissionLog, Metrics, SensorNoise};
+use model::mission::{metrics, Metrics, MissionConfig, MissionLog, SensorNoise};
 use model::trajectory::Trajectory;
 use model::{Vehicle, VehicleParams};
 

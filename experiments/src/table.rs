@@ -188,9 +188,7 @@ pub fn ac_vs_pid(result: &ScenarioResult) -> String {
             } else {
                 "**PID wins** (AC loses)"
             };
-            format!(
-                "{verdict} on 3D position RMS: AC {ac:.3} m vs PID {pid:.3} m ({rel:+.1} %)"
-            )
+            format!("{verdict} on 3D position RMS: AC {ac:.3} m vs PID {pid:.3} m ({rel:+.1} %)")
         }
         _ => "no comparison (a run is missing)".into(),
     }
@@ -209,7 +207,10 @@ fn case_table(s: &mut String, result: &ScenarioResult) {
         .map(|(_, m)| {
             COLUMNS
                 .iter()
-                .map(|c| m.as_ref().map(|m| format!("{:.*}", c.decimals, (c.value)(m))))
+                .map(|c| {
+                    m.as_ref()
+                        .map(|m| format!("{:.*}", c.decimals, (c.value)(m)))
+                })
                 .collect()
         })
         .collect();
@@ -262,11 +263,7 @@ fn case_table(s: &mut String, result: &ScenarioResult) {
     for run in &result.runs {
         match &run.log {
             Err(e) => {
-                let _ = writeln!(
-                    s,
-                    "\n- **{}: engine error:** {e}",
-                    law_label(run.law)
-                );
+                let _ = writeln!(s, "\n- **{}: engine error:** {e}", law_label(run.law));
             }
             Ok(log) => {
                 if let Some(f) = &log.failure {
@@ -309,15 +306,6 @@ fn scenario_description(result: &ScenarioResult) -> String {
     }
     parts.join("; ")
 }
-
-const PLOTS: &[(&str, &str)] = &[
-    ("path_3d.png", "3D path"),
-    ("path_projections.png", "plan and depth"),
-    ("position_errors.png", "position errors"),
-    ("attitude_errors.png", "attitude errors"),
-    ("commands.png", "commands"),
-    ("commands_zoom.png", "commands 0–60 s"),
-];
 
 fn findings(s: &mut String, results: &[ScenarioResult]) {
     s.push_str("## Findings\n\n");
@@ -484,9 +472,15 @@ pub fn results_markdown(
         let _ = writeln!(s, "{}.\n", scenario_description(r));
         case_table(&mut s, r);
         let _ = writeln!(s, "\nAC vs PID: {}.\n", ac_vs_pid(r));
-        let links: Vec<String> = PLOTS
+        let links: Vec<String> = crate::plots::PLOTS
             .iter()
-            .map(|(f, t)| format!("[{t}]({})", link(base, &format!("{}/{f}", r.scenario.name))))
+            .map(|k| {
+                format!(
+                    "[{}]({})",
+                    k.title,
+                    link(base, &format!("{}/{}", r.scenario.name, k.file))
+                )
+            })
             .chain(LAWS.iter().map(|&l| {
                 format!(
                     "[{} CSV]({})",
