@@ -279,6 +279,9 @@ pub struct Report {
     pub files: Vec<PathBuf>,
     /// Engine errors and failed missions, one line each (empty when all ran to the end).
     pub problems: Vec<String>,
+    /// Wall-clock time of the missions, and of the CSV files, plots and tables.
+    pub mission_time: std::time::Duration,
+    pub output_time: std::time::Duration,
 }
 
 /// Maps `f` over `items` on all available cores (scoped threads pulling from a shared index);
@@ -403,7 +406,10 @@ pub fn run_experiments(engine: &dyn Engine, options: &Options) -> Result<Report,
     if selected.is_empty() {
         return Err(format!("no scenario matches {:?}", options.only));
     }
+    let t0 = std::time::Instant::now();
     let results = run_scenarios(engine, &selected);
+    let mission_time = t0.elapsed();
+    let t1 = std::time::Instant::now();
 
     let mut problems = Vec::new();
     for r in &results {
@@ -452,5 +458,7 @@ pub fn run_experiments(engine: &dyn Engine, options: &Options) -> Result<Report,
         markdown,
         files,
         problems,
+        mission_time,
+        output_time: t1.elapsed(),
     })
 }

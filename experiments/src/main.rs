@@ -84,9 +84,11 @@ fn main() -> ExitCode {
                 eprintln!("warning: {p}");
             }
             println!(
-                "{} cases × 3 laws in {:.1} s; {} files under {}; table: {}",
+                "{} cases × 3 laws in {:.1} s (missions {:.1} s, outputs {:.1} s); {} files under {}; table: {}",
                 report.results.len(),
                 start.elapsed().as_secs_f64(),
+                report.mission_time.as_secs_f64(),
+                report.output_time.as_secs_f64(),
                 report.files.len(),
                 options.out.display(),
                 options.out.join("results.md").display()

@@ -1,0 +1,100 @@
+//! E1 and E2 with `--quick` missions (150 s): who beats whom, and what was written.
+
+use std::path::{Path, PathBuf};
+
+use experiments::{run_experiments, rust_engine, Options, QUICK_DURATION};
+use model::control::Law;
+
+fn out_dir() -> PathBuf {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("experiments-quick");
+    let _ = std::fs::remove_dir_all(&dir);
+    dir
+}
+
+fn position_rms(r: &experiments::ScenarioResult, law: Law) -> f64 {
+    r.run(law)
+        .and_then(|run| run.metrics())
+        .unwrap_or_else(|| panic!("{}: no {} run", r.scenario.name, law.short_name()))
+        .position
+        .rms
+}
+
+#[test]
+fn quick_e1_e2() {
+    let out = out_dir();
+    let options = Options {
+        out: out.clone(),
+        quick: true,
+        results_md: Some(out.join("RESULTS.md")),
+        only: vec!["e1".into(), "e2".into()],
+        command: "cargo test -p experiments".into(),
+    };
+    let start = std::time::Instant::now();
+    let report = run_experiments(&rust_engine, &options).expect("experiments run");
+    eprintln!(
+        "E1 + E2 quick: {:.1} s (missions {:.1} s, outputs {:.1} s)",
+        start.elapsed().as_secs_f64(),
+        report.mission_time.as_secs_f64(),
+        report.output_time.as_secs_f64()
+    );
+    assert!(report.problems.is_empty(), "{:?}", report.problems);
+    assert_eq!(report.results.len(), 7, "E1 and six E2 cases");
+
+    // Who wins.
+    let e1 = &report.results[0];
+    assert_eq!(e1.scenario.name, "e1_nominal");
+    let (ac, pid) = (
+        position_rms(e1, Law::DynamicStateFeedback),
+        position_rms(e1, Law::Pid),
+    );
+    assert!(ac < pid, "nominal: AC {ac} m should beat PID {pid} m");
+    for r in &report.results[1..] {
+        assert_eq!(r.scenario.group, "E2");
+        let (ext, pid) = (position_rms(r, Law::Extended), position_rms(r, Law::Pid));
+        assert!(
+            ext < pid,
+            "{}: extended {ext} m should beat PID {pid} m",
+            r.scenario.name
+        );
+    }
+
+    // CSV files: header and one row per sample (0, h, …, duration).
+    let rows = (QUICK_DURATION / 0.02).round() as usize + 1;
+    for r in &report.results {
+        for stem in ["ac", "pid", "extended"] {
+            let path = out.join(&r.scenario.name).join(format!("{stem}.csv"));
+            let text = std::fs::read_to_string(&path).expect("csv exists");
+            let mut lines = text.lines();
+            assert_eq!(lines.next(), Some(experiments::csv::HEADER));
+            let data: Vec<&str> = lines.collect();
+            assert_eq!(data.len(), rows, "{}", path.display());
+            let cols = experiments::csv::columns();
+            assert!(data.iter().all(|l| l.split(',').count() == cols));
+        }
+    }
+
+    // Plots: valid PNG signature and not trivially small.
+    for r in &report.results {
+        for kind in experiments::plots::PLOTS {
+            let path = out.join(&r.scenario.name).join(kind.file);
+            let bytes = std::fs::read(&path).expect("png exists");
+            assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n", "{}", path.display());
+            assert!(
+                bytes.len() > 10_000,
+                "{}: {} bytes",
+                path.display(),
+                bytes.len()
+            );
+        }
+    }
+    let summary = std::fs::read(out.join("e2_model_error_summary.png")).expect("summary plot");
+    assert!(summary.len() > 10_000);
+
+    // The tables.
+    let md = std::fs::read_to_string(out.join("results.md")).unwrap();
+    assert!(md.contains("cargo test -p experiments"));
+    assert!(md.contains("AC vs PID:"));
+    assert!(md.contains("](e1_nominal/position_errors.png)"));
+    let root_md = std::fs::read_to_string(out.join("RESULTS.md")).unwrap();
+    assert_eq!(root_md, md, "same directory, same links");
+}
