@@ -58,6 +58,10 @@ pub const FULL_DURATION: f64 = 400.0;
 /// Mission length with `--quick` (s).
 pub const QUICK_DURATION: f64 = 150.0;
 
+/// By default the CSV files keep every fifth sample (0.1 s): a full run then writes ~40 MB
+/// instead of ~200 MB; the plots and metrics always use every sample.
+pub const DEFAULT_CSV_EVERY: usize = 5;
+
 /// The sensor noise of E4.
 pub const E4_NOISE: SensorNoise = SensorNoise {
     position: 0.1,
@@ -255,6 +259,8 @@ pub struct Options {
     pub only: Vec<String>,
     /// The command printed at the top of the table as the way to regenerate it.
     pub command: String,
+    /// Write every n-th sample to the CSV files (1: every 0.02 s step; default 5: 0.1 s).
+    pub csv_every: usize,
 }
 
 impl Default for Options {
@@ -265,6 +271,7 @@ impl Default for Options {
             results_md: None,
             only: Vec::new(),
             command: "cargo run --release -p experiments".into(),
+            csv_every: DEFAULT_CSV_EVERY,
         }
     }
 }
@@ -372,15 +379,20 @@ fn write_file(path: &Path, text: &str) -> Result<(), String> {
     std::fs::write(path, text).map_err(|e| format!("writing {}: {e}", path.display()))
 }
 
-/// Writes one scenario's CSV files and plots into `<out>/<scenario>/`.
-pub fn write_scenario(out: &Path, result: &ScenarioResult) -> Result<Vec<PathBuf>, String> {
+/// Writes one scenario's CSV files (every `csv_every`-th sample) and plots into
+/// `<out>/<scenario>/`.
+pub fn write_scenario(
+    out: &Path,
+    result: &ScenarioResult,
+    csv_every: usize,
+) -> Result<Vec<PathBuf>, String> {
     let dir = out.join(&result.scenario.name);
     std::fs::create_dir_all(&dir).map_err(|e| format!("creating {}: {e}", dir.display()))?;
     let mut files = Vec::new();
     for run in &result.runs {
         if let Ok(log) = &run.log {
             let path = dir.join(format!("{}.csv", law_file_stem(run.law)));
-            csv::write(&path, log)?;
+            csv::write(&path, log, csv_every)?;
             files.push(path);
         }
     }
@@ -433,7 +445,9 @@ pub fn run_experiments(engine: &dyn Engine, options: &Options) -> Result<Report,
         }
     }
 
-    let written = parallel_map(&results, |r| write_scenario(&options.out, r));
+    let written = parallel_map(&results, |r| {
+        write_scenario(&options.out, r, options.csv_every)
+    });
     let mut files = Vec::new();
     for w in written {
         files.extend(w?);

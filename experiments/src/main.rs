@@ -1,5 +1,5 @@
 //! `experiments [--out DIR] [--quick] [--results-md PATH] [--only NAME[,NAME…]]
-//! [--command TEXT]`: runs E1–E4 with the three laws, writes CSV files, plots and the results
+//! [--csv-every N] [--command TEXT]`: runs E1–E4 with the three laws, writes CSV files, plots and the results
 //! table. See the library docs.
 
 use std::path::PathBuf;
@@ -8,7 +8,8 @@ use std::process::ExitCode;
 use experiments::{run_experiments, rust_engine, Options};
 
 const USAGE: &str = "\
-usage: experiments [--out DIR] [--quick] [--results-md PATH] [--only PREFIX[,PREFIX...]] [--command TEXT]
+usage: experiments [--out DIR] [--quick] [--results-md PATH] [--only PREFIX[,PREFIX...]]
+                   [--csv-every N] [--command TEXT]
 
 Runs the experiments E1-E4 (nominal, model error, ocean current, sensor noise) with the AC,
 PID and extended laws and writes, per case, CSV time series and PNG plots to DIR/<case>/, and
@@ -19,6 +20,8 @@ the results table to DIR/results.md.
   --results-md PATH   also write the results table to PATH (e.g. RESULTS.md)
   --only PREFIXES     only the cases whose name starts with one of the comma-separated
                       prefixes (e.g. e1,e2)
+  --csv-every N       write every N-th 0.02 s sample to the CSV files (default 5: 0.1 s;
+                      1: all); plots and metrics always use every sample
   --command TEXT      the regeneration command printed at the top of the table
                       (default: the command line of this run)
   -h, --help          this text";
@@ -46,6 +49,13 @@ fn parse(args: &[String]) -> Result<Option<Options>, String> {
                     .collect()
             }
             "--command" => command = Some(value("--command")?),
+            "--csv-every" => {
+                let v = value("--csv-every")?;
+                o.csv_every =
+                    v.parse().ok().filter(|&n: &usize| n >= 1).ok_or_else(|| {
+                        format!("--csv-every needs a positive integer, got `{v}`")
+                    })?;
+            }
             other => return Err(format!("unknown argument `{other}`")),
         }
     }

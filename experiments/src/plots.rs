@@ -927,8 +927,12 @@ pub fn plot_model_error_summary(
             .x_label_area_size(56)
             .y_label_area_size(90)
             .build_cartesian_2d(-55.0..55.0, 0.0..ymax.max(0.01))?;
+        let x_fmt = tick_formatter(110.0);
+        let y_fmt = tick_formatter(ymax.max(0.01));
         chart
             .configure_mesh()
+            .x_label_formatter(&x_fmt)
+            .y_label_formatter(&y_fmt)
             .x_desc("controller model error (%)")
             .y_desc(format!("3D position RMS after {METRICS_FROM:.0} s (m)"))
             .label_style((FONT, 18))

@@ -363,6 +363,63 @@ fn findings(s: &mut String, results: &[ScenarioResult]) {
             format!(" ({})", pid_wins.join(", "))
         },
     );
+    // Lost the path / broached. The reference itself may rise above the surface (the
+    // straight continuation of a climbing last leg); a law is flagged only when it is above
+    // the surface while its reference is more than 1 m deep.
+    let mut lost = Vec::new();
+    let mut broached = Vec::new();
+    let mut reference_broach: Option<f64> = None;
+    for r in results {
+        for run in &r.runs {
+            let Ok(log) = &run.log else { continue };
+            if run.metrics().is_some_and(|m| m.position.max > LOST_PATH) {
+                lost.push(format!("{} in {}", law_label(run.law), r.scenario.name));
+            }
+            if let Some(s) = log
+                .samples
+                .iter()
+                .find(|s| s.diagnostics.position_ref[2] < 0.0)
+            {
+                reference_broach = Some(reference_broach.map_or(s.time, |t: f64| t.min(s.time)));
+            }
+            if let Some(s) = log
+                .samples
+                .iter()
+                .find(|s| s.state[2] < 0.0 && s.diagnostics.position_ref[2] > 1.0)
+            {
+                broached.push(format!(
+                    "{} in {} (t = {:.0} s)",
+                    law_label(run.law),
+                    r.scenario.name,
+                    s.time
+                ));
+            }
+        }
+    }
+    if let Some(t) = reference_broach {
+        let _ = writeln!(
+            s,
+            "- **The reference leaves the water.** Past the last waypoint the reference goes on \
+             straight along the final, climbing tangent and rises above the surface (depth < 0) \
+             at t = {t:.1} s; the model has no free surface, so the laws keep following it and \
+             the last part of each mission is not physical (it is still in the metrics)."
+        );
+    }
+    if !lost.is_empty() {
+        let _ = writeln!(
+            s,
+            "- **Lost the path** (3D error above {LOST_PATH:.0} m after {METRICS_FROM:.0} s): {}.",
+            lost.join(", ")
+        );
+    }
+    if !broached.is_empty() {
+        let _ = writeln!(
+            s,
+            "- **Above the surface while the reference is more than 1 m deep** (not physical: the model \
+             has no free surface): {}.",
+            broached.join(", ")
+        );
+    }
     let e2: Vec<String> = results
         .iter()
         .filter(|r| r.scenario.group == "E2")
@@ -397,6 +454,9 @@ fn findings(s: &mut String, results: &[ScenarioResult]) {
     s.push('\n');
 }
 
+/// A 3D position error above this (m) after the ramp counts as having lost the path.
+pub const LOST_PATH: f64 = 10.0;
+
 fn best_position_law(r: &ScenarioResult) -> Option<Law> {
     LAWS.iter()
         .filter_map(|&l| position_rms(r, l).map(|v| (l, v)))
@@ -423,8 +483,11 @@ pub fn results_markdown(
          acceleration ramp. Errors are in the path frame at the reference point (along-track, \
          cross-track, vertical); 3D = the norm of the three. Lower is better in every column, \
          effort included; the best law per column is in **bold** (no mark when all three show \
-         the same value); *best in* counts the bold cells. Fin saturation = fraction of the time \
-         either fin is at its ±13.6° limit.\n"
+         the same value); *best in* counts the bold cells. *fin sat* = fraction of the time either \
+         fin is limited, at its ±13.6° deflection or its 30°/s rate limit (the controller's \
+         saturation flag, which also freezes the integrators of PID and extended). A case \
+         where a law loses the path shows as metres to hundreds of metres of error: read those \
+         rows as \"failed\", not as numbers to compare.\n"
     );
 
     s.push_str("## Summary: 3D position RMS (m)\n\n");

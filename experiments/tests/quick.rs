@@ -28,6 +28,7 @@ fn quick_e1_e2() {
         results_md: Some(out.join("RESULTS.md")),
         only: vec!["e1".into(), "e2".into()],
         command: "cargo test -p experiments".into(),
+        csv_every: experiments::DEFAULT_CSV_EVERY,
     };
     let start = std::time::Instant::now();
     let report = run_experiments(&rust_engine, &options).expect("experiments run");
@@ -58,8 +59,9 @@ fn quick_e1_e2() {
         );
     }
 
-    // CSV files: header and one row per sample (0, h, …, duration).
-    let rows = (QUICK_DURATION / 0.02).round() as usize + 1;
+    // CSV files: header and one row per written sample (0, 5h, …, duration).
+    let samples = (QUICK_DURATION / 0.02).round() as usize + 1;
+    let rows = samples.div_ceil(experiments::DEFAULT_CSV_EVERY);
     for r in &report.results {
         for stem in ["ac", "pid", "extended"] {
             let path = out.join(&r.scenario.name).join(format!("{stem}.csv"));
@@ -70,6 +72,12 @@ fn quick_e1_e2() {
             assert_eq!(data.len(), rows, "{}", path.display());
             let cols = experiments::csv::columns();
             assert!(data.iter().all(|l| l.split(',').count() == cols));
+            let last_time: f64 = data[rows - 1].split(',').next().unwrap().parse().unwrap();
+            assert!(
+                (last_time - QUICK_DURATION).abs() < 1e-9,
+                "{}",
+                path.display()
+            );
         }
     }
 
