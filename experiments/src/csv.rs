@@ -4,7 +4,8 @@
 //! `_N` newtons; saturation flags are 0/1. Values are rounded (0.1 mm, 1 µrad, …; see
 //! `DECIMALS`), and by default only every fifth communication point (0.1 s) is written. Positions are NED (z = depth); the path errors follow
 //! `model::trajectory::PathErrors` (along-track > 0: behind the reference; cross-track > 0: to
-//! starboard; vertical > 0: below the path).
+//! starboard; vertical > 0: below the path). The errors are those of the true state
+//! (`crate::use_true_errors`), not the noisy ones the controller saw.
 
 use std::fmt::Write as _;
 use std::io::Write as _;

@@ -341,13 +341,36 @@ pub fn run_cases(engine: &dyn Engine, cases: &[Case]) -> Vec<Result<MissionLog, 
     })
 }
 
-/// Runs every scenario with every law.
+/// Replaces the errors in the log's diagnostics by those of the **true** state.
+///
+/// The controller reports the errors it computed from the state it measured, which under
+/// sensor noise include the noise; the metrics, plots and CSV files are about where the vehicle
+/// really is. Path errors are recomputed against the logged reference time (the same
+/// `PathErrors` the guidance uses), pitch and yaw errors against the logged attitude
+/// references. Without noise this changes nothing.
+pub fn use_true_errors(log: &mut MissionLog, traj: &Trajectory) {
+    for s in &mut log.samples {
+        let d = &mut s.diagnostics;
+        d.errors = traj.path_errors([s.state[0], s.state[1], s.state[2]], s.time);
+        d.pitch_error = d.theta_ref - s.state[4];
+        d.yaw_error = model::trajectory::wrap_to_pi(d.psi_ref - s.state[5]);
+    }
+}
+
+/// Runs every scenario with every law; the logs' errors are those of the true state (see
+/// [`use_true_errors`]).
 pub fn run_scenarios(engine: &dyn Engine, scenarios: &[Scenario]) -> Vec<ScenarioResult> {
     let cases: Vec<Case> = scenarios
         .iter()
         .flat_map(|s| LAWS.map(|law| s.case(law)))
         .collect();
-    let mut logs = run_cases(engine, &cases).into_iter();
+    let traj = trajectory();
+    let mut logs = run_cases(engine, &cases).into_iter().map(|mut r| {
+        if let Ok(log) = &mut r {
+            use_true_errors(log, &traj);
+        }
+        r
+    });
     scenarios
         .iter()
         .map(|s| ScenarioResult {
@@ -475,4 +498,54 @@ pub fn run_experiments(engine: &dyn Engine, options: &Options) -> Result<Report,
         mission_time,
         output_time: t1.elapsed(),
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn true_errors_equal_reported_ones_without_noise() {
+        let case = scenarios(20.0)[0].case(Law::DynamicStateFeedback);
+        let reported = rust_engine(&case).unwrap();
+        let mut recomputed = reported.clone();
+        use_true_errors(&mut recomputed, &trajectory());
+        for (a, b) in reported.samples.iter().zip(&recomputed.samples) {
+            let (a, b) = (&a.diagnostics, &b.diagnostics);
+            for (x, y) in [
+                (a.errors.along_track, b.errors.along_track),
+                (a.errors.cross_track, b.errors.cross_track),
+                (a.errors.vertical, b.errors.vertical),
+                (a.pitch_error, b.pitch_error),
+                (a.yaw_error, b.yaw_error),
+            ] {
+                assert!((x - y).abs() < 1e-12, "{x} vs {y}");
+            }
+        }
+    }
+
+    #[test]
+    fn scenario_names_are_unique() {
+        let all = scenarios(1.0);
+        assert_eq!(all.len(), 10);
+        let mut names: Vec<&str> = all.iter().map(|s| s.name.as_str()).collect();
+        names.sort_unstable();
+        names.dedup();
+        assert_eq!(names.len(), all.len());
+    }
+
+    #[test]
+    fn closures_are_engines() {
+        let calls = std::sync::atomic::AtomicUsize::new(0);
+        let engine = |_: &Case| -> Result<MissionLog, String> {
+            calls.fetch_add(1, Ordering::Relaxed);
+            Err("no engine here".into())
+        };
+        let results = run_scenarios(&engine, &scenarios(1.0)[..2]);
+        assert_eq!(calls.load(Ordering::Relaxed), 6);
+        assert!(results.iter().flat_map(|r| &r.runs).all(|r| r.log.is_err()));
+        let panicking = |_: &Case| -> Result<MissionLog, String> { panic!("boom") };
+        let results = run_scenarios(&panicking, &scenarios(1.0)[..1]);
+        assert!(matches!(&results[0].runs[0].log, Err(e) if e.contains("boom")));
+    }
 }

@@ -285,15 +285,76 @@ fn draw_panel(area: &Area, panel: &Panel, x: Range<f64>, mark_from: bool) -> Plo
     for &l in &panel.limits {
         chart.draw_series(dashed(vec![(x.start, l), (x.end, l)], LIMIT_STYLE))?;
     }
-    for c in &panel.curves {
-        let pts = c
-            .points
-            .iter()
-            .copied()
-            .filter(|&(t, _)| t >= x.start && t <= x.end);
-        chart.draw_series(LineSeries::new(pts, c.style))?;
+    let columns = chart.plotting_area().dim_in_pixel().0.max(1) as usize;
+    // The roughest curve first, so that it does not hide the calmer ones.
+    let mut order: Vec<(f64, &Curve)> = panel
+        .curves
+        .iter()
+        .map(|c| (total_variation(&c.points, &x), c))
+        .collect();
+    order.sort_by(|a, b| b.0.total_cmp(&a.0));
+    for (_, c) in order {
+        let pts = decimate(&c.points, &x, columns);
+        // Separate segments, not one polyline: plotters joins wide polylines with mitres that
+        // spike far out of the chart where a noisy signal reverses direction.
+        chart.draw_series(
+            pts.windows(2)
+                .map(|w| PathElement::new(vec![w[0], w[1]], c.style)),
+        )?;
     }
     Ok(())
+}
+
+/// `Σ |v_{k+1} − v_k|` over the points with `t` in `x`.
+fn total_variation(points: &[(f64, f64)], x: &Range<f64>) -> f64 {
+    points
+        .windows(2)
+        .filter(|w| w[0].0 >= x.start && w[1].0 <= x.end)
+        .map(|w| (w[1].1 - w[0].1).abs())
+        .filter(|d| d.is_finite())
+        .sum()
+}
+
+/// The points of a time series with `t` in `x`, reduced to at most four per pixel column
+/// (first, lowest, highest, last), which draws the same picture as all of them.
+fn decimate(points: &[(f64, f64)], x: &Range<f64>, columns: usize) -> Vec<(f64, f64)> {
+    let inside: Vec<(f64, f64)> = points
+        .iter()
+        .copied()
+        .filter(|&(t, v)| t >= x.start && t <= x.end && v.is_finite())
+        .collect();
+    if inside.len() <= 4 * columns {
+        return inside;
+    }
+    let width = (x.end - x.start).max(f64::MIN_POSITIVE);
+    let column = |t: f64| (((t - x.start) / width) * columns as f64) as usize;
+    let mut out = Vec::with_capacity(4 * columns);
+    let mut i = 0;
+    while i < inside.len() {
+        let col = column(inside[i].0);
+        let mut j = i;
+        let (mut lo, mut hi) = (i, i);
+        while j < inside.len() && column(inside[j].0) == col {
+            if inside[j].1 < inside[lo].1 {
+                lo = j;
+            }
+            if inside[j].1 > inside[hi].1 {
+                hi = j;
+            }
+            j += 1;
+        }
+        let mut keep = [i, lo, hi, j - 1];
+        keep.sort_unstable();
+        let mut last = usize::MAX;
+        for k in keep {
+            if k != last {
+                out.push(inside[k]);
+                last = k;
+            }
+        }
+        i = j;
+    }
+    out
 }
 
 /// A figure of stacked time-series panels under a title and a shared legend.
