@@ -358,19 +358,23 @@ pub fn use_true_errors(log: &mut MissionLog, traj: &Trajectory) {
 }
 
 /// Runs every scenario with every law; the logs' errors are those of the true state (see
-/// [`use_true_errors`]).
+/// [`use_true_errors`], applied to the cases with sensor noise: without noise the reported
+/// errors are already the true ones).
 pub fn run_scenarios(engine: &dyn Engine, scenarios: &[Scenario]) -> Vec<ScenarioResult> {
     let cases: Vec<Case> = scenarios
         .iter()
         .flat_map(|s| LAWS.map(|law| s.case(law)))
         .collect();
     let traj = trajectory();
-    let mut logs = run_cases(engine, &cases).into_iter().map(|mut r| {
-        if let Ok(log) = &mut r {
-            use_true_errors(log, &traj);
-        }
-        r
-    });
+    let mut logs = run_cases(engine, &cases)
+        .into_iter()
+        .zip(&cases)
+        .map(|(mut r, case)| {
+            if let (Ok(log), Some(_)) = (&mut r, case.noise) {
+                use_true_errors(log, &traj);
+            }
+            r
+        });
     scenarios
         .iter()
         .map(|s| ScenarioResult {
