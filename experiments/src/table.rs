@@ -216,20 +216,26 @@ fn case_table(s: &mut String, result: &ScenarioResult) {
         .collect();
     // Best = smallest value (compared as displayed, so ties at the shown precision share the
     // mark); nothing is marked when every law shows the same value.
+    // A run that lost the path competes in no column.
+    let lost: Vec<bool> = metrics
+        .iter()
+        .map(|(_, m)| m.is_some_and(|m| m.position.max > LOST_PATH))
+        .collect();
     let mut best = vec![vec![false; COLUMNS.len()]; metrics.len()];
     for (j, c) in COLUMNS.iter().enumerate() {
         let vals: Vec<Option<f64>> = metrics
             .iter()
-            .map(|(_, m)| m.as_ref().map(|m| (c.value)(m)))
+            .zip(&lost)
+            .map(|((_, m), &l)| m.as_ref().filter(|_| !l).map(|m| (c.value)(m)))
             .collect();
         let Some(min) = vals.iter().flatten().copied().reduce(f64::min) else {
             continue;
         };
         let min_txt = format!("{:.*}", c.decimals, min);
         let winners: Vec<usize> = (0..vals.len())
-            .filter(|&i| cells[i][j].as_deref() == Some(min_txt.as_str()))
+            .filter(|&i| !lost[i] && cells[i][j].as_deref() == Some(min_txt.as_str()))
             .collect();
-        let present = vals.iter().filter(|v| v.is_some()).count();
+        let present = metrics.iter().filter(|(_, m)| m.is_some()).count();
         if winners.len() < present {
             for i in winners {
                 best[i][j] = true;
@@ -258,7 +264,11 @@ fn case_table(s: &mut String, result: &ScenarioResult) {
                 None => s.push_str(" — |"),
             }
         }
-        let _ = writeln!(s, " {} |", best[i].iter().filter(|&&b| b).count());
+        if lost[i] {
+            s.push_str(" lost the path |\n");
+        } else {
+            let _ = writeln!(s, " {} |", best[i].iter().filter(|&&b| b).count());
+        }
     }
     for run in &result.runs {
         match &run.log {
@@ -483,7 +493,8 @@ pub fn results_markdown(
          acceleration ramp. Errors are in the path frame at the reference point (along-track, \
          cross-track, vertical); 3D = the norm of the three. Lower is better in every column, \
          effort included; the best law per column is in **bold** (no mark when all three show \
-         the same value); *best in* counts the bold cells. *fin sat* = fraction of the time either \
+         the same value; a run that lost the path, 3D error above 10 m, competes in no \
+         column); *best in* counts the bold cells. *fin sat* = fraction of the time either \
          fin is limited, at its ±13.6° deflection or its 30°/s rate limit (the controller's \
          saturation flag, which also freezes the integrators of PID and extended). A case \
          where a law loses the path shows as metres to hundreds of metres of error: read those \
