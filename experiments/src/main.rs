@@ -24,7 +24,10 @@ the results table to DIR/results.md.
                       1: all); plots and metrics always use every sample
   --command TEXT      the regeneration command printed at the top of the table
                       (default: the command line of this run)
-  -h, --help          this text";
+  -h, --help          this text
+
+Plots need a TrueType font: EXPERIMENTS_FONT=/path/to/font.ttf, else DejaVu Sans from the
+system font directories (Debian/Ubuntu: apt-get install fonts-dejavu-core).";
 
 fn parse(args: &[String]) -> Result<Option<Options>, String> {
     let mut o = Options::default();
