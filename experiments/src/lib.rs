@@ -115,9 +115,8 @@ pub fn trajectory() -> Trajectory {
 /// plant, on [`trajectory`], with the scheme of [`MissionConfig::for_trajectory`].
 pub fn rust_engine(case: &Case) -> Result<MissionLog, String> {
     let traj = trajectory();
-    let mut config = MissionConfig::for_trajectory(&traj);
+    let mut config = MissionConfig::for_trajectory(&traj).with_current(case.current);
     config.duration = case.duration;
-    config.current = case.current;
     config.noise = case.noise;
     let params = ControllerParams {
         law: case.law,

@@ -33,9 +33,24 @@
 //! `K₁ = K_P + K_D λ`, `K₀ = K_P λ`, i.e. the error polynomial is `(s² + K_D s + K_P)(s + λ)`,
 //! exactly the closed-loop polynomial of the matched PID. The extended law therefore differs
 //! from PID only by its model-based terms, which is the fair way to ask what the model buys.
-//! The stability argument for γ is unchanged (the polynomial is Hurwitz for positive gains);
-//! the integral is frozen while its actuator saturates, which is the usual anti-windup and is
-//! outside the argument.
+//! The polynomial is Hurwitz for positive gains; the integral is frozen while its actuator
+//! range saturates (anti-windup, outside the argument).
+//!
+//! Law 3 also evaluates the velocity-dependent model terms `C_η + D_η` and the velocity in
+//! `S (C_η + D_η) η'` at the *reference* motion (surge at the reference speed, no sway or
+//! heave, the reference attitude rates) instead of the measured one ("desired compensation").
+//! The reason is the ocean current, which the controller does not know: law 1 evaluates the
+//! vehicle's drag at the velocity over the ground, so a vehicle crabbing into a beam current
+//! (sway over ground ≈ −0.5 m/s, none through the water) is "compensated" for a sway drag of
+//! hundreds of newtons it does not feel, saturates its rudder and loses the path (E3). The
+//! price: with an exact model the cancellation is exact only on the reference, so `γ ≡ 0` and the
+//! third-order error equation hold only up to the difference `C(ν)ν + D(ν)ν − C(ν_d)ν_d −
+//! D(ν_d)ν_d`, a perturbation that vanishes on the reference and that the integral and PD
+//! terms absorb: the argument becomes a local robustness argument, not an exact one. Finally,
+//! while an actuator's range saturates, law 3 restarts that axis' γ filter (`ξ = e'`, `γ = 0`,
+//! as at t = 0): the closed-loop equation γ obeys does not hold then, and a filter that keeps
+//! running winds up on errors the actuator cannot act on (observed: a REMUS starting at rest
+//! in a 0.5 m/s beam current spins round and loses the path without it).
 //!
 //! # Actuators and low speed
 //! Fin authority goes as `u²`, so `B_a` is singular at rest. `B_a` is evaluated with the surge
@@ -319,7 +334,8 @@ pub struct Diagnostics {
     /// Attitude errors θ_d − θ and wrap(ψ_d − ψ) (rad).
     pub pitch_error: f64,
     pub yaw_error: f64,
-    /// Which actuators are at a limit: thrust, stern plane, rudder.
+    /// Which actuators are at a range limit: thrust, stern plane, rudder (the fin rate limit
+    /// is applied but not flagged).
     pub saturated: [bool; 3],
     /// `γ` of laws 1 and 3 (zero for PID).
     pub gamma: [f64; 3],
@@ -552,9 +568,23 @@ impl Controller {
             }),
             Law::DynamicStateFeedback | Law::Extended => {
                 let m_a = s * mat6(&ef.m_eta) * s.transpose();
-                let cd = mat6(&ef.c_eta) + mat6(&ef.d_eta);
+                // Law 1 evaluates the velocity terms at the measured motion; law 3 at the
+                // reference motion (desired compensation), see the module docs.
+                let (cd, eta_dot_v) = if self.params.law == Law::Extended {
+                    let nu_d = desired_body_velocity(&eta, reference.along_track_speed, &att);
+                    let ef_d = self.model.earth_fixed(&eta, &nu_d)?;
+                    let eta_dot_d = kinematics(&eta, &nu_d)?;
+                    (
+                        mat6(&ef_d.c_eta) + mat6(&ef_d.d_eta),
+                        Vector6::from_column_slice(&eta_dot_d),
+                    )
+                } else {
+                    (
+                        mat6(&ef.c_eta) + mat6(&ef.d_eta),
+                        Vector6::from_column_slice(&eta_dot),
+                    )
+                };
                 let cd_a = s * cd * s.transpose();
-                let eta_dot_v = Vector6::from_column_slice(&eta_dot);
                 let g_eta = Vector6::from_column_slice(&ef.g_eta);
                 let k = self.error_gains();
                 let shaped = Vector3::from_fn(|i, _| {
@@ -601,7 +631,10 @@ impl Controller {
         let mut fins = [raw[1], raw[2]];
         for (k, fin) in fins.iter_mut().enumerate() {
             let mut v = fin.clamp(-l.max_fin, l.max_fin);
-            let mut hit = v != *fin;
+            // Only the range limit counts as saturation (for anti-windup and the tables): the
+            // rate limit is hit briefly all the time under sensor noise, and freezing the
+            // integrators then would switch integral action off.
+            sat[k + 1] = v != *fin;
             if let Some((last_time, last)) = self.last_command {
                 let dt = (t - last_time).max(0.0);
                 let prev = if k == 0 {
@@ -610,12 +643,9 @@ impl Controller {
                     last.rudder
                 };
                 let max_change = l.max_fin_rate * dt;
-                let limited = v.clamp(prev - max_change, prev + max_change);
-                hit |= limited != v;
-                v = limited;
+                v = v.clamp(prev - max_change, prev + max_change);
             }
             *fin = v;
-            sat[k + 1] = hit;
         }
         (
             Command {
@@ -654,6 +684,12 @@ impl Controller {
             let input = (l - k.d[i]) * p.e_dot[i] - k.p[i] * p.e[i] - k.i[i] * self.integral[i];
             let decay = (-l * h).exp();
             self.xi[i] = decay * self.xi[i] + (1.0 - decay) / l * input;
+            if self.params.law == Law::Extended && p.saturated[i] {
+                // Saturated: the closed-loop equation γ obeys does not hold, and the filter
+                // would wind up on errors the actuator cannot act on. Restart it (γ = 0, as at
+                // t = 0) until the actuator is back in range.
+                self.xi[i] = p.e_dot[i];
+            }
             if uses_integral && !p.saturated[i] {
                 self.integral[i] += h * p.e[i];
             }
@@ -662,6 +698,27 @@ impl Controller {
         self.pending = None;
         Ok(())
     }
+}
+
+/// The body velocity the reference asks for: surge at the reference speed, no sway or heave,
+/// and the body rates that produce the reference Euler-angle rates at the current attitude
+/// (`[p q r] = T⁻¹(φ, θ) [0, θ̇_d, ψ̇_d]`).
+fn desired_body_velocity(
+    eta: &[f64; 6],
+    speed: f64,
+    att: &crate::guidance::AttitudeReference,
+) -> [f64; 6] {
+    let (sf, cf) = eta[3].sin_cos();
+    let (st, ct) = eta[4].sin_cos();
+    let (theta_rate, psi_rate) = (att.theta_rate, att.psi_rate);
+    [
+        speed,
+        0.0,
+        0.0,
+        -st * psi_rate,
+        cf * theta_rate + ct * sf * psi_rate,
+        -sf * theta_rate + ct * cf * psi_rate,
+    ]
 }
 
 fn solve3(a: &Matrix3<f64>, b: &Vector3<f64>) -> Option<Vector3<f64>> {

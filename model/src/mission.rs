@@ -67,6 +67,25 @@ impl MissionConfig {
     }
 }
 
+impl MissionConfig {
+    /// Sets a constant current and starts the vehicle at rest *in the water*: drifting with
+    /// the current (`ν = [Rᵀ v_c; 0]` at the initial attitude), as a vehicle released in a
+    /// current would be, rather than held still over the ground.
+    pub fn with_current(mut self, current: Current) -> Self {
+        self.current = current;
+        let (phi, theta, psi) = (
+            self.initial_state[3],
+            self.initial_state[4],
+            self.initial_state[5],
+        );
+        let r = crate::physics::rotation(phi, theta, psi);
+        for i in 0..3 {
+            self.initial_state[6 + i] = (0..3).map(|k| r[k][i] * current[k]).sum();
+        }
+        self
+    }
+}
+
 /// One logged sample at a communication point.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Sample {

@@ -388,6 +388,19 @@ impl Vehicle {
     }
 }
 
+/// The rotation `R(Θ)` from body to NED (ZYX Euler angles, Fossen 2011 eq. 2.18), row-major:
+/// `v_ned = R v_body`.
+pub fn rotation(phi: f64, theta: f64, psi: f64) -> [[f64; 3]; 3] {
+    let (sf, cf) = phi.sin_cos();
+    let (st, ct) = theta.sin_cos();
+    let (sp, cp) = psi.sin_cos();
+    [
+        [cp * ct, -sp * cf + cp * st * sf, sp * sf + cp * cf * st],
+        [sp * ct, cp * cf + sf * st * sp, -cp * sf + st * sp * cf],
+        [-st, ct * sf, ct * cf],
+    ]
+}
+
 /// Kinematics `η' = J(η) ν` (position rates in NED, Euler-angle rates).
 pub fn kinematics(eta: &[f64; 6], nu: &[f64; 6]) -> Result<[f64; 6], PhysicsError> {
     check_pose_velocity(eta, nu)?;

@@ -436,3 +436,15 @@ fn preset_constant_equals_the_parsed_preset() {
         VehicleParams::remus100()
     );
 }
+
+#[test]
+fn rotation_matches_the_generated_kinematics() {
+    let eta = [0.0, 0.0, 0.0, 0.3, -0.4, 2.0];
+    let nu = [1.0, -0.5, 0.2, 0.0, 0.0, 0.0];
+    let r = model::physics::rotation(eta[3], eta[4], eta[5]);
+    let rate = model::physics::kinematics(&eta, &nu).unwrap();
+    for i in 0..3 {
+        let want: f64 = (0..3).map(|k| r[i][k] * nu[k]).sum();
+        assert!((rate[i] - want).abs() < 1e-15);
+    }
+}

@@ -31,7 +31,9 @@ fn benches(c: &mut Criterion) {
     x[6] = 1.5;
     g.bench_function("pure_rust_integrate", |b| {
         b.iter(|| {
-            x = vehicle.integrate(black_box(&x), &[3.86, 0.0, 0.0], &[0.0; 3], 0.02, 0.02).unwrap();
+            x = vehicle
+                .integrate(black_box(&x), &[3.86, 0.0, 0.0], &[0.0; 3], 0.02, 0.02)
+                .unwrap();
         })
     });
     g.finish();
@@ -52,7 +54,12 @@ fn benches(c: &mut Criterion) {
         b.iter(|| {
             let traj = default_trajectory();
             let cfg = MissionConfig::for_trajectory(&traj);
-            let mut ctl = Controller::new(ControllerParams::default(), &VehicleParams::remus100(), traj).unwrap();
+            let mut ctl = Controller::new(
+                ControllerParams::default(),
+                &VehicleParams::remus100(),
+                traj,
+            )
+            .unwrap();
             run(&Vehicle::remus100(), &mut ctl, &cfg)
         })
     });

@@ -9,6 +9,10 @@ pub fn packaged_fmu(name: &str) -> PathBuf {
         .map(PathBuf::from)
         .unwrap_or_else(|| root.parent().map(|p| p.join("target")).unwrap_or_default());
     let path = target.join("fmu").join(name);
-    assert!(path.exists(), "{} is missing: run `cargo xtask fmu` first", path.display());
+    assert!(
+        path.exists(),
+        "{} is missing: run `cargo xtask fmu` first",
+        path.display()
+    );
     path
 }

@@ -17,7 +17,11 @@ fn fmu_mission(law: i32, stop: f64) -> Trajectory {
     let mut controller = load("auv_controller", "controller");
     controller.set_integer("law", law).unwrap();
     let connections = connect_by_name(&plant, &controller);
-    assert_eq!(connections.len(), 15, "12 states + 3 commands connect by name");
+    assert_eq!(
+        connections.len(),
+        15,
+        "12 states + 3 commands connect by name"
+    );
     let mut master = Master::new(vec![plant, controller], connections).unwrap();
     assert_eq!(master.order(), ["plant", "controller"]);
     let mut rec = Trajectory::new(master.columns().to_vec());
@@ -29,14 +33,21 @@ fn rust_mission(law: Law, stop: f64) -> model::mission::MissionLog {
     let traj = default_trajectory();
     let mut cfg = MissionConfig::for_trajectory(&traj);
     cfg.duration = stop;
-    let params = ControllerParams { law, ..Default::default() };
+    let params = ControllerParams {
+        law,
+        ..Default::default()
+    };
     let mut c = Controller::new(params, &VehicleParams::remus100(), traj).unwrap();
     run(&Vehicle::remus100(), &mut c, &cfg)
 }
 
 #[test]
 fn fmu_closed_loop_equals_the_pure_rust_mission() {
-    for (law, index) in [(Law::DynamicStateFeedback, 1), (Law::Pid, 2), (Law::Extended, 3)] {
+    for (law, index) in [
+        (Law::DynamicStateFeedback, 1),
+        (Law::Pid, 2),
+        (Law::Extended, 3),
+    ] {
         let stop = 200.0;
         let fmu = fmu_mission(index, stop);
         let rust = rust_mission(law, stop);
@@ -80,8 +91,12 @@ fn two_plant_instances_in_one_process_stay_independent() {
         // Interleave the two instances' calls.
         a.do_step(t, 0.02).unwrap();
         b.do_step(t, 0.02).unwrap();
-        xa = vehicle.integrate(&xa, &[5.0, 0.0, 0.1], &[0.0; 3], 0.02, 0.02).unwrap();
-        xb = vehicle.integrate(&xb, &[1.0, 0.0, 0.0], &[0.0; 3], 0.02, 0.02).unwrap();
+        xa = vehicle
+            .integrate(&xa, &[5.0, 0.0, 0.1], &[0.0; 3], 0.02, 0.02)
+            .unwrap();
+        xb = vehicle
+            .integrate(&xb, &[1.0, 0.0, 0.0], &[0.0; 3], 0.02, 0.02)
+            .unwrap();
     }
     for (i, name) in STATE_NAMES.iter().enumerate() {
         assert_eq!(a.get_real(name).unwrap(), xa[i], "a.{name}");

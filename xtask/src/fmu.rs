@@ -475,13 +475,19 @@ pub fn variables_markdown(xml: &str) -> Result<String, String> {
     );
     let mut row: Option<Vec<(String, String)>> = None;
     loop {
-        match r.read_event().map_err(|e| format!("modelDescription.xml: {e}"))? {
+        match r
+            .read_event()
+            .map_err(|e| format!("modelDescription.xml: {e}"))?
+        {
             Event::Start(e) if e.name().as_ref() == b"ScalarVariable" => {
                 let mut attrs = Vec::new();
                 for a in e.attributes() {
                     let a = a.map_err(|e| e.to_string())?;
                     let v = a.unescape_value().map_err(|e| e.to_string())?;
-                    attrs.push((String::from_utf8_lossy(a.key.as_ref()).into_owned(), v.into_owned()));
+                    attrs.push((
+                        String::from_utf8_lossy(a.key.as_ref()).into_owned(),
+                        v.into_owned(),
+                    ));
                 }
                 row = Some(attrs);
             }
@@ -492,10 +498,17 @@ pub fn variables_markdown(xml: &str) -> Result<String, String> {
                 for a in e.attributes() {
                     let a = a.map_err(|e| e.to_string())?;
                     let v = a.unescape_value().map_err(|e| e.to_string())?;
-                    attrs.push((String::from_utf8_lossy(a.key.as_ref()).into_owned(), v.into_owned()));
+                    attrs.push((
+                        String::from_utf8_lossy(a.key.as_ref()).into_owned(),
+                        v.into_owned(),
+                    ));
                 }
                 let get = |k: &str| {
-                    attrs.iter().find(|(n, _)| n == k).map(|(_, v)| v.replace('|', "\\|")).unwrap_or_default()
+                    attrs
+                        .iter()
+                        .find(|(n, _)| n == k)
+                        .map(|(_, v)| v.replace('|', "\\|"))
+                        .unwrap_or_default()
                 };
                 let causality = match get("causality").as_str() {
                     "" => "local".to_string(),
@@ -506,7 +519,11 @@ pub fn variables_markdown(xml: &str) -> Result<String, String> {
                     v => v.to_string(),
                 };
                 let start = get("start");
-                let start = if start.len() > 40 { format!("{}…", &start[..40]) } else { start };
+                let start = if start.len() > 40 {
+                    format!("{}…", &start[..40])
+                } else {
+                    start
+                };
                 out.push_str(&format!(
                     "| `{}` | {causality} | {variability} | {} | {} | {start} | {} |\n",
                     get("name"),

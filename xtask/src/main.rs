@@ -109,9 +109,20 @@ fn docs() -> Result<()> {
     for (package, id) in UNITS {
         let xml = util::capture(
             &std::env::var("CARGO").unwrap_or_else(|_| "cargo".into()),
-            &["run", "-q", "--release", "-p", package, "--bin", &format!("{id}-describe")],
+            &[
+                "run",
+                "-q",
+                "--release",
+                "-p",
+                package,
+                "--bin",
+                &format!("{id}-describe"),
+            ],
         )?;
-        text.push_str(&format!("\n## `{id}`\n\n{}", xtask::fmu::variables_markdown(&xml)?));
+        text.push_str(&format!(
+            "\n## `{id}`\n\n{}",
+            xtask::fmu::variables_markdown(&xml)?
+        ));
     }
     let path = project_root().join("docs/VARIABLES.md");
     std::fs::write(&path, text).map_err(|e| format!("write {}: {e}", path.display()))?;
