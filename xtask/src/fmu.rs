@@ -351,6 +351,80 @@ pub fn check_fmu(path: &Path, check_symbols: bool) -> Result<FmuReport, String> 
     })
 }
 
+/// A markdown table of a model description's variables (name, causality, variability, type,
+/// unit, start, description), for `docs/VARIABLES.md`.
+pub fn variables_markdown(xml: &str) -> Result<String, String> {
+    use quick_xml::events::Event;
+    let mut r = quick_xml::Reader::from_str(xml);
+    let mut out = String::from(
+        "| name | causality | variability | type | unit | start | description |\n|---|---|---|---|---|---|---|\n",
+    );
+    let mut row: Option<Vec<(String, String)>> = None;
+    loop {
+        match r
+            .read_event()
+            .map_err(|e| format!("modelDescription.xml: {e}"))?
+        {
+            Event::Start(e) if e.name().as_ref() == b"ScalarVariable" => {
+                let mut attrs = Vec::new();
+                for a in e.attributes() {
+                    let a = a.map_err(|e| e.to_string())?;
+                    let v = a.unescape_value().map_err(|e| e.to_string())?;
+                    attrs.push((
+                        String::from_utf8_lossy(a.key.as_ref()).into_owned(),
+                        v.into_owned(),
+                    ));
+                }
+                row = Some(attrs);
+            }
+            Event::Empty(e) if row.is_some() => {
+                let ty = String::from_utf8_lossy(e.name().as_ref()).into_owned();
+                let mut attrs = row.take().unwrap_or_default();
+                attrs.push(("type".into(), ty));
+                for a in e.attributes() {
+                    let a = a.map_err(|e| e.to_string())?;
+                    let v = a.unescape_value().map_err(|e| e.to_string())?;
+                    attrs.push((
+                        String::from_utf8_lossy(a.key.as_ref()).into_owned(),
+                        v.into_owned(),
+                    ));
+                }
+                let get = |k: &str| {
+                    attrs
+                        .iter()
+                        .find(|(n, _)| n == k)
+                        .map(|(_, v)| v.replace('|', "\\|"))
+                        .unwrap_or_default()
+                };
+                let causality = match get("causality").as_str() {
+                    "" => "local".to_string(),
+                    c => c.to_string(),
+                };
+                let variability = match get("variability").as_str() {
+                    "" => "continuous".to_string(),
+                    v => v.to_string(),
+                };
+                let start = get("start");
+                let start = if start.len() > 40 {
+                    format!("{}…", &start[..40])
+                } else {
+                    start
+                };
+                out.push_str(&format!(
+                    "| `{}` | {causality} | {variability} | {} | {} | {start} | {} |\n",
+                    get("name"),
+                    get("type"),
+                    get("unit"),
+                    get("description")
+                ));
+            }
+            Event::Eof => break,
+            _ => {}
+        }
+    }
+    Ok(out)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -463,78 +537,4 @@ mod tests {
             PathBuf::from("/t/release/libfmu_plant.so")
         );
     }
-}
-
-/// A markdown table of a model description's variables (name, causality, variability, type,
-/// unit, start, description), for `docs/VARIABLES.md`.
-pub fn variables_markdown(xml: &str) -> Result<String, String> {
-    use quick_xml::events::Event;
-    let mut r = quick_xml::Reader::from_str(xml);
-    let mut out = String::from(
-        "| name | causality | variability | type | unit | start | description |\n|---|---|---|---|---|---|---|\n",
-    );
-    let mut row: Option<Vec<(String, String)>> = None;
-    loop {
-        match r
-            .read_event()
-            .map_err(|e| format!("modelDescription.xml: {e}"))?
-        {
-            Event::Start(e) if e.name().as_ref() == b"ScalarVariable" => {
-                let mut attrs = Vec::new();
-                for a in e.attributes() {
-                    let a = a.map_err(|e| e.to_string())?;
-                    let v = a.unescape_value().map_err(|e| e.to_string())?;
-                    attrs.push((
-                        String::from_utf8_lossy(a.key.as_ref()).into_owned(),
-                        v.into_owned(),
-                    ));
-                }
-                row = Some(attrs);
-            }
-            Event::Empty(e) if row.is_some() => {
-                let ty = String::from_utf8_lossy(e.name().as_ref()).into_owned();
-                let mut attrs = row.take().unwrap_or_default();
-                attrs.push(("type".into(), ty));
-                for a in e.attributes() {
-                    let a = a.map_err(|e| e.to_string())?;
-                    let v = a.unescape_value().map_err(|e| e.to_string())?;
-                    attrs.push((
-                        String::from_utf8_lossy(a.key.as_ref()).into_owned(),
-                        v.into_owned(),
-                    ));
-                }
-                let get = |k: &str| {
-                    attrs
-                        .iter()
-                        .find(|(n, _)| n == k)
-                        .map(|(_, v)| v.replace('|', "\\|"))
-                        .unwrap_or_default()
-                };
-                let causality = match get("causality").as_str() {
-                    "" => "local".to_string(),
-                    c => c.to_string(),
-                };
-                let variability = match get("variability").as_str() {
-                    "" => "continuous".to_string(),
-                    v => v.to_string(),
-                };
-                let start = get("start");
-                let start = if start.len() > 40 {
-                    format!("{}…", &start[..40])
-                } else {
-                    start
-                };
-                out.push_str(&format!(
-                    "| `{}` | {causality} | {variability} | {} | {} | {start} | {} |\n",
-                    get("name"),
-                    get("type"),
-                    get("unit"),
-                    get("description")
-                ));
-            }
-            Event::Eof => break,
-            _ => {}
-        }
-    }
-    Ok(out)
 }
