@@ -40,6 +40,7 @@ fn main() {
         "build/physics.rs",
         "src/vehicle/table.rs",
         "presets/remus100.toml",
+        "presets/waypoints.txt",
     ] {
         println!("cargo:rerun-if-changed={path}");
     }

@@ -34,6 +34,7 @@
 //! diverges returns `Ok` with [`MissionLog::failure`] set, and the table reports it.
 
 pub mod csv;
+pub mod fmu_engine;
 pub mod plots;
 pub mod table;
 

@@ -5,11 +5,12 @@
 use std::path::PathBuf;
 use std::process::ExitCode;
 
+use experiments::fmu_engine::FmuEngine;
 use experiments::{run_experiments, rust_engine, Options};
 
 const USAGE: &str = "\
 usage: experiments [--out DIR] [--quick] [--results-md PATH] [--only PREFIX[,PREFIX...]]
-                   [--csv-every N] [--command TEXT]
+                   [--csv-every N] [--command TEXT] [--fmu DIR]
 
 Runs the experiments E1-E4 (nominal, model error, ocean current, sensor noise) with the AC,
 PID and extended laws and writes, per case, CSV time series and PNG plots to DIR/<case>/, and
@@ -24,13 +25,17 @@ the results table to DIR/results.md.
                       1: all); plots and metrics always use every sample
   --command TEXT      the regeneration command printed at the top of the table
                       (default: the command line of this run)
+  --fmu DIR           fly the cases through DIR/auv_plant.fmu and DIR/auv_controller.fmu in
+                      the Rust FMI master (noise cases stay in the pure-Rust loop);
+                      default: the pure-Rust loop
   -h, --help          this text
 
 Plots need a TrueType font: EXPERIMENTS_FONT=/path/to/font.ttf, else DejaVu Sans from the
 system font directories (Debian/Ubuntu: apt-get install fonts-dejavu-core).";
 
-fn parse(args: &[String]) -> Result<Option<Options>, String> {
+fn parse(args: &[String]) -> Result<Option<(Options, Option<PathBuf>)>, String> {
     let mut o = Options::default();
+    let mut fmu_dir = None;
     let mut command: Option<String> = None;
     let mut it = args.iter();
     while let Some(a) = it.next() {
@@ -52,6 +57,7 @@ fn parse(args: &[String]) -> Result<Option<Options>, String> {
                     .collect()
             }
             "--command" => command = Some(value("--command")?),
+            "--fmu" => fmu_dir = Some(PathBuf::from(value("--fmu")?)),
             "--csv-every" => {
                 let v = value("--csv-every")?;
                 o.csv_every =
@@ -74,12 +80,12 @@ fn parse(args: &[String]) -> Result<Option<Options>, String> {
         }
         c
     });
-    Ok(Some(o))
+    Ok(Some((o, fmu_dir)))
 }
 
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
-    let options = match parse(&args) {
+    let (options, fmu_dir) = match parse(&args) {
         Ok(Some(o)) => o,
         Ok(None) => {
             println!("{USAGE}");
@@ -91,7 +97,18 @@ fn main() -> ExitCode {
         }
     };
     let start = std::time::Instant::now();
-    match run_experiments(&rust_engine, &options) {
+    let fmu_engine = match fmu_dir.as_deref().map(FmuEngine::new).transpose() {
+        Ok(e) => e,
+        Err(e) => {
+            eprintln!("experiments: {e}");
+            return ExitCode::FAILURE;
+        }
+    };
+    let result = match &fmu_engine {
+        Some(engine) => run_experiments(&|case: &experiments::Case| engine.run(case), &options),
+        None => run_experiments(&rust_engine, &options),
+    };
+    match result {
         Ok(report) => {
             for p in &report.problems {
                 eprintln!("warning: {p}");

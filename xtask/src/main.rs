@@ -14,6 +14,8 @@ const HELP: &str = "\
 cargo xtask <task>
 
 tasks:
+  paper       the main job: build the FMUs, fly E1-E4 (AC, PID, extended) through them in
+              the Rust FMI master, write results/ (CSV, plots), RESULTS.md and docs/figures/
   fmu         build both units in release and package target/fmu/auv_plant.fmu and
               target/fmu/auv_controller.fmu (FMI 2.0 Co-Simulation)
   fmu-check FILE.fmu...   check archive layout, modelDescription.xml, exported symbols
@@ -30,6 +32,7 @@ fn main() -> ExitCode {
     let result = match task {
         "test" => test(),
         "fmu" => fmu().map(|_| ()),
+        "paper" => paper(),
         "fmu-check" => fmu_check(&args[1..]),
         "open-loop" => open_loop(),
         "docs" => docs(),
@@ -84,7 +87,80 @@ fn fmu_check(paths: &[String]) -> Result<()> {
     Ok(())
 }
 
+/// Plots need DejaVu Sans (no font is committed); install Debian's package when it is missing
+/// and we may (root), else say what to install.
+fn ensure_fonts() -> Result<()> {
+    let font = std::path::Path::new("/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf");
+    if font.exists() || std::env::var_os("EXPERIMENTS_FONT").is_some() {
+        return Ok(());
+    }
+    let root = util::capture("id", &["-u"])
+        .map(|s| s.trim() == "0")
+        .unwrap_or(false);
+    if !root {
+        return Err(
+            "plots need DejaVu Sans: install fonts-dejavu-core (or set EXPERIMENTS_FONT)".into(),
+        );
+    }
+    util::run("apt-get", &["update", "-qq"])?;
+    util::run("apt-get", &["install", "-y", "-qq", "fonts-dejavu-core"])
+}
+
+fn paper() -> Result<()> {
+    ensure_fonts()?;
+    fmu()?;
+    cargo(&[
+        "run",
+        "--release",
+        "-p",
+        "experiments",
+        "--",
+        "--fmu",
+        "target/fmu",
+        "--out",
+        "results",
+        "--results-md",
+        "RESULTS.md",
+        "--command",
+        "cargo xtask paper",
+    ])?;
+    // The nominal case's figures and the model-error summary go where the docs can show them.
+    let root = project_root();
+    let figures = root.join("docs/figures");
+    std::fs::create_dir_all(&figures).map_err(|e| e.to_string())?;
+    for (from, to) in [
+        ("results/e1_nominal/path_3d.png", "e1_path_3d.png"),
+        (
+            "results/e1_nominal/path_projections.png",
+            "e1_path_projections.png",
+        ),
+        (
+            "results/e1_nominal/position_errors_steady.png",
+            "e1_position_errors_steady.png",
+        ),
+        (
+            "results/e1_nominal/attitude_errors.png",
+            "e1_attitude_errors.png",
+        ),
+        ("results/e1_nominal/commands.png", "e1_commands.png"),
+        (
+            "results/e2_model_error_summary.png",
+            "e2_model_error_summary.png",
+        ),
+        (
+            "results/e3_current_east_0p5/path_projections.png",
+            "e3_current_0p5_path_projections.png",
+        ),
+    ] {
+        std::fs::copy(root.join(from), figures.join(to))
+            .map_err(|e| format!("copy {from}: {e}"))?;
+    }
+    println!("wrote RESULTS.md, results/ and docs/figures/");
+    Ok(())
+}
+
 fn test() -> Result<()> {
+    ensure_fonts()?;
     cargo(&["fmt", "--all", "--", "--check"])?;
     cargo(&[
         "clippy",

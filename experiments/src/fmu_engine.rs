@@ -1,0 +1,132 @@
+//! The engine that flies each case through the packaged FMUs (`target/fmu/*.fmu`) in the
+//! project's Rust master ([`runner`], on fmi-rs), so the paper's plots come from the real units.
+//!
+//! The master has no place to inject sensor noise between the units, so cases with noise run
+//! in the pure-Rust loop instead ([`crate::rust_engine`]); without noise the two loops agree to
+//! about 1e-11 (`tests/tests/fmu_closed_loop.rs`).
+
+use std::path::{Path, PathBuf};
+
+use model::control::{Command, ControllerParams, Diagnostics};
+use model::guidance::wrap_to_pi;
+use model::mission::{MissionConfig, MissionLog, Sample};
+use model::physics::STATE_NAMES;
+use model::trajectory::PathErrors;
+use runner::{connect_by_name, Master, Trajectory, Unit};
+
+use crate::{trajectory, Case};
+
+const STEP: f64 = 0.02;
+
+/// An engine over the FMUs in `dir` (`auv_plant.fmu`, `auv_controller.fmu`).
+pub struct FmuEngine {
+    plant: PathBuf,
+    controller: PathBuf,
+}
+
+impl FmuEngine {
+    pub fn new(dir: &Path) -> Result<Self, String> {
+        let plant = dir.join("auv_plant.fmu");
+        let controller = dir.join("auv_controller.fmu");
+        for p in [&plant, &controller] {
+            if !p.exists() {
+                return Err(format!("{} is missing: run `cargo xtask fmu`", p.display()));
+            }
+        }
+        Ok(Self { plant, controller })
+    }
+
+    /// One case through the FMUs (noise cases through the pure-Rust loop, see the module docs).
+    pub fn run(&self, case: &Case) -> Result<MissionLog, String> {
+        if case.noise.is_some() {
+            return crate::rust_engine(case);
+        }
+        let e = |e: runner::RunnerError| e.to_string();
+        let mut plant = Unit::load(&self.plant, "plant").map_err(e)?;
+        let mut controller = Unit::load(&self.controller, "controller").map_err(e)?;
+        // Start as the pure-Rust missions do: at the first waypoint, drifting with the current.
+        let x0 = MissionConfig::for_trajectory(&trajectory())
+            .with_current(case.current)
+            .initial_state;
+        for (name, value) in STATE_NAMES.iter().zip(x0) {
+            plant.set_real(&format!("{name}0"), value).map_err(e)?;
+        }
+        for (name, value) in ["current_north", "current_east", "current_down"]
+            .iter()
+            .zip(case.current)
+        {
+            plant.set_real(name, value).map_err(e)?;
+        }
+        controller.set_integer("law", case.law as i32).map_err(e)?;
+        controller
+            .set_real("model_error", case.model_error)
+            .map_err(e)?;
+        let connections = connect_by_name(&plant, &controller);
+        let mut master = Master::new(vec![plant, controller], connections).map_err(e)?;
+        let mut rec = Trajectory::new(master.columns().to_vec());
+        let result = master.run(0.0, case.duration, STEP, &mut rec);
+        let samples = samples(&rec)?;
+        Ok(MissionLog {
+            samples,
+            failure: result.err().map(|err| err.to_string()),
+        })
+    }
+}
+
+/// Rebuilds the mission samples from the recorded FMU outputs.
+fn samples(rec: &Trajectory) -> Result<Vec<Sample>, String> {
+    let col = |name: &str| {
+        rec.column(name)
+            .ok_or_else(|| format!("no column `{name}` in the recording"))
+    };
+    let states: Vec<Vec<f64>> = STATE_NAMES
+        .iter()
+        .map(|n| col(&format!("plant.{n}")))
+        .collect::<Result<_, _>>()?;
+    let c = |n: &str| col(&format!("controller.{n}"));
+    let (thrust, stern, rudder) = (c("thrust")?, c("stern_plane")?, c("rudder")?);
+    let refs = [c("x_ref")?, c("y_ref")?, c("z_ref")?];
+    let (theta_ref, psi_ref, u_ref) = (c("theta_ref")?, c("psi_ref")?, c("u_ref")?);
+    let (along, cross, vertical) = (
+        c("along_track_error")?,
+        c("cross_track_error")?,
+        c("vertical_error")?,
+    );
+    let limits = ControllerParams::default().limits;
+    let at_limit = |v: f64, lo: f64, hi: f64| v <= lo + 1e-12 || v >= hi - 1e-12;
+    Ok((0..rec.time.len())
+        .map(|k| {
+            let state: [f64; 12] = std::array::from_fn(|i| states[i][k]);
+            let command = Command {
+                thrust: thrust[k],
+                stern_plane: stern[k],
+                rudder: rudder[k],
+            };
+            let diagnostics = Diagnostics {
+                position_ref: [refs[0][k], refs[1][k], refs[2][k]],
+                theta_ref: theta_ref[k],
+                psi_ref: psi_ref[k],
+                u_ref: u_ref[k],
+                errors: PathErrors {
+                    along_track: along[k],
+                    cross_track: cross[k],
+                    vertical: vertical[k],
+                },
+                pitch_error: theta_ref[k] - state[4],
+                yaw_error: wrap_to_pi(psi_ref[k] - state[5]),
+                saturated: [
+                    at_limit(command.thrust, limits.min_thrust, limits.max_thrust),
+                    at_limit(command.stern_plane, -limits.max_fin, limits.max_fin),
+                    at_limit(command.rudder, -limits.max_fin, limits.max_fin),
+                ],
+                gamma: [0.0; 3], // not an FMU output
+            };
+            Sample {
+                time: rec.time[k],
+                state,
+                command,
+                diagnostics,
+            }
+        })
+        .collect())
+}
