@@ -68,6 +68,8 @@
 #[cfg(feature = "demo")]
 pub mod demo;
 pub mod fmi2;
+pub mod fmi3;
+mod instance;
 mod logger;
 mod model;
 pub mod state_bytes;
@@ -76,10 +78,11 @@ pub mod variables;
 #[cfg(feature = "xml")]
 pub mod xml;
 
+pub use instance::Interface;
 pub use logger::{Category, Logger, Status};
 pub use model::{
     no_such_variable, Capabilities, CoSimModel, DefaultExperiment, Experiment, ModelError,
-    ModelInfo, StepOutcome,
+    ModelExchange, ModelInfo, StepOutcome,
 };
 pub use variables::{
     BaseUnit, Causality, Initial, Unit, ValueReference, VarKind, VarType, Variability, Variable,

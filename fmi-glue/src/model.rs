@@ -80,8 +80,12 @@ pub struct ModelInfo {
     pub generation_tool: &'static str,
     /// `<DefaultExperiment>`, if any.
     pub default_experiment: Option<DefaultExperiment>,
-    /// `<CoSimulation>` flags.
+    /// `<CoSimulation>` flags (the same flags go into `<ModelExchange>` when it is declared).
     pub capabilities: Capabilities,
+    /// The model also implements [`ModelExchange`]: the XML declares `<ModelExchange>` beside
+    /// `<CoSimulation>`, and the FMU may be instantiated for either. Must agree with the export
+    /// macro's `model_exchange` argument (checked at compile time).
+    pub model_exchange: bool,
     /// Units beyond [`crate::STANDARD_UNITS`].
     pub extra_units: &'static [Unit],
 }
@@ -104,6 +108,7 @@ impl ModelInfo {
             generation_tool: concat!("fmi-glue ", env!("CARGO_PKG_VERSION")),
             default_experiment: None,
             capabilities: Capabilities::NONE,
+            model_exchange: false,
             extra_units: &[],
         }
     }
@@ -284,4 +289,66 @@ pub trait CoSimModel: Clone + Send + 'static {
     ) -> Result<(), String> {
         Err("this model provides no directional derivatives".to_string())
     }
+
+    /// `fmi3GetAdjointDerivative`: `dv_known = Jᵀ * dv_unknown`, i.e.
+    /// `dv_known[j] = Σᵢ dv_unknown[i] J[i][j]` (`dv_unknown` is the seed, of length
+    /// `unknowns.len()`; `dv_known` the result, of length `knowns.len()`). The default builds
+    /// each column of `J` with one [`CoSimModel::directional_derivative`] call; override it when
+    /// the transpose is cheaper.
+    fn adjoint_derivative(
+        &mut self,
+        unknowns: &[ValueReference],
+        knowns: &[ValueReference],
+        dv_unknown: &[f64],
+        dv_known: &mut [f64],
+    ) -> Result<(), String> {
+        let mut unit = vec![0.0; knowns.len()];
+        let mut column = vec![0.0; unknowns.len()];
+        for j in 0..knowns.len() {
+            unit.iter_mut().for_each(|u| *u = 0.0);
+            unit[j] = 1.0;
+            self.directional_derivative(unknowns, knowns, &unit, &mut column)?;
+            dv_known[j] = column.iter().zip(dv_unknown).map(|(c, s)| c * s).sum();
+        }
+        Ok(())
+    }
+}
+
+/// The Model Exchange side of a model, on top of [`CoSimModel`] (a model that implements it is
+/// exported with `export_fmi2!(M, model_exchange)` / `export_fmi3!(M, model_exchange)` and sets
+/// [`ModelInfo::model_exchange`]).
+///
+/// The continuous states are the variables that the table's state derivatives
+/// ([`Variable::real_state_derivative`]) point to, in the table order of the derivatives; `n`
+/// below is their number and the glue has checked every slice length against it. There are no
+/// event indicators and no discrete states (`numberOfEventIndicators="0"`): the glue answers the
+/// event functions itself. The glue calls `calculate_values` (after marking the instance dirty)
+/// before any `get_*` that follows a `set_continuous_states`, `set_time` or input change.
+pub trait ModelExchange: CoSimModel {
+    /// The current continuous states (before initialization: their initial values).
+    fn continuous_states(&self, x: &mut [f64]) -> Result<(), String>;
+    /// `fmi2SetContinuousStates` / `fmi3SetContinuousStates` (may reject non-finite values).
+    fn set_continuous_states(&mut self, x: &[f64]) -> Result<(), String>;
+    /// The state derivatives at the current time, states and inputs. An error (e.g. a state
+    /// outside the model's domain) becomes fmi2Error/fmi3Error with its message logged.
+    fn derivatives(&mut self, dx: &mut [f64]) -> Result<(), ModelError>;
+    /// Nominal values of the states: by default the `nominal` of each state variable in the
+    /// table (1.0 where none is given).
+    fn nominals(&self, nominals: &mut [f64]) {
+        let vars = Self::VARIABLES;
+        for (slot, (_, state)) in nominals
+            .iter_mut()
+            .zip(crate::variables::state_derivatives(vars))
+        {
+            *slot = match vars[state].kind {
+                crate::variables::VarKind::Real {
+                    nominal: Some(n), ..
+                } => n,
+                _ => 1.0,
+            };
+        }
+    }
+    /// `fmi2SetTime` / `fmi3SetTime` (the glue keeps the time itself; override for
+    /// time-dependent models).
+    fn set_time(&mut self, _time: f64) {}
 }

@@ -171,7 +171,11 @@ const fn variable(mut h: u128, v: &Variable) -> u128 {
         VarKind::String { start } => str(byte(h, b'S'), start),
     };
     h = opt_vrs(h, v.depends_on);
-    opt_vrs(h, v.initial_depends_on)
+    h = opt_vrs(h, v.initial_depends_on);
+    match v.derivative {
+        None => byte(h, 0),
+        Some(s) => u64(byte(h, 1), s as u64),
+    }
 }
 
 const fn unit(mut h: u128, u: &Unit) -> u128 {
@@ -213,6 +217,7 @@ pub const fn content_hash(info: &ModelInfo, vars: &[Variable]) -> u128 {
         c.can_serialize_fmu_state,
         c.provides_directional_derivative,
         c.can_be_instantiated_only_once_per_process,
+        info.model_exchange,
     ];
     let mut i = 0;
     while i < flags.len() {

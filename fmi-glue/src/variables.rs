@@ -201,6 +201,11 @@ pub struct Variable {
     /// For initial unknowns (outputs with initial approx/calculated, calculated parameters): the
     /// knowns they depend on during initialization. `None` = depends on all knowns.
     pub initial_depends_on: Option<&'static [ValueReference]>,
+    /// For state derivatives (Model Exchange): the value reference of the continuous state this
+    /// variable is the time derivative of (FMI 2 `derivative` = its index, FMI 3 `derivative` =
+    /// its value reference). The order of such variables in the table is the order of the
+    /// continuous-state vector.
+    pub derivative: Option<ValueReference>,
 }
 
 #[allow(clippy::panic)] // const-fn builder misuse is a compile-time error in a `const` table
@@ -223,7 +228,20 @@ impl Variable {
             description: "",
             depends_on: None,
             initial_depends_on: None,
+            derivative: None,
         }
+    }
+
+    /// The time derivative of the continuous state `state` (a continuous Real local, initial
+    /// calculated): `der(x)` in Model Exchange.
+    pub const fn real_state_derivative(
+        name: &'static str,
+        vr: ValueReference,
+        state: ValueReference,
+    ) -> Self {
+        let mut v = Self::real_local(name, vr, 0.0);
+        v.derivative = Some(state);
+        v
     }
 
     const fn real(start: f64) -> VarKind {
@@ -418,6 +436,12 @@ impl Variable {
         self
     }
 
+    /// Mark the variable as the derivative of the state with value reference `state`.
+    pub const fn derivative_of(mut self, state: ValueReference) -> Self {
+        self.derivative = Some(state);
+        self
+    }
+
     /// Unit of a Real variable (compile error in a const table if not Real).
     pub const fn unit(mut self, unit: &'static str) -> Self {
         match &mut self.kind {
@@ -534,6 +558,9 @@ impl Variable {
                     || (self.causality == Causality::Parameter
                         && self.variability == Variability::Tunable)
             }
+            SetPhase::ContinuousTime => {
+                self.causality == Causality::Input && self.variability == Variability::Continuous
+            }
         };
         if ok {
             Ok(())
@@ -550,8 +577,10 @@ pub enum SetPhase {
     Instantiated,
     /// Between `fmi2EnterInitializationMode` and `fmi2ExitInitializationMode`.
     Initialization,
-    /// After initialization (step complete).
+    /// After initialization (step complete / step mode; Model Exchange event mode).
     Stepping,
+    /// Model Exchange continuous-time mode: only continuous inputs.
+    ContinuousTime,
 }
 
 impl SetPhase {
@@ -561,6 +590,9 @@ impl SetPhase {
             SetPhase::Initialization => "in initialization mode",
             SetPhase::Stepping => {
                 "after initialization (only inputs and tunable parameters can be set)"
+            }
+            SetPhase::ContinuousTime => {
+                "in continuous-time mode (only continuous inputs can be set)"
             }
         }
     }
@@ -604,17 +636,51 @@ pub const fn combination_allowed(c: Causality, v: Variability) -> bool {
     }
 }
 
-/// Whether the variable appears in `<ModelStructure><InitialUnknowns>` (Co-Simulation): outputs
-/// with initial approx/calculated and calculated parameters.
+/// Whether the variable itself is an initial unknown: outputs with initial approx/calculated,
+/// calculated parameters, and state derivatives with initial approx/calculated. (States that are
+/// not outputs are added by [`initial_unknowns`], which sees the whole table.)
 pub const fn is_initial_unknown(v: &Variable) -> bool {
+    let not_exact = matches!(
+        v.effective_initial(),
+        Some(Initial::Approx | Initial::Calculated)
+    );
     match v.causality {
-        Causality::Output => matches!(
-            v.effective_initial(),
-            Some(Initial::Approx | Initial::Calculated)
-        ),
+        Causality::Output => not_exact,
         Causality::CalculatedParameter => true,
-        _ => false,
+        _ => v.derivative.is_some() && not_exact,
     }
+}
+
+/// `(derivative index, state index)` pairs (0-based indices into `vars`), in table order of the
+/// derivatives: the continuous-state vector of Model Exchange.
+pub fn state_derivatives(vars: &[Variable]) -> Vec<(usize, usize)> {
+    vars.iter()
+        .enumerate()
+        .filter_map(|(i, v)| {
+            let s = v.derivative?;
+            let j = vars.iter().position(|w| w.value_reference == s)?;
+            Some((i, j))
+        })
+        .collect()
+}
+
+/// Indices (0-based, table order) of the initial unknowns: [`is_initial_unknown`] plus the
+/// continuous states with initial approx/calculated (FMI 2.0 section 3.3.1 / FMI 3.0 section
+/// 2.4.8: the list is the same for ME and CS when the XML declares both).
+pub fn initial_unknowns(vars: &[Variable]) -> Vec<usize> {
+    let states: BTreeSet<usize> = state_derivatives(vars).into_iter().map(|p| p.1).collect();
+    vars.iter()
+        .enumerate()
+        .filter(|(i, v)| {
+            is_initial_unknown(v)
+                || (states.contains(i)
+                    && matches!(
+                        v.effective_initial(),
+                        Some(Initial::Approx | Initial::Calculated)
+                    ))
+        })
+        .map(|(i, _)| i)
+        .collect()
 }
 
 /// Check a variable table against the FMI 2.0 rules and this crate's table rules. Returns every
@@ -780,6 +846,39 @@ pub fn validate_variables(vars: &[Variable]) -> Result<(), Vec<String>> {
     }
     if independents > 1 {
         errors.push("more than one independent variable".to_string());
+    }
+    let mut states = BTreeSet::new();
+    for v in vars.iter().filter(|v| v.derivative.is_some()) {
+        let n = v.name;
+        let s = v.derivative.unwrap_or_default();
+        if v.var_type() != VarType::Real || v.variability != Variability::Continuous {
+            errors.push(format!(
+                "\"{n}\": a state derivative must be a continuous Real variable"
+            ));
+        }
+        match by_vr(s) {
+            None => errors.push(format!(
+                "\"{n}\": derivative of {s}, which is not in the table"
+            )),
+            Some(k)
+                if k.var_type() != VarType::Real
+                    || k.variability != Variability::Continuous
+                    || k.value_reference == v.value_reference =>
+            {
+                errors.push(format!(
+                    "\"{n}\": the state \"{}\" must be another continuous Real variable",
+                    k.name
+                ))
+            }
+            Some(k) if k.derivative.is_some() => errors.push(format!(
+                "\"{n}\": the state \"{}\" is itself a derivative (only first-order states)",
+                k.name
+            )),
+            Some(_) => {}
+        }
+        if !states.insert(s) {
+            errors.push(format!("\"{n}\": state {s} has two derivatives"));
+        }
     }
     if errors.is_empty() {
         Ok(())

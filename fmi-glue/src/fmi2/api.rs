@@ -15,95 +15,33 @@
 //! `visible` are ignored (the models need no resource files).
 #![allow(non_upper_case_globals)] // the FMI constants keep the standard's names
 
-use std::any::Any;
 use std::ffi::{c_char, c_int, CStr, CString};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::ptr;
 
-use super::instance::{new_handle, Core, Fail, Instance};
 use super::state::{Fmi2Function, ModelState};
 use super::types::*;
+use crate::instance::{dispatch, new_handle, panic_text, Core, Fail, Instance, Interface, Res};
 use crate::logger::{Logger, Status};
-use crate::model::{CoSimModel, StepOutcome};
+use crate::model::{CoSimModel, ModelExchange, StepOutcome};
 use crate::variables::{validate_variables, ValueReference, VarType};
 
-type Res = Result<Status, Fail>;
+type Inst<M> = Instance<M, ModelState>;
 
-/// Text of a panic payload.
-fn panic_text(payload: &(dyn Any + Send)) -> String {
-    if let Some(s) = payload.downcast_ref::<&str>() {
-        (*s).to_string()
-    } else if let Some(s) = payload.downcast_ref::<String>() {
-        s.clone()
-    } else {
-        "(non-string panic payload)".to_string()
-    }
-}
-
-/// The single entry point for functions that take an instance.
+/// The single entry point for functions that take an instance (see
+/// `crate::instance::dispatch`): an invalid handle gives `fmi2Error` without logging.
 ///
 /// # Safety
 /// `c` may be anything; it is only dereferenced if it is a live handle of model `M`.
 unsafe fn with_instance<M: CoSimModel>(
     c: fmi2Component,
     f: Fmi2Function,
-    body: impl FnOnce(&mut Instance<M>) -> Res,
+    body: impl FnOnce(&mut Inst<M>) -> Res,
 ) -> fmi2Status {
-    // SAFETY: FMI forbids concurrent calls on one instance, so no other reference exists.
-    let Some(inst) = (unsafe { Instance::<M>::lookup(c as usize) }) else {
-        return fmi2Status::Error;
-    };
-    inst.logger.take_worst();
-    let status = if f.is_model_exchange_only() {
-        inst.logger.status(
-            Status::Error,
-            format_args!(
-                "{}: Model Exchange is not supported, this FMU implements Co-Simulation only",
-                f.name()
-            ),
-        );
-        Status::Error
-    } else if !f.allowed().contains(inst.core.state) {
-        inst.logger.status(
-            Status::Error,
-            format_args!(
-                "Illegal call sequence: {} is not allowed in state {}",
-                f.name(),
-                inst.core.state.name()
-            ),
-        );
-        Status::Error
-    } else {
-        match catch_unwind(AssertUnwindSafe(|| body(&mut *inst))) {
-            Ok(Ok(s)) => s,
-            Ok(Err(Fail::Error(m))) => {
-                inst.logger
-                    .status(Status::Error, format_args!("{}: {m}", f.name()));
-                Status::Error
-            }
-            Ok(Err(Fail::Fatal(m))) => {
-                inst.logger
-                    .status(Status::Fatal, format_args!("{}: {m}", f.name()));
-                Status::Fatal
-            }
-            Err(payload) => {
-                inst.logger.status(
-                    Status::Fatal,
-                    format_args!("{}: panic: {}", f.name(), panic_text(&*payload)),
-                );
-                Status::Fatal
-            }
-        }
-    };
-    let status = status.worst(inst.logger.take_worst());
-    match status {
-        Status::Fatal => inst.core.state = ModelState::Fatal,
-        Status::Error if inst.core.state != ModelState::Fatal => {
-            inst.core.state = ModelState::Error
-        }
-        _ => {}
-    }
-    status.into()
+    // SAFETY: forwarded contract.
+    unsafe { dispatch::<M, Fmi2Function>(c as usize, f, body) }
+        .map(Into::into)
+        .unwrap_or(fmi2Status::Error)
 }
 
 /// A checked input array: empty for `n == 0` (the pointer is then not looked at), an error for
@@ -225,10 +163,13 @@ pub unsafe fn instantiate<M: CoSimModel>(
         logging_on != fmi2False,
     );
     // SAFETY: as for the name.
-    if let Err(m) = unsafe { check_instantiate::<M>(name, fmu_type, fmu_guid) } {
-        logger.status(Status::Error, format_args!("fmi2Instantiate: {m}"));
-        return ptr::null_mut();
-    }
+    let interface = match unsafe { check_instantiate::<M>(name, fmu_type, fmu_guid) } {
+        Ok(i) => i,
+        Err(m) => {
+            logger.status(Status::Error, format_args!("fmi2Instantiate: {m}"));
+            return ptr::null_mut();
+        }
+    };
     let model = match catch_unwind(M::new) {
         Ok(m) => m,
         Err(payload) => {
@@ -239,7 +180,7 @@ pub unsafe fn instantiate<M: CoSimModel>(
             return ptr::null_mut();
         }
     };
-    let inst = Box::new(Instance::new(logger, model));
+    let inst = Box::new(Inst::new(logger, model, interface, None));
     inst.register() as fmi2Component
 }
 
@@ -251,20 +192,21 @@ unsafe fn check_instantiate<M: CoSimModel>(
     name: Result<Option<&str>, String>,
     fmu_type: c_int,
     fmu_guid: fmi2String,
-) -> Result<(), String> {
+) -> Result<Interface, String> {
     match name? {
         None | Some("") => return Err("missing instance name".into()),
         Some(_) => {}
     }
-    match fmu_type {
-        fmi2CoSimulation => {}
+    let interface = match fmu_type {
+        fmi2CoSimulation => Interface::CoSimulation,
+        fmi2ModelExchange if M::INFO.model_exchange => Interface::ModelExchange,
         fmi2ModelExchange => {
             return Err(
                 "fmuType is fmi2ModelExchange, but this FMU implements Co-Simulation only".into(),
             )
         }
         other => return Err(format!("invalid fmuType {other}")),
-    }
+    };
     let expected = M::INSTANTIATION_TOKEN;
     // SAFETY: NULL or NUL-terminated by contract.
     match unsafe { c_str(fmu_guid, "fmuGUID")? } {
@@ -286,11 +228,11 @@ unsafe fn check_instantiate<M: CoSimModel>(
     if M::INFO
         .capabilities
         .can_be_instantiated_only_once_per_process
-        && Instance::<M>::live_count() > 0
+        && Inst::<M>::live_count() > 0
     {
         return Err("this FMU can be instantiated only once per process".into());
     }
-    Ok(())
+    Ok(interface)
 }
 
 /// `fmi2FreeInstance`: accepted in every state; NULL, unknown or already freed handles are
@@ -299,7 +241,7 @@ unsafe fn check_instantiate<M: CoSimModel>(
 /// # Safety
 /// `c` may be anything (it is only used as a registry key).
 pub unsafe fn free_instance<M: CoSimModel>(c: fmi2Component) {
-    let _ = catch_unwind(|| drop(Instance::<M>::unregister(c as usize)));
+    let _ = catch_unwind(|| drop(Inst::<M>::unregister(c as usize)));
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -411,7 +353,10 @@ pub unsafe fn exit_initialization_mode<M: CoSimModel>(c: fmi2Component) -> fmi2S
     unsafe {
         with_instance::<M>(c, Fmi2Function::ExitInitializationMode, |inst| {
             inst.core.model.exit_initialization(&inst.logger)?;
-            inst.core.state = ModelState::StepComplete;
+            inst.core.state = match inst.core.interface {
+                Interface::CoSimulation => ModelState::StepComplete,
+                Interface::ModelExchange => ModelState::EventMode,
+            };
             inst.core.last_successful_time = inst.core.time;
             inst.dirty = true;
             Ok(Status::Ok)
@@ -443,7 +388,7 @@ pub unsafe fn reset<M: CoSimModel>(c: fmi2Component) -> fmi2Status {
         with_instance::<M>(c, Fmi2Function::Reset, |inst| {
             inst.core.model.reset();
             let model = inst.core.model.clone();
-            inst.core = Core::fresh(model);
+            inst.core = Core::fresh(model, inst.core.interface);
             inst.strings.clear();
             inst.dirty = true;
             Ok(Status::Ok)
@@ -457,7 +402,7 @@ pub unsafe fn reset<M: CoSimModel>(c: fmi2Component) -> fmi2Status {
 
 /// Shared body of the numeric getters.
 fn get_values<M: CoSimModel, T: Copy>(
-    inst: &mut Instance<M>,
+    inst: &mut Inst<M>,
     vrs: &[ValueReference],
     out: &mut [T],
     ty: VarType,
@@ -477,7 +422,7 @@ fn get_values<M: CoSimModel, T: Copy>(
 
 /// Shared body of the setters: table lookup, type and settability checks, then the model.
 fn set_values<M: CoSimModel, T: Copy>(
-    inst: &mut Instance<M>,
+    inst: &mut Inst<M>,
     vrs: &[ValueReference],
     values: &[T],
     ty: VarType,
@@ -706,9 +651,9 @@ fn require_serialize<M: CoSimModel>() -> Result<(), Fail> {
 /// Store `core` under the handle in `*slot`: a new handle if `*slot` is NULL, else the existing
 /// one (which must belong to this instance).
 fn store_state<M: CoSimModel>(
-    inst: &mut Instance<M>,
+    inst: &mut Inst<M>,
     slot: &mut fmi2FMUstate,
-    core: Core<M>,
+    core: Core<M, ModelState>,
 ) -> Res {
     if slot.is_null() {
         let h = new_handle();
@@ -726,7 +671,10 @@ fn store_state<M: CoSimModel>(
     Ok(Status::Ok)
 }
 
-fn saved_state<M: CoSimModel>(inst: &Instance<M>, s: fmi2FMUstate) -> Result<&Core<M>, Fail> {
+fn saved_state<M: CoSimModel>(
+    inst: &Inst<M>,
+    s: fmi2FMUstate,
+) -> Result<&Core<M, ModelState>, Fail> {
     inst.fmu_states.get(&(s as usize)).ok_or_else(|| {
         "FMUstate is not an FMU state of this instance (NULL, freed or foreign)".into()
     })
@@ -854,7 +802,7 @@ pub unsafe fn deserialize_fmu_state<M: CoSimModel>(
             require_serialize::<M>()?;
             let data = in_slice(bytes.cast::<u8>(), size, "serializedState[]")?;
             let slot = out_ref(state, "FMUstate")?;
-            let core = Core::<M>::deserialize(data)?;
+            let core = Core::<M, ModelState>::deserialize(data, inst.core.interface)?;
             store_state(inst, slot, core)
         })
     }
@@ -1054,7 +1002,7 @@ fn check_kind(kind: c_int) -> Result<(), Fail> {
     }
 }
 
-fn not_available<M: CoSimModel>(inst: &Instance<M>, f: Fmi2Function, kind: c_int) -> Res {
+fn not_available<M: CoSimModel>(inst: &Inst<M>, f: Fmi2Function, kind: c_int) -> Res {
     let what = match kind {
         fmi2DoStepStatus => {
             "fmi2DoStepStatus (no asynchronous step: fmi2DoStep never returns fmi2Pending)"
@@ -1179,11 +1127,12 @@ pub unsafe fn get_string_status<M: CoSimModel>(
 }
 
 // ---------------------------------------------------------------------------------------------
-// Model Exchange: exported so that no symbol is missing, always fmi2Error
+// Model Exchange
 // ---------------------------------------------------------------------------------------------
 
-/// Any Model Exchange function: logs "Model Exchange is not supported" and returns `fmi2Error`
-/// (the instance moves to the Error state, as for any error). Arguments are never touched.
+/// Any Model Exchange function of a Co-Simulation-only model: logs "Model Exchange is not
+/// supported" and returns `fmi2Error` (the instance moves to the Error state, as for any error).
+/// Arguments are never touched.
 ///
 /// # Safety
 /// `c` may be anything.
@@ -1196,7 +1145,201 @@ pub unsafe fn model_exchange_unsupported<M: CoSimModel>(
     } else {
         Fmi2Function::EnterEventMode
     };
-    unsafe { with_instance::<M>(c, f, |_| Ok(Status::Ok)) }
+    unsafe {
+        with_instance::<M>(c, f, |_| {
+            Err("Model Exchange is not supported, this FMU implements Co-Simulation only".into())
+        })
+    }
+}
+
+/// `fmi2EnterEventMode` (Model Exchange).
+///
+/// # Safety
+/// `c` may be anything.
+pub unsafe fn enter_event_mode<M: ModelExchange>(c: fmi2Component) -> fmi2Status {
+    unsafe {
+        with_instance::<M>(c, Fmi2Function::EnterEventMode, |inst| {
+            inst.core.state = ModelState::EventMode;
+            Ok(Status::Ok)
+        })
+    }
+}
+
+/// `fmi2NewDiscreteStates`: the model has no discrete states and no events, so every flag is
+/// false and no next event time is defined.
+///
+/// # Safety
+/// `event_info` must be NULL or point to an `fmi2EventInfo`.
+pub unsafe fn new_discrete_states<M: ModelExchange>(
+    c: fmi2Component,
+    event_info: *mut fmi2EventInfo,
+) -> fmi2Status {
+    unsafe {
+        with_instance::<M>(c, Fmi2Function::NewDiscreteStates, |inst| {
+            let out = out_ref(event_info, "fmi2eventInfo")?;
+            *out = fmi2EventInfo {
+                terminateSimulation: if inst.core.terminate_requested {
+                    fmi2True
+                } else {
+                    fmi2False
+                },
+                ..fmi2EventInfo::default()
+            };
+            Ok(Status::Ok)
+        })
+    }
+}
+
+/// `fmi2EnterContinuousTimeMode`.
+///
+/// # Safety
+/// `c` may be anything.
+pub unsafe fn enter_continuous_time_mode<M: ModelExchange>(c: fmi2Component) -> fmi2Status {
+    unsafe {
+        with_instance::<M>(c, Fmi2Function::EnterContinuousTimeMode, |inst| {
+            inst.core.state = ModelState::ContinuousTimeMode;
+            Ok(Status::Ok)
+        })
+    }
+}
+
+/// `fmi2CompletedIntegratorStep`: never asks for an event or termination.
+///
+/// # Safety
+/// The out pointers must be NULL or valid.
+pub unsafe fn completed_integrator_step<M: ModelExchange>(
+    c: fmi2Component,
+    _no_set_fmu_state_prior_to_current_point: fmi2Boolean,
+    enter_event_mode: *mut fmi2Boolean,
+    terminate_simulation: *mut fmi2Boolean,
+) -> fmi2Status {
+    unsafe {
+        with_instance::<M>(c, Fmi2Function::CompletedIntegratorStep, |_| {
+            *out_ref(enter_event_mode, "enterEventMode")? = fmi2False;
+            *out_ref(terminate_simulation, "terminateSimulation")? = fmi2False;
+            Ok(Status::Ok)
+        })
+    }
+}
+
+/// `fmi2SetTime`: must be finite.
+///
+/// # Safety
+/// `c` may be anything.
+pub unsafe fn set_time<M: ModelExchange>(c: fmi2Component, time: fmi2Real) -> fmi2Status {
+    unsafe {
+        with_instance::<M>(c, Fmi2Function::SetTime, |inst| {
+            if !time.is_finite() {
+                return Err(format!("time {time} is not finite").into());
+            }
+            inst.core.time = time;
+            inst.core.model.set_time(time);
+            inst.dirty = true;
+            Ok(Status::Ok)
+        })
+    }
+}
+
+/// `fmi2SetContinuousStates`: `nx` must be the number of states.
+///
+/// # Safety
+/// `x` must point to `nx` values.
+pub unsafe fn set_continuous_states<M: ModelExchange>(
+    c: fmi2Component,
+    x: *const fmi2Real,
+    nx: usize,
+) -> fmi2Status {
+    unsafe {
+        with_instance::<M>(c, Fmi2Function::SetContinuousStates, |inst| {
+            inst.check_n_states(nx, "nx")?;
+            let x = in_slice(x, nx, "x[]")?;
+            inst.core.model.set_continuous_states(x)?;
+            inst.dirty = true;
+            Ok(Status::Ok)
+        })
+    }
+}
+
+/// `fmi2GetDerivatives`: the model's derivatives at the current time, states and inputs (a
+/// model error, e.g. a state outside its domain, is `fmi2Error` with the reason logged; nothing is
+/// written then).
+///
+/// # Safety
+/// `derivatives` must point to `nx` writable values.
+pub unsafe fn get_derivatives<M: ModelExchange>(
+    c: fmi2Component,
+    derivatives: *mut fmi2Real,
+    nx: usize,
+) -> fmi2Status {
+    unsafe {
+        with_instance::<M>(c, Fmi2Function::GetDerivatives, |inst| {
+            inst.check_n_states(nx, "nx")?;
+            let out = out_slice(derivatives, nx, "derivatives[]")?;
+            inst.refresh()?;
+            let mut dx = vec![0.0; nx];
+            inst.core.model.derivatives(&mut dx)?;
+            out.copy_from_slice(&dx);
+            Ok(Status::Ok)
+        })
+    }
+}
+
+/// `fmi2GetEventIndicators`: there are none (`ni` must be 0).
+///
+/// # Safety
+/// `c` may be anything; the array is not touched.
+pub unsafe fn get_event_indicators<M: ModelExchange>(
+    c: fmi2Component,
+    _indicators: *mut fmi2Real,
+    ni: usize,
+) -> fmi2Status {
+    unsafe {
+        with_instance::<M>(c, Fmi2Function::GetEventIndicators, |_| {
+            if ni == 0 {
+                Ok(Status::Ok)
+            } else {
+                Err(format!("ni = {ni}, but the FMU has no event indicators").into())
+            }
+        })
+    }
+}
+
+/// `fmi2GetContinuousStates`.
+///
+/// # Safety
+/// `x` must point to `nx` writable values.
+pub unsafe fn get_continuous_states<M: ModelExchange>(
+    c: fmi2Component,
+    x: *mut fmi2Real,
+    nx: usize,
+) -> fmi2Status {
+    unsafe {
+        with_instance::<M>(c, Fmi2Function::GetContinuousStates, |inst| {
+            inst.check_n_states(nx, "nx")?;
+            let out = out_slice(x, nx, "x[]")?;
+            inst.core.model.continuous_states(out)?;
+            Ok(Status::Ok)
+        })
+    }
+}
+
+/// `fmi2GetNominalsOfContinuousStates`.
+///
+/// # Safety
+/// `x_nominal` must point to `nx` writable values.
+pub unsafe fn get_nominals_of_continuous_states<M: ModelExchange>(
+    c: fmi2Component,
+    x_nominal: *mut fmi2Real,
+    nx: usize,
+) -> fmi2Status {
+    unsafe {
+        with_instance::<M>(c, Fmi2Function::GetNominalsOfContinuousStates, |inst| {
+            inst.check_n_states(nx, "nx")?;
+            let out = out_slice(x_nominal, nx, "x_nominal[]")?;
+            inst.core.model.nominals(out);
+            Ok(Status::Ok)
+        })
+    }
 }
 
 // ---------------------------------------------------------------------------------------------

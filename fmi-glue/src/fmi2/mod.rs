@@ -3,7 +3,6 @@
 //! [`crate::export_fmi2!`].
 
 pub mod api;
-mod instance;
 pub mod state;
 pub mod types;
 
@@ -14,14 +13,30 @@ pub use state::{Fmi2Function, ModelState, StateMask};
 /// as `#[unsafe(no_mangle)] extern "C"` symbols of the crate that invokes it (once, in a cdylib).
 ///
 /// ```ignore
-/// fmi_glue::export_fmi2!(MyModel);
+/// fmi_glue::export_fmi2!(MyModel);                 // Co-Simulation only: ME functions fail
+/// fmi_glue::export_fmi2!(MyModel, model_exchange); // also Model Exchange (M: ModelExchange)
 /// ```
 ///
 /// The functions live in a hidden module `__fmi2_exports`; each one only forwards to the
-/// generic function of [`crate::fmi2::api`] inside a panic guard.
+/// generic function of [`crate::fmi2::api`] inside a panic guard. The second form requires
+/// `ModelInfo::model_exchange == true`, the first `false` (a compile-time check, so the XML and
+/// the binary cannot disagree).
 #[macro_export]
 macro_rules! export_fmi2 {
     ($model:ty) => {
+        $crate::export_fmi2!(@impl $model, cs_only);
+    };
+    ($model:ty, model_exchange) => {
+        $crate::export_fmi2!(@impl $model, model_exchange);
+    };
+    (@flag cs_only) => { false };
+    (@flag model_exchange) => { true };
+    (@impl $model:ty, $kind:ident) => {
+        const _: () = assert!(
+            <$model as $crate::CoSimModel>::INFO.model_exchange == $crate::export_fmi2!(@flag $kind),
+            "ModelInfo::model_exchange must match the `model_exchange` argument of export_fmi2!"
+        );
+
         #[doc(hidden)]
         type __Fmi2ExportedModel = $model;
 
@@ -381,6 +396,10 @@ macro_rules! export_fmi2 {
                 glue::guard_status(|| unsafe { glue::get_string_status::<Model>(c, s, value) })
             }
 
+            $crate::export_fmi2!(@me_fns $kind);
+        }
+    };
+    (@me_fns cs_only) => {
             // Model Exchange: exported so no symbol is missing; always fmi2Error.
 
             #[unsafe(no_mangle)]
@@ -480,7 +499,96 @@ macro_rules! export_fmi2 {
                     glue::model_exchange_unsupported::<Model>(c, F::GetNominalsOfContinuousStates)
                 })
             }
-        }
+    };
+    (@me_fns model_exchange) => {
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2EnterEventMode(c: fmi2Component) -> fmi2Status {
+                glue::guard_status(|| unsafe { glue::enter_event_mode::<Model>(c) })
+            }
+
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2NewDiscreteStates(
+                c: fmi2Component,
+                eventInfo: *mut fmi2EventInfo,
+            ) -> fmi2Status {
+                glue::guard_status(|| unsafe { glue::new_discrete_states::<Model>(c, eventInfo) })
+            }
+
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2EnterContinuousTimeMode(c: fmi2Component) -> fmi2Status {
+                glue::guard_status(|| unsafe { glue::enter_continuous_time_mode::<Model>(c) })
+            }
+
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2CompletedIntegratorStep(
+                c: fmi2Component,
+                noSetFMUStatePriorToCurrentPoint: fmi2Boolean,
+                enterEventMode: *mut fmi2Boolean,
+                terminateSimulation: *mut fmi2Boolean,
+            ) -> fmi2Status {
+                glue::guard_status(|| unsafe {
+                    glue::completed_integrator_step::<Model>(
+                        c,
+                        noSetFMUStatePriorToCurrentPoint,
+                        enterEventMode,
+                        terminateSimulation,
+                    )
+                })
+            }
+
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2SetTime(c: fmi2Component, time: fmi2Real) -> fmi2Status {
+                glue::guard_status(|| unsafe { glue::set_time::<Model>(c, time) })
+            }
+
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2SetContinuousStates(
+                c: fmi2Component,
+                x: *const fmi2Real,
+                nx: usize,
+            ) -> fmi2Status {
+                glue::guard_status(|| unsafe { glue::set_continuous_states::<Model>(c, x, nx) })
+            }
+
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2GetDerivatives(
+                c: fmi2Component,
+                derivatives: *mut fmi2Real,
+                nx: usize,
+            ) -> fmi2Status {
+                glue::guard_status(|| unsafe { glue::get_derivatives::<Model>(c, derivatives, nx) })
+            }
+
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2GetEventIndicators(
+                c: fmi2Component,
+                eventIndicators: *mut fmi2Real,
+                ni: usize,
+            ) -> fmi2Status {
+                glue::guard_status(|| unsafe {
+                    glue::get_event_indicators::<Model>(c, eventIndicators, ni)
+                })
+            }
+
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2GetContinuousStates(
+                c: fmi2Component,
+                x: *mut fmi2Real,
+                nx: usize,
+            ) -> fmi2Status {
+                glue::guard_status(|| unsafe { glue::get_continuous_states::<Model>(c, x, nx) })
+            }
+
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2GetNominalsOfContinuousStates(
+                c: fmi2Component,
+                x_nominal: *mut fmi2Real,
+                nx: usize,
+            ) -> fmi2Status {
+                glue::guard_status(|| unsafe {
+                    glue::get_nominals_of_continuous_states::<Model>(c, x_nominal, nx)
+                })
+            }
     };
 }
 

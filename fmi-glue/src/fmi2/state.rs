@@ -5,6 +5,9 @@
 //! releasing memory is always safe; `Error` and `Fatal` are states of their own (the
 //! Reference-FMUs fold them into Terminated/StartAndEnd).
 
+use crate::instance::Interface;
+use crate::variables::SetPhase;
+
 /// Life-cycle state of an instance.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 #[repr(u16)]
@@ -13,9 +16,9 @@ pub enum ModelState {
     Instantiated = 1 << 0,
     /// After `fmi2EnterInitializationMode`.
     InitializationMode = 1 << 1,
-    /// Model Exchange event mode (never entered: Co-Simulation only).
+    /// Model Exchange event mode (after `fmi2ExitInitializationMode` / `fmi2EnterEventMode`).
     EventMode = 1 << 2,
-    /// Model Exchange continuous-time mode (never entered).
+    /// Model Exchange continuous-time mode (after `fmi2EnterContinuousTimeMode`).
     ContinuousTimeMode = 1 << 3,
     /// After `fmi2ExitInitializationMode` or a successful `fmi2DoStep`.
     StepComplete = 1 << 4,
@@ -50,15 +53,61 @@ impl ModelState {
             ModelState::Fatal => "Fatal",
         }
     }
+}
 
-    /// Code used in serialized FMU states.
-    pub(crate) fn code(self) -> u16 {
+impl crate::instance::Lifecycle for ModelState {
+    const MAGIC: u64 = 0x464d_4932_474c_5545; // "FMI2GLUE"
+    const INSTANTIATED: Self = ModelState::Instantiated;
+    const ERROR: Self = ModelState::Error;
+    const FATAL: Self = ModelState::Fatal;
+    fn name(self) -> &'static str {
+        ModelState::name(self)
+    }
+    fn code(self) -> u16 {
         self as u16
     }
+    fn from_code(code: u16) -> Option<ModelState> {
+        ALL_STATES.into_iter().find(|s| *s as u16 == code)
+    }
+    fn set_phase(self) -> Option<SetPhase> {
+        match self {
+            ModelState::Instantiated => Some(SetPhase::Instantiated),
+            ModelState::InitializationMode => Some(SetPhase::Initialization),
+            ModelState::StepComplete | ModelState::EventMode => Some(SetPhase::Stepping),
+            ModelState::ContinuousTimeMode => Some(SetPhase::ContinuousTime),
+            _ => None,
+        }
+    }
+}
 
-    /// Inverse of [`ModelState::code`].
-    pub(crate) fn from_code(code: u16) -> Option<ModelState> {
-        ALL_STATES.into_iter().find(|s| s.code() == code)
+impl crate::instance::ApiFunction for Fmi2Function {
+    type State = ModelState;
+    fn name(self) -> &'static str {
+        Fmi2Function::name(self)
+    }
+    fn allowed_in(self, state: ModelState) -> bool {
+        self.allowed().contains(state)
+    }
+    fn interface_only(self) -> Option<Interface> {
+        use Fmi2Function::*;
+        if self.is_model_exchange_only() {
+            Some(Interface::ModelExchange)
+        } else if matches!(
+            self,
+            SetRealInputDerivatives
+                | GetRealOutputDerivatives
+                | DoStep
+                | CancelStep
+                | GetStatus
+                | GetRealStatus
+                | GetIntegerStatus
+                | GetBooleanStatus
+                | GetStringStatus
+        ) {
+            Some(Interface::CoSimulation)
+        } else {
+            None
+        }
     }
 }
 

@@ -1,0 +1,502 @@
+//! The instance behind an `fmi2Component` / `fmi3Instance`, the registry of live instances, and
+//! the one dispatch routine every instance function of both FMI versions goes through.
+//!
+//! **Handles, not addresses.** The handle given to the master (and every saved FMU state) is an
+//! opaque, never-reused number from a process-wide counter, looked up in a registry behind a
+//! `Mutex`. A NULL, foreign, stale (freed), wrong-model or wrong-FMI-version handle is therefore
+//! rejected without ever being dereferenced, even if the allocator has reused the freed memory.
+//! The instance itself still carries a magic cookie, checked after the lookup, as a guard against
+//! memory corruption.
+//!
+//! **One instance type for both versions.** [`Instance`] is generic over the life-cycle state
+//! type ([`Lifecycle`]: `fmi2::ModelState` or `fmi3::ModelState`); the registry key includes it,
+//! so an FMI 2 handle passed to an `fmi3*` function of the same library is an unknown handle.
+
+use std::any::{Any, TypeId};
+use std::collections::BTreeMap;
+use std::ffi::CString;
+use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::{Mutex, PoisonError};
+
+use crate::logger::{Logger, Status};
+use crate::model::{CoSimModel, Experiment, ModelError};
+use crate::state_bytes::{StateReader, StateWriter};
+use crate::variables::{state_derivatives, SetPhase, ValueReference, VarType, Variable};
+
+const STATE_FORMAT_VERSION: u32 = 2;
+
+/// First handle value and distance between handles (so that handles look like aligned pointers
+/// to tools that print them, and small integers such as 1 are never valid).
+const HANDLE_BASE: usize = 0x0f31_0000;
+const HANDLE_STRIDE: usize = 0x10;
+static NEXT_HANDLE: AtomicUsize = AtomicUsize::new(0);
+
+pub(crate) fn new_handle() -> usize {
+    HANDLE_BASE + NEXT_HANDLE.fetch_add(1, Ordering::Relaxed) * HANDLE_STRIDE
+}
+
+/// Which interface an instance was created for.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Interface {
+    /// Model Exchange: the master integrates the continuous states.
+    ModelExchange,
+    /// Co-Simulation: the FMU integrates between communication points.
+    CoSimulation,
+}
+
+impl Interface {
+    /// Name used in messages.
+    pub fn name(self) -> &'static str {
+        match self {
+            Interface::ModelExchange => "Model Exchange",
+            Interface::CoSimulation => "Co-Simulation",
+        }
+    }
+    fn code(self) -> u8 {
+        match self {
+            Interface::ModelExchange => 1,
+            Interface::CoSimulation => 2,
+        }
+    }
+    fn from_code(c: u8) -> Option<Interface> {
+        match c {
+            1 => Some(Interface::ModelExchange),
+            2 => Some(Interface::CoSimulation),
+            _ => None,
+        }
+    }
+}
+
+/// A life-cycle state enum of one FMI version.
+pub(crate) trait Lifecycle: Copy + Eq + Send + std::fmt::Debug + 'static {
+    /// Magic cookie of instances and serialized states of this version.
+    const MAGIC: u64;
+    /// After instantiation / reset.
+    const INSTANTIATED: Self;
+    /// After a call returned Error.
+    const ERROR: Self;
+    /// After a call returned Fatal.
+    const FATAL: Self;
+    /// Name used in messages.
+    fn name(self) -> &'static str;
+    /// Code used in serialized FMU states.
+    fn code(self) -> u16;
+    /// Inverse of [`Lifecycle::code`].
+    fn from_code(code: u16) -> Option<Self>;
+    /// Which variable-settability rules apply in this state (None: nothing can be set).
+    fn set_phase(self) -> Option<SetPhase>;
+}
+
+/// An instance function of one FMI version, as data.
+pub(crate) trait ApiFunction: Copy {
+    /// The version's life-cycle state.
+    type State: Lifecycle;
+    /// The C name.
+    fn name(self) -> &'static str;
+    /// Whether the function may be called in `state`.
+    fn allowed_in(self, state: Self::State) -> bool;
+    /// `Some(i)` if the function belongs to interface `i` only.
+    fn interface_only(self) -> Option<Interface>;
+}
+
+struct Entry {
+    address: usize,
+    key: TypeId,
+}
+
+static REGISTRY: Mutex<BTreeMap<usize, Entry>> = Mutex::new(BTreeMap::new());
+
+fn registry() -> std::sync::MutexGuard<'static, BTreeMap<usize, Entry>> {
+    REGISTRY.lock().unwrap_or_else(PoisonError::into_inner)
+}
+
+/// What `GetFMUstate` copies and `SetFMUstate` restores.
+#[derive(Clone)]
+pub(crate) struct Core<M, S> {
+    pub model: M,
+    pub state: S,
+    pub interface: Interface,
+    pub time: f64,
+    pub last_successful_time: f64,
+    pub terminate_requested: bool,
+    pub experiment: Experiment,
+    pub first_step: Option<f64>,
+}
+
+impl<M: CoSimModel, S: Lifecycle> Core<M, S> {
+    pub fn fresh(model: M, interface: Interface) -> Core<M, S> {
+        Core {
+            model,
+            state: S::INSTANTIATED,
+            interface,
+            time: 0.0,
+            last_successful_time: 0.0,
+            terminate_requested: false,
+            experiment: Experiment {
+                start_time: 0.0,
+                stop_time: None,
+                tolerance: None,
+            },
+            first_step: None,
+        }
+    }
+
+    /// Glue header + the model's own bytes.
+    pub fn serialize(&self) -> Result<Vec<u8>, String> {
+        let model = self.model.serialize_state()?;
+        let mut w = StateWriter::new();
+        w.u64(S::MAGIC)
+            .u32(STATE_FORMAT_VERSION)
+            .str(M::INSTANTIATION_TOKEN.as_str())
+            .u8(self.interface.code())
+            .u16(self.state.code())
+            .f64(self.time)
+            .f64(self.last_successful_time)
+            .bool(self.terminate_requested)
+            .f64(self.experiment.start_time)
+            .opt_f64(self.experiment.stop_time)
+            .opt_f64(self.experiment.tolerance)
+            .opt_f64(self.first_step)
+            .bytes(&model);
+        Ok(w.finish())
+    }
+
+    /// Inverse of [`Core::serialize`]; `interface` is the instance's own (a state saved by a
+    /// Model Exchange instance cannot be restored into a Co-Simulation one).
+    pub fn deserialize(bytes: &[u8], interface: Interface) -> Result<Core<M, S>, String> {
+        let mut r = StateReader::new(bytes);
+        if r.u64()? != S::MAGIC {
+            return Err(
+                "not a serialized FMU state of this FMU and FMI version (bad magic)".into(),
+            );
+        }
+        let version = r.u32()?;
+        if version != STATE_FORMAT_VERSION {
+            return Err(format!("unsupported serialized state format {version}"));
+        }
+        let token = r.string()?;
+        if token != M::INSTANTIATION_TOKEN.as_str() {
+            return Err(format!(
+                "serialized state belongs to {token}, this FMU is {}",
+                M::INSTANTIATION_TOKEN
+            ));
+        }
+        let saved_interface =
+            Interface::from_code(r.u8()?).ok_or("serialized state: bad interface code")?;
+        if saved_interface != interface {
+            return Err(format!(
+                "serialized state was saved by a {} instance, this instance is {}",
+                saved_interface.name(),
+                interface.name()
+            ));
+        }
+        let code = r.u16()?;
+        let state = S::from_code(code)
+            .filter(|s| *s != S::FATAL)
+            .ok_or_else(|| format!("serialized state: bad life-cycle state {code}"))?;
+        let time = r.f64()?;
+        let last_successful_time = r.f64()?;
+        let terminate_requested = r.bool()?;
+        let experiment = Experiment {
+            start_time: r.f64()?,
+            stop_time: r.opt_f64()?,
+            tolerance: r.opt_f64()?,
+        };
+        let first_step = r.opt_f64()?;
+        let model = M::deserialize_state(r.bytes()?)?;
+        r.finish()?;
+        Ok(Core {
+            model,
+            state,
+            interface,
+            time,
+            last_successful_time,
+            terminate_requested,
+            experiment,
+            first_step,
+        })
+    }
+}
+
+pub(crate) struct Instance<M: CoSimModel, S: Lifecycle> {
+    magic: u64,
+    pub handle: usize,
+    pub logger: Logger,
+    pub core: Core<M, S>,
+    /// Something changed since the last `calculate_values`.
+    pub dirty: bool,
+    /// Value reference → index in `M::VARIABLES`.
+    index: BTreeMap<ValueReference, usize>,
+    /// Number of continuous states (Model Exchange).
+    pub n_states: usize,
+    /// Value reference of the implicit independent variable `time` (FMI 3 XMLs of tables that
+    /// declare none), read as the instance's time.
+    pub implicit_time: Option<ValueReference>,
+    /// Strings returned by the last string getter (valid until the next one).
+    pub strings: Vec<CString>,
+    /// Saved FMU states by handle.
+    pub fmu_states: BTreeMap<usize, Core<M, S>>,
+}
+
+/// A failed call: the status it returns and the message logged.
+pub(crate) enum Fail {
+    Error(String),
+    Fatal(String),
+}
+
+impl From<String> for Fail {
+    fn from(s: String) -> Fail {
+        Fail::Error(s)
+    }
+}
+
+impl From<&str> for Fail {
+    fn from(s: &str) -> Fail {
+        Fail::Error(s.to_string())
+    }
+}
+
+impl From<ModelError> for Fail {
+    fn from(e: ModelError) -> Fail {
+        match e {
+            ModelError::Error(m) => Fail::Error(m),
+            ModelError::Fatal(m) => Fail::Fatal(m),
+        }
+    }
+}
+
+pub(crate) type Res = Result<Status, Fail>;
+
+/// Text of a panic payload.
+pub(crate) fn panic_text(payload: &(dyn Any + Send)) -> String {
+    if let Some(s) = payload.downcast_ref::<&str>() {
+        (*s).to_string()
+    } else if let Some(s) = payload.downcast_ref::<String>() {
+        s.clone()
+    } else {
+        "(non-string panic payload)".to_string()
+    }
+}
+
+impl<M: CoSimModel, S: Lifecycle> Instance<M, S> {
+    pub fn new(
+        logger: Logger,
+        model: M,
+        interface: Interface,
+        implicit_time: Option<ValueReference>,
+    ) -> Instance<M, S> {
+        let index = M::VARIABLES
+            .iter()
+            .enumerate()
+            .map(|(i, v)| (v.value_reference, i))
+            .collect();
+        Instance {
+            magic: S::MAGIC,
+            handle: 0,
+            logger,
+            core: Core::fresh(model, interface),
+            dirty: true,
+            index,
+            n_states: state_derivatives(M::VARIABLES).len(),
+            implicit_time,
+            strings: Vec::new(),
+            fmu_states: BTreeMap::new(),
+        }
+    }
+
+    fn key() -> TypeId {
+        TypeId::of::<Instance<M, S>>()
+    }
+
+    /// Move into the registry; returns the handle.
+    pub fn register(mut self: Box<Self>) -> usize {
+        let handle = new_handle();
+        self.handle = handle;
+        let address = Box::into_raw(self) as usize;
+        registry().insert(
+            handle,
+            Entry {
+                address,
+                key: Self::key(),
+            },
+        );
+        handle
+    }
+
+    /// The live instance of model `M` (and this FMI version) behind `handle`, if any.
+    ///
+    /// # Safety
+    /// The caller must not hold another reference to the same instance (FMI forbids concurrent
+    /// calls on one instance).
+    pub unsafe fn lookup<'a>(handle: usize) -> Option<&'a mut Instance<M, S>> {
+        let address = {
+            let reg = registry();
+            let e = reg.get(&handle)?;
+            if e.key != Self::key() {
+                return None;
+            }
+            e.address
+        };
+        // SAFETY: addresses in the registry come from Box::into_raw of an Instance<M, S> (type
+        // checked above) and are removed before the box is freed.
+        let inst = unsafe { &mut *(address as *mut Instance<M, S>) };
+        (inst.magic == S::MAGIC && inst.handle == handle).then_some(inst)
+    }
+
+    /// Take the instance out of the registry (for `FreeInstance`).
+    pub fn unregister(handle: usize) -> Option<Box<Instance<M, S>>> {
+        let mut reg = registry();
+        let e = reg.get(&handle)?;
+        if e.key != Self::key() {
+            return None;
+        }
+        let address = e.address;
+        reg.remove(&handle);
+        drop(reg);
+        // SAFETY: as in `lookup`; the entry is gone, so no other call can reach the box.
+        let mut inst = unsafe { Box::from_raw(address as *mut Instance<M, S>) };
+        inst.magic = 0;
+        Some(inst)
+    }
+
+    /// Number of live instances of `M` (this FMI version) in this process.
+    pub fn live_count() -> usize {
+        registry().values().filter(|e| e.key == Self::key()).count()
+    }
+
+    /// The table entry for `vr`, checked to be of type `ty`.
+    pub fn variable(&self, vr: ValueReference, ty: VarType) -> Result<&'static Variable, String> {
+        let vars: &'static [Variable] = M::VARIABLES;
+        let v = self
+            .index
+            .get(&vr)
+            .and_then(|&i| vars.get(i))
+            .ok_or_else(|| {
+                if Some(vr) == self.implicit_time {
+                    format!("value reference {vr} is the independent variable time (Float64)")
+                } else {
+                    format!("unknown value reference {vr}")
+                }
+            })?;
+        if v.var_type() != ty {
+            return Err(format!(
+                "value reference {vr} is the {} variable \"{}\", not a {} variable",
+                v.var_type().as_str(),
+                v.name,
+                ty.as_str()
+            ));
+        }
+        Ok(v)
+    }
+
+    /// Call `calculate_values` if something changed.
+    pub fn refresh(&mut self) -> Result<(), Fail> {
+        if self.dirty {
+            self.core.model.calculate_values(&self.logger)?;
+            self.dirty = false;
+        }
+        Ok(())
+    }
+
+    /// Which settability rules apply now.
+    pub fn set_phase(&self) -> Result<SetPhase, String> {
+        self.core.state.set_phase().ok_or_else(|| {
+            format!(
+                "variables cannot be set in state {}",
+                self.core.state.name()
+            )
+        })
+    }
+
+    /// Check a Model Exchange array length.
+    pub fn check_n_states(&self, n: usize, what: &str) -> Result<(), String> {
+        if n == self.n_states {
+            Ok(())
+        } else {
+            Err(format!(
+                "{what} = {n}, but the FMU has {} continuous states",
+                self.n_states
+            ))
+        }
+    }
+}
+
+/// The single entry point for instance functions of both versions:
+/// 1. resolve the handle in the registry (`None` for NULL, unknown, freed, wrong-model or
+///    wrong-version handles: the caller returns Error without logging, there is no logger),
+/// 2. reject functions of an interface the model or the instance does not have,
+/// 3. check the life-cycle mask ("Illegal call sequence: X is not allowed in state Y"),
+/// 4. run the body inside `catch_unwind` (a panic is logged and becomes Fatal),
+/// 5. merge the body's status with warnings the model logged (worst wins), and move the
+///    instance to the Error state on Error and to Fatal on Fatal.
+///
+/// # Safety
+/// `handle` may be anything; it is only dereferenced if it is a live handle of `Instance<M, S>`.
+pub(crate) unsafe fn dispatch<M: CoSimModel, F: ApiFunction>(
+    handle: usize,
+    f: F,
+    body: impl FnOnce(&mut Instance<M, F::State>) -> Res,
+) -> Option<Status> {
+    // SAFETY: FMI forbids concurrent calls on one instance, so no other reference exists.
+    let inst = unsafe { Instance::<M, F::State>::lookup(handle) }?;
+    inst.logger.take_worst();
+    let mismatch = match f.interface_only() {
+        Some(Interface::ModelExchange) if !M::INFO.model_exchange => Some(format!(
+            "{}: Model Exchange is not supported, this FMU implements Co-Simulation only",
+            f.name()
+        )),
+        Some(i) if i != inst.core.interface => Some(format!(
+            "{}: this is a {} function, but the instance was instantiated for {}",
+            f.name(),
+            i.name(),
+            inst.core.interface.name()
+        )),
+        _ => None,
+    };
+    let status = if let Some(m) = mismatch {
+        inst.logger.status(Status::Error, m);
+        Status::Error
+    } else if !f.allowed_in(inst.core.state) {
+        inst.logger.status(
+            Status::Error,
+            format_args!(
+                "Illegal call sequence: {} is not allowed in state {}",
+                f.name(),
+                inst.core.state.name()
+            ),
+        );
+        Status::Error
+    } else {
+        match catch_unwind(AssertUnwindSafe(|| body(&mut *inst))) {
+            Ok(Ok(s)) => s,
+            Ok(Err(Fail::Error(m))) => {
+                inst.logger
+                    .status(Status::Error, format_args!("{}: {m}", f.name()));
+                Status::Error
+            }
+            Ok(Err(Fail::Fatal(m))) => {
+                inst.logger
+                    .status(Status::Fatal, format_args!("{}: {m}", f.name()));
+                Status::Fatal
+            }
+            Err(payload) => {
+                inst.logger.status(
+                    Status::Fatal,
+                    format_args!("{}: panic: {}", f.name(), panic_text(&*payload)),
+                );
+                Status::Fatal
+            }
+        }
+    };
+    let status = status.worst(inst.logger.take_worst());
+    let fatal = <F::State as Lifecycle>::FATAL;
+    match status {
+        Status::Fatal => inst.core.state = fatal,
+        Status::Error if inst.core.state != fatal => {
+            inst.core.state = <F::State as Lifecycle>::ERROR
+        }
+        _ => {}
+    }
+    Some(status)
+}
