@@ -5,3 +5,4 @@
 //! `target/release/examples/liblag_fmu.so`; `cargo xtask fmu-demo` packages it as `lag.fmu`.
 
 fmi_glue::export_fmi2!(fmi_glue::demo::Lag);
+fmi_glue::export_fmi3!(fmi_glue::demo::Lag);

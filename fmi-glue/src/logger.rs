@@ -11,6 +11,7 @@ use std::ffi::{c_void, CStr, CString};
 use std::fmt::Display;
 
 use crate::fmi2::types::{fmi2CallbackLogger, fmi2Status};
+use crate::fmi3::types::{fmi3LogMessageCallback, fmi3Status};
 
 /// Status of a call, ordered by severity (worst wins when merging).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
@@ -42,6 +43,18 @@ impl From<Status> for fmi2Status {
             Status::Discard => fmi2Status::Discard,
             Status::Error => fmi2Status::Error,
             Status::Fatal => fmi2Status::Fatal,
+        }
+    }
+}
+
+impl From<Status> for fmi3Status {
+    fn from(s: Status) -> fmi3Status {
+        match s {
+            Status::Ok => fmi3Status::OK,
+            Status::Warning => fmi3Status::Warning,
+            Status::Discard => fmi3Status::Discard,
+            Status::Error => fmi3Status::Error,
+            Status::Fatal => fmi3Status::Fatal,
         }
     }
 }
@@ -136,6 +149,10 @@ enum Sink {
         environment: *mut c_void,
         instance_name: CString,
     },
+    Fmi3 {
+        callback: fmi3LogMessageCallback,
+        environment: *mut c_void,
+    },
     Capture(RefCell<Vec<Captured>>),
 }
 
@@ -188,6 +205,25 @@ impl Logger {
                     callback,
                     environment,
                     instance_name: to_cstring(instance_name),
+                },
+            },
+            enabled: [logging_on; 5],
+            worst: Cell::new(Status::Ok),
+        }
+    }
+
+    /// A logger forwarding to an FMI 3 master's `logMessage` (may be `None`: nothing is logged).
+    pub(crate) fn fmi3(
+        callback: fmi3LogMessageCallback,
+        environment: *mut c_void,
+        logging_on: bool,
+    ) -> Logger {
+        Logger {
+            sink: match callback {
+                None => Sink::Silent,
+                Some(_) => Sink::Fmi3 {
+                    callback,
+                    environment,
                 },
             },
             enabled: [logging_on; 5],
@@ -251,6 +287,23 @@ impl Logger {
                 }
             }
             Sink::Fmi2 { callback: None, .. } => {}
+            Sink::Fmi3 {
+                callback: Some(cb),
+                environment,
+            } => {
+                let text = to_cstring(&message.to_string());
+                // SAFETY: the callback was supplied by the master at instantiation; both strings
+                // are valid NUL-terminated strings that outlive the call.
+                unsafe {
+                    (*cb)(
+                        *environment,
+                        status.into(),
+                        category.c_name().as_ptr(),
+                        text.as_ptr(),
+                    );
+                }
+            }
+            Sink::Fmi3 { callback: None, .. } => {}
         }
     }
 

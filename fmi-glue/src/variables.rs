@@ -998,3 +998,22 @@ pub fn find_unit<'a>(extra: &'a [Unit], name: &str) -> Option<&'a Unit> {
         .chain(STANDARD_UNITS.iter())
         .find(|u| u.name == name)
 }
+
+/// FMI 3.0 requires exactly one independent variable. For a table that declares none, the FMI 3
+/// `modelDescription.xml` adds `time` (Float64, unit s, causality independent) under this value
+/// reference — 0 if the table does not use it, else one more than the largest — and the FMI 3
+/// glue answers `fmi3GetFloat64` of it with the instance's time. `None` if the table has an
+/// independent variable of its own (the model then handles it, as in FMI 2).
+pub fn implicit_time_vr(vars: &[Variable]) -> Option<ValueReference> {
+    if vars.iter().any(|v| v.causality == Causality::Independent) {
+        return None;
+    }
+    if vars.iter().all(|v| v.value_reference != 0) {
+        Some(0)
+    } else {
+        vars.iter()
+            .map(|v| v.value_reference)
+            .max()
+            .map(|m| m.saturating_add(1))
+    }
+}

@@ -21,7 +21,9 @@ use std::ptr;
 
 use super::state::{Fmi2Function, ModelState};
 use super::types::*;
-use crate::instance::{dispatch, new_handle, panic_text, Core, Fail, Instance, Interface, Res};
+use crate::instance::{
+    dispatch, new_handle, panic_text, Core, Fail, Instance, Interface, Lifecycle, Res,
+};
 use crate::logger::{Logger, Status};
 use crate::model::{CoSimModel, ModelExchange, StepOutcome};
 use crate::variables::{validate_variables, ValueReference, VarType};
@@ -49,7 +51,11 @@ unsafe fn with_instance<M: CoSimModel>(
 ///
 /// # Safety
 /// For `n > 0` a non-NULL `ptr` must point to `n` readable `T`s that stay valid for `'a`.
-unsafe fn in_slice<'a, T>(ptr: *const T, n: usize, what: &str) -> Result<&'a [T], String> {
+pub(crate) unsafe fn in_slice<'a, T>(
+    ptr: *const T,
+    n: usize,
+    what: &str,
+) -> Result<&'a [T], String> {
     if n == 0 {
         return Ok(&[]);
     }
@@ -69,7 +75,11 @@ unsafe fn in_slice<'a, T>(ptr: *const T, n: usize, what: &str) -> Result<&'a [T]
 ///
 /// # Safety
 /// As [`in_slice`], for writable memory not aliased by other arguments.
-unsafe fn out_slice<'a, T>(ptr: *mut T, n: usize, what: &str) -> Result<&'a mut [T], String> {
+pub(crate) unsafe fn out_slice<'a, T>(
+    ptr: *mut T,
+    n: usize,
+    what: &str,
+) -> Result<&'a mut [T], String> {
     if n == 0 {
         return Ok(&mut []);
     }
@@ -89,7 +99,7 @@ unsafe fn out_slice<'a, T>(ptr: *mut T, n: usize, what: &str) -> Result<&'a mut 
 ///
 /// # Safety
 /// A non-NULL `ptr` must be valid for writes for `'a`.
-unsafe fn out_ref<'a, T>(ptr: *mut T, what: &str) -> Result<&'a mut T, String> {
+pub(crate) unsafe fn out_ref<'a, T>(ptr: *mut T, what: &str) -> Result<&'a mut T, String> {
     if ptr.is_null() || !ptr.is_aligned() {
         return Err(format!("argument {what} is NULL or misaligned"));
     }
@@ -101,7 +111,7 @@ unsafe fn out_ref<'a, T>(ptr: *mut T, what: &str) -> Result<&'a mut T, String> {
 ///
 /// # Safety
 /// A non-NULL `s` must point to a NUL-terminated string.
-unsafe fn c_str<'a>(s: *const c_char, what: &str) -> Result<Option<&'a str>, String> {
+pub(crate) unsafe fn c_str<'a>(s: *const c_char, what: &str) -> Result<Option<&'a str>, String> {
     if s.is_null() {
         return Ok(None);
     }
@@ -401,8 +411,8 @@ pub unsafe fn reset<M: CoSimModel>(c: fmi2Component) -> fmi2Status {
 // ---------------------------------------------------------------------------------------------
 
 /// Shared body of the numeric getters.
-fn get_values<M: CoSimModel, T: Copy>(
-    inst: &mut Inst<M>,
+pub(crate) fn get_values<M: CoSimModel, S: Lifecycle, T: Copy>(
+    inst: &mut Instance<M, S>,
     vrs: &[ValueReference],
     out: &mut [T],
     ty: VarType,
@@ -421,8 +431,8 @@ fn get_values<M: CoSimModel, T: Copy>(
 }
 
 /// Shared body of the setters: table lookup, type and settability checks, then the model.
-fn set_values<M: CoSimModel, T: Copy>(
-    inst: &mut Inst<M>,
+pub(crate) fn set_values<M: CoSimModel, S: Lifecycle, T: Copy>(
+    inst: &mut Instance<M, S>,
     vrs: &[ValueReference],
     values: &[T],
     ty: VarType,
@@ -632,7 +642,7 @@ pub unsafe fn set_string<M: CoSimModel>(
 // FMU state
 // ---------------------------------------------------------------------------------------------
 
-fn require_fmu_state<M: CoSimModel>() -> Result<(), Fail> {
+pub(crate) fn require_fmu_state<M: CoSimModel>() -> Result<(), Fail> {
     if M::INFO.capabilities.can_get_and_set_fmu_state {
         Ok(())
     } else {
@@ -640,7 +650,7 @@ fn require_fmu_state<M: CoSimModel>() -> Result<(), Fail> {
     }
 }
 
-fn require_serialize<M: CoSimModel>() -> Result<(), Fail> {
+pub(crate) fn require_serialize<M: CoSimModel>() -> Result<(), Fail> {
     if M::INFO.capabilities.can_serialize_fmu_state {
         Ok(())
     } else {
@@ -650,10 +660,10 @@ fn require_serialize<M: CoSimModel>() -> Result<(), Fail> {
 
 /// Store `core` under the handle in `*slot`: a new handle if `*slot` is NULL, else the existing
 /// one (which must belong to this instance).
-fn store_state<M: CoSimModel>(
-    inst: &mut Inst<M>,
-    slot: &mut fmi2FMUstate,
-    core: Core<M, ModelState>,
+pub(crate) fn store_state<M: CoSimModel, S: Lifecycle>(
+    inst: &mut Instance<M, S>,
+    slot: &mut *mut std::ffi::c_void,
+    core: Core<M, S>,
 ) -> Res {
     if slot.is_null() {
         let h = new_handle();
@@ -671,10 +681,10 @@ fn store_state<M: CoSimModel>(
     Ok(Status::Ok)
 }
 
-fn saved_state<M: CoSimModel>(
-    inst: &Inst<M>,
-    s: fmi2FMUstate,
-) -> Result<&Core<M, ModelState>, Fail> {
+pub(crate) fn saved_state<M: CoSimModel, S: Lifecycle>(
+    inst: &Instance<M, S>,
+    s: *mut std::ffi::c_void,
+) -> Result<&Core<M, S>, Fail> {
     inst.fmu_states.get(&(s as usize)).ok_or_else(|| {
         "FMUstate is not an FMU state of this instance (NULL, freed or foreign)".into()
     })

@@ -1,0 +1,1311 @@
+//! The FMI 3.0 functions as generic Rust functions over a [`CoSimModel`] (and, for Model
+//! Exchange, a [`ModelExchange`]). [`crate::export_fmi3!`] only forwards to these.
+//!
+//! Same rules as [`crate::fmi2::api`]: every instance function goes through one dispatch
+//! (handle lookup in the registry, interface and life-cycle checks, `catch_unwind`, status
+//! merge, Error/Fatal states); errors are logged with the function's name through the master's
+//! `logMessage` callback (Error and Fatal always, the rest when their category is on).
+//!
+//! Types: the tables have Real (→ `Float64`), Integer (→ `Int32`), Boolean and String variables.
+//! The getters and setters of the other FMI 3 types (Float32, Int8 … UInt64, Binary) are
+//! exported and behave as the standard says for a model without variables of that type: with no
+//! value references they succeed, any value reference is an error naming its real type. Arrays
+//! are not used: `nValues` must equal `nValueReferences`.
+#![allow(non_upper_case_globals, clippy::too_many_arguments)]
+
+use std::ffi::{c_char, CString};
+use std::panic::catch_unwind;
+use std::ptr;
+
+use super::state::{Fmi3Function, ModelState};
+use super::types::*;
+use crate::fmi2::api::{
+    c_str, get_values, in_slice, out_ref, out_slice, require_fmu_state, require_serialize,
+    saved_state, set_values, store_state, time_tolerance,
+};
+use crate::instance::{dispatch, panic_text, Core, Fail, Instance, Interface, Res};
+use crate::logger::{Logger, Status};
+use crate::model::{CoSimModel, ModelExchange, StepOutcome};
+use crate::variables::{implicit_time_vr, validate_variables, ValueReference, VarType};
+
+type Inst<M> = Instance<M, ModelState>;
+type F = Fmi3Function;
+
+/// The single entry point for functions that take an instance: an invalid handle gives
+/// `fmi3Error` without logging.
+///
+/// # Safety
+/// `c` may be anything; it is only dereferenced if it is a live FMI 3 handle of model `M`.
+unsafe fn with_instance<M: CoSimModel>(
+    c: fmi3Instance,
+    f: Fmi3Function,
+    body: impl FnOnce(&mut Inst<M>) -> Res,
+) -> fmi3Status {
+    // SAFETY: forwarded contract.
+    unsafe { dispatch::<M, Fmi3Function>(c as usize, f, body) }
+        .map(Into::into)
+        .unwrap_or(fmi3Status::Error)
+}
+
+fn check_n_values(n_vr: usize, n_values: usize) -> Result<(), Fail> {
+    if n_vr == n_values {
+        Ok(())
+    } else {
+        Err(format!(
+            "nValues = {n_values} differs from nValueReferences = {n_vr} (this FMU has no array \
+             variables)"
+        )
+        .into())
+    }
+}
+
+fn b(x: bool) -> fmi3Boolean {
+    if x {
+        fmi3True
+    } else {
+        fmi3False
+    }
+}
+
+/// Write `value` through `ptr` if it is not NULL.
+///
+/// # Safety
+/// A non-NULL `ptr` must be valid for writes.
+unsafe fn write_opt<T>(ptr: *mut T, value: T) {
+    if !ptr.is_null() && ptr.is_aligned() {
+        // SAFETY: non-null, aligned, valid by contract.
+        unsafe { ptr.write(value) }
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Functions without an instance
+// ---------------------------------------------------------------------------------------------
+
+/// `fmi3GetVersion`: `"3.0"`.
+pub fn get_version() -> *const c_char {
+    c"3.0".as_ptr()
+}
+
+/// The argument checks shared by the instantiate functions.
+///
+/// # Safety
+/// String arguments must be NULL or NUL-terminated.
+unsafe fn check_instantiate<M: CoSimModel>(
+    name: Result<Option<&str>, String>,
+    token: fmi3String,
+) -> Result<(), String> {
+    match name? {
+        None | Some("") => return Err("missing instance name".into()),
+        Some(_) => {}
+    }
+    let expected = M::INSTANTIATION_TOKEN;
+    // SAFETY: NULL or NUL-terminated by contract.
+    match unsafe { c_str(token, "instantiationToken")? } {
+        None => return Err("instantiationToken is NULL".into()),
+        Some(g) if g != expected.as_str() => {
+            return Err(format!(
+                "instantiationToken {g} does not match this binary's token {expected} \
+                 (modelDescription.xml and binary are from different builds)"
+            ))
+        }
+        Some(_) => {}
+    }
+    if let Err(errors) = validate_variables(M::VARIABLES) {
+        return Err(format!(
+            "the model's variable table is invalid: {}",
+            errors.join("; ")
+        ));
+    }
+    if M::INFO
+        .capabilities
+        .can_be_instantiated_only_once_per_process
+        && Inst::<M>::live_count() > 0
+    {
+        return Err("this FMU can be instantiated only once per process".into());
+    }
+    Ok(())
+}
+
+/// Shared body of the instantiate functions: checks, logger, model, registry.
+///
+/// # Safety
+/// As [`instantiate_co_simulation`].
+unsafe fn instantiate<M: CoSimModel>(
+    function: &str,
+    interface: Interface,
+    instance_name: fmi3String,
+    token: fmi3String,
+    logging_on: fmi3Boolean,
+    environment: fmi3InstanceEnvironment,
+    log_message: fmi3LogMessageCallback,
+    extra_check: impl FnOnce() -> Result<(), String>,
+) -> fmi3Instance {
+    let logger = Logger::fmi3(log_message, environment, logging_on != fmi3False);
+    // SAFETY: NULL or NUL-terminated by contract.
+    let name = unsafe { c_str(instance_name, "instanceName") };
+    // SAFETY: as for the name.
+    let checked = unsafe { check_instantiate::<M>(name, token) }.and_then(|()| extra_check());
+    if let Err(m) = checked {
+        logger.status(Status::Error, format_args!("{function}: {m}"));
+        return ptr::null_mut();
+    }
+    let model = match catch_unwind(M::new) {
+        Ok(m) => m,
+        Err(payload) => {
+            logger.status(
+                Status::Fatal,
+                format_args!("{function}: panic: {}", panic_text(&*payload)),
+            );
+            return ptr::null_mut();
+        }
+    };
+    let inst = Box::new(Inst::new(
+        logger,
+        model,
+        interface,
+        implicit_time_vr(M::VARIABLES),
+    ));
+    inst.register() as fmi3Instance
+}
+
+/// `fmi3InstantiateModelExchange` (NULL with a logged reason if the model has no Model
+/// Exchange, the token differs, or the name is missing). `resourcePath` and `visible` are
+/// ignored.
+///
+/// # Safety
+/// String arguments must be NULL or NUL-terminated; the callback must be NULL or valid for the
+/// lifetime of the instance.
+pub unsafe fn instantiate_model_exchange<M: CoSimModel>(
+    instance_name: fmi3String,
+    token: fmi3String,
+    _resource_path: fmi3String,
+    _visible: fmi3Boolean,
+    logging_on: fmi3Boolean,
+    environment: fmi3InstanceEnvironment,
+    log_message: fmi3LogMessageCallback,
+) -> fmi3Instance {
+    unsafe {
+        instantiate::<M>(
+            "fmi3InstantiateModelExchange",
+            Interface::ModelExchange,
+            instance_name,
+            token,
+            logging_on,
+            environment,
+            log_message,
+            || {
+                if M::INFO.model_exchange {
+                    Ok(())
+                } else {
+                    Err(
+                        "Model Exchange is not supported, this FMU implements Co-Simulation only"
+                            .into(),
+                    )
+                }
+            },
+        )
+    }
+}
+
+/// `fmi3InstantiateCoSimulation`. `eventModeUsed` must be false (`hasEventMode="false"`) and
+/// no intermediate variables can be required (`providesIntermediateUpdate="false"`);
+/// `earlyReturnAllowed` is accepted (steps never return early).
+///
+/// # Safety
+/// As [`instantiate_model_exchange`]; `required` must point to `n_required` value references.
+pub unsafe fn instantiate_co_simulation<M: CoSimModel>(
+    instance_name: fmi3String,
+    token: fmi3String,
+    _resource_path: fmi3String,
+    _visible: fmi3Boolean,
+    logging_on: fmi3Boolean,
+    event_mode_used: fmi3Boolean,
+    _early_return_allowed: fmi3Boolean,
+    _required: *const fmi3ValueReference,
+    n_required: usize,
+    environment: fmi3InstanceEnvironment,
+    log_message: fmi3LogMessageCallback,
+    _intermediate_update: fmi3IntermediateUpdateCallback,
+) -> fmi3Instance {
+    unsafe {
+        instantiate::<M>(
+            "fmi3InstantiateCoSimulation",
+            Interface::CoSimulation,
+            instance_name,
+            token,
+            logging_on,
+            environment,
+            log_message,
+            || {
+                if event_mode_used != fmi3False {
+                    Err(
+                        "eventModeUsed = true, but this FMU has no event mode in Co-Simulation \
+                         (hasEventMode=\"false\")"
+                            .into(),
+                    )
+                } else if n_required > 0 {
+                    Err(format!(
+                        "{n_required} required intermediate variables, but this FMU provides no \
+                         intermediate update"
+                    ))
+                } else {
+                    Ok(())
+                }
+            },
+        )
+    }
+}
+
+/// `fmi3InstantiateScheduledExecution`: not supported; logs why and returns NULL.
+///
+/// # Safety
+/// As [`instantiate_model_exchange`].
+pub unsafe fn instantiate_scheduled_execution<M: CoSimModel>(
+    _instance_name: fmi3String,
+    _token: fmi3String,
+    _resource_path: fmi3String,
+    _visible: fmi3Boolean,
+    _logging_on: fmi3Boolean,
+    environment: fmi3InstanceEnvironment,
+    log_message: fmi3LogMessageCallback,
+) -> fmi3Instance {
+    let logger = Logger::fmi3(log_message, environment, true);
+    logger.status(
+        Status::Error,
+        "fmi3InstantiateScheduledExecution: Scheduled Execution is not supported by this FMU",
+    );
+    ptr::null_mut()
+}
+
+/// `fmi3FreeInstance`: accepted in every state; NULL, unknown or freed handles are ignored.
+///
+/// # Safety
+/// `c` may be anything (it is only a registry key).
+pub unsafe fn free_instance<M: CoSimModel>(c: fmi3Instance) {
+    let _ = catch_unwind(|| drop(Inst::<M>::unregister(c as usize)));
+}
+
+// ---------------------------------------------------------------------------------------------
+// Life cycle
+// ---------------------------------------------------------------------------------------------
+
+/// `fmi3SetDebugLogging`. No categories = all; `logAll` = all; unknown names are a warning.
+///
+/// # Safety
+/// `categories` must point to `n` strings (NULL or NUL-terminated), or be anything for `n == 0`.
+pub unsafe fn set_debug_logging<M: CoSimModel>(
+    c: fmi3Instance,
+    logging_on: fmi3Boolean,
+    n: usize,
+    categories: *const fmi3String,
+) -> fmi3Status {
+    unsafe {
+        with_instance::<M>(c, F::SetDebugLogging, |inst| {
+            let list = in_slice(categories, n, "categories[]")?;
+            let mut names = Vec::with_capacity(list.len());
+            for (i, &p) in list.iter().enumerate() {
+                match c_str(p, "categories[]")? {
+                    Some(s) => names.push(s),
+                    None => return Err(format!("categories[{i}] is NULL").into()),
+                }
+            }
+            let unknown = inst
+                .logger
+                .set_debug_logging(logging_on != fmi3False, &names);
+            if unknown.is_empty() {
+                Ok(Status::Ok)
+            } else {
+                inst.logger.warning(format_args!(
+                    "fmi3SetDebugLogging: unknown log categories {unknown:?} ignored (known: {}, {})",
+                    crate::logger::Category::ALL.map(|c| c.name()).join(", "),
+                    crate::logger::Category::LOG_ALL
+                ));
+                Ok(Status::Warning)
+            }
+        })
+    }
+}
+
+/// `fmi3EnterInitializationMode`: the experiment (tolerance, start, stop) arrives here in FMI 3.
+///
+/// # Safety
+/// `c` may be anything.
+pub unsafe fn enter_initialization_mode<M: CoSimModel>(
+    c: fmi3Instance,
+    tolerance_defined: fmi3Boolean,
+    tolerance: fmi3Float64,
+    start_time: fmi3Float64,
+    stop_time_defined: fmi3Boolean,
+    stop_time: fmi3Float64,
+) -> fmi3Status {
+    unsafe {
+        with_instance::<M>(c, F::EnterInitializationMode, |inst| {
+            if !start_time.is_finite() {
+                return Err(format!("startTime {start_time} is not finite").into());
+            }
+            let stop = (stop_time_defined != fmi3False).then_some(stop_time);
+            if let Some(s) = stop {
+                if !s.is_finite() || s < start_time {
+                    return Err(format!(
+                        "stopTime {s} is not finite or before startTime {start_time}"
+                    )
+                    .into());
+                }
+            }
+            let tol = (tolerance_defined != fmi3False).then_some(tolerance);
+            if let Some(t) = tol {
+                if !(t.is_finite() && t > 0.0) {
+                    return Err(format!("tolerance {t} must be finite and > 0").into());
+                }
+            }
+            inst.core.experiment.start_time = start_time;
+            inst.core.experiment.stop_time = stop;
+            inst.core.experiment.tolerance = tol;
+            let exp = inst.core.experiment;
+            inst.core.model.enter_initialization(&exp, &inst.logger)?;
+            inst.core.time = start_time;
+            inst.core.state = ModelState::InitializationMode;
+            inst.dirty = true;
+            Ok(Status::Ok)
+        })
+    }
+}
+
+/// `fmi3ExitInitializationMode`: Model Exchange goes to Event Mode, Co-Simulation to Step Mode.
+///
+/// # Safety
+/// `c` may be anything.
+pub unsafe fn exit_initialization_mode<M: CoSimModel>(c: fmi3Instance) -> fmi3Status {
+    unsafe {
+        with_instance::<M>(c, F::ExitInitializationMode, |inst| {
+            inst.core.model.exit_initialization(&inst.logger)?;
+            inst.core.state = match inst.core.interface {
+                Interface::ModelExchange => ModelState::EventMode,
+                Interface::CoSimulation => ModelState::StepMode,
+            };
+            inst.core.last_successful_time = inst.core.time;
+            inst.dirty = true;
+            Ok(Status::Ok)
+        })
+    }
+}
+
+/// `fmi3EnterEventMode`: Model Exchange from Continuous-Time Mode; in Co-Simulation an error
+/// (no event mode).
+///
+/// # Safety
+/// `c` may be anything.
+pub unsafe fn enter_event_mode<M: CoSimModel>(c: fmi3Instance) -> fmi3Status {
+    unsafe {
+        with_instance::<M>(c, F::EnterEventMode, |inst| {
+            if inst.core.interface == Interface::CoSimulation {
+                return Err(
+                    "this FMU has no event mode in Co-Simulation (hasEventMode=\"false\")".into(),
+                );
+            }
+            inst.core.state = ModelState::EventMode;
+            Ok(Status::Ok)
+        })
+    }
+}
+
+/// `fmi3Terminate`.
+///
+/// # Safety
+/// `c` may be anything.
+pub unsafe fn terminate<M: CoSimModel>(c: fmi3Instance) -> fmi3Status {
+    unsafe {
+        with_instance::<M>(c, F::Terminate, |inst| {
+            inst.core.model.terminate(&inst.logger)?;
+            inst.core.state = ModelState::Terminated;
+            Ok(Status::Ok)
+        })
+    }
+}
+
+/// `fmi3Reset`: back to the state after instantiation (logging settings and saved FMU states
+/// are kept).
+///
+/// # Safety
+/// `c` may be anything.
+pub unsafe fn reset<M: CoSimModel>(c: fmi3Instance) -> fmi3Status {
+    unsafe {
+        with_instance::<M>(c, F::Reset, |inst| {
+            inst.core.model.reset();
+            let model = inst.core.model.clone();
+            inst.core = Core::fresh(model, inst.core.interface);
+            inst.strings.clear();
+            inst.dirty = true;
+            Ok(Status::Ok)
+        })
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Get / set
+// ---------------------------------------------------------------------------------------------
+
+/// `fmi3GetFloat64` (Real variables, plus the implicit independent variable `time`).
+///
+/// # Safety
+/// `vr` must point to `nvr` value references and `values` to `n_values` writable values.
+pub unsafe fn get_float64<M: CoSimModel>(
+    c: fmi3Instance,
+    vr: *const fmi3ValueReference,
+    nvr: usize,
+    values: *mut fmi3Float64,
+    n_values: usize,
+) -> fmi3Status {
+    unsafe {
+        with_instance::<M>(c, F::Get("fmi3GetFloat64"), |inst| {
+            check_n_values(nvr, n_values)?;
+            let vrs = in_slice(vr, nvr, "valueReferences[]")?;
+            let out = out_slice(values, nvr, "values[]")?;
+            if let Some(t) = inst.implicit_time.filter(|t| vrs.contains(t)) {
+                // Rare path: split the request around the time variable.
+                inst.refresh()?;
+                for (slot, &r) in out.iter_mut().zip(vrs) {
+                    *slot = if r == t {
+                        inst.core.time
+                    } else {
+                        let v = inst.variable(r, VarType::Real)?;
+                        inst.core
+                            .model
+                            .get_real(r)
+                            .map_err(|e| format!("value reference {r} (\"{}\"): {e}", v.name))?
+                    };
+                }
+                return Ok(Status::Ok);
+            }
+            get_values(inst, vrs, out, VarType::Real, M::get_real)
+        })
+    }
+}
+
+/// `fmi3GetInt32` (Integer variables).
+///
+/// # Safety
+/// As [`get_float64`].
+pub unsafe fn get_int32<M: CoSimModel>(
+    c: fmi3Instance,
+    vr: *const fmi3ValueReference,
+    nvr: usize,
+    values: *mut fmi3Int32,
+    n_values: usize,
+) -> fmi3Status {
+    unsafe {
+        with_instance::<M>(c, F::Get("fmi3GetInt32"), |inst| {
+            check_n_values(nvr, n_values)?;
+            let vrs = in_slice(vr, nvr, "valueReferences[]")?;
+            let out = out_slice(values, nvr, "values[]")?;
+            get_values(inst, vrs, out, VarType::Integer, M::get_integer)
+        })
+    }
+}
+
+/// `fmi3GetBoolean`.
+///
+/// # Safety
+/// As [`get_float64`].
+pub unsafe fn get_boolean<M: CoSimModel>(
+    c: fmi3Instance,
+    vr: *const fmi3ValueReference,
+    nvr: usize,
+    values: *mut fmi3Boolean,
+    n_values: usize,
+) -> fmi3Status {
+    unsafe {
+        with_instance::<M>(c, F::Get("fmi3GetBoolean"), |inst| {
+            check_n_values(nvr, n_values)?;
+            let vrs = in_slice(vr, nvr, "valueReferences[]")?;
+            let out = out_slice(values, nvr, "values[]")?;
+            get_values(inst, vrs, out, VarType::Boolean, |m, r| {
+                m.get_boolean(r).map(b)
+            })
+        })
+    }
+}
+
+/// `fmi3GetString`. The returned pointers stay valid until the next `fmi3GetString` on this
+/// instance (or `fmi3Reset`, `fmi3SetFMUState`, `fmi3FreeInstance`).
+///
+/// # Safety
+/// As [`get_float64`].
+pub unsafe fn get_string<M: CoSimModel>(
+    c: fmi3Instance,
+    vr: *const fmi3ValueReference,
+    nvr: usize,
+    values: *mut fmi3String,
+    n_values: usize,
+) -> fmi3Status {
+    unsafe {
+        with_instance::<M>(c, F::Get("fmi3GetString"), |inst| {
+            check_n_values(nvr, n_values)?;
+            let vrs = in_slice(vr, nvr, "valueReferences[]")?;
+            let out = out_slice(values, nvr, "values[]")?;
+            if vrs.is_empty() {
+                return Ok(Status::Ok);
+            }
+            inst.refresh()?;
+            let mut strings = Vec::with_capacity(vrs.len());
+            for &r in vrs {
+                let v = inst.variable(r, VarType::String)?;
+                let s = inst
+                    .core
+                    .model
+                    .get_string(r)
+                    .map_err(|e| format!("value reference {r} (\"{}\"): {e}", v.name))?;
+                strings.push(CString::new(s).map_err(|_| {
+                    format!("value reference {r} (\"{}\"): string contains NUL", v.name)
+                })?);
+            }
+            for (slot, s) in out.iter_mut().zip(&strings) {
+                *slot = s.as_ptr();
+            }
+            inst.strings = strings;
+            Ok(Status::Ok)
+        })
+    }
+}
+
+/// `fmi3SetFloat64`.
+///
+/// # Safety
+/// `vr` must point to `nvr` value references and `values` to `n_values` values.
+pub unsafe fn set_float64<M: CoSimModel>(
+    c: fmi3Instance,
+    vr: *const fmi3ValueReference,
+    nvr: usize,
+    values: *const fmi3Float64,
+    n_values: usize,
+) -> fmi3Status {
+    unsafe {
+        with_instance::<M>(c, F::Set("fmi3SetFloat64"), |inst| {
+            check_n_values(nvr, n_values)?;
+            let vrs = in_slice(vr, nvr, "valueReferences[]")?;
+            let vals = in_slice(values, nvr, "values[]")?;
+            if let Some(t) = inst.implicit_time.filter(|t| vrs.contains(t)) {
+                return Err(format!(
+                    "value reference {t} is the independent variable time, which cannot be set"
+                )
+                .into());
+            }
+            set_values(inst, vrs, vals, VarType::Real, M::set_real)
+        })
+    }
+}
+
+/// `fmi3SetInt32`.
+///
+/// # Safety
+/// As [`set_float64`].
+pub unsafe fn set_int32<M: CoSimModel>(
+    c: fmi3Instance,
+    vr: *const fmi3ValueReference,
+    nvr: usize,
+    values: *const fmi3Int32,
+    n_values: usize,
+) -> fmi3Status {
+    unsafe {
+        with_instance::<M>(c, F::Set("fmi3SetInt32"), |inst| {
+            check_n_values(nvr, n_values)?;
+            let vrs = in_slice(vr, nvr, "valueReferences[]")?;
+            let vals = in_slice(values, nvr, "values[]")?;
+            set_values(inst, vrs, vals, VarType::Integer, M::set_integer)
+        })
+    }
+}
+
+/// `fmi3SetBoolean` (any non-zero byte is true).
+///
+/// # Safety
+/// As [`set_float64`].
+pub unsafe fn set_boolean<M: CoSimModel>(
+    c: fmi3Instance,
+    vr: *const fmi3ValueReference,
+    nvr: usize,
+    values: *const fmi3Boolean,
+    n_values: usize,
+) -> fmi3Status {
+    unsafe {
+        with_instance::<M>(c, F::Set("fmi3SetBoolean"), |inst| {
+            check_n_values(nvr, n_values)?;
+            let vrs = in_slice(vr, nvr, "valueReferences[]")?;
+            let vals = in_slice(values, nvr, "values[]")?;
+            set_values(inst, vrs, vals, VarType::Boolean, |m, r, x| {
+                m.set_boolean(r, x != fmi3False)
+            })
+        })
+    }
+}
+
+/// `fmi3SetString` (NULL strings and invalid UTF-8 are errors).
+///
+/// # Safety
+/// As [`set_float64`]; each string must be NULL or NUL-terminated.
+pub unsafe fn set_string<M: CoSimModel>(
+    c: fmi3Instance,
+    vr: *const fmi3ValueReference,
+    nvr: usize,
+    values: *const fmi3String,
+    n_values: usize,
+) -> fmi3Status {
+    unsafe {
+        with_instance::<M>(c, F::Set("fmi3SetString"), |inst| {
+            check_n_values(nvr, n_values)?;
+            let vrs = in_slice(vr, nvr, "valueReferences[]")?;
+            let vals = in_slice(values, nvr, "values[]")?;
+            let mut texts = Vec::with_capacity(nvr);
+            for (i, &p) in vals.iter().enumerate() {
+                match c_str(p, "values[]")? {
+                    Some(s) => texts.push(s),
+                    None => return Err(format!("values[{i}] is NULL").into()),
+                }
+            }
+            set_values(inst, vrs, &texts, VarType::String, |m, r, s| {
+                m.set_string(r, s)
+            })
+        })
+    }
+}
+
+/// The getters and setters of types the tables never use (Float32, Int8 … UInt64 except Int32,
+/// Binary): nothing to do for no value references, else an error naming the variable's real
+/// type. The value arrays are never touched.
+///
+/// # Safety
+/// `vr` must point to `nvr` value references (or be anything for `nvr == 0`).
+pub unsafe fn unused_type<M: CoSimModel>(
+    c: fmi3Instance,
+    f: Fmi3Function,
+    fmi3_type: &'static str,
+    vr: *const fmi3ValueReference,
+    nvr: usize,
+) -> fmi3Status {
+    unsafe {
+        with_instance::<M>(c, f, |inst| {
+            let vrs = in_slice(vr, nvr, "valueReferences[]")?;
+            match vrs.first() {
+                None => Ok(Status::Ok),
+                Some(&r) => {
+                    let what = match M::VARIABLES.iter().find(|v| v.value_reference == r) {
+                        Some(v) => format!(
+                            "value reference {r} is the {} variable \"{}\"",
+                            fmi3_type_name(v.var_type()),
+                            v.name
+                        ),
+                        None if Some(r) == inst.implicit_time => {
+                            format!("value reference {r} is the Float64 variable \"time\"")
+                        }
+                        None => format!("unknown value reference {r}"),
+                    };
+                    Err(format!("{what}; this FMU has no {fmi3_type} variables").into())
+                }
+            }
+        })
+    }
+}
+
+/// The FMI 3 type name of a table type.
+pub fn fmi3_type_name(t: VarType) -> &'static str {
+    match t {
+        VarType::Real => "Float64",
+        VarType::Integer => "Int32",
+        VarType::Boolean => "Boolean",
+        VarType::String => "String",
+    }
+}
+
+/// A function of a feature this FMU does not have: `fmi3Error` with `why` logged; arguments
+/// are never touched.
+///
+/// # Safety
+/// `c` may be anything.
+pub unsafe fn unsupported<M: CoSimModel>(
+    c: fmi3Instance,
+    f: Fmi3Function,
+    why: &'static str,
+) -> fmi3Status {
+    unsafe { with_instance::<M>(c, f, |_| Err(why.into())) }
+}
+
+// ---------------------------------------------------------------------------------------------
+// FMU state
+// ---------------------------------------------------------------------------------------------
+
+/// `fmi3GetFMUState`: saves a copy of the instance (model, time, life-cycle state).
+///
+/// # Safety
+/// `state` must be NULL or point to an `fmi3FMUState`.
+pub unsafe fn get_fmu_state<M: CoSimModel>(
+    c: fmi3Instance,
+    state: *mut fmi3FMUState,
+) -> fmi3Status {
+    unsafe {
+        with_instance::<M>(c, F::GetFMUState, |inst| {
+            require_fmu_state::<M>()?;
+            let slot = out_ref(state, "FMUState")?;
+            let core = inst.core.clone();
+            store_state(inst, slot, core)
+        })
+    }
+}
+
+/// `fmi3SetFMUState`.
+///
+/// # Safety
+/// `c` and `state` may be anything (`state` is only a key).
+pub unsafe fn set_fmu_state<M: CoSimModel>(c: fmi3Instance, state: fmi3FMUState) -> fmi3Status {
+    unsafe {
+        with_instance::<M>(c, F::SetFMUState, |inst| {
+            require_fmu_state::<M>()?;
+            let core = saved_state(inst, state)?.clone();
+            inst.core = core;
+            inst.strings.clear();
+            inst.dirty = true;
+            Ok(Status::Ok)
+        })
+    }
+}
+
+/// `fmi3FreeFMUState`: frees `*state` and sets it to NULL (`*state == NULL` is a no-op).
+///
+/// # Safety
+/// `state` must be NULL or point to an `fmi3FMUState`.
+pub unsafe fn free_fmu_state<M: CoSimModel>(
+    c: fmi3Instance,
+    state: *mut fmi3FMUState,
+) -> fmi3Status {
+    unsafe {
+        with_instance::<M>(c, F::FreeFMUState, |inst| {
+            require_fmu_state::<M>()?;
+            let slot = out_ref(state, "FMUState")?;
+            if slot.is_null() {
+                return Ok(Status::Ok);
+            }
+            if inst.fmu_states.remove(&(*slot as usize)).is_none() {
+                return Err("*FMUState is not an FMU state of this instance".into());
+            }
+            *slot = ptr::null_mut();
+            Ok(Status::Ok)
+        })
+    }
+}
+
+/// `fmi3SerializedFMUStateSize`.
+///
+/// # Safety
+/// `size` must be NULL or point to a `size_t`.
+pub unsafe fn serialized_fmu_state_size<M: CoSimModel>(
+    c: fmi3Instance,
+    state: fmi3FMUState,
+    size: *mut usize,
+) -> fmi3Status {
+    unsafe {
+        with_instance::<M>(c, F::SerializedFMUStateSize, |inst| {
+            require_serialize::<M>()?;
+            let out = out_ref(size, "size")?;
+            *out = saved_state(inst, state)?.serialize()?.len();
+            Ok(Status::Ok)
+        })
+    }
+}
+
+/// `fmi3SerializeFMUState`.
+///
+/// # Safety
+/// `bytes` must point to `size` writable bytes.
+pub unsafe fn serialize_fmu_state<M: CoSimModel>(
+    c: fmi3Instance,
+    state: fmi3FMUState,
+    bytes: *mut fmi3Byte,
+    size: usize,
+) -> fmi3Status {
+    unsafe {
+        with_instance::<M>(c, F::SerializeFMUState, |inst| {
+            require_serialize::<M>()?;
+            let data = saved_state(inst, state)?.serialize()?;
+            if size < data.len() {
+                return Err(format!(
+                    "size {size} is smaller than the serialized state ({} bytes)",
+                    data.len()
+                )
+                .into());
+            }
+            let out = out_slice(bytes, data.len(), "serializedState[]")?;
+            out.copy_from_slice(&data);
+            Ok(Status::Ok)
+        })
+    }
+}
+
+/// `fmi3DeserializeFMUState`: creates (`*state == NULL`) or overwrites an FMU state of this
+/// instance from bytes of `fmi3SerializeFMUState` of the same FMU, FMI version and interface.
+///
+/// # Safety
+/// `bytes` must point to `size` readable bytes; `state` to an `fmi3FMUState`.
+pub unsafe fn deserialize_fmu_state<M: CoSimModel>(
+    c: fmi3Instance,
+    bytes: *const fmi3Byte,
+    size: usize,
+    state: *mut fmi3FMUState,
+) -> fmi3Status {
+    unsafe {
+        with_instance::<M>(c, F::DeserializeFMUState, |inst| {
+            require_serialize::<M>()?;
+            let data = in_slice(bytes, size, "serializedState[]")?;
+            let slot = out_ref(state, "FMUState")?;
+            let core = Core::<M, ModelState>::deserialize(data, inst.core.interface)?;
+            store_state(inst, slot, core)
+        })
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Derivatives
+// ---------------------------------------------------------------------------------------------
+
+/// Shared checks of the two derivative functions: the capability, Float64 references, and the
+/// seed/sensitivity lengths.
+fn derivative_refs<M: CoSimModel>(
+    inst: &Inst<M>,
+    unknowns: &[ValueReference],
+    knowns: &[ValueReference],
+) -> Result<(), Fail> {
+    if !M::INFO.capabilities.provides_directional_derivative {
+        return Err("this FMU provides no directional or adjoint derivatives \
+                    (providesDirectionalDerivatives=\"false\")"
+            .into());
+    }
+    for &r in unknowns.iter().chain(knowns) {
+        inst.variable(r, VarType::Real)?;
+    }
+    Ok(())
+}
+
+/// `fmi3GetDirectionalDerivative`: `sensitivity = J seed` (`nSeed` = `nKnowns`,
+/// `nSensitivity` = `nUnknowns`: scalar variables only).
+///
+/// # Safety
+/// Arrays must have the stated lengths.
+pub unsafe fn get_directional_derivative<M: CoSimModel>(
+    c: fmi3Instance,
+    unknowns: *const fmi3ValueReference,
+    n_unknowns: usize,
+    knowns: *const fmi3ValueReference,
+    n_knowns: usize,
+    seed: *const fmi3Float64,
+    n_seed: usize,
+    sensitivity: *mut fmi3Float64,
+    n_sensitivity: usize,
+) -> fmi3Status {
+    unsafe {
+        with_instance::<M>(c, F::GetDirectionalDerivative, |inst| {
+            if n_seed != n_knowns || n_sensitivity != n_unknowns {
+                return Err(format!(
+                    "nSeed = {n_seed} must equal nKnowns = {n_knowns} and nSensitivity = \
+                     {n_sensitivity} nUnknowns = {n_unknowns} (scalar variables only)"
+                )
+                .into());
+            }
+            let unknowns = in_slice(unknowns, n_unknowns, "unknowns[]")?;
+            let knowns = in_slice(knowns, n_knowns, "knowns[]")?;
+            let seed = in_slice(seed, n_seed, "seed[]")?;
+            let out = out_slice(sensitivity, n_sensitivity, "sensitivity[]")?;
+            derivative_refs(inst, unknowns, knowns)?;
+            if unknowns.is_empty() {
+                return Ok(Status::Ok);
+            }
+            inst.refresh()?;
+            inst.core
+                .model
+                .directional_derivative(unknowns, knowns, seed, out)?;
+            Ok(Status::Ok)
+        })
+    }
+}
+
+/// `fmi3GetAdjointDerivative`: `sensitivity = Jᵀ seed` (`nSeed` = `nUnknowns`,
+/// `nSensitivity` = `nKnowns`).
+///
+/// # Safety
+/// Arrays must have the stated lengths.
+pub unsafe fn get_adjoint_derivative<M: CoSimModel>(
+    c: fmi3Instance,
+    unknowns: *const fmi3ValueReference,
+    n_unknowns: usize,
+    knowns: *const fmi3ValueReference,
+    n_knowns: usize,
+    seed: *const fmi3Float64,
+    n_seed: usize,
+    sensitivity: *mut fmi3Float64,
+    n_sensitivity: usize,
+) -> fmi3Status {
+    unsafe {
+        with_instance::<M>(c, F::GetAdjointDerivative, |inst| {
+            if n_seed != n_unknowns || n_sensitivity != n_knowns {
+                return Err(format!(
+                    "nSeed = {n_seed} must equal nUnknowns = {n_unknowns} and nSensitivity = \
+                     {n_sensitivity} nKnowns = {n_knowns} (scalar variables only)"
+                )
+                .into());
+            }
+            let unknowns = in_slice(unknowns, n_unknowns, "unknowns[]")?;
+            let knowns = in_slice(knowns, n_knowns, "knowns[]")?;
+            let seed = in_slice(seed, n_seed, "seed[]")?;
+            let out = out_slice(sensitivity, n_sensitivity, "sensitivity[]")?;
+            derivative_refs(inst, unknowns, knowns)?;
+            if knowns.is_empty() {
+                return Ok(Status::Ok);
+            }
+            inst.refresh()?;
+            inst.core
+                .model
+                .adjoint_derivative(unknowns, knowns, seed, out)?;
+            Ok(Status::Ok)
+        })
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Discrete states (no discrete states, no events)
+// ---------------------------------------------------------------------------------------------
+
+/// `fmi3EvaluateDiscreteStates`: nothing to evaluate.
+///
+/// # Safety
+/// `c` may be anything.
+pub unsafe fn evaluate_discrete_states<M: CoSimModel>(c: fmi3Instance) -> fmi3Status {
+    unsafe { with_instance::<M>(c, F::EvaluateDiscreteStates, |_| Ok(Status::Ok)) }
+}
+
+/// `fmi3UpdateDiscreteStates`: no discrete states, no events, no next event time; every flag is
+/// false (`terminateSimulation` true only if a step asked to terminate). NULL out-pointers are
+/// skipped.
+///
+/// # Safety
+/// The out pointers must be NULL or valid for writes.
+pub unsafe fn update_discrete_states<M: CoSimModel>(
+    c: fmi3Instance,
+    discrete_states_need_update: *mut fmi3Boolean,
+    terminate_simulation: *mut fmi3Boolean,
+    nominals_changed: *mut fmi3Boolean,
+    values_changed: *mut fmi3Boolean,
+    next_event_time_defined: *mut fmi3Boolean,
+    next_event_time: *mut fmi3Float64,
+) -> fmi3Status {
+    unsafe {
+        with_instance::<M>(c, F::UpdateDiscreteStates, |inst| {
+            write_opt(discrete_states_need_update, fmi3False);
+            write_opt(terminate_simulation, b(inst.core.terminate_requested));
+            write_opt(nominals_changed, fmi3False);
+            write_opt(values_changed, fmi3False);
+            write_opt(next_event_time_defined, fmi3False);
+            write_opt(next_event_time, 0.0);
+            Ok(Status::Ok)
+        })
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Model Exchange
+// ---------------------------------------------------------------------------------------------
+
+/// `fmi3EnterContinuousTimeMode`.
+///
+/// # Safety
+/// `c` may be anything.
+pub unsafe fn enter_continuous_time_mode<M: ModelExchange>(c: fmi3Instance) -> fmi3Status {
+    unsafe {
+        with_instance::<M>(c, F::EnterContinuousTimeMode, |inst| {
+            inst.core.state = ModelState::ContinuousTimeMode;
+            Ok(Status::Ok)
+        })
+    }
+}
+
+/// `fmi3CompletedIntegratorStep`: never asks for an event or termination.
+///
+/// # Safety
+/// The out pointers must be NULL or valid for writes.
+pub unsafe fn completed_integrator_step<M: ModelExchange>(
+    c: fmi3Instance,
+    _no_set_fmu_state_prior_to_current_point: fmi3Boolean,
+    enter_event_mode: *mut fmi3Boolean,
+    terminate_simulation: *mut fmi3Boolean,
+) -> fmi3Status {
+    unsafe {
+        with_instance::<M>(c, F::CompletedIntegratorStep, |_| {
+            *out_ref(enter_event_mode, "enterEventMode")? = fmi3False;
+            *out_ref(terminate_simulation, "terminateSimulation")? = fmi3False;
+            Ok(Status::Ok)
+        })
+    }
+}
+
+/// `fmi3SetTime`.
+///
+/// # Safety
+/// `c` may be anything.
+pub unsafe fn set_time<M: ModelExchange>(c: fmi3Instance, time: fmi3Float64) -> fmi3Status {
+    unsafe {
+        with_instance::<M>(c, F::SetTime, |inst| {
+            if !time.is_finite() {
+                return Err(format!("time {time} is not finite").into());
+            }
+            inst.core.time = time;
+            inst.core.model.set_time(time);
+            inst.dirty = true;
+            Ok(Status::Ok)
+        })
+    }
+}
+
+/// `fmi3SetContinuousStates`.
+///
+/// # Safety
+/// `x` must point to `nx` values.
+pub unsafe fn set_continuous_states<M: ModelExchange>(
+    c: fmi3Instance,
+    x: *const fmi3Float64,
+    nx: usize,
+) -> fmi3Status {
+    unsafe {
+        with_instance::<M>(c, F::SetContinuousStates, |inst| {
+            inst.check_n_states(nx, "nContinuousStates")?;
+            let x = in_slice(x, nx, "continuousStates[]")?;
+            inst.core.model.set_continuous_states(x)?;
+            inst.dirty = true;
+            Ok(Status::Ok)
+        })
+    }
+}
+
+/// `fmi3GetContinuousStateDerivatives` (a model error is `fmi3Error` with the reason logged;
+/// nothing is written then).
+///
+/// # Safety
+/// `dx` must point to `nx` writable values.
+pub unsafe fn get_continuous_state_derivatives<M: ModelExchange>(
+    c: fmi3Instance,
+    dx: *mut fmi3Float64,
+    nx: usize,
+) -> fmi3Status {
+    unsafe {
+        with_instance::<M>(c, F::GetContinuousStateDerivatives, |inst| {
+            inst.check_n_states(nx, "nContinuousStates")?;
+            let out = out_slice(dx, nx, "derivatives[]")?;
+            inst.refresh()?;
+            let mut d = vec![0.0; nx];
+            inst.core.model.derivatives(&mut d)?;
+            out.copy_from_slice(&d);
+            Ok(Status::Ok)
+        })
+    }
+}
+
+/// `fmi3GetEventIndicators`: there are none (`nEventIndicators` must be 0).
+///
+/// # Safety
+/// `c` may be anything; the array is not touched.
+pub unsafe fn get_event_indicators<M: ModelExchange>(
+    c: fmi3Instance,
+    _indicators: *mut fmi3Float64,
+    ni: usize,
+) -> fmi3Status {
+    unsafe {
+        with_instance::<M>(c, F::GetEventIndicators, |_| {
+            if ni == 0 {
+                Ok(Status::Ok)
+            } else {
+                Err(format!("nEventIndicators = {ni}, but the FMU has none").into())
+            }
+        })
+    }
+}
+
+/// `fmi3GetContinuousStates`.
+///
+/// # Safety
+/// `x` must point to `nx` writable values.
+pub unsafe fn get_continuous_states<M: ModelExchange>(
+    c: fmi3Instance,
+    x: *mut fmi3Float64,
+    nx: usize,
+) -> fmi3Status {
+    unsafe {
+        with_instance::<M>(c, F::GetContinuousStates, |inst| {
+            inst.check_n_states(nx, "nContinuousStates")?;
+            let out = out_slice(x, nx, "continuousStates[]")?;
+            inst.core.model.continuous_states(out)?;
+            Ok(Status::Ok)
+        })
+    }
+}
+
+/// `fmi3GetNominalsOfContinuousStates`.
+///
+/// # Safety
+/// `nominals` must point to `nx` writable values.
+pub unsafe fn get_nominals_of_continuous_states<M: ModelExchange>(
+    c: fmi3Instance,
+    nominals: *mut fmi3Float64,
+    nx: usize,
+) -> fmi3Status {
+    unsafe {
+        with_instance::<M>(c, F::GetNominalsOfContinuousStates, |inst| {
+            inst.check_n_states(nx, "nContinuousStates")?;
+            let out = out_slice(nominals, nx, "nominals[]")?;
+            inst.core.model.nominals(out);
+            Ok(Status::Ok)
+        })
+    }
+}
+
+/// `fmi3GetNumberOfEventIndicators`: 0.
+///
+/// # Safety
+/// `n` must be NULL or point to a `size_t`.
+pub unsafe fn get_number_of_event_indicators<M: ModelExchange>(
+    c: fmi3Instance,
+    n: *mut usize,
+) -> fmi3Status {
+    unsafe {
+        with_instance::<M>(c, F::GetNumberOfEventIndicators, |_| {
+            *out_ref(n, "nEventIndicators")? = 0;
+            Ok(Status::Ok)
+        })
+    }
+}
+
+/// `fmi3GetNumberOfContinuousStates`.
+///
+/// # Safety
+/// `n` must be NULL or point to a `size_t`.
+pub unsafe fn get_number_of_continuous_states<M: ModelExchange>(
+    c: fmi3Instance,
+    n: *mut usize,
+) -> fmi3Status {
+    unsafe {
+        with_instance::<M>(c, F::GetNumberOfContinuousStates, |inst| {
+            *out_ref(n, "nContinuousStates")? = inst.n_states;
+            Ok(Status::Ok)
+        })
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Co-Simulation
+// ---------------------------------------------------------------------------------------------
+
+/// `fmi3EnterStepMode` (only reachable from Event Mode, which Co-Simulation instances of this
+/// FMU never enter).
+///
+/// # Safety
+/// `c` may be anything.
+pub unsafe fn enter_step_mode<M: CoSimModel>(c: fmi3Instance) -> fmi3Status {
+    unsafe {
+        with_instance::<M>(c, F::EnterStepMode, |inst| {
+            inst.core.state = ModelState::StepMode;
+            Ok(Status::Ok)
+        })
+    }
+}
+
+/// `fmi3DoStep`. The same checks as `fmi2DoStep` (step finite and > 0, communication point =
+/// the FMU's time within `time_tolerance`, not past the stop time, fixed step if required).
+/// Out-arguments: `eventHandlingNeeded` and `earlyReturn` are false; `terminateSimulation` is
+/// what the model asked for; `lastSuccessfulTime` is the end of the step (or, after a discard,
+/// where the model got to). A discard leaves the instance in Step Mode at the old time. NULL
+/// out-pointers are skipped.
+///
+/// # Safety
+/// The out pointers must be NULL or valid for writes.
+pub unsafe fn do_step<M: CoSimModel>(
+    c: fmi3Instance,
+    current_time: fmi3Float64,
+    step: fmi3Float64,
+    _no_set_fmu_state_prior_to_current_point: fmi3Boolean,
+    event_handling_needed: *mut fmi3Boolean,
+    terminate_simulation: *mut fmi3Boolean,
+    early_return: *mut fmi3Boolean,
+    last_successful_time: *mut fmi3Float64,
+) -> fmi3Status {
+    unsafe {
+        with_instance::<M>(c, F::DoStep, |inst| {
+            if !(step.is_finite() && step > 0.0) {
+                return Err(format!("communicationStepSize {step} must be finite and > 0").into());
+            }
+            if !current_time.is_finite() {
+                return Err(
+                    format!("currentCommunicationPoint {current_time} is not finite").into(),
+                );
+            }
+            let now = inst.core.time;
+            let tol = time_tolerance(now, step);
+            if (current_time - now).abs() > tol {
+                return Err(format!(
+                    "currentCommunicationPoint {current_time} does not match the FMU's time {now} \
+                     (difference {:e}, tolerance {tol:e})",
+                    current_time - now
+                )
+                .into());
+            }
+            if let Some(stop) = inst.core.experiment.stop_time {
+                if current_time + step > stop + time_tolerance(stop, step) {
+                    return Err(format!(
+                        "a step of {step} from {current_time} passes the stop time {stop}"
+                    )
+                    .into());
+                }
+            }
+            match inst.core.first_step {
+                None => inst.core.first_step = Some(step),
+                Some(h0)
+                    if !M::INFO
+                        .capabilities
+                        .can_handle_variable_communication_step_size
+                        && (step - h0).abs() > 1e-12 * h0 =>
+                {
+                    return Err(format!(
+                        "communicationStepSize {step} differs from the first one ({h0}), and this \
+                         FMU cannot handle variable communication step sizes"
+                    )
+                    .into());
+                }
+                Some(_) => {}
+            }
+            inst.dirty = true;
+            write_opt(event_handling_needed, fmi3False);
+            write_opt(early_return, fmi3False);
+            let outcome = inst.core.model.do_step(current_time, step, &inst.logger)?;
+            let status = match outcome {
+                StepOutcome::Complete => {
+                    inst.core.time = current_time + step;
+                    inst.core.last_successful_time = inst.core.time;
+                    Status::Ok
+                }
+                StepOutcome::Discard {
+                    message,
+                    reached_time,
+                    terminate,
+                } => {
+                    inst.core.last_successful_time = reached_time;
+                    inst.core.terminate_requested = terminate;
+                    inst.logger.status(
+                        Status::Discard,
+                        format_args!(
+                            "fmi3DoStep: step from {current_time} to {} discarded: {message}",
+                            current_time + step
+                        ),
+                    );
+                    Status::Discard
+                }
+            };
+            write_opt(terminate_simulation, b(inst.core.terminate_requested));
+            write_opt(last_successful_time, inst.core.last_successful_time);
+            Ok(status)
+        })
+    }
+}
