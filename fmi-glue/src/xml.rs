@@ -21,8 +21,8 @@ use crate::logger::Category;
 use crate::model::ModelInfo;
 use crate::token::instantiation_token;
 use crate::variables::{
-    find_unit, is_initial_unknown, validate_variables, Causality, Unit, ValueReference, VarKind,
-    Variable,
+    find_unit, implicit_time_vr, initial_unknowns, state_derivatives, validate_variables,
+    Causality, Unit, ValueReference, VarKind, Variable,
 };
 
 /// An `xs:double` literal that parses back to the same `f64`.
@@ -60,6 +60,8 @@ pub fn is_valid_model_identifier(s: &str) -> bool {
 pub struct ModelStructure {
     /// `<Outputs>`.
     pub outputs: Vec<(usize, Option<Vec<usize>>)>,
+    /// `<Derivatives>` (state derivatives, in table order: the state vector's order).
+    pub derivatives: Vec<(usize, Option<Vec<usize>>)>,
     /// `<InitialUnknowns>`.
     pub initial_unknowns: Vec<(usize, Option<Vec<usize>>)>,
 }
@@ -84,14 +86,17 @@ pub fn model_structure(vars: &[Variable]) -> ModelStructure {
         .filter(|(_, v)| v.causality == Causality::Output)
         .map(|(i, v)| (i + 1, to_indices(v.depends_on)))
         .collect();
-    let initial_unknowns = vars
-        .iter()
-        .enumerate()
-        .filter(|(_, v)| is_initial_unknown(v))
-        .map(|(i, v)| (i + 1, to_indices(v.initial_depends_on)))
+    let derivatives = state_derivatives(vars)
+        .into_iter()
+        .map(|(d, _)| (d + 1, to_indices(vars[d].depends_on)))
+        .collect();
+    let initial_unknowns = initial_unknowns(vars)
+        .into_iter()
+        .map(|i| (i + 1, to_indices(vars[i].initial_depends_on)))
         .collect();
     ModelStructure {
         outputs,
+        derivatives,
         initial_unknowns,
     }
 }
@@ -245,6 +250,27 @@ pub fn model_description_fmi2(info: &ModelInfo, vars: &[Variable]) -> Result<Str
     x.start("fmiModelDescription", &root.view());
 
     let c = &info.capabilities;
+    if info.model_exchange {
+        let mut me = Attrs::default();
+        me.add("modelIdentifier", info.model_identifier)
+            .add("needsExecutionTool", "false")
+            .add("completedIntegratorStepNotNeeded", "true")
+            .add(
+                "canBeInstantiatedOnlyOncePerProcess",
+                bool_str(c.can_be_instantiated_only_once_per_process),
+            )
+            .add("canNotUseMemoryManagementFunctions", "true")
+            .add(
+                "canGetAndSetFMUstate",
+                bool_str(c.can_get_and_set_fmu_state),
+            )
+            .add("canSerializeFMUstate", bool_str(c.can_serialize_fmu_state))
+            .add(
+                "providesDirectionalDerivative",
+                bool_str(c.provides_directional_derivative),
+            );
+        x.empty("ModelExchange", &me.view());
+    }
     let mut cs = Attrs::default();
     cs.add("modelIdentifier", info.model_identifier)
         .add("needsExecutionTool", "false")
@@ -371,6 +397,11 @@ pub fn model_description_fmi2(info: &ModelInfo, vars: &[Variable]) -> Result<Str
                 if with_start {
                     t.add("start", format_real(start));
                 }
+                if let Some(state) = v.derivative {
+                    if let Some(k) = vars.iter().position(|w| w.value_reference == state) {
+                        t.add("derivative", (k + 1).to_string());
+                    }
+                }
                 "Real"
             }
             VarKind::Integer { start, min, max } => {
@@ -420,10 +451,297 @@ pub fn model_description_fmi2(info: &ModelInfo, vars: &[Variable]) -> Result<Str
         unknowns(&mut x, &ms.outputs);
         x.end("Outputs");
     }
+    if !ms.derivatives.is_empty() {
+        x.start("Derivatives", &[]);
+        unknowns(&mut x, &ms.derivatives);
+        x.end("Derivatives");
+    }
     if !ms.initial_unknowns.is_empty() {
         x.start("InitialUnknowns", &[]);
         unknowns(&mut x, &ms.initial_unknowns);
         x.end("InitialUnknowns");
+    }
+    x.end("ModelStructure");
+    x.end("fmiModelDescription");
+
+    let mut text = String::from_utf8(x.w.into_inner()).map_err(|e| vec![e.to_string()])?;
+    text.push('\n');
+    Ok(text)
+}
+
+fn write_units(x: &mut Xml, units: &[Unit]) {
+    if units.is_empty() {
+        return;
+    }
+    x.start("UnitDefinitions", &[]);
+    for u in units {
+        x.start("Unit", &[("name", u.name)]);
+        let b = &u.base;
+        let mut a = Attrs::default();
+        for (k, e) in [
+            ("kg", b.kg),
+            ("m", b.m),
+            ("s", b.s),
+            ("A", b.a),
+            ("K", b.k),
+            ("mol", b.mol),
+            ("cd", b.cd),
+            ("rad", b.rad),
+        ] {
+            if e != 0 {
+                a.add(k, e.to_string());
+            }
+        }
+        if b.factor != 1.0 {
+            a.add("factor", format_real(b.factor));
+        }
+        if b.offset != 0.0 {
+            a.add("offset", format_real(b.offset));
+        }
+        x.empty("BaseUnit", &a.view());
+        x.end("Unit");
+    }
+    x.end("UnitDefinitions");
+}
+
+/// FMI 3.0 `modelDescription.xml` from the same [`ModelInfo`] and table as
+/// [`model_description_fmi2`]: Real → `Float64`, Integer → `Int32`, Boolean, String (start as a
+/// `<Start>` child); `<ModelExchange>` when [`ModelInfo::model_exchange`] (plus
+/// `<ContinuousStateDerivative>` for the state derivatives) and always `<CoSimulation>`;
+/// `<ModelStructure>` dependencies are value references (FMI 3) instead of indices. FMI 3 needs
+/// exactly one independent variable: a table without one gets `time` (Float64, unit s) under
+/// [`implicit_time_vr`], which the FMI 3 glue serves. The instantiation token is the same as the
+/// FMI 2 `guid` (same content hash): the binary exports both APIs.
+pub fn model_description_fmi3(info: &ModelInfo, vars: &[Variable]) -> Result<String, Vec<String>> {
+    validate(info, vars)?;
+    let mut units = used_units(info, vars)?;
+    let time_vr = implicit_time_vr(vars);
+    if time_vr.is_some() && !units.iter().any(|u| u.name == "s") {
+        if let Some(s) = find_unit(info.extra_units, "s") {
+            units.push(*s);
+        }
+    }
+    let token = instantiation_token(info, vars);
+    let structured = vars
+        .iter()
+        .any(|v| v.name.contains('.') || v.name.contains('['));
+
+    let mut x = Xml {
+        w: Writer::new_with_indent(Vec::new(), b' ', 2),
+    };
+    x.event(Event::Decl(BytesDecl::new("1.0", Some("UTF-8"), None)));
+    x.event(Event::Comment(BytesText::from_escaped(
+        " Generated by fmi-glue from the model's variable table (FMI 3.0). Do not edit. ",
+    )));
+    let mut root = Attrs::default();
+    root.add("fmiVersion", "3.0")
+        .add("modelName", info.model_name)
+        .add("instantiationToken", token.as_str())
+        .add_nonempty("description", info.description)
+        .add_nonempty("author", info.author)
+        .add_nonempty("version", info.version)
+        .add_nonempty("copyright", info.copyright)
+        .add_nonempty("license", info.license)
+        .add_nonempty("generationTool", info.generation_tool)
+        .add(
+            "variableNamingConvention",
+            if structured { "structured" } else { "flat" },
+        );
+    x.start("fmiModelDescription", &root.view());
+
+    let c = &info.capabilities;
+    let common = |a: &mut Attrs| {
+        a.add("modelIdentifier", info.model_identifier)
+            .add("needsExecutionTool", "false")
+            .add(
+                "canBeInstantiatedOnlyOncePerProcess",
+                bool_str(c.can_be_instantiated_only_once_per_process),
+            )
+            .add(
+                "canGetAndSetFMUState",
+                bool_str(c.can_get_and_set_fmu_state),
+            )
+            .add("canSerializeFMUState", bool_str(c.can_serialize_fmu_state))
+            .add(
+                "providesDirectionalDerivatives",
+                bool_str(c.provides_directional_derivative),
+            )
+            .add(
+                "providesAdjointDerivatives",
+                bool_str(c.provides_directional_derivative),
+            )
+            .add("providesPerElementDependencies", "false");
+    };
+    if info.model_exchange {
+        let mut me = Attrs::default();
+        common(&mut me);
+        me.add("needsCompletedIntegratorStep", "false")
+            .add("providesEvaluateDiscreteStates", "true");
+        x.empty("ModelExchange", &me.view());
+    }
+    let mut cs = Attrs::default();
+    common(&mut cs);
+    cs.add(
+        "canHandleVariableCommunicationStepSize",
+        bool_str(c.can_handle_variable_communication_step_size),
+    )
+    .add("maxOutputDerivativeOrder", "0")
+    .add("providesIntermediateUpdate", "false")
+    .add("mightReturnEarlyFromDoStep", "false")
+    .add("canReturnEarlyAfterIntermediateUpdate", "false")
+    .add("hasEventMode", "false");
+    x.empty("CoSimulation", &cs.view());
+
+    write_units(&mut x, &units);
+
+    x.start("LogCategories", &[]);
+    for cat in Category::ALL {
+        let d = cat.description().replace("fmi2", "fmi3");
+        x.empty("Category", &[("name", cat.name()), ("description", &d)]);
+    }
+    x.empty(
+        "Category",
+        &[
+            ("name", Category::LOG_ALL),
+            ("description", "Switches all categories"),
+        ],
+    );
+    x.end("LogCategories");
+
+    if let Some(e) = info.default_experiment {
+        let mut a = Attrs::default();
+        a.add("startTime", format_real(e.start_time))
+            .add("stopTime", format_real(e.stop_time));
+        if let Some(t) = e.tolerance {
+            a.add("tolerance", format_real(t));
+        }
+        a.add("stepSize", format_real(e.step_size));
+        x.empty("DefaultExperiment", &a.view());
+    }
+
+    x.start("ModelVariables", &[]);
+    if let Some(t) = time_vr {
+        x.empty(
+            "Float64",
+            &[
+                ("name", "time"),
+                ("valueReference", &t.to_string()),
+                ("description", "simulation time (independent variable)"),
+                ("causality", "independent"),
+                ("variability", "continuous"),
+                ("unit", "s"),
+            ],
+        );
+    }
+    for v in vars {
+        let mut a = Attrs::default();
+        a.add("name", v.name)
+            .add("valueReference", v.value_reference.to_string())
+            .add_nonempty("description", v.description)
+            .add("causality", v.causality.as_str())
+            .add("variability", v.variability.as_str());
+        if let Some(init) = v.initial {
+            a.add("initial", init.as_str());
+        }
+        let with_start = v.has_start();
+        match v.kind {
+            VarKind::Real {
+                start,
+                unit,
+                min,
+                max,
+                nominal,
+            } => {
+                if let Some(u) = unit {
+                    a.add("unit", u);
+                }
+                if let Some(m) = min {
+                    a.add("min", format_real(m));
+                }
+                if let Some(m) = max {
+                    a.add("max", format_real(m));
+                }
+                if let Some(n) = nominal {
+                    a.add("nominal", format_real(n));
+                }
+                if with_start {
+                    a.add("start", format_real(start));
+                }
+                if let Some(state) = v.derivative {
+                    a.add("derivative", state.to_string());
+                }
+                x.empty("Float64", &a.view());
+            }
+            VarKind::Integer { start, min, max } => {
+                if let Some(m) = min {
+                    a.add("min", m.to_string());
+                }
+                if let Some(m) = max {
+                    a.add("max", m.to_string());
+                }
+                if with_start {
+                    a.add("start", start.to_string());
+                }
+                x.empty("Int32", &a.view());
+            }
+            VarKind::Boolean { start } => {
+                if with_start {
+                    a.add("start", bool_str(start));
+                }
+                x.empty("Boolean", &a.view());
+            }
+            VarKind::String { start } => {
+                if with_start {
+                    x.start("String", &a.view());
+                    x.empty("Start", &[("value", start)]);
+                    x.end("String");
+                } else {
+                    x.empty("String", &a.view());
+                }
+            }
+        }
+    }
+    x.end("ModelVariables");
+
+    let vr_list = |deps: Option<&[ValueReference]>| -> Option<String> {
+        deps.map(|d| {
+            let mut d = d.to_vec();
+            d.sort_unstable();
+            d.iter()
+                .map(|r| r.to_string())
+                .collect::<Vec<_>>()
+                .join(" ")
+        })
+    };
+    let unknown = |x: &mut Xml, elem: &str, v: &Variable, deps: Option<&[ValueReference]>| {
+        let mut a = Attrs::default();
+        a.add("valueReference", v.value_reference.to_string());
+        if let Some(d) = vr_list(deps) {
+            a.add("dependencies", d);
+        }
+        x.empty(elem, &a.view());
+    };
+    x.start("ModelStructure", &[]);
+    for v in vars.iter().filter(|v| v.causality == Causality::Output) {
+        unknown(&mut x, "Output", v, v.depends_on);
+    }
+    if info.model_exchange {
+        for (d, _) in state_derivatives(vars) {
+            unknown(
+                &mut x,
+                "ContinuousStateDerivative",
+                &vars[d],
+                vars[d].depends_on,
+            );
+        }
+    }
+    for i in initial_unknowns(vars) {
+        unknown(
+            &mut x,
+            "InitialUnknown",
+            &vars[i],
+            vars[i].initial_depends_on,
+        );
     }
     x.end("ModelStructure");
     x.end("fmiModelDescription");
@@ -459,7 +777,14 @@ pub fn documentation_html(info: &ModelInfo, vars: &[Variable]) -> String {
     let mut row = |k: &str, v: String| {
         let _ = writeln!(s, "<tr><th>{}</th><td>{}</td></tr>", html(k), html(&v));
     };
-    row("FMI version", "2.0, Co-Simulation".into());
+    row(
+        "FMI version",
+        if info.model_exchange {
+            "2.0 and 3.0 (separate archives), Co-Simulation and Model Exchange".into()
+        } else {
+            "2.0 and 3.0 (separate archives), Co-Simulation".into()
+        },
+    );
     row("modelIdentifier", info.model_identifier.into());
     row("version", info.version.into());
     row("guid (instantiation token)", guid.to_string());
@@ -551,16 +876,22 @@ pub fn documentation_html(info: &ModelInfo, vars: &[Variable]) -> String {
     s
 }
 
-/// The `main` of an FMU crate's `describe` binary: prints `modelDescription.xml` (no argument)
-/// or the documentation page (`--html`) of model `M` to standard output. `cargo xtask fmu` runs
+/// The `main` of an FMU crate's `describe` binary: prints the FMI 2.0 `modelDescription.xml` (no
+/// argument), the FMI 3.0 one (`--fmi3`) or the documentation page (`--html`) of model `M` to
+/// standard output. `cargo xtask fmu` runs
 /// it, so the packager never links the FMU crates (whose exported C symbols would clash).
 pub fn describe_main<M: crate::CoSimModel>() -> std::process::ExitCode {
-    let html = std::env::args().nth(1).as_deref() == Some("--html");
-    if html {
+    let arg = std::env::args().nth(1);
+    if arg.as_deref() == Some("--html") {
         print!("{}", documentation_html(&M::INFO, M::VARIABLES));
         return std::process::ExitCode::SUCCESS;
     }
-    match model_description_fmi2(&M::INFO, M::VARIABLES) {
+    let xml = if arg.as_deref() == Some("--fmi3") {
+        model_description_fmi3(&M::INFO, M::VARIABLES)
+    } else {
+        model_description_fmi2(&M::INFO, M::VARIABLES)
+    };
+    match xml {
         Ok(xml) => {
             print!("{xml}");
             std::process::ExitCode::SUCCESS

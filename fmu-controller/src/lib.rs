@@ -446,7 +446,9 @@ impl CoSimModel for ControllerUnit {
     }
 }
 
+// One cdylib, both FMI versions (the symbol sets do not overlap); Co-Simulation only.
 fmi_glue::export_fmi2!(ControllerUnit);
+fmi_glue::export_fmi3!(ControllerUnit);
 
 #[cfg(test)]
 mod tests {

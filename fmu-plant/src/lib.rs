@@ -6,17 +6,31 @@
 //! | 1–6 | inputs `thrust` (N), `stern_plane`, `rudder` (rad), `current_north/east/down` (m/s) |
 //! | 11–22 | outputs `x y z` (m), `phi theta psi` (rad), `u v w` (m/s), `p q r` (rad/s) |
 //! | 31–42 | parameters `x0 … r0`: the initial state |
+//! | 61–72 | locals `der(x) … der(r)`: the state derivatives (Model Exchange) |
 //! | 50 | parameter `step`: the internal RK4 step (s) |
 //! | 100… | parameters: every vehicle coefficient, in `model::PARAMETERS` order |
 //!
 //! A communication step of length `h` is integrated in the fewest equal RK4 steps no longer
 //! than `step` ([`model::Vehicle::integrate`]), so any step size works. Outputs are states and
 //! depend on no input (no algebraic loop for any master).
+//!
+//! **Model Exchange** (FMI 2 and 3): the continuous states are the 12 outputs, their derivatives
+//! `der(·)` come from the generated right-hand side ([`model::Vehicle::rhs`]); nominals 1 (m,
+//! rad, m/s, rad/s); no event indicators. The pitch singularity (θ = ±90°) or a non-finite state
+//! makes `GetDerivatives` return Error with the reason logged, never NaN.
+//!
+//! **Directional derivatives** (both versions, both interfaces) from the symbolic Jacobian
+//! ([`model::Vehicle::linearize`]): unknowns are the derivatives `der(·)` and the outputs (=
+//! states); knowns are the states and the inputs `thrust`, `stern_plane`, `rudder`. The current
+//! inputs are refused as knowns (the Jacobian with respect to the current is not generated).
+//! `fmi3GetAdjointDerivative` is the transpose of the same matrix.
+
+use std::cell::Cell;
 
 use fmi_glue::state_bytes::{StateReader, StateWriter};
 use fmi_glue::{
-    no_such_variable, Capabilities, CoSimModel, DefaultExperiment, Logger, ModelError, ModelInfo,
-    StepOutcome, Variable,
+    no_such_variable, Capabilities, CoSimModel, DefaultExperiment, Logger, ModelError,
+    ModelExchange, ModelInfo, StepOutcome, Variable,
 };
 use model::physics::{State, STATE_NAMES};
 use model::vehicle::REMUS100_VALUES;
@@ -28,11 +42,12 @@ pub mod vr {
     pub const OUTPUTS: u32 = 11;
     pub const INITIAL_STATE: u32 = 31;
     pub const STEP: u32 = 50;
+    pub const DERIVATIVES: u32 = 61;
     pub const PARAMETERS: u32 = 100;
 }
 
 const N_INPUTS: usize = 6;
-const N_VARIABLES: usize = N_INPUTS + 12 + 12 + 1 + N_PARAMETERS;
+const N_VARIABLES: usize = N_INPUTS + 12 + 12 + 12 + 1 + N_PARAMETERS;
 const INPUT_NAMES: [&str; N_INPUTS] = [
     "thrust",
     "stern_plane",
@@ -70,6 +85,24 @@ const STATE_DOCS: [&str; 12] = [
 const INITIAL_NAMES: [&str; 12] = [
     "x0", "y0", "z0", "phi0", "theta0", "psi0", "u0", "v0", "w0", "p0", "q0", "r0",
 ];
+const DERIVATIVE_NAMES: [&str; 12] = [
+    "der(x)",
+    "der(y)",
+    "der(z)",
+    "der(phi)",
+    "der(theta)",
+    "der(psi)",
+    "der(u)",
+    "der(v)",
+    "der(w)",
+    "der(p)",
+    "der(q)",
+    "der(r)",
+];
+const DERIVATIVE_UNITS: [&str; 12] = [
+    "m/s", "m/s", "m/s", "rad/s", "rad/s", "rad/s", "m/s2", "m/s2", "m/s2", "rad/s2", "rad/s2",
+    "rad/s2",
+];
 const INITIAL_START: [f64; 12] = [0.0, 0.0, 5.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0];
 /// The value reference of each output's initial-state parameter (an output's initial value
 /// depends on it).
@@ -98,9 +131,22 @@ const fn table() -> [Variable; N_VARIABLES] {
     while i < 12 {
         t[k] = Variable::real_output(STATE_NAMES[i], vr::OUTPUTS + i as u32, INITIAL_START[i])
             .unit(STATE_UNITS[i])
+            .nominal(1.0)
             .depends_on(&[])
             .initial_depends_on(std::slice::from_ref(&INITIAL_VRS[i]))
             .description(STATE_DOCS[i]);
+        k += 1;
+        i += 1;
+    }
+    i = 0;
+    while i < 12 {
+        t[k] = Variable::real_state_derivative(
+            DERIVATIVE_NAMES[i],
+            vr::DERIVATIVES + i as u32,
+            vr::OUTPUTS + i as u32,
+        )
+        .unit(DERIVATIVE_UNITS[i])
+        .description("time derivative of the state (Model Exchange)");
         k += 1;
         i += 1;
     }
@@ -148,12 +194,100 @@ pub struct Plant {
     inputs: [f64; N_INPUTS],
     state: State,
     vehicle: Option<Vehicle>,
+    /// The derivatives at the current state and inputs, computed on first read after a change
+    /// (cleared by `calculate_values`, which the glue calls after every change).
+    derivatives: Cell<Option<State>>,
 }
 
 impl Plant {
     fn input(&self) -> ([f64; 3], [f64; 3]) {
         let i = &self.inputs;
         ([i[0], i[1], i[2]], [i[3], i[4], i[5]])
+    }
+
+    fn vehicle(&self) -> Result<&Vehicle, String> {
+        self.vehicle
+            .as_ref()
+            .ok_or_else(|| "the vehicle exists after initialization".to_string())
+    }
+
+    /// `x' = f(x, u, v_c)` at the current point (cached until the next change).
+    fn rhs(&self) -> Result<State, String> {
+        if let Some(d) = self.derivatives.get() {
+            return Ok(d);
+        }
+        let (u, c) = self.input();
+        let d = self
+            .vehicle()?
+            .rhs(&self.state, &u, &c)
+            .map_err(|e| e.to_string())?;
+        self.derivatives.set(Some(d));
+        Ok(d)
+    }
+
+    /// The Jacobian rows of the unknowns with respect to the knowns, row-major
+    /// `unknowns.len() × knowns.len()`.
+    fn jacobian(&self, unknowns: &[u32], knowns: &[u32]) -> Result<Vec<f64>, String> {
+        enum Known {
+            State(usize),
+            Input(usize),
+        }
+        let known: Vec<Known> = knowns
+            .iter()
+            .map(|&r| {
+                if let Some(j) = index(r, vr::OUTPUTS, 12) {
+                    Ok(Known::State(j))
+                } else if let Some(j) = index(r, vr::INPUTS, 3) {
+                    Ok(Known::Input(j))
+                } else if index(r, vr::INPUTS + 3, 3).is_some() {
+                    Err(format!(
+                        "known {r} is an ocean-current input: derivatives with respect to the \
+                         current are not generated (use thrust, stern_plane, rudder or the states)"
+                    ))
+                } else {
+                    Err(format!(
+                        "known {r} is neither a state (11-22) nor a control input (1-3)"
+                    ))
+                }
+            })
+            .collect::<Result<_, _>>()?;
+        let needs_lin = unknowns
+            .iter()
+            .any(|&r| index(r, vr::DERIVATIVES, 12).is_some());
+        let lin = if needs_lin {
+            let (u, c) = self.input();
+            Some(
+                self.vehicle()?
+                    .linearize(&self.state, &u, &c)
+                    .map_err(|e| format!("Jacobian: {e}"))?,
+            )
+        } else {
+            None
+        };
+        let mut jac = Vec::with_capacity(unknowns.len() * knowns.len());
+        for &r in unknowns {
+            if let Some(i) = index(r, vr::DERIVATIVES, 12) {
+                let lin = lin.as_ref().ok_or("internal: no linearization")?;
+                for k in &known {
+                    jac.push(match *k {
+                        Known::State(j) => lin.dfdx[12 * i + j],
+                        Known::Input(j) => lin.dfdu[3 * i + j],
+                    });
+                }
+            } else if let Some(i) = index(r, vr::OUTPUTS, 12) {
+                for k in &known {
+                    jac.push(match *k {
+                        Known::State(j) if j == i => 1.0,
+                        _ => 0.0,
+                    });
+                }
+            } else {
+                return Err(format!(
+                    "unknown {r} is neither a state derivative (61-72) nor an output (11-22)"
+                ));
+            }
+        }
+        Ok(jac)
     }
 }
 
@@ -171,7 +305,8 @@ impl CoSimModel for Plant {
             step_size: 0.02,
             tolerance: None,
         }),
-        capabilities: Capabilities::ALL_BUT_DIRECTIONAL_DERIVATIVE,
+        capabilities: Capabilities::ALL,
+        model_exchange: true,
         ..ModelInfo::new(
             "auv_plant",
             "REMUS 100 AUV, 6-DOF Fossen model with Prestero's coefficients (generated code, RK4)",
@@ -190,6 +325,7 @@ impl CoSimModel for Plant {
             inputs: [0.0; N_INPUTS],
             state: initial,
             vehicle: None,
+            derivatives: Cell::new(None),
         }
     }
 
@@ -213,7 +349,15 @@ impl CoSimModel for Plant {
         if let Some(i) = index(r, vr::PARAMETERS, N_PARAMETERS) {
             return Ok(self.params[i]);
         }
+        if let Some(i) = index(r, vr::DERIVATIVES, 12) {
+            return Ok(self.rhs()?[i]);
+        }
         Err(no_such_variable(r))
+    }
+
+    fn calculate_values(&mut self, _log: &Logger) -> Result<(), ModelError> {
+        self.derivatives.set(None);
+        Ok(())
     }
 
     fn set_real(&mut self, r: u32, v: f64) -> Result<(), String> {
@@ -263,6 +407,7 @@ impl CoSimModel for Plant {
         ));
         self.state = self.initial;
         self.vehicle = Some(vehicle);
+        self.derivatives.set(None);
         Ok(())
     }
 
@@ -279,6 +424,7 @@ impl CoSimModel for Plant {
         match vehicle.integrate(&self.state, &u, &c, h, self.step) {
             Ok(next) => {
                 self.state = next;
+                self.derivatives.set(None);
                 Ok(StepOutcome::Complete)
             }
             Err(e) => Ok(StepOutcome::Discard {
@@ -336,11 +482,75 @@ impl CoSimModel for Plant {
             inputs,
             state,
             vehicle,
+            derivatives: Cell::new(None),
         })
+    }
+
+    fn directional_derivative(
+        &mut self,
+        unknowns: &[u32],
+        knowns: &[u32],
+        dv_known: &[f64],
+        dv_unknown: &mut [f64],
+    ) -> Result<(), String> {
+        let jac = self.jacobian(unknowns, knowns)?;
+        let n = knowns.len();
+        for (i, out) in dv_unknown.iter_mut().enumerate() {
+            *out = (0..n).map(|j| jac[i * n + j] * dv_known[j]).sum();
+        }
+        Ok(())
+    }
+
+    fn adjoint_derivative(
+        &mut self,
+        unknowns: &[u32],
+        knowns: &[u32],
+        dv_unknown: &[f64],
+        dv_known: &mut [f64],
+    ) -> Result<(), String> {
+        let jac = self.jacobian(unknowns, knowns)?;
+        let n = knowns.len();
+        for (j, out) in dv_known.iter_mut().enumerate() {
+            *out = (0..unknowns.len())
+                .map(|i| jac[i * n + j] * dv_unknown[i])
+                .sum();
+        }
+        Ok(())
     }
 }
 
-fmi_glue::export_fmi2!(Plant);
+impl ModelExchange for Plant {
+    fn continuous_states(&self, x: &mut [f64]) -> Result<(), String> {
+        x.copy_from_slice(if self.vehicle.is_some() {
+            &self.state
+        } else {
+            &self.initial
+        });
+        Ok(())
+    }
+
+    fn set_continuous_states(&mut self, x: &[f64]) -> Result<(), String> {
+        if let Some(i) = x.iter().position(|v| !v.is_finite()) {
+            return Err(format!(
+                "state `{}` must be finite, got {}",
+                STATE_NAMES[i], x[i]
+            ));
+        }
+        self.state.copy_from_slice(x);
+        self.derivatives.set(None);
+        Ok(())
+    }
+
+    fn derivatives(&mut self, dx: &mut [f64]) -> Result<(), ModelError> {
+        dx.copy_from_slice(&self.rhs()?);
+        Ok(())
+    }
+}
+
+// One cdylib, both FMI versions: the fmi2* and fmi3* symbol sets do not overlap, and the same
+// binary goes into auv_plant.fmu (FMI 2) and auv_plant-fmi3.fmu (FMI 3).
+fmi_glue::export_fmi2!(Plant, model_exchange);
+fmi_glue::export_fmi3!(Plant, model_exchange);
 
 #[cfg(test)]
 mod tests {
