@@ -34,6 +34,42 @@ use zip::{CompressionMethod, DateTime, ZipArchive, ZipWriter};
 
 /// FMI 2.0 platform folder of the binary.
 pub const PLATFORM_DIR: &str = "binaries/linux64";
+/// FMI 3.0 platform tuple folder of the binary.
+pub const PLATFORM_DIR_FMI3: &str = "binaries/x86_64-linux";
+
+/// Which FMI version an archive is for.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FmiVersion {
+    /// FMI 2.0: `<id>.fmu`, `binaries/linux64`.
+    Fmi2,
+    /// FMI 3.0: `<id>-fmi3.fmu`, `binaries/x86_64-linux`.
+    Fmi3,
+}
+
+impl FmiVersion {
+    /// Folder of the shared library inside the archive.
+    pub fn platform_dir(self) -> &'static str {
+        match self {
+            FmiVersion::Fmi2 => PLATFORM_DIR,
+            FmiVersion::Fmi3 => PLATFORM_DIR_FMI3,
+        }
+    }
+    /// Archive file name for a model identifier. The FMI 3 file carries a `-fmi3` suffix so the
+    /// two cannot be mixed up (the model identifier, and so the `.so` name, stays the same).
+    pub fn file_name(self, id: &str) -> String {
+        match self {
+            FmiVersion::Fmi2 => format!("{id}.fmu"),
+            FmiVersion::Fmi3 => format!("{id}-fmi3.fmu"),
+        }
+    }
+    /// The functions the binary must export.
+    pub fn functions(self) -> &'static [&'static str] {
+        match self {
+            FmiVersion::Fmi2 => fmi_glue::fmi2::EXPORTED_FUNCTIONS,
+            FmiVersion::Fmi3 => fmi_glue::fmi3::EXPORTED_FUNCTIONS,
+        }
+    }
+}
 
 /// What goes into one `.fmu`.
 #[derive(Clone, Debug)]
@@ -128,6 +164,11 @@ pub fn fmu_demo() -> Result<PathBuf, String> {
 
 /// The FMI 2.0 functions missing from the dynamic symbol table of an ELF shared library.
 pub fn missing_fmi2_symbols(elf: &[u8]) -> Result<Vec<&'static str>, String> {
+    missing_symbols(elf, FmiVersion::Fmi2)
+}
+
+/// The functions of `version` missing from the dynamic symbol table of an ELF shared library.
+pub fn missing_symbols(elf: &[u8], version: FmiVersion) -> Result<Vec<&'static str>, String> {
     use object::read::elf::ElfFile64;
     use object::{Object, ObjectSymbol};
     let file = ElfFile64::<object::Endianness>::parse(elf)
@@ -137,7 +178,8 @@ pub fn missing_fmi2_symbols(elf: &[u8]) -> Result<Vec<&'static str>, String> {
         .filter(|s| !s.is_undefined() && s.is_global())
         .filter_map(|s| s.name().ok())
         .collect();
-    Ok(fmi_glue::fmi2::EXPORTED_FUNCTIONS
+    Ok(version
+        .functions()
         .iter()
         .copied()
         .filter(|f| !defined.contains(f))
@@ -177,9 +219,20 @@ pub fn entries_from_parts(
     html: String,
     binary: Vec<u8>,
 ) -> Vec<(String, Vec<u8>)> {
+    entries_for(FmiVersion::Fmi2, id, xml, html, binary)
+}
+
+/// The archive entries of an FMU of `version` from its parts.
+pub fn entries_for(
+    version: FmiVersion,
+    id: &str,
+    xml: String,
+    html: String,
+    binary: Vec<u8>,
+) -> Vec<(String, Vec<u8>)> {
     vec![
         ("modelDescription.xml".to_string(), xml.into_bytes()),
-        (format!("{PLATFORM_DIR}/{id}.so"), binary),
+        (format!("{}/{id}.so", version.platform_dir()), binary),
         ("documentation/index.html".to_string(), html.into_bytes()),
     ]
 }
@@ -188,6 +241,17 @@ pub fn entries_from_parts(
 /// the crate's `<id>-describe` binary for the XML and the HTML page, checks the library's
 /// symbols, and writes `<out_dir>/<id>.fmu`.
 pub fn package_crate(package: &str, id: &str, out_dir: &Path) -> Result<PathBuf, String> {
+    package_crate_version(package, id, out_dir, FmiVersion::Fmi2)
+}
+
+/// [`package_crate`] for either FMI version: the same shared library (it exports both function
+/// sets), the XML from `<id>-describe` (FMI 3: `--fmi3`), `<out_dir>/<file name of version>`.
+pub fn package_crate_version(
+    package: &str,
+    id: &str,
+    out_dir: &Path,
+    version: FmiVersion,
+) -> Result<PathBuf, String> {
     let release = target_dir().join("release");
     let describe = release.join(format!("{id}-describe"));
     let run = |args: &[&str]| -> Result<String, String> {
@@ -200,11 +264,14 @@ pub fn package_crate(package: &str, id: &str, out_dir: &Path) -> Result<PathBuf,
         }
         String::from_utf8(out.stdout).map_err(|e| e.to_string())
     };
-    let xml = run(&[])?;
+    let xml = match version {
+        FmiVersion::Fmi2 => run(&[])?,
+        FmiVersion::Fmi3 => run(&["--fmi3"])?,
+    };
     let html = run(&["--html"])?;
     let so = cdylib_path(&release, package);
     let binary = fs::read(&so).map_err(|e| format!("{id}: cannot read {}: {e}", so.display()))?;
-    let missing = missing_fmi2_symbols(&binary)?;
+    let missing = missing_symbols(&binary, version)?;
     if !missing.is_empty() {
         return Err(format!(
             "{id}: {} does not export {}",
@@ -212,11 +279,17 @@ pub fn package_crate(package: &str, id: &str, out_dir: &Path) -> Result<PathBuf,
             missing.join(", ")
         ));
     }
-    let bytes = zip_entries(&entries_from_parts(id, xml, html, binary))?;
+    let bytes = zip_entries(&entries_for(version, id, xml, html, binary))?;
+    write_atomically(&out_dir.join(version.file_name(id)), &bytes)
+}
+
+/// Write `bytes` to `path` via a temporary file and a rename; returns `path`.
+pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<PathBuf, String> {
+    let out_dir = path.parent().ok_or("no parent directory")?;
     fs::create_dir_all(out_dir).map_err(|e| format!("create {}: {e}", out_dir.display()))?;
-    let path = out_dir.join(format!("{id}.fmu"));
-    let tmp = path.with_extension("fmu.tmp");
-    fs::write(&tmp, &bytes).map_err(|e| format!("write {}: {e}", tmp.display()))?;
+    let path = path.to_path_buf();
+    let tmp = path.with_extension("tmp");
+    fs::write(&tmp, bytes).map_err(|e| format!("write {}: {e}", tmp.display()))?;
     fs::rename(&tmp, &path).map_err(|e| format!("rename to {}: {e}", path.display()))?;
     Ok(path)
 }
@@ -330,16 +403,22 @@ pub fn check_fmu(path: &Path, check_symbols: bool) -> Result<FmuReport, String> 
     let xml = String::from_utf8(read(&mut zip, "modelDescription.xml")?)
         .map_err(|e| format!("modelDescription.xml is not UTF-8: {e}"))?;
     let fmi_version = xml_attribute(&xml, "fmiModelDescription", "fmiVersion")?;
-    if fmi_version.as_deref() != Some("2.0") {
-        return Err(format!("fmiVersion is {fmi_version:?}, expected \"2.0\""));
-    }
-    let guid = xml_attribute(&xml, "fmiModelDescription", "guid")?
-        .ok_or("modelDescription.xml has no guid")?;
+    let (version, token_attr) = match fmi_version.as_deref() {
+        Some("2.0") => (FmiVersion::Fmi2, "guid"),
+        Some("3.0") => (FmiVersion::Fmi3, "instantiationToken"),
+        other => {
+            return Err(format!(
+                "fmiVersion is {other:?}, expected \"2.0\" or \"3.0\""
+            ))
+        }
+    };
+    let guid = xml_attribute(&xml, "fmiModelDescription", token_attr)?
+        .ok_or_else(|| format!("modelDescription.xml has no {token_attr}"))?;
     let id = xml_attribute(&xml, "CoSimulation", "modelIdentifier")?
         .ok_or("modelDescription.xml has no <CoSimulation modelIdentifier=...>")?;
-    let so = read(&mut zip, &format!("{PLATFORM_DIR}/{id}.so"))?;
+    let so = read(&mut zip, &format!("{}/{id}.so", version.platform_dir()))?;
     if check_symbols {
-        let missing = missing_fmi2_symbols(&so)?;
+        let missing = missing_symbols(&so, version)?;
         if !missing.is_empty() {
             return Err(format!("{id}.so does not export {}", missing.join(", ")));
         }

@@ -2,3 +2,4 @@
 //! `cargo xtask` binary (`main.rs`) is a thin command-line front end.
 
 pub mod fmu;
+pub mod ssp;

@@ -14,8 +14,10 @@ const HELP: &str = "\
 cargo xtask <task>
 
 tasks:
-  fmu         build both units in release and package target/fmu/auv_plant.fmu and
-              target/fmu/auv_controller.fmu (FMI 2.0 Co-Simulation)
+  fmu         build both units in release and package, from the same binaries and tables,
+              target/fmu/auv_plant.fmu, auv_controller.fmu (FMI 2.0; the plant also
+              Model Exchange), auv_plant-fmi3.fmu, auv_controller-fmi3.fmu (FMI 3.0) and
+              the SSP 1.0 system target/fmu/auv_system.ssp (plant + controller, FMI 2)
   fmu-check FILE.fmu...   check archive layout, modelDescription.xml, exported symbols
   test        everything CI runs: fmt check, clippy -D warnings, all Rust tests, the FMUs,
               then the Python (fmpy) tests in a local venv (.venv, created if missing)
@@ -58,12 +60,57 @@ fn fmu() -> Result<Vec<std::path::PathBuf>> {
     let out = xtask::fmu::target_dir().join("fmu");
     let mut paths = Vec::new();
     for (package, id) in UNITS {
-        let path = xtask::fmu::package_crate(package, id, &out)?;
-        let report = xtask::fmu::check_fmu(&path, true)?;
-        println!("wrote {} (guid {})", path.display(), report.guid);
-        paths.push(path);
+        for version in [xtask::fmu::FmiVersion::Fmi2, xtask::fmu::FmiVersion::Fmi3] {
+            let path = xtask::fmu::package_crate_version(package, id, &out, version)?;
+            let report = xtask::fmu::check_fmu(&path, true)?;
+            println!("wrote {} (token {})", path.display(), report.guid);
+            paths.push(path);
+        }
     }
+    paths.push(system_ssp(&out)?);
     Ok(paths)
+}
+
+/// `target/fmu/auv_system.ssp` from the FMI 2 archives just written.
+fn system_ssp(out: &std::path::Path) -> Result<std::path::PathBuf> {
+    use std::io::Read;
+    use xtask::ssp;
+    let mut components = Vec::new();
+    for (name, id) in [("plant", "auv_plant"), ("controller", "auv_controller")] {
+        let path = out.join(format!("{id}.fmu"));
+        let fmu = std::fs::read(&path).map_err(|e| format!("{}: {e}", path.display()))?;
+        let mut zip = zip::ZipArchive::new(std::io::Cursor::new(&fmu))
+            .map_err(|e| format!("{}: {e}", path.display()))?;
+        let mut xml = String::new();
+        zip.by_name("modelDescription.xml")
+            .map_err(|e| format!("{}: {e}", path.display()))?
+            .read_to_string(&mut xml)
+            .map_err(|e| format!("{}: {e}", path.display()))?;
+        components.push(ssp::Component {
+            name: name.to_string(),
+            source: format!("resources/{id}.fmu"),
+            ports: ssp::ports_from_fmi2_xml(&xml)?,
+            fmu,
+        });
+    }
+    let connections = ssp::connections_by_name(&components)?;
+    let ssd = ssp::system_structure(
+        "auv_system",
+        "REMUS 100 plant and path-following controller, coupled by name",
+        &components,
+        &connections,
+        0.0,
+        400.0,
+    );
+    let bytes = ssp::ssp_archive(&ssd, &components)?;
+    let path = xtask::fmu::write_atomically(&out.join("auv_system.ssp"), &bytes)?;
+    println!(
+        "wrote {} ({} components, {} connections)",
+        path.display(),
+        components.len(),
+        connections.len()
+    );
+    Ok(path)
 }
 
 fn fmu_check(paths: &[String]) -> Result<()> {
