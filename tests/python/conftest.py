@@ -45,3 +45,18 @@ def third_party_controller_fmu(tmp_path_factory):
 @pytest.fixture(scope="session")
 def third_party_plant_fmu(tmp_path_factory):
     return _build_python_unit(tmp_path_factory.mktemp("plant"), "simple_auv_plant.py")
+
+
+@pytest.fixture(scope="session")
+def plant_fmi3_fmu():
+    return _packaged("auv_plant-fmi3.fmu")
+
+
+@pytest.fixture(scope="session")
+def controller_fmi3_fmu():
+    return _packaged("auv_controller-fmi3.fmu")
+
+
+@pytest.fixture(scope="session")
+def system_ssp():
+    return _packaged("auv_system.ssp")
