@@ -114,7 +114,12 @@ pub fn connections_by_name(components: &[Component]) -> Result<Vec<Connection>, 
                     if !fed.insert((b.name.clone(), q.name.clone())) {
                         return Err(format!("{}.{} is fed twice", b.name, q.name));
                     }
-                    out.push((a.name.clone(), p.name.clone(), b.name.clone(), q.name.clone()));
+                    out.push((
+                        a.name.clone(),
+                        p.name.clone(),
+                        b.name.clone(),
+                        q.name.clone(),
+                    ));
                 }
             }
         }
@@ -175,8 +180,8 @@ pub fn system_structure(
         )));
         ev(Event::Start(start("ssd:Connectors", &[])));
         for p in &c.ports {
-            let keep = p.causality == "output"
-                || connected.contains(&(c.name.as_str(), p.name.as_str()));
+            let keep =
+                p.causality == "output" || connected.contains(&(c.name.as_str(), p.name.as_str()));
             if !keep {
                 continue;
             }
@@ -270,8 +275,14 @@ mod tests {
             ]
         );
         let ssd = system_structure("s", "test", &comps, &cons, 0.0, 400.0);
-        assert!(ssd.contains(r#"<ssd:Connector name="d" kind="output">"#), "{ssd}");
-        assert!(!ssd.contains(r#"name="w""#), "unconnected input left out: {ssd}");
+        assert!(
+            ssd.contains(r#"<ssd:Connector name="d" kind="output">"#),
+            "{ssd}"
+        );
+        assert!(
+            !ssd.contains(r#"name="w""#),
+            "unconnected input left out: {ssd}"
+        );
         assert!(ssd.contains(r#"<ssd:DefaultExperiment startTime="0.0" stopTime="400.0"/>"#));
     }
 }
