@@ -567,4 +567,74 @@ mod tests {
             .collect();
         assert_eq!(outputs, STATE_NAMES);
     }
+
+    fn initialised(x: State, u: [f64; 3]) -> Plant {
+        let mut p = Plant::new();
+        p.exit_initialization(&Logger::silent()).unwrap();
+        p.inputs[..3].copy_from_slice(&u);
+        p.set_continuous_states(&x).unwrap();
+        p
+    }
+
+    #[test]
+    fn jacobian_matches_central_differences_and_adjoint_is_its_transpose() {
+        let x = [
+            3.0, -2.0, 12.0, 0.1, -0.15, 0.7, 1.4, 0.12, -0.08, 0.05, -0.04, 0.09,
+        ];
+        let u = [4.2, 0.05, -0.07];
+        let mut p = initialised(x, u);
+        let unknowns: Vec<u32> = (0..12).map(|i| vr::DERIVATIVES + i).collect();
+        let knowns: Vec<u32> = (0..12).map(|i| vr::OUTPUTS + i).chain(1..=3).collect();
+        let jac = p.jacobian(&unknowns, &knowns).unwrap();
+        for j in 0..15 {
+            let h = 1e-6;
+            let eval = |s: f64| {
+                let (mut xx, mut uu) = (x, u);
+                if j < 12 {
+                    xx[j] += s * h;
+                } else {
+                    uu[j - 12] += s * h;
+                }
+                let mut q = initialised(xx, uu);
+                let mut d = [0.0; 12];
+                q.derivatives(&mut d).unwrap();
+                d
+            };
+            let (a, b) = (eval(1.0), eval(-1.0));
+            for i in 0..12 {
+                let fd = (a[i] - b[i]) / (2.0 * h);
+                let e = (jac[i * 15 + j] - fd).abs() / fd.abs().max(1.0);
+                assert!(
+                    e < 1e-6,
+                    "d der{i} / d known{j}: {} vs {fd}",
+                    jac[i * 15 + j]
+                );
+            }
+        }
+        let w: Vec<f64> = (0..12).map(|i| i as f64 - 5.5).collect();
+        let mut adj = vec![0.0; 15];
+        p.adjoint_derivative(&unknowns, &knowns, &w, &mut adj)
+            .unwrap();
+        for j in 0..15 {
+            let t: f64 = (0..12).map(|i| jac[i * 15 + j] * w[i]).sum();
+            assert!((adj[j] - t).abs() < 1e-12);
+        }
+        // Wrt the current: refused with a reason.
+        let e = p.jacobian(&unknowns, &[4]).unwrap_err();
+        assert!(e.contains("current"), "{e}");
+    }
+
+    #[test]
+    fn pitch_singularity_is_an_error_not_nan() {
+        let mut x = [0.0; 12];
+        x[4] = std::f64::consts::FRAC_PI_2;
+        let mut p = initialised([0.0; 12], [0.0; 3]);
+        p.set_continuous_states(&x).unwrap();
+        let mut d = [0.0; 12];
+        match p.derivatives(&mut d) {
+            Err(ModelError::Error(m)) => assert!(m.contains("singularity"), "{m}"),
+            other => panic!("{other:?}"),
+        }
+        assert!(p.set_continuous_states(&[f64::NAN; 12]).is_err());
+    }
 }
