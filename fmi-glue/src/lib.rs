@@ -10,7 +10,13 @@
 //! 2. **a small adapter** implementing [`CoSimModel`] (start values, get/set by value reference,
 //!    `do_step`, optional FMU-state serialisation and directional derivatives).
 //!
-//! It then exports every FMI 2.0 function with one macro call, [`export_fmi2!`]:
+//! It then exports every FMI 2.0 function with one macro call, [`export_fmi2!`], and every FMI 3.0
+//! function with [`export_fmi3!`] (both may be used in the same cdylib: the symbol names differ).
+//! A model that also implements [`ModelExchange`] (continuous states = the variables its
+//! `real_state_derivative` entries point to) and sets `ModelInfo::model_exchange` is exported
+//! with `export_fmi2!(M, model_exchange)` / `export_fmi3!(M, model_exchange)`; the XML writers
+//! ([`xml::model_description_fmi2`], [`xml::model_description_fmi3`]) derive both versions'
+//! `modelDescription.xml` from the same table:
 //!
 //! ```
 //! use fmi_glue::{CoSimModel, ModelInfo, StepOutcome, ModelError, Logger, Variable, Capabilities};

@@ -18,7 +18,11 @@
 //! ```
 //!
 //! Archive layout (FMI 2.0 section 2.3): `modelDescription.xml`, `binaries/linux64/<id>.so`,
-//! `documentation/index.html`; entry names are relative, `/`-separated, never `./`-prefixed.
+//! `documentation/index.html`. FMI 3.0 archives (`<id>-fmi3.fmu`, so that users cannot mix
+//! them up with the FMI 2 `<id>.fmu`) hold the same binary under `binaries/x86_64-linux/` and the
+//! FMI 3 XML (`<id>-describe --fmi3`). The FMU crates export both `fmi2*` and `fmi3*` from one
+//! cdylib, so one build serves both archives.
+//! entry names are relative, `/`-separated, never `./`-prefixed.
 //! Entries are deflated with a fixed timestamp (1980-01-01) in a fixed order, so the same inputs
 //! give a byte-identical `.fmu`.
 

@@ -4,7 +4,10 @@
 //! Every function that takes an `fmi2Component` goes through one entry point, which
 //! 1. resolves the handle in the registry (NULL, unknown, freed or wrong-model handles return
 //!    `fmi2Error` without logging, since there is no logger to log to),
-//! 2. rejects Model Exchange functions ("Model Exchange is not supported"),
+//! 2. rejects functions of an interface the model or instance lacks (Model Exchange functions
+//!    of a Co-Simulation-only model: "Model Exchange is not supported"; `fmi2DoStep` on a Model
+//!    Exchange instance, and the reverse: "this is a ... function, but the instance was
+//!    instantiated for ..."),
 //! 3. checks the life-cycle mask ("Illegal call sequence: fmi2X is not allowed in state Y"),
 //! 4. runs the body inside `catch_unwind` (a panic is logged and becomes `fmi2Fatal`),
 //! 5. merges the body's status with warnings the model logged (worst wins), and moves the
