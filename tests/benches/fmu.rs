@@ -3,7 +3,7 @@
 
 use std::hint::black_box;
 
-use criterion::{criterion_group, criterion_main, Criterion};
+use criterion::{criterion_group, criterion_main, BatchSize, Criterion};
 use integration_tests::packaged_fmu;
 use model::control::{Controller, ControllerParams};
 use model::mission::{default_trajectory, run, MissionConfig};
@@ -40,16 +40,23 @@ fn benches(c: &mut Criterion) {
 
     let mut g = c.benchmark_group("mission_400s");
     g.sample_size(10);
+    let load = || {
+        let p = Unit::load(&plant_path, "plant").unwrap();
+        let ctl = Unit::load(&controller_path, "controller").unwrap();
+        let conns = connect_by_name(&p, &ctl);
+        Master::new(vec![p, ctl], conns).unwrap()
+    };
     g.bench_function("two_fmus_in_rust_master", |b| {
-        b.iter(|| {
-            let p = Unit::load(&plant_path, "plant").unwrap();
-            let ctl = Unit::load(&controller_path, "controller").unwrap();
-            let conns = connect_by_name(&p, &ctl);
-            let mut m = Master::new(vec![p, ctl], conns).unwrap();
-            let mut sink = |_t: f64, _v: &[f64]| {};
-            m.run(0.0, 400.0, 0.02, &mut sink).unwrap()
-        })
+        b.iter_batched(
+            load,
+            |mut m| {
+                let mut sink = |_t: f64, _v: &[f64]| {};
+                m.run(0.0, 400.0, 0.02, &mut sink).unwrap()
+            },
+            BatchSize::PerIteration,
+        )
     });
+    g.bench_function("load_and_instantiate_both_fmus", |b| b.iter(load));
     g.bench_function("pure_rust_closed_loop", |b| {
         b.iter(|| {
             let traj = default_trajectory();
