@@ -226,8 +226,8 @@ pub(crate) struct Instance<M: CoSimModel, S: Lifecycle> {
     pub core: Core<M, S>,
     /// Something changed since the last `calculate_values`.
     pub dirty: bool,
-    /// Value reference → index in `M::VARIABLES`.
-    index: BTreeMap<ValueReference, usize>,
+    /// Value reference → index in `M::VARIABLES` (see [`VrIndex`]).
+    index: VrIndex,
     /// Number of continuous states (Model Exchange).
     pub n_states: usize,
     /// Value reference of the implicit independent variable `time` (FMI 3 XMLs of tables that
@@ -279,6 +279,47 @@ pub(crate) fn panic_text(payload: &(dyn Any + Send)) -> String {
     }
 }
 
+/// Value reference → table position. Tables with small value references (all of ours) use a
+/// dense array: every get/set looks up each of its value references, so this is on the
+/// master's per-step path; sparse tables fall back to a map.
+#[derive(Debug, Clone)]
+enum VrIndex {
+    Dense(Vec<u32>),
+    Sparse(BTreeMap<ValueReference, usize>),
+}
+
+impl VrIndex {
+    const DENSE_LIMIT: ValueReference = 1 << 16;
+
+    fn new(vars: &[Variable]) -> Self {
+        let max = vars.iter().map(|v| v.value_reference).max().unwrap_or(0);
+        if max < Self::DENSE_LIMIT {
+            let mut dense = vec![u32::MAX; max as usize + 1];
+            for (i, v) in vars.iter().enumerate() {
+                dense[v.value_reference as usize] = i as u32;
+            }
+            VrIndex::Dense(dense)
+        } else {
+            VrIndex::Sparse(
+                vars.iter()
+                    .enumerate()
+                    .map(|(i, v)| (v.value_reference, i))
+                    .collect(),
+            )
+        }
+    }
+
+    fn get(&self, vr: ValueReference) -> Option<usize> {
+        match self {
+            VrIndex::Dense(d) => d
+                .get(vr as usize)
+                .filter(|&&i| i != u32::MAX)
+                .map(|&i| i as usize),
+            VrIndex::Sparse(m) => m.get(&vr).copied(),
+        }
+    }
+}
+
 impl<M: CoSimModel, S: Lifecycle> Instance<M, S> {
     pub fn new(
         logger: Logger,
@@ -286,11 +327,7 @@ impl<M: CoSimModel, S: Lifecycle> Instance<M, S> {
         interface: Interface,
         implicit_time: Option<ValueReference>,
     ) -> Instance<M, S> {
-        let index = M::VARIABLES
-            .iter()
-            .enumerate()
-            .map(|(i, v)| (v.value_reference, i))
-            .collect();
+        let index = VrIndex::new(M::VARIABLES);
         Instance {
             magic: S::MAGIC,
             handle: 0,
@@ -370,8 +407,8 @@ impl<M: CoSimModel, S: Lifecycle> Instance<M, S> {
         let vars: &'static [Variable] = M::VARIABLES;
         let v = self
             .index
-            .get(&vr)
-            .and_then(|&i| vars.get(i))
+            .get(vr)
+            .and_then(|i| vars.get(i))
             .ok_or_else(|| {
                 if Some(vr) == self.implicit_time {
                     format!("value reference {vr} is the independent variable time (Float64)")
