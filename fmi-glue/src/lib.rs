@@ -71,6 +71,7 @@
 )]
 #![warn(missing_docs)]
 
+pub mod build_support;
 #[cfg(feature = "demo")]
 pub mod demo;
 pub mod fmi2;

@@ -275,7 +275,7 @@ impl CoSimModel for ControllerUnit {
         ..ModelInfo::new(
             "auv_controller",
             "Dynamic state feedback (Santhakumar & Asokan, corrected), PID and extended path-following controllers for a REMUS 100 AUV",
-            env!("CARGO_PKG_VERSION"),
+            concat!(env!("CARGO_PKG_VERSION"), "+", env!("FMU_CONTENT_HASH")),
         )
     };
     const VARIABLES: &'static [Variable] = &VARIABLES;

@@ -310,7 +310,7 @@ impl CoSimModel for Plant {
         ..ModelInfo::new(
             "auv_plant",
             "REMUS 100 AUV, 6-DOF Fossen model with Prestero's coefficients (generated code, RK4)",
-            env!("CARGO_PKG_VERSION"),
+            concat!(env!("CARGO_PKG_VERSION"), "+", env!("FMU_CONTENT_HASH")),
         )
     };
     const VARIABLES: &'static [Variable] = &VARIABLES;
