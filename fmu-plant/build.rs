@@ -1,4 +1,4 @@
-//! Folds a hash of the unit's sources into its model version, so the instantiation token
+//! Folds a hash of the unit's sources into its model version (shared by both FMU crates), so the instantiation token
 //! changes exactly when the content does (see `fmi_glue::build_support`).
 
 use std::path::Path;
