@@ -19,7 +19,7 @@ use fmi_glue::{
     ModelInfo, StepOutcome, Unit, Variable,
 };
 use model::control::{Command, Controller, ControllerParams, Diagnostics, Law};
-use model::physics::{State, STATE_NAMES};
+use model::physics::{State, STATE_NAMES, STATE_UNITS};
 use model::trajectory::{EndOfPath, Trajectory, Waypoints, DEFAULT_WAYPOINTS};
 use model::vehicle::REMUS100_VALUES;
 use model::{VehicleParams, N_PARAMETERS, PARAMETERS};
@@ -146,9 +146,6 @@ const REAL_PARAMS: [(&str, &str, &str, f64); 20] = [
 ];
 const N_REALS: usize = REAL_PARAMS.len();
 const N_VARIABLES: usize = 12 + 12 + 1 + N_REALS + 1 + N_PARAMETERS;
-const STATE_UNITS: [&str; 12] = [
-    "m", "m", "m", "rad", "rad", "rad", "m/s", "m/s", "m/s", "rad/s", "rad/s", "rad/s",
-];
 
 const fn table() -> [Variable; N_VARIABLES] {
     let mut t = [Variable::real_input("", 0, 0.0); N_VARIABLES];

@@ -32,7 +32,7 @@ use fmi_glue::{
     no_such_variable, Capabilities, CoSimModel, DefaultExperiment, Logger, ModelError,
     ModelExchange, ModelInfo, StepOutcome, Variable,
 };
-use model::physics::{State, STATE_NAMES};
+use model::physics::{State, STATE_NAMES, STATE_UNITS};
 use model::vehicle::REMUS100_VALUES;
 use model::{Vehicle, VehicleParams, N_PARAMETERS, PARAMETERS};
 
@@ -64,9 +64,6 @@ const INPUT_DOCS: [&str; N_INPUTS] = [
     "ocean current, north component (constant in NED)",
     "ocean current, east component",
     "ocean current, down component",
-];
-const STATE_UNITS: [&str; 12] = [
-    "m", "m", "m", "rad", "rad", "rad", "m/s", "m/s", "m/s", "rad/s", "rad/s", "rad/s",
 ];
 const STATE_DOCS: [&str; 12] = [
     "north position of the body origin (centre of buoyancy)",

@@ -15,6 +15,11 @@ pub const STATE_NAMES: [&str; 12] = [
     "x", "y", "z", "phi", "theta", "psi", "u", "v", "w", "p", "q", "r",
 ];
 
+/// SI units of the 12 states, in vector order.
+pub const STATE_UNITS: [&str; 12] = [
+    "m", "m", "m", "rad", "rad", "rad", "m/s", "m/s", "m/s", "rad/s", "rad/s", "rad/s",
+];
+
 /// Names of the 3 inputs, in vector order (also the plant FMU's input names).
 pub const INPUT_NAMES: [&str; 3] = ["thrust", "stern_plane", "rudder"];
 
