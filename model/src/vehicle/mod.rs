@@ -26,7 +26,7 @@ macro_rules! define_vehicle_params {
         #[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
         #[serde(deny_unknown_fields)]
         pub struct VehicleParams {
-            $(#[doc = concat!($doc, " [", $unit, "]")] pub $field: f64,)*
+            $(#[doc = concat!($doc, " (", $unit, ")")] pub $field: f64,)*
         }
 
         /// Name, SI unit and description of every parameter, in vector order.
@@ -145,7 +145,7 @@ impl VehicleParams {
         Self::from_toml_str(&text)
     }
 
-    /// Weight `W = m g` [N].
+    /// Weight `W = m g` (N).
     pub fn weight(&self) -> f64 {
         self.mass * self.gravity
     }

@@ -24,9 +24,9 @@ macro_rules! vehicle_parameter_table {
             I_xx, "kg.m2", "moment of inertia about body x, about the body origin";
             I_yy, "kg.m2", "moment of inertia about body y, about the body origin";
             I_zz, "kg.m2", "moment of inertia about body z, about the body origin";
-            I_xy, "kg.m2", "product of inertia xy (I_o[0][1] = -I_xy)";
-            I_xz, "kg.m2", "product of inertia xz (I_o[0][2] = -I_xz)";
-            I_yz, "kg.m2", "product of inertia yz (I_o[1][2] = -I_yz)";
+            I_xy, "kg.m2", "product of inertia xy (I_o(0,1) = -I_xy)";
+            I_xz, "kg.m2", "product of inertia xz (I_o(0,2) = -I_xz)";
+            I_yz, "kg.m2", "product of inertia yz (I_o(1,2) = -I_yz)";
             X_udot, "kg", "added mass X_u' (surge)";
             Y_vdot, "kg", "added mass Y_v' (sway)";
             Y_rdot, "kg.m", "added mass Y_r' (sway from yaw acceleration; must equal N_vdot)";
