@@ -28,8 +28,15 @@ const HANDLE_BASE: usize = 0x0f31_0000;
 const HANDLE_STRIDE: usize = 0x10;
 static NEXT_HANDLE: AtomicUsize = AtomicUsize::new(0);
 
+/// Every FMU binary in a process has its own copy of this crate, so its own counter: the page
+/// number of that counter, in the upper half of the handle, keeps one FMU's handles from being
+/// valid handles of another FMU loaded beside it (a master that mixes up two units gets
+/// `fmi2Error`, not the other unit's instance).
 pub(crate) fn new_handle() -> usize {
-    HANDLE_BASE + NEXT_HANDLE.fetch_add(1, Ordering::Relaxed) * HANDLE_STRIDE
+    let library = (std::ptr::addr_of!(NEXT_HANDLE) as usize >> 12)
+        .checked_shl(32)
+        .unwrap_or(0);
+    library.wrapping_add(HANDLE_BASE + NEXT_HANDLE.fetch_add(1, Ordering::Relaxed) * HANDLE_STRIDE)
 }
 
 struct Entry {
