@@ -319,6 +319,14 @@ impl Vehicle {
         let x_next = self.rk4_unchecked(x, u_in, current, h);
         check_finite("state", &x_next).map_err(|_| PhysicsError::Diverged { step: h })?;
         check_pitch(x_next[index::THETA])?;
+        // A step that carries θ across ±90° (cos θ changes sign) went through the singularity,
+        // where the Euler rates are unbounded: its result is meaningless even when finite.
+        let (t0, t1) = (x[index::THETA], x_next[index::THETA]);
+        if t0.abs().max(t1.abs()) >= 1.0 && (t0.cos() < 0.0) != (t1.cos() < 0.0) {
+            return Err(PhysicsError::PitchSingularity {
+                theta: std::f64::consts::FRAC_PI_2.copysign(t0),
+            });
+        }
         Ok(x_next)
     }
 
