@@ -32,6 +32,11 @@ pub mod vr {
 }
 
 const N_INPUTS: usize = 6;
+/// The smallest internal RK4 step (the `min` of `step`).
+const MIN_STEP: f64 = 1e-6;
+/// The most RK4 steps one `fmi2DoStep` may take (about a second of work): a huge communication
+/// step is discarded instead of keeping the call busy for hours.
+const MAX_SUBSTEPS: f64 = 1e6;
 const N_VARIABLES: usize = N_INPUTS + 12 + 12 + 1 + N_PARAMETERS;
 const INPUT_NAMES: [&str; N_INPUTS] = [
     "thrust",
@@ -118,7 +123,7 @@ const fn table() -> [Variable; N_VARIABLES] {
     }
     t[k] = Variable::real_parameter("step", vr::STEP, 0.02)
         .unit("s")
-        .min(1e-6)
+        .min(MIN_STEP)
         .description("internal RK4 step: each communication step is split into equal steps no longer than this");
     k += 1;
     i = 0;
@@ -237,8 +242,8 @@ impl CoSimModel for Plant {
             return Ok(());
         }
         if r == vr::STEP {
-            if v <= 0.0 {
-                return Err(format!("`step` must be positive, got {v}"));
+            if v < MIN_STEP {
+                return Err(format!("`step` must be at least {MIN_STEP} s, got {v}"));
             }
             self.step = v;
             return Ok(());
@@ -276,6 +281,19 @@ impl CoSimModel for Plant {
             .as_ref()
             .ok_or_else(|| ModelError::Error("doStep before initialization".into()))?;
         let (u, c) = self.input();
+        if h / self.step > MAX_SUBSTEPS {
+            return Ok(StepOutcome::Discard {
+                message: format!(
+                    "a communication step of {h} s needs {:.3e} RK4 steps of at most `step` = {} s, \
+                     more than the {MAX_SUBSTEPS:e} one fmi2DoStep may take; use shorter \
+                     communication steps",
+                    h / self.step,
+                    self.step
+                ),
+                reached_time: t,
+                terminate: false,
+            });
+        }
         match vehicle.integrate(&self.state, &u, &c, h, self.step) {
             Ok(next) => {
                 self.state = next;
