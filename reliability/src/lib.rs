@@ -1,0 +1,18 @@
+//! Hardening of the FMI boundary of the two packaged units (issue 6): everything here talks to
+//! `target/fmu/auv_plant.fmu` and `auv_controller.fmu` through their real C ABI ([`abi`]).
+//!
+//! - [`misuse`]: every function in every wrong state, bad pointers, bad value references and
+//!   types, bad values and strings; the expected status, got status and logged message of each
+//!   case, while a healthy closed loop keeps running beside them.
+//! - [`physical`]: faults of the physics (pitch singularity, envelope, unstable parameters).
+//! - [`fuzz`]: seeded random call sequences with invariants, run in child processes.
+//! - [`resources`]: many instances on many threads, instantiate/free cycles with RSS.
+//! - [`report`]: the tables of `RELIABILITY.md`.
+#![warn(missing_docs)]
+// `fmi2Component` and `fmi2FMUstate` are opaque handles that the units validate before use;
+// handing them bogus values through safe wrappers is the point of this crate.
+#![allow(clippy::not_unsafe_ptr_arg_deref)]
+
+pub mod abi;
+pub mod misuse;
+pub mod report;
