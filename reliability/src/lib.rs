@@ -15,4 +15,5 @@
 
 pub mod abi;
 pub mod misuse;
+pub mod physical;
 pub mod report;
