@@ -14,6 +14,7 @@
 #![allow(clippy::not_unsafe_ptr_arg_deref)]
 
 pub mod abi;
+pub mod fuzz;
 pub mod misuse;
 pub mod physical;
 pub mod report;

@@ -1,0 +1,62 @@
+//! A short bounded fuzz pass (see `reliability::fuzz`), run in a child process so that a crash
+//! or a hang of a unit is reported (with its seed and sequence) instead of killing the test
+//! runner. The long run: `cargo xtask reliability --fuzz-seconds N`.
+
+use std::process::Command;
+use std::time::Duration;
+
+use reliability::fuzz::{self, Stats};
+
+const CHILD: &str = "RELIABILITY_FUZZ_CHILD";
+
+/// In the child: run the sequences named by the environment, print the result lines.
+#[test]
+fn fuzz_child() {
+    let Ok(spec) = std::env::var(CHILD) else {
+        return; // only does something when re-executed by `bounded_fuzz_pass`
+    };
+    let (seed, sequences) = spec.split_once(':').expect("seed:sequences");
+    let stats = fuzz::run(seed.parse().unwrap(), sequences.parse().unwrap(), true);
+    for v in &stats.violations {
+        println!("FUZZ-VIOLATION {v}");
+    }
+    println!("{}", stats.result_line());
+}
+
+#[test]
+fn bounded_fuzz_pass() {
+    let seed: u64 = std::env::var("RELIABILITY_FUZZ_SEED")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(20_261_213);
+    let sequences = 2_000;
+    let mut cmd = Command::new(std::env::current_exe().unwrap());
+    cmd.args(["fuzz_child", "--exact", "--nocapture", "--test-threads=1"])
+        .env(CHILD, format!("{seed}:{sequences}"));
+    let out = fuzz::spawn_child(cmd, Duration::from_secs(120)).unwrap();
+    assert!(
+        !out.timed_out && out.code == Some(0),
+        "the fuzz child died (code {:?}, signal {:?}, timed out {}) in {:?}\n{}",
+        out.code,
+        out.signal,
+        out.timed_out,
+        out.last_sequence(),
+        out.stderr
+            .lines()
+            .rev()
+            .take(20)
+            .collect::<Vec<_>>()
+            .join("\n")
+    );
+    let stats = Stats::parse(&out.stdout)
+        .unwrap_or_else(|| panic!("no FUZZ-RESULT line:\n{}\n{}", out.stdout, out.stderr));
+    println!("{}", stats.result_line());
+    assert_eq!(stats.sequences, sequences);
+    assert!(stats.executions > 10 * sequences, "{}", stats.executions);
+    assert!(
+        stats.violations.is_empty(),
+        "{} violations:\n{}",
+        stats.violations.len(),
+        stats.violations.join("\n")
+    );
+}
