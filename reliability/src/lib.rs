@@ -18,3 +18,4 @@ pub mod fuzz;
 pub mod misuse;
 pub mod physical;
 pub mod report;
+pub mod resources;

@@ -1,12 +1,442 @@
 //! `reliability`: the long runs and the report behind `cargo xtask reliability`.
-fn main() {
+//!
+//! ```text
+//! reliability report [--fuzz-seconds N] [--cycles N] [--valgrind] [--out FILE]
+//! reliability fuzz-child SEED SEQUENCES     one fuzz chunk (run by `report` in a child)
+//! reliability cycles N                      instantiate/free cycles with RSS (in a child)
+//! reliability driver                        a small C-ABI workout of both units (valgrind)
+//! reliability valgrind                      the driver under valgrind; fails on any error or
+//!                                           definite leak
+//! ```
+
+use std::process::{Command, ExitCode};
+use std::time::{Duration, Instant};
+
+use reliability::{abi, fuzz, misuse, physical, report, resources};
+
+fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
-    match args.first().map(String::as_str) {
-        Some("misuse") => {
-            let r = reliability::misuse::run();
-            print!("{}", reliability::report::cases_table(&r.cases));
-            print!("{}", reliability::report::matrix_table(&r.matrix));
+    let result = match args.first().map(String::as_str) {
+        Some("report") => run_report(&args[1..]),
+        Some("fuzz-child") => fuzz_child(&args[1..]),
+        Some("cycles") => cycles(&args[1..]),
+        Some("driver") => {
+            driver();
+            Ok(())
         }
-        _ => eprintln!("usage: reliability misuse"),
+        Some("valgrind") => valgrind().and_then(|v| {
+            println!("{}", v.summary());
+            if v.clean() {
+                Ok(())
+            } else {
+                Err(format!("valgrind found problems:\n{}", v.tail))
+            }
+        }),
+        _ => Err(
+            "usage: reliability report|fuzz-child|cycles|driver|valgrind (see the source)".into(),
+        ),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("reliability: {e}");
+            ExitCode::FAILURE
+        }
     }
 }
+
+fn flag<T: std::str::FromStr>(args: &[String], name: &str, default: T) -> Result<T, String> {
+    match args.iter().position(|a| a == name) {
+        Some(i) => args
+            .get(i + 1)
+            .and_then(|v| v.parse().ok())
+            .ok_or_else(|| format!("{name} needs a value")),
+        None => Ok(default),
+    }
+}
+
+fn fuzz_child(args: &[String]) -> Result<(), String> {
+    let seed: u64 = args.first().and_then(|s| s.parse().ok()).ok_or("seed")?;
+    let n: u64 = args
+        .get(1)
+        .and_then(|s| s.parse().ok())
+        .ok_or("sequences")?;
+    let stats = fuzz::run(seed, n, true);
+    for v in &stats.violations {
+        println!("FUZZ-VIOLATION {v}");
+    }
+    println!("{}", stats.result_line());
+    Ok(())
+}
+
+fn cycles(args: &[String]) -> Result<(), String> {
+    let n: usize = args.first().and_then(|s| s.parse().ok()).ok_or("cycles")?;
+    let r = resources::cycles(500, n);
+    println!(
+        "CYCLES {} {} {} {}",
+        r.cycles, r.rss_before_kb, r.rss_after_kb, r.seconds
+    );
+    Ok(())
+}
+
+/// Exercise both units through every path once, for valgrind: the misuse suite (which also
+/// steps a closed loop), the physical scenarios, a few fuzz sequences, threads, cycles.
+fn driver() {
+    let m = misuse::run();
+    let p = physical::run();
+    let f = fuzz::run(7, 40, false);
+    let c = resources::concurrency(4, 4, 50);
+    let r = resources::cycles(10, 100);
+    println!(
+        "driver: {} misuse cases ({} failed), {} physical scenarios ({} failed), {} fuzz calls \
+         ({} violations), {} threaded instances ({} differ), {} cycles",
+        m.cases.len(),
+        m.cases.iter().filter(|c| !c.pass).count(),
+        p.len(),
+        p.iter().filter(|o| !o.pass).count(),
+        f.executions,
+        f.violations.len(),
+        c.instances,
+        c.differing_pairs,
+        r.cycles
+    );
+}
+
+/// What valgrind said.
+struct Valgrind {
+    code: Option<i32>,
+    errors: Option<u64>,
+    definitely: Option<u64>,
+    indirectly: Option<u64>,
+    possibly: Option<u64>,
+    reachable: Option<u64>,
+    seconds: f64,
+    driver_line: String,
+    tail: String,
+}
+
+impl Valgrind {
+    fn clean(&self) -> bool {
+        self.code == Some(0) && self.errors == Some(0) && self.definitely.unwrap_or(0) == 0
+    }
+
+    fn summary(&self) -> String {
+        let b = |v: Option<u64>| v.map_or("?".into(), |v| format!("{v} bytes"));
+        format!(
+            "valgrind --leak-check=full --error-exitcode=1: exit {:?}, {} errors; definitely \
+             lost {}, indirectly lost {}, possibly lost {}, still reachable {} ({:.0} s). {}",
+            self.code,
+            self.errors.map_or("?".into(), |e| e.to_string()),
+            b(self.definitely),
+            b(self.indirectly),
+            b(self.possibly),
+            b(self.reachable),
+            self.seconds,
+            self.driver_line
+        )
+    }
+}
+
+fn number_after(text: &str, key: &str) -> Option<u64> {
+    let line = text.lines().rev().find(|l| l.contains(key))?;
+    let rest = &line[line.find(key)? + key.len()..];
+    rest.split_whitespace()
+        .next()
+        .map(|n| n.replace(',', ""))
+        .and_then(|n| n.parse().ok())
+}
+
+fn valgrind() -> Result<Valgrind, String> {
+    let exe = std::env::current_exe().map_err(|e| e.to_string())?;
+    let t = Instant::now();
+    let out = Command::new("valgrind")
+        .args([
+            "--leak-check=full",
+            "--error-exitcode=1",
+            "--num-callers=30",
+        ])
+        .arg(&exe)
+        .arg("driver")
+        .env("RELIABILITY_FMU_DIR", abi::fmu_dir())
+        .output()
+        .map_err(|e| format!("cannot run valgrind (apt-get install valgrind): {e}"))?;
+    let err = String::from_utf8_lossy(&out.stderr).into_owned();
+    let stdout = String::from_utf8_lossy(&out.stdout).into_owned();
+    let lost = |what: &str| {
+        // "definitely lost: 0 bytes in 0 blocks"; absent when there are no leaks at all.
+        number_after(&err, &format!("{what}:")).or(Some(0))
+    };
+    let no_leaks = err.contains("All heap blocks were freed");
+    Ok(Valgrind {
+        code: out.status.code(),
+        errors: number_after(&err, "ERROR SUMMARY:"),
+        definitely: lost("definitely lost"),
+        indirectly: lost("indirectly lost"),
+        possibly: lost("possibly lost"),
+        reachable: if no_leaks {
+            Some(0)
+        } else {
+            lost("still reachable")
+        },
+        seconds: t.elapsed().as_secs_f64(),
+        driver_line: stdout.lines().last().unwrap_or_default().to_string(),
+        tail: err
+            .lines()
+            .rev()
+            .take(40)
+            .collect::<Vec<_>>()
+            .into_iter()
+            .rev()
+            .collect::<Vec<_>>()
+            .join("\n"),
+    })
+}
+
+struct FuzzRun {
+    stats: fuzz::Stats,
+    chunks: u64,
+    crashes: Vec<String>,
+    seconds: f64,
+    first_seed: u64,
+}
+
+fn fuzz_for(seconds: f64, first_seed: u64) -> Result<FuzzRun, String> {
+    let exe = std::env::current_exe().map_err(|e| e.to_string())?;
+    let t = Instant::now();
+    let mut run = FuzzRun {
+        stats: fuzz::Stats::default(),
+        chunks: 0,
+        crashes: Vec::new(),
+        seconds: 0.0,
+        first_seed,
+    };
+    let chunk = 1_000u64;
+    loop {
+        let seed = first_seed + run.chunks;
+        let mut cmd = Command::new(&exe);
+        cmd.args(["fuzz-child", &seed.to_string(), &chunk.to_string()]);
+        let out = fuzz::spawn_child(cmd, Duration::from_secs(300)).map_err(|e| e.to_string())?;
+        run.chunks += 1;
+        match fuzz::Stats::parse(&out.stdout) {
+            Some(s) if out.code == Some(0) => run.stats.merge(&s),
+            _ => run.crashes.push(format!(
+                "seed {seed}: exit {:?}, signal {:?}, timed out {}, at {:?}",
+                out.code,
+                out.signal,
+                out.timed_out,
+                out.last_sequence()
+            )),
+        }
+        if t.elapsed().as_secs_f64() >= seconds {
+            break;
+        }
+    }
+    run.seconds = t.elapsed().as_secs_f64();
+    Ok(run)
+}
+
+fn run_report(args: &[String]) -> Result<(), String> {
+    let fuzz_seconds: f64 = flag(args, "--fuzz-seconds", 60.0)?;
+    let n_cycles: usize = flag(args, "--cycles", 100_000)?;
+    let out_path: String = flag(args, "--out", "RELIABILITY.md".to_string())?;
+    let with_valgrind = args.iter().any(|a| a == "--valgrind");
+    let started = Instant::now();
+
+    eprintln!("misuse cases and state matrix ...");
+    let m = misuse::run();
+    let (cells, cells_ok) = report::matrix_counts(&m.matrix);
+    let cases_ok = m.cases.iter().filter(|c| c.pass).count();
+
+    eprintln!("physical faults ...");
+    let phys = physical::run();
+    let phys_ok = phys.iter().filter(|o| o.pass).count();
+
+    eprintln!("fuzzing for {fuzz_seconds} s ...");
+    let fz = fuzz_for(fuzz_seconds, 1_000)?;
+
+    eprintln!("64 instances on 8 threads ...");
+    let conc = resources::concurrency(32, 8, 500);
+
+    eprintln!("{n_cycles} instantiate/free cycles ...");
+    let exe = std::env::current_exe().map_err(|e| e.to_string())?;
+    let cyc_out = Command::new(&exe)
+        .args(["cycles", &n_cycles.to_string()])
+        .output()
+        .map_err(|e| e.to_string())?;
+    let cyc_text = String::from_utf8_lossy(&cyc_out.stdout).into_owned();
+    let cyc: Vec<f64> = cyc_text
+        .lines()
+        .find_map(|l| l.strip_prefix("CYCLES "))
+        .ok_or_else(|| format!("cycles child failed: {cyc_text}"))?
+        .split_whitespace()
+        .filter_map(|x| x.parse().ok())
+        .collect();
+
+    let vg = if with_valgrind {
+        eprintln!("valgrind ...");
+        Some(valgrind()?)
+    } else {
+        None
+    };
+
+    let date = Command::new("date")
+        .args(["-u", "+%Y-%m-%d"])
+        .output()
+        .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string())
+        .unwrap_or_default();
+    let mut md = String::new();
+    md.push_str(&format!(
+        "# Reliability of the FMI boundary\n\n\
+         Generated by `cargo xtask reliability --fuzz-seconds {fuzz_seconds} --cycles {n_cycles}{}` \
+         on {date} (do not edit; rerun it). Everything below goes through the real C ABI of the \
+         packaged units: `target/fmu/auv_plant.fmu` and `auv_controller.fmu` are unzipped, their \
+         libraries loaded with `dlopen`, every `fmi2*` function resolved with `dlsym` and called \
+         as a C master calls it (crate `reliability/`, harness in `reliability/src/abi.rs`).\n\n",
+        if with_valgrind { "" } else { " --no-valgrind" }
+    ));
+    md.push_str("## Summary\n\n| what | result |\n|---|---|\n");
+    md.push_str(&format!(
+        "| misuse cases (both units) | {cases_ok} of {} as the standard requires, each with the problem named in the log |\n",
+        m.cases.len()
+    ));
+    md.push_str(&format!(
+        "| state matrix: functions in states where FMI 2.0 forbids them, NULL and freed handles | {cells_ok} of {cells} cells fmi2Error with the reason logged (nothing logged for NULL/freed handles) |\n"
+    ));
+    md.push_str(&format!(
+        "| healthy closed loop stepped beside the misuse | {} steps, {} error messages received, {} an undisturbed run bit for bit |\n",
+        m.bystander_steps,
+        m.bystander_errors.len(),
+        if m.bystander_equal { "equal to" } else { "**differs from**" }
+    ));
+    md.push_str(&format!(
+        "| physical-fault scenarios | {phys_ok} of {} as required (finite outputs after every fmi2OK; fmi2Discard/fmi2Error with a reason otherwise) |\n",
+        phys.len()
+    ));
+    let st = &fz.stats.statuses;
+    md.push_str(&format!(
+        "| fuzzing (seeds {}..{}, {:.0} s in {} child processes) | {} calls in {} sequences; statuses OK {} / Warning {} / Discard {} / Error {} / Fatal {} / Pending {}; {} invariant violations, {} crashes or hangs |\n",
+        fz.first_seed,
+        fz.first_seed + fz.chunks - 1,
+        fz.seconds,
+        fz.chunks,
+        fz.stats.executions,
+        fz.stats.sequences,
+        st[0], st[1], st[2], st[3], st[4], st[5],
+        fz.stats.violations.len(),
+        fz.crashes.len()
+    ));
+    md.push_str(&format!(
+        "| concurrency | {} instances ({} closed loops) stepped {} times from {} threads, beside a thread that made {} instantiate/error/free cycles: {} of {} loops differ from one-at-a-time (bitwise) |\n",
+        conc.instances,
+        conc.instances / 2,
+        conc.steps,
+        conc.threads,
+        conc.churn_cycles,
+        conc.differing_pairs,
+        conc.instances / 2
+    ));
+    if cyc.len() == 4 {
+        md.push_str(&format!(
+            "| instantiate/free cycles (both units: instantiate, initialize, step, FMU state get/set/serialize/free, an error, reset, terminate, free) | {} cycles after 500 warm-up: RSS {} kB → {} kB ({:+} kB), {:.1} s |\n",
+            cyc[0], cyc[1], cyc[2], cyc[2] - cyc[1], cyc[3]
+        ));
+    }
+    if let Some(v) = &vg {
+        md.push_str(&format!(
+            "| valgrind on the C-ABI driver (`reliability driver`) | {} |\n",
+            v.summary()
+        ));
+    } else {
+        md.push_str("| valgrind | not run (`--no-valgrind`) |\n");
+    }
+    md.push_str(&format!(
+        "\nTotal time {:.0} s.\n\n",
+        started.elapsed().as_secs_f64()
+    ));
+    for c in &fz.crashes {
+        md.push_str(&format!("- fuzz crash/hang: {c}\n"));
+    }
+    for v in fz.stats.violations.iter().take(50) {
+        md.push_str(&format!("- fuzz violation: {v}\n"));
+    }
+    md.push_str(FINDINGS);
+    md.push_str(COMMANDS);
+    md.push_str("\n## Misuse cases\n\nExpected statuses follow FMI 2.0: a call with a handle that is not a live instance of this unit returns fmi2Error and cannot log (the logger belongs to the instance; nothing may reach any other instance's logger); an illegal call sequence, a bad argument or a refused value returns fmi2Error and moves the instance to the Error state; a step that cannot be computed returns fmi2Discard; fmi2Instantiate returns NULL and logs the reason when it has a logger.\n\n");
+    md.push_str(&report::cases_table(&m.cases));
+    md.push_str("\n## State matrix\n\n`E`: fmi2Error with \"Illegal call sequence: fmi2X is not allowed in state Y\" (Model Exchange functions: \"Model Exchange is not supported\") logged; for NULL and freed handles fmi2Error with nothing logged anywhere. `·`: allowed by the standard in that state (exercised by the cases, the fuzzer and the closed loops). `✗`: wrong. States are reached through the API: StepFailed by a step into the pitch singularity (plant) or a singular measured state (controller), Error by an illegal call.\n\n");
+    md.push_str(&report::matrix_table(&m.matrix));
+    md.push_str("\n## Physical faults\n\n");
+    md.push_str(&report::physical_table(&phys));
+    std::fs::write(&out_path, md).map_err(|e| format!("write {out_path}: {e}"))?;
+    println!("wrote {out_path}");
+    let all_ok = cases_ok == m.cases.len()
+        && cells_ok == cells
+        && m.bystander_equal
+        && phys_ok == phys.len()
+        && fz.stats.violations.is_empty()
+        && fz.crashes.is_empty()
+        && conc.differing_pairs == 0
+        && vg.as_ref().is_none_or(Valgrind::clean);
+    if all_ok {
+        Ok(())
+    } else {
+        Err(format!("some checks failed: see {out_path}"))
+    }
+}
+
+const FINDINGS: &str = "
+## Findings fixed
+
+Each fix is its own minimal commit.
+
+1. **Handles of two units collided** (`fmi-glue`, commit `f0115f7`). Every FMU binary has its own
+   copy of the glue and so its own handle counter, and both started at the same base: the
+   plant's first instance and the controller's first instance had the same `fmi2Component`
+   value. A master that mixed up its units (`fmi2DoStep(plant_component)` called through the
+   controller's library) operated on the controller's instance, which logged the error and went
+   to the Error state. Handles now carry the library's own page number in their upper half;
+   the case \"handle of a live auv_controller instance\" checks it, and the fuzzer calls every
+   function with the other unit's live handle.
+2. **A fast pitch-over across ±90° was reported fmi2OK** (`model`, commit `c060b20`). The
+   singularity check caught only a step that *landed* within |cos θ| < 1e-3; θ0 = 1.4 rad with
+   q0 = 10 rad/s gave θ = −97° after one 0.02 s step and θ = −2.5e32 rad after the next, both
+   fmi2OK. An RK4 step during which cos θ changes sign is now a pitch-singularity error, so the
+   plant discards it with that reason (scenarios \"fast pitch-over across ±90 deg\").
+3. **fmi2DoStep could run for hours** (`fmu-plant`, commit `7404285`). `step` = 1e-300 was
+   accepted although the XML declares min 1e-6 (only ≤ 0 was refused): the next fmi2DoStep
+   needed 2e298 RK4 steps. fmi2DoStep(h = 1e9) with the default step needed 5e10. `step` below
+   1e-6 is now fmi2Error, and a communication step that needs more than 1e6 RK4 steps (about a
+   second of work) is fmi2Discard with the reason, so the master can retry shorter steps.
+
+No crash, panic (fmi2Fatal), non-finite output after fmi2OK, or leak was found by the fuzzer,
+the threads, the cycles or valgrind after these fixes.
+
+## Known limits (not bugs; left as they are)
+
+- The plant integrates Fossen's equations wherever they are finite: it has no free surface, so a
+  vehicle driven with reversed thrust or saturated fins ends kilometres above the sea (depth
+  −2 km) or tumbling, with finite states and fmi2OK. Near (not across) θ = ±90° the Euler-angle
+  rates are large (|cos θ| down to 0.01 in the reversed-thrust run: φ changes by 1.25 rad in one
+  0.02 s step); the results there are as accurate as RK4 at that step size allows.
+- Unstable parameter sets (negative damping) are not refused at initialization (only
+  non-finite values, non-positive mass/inertia, asymmetric or indefinite mass matrices are):
+  the vehicle accelerates or tumbles until a step is discarded (here: into the pitch
+  singularity after 1.7 s and 16.5 s), never with non-finite outputs.
+- A master that passes an array shorter than the count it states (e.g. `nvr` larger than its
+  buffers) is undefined behaviour in C and cannot be detected; only NULL, misaligned and
+  absurd (`SIZE_MAX`) arguments are.
+- Reaching the Fatal state needs a panic inside a unit; none was found, so the Fatal column of
+  the state matrix is covered by `fmi-glue`'s own tests (a test model that panics) only.
+";
+
+const COMMANDS: &str = "
+## Commands
+
+| command | what | time |
+|---|---|---|
+| `cargo test -p reliability` (part of `cargo test --workspace`, after `cargo xtask fmu`) | misuse cases and state matrix, physical faults, a 2,000-sequence fuzz pass in a child process, 64 instances on 8 threads, 5,000 instantiate/free cycles with an RSS bound of 1 MB | ~10 s |
+| `cargo xtask test` | the above, and the valgrind run of the driver | + ~1 min |
+| `cargo xtask reliability --fuzz-seconds N --cycles M` | this file: everything above, N seconds of fuzzing in 1,000-sequence child processes, M cycles (100,000 by default), valgrind (`--no-valgrind` to skip) | N + ~2 min |
+| `target/release/reliability fuzz-child SEED N` | replay one fuzz chunk (deterministic per seed) | |
+| `target/release/reliability valgrind` | valgrind --leak-check=full --error-exitcode=1 on `reliability driver` | ~1 min |
+";

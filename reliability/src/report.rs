@@ -76,3 +76,30 @@ pub fn matrix_counts(rows: &[MatrixRow]) -> (usize, usize) {
         .collect();
     (cells.len(), cells.iter().filter(|c| c.pass).count())
 }
+
+/// The physical-fault scenarios.
+pub fn physical_table(outcomes: &[crate::physical::Outcome]) -> String {
+    let mut t = String::from(
+        "| # | scenario | setup | expected | fmi2OK steps | ended with | at | reason logged / end state |\n\
+         |---|---|---|---|---|---|---|---|\n",
+    );
+    for (k, o) in outcomes.iter().enumerate() {
+        let status = crate::abi::status_name(o.last);
+        t.push_str(&format!(
+            "| {} | {} | {} | {} | {} | {} | {} | {} |\n",
+            k + 1,
+            cell(&o.name),
+            cell(&o.setup),
+            cell(&o.expected),
+            o.ok_steps,
+            if o.pass {
+                status
+            } else {
+                format!("**{status}** (FAILED)")
+            },
+            cell(&o.at),
+            cell(&o.message)
+        ));
+    }
+    t
+}

@@ -4,6 +4,7 @@
 //! project's Python venv; nothing here needs a shell script.
 
 mod python;
+mod reliability;
 mod util;
 
 use std::process::ExitCode;
@@ -22,6 +23,9 @@ tasks:
   test        everything CI runs: fmt check, clippy -D warnings, all Rust tests, the FMUs,
               then the Python (fmpy) tests in a local venv (.venv, created if missing)
   docs        regenerate docs/VARIABLES.md (the variable tables of both units)
+  reliability [--fuzz-seconds N] [--cycles M] [--no-valgrind]
+              hardening of the FMI boundary: misuse, physical faults, N s of fuzzing,
+              threads, M instantiate/free cycles, valgrind; writes RELIABILITY.md
   open-loop   regenerate docs/OPEN-LOOP.md (Prestero's manoeuvres, plane eigenvalues)
   help        this text
 ";
@@ -36,6 +40,7 @@ fn main() -> ExitCode {
         "fmu-check" => fmu_check(&args[1..]),
         "open-loop" => open_loop(),
         "docs" => docs(),
+        "reliability" => reliability::run(&args[1..], || fmu().map(|_| ())),
         "help" | "--help" | "-h" => {
             print!("{HELP}");
             Ok(())
@@ -173,6 +178,7 @@ fn test() -> Result<()> {
     fmu()?; // the Rust integration tests and the Python tests load the packaged units
     python::venv()?; // before cargo test: the runner's tests build pythonfmu units with it
     cargo(&["test", "--workspace"])?;
+    reliability::valgrind_check()?; // the C-ABI driver under valgrind (~30 s)
     python::pytest()
 }
 
