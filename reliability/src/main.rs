@@ -45,6 +45,19 @@ fn main() -> ExitCode {
     }
 }
 
+/// `1234567` → `1,234,567`.
+fn thousands(n: u64) -> String {
+    let s = n.to_string();
+    let mut out = String::new();
+    for (k, c) in s.chars().enumerate() {
+        if k > 0 && (s.len() - k).is_multiple_of(3) {
+            out.push(',');
+        }
+        out.push(c);
+    }
+    out
+}
+
 fn flag<T: std::str::FromStr>(args: &[String], name: &str, default: T) -> Result<T, String> {
     match args.iter().position(|a| a == name) {
         Some(i) => args
@@ -123,9 +136,9 @@ impl Valgrind {
     fn summary(&self) -> String {
         let b = |v: Option<u64>| v.map_or("?".into(), |v| format!("{v} bytes"));
         format!(
-            "valgrind --leak-check=full --error-exitcode=1: exit {:?}, {} errors; definitely \
+            "valgrind --leak-check=full --error-exitcode=1: exit {}, {} errors; definitely \
              lost {}, indirectly lost {}, possibly lost {}, still reachable {} ({:.0} s). {}",
-            self.code,
+            self.code.map_or("by signal".into(), |c| c.to_string()),
             self.errors.map_or("?".into(), |e| e.to_string()),
             b(self.definitely),
             b(self.indirectly),
@@ -319,9 +332,14 @@ fn run_report(args: &[String]) -> Result<(), String> {
         fz.first_seed + fz.chunks - 1,
         fz.seconds,
         fz.chunks,
-        fz.stats.executions,
-        fz.stats.sequences,
-        st[0], st[1], st[2], st[3], st[4], st[5],
+        thousands(fz.stats.executions),
+        thousands(fz.stats.sequences),
+        thousands(st[0]),
+        thousands(st[1]),
+        thousands(st[2]),
+        thousands(st[3]),
+        st[4],
+        st[5],
         fz.stats.violations.len(),
         fz.crashes.len()
     ));
@@ -338,7 +356,7 @@ fn run_report(args: &[String]) -> Result<(), String> {
     if cyc.len() == 4 {
         md.push_str(&format!(
             "| instantiate/free cycles (both units: instantiate, initialize, step, FMU state get/set/serialize/free, an error, reset, terminate, free) | {} cycles after 500 warm-up: RSS {} kB → {} kB ({:+} kB), {:.1} s |\n",
-            cyc[0], cyc[1], cyc[2], cyc[2] - cyc[1], cyc[3]
+            thousands(cyc[0] as u64), cyc[1], cyc[2], cyc[2] - cyc[1], cyc[3]
         ));
     }
     if let Some(v) = &vg {
