@@ -137,6 +137,7 @@ pub fn plant_run(
         }
     }
     if out.last == OK {
+        out.at = format!("end, t = {t:.0} s");
         let (_, x) = i.outputs();
         out.message = format!(
             "end state: depth {:.1} m, theta {:.1} deg, u {:.2} m/s",
@@ -246,6 +247,7 @@ pub fn closed_loop_run(
         }
     }
     if out.last == OK {
+        out.at = format!("end, t = {t:.0} s");
         let (_, x) = pi.outputs();
         out.message = format!(
             "end state: depth {:.1} m, theta {:.1} deg, u {:.2} m/s",
