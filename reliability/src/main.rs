@@ -443,8 +443,8 @@ the threads, the cycles or valgrind after these fixes.
 - A master that passes an array shorter than the count it states (e.g. `nvr` larger than its
   buffers) is undefined behaviour in C and cannot be detected; only NULL, misaligned and
   absurd (`SIZE_MAX`) arguments are.
-- Reaching the Fatal state needs a panic inside a unit; none was found, so the Fatal column of
-  the state matrix is covered by `fmi-glue`'s own tests (a test model that panics) only.
+- Reaching the Fatal state needs a panic inside a unit; none was found, so the Fatal state is
+  not in the state matrix here: `fmi-glue`'s own tests cover it (a test model that panics).
 ";
 
 const COMMANDS: &str = "
