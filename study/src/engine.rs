@@ -1,0 +1,424 @@
+//! The local engines: one run through the packaged FMUs (the [`runner`] master) or the pure-Rust
+//! loop, and the whole table on a rayon pool with progress on stderr.
+
+use std::io::{IsTerminal as _, Write as _};
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+use std::time::{Duration, Instant};
+
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use model::control::{Controller, ControllerParams};
+use model::mission::{default_trajectory, MissionConfig};
+use model::physics::STATE_NAMES;
+use model::{Vehicle, VehicleParams, PARAMETERS};
+use rayon::prelude::*;
+use runner::{connect_by_name, Echo, LoadOptions, Master, Unit};
+
+use crate::metrics::{Accumulator, MetricsRow, RunMetrics};
+use crate::sample::Run;
+
+/// Which closed loop flies the runs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum EngineKind {
+    /// The two packaged FMUs in the Rust FMI master (noisy rows: the pure-Rust loop).
+    Fmu,
+    /// The pure-Rust closed loop [`model::mission::run`].
+    Rust,
+}
+
+impl std::str::FromStr for EngineKind {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "fmu" => Ok(EngineKind::Fmu),
+            "rust" => Ok(EngineKind::Rust),
+            _ => Err(format!("unknown engine `{s}`: use fmu or rust")),
+        }
+    }
+}
+
+/// The packaged units.
+#[derive(Debug, Clone)]
+pub struct Fmus {
+    pub plant: PathBuf,
+    pub controller: PathBuf,
+}
+
+impl Fmus {
+    /// `auv_plant.fmu` and `auv_controller.fmu` in `dir` (`target/fmu` after `cargo xtask fmu`).
+    pub fn in_dir(dir: &Path) -> Result<Self, String> {
+        let f = Self {
+            plant: dir.join("auv_plant.fmu"),
+            controller: dir.join("auv_controller.fmu"),
+        };
+        for p in [&f.plant, &f.controller] {
+            if !p.is_file() {
+                return Err(format!("{} is missing: run `cargo xtask fmu`", p.display()));
+            }
+        }
+        Ok(f)
+    }
+}
+
+/// The FMUs restaged for many runs, with the scratch directory that holds them.
+///
+/// The runner unzips a unit for every load (one per run) into `$TMPDIR`. Two things make that
+/// the larger part of a short run's cost, and neither changes what is run: inflating the
+/// 0.8 MB binaries (measured: 60 % of a run's setup) and writing them to a disk-backed `/tmp`.
+/// So a study copies both FMUs once, every entry byte for byte but *stored* (uncompressed),
+/// into a scratch directory, and (see [`prefer_tmpfs`]) points `$TMPDIR` at `/dev/shm`.
+pub struct Staged {
+    pub fmus: Fmus,
+    _dir: tempfile::TempDir,
+}
+
+impl Fmus {
+    /// Copies both FMUs with stored entries into a new scratch directory (removed on drop).
+    pub fn stage(&self) -> Result<Staged, String> {
+        let dir = tempfile::Builder::new()
+            .prefix("study-fmus-")
+            .tempdir()
+            .map_err(|e| format!("scratch directory: {e}"))?;
+        let copy = |src: &Path| -> Result<PathBuf, String> {
+            let name = src.file_name().ok_or("FMU path without a file name")?;
+            let dst = dir.path().join(name);
+            restage_stored(src, &dst).map_err(|e| format!("restage {}: {e}", src.display()))?;
+            Ok(dst)
+        };
+        Ok(Staged {
+            fmus: Fmus {
+                plant: copy(&self.plant)?,
+                controller: copy(&self.controller)?,
+            },
+            _dir: dir,
+        })
+    }
+}
+
+fn restage_stored(src: &Path, dst: &Path) -> Result<(), Box<dyn std::error::Error>> {
+    use std::io::Read as _;
+    let mut zin = zip::ZipArchive::new(std::fs::File::open(src)?)?;
+    let mut zout = zip::ZipWriter::new(std::fs::File::create(dst)?);
+    for i in 0..zin.len() {
+        let mut f = zin.by_index(i)?;
+        let options = zip::write::SimpleFileOptions::default()
+            .compression_method(zip::CompressionMethod::Stored)
+            .large_file(false);
+        if f.is_dir() {
+            zout.add_directory(f.name(), options)?;
+        } else {
+            let mut buf = Vec::with_capacity(f.size() as usize);
+            f.read_to_end(&mut buf)?;
+            zout.start_file(f.name(), options)?;
+            zout.write_all(&buf)?;
+        }
+    }
+    zout.finish()?;
+    Ok(())
+}
+
+/// Points `$TMPDIR` at `/dev/shm` (memory-backed) when it is unset and `/dev/shm` is a
+/// writable directory, so the per-run unzipping of the units never touches the disk. Call
+/// before any thread starts. Returns the directory used.
+pub fn prefer_tmpfs() -> PathBuf {
+    if std::env::var_os("TMPDIR").is_none() {
+        let shm = Path::new("/dev/shm");
+        let writable = shm.is_dir()
+            && tempfile::Builder::new()
+                .prefix("study-probe-")
+                .tempfile_in(shm)
+                .is_ok();
+        if writable {
+            // Edition 2021: safe; called from main before any other thread exists.
+            std::env::set_var("TMPDIR", shm);
+        }
+    }
+    std::env::temp_dir()
+}
+
+/// A decimated trajectory for the plots (every `TRACE_EVERY`-th point).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Trace {
+    pub time: Vec<f64>,
+    /// Vehicle position NED.
+    pub position: Vec<[f64; 3]>,
+    /// Reference position NED.
+    pub reference: Vec<[f64; 3]>,
+}
+
+/// Points kept in a [`Trace`]: one in five (0.1 s).
+pub const TRACE_EVERY: usize = 5;
+
+impl Trace {
+    fn push(&mut self, k: usize, t: f64, p: [f64; 3], r: [f64; 3]) {
+        if k.is_multiple_of(TRACE_EVERY) {
+            self.time.push(t);
+            self.position.push(p);
+            self.reference.push(r);
+        }
+    }
+}
+
+/// One run's result.
+#[derive(Debug, Clone)]
+pub struct Outcome {
+    /// `fmu` or `rust`: which loop flew it.
+    pub engine: &'static str,
+    pub metrics: RunMetrics,
+    pub trace: Option<Trace>,
+}
+
+impl Outcome {
+    pub fn row(&self, run: &Run) -> MetricsRow {
+        MetricsRow {
+            run: run.run,
+            case: run.case,
+            law: run.law.short_name().to_owned(),
+            engine: self.engine.to_owned(),
+            metrics: self.metrics.clone(),
+        }
+    }
+}
+
+fn max_fin() -> f64 {
+    ControllerParams::default().limits.max_fin
+}
+
+/// Flies a run with the chosen engine (noisy rows always in the pure-Rust loop: the FMU master
+/// has nowhere to inject noise).
+pub fn run_one(
+    run: &Run,
+    kind: EngineKind,
+    fmus: Option<&Fmus>,
+    trace: bool,
+) -> Result<Outcome, String> {
+    match (kind, fmus) {
+        (EngineKind::Fmu, Some(f)) if run.sensor_noise().is_none() => run_fmu(run, f, trace),
+        (EngineKind::Fmu, None) => Err("the fmu engine needs the FMUs".into()),
+        _ => run_rust(run, trace),
+    }
+}
+
+/// One run through the two packaged FMUs in the runner's Gauss–Seidel master.
+pub fn run_fmu(run: &Run, fmus: &Fmus, trace: bool) -> Result<Outcome, String> {
+    if run.sensor_noise().is_some() {
+        return Err(format!(
+            "run {}: the FMU master cannot inject sensor noise (use run_one or the rust engine)",
+            run.run
+        ));
+    }
+    let e = |e: runner::RunnerError| format!("run {}: {e}", run.run);
+    let opts = LoadOptions {
+        logging_on: true,
+        echo: Echo::Nothing,
+    };
+    let mut plant = Unit::load_with(&fmus.plant, "plant", opts).map_err(e)?;
+    let mut controller = Unit::load_with(&fmus.controller, "controller", opts).map_err(e)?;
+    for (name, value) in STATE_NAMES.iter().zip(run.initial_state) {
+        plant.set_real(&format!("{name}0"), value).map_err(e)?;
+    }
+    for (name, value) in ["current_north", "current_east", "current_down"]
+        .iter()
+        .zip(run.current)
+    {
+        plant.set_real(name, value).map_err(e)?;
+    }
+    for &(i, v) in &run.plant {
+        plant.set_real(PARAMETERS[i].name, v).map_err(e)?;
+    }
+    controller.set_integer("law", run.law as i32).map_err(e)?;
+    let connections = connect_by_name(&plant, &controller);
+    let mut master = Master::new(vec![plant, controller], connections).map_err(e)?;
+    let col = |name: &str| {
+        master
+            .columns()
+            .iter()
+            .position(|c| c == name)
+            .ok_or_else(|| format!("no output `{name}`"))
+    };
+    let c = [
+        col("controller.along_track_error")?,
+        col("controller.cross_track_error")?,
+        col("controller.vertical_error")?,
+        col("controller.stern_plane")?,
+        col("controller.rudder")?,
+    ];
+    let p = [col("plant.x")?, col("plant.y")?, col("plant.z")?];
+    let r = [
+        col("controller.x_ref")?,
+        col("controller.y_ref")?,
+        col("controller.z_ref")?,
+    ];
+    let mut acc = Accumulator::new(run.metrics_from, max_fin());
+    let mut tr = trace.then(Trace::default);
+    let mut k = 0usize;
+    let mut rec = |t: f64, v: &[f64]| {
+        acc.push(t, v[c[0]], v[c[1]], v[c[2]], v[c[3]], v[c[4]]);
+        if let Some(tr) = tr.as_mut() {
+            tr.push(
+                k,
+                t,
+                [v[p[0]], v[p[1]], v[p[2]]],
+                [v[r[0]], v[r[1]], v[r[2]]],
+            );
+        }
+        k += 1;
+    };
+    let result = master.run(0.0, run.duration, run.step, &mut rec);
+    let error = result.err().map(|err| err.to_string());
+    Ok(Outcome {
+        engine: "fmu",
+        metrics: acc.finish(error, run.lost_path),
+        trace: tr,
+    })
+}
+
+/// One run in the pure-Rust closed loop (the only local engine with sensor noise).
+pub fn run_rust(run: &Run, trace: bool) -> Result<Outcome, String> {
+    let plant = Vehicle::new(run.plant_params()?).map_err(|e| format!("run {}: {e}", run.run))?;
+    let traj = default_trajectory();
+    let mut config = MissionConfig::for_trajectory(&traj);
+    config.duration = run.duration;
+    config.step = run.step;
+    config.current = run.current;
+    config.initial_state = run.initial_state;
+    config.noise = run.sensor_noise();
+    let params = ControllerParams {
+        law: run.law,
+        ..Default::default()
+    };
+    let mut controller = Controller::new(params, &VehicleParams::remus100(), traj)
+        .map_err(|e| format!("run {}: controller: {e}", run.run))?;
+    let log = model::mission::run(&plant, &mut controller, &config);
+    let mut acc = Accumulator::new(run.metrics_from, max_fin());
+    let mut tr = trace.then(Trace::default);
+    for (k, s) in log.samples.iter().enumerate() {
+        let e = s.diagnostics.errors;
+        acc.push(
+            s.time,
+            e.along_track,
+            e.cross_track,
+            e.vertical,
+            s.command.stern_plane,
+            s.command.rudder,
+        );
+        if let Some(tr) = tr.as_mut() {
+            tr.push(
+                k,
+                s.time,
+                [s.state[0], s.state[1], s.state[2]],
+                s.diagnostics.position_ref,
+            );
+        }
+    }
+    Ok(Outcome {
+        engine: "rust",
+        metrics: acc.finish(log.failure, run.lost_path),
+        trace: tr,
+    })
+}
+
+/// Progress on stderr: an indicatif bar on a terminal, else a plain line every few seconds
+/// (for logs and CI).
+pub struct Progress {
+    bar: ProgressBar,
+    plain: Option<Mutex<(Instant, usize)>>,
+    total: usize,
+    start: Instant,
+    label: String,
+}
+
+/// How often the plain progress line is printed.
+const PLAIN_EVERY: Duration = Duration::from_secs(10);
+
+impl Progress {
+    pub fn new(total: usize, label: &str, quiet: bool) -> Self {
+        let tty = std::io::stderr().is_terminal();
+        let bar = if quiet || !tty {
+            ProgressBar::hidden()
+        } else {
+            let b = ProgressBar::with_draw_target(Some(total as u64), ProgressDrawTarget::stderr());
+            b.set_style(
+                ProgressStyle::with_template(
+                    "{prefix} [{elapsed_precise}] {wide_bar} {pos}/{len} runs, {per_sec}, ETA {eta}",
+                )
+                .unwrap_or_else(|_| ProgressStyle::default_bar()),
+            );
+            b.set_prefix(label.to_owned());
+            b
+        };
+        Self {
+            bar,
+            plain: (!quiet && !tty).then(|| Mutex::new((Instant::now(), 0))),
+            total,
+            start: Instant::now(),
+            label: label.to_owned(),
+        }
+    }
+
+    pub fn inc(&self) {
+        self.bar.inc(1);
+        if let Some(m) = &self.plain {
+            let mut g = m.lock().unwrap_or_else(|e| e.into_inner());
+            g.1 += 1;
+            let done = g.1;
+            if g.0.elapsed() >= PLAIN_EVERY || done == self.total {
+                g.0 = Instant::now();
+                let el = self.start.elapsed().as_secs_f64();
+                let rate = done as f64 / el.max(1e-9);
+                let eta = (self.total - done) as f64 / rate.max(1e-9);
+                let _ = writeln!(
+                    std::io::stderr().lock(),
+                    "{} {done}/{} runs, {rate:.1} runs/s, elapsed {}, ETA {}",
+                    self.label,
+                    self.total,
+                    hms(el),
+                    hms(eta)
+                );
+            }
+        }
+    }
+
+    pub fn finish(&self) {
+        self.bar.finish_and_clear();
+    }
+}
+
+/// `1h02m03s` / `2m03s` / `3.2s`.
+pub fn hms(secs: f64) -> String {
+    if !secs.is_finite() {
+        return "?".into();
+    }
+    let s = secs.round() as u64;
+    match s {
+        0..=59 => format!("{secs:.1}s"),
+        60..=3599 => format!("{}m{:02}s", s / 60, s % 60),
+        _ => format!("{}h{:02}m{:02}s", s / 3600, (s % 3600) / 60, s % 60),
+    }
+}
+
+/// Flies every run on a rayon pool of `threads` threads (0: all cores), in table order.
+pub fn run_all(
+    runs: &[Run],
+    kind: EngineKind,
+    fmus: Option<&Fmus>,
+    threads: usize,
+    progress: &Progress,
+) -> Result<Vec<Outcome>, String> {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| format!("thread pool: {e}"))?;
+    let out = pool.install(|| {
+        runs.par_iter()
+            .with_max_len(1)
+            .map(|r| {
+                let o = run_one(r, kind, fmus, false);
+                progress.inc();
+                o
+            })
+            .collect::<Result<Vec<_>, String>>()
+    });
+    progress.finish();
+    out
+}

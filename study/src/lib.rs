@@ -1,0 +1,92 @@
+//! Many-run studies of the AUV controllers: a study file says what varies, a deterministic
+//! sample table says exactly which runs are flown, an engine flies them (locally on all cores
+//! with rayon through the packaged FMUs, or on a Dask cluster with the `auv_study` Python
+//! package), and a report gives per-controller distributions, a comparison table and plots.
+//!
+//! ```sh
+//! cargo xtask study studies/robustness.toml                         # all cores, FMUs, progress bar
+//! cargo xtask study studies/robustness.toml --scheduler tcp://host:8786   # the same runs on Dask
+//! ```
+//!
+//! # Pipeline
+//! 1. [`spec::Study`] parses and validates the TOML file (errors name the field).
+//! 2. [`sample::generate`] draws the table (`samples.csv`: one row per run, everything a run
+//!    needs: law, perturbed plant coefficients, current, noise σ and seed, initial state).
+//! 3. [`engine::run_all`] flies the rows on a rayon pool ([`engine::run_fmu`]: the two FMUs in
+//!    the `runner` master; [`engine::run_rust`]: the pure-Rust loop) and [`metrics`] reduces
+//!    each run to one row of `metrics.csv`. The Dask engine reads `samples.csv` and writes the
+//!    same `metrics.csv` columns.
+//! 4. [`summary`] and [`plots`] write `summary.md`, `summary.csv`, `histograms.png` and
+//!    `worst_cases.png` (the worst runs are flown again, locally, to get their trajectories).
+//!
+//! # The study file
+//!
+//! ```toml
+//! name = "robustness"            # required
+//! description = "…"              # optional, copied into the summary
+//! cases = 1000                   # sampled cases; each is flown by EVERY controller (paired
+//!                                # comparison), so the study has cases × controllers runs
+//! seed = 20261213                # master seed of the sample table
+//! duration = 400.0               # mission length (s), a whole number of 0.02 s steps
+//! controllers = ["AC", "PID", "extended"]
+//! metrics_from = 50.0            # optional (default 50 s: after the acceleration ramp)
+//! lost_path = 10.0               # optional (default 10 m): 3D error above it = lost the path
+//!
+//! [perturbation]                 # optional: the PLANT's coefficients; controllers stay nominal
+//! distribution = "uniform"       # "uniform": ε in [−relative, relative]; "normal": σ = relative
+//! relative = 0.2                 # plant value = nominal × (1 + ε)
+//! truncate = 3.0                 # normal only: redraw beyond ±truncate σ (default 3)
+//! independent = ["damping", "lift", "Y_vdot"]   # coefficient names or sets, one draw each
+//!
+//! [[perturbation.group]]         # correlated coefficients (any number of groups)
+//! name = "fins"
+//! coefficients = ["control"]
+//! correlation = 0.9              # of the underlying normals, in [0, 1]; 1 = one common error
+//! relative = 0.3                 # optional: overrides the section's relative / distribution
+//! distribution = "normal"
+//!
+//! [current]                      # optional: a constant current per case
+//! speed = [0.0, 0.3]             # m/s: [low, high] uniform, or a number (fixed)
+//! toward_deg = [0.0, 360.0]      # direction the water flows TOWARD, clockwise from north
+//!
+//! [noise]                        # optional: sensor noise on the state the controller sees
+//! scales = [0.0, 1.0]            # each case draws one multiplier (equally likely); 0 = none
+//! position = 0.1                 # σ at scale 1: m
+//! attitude_deg = 0.5             # deg
+//! velocity = 0.02                # m/s
+//! rate_deg = 0.2                 # deg/s
+//! ```
+//!
+//! Coefficient names are the plant FMU's parameter names (`docs/VARIABLES.md`, the same as
+//! `model::PARAMETERS`); the sets ([`spec::SETS`]) are `added_mass`, `damping`, `lift`,
+//! `control` (fin lift) and `hydrodynamic` (all four). A coefficient may appear in one place
+//! only. `Y_rdot`/`N_vdot` and `Z_qdot`/`M_wdot` are one quantity each (the added-mass matrix is
+//! symmetric; the plant rejects them unequal), so perturbing one perturbs its partner by the
+//! same factor. Uniform errors must stay below 100 % (`relative < 1`) and normal ones below
+//! 100 % at the truncation (`relative × truncate < 1`), so no coefficient changes sign; every
+//! sampled plant is validated (positive-definite mass matrix) before anything runs.
+//!
+//! How the values are drawn and why the table is reproducible: see [`sample`].
+//!
+//! # Sensor noise
+//! The Rust FMU master ([`runner`]) couples the units directly and has no place to add noise
+//! between them, so with `--engine fmu` the rows with noise (scale > 0) are flown in the
+//! pure-Rust loop (`engine` column `rust`); the Dask engine adds the same noise sequence
+//! (`model::mission::Gaussian`, ported) between the fmpy units.
+//!
+//! # Outputs (in `--out DIR`, default `results/study/<name>`)
+//! `study.toml` (a copy), `samples.csv`, `metrics.csv`, `summary.md`, `summary.csv`,
+//! `histograms.png`, `worst_cases.png`.
+
+pub mod engine;
+pub mod metrics;
+pub mod plots;
+pub mod report;
+pub mod sample;
+pub mod spec;
+pub mod summary;
+
+pub use engine::{run_all, run_one, EngineKind, Fmus, Outcome, Progress};
+pub use metrics::{MetricsRow, RunMetrics};
+pub use sample::{generate, Run, SampleTable};
+pub use spec::{Plan, Study, StudyError};

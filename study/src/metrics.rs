@@ -1,0 +1,310 @@
+//! Per-run metrics, computed the same way by every engine (the Python/Dask engine implements
+//! [`Accumulator`] line for line), and `metrics.csv`.
+//!
+//! Over the communication points `t_k = k h` with `t_k ≥ metrics_from`: RMS and maximum of
+//! |error| for the along-track, cross-track and vertical errors (the controller's outputs),
+//! the mean signed vertical error, RMS and maximum of the 3D error `√(a² + c² + v²)`, and the
+//! fraction of points where either fin command is at its range limit (within 1e-12 rad).
+//! Sums are plain sequential sums in `k` order, so the engines agree to rounding.
+//!
+//! A run *failed* when the co-simulation stopped with an error (`error`), when a metric is not
+//! finite (`non_finite`), or when the 3D error exceeded the study's `lost_path` (`lost_path`).
+
+use std::fmt::Write as _;
+use std::path::Path;
+
+/// Streaming accumulator of one run's metrics.
+#[derive(Debug, Clone)]
+pub struct Accumulator {
+    from: f64,
+    max_fin: f64,
+    n: usize,
+    last_time: f64,
+    sq: [f64; 4],
+    max: [f64; 4],
+    vertical_sum: f64,
+    saturated: usize,
+}
+
+/// One run's metrics (the columns of `metrics.csv` after `run, case, law, engine`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunMetrics {
+    /// Points that entered the metrics.
+    pub samples: usize,
+    /// Last communication point recorded (s).
+    pub end_time: f64,
+    pub along_rms: f64,
+    pub along_max: f64,
+    pub cross_rms: f64,
+    pub cross_max: f64,
+    pub vertical_rms: f64,
+    pub vertical_max: f64,
+    /// Mean signed vertical error (> 0: below the path).
+    pub vertical_mean: f64,
+    pub rms_3d: f64,
+    pub max_3d: f64,
+    /// Fraction of points with a fin at its range limit.
+    pub fin_saturation: f64,
+    pub failed: bool,
+    /// `""`, `error`, `non_finite` or `lost_path`.
+    pub failure_kind: String,
+    pub failure: String,
+}
+
+impl Accumulator {
+    pub fn new(metrics_from: f64, max_fin: f64) -> Self {
+        Self {
+            from: metrics_from,
+            max_fin,
+            n: 0,
+            last_time: f64::NAN,
+            sq: [0.0; 4],
+            max: [0.0; 4],
+            vertical_sum: 0.0,
+            saturated: 0,
+        }
+    }
+
+    /// One communication point.
+    pub fn push(&mut self, t: f64, along: f64, cross: f64, vertical: f64, stern: f64, rudder: f64) {
+        self.last_time = t;
+        if t < self.from {
+            return;
+        }
+        let e3 = (along * along + cross * cross + vertical * vertical).sqrt();
+        for (i, v) in [along, cross, vertical, e3].into_iter().enumerate() {
+            self.sq[i] += v * v;
+            self.max[i] = self.max[i].max(v.abs());
+        }
+        self.vertical_sum += vertical;
+        let lim = self.max_fin - 1e-12;
+        if stern.abs() >= lim || rudder.abs() >= lim {
+            self.saturated += 1;
+        }
+        self.n += 1;
+    }
+
+    /// The metrics, with the error that stopped the run (if any).
+    pub fn finish(&self, error: Option<String>, lost_path: f64) -> RunMetrics {
+        let n = self.n as f64;
+        let rms = |i: usize| {
+            if self.n > 0 {
+                (self.sq[i] / n).sqrt()
+            } else {
+                f64::NAN
+            }
+        };
+        let max = |i: usize| if self.n > 0 { self.max[i] } else { f64::NAN };
+        let mut m = RunMetrics {
+            samples: self.n,
+            end_time: self.last_time,
+            along_rms: rms(0),
+            along_max: max(0),
+            cross_rms: rms(1),
+            cross_max: max(1),
+            vertical_rms: rms(2),
+            vertical_max: max(2),
+            vertical_mean: if self.n > 0 {
+                self.vertical_sum / n
+            } else {
+                f64::NAN
+            },
+            rms_3d: rms(3),
+            max_3d: max(3),
+            fin_saturation: if self.n > 0 {
+                self.saturated as f64 / n
+            } else {
+                f64::NAN
+            },
+            failed: false,
+            failure_kind: String::new(),
+            failure: String::new(),
+        };
+        if let Some(e) = error {
+            m.failed = true;
+            m.failure_kind = "error".into();
+            m.failure = e;
+        } else if !(m.rms_3d.is_finite() && m.max_3d.is_finite()) {
+            m.failed = true;
+            m.failure_kind = "non_finite".into();
+            m.failure = "no finite error samples after metrics_from".into();
+        } else if m.max_3d > lost_path {
+            m.failed = true;
+            m.failure_kind = "lost_path".into();
+            m.failure = format!("3D error reached {:.3} m > {lost_path} m", m.max_3d);
+        }
+        m
+    }
+}
+
+/// The columns of `metrics.csv`.
+pub const COLUMNS: [&str; 19] = [
+    "run",
+    "case",
+    "law",
+    "engine",
+    "samples",
+    "end_time",
+    "along_rms",
+    "along_max",
+    "cross_rms",
+    "cross_max",
+    "vertical_rms",
+    "vertical_max",
+    "vertical_mean",
+    "rms_3d",
+    "max_3d",
+    "fin_saturation",
+    "failed",
+    "failure_kind",
+    "failure",
+];
+
+/// A row of `metrics.csv`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MetricsRow {
+    pub run: usize,
+    pub case: usize,
+    pub law: String,
+    /// `fmu`, `rust` (or `fmpy` from the Dask engine).
+    pub engine: String,
+    pub metrics: RunMetrics,
+}
+
+/// Quotes a CSV field when it needs it (as Python's `csv` module does).
+pub fn csv_field(s: &str) -> String {
+    if s.contains([',', '"', '\n', '\r']) {
+        format!("\"{}\"", s.replace('"', "\"\""))
+    } else {
+        s.to_owned()
+    }
+}
+
+/// Splits one CSV line with `"`-quoted fields.
+pub fn split_csv_line(line: &str) -> Vec<String> {
+    let mut out = Vec::new();
+    let mut cur = String::new();
+    let mut quoted = false;
+    let mut chars = line.chars().peekable();
+    while let Some(c) = chars.next() {
+        match (c, quoted) {
+            ('"', true) if chars.peek() == Some(&'"') => {
+                cur.push('"');
+                chars.next();
+            }
+            ('"', _) => quoted = !quoted,
+            (',', false) => out.push(std::mem::take(&mut cur)),
+            _ => cur.push(c),
+        }
+    }
+    out.push(cur);
+    out
+}
+
+/// `metrics.csv` text, rows in the given order.
+pub fn to_csv(rows: &[MetricsRow]) -> String {
+    let mut out = COLUMNS.join(",");
+    out.push('\n');
+    for r in rows {
+        let m = &r.metrics;
+        let _ = writeln!(
+            out,
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            r.run,
+            r.case,
+            csv_field(&r.law),
+            csv_field(&r.engine),
+            m.samples,
+            m.end_time,
+            m.along_rms,
+            m.along_max,
+            m.cross_rms,
+            m.cross_max,
+            m.vertical_rms,
+            m.vertical_max,
+            m.vertical_mean,
+            m.rms_3d,
+            m.max_3d,
+            m.fin_saturation,
+            u8::from(m.failed),
+            csv_field(&m.failure_kind),
+            csv_field(&m.failure.replace(['\n', '\r'], " "))
+        );
+    }
+    out
+}
+
+pub fn write(path: &Path, rows: &[MetricsRow]) -> Result<(), String> {
+    std::fs::write(path, to_csv(rows)).map_err(|e| format!("write {}: {e}", path.display()))
+}
+
+/// Reads `metrics.csv` (from any engine: columns are found by name).
+pub fn from_csv(text: &str) -> Result<Vec<MetricsRow>, String> {
+    let mut lines = text.lines();
+    let header = split_csv_line(lines.next().ok_or("empty metrics file")?);
+    let col = |name: &str| {
+        header
+            .iter()
+            .position(|h| h == name)
+            .ok_or_else(|| format!("metrics file has no column `{name}`"))
+    };
+    let idx: Vec<usize> = COLUMNS.iter().map(|c| col(c)).collect::<Result<_, _>>()?;
+    let mut rows = Vec::new();
+    for (ln, line) in lines.enumerate() {
+        if line.trim().is_empty() {
+            continue;
+        }
+        let f = split_csv_line(line);
+        let get = |k: usize| -> Result<&str, String> {
+            f.get(idx[k])
+                .map(String::as_str)
+                .ok_or_else(|| format!("metrics line {}: too few fields", ln + 2))
+        };
+        let num = |k: usize| -> Result<f64, String> {
+            let s = get(k)?;
+            match s.to_ascii_lowercase().as_str() {
+                "nan" => Ok(f64::NAN),
+                "inf" => Ok(f64::INFINITY),
+                "-inf" => Ok(f64::NEG_INFINITY),
+                _ => s
+                    .parse()
+                    .map_err(|e| format!("metrics line {}: `{}`: {e}", ln + 2, COLUMNS[k])),
+            }
+        };
+        let int = |k: usize| -> Result<usize, String> {
+            get(k)?
+                .parse()
+                .map_err(|e| format!("metrics line {}: `{}`: {e}", ln + 2, COLUMNS[k]))
+        };
+        rows.push(MetricsRow {
+            run: int(0)?,
+            case: int(1)?,
+            law: get(2)?.to_owned(),
+            engine: get(3)?.to_owned(),
+            metrics: RunMetrics {
+                samples: int(4)?,
+                end_time: num(5)?,
+                along_rms: num(6)?,
+                along_max: num(7)?,
+                cross_rms: num(8)?,
+                cross_max: num(9)?,
+                vertical_rms: num(10)?,
+                vertical_max: num(11)?,
+                vertical_mean: num(12)?,
+                rms_3d: num(13)?,
+                max_3d: num(14)?,
+                fin_saturation: num(15)?,
+                failed: matches!(get(16)?, "1" | "true" | "True"),
+                failure_kind: get(17)?.to_owned(),
+                failure: get(18)?.to_owned(),
+            },
+        });
+    }
+    Ok(rows)
+}
+
+pub fn read(path: &Path) -> Result<Vec<MetricsRow>, String> {
+    let text =
+        std::fs::read_to_string(path).map_err(|e| format!("read {}: {e}", path.display()))?;
+    from_csv(&text).map_err(|e| format!("{}: {e}", path.display()))
+}

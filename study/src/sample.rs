@@ -1,0 +1,385 @@
+//! The sample table: every run of a study, drawn deterministically from the master seed, and
+//! its CSV form (`samples.csv`), which every engine reads.
+//!
+//! # Determinism
+//! Case `c` draws from its own ChaCha8 stream (`seed_from_u64(seed)`, stream `c`), so a case's
+//! values depend only on the seed, the case number and the study's perturbation/current/noise
+//! settings, not on how many cases there are: a 10,000-case study starts with the cases of the
+//! 1,000-case one. Within a case the draws come in a fixed order: each perturbation entry (in
+//! file order: the independent coefficients, then the groups), the current (speed, direction),
+//! the noise (scale, seed).
+//!
+//! # Drawing a relative error
+//! Each entry (an independent coefficient, or a group of `n` members with correlation `ρ`)
+//! draws standard normals `z₀` (common) and `zᵢ` (own) and forms `yᵢ = √ρ z₀ + √(1−ρ) zᵢ`, so
+//! `corr(yᵢ, yⱼ) = ρ`. Normal: `ε = relative · yᵢ`, the whole entry redrawn while any `|yᵢ|`
+//! exceeds `truncate`. Uniform: `ε = relative · (2Φ(yᵢ) − 1)`, a Gaussian copula (exactly
+//! uniform in `[−relative, relative]`; `ρ` is the correlation of the underlying normals, the
+//! rank correlation is `(6/π) asin(ρ/2)`). The plant coefficient is `nominal · (1 + ε)`.
+
+use std::fmt::Write as _;
+use std::path::Path;
+
+use model::control::Law;
+use model::mission::{default_trajectory, MissionConfig, SensorNoise};
+use model::physics::STATE_NAMES;
+use model::vehicle::REMUS100_VALUES;
+use model::{VehicleParams, N_PARAMETERS, PARAMETERS};
+use rand::{Rng, RngCore, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+use crate::spec::{parse_law, Distribution, Plan, StudyError, STEP};
+
+/// One run: a case flown by one controller. Everything an engine needs is here.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Run {
+    /// Row number, `case × controllers + controller index`.
+    pub run: usize,
+    pub case: usize,
+    pub law: Law,
+    /// Mission length (s).
+    pub duration: f64,
+    /// Communication step (s).
+    pub step: f64,
+    pub metrics_from: f64,
+    /// Lost-path threshold on the 3D error (m).
+    pub lost_path: f64,
+    /// Current NED (m/s).
+    pub current: [f64; 3],
+    pub current_speed: f64,
+    pub current_toward_deg: f64,
+    /// The noise multiplier drawn (0 = none) and the σ it gives (attitude in rad, rate in
+    /// rad/s), with the noise seed.
+    pub noise_scale: f64,
+    pub noise: SensorNoise,
+    /// Start state: at the first waypoint, drifting with the current.
+    pub initial_state: [f64; 12],
+    /// Perturbed plant coefficients: (index into [`PARAMETERS`], plant value).
+    pub plant: Vec<(usize, f64)>,
+}
+
+impl Run {
+    /// The sensor noise to inject, if any.
+    pub fn sensor_noise(&self) -> Option<SensorNoise> {
+        (self.noise_scale > 0.0).then_some(self.noise)
+    }
+
+    /// The plant's full parameter set (validated).
+    pub fn plant_params(&self) -> Result<VehicleParams, String> {
+        let mut a = REMUS100_VALUES;
+        for &(i, v) in &self.plant {
+            a[i] = v;
+        }
+        let p = VehicleParams::from_array(&a);
+        p.validate()
+            .map_err(|e| format!("run {}: plant: {e}", self.run))?;
+        Ok(p)
+    }
+}
+
+/// Every run of a study.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SampleTable {
+    /// Names of the perturbed coefficients, in column order.
+    pub coefficients: Vec<&'static str>,
+    pub runs: Vec<Run>,
+}
+
+/// Box–Muller on the case stream (1 − U keeps the logarithm finite).
+fn normal(rng: &mut ChaCha8Rng) -> f64 {
+    let u1: f64 = 1.0 - rng.gen::<f64>();
+    let u2: f64 = rng.gen::<f64>();
+    (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
+}
+
+fn phi(y: f64) -> f64 {
+    0.5 * libm::erfc(-y / std::f64::consts::SQRT_2)
+}
+
+/// The relative errors of one entry's members.
+fn draw_entry(rng: &mut ChaCha8Rng, e: &crate::spec::Entry, truncate: f64) -> Vec<f64> {
+    let (a, b) = (e.correlation.sqrt(), (1.0 - e.correlation).sqrt());
+    loop {
+        let z0 = normal(rng);
+        let y: Vec<f64> = (0..e.members).map(|_| a * z0 + b * normal(rng)).collect();
+        match e.distribution {
+            Distribution::Normal => {
+                if y.iter().all(|v| v.abs() <= truncate) {
+                    return y.iter().map(|v| e.relative * v).collect();
+                }
+            }
+            Distribution::Uniform => {
+                return y
+                    .iter()
+                    .map(|&v| e.relative * (2.0 * phi(v) - 1.0))
+                    .collect();
+            }
+        }
+    }
+}
+
+/// Draws the sample table of a plan (all cases).
+pub fn generate(plan: &Plan) -> Result<SampleTable, StudyError> {
+    generate_cases(plan, plan.study.cases)
+}
+
+/// Draws the first `cases` cases of a plan.
+pub fn generate_cases(plan: &Plan, cases: usize) -> Result<SampleTable, StudyError> {
+    let s = &plan.study;
+    let traj = default_trajectory();
+    let base = MissionConfig::for_trajectory(&traj);
+    let mut runs = Vec::with_capacity(cases * plan.laws.len());
+    for case in 0..cases {
+        let mut rng = ChaCha8Rng::seed_from_u64(s.seed);
+        rng.set_stream(case as u64);
+        let draws: Vec<Vec<f64>> = plan
+            .entries
+            .iter()
+            .map(|e| draw_entry(&mut rng, e, plan.truncate))
+            .collect();
+        let plant: Vec<(usize, f64)> = plan
+            .coefficients
+            .iter()
+            .map(|c| (c.index, c.nominal * (1.0 + draws[c.entry][c.member])))
+            .collect();
+        let (mut speed, mut toward) = (0.0, 0.0);
+        if let Some(c) = &s.current {
+            let (a, b) = c.speed.bounds();
+            speed = a + (b - a) * rng.gen::<f64>();
+            let (a, b) = c.toward_deg.bounds();
+            toward = a + (b - a) * rng.gen::<f64>();
+        }
+        let th = toward.to_radians();
+        let current = [speed * th.cos(), speed * th.sin(), 0.0];
+        let (mut scale, mut noise) = (
+            0.0,
+            SensorNoise {
+                position: 0.0,
+                attitude: 0.0,
+                velocity: 0.0,
+                rate: 0.0,
+                seed: 0,
+            },
+        );
+        if let Some(n) = &s.noise {
+            let k = ((rng.gen::<f64>() * n.scales.len() as f64) as usize).min(n.scales.len() - 1);
+            scale = n.scales[k];
+            noise = SensorNoise {
+                position: scale * n.position,
+                attitude: scale * n.attitude_deg.to_radians(),
+                velocity: scale * n.velocity,
+                rate: scale * n.rate_deg.to_radians(),
+                seed: rng.next_u64(),
+            };
+        }
+        let initial_state = base.with_current(current).initial_state;
+        for (li, &law) in plan.laws.iter().enumerate() {
+            let run = Run {
+                run: case * plan.laws.len() + li,
+                case,
+                law,
+                duration: s.duration,
+                step: STEP,
+                metrics_from: s.metrics_from,
+                lost_path: s.lost_path,
+                current,
+                current_speed: speed,
+                current_toward_deg: toward,
+                noise_scale: scale,
+                noise,
+                initial_state,
+                plant: plant.clone(),
+            };
+            if li == 0 {
+                run.plant_params().map_err(|e| {
+                    StudyError::new(
+                        "perturbation",
+                        format!(
+                            "case {case} draws an invalid plant ({e}); use smaller errors or a \
+                             tighter truncate"
+                        ),
+                    )
+                })?;
+            }
+            runs.push(run);
+        }
+    }
+    Ok(SampleTable {
+        coefficients: plan.coefficients.iter().map(|c| c.name).collect(),
+        runs,
+    })
+}
+
+/// The fixed columns of `samples.csv`, before `x0…r0` and the `plant.<name>` columns.
+pub const FIXED_COLUMNS: [&str; 18] = [
+    "run",
+    "case",
+    "law",
+    "duration",
+    "step",
+    "metrics_from",
+    "lost_path",
+    "current_north",
+    "current_east",
+    "current_down",
+    "current_speed",
+    "current_toward_deg",
+    "noise_scale",
+    "noise_position",
+    "noise_attitude",
+    "noise_velocity",
+    "noise_rate",
+    "noise_seed",
+];
+
+impl SampleTable {
+    /// The CSV header.
+    pub fn header(&self) -> Vec<String> {
+        FIXED_COLUMNS
+            .iter()
+            .map(|s| s.to_string())
+            .chain(STATE_NAMES.iter().map(|n| format!("{n}0")))
+            .chain(self.coefficients.iter().map(|n| format!("plant.{n}")))
+            .collect()
+    }
+
+    /// `samples.csv`: one row per run. Numbers are written in Rust's shortest round-trip form,
+    /// so reading them back (in any language) gives the same `f64`.
+    pub fn to_csv(&self) -> String {
+        let mut out = self.header().join(",");
+        out.push('\n');
+        for r in &self.runs {
+            let n = &r.noise;
+            let _ = write!(
+                out,
+                "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+                r.run,
+                r.case,
+                r.law.short_name(),
+                r.duration,
+                r.step,
+                r.metrics_from,
+                r.lost_path,
+                r.current[0],
+                r.current[1],
+                r.current[2],
+                r.current_speed,
+                r.current_toward_deg,
+                r.noise_scale,
+                n.position,
+                n.attitude,
+                n.velocity,
+                n.rate,
+                n.seed
+            );
+            for v in r.initial_state {
+                let _ = write!(out, ",{v}");
+            }
+            for (_, v) in &r.plant {
+                let _ = write!(out, ",{v}");
+            }
+            out.push('\n');
+        }
+        out
+    }
+
+    pub fn write(&self, path: &Path) -> Result<(), String> {
+        std::fs::write(path, self.to_csv()).map_err(|e| format!("write {}: {e}", path.display()))
+    }
+
+    /// Reads a `samples.csv` written by [`SampleTable::to_csv`].
+    pub fn from_csv(text: &str) -> Result<Self, String> {
+        let mut lines = text.lines();
+        let header: Vec<&str> = lines
+            .next()
+            .ok_or("empty samples file")?
+            .split(',')
+            .collect();
+        let n_fixed = FIXED_COLUMNS.len();
+        if header.len() < n_fixed + 12 || header[..n_fixed] != FIXED_COLUMNS {
+            return Err(format!(
+                "not a samples table: the header must start with {}",
+                FIXED_COLUMNS.join(",")
+            ));
+        }
+        let mut coefficients = Vec::new();
+        let mut indices = Vec::new();
+        for h in &header[n_fixed + 12..] {
+            let name = h
+                .strip_prefix("plant.")
+                .ok_or_else(|| format!("column `{h}` is not `plant.<coefficient>`"))?;
+            let i = PARAMETERS
+                .iter()
+                .position(|p| p.name == name)
+                .ok_or_else(|| format!("column `{h}`: no plant coefficient `{name}`"))?;
+            coefficients.push(PARAMETERS[i].name);
+            indices.push(i);
+        }
+        let mut runs = Vec::new();
+        for (ln, line) in lines.enumerate() {
+            if line.trim().is_empty() {
+                continue;
+            }
+            let f: Vec<&str> = line.split(',').collect();
+            let at = |k: usize| format!("samples line {}: column `{}`", ln + 2, header[k]);
+            if f.len() != header.len() {
+                return Err(format!(
+                    "samples line {}: {} fields, the header has {}",
+                    ln + 2,
+                    f.len(),
+                    header.len()
+                ));
+            }
+            let num = |k: usize| -> Result<f64, String> {
+                f[k].parse::<f64>().map_err(|e| format!("{}: {e}", at(k)))
+            };
+            let int = |k: usize| -> Result<u64, String> {
+                f[k].parse::<u64>().map_err(|e| format!("{}: {e}", at(k)))
+            };
+            let law = parse_law(f[2]).ok_or_else(|| format!("{}: unknown law", at(2)))?;
+            let initial_state: [f64; 12] = {
+                let mut s = [0.0; 12];
+                for (i, v) in s.iter_mut().enumerate() {
+                    *v = num(n_fixed + i)?;
+                }
+                s
+            };
+            let plant = indices
+                .iter()
+                .enumerate()
+                .map(|(j, &i)| Ok((i, num(n_fixed + 12 + j)?)))
+                .collect::<Result<Vec<_>, String>>()?;
+            runs.push(Run {
+                run: int(0)? as usize,
+                case: int(1)? as usize,
+                law,
+                duration: num(3)?,
+                step: num(4)?,
+                metrics_from: num(5)?,
+                lost_path: num(6)?,
+                current: [num(7)?, num(8)?, num(9)?],
+                current_speed: num(10)?,
+                current_toward_deg: num(11)?,
+                noise_scale: num(12)?,
+                noise: SensorNoise {
+                    position: num(13)?,
+                    attitude: num(14)?,
+                    velocity: num(15)?,
+                    rate: num(16)?,
+                    seed: int(17)?,
+                },
+                initial_state,
+                plant,
+            });
+        }
+        Ok(Self { coefficients, runs })
+    }
+
+    pub fn read(path: &Path) -> Result<Self, String> {
+        let text =
+            std::fs::read_to_string(path).map_err(|e| format!("read {}: {e}", path.display()))?;
+        Self::from_csv(&text).map_err(|e| format!("{}: {e}", path.display()))
+    }
+}
+
+const _: () = assert!(N_PARAMETERS == PARAMETERS.len());
