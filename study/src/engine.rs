@@ -273,7 +273,8 @@ pub fn run_fmu(run: &Run, fmus: &Fmus, trace: bool) -> Result<Outcome, String> {
     })
 }
 
-/// One run in the pure-Rust closed loop (the only local engine with sensor noise).
+/// One run in the pure-Rust closed loop (the only local engine with sensor noise; noisy runs'
+/// metrics use the errors of the TRUE state, [`experiments::use_true_errors`]).
 pub fn run_rust(run: &Run, trace: bool) -> Result<Outcome, String> {
     let plant = Vehicle::new(run.plant_params()?).map_err(|e| format!("run {}: {e}", run.run))?;
     let traj = default_trajectory();
@@ -289,7 +290,11 @@ pub fn run_rust(run: &Run, trace: bool) -> Result<Outcome, String> {
     };
     let mut controller = Controller::new(params, &VehicleParams::remus100(), traj)
         .map_err(|e| format!("run {}: controller: {e}", run.run))?;
-    let log = model::mission::run(&plant, &mut controller, &config);
+    let mut log = model::mission::run(&plant, &mut controller, &config);
+    if config.noise.is_some() {
+        // The metrics are about where the vehicle really is, not where it measured itself.
+        experiments::use_true_errors(&mut log, &default_trajectory());
+    }
     let mut acc = Accumulator::new(run.metrics_from, max_fin());
     let mut tr = trace.then(Trace::default);
     for (k, s) in log.samples.iter().enumerate() {

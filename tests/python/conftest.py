@@ -45,3 +45,18 @@ def third_party_controller_fmu(tmp_path_factory):
 @pytest.fixture(scope="session")
 def third_party_plant_fmu(tmp_path_factory):
     return _build_python_unit(tmp_path_factory.mktemp("plant"), "simple_auv_plant.py")
+
+
+# The many-run study engine (python/auv_study) and the Rust `study` binary it is checked against.
+sys.path.insert(0, str(ROOT / "python"))
+
+
+@pytest.fixture(scope="session")
+def study_binary():
+    """target/debug/study, built if needed (cargo test --workspace has usually built it)."""
+    import os
+
+    cargo = os.environ.get("CARGO", "cargo")
+    subprocess.run([cargo, "build", "-q", "-p", "study", "--bin", "study"], cwd=ROOT, check=True)
+    target = pathlib.Path(os.environ.get("CARGO_TARGET_DIR", ROOT / "target"))
+    return str(target / "debug" / "study")

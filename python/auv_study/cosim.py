@@ -1,0 +1,290 @@
+"""One run: the two packaged FMUs co-simulated with fmpy, with the scheme of the Rust master
+(``runner/src/lib.rs``; ``tests/python/cosim.py`` is the same loop for the tests) and the
+metrics of ``study/src/metrics.rs``.
+
+Scheme, at every communication point ``t_k = k h`` (and ``t_N = duration``): read the plant's
+outputs -> (add sensor noise) -> set the controller's inputs -> read the controller's outputs ->
+record -> set the plant's inputs -> ``doStep`` plant, ``doStep`` controller. Initialization is
+``setupExperiment(0, duration)``, ``enterInitializationMode``, one exchange, ``exit...``, as
+the Rust master does.
+"""
+
+import ctypes
+import hashlib
+import io
+import math
+import os
+import tempfile
+import zipfile
+
+import fmpy
+from fmpy.fmi2 import FMU2Slave
+
+from .noise import Gaussian
+
+LAWS = {"AC": 1, "PID": 2, "extended": 3}
+STATES = ["x", "y", "z", "phi", "theta", "psi", "u", "v", "w", "p", "q", "r"]
+COMMANDS = ["thrust", "stern_plane", "rudder"]
+ERRORS = ["along_track_error", "cross_track_error", "vertical_error"]
+CURRENT = ["current_north", "current_east", "current_down"]
+
+
+class FmuSource:
+    """An FMU as bytes (so it can travel to Dask workers with the task data), with its hash.
+
+    Workers unzip each distinct FMU once per process (see :func:`_unzipped`)."""
+
+    def __init__(self, data, name):
+        self.data = bytes(data)
+        self.name = name
+        self.sha256 = hashlib.sha256(self.data).hexdigest()
+
+    @classmethod
+    def from_path(cls, path):
+        with open(path, "rb") as f:
+            return cls(f.read(), os.path.basename(path))
+
+    def __repr__(self):
+        return f"FmuSource({self.name}, {len(self.data)} bytes, sha256 {self.sha256[:12]})"
+
+
+_UNZIPPED = {}
+
+
+def _unzipped(src):
+    """The directory this process unzipped ``src`` into, and its model description."""
+    hit = _UNZIPPED.get(src.sha256)
+    if hit is None:
+        d = tempfile.mkdtemp(prefix=f"auv_study_{src.sha256[:12]}_")
+        with zipfile.ZipFile(io.BytesIO(src.data)) as z:
+            z.extractall(d)
+        hit = (d, fmpy.read_model_description(d))
+        _UNZIPPED[src.sha256] = hit
+    return hit
+
+
+class _Unit:
+    def __init__(self, src, name):
+        self.dir, self.md = _unzipped(src)
+        self.var = {v.name: v for v in self.md.modelVariables}
+        self.fmu = FMU2Slave(
+            guid=self.md.guid,
+            unzipDirectory=self.dir,
+            modelIdentifier=self.md.coSimulation.modelIdentifier,
+            instanceName=name,
+        )
+        self.fmu.instantiate(loggingOn=False)
+        # fmpy's ctypes functions, called directly in the loop (its wrappers convert lists).
+        fn = getattr(self.fmu, "_functions", {})
+        self._get = fn.get("fmi2GetReal")
+        self._set = fn.get("fmi2SetReal")
+        self._step = fn.get("fmi2DoStep")
+        self.c = self.fmu.component
+
+    def vrs(self, names):
+        return (ctypes.c_uint * len(names))(*[self.var[n].valueReference for n in names])
+
+    def start(self, name):
+        return float(self.var[name].start)
+
+    def set(self, name, value):
+        v = self.var[name]
+        if v.type == "Integer":
+            self.fmu.setInteger([v.valueReference], [int(value)])
+        else:
+            self.fmu.setReal([v.valueReference], [float(value)])
+
+    def get_into(self, vrs, buf):
+        if self._get is None:
+            buf[:] = self.fmu.getReal(list(vrs))
+            return
+        status = self._get(self.c, vrs, len(vrs), buf)
+        if status > 1:
+            raise RuntimeError(f"{self.fmu.instanceName}: fmi2GetReal returned status {status}")
+
+    def set_from(self, vrs, buf, n=None):
+        n = len(vrs) if n is None else n
+        if self._set is None:
+            self.fmu.setReal(list(vrs)[:n], list(buf)[:n])
+            return
+        status = self._set(self.c, vrs, n, buf)
+        if status > 1:
+            raise RuntimeError(f"{self.fmu.instanceName}: fmi2SetReal returned status {status}")
+
+    def do_step(self, t, h):
+        if self._step is None:
+            self.fmu.doStep(t, h)
+            return
+        status = self._step(self.c, t, h, 1)
+        if status > 1:
+            raise RuntimeError(
+                f"{self.fmu.instanceName}: fmi2DoStep(t = {t:.2f} s) returned status {status}"
+            )
+
+    def close(self, terminate):
+        try:
+            if terminate:
+                self.fmu.terminate()
+        finally:
+            self.fmu.freeInstance()
+
+
+class Accumulator:
+    """``study/src/metrics.rs`` ``Accumulator``, line for line (same sums in the same order)."""
+
+    def __init__(self, metrics_from, max_fin):
+        self.frm = metrics_from
+        self.lim = max_fin - 1e-12
+        self.n = 0
+        self.last_time = math.nan
+        self.sq = [0.0, 0.0, 0.0, 0.0]
+        self.mx = [0.0, 0.0, 0.0, 0.0]
+        self.vsum = 0.0
+        self.sat = 0
+
+    def push(self, t, along, cross, vertical, stern, rudder):
+        self.last_time = t
+        if t < self.frm:
+            return
+        e3 = math.sqrt(along * along + cross * cross + vertical * vertical)
+        sq, mx = self.sq, self.mx
+        for i, v in enumerate((along, cross, vertical, e3)):
+            sq[i] += v * v
+            a = abs(v)
+            if a > mx[i]:
+                mx[i] = a
+        self.vsum += vertical
+        if abs(stern) >= self.lim or abs(rudder) >= self.lim:
+            self.sat += 1
+        self.n += 1
+
+    def finish(self, error, lost_path):
+        n = self.n
+        rms = (lambda i: math.sqrt(self.sq[i] / n)) if n else (lambda i: math.nan)
+        mx = (lambda i: self.mx[i]) if n else (lambda i: math.nan)
+        m = {
+            "samples": n,
+            "end_time": self.last_time,
+            "along_rms": rms(0),
+            "along_max": mx(0),
+            "cross_rms": rms(1),
+            "cross_max": mx(1),
+            "vertical_rms": rms(2),
+            "vertical_max": mx(2),
+            "vertical_mean": self.vsum / n if n else math.nan,
+            "rms_3d": rms(3),
+            "max_3d": mx(3),
+            "fin_saturation": self.sat / n if n else math.nan,
+            "failed": False,
+            "failure_kind": "",
+            "failure": "",
+        }
+        if error is not None:
+            m.update(failed=True, failure_kind="error", failure=error)
+        elif not (math.isfinite(m["rms_3d"]) and math.isfinite(m["max_3d"])):
+            m.update(failed=True, failure_kind="non_finite",
+                     failure="no finite error samples after metrics_from")
+        elif m["max_3d"] > lost_path:
+            m.update(failed=True, failure_kind="lost_path",
+                     failure=f"3D error reached {m['max_3d']:.3f} m > {lost_path:g} m")
+        return m
+
+
+def run_row(row, plant, controller):
+    """Flies one ``samples.csv`` row; returns the ``metrics.csv`` row as a dict.
+
+    ``plant`` and ``controller`` are :class:`FmuSource` objects. Rows with sensor noise
+    (``noise_scale > 0``) add ``model::mission::Gaussian`` noise to the state the controller
+    sees; their metrics are of the TRUE position (as in the Rust engine), read from a second
+    controller instance that is fed the true state and only reports its path errors.
+    """
+    duration, h = row["duration"], row["step"]
+    noisy = row["noise_scale"] > 0.0
+    units = []
+    error = None
+    acc = None
+    try:
+        p = _Unit(plant, "plant")
+        units.append(p)
+        c = _Unit(controller, "controller")
+        units.append(c)
+        twin = None
+        if noisy:
+            twin = _Unit(controller, "true_errors")
+            units.append(twin)
+        for name, v in zip(STATES, row["x0"]):
+            p.set(f"{name}0", v)
+        for name in CURRENT:
+            p.set(name, row[name])
+        for name, v in row["plant"].items():
+            p.set(name, v)
+        for u in [c] + ([twin] if twin else []):
+            u.set("law", LAWS[row["law"]])
+        acc = Accumulator(row["metrics_from"], c.start("max_fin"))
+
+        p_out = p.vrs(STATES)
+        c_in = c.vrs(STATES)
+        c_out = c.vrs(COMMANDS + ERRORS)
+        p_in = p.vrs(COMMANDS)
+        y = (ctypes.c_double * 12)()
+        meas = (ctypes.c_double * 12)()
+        u = (ctypes.c_double * 6)()
+        if twin:
+            t_in = twin.vrs(STATES)
+            t_out = twin.vrs(ERRORS)
+            e_true = (ctypes.c_double * 3)()
+
+        for unit in units:
+            unit.fmu.setupExperiment(startTime=0.0, stopTime=duration)
+            unit.fmu.enterInitializationMode()
+        # One exchange in initialization mode, as the Rust master does (the controller reads 0
+        # until initialised, so this only matters for FMUs that compute outputs earlier).
+        p.get_into(p_out, y)
+        c.set_from(c_in, y)
+        if twin:
+            twin.set_from(t_in, y)
+        c.get_into(c_out, u)
+        p.set_from(p_in, u, 3)
+        for unit in units:
+            unit.fmu.exitInitializationMode()
+
+        gauss = None
+        if noisy:
+            gauss = Gaussian(row["noise_seed"])
+            sig = [row["noise_position"]] * 3 + [row["noise_attitude"]] * 3 + \
+                [row["noise_velocity"]] * 3 + [row["noise_rate"]] * 3
+        n = int(round(duration / h))
+        for k in range(n + 1):
+            t = duration if k == n else 0.0 + k * h
+            p.get_into(p_out, y)
+            if gauss is None:
+                c.set_from(c_in, y)
+            else:
+                for i in range(12):
+                    meas[i] = y[i] + sig[i] * gauss.sample()
+                c.set_from(c_in, meas)
+                twin.set_from(t_in, y)
+            c.get_into(c_out, u)
+            if twin is None:
+                acc.push(t, u[3], u[4], u[5], u[1], u[2])
+            else:
+                twin.get_into(t_out, e_true)
+                acc.push(t, e_true[0], e_true[1], e_true[2], u[1], u[2])
+            if k == n:
+                break
+            p.set_from(p_in, u, 3)
+            for unit in units:
+                unit.do_step(t, h)
+    except Exception as e:  # the run failed; its metrics cover the points recorded so far
+        error = f"{type(e).__name__}: {e}"
+    finally:
+        for unit in units:
+            try:
+                unit.close(terminate=error is None)
+            except Exception:
+                pass
+    if acc is None:
+        acc = Accumulator(row["metrics_from"], 0.0)
+    m = acc.finish(error, row["lost_path"])
+    m.update(run=row["run"], case=row["case"], law=row["law"], engine="fmpy")
+    return m

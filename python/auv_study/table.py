@@ -1,0 +1,79 @@
+"""``samples.csv`` in, ``metrics.csv`` out: the formats of the Rust study crate."""
+
+import csv
+import math
+
+# study/src/sample.rs FIXED_COLUMNS
+FIXED = [
+    "run", "case", "law", "duration", "step", "metrics_from", "lost_path",
+    "current_north", "current_east", "current_down", "current_speed", "current_toward_deg",
+    "noise_scale", "noise_position", "noise_attitude", "noise_velocity", "noise_rate",
+    "noise_seed",
+]
+STATES = ["x", "y", "z", "phi", "theta", "psi", "u", "v", "w", "p", "q", "r"]
+INTS = {"run", "case", "noise_seed"}
+
+# study/src/metrics.rs COLUMNS
+METRIC_COLUMNS = [
+    "run", "case", "law", "engine", "samples", "end_time",
+    "along_rms", "along_max", "cross_rms", "cross_max", "vertical_rms", "vertical_max",
+    "vertical_mean", "rms_3d", "max_3d", "fin_saturation", "failed", "failure_kind", "failure",
+]
+
+
+def read_samples(path):
+    """Rows of ``samples.csv`` as dicts: numbers parsed (floats round-trip exactly), the
+    perturbed plant coefficients under ``row["plant"]`` (name -> value), the initial state under
+    ``row["x0"]`` (12 values)."""
+    rows = []
+    with open(path, newline="") as f:
+        reader = csv.reader(f)
+        header = next(reader)
+        if header[: len(FIXED)] != FIXED:
+            raise ValueError(f"{path}: not a samples table (header must start with {FIXED})")
+        x0 = [f"{s}0" for s in STATES]
+        if header[len(FIXED) : len(FIXED) + 12] != x0:
+            raise ValueError(f"{path}: columns x0..r0 missing after the fixed columns")
+        plant = header[len(FIXED) + 12 :]
+        for name in plant:
+            if not name.startswith("plant."):
+                raise ValueError(f"{path}: column `{name}` is not plant.<coefficient>")
+        for line, fields in enumerate(reader, start=2):
+            if not fields:
+                continue
+            if len(fields) != len(header):
+                raise ValueError(f"{path} line {line}: {len(fields)} fields, header has {len(header)}")
+            row = {}
+            for k, v in zip(FIXED, fields):
+                row[k] = v if k == "law" else (int(v) if k in INTS else float(v))
+            row["x0"] = [float(v) for v in fields[len(FIXED) : len(FIXED) + 12]]
+            row["plant"] = {n[len("plant."):]: float(v) for n, v in zip(plant, fields[len(FIXED) + 12 :])}
+            rows.append(row)
+    return rows
+
+
+def _num(v):
+    if isinstance(v, bool):
+        return "1" if v else "0"
+    if isinstance(v, int):
+        return str(v)
+    if math.isnan(v):
+        return "NaN"
+    if math.isinf(v):
+        return "inf" if v > 0 else "-inf"
+    return repr(float(v))
+
+
+def write_metrics(path, results):
+    """Writes ``metrics.csv`` (rows sorted by run id) from :func:`auv_study.run_row` results."""
+    with open(path, "w", newline="") as f:
+        w = csv.writer(f, lineterminator="\n")
+        w.writerow(METRIC_COLUMNS)
+        for r in sorted(results, key=lambda r: r["run"]):
+            out = []
+            for k in METRIC_COLUMNS:
+                v = r[k]
+                if k == "failure":
+                    v = v.replace("\n", " ").replace("\r", " ")
+                out.append(v if isinstance(v, str) else _num(v))
+            w.writerow(out)

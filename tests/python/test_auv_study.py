@@ -1,0 +1,143 @@
+"""The Dask engine (python/auv_study) against the Rust study engine: the same sample table
+gives the same metrics (the fmpy loop and the Rust master drive the same FMU binaries), on a
+LocalCluster; plus the formats."""
+import csv
+import math
+import pathlib
+import subprocess
+
+import pytest
+
+import auv_study
+from auv_study.engine import load_fmus, run_dask, run_local
+from auv_study.noise import Gaussian
+
+STUDY = """
+name = "pytest"
+cases = 2
+seed = 11
+duration = 60.0
+metrics_from = 20.0
+controllers = ["AC", "PID", "extended"]
+
+[perturbation]
+relative = 0.3
+independent = ["damping", "lift", "control"]
+
+[[perturbation.group]]
+name = "added_mass"
+coefficients = ["added_mass"]
+correlation = 0.8
+
+[current]
+speed = [0.0, 0.3]
+
+[noise]
+scales = [0.0, 1.0]
+position = 0.1
+attitude_deg = 0.5
+velocity = 0.02
+rate_deg = 0.2
+"""
+
+PYTHON_DIR = pathlib.Path(__file__).resolve().parents[2] / "python"
+NUMERIC = [c for c in auv_study.METRIC_COLUMNS if c not in ("law", "engine", "failure_kind", "failure")]
+
+
+@pytest.fixture(scope="module")
+def rust_study(tmp_path_factory, study_binary, plant_fmu):
+    d = tmp_path_factory.mktemp("study")
+    (d / "study.toml").write_text(STUDY)
+    fmu_dir = str(plant_fmu).rsplit("/", 1)[0]
+    subprocess.run(
+        [study_binary, "run", str(d / "study.toml"), "--out", str(d), "--fmu-dir", fmu_dir,
+         "--no-plots", "--quiet"],
+        check=True,
+    )
+    return d, fmu_dir
+
+
+def _read(path):
+    with open(path, newline="") as f:
+        return list(csv.DictReader(f))
+
+
+def _assert_same(rust_rows, py_rows):
+    assert len(rust_rows) == len(py_rows)
+    for a, b in zip(rust_rows, sorted(py_rows, key=lambda r: int(r["run"]))):
+        assert a["run"] == b["run"] and a["law"] == b["law"]
+        assert a["failed"] == b["failed"], (a, b)
+        for k in NUMERIC:
+            x, y = float(a[k]), float(b[k])
+            assert (math.isnan(x) and math.isnan(y)) or abs(x - y) <= 1e-9 * (1 + abs(x)), (k, a, b)
+
+
+def test_table_has_noisy_and_clean_rows(rust_study):
+    d, _ = rust_study
+    rows = auv_study.read_samples(d / "samples.csv")
+    assert len(rows) == 6
+    assert {r["noise_scale"] for r in rows} == {0.0, 1.0}
+    # the engine column says which loop flew each row in Rust
+    engines = {r["run"]: r["engine"] for r in _read(d / "metrics.csv")}
+    for r in rows:
+        assert engines[str(r["run"])] == ("rust" if r["noise_scale"] > 0 else "fmu")
+
+
+def test_local_cluster_gives_the_rust_metrics(rust_study, tmp_path):
+    from distributed import Client, LocalCluster
+
+    d, fmu_dir = rust_study
+    rows = auv_study.read_samples(d / "samples.csv")
+    plant, controller = load_fmus(fmu_dir)
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                      dashboard_address=None) as cluster, Client(cluster) as client:
+        results = run_dask(client, rows, plant, controller)
+    out = tmp_path / "metrics.csv"
+    auv_study.write_metrics(out, results)
+    py = _read(out)
+    assert list(py[0].keys()) == auv_study.METRIC_COLUMNS
+    assert {r["engine"] for r in py} == {"fmpy"}
+    _assert_same(_read(d / "metrics.csv"), py)
+
+
+def test_cli_in_process_writes_the_same_columns(rust_study, tmp_path):
+    import sys
+
+    d, fmu_dir = rust_study
+    out = tmp_path / "m.csv"
+    subprocess.run(
+        [sys.executable, "-m", "auv_study", "run", "--samples", str(d / "samples.csv"),
+         "--fmu-dir", fmu_dir, "--in-process", "--limit", "3", "--out", str(out), "--quiet"],
+        check=True, cwd=str(d),
+        env={"PYTHONPATH": str(PYTHON_DIR), "PATH": "/usr/bin:/bin"},
+    )
+    with open(d / "metrics.csv") as f:
+        rust_header = f.readline().strip().split(",")
+    py = _read(out)
+    assert rust_header == list(py[0].keys())
+    _assert_same(_read(d / "metrics.csv")[:3], py)
+
+
+def test_gaussian_is_deterministic_and_standard():
+    a, b = Gaussian(42), Gaussian(42)
+    xs = [a.sample() for _ in range(20000)]
+    assert xs == [b.sample() for _ in range(20000)]
+    mean = sum(xs) / len(xs)
+    var = sum((x - mean) ** 2 for x in xs) / len(xs)
+    assert abs(mean) < 0.03 and abs(var - 1) < 0.05
+
+
+def test_bad_samples_file_is_rejected(tmp_path):
+    p = tmp_path / "bad.csv"
+    p.write_text("run,case,law\n0,0,AC\n")
+    with pytest.raises(ValueError, match="not a samples table"):
+        auv_study.read_samples(p)
+
+
+def test_failed_run_is_reported_not_raised(rust_study):
+    d, fmu_dir = rust_study
+    row = auv_study.read_samples(d / "samples.csv")[0]
+    row = dict(row, plant=dict(row["plant"], X_uu=float("nan")))
+    plant, controller = load_fmus(fmu_dir)
+    m = run_local([row], plant, controller)[0]
+    assert m["failed"] and m["failure_kind"] == "error" and m["failure"]
