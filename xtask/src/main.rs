@@ -4,6 +4,7 @@
 //! project's Python venv; nothing here needs a shell script.
 
 mod python;
+mod study;
 mod util;
 
 use std::process::ExitCode;
@@ -21,6 +22,10 @@ tasks:
   fmu-check FILE.fmu...   check archive layout, modelDescription.xml, exported symbols
   test        everything CI runs: fmt check, clippy -D warnings, all Rust tests, the FMUs,
               then the Python (fmpy) tests in a local venv (.venv, created if missing)
+  study STUDY.toml [--engine fmu|rust] [--out DIR] [--scheduler ADDR] [--threads N]
+              [--cases N] [--no-plots] [--quiet]
+              a many-run study (studies/*.toml): all cores via rayon through the FMUs, or
+              the same sample table on a Dask scheduler; results/study/<name>/summary.md
   docs        regenerate docs/VARIABLES.md (the variable tables of both units)
   open-loop   regenerate docs/OPEN-LOOP.md (Prestero's manoeuvres, plane eigenvalues)
   help        this text
@@ -36,6 +41,7 @@ fn main() -> ExitCode {
         "fmu-check" => fmu_check(&args[1..]),
         "open-loop" => open_loop(),
         "docs" => docs(),
+        "study" => study::study(&args[1..], || fmu().map(|_| ())),
         "help" | "--help" | "-h" => {
             print!("{HELP}");
             Ok(())
