@@ -1,0 +1,309 @@
+//! The study pipeline: study-file errors, the sample table's determinism and statistics, the
+//! metrics format, and a handful of short runs through the packaged FMUs against the pure-Rust
+//! loop (`cargo xtask fmu` first).
+
+use std::path::PathBuf;
+
+use study::engine::{run_all, run_one, EngineKind, Fmus, Progress};
+use study::metrics::{self, Accumulator, MetricsRow};
+use study::sample::{generate, generate_cases, SampleTable};
+use study::summary::{percentile, percentiles};
+use study::Study;
+
+const BASE: &str = r#"
+name = "t"
+cases = 4
+seed = 3
+duration = 20.0
+metrics_from = 5.0
+controllers = ["AC", "PID", "extended"]
+"#;
+
+fn with(extra: &str) -> String {
+    format!("{BASE}\n{extra}")
+}
+
+fn err_field(text: &str) -> String {
+    let e = Study::from_toml_str(text).expect_err("should be rejected");
+    assert!(!e.message.is_empty());
+    e.field
+}
+
+#[test]
+fn bad_study_files_name_the_field() {
+    let cases: Vec<(String, &str)> = vec![
+        (BASE.replace("cases = 4", "cases = 0"), "cases"),
+        (BASE.replace("duration = 20.0", "duration = 20.01"), "duration"),
+        (BASE.replace("metrics_from = 5.0", "metrics_from = 30.0"), "metrics_from"),
+        (BASE.replace("\"PID\"", "\"LQR\""), "controllers[1]"),
+        (BASE.replace("\"PID\"", "\"AC\""), "controllers[1]"),
+        (with("[perturbation]\nrelative = 1.2\nindependent = [\"X_uu\"]"), "perturbation.relative"),
+        (
+            with("[perturbation]\nrelative = 0.4\ndistribution = \"normal\"\nindependent = [\"X_uu\"]"),
+            "perturbation.relative",
+        ),
+        (with("[perturbation]\nrelative = 0.2\nindependent = [\"X_uuu\"]"), "perturbation.independent[0]"),
+        (with("[perturbation]\nrelative = 0.2\nindependent = [\"x_b\"]"), "perturbation.independent"),
+        (
+            with("[perturbation]\nrelative = 0.2\nindependent = [\"X_uu\"]\n[[perturbation.group]]\nname = \"g\"\ncoefficients = [\"damping\"]\ncorrelation = 0.5"),
+            "perturbation.group[0] (`g`)",
+        ),
+        (
+            with("[perturbation]\nrelative = 0.2\nindependent = [\"Y_rdot\"]\n[[perturbation.group]]\nname = \"g\"\ncoefficients = [\"N_vdot\"]\ncorrelation = 0.5"),
+            "perturbation.group[0] (`g`)",
+        ),
+        (
+            with("[perturbation]\nrelative = 0.2\n[[perturbation.group]]\nname = \"g\"\ncoefficients = [\"lift\"]\ncorrelation = 1.5"),
+            "perturbation.group[0].correlation",
+        ),
+        (with("[current]\nspeed = [0.3, 0.1]"), "current.speed"),
+        (with("[current]\nspeed = 3.0"), "current.speed"),
+        (with("[noise]\nscales = []\nposition = 0.1\nattitude_deg = 0.5\nvelocity = 0.02\nrate_deg = 0.2"), "noise.scales"),
+        (with("[noise]\nscales = [1.0]\nposition = -0.1\nattitude_deg = 0.5\nvelocity = 0.02\nrate_deg = 0.2"), "noise.position"),
+    ];
+    for (text, field) in cases {
+        assert_eq!(err_field(&text), field, "{text}");
+    }
+    // Unknown keys and wrong types: toml's message names the key.
+    let e = Study::from_toml_str(&with("[current]\nspeeed = 0.1")).unwrap_err();
+    assert!(e.message.contains("speeed"), "{e}");
+    let e = Study::from_toml_str(&BASE.replace("cases = 4", "cases = \"many\"")).unwrap_err();
+    assert!(e.message.contains("cases"), "{e}");
+}
+
+#[test]
+fn the_example_studies_are_valid() {
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../studies");
+    let mut n = 0;
+    for entry in std::fs::read_dir(&dir).unwrap() {
+        let p = entry.unwrap().path();
+        if p.extension().is_some_and(|e| e == "toml") {
+            let plan = Study::from_toml_file(&p).unwrap_or_else(|e| panic!("{e}"));
+            generate_cases(&plan, 20).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+            n += 1;
+        }
+    }
+    assert!(n >= 1);
+}
+
+const FULL: &str = r#"
+[perturbation]
+relative = 0.2
+independent = ["damping", "lift", "Y_rdot"]
+[[perturbation.group]]
+name = "fins"
+coefficients = ["control"]
+correlation = 0.9
+[[perturbation.group]]
+name = "heave"
+coefficients = ["Z_wdot", "Z_qdot"]
+correlation = 0.0
+distribution = "normal"
+relative = 0.1
+[current]
+speed = [0.1, 0.3]
+toward_deg = [90.0, 180.0]
+[noise]
+scales = [0.0, 0.5, 1.0]
+position = 0.1
+attitude_deg = 0.5
+velocity = 0.02
+rate_deg = 0.2
+"#;
+
+#[test]
+fn the_table_is_deterministic_ranged_and_round_trips() {
+    let plan = Study::from_toml_str(&with(FULL)).unwrap();
+    let a = generate(&plan).unwrap();
+    assert_eq!(a, generate(&plan).unwrap());
+    assert_eq!(a.runs.len(), 12);
+    // More cases: the first ones are unchanged.
+    let big = generate_cases(&plan, 50).unwrap();
+    assert_eq!(&big.runs[..12], &a.runs[..]);
+    // Another seed: other values.
+    let mut other = plan.clone();
+    other.study.seed = 4;
+    assert_ne!(generate(&other).unwrap().runs[0].plant, a.runs[0].plant);
+    // CSV round trip is exact.
+    let back = SampleTable::from_csv(&big.to_csv()).unwrap();
+    assert_eq!(back, big);
+    let nominal = model::vehicle::REMUS100_VALUES;
+    let idx = |n: &str| model::PARAMETERS.iter().position(|p| p.name == n).unwrap();
+    for r in &big.runs {
+        // Every controller of a case flies the same plant, current and noise.
+        let first = &big.runs[r.case * 3];
+        assert_eq!(
+            (&r.plant, r.current, r.noise),
+            (&first.plant, first.current, first.noise)
+        );
+        assert!((0.1..=0.3).contains(&r.current_speed));
+        assert!((90.0..=180.0).contains(&r.current_toward_deg));
+        assert!(
+            r.current[0] <= 1e-12 && r.current[1] >= -1e-12,
+            "{:?}",
+            r.current
+        );
+        assert!([0.0, 0.5, 1.0].contains(&r.noise_scale));
+        let v = |n: &str| r.plant.iter().find(|(i, _)| *i == idx(n)).unwrap().1;
+        // Tied partners follow.
+        assert_eq!(v("Y_rdot"), v("N_vdot"));
+        assert_eq!(v("Z_qdot"), v("M_wdot"));
+        for &(i, value) in &r.plant {
+            let rel = value / nominal[i] - 1.0;
+            let bound = if ["Z_wdot", "Z_qdot", "M_wdot"].contains(&model::PARAMETERS[i].name) {
+                0.3 + 1e-12 // normal σ = 10 %, truncated at 3σ
+            } else {
+                0.2 + 1e-12
+            };
+            assert!(rel.abs() <= bound, "{} {rel}", model::PARAMETERS[i].name);
+        }
+        r.plant_params().unwrap();
+    }
+}
+
+fn corr(a: &[f64], b: &[f64]) -> f64 {
+    let n = a.len() as f64;
+    let (ma, mb) = (a.iter().sum::<f64>() / n, b.iter().sum::<f64>() / n);
+    let cov: f64 = a.iter().zip(b).map(|(x, y)| (x - ma) * (y - mb)).sum();
+    let va: f64 = a.iter().map(|x| (x - ma).powi(2)).sum();
+    let vb: f64 = b.iter().map(|y| (y - mb).powi(2)).sum();
+    cov / (va * vb).sqrt()
+}
+
+#[test]
+fn groups_are_correlated_and_independents_are_not() {
+    let text = with(
+        "[perturbation]\nrelative = 0.2\nindependent = [\"X_uu\", \"Y_vv\"]\n[[perturbation.group]]\nname = \"fins\"\ncoefficients = [\"Y_uudr\", \"Z_uuds\"]\ncorrelation = 0.9\n",
+    )
+    .replace("controllers = [\"AC\", \"PID\", \"extended\"]", "controllers = [\"PID\"]");
+    let plan = Study::from_toml_str(&text).unwrap();
+    let t = generate_cases(&plan, 4000).unwrap();
+    let nominal = model::vehicle::REMUS100_VALUES;
+    let rel = |name: &str| -> Vec<f64> {
+        let i = model::PARAMETERS
+            .iter()
+            .position(|p| p.name == name)
+            .unwrap();
+        t.runs
+            .iter()
+            .map(|r| r.plant.iter().find(|(j, _)| *j == i).unwrap().1 / nominal[i] - 1.0)
+            .collect()
+    };
+    let (x, y, f1, f2) = (rel("X_uu"), rel("Y_vv"), rel("Y_uudr"), rel("Z_uuds"));
+    assert!(corr(&x, &y).abs() < 0.05, "{}", corr(&x, &y));
+    // Gaussian copula: Pearson correlation of the uniforms = (6/π) asin(ρ/2) = 0.891 for 0.9.
+    let c = corr(&f1, &f2);
+    assert!((c - 0.891).abs() < 0.02, "{c}");
+    // Uniform: mean 0, variance relative²/3.
+    let m = x.iter().sum::<f64>() / x.len() as f64;
+    let v = x.iter().map(|e| (e - m).powi(2)).sum::<f64>() / x.len() as f64;
+    assert!(m.abs() < 0.01 && (v - 0.04 / 3.0).abs() < 0.001, "{m} {v}");
+}
+
+#[test]
+fn metrics_accumulate_and_round_trip() {
+    let mut acc = Accumulator::new(1.0, 0.2);
+    acc.push(0.0, 100.0, 100.0, 100.0, 0.3, 0.0); // before metrics_from: ignored
+    acc.push(1.0, 3.0, 0.0, 4.0, 0.2, 0.0); // fin at the limit
+    acc.push(2.0, -3.0, 0.0, -4.0, 0.0, -0.1);
+    let m = acc.finish(None, 10.0);
+    assert_eq!(m.samples, 2);
+    assert_eq!(
+        (m.rms_3d, m.max_3d, m.along_max, m.vertical_mean),
+        (5.0, 5.0, 3.0, 0.0)
+    );
+    assert_eq!(m.fin_saturation, 0.5);
+    assert!(!m.failed);
+    assert_eq!(acc.finish(None, 4.0).failure_kind, "lost_path");
+    let e = acc.finish(Some("doStep failed, \"badly\"\nat t = 2".into()), 10.0);
+    assert_eq!(e.failure_kind, "error");
+    let rows = vec![
+        MetricsRow {
+            run: 0,
+            case: 0,
+            law: "AC".into(),
+            engine: "fmu".into(),
+            metrics: m,
+        },
+        MetricsRow {
+            run: 1,
+            case: 0,
+            law: "PID".into(),
+            engine: "rust".into(),
+            metrics: Accumulator::new(0.0, 0.2).finish(Some("x, y".into()), 10.0),
+        },
+    ];
+    let back = metrics::from_csv(&metrics::to_csv(&rows)).unwrap();
+    assert_eq!(back[0], rows[0]);
+    assert_eq!(back[1].metrics.failure, "x, y");
+    assert!(back[1].metrics.rms_3d.is_nan());
+}
+
+#[test]
+fn percentiles_interpolate_and_rank_unfinished_runs_last() {
+    let v = [1.0, 2.0, 3.0, 4.0, 5.0];
+    assert_eq!(percentile(&v, 50.0), 3.0);
+    assert_eq!(percentile(&v, 5.0), 1.2);
+    assert_eq!(percentile(&v, 100.0), 5.0);
+    let p = percentiles([1.0, f64::INFINITY, 2.0].into_iter());
+    assert_eq!((p.p50, p.max), (2.0, f64::INFINITY));
+}
+
+fn fmus() -> Fmus {
+    let target = std::env::var_os("CARGO_TARGET_DIR")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../target"));
+    Fmus::in_dir(&target.join("fmu")).unwrap_or_else(|e| panic!("{e}"))
+}
+
+#[test]
+fn fmu_engine_equals_the_rust_loop_on_a_few_short_runs() {
+    let plan = Study::from_toml_str(&with(
+        "[perturbation]\nrelative = 0.3\nindependent = [\"hydrodynamic\"]\n[current]\nspeed = [0.0, 0.3]\n[noise]\nscales = [0.0, 1.0]\nposition = 0.1\nattitude_deg = 0.5\nvelocity = 0.02\nrate_deg = 0.2\n",
+    ))
+    .unwrap();
+    let mut plan = plan;
+    plan.study.seed = 4; // clean and noisy cases among the first four
+    let table = generate_cases(&plan, 4).unwrap();
+    let staged = fmus().stage().unwrap();
+    let quiet = Progress::new(table.runs.len(), "test", true);
+    let fmu = run_all(&table.runs, EngineKind::Fmu, Some(&staged.fmus), 2, &quiet).unwrap();
+    let one = run_all(&table.runs, EngineKind::Fmu, Some(&staged.fmus), 1, &quiet).unwrap();
+    let rust = run_all(&table.runs, EngineKind::Rust, None, 2, &quiet).unwrap();
+    let mut noisy = 0;
+    for ((r, (a, b)), c) in table.runs.iter().zip(fmu.iter().zip(&rust)).zip(&one) {
+        // Thread count changes nothing.
+        assert_eq!(a.metrics, c.metrics);
+        if r.sensor_noise().is_some() {
+            noisy += 1;
+            assert_eq!(a.engine, "rust");
+        } else {
+            assert_eq!(a.engine, "fmu");
+        }
+        assert_eq!(b.engine, "rust");
+        assert!(!a.metrics.failed, "{:?}", a.metrics);
+        for (x, y) in [
+            (a.metrics.rms_3d, b.metrics.rms_3d),
+            (a.metrics.max_3d, b.metrics.max_3d),
+            (a.metrics.along_rms, b.metrics.along_rms),
+            (a.metrics.cross_rms, b.metrics.cross_rms),
+            (a.metrics.vertical_rms, b.metrics.vertical_rms),
+            (a.metrics.vertical_mean, b.metrics.vertical_mean),
+            (a.metrics.fin_saturation, b.metrics.fin_saturation),
+        ] {
+            assert!(
+                (x - y).abs() <= 1e-9 * (1.0 + x.abs()),
+                "run {}: {x} vs {y}",
+                r.run
+            );
+        }
+        assert_eq!(a.metrics.samples, 751);
+    }
+    assert!(noisy > 0 && noisy < table.runs.len());
+    // A trace for the plots.
+    let t = run_one(&table.runs[0], EngineKind::Fmu, Some(&staged.fmus), true)
+        .unwrap()
+        .trace
+        .unwrap();
+    assert_eq!(t.time.len(), 201);
+}
