@@ -9,11 +9,13 @@ record -> set the plant's inputs -> ``doStep`` plant, ``doStep`` controller. Ini
 the Rust master does.
 """
 
+import atexit
 import ctypes
 import hashlib
 import io
 import math
 import os
+import shutil
 import tempfile
 import zipfile
 
@@ -49,6 +51,12 @@ class FmuSource:
 
 
 _UNZIPPED = {}
+
+
+@atexit.register
+def _remove_unzipped():
+    for d, _ in _UNZIPPED.values():
+        shutil.rmtree(d, ignore_errors=True)
 
 
 def _unzipped(src):

@@ -13,6 +13,7 @@ How things reach the workers (nothing needs a shared filesystem):
 """
 
 import os
+import shutil
 import sys
 import tempfile
 import time
@@ -92,7 +93,10 @@ def upload_package(client):
         for name in sorted(os.listdir(pkg)):
             if name.endswith(".py"):
                 z.write(os.path.join(pkg, name), f"auv_study/{name}")
-    client.upload_file(path)
+    try:
+        client.upload_file(path)
+    finally:
+        shutil.rmtree(d, ignore_errors=True)
     return path
 
 
