@@ -41,7 +41,14 @@ fn main() -> ExitCode {
         "fmu-check" => fmu_check(&args[1..]),
         "open-loop" => open_loop(),
         "docs" => docs(),
-        "study" => study::study(&args[1..], || fmu().map(|_| ())),
+        "study" => {
+            if args.iter().any(|a| a == "--no-plots") {
+                Ok(())
+            } else {
+                ensure_fonts()
+            }
+        }
+        .and_then(|()| study::study(&args[1..], || fmu().map(|_| ()))),
         "help" | "--help" | "-h" => {
             print!("{HELP}");
             Ok(())
