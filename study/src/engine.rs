@@ -3,6 +3,7 @@
 
 use std::io::{IsTerminal as _, Write as _};
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Mutex;
 use std::time::{Duration, Instant};
 
@@ -410,6 +411,20 @@ pub fn run_all(
     threads: usize,
     progress: &Progress,
 ) -> Result<Vec<Outcome>, String> {
+    let out = run_until(runs, kind, fmus, threads, progress, None)?;
+    Ok(out.into_iter().flatten().collect())
+}
+
+/// [`run_all`] that skips the runs not yet started once `stop` is set (Ctrl-C): `None` for a
+/// skipped run.
+pub fn run_until(
+    runs: &[Run],
+    kind: EngineKind,
+    fmus: Option<&Fmus>,
+    threads: usize,
+    progress: &Progress,
+    stop: Option<&AtomicBool>,
+) -> Result<Vec<Option<Outcome>>, String> {
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
@@ -418,9 +433,12 @@ pub fn run_all(
         runs.par_iter()
             .with_max_len(1)
             .map(|r| {
-                let o = run_one(r, kind, fmus, false);
+                if stop.is_some_and(|s| s.load(Ordering::Relaxed)) {
+                    return Ok(None);
+                }
+                let o = run_one(r, kind, fmus, false)?;
                 progress.inc();
-                o
+                Ok(Some(o))
             })
             .collect::<Result<Vec<_>, String>>()
     });

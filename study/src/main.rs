@@ -2,11 +2,12 @@
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
-use study::engine::{hms, prefer_tmpfs};
+use study::engine::{hms, prefer_tmpfs, run_until};
 use study::report::{self, ReportOptions};
-use study::{metrics, run_all, sample, EngineKind, Fmus, Plan, Progress, SampleTable, Study};
+use study::{metrics, sample, EngineKind, Fmus, Plan, Progress, SampleTable, Study};
 
 const USAGE: &str = "\
 study run STUDY.toml [options]      sample, fly every run on all cores, write metrics + report
@@ -150,9 +151,34 @@ fn run(a: &Args) -> Result<(), String> {
         a.threads
     };
     let progress = Progress::new(table.runs.len(), &plan.study.name, a.quiet);
+    // Ctrl-C: finish the runs in flight, skip the rest, keep what is done; a second one exits.
+    let stop: &'static AtomicBool = Box::leak(Box::new(AtomicBool::new(false)));
+    let _ = ctrlc::set_handler(move || {
+        if stop.swap(true, Ordering::SeqCst) {
+            std::process::exit(130);
+        }
+        eprintln!("\nstudy: interrupted; finishing the runs in flight (Ctrl-C again to quit now)");
+    });
     let t = Instant::now();
-    let outcomes = run_all(&table.runs, a.engine, fmus, threads, &progress)?;
+    let done = run_until(&table.runs, a.engine, fmus, threads, &progress, Some(stop))?;
     let wall = t.elapsed().as_secs_f64();
+    if done.iter().any(Option::is_none) {
+        let rows: Vec<_> = done
+            .iter()
+            .zip(&table.runs)
+            .filter_map(|(o, r)| o.as_ref().map(|o| o.row(r)))
+            .collect();
+        let partial = out.join("metrics.partial.csv");
+        metrics::write(&partial, &rows)?;
+        return Err(format!(
+            "interrupted after {} of {} runs ({}); their metrics are in {}",
+            rows.len(),
+            table.runs.len(),
+            hms(wall),
+            partial.display()
+        ));
+    }
+    let outcomes: Vec<_> = done.into_iter().flatten().collect();
     let rows: Vec<_> = outcomes
         .iter()
         .zip(&table.runs)
@@ -241,16 +267,26 @@ fn main() -> ExitCode {
     }
     // Before any thread exists (see engine::prefer_tmpfs).
     prefer_tmpfs();
-    let result = parse(&argv).and_then(|a| match a.cmd.as_str() {
+    let a = match parse(&argv) {
+        Ok(a) if ["run", "sample", "report"].contains(&a.cmd.as_str()) => a,
+        Ok(a) => {
+            eprintln!("study: unknown command `{}`\n\n{USAGE}", a.cmd);
+            return ExitCode::FAILURE;
+        }
+        Err(e) => {
+            eprintln!("study: {e}\n\n{USAGE}");
+            return ExitCode::FAILURE;
+        }
+    };
+    let result = match a.cmd.as_str() {
         "run" => run(&a),
         "sample" => load(&a).and_then(|(plan, out)| write_samples(&a, &plan, &out).map(|_| ())),
-        "report" => report_only(&a),
-        other => Err(format!("unknown command `{other}`")),
-    });
+        _ => report_only(&a),
+    };
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("study: {e}\n\n{USAGE}");
+            eprintln!("study: {e}");
             ExitCode::FAILURE
         }
     }
