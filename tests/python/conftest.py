@@ -60,3 +60,18 @@ def controller_fmi3_fmu():
 @pytest.fixture(scope="session")
 def system_ssp():
     return _packaged("auv_system.ssp")
+
+
+# The many-run study engine (python/auv_study) and the Rust `study` binary it is checked against.
+sys.path.insert(0, str(ROOT / "python"))
+
+
+@pytest.fixture(scope="session")
+def study_binary():
+    """target/debug/study, built if needed (cargo test --workspace has usually built it)."""
+    import os
+
+    cargo = os.environ.get("CARGO", "cargo")
+    subprocess.run([cargo, "build", "-q", "-p", "study", "--bin", "study"], cwd=ROOT, check=True)
+    target = pathlib.Path(os.environ.get("CARGO_TARGET_DIR", ROOT / "target"))
+    return str(target / "debug" / "study")

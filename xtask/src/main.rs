@@ -5,6 +5,7 @@
 
 mod python;
 mod reliability;
+mod study;
 mod util;
 
 use std::process::ExitCode;
@@ -28,6 +29,10 @@ tasks:
   reliability [--fuzz-seconds N] [--cycles M] [--no-valgrind]
               hardening of the FMI boundary: misuse, physical faults, N s of fuzzing,
               threads, M instantiate/free cycles, valgrind; writes RELIABILITY.md
+  study STUDY.toml [--engine fmu|rust] [--out DIR] [--scheduler ADDR] [--threads N]
+              [--cases N] [--no-plots] [--quiet]
+              a many-run study (studies/*.toml): all cores via rayon through the FMUs, or
+              the same sample table on a Dask scheduler; results/study/<name>/summary.md
   open-loop   regenerate docs/OPEN-LOOP.md (Prestero's manoeuvres, plane eigenvalues)
   help        this text
 ";
@@ -43,6 +48,14 @@ fn main() -> ExitCode {
         "open-loop" => open_loop(),
         "docs" => docs(args.get(1).map(String::as_str) == Some("--check")),
         "reliability" => reliability::run(&args[1..], || fmu().map(|_| ())),
+        "study" => {
+            if args.iter().any(|a| a == "--no-plots") {
+                Ok(())
+            } else {
+                ensure_fonts()
+            }
+        }
+        .and_then(|()| study::study(&args[1..], || fmu().map(|_| ()))),
         "help" | "--help" | "-h" => {
             print!("{HELP}");
             Ok(())
