@@ -196,7 +196,7 @@ fn paper() -> Result<()> {
         .map_err(|e| format!("studies/FINDINGS.md: {e}"))?;
     let results = root.join("RESULTS.md");
     let mut text = std::fs::read_to_string(&results).map_err(|e| format!("RESULTS.md: {e}"))?;
-    text.push_str("\n");
+    text.push('\n');
     text.push_str(&findings);
     std::fs::write(&results, text).map_err(|e| format!("RESULTS.md: {e}"))?;
     // The nominal case's figures and the model-error summary go where the docs can show them.
