@@ -473,7 +473,7 @@ impl Func {
         format!("fmi2{self:?}")
     }
 
-    /// A Model Exchange function (always `fmi2Error` in a Co-Simulation-only FMU).
+    /// A Model Exchange function (always `fmi2Error` on a Co-Simulation instance).
     pub fn is_model_exchange(self) -> bool {
         use Func::*;
         matches!(
@@ -674,7 +674,13 @@ pub fn state_matrix(u: &Unit, healthy: &mut Healthy) -> Vec<MatrixRow> {
             let i = in_state(u, st);
             let got = call_plausible(u, i.c, f);
             let messages = i.messages();
-            let needle = if f.is_model_exchange() {
+            let needle = if f.is_model_exchange() && u.id == abi::PLANT {
+                // The plant implements ME, but these instances were made for Co-Simulation.
+                format!(
+                    "{}: this is a Model Exchange function, but the instance was instantiated for Co-Simulation",
+                    f.name()
+                )
+            } else if f.is_model_exchange() {
                 format!("{}: Model Exchange is not supported", f.name())
             } else {
                 format!(
@@ -1073,6 +1079,19 @@ fn instantiate_cases(rec: &mut Recorder, u: &Unit) {
         if !c.is_null() {
             // SAFETY: a live handle of this unit.
             unsafe { (u.api.free_instance)(c) };
+        }
+        if case == "Model Exchange requested" && u.id == abi::PLANT {
+            // The plant implements Model Exchange too: the request must succeed.
+            rec.outcome(
+                u,
+                "Model Exchange requested (supported)",
+                call,
+                "non-NULL",
+                ptr_name(c),
+                &[&logs[k]],
+                "",
+            );
+            continue;
         }
         rec.outcome(u, case, call, "NULL", ptr_name(c), &[&logs[k]], needle);
     }
@@ -1971,15 +1990,28 @@ fn fmu_states(rec: &mut Recorder, u: &Unit) {
     // SAFETY: one-element arrays.
     let s =
         unsafe { (a.get_directional_derivative)(i.c, &vr, 1, &vr, 1, d.as_ptr(), d.as_mut_ptr()) };
-    rec.status(
-        u,
-        "directional derivative not provided",
-        "fmi2GetDirectionalDerivative(c, ...)",
-        ERROR,
-        s,
-        &[&i.log],
-        "providesDirectionalDerivative=\"false\"",
-    );
+    if u.id == abi::PLANT {
+        // The plant provides directional derivatives (outputs = states w.r.t. states).
+        rec.status(
+            u,
+            "directional derivative provided",
+            "fmi2GetDirectionalDerivative(c, ...)",
+            OK,
+            s,
+            &[&i.log],
+            "",
+        );
+    } else {
+        rec.status(
+            u,
+            "directional derivative not provided",
+            "fmi2GetDirectionalDerivative(c, ...)",
+            ERROR,
+            s,
+            &[&i.log],
+            "providesDirectionalDerivative=\"false\"",
+        );
+    }
     let i = in_state(u, St::StepComplete);
     let order = [1 as c_int];
     // SAFETY: one-element arrays.
