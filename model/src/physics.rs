@@ -67,6 +67,9 @@ pub enum PhysicsError {
     Diverged { step: f64 },
     /// The time step is not positive and finite.
     BadStep { step: f64 },
+    /// Finite arguments gave a non-finite result (a state so far outside the model's range
+    /// that its terms overflow, e.g. velocities of 1e200 m/s).
+    Overflow { what: &'static str },
 }
 
 impl fmt::Display for PhysicsError {
@@ -95,6 +98,10 @@ impl fmt::Display for PhysicsError {
             PhysicsError::BadStep { step } => {
                 write!(f, "the time step must be positive and finite, got {step}")
             }
+            PhysicsError::Overflow { what } => write!(
+                f,
+                "{what} overflowed (not finite) for finite arguments: the state is far outside the model's range"
+            ),
         }
     }
 }
@@ -186,6 +193,15 @@ fn check_finite(argument: &'static str, values: &[f64]) -> Result<(), PhysicsErr
     }
 }
 
+#[inline]
+fn finite_result(what: &'static str, values: &[f64]) -> Result<(), PhysicsError> {
+    if values.iter().all(|v| v.is_finite()) {
+        Ok(())
+    } else {
+        Err(PhysicsError::Overflow { what })
+    }
+}
+
 /// Checks a state given as `(η, ν)` halves, naming entries by their state index.
 fn check_pose_velocity(eta: &[f64; 6], nu: &[f64; 6]) -> Result<(), PhysicsError> {
     check_finite("state", eta)?;
@@ -254,6 +270,7 @@ impl Vehicle {
         Self::check(x, u_in, current)?;
         let mut dx = [0.0; 12];
         self.rhs.eval(x, u_in, current, &mut dx);
+        finite_result("the right-hand side", &dx)?;
         Ok(dx)
     }
 
@@ -279,6 +296,9 @@ impl Vehicle {
             &mut lin.dfdx,
             &mut lin.dfdu,
         );
+        finite_result("the right-hand side", &lin.dx)?;
+        finite_result("the Jacobian", &lin.dfdx)?;
+        finite_result("the Jacobian", &lin.dfdu)?;
         Ok(lin)
     }
 
@@ -302,6 +322,9 @@ impl Vehicle {
             &mut ef.g_eta,
             &mut ef.b_eta,
         );
+        for part in [&ef.m_eta[..], &ef.c_eta, &ef.d_eta, &ef.g_eta, &ef.b_eta] {
+            finite_result("the earth-fixed terms", part)?;
+        }
         Ok(ef)
     }
 

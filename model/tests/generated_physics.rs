@@ -448,3 +448,19 @@ fn rotation_matches_the_generated_kinematics() {
         assert!((rate[i] - want).abs() < 1e-15);
     }
 }
+
+#[test]
+fn overflowing_states_are_errors_not_nan() {
+    // Finite but absurd velocities overflow the quadratic terms: an error, not NaN.
+    let vehicle = Vehicle::remus100();
+    let mut x = [0.0; 12];
+    x[index::U] = 1e200;
+    x[index::W] = -1e200;
+    let e = vehicle.rhs(&x, &[0.0; 3], &[0.0; 3]).unwrap_err();
+    assert!(matches!(e, PhysicsError::Overflow { .. }), "{e}");
+    assert!(e.to_string().contains("overflowed"), "{e}");
+    assert!(vehicle.linearize(&x, &[0.0; 3], &[0.0; 3]).is_err());
+    assert!(vehicle
+        .earth_fixed(&x[..6].try_into().unwrap(), &x[6..].try_into().unwrap())
+        .is_err());
+}
