@@ -425,6 +425,12 @@ Each fix is its own minimal commit.
    needed 2e298 RK4 steps. fmi2DoStep(h = 1e9) with the default step needed 5e10. `step` below
    1e-6 is now fmi2Error, and a communication step that needs more than 1e6 RK4 steps (about a
    second of work) is fmi2Discard with the reason, so the master can retry shorter steps.
+4. **NaN derivatives after an OK fmi2GetReal** (`model`, after the FMI 3 / Model Exchange
+   merge added `der(·)` outputs; found by the fuzzer, seed 1197). A finite but absurd state
+   (velocities ~1e200 m/s) made the quadratic terms overflow, and `der(w)`, `der(q)` came back
+   NaN with fmi2OK. `Vehicle::rhs`, `linearize` and `earth_fixed` now return
+   `PhysicsError::Overflow` for a non-finite result, so the call is fmi2Error with the reason
+   (and an initial state that overflows is refused at initialization).
 
 No crash, panic (fmi2Fatal), non-finite output after fmi2OK, or leak was found by the fuzzer,
 the threads, the cycles or valgrind after these fixes.

@@ -411,7 +411,8 @@ pub fn run() -> Vec<Outcome> {
             &[],
             100,
             0.02,
-            Expect::Discard("diverged"),
+            // Its drag overflows already in the initial right-hand side.
+            Expect::InitError("overflowed"),
         ),
     ];
     let mut neg = flipped_damping(p);
