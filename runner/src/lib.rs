@@ -1,7 +1,8 @@
 //! Co-simulation runner for FMI 2.0 Co-Simulation FMUs (the AUV plant and controller).
 //!
 //! - [`Unit`]: one FMU, unzipped, its `modelDescription.xml` parsed, the binary loaded and
-//!   instantiated through [`fmi_rs`] (`fmi_rs::fmi2::FMU2<CS>`), with a logger that keeps
+//!   instantiated by our own FMI 2.0 loader (`fmi2`: callbacks owned by the instance, the
+//!   model description read with [`fmi_rs`]), with a logger that keeps
 //!   the FMU's messages (and echoes problems to stderr). Typed get/set by variable name.
 //! - [`connect_by_name`], [`Connection`]: output → input couplings.
 //! - [`Master`]: the fixed-step master; [`Recorder`] receives the outputs at every
@@ -46,6 +47,7 @@
 
 mod csv;
 mod error;
+mod fmi2;
 mod master;
 mod unit;
 

@@ -7,14 +7,18 @@ use std::mem::ManuallyDrop;
 use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex};
 
-use fmi_rs::fmi2::log::Logger;
-use fmi_rs::fmi2::types::{fmi2False, fmi2Status, fmi2True, fmi2ValueReference};
-use fmi_rs::fmi2::{CS, FMU2, PLATFORM};
+use std::ffi::CString;
+
+use fmi_rs::fmi2::PLATFORM;
 use fmi_rs::model_description::fmi2 as md;
 use fmi_rs::model_description::{peek_fmi_major_version, FMIMajorVersion, ModelDescriptionError};
-use fmi_rs::sim::SimulationError;
 
 use crate::error::RunnerError;
+use crate::fmi2::{self, Instance, InstantiateArgs, InstantiateError, Status};
+
+type ValueReference = u32;
+const FMI2_TRUE: i32 = 1;
+const FMI2_FALSE: i32 = 0;
 
 /// How many of the FMU's most recent log messages an error carries.
 pub const MESSAGES_ATTACHED: usize = 50;
@@ -138,27 +142,23 @@ pub enum UnitState {
     Fatal,
 }
 
-/// Collects the FMU's log messages (the logger fmi-rs calls from the FMI callback).
+/// Collects the FMU's log messages (called from the FMI logger callback).
 struct UnitLogger {
     unit: String,
     echo: Echo,
     messages: Mutex<VecDeque<LogMessage>>,
 }
 
-impl Logger for UnitLogger {
-    fn log_call(&self, _status: fmi2Status, _message: &str) {
-        // Call logging (`logCalls`) is never enabled.
-    }
-
-    fn log_message(&self, status: fmi2Status, category: &str, message: &str) {
+impl UnitLogger {
+    fn log_message(&self, status: Status, category: &str, message: &str) {
         let entry = LogMessage {
-            status: format!("{status:?}"),
+            status: status.name(),
             category: category.to_owned(),
             message: message.trim_end().to_owned(),
         };
         let echo = match self.echo {
             Echo::Nothing => false,
-            Echo::Problems => status != fmi2Status::Ok,
+            Echo::Problems => status != Status::Ok,
             Echo::All => true,
         };
         if echo {
@@ -182,8 +182,8 @@ impl Logger for UnitLogger {
 /// leaked instead, since FMI 2.0 allows no further call.
 pub struct Unit {
     // Declared before `_dir`: fields drop in order, so the binary is unloaded before its
-    // directory is removed.
-    fmu: ManuallyDrop<Arc<FMU2<CS>>>,
+    // directory is removed. Dropped by hand (see `Drop`): leaked after fmi2Fatal.
+    fmu: ManuallyDrop<Instance>,
     name: String,
     path: PathBuf,
     model_name: String,
@@ -391,26 +391,29 @@ impl Unit {
             echo: options.echo,
             messages: Mutex::new(VecDeque::new()),
         });
-        let dyn_logger: Arc<dyn Logger> = logger.clone();
-        let fmu = FMU2::<CS>::new(
-            dir.path(),
-            &cs.modelIdentifier,
+        let sink = Arc::clone(&logger);
+        let resources = dir.path().join("resources");
+        let fmu = Instance::instantiate(InstantiateArgs {
+            binary: &binary,
             instance_name,
-            &model.guid,
-            false,
-            options.logging_on,
-            false,
-            dyn_logger,
-            !cs.canNotUseMemoryManagementFunctions,
-        )
+            guid: &model.guid,
+            resource_url: resources
+                .is_dir()
+                .then(|| fmi2::directory_url(&resources))
+                .flatten(),
+            logging_on: options.logging_on,
+            log: Box::new(move |status, category, message| {
+                sink.log_message(status, category, message)
+            }),
+        })
         .map_err(|e| match e {
-            SimulationError::FMICall => RunnerError::Instantiate {
+            InstantiateError::Null => RunnerError::Instantiate {
                 unit: instance_name.to_owned(),
                 messages: drain_messages(&logger),
             },
-            other => RunnerError::Load {
+            InstantiateError::Load(reason) => RunnerError::Load {
                 path: path.clone(),
-                reason: error_chain(&other),
+                reason,
             },
         })?;
         let default_step = model
@@ -521,19 +524,19 @@ impl Unit {
         guard.drain(..).collect()
     }
 
-    fn check(&self, call: &'static str, status: fmi2Status) -> Result<(), RunnerError> {
+    fn check(&self, call: &'static str, status: Status) -> Result<(), RunnerError> {
         match status {
-            fmi2Status::Ok | fmi2Status::Warning => Ok(()),
+            Status::Ok | Status::Warning => Ok(()),
             other => {
                 match other {
-                    fmi2Status::Fatal => self.state.set(UnitState::Fatal),
-                    fmi2Status::Error => self.state.set(UnitState::Failed),
-                    _ => {}
+                    Status::Fatal => self.state.set(UnitState::Fatal),
+                    Status::Error | Status::Invalid(_) => self.state.set(UnitState::Failed),
+                    Status::Discard | Status::Pending | Status::Ok | Status::Warning => {}
                 }
                 Err(RunnerError::Fmi {
                     unit: self.name.clone(),
                     call,
-                    status: format!("{other:?}"),
+                    status: other.name(),
                     time: self.time.get(),
                     messages: drain_messages(&self.logger),
                 })
@@ -634,7 +637,7 @@ impl Unit {
         let vr = self.typed(name, &[VarKind::Boolean])?.value_reference;
         let mut out = [0];
         self.get_booleans(&[vr], &mut out)?;
-        Ok(out[0] != fmi2False)
+        Ok(out[0] != FMI2_FALSE)
     }
 
     pub fn set_real(&mut self, name: &str, value: f64) -> Result<(), RunnerError> {
@@ -650,20 +653,18 @@ impl Unit {
 
     pub fn set_boolean(&mut self, name: &str, value: bool) -> Result<(), RunnerError> {
         let vr = self.settable(name, &[VarKind::Boolean])?;
-        self.set_booleans(&[vr], &[if value { fmi2True } else { fmi2False }])
+        self.set_booleans(&[vr], &[if value { FMI2_TRUE } else { FMI2_FALSE }])
     }
 
     pub fn set_string(&mut self, name: &str, value: &str) -> Result<(), RunnerError> {
         let vr = self.settable(name, &[VarKind::String])?;
-        if value.contains('\0') {
-            return Err(RunnerError::InvalidValue {
-                unit: self.name.clone(),
-                name: name.to_owned(),
-                value: value.escape_debug().to_string(),
-                kind: VarKind::String,
-            });
-        }
-        let status = self.fmu.setString(&[vr], &[value]);
+        let text = CString::new(value).map_err(|_| RunnerError::InvalidValue {
+            unit: self.name.clone(),
+            name: name.to_owned(),
+            value: value.escape_debug().to_string(),
+            kind: VarKind::String,
+        })?;
+        let status = self.fmu.set_string(&[vr], &[text]);
         self.check("fmi2SetString", status)
     }
 
@@ -702,76 +703,76 @@ impl Unit {
 
     pub(crate) fn get_reals(
         &self,
-        vrs: &[fmi2ValueReference],
+        vrs: &[ValueReference],
         out: &mut [f64],
     ) -> Result<(), RunnerError> {
         if vrs.is_empty() {
             return Ok(());
         }
         self.require_usable("get values")?;
-        let status = self.fmu.getReal(vrs, out);
+        let status = self.fmu.get_real(vrs, out);
         self.check("fmi2GetReal", status)
     }
 
     pub(crate) fn get_integers(
         &self,
-        vrs: &[fmi2ValueReference],
+        vrs: &[ValueReference],
         out: &mut [i32],
     ) -> Result<(), RunnerError> {
         if vrs.is_empty() {
             return Ok(());
         }
         self.require_usable("get values")?;
-        let status = self.fmu.getInteger(vrs, out);
+        let status = self.fmu.get_integer(vrs, out);
         self.check("fmi2GetInteger", status)
     }
 
     pub(crate) fn get_booleans(
         &self,
-        vrs: &[fmi2ValueReference],
+        vrs: &[ValueReference],
         out: &mut [i32],
     ) -> Result<(), RunnerError> {
         if vrs.is_empty() {
             return Ok(());
         }
         self.require_usable("get values")?;
-        let status = self.fmu.getBoolean(vrs, out);
+        let status = self.fmu.get_boolean(vrs, out);
         self.check("fmi2GetBoolean", status)
     }
 
     pub(crate) fn set_reals(
         &self,
-        vrs: &[fmi2ValueReference],
+        vrs: &[ValueReference],
         values: &[f64],
     ) -> Result<(), RunnerError> {
         if vrs.is_empty() {
             return Ok(());
         }
-        let status = self.fmu.setReal(vrs, values);
+        let status = self.fmu.set_real(vrs, values);
         self.check("fmi2SetReal", status)
     }
 
     pub(crate) fn set_integers(
         &self,
-        vrs: &[fmi2ValueReference],
+        vrs: &[ValueReference],
         values: &[i32],
     ) -> Result<(), RunnerError> {
         if vrs.is_empty() {
             return Ok(());
         }
-        let status = self.fmu.setInteger(vrs, values);
+        let status = self.fmu.set_integer(vrs, values);
         self.check("fmi2SetInteger", status)
     }
 
     pub(crate) fn set_booleans(
         &self,
-        vrs: &[fmi2ValueReference],
+        vrs: &[ValueReference],
         values: &[i32],
     ) -> Result<(), RunnerError> {
         if vrs.is_empty() {
             return Ok(());
         }
-        let status = self.fmu.setBoolean(vrs, values);
+        let status = self.fmu.set_boolean(vrs, values);
         self.check("fmi2SetBoolean", status)
     }
 
@@ -790,14 +791,14 @@ impl Unit {
     pub fn setup_experiment(&mut self, start: f64, stop: Option<f64>) -> Result<(), RunnerError> {
         self.expect_state(UnitState::Instantiated, "set up the experiment")?;
         self.time.set(Some(start));
-        let status = self.fmu.setupExperiment(None, start, stop);
+        let status = self.fmu.setup_experiment(start, stop);
         self.check("fmi2SetupExperiment", status)
     }
 
     /// `fmi2EnterInitializationMode`.
     pub fn enter_initialization(&mut self) -> Result<(), RunnerError> {
         self.expect_state(UnitState::Instantiated, "enter initialization mode")?;
-        let status = self.fmu.enterInitializationMode();
+        let status = self.fmu.enter_initialization_mode();
         self.check("fmi2EnterInitializationMode", status)?;
         self.state.set(UnitState::InitializationMode);
         Ok(())
@@ -806,7 +807,7 @@ impl Unit {
     /// `fmi2ExitInitializationMode`.
     pub fn exit_initialization(&mut self) -> Result<(), RunnerError> {
         self.expect_state(UnitState::InitializationMode, "exit initialization mode")?;
-        let status = self.fmu.exitInitializationMode();
+        let status = self.fmu.exit_initialization_mode();
         self.check("fmi2ExitInitializationMode", status)?;
         self.state.set(UnitState::Initialized);
         Ok(())
@@ -828,7 +829,7 @@ impl Unit {
 
     pub(crate) fn step(&self, t: f64, h: f64) -> Result<(), RunnerError> {
         self.time.set(Some(t));
-        let status = self.fmu.doStep(t, h, fmi2True);
+        let status = self.fmu.do_step(t, h);
         self.check("fmi2DoStep", status)
     }
 
@@ -840,21 +841,6 @@ impl Unit {
         self.state.set(UnitState::Terminated);
         Ok(())
     }
-}
-
-/// An error and its sources, `: `-separated (libloading keeps dlerror() in the source).
-fn error_chain(e: &dyn std::error::Error) -> String {
-    let mut text = e.to_string();
-    let mut source = e.source();
-    while let Some(s) = source {
-        let part = s.to_string();
-        if !text.contains(&part) {
-            text.push_str(": ");
-            text.push_str(&part);
-        }
-        source = s.source();
-    }
-    text
 }
 
 fn drain_messages(logger: &UnitLogger) -> Vec<String> {
@@ -878,14 +864,20 @@ impl fmt::Debug for Unit {
 impl Drop for Unit {
     fn drop(&mut self) {
         match self.state.get() {
-            UnitState::Fatal => return, // leak: FMI 2.0 forbids even fmi2FreeInstance
+            UnitState::Fatal => {
+                // Leak the instance, its callbacks and its binary: FMI 2.0 forbids even
+                // fmi2FreeInstance after fmi2Fatal.
+                // SAFETY: `fmu` is not used after this point.
+                unsafe { ManuallyDrop::take(&mut self.fmu) }.leak();
+                return;
+            }
             UnitState::Initialized => {
                 let _ = self.fmu.terminate();
             }
             _ => {}
         }
-        // SAFETY: `fmu` is not used after this point; dropping it frees the instance and
-        // unloads the binary.
+        // SAFETY: `fmu` is not used after this point; dropping it frees the instance, then
+        // its callbacks, and unloads the binary.
         unsafe { ManuallyDrop::drop(&mut self.fmu) }
     }
 }

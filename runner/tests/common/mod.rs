@@ -138,3 +138,40 @@ macro_rules! require_fmus {
         }
     };
 }
+
+/// `KeepsCallbacks.fmu`, built once per test binary from `tests/fmus/keeps_callbacks/` with
+/// the system C compiler (`$CC`, else `cc`; the runner's own build needs one too). The unit
+/// keeps the callback pointer it was instantiated with and logs through it from every step
+/// and from `fmi2FreeInstance`.
+pub fn keeps_callbacks() -> &'static Path {
+    static FMU: OnceLock<PathBuf> = OnceLock::new();
+    FMU.get_or_init(|| {
+        let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fmus/keeps_callbacks");
+        let dir = out_dir().join("keeps_callbacks");
+        std::fs::create_dir_all(&dir).unwrap();
+        let so = dir.join("KeepsCallbacks.so");
+        let cc = std::env::var("CC").unwrap_or_else(|_| "cc".into());
+        let status = Command::new(&cc)
+            .args(["-shared", "-fPIC", "-O2", "-fvisibility=hidden", "-o"])
+            .arg(&so)
+            .arg(src.join("keeps_callbacks.c"))
+            .status()
+            .unwrap_or_else(|e| panic!("cannot run the C compiler {cc}: {e}"));
+        assert!(
+            status.success(),
+            "compiling the C test unit failed: {status}"
+        );
+        let fmu = dir.join("KeepsCallbacks.fmu");
+        let file = std::fs::File::create(&fmu).unwrap();
+        let mut zip = zip::ZipWriter::new(file);
+        let options = zip::write::SimpleFileOptions::default();
+        zip.start_file("modelDescription.xml", options).unwrap();
+        zip.write_all(&std::fs::read(src.join("modelDescription.xml")).unwrap())
+            .unwrap();
+        zip.start_file("binaries/linux64/KeepsCallbacks.so", options)
+            .unwrap();
+        zip.write_all(&std::fs::read(&so).unwrap()).unwrap();
+        zip.finish().unwrap();
+        fmu
+    })
+}
