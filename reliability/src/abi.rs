@@ -385,15 +385,15 @@ impl Unit {
     pub fn try_instantiate(&self, name: &str, logging_on: bool) -> Option<Instance<'_>> {
         let log = Log::new();
         let n = CString::new(name).ok()?;
-        let cb = log.callbacks();
-        // SAFETY: valid NUL-terminated strings and a callback struct that outlives the call.
+        // SAFETY: valid NUL-terminated strings and a callback struct that lives as long as the
+        // instance (it is inside the instance's boxed log).
         let c = unsafe {
             (self.api.instantiate)(
                 n.as_ptr(),
                 CO_SIMULATION,
                 self.guid.as_ptr(),
                 ptr::null(),
-                &cb,
+                log.callbacks(),
                 0,
                 c_int::from(logging_on),
             )
@@ -506,10 +506,15 @@ pub struct Record {
     pub message: String,
 }
 
-/// What an instance logged, in order.
-#[derive(Default)]
+/// What an instance logged, in order, and the callback structs that record into it.
+///
+/// The callback structs live inside the (boxed) log, and a log lives as long as its instance:
+/// FMI 2.0 lets a unit keep the `fmi2CallbackFunctions *` it was instantiated with until
+/// `fmi2FreeInstance`, so the struct must not be a temporary of the instantiating frame.
 pub struct Log {
     records: Mutex<Vec<Record>>,
+    callbacks: Callbacks,
+    callbacks_without_logger: Callbacks,
 }
 
 fn lossy(p: *const c_char) -> String {
@@ -564,19 +569,40 @@ type FixedLogger = unsafe extern "C" fn(
 impl Log {
     /// A boxed log (its address is the logger's environment, so it must not move).
     pub fn new() -> Box<Log> {
-        Box::default()
-    }
-
-    /// Callback functions that record into this log.
-    pub fn callbacks(&self) -> Callbacks {
-        let f: FixedLogger = record;
-        Callbacks {
-            logger: f as *const c_void,
+        let none = Callbacks {
+            logger: ptr::null(),
             allocate_memory: ptr::null(),
             free_memory: ptr::null(),
             step_finished: ptr::null(),
-            environment: self as *const Log as *mut c_void,
-        }
+            environment: ptr::null_mut(),
+        };
+        let mut log = Box::new(Log {
+            records: Mutex::new(Vec::new()),
+            callbacks: none,
+            callbacks_without_logger: none,
+        });
+        let environment = (&*log as *const Log).cast_mut().cast::<c_void>();
+        let f: FixedLogger = record;
+        log.callbacks = Callbacks {
+            logger: f as *const c_void,
+            environment,
+            ..none
+        };
+        log.callbacks_without_logger = Callbacks {
+            environment,
+            ..none
+        };
+        log
+    }
+
+    /// Callback functions that record into this log; valid as long as the log.
+    pub fn callbacks(&self) -> &Callbacks {
+        &self.callbacks
+    }
+
+    /// The same with a NULL logger (a misuse case).
+    pub fn callbacks_without_logger(&self) -> &Callbacks {
+        &self.callbacks_without_logger
     }
 
     /// Everything logged so far.

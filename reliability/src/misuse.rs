@@ -754,12 +754,14 @@ fn instantiate_raw(
     with_callbacks: bool,
     with_logger: bool,
 ) -> Handle {
-    let mut cb = log.callbacks();
-    if !with_logger {
-        cb.logger = ptr::null();
-    }
-    let cbp: *const abi::Callbacks = if with_callbacks { &cb } else { ptr::null() };
-    // SAFETY: NULL or NUL-terminated strings, NULL or a valid callback struct.
+    let cb = if with_logger {
+        log.callbacks()
+    } else {
+        log.callbacks_without_logger()
+    };
+    let cbp: *const abi::Callbacks = if with_callbacks { cb } else { ptr::null() };
+    // SAFETY: NULL or NUL-terminated strings, NULL or a callback struct inside `log`, which
+    // the caller keeps until after the instance is freed.
     unsafe { (u.api.instantiate)(name, fmu_type, guid, ptr::null(), cbp, 0, 1) }
 }
 

@@ -23,12 +23,16 @@ tasks:
               Model Exchange), auv_plant-fmi3.fmu, auv_controller-fmi3.fmu (FMI 3.0) and
               the SSP 1.0 system target/fmu/auv_system.ssp (plant + controller, FMI 2)
   fmu-check FILE.fmu...   check archive layout, modelDescription.xml, exported symbols
-  test        everything CI runs: fmt check, clippy -D warnings, all Rust tests, the FMUs,
-              then the Python (fmpy) tests in a local venv (.venv, created if missing)
+  test        everything CI runs: fmt check, clippy -D warnings, the FMUs, all Rust tests
+              (debug, then the FMI-facing crates again in release), valgrind on the C-ABI
+              driver and on `cosim` with third-party units, then the Python (fmpy) tests in
+              a local venv (.venv, created if missing)
   docs [--check]  regenerate (or check) docs/VARIABLES.md, the variable tables of both units
   reliability [--fuzz-seconds N] [--cycles M] [--no-valgrind]
               hardening of the FMI boundary: misuse, physical faults, N s of fuzzing,
               threads, M instantiate/free cycles, valgrind; writes RELIABILITY.md
+  valgrind-cosim  the release `cosim` binary under valgrind with pythonfmu units swapped in
+              (our plant + a Python PID, a Python plant + our controller); part of `test`
   study STUDY.toml [--engine fmu|rust] [--out DIR] [--scheduler ADDR] [--threads N]
               [--cases N] [--no-plots] [--quiet]
               a many-run study (studies/*.toml): all cores via rayon through the FMUs, or
@@ -48,6 +52,9 @@ fn main() -> ExitCode {
         "open-loop" => open_loop(),
         "docs" => docs(args.get(1).map(String::as_str) == Some("--check")),
         "reliability" => reliability::run(&args[1..], || fmu().map(|_| ())),
+        "valgrind-cosim" => fmu()
+            .and_then(|_| python::venv())
+            .and_then(|python| reliability::valgrind_cosim(&python)),
         "study" => {
             if args.iter().any(|a| a == "--no-plots") {
                 Ok(())
@@ -246,9 +253,25 @@ fn test() -> Result<()> {
     ])?;
     fmu()?; // the Rust integration tests and the Python tests load the packaged units
     docs(true)?;
-    python::venv()?; // before cargo test: the runner's tests build pythonfmu units with it
+    let python = python::venv()?; // before cargo test: the runner's tests build pythonfmu units
     cargo(&["test", "--workspace"])?;
+    // What we ship is what we test: the FMI-facing crates again on release builds (a bug such
+    // as a dangling pointer can hide in a debug build); their dependencies are already built
+    // in release for the FMUs and the valgrind step.
+    cargo(&[
+        "test",
+        "--release",
+        "-p",
+        "runner",
+        "-p",
+        "study",
+        "-p",
+        "reliability",
+        "-p",
+        "tests",
+    ])?;
     reliability::valgrind_check()?; // the C-ABI driver under valgrind (~30 s)
+    reliability::valgrind_cosim(&python)?; // cosim with pythonfmu units under valgrind (~1 min)
     python::pytest()
 }
 

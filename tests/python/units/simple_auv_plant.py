@@ -47,6 +47,9 @@ class simple_auv_plant(Fmi2Slave):
         self.z = 5.0
 
     def do_step(self, current_time, step_size):
+        if current_time < 0.5 * step_size:
+            # One message through the master's logger callback (masters must keep it valid).
+            self.log(f"first step, h = {step_size} s")
         s = [self.x, self.y, self.z, self.theta, self.psi, self.u, self.q, self.r]
         n = max(1, int(round(step_size / 0.01)))
         h = step_size / n

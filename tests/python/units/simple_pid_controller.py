@@ -36,6 +36,9 @@ class simple_pid_controller(Fmi2Slave):
         self.speed_integral = 0.0
 
     def do_step(self, current_time, step_size):
+        if current_time < 0.5 * step_size:
+            # One message through the master's logger callback (masters must keep it valid).
+            self.log(f"first step, h = {step_size} s")
         limit = math.radians(13.6)
         # Speed: PI on thrust.
         e_u = self.speed_ref - self.u
