@@ -378,6 +378,7 @@ fn run_report(args: &[String]) -> Result<(), String> {
         md.push_str(&format!("- fuzz violation: {v}\n"));
     }
     md.push_str(FINDINGS);
+    md.push_str(POINTERS);
     md.push_str(COMMANDS);
     md.push_str("\n## Misuse cases\n\nExpected statuses follow FMI 2.0: a call with a handle that is not a live instance of this unit returns fmi2Error and cannot log (the logger belongs to the instance; nothing may reach any other instance's logger); an illegal call sequence, a bad argument or a refused value returns fmi2Error and moves the instance to the Error state; a step that cannot be computed returns fmi2Discard; fmi2Instantiate returns NULL and logs the reason when it has a logger.\n\n");
     md.push_str(&report::cases_table(&m.cases));
@@ -453,13 +454,16 @@ the threads, the cycles or valgrind after these fixes.
   not in the state matrix here: `fmi-glue`'s own tests cover it (a test model that panics).
 ";
 
+/// The audit of pointer lifetimes across the C boundary (hand-written, kept beside the code).
+const POINTERS: &str = include_str!("../pointer-lifetimes.md");
+
 const COMMANDS: &str = "
 ## Commands
 
 | command | what | time |
 |---|---|---|
 | `cargo test -p reliability` (part of `cargo test --workspace`, after `cargo xtask fmu`) | misuse cases and state matrix, physical faults, a 2,000-sequence fuzz pass in a child process, 64 instances on 8 threads, 5,000 instantiate/free cycles with an RSS bound of 1 MB | ~10 s |
-| `cargo xtask test` | the above, and the valgrind run of the driver | + ~1 min |
+| `cargo xtask test` | the above in debug and release builds, the valgrind run of the driver, and `cosim` (release) under valgrind with pythonfmu units swapped in both ways | + ~2 min |
 | `cargo xtask reliability --fuzz-seconds N --cycles M` | this file: everything above, N seconds of fuzzing in 1,000-sequence child processes, M cycles (100,000 by default), valgrind (`--no-valgrind` to skip) | N + ~2 min |
 | `target/release/reliability fuzz-child SEED N` | replay one fuzz chunk (deterministic per seed) | |
 | `target/release/reliability valgrind` | valgrind --leak-check=full --error-exitcode=1 on `reliability driver` | ~1 min |
