@@ -29,6 +29,10 @@ pub struct Argument {
 }
 
 /// An output: a fixed-size `&mut [f64; N]` filled with the entries (row-major when a matrix).
+///
+/// Each emitted assignment is commented with the entry's position, what it is and the file and
+/// line of the equation it comes from (the place where its source expression was
+/// [`named`](Sym::named)).
 #[derive(Clone)]
 pub struct Output {
     pub name: String,
@@ -36,6 +40,11 @@ pub struct Output {
     pub rows: usize,
     pub cols: usize,
     pub entries: Vec<Sym>,
+    /// What each entry is, for its comment (`∂u_dot/∂v`); empty: the entry's own name.
+    pub labels: Vec<String>,
+    /// For each entry, the expression whose equation it comes from (a Jacobian entry cites the
+    /// function it differentiates); empty: the entry itself.
+    pub sources: Vec<Sym>,
 }
 
 impl Output {
@@ -48,6 +57,8 @@ impl Output {
             rows,
             cols: 1,
             entries,
+            labels: Vec::new(),
+            sources: Vec::new(),
         }
     }
 
@@ -59,8 +70,66 @@ impl Output {
             rows: m.rows(),
             cols: m.cols(),
             entries: m.entries().to_vec(),
+            labels: Vec::new(),
+            sources: Vec::new(),
         }
     }
+
+    /// The Jacobian `∂of/∂wrt` (row-major), each entry labelled `∂f_i/∂x_j` and citing the
+    /// equation of `f_i`.
+    pub fn jacobian(name: &str, doc: &str, of: &[Sym], wrt: &[Sym]) -> Self {
+        let m = crate::SymMatrix::jacobian(of, wrt);
+        let mut labels = Vec::with_capacity(of.len() * wrt.len());
+        let mut sources = Vec::with_capacity(of.len() * wrt.len());
+        for (i, f) in of.iter().enumerate() {
+            let f_name = f.name().unwrap_or_else(|| {
+                let text = f.to_text();
+                if text.len() <= 20 {
+                    text
+                } else {
+                    format!("f{i}")
+                }
+            });
+            for x in wrt {
+                labels.push(format!("∂{f_name}/∂{}", x.to_text()));
+                sources.push(f.clone());
+            }
+        }
+        Self {
+            labels,
+            sources,
+            ..Self::matrix(name, doc, &m)
+        }
+    }
+}
+
+/// A constant emitted beside the functions (tables the build computes from data files).
+#[derive(Clone)]
+pub struct Constant {
+    pub name: String,
+    pub doc: String,
+    pub value: ConstValue,
+}
+
+/// The value of a [`Constant`], laid out by the module template.
+#[derive(Clone)]
+pub enum ConstValue {
+    /// `[f64; N]`, one value a line with a comment (for example the parameter's name).
+    F64Array(Vec<(f64, String)>),
+    /// `&str`; text longer than a line continues on the next after a `break_after` character.
+    Str { text: String, break_after: char },
+    /// `&[&str]`.
+    StrList(Vec<String>),
+}
+
+/// A whole generated module: header comment, functions, constants and, if `stats_name` is
+/// set, a table of each function's [`Stats`] under that name.
+#[derive(Clone, Default)]
+pub struct Module {
+    pub header: String,
+    pub functions: Vec<Function>,
+    pub constants: Vec<Constant>,
+    pub stats_name: Option<String>,
 }
 
 /// One generated function.
@@ -86,11 +155,17 @@ pub struct Stats {
     pub runtime_ops: usize,
 }
 
+/// Emitted lines are kept within this many columns (rustfmt's default).
+const WIDTH: usize = 100;
+const INDENT: &str = "    ";
+
 #[derive(Serialize)]
 struct FnView {
     name: String,
     doc: Vec<String>,
     args: Vec<String>,
+    /// Arguments one per line (the signature does not fit on one line).
+    wrap_args: bool,
     lines: Vec<String>,
 }
 
@@ -100,8 +175,36 @@ struct PrecomputeView {
     len: usize,
     const_name: String,
     params_len: usize,
+    /// `params` on a line of its own (the signature does not fit on one line).
+    wrap_signature: bool,
     lines: Vec<String>,
-    values: Vec<String>,
+    /// The returned values on one line, when they fit.
+    values_inline: Option<String>,
+    values: Vec<Item>,
+}
+
+#[derive(Serialize)]
+struct Item {
+    text: String,
+    comment: String,
+}
+
+#[derive(Serialize)]
+struct ConstView {
+    doc: Vec<String>,
+    name: String,
+    ty: String,
+    /// The whole value, when it is laid out on the declaration's line.
+    inline: Option<String>,
+    open: String,
+    items: Vec<Item>,
+    close: String,
+}
+
+#[derive(Serialize)]
+struct StatsRow {
+    name: String,
+    stats: Stats,
 }
 
 /// Errors are generator bugs or template errors; build scripts report them and stop.
@@ -126,12 +229,22 @@ fn tera_error(e: tera::Error) -> EmitError {
     EmitError(msg)
 }
 
-/// Renders a whole module: the header, the `sign` helper, and every function (with its
-/// precompute step). Returns the source text and the statistics of each function.
+/// Renders a module of functions only (see [`emit`]).
 pub fn emit_module(
     header: &str,
     functions: &[Function],
 ) -> Result<(String, Vec<(String, Stats)>), EmitError> {
+    emit(&Module {
+        header: header.into(),
+        functions: functions.to_vec(),
+        ..Module::default()
+    })
+}
+
+/// Renders a whole module through the templates: the header, the `sign` helper, every function
+/// (with its precompute step), the constants and the statistics table. Returns the source text
+/// and the statistics of each function.
+pub fn emit(module: &Module) -> Result<(String, Vec<(String, Stats)>), EmitError> {
     let mut tera = Tera::default();
     tera.add_raw_template("module.rs", MODULE_TEMPLATE)
         .map_err(tera_error)?;
@@ -140,7 +253,7 @@ pub fn emit_module(
 
     let mut rendered = Vec::new();
     let mut stats = Vec::new();
-    for f in functions {
+    for f in &module.functions {
         let (pre, main, st) = lower(f)?;
         let mut ctx = Context::new();
         ctx.insert("precompute", &pre);
@@ -148,11 +261,148 @@ pub fn emit_module(
         rendered.push(tera.render("function.rs", &ctx).map_err(tera_error)?);
         stats.push((f.name.clone(), st));
     }
+    let constants: Vec<ConstView> = module.constants.iter().map(const_view).collect();
+    let stats_rows: Vec<StatsRow> = stats
+        .iter()
+        .map(|(name, s)| StatsRow {
+            name: format!("{name:?}"),
+            stats: *s,
+        })
+        .collect();
     let mut ctx = Context::new();
-    ctx.insert("header", &header.lines().collect::<Vec<_>>());
+    ctx.insert("header", &wrap_words(&module.header, WIDTH - 3));
     ctx.insert("functions", &rendered);
-    let text = tera.render("module.rs", &ctx).map_err(tera_error)?;
+    ctx.insert("constants", &constants);
+    ctx.insert("stats_name", &module.stats_name);
+    ctx.insert("stats", &stats_rows);
+    let mut text = tera.render("module.rs", &ctx).map_err(tera_error)?;
+    // One newline at the end, as rustfmt writes it, whatever the template's last block was.
+    text.truncate(text.trim_end().len());
+    text.push('\n');
     Ok((text, stats))
+}
+
+/// Splits text into lines of at most `width` characters at spaces (explicit line breaks are
+/// kept; a single word longer than `width` stays whole).
+fn wrap_words(text: &str, width: usize) -> Vec<String> {
+    let mut out = Vec::new();
+    for para in text.lines() {
+        let mut line = String::new();
+        for word in para.split(' ').filter(|w| !w.is_empty()) {
+            if !line.is_empty() && line.chars().count() + 1 + word.chars().count() > width {
+                out.push(std::mem::take(&mut line));
+            }
+            if !line.is_empty() {
+                line.push(' ');
+            }
+            line.push_str(word);
+        }
+        out.push(line);
+    }
+    out
+}
+
+fn const_view(c: &Constant) -> ConstView {
+    let doc = wrap_words(&c.doc, WIDTH - 4);
+    let head_len = format!("pub const {}: ", c.name).len();
+    let mut view = ConstView {
+        doc,
+        name: c.name.clone(),
+        ty: String::new(),
+        inline: None,
+        open: String::new(),
+        items: Vec::new(),
+        close: String::new(),
+    };
+    match &c.value {
+        ConstValue::F64Array(values) => {
+            view.ty = format!("[f64; {}]", values.len());
+            view.open = "[".into();
+            view.close = "]".into();
+            view.items = values
+                .iter()
+                .map(|(v, comment)| Item {
+                    text: format!("{v:?}"),
+                    comment: comment.clone(),
+                })
+                .collect();
+        }
+        ConstValue::StrList(values) => {
+            view.ty = "&[&str]".into();
+            let items: Vec<String> = values.iter().map(|v| format!("{v:?}")).collect();
+            let inline = format!("&[{}]", items.join(", "));
+            if head_len + view.ty.len() + 3 + inline.len() + 1 <= WIDTH {
+                view.inline = Some(inline);
+            } else {
+                view.open = "&[".into();
+                view.close = "]".into();
+                view.items = items
+                    .into_iter()
+                    .map(|text| Item {
+                        text,
+                        comment: String::new(),
+                    })
+                    .collect();
+            }
+        }
+        ConstValue::Str { text, break_after } => {
+            view.ty = "&str".into();
+            let first_room = WIDTH - (head_len + view.ty.len() + 3);
+            view.inline = Some(continued_str(text, *break_after, first_room));
+        }
+    }
+    view
+}
+
+/// A string literal that continues over lines (`\` at a line's end skips the break and the
+/// next line's indentation), broken after `break_after` so that each line fits.
+fn continued_str(text: &str, break_after: char, first_room: usize) -> String {
+    let escaped = |s: &str| {
+        let d = format!("{s:?}");
+        d[1..d.len() - 1].to_string()
+    };
+    let mut pieces: Vec<String> = Vec::new();
+    let mut piece = String::new();
+    for ch in text.chars() {
+        piece.push(ch);
+        if ch == break_after {
+            pieces.push(escaped(&piece));
+            piece.clear();
+        }
+    }
+    if !piece.is_empty() || pieces.is_empty() {
+        pieces.push(escaped(&piece));
+    }
+    let mut lines: Vec<String> = vec![String::from("\"")];
+    for p in pieces {
+        let room = if lines.len() == 1 {
+            first_room
+        } else {
+            WIDTH - INDENT.len()
+        };
+        let last = lines.last_mut().expect("at least one line");
+        // +3: the closing quote, `;` and a possible continuation backslash.
+        if last.chars().count() + p.chars().count() + 3 > room && last.len() > 1 {
+            last.push('\\');
+            lines.push(format!("{INDENT}{p}"));
+        } else {
+            last.push_str(&p);
+        }
+    }
+    let mut out = lines.join("\n");
+    out.push('"');
+    out
+}
+
+/// `let name = expr;`, or rustfmt's break after `=` when that does not fit.
+fn let_line(pattern: &str, expr: &str) -> String {
+    let one = format!("let {pattern} = {expr};");
+    if INDENT.len() + one.chars().count() <= WIDTH {
+        one
+    } else {
+        // The template indents every line of the body once more.
+        format!("let {pattern} =\n{INDENT}{expr};")
+    }
 }
 
 /// Name table for one emitted function body.
@@ -282,7 +532,7 @@ fn body_lines(
         if let Some(expr) = leaf(n) {
             let hint = leaf_hint(n).unwrap_or_else(|| expr_name_hint(graph, n, &preferred));
             let name = names.fresh(Some(&hint));
-            lines.push(format!("let {name} = {expr};"));
+            lines.push(let_line(&name, &expr));
             names.of.insert(n, name);
             continue;
         }
@@ -310,7 +560,7 @@ fn body_lines(
             let cn = names.fresh(Some(
                 &preferred.get(&c).cloned().unwrap_or(format!("cos_{arg}")),
             ));
-            lines.push(format!("let ({sn}, {cn}) = {arg}.sin_cos();"));
+            lines.push(let_line(&format!("({sn}, {cn})"), &format!("{arg}.sin_cos()")));
             names.of.insert(s, sn);
             names.of.insert(c, cn);
             ops += 1;
@@ -336,7 +586,7 @@ fn body_lines(
             }
         };
         let name = names.fresh(preferred.get(&n).map(String::as_str));
-        lines.push(format!("let {name} = {expr};"));
+        lines.push(let_line(&name, &expr));
         names.of.insert(n, name);
         ops += 1;
     }
@@ -356,6 +606,43 @@ fn entry_label(out: &Output, i: usize) -> String {
     } else {
         format!("{}[{}][{}]", out.name, i / out.cols, i % out.cols)
     }
+}
+
+/// `m_eta[1][1], model/build/physics.rs:412` or `dfdx[6][7] = ∂u_dot/∂v, …:377`: the entry,
+/// what it is when that is not already the assigned name, and the line of its equation.
+fn entry_comment(graph: &Graph, out: &Output, i: usize, value: &str) -> String {
+    let mut text = entry_label(out, i);
+    if let Some(label) = out.labels.get(i) {
+        text.push_str(" = ");
+        text.push_str(label);
+    }
+    let source = out.sources.get(i).unwrap_or(&out.entries[i]);
+    match graph.inner.borrow().origins.get(&source.id) {
+        Some(origin) => {
+            let _ = write!(text, ", {}:{}", normalise_path(origin.file()), origin.line());
+        }
+        None if graph.const_value(source.id).is_some() && out.labels.get(i).is_none() => {
+            text.push_str(", constant");
+        }
+        None => {}
+    }
+    let _ = value;
+    text
+}
+
+/// `model/tests/../build/physics.rs` → `model/build/physics.rs`, with `/` separators.
+fn normalise_path(path: &str) -> String {
+    let mut parts: Vec<&str> = Vec::new();
+    for part in path.split(['/', '\\']) {
+        match part {
+            "." | "" => {}
+            ".." if parts.last().is_some_and(|p| *p != "..") => {
+                parts.pop();
+            }
+            _ => parts.push(part),
+        }
+    }
+    parts.join("/")
 }
 
 fn lower(f: &Function) -> Result<(Option<PrecomputeView>, FnView, Stats), EmitError> {
@@ -450,13 +737,26 @@ fn lower(f: &Function) -> Result<(Option<PrecomputeView>, FnView, Stats), EmitEr
             .collect();
         stats.precomputed_values = boundary.len();
         let params_len = f.params.as_ref().map_or(0, |p| p.vars.len());
+        let name = format!("{}_precompute", f.name);
+        let signature =
+            format!("pub fn {name}(params: &[f64; {params_len}]) -> [f64; {const_name}] {{");
+        let inline = format!("[{}]", values.join(", "));
         Some(PrecomputeView {
-            name: format!("{}_precompute", f.name),
+            name,
             len: boundary.len(),
             const_name: const_name.clone(),
             params_len,
+            wrap_signature: signature.chars().count() > WIDTH,
             lines,
-            values,
+            values_inline: (INDENT.len() + inline.chars().count() <= WIDTH).then_some(inline),
+            values: values
+                .iter()
+                .enumerate()
+                .map(|(k, v)| Item {
+                    text: v.clone(),
+                    comment: format!("pc[{k}]"),
+                })
+                .collect(),
         })
     } else {
         None
@@ -490,25 +790,29 @@ fn lower(f: &Function) -> Result<(Option<PrecomputeView>, FnView, Stats), EmitEr
                 Some(v) => literal(v),
                 None => names.of[&e.id].clone(),
             };
-            lines.push(format!(
-                "{}[{i}] = {value}; // {}",
-                out.name,
-                entry_label(out, i)
-            ));
+            let assignment = format!("{}[{i}] = {value};", out.name);
+            let comment = format!("// {}", entry_comment(&graph, out, i, &value));
+            if INDENT.len() + assignment.chars().count() + 1 + comment.chars().count() <= WIDTH {
+                lines.push(format!("{assignment} {comment}"));
+            } else {
+                lines.push(comment);
+                lines.push(assignment);
+            }
         }
     }
 
     let mut args = Vec::new();
-    let mut doc: Vec<String> = f.doc.lines().map(String::from).collect();
+    let mut doc: Vec<String> = wrap_words(&f.doc, WIDTH - 4);
     doc.push(String::new());
     doc.push("# Arguments".into());
+    let mut arg_doc = |text: String| doc.extend(wrap_words(&text, WIDTH - 4));
     for a in &f.inputs {
         args.push(format!("{}: &[f64; {}]", a.name, a.vars.len()));
-        doc.push(format!("- `{}`: {}", a.name, a.doc));
+        arg_doc(format!("- `{}`: {}", a.name, a.doc));
     }
     if split {
         args.push(format!("pc: &[f64; {const_name}]"));
-        doc.push(format!(
+        arg_doc(format!(
             "- `pc`: the values of `{}_precompute(params)`",
             f.name
         ));
@@ -520,14 +824,17 @@ fn lower(f: &Function) -> Result<(Option<PrecomputeView>, FnView, Stats), EmitEr
         } else {
             format!("{}×{}, row-major", o.rows, o.cols)
         };
-        doc.push(format!("- `{}` ({shape}): {}", o.name, o.doc));
+        arg_doc(format!("- `{}` ({shape}): {}", o.name, o.doc));
     }
+    let signature = format!("pub fn {}({}) {{", f.name, args.join(", "));
+    let wrap_args = signature.chars().count() > WIDTH;
     Ok((
         pre_view,
         FnView {
             name: f.name.clone(),
             doc,
             args,
+            wrap_args,
             lines,
         },
         stats,

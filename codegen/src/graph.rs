@@ -75,6 +75,8 @@ pub(crate) struct Inner {
     pub(crate) var_nodes: Vec<NodeId>,
     /// Preferred names for nodes, used by the emitter instead of `tN`.
     pub(crate) names: HashMap<NodeId, String>,
+    /// Where a named node was named (the equation's file and line), for the emitted comments.
+    pub(crate) origins: HashMap<NodeId, &'static std::panic::Location<'static>>,
     derivatives: HashMap<(NodeId, u32), NodeId>,
 }
 
@@ -431,9 +433,31 @@ impl Graph {
                     self.mul(kp, d(a))
                 }
             };
+            self.inherit_name(n, result, var);
             self.inner.borrow_mut().derivatives.insert((n, var), result);
         }
         self.inner.borrow().derivatives[&(e, var)]
+    }
+
+    /// A derivative node takes its name from the node it differentiates (`tau_heave` →
+    /// `d_tau_heave_dw`) and cites the same equation, unless it already has a name of its own
+    /// (hash-consing may return a node that some equation named).
+    fn inherit_name(&self, of: NodeId, derivative: NodeId, var: u32) {
+        if matches!(self.node(derivative), Node::Const(_) | Node::Var(_)) {
+            return;
+        }
+        let var_name = self.var_name(var);
+        let mut g = self.inner.borrow_mut();
+        let Some(name) = g.names.get(&of).cloned() else {
+            return;
+        };
+        if g.names.contains_key(&derivative) {
+            return;
+        }
+        g.names.insert(derivative, format!("d_{name}_d{var_name}"));
+        if let Some(&origin) = g.origins.get(&of) {
+            g.origins.insert(derivative, origin);
+        }
     }
 
     /// Which variables each node (transitively) depends on, as a flag "only parameters or

@@ -141,6 +141,26 @@ impl SymMatrix {
         Self::from_fn(self.rows, self.cols, |i, j| f(self.get(i, j)))
     }
 
+    /// Names every entry `{base}_{i}{j}` (`m_eta_11`; `{base}_{i}_{j}` when an index has two
+    /// digits) and records the caller's line as their equation (see [`Sym::named`]).
+    #[track_caller]
+    pub fn named(self, base: &str) -> Self {
+        let wide = self.rows > 10 || self.cols > 10;
+        let mut out = self;
+        for i in 0..out.rows {
+            for j in 0..out.cols {
+                let name = if wide {
+                    format!("{base}_{i}_{j}")
+                } else {
+                    format!("{base}_{i}{j}")
+                };
+                let e = out.get(i, j).clone().named(&name);
+                out.set(i, j, e);
+            }
+        }
+        out
+    }
+
     /// Entry-wise derivative with respect to a variable.
     pub fn diff(&self, var: &Sym) -> Self {
         self.map(|e| e.diff(var))

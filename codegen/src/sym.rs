@@ -65,22 +65,30 @@ impl Sym {
         self.as_const() == Some(0.0)
     }
 
-    /// Gives the node a preferred name in emitted code (`let nu_r_u = …;` instead of `t17`).
-    /// Returns `self` for chaining. Names are sanitised and made unique by the emitter.
+    /// Gives the node a preferred name in emitted code (`let nu_r_u = …;` instead of `t17`)
+    /// and records the caller's file and line as the equation it comes from (emitted comments
+    /// cite it). Returns `self` for chaining. Names are sanitised and made unique by the
+    /// emitter; the first name a node gets is kept.
+    #[track_caller]
     pub fn named(self, name: &str) -> Sym {
+        let origin = std::panic::Location::caller();
         let is_leaf = matches!(
             self.graph.node(self.id),
             crate::graph::Node::Const(_) | crate::graph::Node::Var(_)
         );
         if !is_leaf {
-            self.graph
-                .inner
-                .borrow_mut()
-                .names
-                .entry(self.id)
-                .or_insert_with(|| name.to_string());
+            let mut g = self.graph.inner.borrow_mut();
+            if !g.names.contains_key(&self.id) {
+                g.names.insert(self.id, name.to_string());
+                g.origins.insert(self.id, origin);
+            }
         }
         self
+    }
+
+    /// The preferred name of this node, if it has one.
+    pub fn name(&self) -> Option<String> {
+        self.graph.inner.borrow().names.get(&self.id).cloned()
     }
 
     /// Infix text of the expression.

@@ -5,7 +5,10 @@
 use std::path::PathBuf;
 use std::process::Command;
 
-use codegen::{emit_module, evaluate, Argument, Function, Graph, Output, Sym, SymMatrix, VarKind};
+use codegen::{
+    emit, emit_module, evaluate, Argument, ConstValue, Constant, Function, Graph, Module, Output,
+    Sym, SymMatrix, VarKind,
+};
 
 struct Small {
     x: Vec<Sym>,
@@ -55,7 +58,7 @@ fn small_functions(m: &Small) -> Vec<Function> {
         inputs: vec![state],
         outputs: vec![
             Output::vector("dx", "state derivative", m.outputs.clone()),
-            Output::matrix("jac", "d(dx)/dx", &m.jac),
+            Output::jacobian("jac", "d(dx)/dx", &m.outputs, &m.x),
         ],
     }]
 }
@@ -86,6 +89,86 @@ fn emitted_text_matches_golden_file() {
     assert_eq!(
         text, golden,
         "emitted text changed; inspect and rerun with BLESS=1 if intended"
+    );
+}
+
+/// The emitted text is what rustfmt would write (so a reader sees ordinary Rust) and fits in
+/// 100 columns. Skipped, with a message, where rustfmt is not installed.
+#[test]
+fn emitted_text_is_rustfmt_formatted_within_100_columns() {
+    let g = Graph::new();
+    let m = small_model(&g);
+    let long_text: String = (0..40).map(|k| format!("{k},{},0;", 2 * k)).collect();
+    let module = Module {
+        header: "A header line long enough to need wrapping at one hundred columns, to check \
+                 that the emitter wraps header comments as it wraps doc comments."
+            .into(),
+        functions: small_functions(&m),
+        constants: vec![
+            Constant {
+                name: "VALUES".into(),
+                doc: "Numbers, one a line with its name.".into(),
+                value: ConstValue::F64Array(vec![(1.5, "first".into()), (-2e-3, "second".into())]),
+            },
+            Constant {
+                name: "LONG_TEXT".into(),
+                doc: "A string longer than a line.".into(),
+                value: ConstValue::Str {
+                    text: long_text.clone(),
+                    break_after: ';',
+                },
+            },
+            Constant {
+                name: "NAMES".into(),
+                doc: String::new(),
+                value: ConstValue::StrList(vec!["a".into(), "b".into()]),
+            },
+        ],
+        stats_name: Some("STATS".into()),
+    };
+    let (text, _) = emit(&module).unwrap();
+    // The continued string literal still means the same text.
+    let start = text.find("LONG_TEXT: &str = ").unwrap() + "LONG_TEXT: &str = ".len();
+    let literal: String = text[start..].split(";\n\n").next().unwrap().into();
+    let unescaped: String = literal
+        .trim_matches('"')
+        .split("\\\n")
+        .map(str::trim_start)
+        .collect();
+    assert_eq!(unescaped, long_text);
+    for (k, line) in text.lines().enumerate() {
+        assert!(
+            line.chars().count() <= 100,
+            "line {} is {} columns: {line}",
+            k + 1,
+            line.chars().count()
+        );
+    }
+    assert_rustfmt_fixed_point(&text, "small_rhs");
+}
+
+/// Asserts that rustfmt leaves `text` unchanged (skips with a message without rustfmt).
+pub fn assert_rustfmt_fixed_point(text: &str, what: &str) {
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("codegen_rustfmt_test");
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join(format!("{what}.rs"));
+    std::fs::write(&file, text).unwrap();
+    let out = match Command::new("rustfmt")
+        .args(["--edition", "2021", "--check"])
+        .arg(&file)
+        .output()
+    {
+        Ok(out) => out,
+        Err(e) => {
+            eprintln!("rustfmt not runnable ({e}): formatting check skipped");
+            return;
+        }
+    };
+    assert!(
+        out.status.success(),
+        "rustfmt would change the emitted text of {what}:\n{}{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
     );
 }
 

@@ -33,7 +33,12 @@ pub fn small_rhs_precompute(params: &[f64; 3]) -> [f64; SMALL_RHS_PRECOMPUTED_LE
 /// - `dx` (2 entries): state derivative
 /// - `jac` (2×2, row-major): d(dx)/dx
 #[inline(never)]
-pub fn small_rhs(x: &[f64; 2], pc: &[f64; SMALL_RHS_PRECOMPUTED_LEN], dx: &mut [f64; 2], jac: &mut [f64; 4]) {
+pub fn small_rhs(
+    x: &[f64; 2],
+    pc: &[f64; SMALL_RHS_PRECOMPUTED_LEN],
+    dx: &mut [f64; 2],
+    jac: &mut [f64; 4],
+) {
     let angle = x[0];
     let rate = x[1];
     let damping = pc[0];
@@ -77,21 +82,20 @@ pub fn small_rhs(x: &[f64; 2], pc: &[f64; SMALL_RHS_PRECOMPUTED_LEN], dx: &mut [
     let t33 = t32 - t31;
     let t34 = omega_sq * cos_angle;
     let t35 = t33 - t34;
-    let t36 = t35 - t27;
-    let t37 = p1 * t21;
-    let t38 = t22 / t23;
-    let t39 = t38 / t14;
-    let t40 = t16 * t39;
-    let t41 = damping * t16;
-    let t42 = rate * t41;
-    let t43 = t4 + t42;
-    let t44 = t40 - t43;
-    let t45 = t44 - t37;
+    let d_accel_dangle = t35 - t27;
+    let t36 = p1 * t21;
+    let t37 = t22 / t23;
+    let t38 = t37 / t14;
+    let t39 = t16 * t38;
+    let t40 = damping * t16;
+    let t41 = rate * t40;
+    let t42 = t4 + t41;
+    let t43 = t39 - t42;
+    let d_accel_drate = t43 - t36;
     dx[0] = rate; // dx[0]
-    dx[1] = accel; // dx[1]
-    jac[0] = 0.0; // jac[0][0]
-    jac[1] = 1.0; // jac[0][1]
-    jac[2] = t36; // jac[1][0]
-    jac[3] = t45; // jac[1][1]
+    dx[1] = accel; // dx[1], codegen/tests/emit.rs:37
+    jac[0] = 0.0; // jac[0][0] = ∂rate/∂angle
+    jac[1] = 1.0; // jac[0][1] = ∂rate/∂rate
+    jac[2] = d_accel_dangle; // jac[1][0] = ∂accel/∂angle, codegen/tests/emit.rs:37
+    jac[3] = d_accel_drate; // jac[1][1] = ∂accel/∂rate, codegen/tests/emit.rs:37
 }
-
