@@ -201,11 +201,7 @@ struct ConstView {
     close: String,
 }
 
-#[derive(Serialize)]
-struct StatsRow {
-    name: String,
-    stats: Stats,
-}
+
 
 /// Errors are generator bugs or template errors; build scripts report them and stop.
 #[derive(Debug)]
@@ -261,20 +257,35 @@ pub fn emit(module: &Module) -> Result<(String, Vec<(String, Stats)>), EmitError
         rendered.push(tera.render("function.rs", &ctx).map_err(tera_error)?);
         stats.push((f.name.clone(), st));
     }
-    let constants: Vec<ConstView> = module.constants.iter().map(const_view).collect();
-    let stats_rows: Vec<StatsRow> = stats
-        .iter()
-        .map(|(name, s)| StatsRow {
-            name: format!("{name:?}"),
-            stats: *s,
-        })
-        .collect();
+    let mut constants: Vec<ConstView> = Vec::new();
+    if let Some(name) = &module.stats_name {
+        let rows = stats
+            .iter()
+            .map(|(f, s)| Item {
+                text: format!(
+                    "({f:?}, {}, {}, {})",
+                    s.precompute_ops, s.precomputed_values, s.runtime_ops
+                ),
+                comment: String::new(),
+            })
+            .collect();
+        constants.push(list_view(
+            wrap_words(
+                "Operation counts of the generated functions: (name, precompute lets, \
+                 precomputed values, run-time lets).",
+                WIDTH - 4,
+            ),
+            name,
+            "&[(&str, usize, usize, usize)]",
+            ("&[", "]"),
+            rows,
+        ));
+    }
+    constants.extend(module.constants.iter().map(const_view));
     let mut ctx = Context::new();
     ctx.insert("header", &wrap_words(&module.header, WIDTH - 3));
     ctx.insert("functions", &rendered);
     ctx.insert("constants", &constants);
-    ctx.insert("stats_name", &module.stats_name);
-    ctx.insert("stats", &stats_rows);
     let mut text = tera.render("module.rs", &ctx).map_err(tera_error)?;
     // One newline at the end, as rustfmt writes it, whatever the template's last block was.
     text.truncate(text.trim_end().len());
@@ -302,56 +313,103 @@ fn wrap_words(text: &str, width: usize) -> Vec<String> {
     out
 }
 
+/// A constant whose value is a list: on the declaration's line when it fits and has no
+/// comments, otherwise one item a line with the comments aligned (as rustfmt lays lists out).
+fn list_view(
+    doc: Vec<String>,
+    name: &str,
+    ty: &str,
+    (open, close): (&str, &str),
+    mut items: Vec<Item>,
+) -> ConstView {
+    let inline = format!(
+        "{open}{}{close}",
+        items.iter().map(|i| i.text.as_str()).collect::<Vec<_>>().join(", ")
+    );
+    let head = format!("pub const {name}: {ty} = ");
+    let fits = head.chars().count() + inline.chars().count() + 1 <= WIDTH;
+    let commented = items.iter().any(|i| !i.comment.is_empty());
+    if fits && !commented {
+        items.clear();
+    } else {
+        align_comments(&mut items);
+    }
+    ConstView {
+        doc,
+        name: name.into(),
+        ty: ty.into(),
+        inline: items.is_empty().then_some(inline),
+        open: open.into(),
+        items,
+        close: close.into(),
+    }
+}
+
+/// Pads `text,` so that the items' trailing comments start in one column.
+fn align_comments(items: &mut [Item]) {
+    let width = items
+        .iter()
+        .filter(|i| !i.comment.is_empty())
+        .map(|i| i.text.chars().count())
+        .max()
+        .unwrap_or(0);
+    for i in items.iter_mut().filter(|i| !i.comment.is_empty()) {
+        let pad = width - i.text.chars().count();
+        i.text.push(',');
+        i.text.push_str(&" ".repeat(pad + 1));
+        i.text.push_str("// ");
+        i.text.push_str(&i.comment);
+        i.comment.clear();
+    }
+    for i in items.iter_mut() {
+        if !i.text.contains("//") {
+            i.text.push(',');
+        }
+    }
+}
+
 fn const_view(c: &Constant) -> ConstView {
     let doc = wrap_words(&c.doc, WIDTH - 4);
-    let head_len = format!("pub const {}: ", c.name).len();
-    let mut view = ConstView {
-        doc,
-        name: c.name.clone(),
-        ty: String::new(),
-        inline: None,
-        open: String::new(),
-        items: Vec::new(),
-        close: String::new(),
-    };
     match &c.value {
-        ConstValue::F64Array(values) => {
-            view.ty = format!("[f64; {}]", values.len());
-            view.open = "[".into();
-            view.close = "]".into();
-            view.items = values
+        ConstValue::F64Array(values) => list_view(
+            doc,
+            &c.name,
+            &format!("[f64; {}]", values.len()),
+            ("[", "]"),
+            values
                 .iter()
                 .map(|(v, comment)| Item {
                     text: format!("{v:?}"),
                     comment: comment.clone(),
                 })
-                .collect();
-        }
-        ConstValue::StrList(values) => {
-            view.ty = "&[&str]".into();
-            let items: Vec<String> = values.iter().map(|v| format!("{v:?}")).collect();
-            let inline = format!("&[{}]", items.join(", "));
-            if head_len + view.ty.len() + 3 + inline.len() + 1 <= WIDTH {
-                view.inline = Some(inline);
-            } else {
-                view.open = "&[".into();
-                view.close = "]".into();
-                view.items = items
-                    .into_iter()
-                    .map(|text| Item {
-                        text,
-                        comment: String::new(),
-                    })
-                    .collect();
+                .collect(),
+        ),
+        ConstValue::StrList(values) => list_view(
+            doc,
+            &c.name,
+            "&[&str]",
+            ("&[", "]"),
+            values
+                .iter()
+                .map(|v| Item {
+                    text: format!("{v:?}"),
+                    comment: String::new(),
+                })
+                .collect(),
+        ),
+        ConstValue::Str { text, break_after } => {
+            let head_len = format!("pub const {}: &str = ", c.name).len();
+            ConstView {
+                doc,
+                name: c.name.clone(),
+                ty: "&str".into(),
+                inline: Some(continued_str(text, *break_after, WIDTH - head_len)),
+                open: String::new(),
+                items: Vec::new(),
+                close: String::new(),
             }
         }
-        ConstValue::Str { text, break_after } => {
-            view.ty = "&str".into();
-            let first_room = WIDTH - (head_len + view.ty.len() + 3);
-            view.inline = Some(continued_str(text, *break_after, first_room));
-        }
     }
-    view
 }
 
 /// A string literal that continues over lines (`\` at a line's end skips the break and the
@@ -749,14 +807,18 @@ fn lower(f: &Function) -> Result<(Option<PrecomputeView>, FnView, Stats), EmitEr
             wrap_signature: signature.chars().count() > WIDTH,
             lines,
             values_inline: (INDENT.len() + inline.chars().count() <= WIDTH).then_some(inline),
-            values: values
-                .iter()
-                .enumerate()
-                .map(|(k, v)| Item {
-                    text: v.clone(),
-                    comment: format!("pc[{k}]"),
-                })
-                .collect(),
+            values: {
+                let mut items: Vec<Item> = values
+                    .iter()
+                    .enumerate()
+                    .map(|(k, v)| Item {
+                        text: v.clone(),
+                        comment: format!("pc[{k}]"),
+                    })
+                    .collect();
+                align_comments(&mut items);
+                items
+            },
         })
     } else {
         None
