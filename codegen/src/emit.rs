@@ -327,7 +327,8 @@ fn list_view(
         items.iter().map(|i| i.text.as_str()).collect::<Vec<_>>().join(", ")
     );
     let head = format!("pub const {name}: {ty} = ");
-    let fits = head.chars().count() + inline.chars().count() + 1 <= WIDTH;
+    // `+ 1`: the `;`.
+    let fits = head.chars().count() + inline.chars().count() < WIDTH;
     let commented = items.iter().any(|i| !i.comment.is_empty());
     if fits && !commented {
         items.clear();

@@ -78,8 +78,8 @@ impl Sym {
         );
         if !is_leaf {
             let mut g = self.graph.inner.borrow_mut();
-            if !g.names.contains_key(&self.id) {
-                g.names.insert(self.id, name.to_string());
+            if let std::collections::hash_map::Entry::Vacant(e) = g.names.entry(self.id) {
+                e.insert(name.to_string());
                 g.origins.insert(self.id, origin);
             }
         }
