@@ -157,6 +157,9 @@ pub struct Stats {
 
 /// Emitted lines are kept within this many columns (rustfmt's default).
 const WIDTH: usize = 100;
+/// rustfmt lays an array out on one line only up to this width (its `array_width`, 60 % of
+/// the line width).
+const ARRAY_WIDTH: usize = 60;
 const INDENT: &str = "    ";
 
 #[derive(Serialize)]
@@ -200,8 +203,6 @@ struct ConstView {
     items: Vec<Item>,
     close: String,
 }
-
-
 
 /// Errors are generator bugs or template errors; build scripts report them and stop.
 #[derive(Debug)]
@@ -324,11 +325,16 @@ fn list_view(
 ) -> ConstView {
     let inline = format!(
         "{open}{}{close}",
-        items.iter().map(|i| i.text.as_str()).collect::<Vec<_>>().join(", ")
+        items
+            .iter()
+            .map(|i| i.text.as_str())
+            .collect::<Vec<_>>()
+            .join(", ")
     );
     let head = format!("pub const {name}: {ty} = ");
     // `+ 1`: the `;`.
-    let fits = head.chars().count() + inline.chars().count() < WIDTH;
+    let fits = head.chars().count() + inline.chars().count() < WIDTH
+        && inline.len() - open.len() - close.len() <= ARRAY_WIDTH;
     let commented = items.iter().any(|i| !i.comment.is_empty());
     if fits && !commented {
         items.clear();
@@ -566,7 +572,8 @@ fn body_lines(
     leaf_hint: &dyn Fn(NodeId) -> Option<String>,
     lines: &mut Vec<String>,
 ) -> usize {
-    let preferred: HashMap<NodeId, String> = graph.inner.borrow().names.clone();
+    let mut preferred: HashMap<NodeId, String> = graph.inner.borrow().names.clone();
+    preferred.extend(term_names(graph, nodes, &preferred, leaf));
     // sin and cos of the same argument, to fuse into one sin_cos call.
     let mut sin_of = HashMap::new();
     let mut cos_of = HashMap::new();
@@ -619,7 +626,10 @@ fn body_lines(
             let cn = names.fresh(Some(
                 &preferred.get(&c).cloned().unwrap_or(format!("cos_{arg}")),
             ));
-            lines.push(let_line(&format!("({sn}, {cn})"), &format!("{arg}.sin_cos()")));
+            lines.push(let_line(
+                &format!("({sn}, {cn})"),
+                &format!("{arg}.sin_cos()"),
+            ));
             names.of.insert(s, sn);
             names.of.insert(c, cn);
             ops += 1;
@@ -652,6 +662,63 @@ fn body_lines(
     ops
 }
 
+/// Names for unnamed terms that belong to one named expression: a node whose only consumer in
+/// this body is (a term of) `u_dot` becomes `u_dot_t1`, `u_dot_t2`, … in emission order, so a
+/// reader sees which equation each temporary is part of. Shared nodes keep anonymous names.
+fn term_names(
+    graph: &Graph,
+    nodes: &[NodeId],
+    named: &HashMap<NodeId, String>,
+    leaf: &dyn Fn(NodeId) -> Option<String>,
+) -> HashMap<NodeId, String> {
+    let in_body: HashSet<NodeId> = nodes.iter().copied().collect();
+    let mut parents: HashMap<NodeId, Vec<NodeId>> = HashMap::new();
+    for &n in nodes {
+        if leaf(n).is_some() {
+            continue;
+        }
+        let (a, b) = graph.node(n).children();
+        for c in [a, b].into_iter().flatten() {
+            if in_body.contains(&c) {
+                let ps = parents.entry(c).or_default();
+                if !ps.contains(&n) {
+                    ps.push(n);
+                }
+            }
+        }
+    }
+    // Parents come after their children, so one reverse sweep sees each parent's root first.
+    let mut root: HashMap<NodeId, String> = HashMap::new();
+    for &n in nodes.iter().rev() {
+        if let Some(name) = named.get(&n) {
+            root.insert(n, name.clone());
+            continue;
+        }
+        let node = graph.node(n);
+        if leaf(n).is_some() || matches!(node, Node::Const(_) | Node::Sin(_) | Node::Cos(_)) {
+            continue;
+        }
+        if let Some([p]) = parents.get(&n).map(Vec::as_slice) {
+            if let Some(r) = root.get(p).cloned() {
+                root.insert(n, r);
+            }
+        }
+    }
+    let mut counters: HashMap<String, usize> = HashMap::new();
+    let mut out = HashMap::new();
+    for &n in nodes {
+        if named.contains_key(&n) {
+            continue;
+        }
+        if let Some(r) = root.get(&n) {
+            let k = counters.entry(r.clone()).or_insert(0);
+            *k += 1;
+            out.insert(n, format!("{r}_t{k}"));
+        }
+    }
+    out
+}
+
 fn expr_name_hint(graph: &Graph, n: NodeId, preferred: &HashMap<NodeId, String>) -> String {
     match graph.node(n) {
         Node::Var(v) => graph.var_name(v),
@@ -669,23 +736,28 @@ fn entry_label(out: &Output, i: usize) -> String {
 
 /// `m_eta[1][1], model/build/physics.rs:412` or `dfdx[6][7] = ∂u_dot/∂v, …:377`: the entry,
 /// what it is when that is not already the assigned name, and the line of its equation.
-fn entry_comment(graph: &Graph, out: &Output, i: usize, value: &str) -> String {
+/// `with_label: false` leaves out what the entry is, for lines where the whole does not fit.
+fn entry_comment(graph: &Graph, out: &Output, i: usize, with_label: bool) -> String {
     let mut text = entry_label(out, i);
-    if let Some(label) = out.labels.get(i) {
+    if let Some(label) = out.labels.get(i).filter(|_| with_label) {
         text.push_str(" = ");
         text.push_str(label);
     }
     let source = out.sources.get(i).unwrap_or(&out.entries[i]);
     match graph.inner.borrow().origins.get(&source.id) {
         Some(origin) => {
-            let _ = write!(text, ", {}:{}", normalise_path(origin.file()), origin.line());
+            let _ = write!(
+                text,
+                ", {}:{}",
+                normalise_path(origin.file()),
+                origin.line()
+            );
         }
         None if graph.const_value(source.id).is_some() && out.labels.get(i).is_none() => {
             text.push_str(", constant");
         }
         None => {}
     }
-    let _ = value;
     text
 }
 
@@ -807,7 +879,7 @@ fn lower(f: &Function) -> Result<(Option<PrecomputeView>, FnView, Stats), EmitEr
             params_len,
             wrap_signature: signature.chars().count() > WIDTH,
             lines,
-            values_inline: (INDENT.len() + inline.chars().count() <= WIDTH).then_some(inline),
+            values_inline: (inline.chars().count() <= ARRAY_WIDTH).then_some(inline),
             values: {
                 let mut items: Vec<Item> = values
                     .iter()
@@ -854,11 +926,20 @@ fn lower(f: &Function) -> Result<(Option<PrecomputeView>, FnView, Stats), EmitEr
                 None => names.of[&e.id].clone(),
             };
             let assignment = format!("{}[{i}] = {value};", out.name);
-            let comment = format!("// {}", entry_comment(&graph, out, i, &value));
-            if INDENT.len() + assignment.chars().count() + 1 + comment.chars().count() <= WIDTH {
-                lines.push(format!("{assignment} {comment}"));
+            let fits = |c: &str| {
+                INDENT.len() + assignment.chars().count() + 4 + c.chars().count() <= WIDTH
+            };
+            let full = entry_comment(&graph, out, i, true);
+            let short = entry_comment(&graph, out, i, false);
+            if fits(&full) {
+                lines.push(format!("{assignment} // {full}"));
+            } else if fits(&short) {
+                lines.push(format!("{assignment} // {short}"));
             } else {
-                lines.push(comment);
+                // On a line of its own; an empty line first, or rustfmt would align it with
+                // the trailing comment above as if it continued that one.
+                lines.push(String::new());
+                lines.push(format!("// {full}"));
                 lines.push(assignment);
             }
         }

@@ -542,6 +542,18 @@ impl Graph {
                 Powi(a, k) => self.powi(m(a), k),
             };
             memo.insert(id, new);
+            // A rebuilt node keeps the name and equation of the node it replaces.
+            if new != id && !matches!(self.node(new), Const(_) | Var(_)) {
+                let mut g = self.inner.borrow_mut();
+                if let Some(name) = g.names.get(&id).cloned() {
+                    if let std::collections::hash_map::Entry::Vacant(e) = g.names.entry(new) {
+                        e.insert(name);
+                        if let Some(&origin) = g.origins.get(&id) {
+                            g.origins.insert(new, origin);
+                        }
+                    }
+                }
+            }
         }
         roots.iter().map(|r| self.sym(memo[&r.id])).collect()
     }

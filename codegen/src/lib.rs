@@ -27,7 +27,9 @@ mod graph;
 mod matrix;
 mod sym;
 
-pub use emit::{emit, emit_module, Argument, ConstValue, Constant, EmitError, Function, Module, Output, Stats};
+pub use emit::{
+    emit, emit_module, Argument, ConstValue, Constant, EmitError, Function, Module, Output, Stats,
+};
 pub use eval::evaluate;
 pub use graph::{sign, Graph, Sym, VarKind};
 pub use matrix::SymMatrix;

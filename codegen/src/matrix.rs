@@ -141,15 +141,17 @@ impl SymMatrix {
         Self::from_fn(self.rows, self.cols, |i, j| f(self.get(i, j)))
     }
 
-    /// Names every entry `{base}_{i}{j}` (`m_eta_11`; `{base}_{i}_{j}` when an index has two
-    /// digits) and records the caller's line as their equation (see [`Sym::named`]).
+    /// Names every entry `{base}_{i}{j}` (`m_eta_11`; `{base}_{i}` for a column,
+    /// `{base}_{i}_{j}` when an index has two digits) and records the caller's line as their equation (see [`Sym::named`]).
     #[track_caller]
     pub fn named(self, base: &str) -> Self {
         let wide = self.rows > 10 || self.cols > 10;
         let mut out = self;
         for i in 0..out.rows {
             for j in 0..out.cols {
-                let name = if wide {
+                let name = if out.cols == 1 {
+                    format!("{base}_{i}")
+                } else if wide {
                     format!("{base}_{i}_{j}")
                 } else {
                     format!("{base}_{i}{j}")

@@ -298,11 +298,13 @@ impl Vehicle {
             .collect();
         let force = k.scale(&net);
         let moment = &SymMatrix::skew(&arm) * &k;
+        let names = ["g_x", "g_y", "g_z", "g_k", "g_m", "g_n"];
         force
             .entries()
             .iter()
             .chain(moment.entries())
-            .map(|e| -e)
+            .zip(names)
+            .map(|(e, name)| (-e).named(name))
             .collect()
     }
 
@@ -329,6 +331,7 @@ impl Vehicle {
         let rt = self.rotation().transpose();
         let current_body = &rt * &SymMatrix::column(self.current.clone());
         let mut nu_r: Vec<Sym> = Vec::with_capacity(6);
+        let current_body = current_body.named("current_body");
         for (i, name) in ["u_r", "v_r", "w_r"].iter().enumerate() {
             nu_r.push((&self.nu[i] - current_body.get(i, 0)).named(name));
         }
@@ -339,9 +342,9 @@ impl Vehicle {
         let d = self.damping(&nu_r);
         let g = self.restoring();
         let b = self.input_matrix(&nu_r);
-        let control = &b * &SymMatrix::column(self.u_in.clone());
-        let cv = &c * &nu_r_col;
-        let dv = &d * &nu_r_col;
+        let control = (&b * &SymMatrix::column(self.u_in.clone())).named("control_force");
+        let cv = (&c * &nu_r_col).named("coriolis_force");
+        let dv = (&d * &nu_r_col).named("damping_force");
         let names = [
             "tau_surge",
             "tau_sway",
@@ -361,17 +364,30 @@ impl Vehicle {
         // The body-frame current turns with the body: d/dt (Rᵀ v_c) = −ω × (Rᵀ v_c).
         let omega = SymMatrix::column(self.nu[3..6].to_vec());
         let turn = &SymMatrix::skew(omega.entries()) * &current_body;
-        let eta_dot = &self.jacobian_j() * &SymMatrix::column(self.nu.clone());
-        let mut out: Vec<Sym> = eta_dot.entries().to_vec();
+        let eta_dot = self.kinematics();
+        let mut out: Vec<Sym> = eta_dot;
+        let names = ["u_dot", "v_dot", "w_dot", "p_dot", "q_dot", "r_dot"];
         for i in 0..6 {
             let acc = if i < 3 {
                 nu_r_dot.get(i, 0) - turn.get(i, 0)
             } else {
                 nu_r_dot.get(i, 0).clone()
             };
-            out.push(acc);
+            out.push(acc.named(names[i]));
         }
         out
+    }
+
+    /// Kinematics `η' = J(η) ν`.
+    pub fn kinematics(&self) -> Vec<Sym> {
+        let eta_dot = &self.jacobian_j() * &SymMatrix::column(self.nu.clone());
+        let names = ["x_dot", "y_dot", "z_dot", "phi_dot", "theta_dot", "psi_dot"];
+        eta_dot
+            .entries()
+            .iter()
+            .zip(names)
+            .map(|(e, name)| e.clone().named(name))
+            .collect()
     }
 
     /// The state vector `[η, ν]`.
@@ -382,28 +398,30 @@ impl Vehicle {
     /// Earth-fixed terms for the controller, at `ν` with no current:
     /// `(M_η, C_η, D_η, g_η, B_η)` (see DESIGN §4).
     pub fn earth_fixed(&self) -> (SymMatrix, SymMatrix, SymMatrix, Vec<Sym>, SymMatrix) {
-        let j = self.jacobian_j();
-        let j_inv = self.jacobian_j_inverse();
+        let j = self.jacobian_j().named("j");
+        let j_inv = self.jacobian_j_inverse().named("j_inv");
         let j_inv_t = j_inv.transpose();
-        let nu_col = SymMatrix::column(self.nu.clone());
-        let eta_dot = &j * &nu_col;
+        let eta_dot = SymMatrix::column(self.kinematics());
         // J' = Σ_k ∂J/∂η_k η'_k (only the angles appear in J).
         let mut j_dot = SymMatrix::zeros(&self.graph, 6, 6);
         for k in 3..6 {
             let dj = j.diff(&self.eta[k]).scale(eta_dot.get(k, 0));
             j_dot = &j_dot + &dj;
         }
-        let m = self.mass();
-        let c = self.coriolis(&m, &self.nu);
-        let d = self.damping(&self.nu);
+        let j_dot = j_dot.named("j_dot");
+        let m = self.mass().named("m");
+        let c = self.coriolis(&m, &self.nu).named("c");
+        let d = self.damping(&self.nu).named("d");
         let g = SymMatrix::column(self.restoring());
-        let b = self.input_matrix(&self.nu);
-        let m_eta = &(&j_inv_t * &m) * &j_inv;
-        let c_inner = &c - &(&(&m * &j_inv) * &j_dot);
-        let c_eta = &(&j_inv_t * &c_inner) * &j_inv;
-        let d_eta = &(&j_inv_t * &d) * &j_inv;
-        let g_eta = (&j_inv_t * &g).entries().to_vec();
-        let b_eta = &j_inv_t * &b;
+        let b = self.input_matrix(&self.nu).named("b");
+        let jit_m = (&j_inv_t * &m).named("jit_m");
+        let m_eta = (&jit_m * &j_inv).named("m_eta");
+        let m_j_inv = (&m * &j_inv).named("m_j_inv");
+        let c_inner = (&c - &(&m_j_inv * &j_dot)).named("c_inner");
+        let c_eta = (&(&j_inv_t * &c_inner).named("jit_c_inner") * &j_inv).named("c_eta");
+        let d_eta = (&(&j_inv_t * &d).named("jit_d") * &j_inv).named("d_eta");
+        let g_eta = (&j_inv_t * &g).named("g_eta").entries().to_vec();
+        let b_eta = (&j_inv_t * &b).named("b_eta");
         (m_eta, c_eta, d_eta, g_eta, b_eta)
     }
 }
