@@ -45,6 +45,7 @@ fn main() {
         println!("cargo:rerun-if-changed={path}");
     }
     println!("cargo:rerun-if-env-changed=MODEL_CODEGEN_DUMP");
+    casadi_baseline();
 
     let v = physics::Vehicle::new(PARAMETER_NAMES);
     let params = arg(
@@ -235,6 +236,20 @@ fn main() {
         let dir = PathBuf::from(dir);
         std::fs::create_dir_all(&dir).expect("create MODEL_CODEGEN_DUMP");
         write_if_changed(&dir.join("vehicle_generated.rs"), &text);
+    }
+}
+
+/// The CasADi baseline of the `casadi` bench: `cargo xtask bench` builds a static library of
+/// CasADi's C code for the same equations and names it in `CASADI_BASELINE_LIB`; only the benches
+/// link it. Without it the bench reports that it skipped the comparison.
+fn casadi_baseline() {
+    println!("cargo:rustc-check-cfg=cfg(casadi_baseline)");
+    println!("cargo:rerun-if-env-changed=CASADI_BASELINE_LIB");
+    if let Some(lib) = std::env::var_os("CASADI_BASELINE_LIB").filter(|l| !l.is_empty()) {
+        let lib = PathBuf::from(lib);
+        println!("cargo:rerun-if-changed={}", lib.display());
+        println!("cargo:rustc-link-arg-benches={}", lib.display());
+        println!("cargo:rustc-cfg=casadi_baseline");
     }
 }
 

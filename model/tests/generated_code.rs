@@ -72,9 +72,8 @@ fn generated_module_is_rustfmt_formatted_within_100_columns() {
 fn every_output_line_cites_a_named_equation_of_physics_rs() {
     let physics_lines: Vec<&str> = PHYSICS.lines().collect();
     let mut outputs = 0;
-    let mut lines = GENERATED.lines().peekable();
     let mut previous = "";
-    while let Some(line) = lines.next() {
+    for line in GENERATED.lines() {
         let t = line.trim_start();
         let is_output = t.contains("] = ")
             && !t.starts_with("let ")

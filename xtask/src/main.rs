@@ -3,6 +3,7 @@
 //! Every task runs from the workspace root and shells out only to cargo, rustc's tools and the
 //! project's Python venv; nothing here needs a shell script.
 
+mod bench;
 mod python;
 mod reliability;
 mod study;
@@ -33,6 +34,8 @@ tasks:
               [--cases N] [--no-plots] [--quiet]
               a many-run study (studies/*.toml): all cores via rayon through the FMUs, or
               the same sample table on a Dask scheduler; results/study/<name>/summary.md
+  bench [-- CRITERION ARGS]  the physics benches with the CasADi baseline (optional: needs
+              Python and a C compiler); writes BENCHMARKS.md's tables from that one run
   open-loop   regenerate docs/OPEN-LOOP.md (Prestero's manoeuvres, plane eigenvalues)
   help        this text
 ";
@@ -46,6 +49,7 @@ fn main() -> ExitCode {
         "paper" => paper(),
         "fmu-check" => fmu_check(&args[1..]),
         "open-loop" => open_loop(),
+        "bench" => bench::run_benches(&args[1..]),
         "docs" => docs(args.get(1).map(String::as_str) == Some("--check")),
         "reliability" => reliability::run(&args[1..], || fmu().map(|_| ())),
         "study" => {

@@ -1,0 +1,293 @@
+//! `cargo xtask bench`: the physics benches with the CasADi baseline beside ours, and the
+//! tables of BENCHMARKS.md written from criterion's results of that one run.
+//!
+//! The baseline is optional: without Python (for CasADi, installed from PyPI into
+//! `target/bench-venv`) or a C compiler it is skipped with a message and only our own
+//! benches run.
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use crate::util::{capture, project_root, run, Result};
+
+const BEGIN: &str = "<!-- cargo xtask bench: begin (generated, do not edit) -->";
+const END: &str = "<!-- cargo xtask bench: end -->";
+
+/// (criterion group/name, what it measures) of the physics bench, in table order.
+const PHYSICS_ROWS: &[(&str, &str)] = &[
+    (
+        "rhs/generated",
+        "rhs, REMUS (symmetric specialisation), run-time parameters, checked",
+    ),
+    (
+        "rhs/generated_general_unchecked",
+        "rhs, general code (any vehicle), no checks",
+    ),
+    (
+        "rhs/generated_baked_params",
+        "rhs, REMUS folded in as constants, no checks",
+    ),
+    (
+        "rhs/reference_precomputed_minv",
+        "rhs, nalgebra reference, `M⁻¹` precomputed",
+    ),
+    (
+        "rhs/reference_lu",
+        "rhs, nalgebra reference, LU solve per call",
+    ),
+    ("rk4_step/generated", "RK4 step (4 rhs), checked"),
+    (
+        "rk4_step/reference_precomputed_minv",
+        "RK4 step, nalgebra reference",
+    ),
+    (
+        "jacobian/generated_symbolic",
+        "rhs + 12×12 `∂f/∂x` + 12×3 `∂f/∂u`, checked",
+    ),
+    (
+        "jacobian/central_differences_of_generated_rhs",
+        "the same by central differences (30 rhs)",
+    ),
+    ("earth_fixed/generated", "`M_η, C_η, D_η, g_η, B_η`"),
+    ("earth_fixed/reference", "the same, nalgebra reference"),
+];
+
+/// (CasADi's row, ours, what) of the baseline bench.
+const CASADI_ROWS: &[(&str, &str, &str)] = &[
+    (
+        "casadi_rhs/casadi",
+        "casadi_rhs/ours_checked",
+        "rhs (ours: public, checked)",
+    ),
+    (
+        "casadi_rhs/casadi",
+        "casadi_rhs/ours_general_unchecked",
+        "rhs (ours: general, unchecked)",
+    ),
+    (
+        "casadi_rk4_step/casadi",
+        "casadi_rk4_step/ours_checked",
+        "RK4 step (ours: checked)",
+    ),
+    (
+        "casadi_jacobian/casadi",
+        "casadi_jacobian/ours_checked",
+        "rhs + ∂f/∂x + ∂f/∂u (ours: checked)",
+    ),
+    (
+        "casadi_jacobian/casadi",
+        "casadi_jacobian/ours_unchecked",
+        "rhs + ∂f/∂x + ∂f/∂u (ours: unchecked)",
+    ),
+];
+
+pub fn run_benches(args: &[String]) -> Result<()> {
+    let args = args.strip_prefix(&["--".to_string()]).unwrap_or(args);
+    let root = project_root();
+    let load_before = load_average();
+    let baseline = match build_baseline(&root) {
+        Ok(b) => Some(b),
+        Err(why) => {
+            println!("xtask bench: CasADi baseline skipped: {why}");
+            None
+        }
+    };
+    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+    let mut cmd = Command::new(&cargo);
+    cmd.args([
+        "bench", "-p", "model", "--bench", "physics", "--bench", "casadi",
+    ])
+    .current_dir(&root);
+    if !args.is_empty() {
+        cmd.arg("--").args(args);
+    }
+    match &baseline {
+        Some(b) => cmd.env("CASADI_BASELINE_LIB", &b.lib),
+        None => cmd.env_remove("CASADI_BASELINE_LIB"),
+    };
+    println!("$ {cargo} bench -p model --bench physics --bench casadi");
+    let status = cmd
+        .status()
+        .map_err(|e| format!("cannot start cargo: {e}"))?;
+    if !status.success() {
+        return Err(format!("cargo bench failed ({status})"));
+    }
+    let load_after = load_average();
+    let criterion = root.join("target/criterion");
+    let section = tables(&criterion, baseline.as_ref(), &load_before, &load_after)?;
+    let path = root.join("BENCHMARKS.md");
+    let text = std::fs::read_to_string(&path).map_err(|e| format!("read BENCHMARKS.md: {e}"))?;
+    let new = replace_section(&text, &section)?;
+    std::fs::write(&path, new).map_err(|e| format!("write BENCHMARKS.md: {e}"))?;
+    println!("xtask bench: wrote the tables of BENCHMARKS.md");
+    Ok(())
+}
+
+struct Baseline {
+    lib: PathBuf,
+    versions: String,
+}
+
+/// CasADi's C code for our equations, compiled into a static library.
+fn build_baseline(root: &Path) -> Result<Baseline> {
+    let cc = std::env::var("CC").unwrap_or_else(|_| "cc".into());
+    let cc_version = capture(&cc, &["--version"])
+        .map_err(|e| format!("no C compiler ({e})"))?
+        .lines()
+        .next()
+        .unwrap_or("")
+        .to_string();
+    let python = bench_venv(root)?;
+    let out = root.join("target/casadi");
+    let py = python.to_string_lossy().to_string();
+    run(
+        &py,
+        &[
+            "model/benches/casadi/prestero.py",
+            "model/src/vehicle/table.rs",
+            &out.to_string_lossy(),
+        ],
+    )?;
+    let casadi = capture(&py, &["-c", "import casadi; print(casadi.__version__)"])?;
+    let c_file = out.join("prestero_casadi.c");
+    let object = out.join("prestero_casadi.o");
+    let lib = out.join("libprestero_casadi.a");
+    run(
+        &cc,
+        &[
+            "-O3",
+            "-fPIC",
+            "-c",
+            &c_file.to_string_lossy(),
+            "-o",
+            &object.to_string_lossy(),
+        ],
+    )?;
+    let _ = std::fs::remove_file(&lib);
+    run(
+        "ar",
+        &["rcs", &lib.to_string_lossy(), &object.to_string_lossy()],
+    )?;
+    Ok(Baseline {
+        lib,
+        versions: format!(
+            "CasADi {}, C compiled by `{cc} -O3` ({cc_version})",
+            casadi.trim()
+        ),
+    })
+}
+
+/// `target/bench-venv` with CasADi, created or updated from `model/benches/casadi/requirements.txt`.
+fn bench_venv(root: &Path) -> Result<PathBuf> {
+    let venv = root.join("target/bench-venv");
+    let python = venv.join("bin/python");
+    let req = root.join("model/benches/casadi/requirements.txt");
+    let stamp = venv.join("requirements.stamp");
+    let wanted =
+        std::fs::read_to_string(&req).map_err(|e| format!("read {}: {e}", req.display()))?;
+    if !python.exists() {
+        run("python3", &["-m", "venv", &venv.to_string_lossy()])
+            .map_err(|e| format!("no Python venv ({e})"))?;
+    }
+    if std::fs::read_to_string(&stamp).ok().as_deref() != Some(wanted.as_str()) {
+        run(
+            &python.to_string_lossy(),
+            &[
+                "-m",
+                "pip",
+                "install",
+                "--quiet",
+                "-r",
+                &req.to_string_lossy(),
+            ],
+        )
+        .map_err(|e| format!("cannot install CasADi ({e})"))?;
+        std::fs::write(&stamp, wanted).map_err(|e| e.to_string())?;
+    }
+    Ok(python)
+}
+
+fn load_average() -> String {
+    std::fs::read_to_string("/proc/loadavg")
+        .map(|s| s.split_whitespace().take(3).collect::<Vec<_>>().join(" "))
+        .unwrap_or_else(|_| "unknown".into())
+}
+
+/// Criterion's median estimate of one benchmark, in nanoseconds.
+fn median_ns(criterion: &Path, id: &str) -> Option<f64> {
+    let text = std::fs::read_to_string(criterion.join(id).join("new/estimates.json")).ok()?;
+    let after = &text[text.find("\"median\"")?..];
+    let after = &after[after.find("\"point_estimate\":")? + "\"point_estimate\":".len()..];
+    let end = after.find([',', '}'])?;
+    after[..end].trim().parse().ok()
+}
+
+fn format_ns(ns: f64) -> String {
+    if ns >= 1000.0 {
+        format!("{:.2} µs", ns / 1000.0)
+    } else {
+        format!("{ns:.0} ns")
+    }
+}
+
+fn tables(
+    criterion: &Path,
+    baseline: Option<&Baseline>,
+    load_before: &str,
+    load_after: &str,
+) -> Result<String> {
+    let mut s = String::new();
+    let machine = format!(
+        "{} cores {}",
+        std::thread::available_parallelism().map_or(0, |n| n.get()),
+        std::env::consts::ARCH
+    );
+    let _ = writeln!(
+        s,
+        "Written by `cargo xtask bench` from one run (criterion medians): {machine}, load \
+         average {load_before} before and {load_after} after (1, 5, 15 min). Compare ratios \
+         within the run; absolute times move with the load.\n"
+    );
+    match baseline {
+        Some(b) => {
+            let _ = writeln!(
+                s,
+                "Ours beside CasADi's C code for the same equations (`model/benches/casadi/prestero.py`, \
+                 all parameters run-time inputs, `M⁻¹` computed once per parameter set on both \
+                 sides; {}). Both give the same numbers (checked before timing, relative 1e-10).\n",
+                b.versions
+            );
+            s.push_str("| work | CasADi | ours | ours / CasADi |\n|---|---|---|---|\n");
+            for (theirs, ours, what) in CASADI_ROWS {
+                let (Some(t), Some(o)) = (median_ns(criterion, theirs), median_ns(criterion, ours))
+                else {
+                    return Err(format!("no criterion result for {theirs} or {ours}"));
+                };
+                let _ = writeln!(
+                    s,
+                    "| {what} | {} | {} | {:.2} |",
+                    format_ns(t),
+                    format_ns(o),
+                    o / t
+                );
+            }
+        }
+        None => s.push_str(
+            "The CasADi baseline was skipped in this run (no Python or no C compiler).\n",
+        ),
+    }
+    s.push_str("\n| benchmark | what | time |\n|---|---|---|\n");
+    for (id, what) in PHYSICS_ROWS {
+        let t = median_ns(criterion, id).ok_or_else(|| format!("no criterion result for {id}"))?;
+        let _ = writeln!(s, "| `{id}` | {what} | {} |", format_ns(t));
+    }
+    Ok(s)
+}
+
+fn replace_section(text: &str, section: &str) -> Result<String> {
+    let (Some(b), Some(e)) = (text.find(BEGIN), text.find(END)) else {
+        return Err(format!("BENCHMARKS.md lacks the markers {BEGIN} … {END}"));
+    };
+    Ok(format!("{}{BEGIN}\n{section}{}", &text[..b], &text[e..]))
+}
