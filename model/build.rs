@@ -104,6 +104,13 @@ fn main() {
         .map(|name| (v.p(name), v.graph.constant(0.0)))
         .collect();
     let rhs_symmetric = v.graph.substitute(&rhs, &symmetric_zeros);
+    // The same zeros in the Jacobian: differentiating the specialised rhs is the same as
+    // specialising the Jacobian, and folds away what the zeros remove.
+    let rhs_jacobian_symmetric_outputs = vec![
+        Output::vector("dx", "state derivative `x'`", rhs_symmetric.clone()),
+        Output::jacobian("dfdx", "`∂f/∂x`", &rhs_symmetric, &state),
+        Output::jacobian("dfdu", "`∂f/∂u_in`", &rhs_symmetric, &v.u_in),
+    ];
 
     let functions = vec![
         Function {
@@ -132,6 +139,15 @@ fn main() {
                 Output::jacobian("dfdx", "`∂f/∂x`", &rhs, &state),
                 Output::jacobian("dfdu", "`∂f/∂u_in`", &rhs, &v.u_in),
             ],
+        },
+        Function {
+            name: "rhs_jacobian_symmetric".into(),
+            doc: "`rhs_jacobian` for a port/starboard-symmetric vehicle with its origin at the \
+                  centre of buoyancy (the parameters in `SYMMETRIC_ZERO_PARAMETERS` are zero)."
+                .into(),
+            params: Some(params.clone()),
+            inputs: vec![x.clone(), u_in.clone(), current.clone()],
+            outputs: rhs_jacobian_symmetric_outputs,
         },
         Function {
             name: "earth_fixed".into(),

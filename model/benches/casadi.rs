@@ -212,6 +212,13 @@ mod baseline {
         assert_close("jacobian dx", &lin.dx, &jdx);
         assert_close("dfdx", &lin.dfdx, &transpose(&dfdx, 12, 12));
         assert_close("dfdu", &lin.dfdu, &transpose(&dfdu, 12, 3));
+        let pc_sym = model::generated::rhs_jacobian_symmetric_precompute(&p);
+        let (mut sdx, mut sfx, mut sfu) = ([0.0; 12], [0.0; 144], [0.0; 36]);
+        model::generated::rhs_jacobian_symmetric(
+            &x, &u, &cur, &pc_sym, &mut sdx, &mut sfx, &mut sfu,
+        );
+        assert_close("symmetric dfdx", &sfx, &transpose(&dfdx, 12, 12));
+        assert_close("symmetric dfdu", &sfu, &transpose(&dfdu, 12, 3));
         println!("CasADi baseline: rhs, RK4 step and Jacobians agree with ours (rel. 1e-10)");
 
         let pc_general = model::generated::rhs_precompute(&p);
@@ -299,6 +306,35 @@ mod baseline {
                 vehicle
                     .linearize(black_box(&x), black_box(&u), black_box(&cur))
                     .unwrap()
+            })
+        });
+        let pc_jacobian_symmetric = model::generated::rhs_jacobian_symmetric_precompute(&p);
+        g.bench_function("ours_symmetric_unchecked", |b| {
+            b.iter(|| {
+                let (mut dx, mut fx, mut fu) = ([0.0; 12], [0.0; 144], [0.0; 36]);
+                model::generated::rhs_jacobian_symmetric(
+                    black_box(&x),
+                    black_box(&u),
+                    black_box(&cur),
+                    &pc_jacobian_symmetric,
+                    &mut dx,
+                    &mut fx,
+                    &mut fu,
+                );
+                (dx, fx, fu)
+            })
+        });
+        // What `linearize` did before the symmetric Jacobian and the branch-free finite checks:
+        // the general code and short-circuiting `is_finite` scans (for a before/after ratio
+        // within one run).
+        g.bench_function("ours_checked_before", |b| {
+            b.iter(|| {
+                let (x, u, cur) = (black_box(&x), black_box(&u), black_box(&cur));
+                let ok_in = x.iter().chain(u).chain(cur).all(|v| v.is_finite());
+                let (mut dx, mut fx, mut fu) = ([0.0; 12], [0.0; 144], [0.0; 36]);
+                model::generated::rhs_jacobian(x, u, cur, &pc_jacobian, &mut dx, &mut fx, &mut fu);
+                let ok = ok_in && dx.iter().chain(&fx).chain(&fu).all(|v| v.is_finite());
+                ok.then_some((dx, fx, fu))
             })
         });
         g.bench_function("ours_unchecked", |b| {

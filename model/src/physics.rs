@@ -138,7 +138,7 @@ pub struct Linearization {
 pub struct Vehicle {
     params: VehicleParams,
     rhs: RhsVariant,
-    jacobian_pc: [f64; gen::RHS_JACOBIAN_PRECOMPUTED_LEN],
+    jacobian: JacobianVariant,
     earth_fixed_pc: [f64; gen::EARTH_FIXED_PRECOMPUTED_LEN],
 }
 
@@ -152,17 +152,51 @@ enum RhsVariant {
     Symmetric([f64; gen::RHS_SYMMETRIC_PRECOMPUTED_LEN]),
 }
 
+/// Whether the parameters in `SYMMETRIC_ZERO_PARAMETERS` are all exactly zero.
+fn is_symmetric(p: &[f64; crate::vehicle::N_PARAMETERS]) -> bool {
+    gen::SYMMETRIC_ZERO_PARAMETERS.iter().all(|name| {
+        crate::PARAMETERS
+            .iter()
+            .position(|info| info.name == *name)
+            .map(|i| p[i])
+            == Some(0.0)
+    })
+}
+
+/// Which generated Jacobian a vehicle uses, with its precomputed values (as [`RhsVariant`]).
+#[allow(clippy::large_enum_variant)]
+#[derive(Debug, Clone)]
+enum JacobianVariant {
+    General([f64; gen::RHS_JACOBIAN_PRECOMPUTED_LEN]),
+    Symmetric([f64; gen::RHS_JACOBIAN_SYMMETRIC_PRECOMPUTED_LEN]),
+}
+
+impl JacobianVariant {
+    fn for_params(params: &VehicleParams) -> Self {
+        let p = params.to_array();
+        if is_symmetric(&p) {
+            JacobianVariant::Symmetric(gen::rhs_jacobian_symmetric_precompute(&p))
+        } else {
+            JacobianVariant::General(gen::rhs_jacobian_precompute(&p))
+        }
+    }
+
+    #[inline(always)]
+    fn eval(&self, x: &State, u_in: &Input, current: &Current, lin: &mut Linearization) {
+        let (dx, dfdx, dfdu) = (&mut lin.dx, &mut lin.dfdx, &mut lin.dfdu);
+        match self {
+            JacobianVariant::General(pc) => gen::rhs_jacobian(x, u_in, current, pc, dx, dfdx, dfdu),
+            JacobianVariant::Symmetric(pc) => {
+                gen::rhs_jacobian_symmetric(x, u_in, current, pc, dx, dfdx, dfdu)
+            }
+        }
+    }
+}
+
 impl RhsVariant {
     fn for_params(params: &VehicleParams) -> Self {
         let p = params.to_array();
-        let symmetric = gen::SYMMETRIC_ZERO_PARAMETERS.iter().all(|name| {
-            crate::PARAMETERS
-                .iter()
-                .position(|info| info.name == *name)
-                .map(|i| p[i])
-                == Some(0.0)
-        });
-        if symmetric {
+        if is_symmetric(&p) {
             RhsVariant::Symmetric(gen::rhs_symmetric_precompute(&p))
         } else {
             RhsVariant::General(gen::rhs_precompute(&p))
@@ -178,9 +212,21 @@ impl RhsVariant {
     }
 }
 
+/// Whether every value is finite: the same test as `f64::is_finite` (an exponent of all ones
+/// is infinite or NaN), as an integer OR over all values with no branch per value, which the
+/// compiler vectorises; the short-circuiting `all(is_finite)` cost about as much as a small
+/// Jacobian's arithmetic.
+#[inline(always)]
+fn all_finite(values: &[f64]) -> bool {
+    const EXPONENT: u64 = 0x7ff0_0000_0000_0000;
+    values.iter().fold(0u64, |acc, v| {
+        acc | u64::from(v.to_bits() & EXPONENT == EXPONENT)
+    }) == 0
+}
+
 #[inline]
 fn check_finite(argument: &'static str, values: &[f64]) -> Result<(), PhysicsError> {
-    if values.iter().all(|v| v.is_finite()) {
+    if all_finite(values) {
         return Ok(());
     }
     match values.iter().position(|v| !v.is_finite()) {
@@ -195,7 +241,7 @@ fn check_finite(argument: &'static str, values: &[f64]) -> Result<(), PhysicsErr
 
 #[inline]
 fn finite_result(what: &'static str, values: &[f64]) -> Result<(), PhysicsError> {
-    if values.iter().all(|v| v.is_finite()) {
+    if all_finite(values) {
         Ok(())
     } else {
         Err(PhysicsError::Overflow { what })
@@ -238,7 +284,7 @@ impl Vehicle {
         Ok(Self {
             params,
             rhs: RhsVariant::for_params(&params),
-            jacobian_pc: gen::rhs_jacobian_precompute(&p),
+            jacobian: JacobianVariant::for_params(&params),
             earth_fixed_pc: gen::earth_fixed_precompute(&p),
         })
     }
@@ -287,15 +333,7 @@ impl Vehicle {
             dfdx: [0.0; 144],
             dfdu: [0.0; 36],
         };
-        gen::rhs_jacobian(
-            x,
-            u_in,
-            current,
-            &self.jacobian_pc,
-            &mut lin.dx,
-            &mut lin.dfdx,
-            &mut lin.dfdu,
-        );
+        self.jacobian.eval(x, u_in, current, &mut lin);
         finite_result("the right-hand side", &lin.dx)?;
         finite_result("the Jacobian", &lin.dfdx)?;
         finite_result("the Jacobian", &lin.dfdu)?;

@@ -80,6 +80,16 @@ const CASADI_ROWS: &[(&str, &str, &str)] = &[
         "casadi_jacobian/ours_unchecked",
         "rhs + ∂f/∂x + ∂f/∂u (ours: unchecked)",
     ),
+    (
+        "casadi_jacobian/casadi",
+        "casadi_jacobian/ours_symmetric_unchecked",
+        "rhs + ∂f/∂x + ∂f/∂u (ours: symmetric specialisation, unchecked)",
+    ),
+    (
+        "casadi_jacobian/casadi",
+        "casadi_jacobian/ours_checked_before",
+        "rhs + ∂f/∂x + ∂f/∂u (ours before this change: general, `is_finite` scans)",
+    ),
 ];
 
 pub fn run_benches(args: &[String]) -> Result<()> {
