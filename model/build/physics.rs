@@ -78,15 +78,16 @@ impl Vehicle {
         let ct = theta.cos();
         let inv_ct = (1.0 / &ct).named("inv_cos_theta");
         let st = theta.sin();
+        // Named here, before any matrix that holds them names them after an entry.
         Trig {
-            sphi: phi.sin(),
-            cphi: phi.cos(),
+            sphi: phi.sin().named("sin_phi"),
+            cphi: phi.cos().named("cos_phi"),
             tt: (&st * &inv_ct).named("tan_theta"),
-            sth: st,
-            cth: ct,
+            sth: st.named("sin_theta"),
+            cth: ct.named("cos_theta"),
             inv_ct,
-            spsi: psi.sin(),
-            cpsi: psi.cos(),
+            spsi: psi.sin().named("sin_psi"),
+            cpsi: psi.cos().named("cos_psi"),
         }
     }
 
