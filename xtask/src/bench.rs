@@ -301,3 +301,31 @@ fn replace_section(text: &str, section: &str) -> Result<String> {
     };
     Ok(format!("{}{BEGIN}\n{section}{}", &text[..b], &text[e..]))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn replace_section_keeps_the_text_around_the_markers() {
+        let text = format!("before\n{BEGIN}\nold table\n{END}\nafter\n");
+        let new = replace_section(&text, "new table\n").unwrap();
+        assert_eq!(new, format!("before\n{BEGIN}\nnew table\n{END}\nafter\n"));
+        assert!(replace_section("no markers", "x").is_err());
+    }
+
+    #[test]
+    fn median_is_read_from_criterion_estimates() {
+        let dir = std::env::temp_dir().join(format!("xtask-bench-test-{}", std::process::id()));
+        let est = dir.join("group/name/new");
+        std::fs::create_dir_all(&est).unwrap();
+        std::fs::write(
+            est.join("estimates.json"),
+            r#"{"mean":{"confidence_interval":{"lower_bound":1.0},"point_estimate":99.0},"median":{"confidence_interval":{"confidence_level":0.95,"lower_bound":40.0,"upper_bound":44.0},"point_estimate":42.5,"standard_error":0.1}}"#,
+        )
+        .unwrap();
+        assert_eq!(median_ns(&dir, "group/name"), Some(42.5));
+        assert_eq!(median_ns(&dir, "group/missing"), None);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}
