@@ -33,65 +33,69 @@ pub fn small_rhs_precompute(params: &[f64; 3]) -> [f64; SMALL_RHS_PRECOMPUTED_LE
 /// - `dx` (2 entries): state derivative
 /// - `jac` (2×2, row-major): d(dx)/dx
 #[inline(never)]
-pub fn small_rhs(x: &[f64; 2], pc: &[f64; SMALL_RHS_PRECOMPUTED_LEN], dx: &mut [f64; 2], jac: &mut [f64; 4]) {
+pub fn small_rhs(
+    x: &[f64; 2],
+    pc: &[f64; SMALL_RHS_PRECOMPUTED_LEN],
+    dx: &mut [f64; 2],
+    jac: &mut [f64; 4],
+) {
     let angle = x[0];
     let rate = x[1];
     let damping = pc[0];
     let gain = pc[1];
     let omega_sq = pc[2];
     let (sin_angle, cos_angle) = angle.sin_cos();
-    let t1 = omega_sq * sin_angle;
-    let t2 = -t1;
-    let t3 = rate.abs();
-    let t4 = damping * t3;
-    let t5 = rate * t4;
-    let t6 = t2 - t5;
-    let t7 = gain * cos_angle;
-    let t8 = angle.tan();
-    let t9 = t7 * t8;
-    let t10 = t6 + t9;
-    let t11 = rate * rate;
-    let t12 = t11 + 1.0;
-    let t13 = t12.sqrt();
-    let t14 = cos_angle + 2.0;
-    let t15 = t13 / t14;
-    let t16 = sign(rate);
-    let t17 = t15 * t16;
-    let t18 = t10 + t17;
+    let accel_t1 = omega_sq * sin_angle;
+    let accel_t2 = -accel_t1;
+    let t1 = rate.abs();
+    let t2 = damping * t1;
+    let accel_t3 = rate * t2;
+    let accel_t4 = accel_t2 - accel_t3;
+    let t3 = gain * cos_angle;
+    let t4 = angle.tan();
+    let accel_t5 = t3 * t4;
+    let accel_t6 = accel_t4 + accel_t5;
+    let t5 = rate * rate;
+    let t6 = t5 + 1.0;
+    let t7 = t6.sqrt();
+    let t8 = cos_angle + 2.0;
+    let t9 = t7 / t8;
+    let t10 = sign(rate);
+    let accel_t7 = t9 * t10;
+    let accel_t8 = accel_t6 + accel_t7;
     let p1 = pc[3];
-    let t19 = rate.powi(3);
-    let t20 = p1 * t19;
-    let accel = t18 - t20;
-    let t21 = t11 * 3.0;
-    let t22 = rate * 2.0;
-    let t23 = t13 * 2.0;
-    let t24 = sin_angle * t15;
-    let t25 = -t24;
-    let t26 = t25 / t14;
-    let t27 = t16 * t26;
-    let t28 = cos_angle * cos_angle;
-    let t29 = 1.0 / t28;
-    let t30 = gain * sin_angle;
-    let t31 = t8 * t30;
-    let t32 = t7 * t29;
-    let t33 = t32 - t31;
-    let t34 = omega_sq * cos_angle;
-    let t35 = t33 - t34;
-    let t36 = t35 - t27;
-    let t37 = p1 * t21;
-    let t38 = t22 / t23;
-    let t39 = t38 / t14;
-    let t40 = t16 * t39;
-    let t41 = damping * t16;
-    let t42 = rate * t41;
-    let t43 = t4 + t42;
-    let t44 = t40 - t43;
-    let t45 = t44 - t37;
+    let accel_t9 = rate.powi(3);
+    let accel_t10 = p1 * accel_t9;
+    let accel = accel_t8 - accel_t10;
+    let d_accel_drate_t1 = t5 * 3.0;
+    let d_accel_drate_t2 = rate * 2.0;
+    let d_accel_drate_t3 = t7 * 2.0;
+    let d_accel_dangle_t1 = sin_angle * t9;
+    let d_accel_dangle_t2 = -d_accel_dangle_t1;
+    let d_accel_dangle_t3 = d_accel_dangle_t2 / t8;
+    let d_accel_dangle_t4 = t10 * d_accel_dangle_t3;
+    let d_accel_dangle_t5 = cos_angle * cos_angle;
+    let d_accel_dangle_t6 = 1.0 / d_accel_dangle_t5;
+    let d_accel_dangle_t7 = gain * sin_angle;
+    let d_accel_dangle_t8 = t4 * d_accel_dangle_t7;
+    let d_accel_dangle_t9 = t3 * d_accel_dangle_t6;
+    let d_accel_dangle_t10 = d_accel_dangle_t9 - d_accel_dangle_t8;
+    let d_accel_dangle_t11 = omega_sq * cos_angle;
+    let d_accel_dangle_t12 = d_accel_dangle_t10 - d_accel_dangle_t11;
+    let d_accel_dangle = d_accel_dangle_t12 - d_accel_dangle_t4;
+    let d_accel_drate_t4 = p1 * d_accel_drate_t1;
+    let d_accel_drate_t5 = d_accel_drate_t2 / d_accel_drate_t3;
+    let d_accel_drate_t6 = d_accel_drate_t5 / t8;
+    let d_accel_drate_t7 = t10 * d_accel_drate_t6;
+    let d_accel_drate_t8 = damping * t10;
+    let d_accel_drate_t9 = rate * d_accel_drate_t8;
+    let d_accel_drate_t10 = t2 + d_accel_drate_t9;
+    let d_accel_drate_t11 = d_accel_drate_t7 - d_accel_drate_t10;
+    let d_accel_drate = d_accel_drate_t11 - d_accel_drate_t4;
     dx[0] = rate; // dx[0]
-    dx[1] = accel; // dx[1]
-    jac[0] = 0.0; // jac[0][0]
-    jac[1] = 1.0; // jac[0][1]
-    jac[2] = t36; // jac[1][0]
-    jac[3] = t45; // jac[1][1]
+    dx[1] = accel; // dx[1], codegen/tests/emit.rs:37
+    jac[0] = 0.0; // jac[0][0] = ∂rate/∂angle
+    jac[1] = 1.0; // jac[0][1] = ∂rate/∂rate
+    jac[2] = d_accel_dangle; // jac[1][0] = ∂accel/∂angle, codegen/tests/emit.rs:37
+    jac[3] = d_accel_drate; // jac[1][1] = ∂accel/∂rate, codegen/tests/emit.rs:37
 }
-
