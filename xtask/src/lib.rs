@@ -2,4 +2,5 @@
 //! `cargo xtask` binary (`main.rs`) is a thin command-line front end.
 
 pub mod fmu;
+pub mod osp;
 pub mod ssp;

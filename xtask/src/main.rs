@@ -94,45 +94,11 @@ fn fmu() -> Result<Vec<std::path::PathBuf>> {
     Ok(paths)
 }
 
-/// `target/fmu/auv_system.ssp` from the FMI 2 archives just written.
+/// `target/fmu/auv_system.ssp` (with a parameter set per law) and the OSP system files beside
+/// it, from the FMI 2 archives just written.
 fn system_ssp(out: &std::path::Path) -> Result<std::path::PathBuf> {
-    use std::io::Read;
-    use xtask::ssp;
-    let mut components = Vec::new();
-    for (name, id) in [("plant", "auv_plant"), ("controller", "auv_controller")] {
-        let path = out.join(format!("{id}.fmu"));
-        let fmu = std::fs::read(&path).map_err(|e| format!("{}: {e}", path.display()))?;
-        let mut zip = zip::ZipArchive::new(std::io::Cursor::new(&fmu))
-            .map_err(|e| format!("{}: {e}", path.display()))?;
-        let mut xml = String::new();
-        zip.by_name("modelDescription.xml")
-            .map_err(|e| format!("{}: {e}", path.display()))?
-            .read_to_string(&mut xml)
-            .map_err(|e| format!("{}: {e}", path.display()))?;
-        components.push(ssp::Component {
-            name: name.to_string(),
-            source: format!("resources/{id}.fmu"),
-            ports: ssp::ports_from_fmi2_xml(&xml)?,
-            fmu,
-        });
-    }
-    let connections = ssp::connections_by_name(&components)?;
-    let ssd = ssp::system_structure(
-        "auv_system",
-        "REMUS 100 plant and path-following controller, coupled by name",
-        &components,
-        &connections,
-        0.0,
-        400.0,
-    );
-    let bytes = ssp::ssp_archive(&ssd, &components)?;
-    let path = xtask::fmu::write_atomically(&out.join("auv_system.ssp"), &bytes)?;
-    println!(
-        "wrote {} ({} components, {} connections)",
-        path.display(),
-        components.len(),
-        connections.len()
-    );
+    let path = xtask::ssp::write_system(out)?;
+    xtask::osp::write_system(out)?;
     Ok(path)
 }
 

@@ -9,6 +9,27 @@
 //! master such as fmpy's `simulate_ssp` expects every declared input connector to be connected.
 //! Connector types are given (`ssc:Real`, `ssc:Integer`, `ssc:Boolean`, `ssc:String`) without
 //! units, so the SSD needs no unit definitions.
+//!
+//! Vendor annotations (SSP 1.0 allows them on the system and the default experiment), so that the
+//! file loads unmodified in the masters that need one:
+//! - `org.openmodelica` on the `ssd:System` (first annotation: OMSimulator reads only the first
+//!   one), `oms:Annotations / oms:SimulationInformation / oms:FixedStepMaster`: OMSimulator's
+//!   SSP 1.0 importer takes the system type from it and fails to add a system without one;
+//! - `org.openmodelica` on the `ssd:DefaultExperiment` (`oms:SimulationInformation`): without an
+//!   `ssc:Annotation` there, OMSimulator takes the file for its old draft format and warns
+//!   "Wrong/deprecated content";
+//! - `com.opensimulationplatform` on the default experiment (`osp:Algorithm /
+//!   osp:FixedStepAlgorithm baseStepSize`): libcosim then steps at the units' 0.02 s without being
+//!   told.
+//!
+//! Parameter sets: one `resources/<name>.ssv` per controller law (`law` is the set's only
+//! parameter), bound to the controller component and selectable by the set's name (Ecos
+//! `--parameterSet`, libcosim's loader, fmpy through `read_ssv`). The laws are those of the
+//! controller's `law` range in its model description, so a new law that the table declares gets a
+//! set (or an error here until it has a name). SSP 1.0 says that when several bindings give the
+//! same parameter the later one wins, while libcosim takes the first binding when no set is named:
+//! the set of the unit's default law is therefore bound both first and last, so either reading
+//! gives the unit's own default.
 
 use std::collections::BTreeSet;
 
@@ -47,49 +68,74 @@ pub struct Component {
 /// A connection `(start element, start connector, end element, end connector)`.
 pub type Connection = (String, String, String, String);
 
-/// Inputs and outputs of an FMI 2.0 `modelDescription.xml` (ScalarVariables in file order).
-pub fn ports_from_fmi2_xml(xml: &str) -> Result<Vec<Port>, String> {
+/// One ScalarVariable of an FMI 2.0 `modelDescription.xml`, the attributes the system files need.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct Fmi2Variable {
+    /// Variable name.
+    pub name: String,
+    /// `causality` (default `local`).
+    pub causality: String,
+    /// `Real`, `Integer`, `Boolean`, `String` or `Enumeration`.
+    pub type_name: String,
+    /// The type element's `unit`, if any.
+    pub unit: Option<String>,
+    /// The type element's `min`, if any (as written).
+    pub min: Option<String>,
+    /// The type element's `max`, if any.
+    pub max: Option<String>,
+    /// The type element's `start`, if any.
+    pub start: Option<String>,
+}
+
+/// Every ScalarVariable of an FMI 2.0 `modelDescription.xml`, in file order.
+pub fn variables_from_fmi2_xml(xml: &str) -> Result<Vec<Fmi2Variable>, String> {
+    let bad = |e: &dyn std::fmt::Display| format!("modelDescription.xml: {e}");
     let mut r = quick_xml::Reader::from_str(xml);
-    let mut ports = Vec::new();
-    let mut current: Option<(String, String)> = None;
+    let mut vars = Vec::new();
+    let mut current: Option<Fmi2Variable> = None;
     loop {
-        match r
-            .read_event()
-            .map_err(|e| format!("modelDescription.xml: {e}"))?
-        {
+        match r.read_event().map_err(|e| bad(&e))? {
             Event::Start(e) | Event::Empty(e) => {
                 let tag = e.name().as_ref().to_vec();
+                let mut attrs = Vec::new();
+                for a in e.attributes() {
+                    let a = a.map_err(|e| bad(&e))?;
+                    let v = a.unescape_value().map_err(|e| bad(&e))?.into_owned();
+                    attrs.push((a.key.as_ref().to_vec(), v));
+                }
+                let get = |k: &[u8]| attrs.iter().find(|a| a.0 == k).map(|a| a.1.clone());
                 if tag == b"ScalarVariable" {
-                    let mut name = String::new();
-                    let mut causality = "local".to_string();
-                    for a in e.attributes() {
-                        let a = a.map_err(|e| format!("modelDescription.xml: {e}"))?;
-                        let v = a
-                            .unescape_value()
-                            .map_err(|e| format!("modelDescription.xml: {e}"))?
-                            .into_owned();
-                        match a.key.as_ref() {
-                            b"name" => name = v,
-                            b"causality" => causality = v,
-                            _ => {}
-                        }
-                    }
-                    current = Some((name, causality));
-                } else if let Some((name, causality)) = current.take() {
-                    let type_name = String::from_utf8_lossy(&tag).into_owned();
-                    if matches!(causality.as_str(), "input" | "output") {
-                        ports.push(Port {
-                            name,
-                            causality,
-                            type_name,
-                        });
-                    }
+                    current = Some(Fmi2Variable {
+                        name: get(b"name").unwrap_or_default(),
+                        causality: get(b"causality").unwrap_or_else(|| "local".into()),
+                        ..Fmi2Variable::default()
+                    });
+                } else if let Some(mut v) = current.take() {
+                    v.type_name = String::from_utf8_lossy(&tag).into_owned();
+                    v.unit = get(b"unit");
+                    v.min = get(b"min");
+                    v.max = get(b"max");
+                    v.start = get(b"start");
+                    vars.push(v);
                 }
             }
-            Event::Eof => return Ok(ports),
+            Event::Eof => return Ok(vars),
             _ => {}
         }
     }
+}
+
+/// Inputs and outputs of an FMI 2.0 `modelDescription.xml` (ScalarVariables in file order).
+pub fn ports_from_fmi2_xml(xml: &str) -> Result<Vec<Port>, String> {
+    Ok(variables_from_fmi2_xml(xml)?
+        .into_iter()
+        .filter(|v| matches!(v.causality.as_str(), "input" | "output"))
+        .map(|v| Port {
+            name: v.name,
+            causality: v.causality,
+            type_name: v.type_name,
+        })
+        .collect())
 }
 
 /// Every output of one component that has the name of an input of another, in component and
@@ -135,14 +181,39 @@ fn start(name: &str, attrs: &[(&str, &str)]) -> BytesStart<'static> {
     e
 }
 
-/// `SystemStructure.ssd` for the components and connections, with a default experiment.
+const NS_SSV: &str = "http://ssp-standard.org/SSP1/SystemStructureParameterValues";
+/// OMSimulator's annotation schema (the URI it writes for the `oms` prefix).
+const NS_OMS: &str =
+    "https://raw.githubusercontent.com/OpenModelica/OMSimulator/master/schema/oms.xsd";
+/// libcosim's SSP annotations.
+const NS_OSP: &str = "http://opensimulationplatform.com/SSP/OSPAnnotations";
+
+/// Experiment and parameter sets of the system.
+#[derive(Clone, Debug)]
+pub struct SystemOptions {
+    /// Default experiment start (s).
+    pub start_time: f64,
+    /// Default experiment stop (s).
+    pub stop_time: f64,
+    /// The fixed communication step the units are made for (s), given to the masters that take
+    /// it from a vendor annotation (OMSimulator, libcosim).
+    pub step_size: f64,
+    /// `(component, [ssv source paths in the archive, in binding order])`.
+    pub parameter_bindings: Vec<(String, Vec<String>)>,
+}
+
+fn real(x: f64) -> String {
+    format!("{x:?}")
+}
+
+/// `SystemStructure.ssd` for the components and connections, with a default experiment, the
+/// vendor annotations (module docs) and the parameter bindings.
 pub fn system_structure(
     system: &str,
     description: &str,
     components: &[Component],
     connections: &[Connection],
-    start_time: f64,
-    stop_time: f64,
+    options: &SystemOptions,
 ) -> String {
     let connected: BTreeSet<(&str, &str)> = connections
         .iter()
@@ -153,12 +224,16 @@ pub fn system_structure(
     let mut ev = |e: Event<'_>| {
         let _ = w.write_event(e);
     };
+    let step = real(options.step_size);
     ev(Event::Decl(BytesDecl::new("1.0", Some("UTF-8"), None)));
     ev(Event::Start(start(
         "ssd:SystemStructureDescription",
         &[
             ("xmlns:ssc", NS_SSC),
             ("xmlns:ssd", NS_SSD),
+            ("xmlns:ssv", NS_SSV),
+            ("xmlns:oms", NS_OMS),
+            ("xmlns:osp", NS_OSP),
             ("version", "1.0"),
             ("name", system),
             ("generationTool", "cargo xtask fmu"),
@@ -193,6 +268,23 @@ pub fn system_structure(
             ev(Event::End(BytesEnd::new("ssd:Connector")));
         }
         ev(Event::End(BytesEnd::new("ssd:Connectors")));
+        if let Some((_, sources)) = options
+            .parameter_bindings
+            .iter()
+            .find(|(name, s)| *name == c.name && !s.is_empty())
+        {
+            ev(Event::Start(start("ssd:ParameterBindings", &[])));
+            for source in sources {
+                ev(Event::Empty(start(
+                    "ssd:ParameterBinding",
+                    &[
+                        ("type", "application/x-ssp-parameter-set"),
+                        ("source", source.as_str()),
+                    ],
+                )));
+            }
+            ev(Event::End(BytesEnd::new("ssd:ParameterBindings")));
+        }
         ev(Event::End(BytesEnd::new("ssd:Component")));
     }
     ev(Event::End(BytesEnd::new("ssd:Elements")));
@@ -209,25 +301,248 @@ pub fn system_structure(
         )));
     }
     ev(Event::End(BytesEnd::new("ssd:Connections")));
-    ev(Event::End(BytesEnd::new("ssd:System")));
-    let (t0, t1) = (format!("{start_time:?}"), format!("{stop_time:?}"));
+    // OMSimulator: the system type (a fixed-step master for co-simulation units).
+    ev(Event::Start(start("ssd:Annotations", &[])));
+    ev(Event::Start(start(
+        "ssc:Annotation",
+        &[("type", "org.openmodelica")],
+    )));
+    ev(Event::Start(start("oms:Annotations", &[])));
+    ev(Event::Start(start("oms:SimulationInformation", &[])));
     ev(Event::Empty(start(
+        "oms:FixedStepMaster",
+        &[
+            ("description", "oms-ma"),
+            ("stepSize", step.as_str()),
+            ("relativeTolerance", "0.0001"),
+        ],
+    )));
+    ev(Event::End(BytesEnd::new("oms:SimulationInformation")));
+    ev(Event::End(BytesEnd::new("oms:Annotations")));
+    ev(Event::End(BytesEnd::new("ssc:Annotation")));
+    ev(Event::End(BytesEnd::new("ssd:Annotations")));
+    ev(Event::End(BytesEnd::new("ssd:System")));
+    let (t0, t1) = (real(options.start_time), real(options.stop_time));
+    ev(Event::Start(start(
         "ssd:DefaultExperiment",
         &[("startTime", t0.as_str()), ("stopTime", t1.as_str())],
     )));
+    ev(Event::Start(start("ssd:Annotations", &[])));
+    ev(Event::Start(start(
+        "ssc:Annotation",
+        &[("type", "org.openmodelica")],
+    )));
+    ev(Event::Start(start("oms:Annotations", &[])));
+    let result_file = format!("{system}_res.mat");
+    ev(Event::Empty(start(
+        "oms:SimulationInformation",
+        &[
+            ("resultFile", result_file.as_str()),
+            ("loggingInterval", "0.0"),
+            ("bufferSize", "10"),
+        ],
+    )));
+    ev(Event::End(BytesEnd::new("oms:Annotations")));
+    ev(Event::End(BytesEnd::new("ssc:Annotation")));
+    ev(Event::Start(start(
+        "ssc:Annotation",
+        &[("type", "com.opensimulationplatform")],
+    )));
+    ev(Event::Start(start("osp:Algorithm", &[])));
+    ev(Event::Empty(start(
+        "osp:FixedStepAlgorithm",
+        &[("baseStepSize", step.as_str())],
+    )));
+    ev(Event::End(BytesEnd::new("osp:Algorithm")));
+    ev(Event::End(BytesEnd::new("ssc:Annotation")));
+    ev(Event::End(BytesEnd::new("ssd:Annotations")));
+    ev(Event::End(BytesEnd::new("ssd:DefaultExperiment")));
     ev(Event::End(BytesEnd::new("ssd:SystemStructureDescription")));
     let mut text = String::from_utf8_lossy(&w.into_inner()).into_owned();
     text.push('\n');
     text
 }
 
-/// The `.ssp` bytes: `SystemStructure.ssd` first, then each component's FMU at its source path.
-pub fn ssp_archive(ssd: &str, components: &[Component]) -> Result<Vec<u8>, String> {
+/// A parameter value of an `.ssv` file.
+#[derive(Clone, Debug, PartialEq)]
+pub enum ParameterValue {
+    /// `ssv:Real`.
+    Real(f64),
+    /// `ssv:Integer`.
+    Integer(i64),
+}
+
+/// An SSP 1.0 parameter-value file (`ssv:ParameterSet`) with the given name and parameters
+/// (names relative to the component it is bound to).
+pub fn parameter_set_ssv(name: &str, parameters: &[(String, ParameterValue)]) -> String {
+    let mut w = Writer::new_with_indent(Vec::new(), b' ', 2);
+    let mut ev = |e: Event<'_>| {
+        let _ = w.write_event(e);
+    };
+    ev(Event::Decl(BytesDecl::new("1.0", Some("UTF-8"), None)));
+    ev(Event::Start(start(
+        "ssv:ParameterSet",
+        &[
+            ("xmlns:ssc", NS_SSC),
+            ("xmlns:ssv", NS_SSV),
+            ("version", "1.0"),
+            ("name", name),
+        ],
+    )));
+    ev(Event::Start(start("ssv:Parameters", &[])));
+    for (p, value) in parameters {
+        ev(Event::Start(start(
+            "ssv:Parameter",
+            &[("name", p.as_str())],
+        )));
+        let (tag, text) = match value {
+            ParameterValue::Real(x) => ("ssv:Real", real(*x)),
+            ParameterValue::Integer(n) => ("ssv:Integer", n.to_string()),
+        };
+        ev(Event::Empty(start(tag, &[("value", text.as_str())])));
+        ev(Event::End(BytesEnd::new("ssv:Parameter")));
+    }
+    ev(Event::End(BytesEnd::new("ssv:Parameters")));
+    ev(Event::End(BytesEnd::new("ssv:ParameterSet")));
+    let mut text = String::from_utf8_lossy(&w.into_inner()).into_owned();
+    text.push('\n');
+    text
+}
+
+/// Parameter-set names of the controller's laws, by `law` value (the names the study files and
+/// the README use).
+pub const LAW_SET_NAMES: [(i64, &str); 4] =
+    [(1, "AC"), (2, "PID"), (3, "extended"), (4, "adaptive")];
+
+/// `(set name, law)` for every value of the controller's `law` range (its `min`..`max` in the
+/// model description), and the default law (its `start`).
+pub fn law_parameter_sets(
+    controller: &[Fmi2Variable],
+) -> Result<(Vec<(String, i64)>, i64), String> {
+    let law = controller
+        .iter()
+        .find(|v| v.name == "law" && v.type_name == "Integer")
+        .ok_or("controller: no Integer variable `law`")?;
+    let num = |what: &str, s: &Option<String>| -> Result<i64, String> {
+        s.as_deref()
+            .ok_or_else(|| format!("controller: `law` has no {what}"))?
+            .parse()
+            .map_err(|e| format!("controller: `law` {what}: {e}"))
+    };
+    let (min, max, default) = (
+        num("min", &law.min)?,
+        num("max", &law.max)?,
+        num("start", &law.start)?,
+    );
+    let mut sets = Vec::new();
+    for n in min..=max {
+        let name = LAW_SET_NAMES
+            .iter()
+            .find(|(k, _)| *k == n)
+            .ok_or_else(|| {
+                format!("controller law {n} has no parameter-set name in xtask/src/ssp.rs")
+            })?
+            .1;
+        sets.push((name.to_string(), n));
+    }
+    if !(min..=max).contains(&default) {
+        return Err(format!(
+            "controller: default law {default} outside {min}..={max}"
+        ));
+    }
+    Ok((sets, default))
+}
+
+/// The `.ssp` bytes: `SystemStructure.ssd` first, then each component's FMU at its source path,
+/// then the other resources (`(path, bytes)`, e.g. parameter sets).
+pub fn ssp_archive(
+    ssd: &str,
+    components: &[Component],
+    resources: &[(String, Vec<u8>)],
+) -> Result<Vec<u8>, String> {
     let mut entries = vec![("SystemStructure.ssd".to_string(), ssd.as_bytes().to_vec())];
     for c in components {
         entries.push((c.source.clone(), c.fmu.clone()));
     }
+    entries.extend(resources.iter().cloned());
     zip_entries(&entries)
+}
+
+/// Reads `modelDescription.xml` out of an `.fmu`'s bytes.
+pub fn model_description_of(fmu: &[u8]) -> Result<String, String> {
+    use std::io::Read;
+    let mut zip = zip::ZipArchive::new(std::io::Cursor::new(fmu)).map_err(|e| e.to_string())?;
+    let mut xml = String::new();
+    zip.by_name("modelDescription.xml")
+        .map_err(|e| e.to_string())?
+        .read_to_string(&mut xml)
+        .map_err(|e| e.to_string())?;
+    Ok(xml)
+}
+
+/// Writes `out/auv_system.ssp` from the FMI 2 archives `out/auv_plant.fmu` and
+/// `out/auv_controller.fmu` (components `plant` and `controller`), with a parameter set per
+/// controller law. Returns the path.
+pub fn write_system(out: &std::path::Path) -> Result<std::path::PathBuf, String> {
+    let mut components = Vec::new();
+    let mut controller_vars = Vec::new();
+    for (name, id) in [("plant", "auv_plant"), ("controller", "auv_controller")] {
+        let path = out.join(format!("{id}.fmu"));
+        let fmu = std::fs::read(&path).map_err(|e| format!("{}: {e}", path.display()))?;
+        let xml = model_description_of(&fmu).map_err(|e| format!("{}: {e}", path.display()))?;
+        if name == "controller" {
+            controller_vars = variables_from_fmi2_xml(&xml)?;
+        }
+        components.push(Component {
+            name: name.to_string(),
+            source: format!("resources/{id}.fmu"),
+            ports: ports_from_fmi2_xml(&xml)?,
+            fmu,
+        });
+    }
+    let connections = connections_by_name(&components)?;
+    let (sets, default) = law_parameter_sets(&controller_vars)?;
+    let mut resources = Vec::new();
+    let mut sources = Vec::new();
+    let source_of = |name: &str| format!("resources/{name}.ssv");
+    for (name, law) in &sets {
+        let ssv = parameter_set_ssv(name, &[("law".to_string(), ParameterValue::Integer(*law))]);
+        resources.push((source_of(name), ssv.into_bytes()));
+        sources.push(source_of(name));
+    }
+    // The default law's set first (libcosim's choice when none is named) and last (SSP 1.0:
+    // the later binding wins).
+    if let Some((name, _)) = sets.iter().find(|(_, law)| *law == default) {
+        sources.retain(|s| *s != source_of(name));
+        sources.insert(0, source_of(name));
+        sources.push(source_of(name));
+    }
+    let options = SystemOptions {
+        start_time: 0.0,
+        stop_time: 400.0,
+        step_size: 0.02,
+        parameter_bindings: vec![("controller".to_string(), sources)],
+    };
+    let ssd = system_structure(
+        "auv_system",
+        "REMUS 100 plant and path-following controller, coupled by name",
+        &components,
+        &connections,
+        &options,
+    );
+    let bytes = ssp_archive(&ssd, &components, &resources)?;
+    let path = crate::fmu::write_atomically(&out.join("auv_system.ssp"), &bytes)?;
+    println!(
+        "wrote {} ({} components, {} connections, parameter sets {})",
+        path.display(),
+        components.len(),
+        connections.len(),
+        sets.iter()
+            .map(|s| s.0.as_str())
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
+    Ok(path)
 }
 
 #[cfg(test)]
@@ -274,7 +589,13 @@ mod tests {
                 ("b".into(), "u".into(), "a".into(), "u".into()),
             ]
         );
-        let ssd = system_structure("s", "test", &comps, &cons, 0.0, 400.0);
+        let options = SystemOptions {
+            start_time: 0.0,
+            stop_time: 400.0,
+            step_size: 0.02,
+            parameter_bindings: vec![("b".into(), vec!["resources/k.ssv".into()])],
+        };
+        let ssd = system_structure("s", "test", &comps, &cons, &options);
         assert!(
             ssd.contains(r#"<ssd:Connector name="d" kind="output">"#),
             "{ssd}"
@@ -283,6 +604,77 @@ mod tests {
             !ssd.contains(r#"name="w""#),
             "unconnected input left out: {ssd}"
         );
-        assert!(ssd.contains(r#"<ssd:DefaultExperiment startTime="0.0" stopTime="400.0"/>"#));
+        assert!(ssd.contains(r#"<ssd:DefaultExperiment startTime="0.0" stopTime="400.0">"#));
+        assert!(ssd.contains(r#"<oms:FixedStepMaster description="oms-ma" stepSize="0.02""#));
+        assert!(ssd.contains(r#"<osp:FixedStepAlgorithm baseStepSize="0.02"/>"#));
+        let b = ssd.find(r#"<ssd:Component name="b""#).unwrap();
+        let binding = ssd.find(r#"source="resources/k.ssv""#).unwrap();
+        assert!(binding > b, "the binding is on component b: {ssd}");
+    }
+}
+
+#[cfg(test)]
+mod parameter_set_tests {
+    use super::*;
+
+    fn law(min: &str, max: &str, start: &str) -> Vec<Fmi2Variable> {
+        vec![Fmi2Variable {
+            name: "law".into(),
+            causality: "parameter".into(),
+            type_name: "Integer".into(),
+            min: Some(min.into()),
+            max: Some(max.into()),
+            start: Some(start.into()),
+            ..Fmi2Variable::default()
+        }]
+    }
+
+    #[test]
+    fn one_set_per_law_of_the_declared_range() {
+        let (sets, default) = law_parameter_sets(&law("1", "3", "1")).unwrap();
+        let names: Vec<&str> = sets.iter().map(|s| s.0.as_str()).collect();
+        assert_eq!(names, ["AC", "PID", "extended"]);
+        assert_eq!(default, 1);
+        let (sets, _) = law_parameter_sets(&law("1", "4", "2")).unwrap();
+        assert_eq!(sets.last().unwrap(), &("adaptive".to_string(), 4));
+        assert!(
+            law_parameter_sets(&law("1", "5", "1")).is_err(),
+            "law 5 has no name"
+        );
+        assert!(law_parameter_sets(&law("1", "3", "7")).is_err());
+        assert!(law_parameter_sets(&[]).is_err());
+    }
+
+    #[test]
+    fn ssv_names_the_set_and_types_the_values() {
+        let ssv = parameter_set_ssv(
+            "PID",
+            &[
+                ("law".into(), ParameterValue::Integer(2)),
+                ("k".into(), ParameterValue::Real(0.5)),
+            ],
+        );
+        assert!(ssv.contains(r#"<ssv:ParameterSet xmlns:ssc="#), "{ssv}");
+        assert!(ssv.contains(r#"name="PID">"#), "{ssv}");
+        assert!(ssv.contains(r#"<ssv:Parameter name="law">"#), "{ssv}");
+        assert!(ssv.contains(r#"<ssv:Integer value="2"/>"#), "{ssv}");
+        assert!(ssv.contains(r#"<ssv:Real value="0.5"/>"#), "{ssv}");
+    }
+
+    #[test]
+    fn variables_carry_units_and_ranges() {
+        let xml = r#"<fmiModelDescription><ModelVariables>
+            <ScalarVariable name="x" valueReference="1" causality="output"><Real unit="m"/></ScalarVariable>
+            <ScalarVariable name="law" valueReference="2" causality="parameter"><Integer min="1" max="3" start="1"/></ScalarVariable>
+            <ScalarVariable name="t" valueReference="3"><Real/></ScalarVariable>
+        </ModelVariables></fmiModelDescription>"#;
+        let v = variables_from_fmi2_xml(xml).unwrap();
+        assert_eq!(v.len(), 3);
+        assert_eq!(v[0].unit.as_deref(), Some("m"));
+        assert_eq!(
+            (v[1].min.as_deref(), v[1].max.as_deref()),
+            (Some("1"), Some("3"))
+        );
+        assert_eq!(v[2].causality, "local");
     }
 }
