@@ -276,7 +276,8 @@ pub fn group_connections(simulators: &[Simulator]) -> Vec<(String, String, &'sta
     out
 }
 
-/// `OspSystemStructure.xml`: the simulators at `step` (s), the group connections.
+/// `OspSystemStructure.xml`: the simulators at `step` (s) with the fixed-step algorithm, the
+/// group connections.
 pub fn system_structure(simulators: &[Simulator], step: f64) -> String {
     let step = format!("{step:?}");
     let mut w = Writer::new_with_indent(Vec::new(), b' ', 2);
@@ -288,7 +289,12 @@ pub fn system_structure(simulators: &[Simulator], step: f64) -> String {
         "OspSystemStructure",
         &[("xmlns", NS_OSP_SS), ("version", "0.1")],
     )));
-    for (tag, text) in [("StartTime", "0.0"), ("BaseStepSize", step.as_str())] {
+    // libcosim 0.11 refuses a structure without an explicit algorithm.
+    for (tag, text) in [
+        ("StartTime", "0.0"),
+        ("BaseStepSize", step.as_str()),
+        ("Algorithm", "fixedStep"),
+    ] {
         ev(Event::Start(start(tag, &[])));
         ev(Event::Text(BytesText::new(text)));
         ev(Event::End(BytesEnd::new(tag)));

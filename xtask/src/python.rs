@@ -1,4 +1,5 @@
-//! The Python side of the tests: a local venv with fmpy, pythonfmu and pytest.
+//! The Python side of the tests: a local venv with fmpy, pythonfmu, pytest, Dask and the
+//! third-party masters libcosim (`libcosimpy`) and Ecos (`ecospy`).
 
 use std::path::PathBuf;
 
@@ -39,8 +40,28 @@ pub fn venv() -> Result<PathBuf> {
     Ok(python)
 }
 
+/// Ecos's wheel links Debian's oneTBB runtime (`libtbb.so.12`), which it does not bundle:
+/// install `libtbb12` when it is missing and we may (root), else say what to install.
+pub fn ensure_libtbb() -> Result<()> {
+    let found = ["/usr/lib/x86_64-linux-gnu/libtbb.so.12", "/usr/lib/libtbb.so.12"]
+        .iter()
+        .any(|p| std::path::Path::new(p).exists());
+    if found {
+        return Ok(());
+    }
+    let root = crate::util::capture("id", &["-u"])
+        .map(|s| s.trim() == "0")
+        .unwrap_or(false);
+    if !root {
+        return Err("the Ecos tests need libtbb.so.12: install Debian's libtbb12".into());
+    }
+    run("apt-get", &["update", "-qq"])?;
+    run("apt-get", &["install", "-y", "-qq", "libtbb12"])
+}
+
 /// Runs the pytest suite under `tests/python` with the venv's interpreter.
 pub fn pytest() -> Result<()> {
+    ensure_libtbb()?;
     let python = venv()?;
     run(
         &python.to_string_lossy(),

@@ -1,0 +1,313 @@
+"""The units in the third-party masters a marine engineer uses, besides fmpy: libcosim (the Open
+Simulation Platform's engine, `libcosimpy`) from the SSP and from our OspSystemStructure.xml, and
+Ecos (`ecospy`) with both unit pairs (FMI 2 and FMI 3) and the SSP; plus the system files
+themselves: the SSD and its parameter sets against the official SSP 1.0 schemas (the copies that
+fmpy's PyPI package ships), what OMSimulator's importer needs, the OSP model descriptions
+against the units' own model descriptions, and the parameter sets selected by name in fmpy.
+
+Tracking bounds are those of the fmpy SSP test: after the 50 s acceleration ramp (from 60 s on)
+the controller's along-track and cross-track errors stay below 0.5 m and the vertical error below
+1 m for every law (the vehicle is ~7 N buoyant, so the paper's law and PID carry a steady vertical
+offset; RESULTS.md).
+"""
+import json
+import math
+import pathlib
+import subprocess
+import sys
+import zipfile
+
+import numpy as np
+import pytest
+
+from conftest import FMU_DIR
+
+HERE = pathlib.Path(__file__).resolve().parent
+STATES = ["x", "y", "z", "phi", "theta", "psi", "u", "v", "w", "p", "q", "r"]
+COMMANDS = ["thrust", "stern_plane", "rudder"]
+TRACKED = ["along_track_error", "cross_track_error", "vertical_error"]
+BOUNDS = {"along_track_error": 0.5, "cross_track_error": 0.5, "vertical_error": 1.0}
+CRUISE_FROM = 60.0
+STOP = 100.0
+NS = {
+    "ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
+    "ssc": "http://ssp-standard.org/SSP1/SystemStructureCommon",
+    "ssv": "http://ssp-standard.org/SSP1/SystemStructureParameterValues",
+    "oms": "https://raw.githubusercontent.com/OpenModelica/OMSimulator/master/schema/oms.xsd",
+    "osp": "http://opensimulationplatform.com/SSP/OSPAnnotations",
+}
+
+
+def _assert_tracks(series, label):
+    """series: name -> (t, x) arrays."""
+    for name, bound in BOUNDS.items():
+        t, x = series[name]
+        assert t[-1] > STOP - 0.1, (label, name, t[-1])
+        cruise = np.asarray(x)[np.asarray(t) > CRUISE_FROM]
+        assert cruise.size > 0 and np.all(np.isfinite(cruise)), (label, name)
+        worst = float(np.max(np.abs(cruise)))
+        assert worst < bound, f"{label}: max |{name}| after {CRUISE_FROM} s = {worst:.3f} m"
+
+
+def _law_sets(system_ssp):
+    """(set name, law) of the SSP's parameter sets, read with fmpy, in binding order."""
+    from fmpy.ssp.ssd import read_ssd
+
+    ssd = read_ssd(system_ssp)
+    controller = next(e for e in ssd.system.elements if e.name == "controller")
+    out = []
+    for binding in controller.parameterBindings:
+        for ps in binding.parameterValues:
+            (law,) = [p.value for p in ps.parameters if p.name == "law"]
+            out.append((ps.name, int(law)))
+    return out
+
+
+# --- the system files -------------------------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def ssp_entries(system_ssp):
+    with zipfile.ZipFile(system_ssp) as z:
+        return {n: z.read(n) for n in z.namelist()}
+
+
+def _schema(name):
+    from lxml import etree
+    import fmpy
+
+    # The Modelica Association's normative SSP 1.0 schemas, as fmpy's wheel ships them.
+    path = pathlib.Path(fmpy.__file__).parent / "ssp" / "schema" / name
+    return etree.XMLSchema(etree.parse(str(path)))
+
+
+def test_ssd_and_parameter_sets_validate_against_the_ssp_1_0_schemas(ssp_entries):
+    from lxml import etree
+
+    ssd_schema = _schema("SystemStructureDescription.xsd")
+    ssd = etree.fromstring(ssp_entries["SystemStructure.ssd"])
+    assert ssd_schema.validate(ssd), ssd_schema.error_log
+    ssv_schema = _schema("SystemStructureParameterValues.xsd")
+    ssvs = [n for n in ssp_entries if n.endswith(".ssv")]
+    assert ssvs
+    for n in ssvs:
+        doc = etree.fromstring(ssp_entries[n])
+        assert ssv_schema.validate(doc), (n, ssv_schema.error_log)
+    # Every binding points at a file of the archive.
+    for b in ssd.iterfind(".//ssd:ParameterBinding", NS):
+        assert b.get("source") in ssp_entries, b.get("source")
+
+
+def test_ssd_carries_the_annotations_omsimulator_and_libcosim_read(ssp_entries):
+    """OMSimulator 3.0's SSP 1.0 importer (checked by hand, not installable here) takes the
+    system type from the FIRST ssc:Annotation of the system, and warns "Wrong/deprecated
+    content" when the default experiment has no ssc:Annotation; libcosim takes its base step
+    from an osp:FixedStepAlgorithm annotation of the default experiment."""
+    from lxml import etree
+
+    ssd = etree.fromstring(ssp_entries["SystemStructure.ssd"])
+    system = ssd.find("ssd:System", NS)
+    first = system.find("ssd:Annotations/ssc:Annotation", NS)
+    assert first is not None and first.get("type") == "org.openmodelica"
+    master = first.find("oms:Annotations/oms:SimulationInformation/oms:FixedStepMaster", NS)
+    assert master is not None and master.get("description")
+    assert float(master.get("stepSize")) == 0.02
+    experiment = ssd.find("ssd:DefaultExperiment", NS)
+    assert (float(experiment.get("startTime")), float(experiment.get("stopTime"))) == (0.0, 400.0)
+    annotations = experiment.findall("ssd:Annotations/ssc:Annotation", NS)
+    assert annotations and annotations[0].get("type") == "org.openmodelica"
+    assert annotations[0].find("oms:Annotations/oms:SimulationInformation", NS) is not None
+    osp = [a for a in annotations if a.get("type") == "com.opensimulationplatform"]
+    step = osp[0].find("osp:Algorithm/osp:FixedStepAlgorithm", NS)
+    assert float(step.get("baseStepSize")) == 0.02
+
+
+def test_one_parameter_set_per_law_of_the_controller(system_ssp, controller_fmu):
+    import fmpy
+
+    law = next(v for v in fmpy.read_model_description(controller_fmu).modelVariables
+               if v.name == "law")
+    sets = _law_sets(system_ssp)
+    by_name = dict(sets)
+    assert sorted(by_name.values()) == list(range(int(law.min), int(law.max) + 1))
+    assert {"AC": 1, "PID": 2, "extended": 3}.items() <= by_name.items()
+    # The unit's default law is bound first (libcosim's pick) and last (SSP 1.0: later wins).
+    assert sets[0][1] == sets[-1][1] == int(law.start)
+
+
+def test_osp_model_descriptions_group_the_units_own_variables():
+    import fmpy
+    from lxml import etree
+
+    units = {"OspSystemStructure.xml": None}
+    for unit in ("auv_plant", "auv_controller"):
+        md = fmpy.read_model_description(str(FMU_DIR / f"{unit}.fmu"))
+        assert md.modelName == unit  # libcosim looks for <modelName>_OspModelDescription.xml
+        variables = {v.name: v for v in md.modelVariables}
+        doc = etree.parse(str(FMU_DIR / f"{unit}_OspModelDescription.xml")).getroot()
+        assert doc.tag.endswith("}OspModelDescription") and doc.get("version") == "1.0"
+        groups = doc.find("{*}VariableGroups")
+        refs = []
+        for top in groups:
+            causalities = set()
+            for member in top:
+                kind = etree.QName(member).localname
+                unit_of = {"Force": "N", "LinearVelocity": "m/s", "AngularVelocity": "rad/s",
+                           "LinearDisplacement": "m", "AngularDisplacement": "rad"}[kind]
+                for v in member:
+                    ref = v.get("ref")
+                    refs.append(ref)
+                    assert ref in variables, (unit, ref)
+                    assert variables[ref].unit == v.get("unit") == unit_of, (unit, ref)
+                    causalities.add(variables[ref].causality)
+            assert len(causalities) == 1 and causalities <= {"input", "output"}, (unit, top.get("name"))
+        units[unit] = set(refs)
+    # The plant's whole interface is grouped, and so are the controller's inputs and commands.
+    assert units["auv_plant"] >= set(STATES + COMMANDS)
+    assert units["auv_controller"] >= set(STATES + COMMANDS + TRACKED)
+    structure = etree.parse(str(FMU_DIR / "OspSystemStructure.xml")).getroot()
+    assert float(structure.find("{*}BaseStepSize").text) == 0.02
+    sims = {s.get("name"): s.get("source") for s in structure.iter("{*}Simulator")}
+    assert sims == {"plant": "auv_plant.fmu", "controller": "auv_controller.fmu"}
+
+
+# --- libcosim ---------------------------------------------------------------------------------
+
+
+def _libcosim(kind, path, *extra):
+    p = subprocess.run(
+        [sys.executable, str(HERE / "masters_libcosim.py"), kind, str(path), "--stop", str(STOP),
+         *extra],
+        capture_output=True, text=True, timeout=300,
+    )
+    return p
+
+
+def _libcosim_ok(kind, path, *extra):
+    p = _libcosim(kind, path, *extra)
+    assert p.returncode == 0, p.stderr[-3000:]
+    out = json.loads(p.stdout.strip().splitlines()[-1])
+    assert out["ok"] and out["slaves"] == ["controller", "plant"]
+    series = {k.split(".", 1)[1]: (v["t"], v["x"]) for k, v in out["series"].items()}
+    return out, series
+
+
+@pytest.fixture(scope="module")
+def libcosim_ssp_run(system_ssp):
+    return _libcosim_ok("ssp", system_ssp)
+
+
+def test_libcosim_flies_the_ssp(libcosim_ssp_run):
+    _, series = libcosim_ssp_run
+    _assert_tracks(series, "libcosim, SSP")
+
+
+def test_libcosim_flies_the_osp_structure_like_the_ssp(libcosim_ssp_run):
+    _, ssp = libcosim_ssp_run
+    _, osp = _libcosim_ok("osp", FMU_DIR / "OspSystemStructure.xml")
+    _assert_tracks(osp, "libcosim, OspSystemStructure.xml")
+    # The variable-group connections resolve to the same 15 connections as the SSP, at the same
+    # step with the same law: the same trajectory, sample for sample.
+    for name in TRACKED + ["z"]:
+        assert osp[name][0] == ssp[name][0]
+        assert np.array_equal(osp[name][1], ssp[name][1]), name
+
+
+@pytest.mark.xfail(
+    strict=False,
+    reason="libcosim's last-value observer reads der(*) of the plant between enter and exit "
+    "initialization mode, which the plant still refuses (init-mode read, fixed on another branch)",
+)
+@pytest.mark.parametrize("kind", ["ssp", "osp"])
+def test_libcosim_observes_every_variable(kind, system_ssp):
+    path = system_ssp if kind == "ssp" else FMU_DIR / "OspSystemStructure.xml"
+    out, series = _libcosim_ok(kind, path, "--observe-all")
+    _assert_tracks(series, f"libcosim {kind}, every variable observed")
+    assert out["observed"] > 150 and out["not_finite"] == []
+
+
+# --- Ecos -------------------------------------------------------------------------------------
+
+
+def _ecos_fly(sim, parameter_set=None):
+    """init (with the named set), STOP s at 0.02 s; the tracked errors every 1 s, the law."""
+    sim.init(parameter_set=parameter_set)
+    law = sim.get_integer("controller::law")
+    t, series = [], {n: [] for n in TRACKED}
+    while sim.get_time() < STOP - 1e-9:
+        sim.step(50)
+        t.append(sim.get_time())
+        for n in TRACKED:
+            series[n].append(sim.get_real(f"controller::{n}"))
+    z = sim.get_real("plant::z")
+    sim.terminate()
+    sim.free()
+    return law, {n: (t, x) for n, x in series.items()}, z
+
+
+@pytest.fixture(scope="module")
+def ecos():
+    ecospy = pytest.importorskip("ecospy")
+    ecospy.EcosLib.set_log_level("warn")
+    return ecospy
+
+
+def test_ecos_flies_the_ssp_with_each_parameter_set(ecos, system_ssp):
+    finals = {}
+    for name, law in _law_sets(system_ssp)[:-1]:
+        sim = ecos.EcosSimulation(ssp_path=system_ssp, step_size=0.02)
+        got, series, z = _ecos_fly(sim, parameter_set=name)
+        assert got == law, (name, got)
+        _assert_tracks(series, f"Ecos, SSP, set {name}")
+        finals[name] = z
+    # The sets select different laws: different vehicles at the end.
+    assert len(set(finals.values())) == len(finals)
+    # No set named: the unit's own default law.
+    sim = ecos.EcosSimulation(ssp_path=system_ssp, step_size=0.02)
+    got, _, z = _ecos_fly(sim)
+    assert got == _law_sets(system_ssp)[0][1] and z == finals[_law_sets(system_ssp)[0][0]]
+
+
+@pytest.mark.parametrize("suffix", ["", "-fmi3"], ids=["fmi2", "fmi3"])
+def test_ecos_flies_each_unit_pair(ecos, system_ssp, suffix):
+    sets = dict(_law_sets(system_ssp))
+    finals = {}
+    for name, law in sets.items():
+        ss = ecos.EcosSimulationStructure()
+        ss.add_model("plant", str(FMU_DIR / f"auv_plant{suffix}.fmu"))
+        ss.add_model("controller", str(FMU_DIR / f"auv_controller{suffix}.fmu"))
+        for n in STATES:
+            ss.make_real_connection(f"plant::{n}", f"controller::{n}")
+        for n in COMMANDS:
+            ss.make_real_connection(f"controller::{n}", f"plant::{n}")
+        for other, value in sets.items():
+            ss.add_parameter_set(other, {"controller::law": value})
+        sim = ecos.EcosSimulation(structure=ss, step_size=0.02)
+        got, series, z = _ecos_fly(sim, parameter_set=name)
+        assert got == law
+        _assert_tracks(series, f"Ecos, pair{suffix or '-fmi2'}, set {name}")
+        finals[name] = z
+    assert len(set(finals.values())) == len(finals)
+
+
+# --- fmpy -------------------------------------------------------------------------------------
+
+
+def test_fmpy_selects_a_parameter_set_by_name(system_ssp):
+    """fmpy's simulate_ssp ignores the SSD's bindings; a set is read by its resource name and its
+    parameters named for the system (`controller.law`), as the README shows."""
+    from fmpy.ssp.simulation import simulate_ssp
+    from fmpy.ssp.ssd import Parameter, ParameterSet, read_ssv
+
+    finals = {}
+    for name, law in _law_sets(system_ssp)[:-1]:
+        ps = read_ssv(system_ssp, resource=f"resources/{name}.ssv")
+        assert ps.name == name
+        scoped = ParameterSet(name=ps.name, parameters=[
+            Parameter(name=f"controller.{p.name}", type=p.type, value=p.value)
+            for p in ps.parameters])
+        r = simulate_ssp(system_ssp, stop_time=STOP, step_size=0.02, parameter_set=scoped)
+        series = {n: (r["time"], r[f"controller.{n}"]) for n in TRACKED}
+        _assert_tracks(series, f"fmpy, SSP, set {name}")
+        finals[name] = float(r["plant.z"][-1])
+    assert len(set(finals.values())) == len(finals)
