@@ -6,10 +6,15 @@
     python -m auv_study run --samples DIR/samples.csv --local-workers 2
     # no Dask at all: in this process
     python -m auv_study run --samples DIR/samples.csv --in-process
+    # continue a study that was interrupted (killed client, lost cluster): fly only the runs
+    # that DIR/metrics.partial.csv does not have yet
+    python -m auv_study run --samples DIR/samples.csv --scheduler tcp://host:8786 --resume
 
 The table comes from the Rust side (`cargo run --release -p study -- sample STUDY.toml --out
 DIR`, or `cargo xtask study STUDY.toml --scheduler ADDR`, which does all three steps: sample,
-this, report). Writes DIR/metrics.csv (the Rust engine's columns) unless --out says otherwise.
+this, report). Writes DIR/metrics.csv (the Rust engine's columns) unless --out says otherwise;
+while it runs, every finished run is appended to metrics.partial.csv beside it (the journal
+that --resume continues from), removed when the study is complete.
 """
 
 import argparse
@@ -18,7 +23,7 @@ import sys
 import time
 
 from .engine import Progress, load_fmus, run_dask, run_local
-from .table import read_samples, write_metrics
+from .table import Journal, read_journal, read_samples, write_metrics
 
 
 def main(argv=None):
@@ -36,17 +41,32 @@ def main(argv=None):
     where.add_argument("--in-process", action="store_true", help="no Dask: run here, in order")
     r.add_argument("--limit", type=int, help="only the first N rows (a quick check)")
     r.add_argument("--quiet", action="store_true")
+    r.add_argument("--resume", action="store_true",
+                   help="keep the runs metrics.partial.csv already has, fly the others")
     a = ap.parse_args(argv)
 
     rows = read_samples(a.samples)
     if a.limit:
         rows = rows[: a.limit]
     out = a.out or os.path.join(os.path.dirname(os.path.abspath(a.samples)), "metrics.csv")
+    journal_path = os.path.join(os.path.dirname(os.path.abspath(out)), "metrics.partial.csv")
+    done = {}
+    if a.resume and os.path.exists(journal_path):
+        laws = {r["run"]: r["law"] for r in rows}
+        for r in read_journal(journal_path):
+            if laws.get(r["run"]) != r["law"]:
+                raise SystemExit(f"--resume: run {r['run']} of {journal_path} is not in this table")
+            done[r["run"]] = r
+    journal = Journal(journal_path, [done[k] for k in sorted(done)])
+    todo = [r for r in rows if r["run"] not in done]
+    if a.resume and not a.quiet:
+        print(f"auv_study: resuming: {len(done)} of {len(rows)} runs already in {journal_path}, "
+              f"{len(todo)} to fly", file=sys.stderr)
     plant, controller = load_fmus(a.fmu_dir)
-    progress = Progress(len(rows), quiet=a.quiet)
+    progress = Progress(len(todo), quiet=a.quiet)
     t0 = time.monotonic()
     if a.in_process:
-        results = run_local(rows, plant, controller, progress)
+        results = run_local(todo, plant, controller, progress, on_result=journal.append)
         where_ = "in-process"
     else:
         from distributed import Client, LocalCluster
@@ -64,18 +84,21 @@ def main(argv=None):
         try:
             nworkers = len(client.scheduler_info().get("workers", {}))
             if not a.quiet:
-                print(f"auv_study: {len(rows)} runs on {where_} ({nworkers} workers)",
+                print(f"auv_study: {len(todo)} runs on {where_} ({nworkers} workers)",
                       file=sys.stderr)
-            results = run_dask(client, rows, plant, controller, progress)
+            results = run_dask(client, todo, plant, controller, progress,
+                               on_result=journal.append)
         finally:
             client.close()
             if cluster is not None:
                 cluster.close()
     wall = time.monotonic() - t0
-    write_metrics(out, results)
+    journal.close()
+    write_metrics(out, list(done.values()) + results)
+    os.remove(journal_path)
     if not a.quiet:
-        sim = sum(r["duration"] for r in rows)
-        print(f"auv_study: {len(rows)} runs in {wall:.1f} s ({len(rows) / wall:.2f} runs/s, "
+        sim = sum(r["duration"] for r in todo)
+        print(f"auv_study: {len(todo)} runs in {wall:.1f} s ({len(todo) / wall:.2f} runs/s, "
               f"{sim / wall:.0f} simulated s per s) on {where_}; wrote {out}", file=sys.stderr)
     return 0
 

@@ -74,11 +74,15 @@ def load_fmus(fmu_dir):
     return out
 
 
-def run_local(rows, plant, controller, progress=None):
-    """Every row in this process, in order (no cluster: for tests and small checks)."""
+def run_local(rows, plant, controller, progress=None, on_result=None):
+    """Every row in this process, in order (no cluster: for tests and small checks).
+    ``on_result(metrics)`` is called with each run as it finishes (e.g. the study's journal)."""
     out = []
     for r in rows:
-        out.append(run_row(r, plant, controller))
+        m = run_row(r, plant, controller)
+        if on_result:
+            on_result(m)
+        out.append(m)
         if progress:
             progress.inc()
     return out
@@ -100,10 +104,17 @@ def upload_package(client):
     return path
 
 
-def run_dask(client, rows, plant, controller, progress=None, upload=True):
+def run_dask(client, rows, plant, controller, progress=None, upload=True, on_result=None):
     """Every row as one task on the cluster of ``client``; results in completion order.
 
     ``plant``/``controller`` are :class:`FmuSource`; they are scattered once to all workers.
+    ``on_result(metrics)`` is called with each run as its result arrives.
+
+    A worker that dies mid-study (killed, out of memory, its machine gone) loses only the runs
+    it was flying: the scheduler sees it go and gives them to the other workers (a run is a pure
+    function of its row, so the result is the same), and the FMUs are on every worker already
+    (broadcast). Dask gives up on a run after ``distributed.scheduler.allowed-failures`` (3)
+    workers died under it.
     """
     from distributed import as_completed
 
@@ -117,7 +128,10 @@ def run_dask(client, rows, plant, controller, progress=None, upload=True):
     ]
     out = []
     for fut in as_completed(futures):
-        out.append(fut.result())
+        m = fut.result()
+        if on_result:
+            on_result(m)
+        out.append(m)
         fut.release()
         if progress:
             progress.inc()

@@ -64,16 +64,73 @@ def _num(v):
     return repr(float(v))
 
 
+def _row_values(r):
+    out = []
+    for k in METRIC_COLUMNS:
+        v = r[k]
+        if k == "failure":
+            v = v.replace("\n", " ").replace("\r", " ")
+        out.append(v if isinstance(v, str) else _num(v))
+    return out
+
+
+class Journal:
+    """``metrics.partial.csv``: the metrics header, then one row per finished run in completion
+    order, each flushed to the file as it arrives, so a study killed at any moment keeps every
+    finished run (``--resume`` continues from it)."""
+
+    def __init__(self, path, rows=()):
+        import os
+
+        tmp = str(path) + ".tmp"
+        with open(tmp, "w", newline="") as f:
+            w = csv.writer(f, lineterminator="\n")
+            w.writerow(METRIC_COLUMNS)
+            for r in rows:
+                w.writerow(_row_values(r))
+        os.replace(tmp, path)
+        self._f = open(path, "a", newline="")
+        self._w = csv.writer(self._f, lineterminator="\n")
+
+    def append(self, r):
+        import os
+
+        self._w.writerow(_row_values(r))
+        self._f.flush()
+        os.fsync(self._f.fileno())
+
+    def close(self):
+        self._f.close()
+
+
+def read_journal(path):
+    """The complete rows of a journal or metrics file, as dicts of the CSV text (written back
+    verbatim by :func:`write_metrics`), with ``run`` as an int; a last line without its newline
+    (a run being written when the study was killed) is left out."""
+    with open(path, newline="") as f:
+        text = f.read()
+    text = text[: text.rfind("\n") + 1]
+    lines = text.splitlines()
+    if not lines:
+        return []
+    reader = csv.reader(lines)
+    header = next(reader)
+    if header != METRIC_COLUMNS:
+        raise ValueError(f"{path}: not a metrics file (header {header})")
+    rows = []
+    for fields in reader:
+        if len(fields) != len(header):
+            raise ValueError(f"{path}: a row with {len(fields)} fields")
+        r = dict(zip(header, fields))
+        r["run"] = int(r["run"])
+        rows.append(r)
+    return rows
+
+
 def write_metrics(path, results):
     """Writes ``metrics.csv`` (rows sorted by run id) from :func:`auv_study.run_row` results."""
     with open(path, "w", newline="") as f:
         w = csv.writer(f, lineterminator="\n")
         w.writerow(METRIC_COLUMNS)
         for r in sorted(results, key=lambda r: r["run"]):
-            out = []
-            for k in METRIC_COLUMNS:
-                v = r[k]
-                if k == "failure":
-                    v = v.replace("\n", " ").replace("\r", " ")
-                out.append(v if isinstance(v, str) else _num(v))
-            w.writerow(out)
+            w.writerow(_row_values(r))

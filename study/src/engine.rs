@@ -425,6 +425,20 @@ pub fn run_until(
     progress: &Progress,
     stop: Option<&AtomicBool>,
 ) -> Result<Vec<Option<Outcome>>, String> {
+    run_until_with(runs, kind, fmus, threads, progress, stop, &|_, _| Ok(()))
+}
+
+/// [`run_until`], calling `on_done` with every finished run as it finishes (from the worker
+/// thread; e.g. to append it to the study's journal). An error from `on_done` stops the study.
+pub fn run_until_with(
+    runs: &[Run],
+    kind: EngineKind,
+    fmus: Option<&Fmus>,
+    threads: usize,
+    progress: &Progress,
+    stop: Option<&AtomicBool>,
+    on_done: &(dyn Fn(&Run, &Outcome) -> Result<(), String> + Sync),
+) -> Result<Vec<Option<Outcome>>, String> {
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
@@ -437,6 +451,7 @@ pub fn run_until(
                     return Ok(None);
                 }
                 let o = run_one(r, kind, fmus, false)?;
+                on_done(r, &o)?;
                 progress.inc();
                 Ok(Some(o))
             })

@@ -5,7 +5,7 @@ use std::process::ExitCode;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
-use study::engine::{hms, prefer_tmpfs, run_until};
+use study::engine::{hms, prefer_tmpfs, run_until_with};
 use study::report::{self, ReportOptions};
 use study::{metrics, sample, EngineKind, Fmus, Plan, Progress, SampleTable, Study};
 
@@ -24,6 +24,9 @@ options:
   --no-plots          skip the PNG figures
   --quiet             no progress output
   --command TEXT      the command line to name in summary.md
+  --resume            continue an interrupted `run` in DIR: keep the runs its journal
+                      (DIR/metrics.partial.csv) has, fly the others; with `sample`, check that
+                      DIR/samples.csv is the same table instead of failing later
 ";
 
 struct Args {
@@ -37,6 +40,7 @@ struct Args {
     plots: bool,
     quiet: bool,
     command: Option<String>,
+    resume: bool,
 }
 
 fn parse(args: &[String]) -> Result<Args, String> {
@@ -54,6 +58,7 @@ fn parse(args: &[String]) -> Result<Args, String> {
         plots: true,
         quiet: false,
         command: None,
+        resume: false,
     };
     while let Some(flag) = it.next() {
         let mut value = |name: &str| {
@@ -81,6 +86,7 @@ fn parse(args: &[String]) -> Result<Args, String> {
             }
             "--no-plots" => a.plots = false,
             "--quiet" => a.quiet = true,
+            "--resume" => a.resume = true,
             "--command" => a.command = Some(value("--command")?),
             other => return Err(format!("unknown option `{other}`")),
         }
@@ -104,6 +110,18 @@ fn load(a: &Args) -> Result<(Plan, PathBuf), String> {
 fn write_samples(a: &Args, plan: &Plan, out: &Path) -> Result<SampleTable, String> {
     let t = Instant::now();
     let table = sample::generate(plan).map_err(|e| e.to_string())?;
+    let samples = out.join("samples.csv");
+    if a.resume && samples.exists() {
+        // Resuming is only sound for the very table the interrupted study flew.
+        let old = std::fs::read_to_string(&samples).map_err(|e| e.to_string())?;
+        if old != table.to_csv() {
+            return Err(format!(
+                "--resume: {} is not the table this study file gives (the study changed?); \
+                 run without --resume to start afresh",
+                samples.display()
+            ));
+        }
+    }
     let text = std::fs::read_to_string(&a.study).map_err(|e| e.to_string())?;
     std::fs::write(out.join("study.toml"), text).map_err(|e| e.to_string())?;
     table.write(&out.join("samples.csv"))?;
@@ -150,7 +168,44 @@ fn run(a: &Args) -> Result<(), String> {
     } else {
         a.threads
     };
-    let progress = Progress::new(table.runs.len(), &plan.study.name, a.quiet);
+    // What an interrupted study already flew (its journal), when resuming; the journal is
+    // rewritten with those rows and every run that finishes now is appended to it.
+    let journal_path = out.join("metrics.partial.csv");
+    let mut done: std::collections::BTreeMap<usize, metrics::MetricsRow> = Default::default();
+    if a.resume && journal_path.exists() {
+        for row in metrics::read_journal(&journal_path)? {
+            let fits = table
+                .runs
+                .get(row.run)
+                .is_some_and(|r| r.case == row.case && r.law.short_name() == row.law);
+            if !fits {
+                return Err(format!(
+                    "--resume: run {} of {} does not belong to this sample table",
+                    row.run,
+                    journal_path.display()
+                ));
+            }
+            done.insert(row.run, row);
+        }
+    }
+    let resumed = done.len();
+    let journal =
+        metrics::Journal::create(&journal_path, &done.values().cloned().collect::<Vec<_>>())?;
+    let todo: Vec<_> = table
+        .runs
+        .iter()
+        .filter(|r| !done.contains_key(&r.run))
+        .cloned()
+        .collect();
+    if !a.quiet && a.resume {
+        eprintln!(
+            "study: resuming: {resumed} of {} runs already in {}, {} to fly",
+            table.runs.len(),
+            journal_path.display(),
+            todo.len()
+        );
+    }
+    let progress = Progress::new(todo.len(), &plan.study.name, a.quiet);
     // Ctrl-C: finish the runs in flight, skip the rest, keep what is done; a second one exits.
     let stop: &'static AtomicBool = Box::leak(Box::new(AtomicBool::new(false)));
     let _ = ctrlc::set_handler(move || {
@@ -160,42 +215,51 @@ fn run(a: &Args) -> Result<(), String> {
         eprintln!("\nstudy: interrupted; finishing the runs in flight (Ctrl-C again to quit now)");
     });
     let t = Instant::now();
-    let done = run_until(&table.runs, a.engine, fmus, threads, &progress, Some(stop))?;
+    let flown = run_until_with(
+        &todo,
+        a.engine,
+        fmus,
+        threads,
+        &progress,
+        Some(stop),
+        &|r, o| journal.append(&o.row(r)),
+    )?;
     let wall = t.elapsed().as_secs_f64();
-    if done.iter().any(Option::is_none) {
-        let rows: Vec<_> = done
-            .iter()
-            .zip(&table.runs)
-            .filter_map(|(o, r)| o.as_ref().map(|o| o.row(r)))
-            .collect();
-        let partial = out.join("metrics.partial.csv");
-        metrics::write(&partial, &rows)?;
+    for (o, r) in flown.iter().zip(&todo) {
+        if let Some(o) = o {
+            done.insert(r.run, o.row(r));
+        }
+    }
+    if done.len() < table.runs.len() {
         return Err(format!(
-            "interrupted after {} of {} runs ({}); their metrics are in {}",
-            rows.len(),
+            "interrupted after {} of {} runs ({}); their metrics are in {} (continue with --resume)",
+            done.len(),
             table.runs.len(),
             hms(wall),
-            partial.display()
+            journal_path.display()
         ));
     }
-    let outcomes: Vec<_> = done.into_iter().flatten().collect();
-    let rows: Vec<_> = outcomes
-        .iter()
-        .zip(&table.runs)
-        .map(|(o, r)| o.row(r))
-        .collect();
+    // Rows in run order: the same file as an uninterrupted study.
+    let rows: Vec<_> = done.into_values().collect();
     metrics::write(&out.join("metrics.csv"), &rows)?;
-    let sim = table.runs.iter().map(|r| r.duration).sum::<f64>();
+    std::fs::remove_file(&journal_path)
+        .map_err(|e| format!("remove {}: {e}", journal_path.display()))?;
+    let resumed_note = if resumed > 0 {
+        format!(" ({resumed} of them resumed from an interrupted run; the speed counts the others)")
+    } else {
+        String::new()
+    };
+    let sim = todo.iter().map(|r| r.duration).sum::<f64>();
     let note = format!(
-        "Engine: {} on {threads} rayon threads; {} runs in {} ({:.1} runs/s, {:.0} simulated \
-         seconds per wall second).",
+        "Engine: {} on {threads} rayon threads; {} runs{resumed_note} in {} ({:.1} runs/s, \
+         {:.0} simulated seconds per wall second).",
         match a.engine {
             EngineKind::Fmu => "the packaged FMUs in the Rust FMI master (rows with sensor noise in the pure-Rust loop)",
             EngineKind::Rust => "the pure-Rust closed loop",
         },
         rows.len(),
         hms(wall),
-        rows.len() as f64 / wall,
+        todo.len() as f64 / wall,
         sim / wall
     );
     if !a.quiet {

@@ -10,7 +10,6 @@
 //! A run *failed* when the co-simulation stopped with an error (`error`), when a metric is not
 //! finite (`non_finite`), or when the 3D error exceeded the study's `lost_path` (`lost_path`).
 
-use std::fmt::Write as _;
 use std::path::Path;
 
 /// Streaming accumulator of one run's metrics.
@@ -206,32 +205,89 @@ pub fn to_csv(rows: &[MetricsRow]) -> String {
     let mut out = COLUMNS.join(",");
     out.push('\n');
     for r in rows {
-        let m = &r.metrics;
-        let _ = writeln!(
-            out,
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
-            r.run,
-            r.case,
-            csv_field(&r.law),
-            csv_field(&r.engine),
-            m.samples,
-            m.end_time,
-            m.along_rms,
-            m.along_max,
-            m.cross_rms,
-            m.cross_max,
-            m.vertical_rms,
-            m.vertical_max,
-            m.vertical_mean,
-            m.rms_3d,
-            m.max_3d,
-            m.fin_saturation,
-            u8::from(m.failed),
-            csv_field(&m.failure_kind),
-            csv_field(&m.failure.replace(['\n', '\r'], " "))
-        );
+        out.push_str(&csv_line(r));
     }
     out
+}
+
+/// One row of `metrics.csv`, with its newline (numbers in Rust's shortest round-trip form, so a
+/// row read back and written again is the same text).
+pub fn csv_line(r: &MetricsRow) -> String {
+    let m = &r.metrics;
+    format!(
+        "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
+        r.run,
+        r.case,
+        csv_field(&r.law),
+        csv_field(&r.engine),
+        m.samples,
+        m.end_time,
+        m.along_rms,
+        m.along_max,
+        m.cross_rms,
+        m.cross_max,
+        m.vertical_rms,
+        m.vertical_max,
+        m.vertical_mean,
+        m.rms_3d,
+        m.max_3d,
+        m.fin_saturation,
+        u8::from(m.failed),
+        csv_field(&m.failure_kind),
+        csv_field(&m.failure.replace(['\n', '\r'], " "))
+    )
+}
+
+/// The journal of a study in progress, `metrics.partial.csv`: the `metrics.csv` header, then one
+/// row per finished run in completion order, each written and flushed as the run ends, so a
+/// study killed at any moment (even SIGKILL) leaves every finished run on disk.
+pub struct Journal {
+    file: std::sync::Mutex<std::fs::File>,
+}
+
+impl Journal {
+    /// Starts the journal at `path` with `rows` already in it (the ones resumed from), replacing
+    /// what was there (a torn last line of a killed study is dropped that way).
+    pub fn create(path: &Path, rows: &[MetricsRow]) -> Result<Self, String> {
+        use std::io::Write;
+        let err = |e: std::io::Error| format!("{}: {e}", path.display());
+        let tmp = path.with_extension("csv.tmp");
+        std::fs::write(&tmp, to_csv(rows)).map_err(err)?;
+        std::fs::rename(&tmp, path).map_err(err)?;
+        let mut file = std::fs::OpenOptions::new()
+            .append(true)
+            .open(path)
+            .map_err(err)?;
+        file.flush().map_err(err)?;
+        Ok(Self {
+            file: std::sync::Mutex::new(file),
+        })
+    }
+
+    /// Appends one finished run and flushes it to the file.
+    pub fn append(&self, row: &MetricsRow) -> Result<(), String> {
+        use std::io::Write;
+        let line = csv_line(row);
+        let mut f = self.file.lock().map_err(|_| "journal lock poisoned")?;
+        f.write_all(line.as_bytes())
+            .and_then(|()| f.flush())
+            .map_err(|e| format!("metrics journal: {e}"))
+    }
+}
+
+/// The complete rows of a journal (or of a `metrics.csv`): a last line without its newline is
+/// a run that was being written when the study was killed, and is left out.
+pub fn read_journal(path: &Path) -> Result<Vec<MetricsRow>, String> {
+    let text =
+        std::fs::read_to_string(path).map_err(|e| format!("read {}: {e}", path.display()))?;
+    let complete = match text.rfind('\n') {
+        Some(i) => &text[..=i],
+        None => "",
+    };
+    if complete.is_empty() {
+        return Ok(Vec::new());
+    }
+    from_csv(complete).map_err(|e| format!("{}: {e}", path.display()))
 }
 
 pub fn write(path: &Path, rows: &[MetricsRow]) -> Result<(), String> {

@@ -26,12 +26,15 @@ fn run_python(python: &Path, args: &[&str]) -> Result<()> {
 
 pub const USAGE: &str = "\
 cargo xtask study STUDY.toml [--engine fmu|rust] [--out DIR] [--scheduler ADDR]
-                             [--threads N] [--cases N] [--no-plots] [--quiet]
+                             [--threads N] [--cases N] [--no-plots] [--quiet] [--resume]
 
   locally (default): every run on all cores (rayon) through the packaged FMUs, progress + ETA
   on stderr; --scheduler tcp://host:8786: the same sample table on that Dask scheduler
   (python -m auv_study in .venv), then the same report. --scheduler local starts a
-  LocalCluster on this machine instead. Output: results/study/<name>/ unless --out.";
+  LocalCluster on this machine instead. Output: results/study/<name>/ unless --out.
+  Every finished run is journaled (DIR/metrics.partial.csv) as it ends; --resume continues an
+  interrupted study (killed, Ctrl-C, lost cluster) from it, locally or on Dask, and gives the
+  same metrics.csv as an uninterrupted one.";
 
 struct Args {
     study: String,
@@ -43,6 +46,7 @@ struct Args {
     threads: Vec<String>,
     /// Passed through to `study sample` too.
     sample_pass: Vec<String>,
+    resume: bool,
 }
 
 fn parse(args: &[String]) -> Result<Args> {
@@ -59,6 +63,7 @@ fn parse(args: &[String]) -> Result<Args> {
         pass: Vec::new(),
         threads: Vec::new(),
         sample_pass: Vec::new(),
+        resume: false,
     };
     while let Some(flag) = it.next() {
         let mut value = || {
@@ -82,6 +87,10 @@ fn parse(args: &[String]) -> Result<Args> {
                 a.sample_pass.extend([flag.clone(), v]);
             }
             "--no-plots" | "--quiet" => a.pass.push(flag.clone()),
+            "--resume" => {
+                a.resume = true;
+                a.sample_pass.push(flag.clone());
+            }
             other => return Err(format!("unknown option `{other}`\n\n{USAGE}")),
         }
     }
@@ -161,6 +170,9 @@ pub fn study(args: &[String], build_fmus: impl Fn() -> Result<()>) -> Result<()>
                 "--fmu-dir".into(),
                 fmu_dir.clone(),
             ];
+            if a.resume {
+                py.push("--resume".into());
+            }
             if addr == "local" {
                 py.push("--local-workers".into());
                 py.push(
