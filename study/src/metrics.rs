@@ -364,3 +364,67 @@ pub fn read(path: &Path) -> Result<Vec<MetricsRow>, String> {
         std::fs::read_to_string(path).map_err(|e| format!("read {}: {e}", path.display()))?;
     from_csv(&text).map_err(|e| format!("{}: {e}", path.display()))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn row(run: usize, x: f64) -> MetricsRow {
+        MetricsRow {
+            run,
+            case: run / 3,
+            law: "PID".into(),
+            engine: "fmu".into(),
+            metrics: RunMetrics {
+                samples: 3,
+                end_time: 40.0,
+                along_rms: x,
+                along_max: 0.1 + x,
+                cross_rms: 1.0 / 3.0,
+                cross_max: f64::NAN,
+                vertical_rms: 1e-300,
+                vertical_max: x * 7.0,
+                vertical_mean: -x,
+                rms_3d: x,
+                max_3d: x,
+                fin_saturation: 0.0,
+                failed: run == 1,
+                failure_kind: if run == 1 {
+                    "error".into()
+                } else {
+                    String::new()
+                },
+                failure: if run == 1 {
+                    "a, \"quoted\" failure".into()
+                } else {
+                    String::new()
+                },
+            },
+        }
+    }
+
+    #[test]
+    fn the_journal_keeps_every_finished_run_and_drops_a_torn_line() {
+        let dir = std::env::temp_dir().join(format!("study-journal-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("metrics.partial.csv");
+        let first = [row(0, 0.1), row(1, 0.123_456_789_012_345_67)];
+        let journal = Journal::create(&path, &first).unwrap();
+        journal.append(&row(4, 2.5e-7)).unwrap();
+        drop(journal);
+        // A study killed while writing a row leaves part of it.
+        let mut text = std::fs::read_to_string(&path).unwrap();
+        text.push_str("5,1,PID,fmu,3,40");
+        std::fs::write(&path, &text).unwrap();
+        let rows = read_journal(&path).unwrap();
+        assert_eq!(rows.iter().map(|r| r.run).collect::<Vec<_>>(), [0, 1, 4]);
+        // Read back and written again: the same text (numbers round-trip).
+        assert_eq!(to_csv(&rows), text[..text.rfind('\n').unwrap() + 1]);
+        assert_eq!(rows[1].metrics.failure, "a, \"quoted\" failure");
+        // Resuming rewrites the journal without the torn line.
+        let journal = Journal::create(&path, &rows).unwrap();
+        journal.append(&row(5, 1.0)).unwrap();
+        assert_eq!(read_journal(&path).unwrap().len(), 4);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}

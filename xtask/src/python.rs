@@ -43,9 +43,12 @@ pub fn venv() -> Result<PathBuf> {
 /// Ecos's wheel links Debian's oneTBB runtime (`libtbb.so.12`), which it does not bundle:
 /// install `libtbb12` when it is missing and we may (root), else say what to install.
 pub fn ensure_libtbb() -> Result<()> {
-    let found = ["/usr/lib/x86_64-linux-gnu/libtbb.so.12", "/usr/lib/libtbb.so.12"]
-        .iter()
-        .any(|p| std::path::Path::new(p).exists());
+    let found = [
+        "/usr/lib/x86_64-linux-gnu/libtbb.so.12",
+        "/usr/lib/libtbb.so.12",
+    ]
+    .iter()
+    .any(|p| std::path::Path::new(p).exists());
     if found {
         return Ok(());
     }
