@@ -20,8 +20,10 @@ tasks:
               the Rust FMI master, write results/ (CSV, plots), RESULTS.md and docs/figures/
   fmu         build both units in release and package, from the same binaries and tables,
               target/fmu/auv_plant.fmu, auv_controller.fmu (FMI 2.0; the plant also
-              Model Exchange), auv_plant-fmi3.fmu, auv_controller-fmi3.fmu (FMI 3.0) and
-              the SSP 1.0 system target/fmu/auv_system.ssp (plant + controller, FMI 2)
+              Model Exchange), auv_plant-fmi3.fmu, auv_controller-fmi3.fmu (FMI 3.0), the
+              SSP 1.0 system target/fmu/auv_system.ssp (plant + controller, FMI 2, a
+              parameter set per law) and the OSP files OspSystemStructure.xml and
+              <unit>_OspModelDescription.xml beside it
   fmu-check FILE.fmu...   check archive layout, modelDescription.xml, exported symbols
   test        everything CI runs: fmt check, clippy -D warnings, all Rust tests, the FMUs,
               then the Python (fmpy) tests in a local venv (.venv, created if missing)
@@ -30,7 +32,7 @@ tasks:
               hardening of the FMI boundary: misuse, physical faults, N s of fuzzing,
               threads, M instantiate/free cycles, valgrind; writes RELIABILITY.md
   study STUDY.toml [--engine fmu|rust] [--out DIR] [--scheduler ADDR] [--threads N]
-              [--cases N] [--no-plots] [--quiet]
+              [--cases N] [--no-plots] [--quiet] [--resume]
               a many-run study (studies/*.toml): all cores via rayon through the FMUs, or
               the same sample table on a Dask scheduler; results/study/<name>/summary.md
   open-loop   regenerate docs/OPEN-LOOP.md (Prestero's manoeuvres, plane eigenvalues)
