@@ -26,7 +26,7 @@ tasks:
               <unit>_OspModelDescription.xml beside it
   fmu-check FILE.fmu...   check archive layout, modelDescription.xml, exported symbols
   test        everything CI runs: fmt check, clippy -D warnings, all Rust tests, the FMUs,
-              then the Python (fmpy) tests in a local venv (.venv, created if missing)
+              then the Python tests (fmpy, libcosim, Ecos, Dask) in a local venv (.venv)
   docs [--check]  regenerate (or check) docs/VARIABLES.md, the variable tables of both units
   reliability [--fuzz-seconds N] [--cycles M] [--no-valgrind]
               hardening of the FMI boundary: misuse, physical faults, N s of fuzzing,
