@@ -134,14 +134,16 @@ def cluster(tmp_path):
             c.wait_for_workers(2, timeout=60)
         yield address, workers
     finally:
-        for p in reversed(procs):
+        # All at once: a worker may take its time closing gracefully, the test is done with it.
+        for p in procs:
             if p.poll() is None:
                 p.terminate()
         for p in procs:
             try:
-                p.wait(timeout=20)
+                p.wait(timeout=5)
             except subprocess.TimeoutExpired:
                 p.kill()
+                p.wait(timeout=10)
         log.close()
 
 
