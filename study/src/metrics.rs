@@ -10,7 +10,6 @@
 //! A run *failed* when the co-simulation stopped with an error (`error`), when a metric is not
 //! finite (`non_finite`), or when the 3D error exceeded the study's `lost_path` (`lost_path`).
 
-use std::fmt::Write as _;
 use std::path::Path;
 
 /// Streaming accumulator of one run's metrics.
@@ -206,32 +205,89 @@ pub fn to_csv(rows: &[MetricsRow]) -> String {
     let mut out = COLUMNS.join(",");
     out.push('\n');
     for r in rows {
-        let m = &r.metrics;
-        let _ = writeln!(
-            out,
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
-            r.run,
-            r.case,
-            csv_field(&r.law),
-            csv_field(&r.engine),
-            m.samples,
-            m.end_time,
-            m.along_rms,
-            m.along_max,
-            m.cross_rms,
-            m.cross_max,
-            m.vertical_rms,
-            m.vertical_max,
-            m.vertical_mean,
-            m.rms_3d,
-            m.max_3d,
-            m.fin_saturation,
-            u8::from(m.failed),
-            csv_field(&m.failure_kind),
-            csv_field(&m.failure.replace(['\n', '\r'], " "))
-        );
+        out.push_str(&csv_line(r));
     }
     out
+}
+
+/// One row of `metrics.csv`, with its newline (numbers in Rust's shortest round-trip form, so a
+/// row read back and written again is the same text).
+pub fn csv_line(r: &MetricsRow) -> String {
+    let m = &r.metrics;
+    format!(
+        "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
+        r.run,
+        r.case,
+        csv_field(&r.law),
+        csv_field(&r.engine),
+        m.samples,
+        m.end_time,
+        m.along_rms,
+        m.along_max,
+        m.cross_rms,
+        m.cross_max,
+        m.vertical_rms,
+        m.vertical_max,
+        m.vertical_mean,
+        m.rms_3d,
+        m.max_3d,
+        m.fin_saturation,
+        u8::from(m.failed),
+        csv_field(&m.failure_kind),
+        csv_field(&m.failure.replace(['\n', '\r'], " "))
+    )
+}
+
+/// The journal of a study in progress, `metrics.partial.csv`: the `metrics.csv` header, then one
+/// row per finished run in completion order, each written and flushed as the run ends, so a
+/// study killed at any moment (even SIGKILL) leaves every finished run on disk.
+pub struct Journal {
+    file: std::sync::Mutex<std::fs::File>,
+}
+
+impl Journal {
+    /// Starts the journal at `path` with `rows` already in it (the ones resumed from), replacing
+    /// what was there (a torn last line of a killed study is dropped that way).
+    pub fn create(path: &Path, rows: &[MetricsRow]) -> Result<Self, String> {
+        use std::io::Write;
+        let err = |e: std::io::Error| format!("{}: {e}", path.display());
+        let tmp = path.with_extension("csv.tmp");
+        std::fs::write(&tmp, to_csv(rows)).map_err(err)?;
+        std::fs::rename(&tmp, path).map_err(err)?;
+        let mut file = std::fs::OpenOptions::new()
+            .append(true)
+            .open(path)
+            .map_err(err)?;
+        file.flush().map_err(err)?;
+        Ok(Self {
+            file: std::sync::Mutex::new(file),
+        })
+    }
+
+    /// Appends one finished run and flushes it to the file.
+    pub fn append(&self, row: &MetricsRow) -> Result<(), String> {
+        use std::io::Write;
+        let line = csv_line(row);
+        let mut f = self.file.lock().map_err(|_| "journal lock poisoned")?;
+        f.write_all(line.as_bytes())
+            .and_then(|()| f.flush())
+            .map_err(|e| format!("metrics journal: {e}"))
+    }
+}
+
+/// The complete rows of a journal (or of a `metrics.csv`): a last line without its newline is
+/// a run that was being written when the study was killed, and is left out.
+pub fn read_journal(path: &Path) -> Result<Vec<MetricsRow>, String> {
+    let text =
+        std::fs::read_to_string(path).map_err(|e| format!("read {}: {e}", path.display()))?;
+    let complete = match text.rfind('\n') {
+        Some(i) => &text[..=i],
+        None => "",
+    };
+    if complete.is_empty() {
+        return Ok(Vec::new());
+    }
+    from_csv(complete).map_err(|e| format!("{}: {e}", path.display()))
 }
 
 pub fn write(path: &Path, rows: &[MetricsRow]) -> Result<(), String> {
@@ -307,4 +363,68 @@ pub fn read(path: &Path) -> Result<Vec<MetricsRow>, String> {
     let text =
         std::fs::read_to_string(path).map_err(|e| format!("read {}: {e}", path.display()))?;
     from_csv(&text).map_err(|e| format!("{}: {e}", path.display()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn row(run: usize, x: f64) -> MetricsRow {
+        MetricsRow {
+            run,
+            case: run / 3,
+            law: "PID".into(),
+            engine: "fmu".into(),
+            metrics: RunMetrics {
+                samples: 3,
+                end_time: 40.0,
+                along_rms: x,
+                along_max: 0.1 + x,
+                cross_rms: 1.0 / 3.0,
+                cross_max: f64::NAN,
+                vertical_rms: 1e-300,
+                vertical_max: x * 7.0,
+                vertical_mean: -x,
+                rms_3d: x,
+                max_3d: x,
+                fin_saturation: 0.0,
+                failed: run == 1,
+                failure_kind: if run == 1 {
+                    "error".into()
+                } else {
+                    String::new()
+                },
+                failure: if run == 1 {
+                    "a, \"quoted\" failure".into()
+                } else {
+                    String::new()
+                },
+            },
+        }
+    }
+
+    #[test]
+    fn the_journal_keeps_every_finished_run_and_drops_a_torn_line() {
+        let dir = std::env::temp_dir().join(format!("study-journal-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("metrics.partial.csv");
+        let first = [row(0, 0.1), row(1, 0.123_456_789_012_345_67)];
+        let journal = Journal::create(&path, &first).unwrap();
+        journal.append(&row(4, 2.5e-7)).unwrap();
+        drop(journal);
+        // A study killed while writing a row leaves part of it.
+        let mut text = std::fs::read_to_string(&path).unwrap();
+        text.push_str("5,1,PID,fmu,3,40");
+        std::fs::write(&path, &text).unwrap();
+        let rows = read_journal(&path).unwrap();
+        assert_eq!(rows.iter().map(|r| r.run).collect::<Vec<_>>(), [0, 1, 4]);
+        // Read back and written again: the same text (numbers round-trip).
+        assert_eq!(to_csv(&rows), text[..text.rfind('\n').unwrap() + 1]);
+        assert_eq!(rows[1].metrics.failure, "a, \"quoted\" failure");
+        // Resuming rewrites the journal without the torn line.
+        let journal = Journal::create(&path, &rows).unwrap();
+        journal.append(&row(5, 1.0)).unwrap();
+        assert_eq!(read_journal(&path).unwrap().len(), 4);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
 }

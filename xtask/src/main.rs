@@ -21,13 +21,15 @@ tasks:
               the Rust FMI master, write results/ (CSV, plots), RESULTS.md and docs/figures/
   fmu         build both units in release and package, from the same binaries and tables,
               target/fmu/auv_plant.fmu, auv_controller.fmu (FMI 2.0; the plant also
-              Model Exchange), auv_plant-fmi3.fmu, auv_controller-fmi3.fmu (FMI 3.0) and
-              the SSP 1.0 system target/fmu/auv_system.ssp (plant + controller, FMI 2)
+              Model Exchange), auv_plant-fmi3.fmu, auv_controller-fmi3.fmu (FMI 3.0), the
+              SSP 1.0 system target/fmu/auv_system.ssp (plant + controller, FMI 2, a
+              parameter set per law) and the OSP files OspSystemStructure.xml and
+              <unit>_OspModelDescription.xml beside it
   fmu-check FILE.fmu...   check archive layout, modelDescription.xml, exported symbols
   test        everything CI runs: fmt check, clippy -D warnings, the FMUs, all Rust tests
               (debug, then the FMI-facing crates again in release), valgrind on the C-ABI
-              driver and on `cosim` with third-party units, then the Python (fmpy) tests in
-              a local venv (.venv, created if missing)
+              driver and on `cosim` with third-party units, then the Python tests (fmpy,
+              libcosim, Ecos, Dask) in a local venv (.venv, created if missing)
   docs [--check]  regenerate (or check) docs/VARIABLES.md, the variable tables of both units
   reliability [--fuzz-seconds N] [--cycles M] [--no-valgrind]
               hardening of the FMI boundary: misuse, physical faults, N s of fuzzing,
@@ -35,7 +37,7 @@ tasks:
   valgrind-cosim  the release `cosim` binary under valgrind with pythonfmu units swapped in
               (our plant + a Python PID, a Python plant + our controller); part of `test`
   study STUDY.toml [--engine fmu|rust] [--out DIR] [--scheduler ADDR] [--threads N]
-              [--cases N] [--no-plots] [--quiet]
+              [--cases N] [--no-plots] [--quiet] [--resume]
               a many-run study (studies/*.toml): all cores via rayon through the FMUs, or
               the same sample table on a Dask scheduler; results/study/<name>/summary.md
   bench [-- CRITERION ARGS]  the physics benches with the CasADi baseline (optional: needs
@@ -105,45 +107,11 @@ fn fmu() -> Result<Vec<std::path::PathBuf>> {
     Ok(paths)
 }
 
-/// `target/fmu/auv_system.ssp` from the FMI 2 archives just written.
+/// `target/fmu/auv_system.ssp` (with a parameter set per law) and the OSP system files beside
+/// it, from the FMI 2 archives just written.
 fn system_ssp(out: &std::path::Path) -> Result<std::path::PathBuf> {
-    use std::io::Read;
-    use xtask::ssp;
-    let mut components = Vec::new();
-    for (name, id) in [("plant", "auv_plant"), ("controller", "auv_controller")] {
-        let path = out.join(format!("{id}.fmu"));
-        let fmu = std::fs::read(&path).map_err(|e| format!("{}: {e}", path.display()))?;
-        let mut zip = zip::ZipArchive::new(std::io::Cursor::new(&fmu))
-            .map_err(|e| format!("{}: {e}", path.display()))?;
-        let mut xml = String::new();
-        zip.by_name("modelDescription.xml")
-            .map_err(|e| format!("{}: {e}", path.display()))?
-            .read_to_string(&mut xml)
-            .map_err(|e| format!("{}: {e}", path.display()))?;
-        components.push(ssp::Component {
-            name: name.to_string(),
-            source: format!("resources/{id}.fmu"),
-            ports: ssp::ports_from_fmi2_xml(&xml)?,
-            fmu,
-        });
-    }
-    let connections = ssp::connections_by_name(&components)?;
-    let ssd = ssp::system_structure(
-        "auv_system",
-        "REMUS 100 plant and path-following controller, coupled by name",
-        &components,
-        &connections,
-        0.0,
-        400.0,
-    );
-    let bytes = ssp::ssp_archive(&ssd, &components)?;
-    let path = xtask::fmu::write_atomically(&out.join("auv_system.ssp"), &bytes)?;
-    println!(
-        "wrote {} ({} components, {} connections)",
-        path.display(),
-        components.len(),
-        connections.len()
-    );
+    let path = xtask::ssp::write_system(out)?;
+    xtask::osp::write_system(out)?;
     Ok(path)
 }
 
