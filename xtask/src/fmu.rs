@@ -119,13 +119,77 @@ pub fn cdylib_path(profile_dir: &Path, package: &str) -> PathBuf {
     profile_dir.join(format!("lib{}.so", package.replace('-', "_")))
 }
 
-/// `cargo build --release -p <each package>` (the cdylibs).
+/// Which build of the shared libraries goes into the archives.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Build {
+    /// Linked by zig (cargo-zigbuild) against the glibc 2.17 symbol set, symbols stripped,
+    /// generic x86-64: what we ship (`cargo xtask fmu`).
+    Baseline,
+    /// Plain `cargo build --release` against this machine's glibc (`cargo xtask fmu --host`):
+    /// for development on this machine only.
+    Host,
+}
+
+/// cargo-zigbuild's target for the baseline: the host triple with the glibc version to link
+/// against.
+pub const BASELINE_TARGET: &str = "x86_64-unknown-linux-gnu.2.17";
+/// The oldest glibc the shipped binaries load on (manylinux2014's baseline).
+pub const BASELINE_GLIBC: [u32; 3] = [2, 17, 0];
+
+impl Build {
+    /// Where cargo puts this build's artifacts: the baseline is a `--target` build, so it has its
+    /// own directory and never invalidates the host build the tests and tools use.
+    pub fn profile_dir(self) -> PathBuf {
+        match self {
+            Build::Baseline => target_dir().join("x86_64-unknown-linux-gnu/release"),
+            Build::Host => target_dir().join("release"),
+        }
+    }
+}
+
+/// `cargo build --release -p <each package>` (the cdylibs, host build).
 pub fn build_cdylibs(packages: &[&str]) -> Result<(), String> {
     let mut args = vec!["build", "--release"];
     for p in packages {
         args.extend(["-p", p]);
     }
     cargo(&args)
+}
+
+/// `cargo zigbuild --release --target x86_64-unknown-linux-gnu.2.17 -p <each package>`, with
+/// cargo-zigbuild and zig from the venv whose interpreter is `python`. The flags are fixed here
+/// rather than taken from the environment: `RUSTFLAGS`/config flags (e.g.
+/// `-C target-cpu=native`) would make the shipped code depend on the build machine, so they
+/// are cleared; `strip = "symbols"` drops the static symbol table (the dynamic one, with the
+/// FMI functions, stays; panic messages carry file and line without it).
+pub fn build_cdylibs_baseline(packages: &[&str], python: &Path) -> Result<(), String> {
+    let bin = python.parent().ok_or("venv interpreter has no directory")?;
+    let zigbuild = bin.join("cargo-zigbuild");
+    let mut args = vec!["zigbuild", "--release", "--target", BASELINE_TARGET];
+    for p in packages {
+        args.extend(["-p", p]);
+    }
+    println!("$ {} {}", zigbuild.display(), args.join(" "));
+    let status = Command::new(&zigbuild)
+        .current_dir(workspace_root())
+        .args(&args)
+        // cargo-zigbuild runs zig as `<python> -m ziglang` (the ziglang wheel).
+        .env("CARGO_ZIGBUILD_PYTHON_PATH", python)
+        .env("CARGO_ENCODED_RUSTFLAGS", "")
+        .env_remove("RUSTFLAGS")
+        .env_remove("CARGO_BUILD_RUSTFLAGS")
+        .env_remove("CARGO_TARGET_X86_64_UNKNOWN_LINUX_GNU_RUSTFLAGS")
+        .env("CARGO_PROFILE_RELEASE_STRIP", "symbols")
+        .status()
+        .map_err(|e| format!("cannot run {}: {e}", zigbuild.display()))?;
+    if status.success() {
+        Ok(())
+    } else {
+        Err(format!(
+            "cargo-zigbuild {} failed ({status})",
+            args.join(" ")
+        ))
+    }
 }
 
 /// Run cargo (the one running xtask, via `$CARGO`) in the workspace root.
@@ -190,6 +254,246 @@ pub fn missing_symbols(elf: &[u8], version: FmiVersion) -> Result<Vec<&'static s
         .collect())
 }
 
+/// Libraries a shipped binary may need: glibc's own (every glibc system has them) and
+/// libgcc_s (the unwinder of GCC-built systems). `ld-linux-x86-64.so.2` is glibc's dynamic
+/// loader, present wherever a dynamically linked program runs; a shared library with
+/// thread-locals (Rust's standard library has them) needs its `__tls_get_addr`.
+pub const ALLOWED_LIBRARIES: &[&str] = &[
+    "libc.so.6",
+    "libm.so.6",
+    "libdl.so.2",
+    "libpthread.so.0",
+    "libgcc_s.so.1",
+    "ld-linux-x86-64.so.2",
+];
+/// The newest `GCC_x.y.z` symbol version of libgcc_s allowed (GCC 4.8, the compiler of the
+/// glibc 2.17 distributions, CentOS/RHEL 7).
+pub const BASELINE_GCC: [u32; 3] = [4, 8, 0];
+
+/// What an ELF shared library needs from the system's dynamic loader.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Linkage {
+    /// `DT_NEEDED` libraries, in file order.
+    pub needed: Vec<String>,
+    /// Required symbol versions `(library, version)` from `.gnu.version_r`, sorted. The loader
+    /// refuses the library if any of them is missing, used by a symbol or not.
+    pub versions: Vec<(String, String)>,
+    /// The newest `GLIBC_x.y[.z]` among them (`None` if none is versioned).
+    pub glibc: Option<[u32; 3]>,
+}
+
+/// `x.y[.z]` after `prefix` in a version name (`GLIBC_2.2.5` -> `[2, 2, 5]`).
+fn parse_version(name: &str, prefix: &str) -> Option<[u32; 3]> {
+    let rest = name.strip_prefix(prefix)?;
+    let mut v = [0u32; 3];
+    let mut n = 0;
+    for (i, part) in rest.split('.').enumerate() {
+        *v.get_mut(i)? = part.parse().ok()?;
+        n = i + 1;
+    }
+    (n >= 2).then_some(v)
+}
+
+/// `2.17` or `2.2.5`.
+pub fn version_string(v: [u32; 3]) -> String {
+    if v[2] == 0 {
+        format!("{}.{}", v[0], v[1])
+    } else {
+        format!("{}.{}.{}", v[0], v[1], v[2])
+    }
+}
+
+/// Reads the libraries and symbol versions an x86-64 ELF shared library needs.
+pub fn linkage(elf: &[u8]) -> Result<Linkage, String> {
+    use object::read::elf::ElfFile64;
+    let file = ElfFile64::<object::Endianness>::parse(elf)
+        .map_err(|e| format!("not a 64-bit ELF shared library: {e}"))?;
+    if file.elf_header().e_machine.get(file.endian()) != object::elf::EM_X86_64 {
+        return Err("not an x86-64 binary".into());
+    }
+    let endian = file.endian();
+    let sections = file.elf_section_table();
+    let dynamic = sections
+        .dynamic_table(endian, elf)
+        .map_err(|e| format!("dynamic section: {e}"))?;
+    let mut needed = Vec::new();
+    for d in dynamic.iter() {
+        if d.tag == i64::from(object::elf::DT_NEEDED) {
+            let name = dynamic.string(d).map_err(|e| format!("DT_NEEDED: {e}"))?;
+            needed.push(String::from_utf8_lossy(name).into_owned());
+        }
+    }
+    let mut versions = Vec::new();
+    if let Some((mut needs, link)) = sections
+        .gnu_verneed(endian, elf)
+        .map_err(|e| format!(".gnu.version_r: {e}"))?
+    {
+        let strings = sections
+            .strings(endian, elf, link)
+            .map_err(|e| format!(".gnu.version_r strings: {e}"))?;
+        while let Some((need, mut auxs)) = needs.next().map_err(|e| e.to_string())? {
+            let lib = need.file(endian, strings).map_err(|e| e.to_string())?;
+            let lib = String::from_utf8_lossy(lib).into_owned();
+            while let Some(aux) = auxs.next().map_err(|e| e.to_string())? {
+                let v = aux.name(endian, strings).map_err(|e| e.to_string())?;
+                versions.push((lib.clone(), String::from_utf8_lossy(v).into_owned()));
+            }
+        }
+    }
+    versions.sort();
+    versions.dedup();
+    let glibc = versions
+        .iter()
+        .filter_map(|(_, v)| parse_version(v, "GLIBC_"))
+        .max();
+    Ok(Linkage {
+        needed,
+        versions,
+        glibc,
+    })
+}
+
+/// Undefined dynamic symbols bound to `version` of `library` (for error messages).
+fn symbols_needing(elf: &[u8], library: &str, version: &str) -> Vec<String> {
+    use object::read::elf::ElfFile64;
+    use object::{Object, ObjectSymbol};
+    let Ok(file) = ElfFile64::<object::Endianness>::parse(elf) else {
+        return Vec::new();
+    };
+    let Ok(Some(table)) = file.elf_section_table().versions(file.endian(), elf) else {
+        return Vec::new();
+    };
+    let mut names: Vec<String> = file
+        .dynamic_symbols()
+        .filter(|s| s.is_undefined())
+        .filter(|s| {
+            let index = table.version_index(file.endian(), s.index());
+            matches!(table.version(index), Ok(Some(v))
+                if v.name() == version.as_bytes() && v.file() == Some(library.as_bytes()))
+        })
+        .filter_map(|s| s.name().ok().map(str::to_string))
+        .collect();
+    names.sort();
+    names
+}
+
+/// [`linkage`], refused unless every library is in [`ALLOWED_LIBRARIES`], every `GLIBC_*`
+/// version is at most `glibc_max` (and not `GLIBC_PRIVATE`), every libgcc_s version at most
+/// [`BASELINE_GCC`], and no other versioned library is needed. The error lists every violation
+/// with the symbols that cause it.
+pub fn check_linkage(elf: &[u8], glibc_max: [u32; 3]) -> Result<Linkage, String> {
+    let found = linkage(elf)?;
+    let mut problems = Vec::new();
+    for lib in &found.needed {
+        if !ALLOWED_LIBRARIES.contains(&lib.as_str()) {
+            problems.push(format!(
+                "needs {lib} (allowed: {})",
+                ALLOWED_LIBRARIES.join(", ")
+            ));
+        }
+    }
+    for (lib, version) in &found.versions {
+        let too_new = if let Some(v) = parse_version(version, "GLIBC_") {
+            (v > glibc_max).then(|| format!("newer than GLIBC_{}", version_string(glibc_max)))
+        } else if let Some(v) = parse_version(version, "GCC_") {
+            (v > BASELINE_GCC).then(|| format!("newer than GCC_{}", version_string(BASELINE_GCC)))
+        } else {
+            Some("not a public glibc or libgcc_s version".to_string())
+        };
+        if let Some(why) = too_new {
+            let symbols = symbols_needing(elf, lib, version);
+            problems.push(format!(
+                "needs {version} from {lib} ({why}){}{}",
+                if symbols.is_empty() { "" } else { ": " },
+                symbols.join(", ")
+            ));
+        }
+    }
+    if problems.is_empty() {
+        Ok(found)
+    } else {
+        Err(format!(
+            "does not load on glibc {}: {}",
+            version_string(glibc_max),
+            problems.join("; ")
+        ))
+    }
+}
+
+/// The "Platform" section of a unit's HTML page.
+pub fn platform_html(linkage: &Linkage, build: Build) -> String {
+    let needs = linkage
+        .glibc
+        .map(|v| format!("GLIBC_{}", version_string(v)))
+        .unwrap_or_else(|| "no versioned glibc symbol".into());
+    let libraries = linkage.needed.join(", ");
+    match build {
+        Build::Baseline => format!(
+            "<h2>Platform</h2>\n<p>Runs on Linux x86-64 with glibc \u{2265} {base} (generic \
+             x86-64 code, linked against the glibc {base} symbol set). The newest symbol \
+             version the binary needs is {needs}; it needs only {libraries}.</p>\n",
+            base = version_string(BASELINE_GLIBC),
+        ),
+        Build::Host => format!(
+            "<h2>Platform</h2>\n<p>Development build linked against the build machine's glibc: \
+             needs {needs} and {libraries}. Not for distribution; the shipped build \
+             (<code>cargo xtask fmu</code>) runs on glibc \u{2265} {base}.</p>\n",
+            base = version_string(BASELINE_GLIBC),
+        ),
+    }
+}
+
+/// `html` with `section` inserted before `</body>` (appended if there is none).
+pub fn with_platform_section(html: &str, section: &str) -> String {
+    match html.rfind("</body>") {
+        Some(at) => format!("{}{section}{}", &html[..at], &html[at..]),
+        None => format!("{html}{section}"),
+    }
+}
+
+/// Every `.so` in an archive (`.fmu` or `.ssp`), also inside archives it contains (an SSP's
+/// `resources/*.fmu`): `(path in the archive, bytes)`, nested paths joined with `!/`.
+pub fn archive_binaries(bytes: &[u8], prefix: &str) -> Result<Vec<(String, Vec<u8>)>, String> {
+    let mut zip =
+        ZipArchive::new(std::io::Cursor::new(bytes)).map_err(|e| format!("{prefix}{e}"))?;
+    let mut found = Vec::new();
+    for i in 0..zip.len() {
+        let mut f = zip.by_index(i).map_err(|e| format!("{prefix}{e}"))?;
+        let name = f.name().to_string();
+        if !(name.ends_with(".so") || name.ends_with(".fmu")) {
+            continue;
+        }
+        let mut data = Vec::new();
+        f.read_to_end(&mut data)
+            .map_err(|e| format!("{prefix}{name}: {e}"))?;
+        if name.ends_with(".so") {
+            found.push((format!("{prefix}{name}"), data));
+        } else {
+            found.extend(archive_binaries(&data, &format!("{prefix}{name}!/"))?);
+        }
+    }
+    Ok(found)
+}
+
+/// [`check_linkage`] on every `.so` of the archive at `path` (nested archives included), against
+/// the glibc baseline; returns each binary's path in the archive and what it needs.
+pub fn check_archive_linkage(path: &Path) -> Result<Vec<(String, Linkage)>, String> {
+    let bytes = fs::read(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let mut checked = Vec::new();
+    for (name, so) in archive_binaries(&bytes, "")? {
+        let linkage = check_linkage(&so, BASELINE_GLIBC)
+            .map_err(|e| format!("{}: {name}: {e}", path.display()))?;
+        checked.push((name, linkage));
+    }
+    if checked.is_empty() {
+        return Err(format!(
+            "{}: no shared library in the archive",
+            path.display()
+        ));
+    }
+    Ok(checked)
+}
+
 /// The three archive entries `(name, bytes)` of an FMU, in archive order.
 pub fn fmu_entries(spec: &FmuSpec) -> Result<Vec<(String, Vec<u8>)>, String> {
     let id = spec.info.model_identifier;
@@ -241,22 +545,30 @@ pub fn entries_for(
     ]
 }
 
-/// Packages one of the project's FMU crates: builds nothing (call [`build_cdylibs`] first), runs
-/// the crate's `<id>-describe` binary for the XML and the HTML page, checks the library's
-/// symbols, and writes `<out_dir>/<id>.fmu`.
-pub fn package_crate(package: &str, id: &str, out_dir: &Path) -> Result<PathBuf, String> {
-    package_crate_version(package, id, out_dir, FmiVersion::Fmi2)
+/// Packages one of the project's FMU crates: builds nothing (call [`build_cdylibs_baseline`] or
+/// [`build_cdylibs`] first), runs the crate's `<id>-describe` binary for the XML and the HTML
+/// page, checks the library's symbols (and, for the baseline, its glibc needs), and writes
+/// `<out_dir>/<id>.fmu`.
+pub fn package_crate(
+    build: Build,
+    package: &str,
+    id: &str,
+    out_dir: &Path,
+) -> Result<PathBuf, String> {
+    package_crate_version(build, package, id, out_dir, FmiVersion::Fmi2)
 }
 
 /// [`package_crate`] for either FMI version: the same shared library (it exports both function
 /// sets), the XML from `<id>-describe` (FMI 3: `--fmi3`), `<out_dir>/<file name of version>`.
+/// The HTML page gains a "Platform" section with what the binary needs from the system.
 pub fn package_crate_version(
+    build: Build,
     package: &str,
     id: &str,
     out_dir: &Path,
     version: FmiVersion,
 ) -> Result<PathBuf, String> {
-    let release = target_dir().join("release");
+    let release = build.profile_dir();
     let describe = release.join(format!("{id}-describe"));
     let run = |args: &[&str]| -> Result<String, String> {
         let out = Command::new(&describe)
@@ -283,6 +595,12 @@ pub fn package_crate_version(
             missing.join(", ")
         ));
     }
+    let linkage = match build {
+        Build::Baseline => check_linkage(&binary, BASELINE_GLIBC),
+        Build::Host => linkage(&binary),
+    }
+    .map_err(|e| format!("{id}: {}: {e}", so.display()))?;
+    let html = with_platform_section(&html, &platform_html(&linkage, build));
     let bytes = zip_entries(&entries_for(version, id, xml, html, binary))?;
     write_atomically(&out_dir.join(version.file_name(id)), &bytes)
 }

@@ -18,11 +18,14 @@ cargo xtask <task>
 tasks:
   paper       the main job: build the FMUs, fly E1-E4 (AC, PID, extended) through them in
               the Rust FMI master, write results/ (CSV, plots), RESULTS.md and docs/figures/
-  fmu         build both units in release and package, from the same binaries and tables,
+  fmu [--host]  build both units in release and package, from the same binaries and tables,
               target/fmu/auv_plant.fmu, auv_controller.fmu (FMI 2.0; the plant also
               Model Exchange), auv_plant-fmi3.fmu, auv_controller-fmi3.fmu (FMI 3.0) and
-              the SSP 1.0 system target/fmu/auv_system.ssp (plant + controller, FMI 2)
-  fmu-check FILE.fmu...   check archive layout, modelDescription.xml, exported symbols
+              the SSP 1.0 system target/fmu/auv_system.ssp (plant + controller, FMI 2);
+              linked against glibc 2.17 with cargo-zigbuild (installed into .venv) and
+              checked to load on glibc >= 2.17; --host: plain cargo build for this machine
+  fmu-check FILE.fmu|FILE.ssp...   check archive layout, modelDescription.xml, exported
+              symbols, and that every binary loads on glibc >= 2.17
   test        everything CI runs: fmt check, clippy -D warnings, all Rust tests, the FMUs,
               then the Python (fmpy) tests in a local venv (.venv, created if missing)
   docs [--check]  regenerate (or check) docs/VARIABLES.md, the variable tables of both units
@@ -42,7 +45,12 @@ fn main() -> ExitCode {
     let task = args.first().map(String::as_str).unwrap_or("help");
     let result = match task {
         "test" => test(),
-        "fmu" => fmu().map(|_| ()),
+        "fmu" => fmu_build(if args.iter().any(|a| a == "--host") {
+            xtask::fmu::Build::Host
+        } else {
+            xtask::fmu::Build::Baseline
+        })
+        .map(|_| ()),
         "paper" => paper(),
         "fmu-check" => fmu_check(&args[1..]),
         "open-loop" => open_loop(),
@@ -77,21 +85,49 @@ const UNITS: [(&str, &str); 2] = [
     ("fmu-controller", "auv_controller"),
 ];
 
+/// The shipped build: every archive's binaries checked against the glibc 2.17 baseline.
 fn fmu() -> Result<Vec<std::path::PathBuf>> {
+    fmu_build(xtask::fmu::Build::Baseline)
+}
+
+fn fmu_build(build: xtask::fmu::Build) -> Result<Vec<std::path::PathBuf>> {
+    use xtask::fmu::Build;
     let packages: Vec<&str> = UNITS.iter().map(|u| u.0).collect();
-    xtask::fmu::build_cdylibs(&packages)?;
+    match build {
+        Build::Baseline => xtask::fmu::build_cdylibs_baseline(&packages, &python::build_tools()?)?,
+        Build::Host => xtask::fmu::build_cdylibs(&packages)?,
+    }
     let out = xtask::fmu::target_dir().join("fmu");
     let mut paths = Vec::new();
     for (package, id) in UNITS {
         for version in [xtask::fmu::FmiVersion::Fmi2, xtask::fmu::FmiVersion::Fmi3] {
-            let path = xtask::fmu::package_crate_version(package, id, &out, version)?;
+            let path = xtask::fmu::package_crate_version(build, package, id, &out, version)?;
             let report = xtask::fmu::check_fmu(&path, true)?;
             println!("wrote {} (token {})", path.display(), report.guid);
             paths.push(path);
         }
     }
     paths.push(system_ssp(&out)?);
+    if build == Build::Baseline {
+        for path in &paths {
+            for (so, linkage) in xtask::fmu::check_archive_linkage(path)? {
+                print_linkage(path, &so, &linkage);
+            }
+        }
+    } else {
+        println!("host build: for this machine only (`cargo xtask fmu` builds the shipped units)");
+    }
     Ok(paths)
+}
+
+fn print_linkage(archive: &std::path::Path, so: &str, linkage: &xtask::fmu::Linkage) {
+    let glibc = linkage.glibc.map(xtask::fmu::version_string);
+    println!(
+        "{}: {so}: needs GLIBC_{} at most, {}",
+        archive.display(),
+        glibc.as_deref().unwrap_or("-"),
+        linkage.needed.join(" ")
+    );
 }
 
 /// `target/fmu/auv_system.ssp` from the FMI 2 archives just written.
@@ -141,13 +177,19 @@ fn fmu_check(paths: &[String]) -> Result<()> {
         return Err("usage: cargo xtask fmu-check FILE.fmu...".into());
     }
     for p in paths {
-        let r = xtask::fmu::check_fmu(std::path::Path::new(p), true)?;
-        println!(
-            "{p}: ok ({}, guid {}, {} entries)",
-            r.model_identifier,
-            r.guid,
-            r.entries.len()
-        );
+        let path = std::path::Path::new(p);
+        if !p.ends_with(".ssp") {
+            let r = xtask::fmu::check_fmu(path, true)?;
+            println!(
+                "{p}: ok ({}, guid {}, {} entries)",
+                r.model_identifier,
+                r.guid,
+                r.entries.len()
+            );
+        }
+        for (so, linkage) in xtask::fmu::check_archive_linkage(path)? {
+            print_linkage(path, &so, &linkage);
+        }
     }
     Ok(())
 }

@@ -1,4 +1,5 @@
-//! The Python side of the tests: a local venv with fmpy, pythonfmu and pytest.
+//! The local venv: the Python side of the tests (fmpy, pythonfmu, pytest) and the FMU build
+//! tools (cargo-zigbuild, zig), both from PyPI.
 
 use std::path::PathBuf;
 
@@ -7,11 +8,23 @@ use crate::util::{project_root, run, Result};
 /// `.venv` in the project root, created and filled from `tests/python/requirements.txt` when
 /// missing or when the requirements changed.
 pub fn venv() -> Result<PathBuf> {
+    install("tests/python/requirements.txt", "requirements.stamp")
+}
+
+/// The build tools of `cargo xtask fmu` (cargo-zigbuild and zig, `xtask/build-requirements.txt`)
+/// in the same `.venv`; returns the venv's interpreter (the tools are in its `bin/`).
+pub fn build_tools() -> Result<PathBuf> {
+    install("xtask/build-requirements.txt", "build-requirements.stamp")
+}
+
+/// Creates `.venv` if missing and installs `requirements` (relative to the project root) unless
+/// `stamp` (in the venv) says that exact file is already installed.
+fn install(requirements: &str, stamp: &str) -> Result<PathBuf> {
     let root = project_root();
     let venv = root.join(".venv");
     let python = venv.join("bin/python");
-    let req = root.join("tests/python/requirements.txt");
-    let stamp = venv.join("requirements.stamp");
+    let req = root.join(requirements);
+    let stamp = venv.join(stamp);
     let wanted =
         std::fs::read_to_string(&req).map_err(|e| format!("read {}: {e}", req.display()))?;
     if !python.exists() {
