@@ -931,6 +931,300 @@ mod tests {
         let _ = fs::remove_dir_all(&dir);
     }
 
+    /// A minimal x86-64 ELF shared library that needs `libraries` (`DT_NEEDED`) and has one
+    /// undefined dynamic symbol per `(library, version, symbol)`, bound to that version (the
+    /// library and version recorded in `.gnu.version_r`, as a linker writes them).
+    fn synthetic_elf(
+        libraries: &[&'static str],
+        needs: &[(&'static str, &'static str, &'static str)],
+    ) -> Vec<u8> {
+        use object::elf;
+        use object::write::elf::{FileHeader, Sym, Vernaux, Verneed, Writer};
+        let mut buf = Vec::new();
+        let mut w = Writer::new(object::Endianness::Little, true, &mut buf);
+        w.reserve_file_header();
+        w.reserve_null_section_index();
+        w.reserve_dynsym_section_index();
+        w.reserve_dynstr_section_index();
+        w.reserve_gnu_versym_section_index();
+        w.reserve_gnu_verneed_section_index();
+        w.reserve_dynamic_section_index();
+        w.reserve_shstrtab_section_index();
+        let lib_ids: Vec<_> = libraries
+            .iter()
+            .map(|l| w.add_dynamic_string(l.as_bytes()))
+            .collect();
+        // Version groups per library; version index 2, 3, ... in order of appearance.
+        let mut groups: Vec<(&'static str, Vec<&'static str>)> = Vec::new();
+        for &(lib, version, _) in needs {
+            match groups.iter_mut().find(|g| g.0 == lib) {
+                Some(g) if !g.1.contains(&version) => g.1.push(version),
+                Some(_) => {}
+                None => groups.push((lib, vec![version])),
+            }
+        }
+        let mut version_index = Vec::new();
+        let mut next = 2u16;
+        for (lib, versions) in &groups {
+            for v in versions {
+                version_index.push((*lib, *v, next));
+                next += 1;
+            }
+        }
+        let group_ids: Vec<_> = groups
+            .iter()
+            .map(|(lib, versions)| {
+                let file = w.add_dynamic_string(lib.as_bytes());
+                let names: Vec<_> = versions
+                    .iter()
+                    .map(|v| w.add_dynamic_string(v.as_bytes()))
+                    .collect();
+                (file, names)
+            })
+            .collect();
+        w.reserve_null_dynamic_symbol_index();
+        let symbol_ids: Vec<_> = needs
+            .iter()
+            .map(|n| {
+                w.reserve_dynamic_symbol_index();
+                w.add_dynamic_string(n.2.as_bytes())
+            })
+            .collect();
+        w.reserve_dynsym();
+        w.reserve_dynstr();
+        w.reserve_gnu_versym();
+        w.reserve_gnu_verneed(groups.len(), version_index.len());
+        w.reserve_dynamic(libraries.len() + 1);
+        w.reserve_shstrtab();
+        w.reserve_section_headers();
+
+        w.write_file_header(&FileHeader {
+            os_abi: elf::ELFOSABI_NONE,
+            abi_version: 0,
+            e_type: elf::ET_DYN,
+            e_machine: elf::EM_X86_64,
+            e_entry: 0,
+            e_flags: 0,
+        })
+        .unwrap();
+        w.write_null_dynamic_symbol();
+        for id in &symbol_ids {
+            w.write_dynamic_symbol(&Sym {
+                name: Some(*id),
+                section: None,
+                st_info: (elf::STB_GLOBAL << 4) | elf::STT_FUNC,
+                st_other: 0,
+                st_shndx: elf::SHN_UNDEF,
+                st_value: 0,
+                st_size: 0,
+            });
+        }
+        w.write_dynstr();
+        w.write_null_gnu_versym();
+        for &(lib, version, _) in needs {
+            let index = version_index
+                .iter()
+                .find(|v| v.0 == lib && v.1 == version)
+                .unwrap()
+                .2;
+            w.write_gnu_versym(index);
+        }
+        w.write_align_gnu_verneed();
+        let mut index = 2u16;
+        for (file, names) in &group_ids {
+            w.write_gnu_verneed(&Verneed {
+                version: elf::VER_NEED_CURRENT,
+                aux_count: names.len() as u16,
+                file: *file,
+            });
+            for name in names {
+                w.write_gnu_vernaux(&Vernaux {
+                    flags: 0,
+                    index,
+                    name: *name,
+                });
+                index += 1;
+            }
+        }
+        w.write_align_dynamic();
+        for id in &lib_ids {
+            w.write_dynamic_string(i64::from(elf::DT_NEEDED), *id)
+                .unwrap();
+        }
+        w.write_dynamic(i64::from(elf::DT_NULL), 0).unwrap();
+        w.write_shstrtab();
+        w.write_null_section_header();
+        w.write_dynsym_section_header(0, 1);
+        w.write_dynstr_section_header(0);
+        w.write_gnu_versym_section_header(0);
+        w.write_gnu_verneed_section_header(0);
+        w.write_dynamic_section_header(0);
+        w.write_shstrtab_section_header();
+        buf
+    }
+
+    /// What a baseline build links to (see the README): glibc's libraries and the loader.
+    const BASELINE_LIBS: &[&str] = &["libm.so.6", "libc.so.6", "ld-linux-x86-64.so.2"];
+    const BASELINE_NEEDS: &[(&str, &str, &str)] = &[
+        ("libc.so.6", "GLIBC_2.2.5", "malloc"),
+        ("libc.so.6", "GLIBC_2.14", "memcpy"),
+        ("libm.so.6", "GLIBC_2.2.5", "cos"),
+        ("ld-linux-x86-64.so.2", "GLIBC_2.3", "__tls_get_addr"),
+    ];
+
+    fn with(extra: (&'static str, &'static str, &'static str)) -> Vec<u8> {
+        let mut needs = BASELINE_NEEDS.to_vec();
+        needs.push(extra);
+        synthetic_elf(BASELINE_LIBS, &needs)
+    }
+
+    #[test]
+    fn linkage_is_read_from_the_dynamic_section_and_version_needs() {
+        let l = check_linkage(
+            &synthetic_elf(BASELINE_LIBS, BASELINE_NEEDS),
+            BASELINE_GLIBC,
+        )
+        .unwrap();
+        assert_eq!(l.needed, BASELINE_LIBS);
+        assert_eq!(l.glibc, Some([2, 14, 0]));
+        assert!(l
+            .versions
+            .contains(&("ld-linux-x86-64.so.2".into(), "GLIBC_2.3".into())));
+        assert_eq!(l.versions.len(), 4);
+        // The baseline itself is allowed, and so are libgcc_s's old versions.
+        check_linkage(
+            &with(("libc.so.6", "GLIBC_2.17", "clock_gettime")),
+            BASELINE_GLIBC,
+        )
+        .unwrap();
+        check_linkage(
+            &with(("libgcc_s.so.1", "GCC_4.2.0", "_Unwind_Resume")),
+            BASELINE_GLIBC,
+        )
+        .unwrap();
+        // A real binary of this machine parses too.
+        let exe = fs::read(std::env::current_exe().unwrap()).unwrap();
+        assert!(linkage(&exe)
+            .unwrap()
+            .needed
+            .iter()
+            .any(|l| l == "libc.so.6"));
+    }
+
+    #[test]
+    fn linkage_check_refuses_newer_glibc_private_versions_and_other_libraries() {
+        // What this machine's glibc gives Rust's standard library: refused, naming the symbol.
+        let e = check_linkage(
+            &with(("libc.so.6", "GLIBC_2.34", "pthread_key_create")),
+            BASELINE_GLIBC,
+        )
+        .unwrap_err();
+        assert!(
+            e.contains("GLIBC_2.34") && e.contains("pthread_key_create"),
+            "{e}"
+        );
+        // One past the baseline.
+        let e = check_linkage(&with(("libc.so.6", "GLIBC_2.18", "x")), BASELINE_GLIBC).unwrap_err();
+        assert!(e.contains("GLIBC_2.18"), "{e}");
+        // Also from the math library, and a stricter baseline refuses what 2.17 allows.
+        assert!(check_linkage(&with(("libm.so.6", "GLIBC_2.29", "exp")), BASELINE_GLIBC).is_err());
+        assert!(check_linkage(&synthetic_elf(BASELINE_LIBS, BASELINE_NEEDS), [2, 12, 0]).is_err());
+        let e = check_linkage(
+            &with(("libc.so.6", "GLIBC_PRIVATE", "_dl_x")),
+            BASELINE_GLIBC,
+        )
+        .unwrap_err();
+        assert!(e.contains("GLIBC_PRIVATE"), "{e}");
+        let e = check_linkage(
+            &with(("libgcc_s.so.1", "GCC_7.0.0", "__cpu_x")),
+            BASELINE_GLIBC,
+        )
+        .unwrap_err();
+        assert!(e.contains("GCC_7.0.0"), "{e}");
+        for lib in ["libstdc++.so.6", "librt.so.1", "libz.so.1"] {
+            let e = check_linkage(&synthetic_elf(&[lib, "libc.so.6"], &[]), BASELINE_GLIBC)
+                .unwrap_err();
+            assert!(e.contains(lib), "{e}");
+        }
+        // Every problem is reported, not just the first.
+        let e = check_linkage(
+            &synthetic_elf(
+                &["libstdc++.so.6", "libc.so.6"],
+                &[
+                    ("libc.so.6", "GLIBC_2.33", "stat64"),
+                    ("libc.so.6", "GLIBC_2.30", "gettid"),
+                ],
+            ),
+            BASELINE_GLIBC,
+        )
+        .unwrap_err();
+        assert!(
+            e.contains("libstdc++") && e.contains("stat64") && e.contains("gettid"),
+            "{e}"
+        );
+        assert!(check_linkage(b"\x7fELF not really", BASELINE_GLIBC).is_err());
+    }
+
+    #[test]
+    fn archive_check_reads_every_binary_also_inside_nested_archives() {
+        let dir = temp_dir("linkage");
+        let good = synthetic_elf(BASELINE_LIBS, BASELINE_NEEDS);
+        let bad = with(("libc.so.6", "GLIBC_2.34", "pthread_key_create"));
+        let fmu = |so: &[u8]| {
+            zip_entries(&[
+                ("modelDescription.xml".into(), b"<x/>".to_vec()),
+                ("binaries/linux64/u.so".into(), so.to_vec()),
+            ])
+            .unwrap()
+        };
+        let ssp = |fmu: Vec<u8>| {
+            zip_entries(&[
+                ("SystemStructure.ssd".into(), b"<x/>".to_vec()),
+                ("resources/a.fmu".into(), fmu),
+            ])
+            .unwrap()
+        };
+        let path = dir.join("good.ssp");
+        fs::write(&path, ssp(fmu(&good))).unwrap();
+        let checked = check_archive_linkage(&path).unwrap();
+        assert_eq!(checked.len(), 1);
+        assert_eq!(checked[0].0, "resources/a.fmu!/binaries/linux64/u.so");
+        assert_eq!(checked[0].1.glibc, Some([2, 14, 0]));
+        fs::write(&path, ssp(fmu(&bad))).unwrap();
+        let e = check_archive_linkage(&path).unwrap_err();
+        assert!(
+            e.contains("resources/a.fmu!/binaries/linux64/u.so") && e.contains("GLIBC_2.34"),
+            "{e}"
+        );
+        let path = dir.join("bad.fmu");
+        fs::write(&path, fmu(&bad)).unwrap();
+        assert!(check_archive_linkage(&path).is_err());
+        // An archive without a binary is not silently "clean".
+        fs::write(&path, zip_entries(&[("a.txt".into(), vec![])]).unwrap()).unwrap();
+        assert!(check_archive_linkage(&path)
+            .unwrap_err()
+            .contains("no shared library"));
+        let _ = fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn platform_section_goes_into_the_page() {
+        let l = linkage(&synthetic_elf(BASELINE_LIBS, BASELINE_NEEDS)).unwrap();
+        let section = platform_html(&l, Build::Baseline);
+        assert!(section.contains("glibc \u{2265} 2.17") && section.contains("GLIBC_2.14"));
+        assert!(section.contains("libm.so.6, libc.so.6, ld-linux-x86-64.so.2"));
+        let page = with_platform_section("<html><body><p>x</p></body></html>", &section);
+        assert!(
+            page.ends_with(&format!("<p>x</p>{section}</body></html>")),
+            "{page}"
+        );
+        assert!(platform_html(&l, Build::Host).contains("Not for distribution"));
+        assert_eq!(parse_version("GLIBC_2.2.5", "GLIBC_"), Some([2, 2, 5]));
+        assert_eq!(parse_version("GLIBC_PRIVATE", "GLIBC_"), None);
+        assert_eq!(parse_version("GLIBC_2", "GLIBC_"), None);
+        assert_eq!(version_string([2, 17, 0]), "2.17");
+    }
+
     #[test]
     fn cdylib_paths() {
         assert_eq!(
