@@ -318,7 +318,7 @@ pub fn linkage(elf: &[u8]) -> Result<Linkage, String> {
         .map_err(|e| format!("dynamic section: {e}"))?;
     let mut needed = Vec::new();
     for d in dynamic.iter() {
-        if d.tag == i64::from(object::elf::DT_NEEDED) {
+        if d.tag == object::elf::DT_NEEDED {
             let name = dynamic.string(d).map_err(|e| format!("DT_NEEDED: {e}"))?;
             needed.push(String::from_utf8_lossy(name).into_owned());
         }
@@ -1048,10 +1048,9 @@ mod tests {
         }
         w.write_align_dynamic();
         for id in &lib_ids {
-            w.write_dynamic_string(i64::from(elf::DT_NEEDED), *id)
-                .unwrap();
+            w.write_dynamic_string(elf::DT_NEEDED, *id).unwrap();
         }
-        w.write_dynamic(i64::from(elf::DT_NULL), 0).unwrap();
+        w.write_dynamic(elf::DT_NULL, 0).unwrap();
         w.write_shstrtab();
         w.write_null_section_header();
         w.write_dynsym_section_header(0, 1);
