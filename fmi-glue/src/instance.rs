@@ -93,6 +93,8 @@ pub(crate) trait Lifecycle: Copy + Eq + Send + std::fmt::Debug + 'static {
     fn from_code(code: u16) -> Option<Self>;
     /// Which variable-settability rules apply in this state (None: nothing can be set).
     fn set_phase(self) -> Option<SetPhase>;
+    /// Every state, in the standard's order.
+    fn all() -> &'static [Self];
 }
 
 /// An instance function of one FMI version, as data.
@@ -434,6 +436,44 @@ impl<M: CoSimModel, S: Lifecycle> Instance<M, S> {
         Ok(v)
     }
 
+    /// The message of a value that cannot be read: the variable, the state and the model's reason.
+    pub fn read_error(&self, vr: ValueReference, v: &Variable, why: &str) -> String {
+        format!(
+            "value reference {vr} (\"{}\") cannot be read in state {}: {why}",
+            v.name,
+            self.core.state.name()
+        )
+    }
+
+    /// The variables a getter was asked for, for the message of a refused call: the first
+    /// few names (the pointer is only read if it passes the same checks as in the body).
+    ///
+    /// # Safety
+    /// As [`crate::fmi2::api::in_slice`].
+    pub unsafe fn describe_vrs(&self, vrs: *const ValueReference, n: usize) -> Option<String> {
+        // SAFETY: forwarded contract.
+        let vrs = unsafe { crate::fmi2::api::in_slice(vrs, n, "vr[]") }.ok()?;
+        const SHOWN: usize = 3;
+        let names: Vec<String> = vrs
+            .iter()
+            .take(SHOWN)
+            .map(
+                |&r| match self.index.get(r).and_then(|i| M::VARIABLES.get(i)) {
+                    Some(v) => format!("value reference {r} \"{}\"", v.name),
+                    None => format!("value reference {r}"),
+                },
+            )
+            .collect();
+        let more = vrs.len().saturating_sub(SHOWN);
+        (!names.is_empty()).then(|| {
+            let mut s = names.join(", ");
+            if more > 0 {
+                s.push_str(&format!(" and {more} more"));
+            }
+            s
+        })
+    }
+
     /// Call `calculate_values` if something changed.
     pub fn refresh(&mut self) -> Result<(), Fail> {
         if self.dirty {
@@ -480,6 +520,7 @@ impl<M: CoSimModel, S: Lifecycle> Instance<M, S> {
 pub(crate) unsafe fn dispatch<M: CoSimModel, F: ApiFunction>(
     handle: usize,
     f: F,
+    subject: impl FnOnce(&Instance<M, F::State>) -> Option<String>,
     body: impl FnOnce(&mut Instance<M, F::State>) -> Res,
 ) -> Option<Status> {
     // SAFETY: FMI forbids concurrent calls on one instance, so no other reference exists.
@@ -502,12 +543,19 @@ pub(crate) unsafe fn dispatch<M: CoSimModel, F: ApiFunction>(
         inst.logger.status(Status::Error, m);
         Status::Error
     } else if !f.allowed_in(inst.core.state) {
+        let allowed: Vec<&str> = <F::State as Lifecycle>::all()
+            .iter()
+            .filter(|s| f.allowed_in(**s))
+            .map(|s| s.name())
+            .collect();
+        let subject = subject(inst).map(|s| format!(" ({s})")).unwrap_or_default();
         inst.logger.status(
             Status::Error,
             format_args!(
-                "Illegal call sequence: {} is not allowed in state {}",
+                "Illegal call sequence: {} is not allowed in state {}{subject}; the standard allows it in {}",
                 f.name(),
-                inst.core.state.name()
+                inst.core.state.name(),
+                allowed.join(", ")
             ),
         );
         Status::Error

@@ -174,8 +174,11 @@ fn every_illegal_call_sequence_is_an_error_with_a_logged_message() {
             assert_eq!(call(&m), ERROR, "{name} in {at:?}");
             let expected = format!("Illegal call sequence: {name} is not allowed in state {state}");
             let errs = m.errors();
+            // The message goes on with the variables asked for (getters) and the states the
+            // standard allows the call in.
             assert!(
-                errs.iter().any(|e| e == &expected),
+                errs.iter()
+                    .any(|e| e.starts_with(&expected) && e.contains("; the standard allows it in ")),
                 "{name} in {at:?}: expected {expected:?}, got {errs:?}"
             );
             // The instance is now in the Error state; Reset brings it back.

@@ -403,15 +403,17 @@ impl CoSimModel for ControllerUnit {
     }
 
     fn calculate_values(&mut self, _log: &Logger) -> Result<(), ModelError> {
-        if self.outputs.is_some() {
-            return Ok(());
+        let out = match self.controller.as_mut() {
+            Some(_) if self.outputs.is_some() => return Ok(()),
+            Some(controller) => controller.output(self.time, &self.inputs),
+            // Initialization Mode: the outputs of the controller `exit_initialization` will
+            // build from the current parameters (recomputed on every change, never cached).
+            None => self
+                .build()
+                .map_err(ModelError::Error)?
+                .output(self.time, &self.inputs),
         }
-        let Some(controller) = self.controller.as_mut() else {
-            return Ok(()); // not initialised yet: outputs read as 0
-        };
-        let out = controller
-            .output(self.time, &self.inputs)
-            .map_err(|e| ModelError::Error(e.to_string()))?;
+        .map_err(|e| ModelError::Error(e.to_string()))?;
         self.outputs = Some(out);
         Ok(())
     }

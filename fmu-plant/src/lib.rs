@@ -14,6 +14,11 @@
 //! than `step` ([`model::Vehicle::integrate`]), so any step size works. Outputs are states and
 //! depend on no input (no algebraic loop for any master).
 //!
+//! **Initialization Mode**: every variable can be read. Outputs are the initial state `x0 … r0`,
+//! `der(·)` and directional derivatives are computed at that state from the current parameters
+//! and inputs (the vehicle `ExitInitializationMode` will build), so a master sees the values it
+//! will get right after initialization.
+//!
 //! **Model Exchange** (FMI 2 and 3): the continuous states are the 12 outputs, their derivatives
 //! `der(·)` come from the generated right-hand side ([`model::Vehicle::rhs`]); nominals 1 (m,
 //! rad, m/s, rad/s); no event indicators. The pitch singularity (θ = ±90°) or a non-finite state
@@ -25,6 +30,7 @@
 //! inputs are refused as knowns (the Jacobian with respect to the current is not generated).
 //! `fmi3GetAdjointDerivative` is the transpose of the same matrix.
 
+use std::borrow::Cow;
 use std::cell::Cell;
 
 use fmi_glue::state_bytes::{StateReader, StateWriter};
@@ -207,10 +213,26 @@ impl Plant {
         ([i[0], i[1], i[2]], [i[3], i[4], i[5]])
     }
 
-    fn vehicle(&self) -> Result<&Vehicle, String> {
-        self.vehicle
-            .as_ref()
-            .ok_or_else(|| "the vehicle exists after initialization".to_string())
+    /// The vehicle: after initialization the one built then; before (Initialization Mode, where
+    /// a master may read derivatives and outputs) one built from the current parameters, the
+    /// same one `exit_initialization` will build.
+    fn vehicle(&self) -> Result<Cow<'_, Vehicle>, String> {
+        match &self.vehicle {
+            Some(v) => Ok(Cow::Borrowed(v)),
+            None => Vehicle::new(VehicleParams::from_array(&self.params))
+                .map(Cow::Owned)
+                .map_err(|e| format!("the current parameters give no valid vehicle: {e}")),
+        }
+    }
+
+    /// The state: after initialization the integrated one, before it the initial state `x0 … r0`
+    /// (which is what the outputs read then).
+    fn current_state(&self) -> &State {
+        if self.vehicle.is_some() {
+            &self.state
+        } else {
+            &self.initial
+        }
     }
 
     /// `x' = f(x, u, v_c)` at the current point (cached until the next change).
@@ -221,7 +243,7 @@ impl Plant {
         let (u, c) = self.input();
         let d = self
             .vehicle()?
-            .rhs(&self.state, &u, &c)
+            .rhs(self.current_state(), &u, &c)
             .map_err(|e| e.to_string())?;
         self.derivatives.set(Some(d));
         Ok(d)
@@ -260,7 +282,7 @@ impl Plant {
             let (u, c) = self.input();
             Some(
                 self.vehicle()?
-                    .linearize(&self.state, &u, &c)
+                    .linearize(self.current_state(), &u, &c)
                     .map_err(|e| format!("Jacobian: {e}"))?,
             )
         } else {
@@ -336,11 +358,7 @@ impl CoSimModel for Plant {
             return Ok(self.inputs[i]);
         }
         if let Some(i) = index(r, vr::OUTPUTS, 12) {
-            return Ok(if self.vehicle.is_some() {
-                self.state[i]
-            } else {
-                self.initial[i]
-            });
+            return Ok(self.current_state()[i]);
         }
         if let Some(i) = index(r, vr::INITIAL_STATE, 12) {
             return Ok(self.initial[i]);
@@ -536,11 +554,7 @@ impl CoSimModel for Plant {
 
 impl ModelExchange for Plant {
     fn continuous_states(&self, x: &mut [f64]) -> Result<(), String> {
-        x.copy_from_slice(if self.vehicle.is_some() {
-            &self.state
-        } else {
-            &self.initial
-        });
+        x.copy_from_slice(self.current_state());
         Ok(())
     }
 

@@ -234,7 +234,7 @@ pub fn units() -> [&'static Unit; 2] {
     [plant(), controller()]
 }
 
-fn read_entry(archive: &Path, name: &str) -> Result<Vec<u8>, String> {
+pub(crate) fn read_entry(archive: &Path, name: &str) -> Result<Vec<u8>, String> {
     let file = std::fs::File::open(archive).map_err(|e| {
         format!(
             "{}: {e} (run `cargo xtask fmu` first to build the units)",
@@ -582,6 +582,13 @@ impl Log {
     /// Everything logged so far.
     pub fn records(&self) -> Vec<Record> {
         self.records.lock().map(|v| v.clone()).unwrap_or_default()
+    }
+
+    /// Record one message (the FMI 3 logger).
+    pub(crate) fn push(&self, rec: Record) {
+        if let Ok(mut v) = self.records.lock() {
+            v.push(rec);
+        }
     }
 
     /// Forget what was logged.

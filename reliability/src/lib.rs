@@ -1,6 +1,7 @@
 //! Hardening of the FMI boundary of the two packaged units (issue 6): everything here talks to
 //! `target/fmu/auv_plant.fmu` and `auv_controller.fmu` through their real C ABI ([`abi`]).
 //!
+//! - [`abi3`]: the same master for the FMI 3.0 archives (`<id>-fmi3.fmu`).
 //! - [`misuse`]: every function in every wrong state, bad pointers, bad value references and
 //!   types, bad values and strings; the expected status, got status and logged message of each
 //!   case, while a healthy closed loop keeps running beside them.
@@ -14,6 +15,7 @@
 #![allow(clippy::not_unsafe_ptr_arg_deref)]
 
 pub mod abi;
+pub mod abi3;
 pub mod fuzz;
 pub mod misuse;
 pub mod physical;

@@ -44,7 +44,26 @@ unsafe fn with_instance<M: CoSimModel>(
     body: impl FnOnce(&mut Inst<M>) -> Res,
 ) -> fmi2Status {
     // SAFETY: forwarded contract.
-    unsafe { dispatch::<M, Fmi2Function>(c as usize, f, body) }
+    unsafe { dispatch::<M, Fmi2Function>(c as usize, f, |_| None, body) }
+        .map(Into::into)
+        .unwrap_or(fmi2Status::Error)
+}
+
+/// [`with_instance`] for a getter: a refused call names the variables asked for.
+///
+/// # Safety
+/// As [`with_instance`]; `vr` is only read as the body reads it.
+unsafe fn with_instance_reading<M: CoSimModel>(
+    c: fmi2Component,
+    f: Fmi2Function,
+    vr: *const ValueReference,
+    nvr: usize,
+    body: impl FnOnce(&mut Inst<M>) -> Res,
+) -> fmi2Status {
+    // SAFETY: forwarded contract.
+    let subject = |inst: &Inst<M>| unsafe { inst.describe_vrs(vr, nvr) };
+    // SAFETY: forwarded contract.
+    unsafe { dispatch::<M, Fmi2Function>(c as usize, f, subject, body) }
         .map(Into::into)
         .unwrap_or(fmi2Status::Error)
 }
@@ -427,8 +446,7 @@ pub(crate) fn get_values<M: CoSimModel, S: Lifecycle, T: Copy>(
     inst.refresh()?;
     for (slot, &vr) in out.iter_mut().zip(vrs) {
         let v = inst.variable(vr, ty)?;
-        *slot = get(&inst.core.model, vr)
-            .map_err(|e| format!("value reference {vr} (\"{}\"): {e}", v.name))?;
+        *slot = get(&inst.core.model, vr).map_err(|e| inst.read_error(vr, v, &e))?;
     }
     Ok(Status::Ok)
 }
@@ -464,7 +482,7 @@ pub unsafe fn get_real<M: CoSimModel>(
     value: *mut fmi2Real,
 ) -> fmi2Status {
     unsafe {
-        with_instance::<M>(c, Fmi2Function::GetReal, |inst| {
+        with_instance_reading::<M>(c, Fmi2Function::GetReal, vr, nvr, |inst| {
             let vrs = in_slice(vr, nvr, "vr[]")?;
             let out = out_slice(value, nvr, "value[]")?;
             get_values(inst, vrs, out, VarType::Real, M::get_real)
@@ -483,7 +501,7 @@ pub unsafe fn get_integer<M: CoSimModel>(
     value: *mut fmi2Integer,
 ) -> fmi2Status {
     unsafe {
-        with_instance::<M>(c, Fmi2Function::GetInteger, |inst| {
+        with_instance_reading::<M>(c, Fmi2Function::GetInteger, vr, nvr, |inst| {
             let vrs = in_slice(vr, nvr, "vr[]")?;
             let out = out_slice(value, nvr, "value[]")?;
             get_values(inst, vrs, out, VarType::Integer, M::get_integer)
@@ -502,7 +520,7 @@ pub unsafe fn get_boolean<M: CoSimModel>(
     value: *mut fmi2Boolean,
 ) -> fmi2Status {
     unsafe {
-        with_instance::<M>(c, Fmi2Function::GetBoolean, |inst| {
+        with_instance_reading::<M>(c, Fmi2Function::GetBoolean, vr, nvr, |inst| {
             let vrs = in_slice(vr, nvr, "vr[]")?;
             let out = out_slice(value, nvr, "value[]")?;
             get_values(inst, vrs, out, VarType::Boolean, |m, r| {
@@ -525,7 +543,7 @@ pub unsafe fn get_string<M: CoSimModel>(
     value: *mut fmi2String,
 ) -> fmi2Status {
     unsafe {
-        with_instance::<M>(c, Fmi2Function::GetString, |inst| {
+        with_instance_reading::<M>(c, Fmi2Function::GetString, vr, nvr, |inst| {
             let vrs = in_slice(vr, nvr, "vr[]")?;
             let out = out_slice(value, nvr, "value[]")?;
             if vrs.is_empty() {
@@ -539,7 +557,7 @@ pub unsafe fn get_string<M: CoSimModel>(
                     .core
                     .model
                     .get_string(r)
-                    .map_err(|e| format!("value reference {r} (\"{}\"): {e}", v.name))?;
+                    .map_err(|e| inst.read_error(r, v, &e))?;
                 strings.push(CString::new(s).map_err(|_| {
                     format!("value reference {r} (\"{}\"): string contains NUL", v.name)
                 })?);

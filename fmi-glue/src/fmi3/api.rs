@@ -42,7 +42,26 @@ unsafe fn with_instance<M: CoSimModel>(
     body: impl FnOnce(&mut Inst<M>) -> Res,
 ) -> fmi3Status {
     // SAFETY: forwarded contract.
-    unsafe { dispatch::<M, Fmi3Function>(c as usize, f, body) }
+    unsafe { dispatch::<M, Fmi3Function>(c as usize, f, |_| None, body) }
+        .map(Into::into)
+        .unwrap_or(fmi3Status::Error)
+}
+
+/// [`with_instance`] for a getter: a refused call names the variables asked for.
+///
+/// # Safety
+/// As [`with_instance`]; `vr` is only read as the body reads it.
+unsafe fn with_instance_reading<M: CoSimModel>(
+    c: fmi3Instance,
+    f: Fmi3Function,
+    vr: *const ValueReference,
+    nvr: usize,
+    body: impl FnOnce(&mut Inst<M>) -> Res,
+) -> fmi3Status {
+    // SAFETY: forwarded contract.
+    let subject = |inst: &Inst<M>| unsafe { inst.describe_vrs(vr, nvr) };
+    // SAFETY: forwarded contract.
+    unsafe { dispatch::<M, Fmi3Function>(c as usize, f, subject, body) }
         .map(Into::into)
         .unwrap_or(fmi3Status::Error)
 }
@@ -458,7 +477,7 @@ pub unsafe fn get_float64<M: CoSimModel>(
     n_values: usize,
 ) -> fmi3Status {
     unsafe {
-        with_instance::<M>(c, F::Get("fmi3GetFloat64"), |inst| {
+        with_instance_reading::<M>(c, F::Get("fmi3GetFloat64"), vr, nvr, |inst| {
             check_n_values(nvr, n_values)?;
             let vrs = in_slice(vr, nvr, "valueReferences[]")?;
             let out = out_slice(values, nvr, "values[]")?;
@@ -473,7 +492,7 @@ pub unsafe fn get_float64<M: CoSimModel>(
                         inst.core
                             .model
                             .get_real(r)
-                            .map_err(|e| format!("value reference {r} (\"{}\"): {e}", v.name))?
+                            .map_err(|e| inst.read_error(r, v, &e))?
                     };
                 }
                 return Ok(Status::Ok);
@@ -495,7 +514,7 @@ pub unsafe fn get_int32<M: CoSimModel>(
     n_values: usize,
 ) -> fmi3Status {
     unsafe {
-        with_instance::<M>(c, F::Get("fmi3GetInt32"), |inst| {
+        with_instance_reading::<M>(c, F::Get("fmi3GetInt32"), vr, nvr, |inst| {
             check_n_values(nvr, n_values)?;
             let vrs = in_slice(vr, nvr, "valueReferences[]")?;
             let out = out_slice(values, nvr, "values[]")?;
@@ -516,7 +535,7 @@ pub unsafe fn get_boolean<M: CoSimModel>(
     n_values: usize,
 ) -> fmi3Status {
     unsafe {
-        with_instance::<M>(c, F::Get("fmi3GetBoolean"), |inst| {
+        with_instance_reading::<M>(c, F::Get("fmi3GetBoolean"), vr, nvr, |inst| {
             check_n_values(nvr, n_values)?;
             let vrs = in_slice(vr, nvr, "valueReferences[]")?;
             let out = out_slice(values, nvr, "values[]")?;
@@ -540,7 +559,7 @@ pub unsafe fn get_string<M: CoSimModel>(
     n_values: usize,
 ) -> fmi3Status {
     unsafe {
-        with_instance::<M>(c, F::Get("fmi3GetString"), |inst| {
+        with_instance_reading::<M>(c, F::Get("fmi3GetString"), vr, nvr, |inst| {
             check_n_values(nvr, n_values)?;
             let vrs = in_slice(vr, nvr, "valueReferences[]")?;
             let out = out_slice(values, nvr, "values[]")?;
@@ -555,7 +574,7 @@ pub unsafe fn get_string<M: CoSimModel>(
                     .core
                     .model
                     .get_string(r)
-                    .map_err(|e| format!("value reference {r} (\"{}\"): {e}", v.name))?;
+                    .map_err(|e| inst.read_error(r, v, &e))?;
                 strings.push(CString::new(s).map_err(|_| {
                     format!("value reference {r} (\"{}\"): string contains NUL", v.name)
                 })?);

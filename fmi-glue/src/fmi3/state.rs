@@ -91,6 +91,9 @@ impl crate::instance::Lifecycle for ModelState {
     fn from_code(code: u16) -> Option<ModelState> {
         ALL_STATES.into_iter().find(|s| *s as u16 == code)
     }
+    fn all() -> &'static [Self] {
+        &ALL_STATES
+    }
     fn set_phase(self) -> Option<SetPhase> {
         match self {
             ModelState::Instantiated => Some(SetPhase::Instantiated),
