@@ -85,6 +85,18 @@ pub(crate) trait Lifecycle: Copy + Eq + Send + std::fmt::Debug + 'static {
     const ERROR: Self;
     /// After a call returned Fatal.
     const FATAL: Self;
+    /// After `EnterInitializationMode`.
+    const INITIALIZATION_MODE: Self;
+    /// Co-Simulation after initialization and after a complete step.
+    const STEPPING: Self;
+    /// Co-Simulation after a discarded step (FMI 2: StepFailed; FMI 3: still Step Mode).
+    const AFTER_DISCARD: Self;
+    /// Model Exchange Event Mode.
+    const EVENT_MODE: Self;
+    /// Model Exchange Continuous-Time Mode.
+    const CONTINUOUS_TIME_MODE: Self;
+    /// After `Terminate`.
+    const TERMINATED: Self;
     /// Name used in messages.
     fn name(self) -> &'static str;
     /// Code used in serialized FMU states.
@@ -449,10 +461,10 @@ impl<M: CoSimModel, S: Lifecycle> Instance<M, S> {
     /// few names (the pointer is only read if it passes the same checks as in the body).
     ///
     /// # Safety
-    /// As [`crate::fmi2::api::in_slice`].
+    /// As [`crate::core::in_slice`].
     pub unsafe fn describe_vrs(&self, vrs: *const ValueReference, n: usize) -> Option<String> {
         // SAFETY: forwarded contract.
-        let vrs = unsafe { crate::fmi2::api::in_slice(vrs, n, "vr[]") }.ok()?;
+        let vrs = unsafe { crate::core::in_slice(vrs, n, "vr[]") }.ok()?;
         const SHOWN: usize = 3;
         let names: Vec<String> = vrs
             .iter()

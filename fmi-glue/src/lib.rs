@@ -72,6 +72,7 @@
 #![warn(missing_docs)]
 
 pub mod build_support;
+mod core;
 #[cfg(feature = "demo")]
 pub mod demo;
 pub mod fmi2;

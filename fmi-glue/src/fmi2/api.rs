@@ -18,18 +18,26 @@
 //! `visible` are ignored (the models need no resource files).
 #![allow(non_upper_case_globals)] // the FMI constants keep the standard's names
 
-use std::ffi::{c_char, c_int, CStr, CString};
+use std::ffi::{c_char, c_int};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::ptr;
 
 use super::state::{Fmi2Function, ModelState};
 use super::types::*;
-use crate::instance::{
-    dispatch, new_handle, panic_text, Core, Fail, Instance, Interface, Lifecycle, Res,
-};
+pub use crate::core::time_tolerance;
+use crate::core::{c_str, c_strs, in_slice, out_ref, out_slice};
+use crate::instance::{dispatch, panic_text, Fail, Instance, Interface, Res};
 use crate::logger::{Logger, Status};
-use crate::model::{CoSimModel, ModelExchange, StepOutcome};
+use crate::model::{CoSimModel, ModelExchange};
 use crate::variables::{validate_variables, ValueReference, VarType};
+
+fn fmi2_bool(b: bool) -> fmi2Boolean {
+    if b {
+        fmi2True
+    } else {
+        fmi2False
+    }
+}
 
 type Inst<M> = Instance<M, ModelState>;
 
@@ -66,82 +74,6 @@ unsafe fn with_instance_reading<M: CoSimModel>(
     unsafe { dispatch::<M, Fmi2Function>(c as usize, f, subject, body) }
         .map(Into::into)
         .unwrap_or(fmi2Status::Error)
-}
-
-/// A checked input array: empty for `n == 0` (the pointer is then not looked at), an error for
-/// NULL or misaligned pointers.
-///
-/// # Safety
-/// For `n > 0` a non-NULL `ptr` must point to `n` readable `T`s that stay valid for `'a`.
-pub(crate) unsafe fn in_slice<'a, T>(
-    ptr: *const T,
-    n: usize,
-    what: &str,
-) -> Result<&'a [T], String> {
-    if n == 0 {
-        return Ok(&[]);
-    }
-    if ptr.is_null() {
-        return Err(format!("argument {what} is NULL (n = {n})"));
-    }
-    if !ptr.is_aligned() || n > isize::MAX as usize / std::mem::size_of::<T>().max(1) {
-        return Err(format!(
-            "argument {what} is misaligned or n = {n} is too large"
-        ));
-    }
-    // SAFETY: checked non-null and aligned; length and validity are the caller's contract.
-    Ok(unsafe { std::slice::from_raw_parts(ptr, n) })
-}
-
-/// Mutable counterpart of [`in_slice`].
-///
-/// # Safety
-/// As [`in_slice`], for writable memory not aliased by other arguments.
-pub(crate) unsafe fn out_slice<'a, T>(
-    ptr: *mut T,
-    n: usize,
-    what: &str,
-) -> Result<&'a mut [T], String> {
-    if n == 0 {
-        return Ok(&mut []);
-    }
-    if ptr.is_null() {
-        return Err(format!("argument {what} is NULL (n = {n})"));
-    }
-    if !ptr.is_aligned() || n > isize::MAX as usize / std::mem::size_of::<T>().max(1) {
-        return Err(format!(
-            "argument {what} is misaligned or n = {n} is too large"
-        ));
-    }
-    // SAFETY: as in `in_slice`.
-    Ok(unsafe { std::slice::from_raw_parts_mut(ptr, n) })
-}
-
-/// A checked output pointer to one value.
-///
-/// # Safety
-/// A non-NULL `ptr` must be valid for writes for `'a`.
-pub(crate) unsafe fn out_ref<'a, T>(ptr: *mut T, what: &str) -> Result<&'a mut T, String> {
-    if ptr.is_null() || !ptr.is_aligned() {
-        return Err(format!("argument {what} is NULL or misaligned"));
-    }
-    // SAFETY: checked non-null and aligned; validity is the caller's contract.
-    Ok(unsafe { &mut *ptr })
-}
-
-/// A C string argument as UTF-8 (`None` for NULL).
-///
-/// # Safety
-/// A non-NULL `s` must point to a NUL-terminated string.
-pub(crate) unsafe fn c_str<'a>(s: *const c_char, what: &str) -> Result<Option<&'a str>, String> {
-    if s.is_null() {
-        return Ok(None);
-    }
-    // SAFETY: non-null, NUL-terminated by contract.
-    let cs = unsafe { CStr::from_ptr(s) };
-    cs.to_str()
-        .map(Some)
-        .map_err(|_| format!("argument {what} is not valid UTF-8"))
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -293,27 +225,8 @@ pub unsafe fn set_debug_logging<M: CoSimModel>(
 ) -> fmi2Status {
     unsafe {
         with_instance::<M>(c, Fmi2Function::SetDebugLogging, |inst| {
-            let list = in_slice(categories, n_categories, "categories[]")?;
-            let mut names = Vec::with_capacity(list.len());
-            for (i, &p) in list.iter().enumerate() {
-                match c_str(p, "categories[]")? {
-                    Some(s) => names.push(s),
-                    None => return Err(format!("categories[{i}] is NULL").into()),
-                }
-            }
-            let unknown = inst
-                .logger
-                .set_debug_logging(logging_on != fmi2False, &names);
-            if unknown.is_empty() {
-                Ok(Status::Ok)
-            } else {
-                inst.logger.warning(format_args!(
-                    "fmi2SetDebugLogging: unknown log categories {unknown:?} ignored (known: {}, {})",
-                    crate::logger::Category::ALL.map(|c| c.name()).join(", "),
-                    crate::logger::Category::LOG_ALL
-                ));
-                Ok(Status::Warning)
-            }
+            let names = c_strs(categories, n_categories, "categories[]")?;
+            inst.set_debug_logging("fmi2SetDebugLogging", logging_on != fmi2False, &names)
         })
     }
 }
@@ -331,31 +244,11 @@ pub unsafe fn setup_experiment<M: CoSimModel>(
     stop_time_defined: fmi2Boolean,
     stop_time: fmi2Real,
 ) -> fmi2Status {
+    let tolerance = (tolerance_defined != fmi2False).then_some(tolerance);
+    let stop_time = (stop_time_defined != fmi2False).then_some(stop_time);
     unsafe {
         with_instance::<M>(c, Fmi2Function::SetupExperiment, |inst| {
-            if !start_time.is_finite() {
-                return Err(format!("startTime {start_time} is not finite").into());
-            }
-            let stop = (stop_time_defined != fmi2False).then_some(stop_time);
-            if let Some(s) = stop {
-                if !s.is_finite() || s < start_time {
-                    return Err(format!(
-                        "stopTime {s} is not finite or before startTime {start_time}"
-                    )
-                    .into());
-                }
-            }
-            let tol = (tolerance_defined != fmi2False).then_some(tolerance);
-            if let Some(t) = tol {
-                if !(t.is_finite() && t > 0.0) {
-                    return Err(format!("tolerance {t} must be finite and > 0").into());
-                }
-            }
-            inst.core.experiment.start_time = start_time;
-            inst.core.experiment.stop_time = stop;
-            inst.core.experiment.tolerance = tol;
-            inst.core.time = start_time;
-            Ok(Status::Ok)
+            inst.setup_experiment(tolerance, start_time, stop_time)
         })
     }
 }
@@ -367,12 +260,7 @@ pub unsafe fn setup_experiment<M: CoSimModel>(
 pub unsafe fn enter_initialization_mode<M: CoSimModel>(c: fmi2Component) -> fmi2Status {
     unsafe {
         with_instance::<M>(c, Fmi2Function::EnterInitializationMode, |inst| {
-            let exp = inst.core.experiment;
-            inst.core.model.enter_initialization(&exp, &inst.logger)?;
-            inst.core.time = exp.start_time;
-            inst.core.state = ModelState::InitializationMode;
-            inst.dirty = true;
-            Ok(Status::Ok)
+            inst.enter_initialization_mode()
         })
     }
 }
@@ -384,14 +272,7 @@ pub unsafe fn enter_initialization_mode<M: CoSimModel>(c: fmi2Component) -> fmi2
 pub unsafe fn exit_initialization_mode<M: CoSimModel>(c: fmi2Component) -> fmi2Status {
     unsafe {
         with_instance::<M>(c, Fmi2Function::ExitInitializationMode, |inst| {
-            inst.core.model.exit_initialization(&inst.logger)?;
-            inst.core.state = match inst.core.interface {
-                Interface::CoSimulation => ModelState::StepComplete,
-                Interface::ModelExchange => ModelState::EventMode,
-            };
-            inst.core.last_successful_time = inst.core.time;
-            inst.dirty = true;
-            Ok(Status::Ok)
+            inst.exit_initialization_mode()
         })
     }
 }
@@ -401,13 +282,7 @@ pub unsafe fn exit_initialization_mode<M: CoSimModel>(c: fmi2Component) -> fmi2S
 /// # Safety
 /// `c` may be anything.
 pub unsafe fn terminate<M: CoSimModel>(c: fmi2Component) -> fmi2Status {
-    unsafe {
-        with_instance::<M>(c, Fmi2Function::Terminate, |inst| {
-            inst.core.model.terminate(&inst.logger)?;
-            inst.core.state = ModelState::Terminated;
-            Ok(Status::Ok)
-        })
-    }
+    unsafe { with_instance::<M>(c, Fmi2Function::Terminate, |inst| inst.terminate()) }
 }
 
 /// `fmi2Reset`: back to the state after `fmi2Instantiate` (debug-logging settings and saved FMU
@@ -416,60 +291,12 @@ pub unsafe fn terminate<M: CoSimModel>(c: fmi2Component) -> fmi2Status {
 /// # Safety
 /// `c` may be anything.
 pub unsafe fn reset<M: CoSimModel>(c: fmi2Component) -> fmi2Status {
-    unsafe {
-        with_instance::<M>(c, Fmi2Function::Reset, |inst| {
-            inst.core.model.reset();
-            let model = inst.core.model.clone();
-            inst.core = Core::fresh(model, inst.core.interface);
-            inst.strings.clear();
-            inst.dirty = true;
-            Ok(Status::Ok)
-        })
-    }
+    unsafe { with_instance::<M>(c, Fmi2Function::Reset, |inst| inst.reset()) }
 }
 
 // ---------------------------------------------------------------------------------------------
 // Get / set
 // ---------------------------------------------------------------------------------------------
-
-/// Shared body of the numeric getters.
-pub(crate) fn get_values<M: CoSimModel, S: Lifecycle, T: Copy>(
-    inst: &mut Instance<M, S>,
-    vrs: &[ValueReference],
-    out: &mut [T],
-    ty: VarType,
-    get: impl Fn(&M, ValueReference) -> Result<T, String>,
-) -> Res {
-    if vrs.is_empty() {
-        return Ok(Status::Ok);
-    }
-    inst.refresh()?;
-    for (slot, &vr) in out.iter_mut().zip(vrs) {
-        let v = inst.variable(vr, ty)?;
-        *slot = get(&inst.core.model, vr).map_err(|e| inst.read_error(vr, v, &e))?;
-    }
-    Ok(Status::Ok)
-}
-
-/// Shared body of the setters: table lookup, type and settability checks, then the model.
-pub(crate) fn set_values<M: CoSimModel, S: Lifecycle, T: Copy>(
-    inst: &mut Instance<M, S>,
-    vrs: &[ValueReference],
-    values: &[T],
-    ty: VarType,
-    set: impl Fn(&mut M, ValueReference, T) -> Result<(), String>,
-) -> Res {
-    let phase = inst.set_phase()?;
-    for (&vr, &x) in vrs.iter().zip(values) {
-        let v = inst.variable(vr, ty)?;
-        v.settable_in(phase)
-            .map_err(|e| format!("value reference {vr}: {e}"))?;
-        set(&mut inst.core.model, vr, x)
-            .map_err(|e| format!("value reference {vr} (\"{}\"): {e}", v.name))?;
-        inst.dirty = true;
-    }
-    Ok(Status::Ok)
-}
 
 /// `fmi2GetReal`.
 ///
@@ -485,7 +312,7 @@ pub unsafe fn get_real<M: CoSimModel>(
         with_instance_reading::<M>(c, Fmi2Function::GetReal, vr, nvr, |inst| {
             let vrs = in_slice(vr, nvr, "vr[]")?;
             let out = out_slice(value, nvr, "value[]")?;
-            get_values(inst, vrs, out, VarType::Real, M::get_real)
+            inst.get_values(vrs, out, VarType::Real, M::get_real, None)
         })
     }
 }
@@ -504,7 +331,7 @@ pub unsafe fn get_integer<M: CoSimModel>(
         with_instance_reading::<M>(c, Fmi2Function::GetInteger, vr, nvr, |inst| {
             let vrs = in_slice(vr, nvr, "vr[]")?;
             let out = out_slice(value, nvr, "value[]")?;
-            get_values(inst, vrs, out, VarType::Integer, M::get_integer)
+            inst.get_values(vrs, out, VarType::Integer, M::get_integer, None)
         })
     }
 }
@@ -523,10 +350,13 @@ pub unsafe fn get_boolean<M: CoSimModel>(
         with_instance_reading::<M>(c, Fmi2Function::GetBoolean, vr, nvr, |inst| {
             let vrs = in_slice(vr, nvr, "vr[]")?;
             let out = out_slice(value, nvr, "value[]")?;
-            get_values(inst, vrs, out, VarType::Boolean, |m, r| {
-                m.get_boolean(r)
-                    .map(|b| if b { fmi2True } else { fmi2False })
-            })
+            inst.get_values(
+                vrs,
+                out,
+                VarType::Boolean,
+                |m, r| m.get_boolean(r).map(fmi2_bool),
+                None,
+            )
         })
     }
 }
@@ -546,28 +376,7 @@ pub unsafe fn get_string<M: CoSimModel>(
         with_instance_reading::<M>(c, Fmi2Function::GetString, vr, nvr, |inst| {
             let vrs = in_slice(vr, nvr, "vr[]")?;
             let out = out_slice(value, nvr, "value[]")?;
-            if vrs.is_empty() {
-                return Ok(Status::Ok);
-            }
-            inst.refresh()?;
-            let mut strings = Vec::with_capacity(vrs.len());
-            for &r in vrs {
-                let v = inst.variable(r, VarType::String)?;
-                let s = inst
-                    .core
-                    .model
-                    .get_string(r)
-                    .map_err(|e| inst.read_error(r, v, &e))?;
-                strings.push(CString::new(s).map_err(|_| {
-                    format!("value reference {r} (\"{}\"): string contains NUL", v.name)
-                })?);
-            }
-            for (slot, s) in out.iter_mut().zip(&strings) {
-                *slot = s.as_ptr();
-            }
-            // Moving the CStrings does not move their heap buffers, so the pointers stay valid.
-            inst.strings = strings;
-            Ok(Status::Ok)
+            inst.get_strings(vrs, out)
         })
     }
 }
@@ -586,7 +395,7 @@ pub unsafe fn set_real<M: CoSimModel>(
         with_instance::<M>(c, Fmi2Function::SetReal, |inst| {
             let vrs = in_slice(vr, nvr, "vr[]")?;
             let vals = in_slice(value, nvr, "value[]")?;
-            set_values(inst, vrs, vals, VarType::Real, M::set_real)
+            inst.set_values(vrs, vals, VarType::Real, M::set_real)
         })
     }
 }
@@ -605,7 +414,7 @@ pub unsafe fn set_integer<M: CoSimModel>(
         with_instance::<M>(c, Fmi2Function::SetInteger, |inst| {
             let vrs = in_slice(vr, nvr, "vr[]")?;
             let vals = in_slice(value, nvr, "value[]")?;
-            set_values(inst, vrs, vals, VarType::Integer, M::set_integer)
+            inst.set_values(vrs, vals, VarType::Integer, M::set_integer)
         })
     }
 }
@@ -624,7 +433,7 @@ pub unsafe fn set_boolean<M: CoSimModel>(
         with_instance::<M>(c, Fmi2Function::SetBoolean, |inst| {
             let vrs = in_slice(vr, nvr, "vr[]")?;
             let vals = in_slice(value, nvr, "value[]")?;
-            set_values(inst, vrs, vals, VarType::Boolean, |m, r, b| {
+            inst.set_values(vrs, vals, VarType::Boolean, |m, r, b| {
                 m.set_boolean(r, b != fmi2False)
             })
         })
@@ -644,17 +453,8 @@ pub unsafe fn set_string<M: CoSimModel>(
     unsafe {
         with_instance::<M>(c, Fmi2Function::SetString, |inst| {
             let vrs = in_slice(vr, nvr, "vr[]")?;
-            let vals = in_slice(value, nvr, "value[]")?;
-            let mut texts = Vec::with_capacity(nvr);
-            for (i, &p) in vals.iter().enumerate() {
-                match c_str(p, "value[]")? {
-                    Some(s) => texts.push(s),
-                    None => return Err(format!("value[{i}] is NULL").into()),
-                }
-            }
-            set_values(inst, vrs, &texts, VarType::String, |m, r, s| {
-                m.set_string(r, s)
-            })
+            let texts = c_strs(value, nvr, "value[]")?;
+            inst.set_values(vrs, &texts, VarType::String, |m, r, s| m.set_string(r, s))
         })
     }
 }
@@ -662,54 +462,6 @@ pub unsafe fn set_string<M: CoSimModel>(
 // ---------------------------------------------------------------------------------------------
 // FMU state
 // ---------------------------------------------------------------------------------------------
-
-pub(crate) fn require_fmu_state<M: CoSimModel>() -> Result<(), Fail> {
-    if M::INFO.capabilities.can_get_and_set_fmu_state {
-        Ok(())
-    } else {
-        Err("this FMU cannot get and set its state (canGetAndSetFMUstate=\"false\")".into())
-    }
-}
-
-pub(crate) fn require_serialize<M: CoSimModel>() -> Result<(), Fail> {
-    if M::INFO.capabilities.can_serialize_fmu_state {
-        Ok(())
-    } else {
-        Err("this FMU cannot serialize its state (canSerializeFMUstate=\"false\")".into())
-    }
-}
-
-/// Store `core` under the handle in `*slot`: a new handle if `*slot` is NULL, else the existing
-/// one (which must belong to this instance).
-pub(crate) fn store_state<M: CoSimModel, S: Lifecycle>(
-    inst: &mut Instance<M, S>,
-    slot: &mut *mut std::ffi::c_void,
-    core: Core<M, S>,
-) -> Res {
-    if slot.is_null() {
-        let h = new_handle();
-        inst.fmu_states.insert(h, core);
-        *slot = h as fmi2FMUstate;
-    } else {
-        let h = *slot as usize;
-        match inst.fmu_states.get_mut(&h) {
-            Some(s) => *s = core,
-            None => {
-                return Err("*FMUstate is neither NULL nor an FMU state of this instance".into())
-            }
-        }
-    }
-    Ok(Status::Ok)
-}
-
-pub(crate) fn saved_state<M: CoSimModel, S: Lifecycle>(
-    inst: &Instance<M, S>,
-    s: *mut std::ffi::c_void,
-) -> Result<&Core<M, S>, Fail> {
-    inst.fmu_states.get(&(s as usize)).ok_or_else(|| {
-        "FMUstate is not an FMU state of this instance (NULL, freed or foreign)".into()
-    })
-}
 
 /// `fmi2GetFMUstate`: saves a copy of the instance (model, time, life-cycle state).
 ///
@@ -721,10 +473,7 @@ pub unsafe fn get_fmu_state<M: CoSimModel>(
 ) -> fmi2Status {
     unsafe {
         with_instance::<M>(c, Fmi2Function::GetFMUstate, |inst| {
-            require_fmu_state::<M>()?;
-            let slot = out_ref(state, "FMUstate")?;
-            let core = inst.core.clone();
-            store_state(inst, slot, core)
+            inst.get_fmu_state(state, "FMUstate")
         })
     }
 }
@@ -736,12 +485,7 @@ pub unsafe fn get_fmu_state<M: CoSimModel>(
 pub unsafe fn set_fmu_state<M: CoSimModel>(c: fmi2Component, state: fmi2FMUstate) -> fmi2Status {
     unsafe {
         with_instance::<M>(c, Fmi2Function::SetFMUstate, |inst| {
-            require_fmu_state::<M>()?;
-            let core = saved_state(inst, state)?.clone();
-            inst.core = core;
-            inst.strings.clear();
-            inst.dirty = true;
-            Ok(Status::Ok)
+            inst.set_fmu_state(state)
         })
     }
 }
@@ -756,16 +500,7 @@ pub unsafe fn free_fmu_state<M: CoSimModel>(
 ) -> fmi2Status {
     unsafe {
         with_instance::<M>(c, Fmi2Function::FreeFMUstate, |inst| {
-            require_fmu_state::<M>()?;
-            let slot = out_ref(state, "FMUstate")?;
-            if slot.is_null() {
-                return Ok(Status::Ok);
-            }
-            if inst.fmu_states.remove(&(*slot as usize)).is_none() {
-                return Err("*FMUstate is not an FMU state of this instance".into());
-            }
-            *slot = ptr::null_mut();
-            Ok(Status::Ok)
+            inst.free_fmu_state(state, "FMUstate")
         })
     }
 }
@@ -781,10 +516,7 @@ pub unsafe fn serialized_fmu_state_size<M: CoSimModel>(
 ) -> fmi2Status {
     unsafe {
         with_instance::<M>(c, Fmi2Function::SerializedFMUstateSize, |inst| {
-            require_serialize::<M>()?;
-            let out = out_ref(size, "size")?;
-            *out = saved_state(inst, state)?.serialize()?.len();
-            Ok(Status::Ok)
+            inst.serialized_fmu_state_size(state, size)
         })
     }
 }
@@ -801,18 +533,7 @@ pub unsafe fn serialize_fmu_state<M: CoSimModel>(
 ) -> fmi2Status {
     unsafe {
         with_instance::<M>(c, Fmi2Function::SerializeFMUstate, |inst| {
-            require_serialize::<M>()?;
-            let data = saved_state(inst, state)?.serialize()?;
-            if size < data.len() {
-                return Err(format!(
-                    "size {size} is smaller than the serialized state ({} bytes)",
-                    data.len()
-                )
-                .into());
-            }
-            let out = out_slice(bytes.cast::<u8>(), data.len(), "serializedState[]")?;
-            out.copy_from_slice(&data);
-            Ok(Status::Ok)
+            inst.serialize_fmu_state(state, bytes.cast::<u8>(), size)
         })
     }
 }
@@ -830,11 +551,7 @@ pub unsafe fn deserialize_fmu_state<M: CoSimModel>(
 ) -> fmi2Status {
     unsafe {
         with_instance::<M>(c, Fmi2Function::DeSerializeFMUstate, |inst| {
-            require_serialize::<M>()?;
-            let data = in_slice(bytes.cast::<u8>(), size, "serializedState[]")?;
-            let slot = out_ref(state, "FMUstate")?;
-            let core = Core::<M, ModelState>::deserialize(data, inst.core.interface)?;
-            store_state(inst, slot, core)
+            inst.deserialize_fmu_state(bytes.cast::<u8>(), size, state, "FMUstate")
         })
     }
 }
@@ -868,17 +585,7 @@ pub unsafe fn get_directional_derivative<M: CoSimModel>(
             let knowns = in_slice(known_refs, n_known, "vKnown_ref[]")?;
             let seed = in_slice(dv_known, n_known, "dvKnown[]")?;
             let out = out_slice(dv_unknown, n_unknown, "dvUnknown[]")?;
-            for &r in unknowns.iter().chain(knowns) {
-                inst.variable(r, VarType::Real)?;
-            }
-            if unknowns.is_empty() {
-                return Ok(Status::Ok);
-            }
-            inst.refresh()?;
-            inst.core
-                .model
-                .directional_derivative(unknowns, knowns, seed, out)?;
-            Ok(Status::Ok)
+            inst.directional_derivative(unknowns, knowns, seed, out)
         })
     }
 }
@@ -923,13 +630,6 @@ pub unsafe fn get_real_output_derivatives<M: CoSimModel>(
 // Stepping
 // ---------------------------------------------------------------------------------------------
 
-/// Tolerance for comparing the master's communication point with the instance's clock:
-/// `min(1e-9 * max(1, |t|), h / 2)`. It absorbs the round-off of `t += h` versus `t0 + n*h`
-/// (about 1e-12 relative after 20 000 steps) but never a whole skipped or repeated step.
-pub fn time_tolerance(t: f64, h: f64) -> f64 {
-    (1e-9 * t.abs().max(1.0)).min(0.5 * h)
-}
-
 /// `fmi2DoStep`. Checks: `step` finite and > 0; `current_time` finite and equal to the
 /// instance's time within [`time_tolerance`]; not past a defined stop time; the step size
 /// unchanged if the model cannot handle variable steps. A model Discard gives `fmi2Discard` and
@@ -946,73 +646,7 @@ pub unsafe fn do_step<M: CoSimModel>(
 ) -> fmi2Status {
     unsafe {
         with_instance::<M>(c, Fmi2Function::DoStep, |inst| {
-            if !(step.is_finite() && step > 0.0) {
-                return Err(format!("communicationStepSize {step} must be finite and > 0").into());
-            }
-            if !current_time.is_finite() {
-                return Err(
-                    format!("currentCommunicationPoint {current_time} is not finite").into(),
-                );
-            }
-            let now = inst.core.time;
-            let tol = time_tolerance(now, step);
-            if (current_time - now).abs() > tol {
-                return Err(format!(
-                    "currentCommunicationPoint {current_time} does not match the FMU's time {now} \
-                     (difference {:e}, tolerance {tol:e})",
-                    current_time - now
-                )
-                .into());
-            }
-            if let Some(stop) = inst.core.experiment.stop_time {
-                if current_time + step > stop + time_tolerance(stop, step) {
-                    return Err(format!(
-                        "a step of {step} from {current_time} passes the stop time {stop}"
-                    )
-                    .into());
-                }
-            }
-            match inst.core.first_step {
-                None => inst.core.first_step = Some(step),
-                Some(h0)
-                    if !M::INFO
-                        .capabilities
-                        .can_handle_variable_communication_step_size
-                        && (step - h0).abs() > 1e-12 * h0 =>
-                {
-                    return Err(format!(
-                        "communicationStepSize {step} differs from the first one ({h0}), and this \
-                         FMU cannot handle variable communication step sizes"
-                    )
-                    .into());
-                }
-                Some(_) => {}
-            }
-            inst.dirty = true;
-            match inst.core.model.do_step(current_time, step, &inst.logger)? {
-                StepOutcome::Complete => {
-                    inst.core.time = current_time + step;
-                    inst.core.last_successful_time = inst.core.time;
-                    Ok(Status::Ok)
-                }
-                StepOutcome::Discard {
-                    message,
-                    reached_time,
-                    terminate,
-                } => {
-                    inst.core.state = ModelState::StepFailed;
-                    inst.core.last_successful_time = reached_time;
-                    inst.core.terminate_requested = terminate;
-                    inst.logger.status(
-                        Status::Discard,
-                        format_args!(
-                            "fmi2DoStep: step from {current_time} to {} discarded: {message}",
-                            current_time + step
-                        ),
-                    );
-                    Ok(Status::Discard)
-                }
-            }
+            Ok(inst.do_step("fmi2DoStep", current_time, step, || {})?.0)
         })
     }
 }
@@ -1190,8 +824,7 @@ pub unsafe fn model_exchange_unsupported<M: CoSimModel>(
 pub unsafe fn enter_event_mode<M: ModelExchange>(c: fmi2Component) -> fmi2Status {
     unsafe {
         with_instance::<M>(c, Fmi2Function::EnterEventMode, |inst| {
-            inst.core.state = ModelState::EventMode;
-            Ok(Status::Ok)
+            inst.enter_event_mode()
         })
     }
 }
@@ -1209,11 +842,7 @@ pub unsafe fn new_discrete_states<M: ModelExchange>(
         with_instance::<M>(c, Fmi2Function::NewDiscreteStates, |inst| {
             let out = out_ref(event_info, "fmi2eventInfo")?;
             *out = fmi2EventInfo {
-                terminateSimulation: if inst.core.terminate_requested {
-                    fmi2True
-                } else {
-                    fmi2False
-                },
+                terminateSimulation: fmi2_bool(inst.core.terminate_requested),
                 ..fmi2EventInfo::default()
             };
             Ok(Status::Ok)
@@ -1228,8 +857,7 @@ pub unsafe fn new_discrete_states<M: ModelExchange>(
 pub unsafe fn enter_continuous_time_mode<M: ModelExchange>(c: fmi2Component) -> fmi2Status {
     unsafe {
         with_instance::<M>(c, Fmi2Function::EnterContinuousTimeMode, |inst| {
-            inst.core.state = ModelState::ContinuousTimeMode;
-            Ok(Status::Ok)
+            inst.enter_continuous_time_mode()
         })
     }
 }
@@ -1258,17 +886,7 @@ pub unsafe fn completed_integrator_step<M: ModelExchange>(
 /// # Safety
 /// `c` may be anything.
 pub unsafe fn set_time<M: ModelExchange>(c: fmi2Component, time: fmi2Real) -> fmi2Status {
-    unsafe {
-        with_instance::<M>(c, Fmi2Function::SetTime, |inst| {
-            if !time.is_finite() {
-                return Err(format!("time {time} is not finite").into());
-            }
-            inst.core.time = time;
-            inst.core.model.set_time(time);
-            inst.dirty = true;
-            Ok(Status::Ok)
-        })
-    }
+    unsafe { with_instance::<M>(c, Fmi2Function::SetTime, |inst| inst.set_time(time)) }
 }
 
 /// `fmi2SetContinuousStates`: `nx` must be the number of states.
@@ -1282,11 +900,7 @@ pub unsafe fn set_continuous_states<M: ModelExchange>(
 ) -> fmi2Status {
     unsafe {
         with_instance::<M>(c, Fmi2Function::SetContinuousStates, |inst| {
-            inst.check_n_states(nx, "nx")?;
-            let x = in_slice(x, nx, "x[]")?;
-            inst.core.model.set_continuous_states(x)?;
-            inst.dirty = true;
-            Ok(Status::Ok)
+            inst.set_continuous_states(x, nx, "nx", "x[]")
         })
     }
 }
@@ -1304,13 +918,7 @@ pub unsafe fn get_derivatives<M: ModelExchange>(
 ) -> fmi2Status {
     unsafe {
         with_instance::<M>(c, Fmi2Function::GetDerivatives, |inst| {
-            inst.check_n_states(nx, "nx")?;
-            let out = out_slice(derivatives, nx, "derivatives[]")?;
-            inst.refresh()?;
-            let mut dx = vec![0.0; nx];
-            inst.core.model.derivatives(&mut dx)?;
-            out.copy_from_slice(&dx);
-            Ok(Status::Ok)
+            inst.derivatives(derivatives, nx, "nx")
         })
     }
 }
@@ -1346,10 +954,7 @@ pub unsafe fn get_continuous_states<M: ModelExchange>(
 ) -> fmi2Status {
     unsafe {
         with_instance::<M>(c, Fmi2Function::GetContinuousStates, |inst| {
-            inst.check_n_states(nx, "nx")?;
-            let out = out_slice(x, nx, "x[]")?;
-            inst.core.model.continuous_states(out)?;
-            Ok(Status::Ok)
+            inst.continuous_states(x, nx, "nx", "x[]")
         })
     }
 }
@@ -1365,10 +970,7 @@ pub unsafe fn get_nominals_of_continuous_states<M: ModelExchange>(
 ) -> fmi2Status {
     unsafe {
         with_instance::<M>(c, Fmi2Function::GetNominalsOfContinuousStates, |inst| {
-            inst.check_n_states(nx, "nx")?;
-            let out = out_slice(x_nominal, nx, "x_nominal[]")?;
-            inst.core.model.nominals(out);
-            Ok(Status::Ok)
+            inst.nominals(x_nominal, nx, "nx", "x_nominal[]")
         })
     }
 }

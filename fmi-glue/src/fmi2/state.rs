@@ -60,6 +60,12 @@ impl crate::instance::Lifecycle for ModelState {
     const INSTANTIATED: Self = ModelState::Instantiated;
     const ERROR: Self = ModelState::Error;
     const FATAL: Self = ModelState::Fatal;
+    const INITIALIZATION_MODE: Self = ModelState::InitializationMode;
+    const STEPPING: Self = ModelState::StepComplete;
+    const AFTER_DISCARD: Self = ModelState::StepFailed;
+    const EVENT_MODE: Self = ModelState::EventMode;
+    const CONTINUOUS_TIME_MODE: Self = ModelState::ContinuousTimeMode;
+    const TERMINATED: Self = ModelState::Terminated;
     fn name(self) -> &'static str {
         ModelState::name(self)
     }

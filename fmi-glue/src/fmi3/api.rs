@@ -13,19 +13,16 @@
 //! are not used: `nValues` must equal `nValueReferences`.
 #![allow(non_upper_case_globals, clippy::too_many_arguments)]
 
-use std::ffi::{c_char, CString};
+use std::ffi::c_char;
 use std::panic::catch_unwind;
 use std::ptr;
 
 use super::state::{Fmi3Function, ModelState};
 use super::types::*;
-use crate::fmi2::api::{
-    c_str, get_values, in_slice, out_ref, out_slice, require_fmu_state, require_serialize,
-    saved_state, set_values, store_state, time_tolerance,
-};
-use crate::instance::{dispatch, panic_text, Core, Fail, Instance, Interface, Res};
+use crate::core::{c_str, c_strs, in_slice, out_ref, out_slice, write_opt};
+use crate::instance::{dispatch, panic_text, Fail, Instance, Interface, Res};
 use crate::logger::{Logger, Status};
-use crate::model::{CoSimModel, ModelExchange, StepOutcome};
+use crate::model::{CoSimModel, ModelExchange};
 use crate::variables::{implicit_time_vr, validate_variables, ValueReference, VarType};
 
 type Inst<M> = Instance<M, ModelState>;
@@ -83,17 +80,6 @@ fn b(x: bool) -> fmi3Boolean {
         fmi3True
     } else {
         fmi3False
-    }
-}
-
-/// Write `value` through `ptr` if it is not NULL.
-///
-/// # Safety
-/// A non-NULL `ptr` must be valid for writes.
-unsafe fn write_opt<T>(ptr: *mut T, value: T) {
-    if !ptr.is_null() && ptr.is_aligned() {
-        // SAFETY: non-null, aligned, valid by contract.
-        unsafe { ptr.write(value) }
     }
 }
 
@@ -321,27 +307,8 @@ pub unsafe fn set_debug_logging<M: CoSimModel>(
 ) -> fmi3Status {
     unsafe {
         with_instance::<M>(c, F::SetDebugLogging, |inst| {
-            let list = in_slice(categories, n, "categories[]")?;
-            let mut names = Vec::with_capacity(list.len());
-            for (i, &p) in list.iter().enumerate() {
-                match c_str(p, "categories[]")? {
-                    Some(s) => names.push(s),
-                    None => return Err(format!("categories[{i}] is NULL").into()),
-                }
-            }
-            let unknown = inst
-                .logger
-                .set_debug_logging(logging_on != fmi3False, &names);
-            if unknown.is_empty() {
-                Ok(Status::Ok)
-            } else {
-                inst.logger.warning(format_args!(
-                    "fmi3SetDebugLogging: unknown log categories {unknown:?} ignored (known: {}, {})",
-                    crate::logger::Category::ALL.map(|c| c.name()).join(", "),
-                    crate::logger::Category::LOG_ALL
-                ));
-                Ok(Status::Warning)
-            }
+            let names = c_strs(categories, n, "categories[]")?;
+            inst.set_debug_logging("fmi3SetDebugLogging", logging_on != fmi3False, &names)
         })
     }
 }
@@ -358,35 +325,12 @@ pub unsafe fn enter_initialization_mode<M: CoSimModel>(
     stop_time_defined: fmi3Boolean,
     stop_time: fmi3Float64,
 ) -> fmi3Status {
+    let tolerance = (tolerance_defined != fmi3False).then_some(tolerance);
+    let stop_time = (stop_time_defined != fmi3False).then_some(stop_time);
     unsafe {
         with_instance::<M>(c, F::EnterInitializationMode, |inst| {
-            if !start_time.is_finite() {
-                return Err(format!("startTime {start_time} is not finite").into());
-            }
-            let stop = (stop_time_defined != fmi3False).then_some(stop_time);
-            if let Some(s) = stop {
-                if !s.is_finite() || s < start_time {
-                    return Err(format!(
-                        "stopTime {s} is not finite or before startTime {start_time}"
-                    )
-                    .into());
-                }
-            }
-            let tol = (tolerance_defined != fmi3False).then_some(tolerance);
-            if let Some(t) = tol {
-                if !(t.is_finite() && t > 0.0) {
-                    return Err(format!("tolerance {t} must be finite and > 0").into());
-                }
-            }
-            inst.core.experiment.start_time = start_time;
-            inst.core.experiment.stop_time = stop;
-            inst.core.experiment.tolerance = tol;
-            let exp = inst.core.experiment;
-            inst.core.model.enter_initialization(&exp, &inst.logger)?;
-            inst.core.time = start_time;
-            inst.core.state = ModelState::InitializationMode;
-            inst.dirty = true;
-            Ok(Status::Ok)
+            inst.setup_experiment(tolerance, start_time, stop_time)?;
+            inst.enter_initialization_mode()
         })
     }
 }
@@ -398,14 +342,7 @@ pub unsafe fn enter_initialization_mode<M: CoSimModel>(
 pub unsafe fn exit_initialization_mode<M: CoSimModel>(c: fmi3Instance) -> fmi3Status {
     unsafe {
         with_instance::<M>(c, F::ExitInitializationMode, |inst| {
-            inst.core.model.exit_initialization(&inst.logger)?;
-            inst.core.state = match inst.core.interface {
-                Interface::ModelExchange => ModelState::EventMode,
-                Interface::CoSimulation => ModelState::StepMode,
-            };
-            inst.core.last_successful_time = inst.core.time;
-            inst.dirty = true;
-            Ok(Status::Ok)
+            inst.exit_initialization_mode()
         })
     }
 }
@@ -434,13 +371,7 @@ pub unsafe fn enter_event_mode<M: CoSimModel>(c: fmi3Instance) -> fmi3Status {
 /// # Safety
 /// `c` may be anything.
 pub unsafe fn terminate<M: CoSimModel>(c: fmi3Instance) -> fmi3Status {
-    unsafe {
-        with_instance::<M>(c, F::Terminate, |inst| {
-            inst.core.model.terminate(&inst.logger)?;
-            inst.core.state = ModelState::Terminated;
-            Ok(Status::Ok)
-        })
-    }
+    unsafe { with_instance::<M>(c, F::Terminate, |inst| inst.terminate()) }
 }
 
 /// `fmi3Reset`: back to the state after instantiation (logging settings and saved FMU states
@@ -449,16 +380,7 @@ pub unsafe fn terminate<M: CoSimModel>(c: fmi3Instance) -> fmi3Status {
 /// # Safety
 /// `c` may be anything.
 pub unsafe fn reset<M: CoSimModel>(c: fmi3Instance) -> fmi3Status {
-    unsafe {
-        with_instance::<M>(c, F::Reset, |inst| {
-            inst.core.model.reset();
-            let model = inst.core.model.clone();
-            inst.core = Core::fresh(model, inst.core.interface);
-            inst.strings.clear();
-            inst.dirty = true;
-            Ok(Status::Ok)
-        })
-    }
+    unsafe { with_instance::<M>(c, F::Reset, |inst| inst.reset()) }
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -481,23 +403,7 @@ pub unsafe fn get_float64<M: CoSimModel>(
             check_n_values(nvr, n_values)?;
             let vrs = in_slice(vr, nvr, "valueReferences[]")?;
             let out = out_slice(values, nvr, "values[]")?;
-            if let Some(t) = inst.implicit_time.filter(|t| vrs.contains(t)) {
-                // Rare path: split the request around the time variable.
-                inst.refresh()?;
-                for (slot, &r) in out.iter_mut().zip(vrs) {
-                    *slot = if r == t {
-                        inst.core.time
-                    } else {
-                        let v = inst.variable(r, VarType::Real)?;
-                        inst.core
-                            .model
-                            .get_real(r)
-                            .map_err(|e| inst.read_error(r, v, &e))?
-                    };
-                }
-                return Ok(Status::Ok);
-            }
-            get_values(inst, vrs, out, VarType::Real, M::get_real)
+            inst.get_values(vrs, out, VarType::Real, M::get_real, Some(|t| t))
         })
     }
 }
@@ -518,7 +424,7 @@ pub unsafe fn get_int32<M: CoSimModel>(
             check_n_values(nvr, n_values)?;
             let vrs = in_slice(vr, nvr, "valueReferences[]")?;
             let out = out_slice(values, nvr, "values[]")?;
-            get_values(inst, vrs, out, VarType::Integer, M::get_integer)
+            inst.get_values(vrs, out, VarType::Integer, M::get_integer, None)
         })
     }
 }
@@ -539,9 +445,13 @@ pub unsafe fn get_boolean<M: CoSimModel>(
             check_n_values(nvr, n_values)?;
             let vrs = in_slice(vr, nvr, "valueReferences[]")?;
             let out = out_slice(values, nvr, "values[]")?;
-            get_values(inst, vrs, out, VarType::Boolean, |m, r| {
-                m.get_boolean(r).map(b)
-            })
+            inst.get_values(
+                vrs,
+                out,
+                VarType::Boolean,
+                |m, r| m.get_boolean(r).map(b),
+                None,
+            )
         })
     }
 }
@@ -563,27 +473,7 @@ pub unsafe fn get_string<M: CoSimModel>(
             check_n_values(nvr, n_values)?;
             let vrs = in_slice(vr, nvr, "valueReferences[]")?;
             let out = out_slice(values, nvr, "values[]")?;
-            if vrs.is_empty() {
-                return Ok(Status::Ok);
-            }
-            inst.refresh()?;
-            let mut strings = Vec::with_capacity(vrs.len());
-            for &r in vrs {
-                let v = inst.variable(r, VarType::String)?;
-                let s = inst
-                    .core
-                    .model
-                    .get_string(r)
-                    .map_err(|e| inst.read_error(r, v, &e))?;
-                strings.push(CString::new(s).map_err(|_| {
-                    format!("value reference {r} (\"{}\"): string contains NUL", v.name)
-                })?);
-            }
-            for (slot, s) in out.iter_mut().zip(&strings) {
-                *slot = s.as_ptr();
-            }
-            inst.strings = strings;
-            Ok(Status::Ok)
+            inst.get_strings(vrs, out)
         })
     }
 }
@@ -604,13 +494,7 @@ pub unsafe fn set_float64<M: CoSimModel>(
             check_n_values(nvr, n_values)?;
             let vrs = in_slice(vr, nvr, "valueReferences[]")?;
             let vals = in_slice(values, nvr, "values[]")?;
-            if let Some(t) = inst.implicit_time.filter(|t| vrs.contains(t)) {
-                return Err(format!(
-                    "value reference {t} is the independent variable time, which cannot be set"
-                )
-                .into());
-            }
-            set_values(inst, vrs, vals, VarType::Real, M::set_real)
+            inst.set_values(vrs, vals, VarType::Real, M::set_real)
         })
     }
 }
@@ -631,7 +515,7 @@ pub unsafe fn set_int32<M: CoSimModel>(
             check_n_values(nvr, n_values)?;
             let vrs = in_slice(vr, nvr, "valueReferences[]")?;
             let vals = in_slice(values, nvr, "values[]")?;
-            set_values(inst, vrs, vals, VarType::Integer, M::set_integer)
+            inst.set_values(vrs, vals, VarType::Integer, M::set_integer)
         })
     }
 }
@@ -652,7 +536,7 @@ pub unsafe fn set_boolean<M: CoSimModel>(
             check_n_values(nvr, n_values)?;
             let vrs = in_slice(vr, nvr, "valueReferences[]")?;
             let vals = in_slice(values, nvr, "values[]")?;
-            set_values(inst, vrs, vals, VarType::Boolean, |m, r, x| {
+            inst.set_values(vrs, vals, VarType::Boolean, |m, r, x| {
                 m.set_boolean(r, x != fmi3False)
             })
         })
@@ -674,17 +558,8 @@ pub unsafe fn set_string<M: CoSimModel>(
         with_instance::<M>(c, F::Set("fmi3SetString"), |inst| {
             check_n_values(nvr, n_values)?;
             let vrs = in_slice(vr, nvr, "valueReferences[]")?;
-            let vals = in_slice(values, nvr, "values[]")?;
-            let mut texts = Vec::with_capacity(nvr);
-            for (i, &p) in vals.iter().enumerate() {
-                match c_str(p, "values[]")? {
-                    Some(s) => texts.push(s),
-                    None => return Err(format!("values[{i}] is NULL").into()),
-                }
-            }
-            set_values(inst, vrs, &texts, VarType::String, |m, r, s| {
-                m.set_string(r, s)
-            })
+            let texts = c_strs(values, nvr, "values[]")?;
+            inst.set_values(vrs, &texts, VarType::String, |m, r, s| m.set_string(r, s))
         })
     }
 }
@@ -763,10 +638,7 @@ pub unsafe fn get_fmu_state<M: CoSimModel>(
 ) -> fmi3Status {
     unsafe {
         with_instance::<M>(c, F::GetFMUState, |inst| {
-            require_fmu_state::<M>()?;
-            let slot = out_ref(state, "FMUState")?;
-            let core = inst.core.clone();
-            store_state(inst, slot, core)
+            inst.get_fmu_state(state, "FMUState")
         })
     }
 }
@@ -776,16 +648,7 @@ pub unsafe fn get_fmu_state<M: CoSimModel>(
 /// # Safety
 /// `c` and `state` may be anything (`state` is only a key).
 pub unsafe fn set_fmu_state<M: CoSimModel>(c: fmi3Instance, state: fmi3FMUState) -> fmi3Status {
-    unsafe {
-        with_instance::<M>(c, F::SetFMUState, |inst| {
-            require_fmu_state::<M>()?;
-            let core = saved_state(inst, state)?.clone();
-            inst.core = core;
-            inst.strings.clear();
-            inst.dirty = true;
-            Ok(Status::Ok)
-        })
-    }
+    unsafe { with_instance::<M>(c, F::SetFMUState, |inst| inst.set_fmu_state(state)) }
 }
 
 /// `fmi3FreeFMUState`: frees `*state` and sets it to NULL (`*state == NULL` is a no-op).
@@ -798,16 +661,7 @@ pub unsafe fn free_fmu_state<M: CoSimModel>(
 ) -> fmi3Status {
     unsafe {
         with_instance::<M>(c, F::FreeFMUState, |inst| {
-            require_fmu_state::<M>()?;
-            let slot = out_ref(state, "FMUState")?;
-            if slot.is_null() {
-                return Ok(Status::Ok);
-            }
-            if inst.fmu_states.remove(&(*slot as usize)).is_none() {
-                return Err("*FMUState is not an FMU state of this instance".into());
-            }
-            *slot = ptr::null_mut();
-            Ok(Status::Ok)
+            inst.free_fmu_state(state, "FMUState")
         })
     }
 }
@@ -823,10 +677,7 @@ pub unsafe fn serialized_fmu_state_size<M: CoSimModel>(
 ) -> fmi3Status {
     unsafe {
         with_instance::<M>(c, F::SerializedFMUStateSize, |inst| {
-            require_serialize::<M>()?;
-            let out = out_ref(size, "size")?;
-            *out = saved_state(inst, state)?.serialize()?.len();
-            Ok(Status::Ok)
+            inst.serialized_fmu_state_size(state, size)
         })
     }
 }
@@ -843,18 +694,7 @@ pub unsafe fn serialize_fmu_state<M: CoSimModel>(
 ) -> fmi3Status {
     unsafe {
         with_instance::<M>(c, F::SerializeFMUState, |inst| {
-            require_serialize::<M>()?;
-            let data = saved_state(inst, state)?.serialize()?;
-            if size < data.len() {
-                return Err(format!(
-                    "size {size} is smaller than the serialized state ({} bytes)",
-                    data.len()
-                )
-                .into());
-            }
-            let out = out_slice(bytes, data.len(), "serializedState[]")?;
-            out.copy_from_slice(&data);
-            Ok(Status::Ok)
+            inst.serialize_fmu_state(state, bytes, size)
         })
     }
 }
@@ -872,11 +712,7 @@ pub unsafe fn deserialize_fmu_state<M: CoSimModel>(
 ) -> fmi3Status {
     unsafe {
         with_instance::<M>(c, F::DeserializeFMUState, |inst| {
-            require_serialize::<M>()?;
-            let data = in_slice(bytes, size, "serializedState[]")?;
-            let slot = out_ref(state, "FMUState")?;
-            let core = Core::<M, ModelState>::deserialize(data, inst.core.interface)?;
-            store_state(inst, slot, core)
+            inst.deserialize_fmu_state(bytes, size, state, "FMUState")
         })
     }
 }
@@ -887,18 +723,11 @@ pub unsafe fn deserialize_fmu_state<M: CoSimModel>(
 
 /// Shared checks of the two derivative functions: the capability, Float64 references, and the
 /// seed/sensitivity lengths.
-fn derivative_refs<M: CoSimModel>(
-    inst: &Inst<M>,
-    unknowns: &[ValueReference],
-    knowns: &[ValueReference],
-) -> Result<(), Fail> {
+fn require_derivatives<M: CoSimModel>() -> Result<(), Fail> {
     if !M::INFO.capabilities.provides_directional_derivative {
         return Err("this FMU provides no directional or adjoint derivatives \
                     (providesDirectionalDerivatives=\"false\")"
             .into());
-    }
-    for &r in unknowns.iter().chain(knowns) {
-        inst.variable(r, VarType::Real)?;
     }
     Ok(())
 }
@@ -932,15 +761,8 @@ pub unsafe fn get_directional_derivative<M: CoSimModel>(
             let knowns = in_slice(knowns, n_knowns, "knowns[]")?;
             let seed = in_slice(seed, n_seed, "seed[]")?;
             let out = out_slice(sensitivity, n_sensitivity, "sensitivity[]")?;
-            derivative_refs(inst, unknowns, knowns)?;
-            if unknowns.is_empty() {
-                return Ok(Status::Ok);
-            }
-            inst.refresh()?;
-            inst.core
-                .model
-                .directional_derivative(unknowns, knowns, seed, out)?;
-            Ok(Status::Ok)
+            require_derivatives::<M>()?;
+            inst.directional_derivative(unknowns, knowns, seed, out)
         })
     }
 }
@@ -974,15 +796,8 @@ pub unsafe fn get_adjoint_derivative<M: CoSimModel>(
             let knowns = in_slice(knowns, n_knowns, "knowns[]")?;
             let seed = in_slice(seed, n_seed, "seed[]")?;
             let out = out_slice(sensitivity, n_sensitivity, "sensitivity[]")?;
-            derivative_refs(inst, unknowns, knowns)?;
-            if knowns.is_empty() {
-                return Ok(Status::Ok);
-            }
-            inst.refresh()?;
-            inst.core
-                .model
-                .adjoint_derivative(unknowns, knowns, seed, out)?;
-            Ok(Status::Ok)
+            require_derivatives::<M>()?;
+            inst.adjoint_derivative(unknowns, knowns, seed, out)
         })
     }
 }
@@ -1038,8 +853,7 @@ pub unsafe fn update_discrete_states<M: CoSimModel>(
 pub unsafe fn enter_continuous_time_mode<M: ModelExchange>(c: fmi3Instance) -> fmi3Status {
     unsafe {
         with_instance::<M>(c, F::EnterContinuousTimeMode, |inst| {
-            inst.core.state = ModelState::ContinuousTimeMode;
-            Ok(Status::Ok)
+            inst.enter_continuous_time_mode()
         })
     }
 }
@@ -1068,17 +882,7 @@ pub unsafe fn completed_integrator_step<M: ModelExchange>(
 /// # Safety
 /// `c` may be anything.
 pub unsafe fn set_time<M: ModelExchange>(c: fmi3Instance, time: fmi3Float64) -> fmi3Status {
-    unsafe {
-        with_instance::<M>(c, F::SetTime, |inst| {
-            if !time.is_finite() {
-                return Err(format!("time {time} is not finite").into());
-            }
-            inst.core.time = time;
-            inst.core.model.set_time(time);
-            inst.dirty = true;
-            Ok(Status::Ok)
-        })
-    }
+    unsafe { with_instance::<M>(c, F::SetTime, |inst| inst.set_time(time)) }
 }
 
 /// `fmi3SetContinuousStates`.
@@ -1092,11 +896,7 @@ pub unsafe fn set_continuous_states<M: ModelExchange>(
 ) -> fmi3Status {
     unsafe {
         with_instance::<M>(c, F::SetContinuousStates, |inst| {
-            inst.check_n_states(nx, "nContinuousStates")?;
-            let x = in_slice(x, nx, "continuousStates[]")?;
-            inst.core.model.set_continuous_states(x)?;
-            inst.dirty = true;
-            Ok(Status::Ok)
+            inst.set_continuous_states(x, nx, "nContinuousStates", "continuousStates[]")
         })
     }
 }
@@ -1113,13 +913,7 @@ pub unsafe fn get_continuous_state_derivatives<M: ModelExchange>(
 ) -> fmi3Status {
     unsafe {
         with_instance::<M>(c, F::GetContinuousStateDerivatives, |inst| {
-            inst.check_n_states(nx, "nContinuousStates")?;
-            let out = out_slice(dx, nx, "derivatives[]")?;
-            inst.refresh()?;
-            let mut d = vec![0.0; nx];
-            inst.core.model.derivatives(&mut d)?;
-            out.copy_from_slice(&d);
-            Ok(Status::Ok)
+            inst.derivatives(dx, nx, "nContinuousStates")
         })
     }
 }
@@ -1155,10 +949,7 @@ pub unsafe fn get_continuous_states<M: ModelExchange>(
 ) -> fmi3Status {
     unsafe {
         with_instance::<M>(c, F::GetContinuousStates, |inst| {
-            inst.check_n_states(nx, "nContinuousStates")?;
-            let out = out_slice(x, nx, "continuousStates[]")?;
-            inst.core.model.continuous_states(out)?;
-            Ok(Status::Ok)
+            inst.continuous_states(x, nx, "nContinuousStates", "continuousStates[]")
         })
     }
 }
@@ -1174,10 +965,7 @@ pub unsafe fn get_nominals_of_continuous_states<M: ModelExchange>(
 ) -> fmi3Status {
     unsafe {
         with_instance::<M>(c, F::GetNominalsOfContinuousStates, |inst| {
-            inst.check_n_states(nx, "nContinuousStates")?;
-            let out = out_slice(nominals, nx, "nominals[]")?;
-            inst.core.model.nominals(out);
-            Ok(Status::Ok)
+            inst.nominals(nominals, nx, "nContinuousStates", "nominals[]")
         })
     }
 }
@@ -1253,77 +1041,12 @@ pub unsafe fn do_step<M: CoSimModel>(
 ) -> fmi3Status {
     unsafe {
         with_instance::<M>(c, F::DoStep, |inst| {
-            if !(step.is_finite() && step > 0.0) {
-                return Err(format!("communicationStepSize {step} must be finite and > 0").into());
-            }
-            if !current_time.is_finite() {
-                return Err(
-                    format!("currentCommunicationPoint {current_time} is not finite").into(),
-                );
-            }
-            let now = inst.core.time;
-            let tol = time_tolerance(now, step);
-            if (current_time - now).abs() > tol {
-                return Err(format!(
-                    "currentCommunicationPoint {current_time} does not match the FMU's time {now} \
-                     (difference {:e}, tolerance {tol:e})",
-                    current_time - now
-                )
-                .into());
-            }
-            if let Some(stop) = inst.core.experiment.stop_time {
-                if current_time + step > stop + time_tolerance(stop, step) {
-                    return Err(format!(
-                        "a step of {step} from {current_time} passes the stop time {stop}"
-                    )
-                    .into());
-                }
-            }
-            match inst.core.first_step {
-                None => inst.core.first_step = Some(step),
-                Some(h0)
-                    if !M::INFO
-                        .capabilities
-                        .can_handle_variable_communication_step_size
-                        && (step - h0).abs() > 1e-12 * h0 =>
-                {
-                    return Err(format!(
-                        "communicationStepSize {step} differs from the first one ({h0}), and this \
-                         FMU cannot handle variable communication step sizes"
-                    )
-                    .into());
-                }
-                Some(_) => {}
-            }
-            inst.dirty = true;
-            write_opt(event_handling_needed, fmi3False);
-            write_opt(early_return, fmi3False);
-            let outcome = inst.core.model.do_step(current_time, step, &inst.logger)?;
-            let status = match outcome {
-                StepOutcome::Complete => {
-                    inst.core.time = current_time + step;
-                    inst.core.last_successful_time = inst.core.time;
-                    Status::Ok
-                }
-                StepOutcome::Discard {
-                    message,
-                    reached_time,
-                    terminate,
-                } => {
-                    inst.core.last_successful_time = reached_time;
-                    inst.core.terminate_requested = terminate;
-                    inst.logger.status(
-                        Status::Discard,
-                        format_args!(
-                            "fmi3DoStep: step from {current_time} to {} discarded: {message}",
-                            current_time + step
-                        ),
-                    );
-                    Status::Discard
-                }
-            };
-            write_opt(terminate_simulation, b(inst.core.terminate_requested));
-            write_opt(last_successful_time, inst.core.last_successful_time);
+            let (status, report) = inst.do_step("fmi3DoStep", current_time, step, || {
+                write_opt(event_handling_needed, fmi3False);
+                write_opt(early_return, fmi3False);
+            })?;
+            write_opt(terminate_simulation, b(report.terminate));
+            write_opt(last_successful_time, report.last_successful_time);
             Ok(status)
         })
     }

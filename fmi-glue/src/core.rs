@@ -1,0 +1,712 @@
+//! The version-neutral FMI core: every body that FMI 2.0 and FMI 3.0 share, as methods on
+//! [`Instance`]. `fmi2::api` and `fmi3::api` only unpack C arguments (pointers → checked
+//! slices, C booleans → `bool`, strings → `&str`), call one of these inside the dispatch
+//! ([`crate::instance::dispatch`]) and write C out-arguments.
+//!
+//! Version differences are data on [`Lifecycle`] (which state follows initialization, a
+//! discarded step, ...) and the function name passed in for messages.
+
+use std::ffi::{c_char, CStr, CString};
+use std::ptr;
+
+use crate::instance::{new_handle, Core, Fail, Instance, Interface, Lifecycle, Res};
+use crate::logger::Status;
+use crate::model::{CoSimModel, ModelExchange, StepOutcome};
+use crate::variables::{ValueReference, VarType};
+
+/// An FMU state handle (`fmi2FMUstate`, `fmi3FMUState`): a key into the instance's saved states.
+type State = *mut std::ffi::c_void;
+
+// ---------------------------------------------------------------------------------------------
+// Argument checks
+// ---------------------------------------------------------------------------------------------
+
+/// A checked input array: empty for `n == 0` (the pointer is then not looked at), an error for
+/// NULL or misaligned pointers.
+///
+/// # Safety
+/// For `n > 0` a non-NULL `ptr` must point to `n` readable `T`s that stay valid for `'a`.
+pub(crate) unsafe fn in_slice<'a, T>(
+    ptr: *const T,
+    n: usize,
+    what: &str,
+) -> Result<&'a [T], String> {
+    if n == 0 {
+        return Ok(&[]);
+    }
+    if ptr.is_null() {
+        return Err(format!("argument {what} is NULL (n = {n})"));
+    }
+    if !ptr.is_aligned() || n > isize::MAX as usize / std::mem::size_of::<T>().max(1) {
+        return Err(format!(
+            "argument {what} is misaligned or n = {n} is too large"
+        ));
+    }
+    // SAFETY: checked non-null and aligned; length and validity are the caller's contract.
+    Ok(unsafe { std::slice::from_raw_parts(ptr, n) })
+}
+
+/// Mutable counterpart of [`in_slice`].
+///
+/// # Safety
+/// As [`in_slice`], for writable memory not aliased by other arguments.
+pub(crate) unsafe fn out_slice<'a, T>(
+    ptr: *mut T,
+    n: usize,
+    what: &str,
+) -> Result<&'a mut [T], String> {
+    if n == 0 {
+        return Ok(&mut []);
+    }
+    if ptr.is_null() {
+        return Err(format!("argument {what} is NULL (n = {n})"));
+    }
+    if !ptr.is_aligned() || n > isize::MAX as usize / std::mem::size_of::<T>().max(1) {
+        return Err(format!(
+            "argument {what} is misaligned or n = {n} is too large"
+        ));
+    }
+    // SAFETY: as in `in_slice`.
+    Ok(unsafe { std::slice::from_raw_parts_mut(ptr, n) })
+}
+
+/// A checked output pointer to one value.
+///
+/// # Safety
+/// A non-NULL `ptr` must be valid for writes for `'a`.
+pub(crate) unsafe fn out_ref<'a, T>(ptr: *mut T, what: &str) -> Result<&'a mut T, String> {
+    if ptr.is_null() || !ptr.is_aligned() {
+        return Err(format!("argument {what} is NULL or misaligned"));
+    }
+    // SAFETY: checked non-null and aligned; validity is the caller's contract.
+    Ok(unsafe { &mut *ptr })
+}
+
+/// Write `value` through `ptr` if it is not NULL (optional out-arguments).
+///
+/// # Safety
+/// A non-NULL `ptr` must be valid for writes.
+pub(crate) unsafe fn write_opt<T>(ptr: *mut T, value: T) {
+    if !ptr.is_null() && ptr.is_aligned() {
+        // SAFETY: non-null, aligned, valid by contract.
+        unsafe { ptr.write(value) }
+    }
+}
+
+/// A C string argument as UTF-8 (`None` for NULL).
+///
+/// # Safety
+/// A non-NULL `s` must point to a NUL-terminated string.
+pub(crate) unsafe fn c_str<'a>(s: *const c_char, what: &str) -> Result<Option<&'a str>, String> {
+    if s.is_null() {
+        return Ok(None);
+    }
+    // SAFETY: non-null, NUL-terminated by contract.
+    let cs = unsafe { CStr::from_ptr(s) };
+    cs.to_str()
+        .map(Some)
+        .map_err(|_| format!("argument {what} is not valid UTF-8"))
+}
+
+/// An array of C strings, none of them NULL (`what` names the argument, e.g. `value[]`).
+///
+/// # Safety
+/// As [`in_slice`]; each string NULL or NUL-terminated.
+pub(crate) unsafe fn c_strs<'a>(
+    ptr: *const *const c_char,
+    n: usize,
+    what: &str,
+) -> Result<Vec<&'a str>, String> {
+    // SAFETY: forwarded contract.
+    let list = unsafe { in_slice(ptr, n, what)? };
+    let mut texts = Vec::with_capacity(list.len());
+    for (i, &p) in list.iter().enumerate() {
+        // SAFETY: forwarded contract.
+        match unsafe { c_str(p, what)? } {
+            Some(s) => texts.push(s),
+            None => return Err(format!("{}[{i}] is NULL", what.trim_end_matches("[]"))),
+        }
+    }
+    Ok(texts)
+}
+
+/// Tolerance for comparing the master's communication point with the instance's clock:
+/// `min(1e-9 * max(1, |t|), h / 2)`. It absorbs the round-off of `t += h` versus `t0 + n*h`
+/// (about 1e-12 relative after 20 000 steps) but never a whole skipped or repeated step.
+pub fn time_tolerance(t: f64, h: f64) -> f64 {
+    (1e-9 * t.abs().max(1.0)).min(0.5 * h)
+}
+
+/// What a finished `DoStep` tells the master beside its status.
+pub(crate) struct StepReport {
+    /// The model asked to end the simulation.
+    pub terminate: bool,
+    /// Where the model got to.
+    pub last_successful_time: f64,
+}
+
+/// `canGetAndSetFMUstate`, or the error.
+pub(crate) fn require_fmu_state<M: CoSimModel>() -> Result<(), Fail> {
+    if M::INFO.capabilities.can_get_and_set_fmu_state {
+        Ok(())
+    } else {
+        Err("this FMU cannot get and set its state (canGetAndSetFMUstate=\"false\")".into())
+    }
+}
+
+/// `canSerializeFMUstate`, or the error.
+pub(crate) fn require_serialize<M: CoSimModel>() -> Result<(), Fail> {
+    if M::INFO.capabilities.can_serialize_fmu_state {
+        Ok(())
+    } else {
+        Err("this FMU cannot serialize its state (canSerializeFMUstate=\"false\")".into())
+    }
+}
+
+impl<M: CoSimModel, S: Lifecycle> Instance<M, S> {
+    // -----------------------------------------------------------------------------------------
+    // Life cycle
+    // -----------------------------------------------------------------------------------------
+
+    /// `SetDebugLogging`: no categories = all; `logAll` = all; unknown names are a warning.
+    pub(crate) fn set_debug_logging(&mut self, function: &str, on: bool, names: &[&str]) -> Res {
+        let unknown = self.logger.set_debug_logging(on, names);
+        if unknown.is_empty() {
+            Ok(Status::Ok)
+        } else {
+            self.logger.warning(format_args!(
+                "{function}: unknown log categories {unknown:?} ignored (known: {}, {})",
+                crate::logger::Category::ALL.map(|c| c.name()).join(", "),
+                crate::logger::Category::LOG_ALL
+            ));
+            Ok(Status::Warning)
+        }
+    }
+
+    /// The experiment (`fmi2SetupExperiment`, the arguments of `fmi3EnterInitializationMode`):
+    /// the start time finite, the stop time (if defined) finite and not before it, the
+    /// tolerance finite and positive.
+    pub(crate) fn setup_experiment(
+        &mut self,
+        tolerance: Option<f64>,
+        start_time: f64,
+        stop_time: Option<f64>,
+    ) -> Res {
+        if !start_time.is_finite() {
+            return Err(format!("startTime {start_time} is not finite").into());
+        }
+        if let Some(s) = stop_time {
+            if !s.is_finite() || s < start_time {
+                return Err(
+                    format!("stopTime {s} is not finite or before startTime {start_time}").into(),
+                );
+            }
+        }
+        if let Some(t) = tolerance {
+            if !(t.is_finite() && t > 0.0) {
+                return Err(format!("tolerance {t} must be finite and > 0").into());
+            }
+        }
+        self.core.experiment.start_time = start_time;
+        self.core.experiment.stop_time = stop_time;
+        self.core.experiment.tolerance = tolerance;
+        self.core.time = start_time;
+        Ok(Status::Ok)
+    }
+
+    /// `EnterInitializationMode` with the experiment set up.
+    pub(crate) fn enter_initialization_mode(&mut self) -> Res {
+        let exp = self.core.experiment;
+        self.core.model.enter_initialization(&exp, &self.logger)?;
+        self.core.time = exp.start_time;
+        self.core.state = S::INITIALIZATION_MODE;
+        self.dirty = true;
+        Ok(Status::Ok)
+    }
+
+    /// `ExitInitializationMode`: Model Exchange goes to Event Mode, Co-Simulation to the
+    /// version's stepping state.
+    pub(crate) fn exit_initialization_mode(&mut self) -> Res {
+        self.core.model.exit_initialization(&self.logger)?;
+        self.core.state = match self.core.interface {
+            Interface::CoSimulation => S::STEPPING,
+            Interface::ModelExchange => S::EVENT_MODE,
+        };
+        self.core.last_successful_time = self.core.time;
+        self.dirty = true;
+        Ok(Status::Ok)
+    }
+
+    /// `Terminate`.
+    pub(crate) fn terminate(&mut self) -> Res {
+        self.core.model.terminate(&self.logger)?;
+        self.core.state = S::TERMINATED;
+        Ok(Status::Ok)
+    }
+
+    /// `Reset`: back to the state after instantiation (debug-logging settings and saved FMU
+    /// states are kept).
+    pub(crate) fn reset(&mut self) -> Res {
+        self.core.model.reset();
+        let model = self.core.model.clone();
+        self.core = Core::fresh(model, self.core.interface);
+        self.strings.clear();
+        self.dirty = true;
+        Ok(Status::Ok)
+    }
+
+    // -----------------------------------------------------------------------------------------
+    // Values
+    // -----------------------------------------------------------------------------------------
+
+    /// The numeric getters: table lookup and type check, then the model. `time` converts the
+    /// instance's clock for the implicit independent variable of FMI 3 tables (Float64 only).
+    pub(crate) fn get_values<T: Copy>(
+        &mut self,
+        vrs: &[ValueReference],
+        out: &mut [T],
+        ty: VarType,
+        get: impl Fn(&M, ValueReference) -> Result<T, String>,
+        time: Option<fn(f64) -> T>,
+    ) -> Res {
+        if vrs.is_empty() {
+            return Ok(Status::Ok);
+        }
+        self.refresh()?;
+        for (slot, &vr) in out.iter_mut().zip(vrs) {
+            if let Some(time) = time.filter(|_| Some(vr) == self.implicit_time) {
+                *slot = time(self.core.time);
+                continue;
+            }
+            let v = self.variable(vr, ty)?;
+            *slot = get(&self.core.model, vr).map_err(|e| self.read_error(vr, v, &e))?;
+        }
+        Ok(Status::Ok)
+    }
+
+    /// The string getter: the pointers written to `out` stay valid until the next string
+    /// getter on this instance (or `Reset`, `SetFMUState`, `FreeInstance`).
+    pub(crate) fn get_strings(&mut self, vrs: &[ValueReference], out: &mut [*const c_char]) -> Res {
+        if vrs.is_empty() {
+            return Ok(Status::Ok);
+        }
+        self.refresh()?;
+        let mut strings = Vec::with_capacity(vrs.len());
+        for &r in vrs {
+            let v = self.variable(r, VarType::String)?;
+            let s = self
+                .core
+                .model
+                .get_string(r)
+                .map_err(|e| self.read_error(r, v, &e))?;
+            strings.push(CString::new(s).map_err(|_| {
+                format!("value reference {r} (\"{}\"): string contains NUL", v.name)
+            })?);
+        }
+        for (slot, s) in out.iter_mut().zip(&strings) {
+            *slot = s.as_ptr();
+        }
+        // Moving the CStrings does not move their heap buffers, so the pointers stay valid.
+        self.strings = strings;
+        Ok(Status::Ok)
+    }
+
+    /// The setters: table lookup, type and settability checks, then the model.
+    pub(crate) fn set_values<T: Copy>(
+        &mut self,
+        vrs: &[ValueReference],
+        values: &[T],
+        ty: VarType,
+        set: impl Fn(&mut M, ValueReference, T) -> Result<(), String>,
+    ) -> Res {
+        if let Some(t) = self
+            .implicit_time
+            .filter(|t| ty == VarType::Real && vrs.contains(t))
+        {
+            return Err(format!(
+                "value reference {t} is the independent variable time, which cannot be set"
+            )
+            .into());
+        }
+        let phase = self.set_phase()?;
+        for (&vr, &x) in vrs.iter().zip(values) {
+            let v = self.variable(vr, ty)?;
+            v.settable_in(phase)
+                .map_err(|e| format!("value reference {vr}: {e}"))?;
+            set(&mut self.core.model, vr, x)
+                .map_err(|e| format!("value reference {vr} (\"{}\"): {e}", v.name))?;
+            self.dirty = true;
+        }
+        Ok(Status::Ok)
+    }
+
+    // -----------------------------------------------------------------------------------------
+    // FMU state
+    // -----------------------------------------------------------------------------------------
+
+    /// Store `core` under the handle in `*slot`: a new handle if `*slot` is NULL, else the
+    /// existing one (which must belong to this instance).
+    fn store_state(&mut self, slot: &mut State, core: Core<M, S>) -> Res {
+        if slot.is_null() {
+            let h = new_handle();
+            self.fmu_states.insert(h, core);
+            *slot = h as State;
+        } else {
+            let h = *slot as usize;
+            match self.fmu_states.get_mut(&h) {
+                Some(s) => *s = core,
+                None => {
+                    return Err(
+                        "*FMUstate is neither NULL nor an FMU state of this instance".into(),
+                    )
+                }
+            }
+        }
+        Ok(Status::Ok)
+    }
+
+    fn saved_state(&self, s: State) -> Result<&Core<M, S>, Fail> {
+        self.fmu_states.get(&(s as usize)).ok_or_else(|| {
+            "FMUstate is not an FMU state of this instance (NULL, freed or foreign)".into()
+        })
+    }
+
+    /// `GetFMUState`: saves a copy of the instance (model, time, life-cycle state).
+    ///
+    /// # Safety
+    /// `state` must be NULL or point to an FMU state handle.
+    pub(crate) unsafe fn get_fmu_state(&mut self, state: *mut State, what: &str) -> Res {
+        require_fmu_state::<M>()?;
+        // SAFETY: forwarded contract.
+        let slot = unsafe { out_ref(state, what)? };
+        let core = self.core.clone();
+        self.store_state(slot, core)
+    }
+
+    /// `SetFMUState`: restores a saved state (including its life-cycle state).
+    pub(crate) fn set_fmu_state(&mut self, state: State) -> Res {
+        require_fmu_state::<M>()?;
+        let core = self.saved_state(state)?.clone();
+        self.core = core;
+        self.strings.clear();
+        self.dirty = true;
+        Ok(Status::Ok)
+    }
+
+    /// `FreeFMUState`: frees `*slot` and sets it to NULL (`*slot == NULL` is a no-op).
+    ///
+    /// # Safety
+    /// As [`Instance::get_fmu_state`].
+    pub(crate) unsafe fn free_fmu_state(&mut self, state: *mut State, what: &str) -> Res {
+        require_fmu_state::<M>()?;
+        // SAFETY: forwarded contract.
+        let slot = unsafe { out_ref(state, what)? };
+        if slot.is_null() {
+            return Ok(Status::Ok);
+        }
+        if self.fmu_states.remove(&(*slot as usize)).is_none() {
+            return Err(format!("*{what} is not an FMU state of this instance").into());
+        }
+        *slot = ptr::null_mut();
+        Ok(Status::Ok)
+    }
+
+    /// `SerializedFMUStateSize`.
+    ///
+    /// # Safety
+    /// `size` must be NULL or point to a `size_t`.
+    pub(crate) unsafe fn serialized_fmu_state_size(
+        &mut self,
+        state: State,
+        size: *mut usize,
+    ) -> Res {
+        require_serialize::<M>()?;
+        // SAFETY: forwarded contract.
+        let out = unsafe { out_ref(size, "size")? };
+        *out = self.saved_state(state)?.serialize()?.len();
+        Ok(Status::Ok)
+    }
+
+    /// `SerializeFMUState`: `size` must be at least what `SerializedFMUStateSize` reported.
+    ///
+    /// # Safety
+    /// `bytes` must point to `size` writable bytes.
+    pub(crate) unsafe fn serialize_fmu_state(
+        &mut self,
+        state: State,
+        bytes: *mut u8,
+        size: usize,
+    ) -> Res {
+        require_serialize::<M>()?;
+        let data = self.saved_state(state)?.serialize()?;
+        if size < data.len() {
+            return Err(format!(
+                "size {size} is smaller than the serialized state ({} bytes)",
+                data.len()
+            )
+            .into());
+        }
+        // SAFETY: forwarded contract (size >= data.len()).
+        let out = unsafe { out_slice(bytes, data.len(), "serializedState[]")? };
+        out.copy_from_slice(&data);
+        Ok(Status::Ok)
+    }
+
+    /// `DeserializeFMUState`: creates (`*slot == NULL`) or overwrites an FMU state of this
+    /// instance from bytes of `SerializeFMUState` of the same FMU, version and interface.
+    ///
+    /// # Safety
+    /// `bytes` must point to `size` readable bytes; `state` as in [`Instance::get_fmu_state`].
+    pub(crate) unsafe fn deserialize_fmu_state(
+        &mut self,
+        bytes: *const u8,
+        size: usize,
+        state: *mut State,
+        what: &str,
+    ) -> Res {
+        require_serialize::<M>()?;
+        // SAFETY: forwarded contract.
+        let data = unsafe { in_slice(bytes, size, "serializedState[]")? };
+        // SAFETY: forwarded contract.
+        let slot = unsafe { out_ref(state, what)? };
+        let core = Core::<M, S>::deserialize(data, self.core.interface)?;
+        self.store_state(slot, core)
+    }
+
+    // -----------------------------------------------------------------------------------------
+    // Derivatives
+    // -----------------------------------------------------------------------------------------
+
+    /// The capability and that all references are Real variables of the table.
+    fn derivative_refs(&self, unknowns: &[ValueReference], knowns: &[ValueReference]) -> Res {
+        for &r in unknowns.iter().chain(knowns) {
+            self.variable(r, VarType::Real)?;
+        }
+        Ok(Status::Ok)
+    }
+
+    /// `GetDirectionalDerivative`: `out = J seed`.
+    pub(crate) fn directional_derivative(
+        &mut self,
+        unknowns: &[ValueReference],
+        knowns: &[ValueReference],
+        seed: &[f64],
+        out: &mut [f64],
+    ) -> Res {
+        self.derivative_refs(unknowns, knowns)?;
+        if unknowns.is_empty() {
+            return Ok(Status::Ok);
+        }
+        self.refresh()?;
+        self.core
+            .model
+            .directional_derivative(unknowns, knowns, seed, out)?;
+        Ok(Status::Ok)
+    }
+
+    /// `fmi3GetAdjointDerivative`: `out = Jᵀ seed`.
+    pub(crate) fn adjoint_derivative(
+        &mut self,
+        unknowns: &[ValueReference],
+        knowns: &[ValueReference],
+        seed: &[f64],
+        out: &mut [f64],
+    ) -> Res {
+        self.derivative_refs(unknowns, knowns)?;
+        if knowns.is_empty() {
+            return Ok(Status::Ok);
+        }
+        self.refresh()?;
+        self.core
+            .model
+            .adjoint_derivative(unknowns, knowns, seed, out)?;
+        Ok(Status::Ok)
+    }
+
+    // -----------------------------------------------------------------------------------------
+    // Stepping
+    // -----------------------------------------------------------------------------------------
+
+    /// `DoStep`. Checks: `step` finite and > 0; `current_time` finite and equal to the
+    /// instance's time within [`time_tolerance`]; not past a defined stop time; the step size
+    /// unchanged if the model cannot handle variable steps. A model Discard gives Discard (and
+    /// the version's state after a discarded step), with the reason logged.
+    pub(crate) fn do_step(
+        &mut self,
+        function: &str,
+        current_time: f64,
+        step: f64,
+        before_model: impl FnOnce(),
+    ) -> Result<(Status, StepReport), Fail> {
+        if !(step.is_finite() && step > 0.0) {
+            return Err(format!("communicationStepSize {step} must be finite and > 0").into());
+        }
+        if !current_time.is_finite() {
+            return Err(format!("currentCommunicationPoint {current_time} is not finite").into());
+        }
+        let now = self.core.time;
+        let tol = time_tolerance(now, step);
+        if (current_time - now).abs() > tol {
+            return Err(format!(
+                "currentCommunicationPoint {current_time} does not match the FMU's time {now} \
+                 (difference {:e}, tolerance {tol:e})",
+                current_time - now
+            )
+            .into());
+        }
+        if let Some(stop) = self.core.experiment.stop_time {
+            if current_time + step > stop + time_tolerance(stop, step) {
+                return Err(format!(
+                    "a step of {step} from {current_time} passes the stop time {stop}"
+                )
+                .into());
+            }
+        }
+        match self.core.first_step {
+            None => self.core.first_step = Some(step),
+            Some(h0)
+                if !M::INFO
+                    .capabilities
+                    .can_handle_variable_communication_step_size
+                    && (step - h0).abs() > 1e-12 * h0 =>
+            {
+                return Err(format!(
+                    "communicationStepSize {step} differs from the first one ({h0}), and this \
+                     FMU cannot handle variable communication step sizes"
+                )
+                .into());
+            }
+            Some(_) => {}
+        }
+        self.dirty = true;
+        before_model();
+        let status = match self.core.model.do_step(current_time, step, &self.logger)? {
+            StepOutcome::Complete => {
+                self.core.time = current_time + step;
+                self.core.last_successful_time = self.core.time;
+                Status::Ok
+            }
+            StepOutcome::Discard {
+                message,
+                reached_time,
+                terminate,
+            } => {
+                self.core.state = S::AFTER_DISCARD;
+                self.core.last_successful_time = reached_time;
+                self.core.terminate_requested = terminate;
+                self.logger.status(
+                    Status::Discard,
+                    format_args!(
+                        "{function}: step from {current_time} to {} discarded: {message}",
+                        current_time + step
+                    ),
+                );
+                Status::Discard
+            }
+        };
+        Ok((
+            status,
+            StepReport {
+                terminate: self.core.terminate_requested,
+                last_successful_time: self.core.last_successful_time,
+            },
+        ))
+    }
+}
+
+impl<M: ModelExchange, S: Lifecycle> Instance<M, S> {
+    /// `EnterEventMode` (Model Exchange).
+    pub(crate) fn enter_event_mode(&mut self) -> Res {
+        self.core.state = S::EVENT_MODE;
+        Ok(Status::Ok)
+    }
+
+    /// `EnterContinuousTimeMode`.
+    pub(crate) fn enter_continuous_time_mode(&mut self) -> Res {
+        self.core.state = S::CONTINUOUS_TIME_MODE;
+        Ok(Status::Ok)
+    }
+
+    /// `SetTime`: must be finite.
+    pub(crate) fn set_time(&mut self, time: f64) -> Res {
+        if !time.is_finite() {
+            return Err(format!("time {time} is not finite").into());
+        }
+        self.core.time = time;
+        self.core.model.set_time(time);
+        self.dirty = true;
+        Ok(Status::Ok)
+    }
+
+    /// `SetContinuousStates`: `n` must be the number of states (`count` and `array` name the
+    /// arguments in messages).
+    ///
+    /// # Safety
+    /// As [`in_slice`].
+    pub(crate) unsafe fn set_continuous_states(
+        &mut self,
+        x: *const f64,
+        n: usize,
+        count: &str,
+        array: &str,
+    ) -> Res {
+        self.check_n_states(n, count)?;
+        // SAFETY: forwarded contract.
+        let x = unsafe { in_slice(x, n, array)? };
+        self.core.model.set_continuous_states(x)?;
+        self.dirty = true;
+        Ok(Status::Ok)
+    }
+
+    /// The state derivatives (a model error, e.g. a state outside its domain, is Error with
+    /// the reason logged; nothing is written then).
+    ///
+    /// # Safety
+    /// As [`out_slice`].
+    pub(crate) unsafe fn derivatives(&mut self, dx: *mut f64, n: usize, count: &str) -> Res {
+        self.check_n_states(n, count)?;
+        // SAFETY: forwarded contract.
+        let out = unsafe { out_slice(dx, n, "derivatives[]")? };
+        self.refresh()?;
+        let mut d = vec![0.0; n];
+        self.core.model.derivatives(&mut d)?;
+        out.copy_from_slice(&d);
+        Ok(Status::Ok)
+    }
+
+    /// `GetContinuousStates`.
+    ///
+    /// # Safety
+    /// As [`out_slice`].
+    pub(crate) unsafe fn continuous_states(
+        &mut self,
+        x: *mut f64,
+        n: usize,
+        count: &str,
+        array: &str,
+    ) -> Res {
+        self.check_n_states(n, count)?;
+        // SAFETY: forwarded contract.
+        let out = unsafe { out_slice(x, n, array)? };
+        self.core.model.continuous_states(out)?;
+        Ok(Status::Ok)
+    }
+
+    /// `GetNominalsOfContinuousStates`.
+    ///
+    /// # Safety
+    /// As [`out_slice`].
+    pub(crate) unsafe fn nominals(
+        &mut self,
+        nominals: *mut f64,
+        n: usize,
+        count: &str,
+        array: &str,
+    ) -> Res {
+        self.check_n_states(n, count)?;
+        // SAFETY: forwarded contract.
+        let out = unsafe { out_slice(nominals, n, array)? };
+        self.core.model.nominals(out);
+        Ok(Status::Ok)
+    }
+}
