@@ -80,6 +80,7 @@ pub mod fmi3;
 mod instance;
 mod logger;
 mod model;
+mod shared_api;
 pub mod state_bytes;
 pub mod token;
 pub mod variables;

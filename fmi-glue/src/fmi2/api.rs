@@ -76,6 +76,29 @@ unsafe fn with_instance_reading<M: CoSimModel>(
         .unwrap_or(fmi2Status::Error)
 }
 
+// The entry points both versions share but for their C types (see `crate::shared_api`).
+crate::shared_api::version_api! {
+    prefix: "fmi2",
+    component: fmi2Component,
+    status: fmi2Status,
+    boolean: fmi2Boolean,
+    false_: fmi2False,
+    real: fmi2Real,
+    byte: fmi2Byte,
+    fmu_state: fmi2FMUstate,
+    state_word: "FMUstate",
+    function: Fmi2Function,
+    fmu_state_functions: [
+        GetFMUstate,
+        SetFMUstate,
+        FreeFMUstate,
+        SerializedFMUstateSize,
+        SerializeFMUstate,
+        DeSerializeFMUstate
+    ],
+    state_names: ["nx", "x[]", "x_nominal[]"],
+}
+
 // ---------------------------------------------------------------------------------------------
 // Functions without an instance
 // ---------------------------------------------------------------------------------------------
@@ -199,37 +222,9 @@ unsafe fn check_instantiate<M: CoSimModel>(
     Ok(interface)
 }
 
-/// `fmi2FreeInstance`: accepted in every state; NULL, unknown or already freed handles are
-/// ignored. Frees the FMU states still held by the instance too.
-///
-/// # Safety
-/// `c` may be anything (it is only used as a registry key).
-pub unsafe fn free_instance<M: CoSimModel>(c: fmi2Component) {
-    let _ = catch_unwind(|| drop(Inst::<M>::unregister(c as usize)));
-}
-
 // ---------------------------------------------------------------------------------------------
 // Life cycle
 // ---------------------------------------------------------------------------------------------
-
-/// `fmi2SetDebugLogging`. No categories = all; `logAll` = all; unknown names are a warning.
-///
-/// # Safety
-/// `categories` must point to `n_categories` strings (NULL or NUL-terminated), or be NULL with
-/// `n_categories == 0`.
-pub unsafe fn set_debug_logging<M: CoSimModel>(
-    c: fmi2Component,
-    logging_on: fmi2Boolean,
-    n_categories: usize,
-    categories: *const fmi2String,
-) -> fmi2Status {
-    unsafe {
-        with_instance::<M>(c, Fmi2Function::SetDebugLogging, |inst| {
-            let names = c_strs(categories, n_categories, "categories[]")?;
-            inst.set_debug_logging("fmi2SetDebugLogging", logging_on != fmi2False, &names)
-        })
-    }
-}
 
 /// `fmi2SetupExperiment`. Checks that the start time is finite and the stop time (if defined)
 /// finite and not before it. The tolerance is passed on to the model.
@@ -263,35 +258,6 @@ pub unsafe fn enter_initialization_mode<M: CoSimModel>(c: fmi2Component) -> fmi2
             inst.enter_initialization_mode()
         })
     }
-}
-
-/// `fmi2ExitInitializationMode`.
-///
-/// # Safety
-/// `c` may be anything.
-pub unsafe fn exit_initialization_mode<M: CoSimModel>(c: fmi2Component) -> fmi2Status {
-    unsafe {
-        with_instance::<M>(c, Fmi2Function::ExitInitializationMode, |inst| {
-            inst.exit_initialization_mode()
-        })
-    }
-}
-
-/// `fmi2Terminate`.
-///
-/// # Safety
-/// `c` may be anything.
-pub unsafe fn terminate<M: CoSimModel>(c: fmi2Component) -> fmi2Status {
-    unsafe { with_instance::<M>(c, Fmi2Function::Terminate, |inst| inst.terminate()) }
-}
-
-/// `fmi2Reset`: back to the state after `fmi2Instantiate` (debug-logging settings and saved FMU
-/// states are kept).
-///
-/// # Safety
-/// `c` may be anything.
-pub unsafe fn reset<M: CoSimModel>(c: fmi2Component) -> fmi2Status {
-    unsafe { with_instance::<M>(c, Fmi2Function::Reset, |inst| inst.reset()) }
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -462,99 +428,6 @@ pub unsafe fn set_string<M: CoSimModel>(
 // ---------------------------------------------------------------------------------------------
 // FMU state
 // ---------------------------------------------------------------------------------------------
-
-/// `fmi2GetFMUstate`: saves a copy of the instance (model, time, life-cycle state).
-///
-/// # Safety
-/// `state` must be NULL or point to an `fmi2FMUstate`.
-pub unsafe fn get_fmu_state<M: CoSimModel>(
-    c: fmi2Component,
-    state: *mut fmi2FMUstate,
-) -> fmi2Status {
-    unsafe {
-        with_instance::<M>(c, Fmi2Function::GetFMUstate, |inst| {
-            inst.get_fmu_state(state, "FMUstate")
-        })
-    }
-}
-
-/// `fmi2SetFMUstate`: restores a saved state (including its life-cycle state).
-///
-/// # Safety
-/// `c` and `state` may be anything (`state` is only a key).
-pub unsafe fn set_fmu_state<M: CoSimModel>(c: fmi2Component, state: fmi2FMUstate) -> fmi2Status {
-    unsafe {
-        with_instance::<M>(c, Fmi2Function::SetFMUstate, |inst| {
-            inst.set_fmu_state(state)
-        })
-    }
-}
-
-/// `fmi2FreeFMUstate`: frees `*state` and sets it to NULL (`*state == NULL` is a no-op).
-///
-/// # Safety
-/// `state` must be NULL or point to an `fmi2FMUstate`.
-pub unsafe fn free_fmu_state<M: CoSimModel>(
-    c: fmi2Component,
-    state: *mut fmi2FMUstate,
-) -> fmi2Status {
-    unsafe {
-        with_instance::<M>(c, Fmi2Function::FreeFMUstate, |inst| {
-            inst.free_fmu_state(state, "FMUstate")
-        })
-    }
-}
-
-/// `fmi2SerializedFMUstateSize`.
-///
-/// # Safety
-/// `size` must be NULL or point to a `size_t`.
-pub unsafe fn serialized_fmu_state_size<M: CoSimModel>(
-    c: fmi2Component,
-    state: fmi2FMUstate,
-    size: *mut usize,
-) -> fmi2Status {
-    unsafe {
-        with_instance::<M>(c, Fmi2Function::SerializedFMUstateSize, |inst| {
-            inst.serialized_fmu_state_size(state, size)
-        })
-    }
-}
-
-/// `fmi2SerializeFMUstate`: `size` must be at least what `fmi2SerializedFMUstateSize` reported.
-///
-/// # Safety
-/// `bytes` must point to `size` writable bytes.
-pub unsafe fn serialize_fmu_state<M: CoSimModel>(
-    c: fmi2Component,
-    state: fmi2FMUstate,
-    bytes: *mut fmi2Byte,
-    size: usize,
-) -> fmi2Status {
-    unsafe {
-        with_instance::<M>(c, Fmi2Function::SerializeFMUstate, |inst| {
-            inst.serialize_fmu_state(state, bytes.cast::<u8>(), size)
-        })
-    }
-}
-
-/// `fmi2DeSerializeFMUstate`: creates (`*state == NULL`) or overwrites an FMU state of this
-/// instance from bytes written by `fmi2SerializeFMUstate` of the same FMU (token checked).
-///
-/// # Safety
-/// `bytes` must point to `size` readable bytes; `state` to an `fmi2FMUstate`.
-pub unsafe fn deserialize_fmu_state<M: CoSimModel>(
-    c: fmi2Component,
-    bytes: *const fmi2Byte,
-    size: usize,
-    state: *mut fmi2FMUstate,
-) -> fmi2Status {
-    unsafe {
-        with_instance::<M>(c, Fmi2Function::DeSerializeFMUstate, |inst| {
-            inst.deserialize_fmu_state(bytes.cast::<u8>(), size, state, "FMUstate")
-        })
-    }
-}
 
 // ---------------------------------------------------------------------------------------------
 // Derivatives
@@ -850,61 +723,6 @@ pub unsafe fn new_discrete_states<M: ModelExchange>(
     }
 }
 
-/// `fmi2EnterContinuousTimeMode`.
-///
-/// # Safety
-/// `c` may be anything.
-pub unsafe fn enter_continuous_time_mode<M: ModelExchange>(c: fmi2Component) -> fmi2Status {
-    unsafe {
-        with_instance::<M>(c, Fmi2Function::EnterContinuousTimeMode, |inst| {
-            inst.enter_continuous_time_mode()
-        })
-    }
-}
-
-/// `fmi2CompletedIntegratorStep`: never asks for an event or termination.
-///
-/// # Safety
-/// The out pointers must be NULL or valid.
-pub unsafe fn completed_integrator_step<M: ModelExchange>(
-    c: fmi2Component,
-    _no_set_fmu_state_prior_to_current_point: fmi2Boolean,
-    enter_event_mode: *mut fmi2Boolean,
-    terminate_simulation: *mut fmi2Boolean,
-) -> fmi2Status {
-    unsafe {
-        with_instance::<M>(c, Fmi2Function::CompletedIntegratorStep, |_| {
-            *out_ref(enter_event_mode, "enterEventMode")? = fmi2False;
-            *out_ref(terminate_simulation, "terminateSimulation")? = fmi2False;
-            Ok(Status::Ok)
-        })
-    }
-}
-
-/// `fmi2SetTime`: must be finite.
-///
-/// # Safety
-/// `c` may be anything.
-pub unsafe fn set_time<M: ModelExchange>(c: fmi2Component, time: fmi2Real) -> fmi2Status {
-    unsafe { with_instance::<M>(c, Fmi2Function::SetTime, |inst| inst.set_time(time)) }
-}
-
-/// `fmi2SetContinuousStates`: `nx` must be the number of states.
-///
-/// # Safety
-/// `x` must point to `nx` values.
-pub unsafe fn set_continuous_states<M: ModelExchange>(
-    c: fmi2Component,
-    x: *const fmi2Real,
-    nx: usize,
-) -> fmi2Status {
-    unsafe {
-        with_instance::<M>(c, Fmi2Function::SetContinuousStates, |inst| {
-            inst.set_continuous_states(x, nx, "nx", "x[]")
-        })
-    }
-}
-
 /// `fmi2GetDerivatives`: the model's derivatives at the current time, states and inputs (a
 /// model error, e.g. a state outside its domain, is `fmi2Error` with the reason logged; nothing is
 /// written then).
@@ -939,38 +757,6 @@ pub unsafe fn get_event_indicators<M: ModelExchange>(
             } else {
                 Err(format!("ni = {ni}, but the FMU has no event indicators").into())
             }
-        })
-    }
-}
-
-/// `fmi2GetContinuousStates`.
-///
-/// # Safety
-/// `x` must point to `nx` writable values.
-pub unsafe fn get_continuous_states<M: ModelExchange>(
-    c: fmi2Component,
-    x: *mut fmi2Real,
-    nx: usize,
-) -> fmi2Status {
-    unsafe {
-        with_instance::<M>(c, Fmi2Function::GetContinuousStates, |inst| {
-            inst.continuous_states(x, nx, "nx", "x[]")
-        })
-    }
-}
-
-/// `fmi2GetNominalsOfContinuousStates`.
-///
-/// # Safety
-/// `x_nominal` must point to `nx` writable values.
-pub unsafe fn get_nominals_of_continuous_states<M: ModelExchange>(
-    c: fmi2Component,
-    x_nominal: *mut fmi2Real,
-    nx: usize,
-) -> fmi2Status {
-    unsafe {
-        with_instance::<M>(c, Fmi2Function::GetNominalsOfContinuousStates, |inst| {
-            inst.nominals(x_nominal, nx, "nx", "x_nominal[]")
         })
     }
 }

@@ -63,6 +63,29 @@ unsafe fn with_instance_reading<M: CoSimModel>(
         .unwrap_or(fmi3Status::Error)
 }
 
+// The entry points both versions share but for their C types (see `crate::shared_api`).
+crate::shared_api::version_api! {
+    prefix: "fmi3",
+    component: fmi3Instance,
+    status: fmi3Status,
+    boolean: fmi3Boolean,
+    false_: fmi3False,
+    real: fmi3Float64,
+    byte: fmi3Byte,
+    fmu_state: fmi3FMUState,
+    state_word: "FMUState",
+    function: F,
+    fmu_state_functions: [
+        GetFMUState,
+        SetFMUState,
+        FreeFMUState,
+        SerializedFMUStateSize,
+        SerializeFMUState,
+        DeserializeFMUState
+    ],
+    state_names: ["nContinuousStates", "continuousStates[]", "nominals[]"],
+}
+
 fn check_n_values(n_vr: usize, n_values: usize) -> Result<(), Fail> {
     if n_vr == n_values {
         Ok(())
@@ -283,35 +306,9 @@ pub unsafe fn instantiate_scheduled_execution<M: CoSimModel>(
     ptr::null_mut()
 }
 
-/// `fmi3FreeInstance`: accepted in every state; NULL, unknown or freed handles are ignored.
-///
-/// # Safety
-/// `c` may be anything (it is only a registry key).
-pub unsafe fn free_instance<M: CoSimModel>(c: fmi3Instance) {
-    let _ = catch_unwind(|| drop(Inst::<M>::unregister(c as usize)));
-}
-
 // ---------------------------------------------------------------------------------------------
 // Life cycle
 // ---------------------------------------------------------------------------------------------
-
-/// `fmi3SetDebugLogging`. No categories = all; `logAll` = all; unknown names are a warning.
-///
-/// # Safety
-/// `categories` must point to `n` strings (NULL or NUL-terminated), or be anything for `n == 0`.
-pub unsafe fn set_debug_logging<M: CoSimModel>(
-    c: fmi3Instance,
-    logging_on: fmi3Boolean,
-    n: usize,
-    categories: *const fmi3String,
-) -> fmi3Status {
-    unsafe {
-        with_instance::<M>(c, F::SetDebugLogging, |inst| {
-            let names = c_strs(categories, n, "categories[]")?;
-            inst.set_debug_logging("fmi3SetDebugLogging", logging_on != fmi3False, &names)
-        })
-    }
-}
 
 /// `fmi3EnterInitializationMode`: the experiment (tolerance, start, stop) arrives here in FMI 3.
 ///
@@ -335,18 +332,6 @@ pub unsafe fn enter_initialization_mode<M: CoSimModel>(
     }
 }
 
-/// `fmi3ExitInitializationMode`: Model Exchange goes to Event Mode, Co-Simulation to Step Mode.
-///
-/// # Safety
-/// `c` may be anything.
-pub unsafe fn exit_initialization_mode<M: CoSimModel>(c: fmi3Instance) -> fmi3Status {
-    unsafe {
-        with_instance::<M>(c, F::ExitInitializationMode, |inst| {
-            inst.exit_initialization_mode()
-        })
-    }
-}
-
 /// `fmi3EnterEventMode`: Model Exchange from Continuous-Time Mode; in Co-Simulation an error
 /// (no event mode).
 ///
@@ -364,23 +349,6 @@ pub unsafe fn enter_event_mode<M: CoSimModel>(c: fmi3Instance) -> fmi3Status {
             Ok(Status::Ok)
         })
     }
-}
-
-/// `fmi3Terminate`.
-///
-/// # Safety
-/// `c` may be anything.
-pub unsafe fn terminate<M: CoSimModel>(c: fmi3Instance) -> fmi3Status {
-    unsafe { with_instance::<M>(c, F::Terminate, |inst| inst.terminate()) }
-}
-
-/// `fmi3Reset`: back to the state after instantiation (logging settings and saved FMU states
-/// are kept).
-///
-/// # Safety
-/// `c` may be anything.
-pub unsafe fn reset<M: CoSimModel>(c: fmi3Instance) -> fmi3Status {
-    unsafe { with_instance::<M>(c, F::Reset, |inst| inst.reset()) }
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -628,95 +596,6 @@ pub unsafe fn unsupported<M: CoSimModel>(
 // FMU state
 // ---------------------------------------------------------------------------------------------
 
-/// `fmi3GetFMUState`: saves a copy of the instance (model, time, life-cycle state).
-///
-/// # Safety
-/// `state` must be NULL or point to an `fmi3FMUState`.
-pub unsafe fn get_fmu_state<M: CoSimModel>(
-    c: fmi3Instance,
-    state: *mut fmi3FMUState,
-) -> fmi3Status {
-    unsafe {
-        with_instance::<M>(c, F::GetFMUState, |inst| {
-            inst.get_fmu_state(state, "FMUState")
-        })
-    }
-}
-
-/// `fmi3SetFMUState`.
-///
-/// # Safety
-/// `c` and `state` may be anything (`state` is only a key).
-pub unsafe fn set_fmu_state<M: CoSimModel>(c: fmi3Instance, state: fmi3FMUState) -> fmi3Status {
-    unsafe { with_instance::<M>(c, F::SetFMUState, |inst| inst.set_fmu_state(state)) }
-}
-
-/// `fmi3FreeFMUState`: frees `*state` and sets it to NULL (`*state == NULL` is a no-op).
-///
-/// # Safety
-/// `state` must be NULL or point to an `fmi3FMUState`.
-pub unsafe fn free_fmu_state<M: CoSimModel>(
-    c: fmi3Instance,
-    state: *mut fmi3FMUState,
-) -> fmi3Status {
-    unsafe {
-        with_instance::<M>(c, F::FreeFMUState, |inst| {
-            inst.free_fmu_state(state, "FMUState")
-        })
-    }
-}
-
-/// `fmi3SerializedFMUStateSize`.
-///
-/// # Safety
-/// `size` must be NULL or point to a `size_t`.
-pub unsafe fn serialized_fmu_state_size<M: CoSimModel>(
-    c: fmi3Instance,
-    state: fmi3FMUState,
-    size: *mut usize,
-) -> fmi3Status {
-    unsafe {
-        with_instance::<M>(c, F::SerializedFMUStateSize, |inst| {
-            inst.serialized_fmu_state_size(state, size)
-        })
-    }
-}
-
-/// `fmi3SerializeFMUState`.
-///
-/// # Safety
-/// `bytes` must point to `size` writable bytes.
-pub unsafe fn serialize_fmu_state<M: CoSimModel>(
-    c: fmi3Instance,
-    state: fmi3FMUState,
-    bytes: *mut fmi3Byte,
-    size: usize,
-) -> fmi3Status {
-    unsafe {
-        with_instance::<M>(c, F::SerializeFMUState, |inst| {
-            inst.serialize_fmu_state(state, bytes, size)
-        })
-    }
-}
-
-/// `fmi3DeserializeFMUState`: creates (`*state == NULL`) or overwrites an FMU state of this
-/// instance from bytes of `fmi3SerializeFMUState` of the same FMU, FMI version and interface.
-///
-/// # Safety
-/// `bytes` must point to `size` readable bytes; `state` to an `fmi3FMUState`.
-pub unsafe fn deserialize_fmu_state<M: CoSimModel>(
-    c: fmi3Instance,
-    bytes: *const fmi3Byte,
-    size: usize,
-    state: *mut fmi3FMUState,
-) -> fmi3Status {
-    unsafe {
-        with_instance::<M>(c, F::DeserializeFMUState, |inst| {
-            inst.deserialize_fmu_state(bytes, size, state, "FMUState")
-        })
-    }
-}
-
 // ---------------------------------------------------------------------------------------------
 // Derivatives
 // ---------------------------------------------------------------------------------------------
@@ -846,61 +725,6 @@ pub unsafe fn update_discrete_states<M: CoSimModel>(
 // Model Exchange
 // ---------------------------------------------------------------------------------------------
 
-/// `fmi3EnterContinuousTimeMode`.
-///
-/// # Safety
-/// `c` may be anything.
-pub unsafe fn enter_continuous_time_mode<M: ModelExchange>(c: fmi3Instance) -> fmi3Status {
-    unsafe {
-        with_instance::<M>(c, F::EnterContinuousTimeMode, |inst| {
-            inst.enter_continuous_time_mode()
-        })
-    }
-}
-
-/// `fmi3CompletedIntegratorStep`: never asks for an event or termination.
-///
-/// # Safety
-/// The out pointers must be NULL or valid for writes.
-pub unsafe fn completed_integrator_step<M: ModelExchange>(
-    c: fmi3Instance,
-    _no_set_fmu_state_prior_to_current_point: fmi3Boolean,
-    enter_event_mode: *mut fmi3Boolean,
-    terminate_simulation: *mut fmi3Boolean,
-) -> fmi3Status {
-    unsafe {
-        with_instance::<M>(c, F::CompletedIntegratorStep, |_| {
-            *out_ref(enter_event_mode, "enterEventMode")? = fmi3False;
-            *out_ref(terminate_simulation, "terminateSimulation")? = fmi3False;
-            Ok(Status::Ok)
-        })
-    }
-}
-
-/// `fmi3SetTime`.
-///
-/// # Safety
-/// `c` may be anything.
-pub unsafe fn set_time<M: ModelExchange>(c: fmi3Instance, time: fmi3Float64) -> fmi3Status {
-    unsafe { with_instance::<M>(c, F::SetTime, |inst| inst.set_time(time)) }
-}
-
-/// `fmi3SetContinuousStates`.
-///
-/// # Safety
-/// `x` must point to `nx` values.
-pub unsafe fn set_continuous_states<M: ModelExchange>(
-    c: fmi3Instance,
-    x: *const fmi3Float64,
-    nx: usize,
-) -> fmi3Status {
-    unsafe {
-        with_instance::<M>(c, F::SetContinuousStates, |inst| {
-            inst.set_continuous_states(x, nx, "nContinuousStates", "continuousStates[]")
-        })
-    }
-}
-
 /// `fmi3GetContinuousStateDerivatives` (a model error is `fmi3Error` with the reason logged;
 /// nothing is written then).
 ///
@@ -934,38 +758,6 @@ pub unsafe fn get_event_indicators<M: ModelExchange>(
             } else {
                 Err(format!("nEventIndicators = {ni}, but the FMU has none").into())
             }
-        })
-    }
-}
-
-/// `fmi3GetContinuousStates`.
-///
-/// # Safety
-/// `x` must point to `nx` writable values.
-pub unsafe fn get_continuous_states<M: ModelExchange>(
-    c: fmi3Instance,
-    x: *mut fmi3Float64,
-    nx: usize,
-) -> fmi3Status {
-    unsafe {
-        with_instance::<M>(c, F::GetContinuousStates, |inst| {
-            inst.continuous_states(x, nx, "nContinuousStates", "continuousStates[]")
-        })
-    }
-}
-
-/// `fmi3GetNominalsOfContinuousStates`.
-///
-/// # Safety
-/// `nominals` must point to `nx` writable values.
-pub unsafe fn get_nominals_of_continuous_states<M: ModelExchange>(
-    c: fmi3Instance,
-    nominals: *mut fmi3Float64,
-    nx: usize,
-) -> fmi3Status {
-    unsafe {
-        with_instance::<M>(c, F::GetNominalsOfContinuousStates, |inst| {
-            inst.nominals(nominals, nx, "nContinuousStates", "nominals[]")
         })
     }
 }

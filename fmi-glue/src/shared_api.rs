@@ -1,0 +1,246 @@
+//! The C entry points whose FMI 2.0 and FMI 3.0 forms differ only in their C types, names in
+//! messages and enum variants: written once here and instantiated in `fmi2::api` and
+//! `fmi3::api` (each version keeps its own `with_instance`, which the generated code calls).
+
+/// Generates `free_instance`, `set_debug_logging`, `exit_initialization_mode`, `terminate`,
+/// `reset`, the six FMU-state functions, `enter_continuous_time_mode`,
+/// `completed_integrator_step`, `set_time`, `set_continuous_states`, `get_continuous_states`
+/// and `get_nominals_of_continuous_states` for one FMI version.
+macro_rules! version_api {
+    (
+        prefix: $prefix:literal,
+        component: $C:ty,
+        status: $Status:ty,
+        boolean: $Boolean:ty,
+        false_: $False:expr,
+        real: $Real:ty,
+        byte: $Byte:ty,
+        fmu_state: $State:ty,
+        state_word: $word:literal,
+        function: $F:ident,
+        fmu_state_functions: [$Get:ident, $Set:ident, $Free:ident, $Size:ident, $Ser:ident, $De:ident],
+        state_names: [$n_states:literal, $states:literal, $nominals:literal] $(,)?
+    ) => {
+        #[doc = concat!("`", $prefix, "FreeInstance`: accepted in every state; NULL, unknown or freed handles are ignored (the instance's FMU states are freed with it).")]
+        ///
+        /// # Safety
+        /// `c` may be anything (it is only a registry key).
+        pub unsafe fn free_instance<M: CoSimModel>(c: $C) {
+            let _ = std::panic::catch_unwind(|| drop(Inst::<M>::unregister(c as usize)));
+        }
+
+        #[doc = concat!("`", $prefix, "SetDebugLogging`. No categories = all; `logAll` = all; unknown names are a warning.")]
+        ///
+        /// # Safety
+        /// `categories` must point to `n` strings (NULL or NUL-terminated), or be anything for
+        /// `n == 0`.
+        pub unsafe fn set_debug_logging<M: CoSimModel>(
+            c: $C,
+            logging_on: $Boolean,
+            n: usize,
+            categories: *const *const std::ffi::c_char,
+        ) -> $Status {
+            unsafe {
+                with_instance::<M>(c, $F::SetDebugLogging, |inst| {
+                    let names = $crate::core::c_strs(categories, n, "categories[]")?;
+                    inst.set_debug_logging(
+                        concat!($prefix, "SetDebugLogging"),
+                        logging_on != $False,
+                        &names,
+                    )
+                })
+            }
+        }
+
+        #[doc = concat!("`", $prefix, "ExitInitializationMode`: Model Exchange goes to Event Mode, Co-Simulation to its stepping state.")]
+        ///
+        /// # Safety
+        /// `c` may be anything.
+        pub unsafe fn exit_initialization_mode<M: CoSimModel>(c: $C) -> $Status {
+            unsafe {
+                with_instance::<M>(c, $F::ExitInitializationMode, |inst| {
+                    inst.exit_initialization_mode()
+                })
+            }
+        }
+
+        #[doc = concat!("`", $prefix, "Terminate`.")]
+        ///
+        /// # Safety
+        /// `c` may be anything.
+        pub unsafe fn terminate<M: CoSimModel>(c: $C) -> $Status {
+            unsafe { with_instance::<M>(c, $F::Terminate, |inst| inst.terminate()) }
+        }
+
+        #[doc = concat!("`", $prefix, "Reset`: back to the state after instantiation (debug-logging settings and saved FMU states are kept).")]
+        ///
+        /// # Safety
+        /// `c` may be anything.
+        pub unsafe fn reset<M: CoSimModel>(c: $C) -> $Status {
+            unsafe { with_instance::<M>(c, $F::Reset, |inst| inst.reset()) }
+        }
+
+        #[doc = concat!("`", $prefix, "Get", $word, "`: saves a copy of the instance (model, time, life-cycle state).")]
+        ///
+        /// # Safety
+        /// `state` must be NULL or point to an FMU state handle.
+        pub unsafe fn get_fmu_state<M: CoSimModel>(c: $C, state: *mut $State) -> $Status {
+            unsafe { with_instance::<M>(c, $F::$Get, |inst| inst.get_fmu_state(state, $word)) }
+        }
+
+        #[doc = concat!("`", $prefix, "Set", $word, "`: restores a saved state (including its life-cycle state).")]
+        ///
+        /// # Safety
+        /// `c` and `state` may be anything (`state` is only a key).
+        pub unsafe fn set_fmu_state<M: CoSimModel>(c: $C, state: $State) -> $Status {
+            unsafe { with_instance::<M>(c, $F::$Set, |inst| inst.set_fmu_state(state)) }
+        }
+
+        #[doc = concat!("`", $prefix, "Free", $word, "`: frees `*state` and sets it to NULL (`*state == NULL` is a no-op).")]
+        ///
+        /// # Safety
+        /// `state` must be NULL or point to an FMU state handle.
+        pub unsafe fn free_fmu_state<M: CoSimModel>(c: $C, state: *mut $State) -> $Status {
+            unsafe { with_instance::<M>(c, $F::$Free, |inst| inst.free_fmu_state(state, $word)) }
+        }
+
+        #[doc = concat!("`", $prefix, "Serialized", $word, "Size`.")]
+        ///
+        /// # Safety
+        /// `size` must be NULL or point to a `size_t`.
+        pub unsafe fn serialized_fmu_state_size<M: CoSimModel>(
+            c: $C,
+            state: $State,
+            size: *mut usize,
+        ) -> $Status {
+            unsafe {
+                with_instance::<M>(c, $F::$Size, |inst| {
+                    inst.serialized_fmu_state_size(state, size)
+                })
+            }
+        }
+
+        #[doc = concat!("`", $prefix, "Serialize", $word, "`: `size` must be at least what the size function reported.")]
+        ///
+        /// # Safety
+        /// `bytes` must point to `size` writable bytes.
+        pub unsafe fn serialize_fmu_state<M: CoSimModel>(
+            c: $C,
+            state: $State,
+            bytes: *mut $Byte,
+            size: usize,
+        ) -> $Status {
+            unsafe {
+                with_instance::<M>(c, $F::$Ser, |inst| {
+                    inst.serialize_fmu_state(state, bytes.cast::<u8>(), size)
+                })
+            }
+        }
+
+        #[doc = concat!("`", $prefix, "Deserialize", $word, "`: creates (`*state == NULL`) or overwrites an FMU state of this instance from bytes serialized by the same FMU, FMI version and interface (token checked).")]
+        ///
+        /// # Safety
+        /// `bytes` must point to `size` readable bytes; `state` to an FMU state handle.
+        pub unsafe fn deserialize_fmu_state<M: CoSimModel>(
+            c: $C,
+            bytes: *const $Byte,
+            size: usize,
+            state: *mut $State,
+        ) -> $Status {
+            unsafe {
+                with_instance::<M>(c, $F::$De, |inst| {
+                    inst.deserialize_fmu_state(bytes.cast::<u8>(), size, state, $word)
+                })
+            }
+        }
+
+        #[doc = concat!("`", $prefix, "EnterContinuousTimeMode`.")]
+        ///
+        /// # Safety
+        /// `c` may be anything.
+        pub unsafe fn enter_continuous_time_mode<M: ModelExchange>(c: $C) -> $Status {
+            unsafe {
+                with_instance::<M>(c, $F::EnterContinuousTimeMode, |inst| {
+                    inst.enter_continuous_time_mode()
+                })
+            }
+        }
+
+        #[doc = concat!("`", $prefix, "CompletedIntegratorStep`: never asks for an event or termination.")]
+        ///
+        /// # Safety
+        /// The out pointers must be NULL or valid for writes.
+        pub unsafe fn completed_integrator_step<M: ModelExchange>(
+            c: $C,
+            _no_set_fmu_state_prior_to_current_point: $Boolean,
+            enter_event_mode: *mut $Boolean,
+            terminate_simulation: *mut $Boolean,
+        ) -> $Status {
+            unsafe {
+                with_instance::<M>(c, $F::CompletedIntegratorStep, |_| {
+                    *$crate::core::out_ref(enter_event_mode, "enterEventMode")? = $False;
+                    *$crate::core::out_ref(terminate_simulation, "terminateSimulation")? = $False;
+                    Ok(Status::Ok)
+                })
+            }
+        }
+
+        #[doc = concat!("`", $prefix, "SetTime`: must be finite.")]
+        ///
+        /// # Safety
+        /// `c` may be anything.
+        pub unsafe fn set_time<M: ModelExchange>(c: $C, time: $Real) -> $Status {
+            unsafe { with_instance::<M>(c, $F::SetTime, |inst| inst.set_time(time)) }
+        }
+
+        #[doc = concat!("`", $prefix, "SetContinuousStates`: `", $n_states, "` must be the number of states.")]
+        ///
+        /// # Safety
+        /// `x` must point to `nx` values.
+        pub unsafe fn set_continuous_states<M: ModelExchange>(
+            c: $C,
+            x: *const $Real,
+            nx: usize,
+        ) -> $Status {
+            unsafe {
+                with_instance::<M>(c, $F::SetContinuousStates, |inst| {
+                    inst.set_continuous_states(x, nx, $n_states, $states)
+                })
+            }
+        }
+
+        #[doc = concat!("`", $prefix, "GetContinuousStates`.")]
+        ///
+        /// # Safety
+        /// `x` must point to `nx` writable values.
+        pub unsafe fn get_continuous_states<M: ModelExchange>(
+            c: $C,
+            x: *mut $Real,
+            nx: usize,
+        ) -> $Status {
+            unsafe {
+                with_instance::<M>(c, $F::GetContinuousStates, |inst| {
+                    inst.continuous_states(x, nx, $n_states, $states)
+                })
+            }
+        }
+
+        #[doc = concat!("`", $prefix, "GetNominalsOfContinuousStates`.")]
+        ///
+        /// # Safety
+        /// `nominals` must point to `nx` writable values.
+        pub unsafe fn get_nominals_of_continuous_states<M: ModelExchange>(
+            c: $C,
+            nominals: *mut $Real,
+            nx: usize,
+        ) -> $Status {
+            unsafe {
+                with_instance::<M>(c, $F::GetNominalsOfContinuousStates, |inst| {
+                    inst.nominals(nominals, nx, $n_states, $nominals)
+                })
+            }
+        }
+    };
+}
+
+pub(crate) use version_api;
