@@ -2,7 +2,8 @@
 //! messages and enum variants: written once here and instantiated in `fmi2::api` and
 //! `fmi3::api` (each version keeps its own `with_instance`, which the generated code calls).
 
-/// Generates `free_instance`, `set_debug_logging`, `exit_initialization_mode`, `terminate`,
+/// Generates the dispatch wrappers `with_instance` / `with_instance_reading`, `c_bool`, and
+/// `free_instance`, `set_debug_logging`, `exit_initialization_mode`, `terminate`,
 /// `reset`, the six FMU-state functions, `enter_continuous_time_mode`,
 /// `completed_integrator_step`, `set_time`, `set_continuous_states`, `get_continuous_states`
 /// and `get_nominals_of_continuous_states` for one FMI version.
@@ -12,15 +13,62 @@ macro_rules! version_api {
         component: $C:ty,
         status: $Status:ty,
         boolean: $Boolean:ty,
+        true_: $True:expr,
         false_: $False:expr,
         real: $Real:ty,
         byte: $Byte:ty,
         fmu_state: $State:ty,
         state_word: $word:literal,
         function: $F:ident,
+        state: $Lifecycle:ty,
         fmu_state_functions: [$Get:ident, $Set:ident, $Free:ident, $Size:ident, $Ser:ident, $De:ident],
         state_names: [$n_states:literal, $states:literal, $nominals:literal] $(,)?
     ) => {
+        type Inst<M> = $crate::instance::Instance<M, $Lifecycle>;
+
+        fn c_bool(b: bool) -> $Boolean {
+            if b {
+                $True
+            } else {
+                $False
+            }
+        }
+
+        /// The single entry point for functions that take an instance (see
+        /// `crate::instance::dispatch`): an invalid handle gives Error without logging.
+        ///
+        /// # Safety
+        /// `c` may be anything; it is only dereferenced if it is a live handle of model `M`.
+        unsafe fn with_instance<M: CoSimModel>(
+            c: $C,
+            f: $F,
+            body: impl FnOnce(&mut Inst<M>) -> $crate::instance::Res,
+        ) -> $Status {
+            // SAFETY: forwarded contract.
+            unsafe { $crate::instance::dispatch::<M, $F>(c as usize, f, |_| None, body) }
+                .map(Into::into)
+                .unwrap_or(<$Status>::Error)
+        }
+
+        /// [`with_instance`] for a getter: a refused call names the variables asked for.
+        ///
+        /// # Safety
+        /// As [`with_instance`]; `vr` is only read as the body reads it.
+        unsafe fn with_instance_reading<M: CoSimModel>(
+            c: $C,
+            f: $F,
+            vr: *const $crate::variables::ValueReference,
+            nvr: usize,
+            body: impl FnOnce(&mut Inst<M>) -> $crate::instance::Res,
+        ) -> $Status {
+            // SAFETY: forwarded contract.
+            let subject = |inst: &Inst<M>| unsafe { inst.describe_vrs(vr, nvr) };
+            // SAFETY: forwarded contract.
+            unsafe { $crate::instance::dispatch::<M, $F>(c as usize, f, subject, body) }
+                .map(Into::into)
+                .unwrap_or(<$Status>::Error)
+        }
+
         #[doc = concat!("`", $prefix, "FreeInstance`: accepted in every state; NULL, unknown or freed handles are ignored (the instance's FMU states are freed with it).")]
         ///
         /// # Safety

@@ -26,55 +26,10 @@ use super::state::{Fmi2Function, ModelState};
 use super::types::*;
 pub use crate::core::time_tolerance;
 use crate::core::{c_str, c_strs, in_slice, out_ref, out_slice};
-use crate::instance::{dispatch, panic_text, Fail, Instance, Interface, Res};
+use crate::instance::{panic_text, Fail, Interface, Res};
 use crate::logger::{Logger, Status};
 use crate::model::{CoSimModel, ModelExchange};
-use crate::variables::{validate_variables, ValueReference, VarType};
-
-fn fmi2_bool(b: bool) -> fmi2Boolean {
-    if b {
-        fmi2True
-    } else {
-        fmi2False
-    }
-}
-
-type Inst<M> = Instance<M, ModelState>;
-
-/// The single entry point for functions that take an instance (see
-/// `crate::instance::dispatch`): an invalid handle gives `fmi2Error` without logging.
-///
-/// # Safety
-/// `c` may be anything; it is only dereferenced if it is a live handle of model `M`.
-unsafe fn with_instance<M: CoSimModel>(
-    c: fmi2Component,
-    f: Fmi2Function,
-    body: impl FnOnce(&mut Inst<M>) -> Res,
-) -> fmi2Status {
-    // SAFETY: forwarded contract.
-    unsafe { dispatch::<M, Fmi2Function>(c as usize, f, |_| None, body) }
-        .map(Into::into)
-        .unwrap_or(fmi2Status::Error)
-}
-
-/// [`with_instance`] for a getter: a refused call names the variables asked for.
-///
-/// # Safety
-/// As [`with_instance`]; `vr` is only read as the body reads it.
-unsafe fn with_instance_reading<M: CoSimModel>(
-    c: fmi2Component,
-    f: Fmi2Function,
-    vr: *const ValueReference,
-    nvr: usize,
-    body: impl FnOnce(&mut Inst<M>) -> Res,
-) -> fmi2Status {
-    // SAFETY: forwarded contract.
-    let subject = |inst: &Inst<M>| unsafe { inst.describe_vrs(vr, nvr) };
-    // SAFETY: forwarded contract.
-    unsafe { dispatch::<M, Fmi2Function>(c as usize, f, subject, body) }
-        .map(Into::into)
-        .unwrap_or(fmi2Status::Error)
-}
+use crate::variables::{validate_variables, VarType};
 
 // The entry points both versions share but for their C types (see `crate::shared_api`).
 crate::shared_api::version_api! {
@@ -82,12 +37,14 @@ crate::shared_api::version_api! {
     component: fmi2Component,
     status: fmi2Status,
     boolean: fmi2Boolean,
+    true_: fmi2True,
     false_: fmi2False,
     real: fmi2Real,
     byte: fmi2Byte,
     fmu_state: fmi2FMUstate,
     state_word: "FMUstate",
     function: Fmi2Function,
+    state: ModelState,
     fmu_state_functions: [
         GetFMUstate,
         SetFMUstate,
@@ -320,7 +277,7 @@ pub unsafe fn get_boolean<M: CoSimModel>(
                 vrs,
                 out,
                 VarType::Boolean,
-                |m, r| m.get_boolean(r).map(fmi2_bool),
+                |m, r| m.get_boolean(r).map(c_bool),
                 None,
             )
         })
@@ -715,7 +672,7 @@ pub unsafe fn new_discrete_states<M: ModelExchange>(
         with_instance::<M>(c, Fmi2Function::NewDiscreteStates, |inst| {
             let out = out_ref(event_info, "fmi2eventInfo")?;
             *out = fmi2EventInfo {
-                terminateSimulation: fmi2_bool(inst.core.terminate_requested),
+                terminateSimulation: c_bool(inst.core.terminate_requested),
                 ..fmi2EventInfo::default()
             };
             Ok(Status::Ok)

@@ -20,48 +20,12 @@ use std::ptr;
 use super::state::{Fmi3Function, ModelState};
 use super::types::*;
 use crate::core::{c_str, c_strs, in_slice, out_ref, out_slice, write_opt};
-use crate::instance::{dispatch, panic_text, Fail, Instance, Interface, Res};
+use crate::instance::{panic_text, Fail, Interface};
 use crate::logger::{Logger, Status};
 use crate::model::{CoSimModel, ModelExchange};
-use crate::variables::{implicit_time_vr, validate_variables, ValueReference, VarType};
+use crate::variables::{implicit_time_vr, validate_variables, VarType};
 
-type Inst<M> = Instance<M, ModelState>;
 type F = Fmi3Function;
-
-/// The single entry point for functions that take an instance: an invalid handle gives
-/// `fmi3Error` without logging.
-///
-/// # Safety
-/// `c` may be anything; it is only dereferenced if it is a live FMI 3 handle of model `M`.
-unsafe fn with_instance<M: CoSimModel>(
-    c: fmi3Instance,
-    f: Fmi3Function,
-    body: impl FnOnce(&mut Inst<M>) -> Res,
-) -> fmi3Status {
-    // SAFETY: forwarded contract.
-    unsafe { dispatch::<M, Fmi3Function>(c as usize, f, |_| None, body) }
-        .map(Into::into)
-        .unwrap_or(fmi3Status::Error)
-}
-
-/// [`with_instance`] for a getter: a refused call names the variables asked for.
-///
-/// # Safety
-/// As [`with_instance`]; `vr` is only read as the body reads it.
-unsafe fn with_instance_reading<M: CoSimModel>(
-    c: fmi3Instance,
-    f: Fmi3Function,
-    vr: *const ValueReference,
-    nvr: usize,
-    body: impl FnOnce(&mut Inst<M>) -> Res,
-) -> fmi3Status {
-    // SAFETY: forwarded contract.
-    let subject = |inst: &Inst<M>| unsafe { inst.describe_vrs(vr, nvr) };
-    // SAFETY: forwarded contract.
-    unsafe { dispatch::<M, Fmi3Function>(c as usize, f, subject, body) }
-        .map(Into::into)
-        .unwrap_or(fmi3Status::Error)
-}
 
 // The entry points both versions share but for their C types (see `crate::shared_api`).
 crate::shared_api::version_api! {
@@ -69,12 +33,14 @@ crate::shared_api::version_api! {
     component: fmi3Instance,
     status: fmi3Status,
     boolean: fmi3Boolean,
+    true_: fmi3True,
     false_: fmi3False,
     real: fmi3Float64,
     byte: fmi3Byte,
     fmu_state: fmi3FMUState,
     state_word: "FMUState",
     function: F,
+    state: ModelState,
     fmu_state_functions: [
         GetFMUState,
         SetFMUState,
@@ -95,14 +61,6 @@ fn check_n_values(n_vr: usize, n_values: usize) -> Result<(), Fail> {
              variables)"
         )
         .into())
-    }
-}
-
-fn b(x: bool) -> fmi3Boolean {
-    if x {
-        fmi3True
-    } else {
-        fmi3False
     }
 }
 
@@ -417,7 +375,7 @@ pub unsafe fn get_boolean<M: CoSimModel>(
                 vrs,
                 out,
                 VarType::Boolean,
-                |m, r| m.get_boolean(r).map(b),
+                |m, r| m.get_boolean(r).map(c_bool),
                 None,
             )
         })
@@ -711,7 +669,7 @@ pub unsafe fn update_discrete_states<M: CoSimModel>(
     unsafe {
         with_instance::<M>(c, F::UpdateDiscreteStates, |inst| {
             write_opt(discrete_states_need_update, fmi3False);
-            write_opt(terminate_simulation, b(inst.core.terminate_requested));
+            write_opt(terminate_simulation, c_bool(inst.core.terminate_requested));
             write_opt(nominals_changed, fmi3False);
             write_opt(values_changed, fmi3False);
             write_opt(next_event_time_defined, fmi3False);
@@ -837,7 +795,7 @@ pub unsafe fn do_step<M: CoSimModel>(
                 write_opt(event_handling_needed, fmi3False);
                 write_opt(early_return, fmi3False);
             })?;
-            write_opt(terminate_simulation, b(report.terminate));
+            write_opt(terminate_simulation, c_bool(report.terminate));
             write_opt(last_successful_time, report.last_successful_time);
             Ok(status)
         })
