@@ -1,4 +1,5 @@
-//! Misuse: illegal call sequences, bad pointers, bad value references, bad times.
+//! Misuse: illegal call sequences, bad pointers, bad value references, bad times. The tests of
+//! `both!` run against FMI 2.0 (`::fmi2`) and FMI 3.0 (`::fmi3`); the others against FMI 2.0.
 
 mod common;
 
@@ -323,73 +324,72 @@ fn null_value_and_reference_arrays() {
     assert!(m.logged("misaligned"));
 }
 
-#[test]
-fn unknown_and_wrongly_typed_value_references() {
-    let m = instance_at(At::StepComplete);
+fn unknown_and_wrongly_typed_value_references<M: Fmi>() {
+    let m = stepping::<M>();
     assert_eq!(m.get_real(&[vr::X, 999]).0, ERROR);
     assert!(
-        m.logged("fmi2GetReal: unknown value reference 999"),
+        m.logged(&format!("{}: unknown value reference 999", M::GET_REAL)),
         "{:?}",
         m.messages()
     );
-    let m = instance_at(At::StepComplete);
+    let m = stepping::<M>();
     assert_eq!(m.get_integer(&[vr::U]).0, ERROR);
     assert!(m.logged("value reference 1 is the Real variable \"u\", not a Integer variable"));
-    let m = instance_at(At::StepComplete);
+    let m = stepping::<M>();
     assert_eq!(m.set_string(&[vr::TAU], &["1"]), ERROR);
     assert!(m.logged("not a String variable"));
 }
 
-#[test]
-fn settability_is_enforced_from_the_table() {
+fn settability_is_enforced_from_the_table<M: Fmi>() {
     // Outputs: never (initial calculated).
-    let m = instance_at(At::Instantiated);
+    let m = M::new("instantiated");
     assert_eq!(m.set_real(&[vr::X], &[1.0]), ERROR);
     assert!(m.logged("\"x\" (causality output"), "{:?}", m.messages());
-    let m = instance_at(At::StepComplete);
+    let m = stepping::<M>();
     assert_eq!(m.set_real(&[vr::Y], &[1.0]), ERROR);
     // Independent variable and calculated parameter: never.
-    let m = instance_at(At::Instantiated);
+    let m = M::new("instantiated");
     assert_eq!(m.set_real(&[vr::TIME], &[1.0]), ERROR);
-    let m = instance_at(At::Instantiated);
+    let m = M::new("instantiated");
     assert_eq!(m.set_real(&[vr::RATE], &[1.0]), ERROR);
     // Fixed parameters: before and in initialization (initial exact), not after.
-    let m = instance_at(At::Initialization);
+    let m = initializing::<M>();
     assert_eq!(m.set_real(&[vr::TAU], &[1.0]), OK);
     assert_eq!(m.set_string(&[vr::LABEL], &["init"]), OK);
-    let m = instance_at(At::StepComplete);
+    let m = stepping::<M>();
     assert_eq!(m.set_real(&[vr::TAU], &[1.0]), ERROR);
     assert!(m.logged("after initialization (only inputs and tunable parameters can be set)"));
-    let m = instance_at(At::StepComplete);
+    let m = stepping::<M>();
     assert_eq!(m.set_string(&[vr::LABEL], &["late"]), ERROR);
     // Tunable parameters and inputs: also while stepping.
-    let m = instance_at(At::StepComplete);
+    let m = stepping::<M>();
     assert_eq!(m.set_real(&[vr::K, vr::U], &[1.0, 2.0]), OK);
     assert_eq!(m.set_integer(&[vr::MODE], &[1]), OK);
 }
 
-#[test]
-fn model_rejections_become_errors() {
-    let m = instance_at(At::Instantiated);
+fn model_rejections_become_errors<M: Fmi>() {
+    let m = M::new("instantiated");
     assert_eq!(m.set_real(&[vr::TAU], &[-1.0]), ERROR);
     assert!(
         m.logged("value reference 3 (\"tau\"): tau must be > 0, got -1"),
         "{:?}",
         m.messages()
     );
-    let m = instance_at(At::StepComplete);
+    let m = stepping::<M>();
     assert_eq!(m.set_integer(&[vr::MODE], &[4]), OK);
     assert_eq!(m.step(0.0, 0.1), ERROR);
-    assert!(m.logged("fmi2DoStep: mode 4 is a model error"));
+    assert!(m.logged(&format!("{}DoStep: mode 4 is a model error", M::PREFIX)));
 }
 
-#[test]
-fn a_panic_in_the_model_becomes_fatal() {
-    let m = instance_at(At::StepComplete);
+fn a_panic_in_the_model_becomes_fatal<M: Fmi>() {
+    let m = stepping::<M>();
     assert_eq!(m.set_integer(&[vr::MODE], &[3]), OK);
     assert_eq!(m.step(0.0, 0.1), FATAL);
     assert!(
-        m.logged("fmi2DoStep: panic: deliberate panic in do_step"),
+        m.logged(&format!(
+            "{}DoStep: panic: deliberate panic in do_step",
+            M::PREFIX
+        )),
         "{:?}",
         m.messages()
     );
@@ -400,9 +400,8 @@ fn a_panic_in_the_model_becomes_fatal() {
     m.free();
 }
 
-#[test]
-fn do_step_time_checks() {
-    let m = instance_at(At::StepComplete);
+fn do_step_time_checks<M: Fmi>() {
+    let m = stepping::<M>();
     assert_eq!(m.step(0.5, 0.1), ERROR);
     assert!(
         m.logged("currentCommunicationPoint 0.5 does not match the FMU's time 0"),
@@ -410,7 +409,7 @@ fn do_step_time_checks() {
         m.messages()
     );
     // Round-off is tolerated.
-    let m = instance_at(At::StepComplete);
+    let m = stepping::<M>();
     assert_eq!(m.step(1e-13, 0.1), OK);
     assert_eq!(m.step(0.1 - 1e-13, 0.1), OK);
     // ... but not a repeated step.
@@ -421,7 +420,7 @@ fn do_step_time_checks() {
         (f64::NAN, "NaN"),
         (f64::INFINITY, "inf"),
     ] {
-        let m = instance_at(At::StepComplete);
+        let m = stepping::<M>();
         assert_eq!(m.step(0.0, h), ERROR, "h = {h}");
         assert!(
             m.logged(&format!(
@@ -431,19 +430,18 @@ fn do_step_time_checks() {
             m.messages()
         );
     }
-    let m = instance_at(At::StepComplete);
+    let m = stepping::<M>();
     assert_eq!(m.step(f64::NAN, 0.1), ERROR);
 }
 
-#[test]
-fn stop_time_is_enforced() {
-    let m = Master::new("stop");
+fn stop_time_is_enforced<M: Fmi>() {
+    let m = M::new("stop");
     m.init(0.0, Some(0.25));
     assert_eq!(m.step(0.0, 0.1), OK);
     assert_eq!(m.step(0.1, 0.1), OK);
     assert_eq!(m.step(0.2, 0.1), ERROR);
     assert!(m.logged("passes the stop time 0.25"));
-    let m = Master::new("stop2");
+    let m = M::new("stop2");
     m.init(0.0, Some(0.3));
     for n in 0..3 {
         assert_eq!(
@@ -511,25 +509,24 @@ fn instantiate_failures() {
     assert!(recs.iter().all(|r| r.format == "%s"));
 }
 
-#[test]
-fn fmu_state_handle_checks() {
-    let m = instance_at(At::StepComplete);
-    let bogus = 0xdead_0000usize as fmi2FMUstate;
+fn fmu_state_handle_checks<M: Fmi>() {
+    let m = stepping::<M>();
+    let bogus = 0xdead_0000usize as *mut std::ffi::c_void;
     assert_eq!(m.set_fmu_state(bogus), ERROR);
-    let m = instance_at(At::StepComplete);
+    let m = stepping::<M>();
     let mut s = bogus;
     assert_eq!(
         m.get_fmu_state(&mut s),
         ERROR,
         "*state must be NULL or ours"
     );
-    let m = instance_at(At::StepComplete);
+    let m = stepping::<M>();
     let mut s = bogus;
     assert_eq!(m.free_fmu_state(&mut s), ERROR);
     // A state of one instance is not usable by another.
-    let a = instance_at(At::StepComplete);
-    let b = instance_at(At::StepComplete);
-    let mut sa: fmi2FMUstate = ptr::null_mut();
+    let a = stepping::<M>();
+    let b = stepping::<M>();
+    let mut sa: *mut std::ffi::c_void = ptr::null_mut();
     assert_eq!(a.get_fmu_state(&mut sa), OK);
     assert_eq!(b.set_fmu_state(sa), ERROR);
     // Freeing the instance frees its states; the handle dies with it.
@@ -801,3 +798,13 @@ fn random_call_sequences_follow_the_state_machine() {
         }
     }
 }
+
+both!(
+    unknown_and_wrongly_typed_value_references,
+    settability_is_enforced_from_the_table,
+    model_rejections_become_errors,
+    a_panic_in_the_model_becomes_fatal,
+    do_step_time_checks,
+    stop_time_is_enforced,
+    fmu_state_handle_checks,
+);

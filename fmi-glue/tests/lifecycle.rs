@@ -1,6 +1,10 @@
-//! Normal use through the generic FMI 2.0 functions, called with raw pointers as a C master.
+//! Normal use through the generic FMI functions, called with raw pointers as a C master. The
+//! tests of `both!` run once against FMI 2.0 (`::fmi2`) and once against FMI 3.0 (`::fmi3`);
+//! the others exercise FMI 2.0-only functions.
 
 mod common;
+
+use std::ffi::c_void;
 
 use common::*;
 use fmi_glue::fmi2::api;
@@ -54,9 +58,8 @@ fn api_str(p: *const std::ffi::c_char) -> String {
         .to_string()
 }
 
-#[test]
-fn normal_life_cycle_matches_analytic_solution() {
-    let m = Master::new("lag1");
+fn normal_life_cycle_matches_analytic_solution<M: Fmi>() {
+    let m = M::new("lag1");
     // Parameters before initialization (fixed, initial exact).
     assert_eq!(m.set_real(&[vr::TAU, vr::X0], &[0.5, 1.0]), OK);
     assert_eq!(m.setup(0.0, Some(10.0)), OK);
@@ -85,9 +88,8 @@ fn normal_life_cycle_matches_analytic_solution() {
     m.free();
 }
 
-#[test]
-fn accumulated_and_variable_step_sizes_are_accepted() {
-    let m = Master::new("var");
+fn accumulated_and_variable_step_sizes_are_accepted<M: Fmi>() {
+    let m = M::new("var");
     m.init(0.0, None);
     assert_eq!(m.set_real(&[vr::U], &[1.0]), OK);
     let mut t = 0.0;
@@ -99,9 +101,8 @@ fn accumulated_and_variable_step_sizes_are_accepted() {
     assert!((x - lag(0.5, 1.0, 2.0, t)).abs() < 1e-12);
 }
 
-#[test]
-fn inputs_and_tunable_parameters_while_stepping() {
-    let m = Master::new("tune");
+fn inputs_and_tunable_parameters_while_stepping<M: Fmi>() {
+    let m = M::new("tune");
     m.init(0.0, None);
     assert_eq!(m.set_real(&[vr::U], &[2.0]), OK);
     assert_eq!(m.real(vr::Y), 6.0);
@@ -121,9 +122,8 @@ fn inputs_and_tunable_parameters_while_stepping() {
     assert_eq!(m.set_integer(&[vr::MODE], &[1]), OK);
 }
 
-#[test]
-fn strings_round_trip_and_pointers_stay_valid_until_next_call() {
-    let m = Master::new("str");
+fn strings_round_trip_and_pointers_stay_valid_until_next_call<M: Fmi>() {
+    let m = M::new("str");
     assert_eq!(m.set_string(&[vr::LABEL], &["héllo wörld"]), OK);
     m.init(0.0, None);
     let (s, raw) = m.get_string_raw(&[vr::LABEL, vr::LABEL]);
@@ -138,7 +138,7 @@ fn strings_round_trip_and_pointers_stay_valid_until_next_call() {
     }
     assert_eq!(m.get_string(&[vr::LABEL]), (OK, vec!["héllo wörld".into()]));
     // Fresh instance: table start value.
-    let m2 = Master::new("str2");
+    let m2 = M::new("str2");
     m2.init(0.0, None);
     assert_eq!(m2.get_string(&[vr::LABEL]), (OK, vec![LABEL_START.into()]));
 }
@@ -153,9 +153,8 @@ fn empty_value_arrays_are_fine() {
     assert_eq!(s, OK);
 }
 
-#[test]
-fn fmu_state_get_set_round_trip() {
-    let m = Master::new("state");
+fn fmu_state_get_set_round_trip<M: Fmi>() {
+    let m = M::new("state");
     m.init(0.0, None);
     assert_eq!(m.set_real(&[vr::U], &[1.0]), OK);
     let h = 0.05;
@@ -163,7 +162,7 @@ fn fmu_state_get_set_round_trip() {
         assert_eq!(m.step(n as f64 * h, h), OK);
     }
     let x10 = m.real(vr::X);
-    let mut s: fmi2FMUstate = std::ptr::null_mut();
+    let mut s: *mut c_void = std::ptr::null_mut();
     assert_eq!(m.get_fmu_state(&mut s), OK);
     assert!(!s.is_null());
     for n in 10..20 {
@@ -194,11 +193,10 @@ fn fmu_state_get_set_round_trip() {
     assert!(m.logged("not an FMU state of this instance"));
 }
 
-#[test]
-fn fmu_state_restores_from_step_failed() {
-    let m = Master::new("restore");
+fn fmu_state_restores_from_step_failed<M: Fmi>() {
+    let m = M::new("restore");
     m.init(0.0, None);
-    let mut s: fmi2FMUstate = std::ptr::null_mut();
+    let mut s: *mut c_void = std::ptr::null_mut();
     assert_eq!(m.get_fmu_state(&mut s), OK);
     assert_eq!(
         m.set_real(&[vr::U], &[f64::NAN]),
@@ -207,9 +205,9 @@ fn fmu_state_restores_from_step_failed() {
     );
     assert_eq!(m.step(0.0, 0.1), DISCARD);
     assert!(m.logged("input u is NaN"));
-    // StepFailed: outputs and status readable, no further step.
-    assert_eq!(m.real_status(fmi2LastSuccessfulTime), (OK, 0.0));
-    assert_eq!(m.boolean_status(fmi2Terminated), (OK, fmi2False));
+    // StepFailed (FMI 3: still Step Mode): outputs and status readable.
+    assert_eq!(m.last_successful_time(), 0.0);
+    assert!(!m.terminate_requested());
     assert_eq!(m.get_real(&[vr::X]).0, OK);
     // Back to the saved state: StepComplete again, stepping works.
     assert_eq!(m.set_fmu_state(s), OK);
@@ -217,25 +215,22 @@ fn fmu_state_restores_from_step_failed() {
     assert_eq!(m.step(0.0, 0.1), OK);
 }
 
-#[test]
-fn discard_with_terminate_request() {
-    let m = Master::new("term");
+fn discard_with_terminate_request<M: Fmi>() {
+    let m = M::new("term");
     m.init(0.0, None);
     assert_eq!(m.step(0.0, 0.1), OK);
     assert_eq!(m.set_integer(&[vr::MODE], &[2]), OK);
     assert_eq!(m.step(0.1, 0.1), DISCARD);
-    let (s, t) = m.real_status(fmi2LastSuccessfulTime);
-    assert_eq!(s, OK);
+    let t = m.last_successful_time();
     assert!((t - 0.1).abs() < 1e-15);
-    assert_eq!(m.boolean_status(fmi2Terminated), (OK, fmi2True));
-    // Terminate is allowed from StepFailed.
+    assert!(m.terminate_requested());
+    // Terminate is allowed from StepFailed (FMI 3: Step Mode).
     assert_eq!(m.terminate(), OK);
 }
 
-#[test]
-fn serialize_round_trip_into_another_instance() {
-    let a = Master::new("a");
-    let b = Master::new("b");
+fn serialize_round_trip_into_another_instance<M: Fmi>() {
+    let a = M::new("a");
+    let b = M::new("b");
     assert_eq!(a.set_real(&[vr::TAU], &[0.3]), OK);
     assert_eq!(a.set_string(&[vr::LABEL], &["from a"]), OK);
     a.init(1.0, None);
@@ -244,13 +239,13 @@ fn serialize_round_trip_into_another_instance() {
     for n in 0..7 {
         assert_eq!(a.step(1.0 + n as f64 * 0.1, 0.1), OK);
     }
-    let mut sa: fmi2FMUstate = std::ptr::null_mut();
+    let mut sa: *mut c_void = std::ptr::null_mut();
     assert_eq!(a.get_fmu_state(&mut sa), OK);
     let (st, bytes) = a.serialize(sa);
     assert_eq!(st, OK, "{:?}", a.messages());
     assert!(!bytes.is_empty());
 
-    let mut sb: fmi2FMUstate = std::ptr::null_mut();
+    let mut sb: *mut c_void = std::ptr::null_mut();
     assert_eq!(b.deserialize(&bytes, &mut sb), OK, "{:?}", b.messages());
     assert_eq!(b.set_fmu_state(sb), OK);
     assert_eq!(b.real(vr::X), a.real(vr::X));
@@ -265,32 +260,28 @@ fn serialize_round_trip_into_another_instance() {
     assert_eq!(b.serialize(sb), (OK, bytes.clone()));
 
     // Corrupt inputs are rejected with a message.
-    let c = Master::new("c");
-    let mut sc: fmi2FMUstate = std::ptr::null_mut();
+    let c = M::new("c");
+    let mut sc: *mut c_void = std::ptr::null_mut();
     assert_eq!(c.deserialize(&bytes[..bytes.len() - 1], &mut sc), ERROR);
     assert!(
         c.logged("truncated") || c.logged("trailing"),
         "{:?}",
         c.messages()
     );
-    let c = Master::new("c2");
+    let c = M::new("c2");
     let mut bad = bytes.clone();
     bad[0] ^= 0xff;
     assert_eq!(c.deserialize(&bad, &mut sc), ERROR);
     assert!(c.logged("bad magic"));
     assert!(sc.is_null());
     // Too small a buffer.
-    let mut small = vec![0u8; bytes.len() - 1];
-    let s =
-        unsafe { api::serialize_fmu_state::<Lag>(a.c, sa, small.as_mut_ptr().cast(), small.len()) };
-    assert_eq!(s, ERROR);
+    assert_eq!(a.serialize_sized(sa, -1).0, ERROR);
     assert!(a.logged("smaller than the serialized state"));
 }
 
-#[test]
-fn two_instances_are_independent() {
-    let a = Master::new("a");
-    let b = Master::new("b");
+fn two_instances_are_independent<M: Fmi>() {
+    let a = M::new("a");
+    let b = M::new("b");
     assert_eq!(a.set_real(&[vr::TAU], &[1.0]), OK);
     assert_eq!(b.set_real(&[vr::TAU], &[4.0]), OK);
     a.init(0.0, None);
@@ -307,13 +298,14 @@ fn two_instances_are_independent() {
     assert_eq!(a.step(0.0, 0.02), ERROR);
     assert_eq!(b.step(1.0, 0.02), OK);
     assert!(b.errors().is_empty());
-    // Log messages carry the right instance name.
-    assert!(a.records().iter().all(|r| r.instance == "a"));
+    // Log messages carry the right instance name (FMI 3's logMessage has no name argument).
+    if M::VERSION == "2.0" {
+        assert!(a.records().iter().all(|r| r.instance == "a"));
+    }
 }
 
-#[test]
-fn reset_goes_back_to_instantiated() {
-    let m = Master::new("reset");
+fn reset_goes_back_to_instantiated<M: Fmi>() {
+    let m = M::new("reset");
     m.init(0.0, None);
     assert_eq!(m.set_real(&[vr::U], &[1.0]), OK);
     assert_eq!(m.step(0.0, 0.5), OK);
@@ -444,12 +436,11 @@ fn null_logger_is_allowed() {
     }
 }
 
-#[test]
-fn instances_on_several_threads() {
+fn instances_on_several_threads<M: Fmi>() {
     let handles: Vec<_> = (0..4)
         .map(|i| {
             std::thread::spawn(move || {
-                let m = Master::new(&format!("t{i}"));
+                let m = M::new(&format!("t{i}"));
                 let tau = 0.5 + i as f64;
                 assert_eq!(m.set_real(&[vr::TAU], &[tau]), OK);
                 m.init(0.0, None);
@@ -466,3 +457,17 @@ fn instances_on_several_threads() {
         h.join().unwrap();
     }
 }
+
+both!(
+    normal_life_cycle_matches_analytic_solution,
+    accumulated_and_variable_step_sizes_are_accepted,
+    inputs_and_tunable_parameters_while_stepping,
+    strings_round_trip_and_pointers_stay_valid_until_next_call,
+    fmu_state_get_set_round_trip,
+    fmu_state_restores_from_step_failed,
+    discard_with_terminate_request,
+    serialize_round_trip_into_another_instance,
+    two_instances_are_independent,
+    reset_goes_back_to_instantiated,
+    instances_on_several_threads,
+);

@@ -18,6 +18,8 @@ use std::sync::Mutex;
 
 use fmi_glue::fmi2::api;
 use fmi_glue::fmi2::types::*;
+use fmi_glue::fmi3::api as api3;
+use fmi_glue::fmi3::types as fmi3;
 use fmi_glue::state_bytes::{StateReader, StateWriter};
 use fmi_glue::{
     Capabilities, CoSimModel, DefaultExperiment, Experiment, Logger, ModelError, ModelInfo,
@@ -641,4 +643,427 @@ impl Drop for Master {
 /// Analytic lag response from x0 with constant input u after time t.
 pub fn lag(x0: f64, u: f64, tau: f64, t: f64) -> f64 {
     u + (x0 - u) * (-t / tau).exp()
+}
+
+// ---------------------------------------------------------------------------------------------
+// One harness trait over both FMI versions
+// ---------------------------------------------------------------------------------------------
+
+/// What a test does with an instance of `Lag`, for either FMI version (statuses as
+/// `fmi2Status`: both versions use the codes 0–4; booleans as 0/1 `i32`).
+pub trait Fmi: Sized {
+    /// `"2.0"` or `"3.0"`.
+    const VERSION: &'static str;
+    /// `"fmi2"` or `"fmi3"` (function names in messages).
+    const PREFIX: &'static str;
+    /// The Real getter's C name.
+    const GET_REAL: &'static str;
+    fn new(name: &str) -> Self;
+    fn records(&self) -> Vec<Record>;
+    /// FMI 2: `fmi2SetupExperiment`; FMI 3: remembered for `fmi3EnterInitializationMode`.
+    fn setup(&self, start: f64, stop: Option<f64>) -> fmi2Status;
+    fn enter_init(&self) -> fmi2Status;
+    fn exit_init(&self) -> fmi2Status;
+    fn step(&self, t: f64, h: f64) -> fmi2Status;
+    fn terminate(&self) -> fmi2Status;
+    fn reset(&self) -> fmi2Status;
+    fn set_real(&self, vrs: &[u32], vals: &[f64]) -> fmi2Status;
+    fn get_real(&self, vrs: &[u32]) -> (fmi2Status, Vec<f64>);
+    fn set_integer(&self, vrs: &[u32], vals: &[i32]) -> fmi2Status;
+    fn get_integer(&self, vrs: &[u32]) -> (fmi2Status, Vec<i32>);
+    fn set_boolean(&self, vrs: &[u32], vals: &[i32]) -> fmi2Status;
+    fn get_boolean(&self, vrs: &[u32]) -> (fmi2Status, Vec<i32>);
+    fn set_string(&self, vrs: &[u32], vals: &[&str]) -> fmi2Status;
+    fn get_string_raw(&self, vrs: &[u32]) -> (fmi2Status, Vec<*const c_char>);
+    fn get_fmu_state(&self, state: &mut *mut c_void) -> fmi2Status;
+    fn set_fmu_state(&self, state: *mut c_void) -> fmi2Status;
+    fn free_fmu_state(&self, state: &mut *mut c_void) -> fmi2Status;
+    /// The size function, then serialization into a buffer of `size + extra` bytes
+    /// (`extra = -1`: one byte too small).
+    fn serialize_sized(&self, state: *mut c_void, extra: isize) -> (fmi2Status, Vec<u8>);
+    fn deserialize(&self, bytes: &[u8], state: &mut *mut c_void) -> fmi2Status;
+    /// `lastSuccessfulTime` after the last step (FMI 2: `fmi2GetRealStatus`; FMI 3: the
+    /// out-argument of `fmi3DoStep`).
+    fn last_successful_time(&self) -> f64;
+    /// Whether the model asked to terminate (FMI 2: `fmi2GetBooleanStatus`; FMI 3: the
+    /// out-argument of `fmi3DoStep`).
+    fn terminate_requested(&self) -> bool;
+    fn free(&self);
+
+    fn messages(&self) -> Vec<String> {
+        self.records().into_iter().map(|r| r.message).collect()
+    }
+    fn logged(&self, needle: &str) -> bool {
+        self.messages().iter().any(|m| m.contains(needle))
+    }
+    fn errors(&self) -> Vec<String> {
+        self.records()
+            .into_iter()
+            .filter(|r| r.status >= fmi2Status::Error as i32)
+            .map(|r| r.message)
+            .collect()
+    }
+    /// Setup, enter and exit initialization, asserting OK.
+    fn init(&self, start: f64, stop: Option<f64>) {
+        assert_eq!(self.setup(start, stop), OK);
+        assert_eq!(self.enter_init(), OK);
+        assert_eq!(self.exit_init(), OK, "{:?}", self.messages());
+    }
+    fn real(&self, vr: u32) -> f64 {
+        let (s, v) = self.get_real(&[vr]);
+        assert_eq!(s, OK, "get_real({vr}): {:?}", self.messages());
+        v[0]
+    }
+    fn get_string(&self, vrs: &[u32]) -> (fmi2Status, Vec<String>) {
+        let (s, ptrs) = self.get_string_raw(vrs);
+        (s, ptrs.into_iter().map(lossy).collect())
+    }
+    fn serialize(&self, state: *mut c_void) -> (fmi2Status, Vec<u8>) {
+        self.serialize_sized(state, 0)
+    }
+}
+
+/// A fresh instance in initialization mode (start 0, no stop time).
+pub fn initializing<M: Fmi>() -> M {
+    let m = M::new("initializing");
+    assert_eq!(m.setup(0.0, None), OK);
+    assert_eq!(m.enter_init(), OK);
+    m
+}
+
+/// A fresh instance after initialization (FMI 2: StepComplete, FMI 3: Step Mode).
+pub fn stepping<M: Fmi>() -> M {
+    let m = M::new("stepping");
+    m.init(0.0, None);
+    m
+}
+
+impl Fmi for Master {
+    const VERSION: &'static str = "2.0";
+    const PREFIX: &'static str = "fmi2";
+    const GET_REAL: &'static str = "fmi2GetReal";
+    fn new(name: &str) -> Self {
+        Master::new(name)
+    }
+    fn records(&self) -> Vec<Record> {
+        Master::records(self)
+    }
+    fn setup(&self, start: f64, stop: Option<f64>) -> fmi2Status {
+        Master::setup(self, start, stop)
+    }
+    fn enter_init(&self) -> fmi2Status {
+        Master::enter_init(self)
+    }
+    fn exit_init(&self) -> fmi2Status {
+        Master::exit_init(self)
+    }
+    fn step(&self, t: f64, h: f64) -> fmi2Status {
+        Master::step(self, t, h)
+    }
+    fn terminate(&self) -> fmi2Status {
+        Master::terminate(self)
+    }
+    fn reset(&self) -> fmi2Status {
+        Master::reset(self)
+    }
+    fn set_real(&self, vrs: &[u32], vals: &[f64]) -> fmi2Status {
+        Master::set_real(self, vrs, vals)
+    }
+    fn get_real(&self, vrs: &[u32]) -> (fmi2Status, Vec<f64>) {
+        Master::get_real(self, vrs)
+    }
+    fn set_integer(&self, vrs: &[u32], vals: &[i32]) -> fmi2Status {
+        Master::set_integer(self, vrs, vals)
+    }
+    fn get_integer(&self, vrs: &[u32]) -> (fmi2Status, Vec<i32>) {
+        Master::get_integer(self, vrs)
+    }
+    fn set_boolean(&self, vrs: &[u32], vals: &[i32]) -> fmi2Status {
+        Master::set_boolean(self, vrs, vals)
+    }
+    fn get_boolean(&self, vrs: &[u32]) -> (fmi2Status, Vec<i32>) {
+        Master::get_boolean(self, vrs)
+    }
+    fn set_string(&self, vrs: &[u32], vals: &[&str]) -> fmi2Status {
+        Master::set_string(self, vrs, vals)
+    }
+    fn get_string_raw(&self, vrs: &[u32]) -> (fmi2Status, Vec<*const c_char>) {
+        Master::get_string_raw(self, vrs)
+    }
+    fn get_fmu_state(&self, state: &mut *mut c_void) -> fmi2Status {
+        Master::get_fmu_state(self, state)
+    }
+    fn set_fmu_state(&self, state: *mut c_void) -> fmi2Status {
+        Master::set_fmu_state(self, state)
+    }
+    fn free_fmu_state(&self, state: &mut *mut c_void) -> fmi2Status {
+        Master::free_fmu_state(self, state)
+    }
+    fn serialize_sized(&self, state: *mut c_void, extra: isize) -> (fmi2Status, Vec<u8>) {
+        let mut size = 0usize;
+        let s = unsafe { api::serialized_fmu_state_size::<Lag>(self.c, state, &mut size) };
+        if s != OK {
+            return (s, Vec::new());
+        }
+        let mut buf = vec![0u8; size.saturating_add_signed(extra)];
+        let s = unsafe {
+            api::serialize_fmu_state::<Lag>(self.c, state, buf.as_mut_ptr().cast(), buf.len())
+        };
+        (s, buf)
+    }
+    fn deserialize(&self, bytes: &[u8], state: &mut *mut c_void) -> fmi2Status {
+        Master::deserialize(self, bytes, state)
+    }
+    fn last_successful_time(&self) -> f64 {
+        let (s, t) = self.real_status(fmi2LastSuccessfulTime);
+        assert_eq!(s, OK);
+        t
+    }
+    fn terminate_requested(&self) -> bool {
+        let (s, b) = self.boolean_status(fmi2Terminated);
+        assert_eq!(s, OK);
+        b != fmi2False
+    }
+    fn free(&self) {
+        Master::free(self)
+    }
+}
+
+/// One instance of `Lag`, driven through the generic FMI 3.0 functions with raw pointers.
+pub struct Master3 {
+    pub log: Box<Log>,
+    pub c: fmi3::fmi3Instance,
+    experiment: std::cell::Cell<(f64, Option<f64>)>,
+    /// `terminateSimulation` and `lastSuccessfulTime` of the last `fmi3DoStep`.
+    last_step: std::cell::Cell<(bool, f64)>,
+}
+
+unsafe extern "C" fn log3(
+    env: *mut c_void,
+    status: fmi3::fmi3Status,
+    category: *const c_char,
+    message: *const c_char,
+) {
+    if env.is_null() {
+        return;
+    }
+    // SAFETY: env is the address of a Log owned by the test for the instance's lifetime.
+    let log = unsafe { &*(env as *const Log) };
+    if let Ok(mut v) = log.records.lock() {
+        v.push(Record {
+            instance: String::new(),
+            status: status as i32,
+            category: lossy(category),
+            format: "%s".into(),
+            message: lossy(message),
+        });
+    }
+}
+
+fn status3(s: fmi3::fmi3Status) -> fmi2Status {
+    match s {
+        fmi3::fmi3Status::OK => fmi2Status::OK,
+        fmi3::fmi3Status::Warning => fmi2Status::Warning,
+        fmi3::fmi3Status::Discard => fmi2Status::Discard,
+        fmi3::fmi3Status::Error => fmi2Status::Error,
+        fmi3::fmi3Status::Fatal => fmi2Status::Fatal,
+    }
+}
+
+impl Master3 {
+    fn n(vrs: &[u32]) -> usize {
+        vrs.len()
+    }
+}
+
+impl Fmi for Master3 {
+    const VERSION: &'static str = "3.0";
+    const PREFIX: &'static str = "fmi3";
+    const GET_REAL: &'static str = "fmi3GetFloat64";
+    fn new(name: &str) -> Self {
+        let log = Box::<Log>::default();
+        let n = CString::new(name).unwrap();
+        let g = token();
+        let c = unsafe {
+            api3::instantiate_co_simulation::<Lag>(
+                n.as_ptr(),
+                g.as_ptr(),
+                std::ptr::null(),
+                0,
+                1,
+                0,
+                0,
+                std::ptr::null(),
+                0,
+                &*log as *const Log as *mut c_void,
+                Some(log3),
+                None,
+            )
+        };
+        assert!(
+            !c.is_null(),
+            "instantiate failed: {:?}",
+            log.records.lock().unwrap()
+        );
+        Master3 {
+            log,
+            c,
+            experiment: std::cell::Cell::new((0.0, None)),
+            last_step: std::cell::Cell::new((false, f64::NAN)),
+        }
+    }
+    fn records(&self) -> Vec<Record> {
+        self.log.records.lock().unwrap().clone()
+    }
+    fn setup(&self, start: f64, stop: Option<f64>) -> fmi2Status {
+        self.experiment.set((start, stop));
+        OK
+    }
+    fn enter_init(&self) -> fmi2Status {
+        let (start, stop) = self.experiment.get();
+        status3(unsafe {
+            api3::enter_initialization_mode::<Lag>(
+                self.c,
+                0,
+                0.0,
+                start,
+                u8::from(stop.is_some()),
+                stop.unwrap_or(0.0),
+            )
+        })
+    }
+    fn exit_init(&self) -> fmi2Status {
+        status3(unsafe { api3::exit_initialization_mode::<Lag>(self.c) })
+    }
+    fn step(&self, t: f64, h: f64) -> fmi2Status {
+        let (mut event, mut terminate, mut early, mut last) = (9u8, 9u8, 9u8, f64::NAN);
+        let s = unsafe {
+            api3::do_step::<Lag>(
+                self.c,
+                t,
+                h,
+                0,
+                &mut event,
+                &mut terminate,
+                &mut early,
+                &mut last,
+            )
+        };
+        if s != fmi3::fmi3Status::Error && s != fmi3::fmi3Status::Fatal {
+            assert_eq!((event, early), (0, 0), "no events, no early return");
+            self.last_step.set((terminate != 0, last));
+        }
+        status3(s)
+    }
+    fn terminate(&self) -> fmi2Status {
+        status3(unsafe { api3::terminate::<Lag>(self.c) })
+    }
+    fn reset(&self) -> fmi2Status {
+        status3(unsafe { api3::reset::<Lag>(self.c) })
+    }
+    fn set_real(&self, vrs: &[u32], vals: &[f64]) -> fmi2Status {
+        assert_eq!(vrs.len(), vals.len());
+        let n = Self::n(vrs);
+        status3(unsafe { api3::set_float64::<Lag>(self.c, vrs.as_ptr(), n, vals.as_ptr(), n) })
+    }
+    fn get_real(&self, vrs: &[u32]) -> (fmi2Status, Vec<f64>) {
+        let mut out = vec![f64::NAN; vrs.len()];
+        let n = Self::n(vrs);
+        let s = unsafe { api3::get_float64::<Lag>(self.c, vrs.as_ptr(), n, out.as_mut_ptr(), n) };
+        (status3(s), out)
+    }
+    fn set_integer(&self, vrs: &[u32], vals: &[i32]) -> fmi2Status {
+        let n = Self::n(vrs);
+        status3(unsafe { api3::set_int32::<Lag>(self.c, vrs.as_ptr(), n, vals.as_ptr(), n) })
+    }
+    fn get_integer(&self, vrs: &[u32]) -> (fmi2Status, Vec<i32>) {
+        let mut out = vec![-999; vrs.len()];
+        let n = Self::n(vrs);
+        let s = unsafe { api3::get_int32::<Lag>(self.c, vrs.as_ptr(), n, out.as_mut_ptr(), n) };
+        (status3(s), out)
+    }
+    fn set_boolean(&self, vrs: &[u32], vals: &[i32]) -> fmi2Status {
+        // Any non-zero value is true: pass the low byte, or 1 for values whose low byte is 0.
+        let bytes: Vec<u8> = vals.iter().map(|&v| u8::from(v != 0)).collect();
+        let n = Self::n(vrs);
+        status3(unsafe { api3::set_boolean::<Lag>(self.c, vrs.as_ptr(), n, bytes.as_ptr(), n) })
+    }
+    fn get_boolean(&self, vrs: &[u32]) -> (fmi2Status, Vec<i32>) {
+        let mut out = vec![99u8; vrs.len()];
+        let n = Self::n(vrs);
+        let s = unsafe { api3::get_boolean::<Lag>(self.c, vrs.as_ptr(), n, out.as_mut_ptr(), n) };
+        (status3(s), out.into_iter().map(i32::from).collect())
+    }
+    fn set_string(&self, vrs: &[u32], vals: &[&str]) -> fmi2Status {
+        let owned: Vec<CString> = vals.iter().map(|s| CString::new(*s).unwrap()).collect();
+        let ptrs: Vec<*const c_char> = owned.iter().map(|s| s.as_ptr()).collect();
+        let n = Self::n(vrs);
+        status3(unsafe { api3::set_string::<Lag>(self.c, vrs.as_ptr(), n, ptrs.as_ptr(), n) })
+    }
+    fn get_string_raw(&self, vrs: &[u32]) -> (fmi2Status, Vec<*const c_char>) {
+        let mut out = vec![std::ptr::null(); vrs.len()];
+        let n = Self::n(vrs);
+        let s = unsafe { api3::get_string::<Lag>(self.c, vrs.as_ptr(), n, out.as_mut_ptr(), n) };
+        (status3(s), out)
+    }
+    fn get_fmu_state(&self, state: &mut *mut c_void) -> fmi2Status {
+        status3(unsafe { api3::get_fmu_state::<Lag>(self.c, state) })
+    }
+    fn set_fmu_state(&self, state: *mut c_void) -> fmi2Status {
+        status3(unsafe { api3::set_fmu_state::<Lag>(self.c, state) })
+    }
+    fn free_fmu_state(&self, state: &mut *mut c_void) -> fmi2Status {
+        status3(unsafe { api3::free_fmu_state::<Lag>(self.c, state) })
+    }
+    fn serialize_sized(&self, state: *mut c_void, extra: isize) -> (fmi2Status, Vec<u8>) {
+        let mut size = 0usize;
+        let s = unsafe { api3::serialized_fmu_state_size::<Lag>(self.c, state, &mut size) };
+        if s != fmi3::fmi3Status::OK {
+            return (status3(s), Vec::new());
+        }
+        let mut buf = vec![0u8; size.saturating_add_signed(extra)];
+        let s =
+            unsafe { api3::serialize_fmu_state::<Lag>(self.c, state, buf.as_mut_ptr(), buf.len()) };
+        (status3(s), buf)
+    }
+    fn deserialize(&self, bytes: &[u8], state: &mut *mut c_void) -> fmi2Status {
+        status3(unsafe {
+            api3::deserialize_fmu_state::<Lag>(self.c, bytes.as_ptr(), bytes.len(), state)
+        })
+    }
+    fn last_successful_time(&self) -> f64 {
+        self.last_step.get().1
+    }
+    fn terminate_requested(&self) -> bool {
+        self.last_step.get().0
+    }
+    fn free(&self) {
+        unsafe { api3::free_instance::<Lag>(self.c) }
+    }
+}
+
+impl Drop for Master3 {
+    fn drop(&mut self) {
+        self.free();
+    }
+}
+
+/// One test body run against both versions: `both!(name)` makes `name::fmi2` and
+/// `name::fmi3` from a generic `fn name<M: Fmi>()`.
+#[macro_export]
+macro_rules! both {
+    ($($name:ident),* $(,)?) => {
+        $(
+            mod $name {
+                #[test]
+                fn fmi2() {
+                    super::$name::<super::Master>();
+                }
+                #[test]
+                fn fmi3() {
+                    super::$name::<super::Master3>();
+                }
+            }
+        )*
+    };
 }
