@@ -149,53 +149,85 @@ macro_rules! mask {
     ($($s:ident)|*) => { StateMask(0 $(| ModelState::$s as u16)*) };
 }
 
-/// Every FMI 2.0 function that takes an instance.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-#[allow(missing_docs)]
-pub enum Fmi2Function {
-    SetDebugLogging,
-    FreeInstance,
-    SetupExperiment,
-    EnterInitializationMode,
-    ExitInitializationMode,
-    Terminate,
-    Reset,
-    GetReal,
-    GetInteger,
-    GetBoolean,
-    GetString,
-    SetReal,
-    SetInteger,
-    SetBoolean,
-    SetString,
-    GetFMUstate,
-    SetFMUstate,
-    FreeFMUstate,
-    SerializedFMUstateSize,
-    SerializeFMUstate,
-    DeSerializeFMUstate,
-    GetDirectionalDerivative,
-    // Co-Simulation
-    SetRealInputDerivatives,
-    GetRealOutputDerivatives,
-    DoStep,
-    CancelStep,
-    GetStatus,
-    GetRealStatus,
-    GetIntegerStatus,
-    GetBooleanStatus,
-    GetStringStatus,
-    // Model Exchange
-    EnterEventMode,
-    NewDiscreteStates,
-    EnterContinuousTimeMode,
-    CompletedIntegratorStep,
-    SetTime,
-    SetContinuousStates,
-    GetDerivatives,
-    GetEventIndicators,
-    GetContinuousStates,
-    GetNominalsOfContinuousStates,
+/// The one list of FMI 2.0 functions: the instance-less ones, then every function that takes
+/// an instance (each C name is `fmi2` + the variant name). It generates [`Fmi2Function`], its
+/// names ([`Fmi2Function::name`], used in the state-machine messages), [`Fmi2Function::ALL`]
+/// and [`crate::fmi2::EXPORTED_FUNCTIONS`] (which the packager checks built binaries against
+/// and the tests check the export macro against).
+macro_rules! fmi2_functions {
+    (without_instance: [$($free:ident),*], with_instance: [$($variant:ident),* $(,)?] $(,)?) => {
+        /// Every FMI 2.0 function that takes an instance.
+        #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+        #[allow(missing_docs)]
+        pub enum Fmi2Function {
+            $($variant),*
+        }
+
+        impl Fmi2Function {
+            /// Every function that takes an instance, in the standard's order.
+            pub const ALL: &'static [Fmi2Function] = &[$(Fmi2Function::$variant),*];
+
+            /// The C name, e.g. `fmi2DoStep`.
+            pub fn name(self) -> &'static str {
+                match self {
+                    $(Fmi2Function::$variant => concat!("fmi2", stringify!($variant))),*
+                }
+            }
+        }
+
+        /// The names of every FMI 2.0 function [`crate::export_fmi2!`] exports.
+        pub const EXPORTED_FUNCTIONS: &[&str] = &[
+            $(concat!("fmi2", stringify!($free)),)*
+            $(concat!("fmi2", stringify!($variant))),*
+        ];
+    };
+}
+
+fmi2_functions! {
+    without_instance: [GetTypesPlatform, GetVersion, Instantiate],
+    with_instance: [
+        SetDebugLogging,
+        FreeInstance,
+        SetupExperiment,
+        EnterInitializationMode,
+        ExitInitializationMode,
+        Terminate,
+        Reset,
+        GetReal,
+        GetInteger,
+        GetBoolean,
+        GetString,
+        SetReal,
+        SetInteger,
+        SetBoolean,
+        SetString,
+        GetFMUstate,
+        SetFMUstate,
+        FreeFMUstate,
+        SerializedFMUstateSize,
+        SerializeFMUstate,
+        DeSerializeFMUstate,
+        GetDirectionalDerivative,
+        SetRealInputDerivatives,
+        GetRealOutputDerivatives,
+        DoStep,
+        CancelStep,
+        GetStatus,
+        GetRealStatus,
+        GetIntegerStatus,
+        GetBooleanStatus,
+        GetStringStatus,
+        EnterEventMode,
+        NewDiscreteStates,
+        EnterContinuousTimeMode,
+        CompletedIntegratorStep,
+        SetTime,
+        SetContinuousStates,
+        GetDerivatives,
+        GetEventIndicators,
+        GetContinuousStates,
+        GetNominalsOfContinuousStates,
+    ],
 }
 
 const ANY: StateMask = mask!(
@@ -235,54 +267,6 @@ const GETTERS: StateMask = mask!(
 const CS_STATUS: StateMask = mask!(StepComplete | StepInProgress | StepFailed | Terminated);
 
 impl Fmi2Function {
-    /// The C name, e.g. `fmi2DoStep`.
-    pub fn name(self) -> &'static str {
-        use Fmi2Function::*;
-        match self {
-            SetDebugLogging => "fmi2SetDebugLogging",
-            FreeInstance => "fmi2FreeInstance",
-            SetupExperiment => "fmi2SetupExperiment",
-            EnterInitializationMode => "fmi2EnterInitializationMode",
-            ExitInitializationMode => "fmi2ExitInitializationMode",
-            Terminate => "fmi2Terminate",
-            Reset => "fmi2Reset",
-            GetReal => "fmi2GetReal",
-            GetInteger => "fmi2GetInteger",
-            GetBoolean => "fmi2GetBoolean",
-            GetString => "fmi2GetString",
-            SetReal => "fmi2SetReal",
-            SetInteger => "fmi2SetInteger",
-            SetBoolean => "fmi2SetBoolean",
-            SetString => "fmi2SetString",
-            GetFMUstate => "fmi2GetFMUstate",
-            SetFMUstate => "fmi2SetFMUstate",
-            FreeFMUstate => "fmi2FreeFMUstate",
-            SerializedFMUstateSize => "fmi2SerializedFMUstateSize",
-            SerializeFMUstate => "fmi2SerializeFMUstate",
-            DeSerializeFMUstate => "fmi2DeSerializeFMUstate",
-            GetDirectionalDerivative => "fmi2GetDirectionalDerivative",
-            SetRealInputDerivatives => "fmi2SetRealInputDerivatives",
-            GetRealOutputDerivatives => "fmi2GetRealOutputDerivatives",
-            DoStep => "fmi2DoStep",
-            CancelStep => "fmi2CancelStep",
-            GetStatus => "fmi2GetStatus",
-            GetRealStatus => "fmi2GetRealStatus",
-            GetIntegerStatus => "fmi2GetIntegerStatus",
-            GetBooleanStatus => "fmi2GetBooleanStatus",
-            GetStringStatus => "fmi2GetStringStatus",
-            EnterEventMode => "fmi2EnterEventMode",
-            NewDiscreteStates => "fmi2NewDiscreteStates",
-            EnterContinuousTimeMode => "fmi2EnterContinuousTimeMode",
-            CompletedIntegratorStep => "fmi2CompletedIntegratorStep",
-            SetTime => "fmi2SetTime",
-            SetContinuousStates => "fmi2SetContinuousStates",
-            GetDerivatives => "fmi2GetDerivatives",
-            GetEventIndicators => "fmi2GetEventIndicators",
-            GetContinuousStates => "fmi2GetContinuousStates",
-            GetNominalsOfContinuousStates => "fmi2GetNominalsOfContinuousStates",
-        }
-    }
-
     /// The states in which the function may be called.
     pub fn allowed(self) -> StateMask {
         use Fmi2Function::*;

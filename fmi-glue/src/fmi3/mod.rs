@@ -11,7 +11,7 @@ pub mod api;
 pub mod state;
 pub mod types;
 
-pub use state::{Fmi3Function, ModelState, StateMask};
+pub use state::{Fmi3Function, ModelState, StateMask, EXPORTED_FUNCTIONS};
 
 /// Export every FMI 3.0 function for a model type, as `#[unsafe(no_mangle)] extern "C"`
 /// symbols of the crate that invokes it (once, in a cdylib).
@@ -932,83 +932,3 @@ pub fn guard_status(f: impl FnOnce() -> types::fmi3Status) -> types::fmi3Status 
 pub fn guard_const_ptr<T>(f: impl FnOnce() -> *const T) -> *const T {
     std::panic::catch_unwind(std::panic::AssertUnwindSafe(f)).unwrap_or(std::ptr::null())
 }
-
-/// The names of every FMI 3.0 function [`crate::export_fmi3!`] exports (for symbol checks of
-/// built binaries).
-pub const EXPORTED_FUNCTIONS: &[&str] = &[
-    "fmi3GetVersion",
-    "fmi3SetDebugLogging",
-    "fmi3InstantiateModelExchange",
-    "fmi3InstantiateCoSimulation",
-    "fmi3InstantiateScheduledExecution",
-    "fmi3FreeInstance",
-    "fmi3EnterInitializationMode",
-    "fmi3ExitInitializationMode",
-    "fmi3EnterEventMode",
-    "fmi3Terminate",
-    "fmi3Reset",
-    "fmi3EvaluateDiscreteStates",
-    "fmi3GetFloat64",
-    "fmi3SetFloat64",
-    "fmi3GetInt32",
-    "fmi3SetInt32",
-    "fmi3GetBoolean",
-    "fmi3SetBoolean",
-    "fmi3GetString",
-    "fmi3SetString",
-    "fmi3GetFloat32",
-    "fmi3SetFloat32",
-    "fmi3GetInt8",
-    "fmi3SetInt8",
-    "fmi3GetUInt8",
-    "fmi3SetUInt8",
-    "fmi3GetInt16",
-    "fmi3SetInt16",
-    "fmi3GetUInt16",
-    "fmi3SetUInt16",
-    "fmi3GetUInt32",
-    "fmi3SetUInt32",
-    "fmi3GetInt64",
-    "fmi3SetInt64",
-    "fmi3GetUInt64",
-    "fmi3SetUInt64",
-    "fmi3GetBinary",
-    "fmi3SetBinary",
-    "fmi3GetClock",
-    "fmi3SetClock",
-    "fmi3GetNumberOfVariableDependencies",
-    "fmi3GetVariableDependencies",
-    "fmi3GetFMUState",
-    "fmi3SetFMUState",
-    "fmi3FreeFMUState",
-    "fmi3SerializedFMUStateSize",
-    "fmi3SerializeFMUState",
-    "fmi3DeserializeFMUState",
-    "fmi3GetDirectionalDerivative",
-    "fmi3GetAdjointDerivative",
-    "fmi3EnterConfigurationMode",
-    "fmi3ExitConfigurationMode",
-    "fmi3GetIntervalDecimal",
-    "fmi3GetIntervalFraction",
-    "fmi3GetShiftDecimal",
-    "fmi3GetShiftFraction",
-    "fmi3SetIntervalDecimal",
-    "fmi3SetIntervalFraction",
-    "fmi3SetShiftDecimal",
-    "fmi3SetShiftFraction",
-    "fmi3UpdateDiscreteStates",
-    "fmi3EnterStepMode",
-    "fmi3GetOutputDerivatives",
-    "fmi3DoStep",
-    "fmi3ActivateModelPartition",
-    "fmi3EnterContinuousTimeMode",
-    "fmi3CompletedIntegratorStep",
-    "fmi3SetTime",
-    "fmi3SetContinuousStates",
-    "fmi3GetContinuousStateDerivatives",
-    "fmi3GetEventIndicators",
-    "fmi3GetContinuousStates",
-    "fmi3GetNominalsOfContinuousStates",
-    "fmi3GetNumberOfEventIndicators",
-    "fmi3GetNumberOfContinuousStates",
-];

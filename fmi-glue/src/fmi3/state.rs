@@ -126,55 +126,112 @@ macro_rules! mask {
     ($($s:ident)|*) => { StateMask(0 $(| ModelState::$s as u16)*) };
 }
 
-/// Every FMI 3.0 function that takes an instance.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-#[allow(missing_docs)]
-pub enum Fmi3Function {
-    SetDebugLogging,
-    FreeInstance,
-    EnterInitializationMode,
-    ExitInitializationMode,
-    EnterEventMode,
-    Terminate,
-    Reset,
-    /// `fmi3GetFloat64` and the other getters of value types (Float32 … UInt64, Boolean,
-    /// String, Binary).
-    Get(&'static str),
-    /// The setters of value types.
-    Set(&'static str),
-    GetNumberOfVariableDependencies,
-    GetVariableDependencies,
-    GetFMUState,
-    SetFMUState,
-    FreeFMUState,
-    SerializedFMUStateSize,
-    SerializeFMUState,
-    DeserializeFMUState,
-    GetDirectionalDerivative,
-    GetAdjointDerivative,
-    EnterConfigurationMode,
-    ExitConfigurationMode,
-    /// Clock functions (`fmi3GetClock`, `fmi3SetClock`, intervals, shifts).
-    Clock(&'static str),
-    EvaluateDiscreteStates,
-    UpdateDiscreteStates,
-    // Model Exchange
-    EnterContinuousTimeMode,
-    CompletedIntegratorStep,
-    SetTime,
-    SetContinuousStates,
-    GetContinuousStateDerivatives,
-    GetEventIndicators,
-    GetContinuousStates,
-    GetNominalsOfContinuousStates,
-    GetNumberOfEventIndicators,
-    GetNumberOfContinuousStates,
-    // Co-Simulation
-    EnterStepMode,
-    GetOutputDerivatives,
-    DoStep,
-    // Scheduled Execution
-    ActivateModelPartition,
+/// The one list of FMI 3.0 functions: the instance-less ones, the ones that take an instance
+/// (C name `fmi3` + the variant name), the value types (a getter and a setter each) and the
+/// clock functions. It generates [`Fmi3Function`], [`Fmi3Function::name`] (used in the
+/// state-machine messages) and [`crate::fmi3::EXPORTED_FUNCTIONS`] (which the packager checks
+/// built binaries against and the tests check the export macro against).
+macro_rules! fmi3_functions {
+    (
+        without_instance: [$($free:ident),* $(,)?],
+        with_instance: [$($variant:ident),* $(,)?],
+        value_types: [$($ty:ident),* $(,)?],
+        clock: [$($clock:ident),* $(,)?] $(,)?
+    ) => {
+        /// Every FMI 3.0 function that takes an instance.
+        #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+        #[allow(missing_docs)]
+        pub enum Fmi3Function {
+            $($variant,)*
+            /// `fmi3GetFloat64` and the other getters of value types (Float32 … UInt64,
+            /// Boolean, String, Binary).
+            Get(&'static str),
+            /// The setters of value types.
+            Set(&'static str),
+            /// Clock functions (`fmi3GetClock`, `fmi3SetClock`, intervals, shifts).
+            Clock(&'static str),
+        }
+
+        impl Fmi3Function {
+            /// The C name, e.g. `fmi3DoStep`.
+            pub fn name(self) -> &'static str {
+                match self {
+                    $(Fmi3Function::$variant => concat!("fmi3", stringify!($variant)),)*
+                    Fmi3Function::Get(name) | Fmi3Function::Set(name) | Fmi3Function::Clock(name) => name,
+                }
+            }
+        }
+
+        /// The names of every FMI 3.0 function [`crate::export_fmi3!`] exports.
+        pub const EXPORTED_FUNCTIONS: &[&str] = &[
+            $(concat!("fmi3", stringify!($free)),)*
+            $(concat!("fmi3", stringify!($variant)),)*
+            $(concat!("fmi3Get", stringify!($ty)), concat!("fmi3Set", stringify!($ty)),)*
+            $(concat!("fmi3", stringify!($clock)),)*
+        ];
+    };
+}
+
+fmi3_functions! {
+    without_instance: [
+        GetVersion,
+        InstantiateModelExchange,
+        InstantiateCoSimulation,
+        InstantiateScheduledExecution,
+    ],
+    with_instance: [
+        SetDebugLogging,
+        FreeInstance,
+        EnterInitializationMode,
+        ExitInitializationMode,
+        EnterEventMode,
+        Terminate,
+        Reset,
+        GetNumberOfVariableDependencies,
+        GetVariableDependencies,
+        GetFMUState,
+        SetFMUState,
+        FreeFMUState,
+        SerializedFMUStateSize,
+        SerializeFMUState,
+        DeserializeFMUState,
+        GetDirectionalDerivative,
+        GetAdjointDerivative,
+        EnterConfigurationMode,
+        ExitConfigurationMode,
+        EvaluateDiscreteStates,
+        UpdateDiscreteStates,
+        EnterContinuousTimeMode,
+        CompletedIntegratorStep,
+        SetTime,
+        SetContinuousStates,
+        GetContinuousStateDerivatives,
+        GetEventIndicators,
+        GetContinuousStates,
+        GetNominalsOfContinuousStates,
+        GetNumberOfEventIndicators,
+        GetNumberOfContinuousStates,
+        EnterStepMode,
+        GetOutputDerivatives,
+        DoStep,
+        ActivateModelPartition,
+    ],
+    value_types: [
+        Float32, Float64, Int8, UInt8, Int16, UInt16, Int32, UInt32, Int64, UInt64, Boolean, String,
+        Binary,
+    ],
+    clock: [
+        GetClock,
+        SetClock,
+        GetIntervalDecimal,
+        GetIntervalFraction,
+        GetShiftDecimal,
+        GetShiftFraction,
+        SetIntervalDecimal,
+        SetIntervalFraction,
+        SetShiftDecimal,
+        SetShiftFraction,
+    ],
 }
 
 const ANY: StateMask = mask!(
@@ -217,49 +274,6 @@ const SETTERS: StateMask = mask!(
 );
 
 impl Fmi3Function {
-    /// The C name, e.g. `fmi3DoStep`.
-    pub fn name(self) -> &'static str {
-        use Fmi3Function::*;
-        match self {
-            SetDebugLogging => "fmi3SetDebugLogging",
-            FreeInstance => "fmi3FreeInstance",
-            EnterInitializationMode => "fmi3EnterInitializationMode",
-            ExitInitializationMode => "fmi3ExitInitializationMode",
-            EnterEventMode => "fmi3EnterEventMode",
-            Terminate => "fmi3Terminate",
-            Reset => "fmi3Reset",
-            Get(name) | Set(name) | Clock(name) => name,
-            GetNumberOfVariableDependencies => "fmi3GetNumberOfVariableDependencies",
-            GetVariableDependencies => "fmi3GetVariableDependencies",
-            GetFMUState => "fmi3GetFMUState",
-            SetFMUState => "fmi3SetFMUState",
-            FreeFMUState => "fmi3FreeFMUState",
-            SerializedFMUStateSize => "fmi3SerializedFMUStateSize",
-            SerializeFMUState => "fmi3SerializeFMUState",
-            DeserializeFMUState => "fmi3DeserializeFMUState",
-            GetDirectionalDerivative => "fmi3GetDirectionalDerivative",
-            GetAdjointDerivative => "fmi3GetAdjointDerivative",
-            EnterConfigurationMode => "fmi3EnterConfigurationMode",
-            ExitConfigurationMode => "fmi3ExitConfigurationMode",
-            EvaluateDiscreteStates => "fmi3EvaluateDiscreteStates",
-            UpdateDiscreteStates => "fmi3UpdateDiscreteStates",
-            EnterContinuousTimeMode => "fmi3EnterContinuousTimeMode",
-            CompletedIntegratorStep => "fmi3CompletedIntegratorStep",
-            SetTime => "fmi3SetTime",
-            SetContinuousStates => "fmi3SetContinuousStates",
-            GetContinuousStateDerivatives => "fmi3GetContinuousStateDerivatives",
-            GetEventIndicators => "fmi3GetEventIndicators",
-            GetContinuousStates => "fmi3GetContinuousStates",
-            GetNominalsOfContinuousStates => "fmi3GetNominalsOfContinuousStates",
-            GetNumberOfEventIndicators => "fmi3GetNumberOfEventIndicators",
-            GetNumberOfContinuousStates => "fmi3GetNumberOfContinuousStates",
-            EnterStepMode => "fmi3EnterStepMode",
-            GetOutputDerivatives => "fmi3GetOutputDerivatives",
-            DoStep => "fmi3DoStep",
-            ActivateModelPartition => "fmi3ActivateModelPartition",
-        }
-    }
-
     /// The states in which the function may be called. Functions of features this glue does
     /// not implement (clocks, configuration mode, variable dependencies, output derivatives,
     /// scheduled execution) are "allowed" everywhere but Fatal, so that their call returns
