@@ -109,6 +109,90 @@ pub(crate) trait Lifecycle: Copy + Eq + Send + std::fmt::Debug + 'static {
     fn all() -> &'static [Self];
 }
 
+/// Generates a version's life-cycle state type: the `ModelState` enum (one bit per state, in
+/// the given order), `ALL_STATES`, `ModelState::name`, the `StateMask` set type and the
+/// [`Lifecycle`] implementation (which state follows initialization, a discarded step, ...,
+/// and which settability rules apply where).
+macro_rules! life_cycle_states {
+    (
+        magic: $magic:expr,
+        states: [$($(#[$doc:meta])* $state:ident = $bit:literal),* $(,)?],
+        instantiated: $inst:ident,
+        initialization_mode: $init:ident,
+        stepping: $step:ident,
+        after_discard: $discard:ident,
+        event_mode: $event:ident,
+        continuous_time_mode: $ct:ident,
+        terminated: $term:ident $(,)?
+    ) => {
+        /// Life-cycle state of an instance.
+        #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+        #[repr(u16)]
+        pub enum ModelState {
+            $($(#[$doc])* $state = 1 << $bit,)*
+        }
+
+        const ALL_STATES: [ModelState; [$(ModelState::$state),*].len()] = [$(ModelState::$state),*];
+
+        impl ModelState {
+            /// Name used in messages.
+            pub fn name(self) -> &'static str {
+                match self {
+                    $(ModelState::$state => stringify!($state),)*
+                }
+            }
+        }
+
+        impl $crate::instance::Lifecycle for ModelState {
+            const MAGIC: u64 = $magic;
+            const INSTANTIATED: Self = ModelState::$inst;
+            const ERROR: Self = ModelState::Error;
+            const FATAL: Self = ModelState::Fatal;
+            const INITIALIZATION_MODE: Self = ModelState::$init;
+            const STEPPING: Self = ModelState::$step;
+            const AFTER_DISCARD: Self = ModelState::$discard;
+            const EVENT_MODE: Self = ModelState::$event;
+            const CONTINUOUS_TIME_MODE: Self = ModelState::$ct;
+            const TERMINATED: Self = ModelState::$term;
+            fn name(self) -> &'static str {
+                ModelState::name(self)
+            }
+            fn code(self) -> u16 {
+                self as u16
+            }
+            fn from_code(code: u16) -> Option<ModelState> {
+                ALL_STATES.into_iter().find(|s| *s as u16 == code)
+            }
+            fn all() -> &'static [Self] {
+                &ALL_STATES
+            }
+            fn set_phase(self) -> Option<$crate::variables::SetPhase> {
+                use $crate::variables::SetPhase;
+                match self {
+                    ModelState::$inst => Some(SetPhase::Instantiated),
+                    ModelState::$init => Some(SetPhase::Initialization),
+                    ModelState::$step | ModelState::$event => Some(SetPhase::Stepping),
+                    ModelState::$ct => Some(SetPhase::ContinuousTime),
+                    _ => None,
+                }
+            }
+        }
+
+        /// A set of [`ModelState`]s.
+        #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+        pub struct StateMask(u16);
+
+        impl StateMask {
+            /// Whether `s` is in the set.
+            pub const fn contains(self, s: ModelState) -> bool {
+                self.0 & (s as u16) != 0
+            }
+        }
+    };
+}
+
+pub(crate) use life_cycle_states;
+
 /// An instance function of one FMI version, as data.
 pub(crate) trait ApiFunction: Copy {
     /// The version's life-cycle state.

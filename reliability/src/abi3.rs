@@ -107,6 +107,10 @@ pub struct Unit {
     pub vars: Vec<Var>,
     /// The resolved functions.
     pub api: Api,
+    /// The C names of the functions in [`Api`] (the harness's view of the ABI).
+    pub resolved: Vec<&'static str>,
+    /// The `dlopen` handle (never closed).
+    library: usize,
 }
 
 // SAFETY: plain function pointers and owned data; the library is never dlclose'd.
@@ -214,15 +218,27 @@ impl Unit {
         }
         let _ = std::fs::remove_file(&library);
         let _ = std::fs::remove_dir(&dir);
+        let mut resolved = Vec::new();
         // SAFETY: the symbols are FMI 3.0 functions with exactly the declared signatures.
-        let api = unsafe { resolve(lib)? };
+        let api = unsafe { resolve(lib, &mut resolved)? };
         Ok(Unit {
             id,
             token: CString::new(token).map_err(|e| e.to_string())?,
             model_exchange,
             vars,
             api,
+            resolved,
+            library: lib as usize,
         })
+    }
+
+    /// Whether the library exports a symbol of that name.
+    pub fn exports(&self, name: &str) -> bool {
+        let Ok(c) = CString::new(name) else {
+            return false;
+        };
+        // SAFETY: the handle is a live dlopen handle; dlsym only looks the name up.
+        !unsafe { libc::dlsym(self.library as *mut c_void, c.as_ptr()) }.is_null()
     }
 
     /// The variable called `name`.
@@ -299,9 +315,10 @@ unsafe extern "C" fn record(env: *mut c_void, status: c_int, category: Str, mess
 
 /// # Safety
 /// `lib` is a handle from `dlopen` of an FMI 3.0 binary.
-unsafe fn resolve(lib: *mut c_void) -> Result<Api, String> {
+unsafe fn resolve(lib: *mut c_void, resolved: &mut Vec<&'static str>) -> Result<Api, String> {
     macro_rules! sym {
         ($name:literal) => {{
+            resolved.push($name);
             let p = unsafe { libc::dlsym(lib, concat!($name, "\0").as_ptr().cast()) };
             if p.is_null() {
                 return Err(format!("symbol {} is not exported", $name));

@@ -6,87 +6,40 @@
 //! Reference-FMUs fold them into Terminated/StartAndEnd).
 
 use crate::instance::Interface;
-use crate::variables::SetPhase;
 
-/// Life-cycle state of an instance.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-#[repr(u16)]
-pub enum ModelState {
-    /// After `fmi2Instantiate` / `fmi2Reset`.
-    Instantiated = 1 << 0,
-    /// After `fmi2EnterInitializationMode`.
-    InitializationMode = 1 << 1,
-    /// Model Exchange event mode (after `fmi2ExitInitializationMode` / `fmi2EnterEventMode`).
-    EventMode = 1 << 2,
-    /// Model Exchange continuous-time mode (after `fmi2EnterContinuousTimeMode`).
-    ContinuousTimeMode = 1 << 3,
-    /// After `fmi2ExitInitializationMode` or a successful `fmi2DoStep`.
-    StepComplete = 1 << 4,
-    /// Asynchronous step running (never entered: steps are synchronous).
-    StepInProgress = 1 << 5,
-    /// After `fmi2DoStep` returned `fmi2Discard`.
-    StepFailed = 1 << 6,
-    /// After `fmi2CancelStep` (never entered).
-    StepCanceled = 1 << 7,
-    /// After `fmi2Terminate`.
-    Terminated = 1 << 8,
-    /// After a call returned `fmi2Error`.
-    Error = 1 << 9,
-    /// After a call returned `fmi2Fatal`.
-    Fatal = 1 << 10,
-}
-
-impl ModelState {
-    /// Name used in messages.
-    pub fn name(self) -> &'static str {
-        match self {
-            ModelState::Instantiated => "Instantiated",
-            ModelState::InitializationMode => "InitializationMode",
-            ModelState::EventMode => "EventMode",
-            ModelState::ContinuousTimeMode => "ContinuousTimeMode",
-            ModelState::StepComplete => "StepComplete",
-            ModelState::StepInProgress => "StepInProgress",
-            ModelState::StepFailed => "StepFailed",
-            ModelState::StepCanceled => "StepCanceled",
-            ModelState::Terminated => "Terminated",
-            ModelState::Error => "Error",
-            ModelState::Fatal => "Fatal",
-        }
-    }
-}
-
-impl crate::instance::Lifecycle for ModelState {
-    const MAGIC: u64 = 0x464d_4932_474c_5545; // "FMI2GLUE"
-    const INSTANTIATED: Self = ModelState::Instantiated;
-    const ERROR: Self = ModelState::Error;
-    const FATAL: Self = ModelState::Fatal;
-    const INITIALIZATION_MODE: Self = ModelState::InitializationMode;
-    const STEPPING: Self = ModelState::StepComplete;
-    const AFTER_DISCARD: Self = ModelState::StepFailed;
-    const EVENT_MODE: Self = ModelState::EventMode;
-    const CONTINUOUS_TIME_MODE: Self = ModelState::ContinuousTimeMode;
-    const TERMINATED: Self = ModelState::Terminated;
-    fn name(self) -> &'static str {
-        ModelState::name(self)
-    }
-    fn code(self) -> u16 {
-        self as u16
-    }
-    fn from_code(code: u16) -> Option<ModelState> {
-        ALL_STATES.into_iter().find(|s| *s as u16 == code)
-    }
-    fn all() -> &'static [Self] {
-        &ALL_STATES
-    }
-    fn set_phase(self) -> Option<SetPhase> {
-        match self {
-            ModelState::Instantiated => Some(SetPhase::Instantiated),
-            ModelState::InitializationMode => Some(SetPhase::Initialization),
-            ModelState::StepComplete | ModelState::EventMode => Some(SetPhase::Stepping),
-            ModelState::ContinuousTimeMode => Some(SetPhase::ContinuousTime),
-            _ => None,
-        }
-    }
+crate::instance::life_cycle_states! {
+    magic: 0x464d_4932_474c_5545, // "FMI2GLUE"
+    states: [
+        /// After `fmi2Instantiate` / `fmi2Reset`.
+        Instantiated = 0,
+        /// After `fmi2EnterInitializationMode`.
+        InitializationMode = 1,
+        /// Model Exchange event mode (after `fmi2ExitInitializationMode` / `fmi2EnterEventMode`).
+        EventMode = 2,
+        /// Model Exchange continuous-time mode (after `fmi2EnterContinuousTimeMode`).
+        ContinuousTimeMode = 3,
+        /// After `fmi2ExitInitializationMode` or a successful `fmi2DoStep`.
+        StepComplete = 4,
+        /// Asynchronous step running (never entered: steps are synchronous).
+        StepInProgress = 5,
+        /// After `fmi2DoStep` returned `fmi2Discard`.
+        StepFailed = 6,
+        /// After `fmi2CancelStep` (never entered).
+        StepCanceled = 7,
+        /// After `fmi2Terminate`.
+        Terminated = 8,
+        /// After a call returned `fmi2Error`.
+        Error = 9,
+        /// After a call returned `fmi2Fatal`.
+        Fatal = 10,
+    ],
+    instantiated: Instantiated,
+    initialization_mode: InitializationMode,
+    stepping: StepComplete,
+    after_discard: StepFailed,
+    event_mode: EventMode,
+    continuous_time_mode: ContinuousTimeMode,
+    terminated: Terminated,
 }
 
 impl crate::instance::ApiFunction for Fmi2Function {
@@ -117,31 +70,6 @@ impl crate::instance::ApiFunction for Fmi2Function {
         } else {
             None
         }
-    }
-}
-
-const ALL_STATES: [ModelState; 11] = [
-    ModelState::Instantiated,
-    ModelState::InitializationMode,
-    ModelState::EventMode,
-    ModelState::ContinuousTimeMode,
-    ModelState::StepComplete,
-    ModelState::StepInProgress,
-    ModelState::StepFailed,
-    ModelState::StepCanceled,
-    ModelState::Terminated,
-    ModelState::Error,
-    ModelState::Fatal,
-];
-
-/// A set of [`ModelState`]s.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct StateMask(u16);
-
-impl StateMask {
-    /// Whether `s` is in the set.
-    pub const fn contains(self, s: ModelState) -> bool {
-        self.0 & (s as u16) != 0
     }
 }
 

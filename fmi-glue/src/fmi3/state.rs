@@ -10,116 +10,42 @@
 //! master learns the reached time from `lastSuccessfulTime`.
 
 use crate::instance::Interface;
-use crate::variables::SetPhase;
 
-/// Life-cycle state of an FMI 3 instance.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-#[repr(u16)]
-pub enum ModelState {
-    /// After instantiation / `fmi3Reset`.
-    Instantiated = 1 << 0,
-    /// Configuration Mode (never entered: no structural parameters).
-    ConfigurationMode = 1 << 1,
-    /// After `fmi3EnterInitializationMode`.
-    InitializationMode = 1 << 2,
-    /// Event Mode (Model Exchange after initialization and `fmi3EnterEventMode`).
-    EventMode = 1 << 3,
-    /// Continuous-Time Mode (Model Exchange).
-    ContinuousTimeMode = 1 << 4,
-    /// Step Mode (Co-Simulation after initialization).
-    StepMode = 1 << 5,
-    /// Intermediate Update Mode (never entered).
-    IntermediateUpdateMode = 1 << 6,
-    /// Clock Activation Mode (never entered).
-    ClockActivationMode = 1 << 7,
-    /// Reconfiguration Mode (never entered).
-    ReconfigurationMode = 1 << 8,
-    /// After `fmi3Terminate`.
-    Terminated = 1 << 9,
-    /// After a call returned `fmi3Error`.
-    Error = 1 << 10,
-    /// After a call returned `fmi3Fatal`.
-    Fatal = 1 << 11,
-}
-
-const ALL_STATES: [ModelState; 12] = [
-    ModelState::Instantiated,
-    ModelState::ConfigurationMode,
-    ModelState::InitializationMode,
-    ModelState::EventMode,
-    ModelState::ContinuousTimeMode,
-    ModelState::StepMode,
-    ModelState::IntermediateUpdateMode,
-    ModelState::ClockActivationMode,
-    ModelState::ReconfigurationMode,
-    ModelState::Terminated,
-    ModelState::Error,
-    ModelState::Fatal,
-];
-
-impl ModelState {
-    /// Name used in messages.
-    pub fn name(self) -> &'static str {
-        match self {
-            ModelState::Instantiated => "Instantiated",
-            ModelState::ConfigurationMode => "ConfigurationMode",
-            ModelState::InitializationMode => "InitializationMode",
-            ModelState::EventMode => "EventMode",
-            ModelState::ContinuousTimeMode => "ContinuousTimeMode",
-            ModelState::StepMode => "StepMode",
-            ModelState::IntermediateUpdateMode => "IntermediateUpdateMode",
-            ModelState::ClockActivationMode => "ClockActivationMode",
-            ModelState::ReconfigurationMode => "ReconfigurationMode",
-            ModelState::Terminated => "Terminated",
-            ModelState::Error => "Error",
-            ModelState::Fatal => "Fatal",
-        }
-    }
-}
-
-impl crate::instance::Lifecycle for ModelState {
-    const MAGIC: u64 = 0x464d_4933_474c_5545; // "FMI3GLUE"
-    const INSTANTIATED: Self = ModelState::Instantiated;
-    const ERROR: Self = ModelState::Error;
-    const FATAL: Self = ModelState::Fatal;
-    const INITIALIZATION_MODE: Self = ModelState::InitializationMode;
-    const STEPPING: Self = ModelState::StepMode;
-    const AFTER_DISCARD: Self = ModelState::StepMode;
-    const EVENT_MODE: Self = ModelState::EventMode;
-    const CONTINUOUS_TIME_MODE: Self = ModelState::ContinuousTimeMode;
-    const TERMINATED: Self = ModelState::Terminated;
-    fn name(self) -> &'static str {
-        ModelState::name(self)
-    }
-    fn code(self) -> u16 {
-        self as u16
-    }
-    fn from_code(code: u16) -> Option<ModelState> {
-        ALL_STATES.into_iter().find(|s| *s as u16 == code)
-    }
-    fn all() -> &'static [Self] {
-        &ALL_STATES
-    }
-    fn set_phase(self) -> Option<SetPhase> {
-        match self {
-            ModelState::Instantiated => Some(SetPhase::Instantiated),
-            ModelState::InitializationMode => Some(SetPhase::Initialization),
-            ModelState::StepMode | ModelState::EventMode => Some(SetPhase::Stepping),
-            ModelState::ContinuousTimeMode => Some(SetPhase::ContinuousTime),
-            _ => None,
-        }
-    }
-}
-
-/// A set of [`ModelState`]s.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct StateMask(u16);
-
-impl StateMask {
-    /// Whether `s` is in the set.
-    pub const fn contains(self, s: ModelState) -> bool {
-        self.0 & (s as u16) != 0
-    }
+crate::instance::life_cycle_states! {
+    magic: 0x464d_4933_474c_5545, // "FMI3GLUE"
+    states: [
+        /// After instantiation / `fmi3Reset`.
+        Instantiated = 0,
+        /// Configuration Mode (never entered: no structural parameters).
+        ConfigurationMode = 1,
+        /// After `fmi3EnterInitializationMode`.
+        InitializationMode = 2,
+        /// Event Mode (Model Exchange after initialization and `fmi3EnterEventMode`).
+        EventMode = 3,
+        /// Continuous-Time Mode (Model Exchange).
+        ContinuousTimeMode = 4,
+        /// Step Mode (Co-Simulation after initialization).
+        StepMode = 5,
+        /// Intermediate Update Mode (never entered).
+        IntermediateUpdateMode = 6,
+        /// Clock Activation Mode (never entered).
+        ClockActivationMode = 7,
+        /// Reconfiguration Mode (never entered).
+        ReconfigurationMode = 8,
+        /// After `fmi3Terminate`.
+        Terminated = 9,
+        /// After a call returned `fmi3Error`.
+        Error = 10,
+        /// After a call returned `fmi3Fatal`.
+        Fatal = 11,
+    ],
+    instantiated: Instantiated,
+    initialization_mode: InitializationMode,
+    stepping: StepMode,
+    after_discard: StepMode,
+    event_mode: EventMode,
+    continuous_time_mode: ContinuousTimeMode,
+    terminated: Terminated,
 }
 
 macro_rules! mask {
