@@ -232,6 +232,20 @@ impl Unit {
         })
     }
 
+    /// Value reference of `name`.
+    pub fn vr(&self, name: &str) -> u32 {
+        self.var(name).vr
+    }
+
+    /// Value references of the outputs, in table order.
+    pub fn outputs(&self) -> Vec<u32> {
+        self.vars
+            .iter()
+            .filter(|v| v.causality == "output")
+            .map(|v| v.vr)
+            .collect()
+    }
+
     /// Whether the library exports a symbol of that name.
     pub fn exports(&self, name: &str) -> bool {
         let Ok(c) = CString::new(name) else {
@@ -285,7 +299,12 @@ impl Unit {
             }
         };
         assert!(!c.is_null(), "{}: fmi3Instantiate* returned NULL", self.id);
-        Instance { unit: self, c, log }
+        Instance {
+            unit: self,
+            c,
+            log,
+            last_successful_time: std::cell::Cell::new(f64::NAN),
+        }
     }
 }
 
@@ -355,6 +374,8 @@ pub struct Instance<'u> {
     pub c: Handle,
     /// Its log.
     pub log: Box<Log>,
+    /// `lastSuccessfulTime` of the last `fmi3DoStep` that was not an Error.
+    pub last_successful_time: std::cell::Cell<f64>,
 }
 
 impl Instance<'_> {
@@ -428,7 +449,20 @@ impl Instance<'_> {
                 &mut last,
             )
         };
+        if s < ERROR {
+            self.last_successful_time.set(last);
+        }
         (s, last)
+    }
+
+    /// Enter (start 0, no stop) and exit initialization; the worst status.
+    pub fn initialize(&self) -> c_int {
+        self.enter().max(self.exit())
+    }
+
+    /// All outputs (status, values).
+    pub fn outputs(&self) -> (c_int, Vec<f64>) {
+        self.get_float64(&self.unit.outputs())
     }
 
     /// `fmi3SetFloat64`.

@@ -2,6 +2,7 @@
 //! `target/fmu/auv_plant.fmu` and `auv_controller.fmu` through their real C ABI ([`abi`]).
 //!
 //! - [`abi3`]: the same master for the FMI 3.0 archives (`<id>-fmi3.fmu`).
+//! - [`master`]: one view of an instance over both versions (used by [`physical`]).
 //! - [`misuse`]: every function in every wrong state, bad pointers, bad value references and
 //!   types, bad values and strings; the expected status, got status and logged message of each
 //!   case, while a healthy closed loop keeps running beside them.
@@ -17,6 +18,7 @@
 pub mod abi;
 pub mod abi3;
 pub mod fuzz;
+pub mod master;
 pub mod misuse;
 pub mod physical;
 pub mod report;

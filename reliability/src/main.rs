@@ -263,6 +263,14 @@ fn run_report(args: &[String]) -> Result<(), String> {
     eprintln!("physical faults ...");
     let phys = physical::run();
     let phys_ok = phys.iter().filter(|o| o.pass).count();
+    // The same scenarios through the FMI 3 archives: passing, and ending as through FMI 2.
+    let phys3 = physical::run_version(reliability::master::Version::Fmi3);
+    let phys3_ok = phys3.iter().filter(|o| o.pass).count();
+    let phys3_same = phys
+        .iter()
+        .zip(&phys3)
+        .filter(|(a, b)| (a.ok_steps, a.last, &a.at) == (b.ok_steps, b.last, &b.at))
+        .count();
 
     eprintln!("fuzzing for {fuzz_seconds} s ...");
     let fz = fuzz_for(fuzz_seconds, 1_000)?;
@@ -322,8 +330,9 @@ fn run_report(args: &[String]) -> Result<(), String> {
         if m.bystander_equal { "equal to" } else { "**differs from**" }
     ));
     md.push_str(&format!(
-        "| physical-fault scenarios | {phys_ok} of {} as required (finite outputs after every fmi2OK; fmi2Discard/fmi2Error with a reason otherwise) |\n",
-        phys.len()
+        "| physical-fault scenarios | {phys_ok} of {} as required (finite outputs after every fmi2OK; fmi2Discard/fmi2Error with a reason otherwise); through FMI 3: {phys3_ok} of {} as required, {phys3_same} ending with the same steps and status as through FMI 2 |\n",
+        phys.len(),
+        phys3.len()
     ));
     let st = &fz.stats.statuses;
     md.push_str(&format!(

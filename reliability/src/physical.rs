@@ -5,7 +5,8 @@
 
 use std::ffi::c_int;
 
-use crate::abi::{self, Instance, Unit, DISCARD, ERROR, OK};
+use crate::abi::{DISCARD, ERROR, OK};
+use crate::master::{Master, Version};
 
 /// How a scenario ended.
 #[derive(Clone, Debug)]
@@ -57,9 +58,8 @@ impl Expect {
     }
 }
 
-fn reason(i: &Instance<'_>) -> String {
-    i.log
-        .records()
+fn reason(i: &dyn Master) -> String {
+    i.records()
         .into_iter()
         .rev()
         .find(|r| r.status >= DISCARD)
@@ -70,6 +70,7 @@ fn reason(i: &Instance<'_>) -> String {
 /// Run the plant alone: parameters (name, value) before initialization, constant inputs, `steps`
 /// steps of `h`.
 pub fn plant_run(
+    v: Version,
     name: &str,
     params: &[(&str, f64)],
     inputs: &[(&str, f64)],
@@ -77,11 +78,11 @@ pub fn plant_run(
     h: f64,
     expect: Expect,
 ) -> Outcome {
-    let p = abi::plant();
-    let i = p.instantiate(name);
+    let i = v.instantiate(true, name);
+    let i = &*i;
     let mut setup: Vec<String> = params.iter().map(|(n, v)| format!("{n} = {v}")).collect();
     for (n, v) in params {
-        assert_eq!(i.set_real(&[p.vr(n)], &[*v]), OK, "{n}: {:?}", i.messages());
+        assert_eq!(i.set_real(&[i.vr(n)], &[*v]), OK, "{n}: {}", reason(i));
     }
     setup.extend(inputs.iter().map(|(n, v)| format!("{n} = {v}")));
     setup.push(format!("{steps} steps of {h} s"));
@@ -98,14 +99,14 @@ pub fn plant_run(
         pass: false,
     };
     if init != OK {
-        out.message = reason(&i);
+        out.message = reason(i);
         out.rule_kept = !out.message.is_empty();
         out.pass =
             matches!(expect, Expect::InitError(n) if init == ERROR && out.message.contains(n));
         return out;
     }
     for (n, v) in inputs {
-        assert_eq!(i.set_real(&[p.vr(n)], &[*v]), OK);
+        assert_eq!(i.set_real(&[i.vr(n)], &[*v]), OK);
     }
     let mut t = 0.0;
     for _ in 0..steps {
@@ -113,14 +114,14 @@ pub fn plant_run(
         if s != OK {
             out.last = s;
             out.at = format!("t = {t:.2} s");
-            out.message = reason(&i);
+            out.message = reason(i);
             // After a discard the outputs are those of the last good step: still finite.
             let (so, x) = i.outputs();
             out.rule_kept &= (s == DISCARD || s == ERROR)
                 && !out.message.is_empty()
                 && (so != OK || x.iter().all(|v| v.is_finite()));
             if s == DISCARD {
-                let (sr, last_t) = i.real_status(abi::kind::LAST_SUCCESSFUL_TIME);
+                let (sr, last_t) = i.last_successful_time();
                 out.rule_kept &= sr == OK && (last_t - t).abs() < 1e-9;
             }
             break;
@@ -160,20 +161,21 @@ pub fn plant_run(
 /// `controller_reals` are set before initialization. After every OK step of both, every output
 /// of both is read and must be finite.
 pub fn closed_loop_run(
+    v: Version,
     name: &str,
     plant_params: &[(&str, f64)],
     controller_reals: &[(&str, f64)],
     steps: usize,
     expect: Expect,
 ) -> Outcome {
-    let (p, c) = (abi::plant(), abi::controller());
-    let pi = p.instantiate(&format!("{name}-plant"));
-    let ci = c.instantiate(&format!("{name}-controller"));
+    let pi = v.instantiate(true, &format!("{name}-plant"));
+    let ci = v.instantiate(false, &format!("{name}-controller"));
+    let (pi, ci) = (&*pi, &*ci);
     for (n, v) in plant_params {
-        assert_eq!(pi.set_real(&[p.vr(n)], &[*v]), OK);
+        assert_eq!(pi.set_real(&[pi.vr(n)], &[*v]), OK);
     }
     for (n, v) in controller_reals {
-        assert_eq!(ci.set_real(&[c.vr(n)], &[*v]), OK);
+        assert_eq!(ci.set_real(&[ci.vr(n)], &[*v]), OK);
     }
     let mut setup: Vec<String> = plant_params
         .iter()
@@ -196,11 +198,11 @@ pub fn closed_loop_run(
         rule_kept: true,
         pass: false,
     };
-    for (unit, i) in [(p, &pi), (c, &ci)] {
+    for i in [pi, ci] {
         let s = i.initialize();
         if s != OK {
             out.last = s;
-            out.at = format!("init ({})", unit.id);
+            out.at = format!("init ({})", i.id());
             out.message = reason(i);
             out.rule_kept = !out.message.is_empty();
             out.pass =
@@ -209,25 +211,25 @@ pub fn closed_loop_run(
         }
     }
     let states: Vec<u32> = (1..=12).collect();
-    let cmd = [c.vr("thrust"), c.vr("stern_plane"), c.vr("rudder")];
-    let act = [p.vr("thrust"), p.vr("stern_plane"), p.vr("rudder")];
+    let cmd = [ci.vr("thrust"), ci.vr("stern_plane"), ci.vr("rudder")];
+    let act = [pi.vr("thrust"), pi.vr("stern_plane"), pi.vr("rudder")];
     let mut t = 0.0;
     'run: for _ in 0..steps {
         let (_, x) = pi.outputs();
         assert_eq!(ci.set_real(&states, &x), OK);
         let (s, u) = ci.get_real(&cmd);
-        let fail = |s: c_int, who: &Instance<'_>, out: &mut Outcome| {
+        let fail = |s: c_int, who: &dyn Master, out: &mut Outcome| {
             out.last = s;
-            out.at = format!("t = {t:.2} s ({})", who.unit.id);
+            out.at = format!("t = {t:.2} s ({})", who.id());
             out.message = reason(who);
             out.rule_kept &= (s == DISCARD || s == ERROR) && !out.message.is_empty();
         };
         if s != OK {
-            fail(s, &ci, &mut out);
+            fail(s, ci, &mut out);
             break;
         }
         assert_eq!(pi.set_real(&act, &u), OK);
-        for i in [&pi, &ci] {
+        for i in [pi, ci] {
             let s = i.do_step(t, 0.02);
             if s != OK {
                 fail(s, i, &mut out);
@@ -236,7 +238,7 @@ pub fn closed_loop_run(
         }
         t += 0.02;
         out.ok_steps += 1;
-        for i in [&pi, &ci] {
+        for i in [pi, ci] {
             let (so, y) = i.outputs();
             if so == OK && !y.iter().all(|v| v.is_finite()) {
                 out.rule_kept = false;
@@ -267,14 +269,14 @@ pub fn closed_loop_run(
 }
 
 /// The controller alone with one measured state held (inputs by index 0..12).
-pub fn controller_held(name: &str, state: [f64; 12], expect_needle: &str) -> Outcome {
-    let c = abi::controller();
-    let i = c.instantiate(name);
+pub fn controller_held(v: Version, name: &str, state: [f64; 12], expect_needle: &str) -> Outcome {
+    let i = v.instantiate(false, name);
+    let i = &*i;
     assert_eq!(i.initialize(), OK);
     let inputs: Vec<u32> = (1..=12).collect();
     assert_eq!(i.set_real(&inputs, &state), OK);
     let (sg, y) = i.outputs();
-    let message = reason(&i);
+    let message = reason(i);
     let s = i.do_step(0.0, 0.02);
     let rule_kept = (sg == OK && y.iter().all(|v| v.is_finite()) && s == OK)
         || (sg == ERROR && !message.is_empty());
@@ -305,27 +307,32 @@ pub fn controller_held(name: &str, state: [f64; 12], expect_needle: &str) -> Out
     }
 }
 
-fn flipped_damping(u: &Unit) -> Vec<(&'static str, f64)> {
-    let i = u.instantiate("read-defaults");
+fn flipped_damping(v: Version) -> Vec<(&'static str, f64)> {
+    let i = v.instantiate(true, "read-defaults");
     // Values can be read from initialization mode on.
-    assert_eq!(i.setup(0.0, None).max(i.enter()), OK);
+    assert_eq!(i.enter(), OK);
     [
         "X_uu", "Y_vv", "Y_rr", "Z_ww", "Z_qq", "K_pp", "M_ww", "M_qq", "N_vv", "N_rr",
     ]
     .into_iter()
     .map(|n| {
-        let (_, v) = i.get_real(&[u.vr(n)]);
-        (n, -v[0])
+        let (_, x) = i.get_real(&[i.vr(n)]);
+        (n, -x[0])
     })
     .collect()
 }
 
-/// Every scenario.
+/// Every scenario, FMI 2.
 pub fn run() -> Vec<Outcome> {
-    let p = abi::plant();
+    run_version(Version::Fmi2)
+}
+
+/// Every scenario through the units of FMI version `version`.
+pub fn run_version(version: Version) -> Vec<Outcome> {
     let mut v = vec![
         #[allow(clippy::approx_constant)]
         plant_run(
+            version,
             "initial pitch 89.99 deg",
             &[("theta0", 1.5707)],
             &[],
@@ -334,6 +341,7 @@ pub fn run() -> Vec<Outcome> {
             Expect::InitError("singularity of the Euler-angle kinematics"),
         ),
         plant_run(
+            version,
             "pitching up into 90 deg",
             &[("theta0", 1.5), ("q0", 1.0), ("u0", 1.0)],
             &[],
@@ -342,6 +350,7 @@ pub fn run() -> Vec<Outcome> {
             Expect::Discard("singularity"),
         ),
         plant_run(
+            version,
             "fast pitch-over across 90 deg in one step",
             &[("theta0", 1.4), ("q0", 10.0), ("u0", 1.0)],
             &[],
@@ -350,6 +359,7 @@ pub fn run() -> Vec<Outcome> {
             Expect::Discard("singularity"),
         ),
         plant_run(
+            version,
             "nose-down pitch-over across -90 deg",
             &[("theta0", -1.4), ("q0", -10.0), ("u0", 1.0)],
             &[],
@@ -358,6 +368,7 @@ pub fn run() -> Vec<Outcome> {
             Expect::Discard("singularity"),
         ),
         plant_run(
+            version,
             "fins saturated nose-down and to port for 10 min",
             &[("u0", 1.5)],
             &[("thrust", 10.0), ("stern_plane", 0.4), ("rudder", 0.4)],
@@ -366,6 +377,7 @@ pub fn run() -> Vec<Outcome> {
             Expect::OkOrDiscard,
         ),
         plant_run(
+            version,
             "stern plane saturated nose-up for 10 min",
             &[("u0", 1.5)],
             &[("thrust", 10.0), ("stern_plane", -0.4)],
@@ -374,6 +386,7 @@ pub fn run() -> Vec<Outcome> {
             Expect::OkOrDiscard,
         ),
         plant_run(
+            version,
             "thrust reversed to -50 N for 10 min",
             &[("u0", 1.5)],
             &[("thrust", -50.0)],
@@ -382,6 +395,7 @@ pub fn run() -> Vec<Outcome> {
             Expect::OkOrDiscard,
         ),
         plant_run(
+            version,
             "thrust reversed, one 600 s communication step",
             &[("u0", 1.5)],
             &[("thrust", -50.0)],
@@ -390,6 +404,7 @@ pub fn run() -> Vec<Outcome> {
             Expect::OkOrDiscard,
         ),
         plant_run(
+            version,
             "thrust 1e200 N",
             &[("u0", 1.5)],
             &[("thrust", 1e200)],
@@ -398,6 +413,7 @@ pub fn run() -> Vec<Outcome> {
             Expect::Discard("diverged"),
         ),
         plant_run(
+            version,
             "current 1e150 m/s",
             &[],
             &[("current_north", 1e150)],
@@ -406,6 +422,7 @@ pub fn run() -> Vec<Outcome> {
             Expect::Discard("diverged"),
         ),
         plant_run(
+            version,
             "initial surge 1e160 m/s",
             &[("u0", 1e160)],
             &[],
@@ -415,8 +432,9 @@ pub fn run() -> Vec<Outcome> {
             Expect::InitError("overflowed"),
         ),
     ];
-    let mut neg = flipped_damping(p);
+    let mut neg = flipped_damping(version);
     v.push(plant_run(
+        version,
         "negative damping (every quadratic drag sign-flipped)",
         &neg,
         &[("thrust", 10.0)],
@@ -426,6 +444,7 @@ pub fn run() -> Vec<Outcome> {
     ));
     neg.truncate(1);
     v.push(plant_run(
+        version,
         "negative surge damping only (X_uu > 0)",
         &neg,
         &[("thrust", 10.0)],
@@ -434,6 +453,7 @@ pub fn run() -> Vec<Outcome> {
         Expect::Discard("singularity"),
     ));
     v.push(plant_run(
+        version,
         "zero inertia I_yy",
         &[("I_yy", 0.0)],
         &[],
@@ -442,6 +462,7 @@ pub fn run() -> Vec<Outcome> {
         Expect::InitError("I_yy"),
     ));
     v.push(plant_run(
+        version,
         "added mass making M indefinite (X_udot = +100)",
         &[("X_udot", 100.0)],
         &[],
@@ -450,13 +471,15 @@ pub fn run() -> Vec<Outcome> {
         Expect::InitError("not positive definite"),
     ));
     v.push(closed_loop_run(
+        version,
         "closed loop, plant with negative surge damping",
-        &flipped_damping(p)[..1],
+        &flipped_damping(version)[..1],
         &[],
         20_000,
         Expect::OkOrDiscard,
     ));
     v.push(closed_loop_run(
+        version,
         "controller model error -0.9 (out of its range)",
         &[],
         &[("model_error", -0.9)],
@@ -464,6 +487,7 @@ pub fn run() -> Vec<Outcome> {
         Expect::InitError("`model_error`"),
     ));
     v.push(closed_loop_run(
+        version,
         "closed loop, controller model 50 % light",
         &[],
         &[("model_error", -0.5)],
@@ -471,6 +495,7 @@ pub fn run() -> Vec<Outcome> {
         Expect::OkOrDiscard,
     ));
     v.push(closed_loop_run(
+        version,
         "closed loop, start pitched at 80 deg",
         &[("theta0", 1.4)],
         &[],
@@ -482,6 +507,7 @@ pub fn run() -> Vec<Outcome> {
     s[6] = 1.5;
     s[4] = std::f64::consts::FRAC_PI_2;
     v.push(controller_held(
+        version,
         "controller: measured pitch 90 deg",
         s,
         "singularity",
@@ -489,6 +515,7 @@ pub fn run() -> Vec<Outcome> {
     s[4] = 0.0;
     s[0] = 1e300;
     v.push(controller_held(
+        version,
         "controller: measured position 1e300 m",
         s,
         "",
@@ -496,6 +523,7 @@ pub fn run() -> Vec<Outcome> {
     s[0] = 0.0;
     s[6] = 1e150;
     v.push(controller_held(
+        version,
         "controller: measured surge 1e150 m/s",
         s,
         "B_a is singular",
