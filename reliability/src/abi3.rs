@@ -60,6 +60,8 @@ pub struct Api {
     pub get_boolean: unsafe extern "C" fn(I, *const Vr, usize, *mut Boolean, usize) -> c_int,
     pub get_string: unsafe extern "C" fn(I, *const Vr, usize, *mut Str, usize) -> c_int,
     pub set_float64: unsafe extern "C" fn(I, *const Vr, usize, *const f64, usize) -> c_int,
+    pub set_int32: unsafe extern "C" fn(I, *const Vr, usize, *const i32, usize) -> c_int,
+    pub set_string: unsafe extern "C" fn(I, *const Vr, usize, *const Str, usize) -> c_int,
     pub do_step: unsafe extern "C" fn(
         I,
         f64,
@@ -360,6 +362,8 @@ unsafe fn resolve(lib: *mut c_void, resolved: &mut Vec<&'static str>) -> Result<
         get_boolean: sym!("fmi3GetBoolean"),
         get_string: sym!("fmi3GetString"),
         set_float64: sym!("fmi3SetFloat64"),
+        set_int32: sym!("fmi3SetInt32"),
+        set_string: sym!("fmi3SetString"),
         do_step: sym!("fmi3DoStep"),
         update_discrete_states: sym!("fmi3UpdateDiscreteStates"),
         enter_continuous_time_mode: sym!("fmi3EnterContinuousTimeMode"),
@@ -471,6 +475,29 @@ impl Instance<'_> {
         // SAFETY: both arrays have `vrs.len()` elements.
         unsafe {
             (self.api().set_float64)(self.c, vrs.as_ptr(), vrs.len(), values.as_ptr(), vrs.len())
+        }
+    }
+
+    /// `fmi3SetInt32`.
+    pub fn set_int32(&self, vrs: &[u32], values: &[i32]) -> c_int {
+        assert_eq!(vrs.len(), values.len());
+        // SAFETY: both arrays have `vrs.len()` elements.
+        unsafe {
+            (self.api().set_int32)(self.c, vrs.as_ptr(), vrs.len(), values.as_ptr(), vrs.len())
+        }
+    }
+
+    /// `fmi3SetString` (each text must not contain NUL).
+    pub fn set_string(&self, vrs: &[u32], values: &[&str]) -> c_int {
+        assert_eq!(vrs.len(), values.len());
+        let owned: Vec<CString> = values
+            .iter()
+            .map(|s| CString::new(*s).unwrap_or_default())
+            .collect();
+        let ptrs: Vec<Str> = owned.iter().map(|s| s.as_ptr()).collect();
+        // SAFETY: both arrays have `vrs.len()` elements; the strings outlive the call.
+        unsafe {
+            (self.api().set_string)(self.c, vrs.as_ptr(), vrs.len(), ptrs.as_ptr(), vrs.len())
         }
     }
 

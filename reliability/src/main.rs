@@ -277,6 +277,7 @@ fn run_report(args: &[String]) -> Result<(), String> {
 
     eprintln!("64 instances on 8 threads ...");
     let conc = resources::concurrency(32, 8, 500);
+    let conc3 = resources::concurrency_of(reliability::master::Version::Fmi3, 32, 8, 500);
 
     eprintln!("{n_cycles} instantiate/free cycles ...");
     let exe = std::env::current_exe().map_err(|e| e.to_string())?;
@@ -362,6 +363,12 @@ fn run_report(args: &[String]) -> Result<(), String> {
         conc.differing_pairs,
         conc.instances / 2
     ));
+    md.push_str(&format!(
+        "| concurrency, FMI 3 archives | the same: {} of {} loops differ from one-at-a-time (bitwise), {} churn cycles |\n",
+        conc3.differing_pairs,
+        conc3.instances / 2,
+        conc3.churn_cycles
+    ));
     if cyc.len() == 4 {
         md.push_str(&format!(
             "| instantiate/free cycles (both units: instantiate, initialize, step, FMU state get/set/serialize/free, an error, reset, terminate, free) | {} cycles after 500 warm-up: RSS {} kB → {} kB ({:+} kB), {:.1} s |\n",
@@ -400,6 +407,9 @@ fn run_report(args: &[String]) -> Result<(), String> {
         && cells_ok == cells
         && m.bystander_equal
         && phys_ok == phys.len()
+        && phys3_ok == phys3.len()
+        && phys3_same == phys.len()
+        && conc3.differing_pairs == 0
         && fz.stats.violations.is_empty()
         && fz.crashes.is_empty()
         && conc.differing_pairs == 0

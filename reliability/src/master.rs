@@ -49,6 +49,10 @@ pub trait Master {
     fn set_real(&self, vrs: &[u32], values: &[f64]) -> c_int;
     /// Get Real / Float64 values (NaN where nothing was written).
     fn get_real(&self, vrs: &[u32]) -> (c_int, Vec<f64>);
+    /// Set Integer / Int32 values.
+    fn set_integer(&self, vrs: &[u32], values: &[i32]) -> c_int;
+    /// Set String values.
+    fn set_string(&self, vrs: &[u32], values: &[&str]) -> c_int;
     /// Into Initialization Mode (start 0, no stop time).
     fn enter(&self) -> c_int;
     /// Enter and exit initialization; the worst status.
@@ -76,6 +80,12 @@ impl Master for abi::Instance<'static> {
     }
     fn get_real(&self, vrs: &[u32]) -> (c_int, Vec<f64>) {
         abi::Instance::get_real(self, vrs)
+    }
+    fn set_integer(&self, vrs: &[u32], values: &[i32]) -> c_int {
+        abi::Instance::set_integer(self, vrs, values)
+    }
+    fn set_string(&self, vrs: &[u32], values: &[&str]) -> c_int {
+        abi::Instance::set_string(self, vrs, values)
     }
     fn enter(&self) -> c_int {
         self.setup(0.0, None).max(abi::Instance::enter(self))
@@ -109,6 +119,12 @@ impl Master for abi3::Instance<'static> {
     }
     fn get_real(&self, vrs: &[u32]) -> (c_int, Vec<f64>) {
         self.get_float64(vrs)
+    }
+    fn set_integer(&self, vrs: &[u32], values: &[i32]) -> c_int {
+        self.set_int32(vrs, values)
+    }
+    fn set_string(&self, vrs: &[u32], values: &[&str]) -> c_int {
+        abi3::Instance::set_string(self, vrs, values)
     }
     fn enter(&self) -> c_int {
         abi3::Instance::enter(self)

@@ -3,23 +3,29 @@
 
 use std::time::Instant;
 
-use crate::abi::{self, Instance, ERROR, OK};
+use crate::abi::{self, ERROR, OK};
+use crate::master::{Master, Version};
 
 /// A plant and a controller in closed loop, with per-pair parameters.
 pub struct Pair {
-    plant: Instance<'static>,
-    controller: Instance<'static>,
+    plant: Box<dyn Master>,
+    controller: Box<dyn Master>,
     t: f64,
     /// Plant states after every step, then the last command.
     pub trace: Vec<f64>,
 }
 
 impl Pair {
-    /// Pair number `k` (its own initial speed, heading, law and mission).
+    /// Pair number `k` (its own initial speed, heading, law and mission), FMI 2.
     pub fn new(k: usize) -> Pair {
-        let (p, c) = (abi::plant(), abi::controller());
-        let plant = p.instantiate(&format!("pair{k}-plant"));
-        let controller = c.instantiate(&format!("pair{k}-controller"));
+        Pair::of_version(Version::Fmi2, k)
+    }
+
+    /// Pair number `k` through the units of FMI version `v`.
+    pub fn of_version(v: Version, k: usize) -> Pair {
+        let plant = v.instantiate(true, &format!("pair{k}-plant"));
+        let controller = v.instantiate(false, &format!("pair{k}-controller"));
+        let (p, c) = (&*plant, &*controller);
         let kf = k as f64;
         assert_eq!(
             plant.set_real(&[p.vr("u0"), p.vr("psi0")], &[0.5 + 0.03 * kf, 0.01 * kf]),
@@ -46,7 +52,7 @@ impl Pair {
 
     /// One closed-loop step of 0.02 s.
     pub fn step(&mut self) {
-        let (p, c) = (abi::plant(), abi::controller());
+        let (p, c) = (&*self.plant, &*self.controller);
         let (s, x) = self.plant.outputs();
         assert_eq!(s, OK);
         let inputs: Vec<u32> = (1..=12).collect();
@@ -54,7 +60,7 @@ impl Pair {
         let (s, u) =
             self.controller
                 .get_real(&[c.vr("thrust"), c.vr("stern_plane"), c.vr("rudder")]);
-        assert_eq!(s, OK, "{:?}", self.controller.messages());
+        assert_eq!(s, OK, "{:?}", self.controller.records());
         assert_eq!(
             self.plant
                 .set_real(&[p.vr("thrust"), p.vr("stern_plane"), p.vr("rudder")], &u),
@@ -90,10 +96,15 @@ pub struct ConcurrencyReport {
 /// more thread instantiates, errs and frees instances of both units; the trajectories must
 /// be bit-identical.
 pub fn concurrency(pairs: usize, threads: usize, steps: usize) -> ConcurrencyReport {
+    concurrency_of(Version::Fmi2, pairs, threads, steps)
+}
+
+/// [`concurrency`] through the units of FMI version `v`.
+pub fn concurrency_of(v: Version, pairs: usize, threads: usize, steps: usize) -> ConcurrencyReport {
     let t0 = Instant::now();
     let sequential: Vec<Vec<f64>> = (0..pairs)
         .map(|k| {
-            let mut p = Pair::new(k);
+            let mut p = Pair::of_version(v, k);
             for _ in 0..steps {
                 p.step();
             }
@@ -110,7 +121,7 @@ pub fn concurrency(pairs: usize, threads: usize, steps: usize) -> ConcurrencyRep
             std::thread::spawn(move || {
                 let mut mine: Vec<(usize, Pair)> = (th..pairs)
                     .step_by(threads)
-                    .map(|k| (k, Pair::new(k)))
+                    .map(|k| (k, Pair::of_version(v, k)))
                     .collect();
                 for _ in 0..steps {
                     for (_, p) in mine.iter_mut() {
@@ -128,8 +139,8 @@ pub fn concurrency(pairs: usize, threads: usize, steps: usize) -> ConcurrencyRep
         std::thread::spawn(move || {
             let mut n = 0;
             while !stop.load(std::sync::atomic::Ordering::Relaxed) {
-                for u in abi::units() {
-                    let i = u.instantiate("churn");
+                for plant in [true, false] {
+                    let i = v.instantiate(plant, "churn");
                     assert_eq!(i.do_step(0.0, 0.02), ERROR);
                     drop(i);
                 }

@@ -12,6 +12,15 @@ fn instances_on_threads_equal_one_at_a_time() {
     assert!(r.churn_cycles > 0);
 }
 
+#[test]
+fn fmi3_instances_on_threads_equal_one_at_a_time() {
+    let r = resources::concurrency_of(reliability::master::Version::Fmi3, 32, 8, 500);
+    println!("{r:?}");
+    assert_eq!(r.instances, 64);
+    assert_eq!(r.differing_pairs, 0, "{r:?}");
+    assert!(r.churn_cycles > 0);
+}
+
 /// Own test binary section: RSS is per process, and the other test of this file may run in
 /// parallel, so this one measures in a child process.
 #[test]
