@@ -313,7 +313,10 @@ fn run_report(args: &[String]) -> Result<(), String> {
          on {date} (do not edit; rerun it). Everything below goes through the real C ABI of the \
          packaged units: `target/fmu/auv_plant.fmu` and `auv_controller.fmu` are unzipped, their \
          libraries loaded with `dlopen`, every `fmi2*` function resolved with `dlsym` and called \
-         as a C master calls it (crate `reliability/`, harness in `reliability/src/abi.rs`).\n\n",
+         as a C master calls it (crate `reliability/`, harness in `reliability/src/abi.rs`). \
+         The physical faults and the concurrency run also through the FMI 3 archives \
+         (`<id>-fmi3.fmu`, `fmi3*` functions, harness in `reliability/src/abi3.rs`); the misuse \
+         suite, the state matrix and the fuzzer are FMI 2.\n\n",
         if with_valgrind { "" } else { " --no-valgrind" }
     ));
     md.push_str("## Summary\n\n| what | result |\n|---|---|\n");
