@@ -860,7 +860,8 @@ unsafe extern "C" fn log3(
     }
 }
 
-fn status3(s: fmi3::fmi3Status) -> fmi2Status {
+/// An FMI 3 status as the FMI 2 status of the same code.
+pub fn status3(s: fmi3::fmi3Status) -> fmi2Status {
     match s {
         fmi3::fmi3Status::OK => fmi2Status::OK,
         fmi3::fmi3Status::Warning => fmi2Status::Warning,
