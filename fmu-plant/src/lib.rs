@@ -53,8 +53,12 @@ pub mod vr {
 }
 
 const N_INPUTS: usize = 6;
+/// The inputs the vehicle is controlled by (thrust, stern plane, rudder): the first three.
+const N_CONTROLS: usize = 3;
 /// The smallest internal RK4 step (the `min` of `step`).
 const MIN_STEP: f64 = 1e-6;
+/// The internal RK4 step of a new instance, s.
+const DEFAULT_STEP: f64 = 0.02;
 /// The most RK4 steps one `fmi2DoStep` may take (about a second of work): a huge communication
 /// step is discarded instead of keeping the call busy for hours.
 const MAX_SUBSTEPS: f64 = 1e6;
@@ -124,74 +128,172 @@ static INITIAL_VRS: [u32; 12] = {
     a
 };
 
-const fn table() -> [Variable; N_VARIABLES] {
-    let mut t = [Variable::real_input("", 0, 0.0); N_VARIABLES];
+/// Where a variable's value lives in [`Plant`]. Every row of the table carries one, and get,
+/// set, FMU-state serialisation and the start values of a new instance all go through it, so a
+/// new variable is one row (and, for a new kind of value, one `Slot` arm).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Slot {
+    /// `inputs[i]` (thrust, fins, current).
+    Input(usize),
+    /// State `i`: the integrated state after initialization, the initial state before.
+    State(usize),
+    /// The derivative of state `i` (computed, never stored).
+    Derivative(usize),
+    /// `initial[i]`, the parameter `x0 … r0`.
+    InitialState(usize),
+    /// The internal RK4 step.
+    Step,
+    /// Vehicle coefficient `params[i]`, in `model::PARAMETERS` order.
+    Vehicle(usize),
+}
+
+/// One row of the plant's table: the FMI variable and where its value lives.
+#[derive(Clone, Copy, Debug)]
+struct Row {
+    variable: Variable,
+    slot: Slot,
+}
+
+const fn rows() -> [Row; N_VARIABLES] {
+    let mut t = [Row {
+        variable: Variable::real_input("", 0, 0.0),
+        slot: Slot::Step,
+    }; N_VARIABLES];
     let mut k = 0;
     let mut i = 0;
     while i < N_INPUTS {
-        t[k] = Variable::real_input(INPUT_NAMES[i], vr::INPUTS + i as u32, 0.0)
-            .unit(INPUT_UNITS[i])
-            .description(INPUT_DOCS[i]);
+        t[k] = Row {
+            variable: Variable::real_input(INPUT_NAMES[i], vr::INPUTS + i as u32, 0.0)
+                .unit(INPUT_UNITS[i])
+                .description(INPUT_DOCS[i]),
+            slot: Slot::Input(i),
+        };
         k += 1;
         i += 1;
     }
     i = 0;
     while i < 12 {
-        t[k] = Variable::real_output(STATE_NAMES[i], vr::OUTPUTS + i as u32, INITIAL_START[i])
+        t[k] = Row {
+            variable: Variable::real_output(
+                STATE_NAMES[i],
+                vr::OUTPUTS + i as u32,
+                INITIAL_START[i],
+            )
             .unit(STATE_UNITS[i])
             .nominal(1.0)
             .depends_on(&[])
             .initial_depends_on(std::slice::from_ref(&INITIAL_VRS[i]))
-            .description(STATE_DOCS[i]);
+            .description(STATE_DOCS[i]),
+            slot: Slot::State(i),
+        };
         k += 1;
         i += 1;
     }
     i = 0;
     while i < 12 {
-        t[k] = Variable::real_state_derivative(
-            DERIVATIVE_NAMES[i],
-            vr::DERIVATIVES + i as u32,
-            vr::OUTPUTS + i as u32,
-        )
-        .unit(DERIVATIVE_UNITS[i])
-        .description("time derivative of the state (Model Exchange)");
+        t[k] = Row {
+            variable: Variable::real_state_derivative(
+                DERIVATIVE_NAMES[i],
+                vr::DERIVATIVES + i as u32,
+                vr::OUTPUTS + i as u32,
+            )
+            .unit(DERIVATIVE_UNITS[i])
+            .description("time derivative of the state (Model Exchange)"),
+            slot: Slot::Derivative(i),
+        };
         k += 1;
         i += 1;
     }
     i = 0;
     while i < 12 {
-        t[k] = Variable::real_parameter(
-            INITIAL_NAMES[i],
-            vr::INITIAL_STATE + i as u32,
-            INITIAL_START[i],
-        )
-        .unit(STATE_UNITS[i])
-        .description("initial value of the state of the same name without the 0");
+        t[k] = Row {
+            variable: Variable::real_parameter(
+                INITIAL_NAMES[i],
+                vr::INITIAL_STATE + i as u32,
+                INITIAL_START[i],
+            )
+            .unit(STATE_UNITS[i])
+            .description("initial value of the state of the same name without the 0"),
+            slot: Slot::InitialState(i),
+        };
         k += 1;
         i += 1;
     }
-    t[k] = Variable::real_parameter("step", vr::STEP, 0.02)
-        .unit("s")
-        .min(MIN_STEP)
-        .description("internal RK4 step: each communication step is split into equal steps no longer than this");
+    t[k] = Row {
+        variable: Variable::real_parameter("step", vr::STEP, DEFAULT_STEP)
+            .unit("s")
+            .min(MIN_STEP)
+            .description("internal RK4 step: each communication step is split into equal steps no longer than this"),
+        slot: Slot::Step,
+    };
     k += 1;
     i = 0;
     while i < N_PARAMETERS {
-        t[k] = Variable::real_parameter(
-            PARAMETERS[i].name,
-            vr::PARAMETERS + i as u32,
-            REMUS100_VALUES[i],
-        )
-        .unit(PARAMETERS[i].unit)
-        .description(PARAMETERS[i].description);
+        t[k] = Row {
+            variable: Variable::real_parameter(
+                PARAMETERS[i].name,
+                vr::PARAMETERS + i as u32,
+                REMUS100_VALUES[i],
+            )
+            .unit(PARAMETERS[i].unit)
+            .description(PARAMETERS[i].description),
+            slot: Slot::Vehicle(i),
+        };
         k += 1;
         i += 1;
     }
     t
 }
 
+/// The plant's table: variables and where they live.
+static ROWS: [Row; N_VARIABLES] = rows();
+
 /// The variable table: the single source of value references, the XML and the docs.
-pub static VARIABLES: [Variable; N_VARIABLES] = table();
+pub static VARIABLES: [Variable; N_VARIABLES] = {
+    let mut v = [Variable::real_input("", 0, 0.0); N_VARIABLES];
+    let mut k = 0;
+    while k < N_VARIABLES {
+        v[k] = ROWS[k].variable;
+        k += 1;
+    }
+    v
+};
+
+/// The largest value reference of the table.
+const MAX_VR: usize = {
+    let mut m = 0;
+    let mut k = 0;
+    while k < N_VARIABLES {
+        let r = ROWS[k].variable.value_reference as usize;
+        if r > m {
+            m = r;
+        }
+        k += 1;
+    }
+    m
+};
+
+/// Value reference → position in [`ROWS`] (`u16::MAX`: none).
+static ROW_OF_VR: [u16; MAX_VR + 1] = {
+    let mut a = [u16::MAX; MAX_VR + 1];
+    let mut k = 0;
+    while k < N_VARIABLES {
+        a[ROWS[k].variable.value_reference as usize] = k as u16;
+        k += 1;
+    }
+    a
+};
+
+/// The row of value reference `r`.
+fn row(r: u32) -> Option<&'static Row> {
+    let k = *ROW_OF_VR.get(r as usize)?;
+    ROWS.get(k as usize)
+}
+
+/// The slot of value reference `r`.
+fn slot(r: u32) -> Option<Slot> {
+    row(r).map(|row| row.slot)
+}
 
 /// One plant instance.
 #[derive(Clone, Debug)]
@@ -208,9 +310,15 @@ pub struct Plant {
 }
 
 impl Plant {
-    fn input(&self) -> ([f64; 3], [f64; 3]) {
-        let i = &self.inputs;
-        ([i[0], i[1], i[2]], [i[3], i[4], i[5]])
+    /// The control inputs and the current (the table's first `N_CONTROLS` inputs, then the
+    /// current's north, east, down).
+    fn input(&self) -> ([f64; N_CONTROLS], [f64; 3]) {
+        let (u, c) = self.inputs.split_at(N_CONTROLS);
+        let mut controls = [0.0; N_CONTROLS];
+        let mut current = [0.0; 3];
+        controls.copy_from_slice(u);
+        current.copy_from_slice(c);
+        (controls, current)
     }
 
     /// The vehicle: after initialization the one built then; before (Initialization Mode, where
@@ -258,26 +366,21 @@ impl Plant {
         }
         let known: Vec<Known> = knowns
             .iter()
-            .map(|&r| {
-                if let Some(j) = index(r, vr::OUTPUTS, 12) {
-                    Ok(Known::State(j))
-                } else if let Some(j) = index(r, vr::INPUTS, 3) {
-                    Ok(Known::Input(j))
-                } else if index(r, vr::INPUTS + 3, 3).is_some() {
-                    Err(format!(
-                        "known {r} is an ocean-current input: derivatives with respect to the \
-                         current are not generated (use thrust, stern_plane, rudder or the states)"
-                    ))
-                } else {
-                    Err(format!(
-                        "known {r} is neither a state (11-22) nor a control input (1-3)"
-                    ))
-                }
+            .map(|&r| match slot(r) {
+                Some(Slot::State(j)) => Ok(Known::State(j)),
+                Some(Slot::Input(j)) if j < N_CONTROLS => Ok(Known::Input(j)),
+                Some(Slot::Input(_)) => Err(format!(
+                    "known {r} is an ocean-current input: derivatives with respect to the \
+                     current are not generated (use thrust, stern_plane, rudder or the states)"
+                )),
+                _ => Err(format!(
+                    "known {r} is neither a state (11-22) nor a control input (1-3)"
+                )),
             })
             .collect::<Result<_, _>>()?;
         let needs_lin = unknowns
             .iter()
-            .any(|&r| index(r, vr::DERIVATIVES, 12).is_some());
+            .any(|&r| matches!(slot(r), Some(Slot::Derivative(_))));
         let lin = if needs_lin {
             let (u, c) = self.input();
             Some(
@@ -290,35 +393,75 @@ impl Plant {
         };
         let mut jac = Vec::with_capacity(unknowns.len() * knowns.len());
         for &r in unknowns {
-            if let Some(i) = index(r, vr::DERIVATIVES, 12) {
-                let lin = lin.as_ref().ok_or("internal: no linearization")?;
-                for k in &known {
-                    jac.push(match *k {
-                        Known::State(j) => lin.dfdx[12 * i + j],
-                        Known::Input(j) => lin.dfdu[3 * i + j],
-                    });
+            match slot(r) {
+                Some(Slot::Derivative(i)) => {
+                    let lin = lin.as_ref().ok_or("internal: no linearization")?;
+                    for k in &known {
+                        jac.push(match *k {
+                            Known::State(j) => lin.dfdx[12 * i + j],
+                            Known::Input(j) => lin.dfdu[N_CONTROLS * i + j],
+                        });
+                    }
                 }
-            } else if let Some(i) = index(r, vr::OUTPUTS, 12) {
-                for k in &known {
-                    jac.push(match *k {
-                        Known::State(j) if j == i => 1.0,
-                        _ => 0.0,
-                    });
+                Some(Slot::State(i)) => {
+                    for k in &known {
+                        jac.push(match *k {
+                            Known::State(j) if j == i => 1.0,
+                            _ => 0.0,
+                        });
+                    }
                 }
-            } else {
-                return Err(format!(
-                    "unknown {r} is neither a state derivative (61-72) nor an output (11-22)"
-                ));
+                _ => {
+                    return Err(format!(
+                        "unknown {r} is neither a state derivative (61-72) nor an output (11-22)"
+                    ))
+                }
             }
         }
         Ok(jac)
     }
 }
 
-fn index(vr: u32, base: u32, len: usize) -> Option<usize> {
-    vr.checked_sub(base)
-        .map(|i| i as usize)
-        .filter(|&i| i < len)
+impl Plant {
+    /// The value in `slot`.
+    fn read(&self, slot: Slot) -> Result<f64, String> {
+        Ok(match slot {
+            Slot::State(i) => self.current_state()[i],
+            Slot::Derivative(i) => self.rhs()?[i],
+            other => self.stored(other),
+        })
+    }
+
+    /// The value kept in `slot` (for the states the integrated state, also before
+    /// initialization; the derivatives are computed, so nothing is kept: 0).
+    fn stored(&self, slot: Slot) -> f64 {
+        match slot {
+            Slot::Input(i) => self.inputs[i],
+            Slot::State(i) => self.state[i],
+            Slot::Derivative(_) => 0.0,
+            Slot::InitialState(i) => self.initial[i],
+            Slot::Step => self.step,
+            Slot::Vehicle(i) => self.params[i],
+        }
+    }
+
+    /// Store `v` in `slot` without checks (start values, deserialisation). The state slot
+    /// holds the integrated state; derivatives are computed, never stored.
+    fn store(&mut self, slot: Slot, v: f64) {
+        match slot {
+            Slot::Input(i) => self.inputs[i] = v,
+            Slot::State(i) => self.state[i] = v,
+            Slot::Derivative(_) => {}
+            Slot::InitialState(i) => self.initial[i] = v,
+            Slot::Step => self.step = v,
+            Slot::Vehicle(i) => self.params[i] = v,
+        }
+    }
+}
+
+/// Whether a slot is part of the serialized FMU state (everything but the derivatives).
+fn serialized(slot: Slot) -> bool {
+    !matches!(slot, Slot::Derivative(_))
 }
 
 impl CoSimModel for Plant {
@@ -339,40 +482,30 @@ impl CoSimModel for Plant {
     };
     const VARIABLES: &'static [Variable] = &VARIABLES;
 
+    /// Every value from its row's start value.
     fn new() -> Self {
-        let mut initial = [0.0; 12];
-        initial.copy_from_slice(&INITIAL_START);
-        Plant {
-            params: REMUS100_VALUES,
-            initial,
-            step: 0.02,
+        let mut p = Plant {
+            params: [0.0; N_PARAMETERS],
+            initial: [0.0; 12],
+            step: 0.0,
             inputs: [0.0; N_INPUTS],
-            state: initial,
+            state: [0.0; 12],
             vehicle: None,
             derivatives: Cell::new(None),
+        };
+        for row in &ROWS {
+            if let fmi_glue::VarKind::Real { start, .. } = row.variable.kind {
+                p.store(row.slot, start);
+            }
         }
+        p
     }
 
     fn get_real(&self, r: u32) -> Result<f64, String> {
-        if let Some(i) = index(r, vr::INPUTS, N_INPUTS) {
-            return Ok(self.inputs[i]);
+        match slot(r) {
+            Some(s) => self.read(s),
+            None => Err(no_such_variable(r)),
         }
-        if let Some(i) = index(r, vr::OUTPUTS, 12) {
-            return Ok(self.current_state()[i]);
-        }
-        if let Some(i) = index(r, vr::INITIAL_STATE, 12) {
-            return Ok(self.initial[i]);
-        }
-        if r == vr::STEP {
-            return Ok(self.step);
-        }
-        if let Some(i) = index(r, vr::PARAMETERS, N_PARAMETERS) {
-            return Ok(self.params[i]);
-        }
-        if let Some(i) = index(r, vr::DERIVATIVES, 12) {
-            return Ok(self.rhs()?[i]);
-        }
-        Err(no_such_variable(r))
     }
 
     fn calculate_values(&mut self, _log: &Logger) -> Result<(), ModelError> {
@@ -381,37 +514,24 @@ impl CoSimModel for Plant {
     }
 
     fn set_real(&mut self, r: u32, v: f64) -> Result<(), String> {
-        if let Some(i) = index(r, vr::INPUTS, N_INPUTS) {
-            if !v.is_finite() {
-                return Err(format!(
-                    "input `{}` must be finite, got {v}",
-                    INPUT_NAMES[i]
-                ));
-            }
-            self.inputs[i] = v;
-            return Ok(());
-        }
-        if !v.is_finite() {
-            return Err(format!(
+        let row = row(r).ok_or_else(|| no_such_variable(r))?;
+        match row.slot {
+            Slot::Input(_) if !v.is_finite() => Err(format!(
+                "input `{}` must be finite, got {v}",
+                row.variable.name
+            )),
+            Slot::State(_) | Slot::Derivative(_) => Err(no_such_variable(r)),
+            _ if !v.is_finite() => Err(format!(
                 "value reference {r}: parameters must be finite, got {v}"
-            ));
-        }
-        if let Some(i) = index(r, vr::INITIAL_STATE, 12) {
-            self.initial[i] = v;
-            return Ok(());
-        }
-        if r == vr::STEP {
-            if v < MIN_STEP {
-                return Err(format!("`step` must be at least {MIN_STEP} s, got {v}"));
+            )),
+            Slot::Step if v < MIN_STEP => {
+                Err(format!("`step` must be at least {MIN_STEP} s, got {v}"))
             }
-            self.step = v;
-            return Ok(());
+            s => {
+                self.store(s, v);
+                Ok(())
+            }
         }
-        if let Some(i) = index(r, vr::PARAMETERS, N_PARAMETERS) {
-            self.params[i] = v;
-            return Ok(());
-        }
-        Err(no_such_variable(r))
     }
 
     fn exit_initialization(&mut self, log: &Logger) -> Result<(), ModelError> {
@@ -468,55 +588,38 @@ impl CoSimModel for Plant {
         }
     }
 
+    /// The stored value of every row but the derivatives, in table order, then whether the
+    /// vehicle was built.
     fn serialize_state(&self) -> Result<Vec<u8>, String> {
         let mut w = StateWriter::new();
-        w.f64_slice(&self.params)
-            .f64_slice(&self.initial)
-            .f64(self.step)
-            .f64_slice(&self.inputs)
-            .f64_slice(&self.state)
-            .bool(self.vehicle.is_some());
+        for row in ROWS.iter().filter(|row| serialized(row.slot)) {
+            w.f64(self.stored(row.slot));
+        }
+        w.bool(self.vehicle.is_some());
         Ok(w.finish())
     }
 
     fn deserialize_state(bytes: &[u8]) -> Result<Self, String> {
         let mut r = StateReader::new(bytes);
-        let array = |v: Vec<f64>, what: &str| -> Result<Vec<f64>, String> {
-            if v.iter().all(|x| x.is_finite()) {
-                Ok(v)
-            } else {
-                Err(format!("serialized {what} is not finite"))
+        let mut p = Plant::new();
+        for row in ROWS.iter().filter(|row| serialized(row.slot)) {
+            let v = r.f64()?;
+            if !v.is_finite() {
+                return Err(format!(
+                    "serialized `{}` is not finite: {v}",
+                    row.variable.name
+                ));
             }
-        };
-        let params: [f64; N_PARAMETERS] = array(r.f64_vec()?, "parameters")?
-            .try_into()
-            .map_err(|_| "wrong parameter count in the serialized state".to_string())?;
-        let initial: State = array(r.f64_vec()?, "initial state")?
-            .try_into()
-            .map_err(|_| "wrong initial-state length".to_string())?;
-        let step = r.f64()?;
-        let inputs: [f64; N_INPUTS] = array(r.f64_vec()?, "inputs")?
-            .try_into()
-            .map_err(|_| "wrong input count".to_string())?;
-        let state: State = array(r.f64_vec()?, "state")?
-            .try_into()
-            .map_err(|_| "wrong state length".to_string())?;
+            p.store(row.slot, v);
+        }
         let initialised = r.bool()?;
         r.finish()?;
-        let vehicle = if initialised {
-            Some(Vehicle::new(VehicleParams::from_array(&params)).map_err(|e| e.to_string())?)
-        } else {
-            None
-        };
-        Ok(Plant {
-            params,
-            initial,
-            step,
-            inputs,
-            state,
-            vehicle,
-            derivatives: Cell::new(None),
-        })
+        if initialised {
+            p.vehicle = Some(
+                Vehicle::new(VehicleParams::from_array(&p.params)).map_err(|e| e.to_string())?,
+            );
+        }
+        Ok(p)
     }
 
     fn directional_derivative(
@@ -595,6 +698,80 @@ mod tests {
             .map(|v| v.name)
             .collect();
         assert_eq!(outputs, STATE_NAMES);
+    }
+
+    fn start(row: &Row) -> f64 {
+        match row.variable.kind {
+            fmi_glue::VarKind::Real { start, .. } => start,
+            _ => panic!("{} is not Real", row.variable.name),
+        }
+    }
+
+    /// The vehicle coefficients' start values are the model's REMUS 100 preset (parsed from
+    /// its TOML here, by name), each initial-state parameter starts where its output does, the
+    /// step is the default experiment's, and a new instance holds every start value.
+    #[test]
+    fn every_table_default_is_the_models_default() {
+        let preset = VehicleParams::remus100().to_array();
+        let plant = Plant::new();
+        let mut vehicle_rows = 0;
+        for row in &ROWS {
+            let name = row.variable.name;
+            match row.slot {
+                Slot::Vehicle(i) => {
+                    assert_eq!(PARAMETERS[i].name, name);
+                    assert_eq!(start(row), preset[i], "{name}");
+                    vehicle_rows += 1;
+                }
+                Slot::InitialState(i) => {
+                    let output = ROWS.iter().find(|r| r.slot == Slot::State(i)).unwrap();
+                    assert_eq!(start(row), start(output), "{name}");
+                }
+                Slot::Step => assert_eq!(
+                    start(row),
+                    Plant::INFO.default_experiment.unwrap().step_size
+                ),
+                Slot::Input(_) => assert_eq!(start(row), 0.0, "{name}"),
+                Slot::State(_) | Slot::Derivative(_) => {}
+            }
+            if !matches!(row.slot, Slot::Derivative(_)) {
+                assert_eq!(plant.get_real(row.variable.value_reference), Ok(start(row)));
+            }
+        }
+        assert_eq!(vehicle_rows, N_PARAMETERS);
+    }
+
+    /// Each settable row reaches its own slot: setting one changes that variable and no other.
+    #[test]
+    fn every_row_sets_and_gets_its_own_value() {
+        let settable: Vec<&Row> = ROWS
+            .iter()
+            .filter(|r| !matches!(r.slot, Slot::State(_) | Slot::Derivative(_)))
+            .collect();
+        let all = |p: &Plant| -> Vec<f64> {
+            settable
+                .iter()
+                .map(|r| p.get_real(r.variable.value_reference).unwrap())
+                .collect()
+        };
+        for (k, row) in settable.iter().enumerate() {
+            let mut p = Plant::new();
+            let before = all(&p);
+            let v = before[k] + 0.25 + k as f64;
+            p.set_real(row.variable.value_reference, v).unwrap();
+            let after = all(&p);
+            for (j, (a, b)) in before.iter().zip(&after).enumerate() {
+                let expect = if j == k { v } else { *a };
+                assert_eq!(
+                    *b, expect,
+                    "set {} changed {}",
+                    row.variable.name, settable[j].variable.name
+                );
+            }
+            // The serialized state carries it.
+            let q = Plant::deserialize_state(&p.serialize_state().unwrap()).unwrap();
+            assert_eq!(all(&q), after, "{}", row.variable.name);
+        }
     }
 
     fn initialised(x: State, u: [f64; 3]) -> Plant {
