@@ -493,15 +493,9 @@ impl<M: CoSimModel, S: Lifecycle> Instance<M, S> {
         seed: &[f64],
         out: &mut [f64],
     ) -> Res {
-        self.derivative_refs(unknowns, knowns)?;
-        if unknowns.is_empty() {
-            return Ok(Status::Ok);
-        }
-        self.refresh()?;
-        self.core
-            .model
-            .directional_derivative(unknowns, knowns, seed, out)?;
-        Ok(Status::Ok)
+        self.derivative(unknowns, knowns, !unknowns.is_empty(), |m| {
+            m.directional_derivative(unknowns, knowns, seed, out)
+        })
     }
 
     /// `fmi3GetAdjointDerivative`: `out = Jᵀ seed`.
@@ -512,14 +506,26 @@ impl<M: CoSimModel, S: Lifecycle> Instance<M, S> {
         seed: &[f64],
         out: &mut [f64],
     ) -> Res {
+        self.derivative(unknowns, knowns, !knowns.is_empty(), |m| {
+            m.adjoint_derivative(unknowns, knowns, seed, out)
+        })
+    }
+
+    /// Shared body of the two: Real references, then (if there is anything to compute) the
+    /// model at up-to-date values.
+    fn derivative(
+        &mut self,
+        unknowns: &[ValueReference],
+        knowns: &[ValueReference],
+        anything: bool,
+        compute: impl FnOnce(&mut M) -> Result<(), String>,
+    ) -> Res {
         self.derivative_refs(unknowns, knowns)?;
-        if knowns.is_empty() {
+        if !anything {
             return Ok(Status::Ok);
         }
         self.refresh()?;
-        self.core
-            .model
-            .adjoint_derivative(unknowns, knowns, seed, out)?;
+        compute(&mut self.core.model)?;
         Ok(Status::Ok)
     }
 

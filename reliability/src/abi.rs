@@ -234,6 +234,39 @@ pub fn units() -> [&'static Unit; 2] {
     [plant(), controller()]
 }
 
+/// Unpack the shared library `entry` of `archive` to a temporary file, `dlopen` it (never
+/// closed) and remove the file again; `tag` names the temporary directory. Returns the handle
+/// and where the file was.
+pub(crate) fn open_library(
+    archive: &Path,
+    entry: &str,
+    id: &str,
+    tag: &str,
+) -> Result<(*mut c_void, PathBuf), String> {
+    let so = read_entry(archive, entry)?;
+    let dir = std::env::temp_dir().join(format!("{tag}-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).map_err(|e| e.to_string())?;
+    let library = dir.join(format!("{id}.so"));
+    std::fs::write(&library, so).map_err(|e| e.to_string())?;
+    let path =
+        CString::new(library.to_str().ok_or("non-UTF-8 temp path")?).map_err(|e| e.to_string())?;
+    // SAFETY: loading a shared library runs its initialisers; these are our own units.
+    let lib = unsafe { libc::dlopen(path.as_ptr(), libc::RTLD_NOW | libc::RTLD_LOCAL) };
+    if lib.is_null() {
+        // SAFETY: dlerror returns a NUL-terminated string after a failed dlopen.
+        let why = unsafe { CStr::from_ptr(libc::dlerror()) };
+        return Err(format!(
+            "dlopen {}: {}",
+            library.display(),
+            why.to_string_lossy()
+        ));
+    }
+    // The mapping stays; the file is not needed any more.
+    let _ = std::fs::remove_file(&library);
+    let _ = std::fs::remove_dir(&dir);
+    Ok((lib, library))
+}
+
 pub(crate) fn read_entry(archive: &Path, name: &str) -> Result<Vec<u8>, String> {
     let file = std::fs::File::open(archive).map_err(|e| {
         format!(
@@ -310,27 +343,12 @@ impl Unit {
         let xml = read_entry(&archive, "modelDescription.xml")?;
         let xml = String::from_utf8(xml).map_err(|e| e.to_string())?;
         let (guid, vars) = parse_model_description(&xml)?;
-        let so = read_entry(&archive, &format!("binaries/linux64/{id}.so"))?;
-        let dir = std::env::temp_dir().join(format!("reliability-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).map_err(|e| e.to_string())?;
-        let library = dir.join(format!("{id}.so"));
-        std::fs::write(&library, so).map_err(|e| e.to_string())?;
-        let path = CString::new(library.to_str().ok_or("non-UTF-8 temp path")?)
-            .map_err(|e| e.to_string())?;
-        // SAFETY: loading a shared library runs its initialisers; these are our own units.
-        let lib = unsafe { libc::dlopen(path.as_ptr(), libc::RTLD_NOW | libc::RTLD_LOCAL) };
-        if lib.is_null() {
-            // SAFETY: dlerror returns a NUL-terminated string after a failed dlopen.
-            let why = unsafe { CStr::from_ptr(libc::dlerror()) };
-            return Err(format!(
-                "dlopen {}: {}",
-                library.display(),
-                why.to_string_lossy()
-            ));
-        }
-        // The mapping stays; the file is not needed any more.
-        let _ = std::fs::remove_file(&library);
-        let _ = std::fs::remove_dir(&dir);
+        let (lib, library) = open_library(
+            &archive,
+            &format!("binaries/linux64/{id}.so"),
+            id,
+            "reliability",
+        )?;
         // SAFETY: the symbols are FMI 2.0 functions with exactly the declared signatures.
         let api = unsafe { resolve(lib)? };
         Ok(Unit {

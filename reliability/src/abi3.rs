@@ -10,7 +10,7 @@ use std::ffi::{c_char, c_int, c_void, CStr, CString};
 use std::ptr;
 use std::sync::OnceLock;
 
-use crate::abi::{fmu_dir, read_entry, Log, Record, VarType, CONTROLLER, PLANT};
+use crate::abi::{fmu_dir, open_library, read_entry, Log, Record, VarType, CONTROLLER, PLANT};
 
 /// `fmi3Instance`, `fmi3FMUState`.
 pub type Handle = *mut c_void;
@@ -200,26 +200,12 @@ impl Unit {
         let xml = read_entry(&archive, "modelDescription.xml")?;
         let xml = String::from_utf8(xml).map_err(|e| e.to_string())?;
         let (token, model_exchange, vars) = parse_model_description(&xml)?;
-        let so = read_entry(&archive, &format!("binaries/x86_64-linux/{id}.so"))?;
-        let dir = std::env::temp_dir().join(format!("reliability3-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).map_err(|e| e.to_string())?;
-        let library = dir.join(format!("{id}.so"));
-        std::fs::write(&library, so).map_err(|e| e.to_string())?;
-        let path = CString::new(library.to_str().ok_or("non-UTF-8 temp path")?)
-            .map_err(|e| e.to_string())?;
-        // SAFETY: loading a shared library runs its initialisers; these are our own units.
-        let lib = unsafe { libc::dlopen(path.as_ptr(), libc::RTLD_NOW | libc::RTLD_LOCAL) };
-        if lib.is_null() {
-            // SAFETY: dlerror returns a NUL-terminated string after a failed dlopen.
-            let why = unsafe { CStr::from_ptr(libc::dlerror()) };
-            return Err(format!(
-                "dlopen {}: {}",
-                library.display(),
-                why.to_string_lossy()
-            ));
-        }
-        let _ = std::fs::remove_file(&library);
-        let _ = std::fs::remove_dir(&dir);
+        let (lib, _) = open_library(
+            &archive,
+            &format!("binaries/x86_64-linux/{id}.so"),
+            id,
+            "reliability3",
+        )?;
         let mut resolved = Vec::new();
         // SAFETY: the symbols are FMI 3.0 functions with exactly the declared signatures.
         let api = unsafe { resolve(lib, &mut resolved)? };
