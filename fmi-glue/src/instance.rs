@@ -85,6 +85,18 @@ pub(crate) trait Lifecycle: Copy + Eq + Send + std::fmt::Debug + 'static {
     const ERROR: Self;
     /// After a call returned Fatal.
     const FATAL: Self;
+    /// After `EnterInitializationMode`.
+    const INITIALIZATION_MODE: Self;
+    /// Co-Simulation after initialization and after a complete step.
+    const STEPPING: Self;
+    /// Co-Simulation after a discarded step (FMI 2: StepFailed; FMI 3: still Step Mode).
+    const AFTER_DISCARD: Self;
+    /// Model Exchange Event Mode.
+    const EVENT_MODE: Self;
+    /// Model Exchange Continuous-Time Mode.
+    const CONTINUOUS_TIME_MODE: Self;
+    /// After `Terminate`.
+    const TERMINATED: Self;
     /// Name used in messages.
     fn name(self) -> &'static str;
     /// Code used in serialized FMU states.
@@ -93,7 +105,93 @@ pub(crate) trait Lifecycle: Copy + Eq + Send + std::fmt::Debug + 'static {
     fn from_code(code: u16) -> Option<Self>;
     /// Which variable-settability rules apply in this state (None: nothing can be set).
     fn set_phase(self) -> Option<SetPhase>;
+    /// Every state, in the standard's order.
+    fn all() -> &'static [Self];
 }
+
+/// Generates a version's life-cycle state type: the `ModelState` enum (one bit per state, in
+/// the given order), `ALL_STATES`, `ModelState::name`, the `StateMask` set type and the
+/// [`Lifecycle`] implementation (which state follows initialization, a discarded step, ...,
+/// and which settability rules apply where).
+macro_rules! life_cycle_states {
+    (
+        magic: $magic:expr,
+        states: [$($(#[$doc:meta])* $state:ident = $bit:literal),* $(,)?],
+        instantiated: $inst:ident,
+        initialization_mode: $init:ident,
+        stepping: $step:ident,
+        after_discard: $discard:ident,
+        event_mode: $event:ident,
+        continuous_time_mode: $ct:ident,
+        terminated: $term:ident $(,)?
+    ) => {
+        /// Life-cycle state of an instance.
+        #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+        #[repr(u16)]
+        pub enum ModelState {
+            $($(#[$doc])* $state = 1 << $bit,)*
+        }
+
+        const ALL_STATES: [ModelState; [$(ModelState::$state),*].len()] = [$(ModelState::$state),*];
+
+        impl ModelState {
+            /// Name used in messages.
+            pub fn name(self) -> &'static str {
+                match self {
+                    $(ModelState::$state => stringify!($state),)*
+                }
+            }
+        }
+
+        impl $crate::instance::Lifecycle for ModelState {
+            const MAGIC: u64 = $magic;
+            const INSTANTIATED: Self = ModelState::$inst;
+            const ERROR: Self = ModelState::Error;
+            const FATAL: Self = ModelState::Fatal;
+            const INITIALIZATION_MODE: Self = ModelState::$init;
+            const STEPPING: Self = ModelState::$step;
+            const AFTER_DISCARD: Self = ModelState::$discard;
+            const EVENT_MODE: Self = ModelState::$event;
+            const CONTINUOUS_TIME_MODE: Self = ModelState::$ct;
+            const TERMINATED: Self = ModelState::$term;
+            fn name(self) -> &'static str {
+                ModelState::name(self)
+            }
+            fn code(self) -> u16 {
+                self as u16
+            }
+            fn from_code(code: u16) -> Option<ModelState> {
+                ALL_STATES.into_iter().find(|s| *s as u16 == code)
+            }
+            fn all() -> &'static [Self] {
+                &ALL_STATES
+            }
+            fn set_phase(self) -> Option<$crate::variables::SetPhase> {
+                use $crate::variables::SetPhase;
+                match self {
+                    ModelState::$inst => Some(SetPhase::Instantiated),
+                    ModelState::$init => Some(SetPhase::Initialization),
+                    ModelState::$step | ModelState::$event => Some(SetPhase::Stepping),
+                    ModelState::$ct => Some(SetPhase::ContinuousTime),
+                    _ => None,
+                }
+            }
+        }
+
+        /// A set of [`ModelState`]s.
+        #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+        pub struct StateMask(u16);
+
+        impl StateMask {
+            /// Whether `s` is in the set.
+            pub const fn contains(self, s: ModelState) -> bool {
+                self.0 & (s as u16) != 0
+            }
+        }
+    };
+}
+
+pub(crate) use life_cycle_states;
 
 /// An instance function of one FMI version, as data.
 pub(crate) trait ApiFunction: Copy {
@@ -434,6 +532,44 @@ impl<M: CoSimModel, S: Lifecycle> Instance<M, S> {
         Ok(v)
     }
 
+    /// The message of a value that cannot be read: the variable, the state and the model's reason.
+    pub fn read_error(&self, vr: ValueReference, v: &Variable, why: &str) -> String {
+        format!(
+            "value reference {vr} (\"{}\") cannot be read in state {}: {why}",
+            v.name,
+            self.core.state.name()
+        )
+    }
+
+    /// The variables a getter was asked for, for the message of a refused call: the first
+    /// few names (the pointer is only read if it passes the same checks as in the body).
+    ///
+    /// # Safety
+    /// As [`crate::core::in_slice`].
+    pub unsafe fn describe_vrs(&self, vrs: *const ValueReference, n: usize) -> Option<String> {
+        // SAFETY: forwarded contract.
+        let vrs = unsafe { crate::core::in_slice(vrs, n, "vr[]") }.ok()?;
+        const SHOWN: usize = 3;
+        let names: Vec<String> = vrs
+            .iter()
+            .take(SHOWN)
+            .map(
+                |&r| match self.index.get(r).and_then(|i| M::VARIABLES.get(i)) {
+                    Some(v) => format!("value reference {r} \"{}\"", v.name),
+                    None => format!("value reference {r}"),
+                },
+            )
+            .collect();
+        let more = vrs.len().saturating_sub(SHOWN);
+        (!names.is_empty()).then(|| {
+            let mut s = names.join(", ");
+            if more > 0 {
+                s.push_str(&format!(" and {more} more"));
+            }
+            s
+        })
+    }
+
     /// Call `calculate_values` if something changed.
     pub fn refresh(&mut self) -> Result<(), Fail> {
         if self.dirty {
@@ -480,6 +616,7 @@ impl<M: CoSimModel, S: Lifecycle> Instance<M, S> {
 pub(crate) unsafe fn dispatch<M: CoSimModel, F: ApiFunction>(
     handle: usize,
     f: F,
+    subject: impl FnOnce(&Instance<M, F::State>) -> Option<String>,
     body: impl FnOnce(&mut Instance<M, F::State>) -> Res,
 ) -> Option<Status> {
     // SAFETY: FMI forbids concurrent calls on one instance, so no other reference exists.
@@ -502,12 +639,19 @@ pub(crate) unsafe fn dispatch<M: CoSimModel, F: ApiFunction>(
         inst.logger.status(Status::Error, m);
         Status::Error
     } else if !f.allowed_in(inst.core.state) {
+        let allowed: Vec<&str> = <F::State as Lifecycle>::all()
+            .iter()
+            .filter(|s| f.allowed_in(**s))
+            .map(|s| s.name())
+            .collect();
+        let subject = subject(inst).map(|s| format!(" ({s})")).unwrap_or_default();
         inst.logger.status(
             Status::Error,
             format_args!(
-                "Illegal call sequence: {} is not allowed in state {}",
+                "Illegal call sequence: {} is not allowed in state {}{subject}; the standard allows it in {}",
                 f.name(),
-                inst.core.state.name()
+                inst.core.state.name(),
+                allowed.join(", ")
             ),
         );
         Status::Error

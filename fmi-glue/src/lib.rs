@@ -72,6 +72,7 @@
 #![warn(missing_docs)]
 
 pub mod build_support;
+mod core;
 #[cfg(feature = "demo")]
 pub mod demo;
 pub mod fmi2;
@@ -79,6 +80,7 @@ pub mod fmi3;
 mod instance;
 mod logger;
 mod model;
+mod shared_api;
 pub mod state_bytes;
 pub mod token;
 pub mod variables;

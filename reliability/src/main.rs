@@ -263,12 +263,21 @@ fn run_report(args: &[String]) -> Result<(), String> {
     eprintln!("physical faults ...");
     let phys = physical::run();
     let phys_ok = phys.iter().filter(|o| o.pass).count();
+    // The same scenarios through the FMI 3 archives: passing, and ending as through FMI 2.
+    let phys3 = physical::run_version(reliability::master::Version::Fmi3);
+    let phys3_ok = phys3.iter().filter(|o| o.pass).count();
+    let phys3_same = phys
+        .iter()
+        .zip(&phys3)
+        .filter(|(a, b)| (a.ok_steps, a.last, &a.at) == (b.ok_steps, b.last, &b.at))
+        .count();
 
     eprintln!("fuzzing for {fuzz_seconds} s ...");
     let fz = fuzz_for(fuzz_seconds, 1_000)?;
 
     eprintln!("64 instances on 8 threads ...");
     let conc = resources::concurrency(32, 8, 500);
+    let conc3 = resources::concurrency_of(reliability::master::Version::Fmi3, 32, 8, 500);
 
     eprintln!("{n_cycles} instantiate/free cycles ...");
     let exe = std::env::current_exe().map_err(|e| e.to_string())?;
@@ -304,7 +313,10 @@ fn run_report(args: &[String]) -> Result<(), String> {
          on {date} (do not edit; rerun it). Everything below goes through the real C ABI of the \
          packaged units: `target/fmu/auv_plant.fmu` and `auv_controller.fmu` are unzipped, their \
          libraries loaded with `dlopen`, every `fmi2*` function resolved with `dlsym` and called \
-         as a C master calls it (crate `reliability/`, harness in `reliability/src/abi.rs`).\n\n",
+         as a C master calls it (crate `reliability/`, harness in `reliability/src/abi.rs`). \
+         The physical faults and the concurrency run also through the FMI 3 archives \
+         (`<id>-fmi3.fmu`, `fmi3*` functions, harness in `reliability/src/abi3.rs`); the misuse \
+         suite, the state matrix and the fuzzer are FMI 2.\n\n",
         if with_valgrind { "" } else { " --no-valgrind" }
     ));
     md.push_str("## Summary\n\n| what | result |\n|---|---|\n");
@@ -322,8 +334,9 @@ fn run_report(args: &[String]) -> Result<(), String> {
         if m.bystander_equal { "equal to" } else { "**differs from**" }
     ));
     md.push_str(&format!(
-        "| physical-fault scenarios | {phys_ok} of {} as required (finite outputs after every fmi2OK; fmi2Discard/fmi2Error with a reason otherwise) |\n",
-        phys.len()
+        "| physical-fault scenarios | {phys_ok} of {} as required (finite outputs after every fmi2OK; fmi2Discard/fmi2Error with a reason otherwise); through FMI 3: {phys3_ok} of {} as required, {phys3_same} ending with the same steps and status as through FMI 2 |\n",
+        phys.len(),
+        phys3.len()
     ));
     let st = &fz.stats.statuses;
     md.push_str(&format!(
@@ -352,6 +365,12 @@ fn run_report(args: &[String]) -> Result<(), String> {
         conc.churn_cycles,
         conc.differing_pairs,
         conc.instances / 2
+    ));
+    md.push_str(&format!(
+        "| concurrency, FMI 3 archives | the same: {} of {} loops differ from one-at-a-time (bitwise), {} churn cycles |\n",
+        conc3.differing_pairs,
+        conc3.instances / 2,
+        conc3.churn_cycles
     ));
     if cyc.len() == 4 {
         md.push_str(&format!(
@@ -392,6 +411,9 @@ fn run_report(args: &[String]) -> Result<(), String> {
         && cells_ok == cells
         && m.bystander_equal
         && phys_ok == phys.len()
+        && phys3_ok == phys3.len()
+        && phys3_same == phys.len()
+        && conc3.differing_pairs == 0
         && fz.stats.violations.is_empty()
         && fz.crashes.is_empty()
         && conc.differing_pairs == 0

@@ -6,78 +6,40 @@
 //! Reference-FMUs fold them into Terminated/StartAndEnd).
 
 use crate::instance::Interface;
-use crate::variables::SetPhase;
 
-/// Life-cycle state of an instance.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-#[repr(u16)]
-pub enum ModelState {
-    /// After `fmi2Instantiate` / `fmi2Reset`.
-    Instantiated = 1 << 0,
-    /// After `fmi2EnterInitializationMode`.
-    InitializationMode = 1 << 1,
-    /// Model Exchange event mode (after `fmi2ExitInitializationMode` / `fmi2EnterEventMode`).
-    EventMode = 1 << 2,
-    /// Model Exchange continuous-time mode (after `fmi2EnterContinuousTimeMode`).
-    ContinuousTimeMode = 1 << 3,
-    /// After `fmi2ExitInitializationMode` or a successful `fmi2DoStep`.
-    StepComplete = 1 << 4,
-    /// Asynchronous step running (never entered: steps are synchronous).
-    StepInProgress = 1 << 5,
-    /// After `fmi2DoStep` returned `fmi2Discard`.
-    StepFailed = 1 << 6,
-    /// After `fmi2CancelStep` (never entered).
-    StepCanceled = 1 << 7,
-    /// After `fmi2Terminate`.
-    Terminated = 1 << 8,
-    /// After a call returned `fmi2Error`.
-    Error = 1 << 9,
-    /// After a call returned `fmi2Fatal`.
-    Fatal = 1 << 10,
-}
-
-impl ModelState {
-    /// Name used in messages.
-    pub fn name(self) -> &'static str {
-        match self {
-            ModelState::Instantiated => "Instantiated",
-            ModelState::InitializationMode => "InitializationMode",
-            ModelState::EventMode => "EventMode",
-            ModelState::ContinuousTimeMode => "ContinuousTimeMode",
-            ModelState::StepComplete => "StepComplete",
-            ModelState::StepInProgress => "StepInProgress",
-            ModelState::StepFailed => "StepFailed",
-            ModelState::StepCanceled => "StepCanceled",
-            ModelState::Terminated => "Terminated",
-            ModelState::Error => "Error",
-            ModelState::Fatal => "Fatal",
-        }
-    }
-}
-
-impl crate::instance::Lifecycle for ModelState {
-    const MAGIC: u64 = 0x464d_4932_474c_5545; // "FMI2GLUE"
-    const INSTANTIATED: Self = ModelState::Instantiated;
-    const ERROR: Self = ModelState::Error;
-    const FATAL: Self = ModelState::Fatal;
-    fn name(self) -> &'static str {
-        ModelState::name(self)
-    }
-    fn code(self) -> u16 {
-        self as u16
-    }
-    fn from_code(code: u16) -> Option<ModelState> {
-        ALL_STATES.into_iter().find(|s| *s as u16 == code)
-    }
-    fn set_phase(self) -> Option<SetPhase> {
-        match self {
-            ModelState::Instantiated => Some(SetPhase::Instantiated),
-            ModelState::InitializationMode => Some(SetPhase::Initialization),
-            ModelState::StepComplete | ModelState::EventMode => Some(SetPhase::Stepping),
-            ModelState::ContinuousTimeMode => Some(SetPhase::ContinuousTime),
-            _ => None,
-        }
-    }
+crate::instance::life_cycle_states! {
+    magic: 0x464d_4932_474c_5545, // "FMI2GLUE"
+    states: [
+        /// After `fmi2Instantiate` / `fmi2Reset`.
+        Instantiated = 0,
+        /// After `fmi2EnterInitializationMode`.
+        InitializationMode = 1,
+        /// Model Exchange event mode (after `fmi2ExitInitializationMode` / `fmi2EnterEventMode`).
+        EventMode = 2,
+        /// Model Exchange continuous-time mode (after `fmi2EnterContinuousTimeMode`).
+        ContinuousTimeMode = 3,
+        /// After `fmi2ExitInitializationMode` or a successful `fmi2DoStep`.
+        StepComplete = 4,
+        /// Asynchronous step running (never entered: steps are synchronous).
+        StepInProgress = 5,
+        /// After `fmi2DoStep` returned `fmi2Discard`.
+        StepFailed = 6,
+        /// After `fmi2CancelStep` (never entered).
+        StepCanceled = 7,
+        /// After `fmi2Terminate`.
+        Terminated = 8,
+        /// After a call returned `fmi2Error`.
+        Error = 9,
+        /// After a call returned `fmi2Fatal`.
+        Fatal = 10,
+    ],
+    instantiated: Instantiated,
+    initialization_mode: InitializationMode,
+    stepping: StepComplete,
+    after_discard: StepFailed,
+    event_mode: EventMode,
+    continuous_time_mode: ContinuousTimeMode,
+    terminated: Terminated,
 }
 
 impl crate::instance::ApiFunction for Fmi2Function {
@@ -111,82 +73,89 @@ impl crate::instance::ApiFunction for Fmi2Function {
     }
 }
 
-const ALL_STATES: [ModelState; 11] = [
-    ModelState::Instantiated,
-    ModelState::InitializationMode,
-    ModelState::EventMode,
-    ModelState::ContinuousTimeMode,
-    ModelState::StepComplete,
-    ModelState::StepInProgress,
-    ModelState::StepFailed,
-    ModelState::StepCanceled,
-    ModelState::Terminated,
-    ModelState::Error,
-    ModelState::Fatal,
-];
-
-/// A set of [`ModelState`]s.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct StateMask(u16);
-
-impl StateMask {
-    /// Whether `s` is in the set.
-    pub const fn contains(self, s: ModelState) -> bool {
-        self.0 & (s as u16) != 0
-    }
-}
-
 macro_rules! mask {
     ($($s:ident)|*) => { StateMask(0 $(| ModelState::$s as u16)*) };
 }
 
-/// Every FMI 2.0 function that takes an instance.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-#[allow(missing_docs)]
-pub enum Fmi2Function {
-    SetDebugLogging,
-    FreeInstance,
-    SetupExperiment,
-    EnterInitializationMode,
-    ExitInitializationMode,
-    Terminate,
-    Reset,
-    GetReal,
-    GetInteger,
-    GetBoolean,
-    GetString,
-    SetReal,
-    SetInteger,
-    SetBoolean,
-    SetString,
-    GetFMUstate,
-    SetFMUstate,
-    FreeFMUstate,
-    SerializedFMUstateSize,
-    SerializeFMUstate,
-    DeSerializeFMUstate,
-    GetDirectionalDerivative,
-    // Co-Simulation
-    SetRealInputDerivatives,
-    GetRealOutputDerivatives,
-    DoStep,
-    CancelStep,
-    GetStatus,
-    GetRealStatus,
-    GetIntegerStatus,
-    GetBooleanStatus,
-    GetStringStatus,
-    // Model Exchange
-    EnterEventMode,
-    NewDiscreteStates,
-    EnterContinuousTimeMode,
-    CompletedIntegratorStep,
-    SetTime,
-    SetContinuousStates,
-    GetDerivatives,
-    GetEventIndicators,
-    GetContinuousStates,
-    GetNominalsOfContinuousStates,
+/// The one list of FMI 2.0 functions: the instance-less ones, then every function that takes
+/// an instance (each C name is `fmi2` + the variant name). It generates [`Fmi2Function`], its
+/// names ([`Fmi2Function::name`], used in the state-machine messages), [`Fmi2Function::ALL`]
+/// and [`crate::fmi2::EXPORTED_FUNCTIONS`] (which the packager checks built binaries against
+/// and the tests check the export macro against).
+macro_rules! fmi2_functions {
+    (without_instance: [$($free:ident),*], with_instance: [$($variant:ident),* $(,)?] $(,)?) => {
+        /// Every FMI 2.0 function that takes an instance.
+        #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+        #[allow(missing_docs)]
+        pub enum Fmi2Function {
+            $($variant),*
+        }
+
+        impl Fmi2Function {
+            /// Every function that takes an instance, in the standard's order.
+            pub const ALL: &'static [Fmi2Function] = &[$(Fmi2Function::$variant),*];
+
+            /// The C name, e.g. `fmi2DoStep`.
+            pub fn name(self) -> &'static str {
+                match self {
+                    $(Fmi2Function::$variant => concat!("fmi2", stringify!($variant))),*
+                }
+            }
+        }
+
+        /// The names of every FMI 2.0 function [`crate::export_fmi2!`] exports.
+        pub const EXPORTED_FUNCTIONS: &[&str] = &[
+            $(concat!("fmi2", stringify!($free)),)*
+            $(concat!("fmi2", stringify!($variant))),*
+        ];
+    };
+}
+
+fmi2_functions! {
+    without_instance: [GetTypesPlatform, GetVersion, Instantiate],
+    with_instance: [
+        SetDebugLogging,
+        FreeInstance,
+        SetupExperiment,
+        EnterInitializationMode,
+        ExitInitializationMode,
+        Terminate,
+        Reset,
+        GetReal,
+        GetInteger,
+        GetBoolean,
+        GetString,
+        SetReal,
+        SetInteger,
+        SetBoolean,
+        SetString,
+        GetFMUstate,
+        SetFMUstate,
+        FreeFMUstate,
+        SerializedFMUstateSize,
+        SerializeFMUstate,
+        DeSerializeFMUstate,
+        GetDirectionalDerivative,
+        SetRealInputDerivatives,
+        GetRealOutputDerivatives,
+        DoStep,
+        CancelStep,
+        GetStatus,
+        GetRealStatus,
+        GetIntegerStatus,
+        GetBooleanStatus,
+        GetStringStatus,
+        EnterEventMode,
+        NewDiscreteStates,
+        EnterContinuousTimeMode,
+        CompletedIntegratorStep,
+        SetTime,
+        SetContinuousStates,
+        GetDerivatives,
+        GetEventIndicators,
+        GetContinuousStates,
+        GetNominalsOfContinuousStates,
+    ],
 }
 
 const ANY: StateMask = mask!(
@@ -226,54 +195,6 @@ const GETTERS: StateMask = mask!(
 const CS_STATUS: StateMask = mask!(StepComplete | StepInProgress | StepFailed | Terminated);
 
 impl Fmi2Function {
-    /// The C name, e.g. `fmi2DoStep`.
-    pub fn name(self) -> &'static str {
-        use Fmi2Function::*;
-        match self {
-            SetDebugLogging => "fmi2SetDebugLogging",
-            FreeInstance => "fmi2FreeInstance",
-            SetupExperiment => "fmi2SetupExperiment",
-            EnterInitializationMode => "fmi2EnterInitializationMode",
-            ExitInitializationMode => "fmi2ExitInitializationMode",
-            Terminate => "fmi2Terminate",
-            Reset => "fmi2Reset",
-            GetReal => "fmi2GetReal",
-            GetInteger => "fmi2GetInteger",
-            GetBoolean => "fmi2GetBoolean",
-            GetString => "fmi2GetString",
-            SetReal => "fmi2SetReal",
-            SetInteger => "fmi2SetInteger",
-            SetBoolean => "fmi2SetBoolean",
-            SetString => "fmi2SetString",
-            GetFMUstate => "fmi2GetFMUstate",
-            SetFMUstate => "fmi2SetFMUstate",
-            FreeFMUstate => "fmi2FreeFMUstate",
-            SerializedFMUstateSize => "fmi2SerializedFMUstateSize",
-            SerializeFMUstate => "fmi2SerializeFMUstate",
-            DeSerializeFMUstate => "fmi2DeSerializeFMUstate",
-            GetDirectionalDerivative => "fmi2GetDirectionalDerivative",
-            SetRealInputDerivatives => "fmi2SetRealInputDerivatives",
-            GetRealOutputDerivatives => "fmi2GetRealOutputDerivatives",
-            DoStep => "fmi2DoStep",
-            CancelStep => "fmi2CancelStep",
-            GetStatus => "fmi2GetStatus",
-            GetRealStatus => "fmi2GetRealStatus",
-            GetIntegerStatus => "fmi2GetIntegerStatus",
-            GetBooleanStatus => "fmi2GetBooleanStatus",
-            GetStringStatus => "fmi2GetStringStatus",
-            EnterEventMode => "fmi2EnterEventMode",
-            NewDiscreteStates => "fmi2NewDiscreteStates",
-            EnterContinuousTimeMode => "fmi2EnterContinuousTimeMode",
-            CompletedIntegratorStep => "fmi2CompletedIntegratorStep",
-            SetTime => "fmi2SetTime",
-            SetContinuousStates => "fmi2SetContinuousStates",
-            GetDerivatives => "fmi2GetDerivatives",
-            GetEventIndicators => "fmi2GetEventIndicators",
-            GetContinuousStates => "fmi2GetContinuousStates",
-            GetNominalsOfContinuousStates => "fmi2GetNominalsOfContinuousStates",
-        }
-    }
-
     /// The states in which the function may be called.
     pub fn allowed(self) -> StateMask {
         use Fmi2Function::*;

@@ -10,162 +10,154 @@
 //! master learns the reached time from `lastSuccessfulTime`.
 
 use crate::instance::Interface;
-use crate::variables::SetPhase;
 
-/// Life-cycle state of an FMI 3 instance.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-#[repr(u16)]
-pub enum ModelState {
-    /// After instantiation / `fmi3Reset`.
-    Instantiated = 1 << 0,
-    /// Configuration Mode (never entered: no structural parameters).
-    ConfigurationMode = 1 << 1,
-    /// After `fmi3EnterInitializationMode`.
-    InitializationMode = 1 << 2,
-    /// Event Mode (Model Exchange after initialization and `fmi3EnterEventMode`).
-    EventMode = 1 << 3,
-    /// Continuous-Time Mode (Model Exchange).
-    ContinuousTimeMode = 1 << 4,
-    /// Step Mode (Co-Simulation after initialization).
-    StepMode = 1 << 5,
-    /// Intermediate Update Mode (never entered).
-    IntermediateUpdateMode = 1 << 6,
-    /// Clock Activation Mode (never entered).
-    ClockActivationMode = 1 << 7,
-    /// Reconfiguration Mode (never entered).
-    ReconfigurationMode = 1 << 8,
-    /// After `fmi3Terminate`.
-    Terminated = 1 << 9,
-    /// After a call returned `fmi3Error`.
-    Error = 1 << 10,
-    /// After a call returned `fmi3Fatal`.
-    Fatal = 1 << 11,
-}
-
-const ALL_STATES: [ModelState; 12] = [
-    ModelState::Instantiated,
-    ModelState::ConfigurationMode,
-    ModelState::InitializationMode,
-    ModelState::EventMode,
-    ModelState::ContinuousTimeMode,
-    ModelState::StepMode,
-    ModelState::IntermediateUpdateMode,
-    ModelState::ClockActivationMode,
-    ModelState::ReconfigurationMode,
-    ModelState::Terminated,
-    ModelState::Error,
-    ModelState::Fatal,
-];
-
-impl ModelState {
-    /// Name used in messages.
-    pub fn name(self) -> &'static str {
-        match self {
-            ModelState::Instantiated => "Instantiated",
-            ModelState::ConfigurationMode => "ConfigurationMode",
-            ModelState::InitializationMode => "InitializationMode",
-            ModelState::EventMode => "EventMode",
-            ModelState::ContinuousTimeMode => "ContinuousTimeMode",
-            ModelState::StepMode => "StepMode",
-            ModelState::IntermediateUpdateMode => "IntermediateUpdateMode",
-            ModelState::ClockActivationMode => "ClockActivationMode",
-            ModelState::ReconfigurationMode => "ReconfigurationMode",
-            ModelState::Terminated => "Terminated",
-            ModelState::Error => "Error",
-            ModelState::Fatal => "Fatal",
-        }
-    }
-}
-
-impl crate::instance::Lifecycle for ModelState {
-    const MAGIC: u64 = 0x464d_4933_474c_5545; // "FMI3GLUE"
-    const INSTANTIATED: Self = ModelState::Instantiated;
-    const ERROR: Self = ModelState::Error;
-    const FATAL: Self = ModelState::Fatal;
-    fn name(self) -> &'static str {
-        ModelState::name(self)
-    }
-    fn code(self) -> u16 {
-        self as u16
-    }
-    fn from_code(code: u16) -> Option<ModelState> {
-        ALL_STATES.into_iter().find(|s| *s as u16 == code)
-    }
-    fn set_phase(self) -> Option<SetPhase> {
-        match self {
-            ModelState::Instantiated => Some(SetPhase::Instantiated),
-            ModelState::InitializationMode => Some(SetPhase::Initialization),
-            ModelState::StepMode | ModelState::EventMode => Some(SetPhase::Stepping),
-            ModelState::ContinuousTimeMode => Some(SetPhase::ContinuousTime),
-            _ => None,
-        }
-    }
-}
-
-/// A set of [`ModelState`]s.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct StateMask(u16);
-
-impl StateMask {
-    /// Whether `s` is in the set.
-    pub const fn contains(self, s: ModelState) -> bool {
-        self.0 & (s as u16) != 0
-    }
+crate::instance::life_cycle_states! {
+    magic: 0x464d_4933_474c_5545, // "FMI3GLUE"
+    states: [
+        /// After instantiation / `fmi3Reset`.
+        Instantiated = 0,
+        /// Configuration Mode (never entered: no structural parameters).
+        ConfigurationMode = 1,
+        /// After `fmi3EnterInitializationMode`.
+        InitializationMode = 2,
+        /// Event Mode (Model Exchange after initialization and `fmi3EnterEventMode`).
+        EventMode = 3,
+        /// Continuous-Time Mode (Model Exchange).
+        ContinuousTimeMode = 4,
+        /// Step Mode (Co-Simulation after initialization).
+        StepMode = 5,
+        /// Intermediate Update Mode (never entered).
+        IntermediateUpdateMode = 6,
+        /// Clock Activation Mode (never entered).
+        ClockActivationMode = 7,
+        /// Reconfiguration Mode (never entered).
+        ReconfigurationMode = 8,
+        /// After `fmi3Terminate`.
+        Terminated = 9,
+        /// After a call returned `fmi3Error`.
+        Error = 10,
+        /// After a call returned `fmi3Fatal`.
+        Fatal = 11,
+    ],
+    instantiated: Instantiated,
+    initialization_mode: InitializationMode,
+    stepping: StepMode,
+    after_discard: StepMode,
+    event_mode: EventMode,
+    continuous_time_mode: ContinuousTimeMode,
+    terminated: Terminated,
 }
 
 macro_rules! mask {
     ($($s:ident)|*) => { StateMask(0 $(| ModelState::$s as u16)*) };
 }
 
-/// Every FMI 3.0 function that takes an instance.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-#[allow(missing_docs)]
-pub enum Fmi3Function {
-    SetDebugLogging,
-    FreeInstance,
-    EnterInitializationMode,
-    ExitInitializationMode,
-    EnterEventMode,
-    Terminate,
-    Reset,
-    /// `fmi3GetFloat64` and the other getters of value types (Float32 … UInt64, Boolean,
-    /// String, Binary).
-    Get(&'static str),
-    /// The setters of value types.
-    Set(&'static str),
-    GetNumberOfVariableDependencies,
-    GetVariableDependencies,
-    GetFMUState,
-    SetFMUState,
-    FreeFMUState,
-    SerializedFMUStateSize,
-    SerializeFMUState,
-    DeserializeFMUState,
-    GetDirectionalDerivative,
-    GetAdjointDerivative,
-    EnterConfigurationMode,
-    ExitConfigurationMode,
-    /// Clock functions (`fmi3GetClock`, `fmi3SetClock`, intervals, shifts).
-    Clock(&'static str),
-    EvaluateDiscreteStates,
-    UpdateDiscreteStates,
-    // Model Exchange
-    EnterContinuousTimeMode,
-    CompletedIntegratorStep,
-    SetTime,
-    SetContinuousStates,
-    GetContinuousStateDerivatives,
-    GetEventIndicators,
-    GetContinuousStates,
-    GetNominalsOfContinuousStates,
-    GetNumberOfEventIndicators,
-    GetNumberOfContinuousStates,
-    // Co-Simulation
-    EnterStepMode,
-    GetOutputDerivatives,
-    DoStep,
-    // Scheduled Execution
-    ActivateModelPartition,
+/// The one list of FMI 3.0 functions: the instance-less ones, the ones that take an instance
+/// (C name `fmi3` + the variant name), the value types (a getter and a setter each) and the
+/// clock functions. It generates [`Fmi3Function`], [`Fmi3Function::name`] (used in the
+/// state-machine messages) and [`crate::fmi3::EXPORTED_FUNCTIONS`] (which the packager checks
+/// built binaries against and the tests check the export macro against).
+macro_rules! fmi3_functions {
+    (
+        without_instance: [$($free:ident),* $(,)?],
+        with_instance: [$($variant:ident),* $(,)?],
+        value_types: [$($ty:ident),* $(,)?],
+        clock: [$($clock:ident),* $(,)?] $(,)?
+    ) => {
+        /// Every FMI 3.0 function that takes an instance.
+        #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+        #[allow(missing_docs)]
+        pub enum Fmi3Function {
+            $($variant,)*
+            /// `fmi3GetFloat64` and the other getters of value types (Float32 … UInt64,
+            /// Boolean, String, Binary).
+            Get(&'static str),
+            /// The setters of value types.
+            Set(&'static str),
+            /// Clock functions (`fmi3GetClock`, `fmi3SetClock`, intervals, shifts).
+            Clock(&'static str),
+        }
+
+        impl Fmi3Function {
+            /// The C name, e.g. `fmi3DoStep`.
+            pub fn name(self) -> &'static str {
+                match self {
+                    $(Fmi3Function::$variant => concat!("fmi3", stringify!($variant)),)*
+                    Fmi3Function::Get(name) | Fmi3Function::Set(name) | Fmi3Function::Clock(name) => name,
+                }
+            }
+        }
+
+        /// The names of every FMI 3.0 function [`crate::export_fmi3!`] exports.
+        pub const EXPORTED_FUNCTIONS: &[&str] = &[
+            $(concat!("fmi3", stringify!($free)),)*
+            $(concat!("fmi3", stringify!($variant)),)*
+            $(concat!("fmi3Get", stringify!($ty)), concat!("fmi3Set", stringify!($ty)),)*
+            $(concat!("fmi3", stringify!($clock)),)*
+        ];
+    };
+}
+
+fmi3_functions! {
+    without_instance: [
+        GetVersion,
+        InstantiateModelExchange,
+        InstantiateCoSimulation,
+        InstantiateScheduledExecution,
+    ],
+    with_instance: [
+        SetDebugLogging,
+        FreeInstance,
+        EnterInitializationMode,
+        ExitInitializationMode,
+        EnterEventMode,
+        Terminate,
+        Reset,
+        GetNumberOfVariableDependencies,
+        GetVariableDependencies,
+        GetFMUState,
+        SetFMUState,
+        FreeFMUState,
+        SerializedFMUStateSize,
+        SerializeFMUState,
+        DeserializeFMUState,
+        GetDirectionalDerivative,
+        GetAdjointDerivative,
+        EnterConfigurationMode,
+        ExitConfigurationMode,
+        EvaluateDiscreteStates,
+        UpdateDiscreteStates,
+        EnterContinuousTimeMode,
+        CompletedIntegratorStep,
+        SetTime,
+        SetContinuousStates,
+        GetContinuousStateDerivatives,
+        GetEventIndicators,
+        GetContinuousStates,
+        GetNominalsOfContinuousStates,
+        GetNumberOfEventIndicators,
+        GetNumberOfContinuousStates,
+        EnterStepMode,
+        GetOutputDerivatives,
+        DoStep,
+        ActivateModelPartition,
+    ],
+    value_types: [
+        Float32, Float64, Int8, UInt8, Int16, UInt16, Int32, UInt32, Int64, UInt64, Boolean, String,
+        Binary,
+    ],
+    clock: [
+        GetClock,
+        SetClock,
+        GetIntervalDecimal,
+        GetIntervalFraction,
+        GetShiftDecimal,
+        GetShiftFraction,
+        SetIntervalDecimal,
+        SetIntervalFraction,
+        SetShiftDecimal,
+        SetShiftFraction,
+    ],
 }
 
 const ANY: StateMask = mask!(
@@ -208,49 +200,6 @@ const SETTERS: StateMask = mask!(
 );
 
 impl Fmi3Function {
-    /// The C name, e.g. `fmi3DoStep`.
-    pub fn name(self) -> &'static str {
-        use Fmi3Function::*;
-        match self {
-            SetDebugLogging => "fmi3SetDebugLogging",
-            FreeInstance => "fmi3FreeInstance",
-            EnterInitializationMode => "fmi3EnterInitializationMode",
-            ExitInitializationMode => "fmi3ExitInitializationMode",
-            EnterEventMode => "fmi3EnterEventMode",
-            Terminate => "fmi3Terminate",
-            Reset => "fmi3Reset",
-            Get(name) | Set(name) | Clock(name) => name,
-            GetNumberOfVariableDependencies => "fmi3GetNumberOfVariableDependencies",
-            GetVariableDependencies => "fmi3GetVariableDependencies",
-            GetFMUState => "fmi3GetFMUState",
-            SetFMUState => "fmi3SetFMUState",
-            FreeFMUState => "fmi3FreeFMUState",
-            SerializedFMUStateSize => "fmi3SerializedFMUStateSize",
-            SerializeFMUState => "fmi3SerializeFMUState",
-            DeserializeFMUState => "fmi3DeserializeFMUState",
-            GetDirectionalDerivative => "fmi3GetDirectionalDerivative",
-            GetAdjointDerivative => "fmi3GetAdjointDerivative",
-            EnterConfigurationMode => "fmi3EnterConfigurationMode",
-            ExitConfigurationMode => "fmi3ExitConfigurationMode",
-            EvaluateDiscreteStates => "fmi3EvaluateDiscreteStates",
-            UpdateDiscreteStates => "fmi3UpdateDiscreteStates",
-            EnterContinuousTimeMode => "fmi3EnterContinuousTimeMode",
-            CompletedIntegratorStep => "fmi3CompletedIntegratorStep",
-            SetTime => "fmi3SetTime",
-            SetContinuousStates => "fmi3SetContinuousStates",
-            GetContinuousStateDerivatives => "fmi3GetContinuousStateDerivatives",
-            GetEventIndicators => "fmi3GetEventIndicators",
-            GetContinuousStates => "fmi3GetContinuousStates",
-            GetNominalsOfContinuousStates => "fmi3GetNominalsOfContinuousStates",
-            GetNumberOfEventIndicators => "fmi3GetNumberOfEventIndicators",
-            GetNumberOfContinuousStates => "fmi3GetNumberOfContinuousStates",
-            EnterStepMode => "fmi3EnterStepMode",
-            GetOutputDerivatives => "fmi3GetOutputDerivatives",
-            DoStep => "fmi3DoStep",
-            ActivateModelPartition => "fmi3ActivateModelPartition",
-        }
-    }
-
     /// The states in which the function may be called. Functions of features this glue does
     /// not implement (clocks, configuration mode, variable dependencies, output derivatives,
     /// scheduled execution) are "allowed" everywhere but Fatal, so that their call returns
