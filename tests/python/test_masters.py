@@ -213,11 +213,6 @@ def test_libcosim_flies_the_osp_structure_like_the_ssp(libcosim_ssp_run):
         assert np.array_equal(osp[name][1], ssp[name][1]), name
 
 
-@pytest.mark.xfail(
-    strict=False,
-    reason="libcosim's last-value observer reads der(*) of the plant between enter and exit "
-    "initialization mode, which the plant still refuses (init-mode read, fixed on another branch)",
-)
 @pytest.mark.parametrize("kind", ["ssp", "osp"])
 def test_libcosim_observes_every_variable(kind, system_ssp):
     path = system_ssp if kind == "ssp" else FMU_DIR / "OspSystemStructure.xml"
