@@ -11,7 +11,7 @@ mod physics;
 
 use std::path::PathBuf;
 
-use codegen::{emit_module, Argument, Function, Output, Sym, SymMatrix};
+use codegen::{emit_module, Argument, Function, Output, Sym, SymMatrix, VarKind};
 
 include!("src/vehicle/table.rs");
 
@@ -79,6 +79,28 @@ fn main() {
         .entries()
         .to_vec();
 
+    // Law 4's regressor: τ = Y(η, ν, η̇_r, η̈_r) θ + τ_0, by symbolic differentiation of the
+    // earth-fixed force with respect to the estimated coefficients (no hand-derived Y).
+    let runtime_vars = |prefix: &str| -> Vec<Sym> {
+        ["x", "y", "z", "phi", "theta", "psi"]
+            .iter()
+            .map(|c| v.graph.var(&format!("{prefix}_{c}"), VarKind::Runtime))
+            .collect()
+    };
+    let eta_dot_r = runtime_vars("eta_dot_r");
+    let eta_ddot_r = runtime_vars("eta_ddot_r");
+    let theta: Vec<Sym> = physics::ADAPTIVE_COEFFICIENTS
+        .iter()
+        .map(|n| v.p(n))
+        .collect();
+    let tau_r = v.reference_force(&eta_dot_r, &eta_ddot_r);
+    let regressor = SymMatrix::jacobian(&tau_r, &theta);
+    let theta_zero: Vec<(Sym, Sym)> = theta
+        .iter()
+        .map(|t| (t.clone(), v.graph.constant(0.0)))
+        .collect();
+    let tau_known = v.graph.substitute(&tau_r, &theta_zero);
+
     // The same rhs with the REMUS 100 preset baked in as constants: a benchmark baseline that
     // shows what the precompute split costs.
     let preset: toml::Table = std::fs::read_to_string("presets/remus100.toml")
@@ -139,7 +161,7 @@ fn main() {
         Function {
             name: "earth_fixed".into(),
             doc: "Earth-fixed terms `M_η, C_η, D_η, g_η, B_η` at `(η, ν)`, no current.".into(),
-            params: Some(params),
+            params: Some(params.clone()),
             inputs: vec![eta.clone(), nu.clone()],
             outputs: vec![
                 Output::matrix("m_eta", "`M_η = J⁻ᵀ M J⁻¹`", &m_eta),
@@ -151,6 +173,32 @@ fn main() {
                     "`B_η = J⁻ᵀ B` (columns thrust, stern plane, rudder)",
                     &b_eta,
                 ),
+            ],
+        },
+        Function {
+            name: "adaptive_regressor".into(),
+            doc: "Law 4's regressor: `τ = M_η η̈_r + (C_η + D_η) η̇_r + g_η = Y θ + τ_0` at \
+                  `(η, ν)`, with `θ` the coefficients in `ADAPTIVE_COEFFICIENTS` (symbolic \
+                  `Y = ∂τ/∂θ`; `τ_0` is the rigid-body and restoring part)."
+                .into(),
+            params: Some(params.clone()),
+            inputs: vec![
+                eta.clone(),
+                nu.clone(),
+                arg(
+                    "eta_dot_r",
+                    "reference velocity `η̇_r` (m/s, rad/s)",
+                    &eta_dot_r,
+                ),
+                arg(
+                    "eta_ddot_r",
+                    "reference acceleration `η̈_r` (m/s², rad/s²)",
+                    &eta_ddot_r,
+                ),
+            ],
+            outputs: vec![
+                Output::matrix("y", "`Y = ∂τ/∂θ` (6 × N_θ, row-major)", &regressor),
+                Output::vector("tau_known", "`τ_0 = τ|_{θ=0}` (N, N·m)", tau_known),
             ],
         },
         Function {
@@ -211,6 +259,21 @@ fn main() {
         .join("");
     text.push_str(&format!(
         "\n/// `presets/waypoints.txt` as one line, for the FMU `waypoints` parameter.\npub const DEFAULT_WAYPOINTS: &str = {compact:?};\n"
+    ));
+    text.push_str(
+        "\n/// The coefficients `adaptive_regressor` differentiates by, in the order of its columns.\n",
+    );
+    text.push_str(&format!(
+        "pub const ADAPTIVE_COEFFICIENTS: [&str; {}] = {:?};\n",
+        physics::ADAPTIVE_COEFFICIENTS.len(),
+        physics::ADAPTIVE_COEFFICIENTS
+    ));
+    text.push_str(
+        "\n/// Symmetric added-mass pairs `(estimated, follows)` of `adaptive_regressor`.\n",
+    );
+    text.push_str(&format!(
+        "pub const ADAPTIVE_TIES: &[(&str, &str)] = &{:?};\n",
+        physics::ADAPTIVE_TIES
     ));
     text.push_str("\n/// Parameters that `rhs_symmetric` assumes to be zero.\n");
     text.push_str(&format!(

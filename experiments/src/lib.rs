@@ -47,8 +47,8 @@ use model::mission::{metrics, Metrics, MissionConfig, MissionLog, SensorNoise};
 use model::trajectory::Trajectory;
 use model::{Vehicle, VehicleParams};
 
-/// The three laws, in table order.
-pub const LAWS: [Law; 3] = [Law::DynamicStateFeedback, Law::Pid, Law::Extended];
+/// Every law, in table order ([`Law::ALL`]).
+pub const LAWS: &[Law] = Law::ALL;
 
 /// Metrics are taken after the acceleration ramp (s).
 pub const METRICS_FROM: f64 = 50.0;
@@ -363,7 +363,7 @@ pub fn use_true_errors(log: &mut MissionLog, traj: &Trajectory) {
 pub fn run_scenarios(engine: &dyn Engine, scenarios: &[Scenario]) -> Vec<ScenarioResult> {
     let cases: Vec<Case> = scenarios
         .iter()
-        .flat_map(|s| LAWS.map(|law| s.case(law)))
+        .flat_map(|s| LAWS.iter().map(|&law| s.case(law)))
         .collect();
     let traj = trajectory();
     let mut logs = run_cases(engine, &cases)
@@ -390,13 +390,9 @@ pub fn run_scenarios(engine: &dyn Engine, scenarios: &[Scenario]) -> Vec<Scenari
         .collect()
 }
 
-/// The file-name stem of a law's outputs: `ac`, `pid`, `extended`.
+/// The file-name stem of a law's outputs ([`Law::file_stem`]: `ac`, `pid`, …).
 pub fn law_file_stem(law: Law) -> &'static str {
-    match law {
-        Law::DynamicStateFeedback => "ac",
-        Law::Pid => "pid",
-        Law::Extended => "extended",
-    }
+    law.file_stem()
 }
 
 fn write_file(path: &Path, text: &str) -> Result<(), String> {

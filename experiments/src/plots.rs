@@ -108,13 +108,20 @@ pub fn init_fonts() -> Result<(), String> {
     DONE.get_or_init(init_fonts_once).clone()
 }
 
-/// Line colour of each law (colour-blind-safe blue / vermillion / bluish green).
+/// Line colour of each law, by its position in [`Law::ALL`] (the colour-blind-safe Okabe–Ito
+/// palette: blue, vermillion, bluish green, reddish purple, …).
 pub fn law_color(law: Law) -> RGBColor {
-    match law {
-        Law::DynamicStateFeedback => RGBColor(0, 114, 178),
-        Law::Pid => RGBColor(213, 94, 0),
-        Law::Extended => RGBColor(0, 158, 115),
-    }
+    const PALETTE: [RGBColor; 7] = [
+        RGBColor(0, 114, 178),
+        RGBColor(213, 94, 0),
+        RGBColor(0, 158, 115),
+        RGBColor(204, 121, 167),
+        RGBColor(230, 159, 0),
+        RGBColor(86, 180, 233),
+        RGBColor(0, 0, 0),
+    ];
+    let i = Law::ALL.iter().position(|&l| l == law).unwrap_or(0);
+    PALETTE[i % PALETTE.len()]
 }
 
 fn law_style(law: Law) -> ShapeStyle {

@@ -168,8 +168,8 @@ const fn table() -> [Variable; N_VARIABLES] {
         i += 1;
     }
     t[k] = Variable::integer_parameter("law", vr::LAW, 1)
-        .range(1, 3)
-        .description("1 = the paper's dynamic state feedback (AC), 2 = PID, 3 = extended law");
+        .range(Law::NUMBER_RANGE.0, Law::NUMBER_RANGE.1)
+        .description(Law::CATALOGUE);
     k += 1;
     i = 0;
     while i < N_REALS {
@@ -213,6 +213,10 @@ pub struct ControllerUnit {
     outputs: Option<(Command, Diagnostics)>,
 }
 
+fn law_range_message(v: i32) -> String {
+    format!("`law` must be one of {}, got {v}", Law::CATALOGUE)
+}
+
 fn index(vr: u32, base: u32, len: usize) -> Option<usize> {
     vr.checked_sub(base)
         .map(|i| i as usize)
@@ -221,8 +225,7 @@ fn index(vr: u32, base: u32, len: usize) -> Option<usize> {
 
 impl ControllerUnit {
     fn params(&self) -> Result<ControllerParams, String> {
-        let law = Law::from_index(self.law)
-            .ok_or_else(|| format!("`law` must be 1, 2 or 3, got {}", self.law))?;
+        let law = Law::from_number(self.law).ok_or_else(|| law_range_message(self.law))?;
         let r = &self.reals;
         let mut p = ControllerParams {
             law,
@@ -355,8 +358,8 @@ impl CoSimModel for ControllerUnit {
 
     fn set_integer(&mut self, r: u32, v: i32) -> Result<(), String> {
         match r {
-            vr::LAW if Law::from_index(v).is_some() => self.law = v,
-            vr::LAW => return Err(format!("`law` must be 1, 2 or 3, got {v}")),
+            vr::LAW if Law::from_number(v).is_some() => self.law = v,
+            vr::LAW => return Err(law_range_message(v)),
             _ => return Err(no_such_variable(r)),
         }
         Ok(())

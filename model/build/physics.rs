@@ -408,6 +408,37 @@ impl Vehicle {
     }
 }
 
+/// The coefficients law 4 estimates: added mass (one of each symmetric pair), drag and lift.
+/// Fin lift (in `B`) multiplies the command the law solves for, so it is not in the regressor.
+pub const ADAPTIVE_COEFFICIENTS: &[&str] = &[
+    "X_udot", "Y_vdot", "Y_rdot", "Z_wdot", "Z_qdot", "K_pdot", "M_qdot", "N_rdot", "X_uu", "Y_vv",
+    "Y_rr", "Z_ww", "Z_qq", "K_pp", "M_ww", "M_qq", "N_vv", "N_rr", "Y_uv", "Y_ur", "Z_uw", "Z_uq",
+    "M_uw", "M_uq", "N_uv", "N_ur",
+];
+
+/// Symmetric added-mass pairs `(estimated, follows)`: the second is the first.
+pub const ADAPTIVE_TIES: &[(&str, &str)] = &[("Y_rdot", "N_vdot"), ("Z_qdot", "M_wdot")];
+
+impl Vehicle {
+    /// The earth-fixed force of Slotine and Li's passivity-based law along a reference motion,
+    /// `τ = M_η η̈_r + C_η(η, ν) η̇_r + D_η(η, ν) η̇_r + g_η` (N, N·m), with the tied
+    /// added-mass partners replaced by the coefficient that stands for them. It is linear in
+    /// [`ADAPTIVE_COEFFICIENTS`]: `τ = Y θ + τ_0` with `Y = ∂τ/∂θ` and `τ_0 = τ|_{θ=0}`
+    /// (the rigid-body and restoring part), both obtained symbolically by the caller.
+    pub fn reference_force(&self, eta_dot_r: &[Sym], eta_ddot_r: &[Sym]) -> Vec<Sym> {
+        let (m_eta, c_eta, d_eta, g_eta, _) = self.earth_fixed();
+        let v = SymMatrix::column(eta_dot_r.to_vec());
+        let a = SymMatrix::column(eta_ddot_r.to_vec());
+        let cd = &c_eta + &d_eta;
+        let tau = &(&(&m_eta * &a) + &(&cd * &v)) + &SymMatrix::column(g_eta);
+        let ties: Vec<(Sym, Sym)> = ADAPTIVE_TIES
+            .iter()
+            .map(|(lead, follow)| (self.p(follow), self.p(lead)))
+            .collect();
+        self.graph.substitute(tau.entries(), &ties)
+    }
+}
+
 struct Trig {
     sphi: Sym,
     cphi: Sym,

@@ -61,39 +61,133 @@ use std::fmt;
 
 use nalgebra::{Matrix3, Matrix3x6, Matrix6, Matrix6x3, Vector3, Vector6};
 
+use crate::adaptive::{adaptation_signal, coefficients, with_coefficients, Estimator};
+pub use crate::adaptive::{AdaptiveParams, AdaptiveVelocity};
 use crate::guidance::{wrap_to_pi, Guidance, GuidanceError, LosParams};
-use crate::physics::{index, kinematics, PhysicsError, State, Vehicle};
+use crate::physics::{index, kinematics, PhysicsError, State, Vehicle, N_ADAPTIVE};
 use crate::trajectory::{PathErrors, Reference, Trajectory};
 use crate::vehicle::{ParamError, VehicleParams};
 
-/// Which control law.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Law {
+/// Declares the control laws once: the enum, the list of all laws, and each law's number,
+/// short name, file stem and description. Everything else (the FMU's range check and XML
+/// description, experiments, plots, study files, the Python engine through the XML) reads
+/// [`Law::ALL`] and these accessors, so a new law is one more line here plus its control code.
+macro_rules! control_laws {
+    ($( $(#[$doc:meta])* $variant:ident = $number:literal, $name:literal, $stem:literal,
+        $description:literal; )*) => {
+        /// Which control law (see the module docs; the FMU's `law` integer is [`Law::number`]).
+        #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+        pub enum Law {
+            $( $(#[$doc])* $variant = $number, )*
+        }
+
+        impl Law {
+            /// Every law, in number order (also the order of tables and plots).
+            pub const ALL: &'static [Law] = &[$(Law::$variant),*];
+
+            /// The text of the FMU's `law` description: `"<n> = <name>: <description>."` for
+            /// every law, in order. Masters read the numbers and names from it (no second list).
+            pub const CATALOGUE: &'static str = concat!(
+                "control law:",
+                $( " ", stringify!($number), " = ", $name, ": ", $description, "." ),*
+            );
+
+            /// The FMU's `law` integer.
+            pub const fn number(self) -> i32 {
+                self as i32
+            }
+
+            /// Short name, as in tables, plots and study files (`AC`, `PID`, …).
+            pub const fn short_name(self) -> &'static str {
+                match self { $( Law::$variant => $name, )* }
+            }
+
+            /// Lower-case stem for file names (`ac.csv`, …).
+            pub const fn file_stem(self) -> &'static str {
+                match self { $( Law::$variant => $stem, )* }
+            }
+
+            /// One-line description.
+            pub const fn description(self) -> &'static str {
+                match self { $( Law::$variant => $description, )* }
+            }
+        }
+    };
+}
+
+control_laws! {
     /// The paper's dynamic state feedback ("AC").
-    DynamicStateFeedback = 1,
+    DynamicStateFeedback = 1, "AC", "ac", "the paper's dynamic state feedback";
     /// PID baseline.
-    Pid = 2,
+    Pid = 2, "PID", "pid", "PID baseline with the AC law's closed-loop poles";
     /// Law 1 with integral action and integral LOS.
-    Extended = 3,
+    Extended = 3, "extended", "extended", "AC law with integral action and integral LOS";
+    /// Adaptive passivity-based law estimating the hydrodynamic coefficients online.
+    Adaptive = 4, "adaptive", "adaptive",
+        "adaptive passivity-based law (Slotine-Li) estimating the hydrodynamic coefficients online";
 }
 
 impl Law {
-    /// From the FMU's `law` integer (1, 2, 3).
-    pub fn from_index(i: i32) -> Option<Law> {
-        match i {
-            1 => Some(Law::DynamicStateFeedback),
-            2 => Some(Law::Pid),
-            3 => Some(Law::Extended),
-            _ => None,
+    /// The smallest and largest law number (the FMU's `law` range).
+    pub const NUMBER_RANGE: (i32, i32) = {
+        let mut lo = i32::MAX;
+        let mut hi = i32::MIN;
+        let mut i = 0;
+        while i < Law::ALL.len() {
+            let n = Law::ALL[i].number();
+            if n < lo {
+                lo = n;
+            }
+            if n > hi {
+                hi = n;
+            }
+            i += 1;
         }
+        (lo, hi)
+    };
+
+    /// From the FMU's `law` integer.
+    pub fn from_number(n: i32) -> Option<Law> {
+        Law::ALL.iter().copied().find(|l| l.number() == n)
     }
 
-    pub fn short_name(self) -> &'static str {
-        match self {
-            Law::DynamicStateFeedback => "AC",
-            Law::Pid => "PID",
-            Law::Extended => "extended",
-        }
+    /// From a name as written in a study file or on a command line: the short name or the file
+    /// stem (case-insensitive) or the number.
+    pub fn parse(name: &str) -> Option<Law> {
+        let name = name.trim();
+        Law::ALL.iter().copied().find(|l| {
+            l.short_name().eq_ignore_ascii_case(name)
+                || l.file_stem().eq_ignore_ascii_case(name)
+                || name.parse::<i32>().ok() == Some(l.number())
+        })
+    }
+
+    /// `"AC", "PID", …` for messages.
+    pub fn names_for_messages() -> String {
+        Law::ALL
+            .iter()
+            .map(|l| format!("\"{}\"", l.short_name()))
+            .collect::<Vec<_>>()
+            .join(", ")
+    }
+}
+
+impl Law {
+    /// Whether the law computes its command through the controller's vehicle model (all but
+    /// PID, whose gains come from the nominal model once).
+    pub const fn is_model_based(self) -> bool {
+        !matches!(self, Law::Pid)
+    }
+
+    /// Whether the law's guidance uses integral LOS (the others use plain LOS).
+    pub const fn uses_integral_los(self) -> bool {
+        matches!(self, Law::Extended | Law::Adaptive)
+    }
+}
+
+impl fmt::Display for Law {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.short_name())
     }
 }
 
@@ -131,14 +225,19 @@ pub struct ControllerParams {
     pub k_d: [f64; 3],
     /// Pole of the γ filter per axis (1/s).
     pub lambda: [f64; 3],
-    /// ILOS gain used by the extended law (the other laws use plain LOS).
+    /// ILOS gain used by laws 3 and 4 (the others use plain LOS).
     pub ilos_gain: f64,
     pub los: LosParams,
-    /// Relative error applied to the controller's own vehicle model (0.1 = +10 %).
+    /// Relative error ε of the hydrodynamic coefficients of the controller's own vehicle model
+    /// (0.1 = 10 %), see [`perturbed_model`].
     pub model_error: f64,
+    /// How ε is spread: all `+ε` or seeded mixed signs.
+    pub model_error_pattern: ErrorPattern,
     pub limits: ActuatorLimits,
     /// Surge speed floor for `B_a` (m/s).
     pub speed_floor: f64,
+    /// Gains and adaptation of law 4.
+    pub adaptive: AdaptiveParams,
 }
 
 impl Default for ControllerParams {
@@ -151,8 +250,10 @@ impl Default for ControllerParams {
             ilos_gain: 0.1,
             los: LosParams::default(),
             model_error: 0.0,
+            model_error_pattern: ErrorPattern::Uniform,
             limits: ActuatorLimits::default(),
             speed_floor: 0.5,
+            adaptive: AdaptiveParams::default(),
         }
     }
 }
@@ -280,21 +381,79 @@ fn selection(t: &[f64; 3]) -> Matrix3x6<f64> {
     s
 }
 
-/// The controller's own vehicle model: the nominal parameters scaled by `1 + model_error`
-/// (mass, buoyancy, inertia and every hydrodynamic coefficient; geometry, gravity and the
-/// propeller reference are kept).
+/// How `model_error` is spread over the hydrodynamic coefficients of the controller's model.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub enum ErrorPattern {
+    /// Every hydrodynamic coefficient × `(1 + ε)` (the paper's reading of "ε model error").
+    #[default]
+    Uniform,
+    /// Each hydrodynamic coefficient × `(1 + s_i ε)` with signs `s_i = ±1` drawn from the seed
+    /// (a symmetric added-mass pair shares one sign).
+    MixedSign { seed: u64 },
+}
+
+impl ErrorPattern {
+    /// The FMU's `model_error_pattern` integer: 0 = uniform, `n ≥ 1` = mixed signs, seed `n`.
+    pub fn from_integer(n: i32) -> Option<Self> {
+        match n {
+            0 => Some(ErrorPattern::Uniform),
+            n if n > 0 => Some(ErrorPattern::MixedSign { seed: n as u64 }),
+            _ => None,
+        }
+    }
+
+    /// The inverse of [`ErrorPattern::from_integer`] (seeds beyond `i32::MAX` saturate).
+    pub fn to_integer(self) -> i32 {
+        match self {
+            ErrorPattern::Uniform => 0,
+            ErrorPattern::MixedSign { seed } => i32::try_from(seed).unwrap_or(i32::MAX),
+        }
+    }
+
+    /// The sign `s_i` this pattern gives the coefficient `name`.
+    pub fn sign(self, name: &str) -> f64 {
+        let ErrorPattern::MixedSign { seed } = self else {
+            return 1.0;
+        };
+        // A tied partner takes the sign of the coefficient that stands for the pair.
+        let name = crate::vehicle::TIED_COEFFICIENTS
+            .iter()
+            .find(|(_, b)| *b == name)
+            .map_or(name, |(a, _)| *a);
+        // FNV-1a of the name, mixed with the seed by splitmix64: stable across platforms and
+        // independent of the table order.
+        let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+        for byte in name.bytes() {
+            h = (h ^ u64::from(byte)).wrapping_mul(0x0100_0000_01b3);
+        }
+        let mut z = h ^ seed.wrapping_mul(0x9e37_79b9_7f4a_7c15);
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        z ^= z >> 31;
+        if z & 1 == 0 {
+            1.0
+        } else {
+            -1.0
+        }
+    }
+}
+
+/// The controller's own vehicle model: the nominal parameters with every hydrodynamic
+/// coefficient ([`crate::vehicle::HYDRODYNAMIC_COEFFICIENTS`]: added mass, drag, lift, fin lift)
+/// scaled by `1 + s_i ε` (`s_i` from `pattern`). Rigid-body quantities (mass, inertia, centres,
+/// weight, buoyancy) and the propeller are measured on a real vehicle and kept exact.
+///
+/// Scaling the rigid-body terms too (as an earlier version did) made the whole model `(1 + ε)`
+/// times the truth, which cancels in `B_a⁻¹ τ_a`: the fin commands did not change at all.
 pub fn perturbed_model(
     nominal: &VehicleParams,
     model_error: f64,
+    pattern: ErrorPattern,
 ) -> Result<VehicleParams, ParamError> {
-    const KEEP: [&str; 9] = [
-        "gravity", "x_g", "y_g", "z_g", "x_b", "y_b", "z_b", "X_prop", "K_prop",
-    ];
     let mut a = nominal.to_array();
-    for (info, v) in crate::PARAMETERS.iter().zip(a.iter_mut()) {
-        if !KEEP.contains(&info.name) {
-            *v *= 1.0 + model_error;
-        }
+    for name in crate::vehicle::HYDRODYNAMIC_COEFFICIENTS {
+        let i = crate::vehicle::parameter_index(name).expect("hydrodynamic names are parameters");
+        a[i] *= 1.0 + pattern.sign(name) * model_error;
     }
     let p = VehicleParams::from_array(&a);
     p.validate()?;
@@ -360,6 +519,8 @@ struct Pending {
     e_dot: [f64; 3],
     saturated: [bool; 3],
     command: Command,
+    /// Law 4: `S Y` (3 × N_θ, row-major) and the sliding variable `s`.
+    adaptive: Option<([f64; 3 * N_ADAPTIVE], [f64; 3])>,
 }
 
 /// A controller instance: law, its own model, trajectory, guidance and filter states.
@@ -381,6 +542,12 @@ pub struct Controller {
     last_command: Option<(f64, Command)>,
     started: bool,
     pending: Option<Pending>,
+    /// Law 4's estimates (for the other laws: the fixed model's coefficients, never moved).
+    estimator: Estimator,
+    /// Law 4's `K = diag(m_ii k_i)` (N·s/m, N·m·s/rad).
+    adaptive_k: [f64; 3],
+    /// The controller's initial model parameters.
+    model_params: VehicleParams,
 }
 
 impl Controller {
@@ -420,14 +587,22 @@ impl Controller {
                 requirement: "must be finite and below max_thrust",
             });
         }
-        if !(params.model_error.is_finite()
-            && params.model_error > -0.9
-            && params.model_error < 10.0)
-        {
+        // Every factor 1 ± ε stays in (0.1, 11): no coefficient changes sign.
+        let (error_ok, requirement) = match params.model_error_pattern {
+            ErrorPattern::Uniform => (
+                params.model_error > -0.9 && params.model_error < 10.0,
+                "must be in (-0.9, 10)",
+            ),
+            ErrorPattern::MixedSign { .. } => (
+                params.model_error.abs() < 0.9,
+                "must be in (-0.9, 0.9) with a mixed-sign pattern",
+            ),
+        };
+        if !(params.model_error.is_finite() && error_ok) {
             return Err(ControlError::BadParameter {
                 name: "model_error",
                 value: params.model_error,
-                requirement: "must be in (-0.9, 10)",
+                requirement,
             });
         }
         if !(params.ilos_gain.is_finite() && params.ilos_gain >= 0.0) {
@@ -437,20 +612,53 @@ impl Controller {
                 requirement: "must be finite and >= 0",
             });
         }
+        let a = &params.adaptive;
+        for i in 0..3 {
+            positive("adapt_lambda", a.lambda[i])?;
+            positive("adapt_k", a.k_s[i])?;
+        }
+        for (name, v) in [
+            ("adapt_gamma", a.gamma),
+            ("adapt_sigma", a.sigma),
+            ("adapt_dead_zone", a.dead_zone),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(ControlError::BadParameter {
+                    name,
+                    value: v,
+                    requirement: "must be finite and >= 0",
+                });
+            }
+        }
+        if !(a.bound.is_finite() && a.bound > 1.0) {
+            return Err(ControlError::BadParameter {
+                name: "adapt_bound",
+                value: a.bound,
+                requirement: "must be finite and > 1",
+            });
+        }
         let nominal_vehicle = Vehicle::new(*nominal).map_err(ControlError::Model)?;
-        let model = Vehicle::new(
-            perturbed_model(nominal, params.model_error).map_err(ControlError::Model)?,
-        )
-        .map_err(ControlError::Model)?;
+        let model_params = perturbed_model(nominal, params.model_error, params.model_error_pattern)
+            .map_err(ControlError::Model)?;
+        let model = Vehicle::new(model_params).map_err(ControlError::Model)?;
         let cruise = trajectory.speed_profile().cruise_speed();
         let pid = PidGains::matching(&nominal_vehicle, &params, cruise.max(params.speed_floor))?;
         let mut los = params.los;
-        los.integral_gain = if params.law == Law::Extended {
+        los.integral_gain = if params.law.uses_integral_los() {
             params.ilos_gain
         } else {
             0.0
         };
         let guidance = Guidance::new(los).map_err(ControlError::Guidance)?;
+        // K = diag(m_ii k_i) from the controller's own actuated inertia, level along north.
+        let ef = model.earth_fixed(
+            &[0.0; 6],
+            &[cruise.max(params.speed_floor), 0.0, 0.0, 0.0, 0.0, 0.0],
+        )?;
+        let s_level = selection(&[1.0, 0.0, 0.0]);
+        let m_a = s_level * mat6(&ef.m_eta) * s_level.transpose();
+        let adaptive_k = std::array::from_fn(|i| m_a[(i, i)] * params.adaptive.k_s[i]);
+        let estimator = Estimator::new(coefficients(&model_params), params.adaptive.bound);
         Ok(Self {
             params,
             model,
@@ -462,7 +670,34 @@ impl Controller {
             last_command: None,
             started: false,
             pending: None,
+            estimator,
+            adaptive_k,
+            model_params,
         })
+    }
+
+    /// The current estimates of [`crate::physics::ADAPTIVE_COEFFICIENTS`] (law 4; the other
+    /// laws report their fixed model's values).
+    pub fn estimates(&self) -> &[f64; N_ADAPTIVE] {
+        &self.estimator.theta
+    }
+
+    /// The controller's current model: its initial parameters with the estimates in (tied
+    /// partners follow).
+    pub fn estimated_model(&self) -> VehicleParams {
+        with_coefficients(&self.model_params, &self.estimator.theta)
+    }
+
+    /// Overwrites the estimates (clamped into their bounds); for restoring a saved state.
+    pub fn set_estimates(&mut self, theta: &[f64; N_ADAPTIVE]) {
+        let rate = [0.0; N_ADAPTIVE];
+        self.estimator.theta = *theta;
+        self.estimator.step(&rate, 0.0);
+    }
+
+    /// Law 4's estimator (estimates, prior and bounds).
+    pub fn estimator(&self) -> &Estimator {
+        &self.estimator
     }
 
     pub fn params(&self) -> &ControllerParams {
@@ -502,6 +737,7 @@ impl Controller {
         self.last_command = None;
         self.started = false;
         self.pending = None;
+        self.estimator.theta = self.estimator.prior;
     }
 
     /// The command at time `t` (s) for the measured state `x`. Does not advance the internal
@@ -560,7 +796,46 @@ impl Controller {
         let b_a = s * Matrix6x3::from_row_slice(&b_eta);
         let e_dot_v = Vector3::from(e_dot);
         let mut gamma = [0.0; 3];
+        let mut adaptive = None;
         let tau_a = match self.params.law {
+            Law::Adaptive => {
+                let a = &self.params.adaptive;
+                let eta_dot_v = Vector6::from_column_slice(&eta_dot);
+                let (nu_e, eta_dot_e) = match a.velocity {
+                    AdaptiveVelocity::Reference => {
+                        let nu_d = desired_body_velocity(&eta, reference.along_track_speed, &att);
+                        (nu_d, Vector6::from_column_slice(&kinematics(&eta, &nu_d)?))
+                    }
+                    AdaptiveVelocity::Measured => (nu, eta_dot_v),
+                };
+                let measured_a = s * eta_dot_v;
+                let v_ra = Vector3::from_fn(|i, _| measured_a[i] + e_dot[i] + a.lambda[i] * e[i]);
+                let a_ra = Vector3::from_fn(|i, _| accel_d[i] + a.lambda[i] * e_dot[i]);
+                let sliding = measured_a - v_ra;
+                let eta_dot_r = eta_dot_e + s.transpose() * (v_ra - s * eta_dot_e);
+                let eta_ddot_r = s.transpose() * a_ra;
+                let reg = self.model.adaptive_regressor(
+                    &eta,
+                    &nu_e,
+                    &std::array::from_fn(|i| eta_dot_r[i]),
+                    &std::array::from_fn(|i| eta_ddot_r[i]),
+                )?;
+                let force = Vector6::from(self.estimator.force(&reg));
+                let mut y_a = [0.0; 3 * N_ADAPTIVE];
+                for r in 0..3 {
+                    for c in 0..6 {
+                        let w = s[(r, c)];
+                        if w != 0.0 {
+                            for i in 0..N_ADAPTIVE {
+                                y_a[r * N_ADAPTIVE + i] += w * reg.y[c * N_ADAPTIVE + i];
+                            }
+                        }
+                    }
+                }
+                let sl = [sliding[0], sliding[1], sliding[2]];
+                adaptive = Some((y_a, sl));
+                s * force - Vector3::from_fn(|i, _| self.adaptive_k[i] * sl[i])
+            }
             Law::Pid => Vector3::from_fn(|i, _| {
                 self.pid.k_p[i] * e[i]
                     + self.pid.k_d[i] * e_dot[i]
@@ -617,6 +892,7 @@ impl Controller {
             e_dot,
             saturated,
             command,
+            adaptive,
         });
         Ok((command, diagnostics))
     }
@@ -693,6 +969,12 @@ impl Controller {
             if uses_integral && !p.saturated[i] {
                 self.integral[i] += h * p.e[i];
             }
+        }
+        if let Some((y_a, sliding)) = &p.adaptive {
+            let a = &self.params.adaptive;
+            let signal = adaptation_signal(*sliding, p.saturated, a.dead_zone);
+            let rate = self.estimator.rate(y_a, &signal, a.gamma, a.sigma);
+            self.estimator.step(&rate, h);
         }
         self.last_command = Some((p.time, p.command));
         self.pending = None;

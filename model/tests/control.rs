@@ -1,9 +1,10 @@
 //! Controller behaviour: the closed loop with the exact model, finite outputs for any input,
 //! the PID pole matching, and parameter validation.
 
-use model::control::{Controller, ControllerParams, Law, PidGains};
+use model::control::{perturbed_model, Controller, ControllerParams, ErrorPattern, Law, PidGains};
 use model::mission::{default_trajectory, run, MissionConfig};
 use model::physics::index;
+use model::vehicle::{parameter_index, HYDRODYNAMIC_COEFFICIENTS, TIED_COEFFICIENTS};
 use model::{Vehicle, VehicleParams};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -219,4 +220,154 @@ fn bad_parameters_are_rejected_with_names() {
             .to_string();
         assert!(e.contains(name), "{e}");
     }
+}
+
+#[test]
+fn law_catalogue_lists_every_law_once_and_parses_back() {
+    // The FMU's `law` description is the catalogue; masters (the Python engine) read it back
+    // with the pattern "<number> = <name>:", as done here.
+    let text = Law::CATALOGUE;
+    let mut parsed = Vec::new();
+    for part in text
+        .split(". ")
+        .map(|p| p.trim_start_matches("control law: "))
+    {
+        let (number, rest) = part.split_once(" = ").expect("<n> = <name>: ...");
+        let (name, _) = rest.split_once(':').expect("<name>: <description>");
+        parsed.push((number.trim().parse::<i32>().unwrap(), name.to_string()));
+    }
+    let expected: Vec<(i32, String)> = Law::ALL
+        .iter()
+        .map(|l| (l.number(), l.short_name().to_string()))
+        .collect();
+    assert_eq!(parsed, expected, "{text}");
+    for (i, a) in Law::ALL.iter().enumerate() {
+        assert_eq!(Law::from_number(a.number()), Some(*a));
+        assert_eq!(Law::parse(a.short_name()), Some(*a));
+        assert_eq!(Law::parse(&a.file_stem().to_uppercase()), Some(*a));
+        for b in &Law::ALL[i + 1..] {
+            assert_ne!(a.number(), b.number());
+            assert_ne!(a.short_name(), b.short_name());
+            assert_ne!(a.file_stem(), b.file_stem());
+        }
+    }
+    let (lo, hi) = Law::NUMBER_RANGE;
+    assert!(Law::ALL.iter().all(|l| (lo..=hi).contains(&l.number())));
+    assert_eq!(Law::from_number(hi + 1), None);
+}
+
+/// A state off the reference in every coordinate, with the vehicle at cruise (no actuator at a
+/// limit for the nominal model).
+fn generic_state(traj: &model::trajectory::Trajectory, t: f64) -> model::State {
+    let r = traj.reference(t);
+    let heading = r.tangent[1].atan2(r.tangent[0]);
+    let mut x = [0.0; 12];
+    x[index::X] = r.position[0] - 0.05;
+    x[index::Y] = r.position[1] + 0.08;
+    x[index::Z] = r.position[2] + 0.04;
+    x[index::PHI] = 0.01;
+    let t = r.tangent;
+    x[index::THETA] = (-t[2]).atan2(t[0].hypot(t[1])) + 0.01;
+    x[index::PSI] = heading + 0.01;
+    x[index::U] = 1.45;
+    x[index::V] = 0.02;
+    x[index::W] = -0.01;
+    x[index::P] = 0.005;
+    x[index::Q] = -0.004;
+    x[index::R] = 0.003;
+    x
+}
+
+#[test]
+fn fin_commands_change_with_model_error_for_every_model_based_law() {
+    // Scaling the whole model (rigid body included) by 1 + ε cancels in B_a⁻¹ τ_a and leaves
+    // the fins unchanged; scaling only the hydrodynamic coefficients must not.
+    let traj = default_trajectory();
+    let x = generic_state(&traj, 80.0);
+    let patterns = [ErrorPattern::Uniform, ErrorPattern::MixedSign { seed: 7 }];
+    for &law in Law::ALL.iter().filter(|l| l.is_model_based()) {
+        for pattern in patterns {
+            let fins = |model_error: f64| {
+                let params = ControllerParams {
+                    law,
+                    model_error,
+                    model_error_pattern: pattern,
+                    ..Default::default()
+                };
+                let mut c =
+                    Controller::new(params, &VehicleParams::remus100(), traj.clone()).unwrap();
+                let (cmd, diag) = c.output(80.0, &x).unwrap();
+                // Fins in range (thrust may clip; that does not change the fin solution).
+                assert_eq!(
+                    diag.saturated[1..],
+                    [false; 2],
+                    "{law} {pattern:?} {model_error}: {cmd:?}"
+                );
+                [cmd.stern_plane, cmd.rudder]
+            };
+            let exact = fins(0.0);
+            for eps in [0.2, -0.2, 0.5] {
+                let wrong = fins(eps);
+                for k in 0..2 {
+                    let change = (wrong[k] - exact[k]).abs();
+                    assert!(
+                        change > 1e-3 * exact[k].abs().max(1e-3),
+                        "{law} {pattern:?} eps {eps}: fin {k} {} -> {} (unchanged)",
+                        exact[k],
+                        wrong[k]
+                    );
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn model_error_changes_only_hydrodynamic_coefficients_and_keeps_ties() {
+    let nominal = VehicleParams::remus100();
+    for pattern in [
+        ErrorPattern::Uniform,
+        ErrorPattern::MixedSign { seed: 1 },
+        ErrorPattern::MixedSign { seed: 99 },
+    ] {
+        let p = perturbed_model(&nominal, 0.3, pattern).unwrap();
+        let (a, b) = (nominal.to_array(), p.to_array());
+        let mut signs = Vec::new();
+        for (i, info) in model::PARAMETERS.iter().enumerate() {
+            if HYDRODYNAMIC_COEFFICIENTS.contains(&info.name) {
+                let factor = b[i] / a[i];
+                assert!(
+                    (factor - 1.3).abs() < 1e-12 || (factor - 0.7).abs() < 1e-12,
+                    "{}: factor {factor}",
+                    info.name
+                );
+                signs.push(factor > 1.0);
+            } else {
+                assert_eq!(a[i], b[i], "{} is not hydrodynamic", info.name);
+            }
+        }
+        for (x, y) in TIED_COEFFICIENTS {
+            let (i, j) = (parameter_index(x).unwrap(), parameter_index(y).unwrap());
+            assert_eq!(b[i], b[j], "{x} and {y} stay equal");
+        }
+        match pattern {
+            ErrorPattern::Uniform => assert!(signs.iter().all(|&s| s)),
+            ErrorPattern::MixedSign { .. } => {
+                assert!(
+                    signs.iter().any(|&s| s) && signs.iter().any(|&s| !s),
+                    "{signs:?}"
+                )
+            }
+        }
+    }
+    // Different seeds give different patterns.
+    let s1: Vec<f64> = HYDRODYNAMIC_COEFFICIENTS
+        .iter()
+        .map(|n| ErrorPattern::MixedSign { seed: 1 }.sign(n))
+        .collect();
+    let s2: Vec<f64> = HYDRODYNAMIC_COEFFICIENTS
+        .iter()
+        .map(|n| ErrorPattern::MixedSign { seed: 2 }.sign(n))
+        .collect();
+    assert_ne!(s1, s2);
 }

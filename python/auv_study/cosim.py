@@ -15,6 +15,7 @@ import hashlib
 import io
 import math
 import os
+import re
 import shutil
 import tempfile
 import zipfile
@@ -24,7 +25,6 @@ from fmpy.fmi2 import FMU2Slave
 
 from .noise import Gaussian
 
-LAWS = {"AC": 1, "PID": 2, "extended": 3}
 STATES = ["x", "y", "z", "phi", "theta", "psi", "u", "v", "w", "p", "q", "r"]
 COMMANDS = ["thrust", "stern_plane", "rudder"]
 ERRORS = ["along_track_error", "cross_track_error", "vertical_error"]
@@ -69,6 +69,28 @@ def _unzipped(src):
         hit = (d, fmpy.read_model_description(d))
         _UNZIPPED[src.sha256] = hit
     return hit
+
+
+def laws_of(model_description):
+    """The controller's laws, ``{short name: number}``, read from the ``law`` parameter's
+    description (``"control law: 1 = AC: ... 2 = PID: ..."``, written from ``model::control::Law``),
+    so the FMU is the only list of laws."""
+    law = next((v for v in model_description.modelVariables if v.name == "law"), None)
+    if law is None or not law.description:
+        raise ValueError("the controller FMU has no described `law` parameter")
+    found = re.findall(r"(?:^|[\s:.])(\d+) = ([A-Za-z0-9_+-]+):", law.description)
+    if not found:
+        raise ValueError(f"cannot read the laws from {law.description!r}")
+    return {name: int(number) for number, name in found}
+
+
+def law_number(model_description, name):
+    """The number of the law called ``name`` (case-insensitive short name, or the number)."""
+    laws = laws_of(model_description)
+    for short, number in laws.items():
+        if short.lower() == str(name).strip().lower() or str(number) == str(name).strip():
+            return number
+    raise ValueError(f"unknown law {name!r}: the controller has {sorted(laws)}")
 
 
 class _Unit:
@@ -227,7 +249,7 @@ def run_row(row, plant, controller):
         for name, v in row["plant"].items():
             p.set(name, v)
         for u in [c] + ([twin] if twin else []):
-            u.set("law", LAWS[row["law"]])
+            u.set("law", law_number(u.md, row["law"]))
         acc = Accumulator(row["metrics_from"], c.start("max_fin"))
 
         p_out = p.vrs(STATES)

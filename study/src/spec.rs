@@ -30,7 +30,7 @@ pub struct Study {
     pub seed: u64,
     /// Mission length (s), a whole number of 0.02 s steps.
     pub duration: f64,
-    /// Controllers to compare: `"AC"`, `"PID"`, `"extended"`.
+    /// Controllers to compare, by [`Law::short_name`] (`"AC"`, `"PID"`, …) or number.
     pub controllers: Vec<String>,
     /// Metrics are taken from this time on (s); default 50 (the acceleration ramp).
     #[serde(default = "default_metrics_from")]
@@ -269,14 +269,10 @@ fn finite(field: &str, v: f64) -> Result<f64, StudyError> {
     }
 }
 
-/// Parses a controller name (case-insensitive; `AC`, `PID`, `extended`, or 1/2/3).
+/// Parses a controller name ([`Law::parse`]: short name or file stem, case-insensitive, or the
+/// law number).
 pub fn parse_law(name: &str) -> Option<Law> {
-    match name.trim().to_ascii_lowercase().as_str() {
-        "ac" | "1" | "dynamic_state_feedback" => Some(Law::DynamicStateFeedback),
-        "pid" | "2" => Some(Law::Pid),
-        "extended" | "3" => Some(Law::Extended),
-        _ => None,
-    }
+    Law::parse(name)
 }
 
 fn expand(field: &str, names: &[String]) -> Result<Vec<&'static str>, StudyError> {
@@ -352,7 +348,7 @@ impl Study {
         if self.controllers.is_empty() {
             return Err(StudyError::new(
                 "controllers",
-                "name at least one of \"AC\", \"PID\", \"extended\"",
+                format!("name at least one of {}", Law::names_for_messages()),
             ));
         }
         let mut laws = Vec::new();
@@ -360,7 +356,10 @@ impl Study {
             let law = parse_law(c).ok_or_else(|| {
                 StudyError::new(
                     format!("controllers[{i}]"),
-                    format!("unknown controller `{c}`: use \"AC\", \"PID\" or \"extended\""),
+                    format!(
+                        "unknown controller `{c}`: use one of {}",
+                        Law::names_for_messages()
+                    ),
                 )
             })?;
             if laws.contains(&law) {

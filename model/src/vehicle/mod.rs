@@ -75,6 +75,44 @@ pub const REMUS100_TOML: &str = include_str!("../../presets/remus100.toml");
 /// TOML file at build time; FMU variable tables use it for start values).
 pub const REMUS100_VALUES: [f64; N_PARAMETERS] = crate::generated::REMUS100_VALUES;
 
+/// Added-mass coefficients (the entries of `M_A`).
+pub const ADDED_MASS_COEFFICIENTS: &[&str] = &[
+    "X_udot", "Y_vdot", "Y_rdot", "Z_wdot", "Z_qdot", "K_pdot", "M_wdot", "M_qdot", "N_vdot",
+    "N_rdot",
+];
+
+/// Quadratic (crossflow) drag coefficients.
+pub const DAMPING_COEFFICIENTS: &[&str] = &[
+    "X_uu", "Y_vv", "Y_rr", "Z_ww", "Z_qq", "K_pp", "M_ww", "M_qq", "N_vv", "N_rr",
+];
+
+/// Prestero's combined body and fin lift coefficients.
+pub const LIFT_COEFFICIENTS: &[&str] = &[
+    "Y_uv", "Y_ur", "Z_uw", "Z_uq", "M_uw", "M_uq", "N_uv", "N_ur",
+];
+
+/// Fin lift, the control part of `B(ν)`.
+pub const FIN_LIFT_COEFFICIENTS: &[&str] = &["Y_uudr", "Z_uuds", "M_uuds", "N_uudr"];
+
+/// Every hydrodynamic coefficient: added mass, drag, lift and fin lift, in [`PARAMETERS`]
+/// order. These are what a model of a real vehicle gets wrong; the rigid-body quantities (mass,
+/// inertia, centres of gravity and buoyancy, weight, buoyancy) and the propeller are measured.
+pub const HYDRODYNAMIC_COEFFICIENTS: &[&str] = &[
+    "X_udot", "Y_vdot", "Y_rdot", "Z_wdot", "Z_qdot", "K_pdot", "M_wdot", "M_qdot", "N_vdot",
+    "N_rdot", "X_uu", "Y_vv", "Y_rr", "Z_ww", "Z_qq", "K_pp", "M_ww", "M_qq", "N_vv", "N_rr",
+    "Y_uv", "Y_ur", "Z_uw", "Z_uq", "M_uw", "M_uq", "N_uv", "N_ur", "Y_uudr", "Z_uuds", "M_uuds",
+    "N_uudr",
+];
+
+/// Pairs that are one physical quantity (the added-mass matrix is symmetric), first the one
+/// that stands for the pair: whatever changes one changes the other by the same factor.
+pub const TIED_COEFFICIENTS: &[(&str, &str)] = &[("Y_rdot", "N_vdot"), ("Z_qdot", "M_wdot")];
+
+/// Index of a parameter in [`PARAMETERS`] order.
+pub fn parameter_index(name: &str) -> Option<usize> {
+    PARAMETERS.iter().position(|p| p.name == name)
+}
+
 /// Why a parameter set was rejected. The message names the offending field.
 #[derive(Debug, Clone, PartialEq)]
 pub enum ParamError {

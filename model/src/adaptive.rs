@@ -1,0 +1,203 @@
+//! Law 4: adaptive passivity-based control (Slotine and Li 1987; Fossen 2011, §13.4 in the
+//! earth-fixed frame) on the actuated subsystem, estimating the hydrodynamic coefficients online.
+//!
+//! # The law
+//! The vehicle in earth-fixed coordinates is `M_η η̈ + C_η η̇ + D_η η̇ + g_η = τ_η`, and every
+//! term is linear in the hydrodynamic coefficients `θ` (added mass, drag, lift; see
+//! [`ADAPTIVE_COEFFICIENTS`]): for any reference motion `(η̇_r, η̈_r)`
+//! `M_η η̈_r + (C_η + D_η) η̇_r + g_η = Y(η, ν, η̇_r, η̈_r) θ + τ_0`, with `τ_0` the rigid-body
+//! and restoring part (measured quantities). The build script obtains `Y = ∂τ/∂θ` and `τ_0` by
+//! symbolic differentiation of the same equations the plant uses; nothing is derived by hand.
+//!
+//! With the actuated errors `e = η_a,d − η_a` (along-track, pitch, yaw; see [`crate::control`])
+//! and a per-axis `Λ > 0`:
+//! - reference velocity `η̇_r,a = η̇_a,d + Λ e`, reference acceleration `η̈_r,a = η̈_a,d + Λ ė`,
+//! - sliding variable `s = η̇_a − η̇_r,a = −(ė + Λ e)`,
+//! - command `τ_a = S (Y θ̂ + τ_0) − K s`, `K = diag(m_ii k_i)` (`m_ii` the controller's actuated
+//!   inertia at cruise), `u_in = B_a⁻¹ τ_a`,
+//! - adaptation `θ̂' = Proj(Γ (−(S Y)ᵀ s̄ − σ (θ̂ − θ_0)))`, `Γ = γ diag(θ_0,i²)` (`γ` in 1/J, so
+//!   each coefficient's *relative* rate is `γ` times the power its term does along `s`),
+//!   `θ_0` the initial model, `s̄ = s` except on a saturated axis (0) and inside the dead zone.
+//!
+//! The 6-vectors fed to `Y` are `η̇_r = η̇_e + Sᵀ (η̇_r,a − S η̇_e)` and `η̈_r = Sᵀ η̈_r,a`; the
+//! unactuated directions carry the velocity `η̇_e` at which the law evaluates its model. Like
+//! law 3, law 4 evaluates `Y` at the reference motion `ν_d` (surge at the reference speed, no
+//! sway or heave), Sadegh and Horowitz's *desired compensation*: a current the controller does
+//! not know then creates no phantom drag, and the regressor carries no measurement noise.
+//! [`AdaptiveVelocity::Measured`] gives the textbook form (used by the ideal-case test).
+//!
+//! # Stability argument (ideal case) and what breaks it
+//! Fully actuated (`S = I`), `Y` at the measured `ν`, no saturation, σ = 0, no dead zone and
+//! continuous time, the closed loop is `M_η ṡ + (C_η + D_η + K) s = Y θ̃` (`θ̃ = θ̂ − θ`). With
+//! `V = ½ sᵀ M_η s + ½ θ̃ᵀ Γ⁻¹ θ̃` and `Ṁ_η = C_η + C_ηᵀ` (tested in `model/tests`),
+//! `V̇ = −sᵀ (D_η + K) s ≤ 0` whenever `K` dominates the non-dissipative (lift) part of `D_η`:
+//! `s → 0` (Barbalat), hence `e → 0`, and `θ̂` stays bounded; it converges to `θ` only under
+//! persistent excitation. Projection onto a box `[lo_i, hi_i]` that contains `θ` keeps the
+//! argument (with diagonal `Γ` the box projection is the `Γ⁻¹`-metric projection, so it only
+//! removes terms with `θ̃ᵀ Γ⁻¹ (·) ≤ 0`). The bounds are *signed*: every estimate keeps the sign
+//! of its prior and stays within a factor `bound` of it.
+//!
+//! The REMUS is underactuated: three inputs (thrust, stern plane, rudder) for six coordinates.
+//! The law acts on the actuated subsystem `S (…)`; the unactuated accelerations (sway, heave,
+//! roll) enter it through the off-diagonal blocks of `M_η`, as a perturbation that the
+//! argument above does not cover, and the cross-track and vertical errors converge only through
+//! LOS guidance turning them into pitch and yaw references (integral LOS as in law 3). So the
+//! Lyapunov function of the actuated subsystem is not guaranteed to decrease in the mission;
+//! what remains is a local robustness argument, and σ-modification (leakage to the prior) and
+//! the dead zone keep the estimates from drifting on what the perturbation and noise feed in.
+//! Saturation: when an actuator is at a range limit the applied τ is not the commanded one,
+//! and that axis' `s` says nothing about `θ̃`, so it is left out of the adaptation.
+//! Coefficients that the actuated subsystem hardly sees (roll terms, `K_pdot`, `K_pp`) are
+//! not identifiable here; they stay near their prior.
+//!
+//! Not estimated: the fin lift in `B` (it multiplies the command the law solves for; an
+//! adaptive inverse would be needed) — an error there acts as an input-gain error.
+
+use crate::physics::{Regressor, ADAPTIVE_COEFFICIENTS, ADAPTIVE_TIES, N_ADAPTIVE};
+use crate::vehicle::{parameter_index, VehicleParams};
+
+/// Which velocity the regressor is evaluated at.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum AdaptiveVelocity {
+    /// The reference motion (desired compensation; the default).
+    Reference,
+    /// The measured velocity (Slotine–Li as printed).
+    Measured,
+}
+
+/// Gains and adaptation settings of law 4.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AdaptiveParams {
+    /// `Λ` per axis `[along, pitch, yaw]` (1/s): the sliding surface `ė + Λ e = 0`.
+    pub lambda: [f64; 3],
+    /// `k` per axis (1/s): `K = diag(m_ii k_i)`, so an exact model gives the error polynomial
+    /// `(p + Λ_i)(p + k_i)` per axis.
+    pub k_s: [f64; 3],
+    /// Adaptation rate `γ` (1/J): `Γ = γ diag(θ_0,i²)`. Zero switches adaptation off.
+    pub gamma: f64,
+    /// σ-modification (1/s): leakage of the estimates towards the prior.
+    pub sigma: f64,
+    /// Dead zone on the sliding variable, `|s_i| / v_i` summed (dimensionless; `v` = 1 m/s along
+    /// the track, 0.1 rad/s in pitch and yaw): no adaptation below it.
+    pub dead_zone: f64,
+    /// Bound factor `b > 1`: each estimate stays between `θ_0 / b` and `θ_0 b` (same sign).
+    pub bound: f64,
+    pub velocity: AdaptiveVelocity,
+}
+
+impl Default for AdaptiveParams {
+    fn default() -> Self {
+        Self {
+            // Roots of the AC law's s² + K_D s + K_P (0.4, 0.4 along; 1, 1 in pitch and yaw).
+            lambda: [0.4, 1.0, 1.0],
+            k_s: [0.4, 1.0, 1.0],
+            gamma: 0.05,
+            sigma: 1e-3,
+            dead_zone: 0.01,
+            bound: 4.0,
+            velocity: AdaptiveVelocity::Reference,
+        }
+    }
+}
+
+/// Scale of each actuated velocity in the dead-zone test (m/s, rad/s, rad/s).
+const DEAD_ZONE_SCALE: [f64; 3] = [1.0, 0.1, 0.1];
+
+/// The estimator: current estimates, prior and bounds.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Estimator {
+    pub theta: [f64; N_ADAPTIVE],
+    pub prior: [f64; N_ADAPTIVE],
+    pub lower: [f64; N_ADAPTIVE],
+    pub upper: [f64; N_ADAPTIVE],
+}
+
+/// `θ` of a parameter set, in [`ADAPTIVE_COEFFICIENTS`] order.
+pub fn coefficients(params: &VehicleParams) -> [f64; N_ADAPTIVE] {
+    let a = params.to_array();
+    std::array::from_fn(|i| {
+        a[parameter_index(ADAPTIVE_COEFFICIENTS[i]).expect("adaptive names are parameters")]
+    })
+}
+
+/// `params` with the coefficients replaced by `theta` (tied partners follow).
+pub fn with_coefficients(params: &VehicleParams, theta: &[f64; N_ADAPTIVE]) -> VehicleParams {
+    let mut a = params.to_array();
+    for (name, v) in ADAPTIVE_COEFFICIENTS.iter().zip(theta) {
+        a[parameter_index(name).expect("adaptive names are parameters")] = *v;
+    }
+    for (lead, follow) in ADAPTIVE_TIES {
+        let v = a[parameter_index(lead).expect("tie names are parameters")];
+        a[parameter_index(follow).expect("tie names are parameters")] = v;
+    }
+    VehicleParams::from_array(&a)
+}
+
+impl Estimator {
+    /// Starts at the prior `θ_0` with bounds `θ_0 / b … θ_0 b` (ordered by sign).
+    pub fn new(prior: [f64; N_ADAPTIVE], bound: f64) -> Self {
+        let lower = std::array::from_fn(|i| (prior[i] / bound).min(prior[i] * bound));
+        let upper = std::array::from_fn(|i| (prior[i] / bound).max(prior[i] * bound));
+        Self {
+            theta: prior,
+            prior,
+            lower,
+            upper,
+        }
+    }
+
+    /// `Γ_ii = γ θ_0,i²`.
+    pub fn gain(&self, gamma: f64, i: usize) -> f64 {
+        gamma * self.prior[i] * self.prior[i]
+    }
+
+    /// The projected adaptation rate `θ̂'` for a selected regressor `y_sel` (`k × N`,
+    /// row-major) and sliding variable `s` (`k`): components that would leave the box at a
+    /// bound are zeroed (the continuous-time projection).
+    pub fn rate(&self, y_sel: &[f64], s: &[f64], gamma: f64, sigma: f64) -> [f64; N_ADAPTIVE] {
+        let k = s.len();
+        debug_assert_eq!(y_sel.len(), k * N_ADAPTIVE);
+        std::array::from_fn(|i| {
+            let ys: f64 = (0..k).map(|r| y_sel[r * N_ADAPTIVE + i] * s[r]).sum();
+            let raw = self.gain(gamma, i) * (-ys) - sigma * (self.theta[i] - self.prior[i]);
+            let at_lower = self.theta[i] <= self.lower[i] && raw < 0.0;
+            let at_upper = self.theta[i] >= self.upper[i] && raw > 0.0;
+            if at_lower || at_upper || !raw.is_finite() {
+                0.0
+            } else {
+                raw
+            }
+        })
+    }
+
+    /// One explicit Euler step of length `h` (s), then clamps into the box (so the estimates
+    /// stay inside for any input, including non-finite rates, which are skipped).
+    pub fn step(&mut self, rate: &[f64; N_ADAPTIVE], h: f64) {
+        for i in 0..N_ADAPTIVE {
+            let next = self.theta[i] + h * rate[i];
+            if next.is_finite() {
+                self.theta[i] = next.clamp(self.lower[i], self.upper[i]);
+            }
+        }
+    }
+
+    /// `Y θ̂ + τ_0` (6-vector).
+    pub fn force(&self, r: &Regressor) -> [f64; 6] {
+        std::array::from_fn(|row| {
+            r.tau_known[row]
+                + (0..N_ADAPTIVE)
+                    .map(|i| r.y[row * N_ADAPTIVE + i] * self.theta[i])
+                    .sum::<f64>()
+        })
+    }
+}
+
+/// The sliding variable actually used for adaptation: zero on saturated axes, all zero inside
+/// the dead zone.
+pub fn adaptation_signal(s: [f64; 3], saturated: [bool; 3], dead_zone: f64) -> [f64; 3] {
+    let size: f64 = (0..3).map(|i| s[i].abs() / DEAD_ZONE_SCALE[i]).sum();
+    if size.is_nan() || size <= dead_zone {
+        return [0.0; 3];
+    }
+    std::array::from_fn(|i| if saturated[i] { 0.0 } else { s[i] })
+}
