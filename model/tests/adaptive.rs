@@ -1,0 +1,357 @@
+//! Law 4's evidence: the generated regressor reproduces the earth-fixed terms, the ideal-case
+//! Lyapunov function never increases, the estimates stay put with the exact model and inside
+//! their bounds for any input.
+
+use model::adaptive::{coefficients, with_coefficients, Estimator};
+use model::control::{perturbed_model, ErrorPattern};
+use model::physics::{ADAPTIVE_COEFFICIENTS, ADAPTIVE_TIES, N_ADAPTIVE};
+use model::vehicle::{parameter_index, HYDRODYNAMIC_COEFFICIENTS};
+use model::{Vehicle, VehicleParams};
+use nalgebra::{Matrix6, Vector6};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+fn mat6(a: &[f64; 36]) -> Matrix6<f64> {
+    Matrix6::from_row_slice(a)
+}
+
+/// REMUS 100 with every hydrodynamic coefficient and the rigid-body quantities randomised
+/// (a valid vehicle: ties equal, mass matrix positive definite).
+fn random_vehicle(rng: &mut ChaCha8Rng) -> VehicleParams {
+    loop {
+        let mut a = VehicleParams::remus100().to_array();
+        for (i, info) in model::PARAMETERS.iter().enumerate() {
+            let hydro = HYDRODYNAMIC_COEFFICIENTS.contains(&info.name);
+            let rigid = ["mass", "I_xx", "I_yy", "I_zz", "buoyancy"].contains(&info.name);
+            if hydro || rigid {
+                a[i] *= rng.gen_range(0.5..1.5);
+            }
+        }
+        a[parameter_index("z_g").unwrap()] = rng.gen_range(0.0..0.05);
+        a[parameter_index("x_g").unwrap()] = rng.gen_range(-0.02..0.02);
+        for (lead, follow) in ADAPTIVE_TIES {
+            a[parameter_index(follow).unwrap()] = a[parameter_index(lead).unwrap()];
+        }
+        let p = VehicleParams::from_array(&a);
+        if p.validate().is_ok() {
+            return p;
+        }
+    }
+}
+
+fn random6(rng: &mut ChaCha8Rng, scale: [f64; 6]) -> [f64; 6] {
+    std::array::from_fn(|i| rng.gen_range(-1.0..1.0) * scale[i])
+}
+
+#[test]
+fn regressor_times_coefficients_reproduces_the_earth_fixed_terms() {
+    let mut rng = ChaCha8Rng::seed_from_u64(11);
+    let mut worst = 0.0f64;
+    for _ in 0..500 {
+        let params = random_vehicle(&mut rng);
+        let v = Vehicle::new(params).unwrap();
+        let eta = random6(&mut rng, [50.0, 50.0, 20.0, 1.0, 1.2, 3.1]);
+        let nu = random6(&mut rng, [2.0, 0.5, 0.5, 0.5, 0.5, 0.5]);
+        let eta_dot_r = random6(&mut rng, [2.0, 2.0, 1.0, 0.5, 0.5, 0.5]);
+        let eta_ddot_r = random6(&mut rng, [0.5, 0.5, 0.5, 0.3, 0.3, 0.3]);
+        let ef = v.earth_fixed(&eta, &nu).unwrap();
+        let r = v
+            .adaptive_regressor(&eta, &nu, &eta_dot_r, &eta_ddot_r)
+            .unwrap();
+        let theta = coefficients(&params);
+        let (a, w) = (Vector6::from(eta_ddot_r), Vector6::from(eta_dot_r));
+        let cd = mat6(&ef.c_eta) + mat6(&ef.d_eta);
+        let direct = mat6(&ef.m_eta) * a + cd * w + Vector6::from(ef.g_eta);
+        // Scale of the sum: the magnitudes of its terms.
+        let scale =
+            mat6(&ef.m_eta).abs() * a.abs() + cd.abs() * w.abs() + Vector6::from(ef.g_eta).abs();
+        for row in 0..6 {
+            let y_theta: f64 = (0..N_ADAPTIVE)
+                .map(|i| r.y[row * N_ADAPTIVE + i] * theta[i])
+                .sum();
+            let generated = y_theta + r.tau_known[row];
+            let rel = (generated - direct[row]).abs() / scale[row].max(1e-300);
+            worst = worst.max(rel);
+        }
+    }
+    println!("worst relative difference {worst:e}");
+    assert!(worst < 1e-12, "worst relative difference {worst:e}");
+}
+
+#[test]
+fn coefficient_lists_agree_with_the_vehicle_tables() {
+    // The estimated set is the hydrodynamic set minus the fin lift and the tie followers.
+    let mut expected: Vec<&str> = HYDRODYNAMIC_COEFFICIENTS
+        .iter()
+        .copied()
+        .filter(|n| !model::vehicle::FIN_LIFT_COEFFICIENTS.contains(n))
+        .filter(|n| !ADAPTIVE_TIES.iter().any(|(_, f)| f == n))
+        .collect();
+    let mut got: Vec<&str> = ADAPTIVE_COEFFICIENTS.to_vec();
+    expected.sort_unstable();
+    got.sort_unstable();
+    assert_eq!(got, expected);
+    let p = perturbed_model(
+        &VehicleParams::remus100(),
+        0.3,
+        ErrorPattern::MixedSign { seed: 3 },
+    )
+    .unwrap();
+    let rebuilt = with_coefficients(&VehicleParams::remus100(), &coefficients(&p)).to_array();
+    let expected = p.to_array();
+    for (i, info) in model::PARAMETERS.iter().enumerate() {
+        if !model::vehicle::FIN_LIFT_COEFFICIENTS.contains(&info.name) {
+            assert_eq!(rebuilt[i], expected[i], "{}", info.name);
+        }
+    }
+}
+
+/// `ν = J(η)⁻¹ η̇` (ZYX Euler angles).
+fn body_velocity(eta: &[f64; 6], eta_dot: &[f64; 6]) -> [f64; 6] {
+    let (sf, cf) = eta[3].sin_cos();
+    let (st, ct) = eta[4].sin_cos();
+    let (sp, cp) = eta[5].sin_cos();
+    let r = nalgebra::Matrix3::new(
+        cp * ct,
+        -sp * cf + cp * st * sf,
+        sp * sf + cp * cf * st,
+        sp * ct,
+        cp * cf + sf * st * sp,
+        -cp * sf + st * sp * cf,
+        -st,
+        ct * sf,
+        ct * cf,
+    );
+    let lin = r.transpose() * nalgebra::Vector3::new(eta_dot[0], eta_dot[1], eta_dot[2]);
+    let t_inv = nalgebra::Matrix3::new(1.0, 0.0, -st, 0.0, cf, ct * sf, 0.0, -sf, ct * cf);
+    let ang = t_inv * nalgebra::Vector3::new(eta_dot[3], eta_dot[4], eta_dot[5]);
+    [lin[0], lin[1], lin[2], ang[0], ang[1], ang[2]]
+}
+
+/// A persistently exciting reference in all six coordinates: `(η_d, η̇_d, η̈_d)` at `t`.
+fn reference(t: f64) -> ([f64; 6], [f64; 6], [f64; 6]) {
+    let amp = [2.0, 1.5, 1.0, 0.15, 0.25, 0.4];
+    let w = [0.21, 0.33, 0.27, 0.45, 0.37, 0.29];
+    let mut p = [0.0; 6];
+    let mut v = [0.0; 6];
+    let mut a = [0.0; 6];
+    for i in 0..6 {
+        let (s, c) = (w[i] * t).sin_cos();
+        p[i] = amp[i] * s;
+        v[i] = amp[i] * w[i] * c;
+        a[i] = -amp[i] * w[i] * w[i] * s;
+    }
+    // Forward motion at 1.5 m/s so the lift terms are present.
+    p[0] += 1.5 * t;
+    v[0] += 1.5;
+    (p, v, a)
+}
+
+/// The fully actuated earth-fixed closed loop of the ideal case (`S = I`, regressor at the
+/// measured velocity, continuous time, no saturation, σ = 0, no dead zone).
+struct Ideal {
+    plant: Vehicle,
+    model: Vehicle,
+    estimator: Estimator,
+    lambda: f64,
+    k: [f64; 6],
+    gamma: f64,
+}
+
+/// `[η, η̇, θ̂]`.
+type IdealState = Vec<f64>;
+
+impl Ideal {
+    fn sliding(&self, t: f64, x: &IdealState) -> ([f64; 6], [f64; 6], [f64; 6]) {
+        let (pd, vd, ad) = reference(t);
+        let eta_dot_r: [f64; 6] = std::array::from_fn(|i| vd[i] - self.lambda * (x[i] - pd[i]));
+        let eta_ddot_r: [f64; 6] =
+            std::array::from_fn(|i| ad[i] - self.lambda * (x[6 + i] - vd[i]));
+        let s = std::array::from_fn(|i| x[6 + i] - eta_dot_r[i]);
+        (s, eta_dot_r, eta_ddot_r)
+    }
+
+    fn derivative(&self, t: f64, x: &IdealState) -> IdealState {
+        let eta: [f64; 6] = std::array::from_fn(|i| x[i]);
+        let eta_dot: [f64; 6] = std::array::from_fn(|i| x[6 + i]);
+        let nu = body_velocity(&eta, &eta_dot);
+        let (s, eta_dot_r, eta_ddot_r) = self.sliding(t, x);
+        let mut est = self.estimator.clone();
+        est.theta = std::array::from_fn(|i| x[12 + i]);
+        let r = self
+            .model
+            .adaptive_regressor(&eta, &nu, &eta_dot_r, &eta_ddot_r)
+            .unwrap();
+        let force = est.force(&r);
+        let tau = Vector6::from_fn(|i, _| force[i] - self.k[i] * s[i]);
+        let ef = self.plant.earth_fixed(&eta, &nu).unwrap();
+        let lhs =
+            (mat6(&ef.c_eta) + mat6(&ef.d_eta)) * Vector6::from(eta_dot) + Vector6::from(ef.g_eta);
+        let eta_ddot = mat6(&ef.m_eta).lu().solve(&(tau - lhs)).unwrap();
+        let rate = est.rate(&r.y, &s, self.gamma, 0.0);
+        eta_dot
+            .iter()
+            .copied()
+            .chain(eta_ddot.iter().copied())
+            .chain(rate)
+            .collect()
+    }
+
+    fn lyapunov(&self, t: f64, x: &IdealState, truth: &[f64; N_ADAPTIVE]) -> f64 {
+        let eta: [f64; 6] = std::array::from_fn(|i| x[i]);
+        let eta_dot: [f64; 6] = std::array::from_fn(|i| x[6 + i]);
+        let nu = body_velocity(&eta, &eta_dot);
+        let (s, _, _) = self.sliding(t, x);
+        let m = mat6(&self.plant.earth_fixed(&eta, &nu).unwrap().m_eta);
+        let s = Vector6::from(s);
+        let kinetic = 0.5 * (s.transpose() * m * s)[0];
+        let parameters: f64 = (0..N_ADAPTIVE)
+            .map(|i| {
+                let err = x[12 + i] - truth[i];
+                0.5 * err * err / self.estimator.gain(self.gamma, i)
+            })
+            .sum();
+        kinetic + parameters
+    }
+
+    fn rk4(&self, t: f64, x: &IdealState, h: f64) -> IdealState {
+        let add = |a: &IdealState, b: &IdealState, f: f64| -> IdealState {
+            a.iter().zip(b).map(|(p, q)| p + f * q).collect()
+        };
+        let k1 = self.derivative(t, x);
+        let k2 = self.derivative(t + h / 2.0, &add(x, &k1, h / 2.0));
+        let k3 = self.derivative(t + h / 2.0, &add(x, &k2, h / 2.0));
+        let k4 = self.derivative(t + h, &add(x, &k3, h));
+        (0..x.len())
+            .map(|i| x[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]))
+            .collect()
+    }
+}
+
+fn ideal(model_error: f64, gamma: f64) -> (Ideal, IdealState, [f64; N_ADAPTIVE]) {
+    let truth = VehicleParams::remus100();
+    let wrong = perturbed_model(&truth, model_error, ErrorPattern::MixedSign { seed: 5 }).unwrap();
+    let plant = Vehicle::new(truth).unwrap();
+    let model = Vehicle::new(wrong).unwrap();
+    let m = plant.params().mass_matrix();
+    let loop_ = Ideal {
+        plant,
+        model,
+        estimator: Estimator::new(coefficients(&wrong), 4.0),
+        lambda: 1.0,
+        k: std::array::from_fn(|i| 2.0 * m[i][i]),
+        gamma,
+    };
+    // Start on the reference, at rest relative to it.
+    let (p, v, _) = reference(0.0);
+    let x: IdealState = p
+        .iter()
+        .chain(v.iter())
+        .copied()
+        .chain(coefficients(&wrong))
+        .collect();
+    (loop_, x, coefficients(&truth))
+}
+
+#[test]
+fn ideal_case_lyapunov_function_never_increases_and_tracking_improves() {
+    let (sys, mut x, truth) = ideal(0.5, 0.05);
+    let h = 0.01;
+    let mut t = 0.0;
+    let mut v = sys.lyapunov(t, &x, &truth);
+    let v0 = v;
+    let mut worst_rise = 0.0f64;
+    let mut err_early = 0.0f64;
+    let mut err_late = 0.0f64;
+    let steps = 6_000;
+    for k in 0..steps {
+        x = sys.rk4(t, &x, h);
+        t += h;
+        let v_next = sys.lyapunov(t, &x, &truth);
+        worst_rise = worst_rise.max(v_next - v);
+        v = v_next;
+        let (pd, _, _) = reference(t);
+        let e: f64 = (0..6).map(|i| (x[i] - pd[i]).powi(2)).sum::<f64>().sqrt();
+        if k < steps / 4 {
+            err_early = err_early.max(e);
+        } else if k >= 3 * steps / 4 {
+            err_late = err_late.max(e);
+        }
+    }
+    let moved = (0..N_ADAPTIVE)
+        .filter(|&i| {
+            (x[12 + i] - sys.estimator.prior[i]).abs() > 1e-3 * sys.estimator.prior[i].abs()
+        })
+        .count();
+    println!(
+        "V {v0:e} -> {v:e}, worst one-step rise {worst_rise:e}; max error first quarter {err_early:e} m, last quarter {err_late:e} m; {moved} estimates moved"
+    );
+    assert!(v0 > 0.0 && v < v0, "V {v0} -> {v}");
+    assert!(
+        worst_rise <= 1e-9 * v0,
+        "V rose by {worst_rise:e} in one step (V0 {v0:e})"
+    );
+    assert!(err_late < 0.5 * err_early, "{err_early} -> {err_late}");
+    assert!(moved > N_ADAPTIVE / 2, "only {moved} estimates moved");
+}
+
+#[test]
+fn ideal_case_with_the_exact_model_keeps_the_estimates() {
+    let (sys, mut x, truth) = ideal(0.0, 0.05);
+    let mut t = 0.0;
+    for _ in 0..3000 {
+        x = sys.rk4(t, &x, 0.01);
+        t += 0.01;
+    }
+    let worst = (0..N_ADAPTIVE)
+        .map(|i| ((x[12 + i] - truth[i]) / truth[i]).abs())
+        .fold(0.0f64, f64::max);
+    println!("largest relative estimate change {worst:e}");
+    // Only the integration error of the tracking (~1e-9 m) drives them; a 50 % error moves
+    // them by tens of per cent in the same time.
+    assert!(worst < 1e-6, "{worst:e}");
+}
+
+#[test]
+fn estimates_stay_inside_their_bounds_for_any_input() {
+    let mut rng = ChaCha8Rng::seed_from_u64(3);
+    let prior = coefficients(&VehicleParams::remus100());
+    let specials = [
+        f64::NAN,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        1e300,
+        -1e300,
+        0.0,
+    ];
+    for _ in 0..2000 {
+        let bound = rng.gen_range(1.01..10.0);
+        let mut est = Estimator::new(prior, bound);
+        for _ in 0..20 {
+            let pick = |rng: &mut ChaCha8Rng| {
+                if rng.gen_bool(0.1) {
+                    specials[rng.gen_range(0..specials.len())]
+                } else {
+                    rng.gen_range(-1.0..1.0) * 10f64.powi(rng.gen_range(-3..8))
+                }
+            };
+            let y: Vec<f64> = (0..3 * N_ADAPTIVE).map(|_| pick(&mut rng)).collect();
+            let s: Vec<f64> = (0..3).map(|_| pick(&mut rng)).collect();
+            let gamma = rng.gen_range(0.0..100.0);
+            let sigma = rng.gen_range(0.0..1.0);
+            let rate = est.rate(&y, &s, gamma, sigma);
+            est.step(&rate, rng.gen_range(0.0..1.0));
+            for i in 0..N_ADAPTIVE {
+                let v = est.theta[i];
+                assert!(
+                    v.is_finite() && v >= est.lower[i] && v <= est.upper[i],
+                    "{}: {v} outside [{}, {}]",
+                    ADAPTIVE_COEFFICIENTS[i],
+                    est.lower[i],
+                    est.upper[i]
+                );
+                assert_eq!(v.signum(), prior[i].signum(), "sign kept");
+            }
+        }
+    }
+}
