@@ -18,6 +18,7 @@ include!("src/vehicle/table.rs");
 macro_rules! parameter_names {
     ($($field:ident, $unit:literal, $doc:literal;)*) => {
         const PARAMETER_NAMES: &[&str] = &[$(stringify!($field),)*];
+        const PARAMETER_DOCS: &[&str] = &[$($doc,)*];
     };
 }
 vehicle_parameter_table!(parameter_names);
@@ -267,6 +268,35 @@ fn main() {
         "pub const ADAPTIVE_COEFFICIENTS: [&str; {}] = {:?};\n",
         physics::ADAPTIVE_COEFFICIENTS.len(),
         physics::ADAPTIVE_COEFFICIENTS
+    ));
+    // The controller FMU's estimate outputs: every estimated coefficient, then the tied
+    // partners; (output name, parameter index, description).
+    let estimates: Vec<(String, usize, String)> = physics::ADAPTIVE_COEFFICIENTS
+        .iter()
+        .copied()
+        .chain(physics::ADAPTIVE_TIES.iter().map(|(_, follow)| *follow))
+        .map(|name| {
+            let i = PARAMETER_NAMES
+                .iter()
+                .position(|n| *n == name)
+                .unwrap_or_else(|| panic!("`{name}` is not a parameter"));
+            (
+                format!("estimate_{name}"),
+                i,
+                format!(
+                    "law 4's current estimate of {} (other laws: the model's fixed value)",
+                    PARAMETER_DOCS[i]
+                ),
+            )
+        })
+        .collect();
+    text.push_str(
+        "\n/// Estimate outputs `(name, parameter index, description)`: the estimated coefficients, then their tied partners.\n",
+    );
+    text.push_str(&format!(
+        "pub const ADAPTIVE_ESTIMATES: [(&str, usize, &str); {}] = {:?};\n",
+        estimates.len(),
+        estimates
     ));
     text.push_str(
         "\n/// Symmetric added-mass pairs `(estimated, follows)` of `adaptive_regressor`.\n",

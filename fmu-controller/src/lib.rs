@@ -7,18 +7,25 @@
 //! | 21–23 | outputs `thrust` (N), `stern_plane`, `rudder` (rad): the plant's inputs |
 //! | 24–32 | diagnostics `x_ref y_ref z_ref theta_ref psi_ref u_ref`, `along_track_error`, `cross_track_error`, `vertical_error` |
 //! | 40–61 | parameters: `law`, gains, λ, guidance, `model_error`, speed profile, limits, `waypoints` |
+//! | 62 | parameter `model_error_pattern` (0 = uniform, n ≥ 1 = mixed signs with seed n) |
+//! | 70–79 | parameters of law 4: `adapt_lambda_*`, `adapt_k_*`, `adapt_gamma`, `adapt_sigma`, `adapt_dead_zone`, `adapt_bound` |
 //! | 100… | parameters: the controller's own (nominal) vehicle model, same names as the plant's |
+//! | 200… | outputs `estimate_<coefficient>`: law 4's current estimates (other laws: the fixed model) |
 //!
 //! The outputs at a communication point are computed from the inputs set at that point
 //! (direct feed-through, declared in `ModelStructure`), so a Gauss–Seidel master that reads the
 //! plant first gets the command without delay; `doStep` then advances the controller's
 //! internal states (γ filter, integrals, guidance filter) with those inputs held.
 
+use fmi_glue::state_bytes::{StateReader, StateWriter};
 use fmi_glue::{
     no_such_variable, BaseUnit, Capabilities, CoSimModel, DefaultExperiment, Logger, ModelError,
     ModelInfo, StepOutcome, Unit, Variable,
 };
-use model::control::{Command, Controller, ControllerParams, Diagnostics, Law};
+use model::control::{
+    AdaptiveParams, Command, Controller, ControllerParams, Diagnostics, ErrorPattern, Law,
+};
+use model::physics::ADAPTIVE_ESTIMATES;
 use model::physics::{State, STATE_NAMES, STATE_UNITS};
 use model::trajectory::{EndOfPath, Trajectory, Waypoints, DEFAULT_WAYPOINTS};
 use model::vehicle::REMUS100_VALUES;
@@ -31,7 +38,10 @@ pub mod vr {
     pub const LAW: u32 = 40;
     pub const REALS: u32 = 41;
     pub const WAYPOINTS: u32 = 61;
+    pub const MODEL_ERROR_PATTERN: u32 = 62;
+    pub const ADAPTIVE: u32 = 70;
     pub const MODEL: u32 = 100;
+    pub const ESTIMATES: u32 = 200;
 }
 
 const OUTPUT_NAMES: [&str; 12] = [
@@ -145,7 +155,74 @@ const REAL_PARAMS: [(&str, &str, &str, f64); 20] = [
     ),
 ];
 const N_REALS: usize = REAL_PARAMS.len();
-const N_VARIABLES: usize = 12 + 12 + 1 + N_REALS + 1 + N_PARAMETERS;
+
+/// Law 4's real parameters (defaults from `AdaptiveParams::default()`, checked by a test).
+const ADAPTIVE_PARAMS: [(&str, &str, &str, f64); 10] = [
+    (
+        "adapt_lambda_along",
+        "1/s",
+        "law 4: sliding-surface pole Lambda, along-track",
+        0.4,
+    ),
+    (
+        "adapt_lambda_pitch",
+        "1/s",
+        "law 4: sliding-surface pole Lambda, pitch",
+        1.0,
+    ),
+    (
+        "adapt_lambda_yaw",
+        "1/s",
+        "law 4: sliding-surface pole Lambda, yaw",
+        1.0,
+    ),
+    (
+        "adapt_k_along",
+        "1/s",
+        "law 4: sliding-variable gain k (K = m_ii k), along-track",
+        0.4,
+    ),
+    (
+        "adapt_k_pitch",
+        "1/s",
+        "law 4: sliding-variable gain k (K = m_ii k), pitch",
+        1.0,
+    ),
+    (
+        "adapt_k_yaw",
+        "1/s",
+        "law 4: sliding-variable gain k (K = m_ii k), yaw",
+        1.0,
+    ),
+    (
+        "adapt_gamma",
+        "1/J",
+        "law 4: adaptation rate gamma (Gamma = gamma diag(theta_0^2)); 0 = no adaptation",
+        0.05,
+    ),
+    (
+        "adapt_sigma",
+        "1/s",
+        "law 4: sigma-modification (leakage of the estimates to the prior)",
+        1e-3,
+    ),
+    (
+        "adapt_dead_zone",
+        "1",
+        "law 4: dead zone on the normalised sliding variable",
+        0.01,
+    ),
+    (
+        "adapt_bound",
+        "1",
+        "law 4: each estimate stays within this factor of its prior (same sign)",
+        4.0,
+    ),
+];
+const N_ADAPTIVE_PARAMS: usize = ADAPTIVE_PARAMS.len();
+const N_ESTIMATES: usize = ADAPTIVE_ESTIMATES.len();
+const N_VARIABLES: usize =
+    12 + 12 + 1 + N_REALS + 1 + 1 + N_ADAPTIVE_PARAMS + N_PARAMETERS + N_ESTIMATES;
 
 const fn table() -> [Variable; N_VARIABLES] {
     let mut t = [Variable::real_input("", 0, 0.0); N_VARIABLES];
@@ -184,12 +261,37 @@ const fn table() -> [Variable; N_VARIABLES] {
         "waypoints in NED (m) as \"x,y,z;x,y,z;...\"; the vehicle starts at the first",
     );
     k += 1;
+    t[k] = Variable::integer_parameter("model_error_pattern", vr::MODEL_ERROR_PATTERN, 0)
+        .range(0, i32::MAX)
+        .description(
+            "how model_error spreads over the hydrodynamic coefficients: 0 = all by 1 + eps, \
+             n >= 1 = each by 1 +- eps with signs from seed n",
+        );
+    k += 1;
+    i = 0;
+    while i < N_ADAPTIVE_PARAMS {
+        let (name, unit, doc, start) = ADAPTIVE_PARAMS[i];
+        t[k] = Variable::real_parameter(name, vr::ADAPTIVE + i as u32, start)
+            .unit(unit)
+            .description(doc);
+        k += 1;
+        i += 1;
+    }
     i = 0;
     while i < N_PARAMETERS {
         t[k] =
             Variable::real_parameter(PARAMETERS[i].name, vr::MODEL + i as u32, REMUS100_VALUES[i])
                 .unit(PARAMETERS[i].unit)
                 .description(PARAMETERS[i].description);
+        k += 1;
+        i += 1;
+    }
+    i = 0;
+    while i < N_ESTIMATES {
+        let (name, param, doc) = ADAPTIVE_ESTIMATES[i];
+        t[k] = Variable::real_output(name, vr::ESTIMATES + i as u32, REMUS100_VALUES[param])
+            .unit(PARAMETERS[param].unit)
+            .description(doc);
         k += 1;
         i += 1;
     }
@@ -203,7 +305,9 @@ pub static VARIABLES: [Variable; N_VARIABLES] = table();
 #[derive(Clone, Debug)]
 pub struct ControllerUnit {
     law: i32,
+    model_error_pattern: i32,
     reals: [f64; N_REALS],
+    adaptive: [f64; N_ADAPTIVE_PARAMS],
     waypoints: String,
     model: [f64; N_PARAMETERS],
     inputs: State,
@@ -234,8 +338,26 @@ impl ControllerUnit {
             lambda: [r[6], r[7], r[8]],
             ilos_gain: r[9],
             model_error: r[12],
+            model_error_pattern: ErrorPattern::from_integer(self.model_error_pattern).ok_or_else(
+                || {
+                    format!(
+                        "`model_error_pattern` must be >= 0, got {}",
+                        self.model_error_pattern
+                    )
+                },
+            )?,
             speed_floor: r[19],
             ..ControllerParams::default()
+        };
+        let a = &self.adaptive;
+        p.adaptive = AdaptiveParams {
+            lambda: [a[0], a[1], a[2]],
+            k_s: [a[3], a[4], a[5]],
+            gamma: a[6],
+            sigma: a[7],
+            dead_zone: a[8],
+            bound: a[9],
+            ..AdaptiveParams::default()
         };
         p.los.lookahead_horizontal = r[10];
         p.los.lookahead_vertical = r[10];
@@ -267,14 +389,14 @@ impl CoSimModel for ControllerUnit {
             step_size: 0.02,
             tolerance: None,
         }),
-        capabilities: Capabilities {
-            can_serialize_fmu_state: false,
-            ..Capabilities::ALL_BUT_DIRECTIONAL_DERIVATIVE
-        },
-        extra_units: &[Unit::new("1/s2", BaseUnit::mech(0, 0, -2, 0))],
+        capabilities: Capabilities::ALL_BUT_DIRECTIONAL_DERIVATIVE,
+        extra_units: &[
+            Unit::new("1/s2", BaseUnit::mech(0, 0, -2, 0)),
+            Unit::new("1/J", BaseUnit::mech(-1, -2, 2, 0)),
+        ],
         ..ModelInfo::new(
             "auv_controller",
-            "Dynamic state feedback (Santhakumar & Asokan, corrected), PID and extended path-following controllers for a REMUS 100 AUV",
+            "Dynamic state feedback (Santhakumar & Asokan, corrected), PID, extended and adaptive path-following controllers for a REMUS 100 AUV",
             concat!(env!("CARGO_PKG_VERSION"), "+", env!("FMU_CONTENT_HASH")),
         )
     };
@@ -285,9 +407,15 @@ impl CoSimModel for ControllerUnit {
         for (v, p) in reals.iter_mut().zip(REAL_PARAMS.iter()) {
             *v = p.3;
         }
+        let mut adaptive = [0.0; N_ADAPTIVE_PARAMS];
+        for (v, p) in adaptive.iter_mut().zip(ADAPTIVE_PARAMS.iter()) {
+            *v = p.3;
+        }
         ControllerUnit {
             law: 1,
+            model_error_pattern: 0,
             reals,
+            adaptive,
             waypoints: DEFAULT_WAYPOINTS.to_string(),
             model: REMUS100_VALUES,
             inputs: [0.0; 12],
@@ -321,6 +449,16 @@ impl CoSimModel for ControllerUnit {
         if let Some(i) = index(r, vr::REALS, N_REALS) {
             return Ok(self.reals[i]);
         }
+        if let Some(i) = index(r, vr::ADAPTIVE, N_ADAPTIVE_PARAMS) {
+            return Ok(self.adaptive[i]);
+        }
+        if let Some(i) = index(r, vr::ESTIMATES, N_ESTIMATES) {
+            let param = ADAPTIVE_ESTIMATES[i].1;
+            return Ok(match &self.controller {
+                Some(c) => c.estimated_model().to_array()[param],
+                None => self.model[param], // before initialization: the model as set
+            });
+        }
         if let Some(i) = index(r, vr::MODEL, N_PARAMETERS) {
             return Ok(self.model[i]);
         }
@@ -342,6 +480,10 @@ impl CoSimModel for ControllerUnit {
             self.reals[i] = v;
             return Ok(());
         }
+        if let Some(i) = index(r, vr::ADAPTIVE, N_ADAPTIVE_PARAMS) {
+            self.adaptive[i] = v;
+            return Ok(());
+        }
         if let Some(i) = index(r, vr::MODEL, N_PARAMETERS) {
             self.model[i] = v;
             return Ok(());
@@ -352,6 +494,7 @@ impl CoSimModel for ControllerUnit {
     fn get_integer(&self, r: u32) -> Result<i32, String> {
         match r {
             vr::LAW => Ok(self.law),
+            vr::MODEL_ERROR_PATTERN => Ok(self.model_error_pattern),
             _ => Err(no_such_variable(r)),
         }
     }
@@ -360,6 +503,10 @@ impl CoSimModel for ControllerUnit {
         match r {
             vr::LAW if Law::from_number(v).is_some() => self.law = v,
             vr::LAW => return Err(law_range_message(v)),
+            vr::MODEL_ERROR_PATTERN if v >= 0 => self.model_error_pattern = v,
+            vr::MODEL_ERROR_PATTERN => {
+                return Err(format!("`model_error_pattern` must be >= 0, got {v}"))
+            }
             _ => return Err(no_such_variable(r)),
         }
         Ok(())
@@ -423,6 +570,53 @@ impl CoSimModel for ControllerUnit {
         *self = Self::new();
     }
 
+    fn serialize_state(&self) -> Result<Vec<u8>, String> {
+        let mut w = StateWriter::new();
+        w.i32(self.law)
+            .i32(self.model_error_pattern)
+            .f64_slice(&self.reals)
+            .f64_slice(&self.adaptive)
+            .str(&self.waypoints)
+            .f64_slice(&self.model)
+            .f64_slice(&self.inputs)
+            .f64(self.time)
+            .bool(self.controller.is_some());
+        if let Some(c) = &self.controller {
+            w.f64_slice(&c.dynamic_state());
+        }
+        Ok(w.finish())
+    }
+
+    fn deserialize_state(bytes: &[u8]) -> Result<Self, String> {
+        let mut r = StateReader::new(bytes);
+        let mut unit = Self::new();
+        let fixed = |v: Vec<f64>, out: &mut [f64], what: &str| -> Result<(), String> {
+            if v.len() != out.len() || !v.iter().all(|x| x.is_finite()) {
+                return Err(format!("serialized {what}: wrong length or not finite"));
+            }
+            out.copy_from_slice(&v);
+            Ok(())
+        };
+        unit.law = r.i32()?;
+        unit.model_error_pattern = r.i32()?;
+        fixed(r.f64_vec()?, &mut unit.reals, "parameters")?;
+        fixed(r.f64_vec()?, &mut unit.adaptive, "law 4 parameters")?;
+        unit.waypoints = r.string()?;
+        fixed(r.f64_vec()?, &mut unit.model, "vehicle model")?;
+        fixed(r.f64_vec()?, &mut unit.inputs, "inputs")?;
+        unit.time = r.f64()?;
+        if !unit.time.is_finite() {
+            return Err("serialized time is not finite".into());
+        }
+        if r.bool()? {
+            let mut c = unit.build()?;
+            c.set_dynamic_state(&r.f64_vec()?)?;
+            unit.controller = Some(c);
+        }
+        r.finish()?;
+        Ok(unit)
+    }
+
     fn do_step(&mut self, t: f64, h: f64, log: &Logger) -> Result<StepOutcome, ModelError> {
         // The command for [t, t + h] comes from the inputs at t, whether or not it was read.
         if let Err(e) = self.calculate_values(log) {
@@ -471,5 +665,87 @@ mod tests {
             (d.los.lookahead_horizontal, d.los.max_pitch)
         );
         assert_eq!(p.speed_floor, d.speed_floor);
+        assert_eq!(p.model_error, d.model_error);
+        assert_eq!(p.model_error_pattern, d.model_error_pattern);
+        assert_eq!(p.adaptive, d.adaptive);
+        assert_eq!(
+            (unit.reals[13], unit.reals[14]),
+            (1.5, 50.0),
+            "cruise speed and acceleration time as in the default trajectory"
+        );
+    }
+
+    /// A unit flown for some steps with law 4 from a wrong model, so its estimates moved.
+    fn flown_unit() -> ControllerUnit {
+        let log = Logger::silent();
+        let mut u = ControllerUnit::new();
+        u.law = Law::Adaptive.number();
+        u.reals[12] = 0.3;
+        u.model_error_pattern = 4;
+        u.enter_initialization(
+            &fmi_glue::Experiment {
+                start_time: 0.0,
+                stop_time: None,
+                tolerance: None,
+            },
+            &log,
+        )
+        .unwrap();
+        u.exit_initialization(&log).unwrap();
+        let mut t = 0.0;
+        for k in 0..400 {
+            // A measured state that moves, off the reference.
+            let s = f64::from(k) * 0.02;
+            u.inputs = [
+                s * 1.2,
+                0.3 * s.sin(),
+                0.2,
+                0.0,
+                0.05 * s.cos(),
+                0.02 * s,
+                1.2,
+                0.05,
+                0.0,
+                0.0,
+                0.01,
+                0.02,
+            ];
+            u.outputs = None;
+            u.do_step(t, 0.02, &log).unwrap();
+            t += 0.02;
+        }
+        u
+    }
+
+    #[test]
+    fn estimates_are_outputs_and_survive_serialisation() {
+        let log = Logger::silent();
+        let mut u = flown_unit();
+        let estimates = |u: &ControllerUnit| -> Vec<f64> {
+            (0..N_ESTIMATES as u32)
+                .map(|i| u.get_real(vr::ESTIMATES + i).unwrap())
+                .collect()
+        };
+        let e = estimates(&u);
+        let prior = {
+            let c = u.controller.as_ref().unwrap();
+            let p = c.estimator().prior;
+            p.to_vec()
+        };
+        assert!(e.iter().zip(&prior).any(|(a, b)| a != b), "law 4 adapted");
+        let bytes = u.serialize_state().unwrap();
+        let mut v = ControllerUnit::deserialize_state(&bytes).unwrap();
+        assert_eq!(estimates(&v), e);
+        // Both continue identically.
+        for unit in [&mut u, &mut v] {
+            unit.inputs[0] += 0.1;
+            unit.outputs = None;
+            unit.calculate_values(&log).unwrap();
+        }
+        assert_eq!(u.outputs, v.outputs);
+        u.do_step(8.0, 0.02, &log).unwrap();
+        v.do_step(8.0, 0.02, &log).unwrap();
+        assert_eq!(estimates(&u), estimates(&v));
+        assert!(ControllerUnit::deserialize_state(&bytes[..bytes.len() - 3]).is_err());
     }
 }

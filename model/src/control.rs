@@ -695,6 +695,61 @@ impl Controller {
         self.estimator.step(&rate, 0.0);
     }
 
+    /// Length of [`Controller::dynamic_state`].
+    pub const DYNAMIC_STATE_LEN: usize = 7 + 3 + 3 + 6 + N_ADAPTIVE;
+
+    /// Everything that evolves in time, as numbers: guidance filters and integrals, ξ, ∫e, the
+    /// last applied command `(started, has_last, time, thrust, stern, rudder)` and the estimates.
+    /// With the parameters this is the whole controller (the pending output is recomputed
+    /// from the inputs).
+    pub fn dynamic_state(&self) -> Vec<f64> {
+        let mut v = Vec::with_capacity(Self::DYNAMIC_STATE_LEN);
+        v.extend_from_slice(&self.guidance.dynamic_state());
+        v.extend_from_slice(&self.xi);
+        v.extend_from_slice(&self.integral);
+        let (t, c) = self.last_command.unwrap_or((0.0, Command::default()));
+        v.push(f64::from(u8::from(self.started)));
+        v.push(f64::from(u8::from(self.last_command.is_some())));
+        v.extend_from_slice(&[t, c.thrust, c.stern_plane, c.rudder]);
+        v.extend_from_slice(&self.estimator.theta);
+        debug_assert_eq!(v.len(), Self::DYNAMIC_STATE_LEN);
+        v
+    }
+
+    /// Restores [`Controller::dynamic_state`] (the pending output is dropped: the next
+    /// [`Controller::output`] recomputes it). Non-finite values or a wrong length are refused.
+    pub fn set_dynamic_state(&mut self, v: &[f64]) -> Result<(), String> {
+        if v.len() != Self::DYNAMIC_STATE_LEN {
+            return Err(format!(
+                "controller state has {} numbers, expected {}",
+                v.len(),
+                Self::DYNAMIC_STATE_LEN
+            ));
+        }
+        if !v.iter().all(|x| x.is_finite()) {
+            return Err("controller state is not finite".into());
+        }
+        let mut g = [0.0; 7];
+        g.copy_from_slice(&v[..7]);
+        self.guidance.set_dynamic_state(&g);
+        self.xi.copy_from_slice(&v[7..10]);
+        self.integral.copy_from_slice(&v[10..13]);
+        self.started = v[13] != 0.0;
+        self.last_command = (v[14] != 0.0).then_some((
+            v[15],
+            Command {
+                thrust: v[16],
+                stern_plane: v[17],
+                rudder: v[18],
+            },
+        ));
+        let mut theta = [0.0; N_ADAPTIVE];
+        theta.copy_from_slice(&v[19..]);
+        self.set_estimates(&theta);
+        self.pending = None;
+        Ok(())
+    }
+
     /// Law 4's estimator (estimates, prior and bounds).
     pub fn estimator(&self) -> &Estimator {
         &self.estimator

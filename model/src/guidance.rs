@@ -276,6 +276,30 @@ impl Guidance {
         })
     }
 
+    /// The dynamic state `[ψ filter x, v, θ filter x, v, ∫y, ∫z, initialised (0/1)]`, for
+    /// saving and restoring a controller.
+    pub fn dynamic_state(&self) -> [f64; 7] {
+        [
+            self.psi_filter.x,
+            self.psi_filter.v,
+            self.theta_filter.x,
+            self.theta_filter.v,
+            self.integral[0],
+            self.integral[1],
+            f64::from(u8::from(self.initialised)),
+        ]
+    }
+
+    /// Restores [`Guidance::dynamic_state`].
+    pub fn set_dynamic_state(&mut self, s: &[f64; 7]) {
+        self.psi_filter.x = s[0];
+        self.psi_filter.v = s[1];
+        self.theta_filter.x = s[2];
+        self.theta_filter.v = s[3];
+        self.integral = [s[4], s[5]];
+        self.initialised = s[6] != 0.0;
+    }
+
     /// The parameters.
     pub fn params(&self) -> &LosParams {
         &self.params

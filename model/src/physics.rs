@@ -130,6 +130,10 @@ pub const ADAPTIVE_COEFFICIENTS: [&str; N_ADAPTIVE] = gen::ADAPTIVE_COEFFICIENTS
 /// Number of estimated coefficients.
 pub const N_ADAPTIVE: usize = gen::ADAPTIVE_COEFFICIENTS.len();
 
+/// The controller's estimate outputs `(name, index in PARAMETERS, description)`: every
+/// estimated coefficient, then the tied partners (`estimate_N_vdot` = `estimate_Y_rdot`).
+pub const ADAPTIVE_ESTIMATES: &[(&str, usize, &str)] = &gen::ADAPTIVE_ESTIMATES;
+
 /// Symmetric added-mass pairs `(estimated, follows)`: the second equals the first.
 pub const ADAPTIVE_TIES: &[(&str, &str)] = gen::ADAPTIVE_TIES;
 
