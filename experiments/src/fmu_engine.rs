@@ -57,9 +57,14 @@ impl FmuEngine {
         {
             plant.set_real(name, value).map_err(e)?;
         }
-        controller.set_integer("law", case.law as i32).map_err(e)?;
+        controller
+            .set_integer("law", case.law.number())
+            .map_err(e)?;
         controller
             .set_real("model_error", case.model_error)
+            .map_err(e)?;
+        controller
+            .set_integer("model_error_pattern", case.model_error_pattern.to_integer())
             .map_err(e)?;
         let connections = connect_by_name(&plant, &controller);
         let mut master = Master::new(vec![plant, controller], connections).map_err(e)?;

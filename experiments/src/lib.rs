@@ -1,11 +1,14 @@
-//! The experiments of the results table: every scenario flown with the three control laws
-//! (the paper's dynamic state feedback "AC", the PID baseline and the extended law), logged to
-//! CSV, plotted to PNG and summarised in a markdown table.
+//! The experiments of the results table: every scenario flown with every control law of
+//! [`Law::ALL`] (the paper's dynamic state feedback "AC", the PID baseline, the extended law and
+//! the adaptive law), logged to CSV, plotted to PNG and summarised in a markdown table.
 //!
 //! # Scenarios
 //! - **E1** nominal: the default mission, exact controller model (paper Figs. 3–6).
-//! - **E2** model error: the controller's internal model scaled by +10, +20, +50, −10, −20 and
-//!   −50 % (the plant keeps the true parameters; paper Figs. 7–9).
+//! - **E2** model error: the hydrodynamic coefficients of the controller's internal model
+//!   (added mass, drag, lift, fin lift; rigid-body quantities are measured and kept) scaled by
+//!   +10, +20, +50, −10, −20 and −50 % (uniform, the paper's reading; Figs. 7–9), plus for each
+//!   level ε ∈ {10, 20, 50} % an ensemble of [`E2_MIXED_SEEDS`] seeded mixed-sign patterns
+//!   (each coefficient by `1 ± ε`), summarised by median and worst (no CSV or per-run plots).
 //! - **E3** constant ocean current of 0.2 and 0.5 m/s **from the east** (the water flows west,
 //!   `v_c = [0, −V, 0]` NED): a beam current on the northbound leg A and the southbound leg C,
 //!   a head current on the eastbound leg B.
@@ -42,13 +45,19 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
 
-use model::control::{Controller, ControllerParams, Law};
+use model::control::{Controller, ControllerParams, ErrorPattern, Law};
 use model::mission::{metrics, Metrics, MissionConfig, MissionLog, SensorNoise};
 use model::trajectory::Trajectory;
 use model::{Vehicle, VehicleParams};
 
 /// Every law, in table order ([`Law::ALL`]).
 pub const LAWS: &[Law] = Law::ALL;
+
+/// Levels ε of the mixed-sign E2 ensembles.
+pub const E2_MIXED_LEVELS: [f64; 3] = [0.1, 0.2, 0.5];
+
+/// Seeds `1..=E2_MIXED_SEEDS` of the mixed-sign patterns per level.
+pub const E2_MIXED_SEEDS: u64 = 20;
 
 /// Metrics are taken after the acceleration ramp (s).
 pub const METRICS_FROM: f64 = 50.0;
@@ -78,8 +87,10 @@ pub struct Case {
     /// The scenario's name (also its output directory).
     pub name: String,
     pub law: Law,
-    /// Relative error of the controller's internal model (0.1 = +10 %).
+    /// Relative error of the hydrodynamic coefficients of the controller's model (0.1 = 10 %).
     pub model_error: f64,
+    /// How the error is spread over the coefficients.
+    pub model_error_pattern: ErrorPattern,
     /// Constant ocean current, NED (m/s): the velocity of the water.
     pub current: [f64; 3],
     pub noise: Option<SensorNoise>,
@@ -122,6 +133,7 @@ pub fn rust_engine(case: &Case) -> Result<MissionLog, String> {
     let params = ControllerParams {
         law: case.law,
         model_error: case.model_error,
+        model_error_pattern: case.model_error_pattern,
         ..Default::default()
     };
     let mut controller = Controller::new(params, &VehicleParams::remus100(), traj)
@@ -167,6 +179,7 @@ impl Scenario {
             name: self.name.clone(),
             law,
             model_error: self.model_error,
+            model_error_pattern: ErrorPattern::Uniform,
             current: self.current,
             noise: self.noise,
             duration: self.duration,
@@ -214,6 +227,97 @@ pub fn scenarios(duration: f64) -> Vec<Scenario> {
     all
 }
 
+/// One law's 3D position RMS over the mixed-sign patterns of one E2 level.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MixedResult {
+    pub level: f64,
+    pub law: Law,
+    /// `(seed, 3D position RMS after METRICS_FROM)`; `None` when the engine failed or the
+    /// mission diverged (counted as the worst).
+    pub runs: Vec<(u64, Option<f64>)>,
+}
+
+impl MixedResult {
+    /// Median of the finished runs (a failed run counts as +∞).
+    pub fn median(&self) -> Option<f64> {
+        let mut v: Vec<f64> = self
+            .runs
+            .iter()
+            .map(|r| r.1.unwrap_or(f64::INFINITY))
+            .collect();
+        if v.is_empty() {
+            return None;
+        }
+        v.sort_by(f64::total_cmp);
+        let n = v.len();
+        Some(if n % 2 == 1 {
+            v[n / 2]
+        } else {
+            0.5 * (v[n / 2 - 1] + v[n / 2])
+        })
+    }
+
+    /// The worst run `(seed, value)` (a failed run is worst, value +∞).
+    pub fn worst(&self) -> Option<(u64, f64)> {
+        self.runs
+            .iter()
+            .map(|&(seed, v)| (seed, v.unwrap_or(f64::INFINITY)))
+            .max_by(|a, b| a.1.total_cmp(&b.1))
+    }
+}
+
+/// The mixed-sign E2 cases: every level, seed and law.
+pub fn e2_mixed_cases(duration: f64) -> Vec<Case> {
+    let mut cases = Vec::new();
+    for level in E2_MIXED_LEVELS {
+        for seed in 1..=E2_MIXED_SEEDS {
+            for &law in LAWS {
+                cases.push(Case {
+                    name: format!("e2_mixed_{:.0}_seed{seed}", 100.0 * level),
+                    law,
+                    model_error: level,
+                    model_error_pattern: ErrorPattern::MixedSign { seed },
+                    current: [0.0; 3],
+                    noise: None,
+                    duration,
+                });
+            }
+        }
+    }
+    cases
+}
+
+/// Runs the mixed-sign E2 ensembles with `engine`.
+pub fn run_e2_mixed(engine: &dyn Engine, duration: f64) -> Vec<MixedResult> {
+    let cases = e2_mixed_cases(duration);
+    let logs = run_cases(engine, &cases);
+    let mut out: Vec<MixedResult> = Vec::new();
+    for (case, log) in cases.iter().zip(logs) {
+        let rms = log.ok().and_then(|l| {
+            if l.failure.is_some() {
+                None
+            } else {
+                Some(metrics(&l.samples, METRICS_FROM).position.rms).filter(|v| v.is_finite())
+            }
+        });
+        let ErrorPattern::MixedSign { seed } = case.model_error_pattern else {
+            unreachable!("mixed cases have mixed patterns")
+        };
+        match out
+            .iter_mut()
+            .find(|m| m.level == case.model_error && m.law == case.law)
+        {
+            Some(m) => m.runs.push((seed, rms)),
+            None => out.push(MixedResult {
+                level: case.model_error,
+                law: case.law,
+                runs: vec![(seed, rms)],
+            }),
+        }
+    }
+    out
+}
+
 /// One law's outcome in a scenario.
 #[derive(Debug, Clone)]
 pub struct LawRun {
@@ -232,7 +336,7 @@ impl LawRun {
     }
 }
 
-/// A scenario's three runs, in [`LAWS`] order.
+/// A scenario's runs, one per law, in [`LAWS`] order.
 #[derive(Debug, Clone)]
 pub struct ScenarioResult {
     pub scenario: Scenario,
@@ -280,6 +384,8 @@ impl Default for Options {
 #[derive(Debug, Clone)]
 pub struct Report {
     pub results: Vec<ScenarioResult>,
+    /// The mixed-sign E2 ensembles (empty when no E2 case was selected).
+    pub mixed: Vec<MixedResult>,
     /// The results table (as written to `<out>/results.md`).
     pub markdown: String,
     /// Every file written.
@@ -443,6 +549,11 @@ pub fn run_experiments(engine: &dyn Engine, options: &Options) -> Result<Report,
     }
     let t0 = std::time::Instant::now();
     let results = run_scenarios(engine, &selected);
+    let mixed = if selected.iter().any(|s| s.group == "E2") {
+        run_e2_mixed(engine, duration)
+    } else {
+        Vec::new()
+    };
     let mission_time = t0.elapsed();
     let t1 = std::time::Instant::now();
 
@@ -475,23 +586,25 @@ pub fn run_experiments(engine: &dyn Engine, options: &Options) -> Result<Report,
     for w in written {
         files.extend(w?);
     }
-    if let Some(p) = plots::plot_model_error_summary(&options.out, &results)? {
+    if let Some(p) = plots::plot_model_error_summary(&options.out, &results, &mixed)? {
         files.push(p);
     }
 
     let date = table::utc_date_today();
-    let markdown = table::results_markdown(&results, &options.command, &date, Path::new(""));
+    let markdown =
+        table::results_markdown(&results, &mixed, &options.command, &date, Path::new(""));
     let md_path = options.out.join("results.md");
     write_file(&md_path, &markdown)?;
     files.push(md_path);
     if let Some(extra) = &options.results_md {
         let base = table::relative_dir(extra, &options.out);
-        let md = table::results_markdown(&results, &options.command, &date, &base);
+        let md = table::results_markdown(&results, &mixed, &options.command, &date, &base);
         write_file(extra, &md)?;
         files.push(extra.clone());
     }
     Ok(Report {
         results,
+        mixed,
         markdown,
         files,
         problems,
@@ -542,7 +655,7 @@ mod tests {
             Err("no engine here".into())
         };
         let results = run_scenarios(&engine, &scenarios(1.0)[..2]);
-        assert_eq!(calls.load(Ordering::Relaxed), 6);
+        assert_eq!(calls.load(Ordering::Relaxed), 2 * LAWS.len());
         assert!(results.iter().flat_map(|r| &r.runs).all(|r| r.log.is_err()));
         let panicking = |_: &Case| -> Result<MissionLog, String> { panic!("boom") };
         let results = run_scenarios(&panicking, &scenarios(1.0)[..1]);

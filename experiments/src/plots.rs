@@ -948,11 +948,14 @@ pub fn plot_scenario(
     Ok(files)
 }
 
-/// 3D position RMS against the controller model error for the three laws (E2 plus E1 as the
-/// 0 % point), written to `<out>/e2_model_error_summary.png`; `None` when no E2 case ran.
+/// 3D position RMS against the controller model error for every law (E2 plus E1 as the 0 %
+/// point): lines for the uniform error, and at `+ε` the median (triangle) and worst (cross) of the
+/// mixed-sign patterns, log scale; written to `<out>/e2_model_error_summary.png`; `None` when
+/// no E2 case ran.
 pub fn plot_model_error_summary(
     out: &Path,
     results: &[ScenarioResult],
+    mixed: &[crate::MixedResult],
 ) -> Result<Option<PathBuf>, String> {
     let rows: Vec<&ScenarioResult> = results
         .iter()
@@ -978,30 +981,46 @@ pub fn plot_model_error_summary(
                 (law, pts)
             })
             .collect();
-        let ymax = series
+        // Mixed ensembles: (law, x, median, worst), x offset per law so markers do not overlap.
+        let marks: Vec<(Law, f64, f64, f64)> = mixed
+            .iter()
+            .filter_map(|m| {
+                let k = LAWS.iter().position(|&l| l == m.law)? as f64;
+                let x = 100.0 * m.level + (k - 1.5) * 1.2;
+                let cap = |v: f64| if v.is_finite() { v } else { 1e3 };
+                Some((m.law, x, cap(m.median()?), cap(m.worst()?.1)))
+            })
+            .collect();
+        let all = series
             .iter()
             .flat_map(|(_, p)| p.iter().map(|q| q.1))
-            .fold(0.0, f64::max)
-            * 1.1;
+            .chain(marks.iter().flat_map(|m| [m.2, m.3]))
+            .filter(|v| v.is_finite() && *v > 0.0);
+        let (lo, hi) = all.fold((f64::INFINITY, 0.0f64), |(a, b), v| (a.min(v), b.max(v)));
+        let (ymin, ymax) = if hi > 0.0 {
+            (lo * 0.7, hi * 1.4)
+        } else {
+            (0.01, 1.0)
+        };
         let root = BitMapBackend::new(&path, (1200, 800)).into_drawing_area();
         root.fill(&WHITE)?;
         let mut chart = ChartBuilder::on(&root)
             .caption(
-                "E2: 3D position RMS vs controller model error",
+                "E2: 3D position RMS vs hydrodynamic model error (lines: uniform; triangles: median, crosses: worst of mixed signs)",
                 (FONT, 28).into_font().style(FontStyle::Bold),
             )
             .margin(20)
             .margin_right(30)
             .x_label_area_size(56)
             .y_label_area_size(90)
-            .build_cartesian_2d(-55.0..55.0, 0.0..ymax.max(0.01))?;
+            .build_cartesian_2d(-55.0..55.0, (ymin..ymax).log_scale())?;
         let x_fmt = tick_formatter(110.0);
-        let y_fmt = tick_formatter(ymax.max(0.01));
+        let y_fmt = |v: &f64| format!("{v:.3}");
         chart
             .configure_mesh()
             .x_label_formatter(&x_fmt)
             .y_label_formatter(&y_fmt)
-            .x_desc("controller model error (%)")
+            .x_desc("hydrodynamic model error ε (%); mixed signs plotted at +ε")
             .y_desc(format!("3D position RMS after {METRICS_FROM:.0} s (m)"))
             .label_style((FONT, 18))
             .axis_desc_style((FONT, 20))
@@ -1018,6 +1037,20 @@ pub fn plot_model_error_summary(
                 pts.into_iter()
                     .map(move |p| Circle::new(p, 6, law_color(law).filled())),
             )?;
+        }
+        for (law, x, median, worst) in marks {
+            let c = law_color(law);
+            chart.draw_series(std::iter::once(TriangleMarker::new(
+                (x, median),
+                9,
+                c.filled(),
+            )))?;
+            chart.draw_series(std::iter::once(Cross::new(
+                (x, worst),
+                8,
+                c.stroke_width(3),
+            )))?;
+            chart.draw_series(LineSeries::new([(x, median), (x, worst)], c.mix(0.5)))?;
         }
         chart
             .configure_series_labels()

@@ -7,7 +7,7 @@ use model::control::Law;
 use model::mission::Metrics;
 use model::VehicleParams;
 
-use crate::{ScenarioResult, LAWS, METRICS_FROM};
+use crate::{MixedResult, ScenarioResult, E2_MIXED_SEEDS, LAWS, METRICS_FROM};
 
 /// One numeric column of the per-case tables. Lower is better in every column.
 struct Column {
@@ -293,7 +293,7 @@ fn scenario_description(result: &ScenarioResult) -> String {
     let mut parts = vec![format!("{:.0} s mission", sc.duration)];
     if sc.model_error != 0.0 {
         parts.push(format!(
-            "controller model scaled by {:+.0} % (plant exact)",
+            "hydrodynamic coefficients of the controller model scaled by {:+.0} % (plant exact)",
             100.0 * sc.model_error
         ));
     }
@@ -317,7 +317,137 @@ fn scenario_description(result: &ScenarioResult) -> String {
     parts.join("; ")
 }
 
-fn findings(s: &mut String, results: &[ScenarioResult]) {
+/// `value` as a table cell: metres, or "lost" for a failed run.
+fn fmt_rms(v: f64) -> String {
+    if v.is_finite() {
+        format!("{v:.3}")
+    } else {
+        "failed".into()
+    }
+}
+
+/// The distinct levels of the mixed ensembles, in order.
+fn mixed_levels(mixed: &[MixedResult]) -> Vec<f64> {
+    let mut levels: Vec<f64> = Vec::new();
+    for m in mixed {
+        if !levels.contains(&m.level) {
+            levels.push(m.level);
+        }
+    }
+    levels
+}
+
+/// Per E2 case (uniform and mixed): the laws ranked on 3D position RMS, and where law 4 and the
+/// paper's law stand against PID and law 3.
+fn e2_findings(s: &mut String, results: &[ScenarioResult], mixed: &[MixedResult]) {
+    let mut rows: Vec<(String, Vec<(Law, f64)>)> = results
+        .iter()
+        .filter(|r| r.scenario.group == "E2")
+        .map(|r| {
+            (
+                format!("uniform {:+.0} %", 100.0 * r.scenario.model_error),
+                LAWS.iter()
+                    .filter_map(|&l| position_rms(r, l).map(|v| (l, v)))
+                    .collect(),
+            )
+        })
+        .collect();
+    for level in mixed_levels(mixed) {
+        for (what, worst) in [("median", false), ("worst", true)] {
+            let vals = LAWS
+                .iter()
+                .filter_map(|&l| {
+                    let m = mixed.iter().find(|m| m.level == level && m.law == l)?;
+                    let v = if worst { m.worst()?.1 } else { m.median()? };
+                    Some((l, v))
+                })
+                .collect();
+            rows.push((format!("mixed ±{:.0} % {what}", 100.0 * level), vals));
+        }
+    }
+    if rows.is_empty() {
+        return;
+    }
+    let get = |v: &[(Law, f64)], l: Law| v.iter().find(|x| x.0 == l).map(|x| x.1);
+    let mut ac_beats_pid = Vec::new();
+    let mut ac_loses = Vec::new();
+    let mut adaptive_beats_both = Vec::new();
+    let mut adaptive_not = Vec::new();
+    let mut adaptive_vs_ext = Vec::new();
+    for (name, v) in &rows {
+        if let (Some(ac), Some(pid)) = (get(v, Law::DynamicStateFeedback), get(v, Law::Pid)) {
+            let text = format!("{name} ({} vs {})", fmt_rms(ac), fmt_rms(pid));
+            if ac < pid {
+                ac_beats_pid.push(text);
+            } else {
+                ac_loses.push(text);
+            }
+        }
+        if let (Some(ad), Some(ac), Some(pid)) = (
+            get(v, Law::Adaptive),
+            get(v, Law::DynamicStateFeedback),
+            get(v, Law::Pid),
+        ) {
+            let text = format!("{name} ({})", fmt_rms(ad));
+            if ad < ac && ad < pid {
+                adaptive_beats_both.push(text);
+            } else {
+                adaptive_not.push(format!(
+                    "{name} (adaptive {}, AC {}, PID {})",
+                    fmt_rms(ad),
+                    fmt_rms(ac),
+                    fmt_rms(pid)
+                ));
+            }
+        }
+        if let (Some(ad), Some(ext)) = (get(v, Law::Adaptive), get(v, Law::Extended)) {
+            adaptive_vs_ext.push(format!(
+                "{name}: {} vs {} ({})",
+                fmt_rms(ad),
+                fmt_rms(ext),
+                if ad < ext {
+                    "adaptive better"
+                } else {
+                    "extended better"
+                }
+            ));
+        }
+    }
+    let list = |v: &[String]| {
+        if v.is_empty() {
+            "none".to_string()
+        } else {
+            v.join("; ")
+        }
+    };
+    let _ = writeln!(
+        s,
+        "- **E2: the paper's law (AC) vs PID**, 3D position RMS (m). AC better in {} of {} E2 \
+         rows: {}. PID better: {}.",
+        ac_beats_pid.len(),
+        rows.len(),
+        list(&ac_beats_pid),
+        list(&ac_loses)
+    );
+    if !adaptive_beats_both.is_empty() || !adaptive_not.is_empty() {
+        let _ = writeln!(
+            s,
+            "- **E2: law 4 (adaptive) vs AC and PID.** Below both in {} of {} rows: {}. Not below \
+             both: {}.",
+            adaptive_beats_both.len(),
+            rows.len(),
+            list(&adaptive_beats_both),
+            list(&adaptive_not)
+        );
+        let _ = writeln!(
+            s,
+            "- **E2: law 4 vs law 3 (extended)**, adaptive vs extended: {}.",
+            list(&adaptive_vs_ext)
+        );
+    }
+}
+
+fn findings(s: &mut String, results: &[ScenarioResult], mixed: &[MixedResult]) {
     s.push_str("## Findings\n\n");
     let params = VehicleParams::remus100();
     let net_buoyancy = params.buoyancy - params.weight();
@@ -331,8 +461,7 @@ fn findings(s: &mut String, results: &[ScenarioResult]) {
             "- **Steady vertical offset.** Mean signed vertical error after {METRICS_FROM:.0} s in E1 \
              (> 0 below the path, < 0 above): {}. The vehicle is {net_buoyancy:.1} N positively \
              buoyant; AC and PID use plain LOS in the vertical plane, which has no integral \
-             action, so they settle with a constant offset above the path, and that offset \
-             dominates their 3D position error. The extended law's integral LOS removes it.",
+             action; the extended and adaptive laws use integral LOS.",
             means.join(", ")
         );
     }
@@ -430,37 +559,7 @@ fn findings(s: &mut String, results: &[ScenarioResult]) {
             broached.join(", ")
         );
     }
-    let e2: Vec<String> = results
-        .iter()
-        .filter(|r| r.scenario.group == "E2")
-        .filter_map(|r| {
-            let ac = r.run(Law::DynamicStateFeedback)?.metrics()?.along.rms;
-            let pid = r.run(Law::Pid)?.metrics()?.along.rms;
-            Some(format!(
-                "{:+.0} %: AC {ac:.3} m / PID {pid:.3} m",
-                100.0 * r.scenario.model_error
-            ))
-        })
-        .collect();
-    if !e2.is_empty() {
-        let _ = writeln!(
-            s,
-            "- **Model error and AC.** AC has no integral action: a wrong internal model leaves \
-             a steady along-track error (along-track RMS {}). PID's integral removes it, and the \
-             extended law (AC's model terms plus integral action and integral LOS) is the best of \
-             the three in every E2 case on 3D position RMS{}.",
-            e2.join("; "),
-            if results
-                .iter()
-                .filter(|r| r.scenario.group == "E2")
-                .all(|r| best_position_law(r) == Some(Law::Extended))
-            {
-                ""
-            } else {
-                " — **except where the table says otherwise**"
-            }
-        );
-    }
+    e2_findings(s, results, mixed);
     s.push('\n');
 }
 
@@ -478,12 +577,14 @@ fn best_position_law(r: &ScenarioResult) -> Option<Law> {
 /// (empty when the file is inside it), for the plot links.
 pub fn results_markdown(
     results: &[ScenarioResult],
+    mixed: &[MixedResult],
     command: &str,
     date: &str,
     base: &Path,
 ) -> String {
     let mut s = String::new();
-    s.push_str("# Results: AC vs PID vs extended on the REMUS 100\n\n");
+    let names: Vec<&str> = LAWS.iter().map(|l| l.short_name()).collect();
+    let _ = writeln!(s, "# Results: {} on the REMUS 100\n", names.join(" vs "));
     let _ = writeln!(s, "Generated {date} (UTC) by\n\n```sh\n{command}\n```\n");
     let _ = writeln!(
         s,
@@ -491,39 +592,88 @@ pub fn results_markdown(
          baseline with gains matched to AC's linear closed-loop poles; **extended** = AC with \
          integral action (error polynomial = the matched PID's), integral LOS, its velocity \
          terms evaluated at the reference motion and its γ filter restarted under saturation \
-         (see `model/src/control.rs`). Cases without sensor noise are flown through the two \
+         (see `model/src/control.rs`); **adaptive** = law 4, Slotine–Li adaptive \
+         passivity-based control of the actuated subsystem estimating the hydrodynamic \
+         coefficients online from a regressor generated by symbolic differentiation, with \
+         integral LOS (see `model/src/adaptive.rs`). E2's model error is applied to the \
+         hydrodynamic coefficients only (added mass, drag, lift, fin lift), uniformly or with \
+         seeded mixed signs. Cases without sensor noise are flown through the two \
          packaged FMUs in the Rust FMI master when generated by `cargo xtask paper`. All metrics are taken after the {METRICS_FROM:.0} s \
          acceleration ramp. Errors are in the path frame at the reference point (along-track, \
          cross-track, vertical); 3D = the norm of the three. Lower is better in every column, \
-         effort included; the best law per column is in **bold** (no mark when all three show \
+         effort included; the best law per column is in **bold** (no mark when all laws show \
          the same value; a run that lost the path, 3D error above 10 m, competes in no \
          column); *best in* counts the bold cells. *fin sat* = fraction of the time either \
          fin is at its ±13.6° deflection limit (the 30°/s rate limit is applied but not counted; \
-         range saturation also freezes the integrators of PID and extended). A case \
+         range saturation also freezes the integrators of PID and extended and law 4's \
+         adaptation on that axis). A case \
          where a law loses the path shows as metres to hundreds of metres of error: read those \
          rows as \"failed\", not as numbers to compare.\n"
     );
 
     s.push_str("## Summary: 3D position RMS (m)\n\n");
-    s.push_str("| case | AC | PID | extended | best | AC vs PID |\n|---|---:|---:|---:|---|---|\n");
+    s.push_str("| case |");
+    for &l in LAWS {
+        let _ = write!(s, " {} |", law_label(l));
+    }
+    s.push_str(" best | AC vs PID |\n|---|");
+    for _ in LAWS {
+        s.push_str("---:|");
+    }
+    s.push_str("---|---|\n");
     for r in results {
-        let v: Vec<String> = LAWS
-            .iter()
-            .map(|&l| position_rms(r, l).map_or("—".into(), |v| format!("{v:.3}")))
-            .collect();
+        let _ = write!(s, "| {} |", r.scenario.title);
+        for &l in LAWS {
+            let _ = write!(
+                s,
+                " {} |",
+                position_rms(r, l).map_or("—".into(), |v| format!("{v:.3}"))
+            );
+        }
         let _ = writeln!(
             s,
-            "| {} | {} | {} | {} | {} | {} |",
-            r.scenario.title,
-            v[0],
-            v[1],
-            v[2],
+            " {} | {} |",
             best_position_law(r).map_or("—", law_label),
             ac_vs_pid(r)
         );
     }
+    for level in mixed_levels(mixed) {
+        for (what, pick) in [("median", 0), ("worst", 1)] {
+            let _ = write!(
+                s,
+                "| E2 mixed signs ±{:.0} %, {what} of {E2_MIXED_SEEDS} |",
+                100.0 * level
+            );
+            let mut vals = Vec::new();
+            for &l in LAWS {
+                let m = mixed.iter().find(|m| m.level == level && m.law == l);
+                let v = m.and_then(|m| {
+                    if pick == 0 {
+                        m.median()
+                    } else {
+                        m.worst().map(|w| w.1)
+                    }
+                });
+                vals.push((l, v));
+                let _ = write!(s, " {} |", v.map_or("—".into(), fmt_rms));
+            }
+            let best = vals
+                .iter()
+                .filter_map(|(l, v)| v.map(|v| (*l, v)))
+                .min_by(|a, b| a.1.total_cmp(&b.1))
+                .map_or("—", |(l, _)| law_label(l));
+            let ac = vals[0].1;
+            let pid = vals.iter().find(|(l, _)| *l == Law::Pid).and_then(|x| x.1);
+            let verdict = match (ac, pid) {
+                (Some(a), Some(p)) if a < p => "AC better",
+                (Some(_), Some(_)) => "PID better (AC loses)",
+                _ => "—",
+            };
+            let _ = writeln!(s, " {best} | {verdict} |");
+        }
+    }
     s.push('\n');
-    findings(&mut s, results);
+    findings(&mut s, results, mixed);
 
     let mut group = "";
     for r in results {

@@ -227,7 +227,7 @@ pub fn run_fmu(run: &Run, fmus: &Fmus, trace: bool) -> Result<Outcome, String> {
     for &(i, v) in &run.plant {
         plant.set_real(PARAMETERS[i].name, v).map_err(e)?;
     }
-    controller.set_integer("law", run.law as i32).map_err(e)?;
+    controller.set_integer("law", run.law.number()).map_err(e)?;
     let connections = connect_by_name(&plant, &controller);
     let mut master = Master::new(vec![plant, controller], connections).map_err(e)?;
     let col = |name: &str| {
