@@ -266,11 +266,11 @@ impl MixedResult {
     }
 }
 
-/// The mixed-sign E2 cases: every level, seed and law.
-pub fn e2_mixed_cases(duration: f64) -> Vec<Case> {
+/// The mixed-sign E2 cases: every level, seed `1..=seeds` and law.
+pub fn e2_mixed_cases(duration: f64, seeds: u64) -> Vec<Case> {
     let mut cases = Vec::new();
     for level in E2_MIXED_LEVELS {
-        for seed in 1..=E2_MIXED_SEEDS {
+        for seed in 1..=seeds {
             for &law in LAWS {
                 cases.push(Case {
                     name: format!("e2_mixed_{:.0}_seed{seed}", 100.0 * level),
@@ -287,9 +287,9 @@ pub fn e2_mixed_cases(duration: f64) -> Vec<Case> {
     cases
 }
 
-/// Runs the mixed-sign E2 ensembles with `engine`.
-pub fn run_e2_mixed(engine: &dyn Engine, duration: f64) -> Vec<MixedResult> {
-    let cases = e2_mixed_cases(duration);
+/// Runs the mixed-sign E2 ensembles (seeds `1..=seeds`) with `engine`.
+pub fn run_e2_mixed(engine: &dyn Engine, duration: f64, seeds: u64) -> Vec<MixedResult> {
+    let cases = e2_mixed_cases(duration, seeds);
     let logs = run_cases(engine, &cases);
     let mut out: Vec<MixedResult> = Vec::new();
     for (case, log) in cases.iter().zip(logs) {
@@ -365,6 +365,8 @@ pub struct Options {
     pub command: String,
     /// Write every n-th sample to the CSV files (1: every 0.02 s step; default 5: 0.1 s).
     pub csv_every: usize,
+    /// Mixed-sign patterns per E2 level (default [`E2_MIXED_SEEDS`]; 0 = none).
+    pub mixed_seeds: u64,
 }
 
 impl Default for Options {
@@ -376,6 +378,7 @@ impl Default for Options {
             only: Vec::new(),
             command: "cargo run --release -p experiments".into(),
             csv_every: DEFAULT_CSV_EVERY,
+            mixed_seeds: E2_MIXED_SEEDS,
         }
     }
 }
@@ -549,8 +552,8 @@ pub fn run_experiments(engine: &dyn Engine, options: &Options) -> Result<Report,
     }
     let t0 = std::time::Instant::now();
     let results = run_scenarios(engine, &selected);
-    let mixed = if selected.iter().any(|s| s.group == "E2") {
-        run_e2_mixed(engine, duration)
+    let mixed = if selected.iter().any(|s| s.group == "E2") && options.mixed_seeds > 0 {
+        run_e2_mixed(engine, duration, options.mixed_seeds)
     } else {
         Vec::new()
     };

@@ -1,5 +1,5 @@
 //! `experiments [--out DIR] [--quick] [--results-md PATH] [--only NAME[,NAME…]]
-//! [--csv-every N] [--command TEXT]`: runs E1–E4 with the three laws, writes CSV files, plots and the results
+//! [--csv-every N] [--command TEXT]`: runs E1–E4 with every law, writes CSV files, plots and the results
 //! table. See the library docs.
 
 use std::path::PathBuf;
@@ -10,7 +10,7 @@ use experiments::{run_experiments, rust_engine, Options};
 
 const USAGE: &str = "\
 usage: experiments [--out DIR] [--quick] [--results-md PATH] [--only PREFIX[,PREFIX...]]
-                   [--csv-every N] [--command TEXT] [--fmu DIR]
+                   [--csv-every N] [--mixed-seeds N] [--command TEXT] [--fmu DIR]
 
 Runs the experiments E1-E4 (nominal, model error, ocean current, sensor noise) with the AC,
 PID and extended laws and writes, per case, CSV time series and PNG plots to DIR/<case>/, and
@@ -21,6 +21,7 @@ the results table to DIR/results.md.
   --results-md PATH   also write the results table to PATH (e.g. RESULTS.md)
   --only PREFIXES     only the cases whose name starts with one of the comma-separated
                       prefixes (e.g. e1,e2)
+  --mixed-seeds N     mixed-sign model-error patterns per E2 level (default 20; 0: none)
   --csv-every N       write every N-th 0.02 s sample to the CSV files (default 5: 0.1 s;
                       1: all); plots and metrics always use every sample
   --command TEXT      the regeneration command printed at the top of the table
@@ -64,6 +65,12 @@ fn parse(args: &[String]) -> Result<Option<(Options, Option<PathBuf>)>, String> 
                     v.parse().ok().filter(|&n: &usize| n >= 1).ok_or_else(|| {
                         format!("--csv-every needs a positive integer, got `{v}`")
                     })?;
+            }
+            "--mixed-seeds" => {
+                let v = value("--mixed-seeds")?;
+                o.mixed_seeds = v
+                    .parse()
+                    .map_err(|_| format!("--mixed-seeds needs an integer >= 0, got `{v}`"))?;
             }
             other => return Err(format!("unknown argument `{other}`")),
         }
@@ -114,8 +121,9 @@ fn main() -> ExitCode {
                 eprintln!("warning: {p}");
             }
             println!(
-                "{} cases × 3 laws in {:.1} s (missions {:.1} s, outputs {:.1} s); {} files under {}; table: {}",
+                "{} cases × {} laws in {:.1} s (missions {:.1} s, outputs {:.1} s); {} files under {}; table: {}",
                 report.results.len(),
+                experiments::LAWS.len(),
                 start.elapsed().as_secs_f64(),
                 report.mission_time.as_secs_f64(),
                 report.output_time.as_secs_f64(),

@@ -7,7 +7,7 @@ use model::control::Law;
 use model::mission::Metrics;
 use model::VehicleParams;
 
-use crate::{MixedResult, ScenarioResult, E2_MIXED_SEEDS, LAWS, METRICS_FROM};
+use crate::{MixedResult, ScenarioResult, LAWS, METRICS_FROM};
 
 /// One numeric column of the per-case tables. Lower is better in every column.
 struct Column {
@@ -639,9 +639,13 @@ pub fn results_markdown(
     }
     for level in mixed_levels(mixed) {
         for (what, pick) in [("median", 0), ("worst", 1)] {
+            let n = mixed
+                .iter()
+                .find(|m| m.level == level)
+                .map_or(0, |m| m.runs.len());
             let _ = write!(
                 s,
-                "| E2 mixed signs ±{:.0} %, {what} of {E2_MIXED_SEEDS} |",
+                "| E2 mixed signs ±{:.0} %, {what} of {n} |",
                 100.0 * level
             );
             let mut vals = Vec::new();

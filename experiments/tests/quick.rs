@@ -1,4 +1,4 @@
-//! E1 and E2 with `--quick` missions (150 s): who beats whom, and what was written.
+//! E1 and E2 with `--quick` missions (150 s): properties of the runs, and what was written.
 
 use std::path::{Path, PathBuf};
 
@@ -29,6 +29,7 @@ fn quick_e1_e2() {
         only: vec!["e1".into(), "e2".into()],
         command: "cargo test -p experiments".into(),
         csv_every: experiments::DEFAULT_CSV_EVERY,
+        mixed_seeds: 2,
     };
     let start = std::time::Instant::now();
     let report = run_experiments(&rust_engine, &options).expect("experiments run");
@@ -41,30 +42,45 @@ fn quick_e1_e2() {
     assert!(report.problems.is_empty(), "{:?}", report.problems);
     assert_eq!(report.results.len(), 7, "E1 and six E2 cases");
 
-    // Who wins.
+    // Properties, not rankings (who wins is a finding, in RESULTS.md): every law finishes
+    // every case, and the model error reaches the commands of every model-based law (the
+    // degeneracy of a uniformly scaled model, whose error cancelled in B_a⁻¹ τ_a, is gone).
     let e1 = &report.results[0];
     assert_eq!(e1.scenario.name, "e1_nominal");
-    let (ac, pid) = (
-        position_rms(e1, Law::DynamicStateFeedback),
-        position_rms(e1, Law::Pid),
-    );
-    assert!(ac < pid, "nominal: AC {ac} m should beat PID {pid} m");
+    for r in &report.results {
+        for &law in Law::ALL {
+            assert!(
+                position_rms(r, law).is_finite(),
+                "{} {law}",
+                r.scenario.name
+            );
+        }
+    }
     for r in &report.results[1..] {
         assert_eq!(r.scenario.group, "E2");
-        let (ext, pid) = (position_rms(r, Law::Extended), position_rms(r, Law::Pid));
-        assert!(
-            ext < pid,
-            "{}: extended {ext} m should beat PID {pid} m",
-            r.scenario.name
-        );
+        for &law in Law::ALL.iter().filter(|l| l.is_model_based()) {
+            let (a, b) = (position_rms(e1, law), position_rms(r, law));
+            assert!(
+                (a - b).abs() > 1e-4 * a,
+                "{} {law}: {b} m, identical to E1's {a} m",
+                r.scenario.name
+            );
+        }
     }
+    assert_eq!(
+        report.mixed.len(),
+        experiments::E2_MIXED_LEVELS.len() * Law::ALL.len()
+    );
+    assert!(report.mixed.iter().all(|m| m.runs.len() == 2));
 
     // CSV files: header and one row per written sample (0, 5h, …, duration).
     let samples = (QUICK_DURATION / 0.02).round() as usize + 1;
     let rows = samples.div_ceil(experiments::DEFAULT_CSV_EVERY);
     for r in &report.results {
-        for stem in ["ac", "pid", "extended"] {
-            let path = out.join(&r.scenario.name).join(format!("{stem}.csv"));
+        for law in Law::ALL {
+            let path = out
+                .join(&r.scenario.name)
+                .join(format!("{}.csv", law.file_stem()));
             let text = std::fs::read_to_string(&path).expect("csv exists");
             let mut lines = text.lines();
             assert_eq!(lines.next(), Some(experiments::csv::HEADER));

@@ -198,7 +198,7 @@ const ADAPTIVE_PARAMS: [(&str, &str, &str, f64); 10] = [
         "adapt_gamma",
         "1/J",
         "law 4: adaptation rate gamma (Gamma = gamma diag(theta_0^2)); 0 = no adaptation",
-        0.05,
+        1.0,
     ),
     (
         "adapt_sigma",

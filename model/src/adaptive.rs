@@ -20,11 +20,12 @@
 //!   `θ_0` the initial model, `s̄ = s` except on a saturated axis (0) and inside the dead zone.
 //!
 //! The 6-vectors fed to `Y` are `η̇_r = η̇_e + Sᵀ (η̇_r,a − S η̇_e)` and `η̈_r = Sᵀ η̈_r,a`; the
-//! unactuated directions carry the velocity `η̇_e` at which the law evaluates its model. Like
-//! law 3, law 4 evaluates `Y` at the reference motion `ν_d` (surge at the reference speed, no
-//! sway or heave), Sadegh and Horowitz's *desired compensation*: a current the controller does
-//! not know then creates no phantom drag, and the regressor carries no measurement noise.
-//! [`AdaptiveVelocity::Measured`] gives the textbook form (used by the ideal-case test).
+//! unactuated directions carry the velocity `η̇_e` at which the law evaluates its model: the
+//! measured `η̇` (the textbook form, [`AdaptiveVelocity::Measured`], the default), so
+//! `η̇_r = η̇ − Sᵀ s`. [`AdaptiveVelocity::Reference`] evaluates `Y` at the reference motion `ν_d`
+//! instead (law 3's desired compensation); on the default mission it loses the path during the
+//! low-speed start (the pitch runs away while the stern plane is saturated; seen, not analysed),
+//! so it is kept only as an option to study.
 //!
 //! # Stability argument (ideal case) and what breaks it
 //! Fully actuated (`S = I`), `Y` at the measured `ν`, no saturation, σ = 0, no dead zone and
@@ -91,11 +92,11 @@ impl Default for AdaptiveParams {
             // Roots of the AC law's s² + K_D s + K_P (0.4, 0.4 along; 1, 1 in pitch and yaw).
             lambda: [0.4, 1.0, 1.0],
             k_s: [0.4, 1.0, 1.0],
-            gamma: 0.05,
+            gamma: 1.0,
             sigma: 1e-3,
             dead_zone: 0.01,
             bound: 4.0,
-            velocity: AdaptiveVelocity::Reference,
+            velocity: AdaptiveVelocity::Measured,
         }
     }
 }

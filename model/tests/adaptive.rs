@@ -355,3 +355,38 @@ fn estimates_stay_inside_their_bounds_for_any_input() {
         }
     }
 }
+
+#[test]
+fn in_the_mission_adaptation_lowers_the_tracking_error_of_a_wrong_model() {
+    use model::control::{Controller, ControllerParams, Law};
+    use model::mission::{default_trajectory, metrics, run, MissionConfig};
+    let plant = Vehicle::remus100();
+    let fly = |gamma: f64| {
+        let traj = default_trajectory();
+        let mut cfg = MissionConfig::for_trajectory(&traj);
+        cfg.duration = 200.0;
+        let mut params = ControllerParams {
+            law: Law::Adaptive,
+            model_error: -0.5,
+            ..Default::default()
+        };
+        params.adaptive.gamma = gamma;
+        let mut c = Controller::new(params, &VehicleParams::remus100(), traj).unwrap();
+        let log = run(&plant, &mut c, &cfg);
+        assert!(log.failure.is_none(), "{:?}", log.failure);
+        let late = metrics(&log.samples, 120.0).position.rms;
+        let moved = c
+            .estimates()
+            .iter()
+            .zip(&c.estimator().prior)
+            .filter(|(e, p)| (*e - *p).abs() > 1e-3 * p.abs())
+            .count();
+        (late, moved)
+    };
+    let (fixed, moved_fixed) = fly(0.0);
+    let (adapted, moved) = fly(ControllerParams::default().adaptive.gamma);
+    println!("3D RMS over 120-200 s: fixed model {fixed:.3} m, adapted {adapted:.3} m ({moved} estimates moved)");
+    assert_eq!(moved_fixed, 0, "gamma = 0 adapts nothing");
+    assert!(moved > 0);
+    assert!(adapted < fixed, "adapted {adapted} vs fixed {fixed}");
+}
