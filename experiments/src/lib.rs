@@ -37,6 +37,7 @@
 //! diverges returns `Ok` with [`MissionLog::failure`] set, and the table reports it.
 
 pub mod csv;
+pub mod estimates;
 pub mod fmu_engine;
 pub mod plots;
 pub mod table;
@@ -389,6 +390,8 @@ pub struct Report {
     pub results: Vec<ScenarioResult>,
     /// The mixed-sign E2 ensembles (empty when no E2 case was selected).
     pub mixed: Vec<MixedResult>,
+    /// Law 4's estimates over the E2 ±50 % missions (pure Rust; empty without E2).
+    pub estimates: Vec<estimates::EstimateTrace>,
     /// The results table (as written to `<out>/results.md`).
     pub markdown: String,
     /// Every file written.
@@ -557,6 +560,30 @@ pub fn run_experiments(engine: &dyn Engine, options: &Options) -> Result<Report,
     } else {
         Vec::new()
     };
+    let traces = if selected.iter().any(|s| s.group == "E2") {
+        // The uniform −50 % case and law 4's worst mixed ±50 % pattern.
+        let worst_seed = mixed
+            .iter()
+            .find(|m| m.level == 0.5 && m.law == Law::Adaptive)
+            .and_then(|m| m.worst())
+            .map_or(1, |w| w.0);
+        vec![
+            estimates::trace(
+                "law 4, uniform -50 %",
+                -0.5,
+                ErrorPattern::Uniform,
+                duration,
+            )?,
+            estimates::trace(
+                &format!("law 4, mixed signs ±50 %, seed {worst_seed} (its worst)"),
+                0.5,
+                ErrorPattern::MixedSign { seed: worst_seed },
+                duration,
+            )?,
+        ]
+    } else {
+        Vec::new()
+    };
     let mission_time = t0.elapsed();
     let t1 = std::time::Instant::now();
 
@@ -592,22 +619,36 @@ pub fn run_experiments(engine: &dyn Engine, options: &Options) -> Result<Report,
     if let Some(p) = plots::plot_model_error_summary(&options.out, &results, &mixed)? {
         files.push(p);
     }
+    if !traces.is_empty() {
+        std::fs::create_dir_all(&options.out).map_err(|e| e.to_string())?;
+        files.push(estimates::plot(
+            &options.out.join("e2_adaptive_estimates.png"),
+            &traces,
+        )?);
+    }
 
     let date = table::utc_date_today();
-    let markdown =
-        table::results_markdown(&results, &mixed, &options.command, &date, Path::new(""));
+    let markdown = table::results_markdown(
+        &results,
+        &mixed,
+        &traces,
+        &options.command,
+        &date,
+        Path::new(""),
+    );
     let md_path = options.out.join("results.md");
     write_file(&md_path, &markdown)?;
     files.push(md_path);
     if let Some(extra) = &options.results_md {
         let base = table::relative_dir(extra, &options.out);
-        let md = table::results_markdown(&results, &mixed, &options.command, &date, &base);
+        let md = table::results_markdown(&results, &mixed, &traces, &options.command, &date, &base);
         write_file(extra, &md)?;
         files.push(extra.clone());
     }
     Ok(Report {
         results,
         mixed,
+        estimates: traces,
         markdown,
         files,
         problems,

@@ -27,7 +27,8 @@ pub const FIGURE_SIZE: (u32, u32) = (1200, 900);
 /// End of the zoomed command window (s).
 pub const ZOOM_END: f64 = 60.0;
 
-const FONT: &str = "sans-serif";
+/// The font family every plot uses.
+pub const FONT: &str = "sans-serif";
 
 /// Where a DejaVu Sans (regular, bold) is looked for, in order.
 const FONT_CANDIDATES: &[(&str, &str)] = &[

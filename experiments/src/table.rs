@@ -7,6 +7,7 @@ use model::control::Law;
 use model::mission::Metrics;
 use model::VehicleParams;
 
+use crate::estimates::EstimateTrace;
 use crate::{MixedResult, ScenarioResult, LAWS, METRICS_FROM};
 
 /// One numeric column of the per-case tables. Lower is better in every column.
@@ -447,6 +448,45 @@ fn e2_findings(s: &mut String, results: &[ScenarioResult], mixed: &[MixedResult]
     }
 }
 
+/// What law 4's estimates converged to.
+fn estimate_findings(s: &mut String, traces: &[EstimateTrace], base: &Path) {
+    if traces.is_empty() {
+        return;
+    }
+    s.push_str("### What law 4 learns\n\n");
+    for tr in traces {
+        let errs = tr.relative_errors();
+        let closer: Vec<String> = errs
+            .iter()
+            .filter(|(_, before, after)| *after < 0.5 * before)
+            .map(|(n, before, after)| format!("{n} {:.0} → {:.0} %", 100.0 * before, 100.0 * after))
+            .collect();
+        let farther: Vec<String> = errs
+            .iter()
+            .filter(|(_, before, after)| *after > before + 0.05)
+            .map(|(n, before, after)| format!("{n} {:.0} → {:.0} %", 100.0 * before, 100.0 * after))
+            .collect();
+        let stayed = errs
+            .iter()
+            .filter(|(_, b, a)| *a >= 0.5 * b && *a <= b + 0.05)
+            .count();
+        let _ = writeln!(
+            s,
+            "- **{}** (relative error of each estimate, start → end of the mission): closer to \
+             the truth by more than half: {}; farther by more than 5 points: {}; the other {stayed} \
+             stay within that band (the path excites them too little to tell them apart).",
+            tr.title,
+            if closer.is_empty() { "none".into() } else { closer.join(", ") },
+            if farther.is_empty() { "none".into() } else { farther.join(", ") },
+        );
+    }
+    let _ = writeln!(
+        s,
+        "\n![law 4's estimates over time]({})\n",
+        link(base, "e2_adaptive_estimates.png")
+    );
+}
+
 fn findings(s: &mut String, results: &[ScenarioResult], mixed: &[MixedResult]) {
     s.push_str("## Findings\n\n");
     let params = VehicleParams::remus100();
@@ -578,6 +618,7 @@ fn best_position_law(r: &ScenarioResult) -> Option<Law> {
 pub fn results_markdown(
     results: &[ScenarioResult],
     mixed: &[MixedResult],
+    estimates: &[EstimateTrace],
     command: &str,
     date: &str,
     base: &Path,
@@ -678,6 +719,7 @@ pub fn results_markdown(
     }
     s.push('\n');
     findings(&mut s, results, mixed);
+    estimate_findings(&mut s, estimates, base);
 
     let mut group = "";
     for r in results {
