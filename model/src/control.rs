@@ -1,5 +1,6 @@
-//! The paper's dynamic state feedback ("adaptive") controller, its PID baseline, and the
-//! extended law — all through the same actuated-coordinate model and `B_a⁻¹`.
+//! The paper's dynamic state feedback ("adaptive") controller, its PID baseline, the
+//! extended law and a genuinely adaptive law — all through the same actuated-coordinate model
+//! and `B_a⁻¹`. The laws are declared once, in `control_laws!` ([`Law::ALL`]).
 //!
 //! # Actuated coordinates
 //! Three of the six earth-fixed coordinates are actuated: the along-track position, pitch θ
@@ -51,6 +52,17 @@
 //! as at t = 0): the closed-loop equation γ obeys does not hold then, and a filter that keeps
 //! running winds up on errors the actuator cannot act on (observed: a REMUS starting at rest
 //! in a 0.5 m/s beam current spins round and loses the path without it).
+//!
+//! # Law 4: adaptive passivity-based (beyond the paper)
+//! Slotine–Li adaptive control of the actuated subsystem, estimating the hydrodynamic
+//! coefficients online from a regressor the build script generates; integral LOS as law 3.
+//! The law, its stability argument and what underactuation does to it are in
+//! [`crate::adaptive`].
+//!
+//! # Model error
+//! `model_error` ε perturbs only the hydrodynamic coefficients of the controller's model
+//! (added mass, drag, lift, fin lift), uniformly (`× (1 + ε)`) or with seeded mixed signs
+//! ([`ErrorPattern`]), see [`perturbed_model`].
 //!
 //! # Actuators and low speed
 //! Fin authority goes as `u²`, so `B_a` is singular at rest. `B_a` is evaluated with the surge
