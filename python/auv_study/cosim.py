@@ -250,6 +250,8 @@ def run_row(row, plant, controller):
             p.set(name, v)
         for u in [c] + ([twin] if twin else []):
             u.set("law", law_number(u.md, row["law"]))
+            u.set("model_error", row["model_error"])
+            u.set("model_error_pattern", row["model_error_pattern"])
         acc = Accumulator(row["metrics_from"], c.start("max_fin"))
 
         p_out = p.vrs(STATES)

@@ -8,10 +8,10 @@ FIXED = [
     "run", "case", "law", "duration", "step", "metrics_from", "lost_path",
     "current_north", "current_east", "current_down", "current_speed", "current_toward_deg",
     "noise_scale", "noise_position", "noise_attitude", "noise_velocity", "noise_rate",
-    "noise_seed",
+    "noise_seed", "model_error", "model_error_pattern",
 ]
 STATES = ["x", "y", "z", "phi", "theta", "psi", "u", "v", "w", "p", "q", "r"]
-INTS = {"run", "case", "noise_seed"}
+INTS = {"run", "case", "noise_seed", "model_error_pattern"}
 
 # study/src/metrics.rs COLUMNS
 METRIC_COLUMNS = [

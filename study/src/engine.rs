@@ -8,7 +8,7 @@ use std::sync::Mutex;
 use std::time::{Duration, Instant};
 
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use model::control::{Controller, ControllerParams};
+use model::control::{Controller, ControllerParams, ErrorPattern};
 use model::mission::{default_trajectory, MissionConfig};
 use model::physics::STATE_NAMES;
 use model::{Vehicle, VehicleParams, PARAMETERS};
@@ -228,6 +228,12 @@ pub fn run_fmu(run: &Run, fmus: &Fmus, trace: bool) -> Result<Outcome, String> {
         plant.set_real(PARAMETERS[i].name, v).map_err(e)?;
     }
     controller.set_integer("law", run.law.number()).map_err(e)?;
+    controller
+        .set_real("model_error", run.model_error)
+        .map_err(e)?;
+    controller
+        .set_integer("model_error_pattern", run.model_error_pattern)
+        .map_err(e)?;
     let connections = connect_by_name(&plant, &controller);
     let mut master = Master::new(vec![plant, controller], connections).map_err(e)?;
     let col = |name: &str| {
@@ -287,6 +293,9 @@ pub fn run_rust(run: &Run, trace: bool) -> Result<Outcome, String> {
     config.noise = run.sensor_noise();
     let params = ControllerParams {
         law: run.law,
+        model_error: run.model_error,
+        model_error_pattern: ErrorPattern::from_integer(run.model_error_pattern)
+            .ok_or_else(|| format!("run {}: bad model_error_pattern", run.run))?,
         ..Default::default()
     };
     let mut controller = Controller::new(params, &VehicleParams::remus100(), traj)

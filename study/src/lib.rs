@@ -55,6 +55,10 @@
 //! attitude_deg = 0.5             # deg
 //! velocity = 0.02                # m/s
 //! rate_deg = 0.2                 # deg/s
+//!
+//! [controller_model]             # optional: the controllers' own model is wrong (default exact)
+//! error = 0.2                    # ε of its hydrodynamic coefficients (added mass, drag, lift, fins)
+//! pattern = "uniform"            # all × (1 + ε); or a seed n ≥ 1: each × (1 ± ε), signs from n
 //! ```
 //!
 //! Coefficient names are the plant FMU's parameter names (`docs/VARIABLES.md`, the same as

@@ -56,6 +56,9 @@ pub struct Run {
     pub initial_state: [f64; 12],
     /// Perturbed plant coefficients: (index into [`PARAMETERS`], plant value).
     pub plant: Vec<(usize, f64)>,
+    /// Error ε of the controller's own model and its pattern (0 uniform, n ≥ 1 mixed seed).
+    pub model_error: f64,
+    pub model_error_pattern: i32,
 }
 
 impl Run {
@@ -173,6 +176,10 @@ pub fn generate_cases(plan: &Plan, cases: usize) -> Result<SampleTable, StudyErr
             };
         }
         let initial_state = base.with_current(current).initial_state;
+        let (model_error, model_error_pattern) = match &s.controller_model {
+            Some(c) => c.resolve()?,
+            None => (0.0, 0),
+        };
         for (li, &law) in plan.laws.iter().enumerate() {
             let run = Run {
                 run: case * plan.laws.len() + li,
@@ -189,6 +196,8 @@ pub fn generate_cases(plan: &Plan, cases: usize) -> Result<SampleTable, StudyErr
                 noise,
                 initial_state,
                 plant: plant.clone(),
+                model_error,
+                model_error_pattern,
             };
             if li == 0 {
                 run.plant_params().map_err(|e| {
@@ -211,7 +220,7 @@ pub fn generate_cases(plan: &Plan, cases: usize) -> Result<SampleTable, StudyErr
 }
 
 /// The fixed columns of `samples.csv`, before `x0…r0` and the `plant.<name>` columns.
-pub const FIXED_COLUMNS: [&str; 18] = [
+pub const FIXED_COLUMNS: [&str; 20] = [
     "run",
     "case",
     "law",
@@ -230,6 +239,8 @@ pub const FIXED_COLUMNS: [&str; 18] = [
     "noise_velocity",
     "noise_rate",
     "noise_seed",
+    "model_error",
+    "model_error_pattern",
 ];
 
 impl SampleTable {
@@ -252,7 +263,7 @@ impl SampleTable {
             let n = &r.noise;
             let _ = write!(
                 out,
-                "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+                "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
                 r.run,
                 r.case,
                 r.law.short_name(),
@@ -270,7 +281,9 @@ impl SampleTable {
                 n.attitude,
                 n.velocity,
                 n.rate,
-                n.seed
+                n.seed,
+                r.model_error,
+                r.model_error_pattern
             );
             for v in r.initial_state {
                 let _ = write!(out, ",{v}");
@@ -370,6 +383,10 @@ impl SampleTable {
                 },
                 initial_state,
                 plant,
+                model_error: num(18)?,
+                model_error_pattern: f[19]
+                    .parse::<i32>()
+                    .map_err(|e| format!("{}: {e}", at(19)))?,
             });
         }
         Ok(Self { coefficients, runs })

@@ -44,6 +44,66 @@ pub struct Study {
     pub current: Option<CurrentSpec>,
     #[serde(default)]
     pub noise: Option<NoiseSpec>,
+    /// Error of the controllers' own model (default: exact), the same for every run.
+    #[serde(default)]
+    pub controller_model: Option<ControllerModelSpec>,
+}
+
+/// `[controller_model]`: the relative error ε of the hydrodynamic coefficients of the
+/// controllers' model (`model::control::perturbed_model`), and its pattern: `"uniform"` (all
+/// `× (1 + ε)`) or a seed `n ≥ 1` (each `× (1 ± ε)`, signs from the seed).
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ControllerModelSpec {
+    pub error: f64,
+    #[serde(default)]
+    pub pattern: PatternSpec,
+}
+
+/// `"uniform"` or a seed.
+#[derive(Debug, Clone, PartialEq, Deserialize, Default)]
+#[serde(untagged)]
+pub enum PatternSpec {
+    #[default]
+    Uniform,
+    Name(String),
+    Seed(i64),
+}
+
+impl ControllerModelSpec {
+    /// `(ε, the FMU's model_error_pattern integer)`, validated.
+    pub fn resolve(&self) -> Result<(f64, i32), StudyError> {
+        let e = finite("controller_model.error", self.error)?;
+        let pattern = match &self.pattern {
+            PatternSpec::Uniform => 0,
+            PatternSpec::Name(n) if n == "uniform" => 0,
+            PatternSpec::Name(n) => {
+                return Err(StudyError::new(
+                    "controller_model.pattern",
+                    format!("`{n}`: use \"uniform\" or a seed (an integer >= 1)"),
+                ))
+            }
+            PatternSpec::Seed(n) if (1..=i64::from(i32::MAX)).contains(n) => *n as i32,
+            PatternSpec::Seed(n) => {
+                return Err(StudyError::new(
+                    "controller_model.pattern",
+                    format!("seed {n} must be in 1..={}", i32::MAX),
+                ))
+            }
+        };
+        let limit_ok = if pattern == 0 {
+            e > -0.9 && e < 10.0
+        } else {
+            e.abs() < 0.9
+        };
+        if !limit_ok {
+            return Err(StudyError::new(
+                "controller_model.error",
+                format!("{e}: uniform needs (-0.9, 10), mixed signs (-0.9, 0.9)"),
+            ));
+        }
+        Ok((e, pattern))
+    }
 }
 
 fn default_metrics_from() -> f64 {
@@ -415,6 +475,9 @@ impl Study {
                     return Err(StudyError::new(f, format!("must be >= 0, got {v}")));
                 }
             }
+        }
+        if let Some(c) = &self.controller_model {
+            c.resolve()?;
         }
         let (entries, coefficients, truncate) = match &self.perturbation {
             None => (Vec::new(), Vec::new(), default_truncate()),

@@ -60,6 +60,9 @@ fn bad_study_files_name_the_field() {
         (with("[current]\nspeed = 3.0"), "current.speed"),
         (with("[noise]\nscales = []\nposition = 0.1\nattitude_deg = 0.5\nvelocity = 0.02\nrate_deg = 0.2"), "noise.scales"),
         (with("[noise]\nscales = [1.0]\nposition = -0.1\nattitude_deg = 0.5\nvelocity = 0.02\nrate_deg = 0.2"), "noise.position"),
+        (with("[controller_model]\nerror = 0.95\npattern = 3"), "controller_model.error"),
+        (with("[controller_model]\nerror = 0.2\npattern = \"random\""), "controller_model.pattern"),
+        (with("[controller_model]\nerror = 0.2\npattern = 0"), "controller_model.pattern"),
     ];
     for (text, field) in cases {
         assert_eq!(err_field(&text), field, "{text}");
@@ -69,6 +72,28 @@ fn bad_study_files_name_the_field() {
     assert!(e.message.contains("speeed"), "{e}");
     let e = Study::from_toml_str(&BASE.replace("cases = 4", "cases = \"many\"")).unwrap_err();
     assert!(e.message.contains("cases"), "{e}");
+}
+
+#[test]
+fn the_controller_model_error_reaches_every_run_and_round_trips() {
+    for (spec, expected) in [
+        ("", (0.0, 0)),
+        ("[controller_model]\nerror = -0.3", (-0.3, 0)),
+        (
+            "[controller_model]\nerror = 0.2\npattern = \"uniform\"",
+            (0.2, 0),
+        ),
+        ("[controller_model]\nerror = 0.5\npattern = 7", (0.5, 7)),
+    ] {
+        let plan = Study::from_toml_str(&with(spec)).unwrap();
+        let table = generate(&plan).unwrap();
+        assert!(table
+            .runs
+            .iter()
+            .all(|r| (r.model_error, r.model_error_pattern) == expected));
+        let back = SampleTable::from_csv(&table.to_csv()).unwrap();
+        assert_eq!(back.runs, table.runs);
+    }
 }
 
 #[test]
