@@ -1007,7 +1007,7 @@ pub fn plot_model_error_summary(
         root.fill(&WHITE)?;
         let mut chart = ChartBuilder::on(&root)
             .caption(
-                "E2: 3D position RMS vs hydrodynamic model error (lines: uniform; triangles: median, crosses: worst of mixed signs)",
+                "E2: 3D position RMS vs hydrodynamic model error",
                 (FONT, 28).into_font().style(FontStyle::Bold),
             )
             .margin(20)
@@ -1021,7 +1021,7 @@ pub fn plot_model_error_summary(
             .configure_mesh()
             .x_label_formatter(&x_fmt)
             .y_label_formatter(&y_fmt)
-            .x_desc("hydrodynamic model error ε (%); mixed signs plotted at +ε")
+            .x_desc("model error ε (%); lines: uniform; at +ε: median (triangle) and worst (cross) of the mixed-sign patterns")
             .y_desc(format!("3D position RMS after {METRICS_FROM:.0} s (m)"))
             .label_style((FONT, 18))
             .axis_desc_style((FONT, 20))

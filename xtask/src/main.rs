@@ -222,6 +222,10 @@ fn paper() -> Result<()> {
             "e2_model_error_summary.png",
         ),
         (
+            "results/e2_adaptive_estimates.png",
+            "e2_adaptive_estimates.png",
+        ),
+        (
             "results/e3_current_east_0p5/path_projections.png",
             "e3_current_0p5_path_projections.png",
         ),
