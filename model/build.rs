@@ -11,13 +11,14 @@ mod physics;
 
 use std::path::PathBuf;
 
-use codegen::{emit, Argument, ConstValue, Constant, Function, Module, Output, Sym};
+use codegen::{emit, Argument, ConstValue, Constant, Function, Module, Output, Sym, VarKind};
 
 include!("src/vehicle/table.rs");
 
 macro_rules! parameter_names {
     ($($field:ident, $unit:literal, $doc:literal;)*) => {
         const PARAMETER_NAMES: &[&str] = &[$(stringify!($field),)*];
+        const PARAMETER_DOCS: &[&str] = &[$($doc,)*];
     };
 }
 vehicle_parameter_table!(parameter_names);
@@ -75,6 +76,20 @@ fn main() {
     let rhs = v.rhs();
     let (m_eta, c_eta, d_eta, g_eta, b_eta) = v.earth_fixed();
     let eta_dot = v.kinematics();
+
+    // Law 4's regressor: τ = Y(η, ν, η̇_r, η̈_r) θ + τ_0, by symbolic differentiation of the
+    // earth-fixed force with respect to the estimated coefficients (no hand-derived Y).
+    let runtime_vars = |prefix: &str| -> Vec<Sym> {
+        ["x", "y", "z", "phi", "theta", "psi"]
+            .iter()
+            .map(|c| v.graph.var(&format!("{prefix}_{c}"), VarKind::Runtime))
+            .collect()
+    };
+    let eta_dot_r = runtime_vars("eta_dot_r");
+    let eta_ddot_r = runtime_vars("eta_ddot_r");
+    let theta = v.adaptive_coefficients();
+    let tau_r = v.reference_force(&eta_dot_r, &eta_ddot_r);
+    let tau_known = v.known_force(&tau_r, &theta);
 
     // The same rhs with the REMUS 100 preset baked in as constants: a benchmark baseline that
     // shows what the precompute split costs.
@@ -152,7 +167,7 @@ fn main() {
         Function {
             name: "earth_fixed".into(),
             doc: "Earth-fixed terms `M_η, C_η, D_η, g_η, B_η` at `(η, ν)`, no current.".into(),
-            params: Some(params),
+            params: Some(params.clone()),
             inputs: vec![eta.clone(), nu.clone()],
             outputs: vec![
                 Output::matrix("m_eta", "`M_η = J⁻ᵀ M J⁻¹`", &m_eta),
@@ -164,6 +179,32 @@ fn main() {
                     "`B_η = J⁻ᵀ B` (columns thrust, stern plane, rudder)",
                     &b_eta,
                 ),
+            ],
+        },
+        Function {
+            name: "adaptive_regressor".into(),
+            doc: "Law 4's regressor: `τ = M_η η̈_r + (C_η + D_η) η̇_r + g_η = Y θ + τ_0` at \
+                  `(η, ν)`, with `θ` the coefficients in `ADAPTIVE_COEFFICIENTS` (symbolic \
+                  `Y = ∂τ/∂θ`; `τ_0` is the rigid-body and restoring part)."
+                .into(),
+            params: Some(params.clone()),
+            inputs: vec![
+                eta.clone(),
+                nu.clone(),
+                arg(
+                    "eta_dot_r",
+                    "reference velocity `η̇_r` (m/s, rad/s)",
+                    &eta_dot_r,
+                ),
+                arg(
+                    "eta_ddot_r",
+                    "reference acceleration `η̈_r` (m/s², rad/s²)",
+                    &eta_ddot_r,
+                ),
+            ],
+            outputs: vec![
+                Output::jacobian("y", "`Y = ∂τ/∂θ` (6 × N_θ, row-major)", &tau_r, &theta),
+                Output::vector("tau_known", "`τ_0 = τ|_{θ=0}` (N, N·m)", tau_known),
             ],
         },
         Function {
@@ -197,6 +238,24 @@ fn main() {
         .filter(|l| !l.is_empty())
         .collect::<Vec<_>>()
         .join("");
+    // The controller FMU's estimate outputs: every estimated coefficient, then the tied
+    // partners; (output name, parameter index, description).
+    let estimates: Vec<(String, usize, String)> = physics::ADAPTIVE_COEFFICIENTS
+        .iter()
+        .copied()
+        .chain(physics::ADAPTIVE_TIES.iter().map(|(_, follow)| *follow))
+        .map(|name| {
+            let i = PARAMETER_NAMES
+                .iter()
+                .position(|n| *n == name)
+                .unwrap_or_else(|| panic!("`{name}` is not a parameter"));
+            (
+                format!("estimate_{name}"),
+                i,
+                format!("law 4's estimate of {}", PARAMETER_DOCS[i]),
+            )
+        })
+        .collect();
     let constants = vec![
         Constant {
             name: "REMUS100_VALUES".into(),
@@ -231,6 +290,51 @@ fn main() {
                     .map(|s| s.to_string())
                     .collect(),
             ),
+        },
+        Constant {
+            name: "ADAPTIVE_COEFFICIENTS".into(),
+            doc: "The coefficients `adaptive_regressor` differentiates by, in the order of its \
+                  columns."
+                .into(),
+            value: ConstValue::CommentedStrList(
+                physics::ADAPTIVE_COEFFICIENTS
+                    .iter()
+                    .map(|name| {
+                        let i = PARAMETER_NAMES
+                            .iter()
+                            .position(|n| n == name)
+                            .unwrap_or_else(|| panic!("`{name}` is not a parameter"));
+                        (name.to_string(), PARAMETER_DOCS[i].to_string())
+                    })
+                    .collect(),
+            ),
+        },
+        Constant {
+            name: "ADAPTIVE_ESTIMATES".into(),
+            doc: "The controller FMU's estimate outputs `(name, parameter index, description)`: \
+                  the estimated coefficients, then their tied partners."
+                .into(),
+            value: ConstValue::TupleList {
+                item_type: "(&str, usize, &str)".into(),
+                items: estimates
+                    .iter()
+                    .map(|(name, i, doc)| {
+                        vec![format!("{name:?}"), i.to_string(), format!("{doc:?}")]
+                    })
+                    .collect(),
+            },
+        },
+        Constant {
+            name: "ADAPTIVE_TIES".into(),
+            doc: "Symmetric added-mass pairs `(estimated, follows)` of `adaptive_regressor`."
+                .into(),
+            value: ConstValue::TupleList {
+                item_type: "(&str, &str)".into(),
+                items: physics::ADAPTIVE_TIES
+                    .iter()
+                    .map(|(a, b)| vec![format!("{a:?}"), format!("{b:?}")])
+                    .collect(),
+            },
         },
     ];
 

@@ -120,6 +120,14 @@ pub enum ConstValue {
     Str { text: String, break_after: char },
     /// `&[&str]`.
     StrList(Vec<String>),
+    /// `&[&str]`, one value a line with a comment (for example what the name means).
+    CommentedStrList(Vec<(String, String)>),
+    /// `&[item_type]` of tuples, each field given as Rust source (`"\"name\""`, `12`); a tuple
+    /// that does not fit on one line gets a line per field, as rustfmt lays it out.
+    TupleList {
+        item_type: String,
+        items: Vec<Vec<String>>,
+    },
 }
 
 /// A whole generated module: header comment, functions, constants and, if `stats_name` is
@@ -401,6 +409,51 @@ fn const_view(c: &Constant) -> ConstView {
                 .map(|v| Item {
                     text: format!("{v:?}"),
                     comment: String::new(),
+                })
+                .collect(),
+        ),
+        ConstValue::CommentedStrList(values) => list_view(
+            doc,
+            &c.name,
+            "&[&str]",
+            ("&[", "]"),
+            values
+                .iter()
+                .map(|(v, comment)| Item {
+                    text: format!("{v:?}"),
+                    comment: comment.clone(),
+                })
+                .collect(),
+        ),
+        ConstValue::TupleList { item_type, items } => list_view(
+            doc,
+            &c.name,
+            &format!("&[{item_type}]"),
+            ("&[", "]"),
+            items
+                .iter()
+                .map(|fields| {
+                    let inner = fields.join(", ");
+                    let one = format!("({inner})");
+                    // rustfmt keeps a tuple on one line while its fields fit its call width
+                    // (60) and the line fits (`+ 1`: the `,` after the tuple).
+                    let text = if inner.chars().count() <= ARRAY_WIDTH
+                        && INDENT.len() + one.chars().count() < WIDTH
+                    {
+                        one
+                    } else {
+                        let mut t = String::from("(\n");
+                        for f in fields {
+                            t.push_str(&format!("{INDENT}{INDENT}{f},\n"));
+                        }
+                        t.push_str(INDENT);
+                        t.push(')');
+                        t
+                    };
+                    Item {
+                        text,
+                        comment: String::new(),
+                    }
                 })
                 .collect(),
         ),

@@ -98,16 +98,15 @@ fn assert_same(before: &Reals, after: &Reals, what: &str) {
 
 fn me_instance2(u: &'static abi::Unit) -> Instance<'static> {
     let log = abi::Log::new();
-    let cb = log.callbacks();
     let name = CString::new("readable-me").unwrap();
-    // SAFETY: valid strings and callbacks that outlive the call.
+    // SAFETY: valid strings; the callbacks live in `log`, which the instance keeps.
     let c = unsafe {
         (u.api.instantiate)(
             name.as_ptr(),
             MODEL_EXCHANGE,
             u.guid.as_ptr(),
             ptr::null(),
-            &cb,
+            log.callbacks(),
             0,
             1,
         )

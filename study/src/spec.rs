@@ -30,7 +30,7 @@ pub struct Study {
     pub seed: u64,
     /// Mission length (s), a whole number of 0.02 s steps.
     pub duration: f64,
-    /// Controllers to compare: `"AC"`, `"PID"`, `"extended"`.
+    /// Controllers to compare, by [`Law::short_name`] (`"AC"`, `"PID"`, …) or number.
     pub controllers: Vec<String>,
     /// Metrics are taken from this time on (s); default 50 (the acceleration ramp).
     #[serde(default = "default_metrics_from")]
@@ -44,6 +44,66 @@ pub struct Study {
     pub current: Option<CurrentSpec>,
     #[serde(default)]
     pub noise: Option<NoiseSpec>,
+    /// Error of the controllers' own model (default: exact), the same for every run.
+    #[serde(default)]
+    pub controller_model: Option<ControllerModelSpec>,
+}
+
+/// `[controller_model]`: the relative error ε of the hydrodynamic coefficients of the
+/// controllers' model (`model::control::perturbed_model`), and its pattern: `"uniform"` (all
+/// `× (1 + ε)`) or a seed `n ≥ 1` (each `× (1 ± ε)`, signs from the seed).
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ControllerModelSpec {
+    pub error: f64,
+    #[serde(default)]
+    pub pattern: PatternSpec,
+}
+
+/// `"uniform"` or a seed.
+#[derive(Debug, Clone, PartialEq, Deserialize, Default)]
+#[serde(untagged)]
+pub enum PatternSpec {
+    #[default]
+    Uniform,
+    Name(String),
+    Seed(i64),
+}
+
+impl ControllerModelSpec {
+    /// `(ε, the FMU's model_error_pattern integer)`, validated.
+    pub fn resolve(&self) -> Result<(f64, i32), StudyError> {
+        let e = finite("controller_model.error", self.error)?;
+        let pattern = match &self.pattern {
+            PatternSpec::Uniform => 0,
+            PatternSpec::Name(n) if n == "uniform" => 0,
+            PatternSpec::Name(n) => {
+                return Err(StudyError::new(
+                    "controller_model.pattern",
+                    format!("`{n}`: use \"uniform\" or a seed (an integer >= 1)"),
+                ))
+            }
+            PatternSpec::Seed(n) if (1..=i64::from(i32::MAX)).contains(n) => *n as i32,
+            PatternSpec::Seed(n) => {
+                return Err(StudyError::new(
+                    "controller_model.pattern",
+                    format!("seed {n} must be in 1..={}", i32::MAX),
+                ))
+            }
+        };
+        let limit_ok = if pattern == 0 {
+            e > -0.9 && e < 10.0
+        } else {
+            e.abs() < 0.9
+        };
+        if !limit_ok {
+            return Err(StudyError::new(
+                "controller_model.error",
+                format!("{e}: uniform needs (-0.9, 10), mixed signs (-0.9, 0.9)"),
+            ));
+        }
+        Ok((e, pattern))
+    }
 }
 
 fn default_metrics_from() -> f64 {
@@ -269,14 +329,10 @@ fn finite(field: &str, v: f64) -> Result<f64, StudyError> {
     }
 }
 
-/// Parses a controller name (case-insensitive; `AC`, `PID`, `extended`, or 1/2/3).
+/// Parses a controller name ([`Law::parse`]: short name or file stem, case-insensitive, or the
+/// law number).
 pub fn parse_law(name: &str) -> Option<Law> {
-    match name.trim().to_ascii_lowercase().as_str() {
-        "ac" | "1" | "dynamic_state_feedback" => Some(Law::DynamicStateFeedback),
-        "pid" | "2" => Some(Law::Pid),
-        "extended" | "3" => Some(Law::Extended),
-        _ => None,
-    }
+    Law::parse(name)
 }
 
 fn expand(field: &str, names: &[String]) -> Result<Vec<&'static str>, StudyError> {
@@ -352,7 +408,7 @@ impl Study {
         if self.controllers.is_empty() {
             return Err(StudyError::new(
                 "controllers",
-                "name at least one of \"AC\", \"PID\", \"extended\"",
+                format!("name at least one of {}", Law::names_for_messages()),
             ));
         }
         let mut laws = Vec::new();
@@ -360,7 +416,10 @@ impl Study {
             let law = parse_law(c).ok_or_else(|| {
                 StudyError::new(
                     format!("controllers[{i}]"),
-                    format!("unknown controller `{c}`: use \"AC\", \"PID\" or \"extended\""),
+                    format!(
+                        "unknown controller `{c}`: use one of {}",
+                        Law::names_for_messages()
+                    ),
                 )
             })?;
             if laws.contains(&law) {
@@ -416,6 +475,9 @@ impl Study {
                     return Err(StudyError::new(f, format!("must be >= 0, got {v}")));
                 }
             }
+        }
+        if let Some(c) = &self.controller_model {
+            c.resolve()?;
         }
         let (entries, coefficients, truncate) = match &self.perturbation {
             None => (Vec::new(), Vec::new(), default_truncate()),
