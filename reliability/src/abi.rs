@@ -176,6 +176,8 @@ pub struct Var {
     pub causality: String,
     /// `variability` (`continuous` when absent).
     pub variability: String,
+    /// The type element's `max`, when declared.
+    pub max: Option<String>,
 }
 
 /// One loaded unit.
@@ -313,6 +315,7 @@ pub fn parse_model_description(xml: &str) -> Result<(String, Vec<Var>), String> 
                             ty: VarType::Real,
                             causality: get(b"causality").unwrap_or_else(|| "local".into()),
                             variability: get(b"variability").unwrap_or_else(|| "continuous".into()),
+                            max: None,
                         })
                     }
                     t @ (b"Real" | b"Integer" | b"Boolean" | b"String") => {
@@ -323,6 +326,7 @@ pub fn parse_model_description(xml: &str) -> Result<(String, Vec<Var>), String> 
                                 b"Boolean" => VarType::Boolean,
                                 _ => VarType::String,
                             };
+                            v.max = get(b"max");
                             vars.push(v);
                         }
                     }

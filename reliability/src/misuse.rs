@@ -1687,7 +1687,8 @@ fn values(rec: &mut Recorder, u: &Unit) {
             "singularity of the Euler-angle kinematics",
         );
     } else {
-        for v in [0, 4, -1, c_int::MAX] {
+        // 1..=N are the laws (N from the `law` range the unit declares); these are outside.
+        for v in [0, law_max(u) + 1, -1, c_int::MAX] {
             let i = in_state(u, St::Instantiated);
             let s = i.set_integer(&[u.vr("law")], &[v]);
             rec.status(
@@ -1697,7 +1698,7 @@ fn values(rec: &mut Recorder, u: &Unit) {
                 ERROR,
                 s,
                 &[&i.log],
-                &format!("`law` must be 1, 2 or 3, got {v}"),
+                "`law` must be one of",
             );
         }
         let i = in_state(u, St::Instantiated);
@@ -1913,7 +1914,8 @@ fn fmu_states(rec: &mut Recorder, u: &Unit) {
         &[&i.log],
         "",
     );
-    if u.id == abi::PLANT {
+    // Both units serialize their FMU state (canSerializeFMUstate="true").
+    {
         let i = in_state(u, St::StepComplete);
         let (_, st) = i.get_fmu_state();
         let (s, bytes) = i.serialize(st);
@@ -1939,21 +1941,23 @@ fn fmu_states(rec: &mut Recorder, u: &Unit) {
             &[&i.log],
             "fmi2DeSerializeFMUstate: ",
         );
-        let i = in_state(u, St::StepComplete);
-        // Overwrite the last state value (r) with NaN.
-        let mut bad = bytes.clone();
-        let n = bad.len();
-        bad[n - 9..n - 1].copy_from_slice(&f64::NAN.to_le_bytes());
-        let (s, _) = i.deserialize(&bad);
-        rec.status(
-            u,
-            "serialized state with a NaN",
-            "fmi2DeSerializeFMUstate(c, bytes with NaN, ...)",
-            ERROR,
-            s,
-            &[&i.log],
-            "is not finite",
-        );
+        if u.id == abi::PLANT {
+            let i = in_state(u, St::StepComplete);
+            // Overwrite the last state value (r) with NaN.
+            let mut bad = bytes.clone();
+            let n = bad.len();
+            bad[n - 9..n - 1].copy_from_slice(&f64::NAN.to_le_bytes());
+            let (s, _) = i.deserialize(&bad);
+            rec.status(
+                u,
+                "serialized state with a NaN",
+                "fmi2DeSerializeFMUstate(c, bytes with NaN, ...)",
+                ERROR,
+                s,
+                &[&i.log],
+                "is not finite",
+            );
+        }
         let i = in_state(u, St::StepComplete);
         let (_, st) = i.get_fmu_state();
         let mut size = 0usize;
@@ -1971,19 +1975,6 @@ fn fmu_states(rec: &mut Recorder, u: &Unit) {
             s,
             &[&i.log],
             "is smaller than the serialized state",
-        );
-    } else {
-        let i = in_state(u, St::StepComplete);
-        let (_, st) = i.get_fmu_state();
-        let (s, _) = i.serialize(st);
-        rec.status(
-            u,
-            "serialization not supported",
-            "fmi2SerializedFMUstateSize(c, s, &n)",
-            ERROR,
-            s,
-            &[&i.log],
-            "canSerializeFMUstate=\"false\"",
         );
     }
     let i = in_state(u, St::StepComplete);
@@ -2159,4 +2150,13 @@ pub fn run() -> Report {
         cases: rec.results,
         matrix,
     }
+}
+
+/// The highest law number the unit declares (`max` of its `law` variable).
+fn law_max(u: &Unit) -> c_int {
+    u.var("law")
+        .max
+        .as_deref()
+        .and_then(|m| m.parse().ok())
+        .expect("the controller declares the range of `law`")
 }

@@ -88,7 +88,7 @@ const CASADI_ROWS: &[(&str, &str, &str)] = &[
     (
         "casadi_jacobian/casadi",
         "casadi_jacobian/ours_checked_before",
-        "rhs + ∂f/∂x + ∂f/∂u (ours before this change: general, `is_finite` scans)",
+        "rhs + ∂f/∂x + ∂f/∂u (ours, the former path: general code, `is_finite` scans)",
     ),
 ];
 
@@ -190,32 +190,12 @@ fn build_baseline(root: &Path) -> Result<Baseline> {
 
 /// `target/bench-venv` with CasADi, created or updated from `model/benches/casadi/requirements.txt`.
 fn bench_venv(root: &Path) -> Result<PathBuf> {
-    let venv = root.join("target/bench-venv");
-    let python = venv.join("bin/python");
-    let req = root.join("model/benches/casadi/requirements.txt");
-    let stamp = venv.join("requirements.stamp");
-    let wanted =
-        std::fs::read_to_string(&req).map_err(|e| format!("read {}: {e}", req.display()))?;
-    if !python.exists() {
-        run("python3", &["-m", "venv", &venv.to_string_lossy()])
-            .map_err(|e| format!("no Python venv ({e})"))?;
-    }
-    if std::fs::read_to_string(&stamp).ok().as_deref() != Some(wanted.as_str()) {
-        run(
-            &python.to_string_lossy(),
-            &[
-                "-m",
-                "pip",
-                "install",
-                "--quiet",
-                "-r",
-                &req.to_string_lossy(),
-            ],
-        )
-        .map_err(|e| format!("cannot install CasADi ({e})"))?;
-        std::fs::write(&stamp, wanted).map_err(|e| e.to_string())?;
-    }
-    Ok(python)
+    crate::python::install_into(
+        &root.join("target/bench-venv"),
+        "model/benches/casadi/requirements.txt",
+        "requirements.stamp",
+    )
+    .map_err(|e| format!("cannot set up CasADi's venv ({e})"))
 }
 
 fn load_average() -> String {

@@ -21,8 +21,12 @@ pub fn build_tools() -> Result<PathBuf> {
 /// Creates `.venv` if missing and installs `requirements` (relative to the project root) unless
 /// `stamp` (in the venv) says that exact file is already installed.
 fn install(requirements: &str, stamp: &str) -> Result<PathBuf> {
+    install_into(&project_root().join(".venv"), requirements, stamp)
+}
+
+/// [`install`] into another venv (`venv`, created if missing); returns its interpreter.
+pub fn install_into(venv: &std::path::Path, requirements: &str, stamp: &str) -> Result<PathBuf> {
     let root = project_root();
-    let venv = root.join(".venv");
     let python = venv.join("bin/python");
     let req = root.join(requirements);
     let stamp = venv.join(stamp);
