@@ -286,7 +286,7 @@ fn test() -> Result<()> {
         "-p",
         "reliability",
         "-p",
-        "tests",
+        "integration-tests",
     ])?;
     reliability::valgrind_check()?; // the C-ABI driver under valgrind (~30 s)
     reliability::valgrind_cosim(&python)?; // cosim with pythonfmu units under valgrind (~1 min)
