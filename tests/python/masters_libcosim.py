@@ -72,7 +72,8 @@ def main(argv=None):
                 if not math.isfinite(x):
                     bad.append(f"{unit}.{v.name.decode()}")
             ints = [v for v in vs.values() if v.type == CosimVariableType.INTEGER.value]
-            count += len(last.last_integer_values(index[unit], [v.reference for v in ints]))
+            if ints:  # libcosimpy refuses an empty reference list
+                count += len(last.last_integer_values(index[unit], [v.reference for v in ints]))
         out["observed"] = count
         out["not_finite"] = bad
     print(json.dumps(out))
