@@ -453,10 +453,14 @@ impl CoSimModel for ControllerUnit {
             return Ok(self.adaptive[i]);
         }
         if let Some(i) = index(r, vr::ESTIMATES, N_ESTIMATES) {
-            let param = ADAPTIVE_ESTIMATES[i].1;
             return Ok(match &self.controller {
-                Some(c) => c.estimated_model().to_array()[param],
-                None => self.model[param], // before initialization: the model as set
+                // The estimate itself (a tied partner reports its lead's), not a whole model
+                // rebuilt per read: masters read every output at every step.
+                Some(c) => model::adaptive::estimate_source(i)
+                    .map(|j| c.estimates()[j])
+                    .ok_or_else(|| no_such_variable(r))?,
+                // Before initialization: the model as set.
+                None => self.model[ADAPTIVE_ESTIMATES[i].1],
             });
         }
         if let Some(i) = index(r, vr::MODEL, N_PARAMETERS) {

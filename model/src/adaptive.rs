@@ -116,22 +116,61 @@ pub struct Estimator {
 /// `θ` of a parameter set, in [`ADAPTIVE_COEFFICIENTS`] order.
 pub fn coefficients(params: &VehicleParams) -> [f64; N_ADAPTIVE] {
     let a = params.to_array();
-    std::array::from_fn(|i| {
-        a[parameter_index(ADAPTIVE_COEFFICIENTS[i]).expect("adaptive names are parameters")]
-    })
+    let t = tables();
+    std::array::from_fn(|i| a[t.coefficient[i]])
 }
 
 /// `params` with the coefficients replaced by `theta` (tied partners follow).
 pub fn with_coefficients(params: &VehicleParams, theta: &[f64; N_ADAPTIVE]) -> VehicleParams {
     let mut a = params.to_array();
-    for (name, v) in ADAPTIVE_COEFFICIENTS.iter().zip(theta) {
-        a[parameter_index(name).expect("adaptive names are parameters")] = *v;
+    let t = tables();
+    for (&i, v) in t.coefficient.iter().zip(theta) {
+        a[i] = *v;
     }
-    for (lead, follow) in ADAPTIVE_TIES {
-        let v = a[parameter_index(lead).expect("tie names are parameters")];
-        a[parameter_index(follow).expect("tie names are parameters")] = v;
+    for &(lead, follow) in &t.ties {
+        a[follow] = a[lead];
     }
     VehicleParams::from_array(&a)
+}
+
+/// Index into `θ` of what the controller's `k`-th estimate output reports
+/// (`ADAPTIVE_ESTIMATES[k]`: the coefficients in order, then the tied partners, which report
+/// their lead's estimate).
+pub fn estimate_source(k: usize) -> Option<usize> {
+    tables().estimate_source.get(k).copied()
+}
+
+/// Parameter indices of the names above, resolved once (the names are looked up by string).
+struct Tables {
+    /// Parameter index of each estimated coefficient.
+    coefficient: [usize; N_ADAPTIVE],
+    /// `(lead, follow)` parameter indices of the tied pairs.
+    ties: Vec<(usize, usize)>,
+    /// For each estimate output, its index into `θ`.
+    estimate_source: Vec<usize>,
+}
+
+fn tables() -> &'static Tables {
+    static TABLES: std::sync::OnceLock<Tables> = std::sync::OnceLock::new();
+    TABLES.get_or_init(|| {
+        let index = |name: &str| parameter_index(name).expect("adaptive names are parameters");
+        let theta_index = |name: &str| {
+            ADAPTIVE_COEFFICIENTS
+                .iter()
+                .position(|c| *c == name)
+                .expect("a tie's lead is estimated")
+        };
+        let mut estimate_source: Vec<usize> = (0..N_ADAPTIVE).collect();
+        estimate_source.extend(ADAPTIVE_TIES.iter().map(|(lead, _)| theta_index(lead)));
+        Tables {
+            coefficient: std::array::from_fn(|i| index(ADAPTIVE_COEFFICIENTS[i])),
+            ties: ADAPTIVE_TIES
+                .iter()
+                .map(|(lead, follow)| (index(lead), index(follow)))
+                .collect(),
+            estimate_source,
+        }
+    })
 }
 
 impl Estimator {
@@ -201,4 +240,30 @@ pub fn adaptation_signal(s: [f64; 3], saturated: [bool; 3], dead_zone: f64) -> [
         return [0.0; 3];
     }
     std::array::from_fn(|i| if saturated[i] { 0.0 } else { s[i] })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::physics::ADAPTIVE_ESTIMATES;
+
+    /// Each estimate output reports the value the estimated model holds for its parameter.
+    #[test]
+    fn estimate_outputs_read_the_estimated_model() {
+        let params = VehicleParams::remus100();
+        let theta: [f64; N_ADAPTIVE] = std::array::from_fn(|i| 100.0 + i as f64);
+        let model = with_coefficients(&params, &theta).to_array();
+        assert_eq!(
+            (0..ADAPTIVE_ESTIMATES.len())
+                .filter_map(estimate_source)
+                .count(),
+            ADAPTIVE_ESTIMATES.len()
+        );
+        for (k, (name, param, _)) in ADAPTIVE_ESTIMATES.iter().enumerate() {
+            let j = estimate_source(k).unwrap();
+            assert_eq!(model[*param], theta[j], "{name}");
+        }
+        assert_eq!(estimate_source(ADAPTIVE_ESTIMATES.len()), None);
+        assert_eq!(coefficients(&with_coefficients(&params, &theta)), theta);
+    }
 }
