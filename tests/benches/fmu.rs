@@ -20,7 +20,7 @@ fn benches(c: &mut Criterion) {
     plant.setup(0.0, 1e9).unwrap();
     plant.set_real("thrust", 3.86).unwrap();
     let mut t = 0.0;
-    g.bench_function("fmu_do_step_via_fmi_rs", |b| {
+    g.bench_function("fmu_do_step_via_runner", |b| {
         b.iter(|| {
             plant.do_step(black_box(t), 0.02).unwrap();
             t += 0.02;
