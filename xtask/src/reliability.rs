@@ -62,10 +62,7 @@ pub fn valgrind_check() -> Result<()> {
 }
 
 fn tool_path() -> String {
-    let target = std::env::var_os("CARGO_TARGET_DIR")
-        .map(std::path::PathBuf::from)
-        .unwrap_or_else(|| project_root().join("target"));
-    target
+    xtask::fmu::target_dir()
         .join("release/reliability")
         .to_string_lossy()
         .into_owned()
@@ -97,9 +94,7 @@ pub fn valgrind_cosim(python: &std::path::Path) -> Result<()> {
     ensure_valgrind()?;
     cargo(&["build", "--release", "-p", "runner", "--bin", "cosim"])?;
     let root = project_root();
-    let target = std::env::var_os("CARGO_TARGET_DIR")
-        .map(std::path::PathBuf::from)
-        .unwrap_or_else(|| root.join("target"));
+    let target = xtask::fmu::target_dir();
     let units = target.join("valgrind-units");
     std::fs::create_dir_all(&units).map_err(|e| format!("{}: {e}", units.display()))?;
     let py = python.to_string_lossy().into_owned();
