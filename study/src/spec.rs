@@ -223,42 +223,13 @@ pub struct NoiseSpec {
     pub rate_deg: f64,
 }
 
-/// Named coefficient sets usable in `independent` and `coefficients`.
-pub const SETS: &[(&str, &[&str])] = &[
-    (
-        "added_mass",
-        &[
-            "X_udot", "Y_vdot", "Y_rdot", "Z_wdot", "Z_qdot", "K_pdot", "M_wdot", "M_qdot",
-            "N_vdot", "N_rdot",
-        ],
-    ),
-    (
-        "damping",
-        &[
-            "X_uu", "Y_vv", "Y_rr", "Z_ww", "Z_qq", "K_pp", "M_ww", "M_qq", "N_vv", "N_rr",
-        ],
-    ),
-    (
-        "lift",
-        &[
-            "Y_uv", "Y_ur", "Z_uw", "Z_uq", "M_uw", "M_uq", "N_uv", "N_ur",
-        ],
-    ),
-    ("control", &["Y_uudr", "Z_uuds", "M_uuds", "N_uudr"]),
-    (
-        "hydrodynamic",
-        &[
-            "X_udot", "Y_vdot", "Y_rdot", "Z_wdot", "Z_qdot", "K_pdot", "M_wdot", "M_qdot",
-            "N_vdot", "N_rdot", "X_uu", "Y_vv", "Y_rr", "Z_ww", "Z_qq", "K_pp", "M_ww", "M_qq",
-            "N_vv", "N_rr", "Y_uv", "Y_ur", "Z_uw", "Z_uq", "M_uw", "M_uq", "N_uv", "N_ur",
-            "Y_uudr", "Z_uuds", "M_uuds", "N_uudr",
-        ],
-    ),
-];
+/// Named coefficient sets usable in `independent` and `coefficients` (the vehicle's own
+/// groups, [`model::vehicle::COEFFICIENT_SETS`]).
+pub const SETS: &[(&str, &[&str])] = model::vehicle::COEFFICIENT_SETS;
 
 /// Coefficients that are one physical quantity (the added-mass matrix is symmetric): perturbing
 /// one perturbs the other by the same factor.
-pub const TIED: &[(&str, &str)] = &[("Y_rdot", "N_vdot"), ("Z_qdot", "M_wdot")];
+pub const TIED: &[(&str, &str)] = model::vehicle::TIED_COEFFICIENTS;
 
 /// A bad study file. The message names the field.
 #[derive(Debug, Clone, PartialEq)]

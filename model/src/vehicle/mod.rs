@@ -104,6 +104,16 @@ pub const HYDRODYNAMIC_COEFFICIENTS: &[&str] = &[
     "N_uudr",
 ];
 
+/// The named coefficient sets (`added_mass`, `damping`, `lift`, `control`, `hydrodynamic`):
+/// what study files and error patterns may name instead of listing coefficients.
+pub const COEFFICIENT_SETS: &[(&str, &[&str])] = &[
+    ("added_mass", ADDED_MASS_COEFFICIENTS),
+    ("damping", DAMPING_COEFFICIENTS),
+    ("lift", LIFT_COEFFICIENTS),
+    ("control", FIN_LIFT_COEFFICIENTS),
+    ("hydrodynamic", HYDRODYNAMIC_COEFFICIENTS),
+];
+
 /// Pairs that are one physical quantity (the added-mass matrix is symmetric), first the one
 /// that stands for the pair: whatever changes one changes the other by the same factor.
 pub const TIED_COEFFICIENTS: &[(&str, &str)] = &[("Y_rdot", "N_vdot"), ("Z_qdot", "M_wdot")];

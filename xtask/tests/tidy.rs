@@ -1,0 +1,309 @@
+//! The house rules of ARCHITECTURE.md ("Invariants"), checked on the sources.
+//!
+//! Each check reads the tracked files of the workspace and names the file and line that breaks a
+//! rule, so a failure says what to move where. The rules are about where things live, not about
+//! style (rustfmt and clippy see to that).
+
+use std::collections::BTreeSet;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .expect("xtask lives in the workspace root")
+        .to_path_buf()
+}
+
+/// Files tracked by git (so build output and the virtual environment are never scanned).
+fn tracked() -> Vec<PathBuf> {
+    let out = Command::new("git")
+        .args(["ls-files", "-z"])
+        .current_dir(root())
+        .output()
+        .expect("git runs");
+    assert!(out.status.success(), "git ls-files failed");
+    String::from_utf8(out.stdout)
+        .expect("paths are UTF-8")
+        .split('\0')
+        .filter(|p| !p.is_empty())
+        .map(PathBuf::from)
+        .collect()
+}
+
+fn read(path: &Path) -> String {
+    std::fs::read_to_string(root().join(path)).unwrap_or_default()
+}
+
+/// The part of a Rust source before its first `#[cfg(test)]` (the house puts unit tests last).
+fn non_test(source: &str) -> &str {
+    match source.find("#[cfg(test)]") {
+        Some(i) => &source[..i],
+        None => source,
+    }
+}
+
+/// Library and binary sources of a crate (`src/**.rs`), without tests, benches and examples.
+fn crate_sources<'a>(files: &'a [PathBuf], krate: &str) -> impl Iterator<Item = &'a PathBuf> {
+    let prefix = format!("{krate}/src/");
+    files.iter().filter(move |p| {
+        let s = p.to_string_lossy();
+        s.starts_with(&prefix) && s.ends_with(".rs")
+    })
+}
+
+/// The crates that build FMUs: a cdylib whose model callbacks sit on the glue.
+fn fmu_crates(files: &[PathBuf]) -> Vec<String> {
+    let mut crates: BTreeSet<String> = BTreeSet::new();
+    for p in files {
+        let s = p.to_string_lossy();
+        if let Some(name) = s.strip_suffix("/Cargo.toml") {
+            if name.starts_with("fmu-") && !name.contains('/') {
+                crates.insert(name.to_string());
+            }
+        }
+    }
+    assert!(
+        crates.len() >= 2,
+        "expected the FMU crates fmu-*, found {crates:?}"
+    );
+    crates.into_iter().collect()
+}
+
+/// Lines of `text` (1-based numbers) for which `bad` holds, outside `//` comments.
+fn offending_lines(text: &str, bad: impl Fn(&str) -> bool) -> Vec<(usize, String)> {
+    text.lines()
+        .enumerate()
+        .filter_map(|(i, line)| {
+            let code = line.split("//").next().unwrap_or("");
+            bad(code).then(|| (i + 1, line.trim().to_string()))
+        })
+        .collect()
+}
+
+fn report(rule: &str, hits: &[(String, usize, String)]) {
+    if hits.is_empty() {
+        return;
+    }
+    let list: Vec<String> = hits
+        .iter()
+        .map(|(f, n, l)| format!("  {f}:{n}: {l}"))
+        .collect();
+    panic!("{rule}:\n{}", list.join("\n"));
+}
+
+/// Whether `code` indexes something with an integer literal: `r[12]`, `params[0]`.
+fn literal_index(code: &str) -> bool {
+    let b = code.as_bytes();
+    let mut i = 0;
+    while i < b.len() {
+        if b[i] == b'['
+            && i > 0
+            && (b[i - 1].is_ascii_alphanumeric() || b[i - 1] == b'_' || b[i - 1] == b')')
+        {
+            let mut j = i + 1;
+            while j < b.len() && b[j].is_ascii_digit() {
+                j += 1;
+            }
+            if j > i + 1 && j < b.len() && b[j] == b']' {
+                return true;
+            }
+        }
+        i += 1;
+    }
+    false
+}
+
+#[test]
+fn literal_index_detects_positional_access() {
+    assert!(literal_index("k_p: [r[0], r[1], r[2]],"));
+    assert!(literal_index("let x = self.params[12];"));
+    assert!(literal_index("f()[3]"));
+    assert!(!literal_index("let a: [f64; 12] = [0.0; 12];"));
+    assert!(!literal_index("x[i] = v;"));
+    assert!(!literal_index("&[4]"));
+}
+
+/// FMU crates read and write their values through their table rows, never by position: an
+/// integer literal index in a unit's (non-test) sources is a value found by counting.
+#[test]
+fn fmu_crates_index_nothing_by_position() {
+    let files = tracked();
+    let mut hits = Vec::new();
+    for krate in fmu_crates(&files) {
+        for path in crate_sources(&files, &krate) {
+            let text = read(path);
+            for (n, line) in offending_lines(non_test(&text), literal_index) {
+                hits.push((path.display().to_string(), n, line));
+            }
+        }
+    }
+    report(
+        "positional indexing in an FMU crate (give the value a table row or a named field)",
+        &hits,
+    );
+}
+
+/// Physics lives in `model` (generated or hand-written there); the FMU crates and the glue
+/// only move values. Elementary functions in their sources mean an equation has leaked. (The
+/// glue's `demo` model, a first-order lag behind a feature, is its test unit, not physics.)
+#[test]
+fn no_physics_outside_model() {
+    const MATH: &[&str] = &[
+        ".sin()",
+        ".cos()",
+        ".tan()",
+        ".sin_cos()",
+        ".atan2(",
+        ".asin()",
+        ".acos()",
+        ".sqrt()",
+        ".powi(",
+        ".powf(",
+        ".exp()",
+        ".ln()",
+        ".hypot(",
+    ];
+    let files = tracked();
+    let mut crates = fmu_crates(&files);
+    crates.push("fmi-glue".into());
+    let mut hits = Vec::new();
+    for krate in &crates {
+        for path in crate_sources(&files, krate) {
+            if path.ends_with("fmi-glue/src/demo.rs") {
+                continue;
+            }
+            let text = read(path);
+            for (n, line) in
+                offending_lines(non_test(&text), |c| MATH.iter().any(|m| c.contains(m)))
+            {
+                hits.push((path.display().to_string(), n, line));
+            }
+        }
+    }
+    report("an equation outside `model` (move it into model)", &hits);
+}
+
+/// Model descriptions come from the variable tables through `fmi-glue/src/xml.rs`; nothing
+/// else in the Rust sources writes one. (Test fixtures such as the C test unit of the runner
+/// carry their own hand-written XML on purpose.)
+#[test]
+fn model_descriptions_only_from_the_tables() {
+    const TAGS: &[&str] = &["<fmiModelDescription", "<ScalarVariable", "<ModelVariables"];
+    let files = tracked();
+    let mut hits = Vec::new();
+    for path in &files {
+        let s = path.to_string_lossy();
+        let source = s.ends_with(".rs") && s.contains("/src/");
+        if !source || s == "fmi-glue/src/xml.rs" {
+            continue;
+        }
+        let text = read(path);
+        for (n, line) in offending_lines(non_test(&text), |c| TAGS.iter().any(|t| c.contains(t))) {
+            hits.push((s.to_string(), n, line));
+        }
+    }
+    report(
+        "a model description written outside fmi-glue/src/xml.rs (derive it from the table)",
+        &hits,
+    );
+}
+
+/// The generated vehicle code is build output: it is regenerated from the equations and never
+/// committed. Golden files (which say so in their first line) are the only tracked excerpts.
+#[test]
+fn generated_code_is_not_committed() {
+    let files = tracked();
+    let mut hits = Vec::new();
+    for path in &files {
+        let s = path.to_string_lossy();
+        if !s.ends_with(".rs") {
+            continue;
+        }
+        let text = read(path);
+        let first = text.lines().next().unwrap_or("");
+        let generated = first.contains("Generated by model/build.rs");
+        let golden = s.contains("/tests/golden/") && first.starts_with("// Golden file");
+        if generated && !golden {
+            hits.push((s.to_string(), 1, first.to_string()));
+        }
+        if s.ends_with("vehicle_generated.rs") {
+            hits.push((s.to_string(), 1, "the generator's output file".into()));
+        }
+    }
+    report("generated code committed (it belongs in OUT_DIR)", &hits);
+}
+
+/// The C ABI is exported by the glue's macros only: a unit writes no `extern "C"` function and
+/// no `#[no_mangle]` of its own, so every entry point gets the glue's checks.
+#[test]
+fn units_export_only_through_the_glue() {
+    let files = tracked();
+    let mut hits = Vec::new();
+    for krate in fmu_crates(&files) {
+        for path in crate_sources(&files, &krate) {
+            let text = read(path);
+            for (n, line) in offending_lines(&text, |c| {
+                c.contains("no_mangle") || c.contains("extern \"C\"")
+            }) {
+                hits.push((path.display().to_string(), n, line));
+            }
+        }
+    }
+    report(
+        "an FMU crate exports a C function itself (use the glue's export macros)",
+        &hits,
+    );
+}
+
+/// Which way dependencies point (ARCHITECTURE.md, "Bird's eye view"): `codegen` knows nothing
+/// of vehicles, `model` nothing of FMI, the glue no physics, no crate links an FMU crate (their
+/// exports would clash), and the units reach the vehicle only through `model`.
+#[test]
+fn dependencies_point_one_way() {
+    let files = tracked();
+    let units = fmu_crates(&files);
+    let mut forbidden: Vec<(String, Vec<String>)> = vec![
+        ("codegen".into(), vec!["model".into(), "fmi-glue".into()]),
+        ("model".into(), vec!["fmi-glue".into(), "runner".into()]),
+        ("fmi-glue".into(), vec!["model".into(), "codegen".into()]),
+        ("runner".into(), vec!["model".into(), "fmi-glue".into()]),
+    ];
+    for u in &units {
+        forbidden.push((
+            u.clone(),
+            vec!["nalgebra".into(), "codegen".into(), "runner".into()],
+        ));
+    }
+    let mut hits = Vec::new();
+    for path in &files {
+        let s = path.to_string_lossy();
+        let Some(krate) = s.strip_suffix("/Cargo.toml") else {
+            continue;
+        };
+        let manifest: toml::Table = read(path).parse().expect("Cargo.toml parses");
+        for section in ["dependencies", "build-dependencies"] {
+            let Some(deps) = manifest.get(section).and_then(|d| d.as_table()) else {
+                continue;
+            };
+            for dep in deps.keys() {
+                if units.contains(dep) {
+                    hits.push((
+                        s.to_string(),
+                        0,
+                        format!("[{section}] {dep}: links an FMU crate"),
+                    ));
+                }
+                for (k, bad) in &forbidden {
+                    if k == krate && bad.contains(dep) {
+                        hits.push((s.to_string(), 0, format!("[{section}] {dep}")));
+                    }
+                }
+            }
+        }
+    }
+    report(
+        "a dependency against the direction in ARCHITECTURE.md",
+        &hits,
+    );
+}
