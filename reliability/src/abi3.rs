@@ -234,13 +234,18 @@ impl Unit {
             .collect()
     }
 
-    /// Whether the library exports a symbol of that name.
-    pub fn exports(&self, name: &str) -> bool {
+    /// The address of an exported symbol (NULL when it is not exported).
+    pub fn symbol(&self, name: &str) -> *mut c_void {
         let Ok(c) = CString::new(name) else {
-            return false;
+            return ptr::null_mut();
         };
         // SAFETY: the handle is a live dlopen handle; dlsym only looks the name up.
-        !unsafe { libc::dlsym(self.library as *mut c_void, c.as_ptr()) }.is_null()
+        unsafe { libc::dlsym(self.library as *mut c_void, c.as_ptr()) }
+    }
+
+    /// Whether the library exports a symbol of that name.
+    pub fn exports(&self, name: &str) -> bool {
+        !self.symbol(name).is_null()
     }
 
     /// The variable called `name`.
@@ -292,6 +297,7 @@ impl Unit {
             c,
             log,
             last_successful_time: std::cell::Cell::new(f64::NAN),
+            freed: false,
         }
     }
 }
@@ -366,6 +372,8 @@ pub struct Instance<'u> {
     pub log: Box<Log>,
     /// `lastSuccessfulTime` of the last `fmi3DoStep` that was not an Error.
     pub last_successful_time: std::cell::Cell<f64>,
+    /// Whether [`Instance::free`] was called (the handle is dangling, the log stays).
+    pub freed: bool,
 }
 
 impl Instance<'_> {
@@ -409,6 +417,14 @@ impl Instance<'_> {
         let [a, b, c, d, e] = &mut flags;
         // SAFETY: valid out pointers.
         unsafe { (self.api().update_discrete_states)(self.c, a, b, c, d, e, &mut next) }
+    }
+
+    /// `fmi3FreeInstance`; the log stays readable (a unit that logged through a freed handle
+    /// would show up in it).
+    pub fn free(&mut self) {
+        // SAFETY: the handle came from this unit's instantiate and is freed once.
+        unsafe { (self.api().free_instance)(self.c) };
+        self.freed = true;
     }
 
     /// `fmi3Terminate`.
@@ -538,7 +554,8 @@ impl Instance<'_> {
 
 impl Drop for Instance<'_> {
     fn drop(&mut self) {
-        // SAFETY: the handle came from this unit's instantiate and is freed once.
-        unsafe { (self.api().free_instance)(self.c) }
+        if !self.freed {
+            self.free();
+        }
     }
 }

@@ -19,6 +19,7 @@ pub mod abi;
 pub mod abi3;
 pub mod fuzz;
 pub mod master;
+pub mod matrix3;
 pub mod misuse;
 pub mod physical;
 pub mod report;

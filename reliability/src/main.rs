@@ -259,6 +259,9 @@ fn run_report(args: &[String]) -> Result<(), String> {
     let m = misuse::run();
     let (cells, cells_ok) = report::matrix_counts(&m.matrix);
     let cases_ok = m.cases.iter().filter(|c| c.pass).count();
+    eprintln!("FMI 3 state matrix ...");
+    let m3 = reliability::matrix3::run();
+    let (cells3, cells3_ok) = report::matrix3_counts(&m3.rows);
 
     eprintln!("physical faults ...");
     let phys = physical::run();
@@ -315,8 +318,9 @@ fn run_report(args: &[String]) -> Result<(), String> {
          libraries loaded with `dlopen`, every `fmi2*` function resolved with `dlsym` and called \
          as a C master calls it (crate `reliability/`, harness in `reliability/src/abi.rs`). \
          The physical faults and the concurrency run also through the FMI 3 archives \
-         (`<id>-fmi3.fmu`, `fmi3*` functions, harness in `reliability/src/abi3.rs`); the misuse \
-         suite, the state matrix and the fuzzer are FMI 2.\n\n",
+         (`<id>-fmi3.fmu`, `fmi3*` functions, harness in `reliability/src/abi3.rs`); so does a state \
+         matrix of every `fmi3*` function (`reliability/src/matrix3.rs`); the targeted misuse \
+         cases and the fuzzer are FMI 2.\n\n",
         if with_valgrind { "" } else { " --no-valgrind" }
     ));
     md.push_str("## Summary\n\n| what | result |\n|---|---|\n");
@@ -326,6 +330,12 @@ fn run_report(args: &[String]) -> Result<(), String> {
     ));
     md.push_str(&format!(
         "| state matrix: functions in states where FMI 2.0 forbids them, NULL and freed handles | {cells_ok} of {cells} cells fmi2Error with the reason logged (nothing logged for NULL/freed handles) |\n"
+    ));
+    md.push_str(&format!(
+        "| FMI 3 state matrix: every `fmi3*` function with an instance, NULL and freed handles, and the states where the Co-Simulation state machine forbids it | {cells3_ok} of {cells3} cells fmi3Error with the reason logged (nothing logged for NULL/freed handles); FMI 3 bystander {} steps, {} error messages, {} an undisturbed run bit for bit |\n",
+        m3.bystander_steps,
+        m3.bystander_errors.len(),
+        if m3.bystander_equal { "equal to" } else { "**differs from**" }
     ));
     md.push_str(&format!(
         "| healthy closed loop stepped beside the misuse | {} steps, {} error messages received, {} an undisturbed run bit for bit |\n",
@@ -403,11 +413,16 @@ fn run_report(args: &[String]) -> Result<(), String> {
     md.push_str(&report::cases_table(&m.cases));
     md.push_str("\n## State matrix\n\n`E`: fmi2Error with \"Illegal call sequence: fmi2X is not allowed in state Y\" (Model Exchange functions: \"Model Exchange is not supported\") logged; for NULL and freed handles fmi2Error with nothing logged anywhere. `·`: allowed by the standard in that state (exercised by the cases, the fuzzer and the closed loops). `✗`: wrong. States are reached through the API: StepFailed by a step into the pitch singularity (plant) or a singular measured state (controller), Error by an illegal call.\n\n");
     md.push_str(&report::matrix_table(&m.matrix));
+    md.push_str("\n## FMI 3 state matrix\n\n`E`: fmi3Error with \"Illegal call sequence: fmi3X is not allowed in state Y\" logged, or, for a Model Exchange function on a Co-Simulation instance, the mismatch named; NULL and freed handles: fmi3Error with nothing logged anywhere. `·`: allowed, or not unambiguous for a unit without event mode, clocks or structural parameters (not called here; the allowed calls are exercised by the closed loops and `fmi-glue`'s FMI 3 tests). `✗`: wrong. Error is reached by an illegal call (fmi3DoStep before initialization); after a discarded step an FMI 3 instance stays in Step Mode.\n\n");
+    md.push_str(&report::matrix3_table(&m3.rows));
     md.push_str("\n## Physical faults\n\n");
     md.push_str(&report::physical_table(&phys));
     std::fs::write(&out_path, md).map_err(|e| format!("write {out_path}: {e}"))?;
     println!("wrote {out_path}");
-    let all_ok = cases_ok == m.cases.len()
+    let all_ok = cells3_ok == cells3
+        && m3.bystander_equal
+        && m3.bystander_errors.is_empty()
+        && cases_ok == m.cases.len()
         && cells_ok == cells
         && m.bystander_equal
         && phys_ok == phys.len()

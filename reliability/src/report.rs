@@ -67,6 +67,49 @@ pub fn matrix_table(rows: &[MatrixRow]) -> String {
     t
 }
 
+/// The FMI 3 state matrix as a markdown table.
+pub fn matrix3_table(rows: &[crate::matrix3::Row3]) -> String {
+    use crate::matrix3::St3;
+    let mut t = String::from("| unit | function |");
+    for st in St3::ALL {
+        t.push_str(&format!(" {} |", st.name()));
+    }
+    t.push_str(" NULL | freed |\n|---|---|");
+    for _ in 0..St3::ALL.len() + 2 {
+        t.push_str("---|");
+    }
+    t.push('\n');
+    for r in rows {
+        t.push_str(&format!(
+            "| {} | {} |",
+            r.unit.trim_start_matches("auv_"),
+            r.func
+        ));
+        for c in &r.cells {
+            let mark = if !c.tested() {
+                "·"
+            } else if c.pass {
+                "E"
+            } else {
+                "✗"
+            };
+            t.push_str(&format!(" {mark} |"));
+        }
+        t.push('\n');
+    }
+    t
+}
+
+/// Cells of the FMI 3 matrix that were called, and how many passed.
+pub fn matrix3_counts(rows: &[crate::matrix3::Row3]) -> (usize, usize) {
+    let cells: Vec<_> = rows
+        .iter()
+        .flat_map(|r| r.cells.iter())
+        .filter(|c| c.tested())
+        .collect();
+    (cells.len(), cells.iter().filter(|c| c.pass).count())
+}
+
 /// Disallowed cells and how many passed.
 pub fn matrix_counts(rows: &[MatrixRow]) -> (usize, usize) {
     let cells: Vec<_> = rows
