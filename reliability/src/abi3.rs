@@ -82,6 +82,14 @@ pub struct Api {
         *mut f64,
     ) -> c_int,
     pub enter_continuous_time_mode: unsafe extern "C" fn(I) -> c_int,
+    pub set_debug_logging: unsafe extern "C" fn(I, Boolean, usize, *const Str) -> c_int,
+    pub set_boolean: unsafe extern "C" fn(I, *const Vr, usize, *const Boolean, usize) -> c_int,
+    pub get_fmu_state: unsafe extern "C" fn(I, *mut Handle) -> c_int,
+    pub set_fmu_state: unsafe extern "C" fn(I, Handle) -> c_int,
+    pub free_fmu_state: unsafe extern "C" fn(I, *mut Handle) -> c_int,
+    pub serialized_fmu_state_size: unsafe extern "C" fn(I, Handle, *mut usize) -> c_int,
+    pub serialize_fmu_state: unsafe extern "C" fn(I, Handle, *mut u8, usize) -> c_int,
+    pub deserialize_fmu_state: unsafe extern "C" fn(I, *const u8, usize, *mut Handle) -> c_int,
 }
 
 /// A variable of the FMI 3 model description.
@@ -359,6 +367,14 @@ unsafe fn resolve(lib: *mut c_void, resolved: &mut Vec<&'static str>) -> Result<
         do_step: sym!("fmi3DoStep"),
         update_discrete_states: sym!("fmi3UpdateDiscreteStates"),
         enter_continuous_time_mode: sym!("fmi3EnterContinuousTimeMode"),
+        set_debug_logging: sym!("fmi3SetDebugLogging"),
+        set_boolean: sym!("fmi3SetBoolean"),
+        get_fmu_state: sym!("fmi3GetFMUState"),
+        set_fmu_state: sym!("fmi3SetFMUState"),
+        free_fmu_state: sym!("fmi3FreeFMUState"),
+        serialized_fmu_state_size: sym!("fmi3SerializedFMUStateSize"),
+        serialize_fmu_state: sym!("fmi3SerializeFMUState"),
+        deserialize_fmu_state: sym!("fmi3DeserializeFMUState"),
     })
 }
 
@@ -425,6 +441,75 @@ impl Instance<'_> {
         // SAFETY: the handle came from this unit's instantiate and is freed once.
         unsafe { (self.api().free_instance)(self.c) };
         self.freed = true;
+    }
+
+    /// `fmi3EnterInitializationMode` with every argument given.
+    pub fn enter_with(&self, tolerance: Option<f64>, start: f64, stop: Option<f64>) -> c_int {
+        let (td, tol) = tolerance.map_or((0, 0.0), |t| (1, t));
+        let (sd, stop) = stop.map_or((0, 0.0), |t| (1, t));
+        // SAFETY: scalar arguments; the unit checks the handle.
+        unsafe { (self.api().enter_initialization_mode)(self.c, td, tol, start, sd, stop) }
+    }
+
+    /// `fmi3SetDebugLogging` with one category.
+    pub fn set_debug_logging(&self, on: bool, category: &str) -> c_int {
+        let c = CString::new(category).unwrap_or_default();
+        let p = [c.as_ptr()];
+        // SAFETY: one valid string.
+        unsafe { (self.api().set_debug_logging)(self.c, Boolean::from(on), 1, p.as_ptr()) }
+    }
+
+    /// `fmi3SetBoolean`.
+    pub fn set_boolean(&self, vrs: &[u32], values: &[Boolean]) -> c_int {
+        assert_eq!(vrs.len(), values.len());
+        // SAFETY: both arrays have `vrs.len()` elements.
+        unsafe {
+            (self.api().set_boolean)(self.c, vrs.as_ptr(), vrs.len(), values.as_ptr(), vrs.len())
+        }
+    }
+
+    /// `fmi3GetFMUState` into a new state.
+    pub fn get_fmu_state(&self) -> (c_int, Handle) {
+        let mut st: Handle = ptr::null_mut();
+        // SAFETY: a valid out pointer.
+        let s = unsafe { (self.api().get_fmu_state)(self.c, &mut st) };
+        (s, st)
+    }
+
+    /// `fmi3SetFMUState`.
+    pub fn set_fmu_state(&self, st: Handle) -> c_int {
+        // SAFETY: the unit checks the state handle.
+        unsafe { (self.api().set_fmu_state)(self.c, st) }
+    }
+
+    /// `fmi3FreeFMUState`.
+    pub fn free_fmu_state(&self, st: &mut Handle) -> c_int {
+        // SAFETY: a valid in/out pointer.
+        unsafe { (self.api().free_fmu_state)(self.c, st) }
+    }
+
+    /// `fmi3SerializedFMUStateSize` + `fmi3SerializeFMUState`.
+    pub fn serialize(&self, st: Handle) -> (c_int, Vec<u8>) {
+        let mut n = 0usize;
+        // SAFETY: a valid out pointer.
+        let s = unsafe { (self.api().serialized_fmu_state_size)(self.c, st, &mut n) };
+        if s != OK {
+            return (s, Vec::new());
+        }
+        let mut buf = vec![0u8; n];
+        // SAFETY: the buffer has `n` bytes.
+        let s = unsafe { (self.api().serialize_fmu_state)(self.c, st, buf.as_mut_ptr(), n) };
+        (s, buf)
+    }
+
+    /// `fmi3DeserializeFMUState` into a new state.
+    pub fn deserialize(&self, bytes: &[u8]) -> (c_int, Handle) {
+        let mut st: Handle = ptr::null_mut();
+        // SAFETY: the buffer has `bytes.len()` bytes; a valid out pointer.
+        let s = unsafe {
+            (self.api().deserialize_fmu_state)(self.c, bytes.as_ptr(), bytes.len(), &mut st)
+        };
+        (s, st)
     }
 
     /// `fmi3Terminate`.

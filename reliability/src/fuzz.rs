@@ -128,7 +128,7 @@ struct Slot<'u> {
 }
 
 /// Interesting real values.
-const REALS: [f64; 24] = [
+pub(crate) const REALS: [f64; 24] = [
     0.0,
     -0.0,
     1.0,
@@ -155,7 +155,7 @@ const REALS: [f64; 24] = [
     1.4,
 ];
 
-const STEPS: [f64; 14] = [
+pub(crate) const STEPS: [f64; 14] = [
     0.02,
     0.02,
     0.02,

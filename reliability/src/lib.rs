@@ -18,6 +18,7 @@
 pub mod abi;
 pub mod abi3;
 pub mod fuzz;
+pub mod fuzz3;
 pub mod master;
 pub mod matrix3;
 pub mod misuse;

@@ -2,7 +2,8 @@
 //!
 //! ```text
 //! reliability report [--fuzz-seconds N] [--cycles N] [--valgrind] [--out FILE]
-//! reliability fuzz-child SEED SEQUENCES     one fuzz chunk (run by `report` in a child)
+//! reliability fuzz-child SEED SEQUENCES [--fmi3]
+//!                                           one fuzz chunk (run by `report` in a child)
 //! reliability cycles N                      instantiate/free cycles with RSS (in a child)
 //! reliability driver                        a small C-ABI workout of both units (valgrind)
 //! reliability valgrind                      the driver under valgrind; fails on any error or
@@ -12,7 +13,7 @@
 use std::process::{Command, ExitCode};
 use std::time::{Duration, Instant};
 
-use reliability::{abi, fuzz, misuse, physical, report, resources};
+use reliability::{abi, fuzz, fuzz3, misuse, physical, report, resources};
 
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
@@ -74,7 +75,11 @@ fn fuzz_child(args: &[String]) -> Result<(), String> {
         .get(1)
         .and_then(|s| s.parse().ok())
         .ok_or("sequences")?;
-    let stats = fuzz::run(seed, n, true);
+    let stats = if args.iter().any(|a| a == "--fmi3") {
+        fuzz3::run(seed, n, true)
+    } else {
+        fuzz::run(seed, n, true)
+    };
     for v in &stats.violations {
         println!("FUZZ-VIOLATION {v}");
     }
@@ -213,7 +218,7 @@ struct FuzzRun {
     first_seed: u64,
 }
 
-fn fuzz_for(seconds: f64, first_seed: u64) -> Result<FuzzRun, String> {
+fn fuzz_for(seconds: f64, first_seed: u64, fmi3: bool) -> Result<FuzzRun, String> {
     let exe = std::env::current_exe().map_err(|e| e.to_string())?;
     let t = Instant::now();
     let mut run = FuzzRun {
@@ -228,6 +233,9 @@ fn fuzz_for(seconds: f64, first_seed: u64) -> Result<FuzzRun, String> {
         let seed = first_seed + run.chunks;
         let mut cmd = Command::new(&exe);
         cmd.args(["fuzz-child", &seed.to_string(), &chunk.to_string()]);
+        if fmi3 {
+            cmd.arg("--fmi3");
+        }
         let out = fuzz::spawn_child(cmd, Duration::from_secs(300)).map_err(|e| e.to_string())?;
         run.chunks += 1;
         match fuzz::Stats::parse(&out.stdout) {
@@ -276,7 +284,9 @@ fn run_report(args: &[String]) -> Result<(), String> {
         .count();
 
     eprintln!("fuzzing for {fuzz_seconds} s ...");
-    let fz = fuzz_for(fuzz_seconds, 1_000)?;
+    let fz = fuzz_for(fuzz_seconds, 1_000, false)?;
+    eprintln!("fuzzing FMI 3 for {fuzz_seconds} s ...");
+    let fz3 = fuzz_for(fuzz_seconds, 1_000, true)?;
 
     eprintln!("64 instances on 8 threads ...");
     let conc = resources::concurrency(32, 8, 500);
@@ -319,8 +329,8 @@ fn run_report(args: &[String]) -> Result<(), String> {
          as a C master calls it (crate `reliability/`, harness in `reliability/src/abi.rs`). \
          The physical faults and the concurrency run also through the FMI 3 archives \
          (`<id>-fmi3.fmu`, `fmi3*` functions, harness in `reliability/src/abi3.rs`); so does a state \
-         matrix of every `fmi3*` function (`reliability/src/matrix3.rs`); the targeted misuse \
-         cases and the fuzzer are FMI 2.\n\n",
+         matrix of every `fmi3*` function (`reliability/src/matrix3.rs`); and the fuzzer \
+         (`reliability/src/fuzz3.rs`); the targeted misuse cases are FMI 2.\n\n",
         if with_valgrind { "" } else { " --no-valgrind" }
     ));
     md.push_str("## Summary\n\n| what | result |\n|---|---|\n");
@@ -348,24 +358,26 @@ fn run_report(args: &[String]) -> Result<(), String> {
         phys.len(),
         phys3.len()
     ));
-    let st = &fz.stats.statuses;
-    md.push_str(&format!(
-        "| fuzzing (seeds {}..{}, {:.0} s in {} child processes) | {} calls in {} sequences; statuses OK {} / Warning {} / Discard {} / Error {} / Fatal {} / Pending {}; {} invariant violations, {} crashes or hangs |\n",
-        fz.first_seed,
-        fz.first_seed + fz.chunks - 1,
-        fz.seconds,
-        fz.chunks,
-        thousands(fz.stats.executions),
-        thousands(fz.stats.sequences),
-        thousands(st[0]),
-        thousands(st[1]),
-        thousands(st[2]),
-        thousands(st[3]),
-        st[4],
-        st[5],
-        fz.stats.violations.len(),
-        fz.crashes.len()
-    ));
+    for (version, fz) in [("FMI 2", &fz), ("FMI 3", &fz3)] {
+        let st = &fz.stats.statuses;
+        md.push_str(&format!(
+            "| fuzzing through {version} (seeds {}..{}, {:.0} s in {} child processes) | {} calls in {} sequences; statuses OK {} / Warning {} / Discard {} / Error {} / Fatal {} / Pending {}; {} invariant violations, {} crashes or hangs |\n",
+            fz.first_seed,
+            fz.first_seed + fz.chunks - 1,
+            fz.seconds,
+            fz.chunks,
+            thousands(fz.stats.executions),
+            thousands(fz.stats.sequences),
+            thousands(st[0]),
+            thousands(st[1]),
+            thousands(st[2]),
+            thousands(st[3]),
+            st[4],
+            st[5],
+            fz.stats.violations.len(),
+            fz.crashes.len()
+        ));
+    }
     md.push_str(&format!(
         "| concurrency | {} instances ({} closed loops) stepped {} times from {} threads, beside a thread that made {} instantiate/error/free cycles: {} of {} loops differ from one-at-a-time (bitwise) |\n",
         conc.instances,
@@ -400,10 +412,16 @@ fn run_report(args: &[String]) -> Result<(), String> {
         "\nTotal time {:.0} s.\n\n",
         started.elapsed().as_secs_f64()
     ));
-    for c in &fz.crashes {
+    for c in fz.crashes.iter().chain(&fz3.crashes) {
         md.push_str(&format!("- fuzz crash/hang: {c}\n"));
     }
-    for v in fz.stats.violations.iter().take(50) {
+    for v in fz
+        .stats
+        .violations
+        .iter()
+        .chain(&fz3.stats.violations)
+        .take(50)
+    {
         md.push_str(&format!("- fuzz violation: {v}\n"));
     }
     md.push_str(FINDINGS);
@@ -431,6 +449,8 @@ fn run_report(args: &[String]) -> Result<(), String> {
         && conc3.differing_pairs == 0
         && fz.stats.violations.is_empty()
         && fz.crashes.is_empty()
+        && fz3.stats.violations.is_empty()
+        && fz3.crashes.is_empty()
         && conc.differing_pairs == 0
         && vg.as_ref().is_none_or(Valgrind::clean);
     if all_ok {
@@ -499,7 +519,7 @@ const COMMANDS: &str = "
 
 | command | what | time |
 |---|---|---|
-| `cargo test -p reliability` (part of `cargo test --workspace`, after `cargo xtask fmu`) | misuse cases and state matrix, physical faults, a 2,000-sequence fuzz pass in a child process, 64 instances on 8 threads, 5,000 instantiate/free cycles with an RSS bound of 1 MB | ~10 s |
+| `cargo test -p reliability` (part of `cargo test --workspace`, after `cargo xtask fmu`) | misuse cases and state matrix, physical faults, 2,000-sequence (FMI 2) and 1,000-sequence (FMI 3) fuzz passes in child processes, the FMI 3 state matrix, 64 instances on 8 threads, 5,000 instantiate/free cycles with an RSS bound of 1 MB | ~10 s |
 | `cargo xtask test` | the above in debug and release builds, the valgrind run of the driver, and `cosim` (release) under valgrind with pythonfmu units swapped in both ways | + ~2 min |
 | `cargo xtask reliability --fuzz-seconds N --cycles M` | this file: everything above, N seconds of fuzzing in 1,000-sequence child processes, M cycles (100,000 by default), valgrind (`--no-valgrind` to skip) | N + ~2 min |
 | `target/release/reliability fuzz-child SEED N` | replay one fuzz chunk (deterministic per seed) | |

@@ -70,7 +70,7 @@ pub enum Rule {
 
 /// What kind of function it is, for the oracle.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum Kind {
+pub(crate) enum Kind {
     EnterInit,
     ExitInit,
     DoStep,
@@ -86,7 +86,7 @@ enum Kind {
 
 /// The standard's rule for a function of `kind` in `st` (FMI 3.0 section 4.2, without event
 /// mode, clocks or structural parameters).
-fn rule(kind: Kind, st: St3) -> Rule {
+pub(crate) fn rule(kind: Kind, st: St3) -> Rule {
     use St3::*;
     let forbidden = match kind {
         Kind::EnterInit => st != Instantiated,
@@ -107,7 +107,7 @@ fn rule(kind: Kind, st: St3) -> Rule {
 }
 
 /// A plausible call of one function on a handle.
-type Call = fn(&Unit, Handle) -> c_int;
+pub(crate) type Call = fn(&Unit, Handle) -> c_int;
 
 /// Call the function `$name` of `$u` with the C signature `fn($t, …) -> fmi3Status`.
 macro_rules! invoke {
@@ -181,7 +181,7 @@ macro_rules! typed {
 
 /// Every FMI 3.0 function with an instance argument except `fmi3FreeInstance`.
 #[rustfmt::skip]
-fn functions() -> Vec<(&'static str, Kind, Call)> {
+pub(crate) fn functions() -> Vec<(&'static str, Kind, Call)> {
     type B = Boolean;
     let mut f: Vec<(&'static str, Kind, Call)> = vec![
         ("fmi3SetDebugLogging", Kind::Other, |u, c| invoke!(u, "fmi3SetDebugLogging", fn(Handle, B, usize, *const *const c_char), c, 1, 0, ptr::null())),

@@ -6,6 +6,7 @@ use std::process::Command;
 use std::time::Duration;
 
 use reliability::fuzz::{self, Stats};
+use reliability::fuzz3;
 
 const CHILD: &str = "RELIABILITY_FUZZ_CHILD";
 
@@ -15,8 +16,17 @@ fn fuzz_child() {
     let Ok(spec) = std::env::var(CHILD) else {
         return; // only does something when re-executed by `bounded_fuzz_pass`
     };
-    let (seed, sequences) = spec.split_once(':').expect("seed:sequences");
-    let stats = fuzz::run(seed.parse().unwrap(), sequences.parse().unwrap(), true);
+    let mut parts = spec.split(':');
+    let (seed, sequences, version) = (
+        parts.next().expect("seed").parse().unwrap(),
+        parts.next().expect("sequences").parse().unwrap(),
+        parts.next().expect("version"),
+    );
+    let stats = if version == "3" {
+        fuzz3::run(seed, sequences, true)
+    } else {
+        fuzz::run(seed, sequences, true)
+    };
     for v in &stats.violations {
         println!("FUZZ-VIOLATION {v}");
     }
@@ -25,14 +35,23 @@ fn fuzz_child() {
 
 #[test]
 fn bounded_fuzz_pass() {
+    bounded_pass(2, 2_000);
+}
+
+#[test]
+fn bounded_fuzz_pass_fmi3() {
+    bounded_pass(3, 1_000);
+}
+
+/// `sequences` sequences through FMI `version` in a child process.
+fn bounded_pass(version: u32, sequences: u64) {
     let seed: u64 = std::env::var("RELIABILITY_FUZZ_SEED")
         .ok()
         .and_then(|s| s.parse().ok())
         .unwrap_or(20_261_213);
-    let sequences = 2_000;
     let mut cmd = Command::new(std::env::current_exe().unwrap());
     cmd.args(["fuzz_child", "--exact", "--nocapture", "--test-threads=1"])
-        .env(CHILD, format!("{seed}:{sequences}"));
+        .env(CHILD, format!("{seed}:{sequences}:{version}"));
     let out = fuzz::spawn_child(cmd, Duration::from_secs(120)).unwrap();
     assert!(
         !out.timed_out && out.code == Some(0),
