@@ -107,6 +107,8 @@ pub(crate) trait Lifecycle: Copy + Eq + Send + std::fmt::Debug + 'static {
     fn set_phase(self) -> Option<SetPhase>;
     /// Every state, in the standard's order.
     fn all() -> &'static [Self];
+    /// The version's name of a variable type in messages (`Real` in FMI 2, `Float64` in FMI 3).
+    fn type_name(ty: crate::variables::VarType) -> &'static str;
 }
 
 /// Generates a version's life-cycle state type: the `ModelState` enum (one bit per state, in
@@ -123,7 +125,8 @@ macro_rules! life_cycle_states {
         after_discard: $discard:ident,
         event_mode: $event:ident,
         continuous_time_mode: $ct:ident,
-        terminated: $term:ident $(,)?
+        terminated: $term:ident,
+        type_names: [$real:literal, $integer:literal, $boolean:literal, $string:literal] $(,)?
     ) => {
         /// Life-cycle state of an instance.
         #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -165,6 +168,15 @@ macro_rules! life_cycle_states {
             }
             fn all() -> &'static [Self] {
                 &ALL_STATES
+            }
+            fn type_name(ty: $crate::variables::VarType) -> &'static str {
+                use $crate::variables::VarType;
+                match ty {
+                    VarType::Real => $real,
+                    VarType::Integer => $integer,
+                    VarType::Boolean => $boolean,
+                    VarType::String => $string,
+                }
             }
             fn set_phase(self) -> Option<$crate::variables::SetPhase> {
                 use $crate::variables::SetPhase;
@@ -523,10 +535,10 @@ impl<M: CoSimModel, S: Lifecycle> Instance<M, S> {
             })?;
         if v.var_type() != ty {
             return Err(format!(
-                "value reference {vr} is the {} variable \"{}\", not a {} variable",
-                v.var_type().as_str(),
+                "value reference {vr} is the {} variable \"{}\", not of type {}",
+                S::type_name(v.var_type()),
                 v.name,
-                ty.as_str()
+                S::type_name(ty)
             ));
         }
         Ok(v)

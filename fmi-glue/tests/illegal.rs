@@ -334,10 +334,22 @@ fn unknown_and_wrongly_typed_value_references<M: Fmi>() {
     );
     let m = stepping::<M>();
     assert_eq!(m.get_integer(&[vr::U]).0, ERROR);
-    assert!(m.logged("value reference 1 is the Real variable \"u\", not a Integer variable"));
+    // Each version names the types as its standard does.
+    let (real, integer) = if M::VERSION == "3.0" {
+        ("Float64", "Int32")
+    } else {
+        ("Real", "Integer")
+    };
+    assert!(
+        m.logged(&format!(
+            "value reference 1 is the {real} variable \"u\", not of type {integer}"
+        )),
+        "{:?}",
+        m.messages()
+    );
     let m = stepping::<M>();
     assert_eq!(m.set_string(&[vr::TAU], &["1"]), ERROR);
-    assert!(m.logged("not a String variable"));
+    assert!(m.logged("not of type String"));
 }
 
 fn settability_is_enforced_from_the_table<M: Fmi>() {

@@ -355,7 +355,7 @@ fn directional_derivative() {
         )
     };
     assert_eq!(s, ERROR);
-    assert!(m.logged("not a Real variable"));
+    assert!(m.logged("not of type Real"));
 }
 
 #[test]

@@ -27,7 +27,7 @@ type Str = *const c_char;
 pub type Boolean = u8;
 
 /// `fmi3LogMessageCallback`.
-type LogMessage = unsafe extern "C" fn(*mut c_void, c_int, Str, Str);
+pub type LogMessage = unsafe extern "C" fn(*mut c_void, c_int, Str, Str);
 
 /// The FMI 3.0 functions the harness calls, resolved from the library.
 #[allow(missing_docs)]
@@ -308,6 +308,11 @@ impl Unit {
             freed: false,
         }
     }
+}
+
+/// The harness's logger callback: records into the [`Log`] passed as the instance environment.
+pub fn record_logger() -> LogMessage {
+    record
 }
 
 unsafe extern "C" fn record(env: *mut c_void, status: c_int, category: Str, message: Str) {

@@ -22,6 +22,7 @@ pub mod fuzz3;
 pub mod master;
 pub mod matrix3;
 pub mod misuse;
+pub mod misuse3;
 pub mod physical;
 pub mod report;
 pub mod resources;

@@ -267,7 +267,9 @@ fn run_report(args: &[String]) -> Result<(), String> {
     let m = misuse::run();
     let (cells, cells_ok) = report::matrix_counts(&m.matrix);
     let cases_ok = m.cases.iter().filter(|c| c.pass).count();
-    eprintln!("FMI 3 state matrix ...");
+    eprintln!("FMI 3 misuse cases and state matrix ...");
+    let mc3 = reliability::misuse3::run();
+    let cases3_ok = mc3.cases.iter().filter(|c| c.pass).count();
     let m3 = reliability::matrix3::run();
     let (cells3, cells3_ok) = report::matrix3_counts(&m3.rows);
 
@@ -330,7 +332,7 @@ fn run_report(args: &[String]) -> Result<(), String> {
          The physical faults and the concurrency run also through the FMI 3 archives \
          (`<id>-fmi3.fmu`, `fmi3*` functions, harness in `reliability/src/abi3.rs`); so does a state \
          matrix of every `fmi3*` function (`reliability/src/matrix3.rs`); and the fuzzer \
-         (`reliability/src/fuzz3.rs`); the targeted misuse cases are FMI 2.\n\n",
+         (`reliability/src/fuzz3.rs`) and targeted misuse cases (`reliability/src/misuse3.rs`).\n\n",
         if with_valgrind { "" } else { " --no-valgrind" }
     ));
     md.push_str("## Summary\n\n| what | result |\n|---|---|\n");
@@ -340,6 +342,13 @@ fn run_report(args: &[String]) -> Result<(), String> {
     ));
     md.push_str(&format!(
         "| state matrix: functions in states where FMI 2.0 forbids them, NULL and freed handles | {cells_ok} of {cells} cells fmi2Error with the reason logged (nothing logged for NULL/freed handles) |\n"
+    ));
+    md.push_str(&format!(
+        "| FMI 3 misuse cases (both units) | {cases3_ok} of {} as the standard requires, each with the problem named in the log; FMI 3 bystander {} steps, {} error messages, {} an undisturbed run bit for bit |\n",
+        mc3.cases.len(),
+        mc3.bystander_steps,
+        mc3.bystander_errors.len(),
+        if mc3.bystander_equal { "equal to" } else { "**differs from**" }
     ));
     md.push_str(&format!(
         "| FMI 3 state matrix: every `fmi3*` function with an instance, NULL and freed handles, and the states where the Co-Simulation state machine forbids it | {cells3_ok} of {cells3} cells fmi3Error with the reason logged (nothing logged for NULL/freed handles); FMI 3 bystander {} steps, {} error messages, {} an undisturbed run bit for bit |\n",
@@ -431,13 +440,18 @@ fn run_report(args: &[String]) -> Result<(), String> {
     md.push_str(&report::cases_table(&m.cases));
     md.push_str("\n## State matrix\n\n`E`: fmi2Error with \"Illegal call sequence: fmi2X is not allowed in state Y\" (Model Exchange functions: \"Model Exchange is not supported\") logged; for NULL and freed handles fmi2Error with nothing logged anywhere. `·`: allowed by the standard in that state (exercised by the cases, the fuzzer and the closed loops). `✗`: wrong. States are reached through the API: StepFailed by a step into the pitch singularity (plant) or a singular measured state (controller), Error by an illegal call.\n\n");
     md.push_str(&report::matrix_table(&m.matrix));
+    md.push_str("\n## FMI 3 misuse cases\n\nWhat FMI 3 adds or words differently (instantiation arguments, `nValues`, the arguments of fmi3EnterInitializationMode and fmi3DoStep, Model Exchange instantiation of a Co-Simulation-only unit) and the value, string and FMU-state cases of the FMI 2 suite asked again through FMI 3 (`reliability/src/misuse3.rs`).\n\n");
+    md.push_str(&report::cases_table(&mc3.cases));
     md.push_str("\n## FMI 3 state matrix\n\n`E`: fmi3Error with \"Illegal call sequence: fmi3X is not allowed in state Y\" logged, or, for a Model Exchange function on a Co-Simulation instance, the mismatch named; NULL and freed handles: fmi3Error with nothing logged anywhere. `·`: allowed, or not unambiguous for a unit without event mode, clocks or structural parameters (not called here; the allowed calls are exercised by the closed loops and `fmi-glue`'s FMI 3 tests). `✗`: wrong. Error is reached by an illegal call (fmi3DoStep before initialization); after a discarded step an FMI 3 instance stays in Step Mode.\n\n");
     md.push_str(&report::matrix3_table(&m3.rows));
     md.push_str("\n## Physical faults\n\n");
     md.push_str(&report::physical_table(&phys));
     std::fs::write(&out_path, md).map_err(|e| format!("write {out_path}: {e}"))?;
     println!("wrote {out_path}");
-    let all_ok = cells3_ok == cells3
+    let all_ok = cases3_ok == mc3.cases.len()
+        && mc3.bystander_equal
+        && mc3.bystander_errors.is_empty()
+        && cells3_ok == cells3
         && m3.bystander_equal
         && m3.bystander_errors.is_empty()
         && cases_ok == m.cases.len()

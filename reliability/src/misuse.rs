@@ -1499,7 +1499,7 @@ fn arrays_and_references(rec: &mut Recorder, u: &Unit) {
         ERROR,
         s,
         &[&i.log],
-        &format!("is the Real variable \"{x}\", not a Integer variable"),
+        &format!("is the Real variable \"{x}\", not of type Integer"),
     );
     let i = in_state(u, St::StepComplete);
     let (s, _) = i.get_boolean(&[vr]);
@@ -1510,7 +1510,7 @@ fn arrays_and_references(rec: &mut Recorder, u: &Unit) {
         ERROR,
         s,
         &[&i.log],
-        "not a Boolean variable",
+        "not of type Boolean",
     );
     let i = in_state(u, St::StepComplete);
     let (s, _) = i.get_string(&[vr]);
@@ -1521,7 +1521,7 @@ fn arrays_and_references(rec: &mut Recorder, u: &Unit) {
         ERROR,
         s,
         &[&i.log],
-        "not a String variable",
+        "not of type String",
     );
     let i = in_state(u, St::Instantiated);
     let s = i.set_integer(&[u.vr("thrust")], &[1]);
@@ -1532,7 +1532,7 @@ fn arrays_and_references(rec: &mut Recorder, u: &Unit) {
         ERROR,
         s,
         &[&i.log],
-        "not a Integer variable",
+        "not of type Integer",
     );
     let i = in_state(u, St::Instantiated);
     let s = i.set_boolean(&[u.vr("thrust")], &[1]);
@@ -1543,7 +1543,7 @@ fn arrays_and_references(rec: &mut Recorder, u: &Unit) {
         ERROR,
         s,
         &[&i.log],
-        "not a Boolean variable",
+        "not of type Boolean",
     );
 }
 

@@ -40,6 +40,7 @@ crate::instance::life_cycle_states! {
     event_mode: EventMode,
     continuous_time_mode: ContinuousTimeMode,
     terminated: Terminated,
+    type_names: ["Real", "Integer", "Boolean", "String"],
 }
 
 impl crate::instance::ApiFunction for Fmi2Function {

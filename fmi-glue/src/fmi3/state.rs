@@ -46,6 +46,7 @@ crate::instance::life_cycle_states! {
     event_mode: EventMode,
     continuous_time_mode: ContinuousTimeMode,
     terminated: Terminated,
+    type_names: ["Float64", "Int32", "Boolean", "String"],
 }
 
 macro_rules! mask {
