@@ -28,7 +28,7 @@ use std::time::{Duration, Instant};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use crate::abi::{self, kind, Handle, Instance, Unit, ERROR, FATAL, OK, WARNING};
+use crate::abi::{self, kind, Handle, Instance, ERROR, FATAL, OK, WARNING};
 use crate::misuse::{call_plausible, Func, St};
 
 /// Most calls in one sequence.
@@ -172,16 +172,20 @@ pub(crate) const STEPS: [f64; 14] = [
     1e9,
 ];
 
-struct Fuzzer<'a> {
-    rng: ChaCha8Rng,
-    stats: &'a mut Stats,
-    seed: u64,
-    seq: u64,
-    op: usize,
+/// What the fuzzers of both FMI versions share: the seeded random stream with its pools of
+/// values, the counts, and where in the run a violation was found (for the report).
+pub(crate) struct Draws<'a> {
+    pub(crate) rng: ChaCha8Rng,
+    pub(crate) stats: &'a mut Stats,
+    /// `""` or `"fmi3 "`, in front of each violation.
+    pub(crate) tag: &'static str,
+    pub(crate) seed: u64,
+    pub(crate) seq: u64,
+    pub(crate) op: usize,
 }
 
-impl Fuzzer<'_> {
-    fn real(&mut self) -> f64 {
+impl Draws<'_> {
+    pub(crate) fn real(&mut self) -> f64 {
         match self.rng.gen_range(0..4) {
             0 | 1 => REALS[self.rng.gen_range(0..REALS.len())],
             2 => self.rng.gen_range(-100.0..100.0),
@@ -193,7 +197,7 @@ impl Fuzzer<'_> {
         }
     }
 
-    fn int(&mut self) -> c_int {
+    pub(crate) fn int(&mut self) -> c_int {
         match self.rng.gen_range(0..3) {
             0 => self.rng.gen_range(1..=3),
             1 => [0, 4, -1, c_int::MAX, c_int::MIN][self.rng.gen_range(0..5)],
@@ -201,9 +205,10 @@ impl Fuzzer<'_> {
         }
     }
 
-    fn vr(&mut self, u: &Unit) -> u32 {
+    /// A value reference: mostly one of the unit's `n` (`table(k)`), else anything.
+    pub(crate) fn vr(&mut self, n: usize, table: impl Fn(usize) -> u32) -> u32 {
         if self.rng.gen_bool(0.9) {
-            u.vars[self.rng.gen_range(0..u.vars.len())].vr
+            table(self.rng.gen_range(0..n))
         } else if self.rng.gen_bool(0.5) {
             self.rng.gen_range(0..300)
         } else {
@@ -211,7 +216,7 @@ impl Fuzzer<'_> {
         }
     }
 
-    fn waypoints(&mut self) -> String {
+    pub(crate) fn waypoints(&mut self) -> String {
         let n = self.rng.gen_range(0..20);
         let mut pts: Vec<String> = (0..n)
             .map(|k| {
@@ -250,10 +255,11 @@ impl Fuzzer<'_> {
         s
     }
 
-    fn check(&mut self, what: &str, ok: bool, detail: impl FnOnce() -> String) {
+    pub(crate) fn check(&mut self, what: &str, ok: bool, detail: impl FnOnce() -> String) {
         if !ok {
             let text = format!(
-                "seed={} seq={} op={}: {what}: {}",
+                "{}seed={} seq={} op={}: {what}: {}",
+                self.tag,
                 self.seed,
                 self.seq,
                 self.op,
@@ -263,47 +269,55 @@ impl Fuzzer<'_> {
         }
     }
 
-    fn count(&mut self, s: c_int) {
+    pub(crate) fn count(&mut self, s: c_int) {
         self.stats.executions += 1;
         if (0..6).contains(&s) {
             self.stats.statuses[s as usize] += 1;
         }
     }
+}
 
+struct Fuzzer<'a> {
+    d: Draws<'a>,
+}
+
+impl Fuzzer<'_> {
     /// The invariants common to every call on `slot` that returned `s`.
     fn after(&mut self, slot: &mut Slot<'_>, f: Func, s: c_int, logged_before: usize) {
-        self.count(s);
+        self.d.count(s);
         let name = f.name();
-        self.check("status in range", (OK..=ERROR).contains(&s), || {
-            format!("{name} returned {}", abi::status_name(s))
-        });
+        self.d
+            .check("status in range", (OK..=ERROR).contains(&s), || {
+                format!("{name} returned {}", abi::status_name(s))
+            });
         let new: Vec<abi::Record> = slot.inst.log.records().split_off(logged_before);
         match slot.track {
             Track::Freed => {
-                self.check("freed handle rejected", s == ERROR, || {
+                self.d.check("freed handle rejected", s == ERROR, || {
                     format!("{name} gave {s}")
                 });
-                self.check("no log for a freed handle", new.is_empty(), || {
-                    format!("{name} logged {:?}", new[0].message)
-                });
+                self.d
+                    .check("no log for a freed handle", new.is_empty(), || {
+                        format!("{name} logged {:?}", new[0].message)
+                    });
                 return;
             }
             Track::Fatal => {
-                self.check(
+                self.d.check(
                     "calls after fmi2Fatal rejected",
                     s == ERROR || s == FATAL,
                     || format!("{name} gave {s}"),
                 );
             }
             Track::Live(st) if !f.allowed_in(st) => {
-                self.check("illegal call rejected", s == ERROR, || {
+                self.d.check("illegal call rejected", s == ERROR, || {
                     format!("{name} in {} gave {}", st.name(), abi::status_name(s))
                 });
             }
             _ => {}
         }
         if s >= ERROR {
-            self.check(
+            self.d.check(
                 "an error logs its reason",
                 new.iter()
                     .any(|r| r.status >= ERROR && !r.message.is_empty()),
@@ -329,26 +343,26 @@ impl Fuzzer<'_> {
             return matches!(slot.track, Track::Unknown).then(|| (Func::Reset, slot.inst.reset()));
         };
         Some(match st {
-            St::Instantiated => match self.rng.gen_range(0..4) {
+            St::Instantiated => match self.d.rng.gen_range(0..4) {
                 0 if plant => {
                     let names = ["theta0", "q0", "u0", "z0", "phi0", "r0"];
-                    let n = names[self.rng.gen_range(0..names.len())];
-                    let v = if n == "theta0" && self.rng.gen_bool(0.3) {
-                        std::f64::consts::FRAC_PI_2 - 10f64.powf(self.rng.gen_range(-6.0..0.0))
+                    let n = names[self.d.rng.gen_range(0..names.len())];
+                    let v = if n == "theta0" && self.d.rng.gen_bool(0.3) {
+                        std::f64::consts::FRAC_PI_2 - 10f64.powf(self.d.rng.gen_range(-6.0..0.0))
                     } else {
-                        self.rng.gen_range(-3.0..3.0)
+                        self.d.rng.gen_range(-3.0..3.0)
                     };
                     (Func::SetReal, slot.inst.set_real(&[u.vr(n)], &[v]))
                 }
                 0 => {
-                    let text = self.waypoints();
+                    let text = self.d.waypoints();
                     (
                         Func::SetString,
                         slot.inst.set_string(&[u.vr("waypoints")], &[text.as_str()]),
                     )
                 }
                 1 if !plant => {
-                    let v = self.rng.gen_range(1..=3);
+                    let v = self.d.rng.gen_range(1..=3);
                     (
                         Func::SetInteger,
                         slot.inst.set_integer(&[u.vr("law")], &[v]),
@@ -363,7 +377,7 @@ impl Fuzzer<'_> {
                 }
             },
             St::InitializationMode => (Func::ExitInitializationMode, slot.inst.exit()),
-            St::StepComplete => match self.rng.gen_range(0..3) {
+            St::StepComplete => match self.d.rng.gen_range(0..3) {
                 0 => {
                     let inputs: Vec<u32> = u
                         .vars
@@ -371,13 +385,13 @@ impl Fuzzer<'_> {
                         .filter(|v| v.causality == "input")
                         .map(|v| v.vr)
                         .collect();
-                    let vr = inputs[self.rng.gen_range(0..inputs.len())];
-                    let v =
-                        self.rng.gen_range(-60.0..60.0) * 10f64.powf(self.rng.gen_range(-3.0..0.0));
+                    let vr = inputs[self.d.rng.gen_range(0..inputs.len())];
+                    let v = self.d.rng.gen_range(-60.0..60.0)
+                        * 10f64.powf(self.d.rng.gen_range(-3.0..0.0));
                     (Func::SetReal, slot.inst.set_real(&[vr], &[v]))
                 }
                 _ => {
-                    let h = [0.02, 0.02, 0.1, 0.5, 5.0][self.rng.gen_range(0..5)];
+                    let h = [0.02, 0.02, 0.1, 0.5, 5.0][self.d.rng.gen_range(0..5)];
                     let t = slot.time;
                     let s = slot.inst.do_step(t, h);
                     if s == OK {
@@ -387,7 +401,7 @@ impl Fuzzer<'_> {
                 }
             },
             St::StepFailed | St::Terminated | St::Error => {
-                if self.rng.gen_bool(0.5) {
+                if self.d.rng.gen_bool(0.5) {
                     (Func::Reset, slot.inst.reset())
                 } else {
                     return None;
@@ -397,19 +411,19 @@ impl Fuzzer<'_> {
     }
 
     fn op(&mut self, slots: &mut [Slot<'_>], foreign: (&str, Handle)) {
-        let k = self.rng.gen_range(0..slots.len());
+        let k = self.d.rng.gen_range(0..slots.len());
         let slot = &mut slots[k];
         let u = slot.inst.unit;
         let before = slot.inst.log.len();
-        if self.rng.gen_bool(0.7) {
+        if self.d.rng.gen_bool(0.7) {
             if let Some((f, s)) = self.guided(slot) {
                 let prior = slot.track;
                 self.after(slot, f, s, before);
                 self.transition(slot, prior, f, s, false);
                 if f == Func::DoStep && s == OK {
                     let (so, v) = slot.inst.outputs();
-                    self.count(so);
-                    self.check(
+                    self.d.count(so);
+                    self.d.check(
                         "finite outputs after an OK step",
                         so != OK || v.iter().all(|x| x.is_finite()),
                         || format!("{}: {v:?}", u.id),
@@ -418,20 +432,20 @@ impl Fuzzer<'_> {
                         slot.track = Track::Live(St::Error);
                     }
                 }
-                self.op += 1;
+                self.d.op += 1;
                 return;
             }
         }
-        let choice = self.rng.gen_range(0..100);
+        let choice = self.d.rng.gen_range(0..100);
         let mut went_error = false;
         let (f, s) = match choice {
             0..=3 => {
-                let start = if self.rng.gen_bool(0.8) {
+                let start = if self.d.rng.gen_bool(0.8) {
                     0.0
                 } else {
-                    self.real()
+                    self.d.real()
                 };
-                let stop = self.rng.gen_bool(0.5).then(|| self.real().abs());
+                let stop = self.d.rng.gen_bool(0.5).then(|| self.d.real().abs());
                 let s = slot.inst.setup(start, stop);
                 if s < ERROR {
                     slot.time = start;
@@ -443,19 +457,23 @@ impl Fuzzer<'_> {
             12..=14 => (Func::Terminate, slot.inst.terminate()),
             15..=16 => (Func::Reset, slot.inst.reset()),
             17..=28 => {
-                let n = self.rng.gen_range(1..4);
-                let vrs: Vec<u32> = (0..n).map(|_| self.vr(u)).collect();
-                let vals: Vec<f64> = (0..n).map(|_| self.real()).collect();
+                let n = self.d.rng.gen_range(1..4);
+                let vrs: Vec<u32> = (0..n)
+                    .map(|_| self.d.vr(u.vars.len(), |k| u.vars[k].vr))
+                    .collect();
+                let vals: Vec<f64> = (0..n).map(|_| self.d.real()).collect();
                 (Func::SetReal, slot.inst.set_real(&vrs, &vals))
             }
             29..=36 => {
-                let vrs: Vec<u32> = if self.rng.gen_bool(0.5) {
+                let vrs: Vec<u32> = if self.d.rng.gen_bool(0.5) {
                     u.outputs()
                 } else {
-                    (0..self.rng.gen_range(1..4)).map(|_| self.vr(u)).collect()
+                    (0..self.d.rng.gen_range(1..4))
+                        .map(|_| self.d.vr(u.vars.len(), |k| u.vars[k].vr))
+                        .collect()
                 };
                 let (s, v) = slot.inst.get_real(&vrs);
-                self.check(
+                self.d.check(
                     "finite values after an OK fmi2GetReal",
                     s != OK || v.iter().all(|x| x.is_finite()),
                     || format!("{}: {vrs:?} = {v:?}", u.id),
@@ -463,38 +481,38 @@ impl Fuzzer<'_> {
                 (Func::GetReal, s)
             }
             37..=40 => {
-                let (vr, v) = (self.vr(u), self.int());
+                let (vr, v) = (self.d.vr(u.vars.len(), |k| u.vars[k].vr), self.d.int());
                 (Func::SetInteger, slot.inst.set_integer(&[vr], &[v]))
             }
             41..=42 => {
-                let vr = self.vr(u);
+                let vr = self.d.vr(u.vars.len(), |k| u.vars[k].vr);
                 (Func::GetInteger, slot.inst.get_integer(&[vr]).0)
             }
             43..=46 => {
-                let vr = if u.id == abi::CONTROLLER && self.rng.gen_bool(0.8) {
+                let vr = if u.id == abi::CONTROLLER && self.d.rng.gen_bool(0.8) {
                     u.vr("waypoints")
                 } else {
-                    self.vr(u)
+                    self.d.vr(u.vars.len(), |k| u.vars[k].vr)
                 };
-                let text = self.waypoints();
+                let text = self.d.waypoints();
                 (
                     Func::SetString,
                     slot.inst.set_string(&[vr], &[text.as_str()]),
                 )
             }
             47 => {
-                let vr = self.vr(u);
+                let vr = self.d.vr(u.vars.len(), |k| u.vars[k].vr);
                 (Func::GetString, slot.inst.get_string(&[vr]).0)
             }
             48 => {
-                let vr = self.vr(u);
-                let v = self.int();
+                let vr = self.d.vr(u.vars.len(), |k| u.vars[k].vr);
+                let v = self.d.int();
                 (Func::SetBoolean, slot.inst.set_boolean(&[vr], &[v]))
             }
             49..=68 => {
-                let h = STEPS[self.rng.gen_range(0..STEPS.len())];
-                let t = match self.rng.gen_range(0..10) {
-                    0 => self.real(),
+                let h = STEPS[self.d.rng.gen_range(0..STEPS.len())];
+                let t = match self.d.rng.gen_range(0..10) {
+                    0 => self.d.real(),
                     1 => slot.time - 0.02,
                     _ => slot.time,
                 };
@@ -505,8 +523,8 @@ impl Fuzzer<'_> {
                 if s == OK {
                     let before_get = slot.inst.log.len();
                     let (so, v) = slot.inst.outputs();
-                    self.count(so);
-                    self.check(
+                    self.d.count(so);
+                    self.d.check(
                         "finite outputs after an OK step",
                         so != OK || v.iter().all(|x| x.is_finite()),
                         || format!("{}: t = {t}, h = {h}: {v:?}", u.id),
@@ -515,7 +533,7 @@ impl Fuzzer<'_> {
                         // The controller cannot compute its command from the inputs it holds:
                         // an error (logged) that moves it to the Error state.
                         let logged = slot.inst.log.records().split_off(before_get);
-                        self.check(
+                        self.d.check(
                             "an error logs its reason",
                             logged.iter().any(|r| r.status >= ERROR),
                             || "fmi2GetReal after a step".into(),
@@ -537,12 +555,14 @@ impl Fuzzer<'_> {
                 (Func::GetFMUstate, s)
             }
             73..=76 => {
-                let pick = if slot.saved.is_empty() || self.rng.gen_bool(0.2) {
+                let pick = if slot.saved.is_empty() || self.d.rng.gen_bool(0.2) {
                     None
                 } else {
-                    Some(self.rng.gen_range(0..slot.saved.len()))
+                    Some(self.d.rng.gen_range(0..slot.saved.len()))
                 };
-                let h = pick.map_or(self.rng.gen::<usize>() as Handle, |i| slot.saved[i].handle);
+                let h = pick.map_or(self.d.rng.gen::<usize>() as Handle, |i| {
+                    slot.saved[i].handle
+                });
                 let s = slot.inst.set_fmu_state(h);
                 if s == OK {
                     if let Some(i) = pick {
@@ -557,7 +577,7 @@ impl Fuzzer<'_> {
                     let mut h: Handle = std::ptr::null_mut();
                     (Func::FreeFMUstate, slot.inst.free_fmu_state(&mut h))
                 } else {
-                    let i = self.rng.gen_range(0..slot.saved.len());
+                    let i = self.d.rng.gen_range(0..slot.saved.len());
                     let mut h = slot.saved[i].handle;
                     let s = slot.inst.free_fmu_state(&mut h);
                     if s == OK {
@@ -569,17 +589,17 @@ impl Fuzzer<'_> {
             79..=81 => {
                 // Serialize a saved state, or deserialize (possibly mutated) bytes.
                 if let (Some((bytes, track, time)), true) =
-                    (slot.bytes.clone(), self.rng.gen_bool(0.6))
+                    (slot.bytes.clone(), self.d.rng.gen_bool(0.6))
                 {
                     let mut b = bytes;
-                    let mutated = self.rng.gen_bool(0.5) && !b.is_empty();
+                    let mutated = self.d.rng.gen_bool(0.5) && !b.is_empty();
                     if mutated {
-                        for _ in 0..self.rng.gen_range(1..4) {
-                            let k = self.rng.gen_range(0..b.len());
-                            b[k] = self.rng.gen();
+                        for _ in 0..self.d.rng.gen_range(1..4) {
+                            let k = self.d.rng.gen_range(0..b.len());
+                            b[k] = self.d.rng.gen();
                         }
-                        if self.rng.gen_bool(0.3) {
-                            b.truncate(self.rng.gen_range(0..b.len()));
+                        if self.d.rng.gen_bool(0.3) {
+                            b.truncate(self.d.rng.gen_range(0..b.len()));
                         }
                     }
                     let (s, st) = slot.inst.deserialize(&b);
@@ -615,13 +635,14 @@ impl Fuzzer<'_> {
                     7,
                     -1,
                 ];
-                let k = kinds[self.rng.gen_range(0..kinds.len())];
-                if self.rng.gen_bool(0.5) {
+                let k = kinds[self.d.rng.gen_range(0..kinds.len())];
+                if self.d.rng.gen_bool(0.5) {
                     let (s, v) = slot.inst.real_status(k);
                     if s == OK {
-                        self.check("finite last successful time", v.is_finite(), || {
-                            format!("{v}")
-                        });
+                        self.d
+                            .check("finite last successful time", v.is_finite(), || {
+                                format!("{v}")
+                            });
                     }
                     (Func::GetRealStatus, s)
                 } else {
@@ -630,7 +651,7 @@ impl Fuzzer<'_> {
             }
             84..=90 => {
                 // Any function with plausible arguments (including Model Exchange ones).
-                let f = Func::ALL[self.rng.gen_range(0..Func::ALL.len())];
+                let f = Func::ALL[self.d.rng.gen_range(0..Func::ALL.len())];
                 let s = call_plausible(u, slot.inst.c, f);
                 match (f, s, slot.track) {
                     (Func::SetupExperiment, OK | WARNING, _) => slot.time = 0.0,
@@ -642,35 +663,36 @@ impl Fuzzer<'_> {
             91..=93 => {
                 // A handle of the other unit, or a bogus one: rejected, and nobody logs.
                 let (fu, fc) = foreign;
-                let h = if self.rng.gen_bool(0.5) && fu != u.id {
+                let h = if self.d.rng.gen_bool(0.5) && fu != u.id {
                     fc
                 } else {
-                    (self.rng.gen::<usize>() & !0xf) as Handle
+                    (self.d.rng.gen::<usize>() & !0xf) as Handle
                 };
-                let f = Func::ALL[self.rng.gen_range(0..Func::ALL.len())];
+                let f = Func::ALL[self.d.rng.gen_range(0..Func::ALL.len())];
                 let s = call_plausible(u, h, f);
-                self.count(s);
-                self.check("foreign or bogus handle rejected", s == ERROR, || {
-                    format!("{} {} gave {s}", u.id, f.name())
-                });
-                self.check(
+                self.d.count(s);
+                self.d
+                    .check("foreign or bogus handle rejected", s == ERROR, || {
+                        format!("{} {} gave {s}", u.id, f.name())
+                    });
+                self.d.check(
                     "no log for a foreign handle",
                     slot.inst.log.len() == before,
                     || "a live instance logged".into(),
                 );
-                self.op += 1;
+                self.d.op += 1;
                 return;
             }
             94..=95 => {
                 let names = ["logAll", "logEvents", "logStatusError", "bogus"];
-                let n = names[self.rng.gen_range(0..names.len())];
+                let n = names[self.d.rng.gen_range(0..names.len())];
                 let c = std::ffi::CString::new(n).unwrap_or_default();
                 let p = [c.as_ptr()];
                 // SAFETY: one valid string.
                 let s = unsafe {
                     (u.api.set_debug_logging)(
                         slot.inst.c,
-                        c_int::from(self.rng.gen_bool(0.5)),
+                        c_int::from(self.d.rng.gen_bool(0.5)),
                         1,
                         p.as_ptr(),
                     )
@@ -681,20 +703,20 @@ impl Fuzzer<'_> {
                 if !matches!(slot.track, Track::Freed) {
                     slot.inst.free();
                     slot.track = Track::Freed;
-                    self.count(OK);
+                    self.d.count(OK);
                 } else {
                     // Double free: nothing happens.
                     slot.inst.free_raw();
-                    self.count(OK);
+                    self.d.count(OK);
                 }
-                self.op += 1;
+                self.d.op += 1;
                 return;
             }
         };
         let prior = slot.track;
         self.after(slot, f, s, before);
         self.transition(slot, prior, f, s, went_error);
-        self.op += 1;
+        self.d.op += 1;
     }
 
     /// The life-cycle transition of a successful call.
@@ -739,16 +761,19 @@ pub fn run(seed: u64, sequences: u64, progress: bool) -> Stats {
             eprintln!("FUZZ-SEQ seed={seed} seq={seq}");
         }
         let mut f = Fuzzer {
-            rng: ChaCha8Rng::seed_from_u64(seed.wrapping_mul(0x9e37_79b9_7f4a_7c15) ^ seq),
-            stats: &mut stats,
-            seed,
-            seq,
-            op: 0,
+            d: Draws {
+                rng: ChaCha8Rng::seed_from_u64(seed.wrapping_mul(0x9e37_79b9_7f4a_7c15) ^ seq),
+                stats: &mut stats,
+                tag: "",
+                seed,
+                seq,
+                op: 0,
+            },
         };
-        let n_inst = f.rng.gen_range(1..=3);
+        let n_inst = f.d.rng.gen_range(1..=3);
         let mut slots: Vec<Slot<'_>> = (0..n_inst)
             .map(|k| {
-                let u = units[f.rng.gen_range(0..2)];
+                let u = units[f.d.rng.gen_range(0..2)];
                 let inst = u.instantiate(&format!("fuzz{seq}-{k}"));
                 Slot {
                     inst,
@@ -759,7 +784,7 @@ pub fn run(seed: u64, sequences: u64, progress: bool) -> Stats {
                 }
             })
             .collect();
-        f.stats.executions += n_inst as u64;
+        f.d.stats.executions += n_inst as u64;
         // A live instance of the other unit than slot 0, for foreign-handle calls.
         let other = if slots[0].inst.unit.id == abi::PLANT {
             units[1]
@@ -767,13 +792,13 @@ pub fn run(seed: u64, sequences: u64, progress: bool) -> Stats {
             units[0]
         };
         let foreign = other.instantiate("foreign");
-        let ops = f.rng.gen_range(1..=MAX_OPS);
+        let ops = f.d.rng.gen_range(1..=MAX_OPS);
         for _ in 0..ops {
             f.op(&mut slots, (other.id, foreign.c));
         }
         // The foreign instance must be untouched: it is still Instantiated and logged nothing.
         let foreign_ok = foreign.log.is_empty() && foreign.setup(0.0, None) == OK;
-        f.check("other unit's instance untouched", foreign_ok, || {
+        f.d.check("other unit's instance untouched", foreign_ok, || {
             format!("{:?}", foreign.messages())
         });
         stats.sequences += 1;

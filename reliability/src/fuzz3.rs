@@ -22,8 +22,8 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use crate::abi::status_name;
-use crate::abi3::{self, Handle, Instance, Unit, ERROR, OK};
-use crate::fuzz::{Stats, MAX_OPS, REALS, STEPS};
+use crate::abi3::{self, Handle, Instance, ERROR, OK};
+use crate::fuzz::{Draws, Stats, MAX_OPS, STEPS};
 use crate::matrix3::{functions, rule, Call, Kind, Rule, St3};
 
 /// `fmi3Fatal`.
@@ -54,12 +54,8 @@ struct Slot<'u> {
 }
 
 struct Fuzzer<'a> {
-    rng: ChaCha8Rng,
-    stats: &'a mut Stats,
+    d: Draws<'a>,
     table: Vec<(&'static str, Kind, Call)>,
-    seed: u64,
-    seq: u64,
-    op: usize,
 }
 
 /// The oracle's kind of the function called by name.
@@ -71,105 +67,41 @@ fn kind_of(table: &[(&'static str, Kind, Call)], name: &str) -> Kind {
 }
 
 impl Fuzzer<'_> {
-    fn real(&mut self) -> f64 {
-        match self.rng.gen_range(0..4) {
-            0 | 1 => REALS[self.rng.gen_range(0..REALS.len())],
-            2 => self.rng.gen_range(-100.0..100.0),
-            _ => {
-                let e: f64 = self.rng.gen_range(-12.0..12.0);
-                let sign = if self.rng.gen_bool(0.5) { 1.0 } else { -1.0 };
-                sign * 10f64.powf(e)
-            }
-        }
-    }
-
-    fn vr(&mut self, u: &Unit) -> u32 {
-        if self.rng.gen_bool(0.9) {
-            u.vars[self.rng.gen_range(0..u.vars.len())].vr
-        } else if self.rng.gen_bool(0.5) {
-            self.rng.gen_range(0..300)
-        } else {
-            self.rng.gen()
-        }
-    }
-
-    fn waypoints(&mut self) -> String {
-        let n = self.rng.gen_range(0..12);
-        let mut s: String = (0..n)
-            .map(|k| {
-                format!(
-                    "{},{},{}",
-                    k as f64 * self.rng.gen_range(1.0..80.0),
-                    self.rng.gen_range(-50.0..50.0),
-                    self.rng.gen_range(0.0..30.0)
-                )
-            })
-            .collect::<Vec<_>>()
-            .join(";");
-        if self.rng.gen_bool(0.3) {
-            let mut b = s.into_bytes();
-            for _ in 0..self.rng.gen_range(1..4) {
-                if !b.is_empty() {
-                    let k = self.rng.gen_range(0..b.len());
-                    b[k] = b",;.-e#\n 0x9"[self.rng.gen_range(0..11)];
-                }
-            }
-            s = String::from_utf8_lossy(&b).into_owned();
-        }
-        s
-    }
-
-    fn check(&mut self, what: &str, ok: bool, detail: impl FnOnce() -> String) {
-        if !ok {
-            let text = format!(
-                "fmi3 seed={} seq={} op={}: {what}: {}",
-                self.seed,
-                self.seq,
-                self.op,
-                detail()
-            );
-            self.stats.violations.push(text);
-        }
-    }
-
-    fn count(&mut self, s: c_int) {
-        self.stats.executions += 1;
-        if (0..6).contains(&s) {
-            self.stats.statuses[s as usize] += 1;
-        }
-    }
-
     /// The invariants common to every call of `name` on `slot` that returned `s`, and the
     /// life-cycle transition.
     fn after(&mut self, slot: &mut Slot<'_>, name: &str, s: c_int, logged_before: usize) {
-        self.count(s);
-        self.check("status in range", (OK..=ERROR).contains(&s), || {
-            format!("{name} returned {}", status_name(s))
-        });
+        self.d.count(s);
+        self.d
+            .check("status in range", (OK..=ERROR).contains(&s), || {
+                format!("{name} returned {}", status_name(s))
+            });
         let new: Vec<crate::abi::Record> = slot.inst.log.records().split_off(logged_before);
         let prior = slot.track;
         match prior {
             Track::Freed => {
-                self.check("freed handle rejected", s == ERROR, || {
+                self.d.check("freed handle rejected", s == ERROR, || {
                     format!("{name} gave {s}")
                 });
-                self.check("no log for a freed handle", new.is_empty(), || {
-                    format!("{name} logged {:?}", new[0].message)
-                });
+                self.d
+                    .check("no log for a freed handle", new.is_empty(), || {
+                        format!("{name} logged {:?}", new[0].message)
+                    });
                 return;
             }
-            Track::Fatal => self.check("calls after fmi3Fatal rejected", s >= ERROR, || {
-                format!("{name} gave {s}")
-            }),
+            Track::Fatal => self
+                .d
+                .check("calls after fmi3Fatal rejected", s >= ERROR, || {
+                    format!("{name} gave {s}")
+                }),
             Track::Live(st) if rule(kind_of(&self.table, name), st) != Rule::Open => {
-                self.check("illegal call rejected", s == ERROR, || {
+                self.d.check("illegal call rejected", s == ERROR, || {
                     format!("{name} in {} gave {}", st.name(), status_name(s))
                 });
             }
             _ => {}
         }
         if s >= ERROR {
-            self.check(
+            self.d.check(
                 "an error logs its reason",
                 new.iter()
                     .any(|r| r.status >= ERROR && !r.message.is_empty()),
@@ -201,15 +133,15 @@ impl Fuzzer<'_> {
     fn outputs_after_step(&mut self, slot: &mut Slot<'_>, detail: &str) {
         let before = slot.inst.log.len();
         let (so, v) = slot.inst.outputs();
-        self.count(so);
-        self.check(
+        self.d.count(so);
+        self.d.check(
             "finite outputs after an OK step",
             so != OK || v.iter().all(|x| x.is_finite()),
             || format!("{}: {detail}: {v:?}", slot.inst.unit.id),
         );
         if so >= ERROR {
             let logged = slot.inst.log.records().split_off(before);
-            self.check(
+            self.d.check(
                 "an error logs its reason",
                 logged.iter().any(|r| r.status >= ERROR),
                 || "fmi3GetFloat64 after a step".into(),
@@ -226,19 +158,19 @@ impl Fuzzer<'_> {
             return matches!(slot.track, Track::Unknown).then(|| ("fmi3Reset", slot.inst.reset()));
         };
         Some(match st {
-            St3::Instantiated => match self.rng.gen_range(0..4) {
+            St3::Instantiated => match self.d.rng.gen_range(0..4) {
                 0 if plant => {
                     let names = ["theta0", "q0", "u0", "z0", "phi0", "r0"];
-                    let n = names[self.rng.gen_range(0..names.len())];
-                    let v = if n == "theta0" && self.rng.gen_bool(0.3) {
-                        std::f64::consts::FRAC_PI_2 - 10f64.powf(self.rng.gen_range(-6.0..0.0))
+                    let n = names[self.d.rng.gen_range(0..names.len())];
+                    let v = if n == "theta0" && self.d.rng.gen_bool(0.3) {
+                        std::f64::consts::FRAC_PI_2 - 10f64.powf(self.d.rng.gen_range(-6.0..0.0))
                     } else {
-                        self.rng.gen_range(-3.0..3.0)
+                        self.d.rng.gen_range(-3.0..3.0)
                     };
                     ("fmi3SetFloat64", slot.inst.set_float64(&[u.vr(n)], &[v]))
                 }
                 0 => {
-                    let text = self.waypoints();
+                    let text = self.d.waypoints();
                     (
                         "fmi3SetString",
                         slot.inst.set_string(&[u.vr("waypoints")], &[text.as_str()]),
@@ -246,7 +178,7 @@ impl Fuzzer<'_> {
                 }
                 1 if !plant => {
                     // Valid laws and a few beyond the declared range.
-                    let v = self.rng.gen_range(0..=6);
+                    let v = self.d.rng.gen_range(0..=6);
                     ("fmi3SetInt32", slot.inst.set_int32(&[u.vr("law")], &[v]))
                 }
                 _ => {
@@ -255,7 +187,7 @@ impl Fuzzer<'_> {
                 }
             },
             St3::InitializationMode => ("fmi3ExitInitializationMode", slot.inst.exit()),
-            St3::StepMode => match self.rng.gen_range(0..3) {
+            St3::StepMode => match self.d.rng.gen_range(0..3) {
                 0 => {
                     let inputs: Vec<u32> = u
                         .vars
@@ -263,13 +195,13 @@ impl Fuzzer<'_> {
                         .filter(|v| v.causality == "input")
                         .map(|v| v.vr)
                         .collect();
-                    let vr = inputs[self.rng.gen_range(0..inputs.len())];
-                    let v =
-                        self.rng.gen_range(-60.0..60.0) * 10f64.powf(self.rng.gen_range(-3.0..0.0));
+                    let vr = inputs[self.d.rng.gen_range(0..inputs.len())];
+                    let v = self.d.rng.gen_range(-60.0..60.0)
+                        * 10f64.powf(self.d.rng.gen_range(-3.0..0.0));
                     ("fmi3SetFloat64", slot.inst.set_float64(&[vr], &[v]))
                 }
                 _ => {
-                    let h = [0.02, 0.02, 0.1, 0.5, 5.0][self.rng.gen_range(0..5)];
+                    let h = [0.02, 0.02, 0.1, 0.5, 5.0][self.d.rng.gen_range(0..5)];
                     let t = slot.time;
                     let (s, last) = slot.inst.do_step(t, h);
                     if s == OK {
@@ -281,7 +213,7 @@ impl Fuzzer<'_> {
                 }
             },
             St3::Terminated | St3::Error => {
-                if self.rng.gen_bool(0.5) {
+                if self.d.rng.gen_bool(0.5) {
                     ("fmi3Reset", slot.inst.reset())
                 } else {
                     return None;
@@ -291,29 +223,29 @@ impl Fuzzer<'_> {
     }
 
     fn op(&mut self, slots: &mut [Slot<'_>], foreign: (&str, Handle)) {
-        let k = self.rng.gen_range(0..slots.len());
+        let k = self.d.rng.gen_range(0..slots.len());
         let slot = &mut slots[k];
         let u = slot.inst.unit;
         let before = slot.inst.log.len();
-        if self.rng.gen_bool(0.7) {
+        if self.d.rng.gen_bool(0.7) {
             if let Some((name, s)) = self.guided(slot) {
                 self.after(slot, name, s, before);
                 if name == "fmi3DoStep" && s == OK {
                     self.outputs_after_step(slot, "guided step");
                 }
-                self.op += 1;
+                self.d.op += 1;
                 return;
             }
         }
-        let (name, s): (&'static str, c_int) = match self.rng.gen_range(0..100) {
+        let (name, s): (&'static str, c_int) = match self.d.rng.gen_range(0..100) {
             0..=7 => {
-                let tol = self.rng.gen_bool(0.3).then(|| self.real());
-                let start = if self.rng.gen_bool(0.8) {
+                let tol = self.d.rng.gen_bool(0.3).then(|| self.d.real());
+                let start = if self.d.rng.gen_bool(0.8) {
                     0.0
                 } else {
-                    self.real()
+                    self.d.real()
                 };
-                let stop = self.rng.gen_bool(0.5).then(|| self.real().abs());
+                let stop = self.d.rng.gen_bool(0.5).then(|| self.d.real().abs());
                 let s = slot.inst.enter_with(tol, start, stop);
                 if s < ERROR {
                     slot.time = start;
@@ -324,19 +256,23 @@ impl Fuzzer<'_> {
             12..=14 => ("fmi3Terminate", slot.inst.terminate()),
             15..=16 => ("fmi3Reset", slot.inst.reset()),
             17..=28 => {
-                let n = self.rng.gen_range(1..4);
-                let vrs: Vec<u32> = (0..n).map(|_| self.vr(u)).collect();
-                let vals: Vec<f64> = (0..n).map(|_| self.real()).collect();
+                let n = self.d.rng.gen_range(1..4);
+                let vrs: Vec<u32> = (0..n)
+                    .map(|_| self.d.vr(u.vars.len(), |k| u.vars[k].vr))
+                    .collect();
+                let vals: Vec<f64> = (0..n).map(|_| self.d.real()).collect();
                 ("fmi3SetFloat64", slot.inst.set_float64(&vrs, &vals))
             }
             29..=36 => {
-                let vrs: Vec<u32> = if self.rng.gen_bool(0.5) {
+                let vrs: Vec<u32> = if self.d.rng.gen_bool(0.5) {
                     u.outputs()
                 } else {
-                    (0..self.rng.gen_range(1..4)).map(|_| self.vr(u)).collect()
+                    (0..self.d.rng.gen_range(1..4))
+                        .map(|_| self.d.vr(u.vars.len(), |k| u.vars[k].vr))
+                        .collect()
                 };
                 let (s, v) = slot.inst.get_float64(&vrs);
-                self.check(
+                self.d.check(
                     "finite values after an OK fmi3GetFloat64",
                     s != OK || v.iter().all(|x| x.is_finite()),
                     || format!("{}: {vrs:?} = {v:?}", u.id),
@@ -344,39 +280,39 @@ impl Fuzzer<'_> {
                 ("fmi3GetFloat64", s)
             }
             37..=40 => {
-                let vr = self.vr(u);
-                let v = [0, 1, 2, 3, 4, 5, -1, i32::MAX, i32::MIN][self.rng.gen_range(0..9)];
+                let vr = self.d.vr(u.vars.len(), |k| u.vars[k].vr);
+                let v = [0, 1, 2, 3, 4, 5, -1, i32::MAX, i32::MIN][self.d.rng.gen_range(0..9)];
                 ("fmi3SetInt32", slot.inst.set_int32(&[vr], &[v]))
             }
             41..=42 => {
-                let vr = self.vr(u);
+                let vr = self.d.vr(u.vars.len(), |k| u.vars[k].vr);
                 ("fmi3GetInt32", slot.inst.get_int32(&[vr]).0)
             }
             43..=46 => {
-                let vr = if u.id == abi3::controller().id && self.rng.gen_bool(0.8) {
+                let vr = if u.id == abi3::controller().id && self.d.rng.gen_bool(0.8) {
                     u.vr("waypoints")
                 } else {
-                    self.vr(u)
+                    self.d.vr(u.vars.len(), |k| u.vars[k].vr)
                 };
-                let text = self.waypoints();
+                let text = self.d.waypoints();
                 (
                     "fmi3SetString",
                     slot.inst.set_string(&[vr], &[text.as_str()]),
                 )
             }
             47 => {
-                let vr = self.vr(u);
+                let vr = self.d.vr(u.vars.len(), |k| u.vars[k].vr);
                 ("fmi3GetString", slot.inst.get_string(&[vr]).0)
             }
             48 => {
-                let vr = self.vr(u);
-                let v = [0u8, 1, 2, 255][self.rng.gen_range(0..4)];
+                let vr = self.d.vr(u.vars.len(), |k| u.vars[k].vr);
+                let v = [0u8, 1, 2, 255][self.d.rng.gen_range(0..4)];
                 ("fmi3SetBoolean", slot.inst.set_boolean(&[vr], &[v]))
             }
             49..=66 => {
-                let h = STEPS[self.rng.gen_range(0..STEPS.len())];
-                let t = match self.rng.gen_range(0..10) {
-                    0 => self.real(),
+                let h = STEPS[self.d.rng.gen_range(0..STEPS.len())];
+                let t = match self.d.rng.gen_range(0..10) {
+                    0 => self.d.real(),
                     1 => slot.time - 0.02,
                     _ => slot.time,
                 };
@@ -392,7 +328,7 @@ impl Fuzzer<'_> {
                 if s == OK && prior == Track::Live(St3::StepMode) {
                     self.outputs_after_step(slot, &format!("t = {t}, h = {h}"));
                 }
-                self.op += 1;
+                self.d.op += 1;
                 return;
             }
             67..=70 => {
@@ -407,12 +343,14 @@ impl Fuzzer<'_> {
                 ("fmi3GetFMUState", s)
             }
             71..=74 => {
-                let pick = if slot.saved.is_empty() || self.rng.gen_bool(0.2) {
+                let pick = if slot.saved.is_empty() || self.d.rng.gen_bool(0.2) {
                     None
                 } else {
-                    Some(self.rng.gen_range(0..slot.saved.len()))
+                    Some(self.d.rng.gen_range(0..slot.saved.len()))
                 };
-                let h = pick.map_or(self.rng.gen::<usize>() as Handle, |i| slot.saved[i].handle);
+                let h = pick.map_or(self.d.rng.gen::<usize>() as Handle, |i| {
+                    slot.saved[i].handle
+                });
                 let s = slot.inst.set_fmu_state(h);
                 if s == OK {
                     if let Some(i) = pick {
@@ -422,7 +360,7 @@ impl Fuzzer<'_> {
                             slot.track = slot.saved[i].track;
                             slot.time = slot.saved[i].time;
                         }
-                        self.op += 1;
+                        self.d.op += 1;
                         return;
                     }
                 }
@@ -433,7 +371,7 @@ impl Fuzzer<'_> {
                     let mut h: Handle = std::ptr::null_mut();
                     ("fmi3FreeFMUState", slot.inst.free_fmu_state(&mut h))
                 } else {
-                    let i = self.rng.gen_range(0..slot.saved.len());
+                    let i = self.d.rng.gen_range(0..slot.saved.len());
                     let mut h = slot.saved[i].handle;
                     let s = slot.inst.free_fmu_state(&mut h);
                     if s == OK {
@@ -444,17 +382,17 @@ impl Fuzzer<'_> {
             }
             77..=80 => {
                 if let (Some((bytes, track, time)), true) =
-                    (slot.bytes.clone(), self.rng.gen_bool(0.6))
+                    (slot.bytes.clone(), self.d.rng.gen_bool(0.6))
                 {
                     let mut b = bytes;
-                    let mutated = self.rng.gen_bool(0.5) && !b.is_empty();
+                    let mutated = self.d.rng.gen_bool(0.5) && !b.is_empty();
                     if mutated {
-                        for _ in 0..self.rng.gen_range(1..4) {
-                            let k = self.rng.gen_range(0..b.len());
-                            b[k] = self.rng.gen();
+                        for _ in 0..self.d.rng.gen_range(1..4) {
+                            let k = self.d.rng.gen_range(0..b.len());
+                            b[k] = self.d.rng.gen();
                         }
-                        if self.rng.gen_bool(0.3) {
-                            b.truncate(self.rng.gen_range(0..b.len()));
+                        if self.d.rng.gen_bool(0.3) {
+                            b.truncate(self.d.rng.gen_range(0..b.len()));
                         }
                     }
                     let (s, st) = slot.inst.deserialize(&b);
@@ -483,7 +421,7 @@ impl Fuzzer<'_> {
             }
             81..=89 => {
                 // Any function with plausible arguments (Model Exchange and clock ones too).
-                let (name, _, call) = self.table[self.rng.gen_range(0..self.table.len())];
+                let (name, _, call) = self.table[self.d.rng.gen_range(0..self.table.len())];
                 let s = call(u, slot.inst.c);
                 match (name, s, slot.track) {
                     ("fmi3EnterInitializationMode", OK | 1, _) => slot.time = 0.0,
@@ -495,29 +433,30 @@ impl Fuzzer<'_> {
             90..=93 => {
                 // A handle of the other unit, or a bogus one: rejected, and nobody logs.
                 let (fu, fc) = foreign;
-                let h = if self.rng.gen_bool(0.5) && fu != u.id {
+                let h = if self.d.rng.gen_bool(0.5) && fu != u.id {
                     fc
                 } else {
-                    (self.rng.gen::<usize>() & !0xf) as Handle
+                    (self.d.rng.gen::<usize>() & !0xf) as Handle
                 };
-                let (name, _, call) = self.table[self.rng.gen_range(0..self.table.len())];
+                let (name, _, call) = self.table[self.d.rng.gen_range(0..self.table.len())];
                 let s = call(u, h);
-                self.count(s);
-                self.check("foreign or bogus handle rejected", s == ERROR, || {
-                    format!("{} {name} gave {s}", u.id)
-                });
-                self.check(
+                self.d.count(s);
+                self.d
+                    .check("foreign or bogus handle rejected", s == ERROR, || {
+                        format!("{} {name} gave {s}", u.id)
+                    });
+                self.d.check(
                     "no log for a foreign handle",
                     slot.inst.log.len() == before,
                     || "a live instance logged".into(),
                 );
-                self.op += 1;
+                self.d.op += 1;
                 return;
             }
             94..=95 => {
                 let names = ["logAll", "logEvents", "logStatusError", "bogus"];
-                let n = names[self.rng.gen_range(0..names.len())];
-                let on = self.rng.gen_bool(0.5);
+                let n = names[self.d.rng.gen_range(0..names.len())];
+                let on = self.d.rng.gen_bool(0.5);
                 ("fmi3SetDebugLogging", slot.inst.set_debug_logging(on, n))
             }
             _ => {
@@ -527,13 +466,13 @@ impl Fuzzer<'_> {
                 }
                 // A second free of a freed handle is a call with an unknown handle: nothing
                 // happens (checked by the calls that follow on this slot).
-                self.count(OK);
-                self.op += 1;
+                self.d.count(OK);
+                self.d.op += 1;
                 return;
             }
         };
         self.after(slot, name, s, before);
-        self.op += 1;
+        self.d.op += 1;
     }
 }
 
@@ -546,17 +485,20 @@ pub fn run(seed: u64, sequences: u64, progress: bool) -> Stats {
             eprintln!("FUZZ-SEQ fmi3 seed={seed} seq={seq}");
         }
         let mut f = Fuzzer {
-            rng: ChaCha8Rng::seed_from_u64(seed.wrapping_mul(0x2545_f491_4f6c_dd1d) ^ seq),
-            stats: &mut stats,
+            d: Draws {
+                rng: ChaCha8Rng::seed_from_u64(seed.wrapping_mul(0x2545_f491_4f6c_dd1d) ^ seq),
+                stats: &mut stats,
+                tag: "fmi3 ",
+                seed,
+                seq,
+                op: 0,
+            },
             table: functions(),
-            seed,
-            seq,
-            op: 0,
         };
-        let n_inst = f.rng.gen_range(1..=3);
+        let n_inst = f.d.rng.gen_range(1..=3);
         let mut slots: Vec<Slot<'_>> = (0..n_inst)
             .map(|k| {
-                let u = units[f.rng.gen_range(0..2)];
+                let u = units[f.d.rng.gen_range(0..2)];
                 Slot {
                     inst: u.instantiate(&format!("fuzz3-{seq}-{k}"), false),
                     track: Track::Live(St3::Instantiated),
@@ -566,20 +508,20 @@ pub fn run(seed: u64, sequences: u64, progress: bool) -> Stats {
                 }
             })
             .collect();
-        f.stats.executions += n_inst as u64;
+        f.d.stats.executions += n_inst as u64;
         let other = if slots[0].inst.unit.id == units[0].id {
             units[1]
         } else {
             units[0]
         };
         let foreign = other.instantiate("foreign3", false);
-        let ops = f.rng.gen_range(1..=MAX_OPS);
+        let ops = f.d.rng.gen_range(1..=MAX_OPS);
         for _ in 0..ops {
             f.op(&mut slots, (other.id, foreign.c));
         }
         // The foreign instance must be untouched: still Instantiated, nothing logged.
         let foreign_ok = foreign.log.is_empty() && foreign.enter() == OK;
-        f.check("other unit's instance untouched", foreign_ok, || {
+        f.d.check("other unit's instance untouched", foreign_ok, || {
             format!("{:?}", foreign.messages())
         });
         stats.sequences += 1;

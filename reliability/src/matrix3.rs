@@ -449,14 +449,16 @@ impl Healthy3 {
 
     /// Error or fatal messages the bystander received (there must be none).
     pub fn errors(&self) -> Vec<String> {
-        self.plant
-            .log
-            .records()
-            .into_iter()
-            .chain(self.controller.log.records())
-            .filter(|r| r.status >= ERROR)
-            .map(|r| r.message)
-            .collect()
+        crate::misuse::error_messages(&[&self.plant.log, &self.controller.log])
+    }
+
+    /// Whether an undisturbed run of as many steps gives the same trace, bit for bit.
+    pub fn undisturbed(&self) -> bool {
+        let mut reference = Healthy3::new("reference3");
+        for _ in 0..self.trace.len() {
+            reference.step();
+        }
+        reference.trace == self.trace
     }
 }
 
@@ -582,15 +584,10 @@ pub fn run() -> Matrix3 {
             });
         }
     }
-    let n = healthy.trace.len();
-    let mut reference = Healthy3::new("reference3");
-    for _ in 0..n {
-        reference.step();
-    }
     Matrix3 {
-        bystander_equal: reference.trace == healthy.trace,
+        bystander_equal: healthy.undisturbed(),
         bystander_errors: healthy.errors(),
-        bystander_steps: n,
+        bystander_steps: healthy.trace.len(),
         rows,
     }
 }

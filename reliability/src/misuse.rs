@@ -154,6 +154,15 @@ pub struct Healthy {
     pub trace: Vec<Vec<f64>>,
 }
 
+/// The Error and Fatal messages in `logs`.
+pub fn error_messages(logs: &[&Log]) -> Vec<String> {
+    logs.iter()
+        .flat_map(|l| l.records())
+        .filter(|r| r.status >= ERROR)
+        .map(|r| r.message)
+        .collect()
+}
+
 /// Communication step of the bystander.
 pub const H: f64 = 0.02;
 
@@ -209,14 +218,7 @@ impl Healthy {
 
     /// Error or fatal messages the bystander received (there must be none).
     pub fn errors(&self) -> Vec<String> {
-        self.plant
-            .log
-            .records()
-            .into_iter()
-            .chain(self.controller.log.records())
-            .filter(|r| r.status >= ERROR)
-            .map(|r| r.message)
-            .collect()
+        error_messages(&[&self.plant.log, &self.controller.log])
     }
 
     /// An undisturbed run of `n` steps.
@@ -233,7 +235,8 @@ impl Healthy {
 // Recording
 // ---------------------------------------------------------------------------------------------
 
-fn shorten(s: &str, n: usize) -> String {
+/// `s` cut to `n` characters (an ellipsis marks the cut).
+pub fn shorten(s: &str, n: usize) -> String {
     if s.chars().count() <= n {
         s.to_string()
     } else {
@@ -320,47 +323,67 @@ impl Recorder {
         logs: &[&Log],
         needle: &str,
     ) {
-        let messages: Vec<String> = logs
-            .iter()
-            .flat_map(|l| l.records())
-            .map(|r| {
-                assert_eq!(r.format, "%s", "the message format must be \"%s\"");
-                r.message
-            })
-            .collect();
-        let hit = if needle.is_empty() {
-            None
-        } else {
-            messages.iter().find(|m| m.contains(needle))
-        };
-        // Without a needle, nothing of status Warning or worse may have been logged (events of
-        // the instances' own initialization are fine).
-        let message_ok = if needle.is_empty() {
-            logs.iter()
-                .flat_map(|l| l.records())
-                .all(|r| r.status < abi::WARNING)
-        } else {
-            hit.is_some()
-        };
-        let excerpt = match (hit, messages.first()) {
-            (Some(m), _) => shorten(m, 110),
-            (None, Some(m)) => shorten(m, 110),
-            (None, None) => "— (nothing logged)".into(),
-        };
-        for l in logs {
-            l.clear();
+        // FMI 2's logger is variadic: the units pass every message as data behind "%s".
+        for r in logs.iter().flat_map(|l| l.records()) {
+            assert_eq!(r.format, "%s", "the message format must be \"%s\"");
         }
-        self.results.push(CaseResult {
-            unit: u.id,
-            case: case.into(),
-            call: call.into(),
-            expected,
-            got,
-            needle: needle.into(),
-            excerpt,
-            pass: status_ok && message_ok,
-        });
+        self.results.push(judge(
+            u.id, case, call, expected, got, status_ok, logs, needle,
+        ));
         self.healthy.step();
+    }
+}
+
+/// One case's verdict from what the call returned and logged: the status (or outcome) must be
+/// the expected one and a message in `logs` must contain `needle` (with no needle, nothing of
+/// status Warning or worse may have been logged). The logs are cleared for the next case.
+#[allow(clippy::too_many_arguments)]
+pub fn judge(
+    unit: &'static str,
+    case: &str,
+    call: &str,
+    expected: String,
+    got: String,
+    status_ok: bool,
+    logs: &[&Log],
+    needle: &str,
+) -> CaseResult {
+    let messages: Vec<String> = logs
+        .iter()
+        .flat_map(|l| l.records())
+        .map(|r| r.message)
+        .collect();
+    let hit = if needle.is_empty() {
+        None
+    } else {
+        messages.iter().find(|m| m.contains(needle))
+    };
+    // Without a needle, nothing of status Warning or worse may have been logged (events of
+    // the instances' own initialization are fine).
+    let message_ok = if needle.is_empty() {
+        logs.iter()
+            .flat_map(|l| l.records())
+            .all(|r| r.status < abi::WARNING)
+    } else {
+        hit.is_some()
+    };
+    let excerpt = match (hit, messages.first()) {
+        (Some(m), _) => shorten(m, 110),
+        (None, Some(m)) => shorten(m, 110),
+        (None, None) => "— (nothing logged)".into(),
+    };
+    for l in logs {
+        l.clear();
+    }
+    CaseResult {
+        unit,
+        case: case.into(),
+        call: call.into(),
+        expected,
+        got,
+        needle: needle.into(),
+        excerpt,
+        pass: status_ok && message_ok,
     }
 }
 

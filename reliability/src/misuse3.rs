@@ -14,7 +14,7 @@ use std::ptr;
 use crate::abi::{self, status_name, Log};
 use crate::abi3::{self, Handle, Unit, ERROR, OK};
 use crate::matrix3::{in_state, Healthy3, St3};
-use crate::misuse::{bad_waypoints, CaseResult};
+use crate::misuse::{bad_waypoints, judge, shorten, CaseResult};
 
 /// `fmi3Discard`.
 const DISCARD: c_int = 2;
@@ -24,18 +24,9 @@ struct Recorder3 {
     healthy: Healthy3,
 }
 
-fn shorten(s: &str, n: usize) -> String {
-    if s.chars().count() <= n {
-        s.to_string()
-    } else {
-        let t: String = s.chars().take(n).collect();
-        format!("{t}…")
-    }
-}
-
 impl Recorder3 {
-    #[allow(clippy::too_many_arguments)]
     /// Record a call: `expected` and `got` as text, the logs it could have written to.
+    #[allow(clippy::too_many_arguments)]
     fn push(
         &mut self,
         u: &Unit,
@@ -46,38 +37,17 @@ impl Recorder3 {
         logs: &[&Log],
         needle: &str,
     ) {
-        let messages: Vec<String> = logs
-            .iter()
-            .flat_map(|l| l.records())
-            .map(|r| r.message)
-            .collect();
-        let hit = messages
-            .iter()
-            .find(|m| !needle.is_empty() && m.contains(needle));
-        let message_ok = if needle.is_empty() {
-            logs.iter()
-                .flat_map(|l| l.records())
-                .all(|r| r.status < abi::WARNING)
-        } else {
-            hit.is_some()
-        };
-        let excerpt = match (hit, messages.first()) {
-            (Some(m), _) | (None, Some(m)) => shorten(m, 110),
-            (None, None) => "— (nothing logged)".into(),
-        };
-        for l in logs {
-            l.clear();
-        }
-        self.results.push(CaseResult {
-            unit: u.id,
-            case: case.into(),
-            call: call.into(),
-            expected: expected.into(),
-            got: got.into(),
-            needle: needle.into(),
-            excerpt,
-            pass: expected == got && message_ok,
-        });
+        let ok = expected == got;
+        self.results.push(judge(
+            u.id,
+            case,
+            call,
+            expected.into(),
+            got.into(),
+            ok,
+            logs,
+            needle,
+        ));
         self.healthy.step();
     }
 
@@ -673,15 +643,10 @@ pub fn run() -> Report3 {
         stepping(&mut rec, u);
         fmu_states(&mut rec, u, other);
     }
-    let n = rec.healthy.trace.len();
-    let mut reference = Healthy3::new("reference3-misuse");
-    for _ in 0..n {
-        reference.step();
-    }
     Report3 {
-        bystander_equal: reference.trace == rec.healthy.trace,
+        bystander_equal: rec.healthy.undisturbed(),
         bystander_errors: rec.healthy.errors(),
-        bystander_steps: n,
+        bystander_steps: rec.healthy.trace.len(),
         cases: rec.results,
     }
 }

@@ -35,31 +35,24 @@ pub fn cases_table(cases: &[CaseResult]) -> String {
 /// The state matrix: one row per function, one column per state (plus NULL and freed handles).
 /// `E` = fmi2Error with the "Illegal call sequence" (or "Model Exchange is not supported")
 /// message as required, `·` = allowed by the standard (exercised by the other cases and the
-/// fuzzer), `✗` = wrong.
-pub fn matrix_table(rows: &[MatrixRow]) -> String {
+/// A state matrix as a markdown table: one row per (unit, function), one column per state and
+/// then the NULL and freed handles; `·` allowed (not called), `E` refused as required, `✗` wrong.
+fn grid<'r>(
+    states: &[&str],
+    rows: impl Iterator<Item = (&'r str, String, Vec<&'static str>)>,
+) -> String {
     let mut t = String::from("| unit | function |");
-    for st in St::ALL {
-        t.push_str(&format!(" {} |", st.name()));
+    for st in states {
+        t.push_str(&format!(" {st} |"));
     }
     t.push_str(" NULL | freed |\n|---|---|");
-    for _ in 0..St::ALL.len() + 2 {
+    for _ in 0..states.len() + 2 {
         t.push_str("---|");
     }
     t.push('\n');
-    for r in rows {
-        t.push_str(&format!(
-            "| {} | {} |",
-            r.unit.trim_start_matches("auv_"),
-            r.func.name()
-        ));
-        for c in &r.cells {
-            let mark = if c.allowed {
-                "·"
-            } else if c.pass {
-                "E"
-            } else {
-                "✗"
-            };
+    for (unit, func, marks) in rows {
+        t.push_str(&format!("| {} | {func} |", unit.trim_start_matches("auv_")));
+        for mark in marks {
             t.push_str(&format!(" {mark} |"));
         }
         t.push('\n');
@@ -67,37 +60,36 @@ pub fn matrix_table(rows: &[MatrixRow]) -> String {
     t
 }
 
+fn mark(called: bool, pass: bool) -> &'static str {
+    match (called, pass) {
+        (false, _) => "·",
+        (true, true) => "E",
+        (true, false) => "✗",
+    }
+}
+
+/// The FMI 2 state matrix as a markdown table.
+pub fn matrix_table(rows: &[MatrixRow]) -> String {
+    let states: Vec<&str> = St::ALL.iter().map(|s| s.name()).collect();
+    grid(
+        &states,
+        rows.iter().map(|r| {
+            let marks = r.cells.iter().map(|c| mark(!c.allowed, c.pass)).collect();
+            (r.unit, r.func.name(), marks)
+        }),
+    )
+}
+
 /// The FMI 3 state matrix as a markdown table.
 pub fn matrix3_table(rows: &[crate::matrix3::Row3]) -> String {
-    use crate::matrix3::St3;
-    let mut t = String::from("| unit | function |");
-    for st in St3::ALL {
-        t.push_str(&format!(" {} |", st.name()));
-    }
-    t.push_str(" NULL | freed |\n|---|---|");
-    for _ in 0..St3::ALL.len() + 2 {
-        t.push_str("---|");
-    }
-    t.push('\n');
-    for r in rows {
-        t.push_str(&format!(
-            "| {} | {} |",
-            r.unit.trim_start_matches("auv_"),
-            r.func
-        ));
-        for c in &r.cells {
-            let mark = if !c.tested() {
-                "·"
-            } else if c.pass {
-                "E"
-            } else {
-                "✗"
-            };
-            t.push_str(&format!(" {mark} |"));
-        }
-        t.push('\n');
-    }
-    t
+    let states: Vec<&str> = crate::matrix3::St3::ALL.iter().map(|s| s.name()).collect();
+    grid(
+        &states,
+        rows.iter().map(|r| {
+            let marks = r.cells.iter().map(|c| mark(c.tested(), c.pass)).collect();
+            (r.unit, r.func.to_string(), marks)
+        }),
+    )
 }
 
 /// Cells of the FMI 3 matrix that were called, and how many passed.
