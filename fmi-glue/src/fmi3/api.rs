@@ -255,6 +255,9 @@ pub unsafe fn instantiate_scheduled_execution<M: CoSimModel>(
     _logging_on: fmi3Boolean,
     environment: fmi3InstanceEnvironment,
     log_message: fmi3LogMessageCallback,
+    _clock_update: fmi3ClockUpdateCallback,
+    _lock_preemption: fmi3LockPreemptionCallback,
+    _unlock_preemption: fmi3UnlockPreemptionCallback,
 ) -> fmi3Instance {
     let logger = Logger::fmi3(log_message, environment, true);
     logger.status(

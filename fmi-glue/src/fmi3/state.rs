@@ -53,17 +53,16 @@ macro_rules! mask {
     ($($s:ident)|*) => { StateMask(0 $(| ModelState::$s as u16)*) };
 }
 
-/// The one list of FMI 3.0 functions: the instance-less ones, the ones that take an instance
-/// (C name `fmi3` + the variant name), the value types (a getter and a setter each) and the
-/// clock functions. It generates [`Fmi3Function`], [`Fmi3Function::name`] (used in the
-/// state-machine messages) and [`crate::fmi3::EXPORTED_FUNCTIONS`] (which the packager checks
-/// built binaries against and the tests check the export macro against).
+/// Builds [`Fmi3Function`], [`Fmi3Function::name`] (used in the state-machine messages) and
+/// [`crate::fmi3::EXPORTED_FUNCTIONS`] (which the packager checks built binaries against and the
+/// tests check the exports against) from the one function table, `fmi3/functions.rs`.
 macro_rules! fmi3_functions {
     (
-        without_instance: [$($free:ident),* $(,)?],
-        with_instance: [$($variant:ident),* $(,)?],
-        value_types: [$($ty:ident),* $(,)?],
-        clock: [$($clock:ident),* $(,)?] $(,)?
+        {}
+        free: [$($ftag:ident $free:ident ($($fp:ident : $ft:ty),* $(,)?) -> $fret:ty => $ftarget:ident;)*],
+        with_instance: [$($tag:ident $variant:ident = $cname:ident ($($p:ident : $t:ty),* $(,)?) -> $ret:ty => $how:tt;)*],
+        values: [$($vtag:ident $vname:ident ($($vp:ident : $vt:ty),* $(,)?) => $vhow:tt;)*],
+        clock: [$($clock:ident ($($cp:ident : $ct:ty),* $(,)?);)*] $(,)?
     ) => {
         /// Every FMI 3.0 function that takes an instance.
         #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -83,7 +82,7 @@ macro_rules! fmi3_functions {
             /// The C name, e.g. `fmi3DoStep`.
             pub fn name(self) -> &'static str {
                 match self {
-                    $(Fmi3Function::$variant => concat!("fmi3", stringify!($variant)),)*
+                    $(Fmi3Function::$variant => stringify!($cname),)*
                     Fmi3Function::Get(name) | Fmi3Function::Set(name) | Fmi3Function::Clock(name) => name,
                 }
             }
@@ -91,75 +90,17 @@ macro_rules! fmi3_functions {
 
         /// The names of every FMI 3.0 function [`crate::export_fmi3!`] exports.
         pub const EXPORTED_FUNCTIONS: &[&str] = &[
-            $(concat!("fmi3", stringify!($free)),)*
-            $(concat!("fmi3", stringify!($variant)),)*
-            $(concat!("fmi3Get", stringify!($ty)), concat!("fmi3Set", stringify!($ty)),)*
-            $(concat!("fmi3", stringify!($clock)),)*
+            $(stringify!($free),)*
+            $(stringify!($cname),)*
+            $(stringify!($vname),)*
+            $(stringify!($clock),)*
         ];
     };
 }
 
-fmi3_functions! {
-    without_instance: [
-        GetVersion,
-        InstantiateModelExchange,
-        InstantiateCoSimulation,
-        InstantiateScheduledExecution,
-    ],
-    with_instance: [
-        SetDebugLogging,
-        FreeInstance,
-        EnterInitializationMode,
-        ExitInitializationMode,
-        EnterEventMode,
-        Terminate,
-        Reset,
-        GetNumberOfVariableDependencies,
-        GetVariableDependencies,
-        GetFMUState,
-        SetFMUState,
-        FreeFMUState,
-        SerializedFMUStateSize,
-        SerializeFMUState,
-        DeserializeFMUState,
-        GetDirectionalDerivative,
-        GetAdjointDerivative,
-        EnterConfigurationMode,
-        ExitConfigurationMode,
-        EvaluateDiscreteStates,
-        UpdateDiscreteStates,
-        EnterContinuousTimeMode,
-        CompletedIntegratorStep,
-        SetTime,
-        SetContinuousStates,
-        GetContinuousStateDerivatives,
-        GetEventIndicators,
-        GetContinuousStates,
-        GetNominalsOfContinuousStates,
-        GetNumberOfEventIndicators,
-        GetNumberOfContinuousStates,
-        EnterStepMode,
-        GetOutputDerivatives,
-        DoStep,
-        ActivateModelPartition,
-    ],
-    value_types: [
-        Float32, Float64, Int8, UInt8, Int16, UInt16, Int32, UInt32, Int64, UInt64, Boolean, String,
-        Binary,
-    ],
-    clock: [
-        GetClock,
-        SetClock,
-        GetIntervalDecimal,
-        GetIntervalFraction,
-        GetShiftDecimal,
-        GetShiftFraction,
-        SetIntervalDecimal,
-        SetIntervalFraction,
-        SetShiftDecimal,
-        SetShiftFraction,
-    ],
-}
+pub(crate) use fmi3_functions;
+
+crate::__fmi3_function_table!(crate::fmi3::state::fmi3_functions {});
 
 const ANY: StateMask = mask!(
     Instantiated
