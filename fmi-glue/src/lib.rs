@@ -75,6 +75,7 @@ pub mod build_support;
 mod core;
 #[cfg(feature = "demo")]
 pub mod demo;
+mod exports;
 pub mod fmi2;
 pub mod fmi3;
 mod instance;

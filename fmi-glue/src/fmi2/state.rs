@@ -78,13 +78,16 @@ macro_rules! mask {
     ($($s:ident)|*) => { StateMask(0 $(| ModelState::$s as u16)*) };
 }
 
-/// The one list of FMI 2.0 functions: the instance-less ones, then every function that takes
-/// an instance (each C name is `fmi2` + the variant name). It generates [`Fmi2Function`], its
-/// names ([`Fmi2Function::name`], used in the state-machine messages), [`Fmi2Function::ALL`]
-/// and [`crate::fmi2::EXPORTED_FUNCTIONS`] (which the packager checks built binaries against
-/// and the tests check the export macro against).
+/// Builds [`Fmi2Function`], its names ([`Fmi2Function::name`], used in the state-machine
+/// messages), [`Fmi2Function::ALL`] and [`crate::fmi2::EXPORTED_FUNCTIONS`] (which the packager
+/// checks built binaries against and the tests check the exports against) from the one
+/// function table, `fmi2/functions.rs`.
 macro_rules! fmi2_functions {
-    (without_instance: [$($free:ident),*], with_instance: [$($variant:ident),* $(,)?] $(,)?) => {
+    (
+        {}
+        free: [$($ftag:ident $free:ident ($($fp:ident : $ft:ty),* $(,)?) -> $fret:ty => $ftarget:ident;)*],
+        with_instance: [$($tag:ident $variant:ident = $cname:ident ($($p:ident : $t:ty),* $(,)?) -> $ret:ty => $target:ident;)*] $(,)?
+    ) => {
         /// Every FMI 2.0 function that takes an instance.
         #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
         #[allow(missing_docs)]
@@ -99,65 +102,22 @@ macro_rules! fmi2_functions {
             /// The C name, e.g. `fmi2DoStep`.
             pub fn name(self) -> &'static str {
                 match self {
-                    $(Fmi2Function::$variant => concat!("fmi2", stringify!($variant))),*
+                    $(Fmi2Function::$variant => stringify!($cname)),*
                 }
             }
         }
 
         /// The names of every FMI 2.0 function [`crate::export_fmi2!`] exports.
         pub const EXPORTED_FUNCTIONS: &[&str] = &[
-            $(concat!("fmi2", stringify!($free)),)*
-            $(concat!("fmi2", stringify!($variant))),*
+            $(stringify!($free),)*
+            $(stringify!($cname)),*
         ];
     };
 }
 
-fmi2_functions! {
-    without_instance: [GetTypesPlatform, GetVersion, Instantiate],
-    with_instance: [
-        SetDebugLogging,
-        FreeInstance,
-        SetupExperiment,
-        EnterInitializationMode,
-        ExitInitializationMode,
-        Terminate,
-        Reset,
-        GetReal,
-        GetInteger,
-        GetBoolean,
-        GetString,
-        SetReal,
-        SetInteger,
-        SetBoolean,
-        SetString,
-        GetFMUstate,
-        SetFMUstate,
-        FreeFMUstate,
-        SerializedFMUstateSize,
-        SerializeFMUstate,
-        DeSerializeFMUstate,
-        GetDirectionalDerivative,
-        SetRealInputDerivatives,
-        GetRealOutputDerivatives,
-        DoStep,
-        CancelStep,
-        GetStatus,
-        GetRealStatus,
-        GetIntegerStatus,
-        GetBooleanStatus,
-        GetStringStatus,
-        EnterEventMode,
-        NewDiscreteStates,
-        EnterContinuousTimeMode,
-        CompletedIntegratorStep,
-        SetTime,
-        SetContinuousStates,
-        GetDerivatives,
-        GetEventIndicators,
-        GetContinuousStates,
-        GetNominalsOfContinuousStates,
-    ],
-}
+pub(crate) use fmi2_functions;
+
+crate::__fmi2_function_table!(crate::fmi2::state::fmi2_functions {});
 
 const ANY: StateMask = mask!(
     Instantiated

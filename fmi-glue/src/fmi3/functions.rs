@@ -510,76 +510,51 @@ macro_rules! __fmi3_exports_from_table {
         values: [$($vtag:ident $vname:ident ($($vp:ident : $vt:ty),* $(,)?) => $vhow:tt;)*],
         clock: [$($clock:ident ($($cp:ident : $ct:ty),* $(,)?);)*] $(,)?
     ) => {
-        $($crate::__fmi3_export_one!(@free $ftag $free ($($fp: $ft),*) $fret => $ftarget);)*
-        $($crate::__fmi3_export_one!($kind $tag $variant $cname ($($p: $t),*) $ret => $how);)*
-        $($crate::__fmi3_export_one!(@value $vtag $vname ($($vp: $vt),*) $vhow);)*
-        $($crate::__fmi3_export_one!(@clock $clock ($($cp: $ct),*));)*
+        $($crate::__fmi_export_one!($ftag $free ($($fp: $ft),*) $fret => $ftarget);)*
+        $($crate::__fmi3_export_entry!($kind $tag $variant $cname ($($p: $t),*) $ret => $how);)*
+        $($crate::__fmi3_export_entry!(@value $vtag $vname ($($vp: $vt),*) => $vhow);)*
+        $($crate::__fmi_export_one!(refuse $clock ($($cp: $ct),*) fmi3Status
+            => F::Clock(stringify!($clock)), "this FMU has no clocks");)*
     };
 }
 
-/// One exported symbol of the table.
+/// Which body an FMI 3 table entry gets.
 #[doc(hidden)]
 #[macro_export]
-macro_rules! __fmi3_export_one {
-    ($kind:ident call $v:ident $c:ident ($($p:ident : $t:ty),*) $ret:ty => $target:ident) => {
-        #[unsafe(no_mangle)]
-        pub unsafe extern "C" fn $c($($p: $t),*) -> $ret {
-            glue::guard_status(|| unsafe { glue::$target::<Model>($($p),*) })
-        }
+macro_rules! __fmi3_export_entry {
+    ($kind:ident call $v:ident $c:ident $params:tt $ret:ty => $target:ident) => {
+        $crate::__fmi_export_one!(call $c $params $ret => $target);
     };
-    ($kind:ident unit $v:ident $c:ident ($($p:ident : $t:ty),*) $ret:ty => $target:ident) => {
-        #[unsafe(no_mangle)]
-        pub unsafe extern "C" fn $c($($p: $t),*) {
-            glue::guard_unit(|| unsafe { glue::$target::<Model>($($p),*) })
-        }
+    ($kind:ident unit $v:ident $c:ident $params:tt $ret:ty => $target:ident) => {
+        $crate::__fmi_export_one!(unit $c $params $ret => $target);
     };
-    ($kind:ident unsupported $v:ident $c:ident ($p0:ident : $t0:ty $(, $p:ident : $t:ty)*) $ret:ty => $why:literal) => {
-        #[unsafe(no_mangle)]
-        pub unsafe extern "C" fn $c($p0: $t0 $(, $p: $t)*) -> $ret {
-            glue::guard_status(|| unsafe { glue::unsupported::<Model>($p0, F::$v, $why) })
-        }
+    ($kind:ident unsupported $v:ident $c:ident $params:tt $ret:ty => $why:literal) => {
+        $crate::__fmi_export_one!(refuse $c $params $ret => F::$v, $why);
     };
-    (model_exchange me $v:ident $c:ident ($($p:ident : $t:ty),*) $ret:ty => $target:ident) => {
-        $crate::__fmi3_export_one!(model_exchange call $v $c ($($p: $t),*) $ret => $target);
+    (model_exchange me $v:ident $c:ident $params:tt $ret:ty => $target:ident) => {
+        $crate::__fmi_export_one!(call $c $params $ret => $target);
     };
-    (cs_only me $v:ident $c:ident ($($p:ident : $t:ty),*) $ret:ty => $target:ident) => {
-        $crate::__fmi3_export_one!(cs_only unsupported $v $c ($($p: $t),*) $ret =>
-            "Model Exchange is not supported, this FMU implements Co-Simulation only");
+    (cs_only me $v:ident $c:ident $params:tt $ret:ty => $target:ident) => {
+        $crate::__fmi_export_one!(refuse $c $params $ret
+            => F::$v, "Model Exchange is not supported, this FMU implements Co-Simulation only");
     };
-    (@value $tag:ident $c:ident ($p0:ident : $t0:ty, $p1:ident : $t1:ty, $p2:ident : $t2:ty $(, $p:ident : $t:ty)*) $type_name:literal) => {
+    (@value get $c:ident ($p0:ident : $t0:ty, $p1:ident : $t1:ty, $p2:ident : $t2:ty $(, $p:ident : $t:ty)*) => $type_name:literal) => {
         #[unsafe(no_mangle)]
         pub unsafe extern "C" fn $c($p0: $t0, $p1: $t1, $p2: $t2 $(, $p: $t)*) -> fmi3Status {
             glue::guard_status(|| unsafe {
-                glue::unused_type::<Model>($p0, $crate::__fmi3_export_one!(@fn $tag $c), $type_name, $p1, $p2)
+                glue::unused_type::<Model>($p0, F::Get(stringify!($c)), $type_name, $p1, $p2)
             })
         }
     };
-    (@value $tag:ident $c:ident ($($p:ident : $t:ty),*) $target:ident) => {
+    (@value set $c:ident ($p0:ident : $t0:ty, $p1:ident : $t1:ty, $p2:ident : $t2:ty $(, $p:ident : $t:ty)*) => $type_name:literal) => {
         #[unsafe(no_mangle)]
-        pub unsafe extern "C" fn $c($($p: $t),*) -> fmi3Status {
-            glue::guard_status(|| unsafe { glue::$target::<Model>($($p),*) })
-        }
-    };
-    (@free const $c:ident () $ret:ty => $target:ident) => {
-        #[unsafe(no_mangle)]
-        pub extern "C" fn $c() -> $ret {
-            glue::guard_const_ptr(glue::$target)
-        }
-    };
-    (@free instance $c:ident ($($p:ident : $t:ty),*) $ret:ty => $target:ident) => {
-        #[unsafe(no_mangle)]
-        pub unsafe extern "C" fn $c($($p: $t),*) -> $ret {
-            glue::guard_ptr(|| unsafe { glue::$target::<Model>($($p),*) })
-        }
-    };
-    (@fn get $c:ident) => { F::Get(stringify!($c)) };
-    (@fn set $c:ident) => { F::Set(stringify!($c)) };
-    (@clock $c:ident ($p0:ident : $t0:ty $(, $p:ident : $t:ty)*)) => {
-        #[unsafe(no_mangle)]
-        pub unsafe extern "C" fn $c($p0: $t0 $(, $p: $t)*) -> fmi3Status {
+        pub unsafe extern "C" fn $c($p0: $t0, $p1: $t1, $p2: $t2 $(, $p: $t)*) -> fmi3Status {
             glue::guard_status(|| unsafe {
-                glue::unsupported::<Model>($p0, F::Clock(stringify!($c)), "this FMU has no clocks")
+                glue::unused_type::<Model>($p0, F::Set(stringify!($c)), $type_name, $p1, $p2)
             })
         }
+    };
+    (@value $tag:ident $c:ident $params:tt => $target:ident) => {
+        $crate::__fmi_export_one!(call $c $params fmi3Status => $target);
     };
 }
