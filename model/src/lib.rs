@@ -43,6 +43,7 @@ pub mod open_loop;
 pub mod physics;
 #[doc(hidden)]
 pub mod reference;
+pub mod sensors;
 pub mod trajectory;
 pub mod vehicle;
 

@@ -10,6 +10,7 @@
 
 use crate::control::{Command, Controller, Diagnostics};
 use crate::physics::{index, Current, State, Vehicle};
+use crate::sensors::{SensorConfig, Sensors};
 
 /// The default mission flown as the paper does: accelerate over 50 s to 1.5 m/s, then keep
 /// that speed (continuing straight past the last waypoint).
@@ -18,19 +19,7 @@ pub fn default_trajectory() -> crate::trajectory::Trajectory {
         .with_end_of_path(crate::trajectory::EndOfPath::Continue)
 }
 
-/// Gaussian sensor noise (standard deviations) added to the state the controller sees.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct SensorNoise {
-    /// Position (m).
-    pub position: f64,
-    /// Euler angles (rad).
-    pub attitude: f64,
-    /// Linear velocity (m/s).
-    pub velocity: f64,
-    /// Angular rate (rad/s).
-    pub rate: f64,
-    pub seed: u64,
-}
+pub use crate::sensors::{Gaussian, SensorNoise};
 
 /// One mission's settings.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -103,79 +92,45 @@ pub struct MissionLog {
     pub failure: Option<String>,
 }
 
-/// Small deterministic Gaussian generator (xorshift + Box–Muller) so noise needs no extra
-/// dependency and is identical in every engine given the seed.
-#[derive(Debug, Clone)]
-pub struct Gaussian {
-    state: u64,
-    spare: Option<f64>,
-}
-
-impl Gaussian {
-    pub fn new(seed: u64) -> Self {
-        Self {
-            state: seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1,
-            spare: None,
-        }
-    }
-
-    fn uniform(&mut self) -> f64 {
-        // xorshift64*
-        let mut x = self.state;
-        x ^= x >> 12;
-        x ^= x << 25;
-        x ^= x >> 27;
-        self.state = x;
-        let bits = x.wrapping_mul(0x2545_F491_4F6C_DD1D) >> 11;
-        (bits as f64 + 0.5) / (1u64 << 53) as f64
-    }
-
-    /// A standard normal sample.
-    pub fn sample(&mut self) -> f64 {
-        if let Some(s) = self.spare.take() {
-            return s;
-        }
-        let (u1, u2) = (self.uniform(), self.uniform());
-        let r = (-2.0 * u1.ln()).sqrt();
-        let (s, c) = (std::f64::consts::TAU * u2).sin_cos();
-        self.spare = Some(r * s);
-        r * c
-    }
-}
-
 /// Runs one mission. A plant or controller error ends it early and is recorded in
 /// [`MissionLog::failure`] (the samples up to then are kept).
 pub fn run(plant: &Vehicle, controller: &mut Controller, config: &MissionConfig) -> MissionLog {
+    run_with_sensors(
+        plant,
+        controller,
+        config,
+        config.noise.map(SensorConfig::from_noise).as_ref(),
+    )
+}
+
+/// [`run`] with the controller reading the state through `sensors` ([`crate::sensors`]; `None`:
+/// the true state). `config.noise` is not used.
+pub fn run_with_sensors(
+    plant: &Vehicle,
+    controller: &mut Controller,
+    config: &MissionConfig,
+    sensors: Option<&SensorConfig>,
+) -> MissionLog {
     let n = (config.duration / config.step).round() as usize;
     let mut x = config.initial_state;
     let mut samples = Vec::with_capacity(n + 1);
-    let mut noise = config.noise.map(|s| (s, Gaussian::new(s.seed)));
+    let fail = |samples, t: f64, e: &dyn std::fmt::Display| MissionLog {
+        samples,
+        failure: Some(format!("t = {t:.2} s: {e}")),
+    };
+    let mut sensors = match sensors.map(|c| Sensors::new(*c, 0.0)).transpose() {
+        Ok(s) => s,
+        Err(e) => return fail(samples, 0.0, &e),
+    };
     for k in 0..=n {
         let t = k as f64 * config.step;
-        let measured = match noise.as_mut() {
+        let measured = match &sensors {
             None => x,
-            Some((s, g)) => {
-                let mut m = x;
-                for (i, v) in m.iter_mut().enumerate() {
-                    let sigma = match i {
-                        0..=2 => s.position,
-                        3..=5 => s.attitude,
-                        6..=8 => s.velocity,
-                        _ => s.rate,
-                    };
-                    *v += sigma * g.sample();
-                }
-                m
-            }
+            Some(s) => s.output(&x).value,
         };
         let (command, diagnostics) = match controller.output(t, &measured) {
             Ok(out) => out,
-            Err(e) => {
-                return MissionLog {
-                    samples,
-                    failure: Some(format!("t = {t:.2} s: {e}")),
-                }
-            }
+            Err(e) => return fail(samples, t, &e),
         };
         samples.push(Sample {
             time: t,
@@ -186,6 +141,11 @@ pub fn run(plant: &Vehicle, controller: &mut Controller, config: &MissionConfig)
         if k == n {
             break;
         }
+        if let Some(s) = sensors.as_mut() {
+            if let Err(e) = s.step(t, config.step, &x) {
+                return fail(samples, t, &e);
+            }
+        }
         match plant.integrate(
             &x,
             &command.as_array(),
@@ -194,18 +154,10 @@ pub fn run(plant: &Vehicle, controller: &mut Controller, config: &MissionConfig)
             config.plant_step,
         ) {
             Ok(next) => x = next,
-            Err(e) => {
-                return MissionLog {
-                    samples,
-                    failure: Some(format!("t = {t:.2} s: {e}")),
-                }
-            }
+            Err(e) => return fail(samples, t, &e),
         }
         if let Err(e) = controller.advance(config.step) {
-            return MissionLog {
-                samples,
-                failure: Some(format!("t = {t:.2} s: {e}")),
-            };
+            return fail(samples, t, &e);
         }
     }
     MissionLog {
