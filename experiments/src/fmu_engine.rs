@@ -1,9 +1,11 @@
 //! The engine that flies each case through the packaged FMUs (`target/fmu/*.fmu`) in the
-//! project's Rust master ([`runner`], on fmi-rs), so the paper's plots come from the real units.
+//! project's Rust master ([`runner`]), so the paper's plots come from the real units.
 //!
-//! The master has no place to inject sensor noise between the units, so cases with noise run
-//! in the pure-Rust loop instead ([`crate::rust_engine`]); without noise the two loops agree to
-//! about 1e-11 (`tests/tests/fmu_closed_loop.rs`).
+//! A case without sensor noise is plant → controller (two units); a case with noise (E4) puts
+//! the sensor unit `auv_sensors` between them (three units, wired by [`connect_system`]: the
+//! controller's `x` is fed by the sensors' `measured_x`), configured with the case's noise, so
+//! the controller sees the same readings as in the pure-Rust loop ([`model::sensors`], the same
+//! seed). The pure-Rust loop stays the cross-check (`tests/tests/fmu_sensors.rs`).
 
 use std::path::{Path, PathBuf};
 
@@ -11,36 +13,64 @@ use model::control::{Command, ControllerParams, Diagnostics};
 use model::guidance::wrap_to_pi;
 use model::mission::{MissionConfig, MissionLog, Sample};
 use model::physics::STATE_NAMES;
+use model::sensors::SensorConfig;
 use model::trajectory::PathErrors;
-use runner::{connect_by_name, Master, Trajectory, Unit};
+use runner::{connect_system, Master, Trajectory, Unit};
 
 use crate::{trajectory, Case};
 
 const STEP: f64 = 0.02;
 
-/// An engine over the FMUs in `dir` (`auv_plant.fmu`, `auv_controller.fmu`).
+/// An engine over the FMUs in `dir` (`auv_plant.fmu`, `auv_controller.fmu`, `auv_sensors.fmu`).
 pub struct FmuEngine {
     plant: PathBuf,
     controller: PathBuf,
+    sensors: PathBuf,
+}
+
+/// Sets the sensor unit's parameters to `config` (per-channel parameters, `preset` 0).
+pub fn configure_sensors(unit: &mut Unit, config: &SensorConfig) -> Result<(), String> {
+    let e = |e: runner::RunnerError| e.to_string();
+    unit.set_integer("preset", 0).map_err(e)?;
+    let (low, high) = config.seed_halves();
+    unit.set_integer("seed", low).map_err(e)?;
+    unit.set_integer("seed_high", high).map_err(e)?;
+    for (name, value) in config.named_values() {
+        unit.set_real(&name, value).map_err(e)?;
+    }
+    Ok(())
 }
 
 impl FmuEngine {
     pub fn new(dir: &Path) -> Result<Self, String> {
         let plant = dir.join("auv_plant.fmu");
         let controller = dir.join("auv_controller.fmu");
-        for p in [&plant, &controller] {
+        let sensors = dir.join("auv_sensors.fmu");
+        for p in [&plant, &controller, &sensors] {
             if !p.exists() {
                 return Err(format!("{} is missing: run `cargo xtask fmu`", p.display()));
             }
         }
-        Ok(Self { plant, controller })
+        Ok(Self {
+            plant,
+            controller,
+            sensors,
+        })
     }
 
-    /// One case through the FMUs (noise cases through the pure-Rust loop, see the module docs).
+    /// One case through the FMUs: with the sensor unit between plant and controller when the
+    /// case has sensor noise.
     pub fn run(&self, case: &Case) -> Result<MissionLog, String> {
-        if case.noise.is_some() {
-            return crate::rust_engine(case);
-        }
+        self.run_with_sensors(case, case.noise.map(SensorConfig::from_noise).as_ref())
+    }
+
+    /// One case through the FMUs, with the sensor unit configured as `sensors` between plant and
+    /// controller (`None`: plant → controller directly; the case's own noise is not used).
+    pub fn run_with_sensors(
+        &self,
+        case: &Case,
+        sensors: Option<&SensorConfig>,
+    ) -> Result<MissionLog, String> {
         let e = |e: runner::RunnerError| e.to_string();
         let mut plant = Unit::load(&self.plant, "plant").map_err(e)?;
         let mut controller = Unit::load(&self.controller, "controller").map_err(e)?;
@@ -66,8 +96,14 @@ impl FmuEngine {
         controller
             .set_integer("model_error_pattern", case.model_error_pattern.to_integer())
             .map_err(e)?;
-        let connections = connect_by_name(&plant, &controller);
-        let mut master = Master::new(vec![plant, controller], connections).map_err(e)?;
+        let mut units = vec![plant, controller];
+        if let Some(config) = sensors {
+            let mut unit = Unit::load(&self.sensors, "sensors").map_err(e)?;
+            configure_sensors(&mut unit, config)?;
+            units.push(unit);
+        }
+        let connections = connect_system(&units.iter().collect::<Vec<_>>());
+        let mut master = Master::new(units, connections).map_err(e)?;
         let mut rec = Trajectory::new(master.columns().to_vec());
         let result = master.run(0.0, case.duration, STEP, &mut rec);
         let samples = samples(&rec)?;

@@ -73,14 +73,9 @@ pub const QUICK_DURATION: f64 = 150.0;
 /// instead of ~200 MB; the plots and metrics always use every sample.
 pub const DEFAULT_CSV_EVERY: usize = 5;
 
-/// The sensor noise of E4.
-pub const E4_NOISE: SensorNoise = SensorNoise {
-    position: 0.1,
-    attitude: 0.5 * std::f64::consts::PI / 180.0,
-    velocity: 0.02,
-    rate: 0.2 * std::f64::consts::PI / 180.0,
-    seed: 42,
-};
+/// The sensor noise of E4 (defined with the sensor model, which the sensor unit's `preset` 1
+/// also uses).
+pub const E4_NOISE: SensorNoise = model::sensors::E4_NOISE;
 
 /// One closed-loop mission: a scenario flown with one law.
 #[derive(Debug, Clone, PartialEq)]

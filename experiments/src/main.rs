@@ -27,8 +27,8 @@ the results table to DIR/results.md.
   --command TEXT      the regeneration command printed at the top of the table
                       (default: the command line of this run)
   --fmu DIR           fly the cases through DIR/auv_plant.fmu and DIR/auv_controller.fmu in
-                      the Rust FMI master (noise cases stay in the pure-Rust loop);
-                      default: the pure-Rust loop
+                      the Rust FMI master, with DIR/auv_sensors.fmu between them for the
+                      noise cases (E4); default: the pure-Rust loop
   -h, --help          this text
 
 Plots need a TrueType font: EXPERIMENTS_FONT=/path/to/font.ttf, else DejaVu Sans from the

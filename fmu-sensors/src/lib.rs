@@ -324,19 +324,9 @@ pub struct SensorUnit {
 }
 
 impl SensorUnit {
-    /// The seed from its two halves.
-    pub fn seed_of(low: i32, high: i32) -> u64 {
-        ((high as u32 as u64) << 32) | low as u32 as u64
-    }
-
-    /// The two halves (`seed`, `seed_high`) of a 64-bit seed.
-    pub fn seed_halves(seed: u64) -> (i32, i32) {
-        (seed as u32 as i32, (seed >> 32) as u32 as i32)
-    }
-
     /// The configuration the parameters give.
     fn config(&self) -> Result<SensorConfig, String> {
-        let seed = Self::seed_of(self.seed, self.seed_high);
+        let seed = SensorConfig::seed_of(self.seed, self.seed_high);
         if self.preset != 0 {
             return Preset::from_number(self.preset)
                 .map(|p| p.config(seed))
@@ -606,6 +596,17 @@ mod tests {
                 );
             }
         }
+        let named: Vec<String> = SensorConfig::IDEAL
+            .named_values()
+            .into_iter()
+            .map(|(n, _)| n)
+            .collect();
+        let rows: Vec<&str> = ROWS
+            .iter()
+            .filter(|r| matches!(r.slot, Slot::Channel(..)))
+            .map(|r| r.variable.name)
+            .collect();
+        assert_eq!(named, rows);
         let inputs: Vec<_> = VARIABLES
             .iter()
             .filter(|v| v.causality == fmi_glue::Causality::Input)
@@ -653,15 +654,13 @@ mod tests {
         custom.channels[4].dropout = 0.3;
         custom.channels[8].latency = 0.06;
         let mut by_params = SensorUnit::new();
-        let (lo, hi) = SensorUnit::seed_halves(custom.seed);
+        let (lo, hi) = custom.seed_halves();
         by_params.set_integer(vr::SEED, lo).unwrap();
         by_params.set_integer(vr::SEED_HIGH, hi).unwrap();
-        for i in 0..N_CHANNELS {
-            for (j, v) in custom.channels[i].to_array().into_iter().enumerate() {
-                by_params
-                    .set_real(vr::CHANNELS + (N_FIELDS * i + j) as u32, v)
-                    .unwrap();
-            }
+        // By name, as a master does (the model's names are the table's).
+        for (name, v) in custom.named_values() {
+            let row = ROWS.iter().find(|r| r.variable.name == name).unwrap();
+            by_params.set_real(row.variable.value_reference, v).unwrap();
         }
         let mut e4 = SensorUnit::new();
         e4.set_integer(vr::PRESET, 1).unwrap();
@@ -722,9 +721,12 @@ mod tests {
         assert!(e.contains("psi_white"), "{e}");
         assert!(u.set_integer(vr::PRESET, 3).is_err());
         assert!(u.set_real(vr::INPUTS, f64::NAN).is_err());
-        assert_eq!(SensorUnit::seed_of(-1, 0), 0xffff_ffff);
-        let s = 0xdead_beef_0123_4567u64;
-        let (lo, hi) = SensorUnit::seed_halves(s);
-        assert_eq!(SensorUnit::seed_of(lo, hi), s);
+        assert_eq!(SensorConfig::seed_of(-1, 0), 0xffff_ffff);
+        let c = SensorConfig {
+            seed: 0xdead_beef_0123_4567,
+            ..SensorConfig::IDEAL
+        };
+        let (lo, hi) = c.seed_halves();
+        assert_eq!(SensorConfig::seed_of(lo, hi), c.seed);
     }
 }

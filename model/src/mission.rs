@@ -128,7 +128,15 @@ pub fn run_with_sensors(
             None => x,
             Some(s) => s.output(&x).value,
         };
-        let (command, diagnostics) = match controller.output(t, &measured) {
+        // The controller's clock as a co-simulation unit keeps it: the previous point plus the
+        // step (which can differ from `k h` in the last bit), so that this loop and the FMUs in
+        // a master give the same numbers bit for bit.
+        let t_controller = if k == 0 {
+            t
+        } else {
+            (k - 1) as f64 * config.step + config.step
+        };
+        let (command, diagnostics) = match controller.output(t_controller, &measured) {
             Ok(out) => out,
             Err(e) => return fail(samples, t, &e),
         };

@@ -155,9 +155,7 @@ impl Channel {
         ];
         for (field, v) in nonneg {
             if !(v.is_finite() && v >= 0.0) {
-                return Err(format!(
-                    "`{name}_{field}` must be finite and >= 0, got {v}"
-                ));
+                return Err(format!("`{name}_{field}` must be finite and >= 0, got {v}"));
             }
         }
         if !self.bias.is_finite() {
@@ -299,6 +297,29 @@ impl SensorConfig {
             ],
             seed,
         }
+    }
+
+    /// The per-channel values under their parameter names `<state>_<field>` (the sensor unit's
+    /// names, [`Channel::FIELDS`]), channel by channel.
+    pub fn named_values(&self) -> Vec<(String, f64)> {
+        let mut out = Vec::with_capacity(N_CHANNELS * Channel::FIELDS.len());
+        for (c, state) in self.channels.iter().zip(crate::physics::STATE_NAMES) {
+            for (field, v) in Channel::FIELDS.iter().zip(c.to_array()) {
+                out.push((format!("{state}_{field}"), v));
+            }
+        }
+        out
+    }
+
+    /// The seed as the sensor unit's two Integer parameters (`seed`, `seed_high`): the low and
+    /// the high 32 bits, each as a two's-complement `i32`.
+    pub const fn seed_halves(&self) -> (i32, i32) {
+        (self.seed as u32 as i32, (self.seed >> 32) as u32 as i32)
+    }
+
+    /// The seed from the two halves of [`SensorConfig::seed_halves`].
+    pub const fn seed_of(low: i32, high: i32) -> u64 {
+        ((high as u32 as u64) << 32) | low as u32 as u64
     }
 
     /// Every channel usable.
@@ -546,8 +567,7 @@ impl Sensors {
             for i in 0..N_CHANNELS {
                 if self.config.channels[i].rate > 0.0 {
                     let ti = self.instant(i, self.channels[i].next);
-                    if ti < end - SIMULTANEOUS
-                        && first.is_none_or(|(_, tf)| ti < tf - SIMULTANEOUS)
+                    if ti < end - SIMULTANEOUS && first.is_none_or(|(_, tf)| ti < tf - SIMULTANEOUS)
                     {
                         first = Some((i, ti));
                     }
@@ -868,7 +888,8 @@ mod tests {
         let c = SensorConfig::remus100(9);
         let mut a = Sensors::new(c, 0.0).unwrap();
         for k in 0..37 {
-            a.step(k as f64 * 0.02, 0.02, &input(k as f64 * 0.02)).unwrap();
+            a.step(k as f64 * 0.02, 0.02, &input(k as f64 * 0.02))
+                .unwrap();
         }
         let mut b = Sensors::from_words(c, &a.to_words()).unwrap();
         assert_eq!(a, b);

@@ -4,10 +4,12 @@
 //!   instantiated by our own FMI 2.0 loader (`fmi2`: callbacks owned by the instance, the
 //!   model description read with [`fmi_rs`]), with a logger that keeps
 //!   the FMU's messages (and echoes problems to stderr). Typed get/set by variable name.
-//! - [`connect_by_name`], [`Connection`]: output → input couplings.
+//! - [`connect_by_name`], [`connect_system`], [`Connection`]: output → input couplings (by
+//!   name; an input `n` prefers an output `measured_n`, so a sensor unit between plant and
+//!   controller wires itself in).
 //! - [`Master`]: the fixed-step master; [`Recorder`] receives the outputs at every
 //!   communication point, [`CsvWriter`] and [`Trajectory`] are two recorders.
-//! - The `cosim` binary: `cosim PLANT.fmu CONTROLLER.fmu --stop 400 --step 0.02 --out results.csv`.
+//! - The `cosim` binary: `cosim PLANT.fmu CONTROLLER.fmu [SENSORS.fmu] --stop 400 --step 0.02 --out results.csv`.
 //!
 //! # Master scheme: fixed-step Gauss–Seidel with feed-through
 //!
@@ -53,7 +55,10 @@ mod unit;
 
 pub use crate::csv::CsvWriter;
 pub use crate::error::RunnerError;
-pub use crate::master::{connect_by_name, Connection, Master, Recorder, RunSummary, Trajectory};
+pub use crate::master::{
+    connect_by_name, connect_system, Connection, Master, Recorder, RunSummary, Trajectory,
+    MEASURED_PREFIX,
+};
 pub use crate::unit::{
     Causality, Echo, LoadOptions, LogMessage, Unit, UnitState, VarKind, Variability, Variable,
     MESSAGES_ATTACHED,

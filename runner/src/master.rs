@@ -55,6 +55,48 @@ pub fn connect_by_name(a: &Unit, b: &Unit) -> Vec<Connection> {
     out
 }
 
+/// The prefix of a measured signal: an input `n` prefers an output `measured_n` to an output `n`
+/// (the sensor unit `auv_sensors` reads the plant's `x` and outputs `measured_x`, which then
+/// feeds the controller's `x`).
+pub const MEASURED_PREFIX: &str = "measured_";
+
+/// The connections of a whole system by name: each input `n` of each unit is fed by the first
+/// unit (in `units` order, never itself) with an output `measured_n`, or failing that by the
+/// first with an output `n`; an input with neither stays unconnected. Listed by source unit,
+/// each in model-description order, so for two units without `measured_` outputs this is
+/// [`connect_by_name`]. With a sensor unit between plant and controller this gives plant →
+/// sensors → controller; without one, plant → controller directly.
+pub fn connect_system(units: &[&Unit]) -> Vec<Connection> {
+    let source_of = |dst: usize, input: &str| -> Option<(usize, String)> {
+        let measured = format!("{MEASURED_PREFIX}{input}");
+        for wanted in [measured.as_str(), input] {
+            for (k, u) in units.iter().enumerate() {
+                if k != dst && u.outputs().any(|o| o.name == wanted) {
+                    return Some((k, wanted.to_owned()));
+                }
+            }
+        }
+        None
+    };
+    let mut feeds = Vec::new();
+    for (d, dst) in units.iter().enumerate() {
+        for i in dst.inputs() {
+            if let Some((k, from)) = source_of(d, &i.name) {
+                feeds.push((k, from, d, i.name.clone()));
+            }
+        }
+    }
+    let mut out = Vec::new();
+    for (k, src) in units.iter().enumerate() {
+        for o in src.outputs() {
+            for (_, _, d, to) in feeds.iter().filter(|f| f.0 == k && f.1 == o.name) {
+                out.push(Connection::new(src.name(), &o.name, units[*d].name(), to));
+            }
+        }
+    }
+    out
+}
+
 /// Receives the recorded values: the time and one value per [`Master::columns`] entry.
 pub trait Recorder {
     fn record(&mut self, t: f64, values: &[f64]) -> Result<(), RunnerError>;

@@ -3,13 +3,14 @@
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use runner::{connect_by_name, Echo, LoadOptions, Master, RunnerError, Unit};
+use runner::{connect_system, Echo, LoadOptions, Master, RunnerError, Unit};
 
 const USAGE: &str = "\
 usage: cosim [OPTIONS] PLANT.fmu CONTROLLER.fmu [MORE.fmu ...]
 
-Couples every output to the input of the same name in another FMU and runs a fixed-step
-Gauss-Seidel co-simulation. An FMU argument may be NAME=PATH; the default instance names
+Couples every input to the output of the same name in another FMU (an output measured_NAME
+is preferred to NAME: a sensor unit such as auv_sensors.fmu between plant and controller wires
+itself in) and runs a fixed-step Gauss-Seidel co-simulation. An FMU argument may be NAME=PATH; the default instance names
 are plant, controller, unit3, unit4, ...
 
 options:
@@ -165,12 +166,7 @@ fn run(args: Args) -> Result<(), RunnerError> {
             ))
         }
     };
-    let mut connections = Vec::new();
-    for i in 0..units.len() {
-        for j in i + 1..units.len() {
-            connections.extend(connect_by_name(&units[i], &units[j]));
-        }
-    }
+    let connections = connect_system(&units.iter().collect::<Vec<_>>());
     for u in &units {
         println!(
             "unit {:<12} {} ({})",
