@@ -1,0 +1,73 @@
+//! E4 (sensor noise) through the packaged FMUs, plant → sensors → controller, against the
+//! pure-Rust loop with the same seed: the same metrics to the last bit, for every law, but for
+//! the saturation fractions. Those the FMU engine reconstructs from the commands (the controller
+//! unit does not output its saturation flags), and under noise the fin rate limit often keeps a
+//! command that is beyond the range limit off the limit, which the controller counts and the
+//! reconstruction cannot see.
+
+use std::path::PathBuf;
+
+use experiments::fmu_engine::FmuEngine;
+use experiments::{rust_engine, scenarios, use_true_errors, LAWS, METRICS_FROM, QUICK_DURATION};
+use model::mission::metrics;
+
+fn fmu_dir() -> PathBuf {
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    let target = std::env::var_os("CARGO_TARGET_DIR")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| root.parent().map(|p| p.join("target")).unwrap_or_default());
+    target.join("fmu")
+}
+
+#[test]
+fn e4_through_three_fmus_has_the_pure_rust_metrics_to_the_last_bit() {
+    let engine = FmuEngine::new(&fmu_dir()).expect("packaged FMUs (cargo xtask fmu)");
+    let e4 = scenarios(QUICK_DURATION)
+        .into_iter()
+        .find(|s| s.name.starts_with("e4"))
+        .expect("an E4 scenario");
+    assert!(e4.noise.is_some());
+    let traj = experiments::trajectory();
+    for &law in LAWS {
+        let case = e4.case(law);
+        let mut fmu = engine.run(&case).unwrap();
+        let mut rust = rust_engine(&case).unwrap();
+        assert!(fmu.failure.is_none(), "{:?}", fmu.failure);
+        use_true_errors(&mut fmu, &traj);
+        use_true_errors(&mut rust, &traj);
+        let (a, b) = (
+            metrics(&fmu.samples, METRICS_FROM),
+            metrics(&rust.samples, METRICS_FROM),
+        );
+        let errors = |m: &model::mission::Metrics| {
+            [
+                m.along,
+                m.cross,
+                m.vertical,
+                m.position,
+                m.pitch,
+                m.yaw,
+                model::mission::Stat {
+                    rms: m.thrust_rms,
+                    max: m.stern_plane_rms,
+                },
+                model::mission::Stat {
+                    rms: m.rudder_rms,
+                    max: 0.0,
+                },
+            ]
+            .map(|s| (s.rms.to_bits(), s.max.to_bits()))
+        };
+        assert_eq!(errors(&a), errors(&b), "{}", law.short_name());
+        // Range saturation seen in the commands is counted by both.
+        assert!(a.fin_saturation <= b.fin_saturation);
+        assert!(a.thrust_saturation <= b.thrust_saturation);
+        // The noise reached the controller: its commands differ from the noise-free run's.
+        let clean = rust_engine(&experiments::Case {
+            noise: None,
+            ..case.clone()
+        })
+        .unwrap();
+        assert_ne!(metrics(&clean.samples, METRICS_FROM), a, "{}", law.short_name());
+    }
+}
