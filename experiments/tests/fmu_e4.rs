@@ -68,6 +68,11 @@ fn e4_through_three_fmus_has_the_pure_rust_metrics_to_the_last_bit() {
             ..case.clone()
         })
         .unwrap();
-        assert_ne!(metrics(&clean.samples, METRICS_FROM), a, "{}", law.short_name());
+        assert_ne!(
+            metrics(&clean.samples, METRICS_FROM),
+            a,
+            "{}",
+            law.short_name()
+        );
     }
 }

@@ -48,6 +48,16 @@ def third_party_plant_fmu(tmp_path_factory):
 
 
 @pytest.fixture(scope="session")
+def sensors_fmu():
+    return _packaged("auv_sensors.fmu")
+
+
+@pytest.fixture(scope="session")
+def sensors_fmi3_fmu():
+    return _packaged("auv_sensors-fmi3.fmu")
+
+
+@pytest.fixture(scope="session")
 def plant_fmi3_fmu():
     return _packaged("auv_plant-fmi3.fmu")
 

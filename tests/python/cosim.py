@@ -17,6 +17,7 @@ class Unit:
             modelIdentifier=self.md.coSimulation.modelIdentifier,
             instanceName=name,
         )
+        self.name = name
         self.vr = {v.name: v.valueReference for v in self.md.modelVariables}
         self.var = {v.name: v for v in self.md.modelVariables}
         self.fmu.instantiate()
@@ -37,6 +38,9 @@ class Unit:
 
     def get(self, names):
         return self.fmu.getReal([self.vr[n] for n in names])
+
+    def real_outputs(self):
+        return [v.name for v in self.md.modelVariables if v.causality == "output" and v.type == "Real"]
 
     def put(self, names, values):
         self.fmu.setReal([self.vr[n] for n in names], list(values))
@@ -72,4 +76,46 @@ def closed_loop(plant, controller, stop, step=0.02, start=0.0, record=None):
             break
         plant.fmu.doStep(currentCommunicationPoint=t, communicationStepSize=step)
         controller.fmu.doStep(currentCommunicationPoint=t, communicationStepSize=step)
+    return rows
+
+
+def connections(units):
+    """The wiring rule of the project's masters for any number of units: each input `n` is fed
+    by the first other unit with an output `measured_n`, else by the first with an output `n`.
+    Returns [(source unit, output name, destination unit, input name)]."""
+    out = []
+    for dst in units:
+        for name in dst.names("input"):
+            for wanted in ("measured_" + name, name):
+                src = next((u for u in units if u is not dst and wanted in u.names("output")), None)
+                if src is not None:
+                    out.append((src, wanted, dst, name))
+                    break
+    return out
+
+
+def system_loop(units, stop, step=0.02, start=0.0):
+    """Gauss-Seidel over `units` in the given order (each unit's feed-through inputs come from
+    units before it), wired by `connections`. Returns a list of (t, {unit name: {output: value}})."""
+    wires = connections(units)
+    order = {id(u): i for i, u in enumerate(units)}
+    rows = []
+    n = int(round((stop - start) / step))
+    for k in range(n + 1):
+        t = start + k * step
+        values = {}
+        for u in units:
+            for src, out, dst, name in wires:
+                if dst is u and order[id(src)] < order[id(u)]:
+                    u.put([name], [values[src.name][out]])
+            outs = u.real_outputs()
+            values[u.name] = dict(zip(outs, u.get(outs)))
+        for src, out, dst, name in wires:
+            if order[id(src)] >= order[id(dst)]:
+                dst.put([name], [values[src.name][out]])
+        rows.append((t, values))
+        if k == n:
+            break
+        for u in units:
+            u.fmu.doStep(currentCommunicationPoint=t, communicationStepSize=step)
     return rows

@@ -122,7 +122,7 @@ fn fmu_build(build: xtask::fmu::Build) -> Result<Vec<std::path::PathBuf>> {
             paths.push(path);
         }
     }
-    paths.push(system_ssp(&out)?);
+    paths.extend(system_ssp(&out)?);
     if build == Build::Baseline {
         for path in &paths {
             for (so, linkage) in xtask::fmu::check_archive_linkage(path)? {
@@ -147,10 +147,10 @@ fn print_linkage(archive: &std::path::Path, so: &str, linkage: &xtask::fmu::Link
 
 /// `target/fmu/auv_system.ssp` (with a parameter set per law) and the OSP system files beside
 /// it, from the FMI 2 archives just written.
-fn system_ssp(out: &std::path::Path) -> Result<std::path::PathBuf> {
-    let path = xtask::ssp::write_system(out)?;
+fn system_ssp(out: &std::path::Path) -> Result<Vec<std::path::PathBuf>> {
+    let paths = xtask::ssp::write_systems(out)?;
     xtask::osp::write_system(out)?;
-    Ok(path)
+    Ok(paths)
 }
 
 fn fmu_check(paths: &[String]) -> Result<()> {

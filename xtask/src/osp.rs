@@ -14,7 +14,9 @@
 //!
 //! Connections are `VariableGroupConnection`s between the top-level groups that one unit has as
 //! outputs and the other as inputs (pose, velocities and commands for the plant and the
-//! controller: the same 15 connections as the SSP). libcosim resolves them through the model
+//! controller: the same 15 connections as the SSP), an output group `measured_<g>` feeding an
+//! input group `<g>` in place of `<g>` (the sensor unit: `OspSystemStructure_sensors.xml` wires
+//! plant → sensors → controller, the same 27 connections as `auv_system_sensors.ssp`). libcosim resolves them through the model
 //! descriptions, one level of nesting deep, and matches the variables by position, which the
 //! shared group table keeps in step.
 
@@ -96,6 +98,38 @@ pub const GROUPS: &[Group] = &[
         members: &[
             (LINEAR_VELOCITY, "body_linear_velocity", &["u", "v", "w"]),
             (ANGULAR_VELOCITY, "body_angular_velocity", &["p", "q", "r"]),
+        ],
+    },
+    // The sensor unit's outputs: the same structure as the two groups above, each variable
+    // `measured_` + the state's name.
+    Group {
+        name: "measured_vehicle_pose",
+        members: &[
+            (
+                LINEAR_DISPLACEMENT,
+                "measured_position_ned",
+                &["measured_x", "measured_y", "measured_z"],
+            ),
+            (
+                ANGULAR_DISPLACEMENT,
+                "measured_euler_angles",
+                &["measured_phi", "measured_theta", "measured_psi"],
+            ),
+        ],
+    },
+    Group {
+        name: "measured_vehicle_velocity",
+        members: &[
+            (
+                LINEAR_VELOCITY,
+                "measured_body_linear_velocity",
+                &["measured_u", "measured_v", "measured_w"],
+            ),
+            (
+                ANGULAR_VELOCITY,
+                "measured_body_angular_velocity",
+                &["measured_p", "measured_q", "measured_r"],
+            ),
         ],
     },
     Group {
@@ -256,21 +290,42 @@ pub struct Simulator {
     pub groups: Vec<(Group, String)>,
 }
 
-/// `(output simulator, input simulator, group)` for every top-level group one simulator has as
-/// outputs and another as inputs.
-pub fn group_connections(simulators: &[Simulator]) -> Vec<(String, String, &'static str)> {
+/// `(output simulator, output group, input simulator, input group)`: each input group `g` of a
+/// simulator is fed by the first other simulator with an output group `measured_g`, else by the
+/// first with an output group `g` (the project's wiring rule, as for the SSP). Listed by source
+/// simulator and group order.
+pub fn group_connections(
+    simulators: &[Simulator],
+) -> Vec<(String, &'static str, String, &'static str)> {
+    let mut feeds = Vec::new();
+    for b in simulators {
+        for (g, _) in b.groups.iter().filter(|(_, c)| c == "input") {
+            let measured = format!("measured_{}", g.name);
+            let source = [measured.as_str(), g.name].into_iter().find_map(|wanted| {
+                simulators
+                    .iter()
+                    .filter(|a| a.name != b.name)
+                    .find_map(|a| {
+                        a.groups
+                            .iter()
+                            .find(|(h, c)| h.name == wanted && c == "output")
+                            .map(|(h, _)| (a, h.name))
+                    })
+            });
+            if let Some((a, from)) = source {
+                feeds.push((a.name.clone(), from, b.name.clone(), g.name));
+            }
+        }
+    }
     let mut out = Vec::new();
     for a in simulators {
-        for (g, c) in a.groups.iter().filter(|(_, c)| c == "output") {
-            debug_assert_eq!(c, "output");
-            for b in simulators.iter().filter(|b| b.name != a.name) {
-                if b.groups
+        for (g, _) in &a.groups {
+            out.extend(
+                feeds
                     .iter()
-                    .any(|(h, d)| h.name == g.name && d == "input")
-                {
-                    out.push((a.name.clone(), b.name.clone(), g.name));
-                }
-            }
+                    .filter(|f| f.0 == a.name && f.1 == g.name)
+                    .cloned(),
+            );
         }
     }
     out
@@ -312,9 +367,9 @@ pub fn system_structure(simulators: &[Simulator], step: f64) -> String {
     }
     ev(Event::End(BytesEnd::new("Simulators")));
     ev(Event::Start(start("Connections", &[])));
-    for (a, b, g) in group_connections(simulators) {
+    for (a, ga, b, gb) in group_connections(simulators) {
         ev(Event::Start(start("VariableGroupConnection", &[])));
-        for sim in [&a, &b] {
+        for (sim, g) in [(&a, ga), (&b, gb)] {
             ev(Event::Empty(start(
                 "VariableGroup",
                 &[("simulator", sim.as_str()), ("name", g)],
@@ -327,39 +382,62 @@ pub fn system_structure(simulators: &[Simulator], step: f64) -> String {
     finish(w)
 }
 
-/// Writes `out/OspSystemStructure.xml` and `out/<modelName>_OspModelDescription.xml` for the
-/// FMI 2 archives `out/auv_plant.fmu` and `out/auv_controller.fmu`. Returns the paths.
+/// The OSP systems: (structure file, simulators as (instance name, modelIdentifier)). The
+/// three-unit one puts the sensor unit between plant and controller.
+pub const SYSTEMS: [(&str, &[(&str, &str)]); 2] = [
+    (
+        "OspSystemStructure.xml",
+        &[("plant", "auv_plant"), ("controller", "auv_controller")],
+    ),
+    (
+        "OspSystemStructure_sensors.xml",
+        &[
+            ("plant", "auv_plant"),
+            ("sensors", "auv_sensors"),
+            ("controller", "auv_controller"),
+        ],
+    ),
+];
+
+/// Writes, for every system of [`SYSTEMS`], `out/<structure file>`, and for every unit
+/// `out/<modelName>_OspModelDescription.xml`, from the FMI 2 archives `out/<id>.fmu`. Returns
+/// the paths.
 pub fn write_system(out: &Path) -> Result<Vec<PathBuf>, String> {
-    let mut simulators = Vec::new();
     let mut paths = Vec::new();
-    for (name, id) in [("plant", "auv_plant"), ("controller", "auv_controller")] {
-        let path = out.join(format!("{id}.fmu"));
-        let fmu = std::fs::read(&path).map_err(|e| format!("{}: {e}", path.display()))?;
-        let xml = model_description_of(&fmu).map_err(|e| format!("{}: {e}", path.display()))?;
-        let model_name = model_name_of(&xml)?;
-        let groups = groups_of(id, &variables_from_fmi2_xml(&xml)?)?;
-        // libcosim looks for `<modelName>_OspModelDescription.xml` beside the FMU.
-        let md = out.join(format!("{model_name}_OspModelDescription.xml"));
+    let mut written = std::collections::BTreeSet::new();
+    for (file, members) in SYSTEMS {
+        let mut simulators = Vec::new();
+        for &(name, id) in members {
+            let path = out.join(format!("{id}.fmu"));
+            let fmu = std::fs::read(&path).map_err(|e| format!("{}: {e}", path.display()))?;
+            let xml = model_description_of(&fmu).map_err(|e| format!("{}: {e}", path.display()))?;
+            let model_name = model_name_of(&xml)?;
+            let groups = groups_of(id, &variables_from_fmi2_xml(&xml)?)?;
+            // libcosim looks for `<modelName>_OspModelDescription.xml` beside the FMU.
+            if written.insert(id) {
+                let md = out.join(format!("{model_name}_OspModelDescription.xml"));
+                paths.push(crate::fmu::write_atomically(
+                    &md,
+                    model_description(&groups).as_bytes(),
+                )?);
+            }
+            simulators.push(Simulator {
+                name: name.into(),
+                source: format!("{id}.fmu"),
+                groups,
+            });
+        }
+        let structure = system_structure(&simulators, 0.02);
         paths.push(crate::fmu::write_atomically(
-            &md,
-            model_description(&groups).as_bytes(),
+            &out.join(file),
+            structure.as_bytes(),
         )?);
-        simulators.push(Simulator {
-            name: name.into(),
-            source: format!("{id}.fmu"),
-            groups,
-        });
+        println!(
+            "wrote {} ({} group connections) and the units' OspModelDescription.xml",
+            out.join(file).display(),
+            group_connections(&simulators).len()
+        );
     }
-    let structure = system_structure(&simulators, 0.02);
-    paths.push(crate::fmu::write_atomically(
-        &out.join("OspSystemStructure.xml"),
-        structure.as_bytes(),
-    )?);
-    println!(
-        "wrote {} ({} group connections) and the units' OspModelDescription.xml",
-        out.join("OspSystemStructure.xml").display(),
-        group_connections(&simulators).len()
-    );
     Ok(paths)
 }
 
@@ -442,7 +520,33 @@ mod tests {
             groups: groups_of("b", &pose("input")).unwrap(),
         };
         let c = group_connections(&[a.clone(), b.clone()]);
-        assert_eq!(c, vec![("a".into(), "b".into(), "vehicle_pose")]);
+        assert_eq!(
+            c,
+            vec![("a".into(), "vehicle_pose", "b".into(), "vehicle_pose")]
+        );
+        // A sensor simulator between them: pose in, measured pose out, which feeds b.
+        let mut sensed = pose("input");
+        sensed.extend(pose("output").into_iter().map(|mut v| {
+            v.name = format!("measured_{}", v.name);
+            v
+        }));
+        let s = Simulator {
+            name: "s".into(),
+            source: "s.fmu".into(),
+            groups: groups_of("s", &sensed).unwrap(),
+        };
+        assert_eq!(
+            group_connections(&[a.clone(), s, b.clone()]),
+            vec![
+                ("a".into(), "vehicle_pose", "s".into(), "vehicle_pose"),
+                (
+                    "s".into(),
+                    "measured_vehicle_pose",
+                    "b".into(),
+                    "vehicle_pose"
+                ),
+            ]
+        );
         let s = system_structure(&[a.clone(), b], 0.02);
         assert!(s.contains("<BaseStepSize>0.02</BaseStepSize>"), "{s}");
         assert!(

@@ -1,9 +1,12 @@
-//! The SSP 1.0 system file `auv_system.ssp`: a zip with `SystemStructure.ssd` (written with
-//! quick-xml) and the FMUs under `resources/`.
+//! The SSP 1.0 system files `auv_system.ssp` (plant and controller) and `auv_system_sensors.ssp`
+//! (plant, sensor unit, controller): zips with `SystemStructure.ssd` (written with quick-xml) and
+//! the FMUs under `resources/`.
 //!
-//! The system is derived from the units' own FMI 2.0 `modelDescription.xml`s, not written by
-//! hand: every output of one component whose name is an input of another becomes a connection
-//! (for the plant and the controller: 12 states one way, 3 commands the other, 15 in all). The
+//! The systems are derived from the units' own FMI 2.0 `modelDescription.xml`s, not written by
+//! hand: each input is fed by the output of its name in another component, an output
+//! `measured_<name>` taking precedence ([`connections_by_name`]). For the plant and the
+//! controller: 12 states one way, 3 commands the other, 15 in all; with the sensor unit the
+//! plant's 12 states feed the sensors, whose 12 `measured_` outputs feed the controller (27). The
 //! connectors of a component are its outputs and its *connected* inputs. Unconnected inputs (the
 //! plant's ocean current) are left out on purpose: they keep their start values, and an SSP
 //! master such as fmpy's `simulate_ssp` expects every declared input connector to be connected.
@@ -138,36 +141,57 @@ pub fn ports_from_fmi2_xml(xml: &str) -> Result<Vec<Port>, String> {
         .collect())
 }
 
-/// Every output of one component that has the name of an input of another, in component and
-/// port order. An input fed by two outputs is an error.
+/// The prefix of a measured signal: an input `n` is fed by an output `measured_n` when one
+/// exists (the sensor unit between plant and controller), else by an output `n`.
+pub const MEASURED_PREFIX: &str = "measured_";
+
+/// The connections by name: each input `n` of each component is fed by the first other
+/// component with an output `measured_n`, or failing that by the first with an output `n` (the
+/// project's wiring rule, as the Rust master's `connect_system`). Listed by source component and
+/// port order; an input nothing feeds is left unconnected. A type mismatch is an error.
 pub fn connections_by_name(components: &[Component]) -> Result<Vec<Connection>, String> {
-    let mut out = Vec::new();
-    let mut fed = BTreeSet::new();
-    for a in components {
-        for p in a.ports.iter().filter(|p| p.causality == "output") {
-            for b in components.iter().filter(|b| b.name != a.name) {
-                if let Some(q) = b
-                    .ports
-                    .iter()
-                    .find(|q| q.causality == "input" && q.name == p.name)
-                {
-                    if q.type_name != p.type_name {
-                        return Err(format!(
-                            "{}.{} ({}) cannot feed {}.{} ({})",
-                            a.name, p.name, p.type_name, b.name, q.name, q.type_name
-                        ));
-                    }
-                    if !fed.insert((b.name.clone(), q.name.clone())) {
-                        return Err(format!("{}.{} is fed twice", b.name, q.name));
-                    }
-                    out.push((
-                        a.name.clone(),
-                        p.name.clone(),
-                        b.name.clone(),
-                        q.name.clone(),
+    let mut feeds = Vec::new();
+    for b in components {
+        for q in b.ports.iter().filter(|q| q.causality == "input") {
+            let measured = format!("{MEASURED_PREFIX}{}", q.name);
+            let source = [measured.as_str(), q.name.as_str()]
+                .into_iter()
+                .find_map(|wanted| {
+                    components
+                        .iter()
+                        .filter(|a| a.name != b.name)
+                        .find_map(|a| {
+                            a.ports
+                                .iter()
+                                .find(|p| p.causality == "output" && p.name == wanted)
+                                .map(|p| (a, p))
+                        })
+                });
+            if let Some((a, p)) = source {
+                if q.type_name != p.type_name {
+                    return Err(format!(
+                        "{}.{} ({}) cannot feed {}.{} ({})",
+                        a.name, p.name, p.type_name, b.name, q.name, q.type_name
                     ));
                 }
+                feeds.push((
+                    a.name.clone(),
+                    p.name.clone(),
+                    b.name.clone(),
+                    q.name.clone(),
+                ));
             }
+        }
+    }
+    let mut out = Vec::new();
+    for a in components {
+        for p in a.ports.iter().filter(|p| p.causality == "output") {
+            out.extend(
+                feeds
+                    .iter()
+                    .filter(|f| f.0 == a.name && f.1 == p.name)
+                    .cloned(),
+            );
         }
     }
     Ok(out)
@@ -480,13 +504,46 @@ pub fn model_description_of(fmu: &[u8]) -> Result<String, String> {
     Ok(xml)
 }
 
-/// Writes `out/auv_system.ssp` from the FMI 2 archives `out/auv_plant.fmu` and
-/// `out/auv_controller.fmu` (components `plant` and `controller`), with a parameter set per
-/// controller law. Returns the path.
-pub fn write_system(out: &std::path::Path) -> Result<std::path::PathBuf, String> {
+/// The two-unit system (plant and controller) and the three-unit one with the sensor unit between
+/// them: (file stem, description, components as (name, modelIdentifier)).
+pub const SYSTEMS: [(&str, &str, &[(&str, &str)]); 2] = [
+    (
+        "auv_system",
+        "REMUS 100 plant and path-following controller, coupled by name",
+        &[("plant", "auv_plant"), ("controller", "auv_controller")],
+    ),
+    (
+        "auv_system_sensors",
+        "REMUS 100 plant, navigation sensors and path-following controller: plant -> sensors -> controller by name (measured_ outputs feed the controller)",
+        &[
+            ("plant", "auv_plant"),
+            ("sensors", "auv_sensors"),
+            ("controller", "auv_controller"),
+        ],
+    ),
+];
+
+/// Writes every system of [`SYSTEMS`] (`out/auv_system.ssp`, `out/auv_system_sensors.ssp`)
+/// from the FMI 2 archives in `out`. Returns the paths.
+pub fn write_systems(out: &std::path::Path) -> Result<Vec<std::path::PathBuf>, String> {
+    SYSTEMS
+        .iter()
+        .map(|(stem, description, members)| write_system(out, stem, description, members))
+        .collect()
+}
+
+/// Writes `out/<stem>.ssp` from the FMI 2 archives `out/<id>.fmu` of `members` (components
+/// named as given), with a parameter set per controller law on the component `controller`.
+/// Returns the path.
+pub fn write_system(
+    out: &std::path::Path,
+    stem: &str,
+    description: &str,
+    members: &[(&str, &str)],
+) -> Result<std::path::PathBuf, String> {
     let mut components = Vec::new();
     let mut controller_vars = Vec::new();
-    for (name, id) in [("plant", "auv_plant"), ("controller", "auv_controller")] {
+    for &(name, id) in members {
         let path = out.join(format!("{id}.fmu"));
         let fmu = std::fs::read(&path).map_err(|e| format!("{}: {e}", path.display()))?;
         let xml = model_description_of(&fmu).map_err(|e| format!("{}: {e}", path.display()))?;
@@ -523,15 +580,9 @@ pub fn write_system(out: &std::path::Path) -> Result<std::path::PathBuf, String>
         step_size: 0.02,
         parameter_bindings: vec![("controller".to_string(), sources)],
     };
-    let ssd = system_structure(
-        "auv_system",
-        "REMUS 100 plant and path-following controller, coupled by name",
-        &components,
-        &connections,
-        &options,
-    );
+    let ssd = system_structure(stem, description, &components, &connections, &options);
     let bytes = ssp_archive(&ssd, &components, &resources)?;
-    let path = crate::fmu::write_atomically(&out.join("auv_system.ssp"), &bytes)?;
+    let path = crate::fmu::write_atomically(&out.join(format!("{stem}.ssp")), &bytes)?;
     println!(
         "wrote {} ({} components, {} connections, parameter sets {})",
         path.display(),
@@ -610,6 +661,53 @@ mod tests {
         let b = ssd.find(r#"<ssd:Component name="b""#).unwrap();
         let binding = ssd.find(r#"source="resources/k.ssv""#).unwrap();
         assert!(binding > b, "the binding is on component b: {ssd}");
+    }
+}
+
+#[cfg(test)]
+mod measured_tests {
+    use super::*;
+
+    fn component(name: &str, ports: &[(&str, &str)]) -> Component {
+        Component {
+            name: name.into(),
+            source: format!("resources/{name}.fmu"),
+            ports: ports
+                .iter()
+                .map(|(n, c)| Port {
+                    name: (*n).into(),
+                    causality: (*c).into(),
+                    type_name: "Real".into(),
+                })
+                .collect(),
+            fmu: vec![],
+        }
+    }
+
+    #[test]
+    fn a_measured_output_feeds_the_input_of_its_name_in_place_of_the_original() {
+        let plant = component("plant", &[("x", "output"), ("u", "input")]);
+        let sensors = component("sensors", &[("x", "input"), ("measured_x", "output")]);
+        let controller = component("controller", &[("x", "input"), ("u", "output")]);
+        let c = |a: &str, b: &str, d: &str, e: &str| -> Connection {
+            (a.into(), b.into(), d.into(), e.into())
+        };
+        let three = [plant.clone(), sensors, controller.clone()];
+        assert_eq!(
+            connections_by_name(&three).unwrap(),
+            [
+                c("plant", "x", "sensors", "x"),
+                c("sensors", "measured_x", "controller", "x"),
+                c("controller", "u", "plant", "u"),
+            ]
+        );
+        assert_eq!(
+            connections_by_name(&[plant, controller]).unwrap(),
+            [
+                c("plant", "x", "controller", "x"),
+                c("controller", "u", "plant", "u"),
+            ]
+        );
     }
 }
 
