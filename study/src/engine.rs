@@ -11,9 +11,10 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use model::control::{Controller, ControllerParams, ErrorPattern};
 use model::mission::{default_trajectory, MissionConfig};
 use model::physics::STATE_NAMES;
+use model::sensors::SensorConfig;
 use model::{Vehicle, VehicleParams, PARAMETERS};
 use rayon::prelude::*;
-use runner::{connect_by_name, Echo, LoadOptions, Master, Unit};
+use runner::{connect_system, Echo, LoadOptions, Master, Unit};
 
 use crate::metrics::{Accumulator, MetricsRow, RunMetrics};
 use crate::sample::Run;
@@ -21,7 +22,8 @@ use crate::sample::Run;
 /// Which closed loop flies the runs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum EngineKind {
-    /// The two packaged FMUs in the Rust FMI master (noisy rows: the pure-Rust loop).
+    /// The packaged FMUs in the Rust FMI master: plant → controller, and plant → sensors →
+    /// controller (the sensor unit `auv_sensors`) for rows with sensor noise.
     Fmu,
     /// The pure-Rust closed loop [`model::mission::run`].
     Rust,
@@ -43,16 +45,19 @@ impl std::str::FromStr for EngineKind {
 pub struct Fmus {
     pub plant: PathBuf,
     pub controller: PathBuf,
+    pub sensors: PathBuf,
 }
 
 impl Fmus {
-    /// `auv_plant.fmu` and `auv_controller.fmu` in `dir` (`target/fmu` after `cargo xtask fmu`).
+    /// `auv_plant.fmu`, `auv_controller.fmu` and `auv_sensors.fmu` in `dir` (`target/fmu` after
+    /// `cargo xtask fmu`).
     pub fn in_dir(dir: &Path) -> Result<Self, String> {
         let f = Self {
             plant: dir.join("auv_plant.fmu"),
             controller: dir.join("auv_controller.fmu"),
+            sensors: dir.join("auv_sensors.fmu"),
         };
-        for p in [&f.plant, &f.controller] {
+        for p in [&f.plant, &f.controller, &f.sensors] {
             if !p.is_file() {
                 return Err(format!("{} is missing: run `cargo xtask fmu`", p.display()));
             }
@@ -90,6 +95,7 @@ impl Fmus {
             fmus: Fmus {
                 plant: copy(&self.plant)?,
                 controller: copy(&self.controller)?,
+                sensors: copy(&self.sensors)?,
             },
             _dir: dir,
         })
@@ -185,8 +191,7 @@ fn max_fin() -> f64 {
     ControllerParams::default().limits.max_fin
 }
 
-/// Flies a run with the chosen engine (noisy rows always in the pure-Rust loop: the FMU master
-/// has nowhere to inject noise).
+/// Flies a run with the chosen engine.
 pub fn run_one(
     run: &Run,
     kind: EngineKind,
@@ -194,20 +199,16 @@ pub fn run_one(
     trace: bool,
 ) -> Result<Outcome, String> {
     match (kind, fmus) {
-        (EngineKind::Fmu, Some(f)) if run.sensor_noise().is_none() => run_fmu(run, f, trace),
+        (EngineKind::Fmu, Some(f)) => run_fmu(run, f, trace),
         (EngineKind::Fmu, None) => Err("the fmu engine needs the FMUs".into()),
         _ => run_rust(run, trace),
     }
 }
 
-/// One run through the two packaged FMUs in the runner's Gauss–Seidel master.
+/// One run through the packaged FMUs in the runner's Gauss–Seidel master; a row with sensor
+/// noise puts the sensor unit between plant and controller, and its metrics use the errors of
+/// the TRUE state (as [`run_rust`]).
 pub fn run_fmu(run: &Run, fmus: &Fmus, trace: bool) -> Result<Outcome, String> {
-    if run.sensor_noise().is_some() {
-        return Err(format!(
-            "run {}: the FMU master cannot inject sensor noise (use run_one or the rust engine)",
-            run.run
-        ));
-    }
     let e = |e: runner::RunnerError| format!("run {}: {e}", run.run);
     let opts = LoadOptions {
         logging_on: true,
@@ -234,8 +235,23 @@ pub fn run_fmu(run: &Run, fmus: &Fmus, trace: bool) -> Result<Outcome, String> {
     controller
         .set_integer("model_error_pattern", run.model_error_pattern)
         .map_err(e)?;
-    let connections = connect_by_name(&plant, &controller);
-    let mut master = Master::new(vec![plant, controller], connections).map_err(e)?;
+    let noise = run.sensor_noise();
+    let mut units = vec![plant, controller];
+    if let Some(n) = noise {
+        let mut sensors = Unit::load_with(&fmus.sensors, "sensors", opts).map_err(e)?;
+        let config = SensorConfig::from_noise(n);
+        let (low, high) = config.seed_halves();
+        sensors.set_integer("seed", low).map_err(e)?;
+        sensors.set_integer("seed_high", high).map_err(e)?;
+        for (name, value) in config.named_values() {
+            sensors.set_real(&name, value).map_err(e)?;
+        }
+        units.push(sensors);
+    }
+    let connections = connect_system(&units.iter().collect::<Vec<_>>());
+    let mut master = Master::new(units, connections).map_err(e)?;
+    // The errors of the true state, for noisy rows (the controller's are of what it measured).
+    let true_errors = noise.map(|_| default_trajectory());
     let col = |name: &str| {
         master
             .columns()
@@ -260,7 +276,14 @@ pub fn run_fmu(run: &Run, fmus: &Fmus, trace: bool) -> Result<Outcome, String> {
     let mut tr = trace.then(Trace::default);
     let mut k = 0usize;
     let mut rec = |t: f64, v: &[f64]| {
-        acc.push(t, v[c[0]], v[c[1]], v[c[2]], v[c[3]], v[c[4]]);
+        let (along, cross, vertical) = match &true_errors {
+            None => (v[c[0]], v[c[1]], v[c[2]]),
+            Some(traj) => {
+                let e = traj.path_errors([v[p[0]], v[p[1]], v[p[2]]], t);
+                (e.along_track, e.cross_track, e.vertical)
+            }
+        };
+        acc.push(t, along, cross, vertical, v[c[3]], v[c[4]]);
         if let Some(tr) = tr.as_mut() {
             tr.push(
                 k,
@@ -280,8 +303,8 @@ pub fn run_fmu(run: &Run, fmus: &Fmus, trace: bool) -> Result<Outcome, String> {
     })
 }
 
-/// One run in the pure-Rust closed loop (the only local engine with sensor noise; noisy runs'
-/// metrics use the errors of the TRUE state, [`experiments::use_true_errors`]).
+/// One run in the pure-Rust closed loop (noisy runs' metrics use the errors of the TRUE state,
+/// [`experiments::use_true_errors`]).
 pub fn run_rust(run: &Run, trace: bool) -> Result<Outcome, String> {
     let plant = Vehicle::new(run.plant_params()?).map_err(|e| format!("run {}: {e}", run.run))?;
     let traj = default_trajectory();

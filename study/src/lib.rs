@@ -73,10 +73,11 @@
 //! How the values are drawn and why the table is reproducible: see [`sample`].
 //!
 //! # Sensor noise
-//! The Rust FMU master ([`runner`]) couples the units directly and has no place to add noise
-//! between them, so with `--engine fmu` the rows with noise (scale > 0) are flown in the
-//! pure-Rust loop (`engine` column `rust`); the Dask engine adds the same noise sequence
-//! (`model::mission::Gaussian`, ported) between the fmpy units.
+//! With `--engine fmu` a row with noise (scale > 0) is flown plant → sensors → controller, the
+//! sensor unit `auv_sensors` configured with the row's σ and seed (white noise at every
+//! communication point, [`model::sensors::SensorConfig::from_noise`]): the same readings as the
+//! pure-Rust loop, so both engines give the same metrics bit for bit. The Dask engine puts the
+//! same sensor unit between the fmpy units.
 //!
 //! # Outputs (in `--out DIR`, default `results/study/<name>`)
 //! `study.toml` (a copy), `samples.csv`, `metrics.csv`, `summary.md`, `summary.csv`,

@@ -15,8 +15,9 @@ study sample STUDY.toml [options]   write only DIR/samples.csv (for another engi
 study report STUDY.toml [options]   report from DIR/samples.csv and DIR/metrics.csv
 
 options:
-  --engine fmu|rust   fmu (default): the packaged FMUs in the Rust master (noisy rows in the
-                      pure-Rust loop); rust: the pure-Rust closed loop for every row
+  --engine fmu|rust   fmu (default): the packaged FMUs in the Rust master (noisy rows with
+                      the sensor unit between plant and controller); rust: the pure-Rust
+                      closed loop for every row
   --out DIR           output directory (default results/study/<name>)
   --fmu-dir DIR       where auv_plant.fmu and auv_controller.fmu are (default target/fmu)
   --threads N         rayon threads (default: all cores)
@@ -254,7 +255,7 @@ fn run(a: &Args) -> Result<(), String> {
         "Engine: {} on {threads} rayon threads; {} runs{resumed_note} in {} ({:.1} runs/s, \
          {:.0} simulated seconds per wall second).",
         match a.engine {
-            EngineKind::Fmu => "the packaged FMUs in the Rust FMI master (rows with sensor noise in the pure-Rust loop)",
+            EngineKind::Fmu => "the packaged FMUs in the Rust FMI master (rows with sensor noise: plant → sensors → controller)",
             EngineKind::Rust => "the pure-Rust closed loop",
         },
         rows.len(),

@@ -206,8 +206,8 @@ fn default_direction() -> Range {
     Range::Uniform([0.0, 360.0])
 }
 
-/// Sensor noise on the state the controller sees (pure-Rust engine and the Dask engine only;
-/// the Rust FMU master cannot inject it, so noisy rows run in the pure-Rust loop there).
+/// Sensor noise on the state the controller sees (every engine: the FMU engines put the sensor
+/// unit between plant and controller).
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct NoiseSpec {

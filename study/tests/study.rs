@@ -299,12 +299,9 @@ fn fmu_engine_equals_the_rust_loop_on_a_few_short_runs() {
     for ((r, (a, b)), c) in table.runs.iter().zip(fmu.iter().zip(&rust)).zip(&one) {
         // Thread count changes nothing.
         assert_eq!(a.metrics, c.metrics);
-        if r.sensor_noise().is_some() {
-            noisy += 1;
-            assert_eq!(a.engine, "rust");
-        } else {
-            assert_eq!(a.engine, "fmu");
-        }
+        // Noisy rows too fly through the FMUs (with the sensor unit).
+        noisy += r.sensor_noise().is_some() as usize;
+        assert_eq!(a.engine, "fmu");
         assert_eq!(b.engine, "rust");
         assert!(!a.metrics.failed, "{:?}", a.metrics);
         for (x, y) in [
@@ -316,11 +313,8 @@ fn fmu_engine_equals_the_rust_loop_on_a_few_short_runs() {
             (a.metrics.vertical_mean, b.metrics.vertical_mean),
             (a.metrics.fin_saturation, b.metrics.fin_saturation),
         ] {
-            assert!(
-                (x - y).abs() <= 1e-9 * (1.0 + x.abs()),
-                "run {}: {x} vs {y}",
-                r.run
-            );
+            // The same numbers: the FMUs and the pure-Rust loop agree bit for bit.
+            assert_eq!(x.to_bits(), y.to_bits(), "run {}: {x} vs {y}", r.run);
         }
         assert_eq!(a.metrics.samples, 751);
     }

@@ -75,10 +75,16 @@ def test_e4_preset_draws_the_mission_loops_gaussian_sequence(plant_fmu, sensors_
     for t, values in rows:
         for i, n in enumerate(STATES):
             assert values["sensors"]["measured_" + n] == values["plant"][n] + sigma(i) * g.sample(), (t, n)
-    # The noisy loop still flies the path: the controller got usable readings.
-    final = rows[-1][1]["controller"]
-    assert abs(final["cross_track_error"]) < 2.0 and abs(final["vertical_error"]) < 2.0
-    for u in (p, s, c):
+    # The noise reached the controller (its commands differ from the noise-free loop's), and the
+    # vehicle stays within a metre of the noise-free flight.
+    p2, c2 = Unit(plant_fmu, "plant"), Unit(controller_fmu, "controller")
+    p2.initialize()
+    c2.initialize(law=3)
+    clean = system_loop([p2, c2], stop=20.0)
+    assert rows[-1][1]["controller"]["stern_plane"] != clean[-1][1]["controller"]["stern_plane"]
+    for n in ("x", "y", "z"):
+        assert abs(rows[-1][1]["plant"][n] - clean[-1][1]["plant"][n]) < 1.0, n
+    for u in (p, s, c, p2, c2):
         u.close()
 
 
