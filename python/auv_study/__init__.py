@@ -1,8 +1,8 @@
 """Many-run AUV studies on a Dask cluster.
 
 The Rust ``study`` crate draws a study's sample table (``samples.csv``: one row per run, with
-everything the run needs); this package flies those rows through the two packaged FMUs with
-fmpy -- on a Dask cluster (``dask.distributed``) or in-process -- and writes ``metrics.csv``
+everything the run needs); this package flies those rows through the packaged FMUs with
+fmpy (plant -> controller, with the sensor unit between them for rows with sensor noise) -- on a Dask cluster (``dask.distributed``) or in-process -- and writes ``metrics.csv``
 with the same columns and the same definitions as the Rust engine (``study/src/metrics.rs``).
 
     python -m auv_study run --samples DIR/samples.csv --fmu-dir target/fmu \\

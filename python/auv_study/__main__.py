@@ -62,11 +62,12 @@ def main(argv=None):
     if a.resume and not a.quiet:
         print(f"auv_study: resuming: {len(done)} of {len(rows)} runs already in {journal_path}, "
               f"{len(todo)} to fly", file=sys.stderr)
-    plant, controller = load_fmus(a.fmu_dir)
+    plant, controller, sensors = load_fmus(a.fmu_dir)
     progress = Progress(len(todo), quiet=a.quiet)
     t0 = time.monotonic()
     if a.in_process:
-        results = run_local(todo, plant, controller, progress, on_result=journal.append)
+        results = run_local(todo, plant, controller, progress, on_result=journal.append,
+                            sensors=sensors)
         where_ = "in-process"
     else:
         from distributed import Client, LocalCluster
@@ -87,7 +88,7 @@ def main(argv=None):
                 print(f"auv_study: {len(todo)} runs on {where_} ({nworkers} workers)",
                       file=sys.stderr)
             results = run_dask(client, todo, plant, controller, progress,
-                               on_result=journal.append)
+                               on_result=journal.append, sensors=sensors)
         finally:
             client.close()
             if cluster is not None:

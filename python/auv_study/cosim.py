@@ -1,10 +1,11 @@
-"""One run: the two packaged FMUs co-simulated with fmpy, with the scheme of the Rust master
+"""One run: the packaged FMUs co-simulated with fmpy, with the scheme of the Rust master
 (``runner/src/lib.rs``; ``tests/python/cosim.py`` is the same loop for the tests) and the
 metrics of ``study/src/metrics.rs``.
 
 Scheme, at every communication point ``t_k = k h`` (and ``t_N = duration``): read the plant's
-outputs -> (add sensor noise) -> set the controller's inputs -> read the controller's outputs ->
-record -> set the plant's inputs -> ``doStep`` plant, ``doStep`` controller. Initialization is
+outputs -> (noisy rows: set the sensor unit's inputs, read its ``measured_`` outputs) -> set the
+controller's inputs -> read the controller's outputs -> record -> set the plant's inputs ->
+``doStep`` plant, (sensors,) controller. Initialization is
 ``setupExperiment(0, duration)``, ``enterInitializationMode``, one exchange, ``exit...``, as
 the Rust master does.
 """
@@ -22,8 +23,6 @@ import zipfile
 
 import fmpy
 from fmpy.fmi2 import FMU2Slave
-
-from .noise import Gaussian
 
 STATES = ["x", "y", "z", "phi", "theta", "psi", "u", "v", "w", "p", "q", "r"]
 COMMANDS = ["thrust", "stern_plane", "rudder"]
@@ -220,13 +219,22 @@ class Accumulator:
         return m
 
 
-def run_row(row, plant, controller):
+def _seed_halves(seed):
+    """A 64-bit seed as the sensor unit's ``seed`` and ``seed_high`` (two's-complement int32)."""
+    seed = int(seed) & ((1 << 64) - 1)
+    half = lambda v: v - (1 << 32) if v >= (1 << 31) else v
+    return half(seed & 0xFFFFFFFF), half(seed >> 32)
+
+
+def run_row(row, plant, controller, sensors=None):
     """Flies one ``samples.csv`` row; returns the ``metrics.csv`` row as a dict.
 
-    ``plant`` and ``controller`` are :class:`FmuSource` objects. Rows with sensor noise
-    (``noise_scale > 0``) add ``model::mission::Gaussian`` noise to the state the controller
-    sees; their metrics are of the TRUE position (as in the Rust engine), read from a second
-    controller instance that is fed the true state and only reports its path errors.
+    ``plant``, ``controller`` and ``sensors`` are :class:`FmuSource` objects. Rows with sensor
+    noise (``noise_scale > 0``) put the sensor unit ``auv_sensors`` between plant and controller,
+    configured with the row's σ and seed (white noise at every communication point: the readings
+    of ``model::sensors`` and of the Rust engines); their metrics are of the TRUE position (as in
+    the Rust engine), read from a second controller instance that is fed the true state and only
+    reports its path errors.
     """
     duration, h = row["duration"], row["step"]
     noisy = row["noise_scale"] > 0.0
@@ -238,10 +246,21 @@ def run_row(row, plant, controller):
         units.append(p)
         c = _Unit(controller, "controller")
         units.append(c)
-        twin = None
+        twin = s = None
         if noisy:
+            if sensors is None:
+                raise ValueError("a row with sensor noise needs the sensor unit (auv_sensors.fmu)")
+            s = _Unit(sensors, "sensors")
+            units.insert(1, s)
             twin = _Unit(controller, "true_errors")
             units.append(twin)
+            low, high = _seed_halves(row["noise_seed"])
+            s.set("seed", low)
+            s.set("seed_high", high)
+            sig = [row["noise_position"]] * 3 + [row["noise_attitude"]] * 3 + \
+                [row["noise_velocity"]] * 3 + [row["noise_rate"]] * 3
+            for name, v in zip(STATES, sig):
+                s.set(f"{name}_white", v)
         for name, v in zip(STATES, row["x0"]):
             p.set(f"{name}0", v)
         for name in CURRENT:
@@ -265,6 +284,8 @@ def run_row(row, plant, controller):
             t_in = twin.vrs(STATES)
             t_out = twin.vrs(ERRORS)
             e_true = (ctypes.c_double * 3)()
+            s_in = s.vrs(STATES)
+            s_out = s.vrs(["measured_" + n for n in STATES])
 
         for unit in units:
             unit.fmu.setupExperiment(startTime=0.0, stopTime=duration)
@@ -272,7 +293,12 @@ def run_row(row, plant, controller):
         # One exchange in initialization mode, as the Rust master does (the controller reads 0
         # until initialised, so this only matters for FMUs that compute outputs earlier).
         p.get_into(p_out, y)
-        c.set_from(c_in, y)
+        if s is None:
+            c.set_from(c_in, y)
+        else:
+            s.set_from(s_in, y)
+            s.get_into(s_out, meas)
+            c.set_from(c_in, meas)
         if twin:
             twin.set_from(t_in, y)
         c.get_into(c_out, u)
@@ -280,20 +306,15 @@ def run_row(row, plant, controller):
         for unit in units:
             unit.fmu.exitInitializationMode()
 
-        gauss = None
-        if noisy:
-            gauss = Gaussian(row["noise_seed"])
-            sig = [row["noise_position"]] * 3 + [row["noise_attitude"]] * 3 + \
-                [row["noise_velocity"]] * 3 + [row["noise_rate"]] * 3
         n = int(round(duration / h))
         for k in range(n + 1):
             t = duration if k == n else 0.0 + k * h
             p.get_into(p_out, y)
-            if gauss is None:
+            if s is None:
                 c.set_from(c_in, y)
             else:
-                for i in range(12):
-                    meas[i] = y[i] + sig[i] * gauss.sample()
+                s.set_from(s_in, y)
+                s.get_into(s_out, meas)
                 c.set_from(c_in, meas)
                 twin.set_from(t_in, y)
             c.get_into(c_out, u)

@@ -64,9 +64,10 @@ class Progress:
 
 
 def load_fmus(fmu_dir):
-    """The two packaged units of ``fmu_dir`` (``target/fmu`` after ``cargo xtask fmu``)."""
+    """The packaged plant, controller and sensor unit of ``fmu_dir`` (``target/fmu`` after
+    ``cargo xtask fmu``)."""
     out = []
-    for name in ("auv_plant.fmu", "auv_controller.fmu"):
+    for name in ("auv_plant.fmu", "auv_controller.fmu", "auv_sensors.fmu"):
         path = os.path.join(fmu_dir, name)
         if not os.path.isfile(path):
             raise FileNotFoundError(f"{path} is missing: run `cargo xtask fmu`")
@@ -74,12 +75,13 @@ def load_fmus(fmu_dir):
     return out
 
 
-def run_local(rows, plant, controller, progress=None, on_result=None):
+def run_local(rows, plant, controller, progress=None, on_result=None, sensors=None):
     """Every row in this process, in order (no cluster: for tests and small checks).
-    ``on_result(metrics)`` is called with each run as it finishes (e.g. the study's journal)."""
+    ``on_result(metrics)`` is called with each run as it finishes (e.g. the study's journal).
+    ``sensors``: the sensor unit, needed by rows with sensor noise."""
     out = []
     for r in rows:
-        m = run_row(r, plant, controller)
+        m = run_row(r, plant, controller, sensors)
         if on_result:
             on_result(m)
         out.append(m)
@@ -104,10 +106,12 @@ def upload_package(client):
     return path
 
 
-def run_dask(client, rows, plant, controller, progress=None, upload=True, on_result=None):
+def run_dask(client, rows, plant, controller, progress=None, upload=True, on_result=None,
+             sensors=None):
     """Every row as one task on the cluster of ``client``; results in completion order.
 
-    ``plant``/``controller`` are :class:`FmuSource`; they are scattered once to all workers.
+    ``plant``/``controller``/``sensors`` are :class:`FmuSource` (``sensors``, the sensor unit, is
+    needed by rows with sensor noise); they are scattered once to all workers.
     ``on_result(metrics)`` is called with each run as its result arrives.
 
     A worker that dies mid-study (killed, out of memory, its machine gone) loses only the runs
@@ -120,10 +124,11 @@ def run_dask(client, rows, plant, controller, progress=None, upload=True, on_res
 
     if upload:
         upload_package(client)
-    plant_f, controller_f = client.scatter([plant, controller], broadcast=True)
+    plant_f, controller_f, sensors_f = client.scatter([plant, controller, sensors], broadcast=True)
     token = uuid.uuid4().hex[:12]  # unique per submission: studies may share a scheduler
     futures = [
-        client.submit(run_row, r, plant_f, controller_f, key=f"auv-run-{r['run']}-{token}")
+        client.submit(run_row, r, plant_f, controller_f, sensors_f,
+                      key=f"auv-run-{r['run']}-{token}")
         for r in rows
     ]
     out = []

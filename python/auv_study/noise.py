@@ -1,5 +1,6 @@
-"""``model::mission::Gaussian`` (xorshift64* + Box-Muller), bit for bit, so that a noisy run
-sees the same noise sequence in every engine given its seed."""
+"""``model::sensors::Gaussian`` (xorshift64* + Box-Muller), bit for bit: the generator of the
+sensor unit and of the pure-Rust loop, ported for the tests that check the unit's readings
+against it (the study engines fly noisy rows through the sensor unit itself)."""
 
 import math
 

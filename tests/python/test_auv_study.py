@@ -77,10 +77,9 @@ def test_table_has_noisy_and_clean_rows(rust_study):
     rows = auv_study.read_samples(d / "samples.csv")
     assert len(rows) == 6
     assert {r["noise_scale"] for r in rows} == {0.0, 1.0}
-    # the engine column says which loop flew each row in Rust
+    # every row, noisy or not, was flown through the FMUs in Rust (noisy ones with the sensor unit)
     engines = {r["run"]: r["engine"] for r in _read(d / "metrics.csv")}
-    for r in rows:
-        assert engines[str(r["run"])] == ("rust" if r["noise_scale"] > 0 else "fmu")
+    assert set(engines.values()) == {"fmu"}
 
 
 def test_local_cluster_gives_the_rust_metrics(rust_study, tmp_path):
@@ -88,10 +87,10 @@ def test_local_cluster_gives_the_rust_metrics(rust_study, tmp_path):
 
     d, fmu_dir = rust_study
     rows = auv_study.read_samples(d / "samples.csv")
-    plant, controller = load_fmus(fmu_dir)
+    plant, controller, sensors = load_fmus(fmu_dir)
     with LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
                       dashboard_address=None) as cluster, Client(cluster) as client:
-        results = run_dask(client, rows, plant, controller)
+        results = run_dask(client, rows, plant, controller, sensors=sensors)
     out = tmp_path / "metrics.csv"
     auv_study.write_metrics(out, results)
     py = _read(out)
@@ -138,6 +137,6 @@ def test_failed_run_is_reported_not_raised(rust_study):
     d, fmu_dir = rust_study
     row = auv_study.read_samples(d / "samples.csv")[0]
     row = dict(row, plant=dict(row["plant"], X_uu=float("nan")))
-    plant, controller = load_fmus(fmu_dir)
+    plant, controller, _ = load_fmus(fmu_dir)
     m = run_local([row], plant, controller)[0]
     assert m["failed"] and m["failure_kind"] == "error" and m["failure"]
