@@ -60,7 +60,9 @@ use fmi_glue::{
     ModelError, ModelInfo, StepOutcome, Unit, Variable,
 };
 use model::physics::{STATE_NAMES, STATE_UNITS};
-use model::sensors::{Channel, Measurement, Preset, SensorConfig, Sensors, N_CHANNELS};
+use model::sensors::{
+    Channel, Measurement, Preset, SensorConfig, Sensors, MAX_WORK_PER_STEP, N_CHANNELS,
+};
 
 /// Value references.
 pub mod vr {
@@ -517,6 +519,19 @@ impl CoSimModel for SensorUnit {
             .sensors
             .as_mut()
             .ok_or_else(|| ModelError::Error("doStep before initialization".into()))?;
+        let work = sensors.work(h);
+        if !(work <= MAX_WORK_PER_STEP) {
+            return Ok(StepOutcome::Discard {
+                message: format!(
+                    "a communication step of {h} s passes {work:.3e} sample instants (or keeps as \
+                     many readings for their latency) on one channel, more than the \
+                     {MAX_WORK_PER_STEP:e} one fmi2DoStep may take; use shorter communication \
+                     steps or lower rates"
+                ),
+                reached_time: t,
+                terminate: false,
+            });
+        }
         sensors.step(t, h, &self.inputs)?;
         self.output.set(None);
         Ok(StepOutcome::Complete)
@@ -710,6 +725,25 @@ mod tests {
         }
         let bytes = u.serialize_state().unwrap();
         assert!(SensorUnit::deserialize_state(&bytes[..bytes.len() - 3]).is_err());
+    }
+
+    #[test]
+    fn a_step_past_too_many_instants_is_discarded_not_looped() {
+        let mut u = SensorUnit::new();
+        u.set_integer(vr::PRESET, 2).unwrap();
+        let mut u = initialised(u);
+        match u.do_step(0.0, 1e9, &Logger::silent()).unwrap() {
+            StepOutcome::Discard { message, .. } => {
+                assert!(message.contains("instants"), "{message}")
+            }
+            other => panic!("{other:?}"),
+        }
+        // The same step with ideal sensors is nothing to do.
+        let mut ideal = initialised(SensorUnit::new());
+        assert_eq!(
+            ideal.do_step(0.0, 1e9, &Logger::silent()),
+            Ok(StepOutcome::Complete)
+        );
     }
 
     #[test]

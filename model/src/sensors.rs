@@ -44,6 +44,10 @@ pub const SIMULTANEOUS: f64 = 1e-9;
 /// The longest latency a channel accepts (s): readings wait in a queue until they are due.
 pub const MAX_LATENCY: f64 = 60.0;
 
+/// The most [`Sensors::work`] one step may take (sample instants passed, or readings kept, on
+/// one channel).
+pub const MAX_WORK_PER_STEP: f64 = 1e6;
+
 /// Gaussian sensor noise by state group (standard deviations), white, at every communication
 /// point: experiment E4 and the studies' noise.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -548,6 +552,22 @@ impl Sensors {
             st.last_valid = Some(r.value);
         }
         st.readings.push_back(r);
+    }
+
+    /// The work a step of `h` seconds takes, as the larger of: the sample instants it passes on
+    /// one channel, and the readings one channel must keep waiting for their latency. A caller
+    /// refuses steps above a bound (the unit: [`MAX_WORK_PER_STEP`]) instead of looping or
+    /// allocating without end.
+    pub fn work(&self, h: f64) -> f64 {
+        self.config
+            .channels
+            .iter()
+            .map(|c| {
+                let instants = h * c.rate;
+                let per_second = if c.rate > 0.0 { c.rate } else { 1.0 / h };
+                instants.max(c.latency * per_second)
+            })
+            .fold(0.0, f64::max)
     }
 
     /// Advances from `t` (the current time) by `h`, the true values `input` held over the step.

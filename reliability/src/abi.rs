@@ -182,7 +182,7 @@ pub struct Var {
 
 /// One loaded unit.
 pub struct Unit {
-    /// `modelIdentifier` (`auv_plant`, `auv_controller`).
+    /// `modelIdentifier` (`auv_plant`, `auv_controller`, `auv_sensors`).
     pub id: &'static str,
     /// The instantiation token from `modelDescription.xml`.
     pub guid: CString,
@@ -204,6 +204,8 @@ unsafe impl Send for Unit {}
 pub const PLANT: &str = "auv_plant";
 /// The controller's `modelIdentifier`.
 pub const CONTROLLER: &str = "auv_controller";
+/// The sensor unit's `modelIdentifier`.
+pub const SENSORS: &str = "auv_sensors";
 
 /// The directory holding the packaged units: `RELIABILITY_FMU_DIR`, else
 /// `$CARGO_TARGET_DIR/fmu` or `<workspace>/target/fmu`.
@@ -220,6 +222,7 @@ pub fn fmu_dir() -> PathBuf {
 
 static PLANT_UNIT: OnceLock<Unit> = OnceLock::new();
 static CONTROLLER_UNIT: OnceLock<Unit> = OnceLock::new();
+static SENSORS_UNIT: OnceLock<Unit> = OnceLock::new();
 
 /// The plant, loaded once per process (panics with a hint if `cargo xtask fmu` was not run).
 pub fn plant() -> &'static Unit {
@@ -234,6 +237,16 @@ pub fn controller() -> &'static Unit {
 /// Both units.
 pub fn units() -> [&'static Unit; 2] {
     [plant(), controller()]
+}
+
+/// The sensor unit, loaded once per process.
+pub fn sensors() -> &'static Unit {
+    SENSORS_UNIT.get_or_init(|| Unit::load(SENSORS).unwrap_or_else(|e| panic!("{e}")))
+}
+
+/// Every unit: [`units`] and the sensor unit.
+pub fn all_units() -> [&'static Unit; 3] {
+    [plant(), controller(), sensors()]
 }
 
 /// Unpack the shared library `entry` of `archive` to a temporary file, `dlopen` it (never
@@ -381,7 +394,7 @@ impl Unit {
     pub fn outputs(&self) -> Vec<u32> {
         self.vars
             .iter()
-            .filter(|v| v.causality == "output")
+            .filter(|v| v.causality == "output" && v.ty == VarType::Real)
             .map(|v| v.vr)
             .collect()
     }

@@ -10,7 +10,9 @@ use std::ffi::{c_char, c_int, c_void, CStr, CString};
 use std::ptr;
 use std::sync::OnceLock;
 
-use crate::abi::{fmu_dir, open_library, read_entry, Log, Record, VarType, CONTROLLER, PLANT};
+use crate::abi::{
+    fmu_dir, open_library, read_entry, Log, Record, VarType, CONTROLLER, PLANT, SENSORS,
+};
 
 /// `fmi3Instance`, `fmi3FMUState`.
 pub type Handle = *mut c_void;
@@ -177,6 +179,7 @@ pub fn parse_model_description(xml: &str) -> Result<(String, bool, Vec<Var>), St
 
 static PLANT_UNIT: OnceLock<Unit> = OnceLock::new();
 static CONTROLLER_UNIT: OnceLock<Unit> = OnceLock::new();
+static SENSORS_UNIT: OnceLock<Unit> = OnceLock::new();
 
 /// The FMI 3 plant, loaded once per process.
 pub fn plant() -> &'static Unit {
@@ -191,6 +194,16 @@ pub fn controller() -> &'static Unit {
 /// Both FMI 3 units.
 pub fn units() -> [&'static Unit; 2] {
     [plant(), controller()]
+}
+
+/// The FMI 3 sensor unit, loaded once per process.
+pub fn sensors() -> &'static Unit {
+    SENSORS_UNIT.get_or_init(|| Unit::load(SENSORS).unwrap_or_else(|e| panic!("{e}")))
+}
+
+/// Every FMI 3 unit: [`units`] and the sensor unit.
+pub fn all_units() -> [&'static Unit; 3] {
+    [plant(), controller(), sensors()]
 }
 
 impl Unit {

@@ -340,6 +340,28 @@ impl Fuzzer<'_> {
                     };
                     (Func::SetReal, slot.inst.set_real(&[u.vr(n)], &[v]))
                 }
+                0 if u.id == abi::SENSORS => {
+                    // A preset (its rates make steps sample many instants), or one channel
+                    // parameter, in or out of its range.
+                    if self.rng.gen_bool(0.5) {
+                        let v = self.rng.gen_range(0..=3);
+                        (
+                            Func::SetInteger,
+                            slot.inst.set_integer(&[u.vr("preset")], &[v]),
+                        )
+                    } else {
+                        let params: Vec<u32> = u
+                            .vars
+                            .iter()
+                            .filter(|v| v.causality == "parameter" && v.name.contains('_'))
+                            .map(|v| v.vr)
+                            .collect();
+                        let vr = params[self.rng.gen_range(0..params.len())];
+                        let v = self.rng.gen_range(-0.5..2.0)
+                            * 10f64.powf(self.rng.gen_range(-3.0..3.0));
+                        (Func::SetReal, slot.inst.set_real(&[vr], &[v]))
+                    }
+                }
                 0 => {
                     let text = self.waypoints();
                     (
@@ -347,7 +369,7 @@ impl Fuzzer<'_> {
                         slot.inst.set_string(&[u.vr("waypoints")], &[text.as_str()]),
                     )
                 }
-                1 if !plant => {
+                1 if u.id == abi::CONTROLLER => {
                     let v = self.rng.gen_range(1..=3);
                     (
                         Func::SetInteger,
@@ -733,7 +755,7 @@ impl Fuzzer<'_> {
 /// Run `sequences` sequences from `seed` in this process.
 pub fn run(seed: u64, sequences: u64, progress: bool) -> Stats {
     let mut stats = Stats::default();
-    let units = abi::units();
+    let units = abi::all_units();
     for seq in 0..sequences {
         if progress {
             eprintln!("FUZZ-SEQ seed={seed} seq={seq}");
@@ -748,7 +770,7 @@ pub fn run(seed: u64, sequences: u64, progress: bool) -> Stats {
         let n_inst = f.rng.gen_range(1..=3);
         let mut slots: Vec<Slot<'_>> = (0..n_inst)
             .map(|k| {
-                let u = units[f.rng.gen_range(0..2)];
+                let u = units[f.rng.gen_range(0..units.len())];
                 let inst = u.instantiate(&format!("fuzz{seq}-{k}"));
                 Slot {
                     inst,

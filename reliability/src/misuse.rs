@@ -119,6 +119,16 @@ pub fn in_state(u: &Unit, st: St) -> Instance<'_> {
                     t += 0.02;
                 }
                 assert_eq!(s, abi::DISCARD, "plant: {:?}", i.messages());
+            } else if u.id == abi::SENSORS {
+                // REMUS-class rates: a 1e9 s step would pass 5e10 gyro samples.
+                ok(i.set_integer(&[u.vr("preset")], &[2]), "preset");
+                ok(i.initialize(), "initialize");
+                assert_eq!(
+                    i.do_step(0.0, 1e9),
+                    abi::DISCARD,
+                    "sensors: {:?}",
+                    i.messages()
+                );
             } else {
                 // The measured pitch at the singularity: the controller cannot compute a command.
                 ok(i.initialize(), "initialize");
@@ -807,7 +817,7 @@ pub fn bad_waypoints() -> Vec<(&'static str, String, &'static str)> {
     ]
 }
 
-/// All targeted cases for both units.
+/// All targeted cases for the three units.
 pub fn cases(rec: &mut Recorder) {
     for u in abi::units() {
         handles(rec, u);
@@ -819,6 +829,79 @@ pub fn cases(rec: &mut Recorder) {
         status_and_logging(rec, u);
     }
     controller_strings(rec, abi::controller());
+    // The sensor unit: the glue-level cases (array and value-reference checks are the glue's,
+    // the same code for every unit, and name the plant's and controller's `thrust`), then its
+    // own values.
+    let u = abi::sensors();
+    handles(rec, u);
+    instantiate_cases(rec, u);
+    setup_and_step(rec, u);
+    fmu_states(rec, u);
+    status_and_logging(rec, u);
+    sensor_values(rec, u);
+}
+
+/// The sensor unit's own value checks: outputs are not settable, inputs and parameters are
+/// checked (named in the message), a step past too many sample instants is discarded.
+fn sensor_values(rec: &mut Recorder, u: &Unit) {
+    let i = in_state(u, St::Instantiated);
+    let s = i.set_real(&[u.vr("measured_x")], &[1.0]);
+    rec.status(
+        u,
+        "set an output (measured_x)",
+        "fmi2SetReal(c, [measured_x], [1.0])",
+        ERROR,
+        s,
+        &[&i.log],
+        "variable \"measured_x\" (causality output",
+    );
+    for (case, name, value, needle) in [
+        ("NaN input", "z", f64::NAN, "must be finite"),
+        ("dropout probability 1.5", "u_dropout", 1.5, "`u_dropout`"),
+        (
+            "negative white-noise sigma",
+            "psi_white",
+            -0.1,
+            "`psi_white`",
+        ),
+        ("latency of an hour", "x_latency", 3600.0, "`x_latency`"),
+    ] {
+        let i = in_state(u, St::Instantiated);
+        let s = i.set_real(&[u.vr(name)], &[value]);
+        rec.status(
+            u,
+            case,
+            &format!("fmi2SetReal(c, [{name}], [{value}])"),
+            ERROR,
+            s,
+            &[&i.log],
+            needle,
+        );
+    }
+    let i = in_state(u, St::Instantiated);
+    let s = i.set_integer(&[u.vr("preset")], &[7]);
+    rec.status(
+        u,
+        "unknown preset 7",
+        "fmi2SetInteger(c, [preset], [7])",
+        ERROR,
+        s,
+        &[&i.log],
+        "`preset`",
+    );
+    let i = in_state(u, St::Instantiated);
+    assert_eq!(i.set_integer(&[u.vr("preset")], &[2]), OK);
+    assert_eq!(i.initialize(), OK);
+    let s = i.do_step(0.0, 1e9);
+    rec.status(
+        u,
+        "step past 5e10 sample instants (REMUS preset, 1e9 s)",
+        "fmi2DoStep(c, 0, 1e9, F)",
+        abi::DISCARD,
+        s,
+        &[&i.log],
+        "sample instants",
+    );
 }
 
 fn handles(rec: &mut Recorder, u: &Unit) {
@@ -2138,7 +2221,7 @@ pub fn run() -> Report {
     let mut rec = Recorder::new();
     cases(&mut rec);
     let mut matrix = Vec::new();
-    for u in abi::units() {
+    for u in abi::all_units() {
         matrix.extend(state_matrix(u, &mut rec.healthy));
     }
     let n = rec.healthy.trace.len();

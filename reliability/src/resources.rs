@@ -195,7 +195,7 @@ pub fn rss_kb() -> u64 {
 /// an FMU state (and serialize it, for the plant), one illegal call (an error message), set a
 /// waypoint string, terminate, free.
 pub fn one_cycle(k: usize) {
-    for u in abi::units() {
+    for u in abi::all_units() {
         let i = u.instantiate(&format!("cycle{k}"));
         if u.id == abi::CONTROLLER {
             assert_eq!(

@@ -26,7 +26,7 @@ fn fmi2_misuse_suite_covers_every_exported_function() {
         .collect();
     assert_eq!(harness, glue);
     // Loading resolves every one of them (Unit::load fails on a missing symbol).
-    for u in abi::units() {
+    for u in abi::all_units() {
         assert!(!u.guid.as_bytes().is_empty(), "{}", u.id);
     }
 }
@@ -34,7 +34,7 @@ fn fmi2_misuse_suite_covers_every_exported_function() {
 #[test]
 fn fmi3_master_resolves_exported_functions_and_the_units_export_all_of_them() {
     let glue: BTreeSet<&str> = fmi_glue::fmi3::EXPORTED_FUNCTIONS.iter().copied().collect();
-    for u in abi3::units() {
+    for u in abi3::all_units() {
         for name in &u.resolved {
             assert!(
                 glue.contains(name),

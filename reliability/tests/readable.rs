@@ -122,7 +122,7 @@ fn me_instance2(u: &'static abi::Unit) -> Instance<'static> {
 
 #[test]
 fn fmi2_co_simulation_every_variable_in_every_state_that_allows_a_get() {
-    for u in abi::units() {
+    for u in abi::all_units() {
         let init = in_state(u, St::InitializationMode);
         let before = read_all2(&init, "InitializationMode");
         assert_eq!(init.exit(), OK);
@@ -133,9 +133,11 @@ fn fmi2_co_simulation_every_variable_in_every_state_that_allows_a_get() {
             read_all2(&in_state(u, st), st.name());
         }
     }
-    // StepFailed: the plant's step stopped before the pitch singularity, everything readable.
+    // StepFailed: the plant's step stopped before the pitch singularity, everything readable;
+    // the sensor unit's step refused (too many sample instants).
     let plant = abi::plant();
     read_all2(&in_state(plant, St::StepFailed), "StepFailed");
+    read_all2(&in_state(abi::sensors(), St::StepFailed), "StepFailed");
 }
 
 #[test]
@@ -156,7 +158,7 @@ fn fmi2_model_exchange_every_variable_in_every_state_that_allows_a_get() {
 
 #[test]
 fn fmi3_co_simulation_every_variable_in_every_state_that_allows_a_get() {
-    for u in abi3::units() {
+    for u in abi3::all_units() {
         let i = u.instantiate("readable3", false);
         assert_eq!(i.enter(), abi3::OK);
         let before = read_all3(&i, "InitializationMode");
