@@ -169,6 +169,24 @@ impl Fuzzer<'_> {
                     };
                     ("fmi3SetFloat64", slot.inst.set_float64(&[u.vr(n)], &[v]))
                 }
+                0 if u.id == abi3::sensors().id => {
+                    // A preset, or one channel parameter in or out of its range.
+                    if self.d.rng.gen_bool(0.5) {
+                        let v = self.d.rng.gen_range(0..=3);
+                        ("fmi3SetInt32", slot.inst.set_int32(&[u.vr("preset")], &[v]))
+                    } else {
+                        let params: Vec<u32> = u
+                            .vars
+                            .iter()
+                            .filter(|v| v.causality == "parameter" && v.name.contains('_'))
+                            .map(|v| v.vr)
+                            .collect();
+                        let vr = params[self.d.rng.gen_range(0..params.len())];
+                        let v = self.d.rng.gen_range(-0.5..2.0)
+                            * 10f64.powf(self.d.rng.gen_range(-3.0..3.0));
+                        ("fmi3SetFloat64", slot.inst.set_float64(&[vr], &[v]))
+                    }
+                }
                 0 => {
                     let text = self.d.waypoints();
                     (
@@ -176,7 +194,7 @@ impl Fuzzer<'_> {
                         slot.inst.set_string(&[u.vr("waypoints")], &[text.as_str()]),
                     )
                 }
-                1 if !plant => {
+                1 if u.id == abi3::controller().id => {
                     // Valid laws and a few beyond the declared range.
                     let v = self.d.rng.gen_range(0..=6);
                     ("fmi3SetInt32", slot.inst.set_int32(&[u.vr("law")], &[v]))
@@ -479,7 +497,8 @@ impl Fuzzer<'_> {
 /// Run `sequences` FMI 3 sequences from `seed` in this process.
 pub fn run(seed: u64, sequences: u64, progress: bool) -> Stats {
     let mut stats = Stats::default();
-    let units = abi3::units();
+    let [plant, controller] = abi3::units();
+    let units = [plant, controller, abi3::sensors()];
     for seq in 0..sequences {
         if progress {
             eprintln!("FUZZ-SEQ fmi3 seed={seed} seq={seq}");
@@ -498,7 +517,7 @@ pub fn run(seed: u64, sequences: u64, progress: bool) -> Stats {
         let n_inst = f.d.rng.gen_range(1..=3);
         let mut slots: Vec<Slot<'_>> = (0..n_inst)
             .map(|k| {
-                let u = units[f.d.rng.gen_range(0..2)];
+                let u = units[f.d.rng.gen_range(0..units.len())];
                 Slot {
                     inst: u.instantiate(&format!("fuzz3-{seq}-{k}"), false),
                     track: Track::Live(St3::Instantiated),
@@ -509,10 +528,10 @@ pub fn run(seed: u64, sequences: u64, progress: bool) -> Stats {
             })
             .collect();
         f.d.stats.executions += n_inst as u64;
-        let other = if slots[0].inst.unit.id == units[0].id {
-            units[1]
+        let other = if slots[0].inst.unit.id == plant.id {
+            controller
         } else {
-            units[0]
+            plant
         };
         let foreign = other.instantiate("foreign3", false);
         let ops = f.d.rng.gen_range(1..=MAX_OPS);

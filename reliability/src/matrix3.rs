@@ -1,4 +1,4 @@
-//! The FMI 3.0 state matrix of the packaged units: every `fmi3*` function that takes an instance,
+//! The FMI 3.0 state matrix of the packaged units (plant, controller, sensors): every `fmi3*` function that takes an instance,
 //! called with a NULL handle, with a freed handle and, where the standard's Co-Simulation state
 //! machine (FMI 3.0 section 4.2) forbids it, in each state a master can reach (Instantiated,
 //! Initialization Mode, Step Mode, Terminated, Error).
@@ -502,7 +502,7 @@ pub struct Row3 {
 
 /// The matrix of both units and whether the bystander was undisturbed.
 pub struct Matrix3 {
-    /// Rows, plant then controller.
+    /// Rows: plant, controller, sensors.
     pub rows: Vec<Row3>,
     /// Bystander steps.
     pub bystander_steps: usize,
@@ -516,7 +516,8 @@ pub struct Matrix3 {
 pub fn run() -> Matrix3 {
     let mut healthy = Healthy3::new("bystander3");
     let mut rows = Vec::new();
-    for u in abi3::units() {
+    let [plant, controller] = abi3::units();
+    for u in [plant, controller, abi3::sensors()] {
         for (name, kind, call) in functions() {
             let mut cells = Vec::new();
             for st in St3::ALL {

@@ -1,4 +1,4 @@
-//! The FMI 3.0 state matrix of both packaged units (see `reliability::matrix3`): NULL and freed
+//! The FMI 3.0 state matrix of the three packaged units (see `reliability::matrix3`): NULL and freed
 //! handles and every call the Co-Simulation state machine forbids are `fmi3Error` with the
 //! problem logged (nothing logged without a valid instance), and a closed loop stepped between
 //! the cells is bit-identical to an undisturbed one.
@@ -29,7 +29,7 @@ fn fmi3_state_matrix() {
         failed.join("\n")
     );
     // Every function with an instance, both units, NULL and freed at least.
-    assert!(m.rows.len() >= 2 * 70, "{} rows", m.rows.len());
+    assert!(m.rows.len() >= 3 * 70, "{} rows", m.rows.len());
     assert!(tested >= 2 * m.rows.len(), "{tested}");
     assert!(m.bystander_errors.is_empty(), "{:?}", m.bystander_errors);
     assert!(m.bystander_equal, "the bystander was disturbed");
