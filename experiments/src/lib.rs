@@ -450,19 +450,7 @@ pub fn run_cases(engine: &dyn Engine, cases: &[Case]) -> Vec<Result<MissionLog, 
 
 /// Replaces the errors in the log's diagnostics by those of the **true** state.
 ///
-/// The controller reports the errors it computed from the state it measured, which under
-/// sensor noise include the noise; the metrics, plots and CSV files are about where the vehicle
-/// really is. Path errors are recomputed against the logged reference time (the same
-/// `PathErrors` the guidance uses), pitch and yaw errors against the logged attitude
-/// references. Without noise this changes nothing.
-pub fn use_true_errors(log: &mut MissionLog, traj: &Trajectory) {
-    for s in &mut log.samples {
-        let d = &mut s.diagnostics;
-        d.errors = traj.path_errors([s.state[0], s.state[1], s.state[2]], s.time);
-        d.pitch_error = d.theta_ref - s.state[4];
-        d.yaw_error = model::trajectory::wrap_to_pi(d.psi_ref - s.state[5]);
-    }
-}
+pub use model::mission::use_true_errors;
 
 /// Runs every scenario with every law; the logs' errors are those of the true state (see
 /// [`use_true_errors`], applied to the cases with sensor noise: without noise the reported

@@ -239,3 +239,17 @@ pub fn metrics(samples: &[Sample], from: f64) -> Metrics {
         thrust_saturation: it().filter(|s| s.diagnostics.saturated[0]).count() as f64 / n,
     }
 }
+
+/// The controller reports the errors it computed from the state it measured, which under
+/// sensor noise include the noise; the metrics, plots and CSV files are about where the vehicle
+/// really is. Path errors are recomputed against the logged reference time (the same
+/// `PathErrors` the guidance uses), pitch and yaw errors against the logged attitude
+/// references. Without noise this changes nothing.
+pub fn use_true_errors(log: &mut MissionLog, traj: &crate::trajectory::Trajectory) {
+    for s in &mut log.samples {
+        let d = &mut s.diagnostics;
+        d.errors = traj.path_errors([s.state[0], s.state[1], s.state[2]], s.time);
+        d.pitch_error = d.theta_ref - s.state[4];
+        d.yaw_error = crate::trajectory::wrap_to_pi(d.psi_ref - s.state[5]);
+    }
+}

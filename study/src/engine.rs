@@ -304,7 +304,7 @@ pub fn run_fmu(run: &Run, fmus: &Fmus, trace: bool) -> Result<Outcome, String> {
 }
 
 /// One run in the pure-Rust closed loop (noisy runs' metrics use the errors of the TRUE state,
-/// [`experiments::use_true_errors`]).
+/// [`model::mission::use_true_errors`]).
 pub fn run_rust(run: &Run, trace: bool) -> Result<Outcome, String> {
     let plant = Vehicle::new(run.plant_params()?).map_err(|e| format!("run {}: {e}", run.run))?;
     let traj = default_trajectory();
@@ -326,7 +326,7 @@ pub fn run_rust(run: &Run, trace: bool) -> Result<Outcome, String> {
     let mut log = model::mission::run(&plant, &mut controller, &config);
     if config.noise.is_some() {
         // The metrics are about where the vehicle really is, not where it measured itself.
-        experiments::use_true_errors(&mut log, &default_trajectory());
+        model::mission::use_true_errors(&mut log, &default_trajectory());
     }
     let mut acc = Accumulator::new(run.metrics_from, max_fin());
     let mut tr = trace.then(Trace::default);

@@ -5,9 +5,9 @@ use std::error::Error;
 use std::ops::Range;
 use std::path::Path;
 
-use experiments::plots::{init_fonts, law_color};
 use model::control::Law;
 use plotters::prelude::*;
+use plotting::{init_fonts, law_color};
 
 use crate::engine::Trace;
 use crate::metrics::MetricsRow;

@@ -258,7 +258,8 @@ fn units_export_only_through_the_glue() {
 
 /// Which way dependencies point (ARCHITECTURE.md, "Bird's eye view"): `codegen` knows nothing
 /// of vehicles, `model` nothing of FMI, the glue no physics, no crate links an FMU crate (their
-/// exports would clash), and the units reach the vehicle only through `model`.
+/// exports would clash), the units reach the vehicle only through `model`, and the experiments
+/// and the studies share their figures through `plotting`.
 #[test]
 fn dependencies_point_one_way() {
     let files = tracked();
@@ -268,6 +269,9 @@ fn dependencies_point_one_way() {
         ("model".into(), vec!["fmi-glue".into(), "runner".into()]),
         ("fmi-glue".into(), vec!["model".into(), "codegen".into()]),
         ("runner".into(), vec!["model".into(), "fmi-glue".into()]),
+        // The two front ends share figures through `plotting`, not through each other.
+        ("study".into(), vec!["experiments".into()]),
+        ("plotting".into(), vec!["experiments".into(), "study".into(), "runner".into()]),
     ];
     for u in &units {
         forbidden.push((
