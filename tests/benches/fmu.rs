@@ -7,8 +7,9 @@ use criterion::{criterion_group, criterion_main, BatchSize, Criterion};
 use integration_tests::packaged_fmu;
 use model::control::{Controller, ControllerParams};
 use model::mission::{default_trajectory, run, MissionConfig};
+use model::sensors::{SensorConfig, Sensors, E4_NOISE};
 use model::{Vehicle, VehicleParams};
-use runner::{connect_by_name, Master, Unit};
+use runner::{connect_by_name, connect_system, Master, Unit};
 
 fn benches(c: &mut Criterion) {
     let plant_path = packaged_fmu("auv_plant.fmu");
@@ -38,8 +39,57 @@ fn benches(c: &mut Criterion) {
     });
     g.finish();
 
+    // One sensor step (reading at a communication point, then the step to the next one) of the
+    // model the sensor unit runs, per preset.
+    let mut g = c.benchmark_group("sensors_step_0.02s");
+    for (name, config) in [
+        ("ideal", SensorConfig::IDEAL),
+        ("e4", SensorConfig::from_noise(E4_NOISE)),
+        ("remus100", SensorConfig::remus100(7)),
+    ] {
+        let mut s = Sensors::new(config, 0.0).unwrap();
+        let mut x = [0.0; 12];
+        x[2] = 5.0;
+        let mut t = 0.0;
+        g.bench_function(name, |b| {
+            b.iter(|| {
+                let m = s.output(black_box(&x));
+                s.step(t, 0.02, &x).unwrap();
+                t += 0.02;
+                x[0] += 0.03;
+                black_box(m)
+            })
+        });
+    }
+    g.finish();
+
     let mut g = c.benchmark_group("mission_400s");
     g.sample_size(10);
+    let sensors_path = packaged_fmu("auv_sensors.fmu");
+    for (name, preset) in [
+        ("three_fmus_ideal_sensors", 0),
+        ("three_fmus_e4_sensors", 1),
+        ("three_fmus_remus100_sensors", 2),
+    ] {
+        g.bench_function(name, |b| {
+            b.iter_batched(
+                || {
+                    let p = Unit::load(&plant_path, "plant").unwrap();
+                    let ctl = Unit::load(&controller_path, "controller").unwrap();
+                    let mut s = Unit::load(&sensors_path, "sensors").unwrap();
+                    s.set_integer("preset", preset).unwrap();
+                    let units = vec![p, ctl, s];
+                    let conns = connect_system(&units.iter().collect::<Vec<_>>());
+                    Master::new(units, conns).unwrap()
+                },
+                |mut m| {
+                    let mut sink = |_t: f64, _v: &[f64]| {};
+                    m.run(0.0, 400.0, 0.02, &mut sink).unwrap()
+                },
+                BatchSize::PerIteration,
+            )
+        });
+    }
     let load = || {
         let p = Unit::load(&plant_path, "plant").unwrap();
         let ctl = Unit::load(&controller_path, "controller").unwrap();
