@@ -520,7 +520,7 @@ impl CoSimModel for SensorUnit {
             .as_mut()
             .ok_or_else(|| ModelError::Error("doStep before initialization".into()))?;
         let work = sensors.work(h);
-        if !(work <= MAX_WORK_PER_STEP) {
+        if work.is_nan() || work > MAX_WORK_PER_STEP {
             return Ok(StepOutcome::Discard {
                 message: format!(
                     "a communication step of {h} s passes {work:.3e} sample instants (or keeps as \

@@ -504,9 +504,16 @@ pub fn model_description_of(fmu: &[u8]) -> Result<String, String> {
     Ok(xml)
 }
 
+/// A system file to write: (file stem, description, components as (name, modelIdentifier)).
+pub type System = (
+    &'static str,
+    &'static str,
+    &'static [(&'static str, &'static str)],
+);
+
 /// The two-unit system (plant and controller) and the three-unit one with the sensor unit between
-/// them: (file stem, description, components as (name, modelIdentifier)).
-pub const SYSTEMS: [(&str, &str, &[(&str, &str)]); 2] = [
+/// them.
+pub const SYSTEMS: [System; 2] = [
     (
         "auv_system",
         "REMUS 100 plant and path-following controller, coupled by name",
