@@ -235,7 +235,7 @@ const fn rows() -> [Row; N_VARIABLES] {
     t[k] = Row {
         variable: Variable::integer_parameter("preset", vr::PRESET, 0)
             .range(0, 2)
-            .description("0: the per-channel parameters; 1: experiment E4 (white noise); 2: REMUS 100-class sensors (see the unit's documentation)"),
+            .description("0: the per-channel parameters (ignored otherwise); 1: experiment E4, white noise at every point (0.1 m, 0.5 deg, 0.02 m/s, 0.2 deg/s); 2: REMUS 100-class sensors: x y dead reckoning 0.5 m at 1 Hz drifting 0.05 m/s^0.5, z pressure sensor 0.05 m (bias 0.05 m) at 10 Hz, roll and pitch 0.2 deg and heading 1 deg at 10 Hz, u v w 1200 kHz DVL 3 mm/s (bias 2 mm/s) at 5 Hz with 2 % dropouts, p q r gyros 0.05 deg/s at 50 Hz (all values, latencies and resolutions and where they come from: fmu-sensors/src/lib.rs)"),
         slot: Slot::Preset,
     };
     k += 1;

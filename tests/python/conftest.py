@@ -72,6 +72,11 @@ def system_ssp():
     return _packaged("auv_system.ssp")
 
 
+@pytest.fixture(scope="session")
+def sensors_ssp():
+    return _packaged("auv_system_sensors.ssp")
+
+
 # The many-run study engine (python/auv_study) and the Rust `study` binary it is checked against.
 sys.path.insert(0, str(ROOT / "python"))
 

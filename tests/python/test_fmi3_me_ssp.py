@@ -279,3 +279,26 @@ def test_simulate_ssp_runs_the_coupled_system(system_ssp):
     assert np.max(np.abs(r["controller.vertical_error"][cruise])) < 1.0
     assert np.max(np.abs(r["controller.along_track_error"][cruise])) < 0.5
     assert np.all(np.isfinite(r["plant.z"]))
+
+
+def test_simulate_ssp_runs_the_three_unit_system(sensors_ssp):
+    from fmpy.ssp.simulation import simulate_ssp
+    from fmpy.ssp.ssd import read_ssd
+
+    ssd = read_ssd(sensors_ssp)  # validates against the SSP 1.0 schema
+    assert [e.name for e in ssd.system.elements] == ["plant", "sensors", "controller"]
+    ends = {(c.startElement, c.startConnector, c.endElement, c.endConnector)
+            for c in ssd.system.connections}
+    assert len(ends) == 27
+    assert ("plant", "x", "sensors", "x") in ends
+    assert ("sensors", "measured_x", "controller", "x") in ends
+    assert not any(a == "plant" and b == "controller" for a, _, b, _ in ends)
+    r = simulate_ssp(sensors_ssp, stop_time=200.0, step_size=0.02)
+    assert r["time"][-1] > 199.9
+    cruise = r["time"] > 60.0
+    assert np.max(np.abs(r["controller.cross_track_error"][cruise])) < 0.5
+    assert np.max(np.abs(r["controller.vertical_error"][cruise])) < 1.0
+    # Ideal sensors (the unit's defaults): the controller reads the plant's state, one exchange
+    # later in fmpy's SSP master (it steps every unit before it exchanges).
+    assert np.array_equal(r["sensors.measured_z"][1:], r["plant.z"][:-1]) or \
+        np.array_equal(r["sensors.measured_z"], r["plant.z"])

@@ -140,7 +140,7 @@ def test_osp_model_descriptions_group_the_units_own_variables():
     from lxml import etree
 
     units = {"OspSystemStructure.xml": None}
-    for unit in ("auv_plant", "auv_controller"):
+    for unit in ("auv_plant", "auv_controller", "auv_sensors"):
         md = fmpy.read_model_description(str(FMU_DIR / f"{unit}.fmu"))
         assert md.modelName == unit  # libcosim looks for <modelName>_OspModelDescription.xml
         variables = {v.name: v for v in md.modelVariables}
@@ -165,6 +165,8 @@ def test_osp_model_descriptions_group_the_units_own_variables():
     # The plant's whole interface is grouped, and so are the controller's inputs and commands.
     assert units["auv_plant"] >= set(STATES + COMMANDS)
     assert units["auv_controller"] >= set(STATES + COMMANDS + TRACKED)
+    # The sensor unit: the true state in, the measured state out, in groups of the same shape.
+    assert units["auv_sensors"] == set(STATES + ["measured_" + n for n in STATES])
     structure = etree.parse(str(FMU_DIR / "OspSystemStructure.xml")).getroot()
     assert float(structure.find("{*}BaseStepSize").text) == 0.02
     sims = {s.get("name"): s.get("source") for s in structure.iter("{*}Simulator")}
@@ -211,6 +213,17 @@ def test_libcosim_flies_the_osp_structure_like_the_ssp(libcosim_ssp_run):
     for name in TRACKED + ["z"]:
         assert osp[name][0] == ssp[name][0]
         assert np.array_equal(osp[name][1], ssp[name][1]), name
+
+
+@pytest.mark.parametrize("kind,name", [("ssp", "auv_system_sensors.ssp"),
+                                       ("osp", "OspSystemStructure_sensors.xml")])
+def test_libcosim_flies_the_three_unit_systems(kind, name):
+    p = _libcosim(kind, FMU_DIR / name)
+    assert p.returncode == 0, p.stderr[-3000:]
+    out = json.loads(p.stdout.strip().splitlines()[-1])
+    assert out["ok"] and out["slaves"] == ["controller", "plant", "sensors"]
+    series = {k.split(".", 1)[1]: (v["t"], v["x"]) for k, v in out["series"].items()}
+    _assert_tracks(series, f"libcosim, {name}")
 
 
 @pytest.mark.parametrize("kind", ["ssp", "osp"])
