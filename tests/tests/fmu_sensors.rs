@@ -174,3 +174,48 @@ fn noisy_three_unit_loop_equals_the_pure_rust_loop_with_the_same_seed() {
         }
     }
 }
+
+/// The sensor unit alone, fed a state that changes only every 0.3 s, at communication steps of
+/// 0.02 s and 0.3 s: with sample rates set (instants every 0.1 s, inside the long steps) the
+/// readings at the common points are the same bit for bit, random walks and dropouts included.
+#[test]
+fn with_sample_rates_the_unit_does_not_depend_on_the_master_step() {
+    let mut config = SensorConfig::remus100(11);
+    for c in &mut config.channels {
+        c.rate = 10.0;
+    }
+    let truth = |t: f64| -> [f64; 12] {
+        let k = (t / 0.3 + 1e-6).floor();
+        std::array::from_fn(|i| (0.7 * k + i as f64).sin())
+    };
+    let fly = |h: f64| -> Vec<(f64, Vec<f64>)> {
+        let mut s = sensors_unit(&config);
+        s.setup(0.0, 30.0).unwrap();
+        let n = (30.0 / h).round() as usize;
+        let mut out = Vec::new();
+        for k in 0..=n {
+            let t = k as f64 * h;
+            for (name, v) in STATE_NAMES.iter().zip(truth(t)) {
+                s.set_real(name, v).unwrap();
+            }
+            let m: Vec<f64> = STATE_NAMES
+                .iter()
+                .map(|n| s.get_real(&format!("measured_{n}")).unwrap())
+                .collect();
+            out.push((t, m));
+            if k < n {
+                s.do_step(t, h).unwrap();
+            }
+        }
+        out
+    };
+    let fine = fly(0.02);
+    let coarse = fly(0.3);
+    assert_eq!(coarse.len(), 101);
+    for (t, m) in &coarse {
+        let (_, f) = fine.iter().find(|(tf, _)| (tf - t).abs() < 1e-9).unwrap();
+        for (a, b) in f.iter().zip(m) {
+            assert_eq!(a.to_bits(), b.to_bits(), "t = {t}");
+        }
+    }
+}
