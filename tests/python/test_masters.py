@@ -1,6 +1,7 @@
 """The units in the third-party masters a marine engineer uses, besides fmpy: libcosim (the Open
 Simulation Platform's engine, `libcosimpy`) from the SSP and from our OspSystemStructure.xml, and
-Ecos (`ecospy`) with both unit pairs (FMI 2 and FMI 3) and the SSP; plus the system files
+Ecos (`ecospy`) with both unit pairs (FMI 2 and FMI 3) and the SSP, and the three-unit systems
+(plant -> sensors -> controller) in both; plus the system files
 themselves: the SSD and its parameter sets against the official SSP 1.0 schemas (the copies that
 fmpy's PyPI package ships), what OMSimulator's importer needs, the OSP model descriptions
 against the units' own model descriptions, and the parameter sets selected by name in fmpy.
@@ -296,6 +297,33 @@ def test_ecos_flies_each_unit_pair(ecos, system_ssp, suffix):
         _assert_tracks(series, f"Ecos, pair{suffix or '-fmi2'}, set {name}")
         finals[name] = z
     assert len(set(finals.values())) == len(finals)
+
+
+@pytest.mark.parametrize("suffix", ["", "-fmi3"], ids=["fmi2", "fmi3"])
+def test_ecos_flies_the_three_units(ecos, sensors_ssp, suffix):
+    ss = ecos.EcosSimulationStructure()
+    for name in ("plant", "sensors", "controller"):
+        ss.add_model(name, str(FMU_DIR / f"auv_{name}{suffix}.fmu"))
+    for n in STATES:
+        ss.make_real_connection(f"plant::{n}", f"sensors::{n}")
+        ss.make_real_connection(f"sensors::measured_{n}", f"controller::{n}")
+    for n in COMMANDS:
+        ss.make_real_connection(f"controller::{n}", f"plant::{n}")
+    ss.add_parameter_set("ideal", {"sensors::preset": 0})
+    ss.add_parameter_set("E4", {"sensors::preset": 1, "sensors::seed": 42})
+    finals = {}
+    for name in ("ideal", "E4"):
+        sim = ecos.EcosSimulation(structure=ss, step_size=0.02)
+        _, series, z = _ecos_fly(sim, parameter_set=name)
+        if name == "ideal":
+            _assert_tracks(series, f"Ecos, three units{suffix or '-fmi2'}")
+        finals[name] = z
+    # The noise reached the controller: another vehicle at the end, still near the path.
+    assert finals["E4"] != finals["ideal"] and abs(finals["E4"] - finals["ideal"]) < 1.0
+    if not suffix:
+        sim = ecos.EcosSimulation(ssp_path=sensors_ssp, step_size=0.02)
+        _, series, _ = _ecos_fly(sim)
+        _assert_tracks(series, "Ecos, auv_system_sensors.ssp")
 
 
 # --- fmpy -------------------------------------------------------------------------------------
