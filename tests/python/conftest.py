@@ -43,6 +43,11 @@ def third_party_controller_fmu(tmp_path_factory):
 
 
 @pytest.fixture(scope="session")
+def third_party_filter_fmu(tmp_path_factory):
+    return _build_python_unit(tmp_path_factory.mktemp("filter"), "simple_nav_filter.py")
+
+
+@pytest.fixture(scope="session")
 def third_party_plant_fmu(tmp_path_factory):
     return _build_python_unit(tmp_path_factory.mktemp("plant"), "simple_auv_plant.py")
 

@@ -111,3 +111,28 @@ def test_fmu_state_restores_the_random_state(plant_fmu, sensors_fmu, controller_
         u.fmu.freeFMUstate(st)
     for u in (p, s, c):
         u.close()
+
+
+def test_a_third_party_filter_takes_the_sensor_units_place(plant_fmu, third_party_filter_fmu,
+                                                           controller_fmu):
+    p = Unit(plant_fmu, "plant")
+    f = Unit(third_party_filter_fmu, "filter")
+    c = Unit(controller_fmu, "controller")
+    p.initialize()
+    f.initialize()
+    c.initialize(law=3)
+    wires = {(a.name, o, b.name, i) for a, o, b, i in connections([p, f, c])}
+    assert all(("filter", "measured_" + n, "controller", n) in wires for n in STATES)
+    rows = system_loop([p, f, c], stop=200.0)
+    # The controller flies on the filter's estimate (its inputs hold the last one), not on the
+    # plant's state.
+    last = rows[-1][1]
+    assert c.get(STATES) == [last["filter"]["measured_" + n] for n in STATES]
+    assert c.get(["x"])[0] != last["plant"]["x"]
+    cruise = [v["controller"] for t, v in rows if t >= 80.0]
+    assert max(abs(r["cross_track_error"]) for r in cruise) < 2.0
+    assert max(abs(r["vertical_error"]) for r in cruise) < 2.0
+    # The estimate lags the truth (a low-pass filter): not the plant's state.
+    assert any(v["filter"]["measured_x"] != v["plant"]["x"] for _, v in rows[10:])
+    for u in (p, f, c):
+        u.close()
