@@ -1,5 +1,6 @@
-//! Hardening of the FMI boundary of the two packaged units (issue 6): everything here talks to
-//! `target/fmu/auv_plant.fmu` and `auv_controller.fmu` through their real C ABI ([`abi`]).
+//! Hardening of the FMI boundary of the packaged units (issue 6): everything here talks to
+//! `target/fmu/auv_plant.fmu`, `auv_controller.fmu` and `auv_sensors.fmu` through their real C
+//! ABI ([`abi`]).
 //!
 //! - [`abi3`]: the same master for the FMI 3.0 archives (`<id>-fmi3.fmu`).
 //! - [`master`]: one view of an instance over both versions (used by [`physical`]).
