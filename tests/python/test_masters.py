@@ -1,6 +1,7 @@
 """The units in the third-party masters a marine engineer uses, besides fmpy: libcosim (the Open
 Simulation Platform's engine, `libcosimpy`) from the SSP and from our OspSystemStructure.xml, and
-Ecos (`ecospy`) with both unit pairs (FMI 2 and FMI 3) and the SSP; plus the system files
+Ecos (`ecospy`) with both unit pairs (FMI 2 and FMI 3) and the SSP, and the three-unit systems
+(plant -> sensors -> controller) in both; plus the system files
 themselves: the SSD and its parameter sets against the official SSP 1.0 schemas (the copies that
 fmpy's PyPI package ships), what OMSimulator's importer needs, the OSP model descriptions
 against the units' own model descriptions, and the parameter sets selected by name in fmpy.
@@ -140,7 +141,7 @@ def test_osp_model_descriptions_group_the_units_own_variables():
     from lxml import etree
 
     units = {"OspSystemStructure.xml": None}
-    for unit in ("auv_plant", "auv_controller"):
+    for unit in ("auv_plant", "auv_controller", "auv_sensors"):
         md = fmpy.read_model_description(str(FMU_DIR / f"{unit}.fmu"))
         assert md.modelName == unit  # libcosim looks for <modelName>_OspModelDescription.xml
         variables = {v.name: v for v in md.modelVariables}
@@ -165,6 +166,8 @@ def test_osp_model_descriptions_group_the_units_own_variables():
     # The plant's whole interface is grouped, and so are the controller's inputs and commands.
     assert units["auv_plant"] >= set(STATES + COMMANDS)
     assert units["auv_controller"] >= set(STATES + COMMANDS + TRACKED)
+    # The sensor unit: the true state in, the measured state out, in groups of the same shape.
+    assert units["auv_sensors"] == set(STATES + ["measured_" + n for n in STATES])
     structure = etree.parse(str(FMU_DIR / "OspSystemStructure.xml")).getroot()
     assert float(structure.find("{*}BaseStepSize").text) == 0.02
     sims = {s.get("name"): s.get("source") for s in structure.iter("{*}Simulator")}
@@ -211,6 +214,17 @@ def test_libcosim_flies_the_osp_structure_like_the_ssp(libcosim_ssp_run):
     for name in TRACKED + ["z"]:
         assert osp[name][0] == ssp[name][0]
         assert np.array_equal(osp[name][1], ssp[name][1]), name
+
+
+@pytest.mark.parametrize("kind,name", [("ssp", "auv_system_sensors.ssp"),
+                                       ("osp", "OspSystemStructure_sensors.xml")])
+def test_libcosim_flies_the_three_unit_systems(kind, name):
+    p = _libcosim(kind, FMU_DIR / name)
+    assert p.returncode == 0, p.stderr[-3000:]
+    out = json.loads(p.stdout.strip().splitlines()[-1])
+    assert out["ok"] and out["slaves"] == ["controller", "plant", "sensors"]
+    series = {k.split(".", 1)[1]: (v["t"], v["x"]) for k, v in out["series"].items()}
+    _assert_tracks(series, f"libcosim, {name}")
 
 
 @pytest.mark.parametrize("kind", ["ssp", "osp"])
@@ -283,6 +297,33 @@ def test_ecos_flies_each_unit_pair(ecos, system_ssp, suffix):
         _assert_tracks(series, f"Ecos, pair{suffix or '-fmi2'}, set {name}")
         finals[name] = z
     assert len(set(finals.values())) == len(finals)
+
+
+@pytest.mark.parametrize("suffix", ["", "-fmi3"], ids=["fmi2", "fmi3"])
+def test_ecos_flies_the_three_units(ecos, sensors_ssp, suffix):
+    ss = ecos.EcosSimulationStructure()
+    for name in ("plant", "sensors", "controller"):
+        ss.add_model(name, str(FMU_DIR / f"auv_{name}{suffix}.fmu"))
+    for n in STATES:
+        ss.make_real_connection(f"plant::{n}", f"sensors::{n}")
+        ss.make_real_connection(f"sensors::measured_{n}", f"controller::{n}")
+    for n in COMMANDS:
+        ss.make_real_connection(f"controller::{n}", f"plant::{n}")
+    ss.add_parameter_set("ideal", {"sensors::preset": 0})
+    ss.add_parameter_set("E4", {"sensors::preset": 1, "sensors::seed": 42})
+    finals = {}
+    for name in ("ideal", "E4"):
+        sim = ecos.EcosSimulation(structure=ss, step_size=0.02)
+        _, series, z = _ecos_fly(sim, parameter_set=name)
+        if name == "ideal":
+            _assert_tracks(series, f"Ecos, three units{suffix or '-fmi2'}")
+        finals[name] = z
+    # The noise reached the controller: another vehicle at the end, still near the path.
+    assert finals["E4"] != finals["ideal"] and abs(finals["E4"] - finals["ideal"]) < 1.0
+    if not suffix:
+        sim = ecos.EcosSimulation(ssp_path=sensors_ssp, step_size=0.02)
+        _, series, _ = _ecos_fly(sim)
+        _assert_tracks(series, "Ecos, auv_system_sensors.ssp")
 
 
 # --- fmpy -------------------------------------------------------------------------------------
