@@ -78,7 +78,27 @@ impl Output {
     /// The Jacobian `∂of/∂wrt` (row-major), each entry labelled `∂f_i/∂x_j` and citing the
     /// equation of `f_i`.
     pub fn jacobian(name: &str, doc: &str, of: &[Sym], wrt: &[Sym]) -> Self {
-        let m = crate::SymMatrix::jacobian(of, wrt);
+        Self::jacobian_matrix(name, doc, of, wrt, &crate::SymMatrix::jacobian(of, wrt))
+    }
+
+    /// [`Output::jacobian`] with the matrix computed by the caller (for example by
+    /// [`SymMatrix::jacobian_through`](crate::SymMatrix::jacobian_through)): `m` is
+    /// `∂of/∂wrt`, `of.len() × wrt.len()`.
+    ///
+    /// # Panics
+    /// If `m` does not have that shape (a generator bug).
+    pub fn jacobian_matrix(
+        name: &str,
+        doc: &str,
+        of: &[Sym],
+        wrt: &[Sym],
+        m: &crate::SymMatrix,
+    ) -> Self {
+        assert_eq!(
+            (m.rows(), m.cols()),
+            (of.len(), wrt.len()),
+            "Output::jacobian_matrix: shape"
+        );
         let mut labels = Vec::with_capacity(of.len() * wrt.len());
         let mut sources = Vec::with_capacity(of.len() * wrt.len());
         for (i, f) in of.iter().enumerate() {
@@ -98,7 +118,7 @@ impl Output {
         Self {
             labels,
             sources,
-            ..Self::matrix(name, doc, &m)
+            ..Self::matrix(name, doc, m)
         }
     }
 }

@@ -380,58 +380,14 @@ impl Graph {
                 }
                 continue;
             }
-            let d = |c: NodeId| self.inner.borrow().derivatives[&(c, var)];
-            use Node::*;
+            let d = |c: Option<NodeId>| match c {
+                Some(c) => self.inner.borrow().derivatives[&(c, var)],
+                None => self.c(0.0),
+            };
+            let (a, b) = node.children();
             let result = match node {
-                Const(_) => self.c(0.0),
-                Var(v) => self.c(if v == var { 1.0 } else { 0.0 }),
-                Add(a, b) => self.add(d(a), d(b)),
-                Sub(a, b) => self.sub(d(a), d(b)),
-                Mul(a, b) => {
-                    let l = self.mul(d(a), b);
-                    let r = self.mul(a, d(b));
-                    self.add(l, r)
-                }
-                Div(a, b) => {
-                    // (a/b)' = a'/b − (a/b) b'/b
-                    let q = self.div(a, b);
-                    let l = self.div(d(a), b);
-                    let qb = self.mul(q, d(b));
-                    let r = self.div(qb, b);
-                    self.sub(l, r)
-                }
-                Neg(a) => self.neg(d(a)),
-                Sin(a) => {
-                    let c = self.cos(a);
-                    self.mul(c, d(a))
-                }
-                Cos(a) => {
-                    let s = self.sin(a);
-                    let m = self.mul(s, d(a));
-                    self.neg(m)
-                }
-                Tan(a) => {
-                    // 1 / cos² keeps the derivative in terms the emitter already pairs (sin_cos).
-                    let c = self.cos(a);
-                    let c2 = self.powi(c, 2);
-                    self.div(d(a), c2)
-                }
-                Abs(a) => {
-                    let s = self.sign(a);
-                    self.mul(s, d(a))
-                }
-                Sign(_) => self.c(0.0),
-                Sqrt(a) => {
-                    let two = self.c(2.0);
-                    let den = self.mul(two, n);
-                    self.div(d(a), den)
-                }
-                Powi(a, k) => {
-                    let p = self.powi(a, k - 1);
-                    let kc = self.c(k as f64);
-                    let kp = self.mul(kc, p);
-                    self.mul(kp, d(a))
-                }
+                Node::Var(v) => self.c(if v == var { 1.0 } else { 0.0 }),
+                _ => self.tangent_rule(n, &node, d(a), d(b)),
             };
             self.inherit_name(n, result, var);
             self.inner.borrow_mut().derivatives.insert((n, var), result);

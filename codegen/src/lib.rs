@@ -5,6 +5,10 @@
 //!   yields the same node, so common subexpressions are shared by construction; constructors
 //!   fold constants and the usual identities.
 //! - [`Sym::diff`] / [`SymMatrix::jacobian`]: memoised symbolic differentiation.
+//! - [`Graph::forward`] / [`Graph::reverse`]: graph-level forward and reverse mode (seeded
+//!   products `J v` and `wᵀ J` in one sweep), [`Graph::sparsity`] (structural dependence),
+//!   [`SymMatrix::jacobian_ad`] and [`SymMatrix::jacobian_through`] (Jacobians by sweeps,
+//!   optionally preaccumulated through intermediate "hub" nodes).
 //! - [`SymMatrix`]: small dense matrices (product, transpose, skew, blocks, SPD inverse) whose
 //!   structural zeros cost nothing.
 //! - [`emit_module`]: dead-node removal, the split of parameter-only work into a
@@ -21,12 +25,14 @@
 //! assert!((v[0] - (0.5f64.sin() + 0.5 * 0.5f64.cos())).abs() < 1e-15);
 //! ```
 
+mod ad;
 mod emit;
 mod eval;
 mod graph;
 mod matrix;
 mod sym;
 
+pub use ad::Mode;
 pub use emit::{
     emit, emit_module, Argument, ConstValue, Constant, EmitError, Function, Module, Output, Stats,
 };
