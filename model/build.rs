@@ -11,7 +11,9 @@ mod physics;
 
 use std::path::PathBuf;
 
-use codegen::{emit, Argument, ConstValue, Constant, Function, Module, Output, Sym, VarKind};
+use codegen::{
+    emit, Argument, ConstValue, Constant, Function, Mode, Module, Output, Sym, SymMatrix, VarKind,
+};
 
 include!("src/vehicle/table.rs");
 
@@ -121,13 +123,90 @@ fn main() {
     let rhs_symmetric = v.graph.substitute(&rhs, &symmetric_zeros);
     // The same zeros in the Jacobian: differentiating the specialised rhs is the same as
     // specialising the Jacobian, and folds away what the zeros remove.
-    let rhs_jacobian_symmetric_outputs = vec![
-        Output::vector("dx", "state derivative `x'`", rhs_symmetric.clone()),
-        Output::jacobian("dfdx", "`∂f/∂x`", &rhs_symmetric, &state),
-        Output::jacobian("dfdu", "`∂f/∂u_in`", &rhs_symmetric, &v.u_in),
+    let rhs_jacobian_symmetric_outputs = jacobian_outputs(&v, &rhs_symmetric, &state);
+
+    // Seeded products for the FMUs' directional and adjoint derivatives: one forward sweep for
+    // `J v`, one reverse sweep for `wᵀ J`, instead of the whole Jacobian.
+    let seeds = |prefix: &str, of: &[Sym]| -> Vec<Sym> {
+        of.iter()
+            .map(|s| {
+                v.graph
+                    .var(&format!("{prefix}_{}", s.to_text()), VarKind::Runtime)
+            })
+            .collect()
+    };
+    let x_dir = seeds("dir", &state);
+    let u_dir = seeds("dir", &v.u_in);
+    let weight = seeds("weight", &state);
+    let tangent_seeds: Vec<(Sym, Sym)> = state
+        .iter()
+        .chain(&v.u_in)
+        .cloned()
+        .zip(x_dir.iter().chain(&u_dir).cloned())
+        .collect();
+    let jvp = v.graph.forward(&rhs, &tangent_seeds, "dir");
+    let wrt: Vec<Sym> = state.iter().chain(&v.u_in).cloned().collect();
+    let vjp = v.graph.reverse(&rhs, &weight, &wrt);
+    let jvp_symmetric = v.graph.substitute(&jvp, &symmetric_zeros);
+    let vjp_symmetric = v.graph.substitute(&vjp, &symmetric_zeros);
+    let x_dir_arg = arg("x_dir", "state direction `v_x`", &x_dir);
+    let u_dir_arg = arg("u_dir", "input direction `v_u`", &u_dir);
+    let weight_arg = arg("weight", "weights `w` of the state derivatives", &weight);
+    let jvp_function = |name: &str, doc: &str, f: &[Sym], jv: &[Sym]| Function {
+        name: name.into(),
+        doc: doc.into(),
+        params: Some(params.clone()),
+        inputs: vec![
+            x.clone(),
+            u_in.clone(),
+            current.clone(),
+            x_dir_arg.clone(),
+            u_dir_arg.clone(),
+        ],
+        outputs: vec![
+            Output::vector("dx", "state derivative `x'`", f.to_vec()),
+            Output::vector("jv", "`∂f/∂x v_x + ∂f/∂u_in v_u`", jv.to_vec()),
+        ],
+    };
+    let vjp_function = |name: &str, doc: &str, f: &[Sym], wj: &[Sym]| Function {
+        name: name.into(),
+        doc: doc.into(),
+        params: Some(params.clone()),
+        inputs: vec![x.clone(), u_in.clone(), current.clone(), weight_arg.clone()],
+        outputs: vec![
+            Output::vector("dx", "state derivative `x'`", f.to_vec()),
+            Output::vector("wjx", "`wᵀ ∂f/∂x`", wj[..12].to_vec()),
+            Output::vector("wju", "`wᵀ ∂f/∂u_in`", wj[12..].to_vec()),
+        ],
+    };
+    let seeded_products = vec![
+        jvp_function(
+            "rhs_jvp",
+            "The right-hand side and its directional derivative `J v` (one forward sweep).",
+            &rhs,
+            &jvp,
+        ),
+        jvp_function(
+            "rhs_jvp_symmetric",
+            "`rhs_jvp` for a port/starboard-symmetric vehicle (see `rhs_symmetric`).",
+            &rhs_symmetric,
+            &jvp_symmetric,
+        ),
+        vjp_function(
+            "rhs_vjp",
+            "The right-hand side and the adjoint product `wᵀ J` (one reverse sweep).",
+            &rhs,
+            &vjp,
+        ),
+        vjp_function(
+            "rhs_vjp_symmetric",
+            "`rhs_vjp` for a port/starboard-symmetric vehicle (see `rhs_symmetric`).",
+            &rhs_symmetric,
+            &vjp_symmetric,
+        ),
     ];
 
-    let functions = vec![
+    let mut functions = vec![
         Function {
             name: "rhs".into(),
             doc: "The plant right-hand side `x' = f(x, u_in, v_c)`.".into(),
@@ -146,14 +225,13 @@ fn main() {
         },
         Function {
             name: "rhs_jacobian".into(),
-            doc: "The right-hand side with its Jacobians `∂f/∂x` and `∂f/∂u_in` (symbolic).".into(),
+            doc: "The right-hand side with its Jacobians `∂f/∂x` and `∂f/∂u_in` (forward-mode AD \
+                  through the relative velocity and the down axis; structural zeros are \
+                  constants)."
+                .into(),
             params: Some(params.clone()),
             inputs: vec![x.clone(), u_in.clone(), current.clone()],
-            outputs: vec![
-                Output::vector("dx", "state derivative `x'`", rhs.clone()),
-                Output::jacobian("dfdx", "`∂f/∂x`", &rhs, &state),
-                Output::jacobian("dfdu", "`∂f/∂u_in`", &rhs, &v.u_in),
-            ],
+            outputs: jacobian_outputs(&v, &rhs, &state),
         },
         Function {
             name: "rhs_jacobian_symmetric".into(),
@@ -227,6 +305,8 @@ fn main() {
             outputs: vec![Output::vector("dx", "state derivative `x'`", rhs_baked)],
         },
     ];
+
+    functions.extend(seeded_products);
 
     // The default mission as one "x,y,z;..." line (comments and line breaks removed), the form
     // an FMU String parameter carries.
@@ -357,6 +437,20 @@ fn main() {
         std::fs::create_dir_all(&dir).expect("create MODEL_CODEGEN_DUMP");
         write_if_changed(&dir.join("vehicle_generated.rs"), &text);
     }
+}
+
+/// `dx`, `∂f/∂x` and `∂f/∂u_in` of a right-hand side `f`: forward sweeps preaccumulated through
+/// [`physics::Vehicle::jacobian_hubs`] (the force terms are differentiated once per hub, not once
+/// per state; `ν' = M⁻¹ τ` is differentiated as `M⁻¹ ∂τ`, with `M⁻¹` precomputed).
+fn jacobian_outputs(v: &physics::Vehicle, f: &[Sym], state: &[Sym]) -> Vec<Output> {
+    let wrt: Vec<Sym> = state.iter().chain(&v.u_in).cloned().collect();
+    let j = SymMatrix::jacobian_through(f, &wrt, &v.jacobian_hubs(), Mode::Forward);
+    let (n, m) = (state.len(), v.u_in.len());
+    vec![
+        Output::vector("dx", "state derivative `x'`", f.to_vec()),
+        Output::jacobian_matrix("dfdx", "`∂f/∂x`", f, state, &j.block(0, 0, f.len(), n)),
+        Output::jacobian_matrix("dfdu", "`∂f/∂u_in`", f, &v.u_in, &j.block(0, n, f.len(), m)),
+    ]
 }
 
 /// The CasADi baseline of the `casadi` bench: `cargo xtask bench` builds a static library of

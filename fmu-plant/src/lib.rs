@@ -358,30 +358,12 @@ impl Plant {
     }
 
     /// The Jacobian rows of the unknowns with respect to the knowns, row-major
-    /// `unknowns.len() × knowns.len()`.
+    /// `unknowns.len() × knowns.len()` (the tests' reference for the seeded products).
+    #[cfg(test)]
     fn jacobian(&self, unknowns: &[u32], knowns: &[u32]) -> Result<Vec<f64>, String> {
-        enum Known {
-            State(usize),
-            Input(usize),
-        }
-        let known: Vec<Known> = knowns
-            .iter()
-            .map(|&r| match slot(r) {
-                Some(Slot::State(j)) => Ok(Known::State(j)),
-                Some(Slot::Input(j)) if j < N_CONTROLS => Ok(Known::Input(j)),
-                Some(Slot::Input(_)) => Err(format!(
-                    "known {r} is an ocean-current input: derivatives with respect to the \
-                     current are not generated (use thrust, stern_plane, rudder or the states)"
-                )),
-                _ => Err(format!(
-                    "known {r} is neither a state (11-22) nor a control input (1-3)"
-                )),
-            })
-            .collect::<Result<_, _>>()?;
-        let needs_lin = unknowns
-            .iter()
-            .any(|&r| matches!(slot(r), Some(Slot::Derivative(_))));
-        let lin = if needs_lin {
+        let known = parse_knowns(knowns)?;
+        let unknown = parse_unknowns(unknowns)?;
+        let lin = if unknown.iter().any(|u| matches!(u, Unknown::Derivative(_))) {
             let (u, c) = self.input();
             Some(
                 self.vehicle()?
@@ -392,34 +374,136 @@ impl Plant {
             None
         };
         let mut jac = Vec::with_capacity(unknowns.len() * knowns.len());
-        for &r in unknowns {
-            match slot(r) {
-                Some(Slot::Derivative(i)) => {
-                    let lin = lin.as_ref().ok_or("internal: no linearization")?;
-                    for k in &known {
-                        jac.push(match *k {
-                            Known::State(j) => lin.dfdx[12 * i + j],
-                            Known::Input(j) => lin.dfdu[N_CONTROLS * i + j],
-                        });
+        for u in &unknown {
+            for k in &known {
+                jac.push(match (u, k, &lin) {
+                    (Unknown::Derivative(i), Known::State(j), Some(lin)) => lin.dfdx[12 * i + j],
+                    (Unknown::Derivative(i), Known::Input(j), Some(lin)) => {
+                        lin.dfdu[N_CONTROLS * i + j]
                     }
-                }
-                Some(Slot::State(i)) => {
-                    for k in &known {
-                        jac.push(match *k {
-                            Known::State(j) if j == i => 1.0,
-                            _ => 0.0,
-                        });
-                    }
-                }
-                _ => {
-                    return Err(format!(
-                        "unknown {r} is neither a state derivative (61-72) nor an output (11-22)"
-                    ))
-                }
+                    (Unknown::Derivative(_), _, None) => return Err("internal: no Jacobian".into()),
+                    (Unknown::State(i), Known::State(j), _) if i == j => 1.0,
+                    (Unknown::State(_), _, _) => 0.0,
+                });
             }
         }
         Ok(jac)
     }
+
+    /// `J v` for the seeds on the knowns, from one forward sweep of the generated code (the
+    /// vehicle is evaluated only when a state derivative is among the unknowns).
+    fn jacobian_times(
+        &self,
+        unknowns: &[u32],
+        knowns: &[u32],
+        seed: &[f64],
+    ) -> Result<Vec<f64>, String> {
+        let known = parse_knowns(knowns)?;
+        let unknown = parse_unknowns(unknowns)?;
+        let (mut x_dir, mut u_dir) = ([0.0; 12], [0.0; N_CONTROLS]);
+        for (k, &s) in known.iter().zip(seed) {
+            match *k {
+                Known::State(j) => x_dir[j] += s,
+                Known::Input(j) => u_dir[j] += s,
+            }
+        }
+        let jv = if unknown.iter().any(|u| matches!(u, Unknown::Derivative(_))) {
+            let (u, c) = self.input();
+            self.vehicle()?
+                .jacobian_vector_product(self.current_state(), &u, &c, &x_dir, &u_dir)
+                .map_err(|e| format!("directional derivative: {e}"))?
+                .1
+        } else {
+            [0.0; 12]
+        };
+        Ok(unknown
+            .iter()
+            .map(|u| match *u {
+                Unknown::Derivative(i) => jv[i],
+                Unknown::State(i) => x_dir[i],
+            })
+            .collect())
+    }
+
+    /// `wᵀ J` for the weights on the unknowns, from one reverse sweep of the generated code.
+    fn times_jacobian(
+        &self,
+        unknowns: &[u32],
+        knowns: &[u32],
+        weight: &[f64],
+    ) -> Result<Vec<f64>, String> {
+        let known = parse_knowns(knowns)?;
+        let unknown = parse_unknowns(unknowns)?;
+        // Weights of the state derivatives, and of the outputs (which are the states).
+        let (mut w_der, mut w_state) = ([0.0; 12], [0.0; 12]);
+        for (u, &w) in unknown.iter().zip(weight) {
+            match *u {
+                Unknown::Derivative(i) => w_der[i] += w,
+                Unknown::State(i) => w_state[i] += w,
+            }
+        }
+        let (wjx, wju) = if unknown.iter().any(|u| matches!(u, Unknown::Derivative(_))) {
+            let (u, c) = self.input();
+            let (_, wjx, wju) = self
+                .vehicle()?
+                .vector_jacobian_product(self.current_state(), &u, &c, &w_der)
+                .map_err(|e| format!("adjoint derivative: {e}"))?;
+            (wjx, wju)
+        } else {
+            ([0.0; 12], [0.0; N_CONTROLS])
+        };
+        Ok(known
+            .iter()
+            .map(|k| match *k {
+                Known::State(j) => wjx[j] + w_state[j],
+                Known::Input(j) => wju[j],
+            })
+            .collect())
+    }
+}
+
+/// What a known of a derivative call is.
+enum Known {
+    State(usize),
+    Input(usize),
+}
+
+/// What an unknown of a derivative call is.
+enum Unknown {
+    Derivative(usize),
+    State(usize),
+}
+
+/// The knowns: states and control inputs (the current is refused, with the reason).
+fn parse_knowns(knowns: &[u32]) -> Result<Vec<Known>, String> {
+    knowns
+        .iter()
+        .map(|&r| match slot(r) {
+            Some(Slot::State(j)) => Ok(Known::State(j)),
+            Some(Slot::Input(j)) if j < N_CONTROLS => Ok(Known::Input(j)),
+            Some(Slot::Input(_)) => Err(format!(
+                "known {r} is an ocean-current input: derivatives with respect to the \
+                 current are not generated (use thrust, stern_plane, rudder or the states)"
+            )),
+            _ => Err(format!(
+                "known {r} is neither a state (11-22) nor a control input (1-3)"
+            )),
+        })
+        .collect()
+}
+
+/// The unknowns: state derivatives and outputs (= states).
+fn parse_unknowns(unknowns: &[u32]) -> Result<Vec<Unknown>, String> {
+    unknowns
+        .iter()
+        .map(|&r| match slot(r) {
+            Some(Slot::Derivative(i)) => Ok(Unknown::Derivative(i)),
+            Some(Slot::State(i)) => Ok(Unknown::State(i)),
+            _ => Err(format!(
+                "unknown {r} is neither a state derivative (61-72) nor an output (11-22)"
+            )),
+        })
+        .collect()
 }
 
 impl Plant {
@@ -629,11 +713,11 @@ impl CoSimModel for Plant {
         dv_known: &[f64],
         dv_unknown: &mut [f64],
     ) -> Result<(), String> {
-        let jac = self.jacobian(unknowns, knowns)?;
-        let n = knowns.len();
-        for (i, out) in dv_unknown.iter_mut().enumerate() {
-            *out = (0..n).map(|j| jac[i * n + j] * dv_known[j]).sum();
+        if dv_known.len() != knowns.len() || dv_unknown.len() != unknowns.len() {
+            return Err("internal: seed and result lengths differ from the references".into());
         }
+        let jv = self.jacobian_times(unknowns, knowns, dv_known)?;
+        dv_unknown.copy_from_slice(&jv);
         Ok(())
     }
 
@@ -644,13 +728,11 @@ impl CoSimModel for Plant {
         dv_unknown: &[f64],
         dv_known: &mut [f64],
     ) -> Result<(), String> {
-        let jac = self.jacobian(unknowns, knowns)?;
-        let n = knowns.len();
-        for (j, out) in dv_known.iter_mut().enumerate() {
-            *out = (0..unknowns.len())
-                .map(|i| jac[i * n + j] * dv_unknown[i])
-                .sum();
+        if dv_known.len() != knowns.len() || dv_unknown.len() != unknowns.len() {
+            return Err("internal: seed and result lengths differ from the references".into());
         }
+        let wj = self.times_jacobian(unknowns, knowns, dv_unknown)?;
+        dv_known.copy_from_slice(&wj);
         Ok(())
     }
 }
@@ -823,8 +905,49 @@ mod tests {
             .unwrap();
         for j in 0..15 {
             let t: f64 = (0..12).map(|i| jac[i * 15 + j] * w[i]).sum();
-            assert!((adj[j] - t).abs() < 1e-12);
+            assert!((adj[j] - t).abs() <= 1e-9 * t.abs().max(1.0), "adjoint {j}");
         }
+        // The directional derivative (one forward sweep) against the same matrix.
+        let v: Vec<f64> = (0..15).map(|j| 0.3 * j as f64 - 2.0).collect();
+        let mut jv = vec![0.0; 12];
+        p.directional_derivative(&unknowns, &knowns, &v, &mut jv)
+            .unwrap();
+        for i in 0..12 {
+            let t: f64 = (0..15).map(|j| jac[i * 15 + j] * v[j]).sum();
+            assert!((jv[i] - t).abs() <= 1e-9 * t.abs().max(1.0), "J v [{i}]");
+        }
+        // Outputs (= states) as unknowns, repeated knowns: the identity rows, seeds summed.
+        let mut out = vec![0.0; 2];
+        p.directional_derivative(
+            &[vr::OUTPUTS + 4, vr::DERIVATIVES + 6],
+            &[vr::OUTPUTS + 4, vr::OUTPUTS + 4],
+            &[1.0, 0.5],
+            &mut out,
+        )
+        .unwrap();
+        assert_eq!(out[0], 1.5);
+        let d = jac[6 * 15 + 4];
+        assert!(
+            d.abs() > 1e-3 && (out[1] - 1.5 * d).abs() <= 1e-9 * d.abs(),
+            "{out:?}"
+        );
+        let mut adj2 = vec![0.0; 2];
+        p.adjoint_derivative(
+            &[vr::OUTPUTS + 4, vr::DERIVATIVES + 6],
+            &[vr::OUTPUTS + 4, 1],
+            &[2.0, 1.0],
+            &mut adj2,
+        )
+        .unwrap();
+        assert!(
+            (adj2[0] - (2.0 + d)).abs() <= 1e-9 * d.abs().max(1.0),
+            "{adj2:?}"
+        );
+        let t = jac[6 * 15 + 12];
+        assert!(
+            t.abs() > 1e-6 && (adj2[1] - t).abs() <= 1e-9 * t.abs(),
+            "{adj2:?}"
+        );
         // Wrt the current: refused with a reason.
         let e = p.jacobian(&unknowns, &[4]).unwrap_err();
         assert!(e.contains("current"), "{e}");

@@ -485,6 +485,25 @@ impl Vehicle {
     }
 }
 
+impl Vehicle {
+    /// The nodes through which most of [`Vehicle::rhs`] depends on the state, for a Jacobian
+    /// preaccumulated through them (`SymMatrix::jacobian_through`): the linear part of the
+    /// relative velocity `ν_r = ν − Rᵀ v_c` (every force term's argument) and the NED down axis
+    /// in body coordinates `k = Rᵀ e_z` (the restoring forces' only dependence on the state, so
+    /// that `∂ν'/∂k = −M⁻¹ [(W − B) I; S(W r_G − B r_B)]` is a parameter-only, precomputed
+    /// factor). The same nodes as in `rhs`, by hash-consing.
+    pub fn jacobian_hubs(&self) -> Vec<Sym> {
+        let rt = self.rotation().transpose();
+        let current_body = &rt * &SymMatrix::column(self.current.clone());
+        let down = SymMatrix::column(vec![self.zero(), self.zero(), self.graph.constant(1.0)]);
+        let k = &rt * &down;
+        (0..3)
+            .map(|i| &self.nu[i] - current_body.get(i, 0))
+            .chain(k.entries().iter().cloned())
+            .collect()
+    }
+}
+
 struct Trig {
     sphi: Sym,
     cphi: Sym,

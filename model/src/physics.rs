@@ -164,6 +164,39 @@ pub struct Vehicle {
     jacobian: JacobianVariant,
     earth_fixed_pc: [f64; gen::EARTH_FIXED_PRECOMPUTED_LEN],
     regressor_pc: [f64; gen::ADAPTIVE_REGRESSOR_PRECOMPUTED_LEN],
+    products: ProductVariant,
+}
+
+/// The generated seeded products `J v` and `wᵀ J` a vehicle uses, with their precomputed values
+/// (as [`RhsVariant`]).
+#[allow(clippy::large_enum_variant)]
+#[derive(Debug, Clone)]
+enum ProductVariant {
+    General {
+        jvp: [f64; gen::RHS_JVP_PRECOMPUTED_LEN],
+        vjp: [f64; gen::RHS_VJP_PRECOMPUTED_LEN],
+    },
+    Symmetric {
+        jvp: [f64; gen::RHS_JVP_SYMMETRIC_PRECOMPUTED_LEN],
+        vjp: [f64; gen::RHS_VJP_SYMMETRIC_PRECOMPUTED_LEN],
+    },
+}
+
+impl ProductVariant {
+    fn for_params(params: &VehicleParams) -> Self {
+        let p = params.to_array();
+        if is_symmetric(&p) {
+            ProductVariant::Symmetric {
+                jvp: gen::rhs_jvp_symmetric_precompute(&p),
+                vjp: gen::rhs_vjp_symmetric_precompute(&p),
+            }
+        } else {
+            ProductVariant::General {
+                jvp: gen::rhs_jvp_precompute(&p),
+                vjp: gen::rhs_vjp_precompute(&p),
+            }
+        }
+    }
 }
 
 /// Which generated right-hand side a vehicle uses, with its precomputed values.
@@ -311,6 +344,7 @@ impl Vehicle {
             jacobian: JacobianVariant::for_params(&params),
             earth_fixed_pc: gen::earth_fixed_precompute(&p),
             regressor_pc: gen::adaptive_regressor_precompute(&p),
+            products: ProductVariant::for_params(&params),
         })
     }
 
@@ -345,7 +379,7 @@ impl Vehicle {
         Ok(dx)
     }
 
-    /// `x'` with `∂f/∂x` and `∂f/∂u_in` from the symbolic Jacobian.
+    /// `x'` with `∂f/∂x` and `∂f/∂u_in` from the generated Jacobian (forward-mode AD).
     pub fn linearize(
         &self,
         x: &State,
@@ -363,6 +397,59 @@ impl Vehicle {
         finite_result("the Jacobian", &lin.dfdx)?;
         finite_result("the Jacobian", &lin.dfdu)?;
         Ok(lin)
+    }
+
+    /// `x'` and the directional derivative `J v = ∂f/∂x v_x + ∂f/∂u_in v_u` in one forward
+    /// sweep (cheaper than [`Vehicle::linearize`] when one product is all that is needed).
+    pub fn jacobian_vector_product(
+        &self,
+        x: &State,
+        u_in: &Input,
+        current: &Current,
+        x_dir: &State,
+        u_dir: &Input,
+    ) -> Result<(State, State), PhysicsError> {
+        Self::check(x, u_in, current)?;
+        check_finite("state direction", x_dir)?;
+        check_finite("input direction", u_dir)?;
+        let (mut dx, mut jv) = ([0.0; 12], [0.0; 12]);
+        match &self.products {
+            ProductVariant::General { jvp, .. } => {
+                gen::rhs_jvp(x, u_in, current, x_dir, u_dir, jvp, &mut dx, &mut jv)
+            }
+            ProductVariant::Symmetric { jvp, .. } => {
+                gen::rhs_jvp_symmetric(x, u_in, current, x_dir, u_dir, jvp, &mut dx, &mut jv)
+            }
+        }
+        finite_result("the right-hand side", &dx)?;
+        finite_result("the directional derivative", &jv)?;
+        Ok((dx, jv))
+    }
+
+    /// `x'` and the adjoint products `(wᵀ ∂f/∂x, wᵀ ∂f/∂u_in)` for weights `w` of the state
+    /// derivatives, in one reverse sweep.
+    pub fn vector_jacobian_product(
+        &self,
+        x: &State,
+        u_in: &Input,
+        current: &Current,
+        weight: &State,
+    ) -> Result<(State, State, Input), PhysicsError> {
+        Self::check(x, u_in, current)?;
+        check_finite("weight", weight)?;
+        let (mut dx, mut wjx, mut wju) = ([0.0; 12], [0.0; 12], [0.0; 3]);
+        match &self.products {
+            ProductVariant::General { vjp, .. } => {
+                gen::rhs_vjp(x, u_in, current, weight, vjp, &mut dx, &mut wjx, &mut wju)
+            }
+            ProductVariant::Symmetric { vjp, .. } => {
+                gen::rhs_vjp_symmetric(x, u_in, current, weight, vjp, &mut dx, &mut wjx, &mut wju)
+            }
+        }
+        finite_result("the right-hand side", &dx)?;
+        finite_result("the adjoint derivative", &wjx)?;
+        finite_result("the adjoint derivative", &wju)?;
+        Ok((dx, wjx, wju))
     }
 
     /// Earth-fixed terms at `(η, ν)` for a controller that neglects the current.
