@@ -165,7 +165,14 @@ fn main() {
         ],
         outputs: vec![
             Output::vector("dx", "state derivative `x'`", f.to_vec()),
-            Output::vector("jv", "`∂f/∂x v_x + ∂f/∂u_in v_u`", jv.to_vec()),
+            Output {
+                labels: f
+                    .iter()
+                    .map(|fi| format!("J v of {}", fi.name().unwrap_or_default()))
+                    .collect(),
+                sources: f.to_vec(),
+                ..Output::vector("jv", "`∂f/∂x v_x + ∂f/∂u_in v_u`", jv.to_vec())
+            },
         ],
     };
     let vjp_function = |name: &str, doc: &str, f: &[Sym], wj: &[Sym]| Function {
@@ -175,8 +182,8 @@ fn main() {
         inputs: vec![x.clone(), u_in.clone(), current.clone(), weight_arg.clone()],
         outputs: vec![
             Output::vector("dx", "state derivative `x'`", f.to_vec()),
-            Output::vector("wjx", "`wᵀ ∂f/∂x`", wj[..12].to_vec()),
-            Output::vector("wju", "`wᵀ ∂f/∂u_in`", wj[12..].to_vec()),
+            adjoint_output("wjx", "`wᵀ ∂f/∂x`", f, &wj[..12], &state),
+            adjoint_output("wju", "`wᵀ ∂f/∂u_in`", f, &wj[12..], &v.u_in),
         ],
     };
     let seeded_products = vec![
@@ -451,6 +458,20 @@ fn jacobian_outputs(v: &physics::Vehicle, f: &[Sym], state: &[Sym]) -> Vec<Outpu
         Output::jacobian_matrix("dfdx", "`∂f/∂x`", f, state, &j.block(0, 0, f.len(), n)),
         Output::jacobian_matrix("dfdu", "`∂f/∂u_in`", f, &v.u_in, &j.block(0, n, f.len(), m)),
     ]
+}
+
+/// `wᵀ ∂f/∂wrt`, each entry labelled with its variable and citing the equation of the
+/// accelerations (the rows of `f` that the adjoint sums over are named there and in the
+/// kinematics).
+fn adjoint_output(name: &str, doc: &str, f: &[Sym], entries: &[Sym], wrt: &[Sym]) -> Output {
+    Output {
+        labels: wrt
+            .iter()
+            .map(|x| format!("wᵀ ∂f/∂{}", x.to_text()))
+            .collect(),
+        sources: vec![f[6].clone(); entries.len()],
+        ..Output::vector(name, doc, entries.to_vec())
+    }
 }
 
 /// The CasADi baseline of the `casadi` bench: `cargo xtask bench` builds a static library of

@@ -175,6 +175,8 @@ impl Graph {
             if a == zero {
                 continue;
             }
+            // Every parent has passed its part on: this is the adjoint's final value.
+            self.name_derivative(n, a, &|name| format!("{name}_adj"));
             use Node::*;
             match self.node(n) {
                 Const(_) | Var(_) | Sign(_) => {}
@@ -277,8 +279,8 @@ impl Graph {
 
     /// Forward mode: the tangents of `outputs` along one direction, `seeds` giving the tangent
     /// of each seeded node (`(x, ẋ)`; an intermediate node counts as independent). Tangent
-    /// nodes of named expressions are named `{name}_dot_{suffix}` (`tau_surge_dot_v` for the
-    /// suffix `v`), so a reader sees which sweep a value belongs to.
+    /// nodes of named expressions are named `{name}_{suffix}` (`tau_surge_dir` for the suffix
+    /// `dir`), so a reader sees which sweep a value belongs to.
     ///
     /// ```
     /// use codegen::{Graph, VarKind, evaluate};
@@ -295,7 +297,7 @@ impl Graph {
     pub fn forward(&self, outputs: &[Sym], seeds: &[(Sym, Sym)], suffix: &str) -> Vec<Sym> {
         let roots: Vec<NodeId> = outputs.iter().map(|o| o.id).collect();
         let seeds: HashMap<NodeId, NodeId> = seeds.iter().map(|(n, t)| (n.id, t.id)).collect();
-        let name_as = |name: &str| format!("{name}_dot_{suffix}");
+        let name_as = |name: &str| format!("{name}_{suffix}");
         self.forward_ids(&roots, &seeds, &name_as)
             .into_iter()
             .map(|id| self.sym(id))
@@ -303,7 +305,8 @@ impl Graph {
     }
 
     /// Reverse mode: `wᵀ ∂outputs/∂wrt`, one sweep for the adjoint weights `weights` (one per
-    /// output); the nodes of `wrt` count as independent (they may be intermediate nodes).
+    /// output); the nodes of `wrt` count as independent (they may be intermediate nodes). The
+    /// adjoint of a named expression is named `{name}_adj` (`tau_surge_adj`).
     ///
     /// # Panics
     /// If `weights` and `outputs` differ in length (a generator bug).
