@@ -95,10 +95,42 @@ fn benches(c: &mut Criterion) {
     g.finish();
 
     let mut g = c.benchmark_group("jacobian");
-    g.bench_function("generated_symbolic", |b| {
+    g.bench_function("generated", |b| {
         b.iter(|| {
             vehicle
                 .linearize(black_box(&x), black_box(&u), black_box(&cur))
+                .unwrap()
+        })
+    });
+    // One seeded product each (what the FMUs' directional and adjoint derivatives compute).
+    let (x_dir, u_dir) = (
+        [
+            0.1, -0.2, 0.3, 0.01, -0.02, 0.03, 0.5, -0.4, 0.3, 0.2, -0.1, 0.05,
+        ],
+        [1.0, 0.1, -0.1],
+    );
+    g.bench_function("jacobian_vector_product", |b| {
+        b.iter(|| {
+            vehicle
+                .jacobian_vector_product(
+                    black_box(&x),
+                    black_box(&u),
+                    black_box(&cur),
+                    black_box(&x_dir),
+                    black_box(&u_dir),
+                )
+                .unwrap()
+        })
+    });
+    g.bench_function("vector_jacobian_product", |b| {
+        b.iter(|| {
+            vehicle
+                .vector_jacobian_product(
+                    black_box(&x),
+                    black_box(&u),
+                    black_box(&cur),
+                    black_box(&x_dir),
+                )
                 .unwrap()
         })
     });

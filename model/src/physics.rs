@@ -269,16 +269,28 @@ impl RhsVariant {
     }
 }
 
-/// Whether every value is finite: the same test as `f64::is_finite` (an exponent of all ones
-/// is infinite or NaN), as an integer OR over all values with no branch per value, which the
-/// compiler vectorises; the short-circuiting `all(is_finite)` cost about as much as a small
-/// Jacobian's arithmetic.
+/// Whether every value is finite. Fast path: the plain sum in four lanes (which the compiler
+/// keeps in SIMD registers, one addition per value) is finite whenever every value is, and a
+/// NaN or infinity makes it NaN or infinite; only a non-finite sum (a non-finite value, or
+/// finite values whose sum overflows) takes the exact per-value test. Half the instructions of
+/// a per-value test on the Jacobian's 192 values.
 #[inline(always)]
 fn all_finite(values: &[f64]) -> bool {
-    const EXPONENT: u64 = 0x7ff0_0000_0000_0000;
-    values.iter().fold(0u64, |acc, v| {
-        acc | u64::from(v.to_bits() & EXPONENT == EXPONENT)
-    }) == 0
+    let mut lanes = [0.0f64; 4];
+    let chunks = values.chunks_exact(4);
+    let rest = chunks.remainder();
+    for c in chunks {
+        for k in 0..4 {
+            lanes[k] += c[k];
+        }
+    }
+    for (l, v) in lanes.iter_mut().zip(rest) {
+        *l += v;
+    }
+    if lanes.iter().all(|l| l.is_finite()) {
+        return true;
+    }
+    values.iter().all(|v| v.is_finite())
 }
 
 #[inline]

@@ -42,8 +42,16 @@ const PHYSICS_ROWS: &[(&str, &str)] = &[
         "RK4 step, nalgebra reference",
     ),
     (
-        "jacobian/generated_symbolic",
-        "rhs + 12×12 `∂f/∂x` + 12×3 `∂f/∂u`, checked",
+        "jacobian/generated",
+        "rhs + 12×12 `∂f/∂x` + 12×3 `∂f/∂u` (forward AD through hubs), checked",
+    ),
+    (
+        "jacobian/jacobian_vector_product",
+        "rhs + one directional derivative `J v` (forward sweep), checked",
+    ),
+    (
+        "jacobian/vector_jacobian_product",
+        "rhs + one adjoint product `wᵀ J` (reverse sweep), checked",
     ),
     (
         "jacobian/central_differences_of_generated_rhs",
