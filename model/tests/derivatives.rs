@@ -230,3 +230,42 @@ fn non_finite_directions_and_weights_are_named_errors() {
         "{e:?}"
     );
 }
+
+/// `RHS_JACOBIAN_PATTERN` is the Jacobian's structure: `.` entries are zero on every random
+/// state and vehicle, and every `x` entry is non-zero on some.
+#[test]
+fn jacobian_pattern_is_the_structure_of_the_generated_jacobian() {
+    let pattern = model::generated::RHS_JACOBIAN_PATTERN;
+    assert_eq!(pattern.len(), 12);
+    let mut seen_nonzero = [[false; 15]; 12];
+    let mut rng = ChaCha8Rng::seed_from_u64(14);
+    for case in 0..100 {
+        let vehicle = Vehicle::new(vehicle(&mut rng, case)).unwrap();
+        let x = random_state(&mut rng);
+        let (u, c) = random_input(&mut rng);
+        let lin = vehicle.linearize(&x, &u, &c).unwrap();
+        for (i, row) in pattern.iter().enumerate() {
+            assert_eq!(row.len(), 15);
+            for (j, mark) in row.chars().enumerate() {
+                let value = if j < 12 {
+                    lin.dfdx[i * 12 + j]
+                } else {
+                    lin.dfdu[i * 3 + j - 12]
+                };
+                if mark == '.' {
+                    assert_eq!(value, 0.0, "case {case}: ({i}, {j}) is a structural zero");
+                }
+                seen_nonzero[i][j] |= value != 0.0;
+            }
+        }
+    }
+    for (i, row) in pattern.iter().enumerate() {
+        for (j, mark) in row.chars().enumerate() {
+            assert_eq!(
+                mark == 'x',
+                seen_nonzero[i][j],
+                "({i}, {j}): pattern says {mark}"
+            );
+        }
+    }
+}
