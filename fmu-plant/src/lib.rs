@@ -24,11 +24,14 @@
 //! rad, m/s, rad/s); no event indicators. The pitch singularity (θ = ±90°) or a non-finite state
 //! makes `GetDerivatives` return Error with the reason logged, never NaN.
 //!
-//! **Directional derivatives** (both versions, both interfaces) from the symbolic Jacobian
-//! ([`model::Vehicle::linearize`]): unknowns are the derivatives `der(·)` and the outputs (=
-//! states); knowns are the states and the inputs `thrust`, `stern_plane`, `rudder`. The current
-//! inputs are refused as knowns (the Jacobian with respect to the current is not generated).
-//! `fmi3GetAdjointDerivative` is the transpose of the same matrix.
+//! **Directional derivatives** (both versions, both interfaces) as seeded products of the
+//! generated code, never a full Jacobian: `GetDirectionalDerivative` is one forward sweep `J v`
+//! ([`model::Vehicle::jacobian_vector_product`]), `fmi3GetAdjointDerivative` one reverse sweep
+//! `wᵀ J` ([`model::Vehicle::vector_jacobian_product`]); the vehicle is evaluated only if a
+//! state derivative is among the unknowns. Unknowns are the derivatives `der(·)` and the
+//! outputs (= states: identity rows); knowns are the states and the inputs `thrust`,
+//! `stern_plane`, `rudder` (repeated knowns add their seeds). The current inputs are refused as
+//! knowns (derivatives with respect to the current are not generated).
 
 use std::borrow::Cow;
 use std::cell::Cell;
