@@ -399,23 +399,16 @@ impl Vehicle {
         current: &Current,
     ) -> Result<Linearization, PhysicsError> {
         Self::check(x, u_in, current)?;
-        // Filled where it will be returned: moving 1.5 kB into the `Ok` afterwards cost as much
-        // as the finite checks.
-        let mut result = Ok(Linearization {
+        let mut lin = Linearization {
             dx: [0.0; 12],
             dfdx: [0.0; 144],
             dfdu: [0.0; 36],
-        });
-        if let Ok(lin) = &mut result {
-            self.jacobian.eval(x, u_in, current, lin);
-            let finite = finite_result("the right-hand side", &lin.dx)
-                .and_then(|()| finite_result("the Jacobian", &lin.dfdx))
-                .and_then(|()| finite_result("the Jacobian", &lin.dfdu));
-            if let Err(e) = finite {
-                result = Err(e);
-            }
-        }
-        result
+        };
+        self.jacobian.eval(x, u_in, current, &mut lin);
+        finite_result("the right-hand side", &lin.dx)?;
+        finite_result("the Jacobian", &lin.dfdx)?;
+        finite_result("the Jacobian", &lin.dfdu)?;
+        Ok(lin)
     }
 
     /// `x'` and the directional derivative `J v = ∂f/∂x v_x + ∂f/∂u_in v_u` in one forward
