@@ -28,7 +28,7 @@ pub enum Mode {
 
 impl Graph {
     fn zero_id(&self) -> NodeId {
-        self.constant(0.0).id
+        self.c(0.0)
     }
 
     /// Nodes reachable from `roots` without descending below `stops`, ascending (topological).
@@ -90,21 +90,17 @@ impl Graph {
             }
             Sign(_) => self.zero_id(),
             Sqrt(_) => {
-                let two = self.c_pub(2.0);
+                let two = self.c(2.0);
                 let den = self.mul(two, n);
                 self.div(da, den)
             }
             Powi(a, k) => {
                 let p = self.powi(a, k - 1);
-                let kc = self.c_pub(k as f64);
+                let kc = self.c(k as f64);
                 let kp = self.mul(kc, p);
                 self.mul(kp, da)
             }
         }
-    }
-
-    fn c_pub(&self, v: f64) -> NodeId {
-        self.constant(v).id
     }
 
     /// Forward mode, node level: the tangents of `roots` for the tangents `seeds` gives its
@@ -238,14 +234,14 @@ impl Graph {
                     acc(&mut adj, x, v);
                 }
                 Sqrt(x) => {
-                    let two = self.c_pub(2.0);
+                    let two = self.c(2.0);
                     let den = self.mul(two, n);
                     let v = self.div(a, den);
                     acc(&mut adj, x, v);
                 }
                 Powi(x, k) => {
                     let p = self.powi(x, k - 1);
-                    let kc = self.c_pub(k as f64);
+                    let kc = self.c(k as f64);
                     let kp = self.mul(kc, p);
                     let v = self.mul(a, kp);
                     acc(&mut adj, x, v);
@@ -374,7 +370,7 @@ impl SymMatrix {
         mode: Mode,
     ) -> Self {
         let zero = g.zero_id();
-        let one = g.c_pub(1.0);
+        let one = g.c(1.0);
         let roots: Vec<NodeId> = outputs.iter().map(|o| o.id).collect();
         let mut data = vec![g.constant(0.0); outputs.len() * wrt.len()];
         let cols = wrt.len();

@@ -182,7 +182,7 @@ impl Graph {
         self.const_value(id) == Some(v)
     }
 
-    fn c(&self, v: f64) -> NodeId {
+    pub(crate) fn c(&self, v: f64) -> NodeId {
         self.intern(Node::Const(canonical_bits(v)))
     }
 

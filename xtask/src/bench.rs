@@ -96,7 +96,7 @@ const CASADI_ROWS: &[(&str, &str, &str)] = &[
     (
         "casadi_jacobian/casadi",
         "casadi_jacobian/ours_checked_before",
-        "rhs + ∂f/∂x + ∂f/∂u (ours, the former path: general code, `is_finite` scans)",
+        "rhs + ∂f/∂x + ∂f/∂u (ours: general code, per-value `is_finite` scans)",
     ),
 ];
 
