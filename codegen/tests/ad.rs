@@ -187,11 +187,11 @@ fn a_seed_on_an_intermediate_node_treats_it_as_independent() {
     let f = &z * &z * &x + &y; // z² x + y
                                // ∂f/∂z with x, y fixed: 2 z x.
     let one = g.constant(1.0);
-    let dfdz = g.forward(&[f.clone()], &[(z.clone(), one.clone())], "z");
+    let dfdz = g.forward(std::slice::from_ref(&f), &[(z.clone(), one.clone())], "z");
     let at = [(&x, 0.7), (&y, -0.4)];
     let zv = (0.7f64 * -0.4).sin();
     assert!((evaluate(&dfdz, &at)[0] - 2.0 * zv * 0.7).abs() < 1e-15);
-    let rev = g.reverse(&[f.clone()], &[one], &[z.clone(), x.clone()]);
+    let rev = g.reverse(&[f], &[one], &[z.clone(), x.clone()]);
     let r = evaluate(&rev, &at);
     assert!((r[0] - 2.0 * zv * 0.7).abs() < 1e-15, "∂f/∂z");
     assert!((r[1] - zv * zv).abs() < 1e-15, "∂f/∂x with z fixed");
@@ -231,7 +231,7 @@ fn parameter_only_factors_of_a_hub_jacobian_are_parameter_only() {
     let p = g.var("p", VarKind::Parameter);
     let z = x.sin();
     let f = &p * &(&a * &z);
-    let m = SymMatrix::jacobian_through(&[f], &[x.clone()], &[z], Mode::Forward);
+    let m = SymMatrix::jacobian_through(&[f], std::slice::from_ref(&x), &[z], Mode::Forward);
     let text = m.get(0, 0).to_text();
     assert!(text.contains("cos(x)"), "{text}");
     let v = evaluate(&[m.get(0, 0).clone()], &[(&x, 0.3), (&a, 2.0), (&p, -1.5)]);

@@ -58,7 +58,7 @@ fn random_input(rng: &mut ChaCha8Rng) -> ([f64; 3], [f64; 3]) {
 /// symmetric specialisation assumes zero made non-zero (odd cases); always valid.
 fn vehicle(rng: &mut ChaCha8Rng, case: usize) -> VehicleParams {
     let base = VehicleParams::remus100();
-    if case % 2 == 0 {
+    if case.is_multiple_of(2) {
         return base;
     }
     loop {
