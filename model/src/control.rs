@@ -531,8 +531,16 @@ struct Pending {
     e_dot: [f64; 3],
     saturated: [bool; 3],
     command: Command,
-    /// Law 4: `S Y` (3 × N_θ, row-major) and the sliding variable `s`.
-    adaptive: Option<([f64; 3 * N_ADAPTIVE], [f64; 3])>,
+    /// Law 4: `S Y` and `s` of this output are in [`Controller::adaptation`].
+    adaptive: bool,
+}
+
+/// What law 4's output leaves for the estimate update: `S Y` (3 × N_θ, row-major) and the
+/// sliding variable `s`. Kept outside [`Pending`] so that the other laws do not copy it.
+#[derive(Debug, Clone)]
+struct Adaptation {
+    y_a: [f64; 3 * N_ADAPTIVE],
+    sliding: [f64; 3],
 }
 
 /// A controller instance: law, its own model, trajectory, guidance and filter states.
@@ -558,6 +566,9 @@ pub struct Controller {
     estimator: Estimator,
     /// Law 4's `K = diag(m_ii k_i)` (N·s/m, N·m·s/rad).
     adaptive_k: [f64; 3],
+    /// Law 4: what the last output left for the estimate update (valid while the pending
+    /// output says so).
+    adaptation: Adaptation,
     /// The controller's initial model parameters.
     model_params: VehicleParams,
 }
@@ -684,6 +695,10 @@ impl Controller {
             pending: None,
             estimator,
             adaptive_k,
+            adaptation: Adaptation {
+                y_a: [0.0; 3 * N_ADAPTIVE],
+                sliding: [0.0; 3],
+            },
             model_params,
         })
     }
@@ -863,7 +878,7 @@ impl Controller {
         let b_a = s * Matrix6x3::from_row_slice(&b_eta);
         let e_dot_v = Vector3::from(e_dot);
         let mut gamma = [0.0; 3];
-        let mut adaptive = None;
+        let mut adaptive = false;
         let tau_a = match self.params.law {
             Law::Adaptive => {
                 let a = &self.params.adaptive;
@@ -888,7 +903,8 @@ impl Controller {
                     &std::array::from_fn(|i| eta_ddot_r[i]),
                 )?;
                 let force = Vector6::from(self.estimator.force(&reg));
-                let mut y_a = [0.0; 3 * N_ADAPTIVE];
+                let y_a = &mut self.adaptation.y_a;
+                *y_a = [0.0; 3 * N_ADAPTIVE];
                 for r in 0..3 {
                     for c in 0..6 {
                         let w = s[(r, c)];
@@ -900,7 +916,8 @@ impl Controller {
                     }
                 }
                 let sl = [sliding[0], sliding[1], sliding[2]];
-                adaptive = Some((y_a, sl));
+                self.adaptation.sliding = sl;
+                adaptive = true;
                 s * force - Vector3::from_fn(|i, _| self.adaptive_k[i] * sl[i])
             }
             Law::Pid => Vector3::from_fn(|i, _| {
@@ -1013,7 +1030,7 @@ impl Controller {
                 requirement: "must be positive and finite",
             });
         }
-        let Some(p) = self.pending else {
+        let Some(p) = self.pending.take() else {
             return Ok(()); // nothing computed yet: nothing to advance
         };
         let _ = self
@@ -1037,10 +1054,12 @@ impl Controller {
                 self.integral[i] += h * p.e[i];
             }
         }
-        if let Some((y_a, sliding)) = &p.adaptive {
+        if p.adaptive {
             let a = &self.params.adaptive;
-            let signal = adaptation_signal(*sliding, p.saturated, a.dead_zone);
-            let rate = self.estimator.rate(y_a, &signal, a.gamma, a.sigma);
+            let signal = adaptation_signal(self.adaptation.sliding, p.saturated, a.dead_zone);
+            let rate = self
+                .estimator
+                .rate(&self.adaptation.y_a, &signal, a.gamma, a.sigma);
             self.estimator.step(&rate, h);
         }
         self.last_command = Some((p.time, p.command));

@@ -385,8 +385,16 @@ impl Vehicle {
             &mut ef.g_eta,
             &mut ef.b_eta,
         );
-        for part in [&ef.m_eta[..], &ef.c_eta, &ef.d_eta, &ef.g_eta, &ef.b_eta] {
-            finite_result("the earth-fixed terms", part)?;
+        // One pass without early exits (each part's fold vectorises).
+        let finite = all_finite(&ef.m_eta)
+            & all_finite(&ef.c_eta)
+            & all_finite(&ef.d_eta)
+            & all_finite(&ef.g_eta)
+            & all_finite(&ef.b_eta);
+        if !finite {
+            return Err(PhysicsError::Overflow {
+                what: "the earth-fixed terms",
+            });
         }
         Ok(ef)
     }
