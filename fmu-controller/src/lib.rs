@@ -20,18 +20,16 @@
 use fmi_glue::state_bytes::{StateReader, StateWriter};
 use fmi_glue::{
     no_such_variable, BaseUnit, Capabilities, CoSimModel, DefaultExperiment, Logger, ModelError,
-    ModelInfo, StepOutcome, Unit, Variable,
+    ModelInfo, StepOutcome, Unit, VarKind, Variable,
 };
-use model::control::{
-    AdaptiveParams, Command, Controller, ControllerParams, Diagnostics, ErrorPattern, Law,
-};
-use model::physics::ADAPTIVE_ESTIMATES;
-use model::physics::{State, STATE_NAMES, STATE_UNITS};
+use model::control::{Command, Controller, ControllerParams, Diagnostics, ErrorPattern, Law};
+use model::physics::{State, ADAPTIVE_COEFFICIENTS, ADAPTIVE_ESTIMATES, ADAPTIVE_TIES};
+use model::physics::{STATE_NAMES, STATE_UNITS};
 use model::trajectory::{EndOfPath, Trajectory, Waypoints, DEFAULT_WAYPOINTS};
 use model::vehicle::REMUS100_VALUES;
 use model::{VehicleParams, N_PARAMETERS, PARAMETERS};
 
-/// Value references.
+/// Value references: the first of each block (the table numbers a block's rows from it).
 pub mod vr {
     pub const INPUTS: u32 = 1;
     pub const OUTPUTS: u32 = 21;
@@ -44,341 +42,726 @@ pub mod vr {
     pub const ESTIMATES: u32 = 200;
 }
 
-const OUTPUT_NAMES: [&str; 12] = [
-    "thrust",
-    "stern_plane",
-    "rudder",
-    "x_ref",
-    "y_ref",
-    "z_ref",
-    "theta_ref",
-    "psi_ref",
-    "u_ref",
-    "along_track_error",
-    "cross_track_error",
-    "vertical_error",
-];
-const OUTPUT_UNITS: [&str; 12] = [
-    "N", "rad", "rad", "m", "m", "m", "rad", "rad", "m/s", "m", "m", "m",
-];
-const OUTPUT_DOCS: [&str; 12] = [
-    "propeller thrust command",
-    "stern-plane command (positive pitches the nose down)",
-    "rudder command (positive turns to port)",
-    "reference position, north",
-    "reference position, east",
-    "reference position, down",
-    "pitch reference after LOS guidance",
-    "heading reference after LOS guidance (unwrapped)",
-    "reference speed along the path",
-    "along-track error t'(p_ref - p): positive when behind",
-    "cross-track error: positive when to starboard of the path",
-    "vertical error: positive when below the path",
-];
+/// Everything a master can set before initialization, typed: the controller's parameters as
+/// [`model::control`] takes them, the speed profile, the waypoints and the vehicle model.
+#[derive(Clone, Debug, PartialEq)]
+struct Settings {
+    params: ControllerParams,
+    /// Cruise speed (m/s) and acceleration time (s) of the reference.
+    cruise_speed: f64,
+    accel_time: f64,
+    waypoints: String,
+    /// The controller's nominal vehicle model, in `model::PARAMETERS` order.
+    model: [f64; N_PARAMETERS],
+}
 
-/// Real parameters: name, unit, description, default (from `ControllerParams::default()`).
-const REAL_PARAMS: [(&str, &str, &str, f64); 20] = [
-    (
+impl Settings {
+    /// The model crate's defaults (what the table's start values must equal).
+    fn model_defaults() -> Self {
+        let trajectory = Trajectory::default_mission();
+        let speed = trajectory.speed_profile();
+        Settings {
+            params: ControllerParams::default(),
+            cruise_speed: speed.cruise_speed(),
+            accel_time: speed.accel_time(),
+            waypoints: DEFAULT_WAYPOINTS.to_string(),
+            model: VehicleParams::remus100().to_array(),
+        }
+    }
+}
+
+/// How a Real parameter is read from and written to [`Settings`].
+#[derive(Clone, Copy, Debug)]
+struct Field {
+    get: fn(&Settings) -> f64,
+    set: fn(&mut Settings, f64),
+}
+
+/// A [`Field`] for a place in [`Settings`]: `field!(params.k_p[0])`.
+macro_rules! field {
+    ($($place:tt)+) => {
+        Field {
+            get: |s: &Settings| s.$($place)+,
+            set: |s: &mut Settings, v: f64| s.$($place)+ = v,
+        }
+    };
+}
+
+/// A Real parameter row: name, unit, description, start value and where it lives.
+#[derive(Clone, Copy, Debug)]
+struct RealParameter {
+    name: &'static str,
+    unit: &'static str,
+    description: &'static str,
+    start: f64,
+    field: Field,
+}
+
+macro_rules! real_parameter {
+    ($name:literal, $unit:literal, $description:literal, $start:expr, $($place:tt)+) => {
+        RealParameter {
+            name: $name,
+            unit: $unit,
+            description: $description,
+            start: $start,
+            field: field!($($place)+),
+        }
+    };
+}
+
+/// Real parameters from `vr::REALS` on (starts: the model's defaults, checked by a test).
+const REAL_PARAMETERS: [RealParameter; 20] = [
+    real_parameter!(
         "k_p_along",
         "1/s2",
         "error stiffness K_P, along-track",
         0.16,
+        params.k_p[0]
     ),
-    ("k_p_pitch", "1/s2", "error stiffness K_P, pitch", 1.0),
-    ("k_p_yaw", "1/s2", "error stiffness K_P, yaw", 1.0),
-    ("k_d_along", "1/s", "error damping K_D, along-track", 0.8),
-    ("k_d_pitch", "1/s", "error damping K_D, pitch", 2.0),
-    ("k_d_yaw", "1/s", "error damping K_D, yaw", 2.0),
-    (
+    real_parameter!(
+        "k_p_pitch",
+        "1/s2",
+        "error stiffness K_P, pitch",
+        1.0,
+        params.k_p[1]
+    ),
+    real_parameter!(
+        "k_p_yaw",
+        "1/s2",
+        "error stiffness K_P, yaw",
+        1.0,
+        params.k_p[2]
+    ),
+    real_parameter!(
+        "k_d_along",
+        "1/s",
+        "error damping K_D, along-track",
+        0.8,
+        params.k_d[0]
+    ),
+    real_parameter!(
+        "k_d_pitch",
+        "1/s",
+        "error damping K_D, pitch",
+        2.0,
+        params.k_d[1]
+    ),
+    real_parameter!(
+        "k_d_yaw",
+        "1/s",
+        "error damping K_D, yaw",
+        2.0,
+        params.k_d[2]
+    ),
+    real_parameter!(
         "lambda_along",
         "1/s",
         "gamma-filter pole lambda, along-track",
         1.0,
+        params.lambda[0]
     ),
-    (
+    real_parameter!(
         "lambda_pitch",
         "1/s",
         "gamma-filter pole lambda, pitch",
         2.0,
+        params.lambda[1]
     ),
-    ("lambda_yaw", "1/s", "gamma-filter pole lambda, yaw", 2.0),
-    (
+    real_parameter!(
+        "lambda_yaw",
+        "1/s",
+        "gamma-filter pole lambda, yaw",
+        2.0,
+        params.lambda[2]
+    ),
+    real_parameter!(
         "ilos_gain",
         "1",
-        "integral-LOS gain kappa (law 3 only)",
+        "integral-LOS gain kappa (laws 3 and 4)",
         0.1,
+        params.ilos_gain
     ),
-    (
-        "lookahead",
-        "m",
-        "LOS lookahead distance (horizontal and vertical)",
-        10.0,
-    ),
-    (
+    // One lookahead for both planes: written to both, read from the horizontal one.
+    RealParameter {
+        name: "lookahead",
+        unit: "m",
+        description: "LOS lookahead distance (horizontal and vertical)",
+        start: 10.0,
+        field: Field {
+            get: |s| s.params.los.lookahead_horizontal,
+            set: |s, v| {
+                s.params.los.lookahead_horizontal = v;
+                s.params.los.lookahead_vertical = v;
+            },
+        },
+    },
+    real_parameter!(
         "max_pitch",
         "rad",
         "limit of the pitch reference",
         0.5235987755982988,
+        params.los.max_pitch
     ),
-    (
+    real_parameter!(
         "model_error",
         "1",
-        "relative error of the controller's model (0.1 = +10 %)",
+        "relative error of the hydrodynamic coefficients of the controller's model (0.1 = 10 %)",
         0.0,
+        params.model_error
     ),
-    ("cruise_speed", "m/s", "cruise speed of the reference", 1.5),
-    (
+    real_parameter!(
+        "cruise_speed",
+        "m/s",
+        "cruise speed of the reference",
+        1.5,
+        cruise_speed
+    ),
+    real_parameter!(
         "accel_time",
         "s",
         "time of the smooth acceleration from rest to cruise",
         50.0,
+        accel_time
     ),
-    (
+    real_parameter!(
         "max_fin",
         "rad",
         "fin deflection limit (both fins)",
         0.23736477827122882,
+        params.limits.max_fin
     ),
-    (
+    real_parameter!(
         "max_fin_rate",
         "rad/s",
         "fin rate limit",
         0.5235987755982988,
+        params.limits.max_fin_rate
     ),
-    ("min_thrust", "N", "thrust lower limit", 0.0),
-    ("max_thrust", "N", "thrust upper limit", 10.0),
-    (
+    real_parameter!(
+        "min_thrust",
+        "N",
+        "thrust lower limit",
+        0.0,
+        params.limits.min_thrust
+    ),
+    real_parameter!(
+        "max_thrust",
+        "N",
+        "thrust upper limit",
+        10.0,
+        params.limits.max_thrust
+    ),
+    real_parameter!(
         "speed_floor",
         "m/s",
         "surge speed floor used in B_a (fins have no authority at rest)",
         0.5,
+        params.speed_floor
     ),
 ];
-const N_REALS: usize = REAL_PARAMS.len();
 
-/// Law 4's real parameters (defaults from `AdaptiveParams::default()`, checked by a test).
-const ADAPTIVE_PARAMS: [(&str, &str, &str, f64); 10] = [
-    (
+/// Law 4's Real parameters from `vr::ADAPTIVE` on.
+const ADAPTIVE_PARAMETERS: [RealParameter; 10] = [
+    real_parameter!(
         "adapt_lambda_along",
         "1/s",
         "law 4: sliding-surface pole Lambda, along-track",
         0.4,
+        params.adaptive.lambda[0]
     ),
-    (
+    real_parameter!(
         "adapt_lambda_pitch",
         "1/s",
         "law 4: sliding-surface pole Lambda, pitch",
         1.0,
+        params.adaptive.lambda[1]
     ),
-    (
+    real_parameter!(
         "adapt_lambda_yaw",
         "1/s",
         "law 4: sliding-surface pole Lambda, yaw",
         1.0,
+        params.adaptive.lambda[2]
     ),
-    (
+    real_parameter!(
         "adapt_k_along",
         "1/s",
         "law 4: sliding-variable gain k (K = m_ii k), along-track",
         0.4,
+        params.adaptive.k_s[0]
     ),
-    (
+    real_parameter!(
         "adapt_k_pitch",
         "1/s",
         "law 4: sliding-variable gain k (K = m_ii k), pitch",
         1.0,
+        params.adaptive.k_s[1]
     ),
-    (
+    real_parameter!(
         "adapt_k_yaw",
         "1/s",
         "law 4: sliding-variable gain k (K = m_ii k), yaw",
         1.0,
+        params.adaptive.k_s[2]
     ),
-    (
+    real_parameter!(
         "adapt_gamma",
         "1/J",
         "law 4: adaptation rate gamma (Gamma = gamma diag(theta_0^2)); 0 = no adaptation",
         1.0,
+        params.adaptive.gamma
     ),
-    (
+    real_parameter!(
         "adapt_sigma",
         "1/s",
         "law 4: sigma-modification (leakage of the estimates to the prior)",
         1e-3,
+        params.adaptive.sigma
     ),
-    (
+    real_parameter!(
         "adapt_dead_zone",
         "1",
         "law 4: dead zone on the normalised sliding variable",
         0.01,
+        params.adaptive.dead_zone
     ),
-    (
+    real_parameter!(
         "adapt_bound",
         "1",
         "law 4: each estimate stays within this factor of its prior (same sign)",
         4.0,
+        params.adaptive.bound
     ),
 ];
-const N_ADAPTIVE_PARAMS: usize = ADAPTIVE_PARAMS.len();
-const N_ESTIMATES: usize = ADAPTIVE_ESTIMATES.len();
-const N_VARIABLES: usize =
-    12 + 12 + 1 + N_REALS + 1 + 1 + N_ADAPTIVE_PARAMS + N_PARAMETERS + N_ESTIMATES;
 
-const fn table() -> [Variable; N_VARIABLES] {
-    let mut t = [Variable::real_input("", 0, 0.0); N_VARIABLES];
+/// An output row: name, unit, description, and how its value comes from a computed output.
+struct OutputRow {
+    name: &'static str,
+    unit: &'static str,
+    description: &'static str,
+    value: fn(&Command, &Diagnostics) -> f64,
+}
+
+/// The outputs from `vr::OUTPUTS` on: the command (the plant's inputs), then diagnostics.
+const OUTPUTS: [OutputRow; 12] = [
+    OutputRow {
+        name: "thrust",
+        unit: "N",
+        description: "propeller thrust command",
+        value: |c, _| c.thrust,
+    },
+    OutputRow {
+        name: "stern_plane",
+        unit: "rad",
+        description: "stern-plane command (positive pitches the nose down)",
+        value: |c, _| c.stern_plane,
+    },
+    OutputRow {
+        name: "rudder",
+        unit: "rad",
+        description: "rudder command (positive turns to port)",
+        value: |c, _| c.rudder,
+    },
+    OutputRow {
+        name: "x_ref",
+        unit: "m",
+        description: "reference position, north",
+        value: |_, d| d.position_ref[0],
+    },
+    OutputRow {
+        name: "y_ref",
+        unit: "m",
+        description: "reference position, east",
+        value: |_, d| d.position_ref[1],
+    },
+    OutputRow {
+        name: "z_ref",
+        unit: "m",
+        description: "reference position, down",
+        value: |_, d| d.position_ref[2],
+    },
+    OutputRow {
+        name: "theta_ref",
+        unit: "rad",
+        description: "pitch reference after LOS guidance",
+        value: |_, d| d.theta_ref,
+    },
+    OutputRow {
+        name: "psi_ref",
+        unit: "rad",
+        description: "heading reference after LOS guidance (unwrapped)",
+        value: |_, d| d.psi_ref,
+    },
+    OutputRow {
+        name: "u_ref",
+        unit: "m/s",
+        description: "reference speed along the path",
+        value: |_, d| d.u_ref,
+    },
+    OutputRow {
+        name: "along_track_error",
+        unit: "m",
+        description: "along-track error t'(p_ref - p): positive when behind",
+        value: |_, d| d.errors.along_track,
+    },
+    OutputRow {
+        name: "cross_track_error",
+        unit: "m",
+        description: "cross-track error: positive when to starboard of the path",
+        value: |_, d| d.errors.cross_track,
+    },
+    OutputRow {
+        name: "vertical_error",
+        unit: "m",
+        description: "vertical error: positive when below the path",
+        value: |_, d| d.errors.vertical,
+    },
+];
+const N_OUTPUTS: usize = OUTPUTS.len();
+const N_ESTIMATES: usize = ADAPTIVE_ESTIMATES.len();
+const N_VARIABLES: usize = 12
+    + N_OUTPUTS
+    + 1
+    + REAL_PARAMETERS.len()
+    + 1
+    + 1
+    + ADAPTIVE_PARAMETERS.len()
+    + N_PARAMETERS
+    + N_ESTIMATES;
+
+/// Where a variable's value lives in [`ControllerUnit`]. Every row of the table carries one;
+/// get, set, FMU-state serialisation and the start values of a new instance all go through it.
+#[derive(Clone, Copy, Debug)]
+enum Slot {
+    /// Measured plant state `inputs[i]`.
+    Input(usize),
+    /// Output `i` of [`OUTPUTS`], read from the outputs computed once per communication point.
+    Output(usize),
+    /// A Real parameter in [`Settings`].
+    Real(Field),
+    /// Vehicle coefficient `model[i]` of [`Settings`], in `model::PARAMETERS` order.
+    Vehicle(usize),
+    /// Law 4's estimate `theta` (index into the estimates), reporting vehicle parameter
+    /// `parameter` before initialization.
+    Estimate {
+        theta: usize,
+        parameter: usize,
+    },
+    Law,
+    ModelErrorPattern,
+    Waypoints,
+}
+
+/// One row of the controller's table: the FMI variable and where its value lives.
+#[derive(Clone, Copy, Debug)]
+struct Row {
+    variable: Variable,
+    slot: Slot,
+}
+
+const fn same_str(a: &str, b: &str) -> bool {
+    let (a, b) = (a.as_bytes(), b.as_bytes());
+    if a.len() != b.len() {
+        return false;
+    }
+    let mut i = 0;
+    while i < a.len() {
+        if a[i] != b[i] {
+            return false;
+        }
+        i += 1;
+    }
+    true
+}
+
+/// Position of `name` in the estimated coefficients.
+const fn theta_index(name: &str) -> usize {
+    let mut i = 0;
+    while i < ADAPTIVE_COEFFICIENTS.len() {
+        if same_str(ADAPTIVE_COEFFICIENTS[i], name) {
+            return i;
+        }
+        i += 1;
+    }
+    panic!("an estimate output names no estimated coefficient");
+}
+
+/// The estimate an estimate output reports: its own coefficient, or for a tied partner
+/// (`estimate_N_vdot` = `estimate_Y_rdot`) the one it follows.
+const fn estimate_theta(parameter: usize) -> usize {
+    let name = PARAMETERS[parameter].name;
+    let mut i = 0;
+    while i < ADAPTIVE_TIES.len() {
+        if same_str(ADAPTIVE_TIES[i].1, name) {
+            return theta_index(ADAPTIVE_TIES[i].0);
+        }
+        i += 1;
+    }
+    theta_index(name)
+}
+
+const fn real_parameter_row(p: &RealParameter, vr: u32) -> Row {
+    Row {
+        variable: Variable::real_parameter(p.name, vr, p.start)
+            .unit(p.unit)
+            .description(p.description),
+        slot: Slot::Real(p.field),
+    }
+}
+
+const fn rows() -> [Row; N_VARIABLES] {
+    let mut t = [Row {
+        variable: Variable::real_input("", 0, 0.0),
+        slot: Slot::Law,
+    }; N_VARIABLES];
     let mut k = 0;
     let mut i = 0;
     while i < 12 {
-        t[k] = Variable::real_input(STATE_NAMES[i], vr::INPUTS + i as u32, 0.0)
-            .unit(STATE_UNITS[i])
-            .description("measured plant state (connect to the plant output of the same name)");
+        t[k] = Row {
+            variable: Variable::real_input(STATE_NAMES[i], vr::INPUTS + i as u32, 0.0)
+                .unit(STATE_UNITS[i])
+                .description("measured plant state (connect to the plant output of the same name)"),
+            slot: Slot::Input(i),
+        };
         k += 1;
         i += 1;
     }
     i = 0;
-    while i < 12 {
+    while i < N_OUTPUTS {
+        let o = &OUTPUTS[i];
         // No `depends_on`: every output depends on the inputs (direct feed-through).
-        t[k] = Variable::real_output(OUTPUT_NAMES[i], vr::OUTPUTS + i as u32, 0.0)
-            .unit(OUTPUT_UNITS[i])
-            .description(OUTPUT_DOCS[i]);
+        t[k] = Row {
+            variable: Variable::real_output(o.name, vr::OUTPUTS + i as u32, 0.0)
+                .unit(o.unit)
+                .description(o.description),
+            slot: Slot::Output(i),
+        };
         k += 1;
         i += 1;
     }
-    t[k] = Variable::integer_parameter("law", vr::LAW, 1)
-        .range(Law::NUMBER_RANGE.0, Law::NUMBER_RANGE.1)
-        .description(Law::CATALOGUE);
+    t[k] = Row {
+        variable: Variable::integer_parameter("law", vr::LAW, 1)
+            .range(Law::NUMBER_RANGE.0, Law::NUMBER_RANGE.1)
+            .description(Law::CATALOGUE),
+        slot: Slot::Law,
+    };
     k += 1;
     i = 0;
-    while i < N_REALS {
-        let (name, unit, doc, start) = REAL_PARAMS[i];
-        t[k] = Variable::real_parameter(name, vr::REALS + i as u32, start)
-            .unit(unit)
-            .description(doc);
+    while i < REAL_PARAMETERS.len() {
+        t[k] = real_parameter_row(&REAL_PARAMETERS[i], vr::REALS + i as u32);
         k += 1;
         i += 1;
     }
-    t[k] = Variable::string_parameter("waypoints", vr::WAYPOINTS, DEFAULT_WAYPOINTS).description(
-        "waypoints in NED (m) as \"x,y,z;x,y,z;...\"; the vehicle starts at the first",
-    );
+    t[k] = Row {
+        variable: Variable::string_parameter("waypoints", vr::WAYPOINTS, DEFAULT_WAYPOINTS)
+            .description(
+                "waypoints in NED (m) as \"x,y,z;x,y,z;...\"; the vehicle starts at the first",
+            ),
+        slot: Slot::Waypoints,
+    };
     k += 1;
-    t[k] = Variable::integer_parameter("model_error_pattern", vr::MODEL_ERROR_PATTERN, 0)
-        .range(0, i32::MAX)
-        .description(
-            "how model_error spreads over the hydrodynamic coefficients: 0 = all by 1 + eps, \
-             n >= 1 = each by 1 +- eps with signs from seed n",
-        );
+    t[k] = Row {
+        variable: Variable::integer_parameter("model_error_pattern", vr::MODEL_ERROR_PATTERN, 0)
+            .range(0, i32::MAX)
+            .description(
+                "how model_error spreads over the hydrodynamic coefficients: 0 = all by 1 + eps, \
+                 n >= 1 = each by 1 +- eps with signs from seed n",
+            ),
+        slot: Slot::ModelErrorPattern,
+    };
     k += 1;
     i = 0;
-    while i < N_ADAPTIVE_PARAMS {
-        let (name, unit, doc, start) = ADAPTIVE_PARAMS[i];
-        t[k] = Variable::real_parameter(name, vr::ADAPTIVE + i as u32, start)
-            .unit(unit)
-            .description(doc);
+    while i < ADAPTIVE_PARAMETERS.len() {
+        t[k] = real_parameter_row(&ADAPTIVE_PARAMETERS[i], vr::ADAPTIVE + i as u32);
         k += 1;
         i += 1;
     }
     i = 0;
     while i < N_PARAMETERS {
-        t[k] =
-            Variable::real_parameter(PARAMETERS[i].name, vr::MODEL + i as u32, REMUS100_VALUES[i])
-                .unit(PARAMETERS[i].unit)
-                .description(PARAMETERS[i].description);
+        t[k] = Row {
+            variable: Variable::real_parameter(
+                PARAMETERS[i].name,
+                vr::MODEL + i as u32,
+                REMUS100_VALUES[i],
+            )
+            .unit(PARAMETERS[i].unit)
+            .description(PARAMETERS[i].description),
+            slot: Slot::Vehicle(i),
+        };
         k += 1;
         i += 1;
     }
     i = 0;
     while i < N_ESTIMATES {
-        let (name, param, doc) = ADAPTIVE_ESTIMATES[i];
-        t[k] = Variable::real_output(name, vr::ESTIMATES + i as u32, REMUS100_VALUES[param])
-            .unit(PARAMETERS[param].unit)
-            .description(doc);
+        let (name, parameter, doc) = ADAPTIVE_ESTIMATES[i];
+        t[k] = Row {
+            variable: Variable::real_output(
+                name,
+                vr::ESTIMATES + i as u32,
+                REMUS100_VALUES[parameter],
+            )
+            .unit(PARAMETERS[parameter].unit)
+            .description(doc),
+            slot: Slot::Estimate {
+                theta: estimate_theta(parameter),
+                parameter,
+            },
+        };
         k += 1;
         i += 1;
     }
+    assert!(k == N_VARIABLES);
     t
 }
 
+/// The controller's table: variables and where they live.
+static ROWS: [Row; N_VARIABLES] = rows();
+
 /// The variable table: the single source of value references, the XML and the docs.
-pub static VARIABLES: [Variable; N_VARIABLES] = table();
+pub static VARIABLES: [Variable; N_VARIABLES] = {
+    let mut v = [Variable::real_input("", 0, 0.0); N_VARIABLES];
+    let mut k = 0;
+    while k < N_VARIABLES {
+        v[k] = ROWS[k].variable;
+        k += 1;
+    }
+    v
+};
+
+/// The largest value reference of the table.
+const MAX_VR: usize = {
+    let mut m = 0;
+    let mut k = 0;
+    while k < N_VARIABLES {
+        let r = ROWS[k].variable.value_reference as usize;
+        if r > m {
+            m = r;
+        }
+        k += 1;
+    }
+    m
+};
+
+/// Value reference → position in [`ROWS`] (`u16::MAX`: none).
+static ROW_OF_VR: [u16; MAX_VR + 1] = {
+    let mut a = [u16::MAX; MAX_VR + 1];
+    let mut k = 0;
+    while k < N_VARIABLES {
+        a[ROWS[k].variable.value_reference as usize] = k as u16;
+        k += 1;
+    }
+    a
+};
+
+/// The row of value reference `r`.
+fn row(r: u32) -> Option<&'static Row> {
+    let k = *ROW_OF_VR.get(r as usize)?;
+    ROWS.get(k as usize)
+}
 
 /// One controller instance.
 #[derive(Clone, Debug)]
 pub struct ControllerUnit {
-    law: i32,
-    model_error_pattern: i32,
-    reals: [f64; N_REALS],
-    adaptive: [f64; N_ADAPTIVE_PARAMS],
-    waypoints: String,
-    model: [f64; N_PARAMETERS],
+    settings: Settings,
     inputs: State,
     time: f64,
     controller: Option<Controller>,
-    /// Outputs computed from the current inputs at the current time (None: stale).
-    outputs: Option<(Command, Diagnostics)>,
+    /// The outputs computed from the current inputs at the current time, in [`OUTPUTS`] order
+    /// (None: stale). Computed once per communication point, however often they are read.
+    outputs: Option<[f64; N_OUTPUTS]>,
 }
 
 fn law_range_message(v: i32) -> String {
     format!("`law` must be one of {}, got {v}", Law::CATALOGUE)
 }
 
-fn index(vr: u32, base: u32, len: usize) -> Option<usize> {
-    vr.checked_sub(base)
-        .map(|i| i as usize)
-        .filter(|&i| i < len)
-}
-
 impl ControllerUnit {
-    fn params(&self) -> Result<ControllerParams, String> {
-        let law = Law::from_number(self.law).ok_or_else(|| law_range_message(self.law))?;
-        let r = &self.reals;
-        let mut p = ControllerParams {
-            law,
-            k_p: [r[0], r[1], r[2]],
-            k_d: [r[3], r[4], r[5]],
-            lambda: [r[6], r[7], r[8]],
-            ilos_gain: r[9],
-            model_error: r[12],
-            model_error_pattern: ErrorPattern::from_integer(self.model_error_pattern).ok_or_else(
-                || {
-                    format!(
-                        "`model_error_pattern` must be >= 0, got {}",
-                        self.model_error_pattern
-                    )
-                },
-            )?,
-            speed_floor: r[19],
-            ..ControllerParams::default()
-        };
-        let a = &self.adaptive;
-        p.adaptive = AdaptiveParams {
-            lambda: [a[0], a[1], a[2]],
-            k_s: [a[3], a[4], a[5]],
-            gamma: a[6],
-            sigma: a[7],
-            dead_zone: a[8],
-            bound: a[9],
-            ..AdaptiveParams::default()
-        };
-        p.los.lookahead_horizontal = r[10];
-        p.los.lookahead_vertical = r[10];
-        p.los.max_pitch = r[11];
-        p.limits.max_fin = r[15];
-        p.limits.max_fin_rate = r[16];
-        p.limits.min_thrust = r[17];
-        p.limits.max_thrust = r[18];
-        Ok(p)
-    }
-
     fn build(&self) -> Result<Controller, String> {
-        let params = self.params()?;
-        let waypoints =
-            Waypoints::parse(&self.waypoints).map_err(|e| format!("`waypoints`: {e}"))?;
-        let trajectory = Trajectory::new(waypoints, self.reals[13], self.reals[14])
+        let s = &self.settings;
+        let waypoints = Waypoints::parse(&s.waypoints).map_err(|e| format!("`waypoints`: {e}"))?;
+        let trajectory = Trajectory::new(waypoints, s.cruise_speed, s.accel_time)
             .map_err(|e| format!("trajectory: {e}"))?
             .with_end_of_path(EndOfPath::Continue);
-        let nominal = VehicleParams::from_array(&self.model);
-        Controller::new(params, &nominal, trajectory).map_err(|e| e.to_string())
+        let nominal = VehicleParams::from_array(&s.model);
+        Controller::new(s.params, &nominal, trajectory).map_err(|e| e.to_string())
     }
+
+    /// The value of a Real slot.
+    fn read_real(&self, slot: Slot) -> Option<f64> {
+        Some(match slot {
+            Slot::Input(i) => self.inputs[i],
+            // Before the first computation (a fresh instance): the start value.
+            Slot::Output(i) => self.outputs.map_or(0.0, |o| o[i]),
+            Slot::Real(f) => (f.get)(&self.settings),
+            Slot::Vehicle(i) => self.settings.model[i],
+            Slot::Estimate { theta, parameter } => match &self.controller {
+                Some(c) => c.estimates()[theta],
+                // Before initialization: the model as set.
+                None => self.settings.model[parameter],
+            },
+            Slot::Law | Slot::ModelErrorPattern | Slot::Waypoints => return None,
+        })
+    }
+
+    /// Stores a Real value in a settable slot (finite values only).
+    fn write_real(&mut self, slot: Slot, r: u32, v: f64) -> Result<(), String> {
+        if !v.is_finite() {
+            return Err(format!(
+                "value reference {r}: value must be finite, got {v}"
+            ));
+        }
+        match slot {
+            Slot::Input(i) => self.inputs[i] = v,
+            Slot::Real(f) => (f.set)(&mut self.settings, v),
+            Slot::Vehicle(i) => self.settings.model[i] = v,
+            _ => return Err(no_such_variable(r)),
+        }
+        self.outputs = None;
+        Ok(())
+    }
+
+    fn write_integer(&mut self, slot: Slot, r: u32, v: i32) -> Result<(), String> {
+        match slot {
+            Slot::Law => {
+                self.settings.params.law =
+                    Law::from_number(v).ok_or_else(|| law_range_message(v))?
+            }
+            Slot::ModelErrorPattern => {
+                self.settings.params.model_error_pattern = ErrorPattern::from_integer(v)
+                    .ok_or_else(|| format!("`model_error_pattern` must be >= 0, got {v}"))?
+            }
+            _ => return Err(no_such_variable(r)),
+        }
+        self.outputs = None;
+        Ok(())
+    }
+
+    fn read_integer(&self, slot: Slot) -> Option<i32> {
+        match slot {
+            Slot::Law => Some(self.settings.params.law.number()),
+            Slot::ModelErrorPattern => Some(self.settings.params.model_error_pattern.to_integer()),
+            _ => None,
+        }
+    }
+
+    fn write_string(&mut self, slot: Slot, r: u32, v: &str) -> Result<(), String> {
+        match slot {
+            Slot::Waypoints => {
+                // Parse now so a bad string is reported where it is set.
+                Waypoints::parse(v).map_err(|e| format!("`waypoints`: {e}"))?;
+                self.settings.waypoints = v.to_string();
+                self.outputs = None;
+                Ok(())
+            }
+            _ => Err(no_such_variable(r)),
+        }
+    }
+}
+
+/// Whether a slot holds a value the FMU state must carry (inputs and everything settable;
+/// outputs and estimates are computed or in the controller's own state).
+fn serialized(slot: Slot) -> bool {
+    !matches!(slot, Slot::Output(_) | Slot::Estimate { .. })
 }
 
 impl CoSimModel for ControllerUnit {
@@ -402,137 +785,62 @@ impl CoSimModel for ControllerUnit {
     };
     const VARIABLES: &'static [Variable] = &VARIABLES;
 
+    /// Every value from its row's start value.
     fn new() -> Self {
-        let mut reals = [0.0; N_REALS];
-        for (v, p) in reals.iter_mut().zip(REAL_PARAMS.iter()) {
-            *v = p.3;
-        }
-        let mut adaptive = [0.0; N_ADAPTIVE_PARAMS];
-        for (v, p) in adaptive.iter_mut().zip(ADAPTIVE_PARAMS.iter()) {
-            *v = p.3;
-        }
-        ControllerUnit {
-            law: 1,
-            model_error_pattern: 0,
-            reals,
-            adaptive,
-            waypoints: DEFAULT_WAYPOINTS.to_string(),
-            model: REMUS100_VALUES,
+        let mut unit = ControllerUnit {
+            settings: Settings::model_defaults(),
             inputs: [0.0; 12],
             time: 0.0,
             controller: None,
             outputs: None,
+        };
+        for row in &ROWS {
+            let r = row.variable.value_reference;
+            let stored = match row.variable.kind {
+                VarKind::Real { start, .. } if serialized(row.slot) => {
+                    unit.write_real(row.slot, r, start)
+                }
+                VarKind::Integer { start, .. } => unit.write_integer(row.slot, r, start),
+                VarKind::String { start } => unit.write_string(row.slot, r, start),
+                _ => Ok(()),
+            };
+            stored.expect("the table's start values are valid");
         }
+        unit
     }
 
     fn get_real(&self, r: u32) -> Result<f64, String> {
-        if let Some(i) = index(r, vr::INPUTS, 12) {
-            return Ok(self.inputs[i]);
-        }
-        if let Some(i) = index(r, vr::OUTPUTS, 12) {
-            let Some((c, d)) = self.outputs.as_ref() else {
-                return Ok(0.0); // before initialization
-            };
-            return Ok(match i {
-                0 => c.thrust,
-                1 => c.stern_plane,
-                2 => c.rudder,
-                3..=5 => d.position_ref[i - 3],
-                6 => d.theta_ref,
-                7 => d.psi_ref,
-                8 => d.u_ref,
-                9 => d.errors.along_track,
-                10 => d.errors.cross_track,
-                _ => d.errors.vertical,
-            });
-        }
-        if let Some(i) = index(r, vr::REALS, N_REALS) {
-            return Ok(self.reals[i]);
-        }
-        if let Some(i) = index(r, vr::ADAPTIVE, N_ADAPTIVE_PARAMS) {
-            return Ok(self.adaptive[i]);
-        }
-        if let Some(i) = index(r, vr::ESTIMATES, N_ESTIMATES) {
-            return Ok(match &self.controller {
-                // The estimate itself (a tied partner reports its lead's), not a whole model
-                // rebuilt per read: masters read every output at every step.
-                Some(c) => model::adaptive::estimate_source(i)
-                    .map(|j| c.estimates()[j])
-                    .ok_or_else(|| no_such_variable(r))?,
-                // Before initialization: the model as set.
-                None => self.model[ADAPTIVE_ESTIMATES[i].1],
-            });
-        }
-        if let Some(i) = index(r, vr::MODEL, N_PARAMETERS) {
-            return Ok(self.model[i]);
-        }
-        Err(no_such_variable(r))
+        row(r)
+            .and_then(|row| self.read_real(row.slot))
+            .ok_or_else(|| no_such_variable(r))
     }
 
     fn set_real(&mut self, r: u32, v: f64) -> Result<(), String> {
-        if !v.is_finite() {
-            return Err(format!(
-                "value reference {r}: value must be finite, got {v}"
-            ));
-        }
-        if let Some(i) = index(r, vr::INPUTS, 12) {
-            self.inputs[i] = v;
-            self.outputs = None;
-            return Ok(());
-        }
-        if let Some(i) = index(r, vr::REALS, N_REALS) {
-            self.reals[i] = v;
-            return Ok(());
-        }
-        if let Some(i) = index(r, vr::ADAPTIVE, N_ADAPTIVE_PARAMS) {
-            self.adaptive[i] = v;
-            return Ok(());
-        }
-        if let Some(i) = index(r, vr::MODEL, N_PARAMETERS) {
-            self.model[i] = v;
-            return Ok(());
-        }
-        Err(no_such_variable(r))
+        let row = row(r).ok_or_else(|| no_such_variable(r))?;
+        self.write_real(row.slot, r, v)
     }
 
     fn get_integer(&self, r: u32) -> Result<i32, String> {
-        match r {
-            vr::LAW => Ok(self.law),
-            vr::MODEL_ERROR_PATTERN => Ok(self.model_error_pattern),
-            _ => Err(no_such_variable(r)),
-        }
+        row(r)
+            .and_then(|row| self.read_integer(row.slot))
+            .ok_or_else(|| no_such_variable(r))
     }
 
     fn set_integer(&mut self, r: u32, v: i32) -> Result<(), String> {
-        match r {
-            vr::LAW if Law::from_number(v).is_some() => self.law = v,
-            vr::LAW => return Err(law_range_message(v)),
-            vr::MODEL_ERROR_PATTERN if v >= 0 => self.model_error_pattern = v,
-            vr::MODEL_ERROR_PATTERN => {
-                return Err(format!("`model_error_pattern` must be >= 0, got {v}"))
-            }
-            _ => return Err(no_such_variable(r)),
-        }
-        Ok(())
+        let row = row(r).ok_or_else(|| no_such_variable(r))?;
+        self.write_integer(row.slot, r, v)
     }
 
     fn get_string(&self, r: u32) -> Result<String, String> {
-        match r {
-            vr::WAYPOINTS => Ok(self.waypoints.clone()),
+        match row(r).map(|row| row.slot) {
+            Some(Slot::Waypoints) => Ok(self.settings.waypoints.clone()),
             _ => Err(no_such_variable(r)),
         }
     }
 
     fn set_string(&mut self, r: u32, v: &str) -> Result<(), String> {
-        match r {
-            vr::WAYPOINTS => {
-                // Parse now so a bad string is reported where it is set.
-                Waypoints::parse(v).map_err(|e| format!("`waypoints`: {e}"))?;
-                self.waypoints = v.to_string();
-                Ok(())
-            }
-            _ => Err(no_such_variable(r)),
-        }
+        let row = row(r).ok_or_else(|| no_such_variable(r))?;
+        self.write_string(row.slot, r, v)
     }
 
     fn enter_initialization(
@@ -557,7 +865,7 @@ impl CoSimModel for ControllerUnit {
     }
 
     fn calculate_values(&mut self, _log: &Logger) -> Result<(), ModelError> {
-        let out = match self.controller.as_mut() {
+        let (command, diagnostics) = match self.controller.as_mut() {
             Some(_) if self.outputs.is_some() => return Ok(()),
             Some(controller) => controller.output(self.time, &self.inputs),
             // Initialization Mode: the outputs of the controller `exit_initialization` will
@@ -568,7 +876,9 @@ impl CoSimModel for ControllerUnit {
                 .output(self.time, &self.inputs),
         }
         .map_err(|e| ModelError::Error(e.to_string()))?;
-        self.outputs = Some(out);
+        self.outputs = Some(std::array::from_fn(|i| {
+            (OUTPUTS[i].value)(&command, &diagnostics)
+        }));
         Ok(())
     }
 
@@ -576,17 +886,24 @@ impl CoSimModel for ControllerUnit {
         *self = Self::new();
     }
 
+    /// The stored value of every input and settable row, in table order, then the time and
+    /// the controller's own state (if it was built).
     fn serialize_state(&self) -> Result<Vec<u8>, String> {
         let mut w = StateWriter::new();
-        w.i32(self.law)
-            .i32(self.model_error_pattern)
-            .f64_slice(&self.reals)
-            .f64_slice(&self.adaptive)
-            .str(&self.waypoints)
-            .f64_slice(&self.model)
-            .f64_slice(&self.inputs)
-            .f64(self.time)
-            .bool(self.controller.is_some());
+        for row in ROWS.iter().filter(|row| serialized(row.slot)) {
+            match row.slot {
+                Slot::Law | Slot::ModelErrorPattern => {
+                    w.i32(self.read_integer(row.slot).unwrap_or_default());
+                }
+                Slot::Waypoints => {
+                    w.str(&self.settings.waypoints);
+                }
+                slot => {
+                    w.f64(self.read_real(slot).unwrap_or_default());
+                }
+            }
+        }
+        w.f64(self.time).bool(self.controller.is_some());
         if let Some(c) = &self.controller {
             w.f64_slice(&c.dynamic_state());
         }
@@ -596,20 +913,15 @@ impl CoSimModel for ControllerUnit {
     fn deserialize_state(bytes: &[u8]) -> Result<Self, String> {
         let mut r = StateReader::new(bytes);
         let mut unit = Self::new();
-        let fixed = |v: Vec<f64>, out: &mut [f64], what: &str| -> Result<(), String> {
-            if v.len() != out.len() || !v.iter().all(|x| x.is_finite()) {
-                return Err(format!("serialized {what}: wrong length or not finite"));
-            }
-            out.copy_from_slice(&v);
-            Ok(())
-        };
-        unit.law = r.i32()?;
-        unit.model_error_pattern = r.i32()?;
-        fixed(r.f64_vec()?, &mut unit.reals, "parameters")?;
-        fixed(r.f64_vec()?, &mut unit.adaptive, "law 4 parameters")?;
-        unit.waypoints = r.string()?;
-        fixed(r.f64_vec()?, &mut unit.model, "vehicle model")?;
-        fixed(r.f64_vec()?, &mut unit.inputs, "inputs")?;
+        for row in ROWS.iter().filter(|row| serialized(row.slot)) {
+            let vr = row.variable.value_reference;
+            let stored = match row.slot {
+                Slot::Law | Slot::ModelErrorPattern => unit.write_integer(row.slot, vr, r.i32()?),
+                Slot::Waypoints => unit.write_string(row.slot, vr, &r.string()?),
+                slot => unit.write_real(slot, vr, r.f64()?),
+            };
+            stored.map_err(|e| format!("serialized `{}`: {e}", row.variable.name))?;
+        }
         unit.time = r.f64()?;
         if !unit.time.is_finite() {
             return Err("serialized time is not finite".into());
@@ -654,40 +966,161 @@ fmi_glue::export_fmi3!(ControllerUnit);
 mod tests {
     use super::*;
 
+    fn vr_of(name: &str) -> u32 {
+        ROWS.iter()
+            .find(|r| r.variable.name == name)
+            .unwrap_or_else(|| panic!("no variable {name}"))
+            .variable
+            .value_reference
+    }
+
+    fn real_start(row: &Row) -> f64 {
+        match row.variable.kind {
+            VarKind::Real { start, .. } => start,
+            _ => panic!("{} is not Real", row.variable.name),
+        }
+    }
+
     #[test]
-    fn table_is_valid_and_defaults_match_the_library() {
+    fn table_is_valid() {
         fmi_glue::variables::validate_variables(&VARIABLES).unwrap();
         fmi_glue::fmi2::check_start_values::<ControllerUnit>().unwrap();
+    }
+
+    /// Every start value in the table is the model crate's default, by name: the controller's
+    /// parameters (`ControllerParams::default()`), the default mission's speed profile and
+    /// waypoints, the REMUS 100 preset; and a new instance holds exactly those settings.
+    #[test]
+    fn every_table_default_is_the_models_default() {
+        let defaults = Settings::model_defaults();
         let unit = ControllerUnit::new();
-        let p = unit.params().unwrap();
-        let d = ControllerParams::default();
+        let mut checked = 0;
+        for row in &ROWS {
+            let name = row.variable.name;
+            match row.slot {
+                Slot::Real(f) => {
+                    assert_eq!(real_start(row), (f.get)(&defaults), "{name}");
+                    checked += 1;
+                }
+                Slot::Vehicle(i) => {
+                    assert_eq!(PARAMETERS[i].name, name);
+                    assert_eq!(real_start(row), defaults.model[i], "{name}");
+                    checked += 1;
+                }
+                Slot::Estimate { parameter, .. } => {
+                    assert_eq!(real_start(row), defaults.model[parameter], "{name}");
+                }
+                Slot::Law => {
+                    assert_eq!(
+                        row.variable.kind,
+                        VarKind::Integer {
+                            start: defaults.params.law.number(),
+                            min: Some(Law::NUMBER_RANGE.0),
+                            max: Some(Law::NUMBER_RANGE.1),
+                        }
+                    );
+                    checked += 1;
+                }
+                Slot::ModelErrorPattern => {
+                    let VarKind::Integer { start, .. } = row.variable.kind else {
+                        panic!("{name} is not Integer")
+                    };
+                    assert_eq!(start, defaults.params.model_error_pattern.to_integer());
+                    checked += 1;
+                }
+                Slot::Waypoints => {
+                    let VarKind::String { start } = row.variable.kind else {
+                        panic!("{name} is not String")
+                    };
+                    assert_eq!(start, defaults.waypoints);
+                    checked += 1;
+                }
+                Slot::Input(_) | Slot::Output(_) => assert_eq!(real_start(row), 0.0, "{name}"),
+            }
+        }
         assert_eq!(
-            (p.k_p, p.k_d, p.lambda, p.ilos_gain),
-            (d.k_p, d.k_d, d.lambda, d.ilos_gain)
+            checked,
+            REAL_PARAMETERS.len() + ADAPTIVE_PARAMETERS.len() + N_PARAMETERS + 3
         );
-        assert_eq!(p.limits, d.limits);
-        assert_eq!(
-            (p.los.lookahead_horizontal, p.los.max_pitch),
-            (d.los.lookahead_horizontal, d.los.max_pitch)
+        assert_eq!(unit.settings, defaults);
+        assert_eq!(unit.build().unwrap().params(), &ControllerParams::default());
+    }
+
+    /// Every estimate output reports its own coefficient, or the one its tied partner follows.
+    #[test]
+    fn estimate_rows_read_their_coefficient() {
+        for row in &ROWS {
+            if let Slot::Estimate { theta, parameter } = row.slot {
+                let name = row.variable.name;
+                assert_eq!(name, format!("estimate_{}", PARAMETERS[parameter].name));
+                let lead = ADAPTIVE_TIES
+                    .iter()
+                    .find(|(_, follow)| *follow == PARAMETERS[parameter].name)
+                    .map_or(PARAMETERS[parameter].name, |(lead, _)| *lead);
+                assert_eq!(ADAPTIVE_COEFFICIENTS[theta], lead, "{name}");
+            }
+        }
+    }
+
+    fn settable(row: &Row) -> bool {
+        matches!(row.slot, Slot::Input(_) | Slot::Real(_) | Slot::Vehicle(_))
+    }
+
+    /// Each settable Real row reaches its own place: setting one changes that variable and no
+    /// other, and the FMU state carries it.
+    #[test]
+    fn every_row_sets_and_gets_its_own_value() {
+        let rows: Vec<&Row> = ROWS.iter().filter(|r| settable(r)).collect();
+        let all = |u: &ControllerUnit| -> Vec<f64> {
+            rows.iter()
+                .map(|r| u.get_real(r.variable.value_reference).unwrap())
+                .collect()
+        };
+        for (k, row) in rows.iter().enumerate() {
+            let mut u = ControllerUnit::new();
+            let before = all(&u);
+            let v = before[k] + 0.25 + k as f64;
+            u.set_real(row.variable.value_reference, v).unwrap();
+            let after = all(&u);
+            for (j, (a, b)) in before.iter().zip(&after).enumerate() {
+                let expect = if j == k { v } else { *a };
+                assert_eq!(
+                    *b, expect,
+                    "set {} changed {}",
+                    row.variable.name, rows[j].variable.name
+                );
+            }
+            let w = ControllerUnit::deserialize_state(&u.serialize_state().unwrap()).unwrap();
+            assert_eq!(all(&w), after, "{}", row.variable.name);
+            assert_eq!(w.settings, u.settings, "{}", row.variable.name);
+        }
+        // The integers and the string too.
+        let mut u = ControllerUnit::new();
+        u.set_integer(vr::LAW, Law::Pid.number()).unwrap();
+        u.set_integer(vr::MODEL_ERROR_PATTERN, 7).unwrap();
+        u.set_string(vr::WAYPOINTS, "0,0,5;100,0,5;100,100,10")
+            .unwrap();
+        let w = ControllerUnit::deserialize_state(&u.serialize_state().unwrap()).unwrap();
+        assert_eq!(w.settings, u.settings);
+        assert_eq!(w.get_integer(vr::LAW), Ok(Law::Pid.number()));
+        assert_eq!(w.get_integer(vr::MODEL_ERROR_PATTERN), Ok(7));
+        assert!(u.set_integer(vr::LAW, 99).is_err());
+        assert!(u.set_integer(vr::MODEL_ERROR_PATTERN, -1).is_err());
+        assert!(u.set_real(vr_of("k_p_yaw"), f64::NAN).is_err());
+        assert!(
+            u.set_real(vr_of("thrust"), 1.0).is_err(),
+            "outputs are not settable"
         );
-        assert_eq!(p.speed_floor, d.speed_floor);
-        assert_eq!(p.model_error, d.model_error);
-        assert_eq!(p.model_error_pattern, d.model_error_pattern);
-        assert_eq!(p.adaptive, d.adaptive);
-        assert_eq!(
-            (unit.reals[13], unit.reals[14]),
-            (1.5, 50.0),
-            "cruise speed and acceleration time as in the default trajectory"
-        );
+        assert!(u.set_real(vr_of("estimate_X_udot"), 1.0).is_err());
     }
 
     /// A unit flown for some steps with law 4 from a wrong model, so its estimates moved.
     fn flown_unit() -> ControllerUnit {
         let log = Logger::silent();
         let mut u = ControllerUnit::new();
-        u.law = Law::Adaptive.number();
-        u.reals[12] = 0.3;
-        u.model_error_pattern = 4;
+        u.set_integer(vr::LAW, Law::Adaptive.number()).unwrap();
+        u.set_real(vr_of("model_error"), 0.3).unwrap();
+        u.set_integer(vr::MODEL_ERROR_PATTERN, 4).unwrap();
         u.enter_initialization(
             &fmi_glue::Experiment {
                 start_time: 0.0,
@@ -702,7 +1135,7 @@ mod tests {
         for k in 0..400 {
             // A measured state that moves, off the reference.
             let s = f64::from(k) * 0.02;
-            u.inputs = [
+            let x = [
                 s * 1.2,
                 0.3 * s.sin(),
                 0.2,
@@ -716,7 +1149,9 @@ mod tests {
                 0.01,
                 0.02,
             ];
-            u.outputs = None;
+            for (i, v) in x.iter().enumerate() {
+                u.set_real(vr_of(STATE_NAMES[i]), *v).unwrap();
+            }
             u.do_step(t, 0.02, &log).unwrap();
             t += 0.02;
         }
@@ -733,25 +1168,45 @@ mod tests {
                 .collect()
         };
         let e = estimates(&u);
-        let prior = {
-            let c = u.controller.as_ref().unwrap();
-            let p = c.estimator().prior;
-            p.to_vec()
-        };
+        let prior = u.controller.as_ref().unwrap().estimator().prior.to_vec();
         assert!(e.iter().zip(&prior).any(|(a, b)| a != b), "law 4 adapted");
         let bytes = u.serialize_state().unwrap();
         let mut v = ControllerUnit::deserialize_state(&bytes).unwrap();
         assert_eq!(estimates(&v), e);
         // Both continue identically.
+        let x0 = vr_of("x");
         for unit in [&mut u, &mut v] {
-            unit.inputs[0] += 0.1;
-            unit.outputs = None;
+            let x = unit.get_real(x0).unwrap();
+            unit.set_real(x0, x + 0.1).unwrap();
             unit.calculate_values(&log).unwrap();
         }
+        assert!(u.outputs.is_some());
         assert_eq!(u.outputs, v.outputs);
         u.do_step(8.0, 0.02, &log).unwrap();
         v.do_step(8.0, 0.02, &log).unwrap();
         assert_eq!(estimates(&u), estimates(&v));
         assert!(ControllerUnit::deserialize_state(&bytes[..bytes.len() - 3]).is_err());
+    }
+
+    /// The outputs are computed once from the inputs and read from that: a read after a set
+    /// input sees the new command, repeated reads see the same one.
+    #[test]
+    fn outputs_follow_the_inputs() {
+        let log = Logger::silent();
+        let mut u = ControllerUnit::new();
+        u.exit_initialization(&log).unwrap();
+        u.set_real(vr_of("x"), 1.0).unwrap();
+        u.calculate_values(&log).unwrap();
+        let error = vr_of("along_track_error");
+        let first = u.get_real(error).unwrap();
+        assert_eq!(u.get_real(error).unwrap(), first);
+        u.set_real(vr_of("x"), 3.0).unwrap();
+        assert!(u.outputs.is_none(), "a set input invalidates the outputs");
+        u.calculate_values(&log).unwrap();
+        assert_ne!(u.get_real(error).unwrap(), first);
+        let (c, d) = u.build().unwrap().output(0.0, &u.inputs).unwrap();
+        let o = u.outputs.unwrap();
+        assert_eq!(o[0], c.thrust);
+        assert_eq!(o[11], d.errors.vertical);
     }
 }
