@@ -127,7 +127,7 @@ fn main() {
         Output::jacobian("dfdu", "`∂f/∂u_in`", &rhs_symmetric, &v.u_in),
     ];
 
-    let functions = vec![
+    let mut functions = vec![
         Function {
             name: "rhs".into(),
             doc: "The plant right-hand side `x' = f(x, u_in, v_c)`.".into(),
@@ -227,6 +227,8 @@ fn main() {
             outputs: vec![Output::vector("dx", "state derivative `x'`", rhs_baked)],
         },
     ];
+
+    functions.extend(actuated_functions(&v, &params, &eta, &nu));
 
     // The default mission as one "x,y,z;..." line (comments and line breaks removed), the form
     // an FMU String parameter carries.
@@ -377,4 +379,60 @@ fn write_if_changed(path: &std::path::Path, text: &str) {
     if std::fs::read_to_string(path).ok().as_deref() != Some(text) {
         std::fs::write(path, text).unwrap_or_else(|e| panic!("write {}: {e}", path.display()));
     }
+}
+
+/// The controller's terms in the actuated coordinates (see `Vehicle::actuated_terms` in
+/// `build/physics.rs`): what laws 1 and 3 need, and the input matrix alone for the laws that
+/// need nothing else (PID, law 4).
+fn actuated_functions(
+    v: &physics::Vehicle,
+    params: &Argument,
+    eta: &Argument,
+    nu: &Argument,
+) -> Vec<Function> {
+    let tangent = v.path_tangent();
+    let surge = v.graph.var("b_surge", VarKind::Runtime);
+    let terms = v.actuated_terms(&tangent);
+    let b_a = v.actuated_input_matrix(&tangent, &surge);
+    let tangent = arg("tangent", "unit path tangent `t` (NED)", &tangent);
+    let surge = arg(
+        "b_surge",
+        "surge speed `B` is evaluated at (m/s, floored by the caller)",
+        std::slice::from_ref(&surge),
+    );
+    let b_a_output = || {
+        Output::matrix(
+            "b_a",
+            "`B_a = S B_η` at the surge `b_surge` (columns thrust, stern plane, rudder)",
+            &b_a,
+        )
+    };
+    vec![
+        Function {
+            name: "actuated_terms".into(),
+            doc: "Laws 1 and 3: `M_a, C_a + D_a, S (C_η + D_η) η', S g_η, B_a` in the actuated \
+                  coordinates at `(η, ν)`, no current (`S` from the path tangent)."
+                .into(),
+            params: Some(params.clone()),
+            inputs: vec![eta.clone(), nu.clone(), tangent.clone(), surge.clone()],
+            outputs: vec![
+                Output::matrix("m_a", "`M_a = S M_η Sᵀ`", &terms.m_a),
+                Output::matrix("cd_a", "`C_a + D_a = S (C_η + D_η) Sᵀ`", &terms.cd_a),
+                Output::vector(
+                    "cd_force",
+                    "`S (C_η + D_η) η'`, `η' = J(η) ν` (N, N·m)",
+                    terms.cd_force,
+                ),
+                Output::vector("g_a", "`S g_η` (N, N·m)", terms.g_a),
+                b_a_output(),
+            ],
+        },
+        Function {
+            name: "actuated_input_matrix".into(),
+            doc: "`B_a = S B_η` alone (PID and law 4).".into(),
+            params: Some(params.clone()),
+            inputs: vec![eta.clone(), tangent, surge],
+            outputs: vec![b_a_output()],
+        },
+    ]
 }

@@ -495,3 +495,82 @@ struct Trig {
     spsi: Sym,
     cpsi: Sym,
 }
+
+// -------------------------------------------------------------------------------------------
+// Controller terms in the actuated coordinates (`actuated_terms`, `actuated_input_matrix`).
+// -------------------------------------------------------------------------------------------
+
+/// What the model-based control laws need in the actuated coordinates, emitted directly
+/// instead of the full earth-fixed matrices and their products with `S` at run time.
+pub struct ActuatedTerms {
+    /// `M_a = S M_η Sᵀ` (3×3).
+    pub m_a: SymMatrix,
+    /// `C_a + D_a = S (C_η + D_η) Sᵀ` (3×3).
+    pub cd_a: SymMatrix,
+    /// `S (C_η + D_η) η'` with `η' = J(η) ν` (3).
+    pub cd_force: Vec<Sym>,
+    /// `S g_η` (3).
+    pub g_a: Vec<Sym>,
+}
+
+impl Vehicle {
+    /// The unit path tangent `t` (NED) as run-time symbols, the input of the selection `S`.
+    pub fn path_tangent(&self) -> Vec<Sym> {
+        ["tangent_x", "tangent_y", "tangent_z"]
+            .iter()
+            .map(|n| self.graph.var(n, VarKind::Runtime))
+            .collect()
+    }
+
+    /// `P = J⁻¹ Sᵀ` (6×3), so that `S J⁻ᵀ = Pᵀ` and every actuated term is `Pᵀ (body term) P`:
+    /// `S = [tᵀ 0; 0 0 0 0 1 0; 0 0 0 0 0 1]` picks the along-track position, θ and ψ.
+    pub fn actuated_projection(&self, tangent: &[Sym]) -> SymMatrix {
+        let one = self.graph.constant(1.0);
+        let mut s_t = SymMatrix::zeros(&self.graph, 6, 3);
+        for (i, t) in tangent.iter().enumerate() {
+            s_t.set(i, 0, t.clone());
+        }
+        s_t.set(4, 1, one.clone());
+        s_t.set(5, 2, one);
+        (&self.jacobian_j_inverse() * &s_t).named("p_act")
+    }
+
+    /// The actuated terms at `(η, ν)` for the tangent `t`, from the body-frame equations:
+    /// with `C_η + D_η = J⁻ᵀ (C + D − M J⁻¹ J') J⁻¹` and `J⁻¹ η' = ν`,
+    /// `M_a = Pᵀ M P`, `C_a + D_a = Pᵀ (C + D − M J⁻¹ J') P`,
+    /// `S (C_η + D_η) η' = Pᵀ ((C + D) ν − M J⁻¹ J' ν)`, `S g_η = Pᵀ g`.
+    pub fn actuated_terms(&self, tangent: &[Sym]) -> ActuatedTerms {
+        let p = self.actuated_projection(tangent);
+        let pt = p.transpose();
+        let j = self.jacobian_j();
+        let j_inv = self.jacobian_j_inverse();
+        let eta_dot = self.kinematics();
+        // J' = Σ_k ∂J/∂η_k η'_k (only the angles appear in J).
+        let mut j_dot = SymMatrix::zeros(&self.graph, 6, 6);
+        for k in 3..6 {
+            j_dot = &j_dot + &j.diff(&self.eta[k]).scale(&eta_dot[k]);
+        }
+        let m = self.mass();
+        let cd = &self.coriolis(&m, &self.nu) + &self.damping(&self.nu);
+        let nu = SymMatrix::column(self.nu.clone());
+        // The J' terms as products from the right (vectors and 6×3 blocks, no 6×6 products).
+        let inner_p = &(&cd * &p) - &(&m * &(&j_inv * &(&j_dot * &p)));
+        let inner_nu = &(&cd * &nu) - &(&m * &(&j_inv * &(&j_dot * &nu)));
+        let g = SymMatrix::column(self.restoring());
+        ActuatedTerms {
+            m_a: (&pt * &(&m * &p)).named("m_a"),
+            cd_a: (&pt * &inner_p).named("cd_a"),
+            cd_force: (&pt * &inner_nu).named("cd_force_a").entries().to_vec(),
+            g_a: (&pt * &g).named("g_a").entries().to_vec(),
+        }
+    }
+
+    /// `B_a = S B_η = Pᵀ B(u_b)` (3×3) with `B` evaluated at the surge speed `surge` (the
+    /// controller floors it: fins have no authority at rest).
+    pub fn actuated_input_matrix(&self, tangent: &[Sym], surge: &Sym) -> SymMatrix {
+        let p = self.actuated_projection(tangent);
+        let mut nu_b = self.nu.clone();
+        nu_b[0] = surge.clone();
+        (&p.transpose() * &self.input_matrix(&nu_b)).named("b_a")
+    }
+}

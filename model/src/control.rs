@@ -71,7 +71,7 @@
 
 use std::fmt;
 
-use nalgebra::{Matrix3, Matrix3x6, Matrix6, Matrix6x3, Vector3, Vector6};
+use nalgebra::{Matrix3, Matrix3x6, Matrix6, Vector3, Vector6};
 
 use crate::adaptive::{adaptation_signal, coefficients, with_coefficients, Estimator};
 pub use crate::adaptive::{AdaptiveParams, AdaptiveVelocity};
@@ -867,20 +867,24 @@ impl Controller {
         }
 
         let s = selection(&tangent);
-        let ef = self.model.earth_fixed(&eta, &nu)?;
-        let b_eta = if nu[0] < self.params.speed_floor {
-            let mut floored = nu;
-            floored[0] = self.params.speed_floor;
-            self.model.earth_fixed(&eta, &floored)?.b_eta
+        // Fins act as u²: B is evaluated at the surge floored at `speed_floor`.
+        let b_surge = if nu[0] < self.params.speed_floor {
+            self.params.speed_floor
         } else {
-            ef.b_eta
+            nu[0]
         };
-        let b_a = s * Matrix6x3::from_row_slice(&b_eta);
+        // η and ν were checked by `kinematics`; the reference is finite by construction.
+        let b_a;
         let e_dot_v = Vector3::from(e_dot);
         let mut gamma = [0.0; 3];
         let mut adaptive = false;
         let tau_a = match self.params.law {
             Law::Adaptive => {
+                b_a = Matrix3::from_row_slice(
+                    &self
+                        .model
+                        .actuated_input_matrix_unchecked(&eta, &tangent, b_surge)?,
+                );
                 let a = &self.params.adaptive;
                 let eta_dot_v = Vector6::from_column_slice(&eta_dot);
                 let (nu_e, eta_dot_e) = match a.velocity {
@@ -920,38 +924,40 @@ impl Controller {
                 adaptive = true;
                 s * force - Vector3::from_fn(|i, _| self.adaptive_k[i] * sl[i])
             }
-            Law::Pid => Vector3::from_fn(|i, _| {
-                self.pid.k_p[i] * e[i]
-                    + self.pid.k_d[i] * e_dot[i]
-                    + self.pid.k_i[i] * self.integral[i]
-            }),
+            Law::Pid => {
+                b_a = Matrix3::from_row_slice(
+                    &self
+                        .model
+                        .actuated_input_matrix_unchecked(&eta, &tangent, b_surge)?,
+                );
+                Vector3::from_fn(|i, _| {
+                    self.pid.k_p[i] * e[i]
+                        + self.pid.k_d[i] * e_dot[i]
+                        + self.pid.k_i[i] * self.integral[i]
+                })
+            }
             Law::DynamicStateFeedback | Law::Extended => {
-                let m_a = s * mat6(&ef.m_eta) * s.transpose();
                 // Law 1 evaluates the velocity terms at the measured motion; law 3 at the
-                // reference motion (desired compensation), see the module docs.
-                let (cd, eta_dot_v) = if self.params.law == Law::Extended {
-                    let nu_d = desired_body_velocity(&eta, reference.along_track_speed, &att);
-                    let ef_d = self.model.earth_fixed(&eta, &nu_d)?;
-                    let eta_dot_d = kinematics(&eta, &nu_d)?;
-                    (
-                        mat6(&ef_d.c_eta) + mat6(&ef_d.d_eta),
-                        Vector6::from_column_slice(&eta_dot_d),
-                    )
+                // reference motion (desired compensation), see the module docs. The generated
+                // terms take that velocity: C, D and η' = J ν all at it, M, g and B as measured.
+                let nu_c = if self.params.law == Law::Extended {
+                    desired_body_velocity(&eta, reference.along_track_speed, &att)
                 } else {
-                    (
-                        mat6(&ef.c_eta) + mat6(&ef.d_eta),
-                        Vector6::from_column_slice(&eta_dot),
-                    )
+                    nu
                 };
-                let cd_a = s * cd * s.transpose();
-                let g_eta = Vector6::from_column_slice(&ef.g_eta);
+                let terms = self
+                    .model
+                    .actuated_terms_unchecked(&eta, &nu_c, &tangent, b_surge)?;
+                b_a = Matrix3::from_row_slice(&terms.b_a);
+                let m_a = Matrix3::from_row_slice(&terms.m_a);
+                let cd_a = Matrix3::from_row_slice(&terms.cd_a);
                 let k = self.error_gains();
                 let shaped = Vector3::from_fn(|i, _| {
                     accel_d[i] + k.d[i] * e_dot[i] + k.p[i] * e[i] + k.i[i] * self.integral[i]
                 });
                 let g = Vector3::from(self.xi) - e_dot_v;
                 gamma = [g[0], g[1], g[2]];
-                m_a * shaped + s * (cd * eta_dot_v) + s * g_eta - cd_a * g
+                m_a * shaped + Vector3::from(terms.cd_force) + Vector3::from(terms.g_a) - cd_a * g
             }
         };
         let raw = solve3(&b_a, &tau_a).ok_or(ControlError::SingularInputMatrix)?;

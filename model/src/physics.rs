@@ -123,6 +123,23 @@ pub struct EarthFixed {
     pub b_eta: [f64; 18],
 }
 
+/// The earth-fixed terms the model-based control laws need, in the actuated coordinates of a
+/// path tangent `t` (`S = [tᵀ 0; 0 0 0 0 1 0; 0 0 0 0 0 1]`, see [`crate::control`]), row-major
+/// 3×3 arrays. Generated directly (see `build.rs`), not from [`EarthFixed`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct ActuatedTerms {
+    /// `M_a = S M_η Sᵀ`.
+    pub m_a: [f64; 9],
+    /// `C_a + D_a = S (C_η + D_η) Sᵀ`.
+    pub cd_a: [f64; 9],
+    /// `S (C_η + D_η) η'` with `η' = J(η) ν` (N, N·m).
+    pub cd_force: [f64; 3],
+    /// `S g_η` (N, N·m).
+    pub g_a: [f64; 3],
+    /// `B_a = S B_η` at the given surge speed (columns thrust, stern plane, rudder).
+    pub b_a: [f64; 9],
+}
+
 /// The hydrodynamic coefficients the adaptive law estimates, in the order of the regressor's
 /// columns (added mass with one of each symmetric pair, drag, lift; see `build/physics.rs`).
 pub const ADAPTIVE_COEFFICIENTS: &[&str] = gen::ADAPTIVE_COEFFICIENTS;
@@ -164,6 +181,8 @@ pub struct Vehicle {
     jacobian: JacobianVariant,
     earth_fixed_pc: [f64; gen::EARTH_FIXED_PRECOMPUTED_LEN],
     regressor_pc: [f64; gen::ADAPTIVE_REGRESSOR_PRECOMPUTED_LEN],
+    actuated_pc: [f64; gen::ACTUATED_TERMS_PRECOMPUTED_LEN],
+    actuated_input_pc: [f64; gen::ACTUATED_INPUT_MATRIX_PRECOMPUTED_LEN],
 }
 
 /// Which generated right-hand side a vehicle uses, with its precomputed values.
@@ -311,6 +330,8 @@ impl Vehicle {
             jacobian: JacobianVariant::for_params(&params),
             earth_fixed_pc: gen::earth_fixed_precompute(&p),
             regressor_pc: gen::adaptive_regressor_precompute(&p),
+            actuated_pc: gen::actuated_terms_precompute(&p),
+            actuated_input_pc: gen::actuated_input_matrix_precompute(&p),
         })
     }
 
@@ -397,6 +418,89 @@ impl Vehicle {
             });
         }
         Ok(ef)
+    }
+
+    /// The actuated-coordinate terms at `(η, ν)` for the unit path tangent `tangent`, with `B_a`
+    /// evaluated at the surge speed `b_surge` (m/s), no current.
+    pub fn actuated_terms(
+        &self,
+        eta: &[f64; 6],
+        nu: &[f64; 6],
+        tangent: &[f64; 3],
+        b_surge: f64,
+    ) -> Result<ActuatedTerms, PhysicsError> {
+        check_pose_velocity(eta, nu)?;
+        check_finite("path tangent", tangent)?;
+        check_finite("surge speed of B", &[b_surge])?;
+        self.actuated_terms_unchecked(eta, nu, tangent, b_surge)
+    }
+
+    /// [`Vehicle::actuated_terms`] for arguments the caller checked (the results are checked).
+    pub(crate) fn actuated_terms_unchecked(
+        &self,
+        eta: &[f64; 6],
+        nu: &[f64; 6],
+        tangent: &[f64; 3],
+        b_surge: f64,
+    ) -> Result<ActuatedTerms, PhysicsError> {
+        let mut a = ActuatedTerms {
+            m_a: [0.0; 9],
+            cd_a: [0.0; 9],
+            cd_force: [0.0; 3],
+            g_a: [0.0; 3],
+            b_a: [0.0; 9],
+        };
+        gen::actuated_terms(
+            eta,
+            nu,
+            tangent,
+            &[b_surge],
+            &self.actuated_pc,
+            &mut a.m_a,
+            &mut a.cd_a,
+            &mut a.cd_force,
+            &mut a.g_a,
+            &mut a.b_a,
+        );
+        let finite = all_finite(&a.m_a)
+            & all_finite(&a.cd_a)
+            & all_finite(&a.cd_force)
+            & all_finite(&a.g_a)
+            & all_finite(&a.b_a);
+        if !finite {
+            return Err(PhysicsError::Overflow {
+                what: "the actuated terms",
+            });
+        }
+        Ok(a)
+    }
+
+    /// `B_a = S B_η` alone (row-major 3×3), at the pose `eta`, the surge speed `b_surge` (m/s) and
+    /// the unit path tangent `tangent`.
+    pub fn actuated_input_matrix(
+        &self,
+        eta: &[f64; 6],
+        tangent: &[f64; 3],
+        b_surge: f64,
+    ) -> Result<[f64; 9], PhysicsError> {
+        check_finite("state", eta)?;
+        check_pitch(eta[4])?;
+        check_finite("path tangent", tangent)?;
+        check_finite("surge speed of B", &[b_surge])?;
+        self.actuated_input_matrix_unchecked(eta, tangent, b_surge)
+    }
+
+    /// [`Vehicle::actuated_input_matrix`] for arguments the caller checked.
+    pub(crate) fn actuated_input_matrix_unchecked(
+        &self,
+        eta: &[f64; 6],
+        tangent: &[f64; 3],
+        b_surge: f64,
+    ) -> Result<[f64; 9], PhysicsError> {
+        let mut b_a = [0.0; 9];
+        gen::actuated_input_matrix(eta, tangent, &[b_surge], &self.actuated_input_pc, &mut b_a);
+        finite_result("the actuated input matrix", &b_a)?;
+        Ok(b_a)
     }
 
     /// The adaptive law's regressor at `(η, ν)` along the reference motion `(η̇_r, η̈_r)`:

@@ -140,6 +140,86 @@ fn earth_fixed_terms_equal_reference() {
     }
 }
 
+/// The controller's generated actuated terms are the reference's earth-fixed terms selected
+/// by `S` (random unit tangents, vehicles, states and surge speeds of `B`).
+#[test]
+fn actuated_terms_equal_the_selected_reference_terms() {
+    use nalgebra::{Matrix3x6, Vector3};
+    let mut rng = ChaCha8Rng::seed_from_u64(78);
+    for k in 0..1000 {
+        let params = if k % 2 == 0 {
+            VehicleParams::remus100()
+        } else {
+            random_vehicle(&mut rng)
+        };
+        let vehicle = Vehicle::new(params).unwrap();
+        let x = random_state(&mut rng);
+        let eta: [f64; 6] = x[..6].try_into().unwrap();
+        let nu: [f64; 6] = x[6..].try_into().unwrap();
+        let t = Vector3::new(
+            rng.gen_range(-1.0..1.0),
+            rng.gen_range(-1.0..1.0),
+            rng.gen_range(-1.0..1.0),
+        )
+        .normalize();
+        let b_surge = rng.gen_range(0.5..2.5);
+        let got = vehicle
+            .actuated_terms(&eta, &nu, &[t[0], t[1], t[2]], b_surge)
+            .unwrap();
+        let b_only = vehicle
+            .actuated_input_matrix(&eta, &[t[0], t[1], t[2]], b_surge)
+            .unwrap();
+        let (eta_v, nu_v) = (
+            Vector6::from_column_slice(&eta),
+            Vector6::from_column_slice(&nu),
+        );
+        let want = reference::earth_fixed(&params, &eta_v, &nu_v).unwrap();
+        let mut nu_b = nu_v;
+        nu_b[0] = b_surge;
+        let want_b = reference::earth_fixed(&params, &eta_v, &nu_b).unwrap();
+        let mut s = Matrix3x6::zeros();
+        for i in 0..3 {
+            s[(0, i)] = t[i];
+        }
+        s[(1, 4)] = 1.0;
+        s[(2, 5)] = 1.0;
+        let eta_dot = Vector6::from_column_slice(&model::physics::kinematics(&eta, &nu).unwrap());
+        let cd = want.c_eta + want.d_eta;
+        let row_major =
+            |m: nalgebra::Matrix3<f64>| -> Vec<f64> { m.transpose().as_slice().to_vec() };
+        for (name, g, w) in [
+            (
+                "M_a",
+                got.m_a.to_vec(),
+                row_major(s * want.m_eta * s.transpose()),
+            ),
+            (
+                "C_a + D_a",
+                got.cd_a.to_vec(),
+                row_major(s * cd * s.transpose()),
+            ),
+            (
+                "S (C + D) eta'",
+                got.cd_force.to_vec(),
+                (s * (cd * eta_dot)).as_slice().to_vec(),
+            ),
+            (
+                "S g",
+                got.g_a.to_vec(),
+                (s * want.g_eta).as_slice().to_vec(),
+            ),
+            ("B_a", got.b_a.to_vec(), row_major(s * want_b.b_eta)),
+            ("B_a alone", b_only.to_vec(), row_major(s * want_b.b_eta)),
+        ] {
+            let e = max_rel(&g, &w);
+            assert!(
+                e < 1e-11,
+                "case {k} {name}: relative error {e:e}\n got {g:?}\nwant {w:?}"
+            );
+        }
+    }
+}
+
 #[test]
 fn jacobians_equal_central_differences() {
     let mut rng = ChaCha8Rng::seed_from_u64(5);
