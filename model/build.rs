@@ -228,7 +228,7 @@ fn main() {
         },
     ];
 
-    functions.extend(actuated_functions(&v, &params, &eta, &nu));
+    functions.extend(actuated_functions(&v, &params, &nu));
 
     // The default mission as one "x,y,z;..." line (comments and line breaks removed), the form
     // an FMU String parameter carries.
@@ -384,17 +384,62 @@ fn write_if_changed(path: &std::path::Path, text: &str) {
 /// The controller's terms in the actuated coordinates (see `Vehicle::actuated_terms` in
 /// `build/physics.rs`): what laws 1 and 3 need, and the input matrix alone for the laws that
 /// need nothing else (PID, law 4).
-fn actuated_functions(
-    v: &physics::Vehicle,
-    params: &Argument,
-    eta: &Argument,
-    nu: &Argument,
-) -> Vec<Function> {
+fn actuated_functions(v: &physics::Vehicle, params: &Argument, nu: &Argument) -> Vec<Function> {
     let tangent = v.path_tangent();
     let surge = v.graph.var("b_surge", VarKind::Runtime);
+    // The Euler angles' sines and cosines as inputs: the controller computes them once per
+    // output for these terms, the kinematics and the reference velocity.
+    let trig_names = [
+        "trig_sin_phi",
+        "trig_cos_phi",
+        "trig_sin_theta",
+        "trig_cos_theta",
+        "trig_sin_psi",
+        "trig_cos_psi",
+    ];
+    let trig: Vec<Sym> = trig_names
+        .iter()
+        .map(|n| v.graph.var(n, VarKind::Runtime))
+        .collect();
+    let angles_to_trig: Vec<(Sym, Sym)> = (3..6)
+        .flat_map(|k| [(v.eta[k].sin(), k), (v.eta[k].cos(), k)])
+        .zip(&trig)
+        .map(|((from, _), to)| (from, to.clone()))
+        .collect();
+    let with_trig = |m: &codegen::SymMatrix| {
+        codegen::SymMatrix::from_vec(
+            m.rows(),
+            m.cols(),
+            v.graph.substitute(m.entries(), &angles_to_trig),
+        )
+    };
     let terms = v.actuated_terms(&tangent);
-    let b_a = v.actuated_input_matrix(&tangent, &surge);
+    let terms = physics::ActuatedTerms {
+        m_a: with_trig(&terms.m_a),
+        cd_a: with_trig(&terms.cd_a),
+        cd_force: v.graph.substitute(&terms.cd_force, &angles_to_trig),
+        g_a: v.graph.substitute(&terms.g_a, &angles_to_trig),
+    };
+    let b_a = with_trig(&v.actuated_input_matrix(&tangent, &surge));
+    let eta_dot = v.graph.substitute(&v.kinematics(), &angles_to_trig);
+    // The same zeros as `rhs_symmetric` (REMUS and most vehicles): picked by `Vehicle::new`.
+    let zeros: Vec<(Sym, Sym)> = SYMMETRIC_ZERO_PARAMETERS
+        .iter()
+        .map(|name| (v.p(name), v.graph.constant(0.0)))
+        .collect();
+    let symmetric = |m: &codegen::SymMatrix| {
+        codegen::SymMatrix::from_vec(m.rows(), m.cols(), v.graph.substitute(m.entries(), &zeros))
+    };
+    let (m_a_sym, cd_a_sym) = (symmetric(&terms.m_a), symmetric(&terms.cd_a));
+    let cd_force_sym = v.graph.substitute(&terms.cd_force, &zeros);
+    let g_a_sym = v.graph.substitute(&terms.g_a, &zeros);
+    let b_a_sym = symmetric(&b_a);
     let tangent = arg("tangent", "unit path tangent `t` (NED)", &tangent);
+    let trig = arg(
+        "trig",
+        "`[sin φ, cos φ, sin θ, cos θ, sin ψ, cos ψ]` of the pose's Euler angles",
+        &trig,
+    );
     let surge = arg(
         "b_surge",
         "surge speed `B` is evaluated at (m/s, floored by the caller)",
@@ -414,7 +459,7 @@ fn actuated_functions(
                   coordinates at `(η, ν)`, no current (`S` from the path tangent)."
                 .into(),
             params: Some(params.clone()),
-            inputs: vec![eta.clone(), nu.clone(), tangent.clone(), surge.clone()],
+            inputs: vec![trig.clone(), nu.clone(), tangent.clone(), surge.clone()],
             outputs: vec![
                 Output::matrix("m_a", "`M_a = S M_η Sᵀ`", &terms.m_a),
                 Output::matrix("cd_a", "`C_a + D_a = S (C_η + D_η) Sᵀ`", &terms.cd_a),
@@ -428,11 +473,45 @@ fn actuated_functions(
             ],
         },
         Function {
+            name: "actuated_terms_symmetric".into(),
+            doc: "`actuated_terms` for a port/starboard-symmetric vehicle with its origin at the \
+                  centre of buoyancy (the parameters in `SYMMETRIC_ZERO_PARAMETERS` are zero)."
+                .into(),
+            params: Some(params.clone()),
+            inputs: vec![trig.clone(), nu.clone(), tangent.clone(), surge.clone()],
+            outputs: vec![
+                Output::matrix("m_a", "`M_a = S M_η Sᵀ`", &m_a_sym),
+                Output::matrix("cd_a", "`C_a + D_a = S (C_η + D_η) Sᵀ`", &cd_a_sym),
+                Output::vector(
+                    "cd_force",
+                    "`S (C_η + D_η) η'`, `η' = J(η) ν` (N, N·m)",
+                    cd_force_sym,
+                ),
+                Output::vector("g_a", "`S g_η` (N, N·m)", g_a_sym),
+                Output::matrix(
+                    "b_a",
+                    "`B_a = S B_η` at the surge `b_surge` (columns thrust, stern plane, rudder)",
+                    &b_a_sym,
+                ),
+            ],
+        },
+        Function {
             name: "actuated_input_matrix".into(),
             doc: "`B_a = S B_η` alone (PID and law 4).".into(),
             params: Some(params.clone()),
-            inputs: vec![eta.clone(), tangent, surge],
+            inputs: vec![trig.clone(), tangent, surge],
             outputs: vec![b_a_output()],
+        },
+        Function {
+            name: "kinematics_trig".into(),
+            doc: "`kinematics` from the Euler angles' sines and cosines (no parameters).".into(),
+            params: None,
+            inputs: vec![trig, nu.clone()],
+            outputs: vec![Output::vector(
+                "eta_dot",
+                "`η' = J(η) ν` (m/s, rad/s)",
+                eta_dot,
+            )],
         },
     ]
 }

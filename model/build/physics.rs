@@ -542,20 +542,13 @@ impl Vehicle {
     pub fn actuated_terms(&self, tangent: &[Sym]) -> ActuatedTerms {
         let p = self.actuated_projection(tangent);
         let pt = p.transpose();
-        let j = self.jacobian_j();
-        let j_inv = self.jacobian_j_inverse();
-        let eta_dot = self.kinematics();
-        // J' = Σ_k ∂J/∂η_k η'_k (only the angles appear in J).
-        let mut j_dot = SymMatrix::zeros(&self.graph, 6, 6);
-        for k in 3..6 {
-            j_dot = &j_dot + &j.diff(&self.eta[k]).scale(&eta_dot[k]);
-        }
+        let l = self.jacobian_j_inverse_rate();
         let m = self.mass();
         let cd = &self.coriolis(&m, &self.nu) + &self.damping(&self.nu);
         let nu = SymMatrix::column(self.nu.clone());
-        // The J' terms as products from the right (vectors and 6×3 blocks, no 6×6 products).
-        let inner_p = &(&cd * &p) - &(&m * &(&j_inv * &(&j_dot * &p)));
-        let inner_nu = &(&cd * &nu) - &(&m * &(&j_inv * &(&j_dot * &nu)));
+        // (C + D − M J⁻¹ J') applied to P and to ν from the right (6×3 and 6×1 products only).
+        let inner_p = &(&cd * &p) - &(&m * &(&l * &p));
+        let inner_nu = &(&cd * &nu) - &(&m * &(&l * &nu));
         let g = SymMatrix::column(self.restoring());
         ActuatedTerms {
             m_a: (&pt * &(&m * &p)).named("m_a"),
@@ -563,6 +556,19 @@ impl Vehicle {
             cd_force: (&pt * &inner_nu).named("cd_force_a").entries().to_vec(),
             g_a: (&pt * &g).named("g_a").entries().to_vec(),
         }
+    }
+
+    /// `J⁻¹ J' = diag(Rᵀ Ṙ, T⁻¹ Ṫ)` along `η' = J ν`: `Rᵀ Ṙ = S(ω)` with `ω = [p q r]`
+    /// (Fossen 2011, eq. 2.56), `Ṫ = ∂T/∂φ φ' + ∂T/∂θ θ'` differentiated by the graph.
+    pub fn jacobian_j_inverse_rate(&self) -> SymMatrix {
+        let t = self.transform_t();
+        let eta_dot = self.kinematics();
+        let t_dot =
+            &t.diff(&self.eta[3]).scale(&eta_dot[3]) + &t.diff(&self.eta[4]).scale(&eta_dot[4]);
+        let t_inv_t_dot = (&self.transform_t_inverse() * &t_dot).named("t_inv_t_dot");
+        let omega_skew = SymMatrix::skew(&self.nu[3..6]);
+        let z = SymMatrix::zeros(&self.graph, 3, 3);
+        SymMatrix::from_blocks(&[&[&omega_skew, &z], &[&z, &t_inv_t_dot]])
     }
 
     /// `B_a = S B_η = Pᵀ B(u_b)` (3×3) with `B` evaluated at the surge speed `surge` (the

@@ -75,9 +75,11 @@ use nalgebra::{Matrix3, Matrix3x6, Matrix6, Vector3, Vector6};
 
 use crate::adaptive::{adaptation_signal, coefficients, with_coefficients, Estimator};
 pub use crate::adaptive::{AdaptiveParams, AdaptiveVelocity};
-use crate::guidance::{wrap_to_pi, Guidance, GuidanceError, LosParams};
-use crate::physics::{index, kinematics, PhysicsError, State, Vehicle, N_ADAPTIVE};
-use crate::trajectory::{PathErrors, Reference, Trajectory};
+use crate::guidance::{wrap_to_pi, Guidance, GuidanceError, GuidanceInputs, LosParams};
+use crate::physics::{
+    euler_trig, index, kinematics, kinematics_trig, PhysicsError, State, Vehicle, N_ADAPTIVE,
+};
+use crate::trajectory::{PathErrors, Trajectory};
 use crate::vehicle::{ParamError, VehicleParams};
 
 /// Declares the control laws once: the enum, the list of all laws, and each law's number,
@@ -524,9 +526,8 @@ struct ErrorGains {
 #[derive(Debug, Clone, Copy)]
 struct Pending {
     time: f64,
-    reference: Reference,
-    position: [f64; 3],
-    velocity_ned: [f64; 3],
+    /// What guidance computed from the reference and the measured state.
+    guidance: GuidanceInputs,
     e: [f64; 3],
     e_dot: [f64; 3],
     saturated: [bool; 3],
@@ -569,6 +570,8 @@ pub struct Controller {
     /// Law 4: what the last output left for the estimate update (valid while the pending
     /// output says so).
     adaptation: Adaptation,
+    /// `exp(−λ_i h)` of the γ filter for the last step length `h` (masters keep `h` constant).
+    xi_decay: (f64, [f64; 3]),
     /// The controller's initial model parameters.
     model_params: VehicleParams,
 }
@@ -699,6 +702,7 @@ impl Controller {
                 y_a: [0.0; 3 * N_ADAPTIVE],
                 sliding: [0.0; 3],
             },
+            xi_decay: (f64::NAN, [0.0; 3]),
             model_params,
         })
     }
@@ -811,6 +815,15 @@ impl Controller {
         }
     }
 
+    /// `exp(−λ_i h)` per axis, computed once per step length.
+    fn xi_decay(&mut self, h: f64) -> [f64; 3] {
+        if self.xi_decay.0 != h {
+            let l = self.params.lambda;
+            self.xi_decay = (h, std::array::from_fn(|i| (-l[i] * h).exp()));
+        }
+        self.xi_decay.1
+    }
+
     /// Back to the state before the first output.
     pub fn reset(&mut self) {
         self.guidance.reset();
@@ -834,14 +847,20 @@ impl Controller {
         }
         let eta: [f64; 6] = std::array::from_fn(|i| x[i]);
         let nu: [f64; 6] = std::array::from_fn(|i| x[6 + i]);
-        let eta_dot = kinematics(&eta, &nu)?;
+        crate::physics::check_pose_velocity(&eta, &nu)?;
+        // The Euler angles' sines and cosines once, for the kinematics, the reference velocity
+        // and the actuated terms.
+        let trig = euler_trig(&eta);
+        let eta_dot = kinematics_trig(&trig, &nu);
         let reference = self.trajectory.reference(t);
         let position = [x[index::X], x[index::Y], x[index::Z]];
         let velocity_ned = [eta_dot[0], eta_dot[1], eta_dot[2]];
-        // dt = 0: evaluate guidance at its current filter state (advance() moves it).
+        // dt = 0: evaluate guidance at its current filter state; advance() moves it from the
+        // same inputs (kept in the pending output, not recomputed).
+        let guidance_inputs = self.guidance.prepare(&reference, position, velocity_ned);
         let att = self
             .guidance
-            .update(0.0, &reference, position, velocity_ned);
+            .update_prepared(0.0, &reference, &guidance_inputs);
         let tangent = reference.tangent;
         let dot = |a: &[f64; 3], b: &[f64; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
         let diff = |a: &[f64; 3], b: &[f64; 3]| [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
@@ -883,13 +902,13 @@ impl Controller {
                 b_a = Matrix3::from_row_slice(
                     &self
                         .model
-                        .actuated_input_matrix_unchecked(&eta, &tangent, b_surge)?,
+                        .actuated_input_matrix_unchecked(&trig, &tangent, b_surge)?,
                 );
                 let a = &self.params.adaptive;
                 let eta_dot_v = Vector6::from_column_slice(&eta_dot);
                 let (nu_e, eta_dot_e) = match a.velocity {
                     AdaptiveVelocity::Reference => {
-                        let nu_d = desired_body_velocity(&eta, reference.along_track_speed, &att);
+                        let nu_d = desired_body_velocity(&trig, reference.along_track_speed, &att);
                         (nu_d, Vector6::from_column_slice(&kinematics(&eta, &nu_d)?))
                     }
                     AdaptiveVelocity::Measured => (nu, eta_dot_v),
@@ -928,7 +947,7 @@ impl Controller {
                 b_a = Matrix3::from_row_slice(
                     &self
                         .model
-                        .actuated_input_matrix_unchecked(&eta, &tangent, b_surge)?,
+                        .actuated_input_matrix_unchecked(&trig, &tangent, b_surge)?,
                 );
                 Vector3::from_fn(|i, _| {
                     self.pid.k_p[i] * e[i]
@@ -941,13 +960,13 @@ impl Controller {
                 // reference motion (desired compensation), see the module docs. The generated
                 // terms take that velocity: C, D and η' = J ν all at it, M, g and B as measured.
                 let nu_c = if self.params.law == Law::Extended {
-                    desired_body_velocity(&eta, reference.along_track_speed, &att)
+                    desired_body_velocity(&trig, reference.along_track_speed, &att)
                 } else {
                     nu
                 };
                 let terms = self
                     .model
-                    .actuated_terms_unchecked(&eta, &nu_c, &tangent, b_surge)?;
+                    .actuated_terms_unchecked(&trig, &nu_c, &tangent, b_surge)?;
                 b_a = Matrix3::from_row_slice(&terms.b_a);
                 let m_a = Matrix3::from_row_slice(&terms.m_a);
                 let cd_a = Matrix3::from_row_slice(&terms.cd_a);
@@ -975,9 +994,7 @@ impl Controller {
         };
         self.pending = Some(Pending {
             time: t,
-            reference,
-            position,
-            velocity_ned,
+            guidance: guidance_inputs,
             e,
             e_dot,
             saturated,
@@ -1039,16 +1056,15 @@ impl Controller {
         let Some(p) = self.pending.take() else {
             return Ok(()); // nothing computed yet: nothing to advance
         };
-        let _ = self
-            .guidance
-            .update(h, &p.reference, p.position, p.velocity_ned);
+        let _ = self.guidance.step(h, &p.guidance);
         let uses_integral = matches!(self.params.law, Law::Pid | Law::Extended);
         let k = self.error_gains();
+        let decays = self.xi_decay(h);
         for i in 0..3 {
             // ξ' = −λξ + (λ − K_D) e' − K_P e − K_I ∫e, exact for a held input.
             let l = self.params.lambda[i];
             let input = (l - k.d[i]) * p.e_dot[i] - k.p[i] * p.e[i] - k.i[i] * self.integral[i];
-            let decay = (-l * h).exp();
+            let decay = decays[i];
             self.xi[i] = decay * self.xi[i] + (1.0 - decay) / l * input;
             if self.params.law == Law::Extended && p.saturated[i] {
                 // Saturated: the closed-loop equation γ obeys does not hold, and the filter
@@ -1078,12 +1094,11 @@ impl Controller {
 /// and the body rates that produce the reference Euler-angle rates at the current attitude
 /// (`[p q r] = T⁻¹(φ, θ) [0, θ̇_d, ψ̇_d]`).
 fn desired_body_velocity(
-    eta: &[f64; 6],
+    trig: &[f64; 6],
     speed: f64,
     att: &crate::guidance::AttitudeReference,
 ) -> [f64; 6] {
-    let (sf, cf) = eta[3].sin_cos();
-    let (st, ct) = eta[4].sin_cos();
+    let [sf, cf, st, ct, _, _] = *trig;
     let (theta_rate, psi_rate) = (att.theta_rate, att.psi_rate);
     [
         speed,

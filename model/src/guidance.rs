@@ -252,6 +252,19 @@ pub struct AttitudeReference {
     pub errors: PathErrors,
 }
 
+/// What one guidance evaluation computed before any state moved ([`Guidance::prepare`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GuidanceInputs {
+    /// Path errors (non-finite entries replaced by 0) \[m\].
+    pub errors: PathErrors,
+    /// Vehicle speed over ground \[m/s\] (0 if not finite).
+    pub speed: f64,
+    /// LOS corrections of heading and pitch \[rad\] and the unsaturated pitch target.
+    pub c_psi: f64,
+    pub c_theta: f64,
+    pub theta_raw: f64,
+}
+
 /// LOS / ILOS guidance with its filter and integral states (see the module docs).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Guidance {
@@ -346,7 +359,31 @@ impl Guidance {
         vehicle_position: [f64; 3],
         vehicle_velocity_ned: [f64; 3],
     ) -> AttitudeReference {
-        let p = self.params;
+        let inputs = self.prepare(reference, vehicle_position, vehicle_velocity_ned);
+        self.update_prepared(dt, reference, &inputs)
+    }
+
+    /// [`update`](Self::update) from what [`prepare`](Self::prepare) computed for `reference`.
+    pub fn update_prepared(
+        &mut self,
+        dt: f64,
+        reference: &Reference,
+        inputs: &GuidanceInputs,
+    ) -> AttitudeReference {
+        let (fp, ft) = self.step(dt, inputs);
+        self.attitude(reference, inputs, fp, ft)
+    }
+
+    /// What [`update`](Self::update) computes from the reference and the vehicle before any
+    /// state moves: the path errors, the speed and the LOS corrections for the current
+    /// integrals. A caller that evaluates guidance at a time and advances it from there later
+    /// (a sampled controller) keeps this instead of computing it twice.
+    pub fn prepare(
+        &self,
+        reference: &Reference,
+        vehicle_position: [f64; 3],
+        vehicle_velocity_ned: [f64; 3],
+    ) -> GuidanceInputs {
         let mut errors = PathErrors::new(reference, vehicle_position);
         for value in [
             &mut errors.along_track,
@@ -366,13 +403,33 @@ impl Guidance {
                 0.0
             }
         };
+        let (c_psi, c_theta, theta_raw) = self.corrections(reference, &errors);
+        GuidanceInputs {
+            errors,
+            speed,
+            c_psi,
+            c_theta,
+            theta_raw,
+        }
+    }
+
+    /// Moves the ILOS integrals and the correction filters by `dt` (see
+    /// [`update`](Self::update)) from what [`prepare`](Self::prepare) computed, and returns the
+    /// filter outputs.
+    pub fn step(&mut self, dt: f64, inputs: &GuidanceInputs) -> (FilterOutput, FilterOutput) {
+        let p = self.params;
+        let GuidanceInputs {
+            errors,
+            speed,
+            c_psi,
+            c_theta,
+            theta_raw,
+        } = *inputs;
         let dt = if self.initialised && dt.is_finite() && dt > 0.0 {
             dt
         } else {
             0.0
         };
-
-        let (c_psi, c_theta, theta_raw) = self.corrections(reference, &errors);
 
         // ILOS integration (explicit Euler) for the next step.
         if p.integral_gain > 0.0 && dt > 0.0 {
@@ -398,7 +455,18 @@ impl Guidance {
         }
         let fp = self.psi_filter.update(dt, c_psi);
         let ft = self.theta_filter.update(dt, c_theta);
+        (fp, ft)
+    }
 
+    /// The attitude reference from the filter outputs of [`step`](Self::step).
+    fn attitude(
+        &self,
+        reference: &Reference,
+        inputs: &GuidanceInputs,
+        fp: FilterOutput,
+        ft: FilterOutput,
+    ) -> AttitudeReference {
+        let p = &self.params;
         let mut theta = reference.theta_path + ft.value;
         let mut theta_rate = reference.theta_path_rate + ft.rate;
         let mut theta_accel = reference.theta_path_accel + ft.accel;
@@ -414,7 +482,7 @@ impl Guidance {
             psi: reference.psi_path + fp.value,
             psi_rate: reference.psi_path_rate + fp.rate,
             psi_accel: reference.psi_path_accel + fp.accel,
-            errors,
+            errors: inputs.errors,
         }
     }
 }

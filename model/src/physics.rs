@@ -181,7 +181,7 @@ pub struct Vehicle {
     jacobian: JacobianVariant,
     earth_fixed_pc: [f64; gen::EARTH_FIXED_PRECOMPUTED_LEN],
     regressor_pc: [f64; gen::ADAPTIVE_REGRESSOR_PRECOMPUTED_LEN],
-    actuated_pc: [f64; gen::ACTUATED_TERMS_PRECOMPUTED_LEN],
+    actuated: ActuatedVariant,
     actuated_input_pc: [f64; gen::ACTUATED_INPUT_MATRIX_PRECOMPUTED_LEN],
 }
 
@@ -232,6 +232,25 @@ impl JacobianVariant {
             JacobianVariant::Symmetric(pc) => {
                 gen::rhs_jacobian_symmetric(x, u_in, current, pc, dx, dfdx, dfdu)
             }
+        }
+    }
+}
+
+/// Which generated actuated terms a vehicle uses, with their precomputed values (as
+/// [`RhsVariant`]).
+#[derive(Debug, Clone)]
+enum ActuatedVariant {
+    General([f64; gen::ACTUATED_TERMS_PRECOMPUTED_LEN]),
+    Symmetric([f64; gen::ACTUATED_TERMS_SYMMETRIC_PRECOMPUTED_LEN]),
+}
+
+impl ActuatedVariant {
+    fn for_params(params: &VehicleParams) -> Self {
+        let p = params.to_array();
+        if is_symmetric(&p) {
+            ActuatedVariant::Symmetric(gen::actuated_terms_symmetric_precompute(&p))
+        } else {
+            ActuatedVariant::General(gen::actuated_terms_precompute(&p))
         }
     }
 }
@@ -292,7 +311,7 @@ fn finite_result(what: &'static str, values: &[f64]) -> Result<(), PhysicsError>
 }
 
 /// Checks a state given as `(η, ν)` halves, naming entries by their state index.
-fn check_pose_velocity(eta: &[f64; 6], nu: &[f64; 6]) -> Result<(), PhysicsError> {
+pub(crate) fn check_pose_velocity(eta: &[f64; 6], nu: &[f64; 6]) -> Result<(), PhysicsError> {
     check_finite("state", eta)?;
     check_finite("state", nu).map_err(|e| match e {
         PhysicsError::NotFinite {
@@ -330,7 +349,7 @@ impl Vehicle {
             jacobian: JacobianVariant::for_params(&params),
             earth_fixed_pc: gen::earth_fixed_precompute(&p),
             regressor_pc: gen::adaptive_regressor_precompute(&p),
-            actuated_pc: gen::actuated_terms_precompute(&p),
+            actuated: ActuatedVariant::for_params(&params),
             actuated_input_pc: gen::actuated_input_matrix_precompute(&p),
         })
     }
@@ -432,13 +451,14 @@ impl Vehicle {
         check_pose_velocity(eta, nu)?;
         check_finite("path tangent", tangent)?;
         check_finite("surge speed of B", &[b_surge])?;
-        self.actuated_terms_unchecked(eta, nu, tangent, b_surge)
+        self.actuated_terms_unchecked(&euler_trig(eta), nu, tangent, b_surge)
     }
 
-    /// [`Vehicle::actuated_terms`] for arguments the caller checked (the results are checked).
+    /// [`Vehicle::actuated_terms`] for arguments the caller checked, from the pose's
+    /// [`euler_trig`] (the results are checked).
     pub(crate) fn actuated_terms_unchecked(
         &self,
-        eta: &[f64; 6],
+        trig: &[f64; 6],
         nu: &[f64; 6],
         tangent: &[f64; 3],
         b_surge: f64,
@@ -450,18 +470,22 @@ impl Vehicle {
             g_a: [0.0; 3],
             b_a: [0.0; 9],
         };
-        gen::actuated_terms(
-            eta,
-            nu,
-            tangent,
-            &[b_surge],
-            &self.actuated_pc,
+        let b = [b_surge];
+        let (m_a, cd_a, cd_force, g_a, b_a) = (
             &mut a.m_a,
             &mut a.cd_a,
             &mut a.cd_force,
             &mut a.g_a,
             &mut a.b_a,
         );
+        match &self.actuated {
+            ActuatedVariant::General(pc) => {
+                gen::actuated_terms(trig, nu, tangent, &b, pc, m_a, cd_a, cd_force, g_a, b_a)
+            }
+            ActuatedVariant::Symmetric(pc) => gen::actuated_terms_symmetric(
+                trig, nu, tangent, &b, pc, m_a, cd_a, cd_force, g_a, b_a,
+            ),
+        }
         let finite = all_finite(&a.m_a)
             & all_finite(&a.cd_a)
             & all_finite(&a.cd_force)
@@ -487,18 +511,19 @@ impl Vehicle {
         check_pitch(eta[4])?;
         check_finite("path tangent", tangent)?;
         check_finite("surge speed of B", &[b_surge])?;
-        self.actuated_input_matrix_unchecked(eta, tangent, b_surge)
+        self.actuated_input_matrix_unchecked(&euler_trig(eta), tangent, b_surge)
     }
 
-    /// [`Vehicle::actuated_input_matrix`] for arguments the caller checked.
+    /// [`Vehicle::actuated_input_matrix`] for arguments the caller checked, from the pose's
+    /// [`euler_trig`].
     pub(crate) fn actuated_input_matrix_unchecked(
         &self,
-        eta: &[f64; 6],
+        trig: &[f64; 6],
         tangent: &[f64; 3],
         b_surge: f64,
     ) -> Result<[f64; 9], PhysicsError> {
         let mut b_a = [0.0; 9];
-        gen::actuated_input_matrix(eta, tangent, &[b_surge], &self.actuated_input_pc, &mut b_a);
+        gen::actuated_input_matrix(trig, tangent, &[b_surge], &self.actuated_input_pc, &mut b_a);
         finite_result("the actuated input matrix", &b_a)?;
         Ok(b_a)
     }
@@ -644,6 +669,22 @@ pub fn rotation(phi: f64, theta: f64, psi: f64) -> [[f64; 3]; 3] {
 }
 
 /// Kinematics `η' = J(η) ν` (position rates in NED, Euler-angle rates).
+/// `[sin φ, cos φ, sin θ, cos θ, sin ψ, cos ψ]` of a pose, computed as the generated code does
+/// (`sin_cos`), for the functions that take them instead of the angles.
+pub fn euler_trig(eta: &[f64; 6]) -> [f64; 6] {
+    let (sf, cf) = eta[3].sin_cos();
+    let (st, ct) = eta[4].sin_cos();
+    let (sp, cp) = eta[5].sin_cos();
+    [sf, cf, st, ct, sp, cp]
+}
+
+/// [`kinematics`] from the pose's [`euler_trig`], for a state the caller checked.
+pub(crate) fn kinematics_trig(trig: &[f64; 6], nu: &[f64; 6]) -> [f64; 6] {
+    let mut out = [0.0; 6];
+    gen::kinematics_trig(trig, nu, &mut out);
+    out
+}
+
 pub fn kinematics(eta: &[f64; 6], nu: &[f64; 6]) -> Result<[f64; 6], PhysicsError> {
     check_pose_velocity(eta, nu)?;
     let mut out = [0.0; 6];
