@@ -1,5 +1,6 @@
 //! Per-output cost of the controllers: one `output` (command at the measured state) and one
-//! `advance` (internal states over a 0.02 s step), at a state off the reference at cruise.
+//! `advance` (internal states over a 0.02 s step), at a state off the reference at cruise, and
+//! beside them one plant RK4 step of 0.02 s at the same state.
 //! `cargo bench -p model --bench control`
 
 use std::hint::black_box;
@@ -46,6 +47,16 @@ fn benches(c: &mut Criterion) {
             })
         });
     }
+    // The plant's step of the same length at the same state, in the same run: the target is
+    // "controller output plus advance at most one plant step".
+    let plant = model::Vehicle::remus100();
+    g.bench_function("plant_rk4_step_0.02s", |b| {
+        b.iter(|| {
+            plant
+                .rk4_step(black_box(&x), &[3.86, 0.0, 0.0], &[0.0; 3], 0.02)
+                .unwrap()
+        })
+    });
     g.finish();
 }
 
