@@ -228,7 +228,13 @@ fn main() {
         },
     ];
 
-    functions.extend(actuated_functions(&v, &params, &nu));
+    functions.extend(actuated_functions(
+        &v,
+        &params,
+        &nu,
+        &eta_dot_r,
+        &eta_ddot_r,
+    ));
 
     // The default mission as one "x,y,z;..." line (comments and line breaks removed), the form
     // an FMU String parameter carries.
@@ -384,7 +390,13 @@ fn write_if_changed(path: &std::path::Path, text: &str) {
 /// The controller's terms in the actuated coordinates (see `Vehicle::actuated_terms` in
 /// `build/physics.rs`): what laws 1 and 3 need, and the input matrix alone for the laws that
 /// need nothing else (PID, law 4).
-fn actuated_functions(v: &physics::Vehicle, params: &Argument, nu: &Argument) -> Vec<Function> {
+fn actuated_functions(
+    v: &physics::Vehicle,
+    params: &Argument,
+    nu: &Argument,
+    eta_dot_r: &[Sym],
+    eta_ddot_r: &[Sym],
+) -> Vec<Function> {
     let tangent = v.path_tangent();
     let surge = v.graph.var("b_surge", VarKind::Runtime);
     // The Euler angles' sines and cosines as inputs: the controller computes them once per
@@ -434,6 +446,35 @@ fn actuated_functions(v: &physics::Vehicle, params: &Argument, nu: &Argument) ->
     let cd_force_sym = v.graph.substitute(&terms.cd_force, &zeros);
     let g_a_sym = v.graph.substitute(&terms.g_a, &zeros);
     let b_a_sym = symmetric(&b_a);
+    // Law 4's regressor in the actuated coordinates: `S τ = Y_a θ + τ_0,a`.
+    let theta = v.adaptive_coefficients();
+    let tau_r_a = v.graph.substitute(
+        &v.reference_force_actuated(&tangent, eta_dot_r, eta_ddot_r),
+        &angles_to_trig,
+    );
+    let theta_zero: Vec<(Sym, Sym)> = theta
+        .iter()
+        .map(|t| (t.clone(), v.graph.constant(0.0)))
+        .collect();
+    let tau_known_a: Vec<Sym> = v
+        .graph
+        .substitute(&tau_r_a, &theta_zero)
+        .into_iter()
+        .zip(["along", "pitch", "yaw"])
+        .map(|(t, axis)| t.named(&format!("tau_known_a_{axis}")))
+        .collect();
+    let tau_r_a_sym = v.graph.substitute(&tau_r_a, &zeros);
+    let tau_known_a_sym = v.graph.substitute(&tau_known_a, &zeros);
+    let eta_dot_r = arg(
+        "eta_dot_r",
+        "reference velocity `η̇_r` (m/s, rad/s)",
+        &eta_dot_r,
+    );
+    let eta_ddot_r = arg(
+        "eta_ddot_r",
+        "reference acceleration `η̈_r` (m/s², rad/s²)",
+        &eta_ddot_r,
+    );
     let tangent = arg("tangent", "unit path tangent `t` (NED)", &tangent);
     let trig = arg(
         "trig",
@@ -499,8 +540,59 @@ fn actuated_functions(v: &physics::Vehicle, params: &Argument, nu: &Argument) ->
             name: "actuated_input_matrix".into(),
             doc: "`B_a = S B_η` alone (PID and law 4).".into(),
             params: Some(params.clone()),
-            inputs: vec![trig.clone(), tangent, surge],
+            inputs: vec![trig.clone(), tangent.clone(), surge],
             outputs: vec![b_a_output()],
+        },
+        Function {
+            name: "adaptive_regressor_actuated".into(),
+            doc: "Law 4's regressor in the actuated coordinates: `S τ = Y_a θ + τ_0,a` with \
+                  `τ = M_η η̈_r + (C_η + D_η) η̇_r + g_η` at `(η, ν)` (`θ` as in \
+                  `ADAPTIVE_COEFFICIENTS`, `S` from the path tangent)."
+                .into(),
+            params: Some(params.clone()),
+            inputs: vec![
+                trig.clone(),
+                nu.clone(),
+                eta_dot_r.clone(),
+                eta_ddot_r.clone(),
+                tangent.clone(),
+            ],
+            outputs: vec![
+                Output::jacobian(
+                    "y_a",
+                    "`Y_a = ∂(S τ)/∂θ` (3 × N_θ, row-major)",
+                    &tau_r_a,
+                    &theta,
+                ),
+                Output::vector("tau_known_a", "`τ_0,a = S τ|_{θ=0}` (N, N·m)", tau_known_a),
+            ],
+        },
+        Function {
+            name: "adaptive_regressor_actuated_symmetric".into(),
+            doc: "`adaptive_regressor_actuated` for a port/starboard-symmetric vehicle with its \
+                  origin at the centre of buoyancy (`SYMMETRIC_ZERO_PARAMETERS` are zero)."
+                .into(),
+            params: Some(params.clone()),
+            inputs: vec![
+                trig.clone(),
+                nu.clone(),
+                eta_dot_r,
+                eta_ddot_r,
+                tangent.clone(),
+            ],
+            outputs: vec![
+                Output::jacobian(
+                    "y_a",
+                    "`Y_a = ∂(S τ)/∂θ` (3 × N_θ, row-major)",
+                    &tau_r_a_sym,
+                    &theta,
+                ),
+                Output::vector(
+                    "tau_known_a",
+                    "`τ_0,a = S τ|_{θ=0}` (N, N·m)",
+                    tau_known_a_sym,
+                ),
+            ],
         },
         Function {
             name: "kinematics_trig".into(),

@@ -580,3 +580,36 @@ impl Vehicle {
         (&p.transpose() * &self.input_matrix(&nu_b)).named("b_a")
     }
 }
+
+impl Vehicle {
+    /// Law 4's force in the actuated coordinates, `S τ` of [`Vehicle::reference_force`], from
+    /// the body-frame equations: with `P = J⁻¹ Sᵀ` and `L = J⁻¹ J'`,
+    /// `S τ = Pᵀ (M J⁻¹ η̈_r + (C + D − M L) J⁻¹ η̇_r + g)` (tied partners replaced as there).
+    pub fn reference_force_actuated(
+        &self,
+        tangent: &[Sym],
+        eta_dot_r: &[Sym],
+        eta_ddot_r: &[Sym],
+    ) -> Vec<Sym> {
+        let p = self.actuated_projection(tangent);
+        let j_inv = self.jacobian_j_inverse();
+        let l = self.jacobian_j_inverse_rate();
+        let m = self.mass();
+        let cd = &self.coriolis(&m, &self.nu) + &self.damping(&self.nu);
+        let nu_r = &j_inv * &SymMatrix::column(eta_dot_r.to_vec());
+        let nu_r_dot = &j_inv * &SymMatrix::column(eta_ddot_r.to_vec());
+        let body = &(&(&m * &nu_r_dot) + &(&cd * &nu_r)) - &(&m * &(&l * &nu_r));
+        let body = &body + &SymMatrix::column(self.restoring());
+        let tau = &p.transpose() * &body;
+        let ties: Vec<(Sym, Sym)> = ADAPTIVE_TIES
+            .iter()
+            .map(|(lead, follow)| (self.p(follow), self.p(lead)))
+            .collect();
+        self.graph
+            .substitute(tau.entries(), &ties)
+            .into_iter()
+            .zip(["along", "pitch", "yaw"])
+            .map(|(t, axis)| t.named(&format!("tau_ref_a_{axis}")))
+            .collect()
+    }
+}

@@ -919,29 +919,26 @@ impl Controller {
                 let sliding = measured_a - v_ra;
                 let eta_dot_r = eta_dot_e + s.transpose() * (v_ra - s * eta_dot_e);
                 let eta_ddot_r = s.transpose() * a_ra;
-                let reg = self.model.adaptive_regressor(
-                    &eta,
+                let reg = self.model.adaptive_regressor_actuated_unchecked(
+                    &trig,
                     &nu_e,
                     &std::array::from_fn(|i| eta_dot_r[i]),
                     &std::array::from_fn(|i| eta_ddot_r[i]),
+                    &tangent,
                 )?;
-                let force = Vector6::from(self.estimator.force(&reg));
-                let y_a = &mut self.adaptation.y_a;
-                *y_a = [0.0; 3 * N_ADAPTIVE];
-                for r in 0..3 {
-                    for c in 0..6 {
-                        let w = s[(r, c)];
-                        if w != 0.0 {
-                            for i in 0..N_ADAPTIVE {
-                                y_a[r * N_ADAPTIVE + i] += w * reg.y[c * N_ADAPTIVE + i];
-                            }
-                        }
-                    }
-                }
+                // S τ = Y_a θ + τ_0,a (the regressor comes selected by S).
+                let theta = &self.estimator.theta;
+                let force = Vector3::from_fn(|r, _| {
+                    reg.tau_known[r]
+                        + (0..N_ADAPTIVE)
+                            .map(|i| reg.y[r * N_ADAPTIVE + i] * theta[i])
+                            .sum::<f64>()
+                });
+                self.adaptation.y_a = reg.y;
                 let sl = [sliding[0], sliding[1], sliding[2]];
                 self.adaptation.sliding = sl;
                 adaptive = true;
-                s * force - Vector3::from_fn(|i, _| self.adaptive_k[i] * sl[i])
+                force - Vector3::from_fn(|i, _| self.adaptive_k[i] * sl[i])
             }
             Law::Pid => {
                 b_a = Matrix3::from_row_slice(

@@ -163,6 +163,16 @@ pub struct Regressor {
     pub tau_known: [f64; 6],
 }
 
+/// `Y_a` and `τ_0,a` of [`Vehicle::adaptive_regressor_actuated`]: law 4's regressor selected by
+/// `S`, so that `S τ = Y_a θ + τ_0,a`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ActuatedRegressor {
+    /// `Y_a = S ∂τ/∂θ`, 3 × [`N_ADAPTIVE`], row-major.
+    pub y: [f64; 3 * N_ADAPTIVE],
+    /// `τ_0,a` (N, N·m).
+    pub tau_known: [f64; 3],
+}
+
 /// The right-hand side and its Jacobians at one point.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Linearization {
@@ -182,6 +192,7 @@ pub struct Vehicle {
     earth_fixed_pc: [f64; gen::EARTH_FIXED_PRECOMPUTED_LEN],
     regressor_pc: [f64; gen::ADAPTIVE_REGRESSOR_PRECOMPUTED_LEN],
     actuated: ActuatedVariant,
+    actuated_regressor: ActuatedRegressorVariant,
     actuated_input_pc: [f64; gen::ACTUATED_INPUT_MATRIX_PRECOMPUTED_LEN],
 }
 
@@ -251,6 +262,24 @@ impl ActuatedVariant {
             ActuatedVariant::Symmetric(gen::actuated_terms_symmetric_precompute(&p))
         } else {
             ActuatedVariant::General(gen::actuated_terms_precompute(&p))
+        }
+    }
+}
+
+/// Which generated actuated regressor a vehicle uses (as [`RhsVariant`]).
+#[derive(Debug, Clone)]
+enum ActuatedRegressorVariant {
+    General([f64; gen::ADAPTIVE_REGRESSOR_ACTUATED_PRECOMPUTED_LEN]),
+    Symmetric([f64; gen::ADAPTIVE_REGRESSOR_ACTUATED_SYMMETRIC_PRECOMPUTED_LEN]),
+}
+
+impl ActuatedRegressorVariant {
+    fn for_params(params: &VehicleParams) -> Self {
+        let p = params.to_array();
+        if is_symmetric(&p) {
+            Self::Symmetric(gen::adaptive_regressor_actuated_symmetric_precompute(&p))
+        } else {
+            Self::General(gen::adaptive_regressor_actuated_precompute(&p))
         }
     }
 }
@@ -350,6 +379,7 @@ impl Vehicle {
             earth_fixed_pc: gen::earth_fixed_precompute(&p),
             regressor_pc: gen::adaptive_regressor_precompute(&p),
             actuated: ActuatedVariant::for_params(&params),
+            actuated_regressor: ActuatedRegressorVariant::for_params(&params),
             actuated_input_pc: gen::actuated_input_matrix_precompute(&p),
         })
     }
@@ -526,6 +556,61 @@ impl Vehicle {
         gen::actuated_input_matrix(trig, tangent, &[b_surge], &self.actuated_input_pc, &mut b_a);
         finite_result("the actuated input matrix", &b_a)?;
         Ok(b_a)
+    }
+
+    /// Law 4's regressor selected by `S` for the unit path tangent `tangent`:
+    /// `S (M_η η̈_r + (C_η + D_η) η̇_r + g_η) = Y_a θ + τ_0,a` at `(η, ν)` (what
+    /// [`Vehicle::adaptive_regressor`] gives, times `S`, generated directly).
+    pub fn adaptive_regressor_actuated(
+        &self,
+        eta: &[f64; 6],
+        nu: &[f64; 6],
+        eta_dot_r: &[f64; 6],
+        eta_ddot_r: &[f64; 6],
+        tangent: &[f64; 3],
+    ) -> Result<ActuatedRegressor, PhysicsError> {
+        check_pose_velocity(eta, nu)?;
+        check_finite("reference velocity", eta_dot_r)?;
+        check_finite("reference acceleration", eta_ddot_r)?;
+        check_finite("path tangent", tangent)?;
+        self.adaptive_regressor_actuated_unchecked(
+            &euler_trig(eta),
+            nu,
+            eta_dot_r,
+            eta_ddot_r,
+            tangent,
+        )
+    }
+
+    /// [`Vehicle::adaptive_regressor_actuated`] for arguments the caller checked, from the pose's
+    /// [`euler_trig`] (the results are checked).
+    pub(crate) fn adaptive_regressor_actuated_unchecked(
+        &self,
+        trig: &[f64; 6],
+        nu: &[f64; 6],
+        eta_dot_r: &[f64; 6],
+        eta_ddot_r: &[f64; 6],
+        tangent: &[f64; 3],
+    ) -> Result<ActuatedRegressor, PhysicsError> {
+        let mut r = ActuatedRegressor {
+            y: [0.0; 3 * N_ADAPTIVE],
+            tau_known: [0.0; 3],
+        };
+        let (y, tau) = (&mut r.y, &mut r.tau_known);
+        match &self.actuated_regressor {
+            ActuatedRegressorVariant::General(pc) => gen::adaptive_regressor_actuated(
+                trig, nu, eta_dot_r, eta_ddot_r, tangent, pc, y, tau,
+            ),
+            ActuatedRegressorVariant::Symmetric(pc) => gen::adaptive_regressor_actuated_symmetric(
+                trig, nu, eta_dot_r, eta_ddot_r, tangent, pc, y, tau,
+            ),
+        }
+        if !(all_finite(&r.y) & all_finite(&r.tau_known)) {
+            return Err(PhysicsError::Overflow {
+                what: "the regressor",
+            });
+        }
+        Ok(r)
     }
 
     /// The adaptive law's regressor at `(η, ν)` along the reference motion `(η̇_r, η̈_r)`:

@@ -220,6 +220,58 @@ fn actuated_terms_equal_the_selected_reference_terms() {
     }
 }
 
+/// Law 4's regressor generated in the actuated coordinates is the full regressor selected by
+/// `S` (random unit tangents, vehicles, states and reference motions).
+#[test]
+fn actuated_regressor_is_the_selected_full_regressor() {
+    use model::physics::N_ADAPTIVE;
+    let mut rng = ChaCha8Rng::seed_from_u64(79);
+    for k in 0..500 {
+        let params = if k % 2 == 0 {
+            VehicleParams::remus100()
+        } else {
+            random_vehicle(&mut rng)
+        };
+        let vehicle = Vehicle::new(params).unwrap();
+        let x = random_state(&mut rng);
+        let eta: [f64; 6] = x[..6].try_into().unwrap();
+        let nu: [f64; 6] = x[6..].try_into().unwrap();
+        let motion = |rng: &mut ChaCha8Rng| -> [f64; 6] {
+            std::array::from_fn(|_| rng.gen_range(-1.0..1.0))
+        };
+        let (v_r, a_r) = (motion(&mut rng), motion(&mut rng));
+        let t = nalgebra::Vector3::new(
+            rng.gen_range(-1.0..1.0),
+            rng.gen_range(-1.0..1.0),
+            rng.gen_range(-1.0..1.0),
+        )
+        .normalize();
+        let tangent = [t[0], t[1], t[2]];
+        let full = vehicle.adaptive_regressor(&eta, &nu, &v_r, &a_r).unwrap();
+        let got = vehicle
+            .adaptive_regressor_actuated(&eta, &nu, &v_r, &a_r, &tangent)
+            .unwrap();
+        // S picks t·(rows x, y, z), row θ and row ψ.
+        let select = |rows: &dyn Fn(usize) -> f64| -> [f64; 3] {
+            [
+                t[0] * rows(0) + t[1] * rows(1) + t[2] * rows(2),
+                rows(4),
+                rows(5),
+            ]
+        };
+        let mut want_y = vec![0.0; 3 * N_ADAPTIVE];
+        for i in 0..N_ADAPTIVE {
+            let col = select(&|r| full.y[r * N_ADAPTIVE + i]);
+            for r in 0..3 {
+                want_y[r * N_ADAPTIVE + i] = col[r];
+            }
+        }
+        let want_tau = select(&|r| full.tau_known[r]);
+        let e = max_rel(&got.y, &want_y).max(max_rel(&got.tau_known, &want_tau));
+        assert!(e < 1e-11, "case {k}: relative error {e:e}");
+    }
+}
+
 #[test]
 fn jacobians_equal_central_differences() {
     let mut rng = ChaCha8Rng::seed_from_u64(5);
