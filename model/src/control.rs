@@ -71,13 +71,15 @@
 
 use std::fmt;
 
-use nalgebra::{Matrix3, Matrix3x6, Matrix6, Matrix6x3, Vector3, Vector6};
+use nalgebra::{Matrix3, Matrix3x6, Matrix6, Vector3, Vector6};
 
 use crate::adaptive::{adaptation_signal, coefficients, with_coefficients, Estimator};
 pub use crate::adaptive::{AdaptiveParams, AdaptiveVelocity};
-use crate::guidance::{wrap_to_pi, Guidance, GuidanceError, LosParams};
-use crate::physics::{index, kinematics, PhysicsError, State, Vehicle, N_ADAPTIVE};
-use crate::trajectory::{PathErrors, Reference, Trajectory};
+use crate::guidance::{wrap_to_pi, Guidance, GuidanceError, GuidanceInputs, LosParams};
+use crate::physics::{
+    euler_trig, index, kinematics, kinematics_trig, PhysicsError, State, Vehicle, N_ADAPTIVE,
+};
+use crate::trajectory::{PathErrors, Trajectory};
 use crate::vehicle::{ParamError, VehicleParams};
 
 /// Declares the control laws once: the enum, the list of all laws, and each law's number,
@@ -524,15 +526,22 @@ struct ErrorGains {
 #[derive(Debug, Clone, Copy)]
 struct Pending {
     time: f64,
-    reference: Reference,
-    position: [f64; 3],
-    velocity_ned: [f64; 3],
+    /// What guidance computed from the reference and the measured state.
+    guidance: GuidanceInputs,
     e: [f64; 3],
     e_dot: [f64; 3],
     saturated: [bool; 3],
     command: Command,
-    /// Law 4: `S Y` (3 × N_θ, row-major) and the sliding variable `s`.
-    adaptive: Option<([f64; 3 * N_ADAPTIVE], [f64; 3])>,
+    /// Law 4: `S Y` and `s` of this output are in [`Controller::adaptation`].
+    adaptive: bool,
+}
+
+/// What law 4's output leaves for the estimate update: `S Y` (3 × N_θ, row-major) and the
+/// sliding variable `s`. Kept outside [`Pending`] so that the other laws do not copy it.
+#[derive(Debug, Clone)]
+struct Adaptation {
+    y_a: [f64; 3 * N_ADAPTIVE],
+    sliding: [f64; 3],
 }
 
 /// A controller instance: law, its own model, trajectory, guidance and filter states.
@@ -558,6 +567,11 @@ pub struct Controller {
     estimator: Estimator,
     /// Law 4's `K = diag(m_ii k_i)` (N·s/m, N·m·s/rad).
     adaptive_k: [f64; 3],
+    /// Law 4: what the last output left for the estimate update (valid while the pending
+    /// output says so).
+    adaptation: Adaptation,
+    /// `exp(−λ_i h)` of the γ filter for the last step length `h` (masters keep `h` constant).
+    xi_decay: (f64, [f64; 3]),
     /// The controller's initial model parameters.
     model_params: VehicleParams,
 }
@@ -684,6 +698,11 @@ impl Controller {
             pending: None,
             estimator,
             adaptive_k,
+            adaptation: Adaptation {
+                y_a: [0.0; 3 * N_ADAPTIVE],
+                sliding: [0.0; 3],
+            },
+            xi_decay: (f64::NAN, [0.0; 3]),
             model_params,
         })
     }
@@ -796,6 +815,15 @@ impl Controller {
         }
     }
 
+    /// `exp(−λ_i h)` per axis, computed once per step length.
+    fn xi_decay(&mut self, h: f64) -> [f64; 3] {
+        if self.xi_decay.0 != h {
+            let l = self.params.lambda;
+            self.xi_decay = (h, std::array::from_fn(|i| (-l[i] * h).exp()));
+        }
+        self.xi_decay.1
+    }
+
     /// Back to the state before the first output.
     pub fn reset(&mut self) {
         self.guidance.reset();
@@ -819,14 +847,20 @@ impl Controller {
         }
         let eta: [f64; 6] = std::array::from_fn(|i| x[i]);
         let nu: [f64; 6] = std::array::from_fn(|i| x[6 + i]);
-        let eta_dot = kinematics(&eta, &nu)?;
+        crate::physics::check_pose_velocity(&eta, &nu)?;
+        // The Euler angles' sines and cosines once, for the kinematics, the reference velocity
+        // and the actuated terms.
+        let trig = euler_trig(&eta);
+        let eta_dot = kinematics_trig(&trig, &nu);
         let reference = self.trajectory.reference(t);
         let position = [x[index::X], x[index::Y], x[index::Z]];
         let velocity_ned = [eta_dot[0], eta_dot[1], eta_dot[2]];
-        // dt = 0: evaluate guidance at its current filter state (advance() moves it).
+        // dt = 0: evaluate guidance at its current filter state; advance() moves it from the
+        // same inputs (kept in the pending output, not recomputed).
+        let guidance_inputs = self.guidance.prepare(&reference, position, velocity_ned);
         let att = self
             .guidance
-            .update(0.0, &reference, position, velocity_ned);
+            .update_prepared(0.0, &reference, &guidance_inputs);
         let tangent = reference.tangent;
         let dot = |a: &[f64; 3], b: &[f64; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
         let diff = |a: &[f64; 3], b: &[f64; 3]| [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
@@ -852,25 +886,29 @@ impl Controller {
         }
 
         let s = selection(&tangent);
-        let ef = self.model.earth_fixed(&eta, &nu)?;
-        let b_eta = if nu[0] < self.params.speed_floor {
-            let mut floored = nu;
-            floored[0] = self.params.speed_floor;
-            self.model.earth_fixed(&eta, &floored)?.b_eta
+        // Fins act as u²: B is evaluated at the surge floored at `speed_floor`.
+        let b_surge = if nu[0] < self.params.speed_floor {
+            self.params.speed_floor
         } else {
-            ef.b_eta
+            nu[0]
         };
-        let b_a = s * Matrix6x3::from_row_slice(&b_eta);
+        // η and ν were checked by `kinematics`; the reference is finite by construction.
+        let b_a;
         let e_dot_v = Vector3::from(e_dot);
         let mut gamma = [0.0; 3];
-        let mut adaptive = None;
+        let mut adaptive = false;
         let tau_a = match self.params.law {
             Law::Adaptive => {
+                b_a = Matrix3::from_row_slice(
+                    &self
+                        .model
+                        .actuated_input_matrix_unchecked(&trig, &tangent, b_surge)?,
+                );
                 let a = &self.params.adaptive;
                 let eta_dot_v = Vector6::from_column_slice(&eta_dot);
                 let (nu_e, eta_dot_e) = match a.velocity {
                     AdaptiveVelocity::Reference => {
-                        let nu_d = desired_body_velocity(&eta, reference.along_track_speed, &att);
+                        let nu_d = desired_body_velocity(&trig, reference.along_track_speed, &att);
                         (nu_d, Vector6::from_column_slice(&kinematics(&eta, &nu_d)?))
                     }
                     AdaptiveVelocity::Measured => (nu, eta_dot_v),
@@ -881,60 +919,61 @@ impl Controller {
                 let sliding = measured_a - v_ra;
                 let eta_dot_r = eta_dot_e + s.transpose() * (v_ra - s * eta_dot_e);
                 let eta_ddot_r = s.transpose() * a_ra;
-                let reg = self.model.adaptive_regressor(
-                    &eta,
+                let reg = self.model.adaptive_regressor_actuated_unchecked(
+                    &trig,
                     &nu_e,
                     &std::array::from_fn(|i| eta_dot_r[i]),
                     &std::array::from_fn(|i| eta_ddot_r[i]),
+                    &tangent,
                 )?;
-                let force = Vector6::from(self.estimator.force(&reg));
-                let mut y_a = [0.0; 3 * N_ADAPTIVE];
-                for r in 0..3 {
-                    for c in 0..6 {
-                        let w = s[(r, c)];
-                        if w != 0.0 {
-                            for i in 0..N_ADAPTIVE {
-                                y_a[r * N_ADAPTIVE + i] += w * reg.y[c * N_ADAPTIVE + i];
-                            }
-                        }
-                    }
-                }
+                // S τ = Y_a θ + τ_0,a (the regressor comes selected by S).
+                let theta = &self.estimator.theta;
+                let force = Vector3::from_fn(|r, _| {
+                    reg.tau_known[r]
+                        + (0..N_ADAPTIVE)
+                            .map(|i| reg.y[r * N_ADAPTIVE + i] * theta[i])
+                            .sum::<f64>()
+                });
+                self.adaptation.y_a = reg.y;
                 let sl = [sliding[0], sliding[1], sliding[2]];
-                adaptive = Some((y_a, sl));
-                s * force - Vector3::from_fn(|i, _| self.adaptive_k[i] * sl[i])
+                self.adaptation.sliding = sl;
+                adaptive = true;
+                force - Vector3::from_fn(|i, _| self.adaptive_k[i] * sl[i])
             }
-            Law::Pid => Vector3::from_fn(|i, _| {
-                self.pid.k_p[i] * e[i]
-                    + self.pid.k_d[i] * e_dot[i]
-                    + self.pid.k_i[i] * self.integral[i]
-            }),
+            Law::Pid => {
+                b_a = Matrix3::from_row_slice(
+                    &self
+                        .model
+                        .actuated_input_matrix_unchecked(&trig, &tangent, b_surge)?,
+                );
+                Vector3::from_fn(|i, _| {
+                    self.pid.k_p[i] * e[i]
+                        + self.pid.k_d[i] * e_dot[i]
+                        + self.pid.k_i[i] * self.integral[i]
+                })
+            }
             Law::DynamicStateFeedback | Law::Extended => {
-                let m_a = s * mat6(&ef.m_eta) * s.transpose();
                 // Law 1 evaluates the velocity terms at the measured motion; law 3 at the
-                // reference motion (desired compensation), see the module docs.
-                let (cd, eta_dot_v) = if self.params.law == Law::Extended {
-                    let nu_d = desired_body_velocity(&eta, reference.along_track_speed, &att);
-                    let ef_d = self.model.earth_fixed(&eta, &nu_d)?;
-                    let eta_dot_d = kinematics(&eta, &nu_d)?;
-                    (
-                        mat6(&ef_d.c_eta) + mat6(&ef_d.d_eta),
-                        Vector6::from_column_slice(&eta_dot_d),
-                    )
+                // reference motion (desired compensation), see the module docs. The generated
+                // terms take that velocity: C, D and η' = J ν all at it, M, g and B as measured.
+                let nu_c = if self.params.law == Law::Extended {
+                    desired_body_velocity(&trig, reference.along_track_speed, &att)
                 } else {
-                    (
-                        mat6(&ef.c_eta) + mat6(&ef.d_eta),
-                        Vector6::from_column_slice(&eta_dot),
-                    )
+                    nu
                 };
-                let cd_a = s * cd * s.transpose();
-                let g_eta = Vector6::from_column_slice(&ef.g_eta);
+                let terms = self
+                    .model
+                    .actuated_terms_unchecked(&trig, &nu_c, &tangent, b_surge)?;
+                b_a = Matrix3::from_row_slice(&terms.b_a);
+                let m_a = Matrix3::from_row_slice(&terms.m_a);
+                let cd_a = Matrix3::from_row_slice(&terms.cd_a);
                 let k = self.error_gains();
                 let shaped = Vector3::from_fn(|i, _| {
                     accel_d[i] + k.d[i] * e_dot[i] + k.p[i] * e[i] + k.i[i] * self.integral[i]
                 });
                 let g = Vector3::from(self.xi) - e_dot_v;
                 gamma = [g[0], g[1], g[2]];
-                m_a * shaped + s * (cd * eta_dot_v) + s * g_eta - cd_a * g
+                m_a * shaped + Vector3::from(terms.cd_force) + Vector3::from(terms.g_a) - cd_a * g
             }
         };
         let raw = solve3(&b_a, &tau_a).ok_or(ControlError::SingularInputMatrix)?;
@@ -952,9 +991,7 @@ impl Controller {
         };
         self.pending = Some(Pending {
             time: t,
-            reference,
-            position,
-            velocity_ned,
+            guidance: guidance_inputs,
             e,
             e_dot,
             saturated,
@@ -1013,19 +1050,18 @@ impl Controller {
                 requirement: "must be positive and finite",
             });
         }
-        let Some(p) = self.pending else {
+        let Some(p) = self.pending.take() else {
             return Ok(()); // nothing computed yet: nothing to advance
         };
-        let _ = self
-            .guidance
-            .update(h, &p.reference, p.position, p.velocity_ned);
+        let _ = self.guidance.step(h, &p.guidance);
         let uses_integral = matches!(self.params.law, Law::Pid | Law::Extended);
         let k = self.error_gains();
+        let decays = self.xi_decay(h);
         for i in 0..3 {
             // ξ' = −λξ + (λ − K_D) e' − K_P e − K_I ∫e, exact for a held input.
             let l = self.params.lambda[i];
             let input = (l - k.d[i]) * p.e_dot[i] - k.p[i] * p.e[i] - k.i[i] * self.integral[i];
-            let decay = (-l * h).exp();
+            let decay = decays[i];
             self.xi[i] = decay * self.xi[i] + (1.0 - decay) / l * input;
             if self.params.law == Law::Extended && p.saturated[i] {
                 // Saturated: the closed-loop equation γ obeys does not hold, and the filter
@@ -1037,10 +1073,12 @@ impl Controller {
                 self.integral[i] += h * p.e[i];
             }
         }
-        if let Some((y_a, sliding)) = &p.adaptive {
+        if p.adaptive {
             let a = &self.params.adaptive;
-            let signal = adaptation_signal(*sliding, p.saturated, a.dead_zone);
-            let rate = self.estimator.rate(y_a, &signal, a.gamma, a.sigma);
+            let signal = adaptation_signal(self.adaptation.sliding, p.saturated, a.dead_zone);
+            let rate = self
+                .estimator
+                .rate(&self.adaptation.y_a, &signal, a.gamma, a.sigma);
             self.estimator.step(&rate, h);
         }
         self.last_command = Some((p.time, p.command));
@@ -1053,12 +1091,11 @@ impl Controller {
 /// and the body rates that produce the reference Euler-angle rates at the current attitude
 /// (`[p q r] = T⁻¹(φ, θ) [0, θ̇_d, ψ̇_d]`).
 fn desired_body_velocity(
-    eta: &[f64; 6],
+    trig: &[f64; 6],
     speed: f64,
     att: &crate::guidance::AttitudeReference,
 ) -> [f64; 6] {
-    let (sf, cf) = eta[3].sin_cos();
-    let (st, ct) = eta[4].sin_cos();
+    let [sf, cf, st, ct, _, _] = *trig;
     let (theta_rate, psi_rate) = (att.theta_rate, att.psi_rate);
     [
         speed,

@@ -123,6 +123,23 @@ pub struct EarthFixed {
     pub b_eta: [f64; 18],
 }
 
+/// The earth-fixed terms the model-based control laws need, in the actuated coordinates of a
+/// path tangent `t` (`S = [tᵀ 0; 0 0 0 0 1 0; 0 0 0 0 0 1]`, see [`crate::control`]), row-major
+/// 3×3 arrays. Generated directly (see `build.rs`), not from [`EarthFixed`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct ActuatedTerms {
+    /// `M_a = S M_η Sᵀ`.
+    pub m_a: [f64; 9],
+    /// `C_a + D_a = S (C_η + D_η) Sᵀ`.
+    pub cd_a: [f64; 9],
+    /// `S (C_η + D_η) η'` with `η' = J(η) ν` (N, N·m).
+    pub cd_force: [f64; 3],
+    /// `S g_η` (N, N·m).
+    pub g_a: [f64; 3],
+    /// `B_a = S B_η` at the given surge speed (columns thrust, stern plane, rudder).
+    pub b_a: [f64; 9],
+}
+
 /// The hydrodynamic coefficients the adaptive law estimates, in the order of the regressor's
 /// columns (added mass with one of each symmetric pair, drag, lift; see `build/physics.rs`).
 pub const ADAPTIVE_COEFFICIENTS: &[&str] = gen::ADAPTIVE_COEFFICIENTS;
@@ -146,6 +163,16 @@ pub struct Regressor {
     pub tau_known: [f64; 6],
 }
 
+/// `Y_a` and `τ_0,a` of [`Vehicle::adaptive_regressor_actuated`]: law 4's regressor selected by
+/// `S`, so that `S τ = Y_a θ + τ_0,a`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ActuatedRegressor {
+    /// `Y_a = S ∂τ/∂θ`, 3 × [`N_ADAPTIVE`], row-major.
+    pub y: [f64; 3 * N_ADAPTIVE],
+    /// `τ_0,a` (N, N·m).
+    pub tau_known: [f64; 3],
+}
+
 /// The right-hand side and its Jacobians at one point.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Linearization {
@@ -165,6 +192,9 @@ pub struct Vehicle {
     earth_fixed_pc: [f64; gen::EARTH_FIXED_PRECOMPUTED_LEN],
     regressor_pc: [f64; gen::ADAPTIVE_REGRESSOR_PRECOMPUTED_LEN],
     products: ProductVariant,
+    actuated: ActuatedVariant,
+    actuated_regressor: ActuatedRegressorVariant,
+    actuated_input_pc: [f64; gen::ACTUATED_INPUT_MATRIX_PRECOMPUTED_LEN],
 }
 
 /// The generated seeded products `J v` and `wᵀ J` a vehicle uses, with their precomputed values
@@ -250,6 +280,43 @@ impl JacobianVariant {
     }
 }
 
+/// Which generated actuated terms a vehicle uses, with their precomputed values (as
+/// [`RhsVariant`]).
+#[derive(Debug, Clone)]
+enum ActuatedVariant {
+    General([f64; gen::ACTUATED_TERMS_PRECOMPUTED_LEN]),
+    Symmetric([f64; gen::ACTUATED_TERMS_SYMMETRIC_PRECOMPUTED_LEN]),
+}
+
+impl ActuatedVariant {
+    fn for_params(params: &VehicleParams) -> Self {
+        let p = params.to_array();
+        if is_symmetric(&p) {
+            ActuatedVariant::Symmetric(gen::actuated_terms_symmetric_precompute(&p))
+        } else {
+            ActuatedVariant::General(gen::actuated_terms_precompute(&p))
+        }
+    }
+}
+
+/// Which generated actuated regressor a vehicle uses (as [`RhsVariant`]).
+#[derive(Debug, Clone)]
+enum ActuatedRegressorVariant {
+    General([f64; gen::ADAPTIVE_REGRESSOR_ACTUATED_PRECOMPUTED_LEN]),
+    Symmetric([f64; gen::ADAPTIVE_REGRESSOR_ACTUATED_SYMMETRIC_PRECOMPUTED_LEN]),
+}
+
+impl ActuatedRegressorVariant {
+    fn for_params(params: &VehicleParams) -> Self {
+        let p = params.to_array();
+        if is_symmetric(&p) {
+            Self::Symmetric(gen::adaptive_regressor_actuated_symmetric_precompute(&p))
+        } else {
+            Self::General(gen::adaptive_regressor_actuated_precompute(&p))
+        }
+    }
+}
+
 impl RhsVariant {
     fn for_params(params: &VehicleParams) -> Self {
         let p = params.to_array();
@@ -318,7 +385,7 @@ fn finite_result(what: &'static str, values: &[f64]) -> Result<(), PhysicsError>
 }
 
 /// Checks a state given as `(η, ν)` halves, naming entries by their state index.
-fn check_pose_velocity(eta: &[f64; 6], nu: &[f64; 6]) -> Result<(), PhysicsError> {
+pub(crate) fn check_pose_velocity(eta: &[f64; 6], nu: &[f64; 6]) -> Result<(), PhysicsError> {
     check_finite("state", eta)?;
     check_finite("state", nu).map_err(|e| match e {
         PhysicsError::NotFinite {
@@ -357,6 +424,9 @@ impl Vehicle {
             earth_fixed_pc: gen::earth_fixed_precompute(&p),
             regressor_pc: gen::adaptive_regressor_precompute(&p),
             products: ProductVariant::for_params(&params),
+            actuated: ActuatedVariant::for_params(&params),
+            actuated_regressor: ActuatedRegressorVariant::for_params(&params),
+            actuated_input_pc: gen::actuated_input_matrix_precompute(&p),
         })
     }
 
@@ -484,10 +554,162 @@ impl Vehicle {
             &mut ef.g_eta,
             &mut ef.b_eta,
         );
-        for part in [&ef.m_eta[..], &ef.c_eta, &ef.d_eta, &ef.g_eta, &ef.b_eta] {
-            finite_result("the earth-fixed terms", part)?;
+        // One pass without early exits (each part's fold vectorises).
+        let finite = all_finite(&ef.m_eta)
+            & all_finite(&ef.c_eta)
+            & all_finite(&ef.d_eta)
+            & all_finite(&ef.g_eta)
+            & all_finite(&ef.b_eta);
+        if !finite {
+            return Err(PhysicsError::Overflow {
+                what: "the earth-fixed terms",
+            });
         }
         Ok(ef)
+    }
+
+    /// The actuated-coordinate terms at `(η, ν)` for the unit path tangent `tangent`, with `B_a`
+    /// evaluated at the surge speed `b_surge` (m/s), no current.
+    pub fn actuated_terms(
+        &self,
+        eta: &[f64; 6],
+        nu: &[f64; 6],
+        tangent: &[f64; 3],
+        b_surge: f64,
+    ) -> Result<ActuatedTerms, PhysicsError> {
+        check_pose_velocity(eta, nu)?;
+        check_finite("path tangent", tangent)?;
+        check_finite("surge speed of B", &[b_surge])?;
+        self.actuated_terms_unchecked(&euler_trig(eta), nu, tangent, b_surge)
+    }
+
+    /// [`Vehicle::actuated_terms`] for arguments the caller checked, from the pose's
+    /// [`euler_trig`] (the results are checked).
+    pub(crate) fn actuated_terms_unchecked(
+        &self,
+        trig: &[f64; 6],
+        nu: &[f64; 6],
+        tangent: &[f64; 3],
+        b_surge: f64,
+    ) -> Result<ActuatedTerms, PhysicsError> {
+        let mut a = ActuatedTerms {
+            m_a: [0.0; 9],
+            cd_a: [0.0; 9],
+            cd_force: [0.0; 3],
+            g_a: [0.0; 3],
+            b_a: [0.0; 9],
+        };
+        let b = [b_surge];
+        let (m_a, cd_a, cd_force, g_a, b_a) = (
+            &mut a.m_a,
+            &mut a.cd_a,
+            &mut a.cd_force,
+            &mut a.g_a,
+            &mut a.b_a,
+        );
+        match &self.actuated {
+            ActuatedVariant::General(pc) => {
+                gen::actuated_terms(trig, nu, tangent, &b, pc, m_a, cd_a, cd_force, g_a, b_a)
+            }
+            ActuatedVariant::Symmetric(pc) => gen::actuated_terms_symmetric(
+                trig, nu, tangent, &b, pc, m_a, cd_a, cd_force, g_a, b_a,
+            ),
+        }
+        let finite = all_finite(&a.m_a)
+            & all_finite(&a.cd_a)
+            & all_finite(&a.cd_force)
+            & all_finite(&a.g_a)
+            & all_finite(&a.b_a);
+        if !finite {
+            return Err(PhysicsError::Overflow {
+                what: "the actuated terms",
+            });
+        }
+        Ok(a)
+    }
+
+    /// `B_a = S B_η` alone (row-major 3×3), at the pose `eta`, the surge speed `b_surge` (m/s) and
+    /// the unit path tangent `tangent`.
+    pub fn actuated_input_matrix(
+        &self,
+        eta: &[f64; 6],
+        tangent: &[f64; 3],
+        b_surge: f64,
+    ) -> Result<[f64; 9], PhysicsError> {
+        check_finite("state", eta)?;
+        check_pitch(eta[4])?;
+        check_finite("path tangent", tangent)?;
+        check_finite("surge speed of B", &[b_surge])?;
+        self.actuated_input_matrix_unchecked(&euler_trig(eta), tangent, b_surge)
+    }
+
+    /// [`Vehicle::actuated_input_matrix`] for arguments the caller checked, from the pose's
+    /// [`euler_trig`].
+    pub(crate) fn actuated_input_matrix_unchecked(
+        &self,
+        trig: &[f64; 6],
+        tangent: &[f64; 3],
+        b_surge: f64,
+    ) -> Result<[f64; 9], PhysicsError> {
+        let mut b_a = [0.0; 9];
+        gen::actuated_input_matrix(trig, tangent, &[b_surge], &self.actuated_input_pc, &mut b_a);
+        finite_result("the actuated input matrix", &b_a)?;
+        Ok(b_a)
+    }
+
+    /// Law 4's regressor selected by `S` for the unit path tangent `tangent`:
+    /// `S (M_η η̈_r + (C_η + D_η) η̇_r + g_η) = Y_a θ + τ_0,a` at `(η, ν)` (what
+    /// [`Vehicle::adaptive_regressor`] gives, times `S`, generated directly).
+    pub fn adaptive_regressor_actuated(
+        &self,
+        eta: &[f64; 6],
+        nu: &[f64; 6],
+        eta_dot_r: &[f64; 6],
+        eta_ddot_r: &[f64; 6],
+        tangent: &[f64; 3],
+    ) -> Result<ActuatedRegressor, PhysicsError> {
+        check_pose_velocity(eta, nu)?;
+        check_finite("reference velocity", eta_dot_r)?;
+        check_finite("reference acceleration", eta_ddot_r)?;
+        check_finite("path tangent", tangent)?;
+        self.adaptive_regressor_actuated_unchecked(
+            &euler_trig(eta),
+            nu,
+            eta_dot_r,
+            eta_ddot_r,
+            tangent,
+        )
+    }
+
+    /// [`Vehicle::adaptive_regressor_actuated`] for arguments the caller checked, from the pose's
+    /// [`euler_trig`] (the results are checked).
+    pub(crate) fn adaptive_regressor_actuated_unchecked(
+        &self,
+        trig: &[f64; 6],
+        nu: &[f64; 6],
+        eta_dot_r: &[f64; 6],
+        eta_ddot_r: &[f64; 6],
+        tangent: &[f64; 3],
+    ) -> Result<ActuatedRegressor, PhysicsError> {
+        let mut r = ActuatedRegressor {
+            y: [0.0; 3 * N_ADAPTIVE],
+            tau_known: [0.0; 3],
+        };
+        let (y, tau) = (&mut r.y, &mut r.tau_known);
+        match &self.actuated_regressor {
+            ActuatedRegressorVariant::General(pc) => gen::adaptive_regressor_actuated(
+                trig, nu, eta_dot_r, eta_ddot_r, tangent, pc, y, tau,
+            ),
+            ActuatedRegressorVariant::Symmetric(pc) => gen::adaptive_regressor_actuated_symmetric(
+                trig, nu, eta_dot_r, eta_ddot_r, tangent, pc, y, tau,
+            ),
+        }
+        if !(all_finite(&r.y) & all_finite(&r.tau_known)) {
+            return Err(PhysicsError::Overflow {
+                what: "the regressor",
+            });
+        }
+        Ok(r)
     }
 
     /// The adaptive law's regressor at `(η, ν)` along the reference motion `(η̇_r, η̈_r)`:
@@ -631,6 +853,22 @@ pub fn rotation(phi: f64, theta: f64, psi: f64) -> [[f64; 3]; 3] {
 }
 
 /// Kinematics `η' = J(η) ν` (position rates in NED, Euler-angle rates).
+/// `[sin φ, cos φ, sin θ, cos θ, sin ψ, cos ψ]` of a pose, computed as the generated code does
+/// (`sin_cos`), for the functions that take them instead of the angles.
+pub fn euler_trig(eta: &[f64; 6]) -> [f64; 6] {
+    let (sf, cf) = eta[3].sin_cos();
+    let (st, ct) = eta[4].sin_cos();
+    let (sp, cp) = eta[5].sin_cos();
+    [sf, cf, st, ct, sp, cp]
+}
+
+/// [`kinematics`] from the pose's [`euler_trig`], for a state the caller checked.
+pub(crate) fn kinematics_trig(trig: &[f64; 6], nu: &[f64; 6]) -> [f64; 6] {
+    let mut out = [0.0; 6];
+    gen::kinematics_trig(trig, nu, &mut out);
+    out
+}
+
 pub fn kinematics(eta: &[f64; 6], nu: &[f64; 6]) -> Result<[f64; 6], PhysicsError> {
     check_pose_velocity(eta, nu)?;
     let mut out = [0.0; 6];

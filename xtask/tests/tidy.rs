@@ -271,7 +271,10 @@ fn dependencies_point_one_way() {
         ("runner".into(), vec!["model".into(), "fmi-glue".into()]),
         // The two front ends share figures through `plotting`, not through each other.
         ("study".into(), vec!["experiments".into()]),
-        ("plotting".into(), vec!["experiments".into(), "study".into(), "runner".into()]),
+        (
+            "plotting".into(),
+            vec!["experiments".into(), "study".into(), "runner".into()],
+        ),
     ];
     for u in &units {
         forbidden.push((
