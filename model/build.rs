@@ -468,12 +468,12 @@ fn actuated_functions(
     let eta_dot_r = arg(
         "eta_dot_r",
         "reference velocity `η̇_r` (m/s, rad/s)",
-        &eta_dot_r,
+        eta_dot_r,
     );
     let eta_ddot_r = arg(
         "eta_ddot_r",
         "reference acceleration `η̈_r` (m/s², rad/s²)",
-        &eta_ddot_r,
+        eta_ddot_r,
     );
     let tangent = arg("tangent", "unit path tangent `t` (NED)", &tangent);
     let trig = arg(
@@ -544,7 +544,7 @@ fn actuated_functions(
             outputs: vec![b_a_output()],
         },
         Function {
-            name: "adaptive_regressor_actuated".into(),
+            name: "actuated_regressor".into(),
             doc: "Law 4's regressor in the actuated coordinates: `S τ = Y_a θ + τ_0,a` with \
                   `τ = M_η η̈_r + (C_η + D_η) η̇_r + g_η` at `(η, ν)` (`θ` as in \
                   `ADAPTIVE_COEFFICIENTS`, `S` from the path tangent)."
@@ -568,8 +568,8 @@ fn actuated_functions(
             ],
         },
         Function {
-            name: "adaptive_regressor_actuated_symmetric".into(),
-            doc: "`adaptive_regressor_actuated` for a port/starboard-symmetric vehicle with its \
+            name: "actuated_regressor_symmetric".into(),
+            doc: "`actuated_regressor` for a port/starboard-symmetric vehicle with its \
                   origin at the centre of buoyancy (`SYMMETRIC_ZERO_PARAMETERS` are zero)."
                 .into(),
             params: Some(params.clone()),

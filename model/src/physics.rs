@@ -269,17 +269,17 @@ impl ActuatedVariant {
 /// Which generated actuated regressor a vehicle uses (as [`RhsVariant`]).
 #[derive(Debug, Clone)]
 enum ActuatedRegressorVariant {
-    General([f64; gen::ADAPTIVE_REGRESSOR_ACTUATED_PRECOMPUTED_LEN]),
-    Symmetric([f64; gen::ADAPTIVE_REGRESSOR_ACTUATED_SYMMETRIC_PRECOMPUTED_LEN]),
+    General([f64; gen::ACTUATED_REGRESSOR_PRECOMPUTED_LEN]),
+    Symmetric([f64; gen::ACTUATED_REGRESSOR_SYMMETRIC_PRECOMPUTED_LEN]),
 }
 
 impl ActuatedRegressorVariant {
     fn for_params(params: &VehicleParams) -> Self {
         let p = params.to_array();
         if is_symmetric(&p) {
-            Self::Symmetric(gen::adaptive_regressor_actuated_symmetric_precompute(&p))
+            Self::Symmetric(gen::actuated_regressor_symmetric_precompute(&p))
         } else {
-            Self::General(gen::adaptive_regressor_actuated_precompute(&p))
+            Self::General(gen::actuated_regressor_precompute(&p))
         }
     }
 }
@@ -598,10 +598,10 @@ impl Vehicle {
         };
         let (y, tau) = (&mut r.y, &mut r.tau_known);
         match &self.actuated_regressor {
-            ActuatedRegressorVariant::General(pc) => gen::adaptive_regressor_actuated(
-                trig, nu, eta_dot_r, eta_ddot_r, tangent, pc, y, tau,
-            ),
-            ActuatedRegressorVariant::Symmetric(pc) => gen::adaptive_regressor_actuated_symmetric(
+            ActuatedRegressorVariant::General(pc) => {
+                gen::actuated_regressor(trig, nu, eta_dot_r, eta_ddot_r, tangent, pc, y, tau)
+            }
+            ActuatedRegressorVariant::Symmetric(pc) => gen::actuated_regressor_symmetric(
                 trig, nu, eta_dot_r, eta_ddot_r, tangent, pc, y, tau,
             ),
         }
