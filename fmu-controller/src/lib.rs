@@ -77,7 +77,7 @@ struct Field {
     set: fn(&mut Settings, f64),
 }
 
-/// A [`Field`] for a place in [`Settings`]: `field!(params.k_p[0])`.
+/// A [`Field`] for a place in [`Settings`]: `field!(params.k_p[ALONG])`.
 macro_rules! field {
     ($($place:tt)+) => {
         Field {
@@ -109,6 +109,15 @@ macro_rules! real_parameter {
     };
 }
 
+/// The axes of the per-axis gains in `ControllerParams` (along-track, pitch, yaw).
+const ALONG: usize = 0;
+const PITCH: usize = 1;
+const YAW: usize = 2;
+/// The components of an earth-fixed position (NED).
+const NORTH: usize = 0;
+const EAST: usize = 1;
+const DOWN: usize = 2;
+
 /// Real parameters from `vr::REALS` on (starts: the model's defaults, checked by a test).
 const REAL_PARAMETERS: [RealParameter; 20] = [
     real_parameter!(
@@ -116,63 +125,63 @@ const REAL_PARAMETERS: [RealParameter; 20] = [
         "1/s2",
         "error stiffness K_P, along-track",
         0.16,
-        params.k_p[0]
+        params.k_p[ALONG]
     ),
     real_parameter!(
         "k_p_pitch",
         "1/s2",
         "error stiffness K_P, pitch",
         1.0,
-        params.k_p[1]
+        params.k_p[PITCH]
     ),
     real_parameter!(
         "k_p_yaw",
         "1/s2",
         "error stiffness K_P, yaw",
         1.0,
-        params.k_p[2]
+        params.k_p[YAW]
     ),
     real_parameter!(
         "k_d_along",
         "1/s",
         "error damping K_D, along-track",
         0.8,
-        params.k_d[0]
+        params.k_d[ALONG]
     ),
     real_parameter!(
         "k_d_pitch",
         "1/s",
         "error damping K_D, pitch",
         2.0,
-        params.k_d[1]
+        params.k_d[PITCH]
     ),
     real_parameter!(
         "k_d_yaw",
         "1/s",
         "error damping K_D, yaw",
         2.0,
-        params.k_d[2]
+        params.k_d[YAW]
     ),
     real_parameter!(
         "lambda_along",
         "1/s",
         "gamma-filter pole lambda, along-track",
         1.0,
-        params.lambda[0]
+        params.lambda[ALONG]
     ),
     real_parameter!(
         "lambda_pitch",
         "1/s",
         "gamma-filter pole lambda, pitch",
         2.0,
-        params.lambda[1]
+        params.lambda[PITCH]
     ),
     real_parameter!(
         "lambda_yaw",
         "1/s",
         "gamma-filter pole lambda, yaw",
         2.0,
-        params.lambda[2]
+        params.lambda[YAW]
     ),
     real_parameter!(
         "ilos_gain",
@@ -267,42 +276,42 @@ const ADAPTIVE_PARAMETERS: [RealParameter; 10] = [
         "1/s",
         "law 4: sliding-surface pole Lambda, along-track",
         0.4,
-        params.adaptive.lambda[0]
+        params.adaptive.lambda[ALONG]
     ),
     real_parameter!(
         "adapt_lambda_pitch",
         "1/s",
         "law 4: sliding-surface pole Lambda, pitch",
         1.0,
-        params.adaptive.lambda[1]
+        params.adaptive.lambda[PITCH]
     ),
     real_parameter!(
         "adapt_lambda_yaw",
         "1/s",
         "law 4: sliding-surface pole Lambda, yaw",
         1.0,
-        params.adaptive.lambda[2]
+        params.adaptive.lambda[YAW]
     ),
     real_parameter!(
         "adapt_k_along",
         "1/s",
         "law 4: sliding-variable gain k (K = m_ii k), along-track",
         0.4,
-        params.adaptive.k_s[0]
+        params.adaptive.k_s[ALONG]
     ),
     real_parameter!(
         "adapt_k_pitch",
         "1/s",
         "law 4: sliding-variable gain k (K = m_ii k), pitch",
         1.0,
-        params.adaptive.k_s[1]
+        params.adaptive.k_s[PITCH]
     ),
     real_parameter!(
         "adapt_k_yaw",
         "1/s",
         "law 4: sliding-variable gain k (K = m_ii k), yaw",
         1.0,
-        params.adaptive.k_s[2]
+        params.adaptive.k_s[YAW]
     ),
     real_parameter!(
         "adapt_gamma",
@@ -366,19 +375,19 @@ const OUTPUTS: [OutputRow; 12] = [
         name: "x_ref",
         unit: "m",
         description: "reference position, north",
-        value: |_, d| d.position_ref[0],
+        value: |_, d| d.position_ref[NORTH],
     },
     OutputRow {
         name: "y_ref",
         unit: "m",
         description: "reference position, east",
-        value: |_, d| d.position_ref[1],
+        value: |_, d| d.position_ref[EAST],
     },
     OutputRow {
         name: "z_ref",
         unit: "m",
         description: "reference position, down",
-        value: |_, d| d.position_ref[2],
+        value: |_, d| d.position_ref[DOWN],
     },
     OutputRow {
         name: "theta_ref",
