@@ -352,6 +352,14 @@ impl SensorUnit {
             Some(s) => s.output(&self.inputs),
             None => Sensors::new(self.config()?, self.start_time)?.output(&self.inputs),
         };
+        // A finite true value plus a finite error can still overflow (an input near ±1.8e308):
+        // say so rather than hand the master an infinity.
+        if let Some(i) = m.value.iter().position(|v| !v.is_finite()) {
+            return Err(format!(
+                "measured_{} is {}: the sensor's error added to the true value {} overflows",
+                STATE_NAMES[i], m.value[i], self.inputs[i]
+            ));
+        }
         self.output.set(Some(m));
         Ok(m)
     }
@@ -725,6 +733,37 @@ mod tests {
         }
         let bytes = u.serialize_state().unwrap();
         assert!(SensorUnit::deserialize_state(&bytes[..bytes.len() - 3]).is_err());
+    }
+
+    #[test]
+    fn a_measurement_that_overflows_is_an_error_not_an_infinity() {
+        // A 1 mrad/s resolution on a true pitch rate of -1.79e308: the reading divided by its
+        // quantum overflows. No read may return a non-finite value.
+        let mut u = SensorUnit::new();
+        let quantum = ROWS
+            .iter()
+            .find(|r| r.variable.name == "q_quantum")
+            .unwrap()
+            .variable
+            .value_reference;
+        u.set_real(quantum, 1e-3).unwrap();
+        let mut u = initialised(u);
+        let mut refused = false;
+        for k in 0..3 {
+            let mut x = truth(k);
+            x[10] = f64::MIN;
+            set_inputs(&mut u, &x);
+            match u.get_real(vr::MEASURED + 10) {
+                Ok(v) => assert!(v.is_finite(), "{v}"),
+                Err(e) => {
+                    assert!(e.contains("measured_q") && e.contains("overflows"), "{e}");
+                    refused = true;
+                    break;
+                }
+            }
+            u.do_step(k as f64 * 0.02, 0.02, &Logger::silent()).unwrap();
+        }
+        assert!(refused, "the quantised reading overflows at once");
     }
 
     #[test]
