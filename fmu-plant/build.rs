@@ -10,6 +10,7 @@ fn main() {
         "codegen/src",
         "codegen/templates",
         "model/src",
+        "control/src",
         "model/build",
         "model/build.rs",
         "model/presets",

@@ -1,16 +1,16 @@
 //! Per-output cost of the controllers: one `output` (command at the measured state) and one
 //! `advance` (internal states over a 0.02 s step), at a state off the reference at cruise, and
 //! beside them one plant RK4 step of 0.02 s at the same state.
-//! `cargo bench -p model --bench control`
+//! `cargo bench -p control --bench control`
 
 use std::hint::black_box;
 
+use control::mission::default_trajectory;
+use control::{Controller, ControllerParams, Law};
 use criterion::{criterion_group, criterion_main, Criterion};
-use model::control::{Controller, ControllerParams, Law};
-use model::mission::default_trajectory;
 use model::VehicleParams;
 
-fn state_at(traj: &model::trajectory::Trajectory, t: f64) -> [f64; 12] {
+fn state_at(traj: &control::trajectory::Trajectory, t: f64) -> [f64; 12] {
     let r = traj.reference(t);
     let tan = r.tangent;
     let mut x = [0.0; 12];

@@ -1,7 +1,7 @@
 //! Runs the default mission with each law and prints its metrics:
 //! `cargo run -p model --release --example mission [model_error]`.
-use model::control::{Controller, ControllerParams, Law};
-use model::mission::{metrics, run, MissionConfig};
+use control::mission::{metrics, run, MissionConfig};
+use control::{Controller, ControllerParams, Law};
 use model::{Vehicle, VehicleParams};
 
 fn main() {
@@ -11,7 +11,7 @@ fn main() {
         .unwrap_or(0.0);
     let plant = Vehicle::remus100();
     for law in [Law::DynamicStateFeedback, Law::Pid, Law::Extended] {
-        let traj = model::mission::default_trajectory();
+        let traj = control::mission::default_trajectory();
         let cfg = MissionConfig::for_trajectory(&traj);
         let params = ControllerParams {
             law,

@@ -9,7 +9,7 @@
 //! and restoring part (measured quantities). The build script obtains `Y = ∂τ/∂θ` and `τ_0` by
 //! symbolic differentiation of the same equations the plant uses; nothing is derived by hand.
 //!
-//! With the actuated errors `e = η_a,d − η_a` (along-track, pitch, yaw; see [`crate::control`])
+//! With the actuated errors `e = η_a,d − η_a` (along-track, pitch, yaw; see the crate root)
 //! and a per-axis `Λ > 0`:
 //! - reference velocity `η̇_r,a = η̇_a,d + Λ e`, reference acceleration `η̈_r,a = η̈_a,d + Λ ė`,
 //! - sliding variable `s = η̇_a − η̇_r,a = −(ė + Λ e)`,
@@ -54,8 +54,8 @@
 //! Not estimated: the fin lift in `B` (it multiplies the command the law solves for; an
 //! adaptive inverse would be needed) — an error there acts as an input-gain error.
 
-use crate::physics::{Regressor, ADAPTIVE_COEFFICIENTS, ADAPTIVE_TIES, N_ADAPTIVE};
-use crate::vehicle::{parameter_index, VehicleParams};
+use model::physics::{Regressor, ADAPTIVE_COEFFICIENTS, ADAPTIVE_TIES, N_ADAPTIVE};
+use model::vehicle::{parameter_index, VehicleParams};
 
 /// Which velocity the regressor is evaluated at.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -245,7 +245,7 @@ pub fn adaptation_signal(s: [f64; 3], saturated: [bool; 3], dead_zone: f64) -> [
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::physics::ADAPTIVE_ESTIMATES;
+    use model::physics::ADAPTIVE_ESTIMATES;
 
     /// Each estimate output reports the value the estimated model holds for its parameter.
     #[test]

@@ -1,3 +1,8 @@
+//! The control stack of the AUV: trajectory ([`trajectory`]), LOS guidance ([`guidance`]), the
+//! control laws (this module: [`Law`], [`Controller`]), law 4's estimator ([`adaptive`]) and the
+//! closed-loop mission with its metrics ([`mission`]). The vehicle — its equations, the generated
+//! code, the parameters and the sensors — is the `model` crate; nothing here knows FMI.
+//!
 //! The paper's dynamic state feedback ("adaptive") controller, its PID baseline, the
 //! extended law and a genuinely adaptive law — all through the same actuated-coordinate model
 //! and `B_a⁻¹`. The laws are declared once, in `control_laws!` ([`Law::ALL`]).
@@ -69,6 +74,11 @@
 //! speed floored at `speed_floor` (default 0.5 m/s); commands are then clipped to the fin range
 //! (±13.6°, Prestero) and fin rate (default 30°/s), and thrust to `[0, max_thrust]`.
 
+pub mod adaptive;
+pub mod guidance;
+pub mod mission;
+pub mod trajectory;
+
 use std::fmt;
 
 use nalgebra::{Matrix3, Matrix3x6, Matrix6, Vector3, Vector6};
@@ -76,11 +86,11 @@ use nalgebra::{Matrix3, Matrix3x6, Matrix6, Vector3, Vector6};
 use crate::adaptive::{adaptation_signal, coefficients, with_coefficients, Estimator};
 pub use crate::adaptive::{AdaptiveParams, AdaptiveVelocity};
 use crate::guidance::{wrap_to_pi, Guidance, GuidanceError, GuidanceInputs, LosParams};
-use crate::physics::{
+use crate::trajectory::{PathErrors, Trajectory};
+use model::physics::{
     euler_trig, index, kinematics, kinematics_trig, PhysicsError, State, Vehicle, N_ADAPTIVE,
 };
-use crate::trajectory::{PathErrors, Trajectory};
-use crate::vehicle::{ParamError, VehicleParams};
+use model::vehicle::{ParamError, VehicleParams};
 
 /// Declares the control laws once: the enum, the list of all laws, and each law's number,
 /// short name, file stem and description. Everything else (the FMU's range check and XML
@@ -430,7 +440,7 @@ impl ErrorPattern {
             return 1.0;
         };
         // A tied partner takes the sign of the coefficient that stands for the pair.
-        let name = crate::vehicle::TIED_COEFFICIENTS
+        let name = model::vehicle::TIED_COEFFICIENTS
             .iter()
             .find(|(_, b)| *b == name)
             .map_or(name, |(a, _)| *a);
@@ -453,7 +463,7 @@ impl ErrorPattern {
 }
 
 /// The controller's own vehicle model: the nominal parameters with every hydrodynamic
-/// coefficient ([`crate::vehicle::HYDRODYNAMIC_COEFFICIENTS`]: added mass, drag, lift, fin lift)
+/// coefficient ([`model::vehicle::HYDRODYNAMIC_COEFFICIENTS`]: added mass, drag, lift, fin lift)
 /// scaled by `1 + s_i ε` (`s_i` from `pattern`). Rigid-body quantities (mass, inertia, centres,
 /// weight, buoyancy) and the propeller are measured on a real vehicle and kept exact.
 ///
@@ -465,8 +475,8 @@ pub fn perturbed_model(
     pattern: ErrorPattern,
 ) -> Result<VehicleParams, ParamError> {
     let mut a = nominal.to_array();
-    for name in crate::vehicle::HYDRODYNAMIC_COEFFICIENTS {
-        let i = crate::vehicle::parameter_index(name).expect("hydrodynamic names are parameters");
+    for name in model::vehicle::HYDRODYNAMIC_COEFFICIENTS {
+        let i = model::vehicle::parameter_index(name).expect("hydrodynamic names are parameters");
         a[i] *= 1.0 + pattern.sign(name) * model_error;
     }
     let p = VehicleParams::from_array(&a);
@@ -707,7 +717,7 @@ impl Controller {
         })
     }
 
-    /// The current estimates of [`crate::physics::ADAPTIVE_COEFFICIENTS`] (law 4; the other
+    /// The current estimates of [`model::physics::ADAPTIVE_COEFFICIENTS`] (law 4; the other
     /// laws report their fixed model's values).
     pub fn estimates(&self) -> &[f64; N_ADAPTIVE] {
         &self.estimator.theta
@@ -847,7 +857,7 @@ impl Controller {
         }
         let eta: [f64; 6] = std::array::from_fn(|i| x[i]);
         let nu: [f64; 6] = std::array::from_fn(|i| x[6 + i]);
-        crate::physics::check_pose_velocity(&eta, &nu)?;
+        model::physics::check_pose_velocity(&eta, &nu)?;
         // The Euler angles' sines and cosines once, for the kinematics, the reference velocity
         // and the actuated terms.
         let trig = euler_trig(&eta);

@@ -8,9 +8,9 @@
 //! Gauss–Seidel master in which the controller has direct feed-through, so there is no extra
 //! delay.
 
-use crate::control::{Command, Controller, Diagnostics};
-use crate::physics::{index, Current, State, Vehicle};
-use crate::sensors::{SensorConfig, Sensors};
+use crate::{Command, Controller, Diagnostics};
+use model::physics::{index, Current, State, Vehicle};
+use model::sensors::{SensorConfig, Sensors};
 
 /// The default mission flown as the paper does: accelerate over 50 s to 1.5 m/s, then keep
 /// that speed (continuing straight past the last waypoint).
@@ -19,7 +19,7 @@ pub fn default_trajectory() -> crate::trajectory::Trajectory {
         .with_end_of_path(crate::trajectory::EndOfPath::Continue)
 }
 
-pub use crate::sensors::{Gaussian, SensorNoise};
+pub use model::sensors::{Gaussian, SensorNoise};
 
 /// One mission's settings.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -67,7 +67,7 @@ impl MissionConfig {
             self.initial_state[4],
             self.initial_state[5],
         );
-        let r = crate::physics::rotation(phi, theta, psi);
+        let r = model::physics::rotation(phi, theta, psi);
         for i in 0..3 {
             self.initial_state[6 + i] = (0..3).map(|k| r[k][i] * current[k]).sum();
         }
@@ -103,7 +103,7 @@ pub fn run(plant: &Vehicle, controller: &mut Controller, config: &MissionConfig)
     )
 }
 
-/// [`run`] with the controller reading the state through `sensors` ([`crate::sensors`]; `None`:
+/// [`run`] with the controller reading the state through `sensors` ([`model::sensors`]; `None`:
 /// the true state). `config.noise` is not used.
 pub fn run_with_sensors(
     plant: &Vehicle,

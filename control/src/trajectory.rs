@@ -59,8 +59,8 @@
 //!
 //! # Example
 //! ```
-//! use model::guidance::{Guidance, LosParams};
-//! use model::trajectory::{Trajectory, Waypoints};
+//! use control::guidance::{Guidance, LosParams};
+//! use control::trajectory::{Trajectory, Waypoints};
 //!
 //! let waypoints = Waypoints::parse("0,0,5; 60,0,5; 100,40,10; 100,120,15;")?;
 //! let trajectory = Trajectory::new(waypoints, 1.5, 50.0)?; // 1.5 m/s after a 50 s ramp
@@ -95,12 +95,12 @@ pub const MAX_TURN_ANGLE_DEG: f64 = 175.0;
 /// Steepest accepted path slope `|θ_p|` \[deg\]; near ±90° the course `ψ_p` is undefined.
 pub const MAX_PATH_SLOPE_DEG: f64 = 85.0;
 
-/// The shipped default mission (`presets/waypoints.txt`), in the FMU string format.
-pub const DEFAULT_MISSION: &str = include_str!("../presets/waypoints.txt");
+/// The shipped default mission (`model/presets/waypoints.txt`), in the FMU string format.
+pub const DEFAULT_MISSION: &str = model::DEFAULT_MISSION_FILE;
 
 /// [`DEFAULT_MISSION`] as one `"x,y,z;x,y,z;…"` line without comments (generated at build
 /// time from the same file), the form an FMU `String` parameter carries.
-pub const DEFAULT_WAYPOINTS: &str = crate::generated::DEFAULT_WAYPOINTS;
+pub const DEFAULT_WAYPOINTS: &str = model::generated::DEFAULT_WAYPOINTS;
 
 // ---------------------------------------------------------------------------------------------
 // Waypoints
@@ -395,7 +395,7 @@ impl Waypoints {
         Self::parse(&text)
     }
 
-    /// The shipped default mission ([`DEFAULT_MISSION`], `presets/waypoints.txt`).
+    /// The shipped default mission ([`DEFAULT_MISSION`], `model/presets/waypoints.txt`).
     ///
     /// 17 waypoints, 404.7 m of spline (402.9 m of polyline), 319.8 s at 1.5 m/s with 50 s
     /// ramps. Starts at (0, 0, 5) heading north and level; leg A north 100 m descending to 12 m;

@@ -2,8 +2,8 @@
 //! Lyapunov function never increases, the estimates stay put with the exact model and inside
 //! their bounds for any input.
 
-use model::adaptive::{coefficients, with_coefficients, Estimator};
-use model::control::{perturbed_model, ErrorPattern};
+use control::adaptive::{coefficients, with_coefficients, Estimator};
+use control::{perturbed_model, ErrorPattern};
 use model::physics::{ADAPTIVE_COEFFICIENTS, ADAPTIVE_TIES, N_ADAPTIVE};
 use model::vehicle::{parameter_index, HYDRODYNAMIC_COEFFICIENTS};
 use model::{Vehicle, VehicleParams};
@@ -358,8 +358,8 @@ fn estimates_stay_inside_their_bounds_for_any_input() {
 
 #[test]
 fn in_the_mission_adaptation_lowers_the_tracking_error_of_a_wrong_model() {
-    use model::control::{Controller, ControllerParams, Law};
-    use model::mission::{default_trajectory, metrics, run, MissionConfig};
+    use control::mission::{default_trajectory, metrics, run, MissionConfig};
+    use control::{Controller, ControllerParams, Law};
     let plant = Vehicle::remus100();
     let fly = |gamma: f64| {
         let traj = default_trajectory();

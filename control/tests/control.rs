@@ -1,8 +1,8 @@
 //! Controller behaviour: the closed loop with the exact model, finite outputs for any input,
 //! the PID pole matching, and parameter validation.
 
-use model::control::{perturbed_model, Controller, ControllerParams, ErrorPattern, Law, PidGains};
-use model::mission::{default_trajectory, run, MissionConfig};
+use control::mission::{default_trajectory, run, MissionConfig};
+use control::{perturbed_model, Controller, ControllerParams, ErrorPattern, Law, PidGains};
 use model::physics::index;
 use model::vehicle::{parameter_index, HYDRODYNAMIC_COEFFICIENTS, TIED_COEFFICIENTS};
 use model::{Vehicle, VehicleParams};
@@ -71,8 +71,8 @@ fn error_dynamics_follow_the_design_polynomial_when_nothing_couples() {
     p.z_g = 0.0;
     p.K_prop = 0.0;
     let plant = Vehicle::new(p).unwrap();
-    let wp = model::trajectory::Waypoints::parse("0,0,10; 1000,0,10").unwrap();
-    let traj = model::trajectory::Trajectory::new(wp, 1.5, 50.0).unwrap();
+    let wp = control::trajectory::Waypoints::parse("0,0,10; 1000,0,10").unwrap();
+    let traj = control::trajectory::Trajectory::new(wp, 1.5, 50.0).unwrap();
     let mut cfg = MissionConfig::for_trajectory(&traj);
     cfg.duration = 60.0;
     let e0 = 1.0;
@@ -258,7 +258,7 @@ fn law_catalogue_lists_every_law_once_and_parses_back() {
 
 /// A state off the reference in every coordinate, with the vehicle at cruise (no actuator at a
 /// limit for the nominal model).
-fn generic_state(traj: &model::trajectory::Trajectory, t: f64) -> model::State {
+fn generic_state(traj: &control::trajectory::Trajectory, t: f64) -> model::State {
     let r = traj.reference(t);
     let heading = r.tangent[1].atan2(r.tangent[0]);
     let mut x = [0.0; 12];

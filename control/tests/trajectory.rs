@@ -1,10 +1,10 @@
-//! Tests of the trajectory planner (`model::trajectory`) and the LOS guidance
-//! (`model::guidance`).
+//! Tests of the trajectory planner (`control::trajectory`) and the LOS guidance
+//! (`control::guidance`).
 
 use std::f64::consts::{FRAC_PI_2, PI};
 
-use model::guidance::{wrap_to_pi, Guidance, LosParams, SecondOrderFilter};
-use model::trajectory::*;
+use control::guidance::{wrap_to_pi, Guidance, LosParams, SecondOrderFilter};
+use control::trajectory::*;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -650,7 +650,10 @@ fn from_file_reads_csv_and_string_format() {
         &Waypoints::from_file(&missing).unwrap_err().to_string(),
         &["cannot read", "missing.csv"],
     );
-    let preset = concat!(env!("CARGO_MANIFEST_DIR"), "/presets/waypoints.txt");
+    let preset = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../model/presets/waypoints.txt"
+    );
     assert_eq!(
         Waypoints::from_file(preset).unwrap(),
         Waypoints::default_mission()
@@ -1127,7 +1130,7 @@ fn guidance_rejects_bad_parameters_and_survives_bad_inputs() {
 
 #[test]
 fn compact_default_waypoints_equal_the_preset_file() {
-    use model::trajectory::{Waypoints, DEFAULT_WAYPOINTS};
+    use control::trajectory::{Waypoints, DEFAULT_WAYPOINTS};
     assert!(!DEFAULT_WAYPOINTS.contains('#') && !DEFAULT_WAYPOINTS.contains('\n'));
     assert_eq!(
         Waypoints::parse(DEFAULT_WAYPOINTS).unwrap(),

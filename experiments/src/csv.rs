@@ -3,7 +3,7 @@
 //! Units are in the column names: `_m` metres, `_rad` radians, `_mps` m/s, `_radps` rad/s,
 //! `_N` newtons; saturation flags are 0/1. Values are rounded (0.1 mm, 1 µrad, …; see
 //! `DECIMALS`), and by default only every fifth communication point (0.1 s) is written. Positions are NED (z = depth); the path errors follow
-//! `model::trajectory::PathErrors` (along-track > 0: behind the reference; cross-track > 0: to
+//! `control::trajectory::PathErrors` (along-track > 0: behind the reference; cross-track > 0: to
 //! starboard; vertical > 0: below the path). The errors are those of the true state
 //! (`crate::use_true_errors`), not the noisy ones the controller saw.
 
@@ -11,7 +11,7 @@ use std::fmt::Write as _;
 use std::io::Write as _;
 use std::path::Path;
 
-use model::mission::{MissionLog, Sample};
+use control::mission::{MissionLog, Sample};
 
 /// The header line (without the newline).
 pub const HEADER: &str = "time_s,x_m,y_m,z_m,phi_rad,theta_rad,psi_rad,u_mps,v_mps,w_mps,\

@@ -2,8 +2,8 @@
 
 use std::path::{Path, PathBuf};
 
-use model::control::{Controller, ControllerParams, ErrorPattern, Law};
-use model::mission::MissionConfig;
+use control::mission::MissionConfig;
+use control::{Controller, ControllerParams, ErrorPattern, Law};
 use model::physics::{ADAPTIVE_COEFFICIENTS, N_ADAPTIVE};
 use model::{Vehicle, VehicleParams};
 use plotters::prelude::*;
@@ -63,7 +63,7 @@ pub fn trace(
         times: Vec::new(),
         estimates: Vec::new(),
         prior: c.estimator().prior,
-        truth: model::adaptive::coefficients(&truth),
+        truth: control::adaptive::coefficients(&truth),
     };
     for k in 0..=n {
         let t = k as f64 * config.step;

@@ -9,12 +9,12 @@
 
 use std::path::{Path, PathBuf};
 
-use model::control::{Command, ControllerParams, Diagnostics};
-use model::guidance::wrap_to_pi;
-use model::mission::{MissionConfig, MissionLog, Sample};
+use control::guidance::wrap_to_pi;
+use control::mission::{MissionConfig, MissionLog, Sample};
+use control::trajectory::PathErrors;
+use control::{Command, ControllerParams, Diagnostics};
 use model::physics::STATE_NAMES;
 use model::sensors::SensorConfig;
-use model::trajectory::PathErrors;
 use runner::{connect_system, Master, Trajectory, Unit};
 
 use crate::{trajectory, Case};

@@ -18,12 +18,12 @@
 //! # Engines
 //! The closed loop is run by an [`Engine`]: anything that turns a [`Case`] into a
 //! [`MissionLog`]. Any `Fn(&Case) -> Result<MissionLog, String> + Sync` is an engine, so the
-//! default [`rust_engine`] (the pure-Rust `model::mission::run`) can be replaced by an FMU
+//! default [`rust_engine`] (the pure-Rust `control::mission::run`) can be replaced by an FMU
 //! co-simulation with a closure:
 //!
 //! ```no_run
 //! use experiments::{run_experiments, Case, Options};
-//! use model::mission::MissionLog;
+//! use control::mission::MissionLog;
 //!
 //! let fmu_engine = |case: &Case| -> Result<MissionLog, String> {
 //!     // Instantiate the plant and controller FMUs for `case` and co-simulate here.
@@ -46,9 +46,9 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
 
-use model::control::{Controller, ControllerParams, ErrorPattern, Law};
-use model::mission::{metrics, Metrics, MissionConfig, MissionLog, SensorNoise};
-use model::trajectory::Trajectory;
+use control::mission::{metrics, Metrics, MissionConfig, MissionLog, SensorNoise};
+use control::trajectory::Trajectory;
+use control::{Controller, ControllerParams, ErrorPattern, Law};
 use model::{Vehicle, VehicleParams};
 
 /// Every law, in table order ([`Law::ALL`]).
@@ -116,10 +116,10 @@ pub type BoxedEngine = Box<dyn Engine>;
 
 /// The trajectory every case flies: the default mission, continuing straight past its end.
 pub fn trajectory() -> Trajectory {
-    model::mission::default_trajectory()
+    control::mission::default_trajectory()
 }
 
-/// The default engine: the pure-Rust closed loop [`model::mission::run`] with the REMUS 100
+/// The default engine: the pure-Rust closed loop [`control::mission::run`] with the REMUS 100
 /// plant, on [`trajectory`], with the scheme of [`MissionConfig::for_trajectory`].
 pub fn rust_engine(case: &Case) -> Result<MissionLog, String> {
     let traj = trajectory();
@@ -134,7 +134,7 @@ pub fn rust_engine(case: &Case) -> Result<MissionLog, String> {
     };
     let mut controller = Controller::new(params, &VehicleParams::remus100(), traj)
         .map_err(|e| format!("controller: {e}"))?;
-    Ok(model::mission::run(
+    Ok(control::mission::run(
         &Vehicle::remus100(),
         &mut controller,
         &config,
@@ -450,7 +450,7 @@ pub fn run_cases(engine: &dyn Engine, cases: &[Case]) -> Vec<Result<MissionLog, 
 
 /// Replaces the errors in the log's diagnostics by those of the **true** state.
 ///
-pub use model::mission::use_true_errors;
+pub use control::mission::use_true_errors;
 
 /// Runs every scenario with every law; the logs' errors are those of the true state (see
 /// [`use_true_errors`], applied to the cases with sensor noise: without noise the reported

@@ -4,9 +4,9 @@ use std::error::Error;
 use std::ops::Range;
 use std::path::{Path, PathBuf};
 
-use model::control::Law;
-use model::mission::{MissionLog, Sample};
-use model::trajectory::Trajectory;
+use control::mission::{MissionLog, Sample};
+use control::trajectory::Trajectory;
+use control::Law;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::FontStyle;
@@ -773,7 +773,7 @@ pub fn plot_scenario(
     }
     let title = &result.scenario.title;
     let end = end_time(&logs);
-    let limits = model::control::ActuatorLimits::default();
+    let limits = control::ActuatorLimits::default();
     let max_fin = limits.max_fin.to_degrees();
     let keys = law_keys(&logs);
     let mut files = Vec::new();

@@ -7,9 +7,9 @@
 
 use std::path::PathBuf;
 
+use control::mission::metrics;
 use experiments::fmu_engine::FmuEngine;
 use experiments::{rust_engine, scenarios, use_true_errors, LAWS, METRICS_FROM, QUICK_DURATION};
-use model::mission::metrics;
 
 fn fmu_dir() -> PathBuf {
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
@@ -39,7 +39,7 @@ fn e4_through_three_fmus_has_the_pure_rust_metrics_to_the_last_bit() {
             metrics(&fmu.samples, METRICS_FROM),
             metrics(&rust.samples, METRICS_FROM),
         );
-        let errors = |m: &model::mission::Metrics| {
+        let errors = |m: &control::mission::Metrics| {
             [
                 m.along,
                 m.cross,
@@ -47,11 +47,11 @@ fn e4_through_three_fmus_has_the_pure_rust_metrics_to_the_last_bit() {
                 m.position,
                 m.pitch,
                 m.yaw,
-                model::mission::Stat {
+                control::mission::Stat {
                     rms: m.thrust_rms,
                     max: m.stern_plane_rms,
                 },
-                model::mission::Stat {
+                control::mission::Stat {
                     rms: m.rudder_rms,
                     max: 0.0,
                 },

@@ -2,8 +2,8 @@
 
 use std::path::{Path, PathBuf};
 
+use control::Law;
 use experiments::{run_experiments, rust_engine, Options, QUICK_DURATION};
-use model::control::Law;
 
 fn out_dir() -> PathBuf {
     let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("experiments-quick");

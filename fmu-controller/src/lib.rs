@@ -1,5 +1,5 @@
 //! The controller as an FMI 2.0 co-simulation unit, `auv_controller`: a model adapter and its
-//! variable table over [`fmi_glue`]. All control is in [`model::control`].
+//! variable table over [`fmi_glue`]. All control is in the `control` crate.
 //!
 //! | value references | variables |
 //! |---|---|
@@ -17,15 +17,15 @@
 //! plant first gets the command without delay; `doStep` then advances the controller's
 //! internal states (γ filter, integrals, guidance filter) with those inputs held.
 
+use control::trajectory::{EndOfPath, Trajectory, Waypoints, DEFAULT_WAYPOINTS};
+use control::{Command, Controller, ControllerParams, Diagnostics, ErrorPattern, Law};
 use fmi_glue::state_bytes::{StateReader, StateWriter};
 use fmi_glue::{
     no_such_variable, BaseUnit, Capabilities, CoSimModel, DefaultExperiment, Logger, ModelError,
     ModelInfo, StepOutcome, Unit, VarKind, Variable,
 };
-use model::control::{Command, Controller, ControllerParams, Diagnostics, ErrorPattern, Law};
 use model::physics::{State, ADAPTIVE_COEFFICIENTS, ADAPTIVE_ESTIMATES, ADAPTIVE_TIES};
 use model::physics::{STATE_NAMES, STATE_UNITS};
-use model::trajectory::{EndOfPath, Trajectory, Waypoints, DEFAULT_WAYPOINTS};
 use model::vehicle::REMUS100_VALUES;
 use model::{VehicleParams, N_PARAMETERS, PARAMETERS};
 
@@ -43,7 +43,7 @@ pub mod vr {
 }
 
 /// Everything a master can set before initialization, typed: the controller's parameters as
-/// [`model::control`] takes them, the speed profile, the waypoints and the vehicle model.
+/// `control` takes them, the speed profile, the waypoints and the vehicle model.
 #[derive(Clone, Debug, PartialEq)]
 struct Settings {
     params: ControllerParams,

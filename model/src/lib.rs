@@ -1,4 +1,5 @@
-//! The 6-DOF underwater vehicle, its controllers, trajectory and guidance.
+//! The 6-DOF underwater vehicle: equations, generated code, parameters, sensors. Its controllers,
+//! trajectory, guidance and missions are the `control` crate, which depends on this one.
 //!
 //! # Frames and state
 //! NED earth frame; body frame x forward, y starboard, z down, origin at the centre of buoyancy.
@@ -35,17 +36,17 @@
 //! - `B(ν) u_in = [thrust, Y_uudr u² δr, Z_uuds u² δs, (K_prop / X_prop) thrust, M_uuds u² δs,
 //!   N_uudr u² δr]`, with `u` the relative surge speed.
 
-pub mod adaptive;
-pub mod control;
-pub mod guidance;
-pub mod mission;
 pub mod open_loop;
 pub mod physics;
 #[doc(hidden)]
 pub mod reference;
 pub mod sensors;
-pub mod trajectory;
 pub mod vehicle;
+
+/// The shipped default mission (`presets/waypoints.txt`: one waypoint per line, `#` comments),
+/// the text behind `control::trajectory::DEFAULT_MISSION`. It lives beside the vehicle preset
+/// because the build script also turns it into the FMU parameter's one-line form.
+pub const DEFAULT_MISSION_FILE: &str = include_str!("../presets/waypoints.txt");
 
 pub use physics::{Current, EarthFixed, Input, Linearization, PhysicsError, State, Vehicle};
 pub use vehicle::{ParamError, VehicleParams, N_PARAMETERS, PARAMETERS};

@@ -384,8 +384,11 @@ fn finite_result(what: &'static str, values: &[f64]) -> Result<(), PhysicsError>
     }
 }
 
-/// Checks a state given as `(η, ν)` halves, naming entries by their state index.
-pub(crate) fn check_pose_velocity(eta: &[f64; 6], nu: &[f64; 6]) -> Result<(), PhysicsError> {
+/// Checks a state given as `(η, ν)` halves, naming entries by their state index (public for the
+/// `control` crate, which checks a measured state once and then calls the `*_unchecked`
+/// entry points below on its hot path).
+#[doc(hidden)]
+pub fn check_pose_velocity(eta: &[f64; 6], nu: &[f64; 6]) -> Result<(), PhysicsError> {
     check_finite("state", eta)?;
     check_finite("state", nu).map_err(|e| match e {
         PhysicsError::NotFinite {
@@ -585,7 +588,8 @@ impl Vehicle {
 
     /// [`Vehicle::actuated_terms`] for arguments the caller checked, from the pose's
     /// [`euler_trig`] (the results are checked).
-    pub(crate) fn actuated_terms_unchecked(
+    #[doc(hidden)]
+    pub fn actuated_terms_unchecked(
         &self,
         trig: &[f64; 6],
         nu: &[f64; 6],
@@ -645,7 +649,8 @@ impl Vehicle {
 
     /// [`Vehicle::actuated_input_matrix`] for arguments the caller checked, from the pose's
     /// [`euler_trig`].
-    pub(crate) fn actuated_input_matrix_unchecked(
+    #[doc(hidden)]
+    pub fn actuated_input_matrix_unchecked(
         &self,
         trig: &[f64; 6],
         tangent: &[f64; 3],
@@ -683,7 +688,8 @@ impl Vehicle {
 
     /// [`Vehicle::adaptive_regressor_actuated`] for arguments the caller checked, from the pose's
     /// [`euler_trig`] (the results are checked).
-    pub(crate) fn adaptive_regressor_actuated_unchecked(
+    #[doc(hidden)]
+    pub fn adaptive_regressor_actuated_unchecked(
         &self,
         trig: &[f64; 6],
         nu: &[f64; 6],
@@ -863,7 +869,8 @@ pub fn euler_trig(eta: &[f64; 6]) -> [f64; 6] {
 }
 
 /// [`kinematics`] from the pose's [`euler_trig`], for a state the caller checked.
-pub(crate) fn kinematics_trig(trig: &[f64; 6], nu: &[f64; 6]) -> [f64; 6] {
+#[doc(hidden)]
+pub fn kinematics_trig(trig: &[f64; 6], nu: &[f64; 6]) -> [f64; 6] {
     let mut out = [0.0; 6];
     gen::kinematics_trig(trig, nu, &mut out);
     out

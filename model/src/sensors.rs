@@ -1,5 +1,5 @@
 //! The navigation sensors between the vehicle and the controller: what the controller measures
-//! of the 12 states. One model, used by the pure-Rust mission loop ([`crate::mission::run`]) and
+//! of the 12 states. One model, used by the pure-Rust mission loop (`control::mission::run`) and
 //! by the `auv_sensors` co-simulation unit, so both draw the same numbers for the same seed.
 //!
 //! # Per channel (one channel per state, in [`crate::physics::STATE_NAMES`] order)

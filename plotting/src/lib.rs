@@ -10,7 +10,7 @@
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
-use model::control::Law;
+use control::Law;
 use plotters::style::{register_font, FontStyle, RGBColor};
 
 /// The font family every plot uses.

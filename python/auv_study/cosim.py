@@ -72,7 +72,7 @@ def _unzipped(src):
 
 def laws_of(model_description):
     """The controller's laws, ``{short name: number}``, read from the ``law`` parameter's
-    description (``"control law: 1 = AC: ... 2 = PID: ..."``, written from ``model::control::Law``),
+    description (``"control law: 1 = AC: ... 2 = PID: ..."``, written from ``control::Law``),
     so the FMU is the only list of laws."""
     law = next((v for v in model_description.modelVariables if v.name == "law"), None)
     if law is None or not law.description:

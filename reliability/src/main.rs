@@ -338,14 +338,14 @@ fn run_report(args: &[String]) -> Result<(), String> {
     ));
     md.push_str("## Summary\n\n| what | result |\n|---|---|\n");
     md.push_str(&format!(
-        "| misuse cases (both units) | {cases_ok} of {} as the standard requires, each with the problem named in the log |\n",
+        "| misuse cases (plant, controller, sensors) | {cases_ok} of {} as the standard requires, each with the problem named in the log |\n",
         m.cases.len()
     ));
     md.push_str(&format!(
         "| state matrix: functions in states where FMI 2.0 forbids them, NULL and freed handles | {cells_ok} of {cells} cells fmi2Error with the reason logged (nothing logged for NULL/freed handles) |\n"
     ));
     md.push_str(&format!(
-        "| FMI 3 misuse cases (both units) | {cases3_ok} of {} as the standard requires, each with the problem named in the log; FMI 3 bystander {} steps, {} error messages, {} an undisturbed run bit for bit |\n",
+        "| FMI 3 misuse cases (plant and controller) | {cases3_ok} of {} as the standard requires, each with the problem named in the log; FMI 3 bystander {} steps, {} error messages, {} an undisturbed run bit for bit |\n",
         mc3.cases.len(),
         mc3.bystander_steps,
         mc3.bystander_errors.len(),

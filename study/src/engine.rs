@@ -7,9 +7,9 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Mutex;
 use std::time::{Duration, Instant};
 
+use control::mission::{default_trajectory, MissionConfig};
+use control::{Controller, ControllerParams, ErrorPattern};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use model::control::{Controller, ControllerParams, ErrorPattern};
-use model::mission::{default_trajectory, MissionConfig};
 use model::physics::STATE_NAMES;
 use model::sensors::SensorConfig;
 use model::{Vehicle, VehicleParams, PARAMETERS};
@@ -25,7 +25,7 @@ pub enum EngineKind {
     /// The packaged FMUs in the Rust FMI master: plant → controller, and plant → sensors →
     /// controller (the sensor unit `auv_sensors`) for rows with sensor noise.
     Fmu,
-    /// The pure-Rust closed loop [`model::mission::run`].
+    /// The pure-Rust closed loop [`control::mission::run`].
     Rust,
 }
 
@@ -304,7 +304,7 @@ pub fn run_fmu(run: &Run, fmus: &Fmus, trace: bool) -> Result<Outcome, String> {
 }
 
 /// One run in the pure-Rust closed loop (noisy runs' metrics use the errors of the TRUE state,
-/// [`model::mission::use_true_errors`]).
+/// [`control::mission::use_true_errors`]).
 pub fn run_rust(run: &Run, trace: bool) -> Result<Outcome, String> {
     let plant = Vehicle::new(run.plant_params()?).map_err(|e| format!("run {}: {e}", run.run))?;
     let traj = default_trajectory();
@@ -323,10 +323,10 @@ pub fn run_rust(run: &Run, trace: bool) -> Result<Outcome, String> {
     };
     let mut controller = Controller::new(params, &VehicleParams::remus100(), traj)
         .map_err(|e| format!("run {}: controller: {e}", run.run))?;
-    let mut log = model::mission::run(&plant, &mut controller, &config);
+    let mut log = control::mission::run(&plant, &mut controller, &config);
     if config.noise.is_some() {
         // The metrics are about where the vehicle really is, not where it measured itself.
-        model::mission::use_true_errors(&mut log, &default_trajectory());
+        control::mission::use_true_errors(&mut log, &default_trajectory());
     }
     let mut acc = Accumulator::new(run.metrics_from, max_fin());
     let mut tr = trace.then(Trace::default);

@@ -5,7 +5,7 @@ use std::error::Error;
 use std::ops::Range;
 use std::path::Path;
 
-use model::control::Law;
+use control::Law;
 use plotters::prelude::*;
 use plotting::{init_fonts, law_color};
 

@@ -49,7 +49,7 @@ pub fn write(
         ));
         // The worst runs, flown again for their trajectories.
         let groups = summary::by_law(plan, rows);
-        let picks: Vec<(model::control::Law, &MetricsRow)> = plan
+        let picks: Vec<(control::Law, &MetricsRow)> = plan
             .laws
             .iter()
             .zip(&groups)

@@ -20,8 +20,8 @@
 use std::fmt::Write as _;
 use std::path::Path;
 
-use model::control::Law;
-use model::mission::{default_trajectory, MissionConfig, SensorNoise};
+use control::mission::{default_trajectory, MissionConfig, SensorNoise};
+use control::Law;
 use model::physics::STATE_NAMES;
 use model::vehicle::REMUS100_VALUES;
 use model::{VehicleParams, N_PARAMETERS, PARAMETERS};

@@ -7,7 +7,7 @@ use std::collections::HashMap;
 use std::fmt;
 use std::path::Path;
 
-use model::control::Law;
+use control::Law;
 use model::vehicle::REMUS100_VALUES;
 use model::PARAMETERS;
 use serde::Deserialize;
@@ -50,7 +50,7 @@ pub struct Study {
 }
 
 /// `[controller_model]`: the relative error ε of the hydrodynamic coefficients of the
-/// controllers' model (`model::control::perturbed_model`), and its pattern: `"uniform"` (all
+/// controllers' model (`control::perturbed_model`), and its pattern: `"uniform"` (all
 /// `× (1 + ε)`) or a seed `n ≥ 1` (each `× (1 ± ε)`, signs from the seed).
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]

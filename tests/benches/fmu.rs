@@ -3,10 +3,10 @@
 
 use std::hint::black_box;
 
+use control::mission::{default_trajectory, run, MissionConfig};
+use control::{Controller, ControllerParams};
 use criterion::{criterion_group, criterion_main, BatchSize, Criterion};
 use integration_tests::packaged_fmu;
-use model::control::{Controller, ControllerParams};
-use model::mission::{default_trajectory, run, MissionConfig};
 use model::sensors::{SensorConfig, Sensors, E4_NOISE};
 use model::{Vehicle, VehicleParams};
 use runner::{connect_by_name, connect_system, Master, Unit};

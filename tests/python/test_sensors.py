@@ -1,6 +1,6 @@
 """The sensor unit auv_sensors in fmpy: it validates (FMI 2 and 3), and a master loop of three
 units (plant -> sensors -> controller, wired by name with the measured_ rule) flies the mission;
-ideal sensors change nothing, E4's noise is model::mission's Gaussian sequence, FMU state
+ideal sensors change nothing, E4's noise is model::sensors' Gaussian sequence, FMU state
 restores the random state."""
 import math
 

@@ -1,9 +1,9 @@
 //! The packaged FMUs in the project's Rust master (fmi-rs): the closed loop reproduces the
 //! pure-Rust mission, instances are independent, and life cycles repeat cleanly.
 
+use control::mission::{default_trajectory, run, MissionConfig};
+use control::{Controller, ControllerParams, Law};
 use integration_tests::packaged_fmu;
-use model::control::{Controller, ControllerParams, Law};
-use model::mission::{default_trajectory, run, MissionConfig};
 use model::physics::STATE_NAMES;
 use model::{Vehicle, VehicleParams};
 use runner::{connect_by_name, Master, Trajectory, Unit};
@@ -29,7 +29,7 @@ fn fmu_mission(law: i32, stop: f64) -> Trajectory {
     rec
 }
 
-fn rust_mission(law: Law, stop: f64) -> model::mission::MissionLog {
+fn rust_mission(law: Law, stop: f64) -> control::mission::MissionLog {
     let traj = default_trajectory();
     let mut cfg = MissionConfig::for_trajectory(&traj);
     cfg.duration = stop;

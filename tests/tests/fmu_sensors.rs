@@ -2,9 +2,9 @@
 //! master: three units wire themselves by name, ideal sensors change nothing (bit for bit), and
 //! noisy sensors give the controller the readings of `model::sensors` for the same seed.
 
+use control::mission::{default_trajectory, run_with_sensors, MissionConfig};
+use control::{Controller, ControllerParams, Law};
 use integration_tests::packaged_fmu;
-use model::control::{Controller, ControllerParams, Law};
-use model::mission::{default_trajectory, run_with_sensors, MissionConfig};
 use model::physics::STATE_NAMES;
 use model::sensors::{SensorConfig, Sensors, E4_NOISE};
 use model::{Vehicle, VehicleParams};

@@ -257,7 +257,7 @@ fn units_export_only_through_the_glue() {
 }
 
 /// Which way dependencies point (ARCHITECTURE.md, "Bird's eye view"): `codegen` knows nothing
-/// of vehicles, `model` nothing of FMI, the glue no physics, no crate links an FMU crate (their
+/// of vehicles, `model` nothing of FMI or control, `control` nothing of FMI, the glue no physics, no crate links an FMU crate (their
 /// exports would clash), the units reach the vehicle only through `model`, and the experiments
 /// and the studies share their figures through `plotting`.
 #[test]
@@ -266,7 +266,14 @@ fn dependencies_point_one_way() {
     let units = fmu_crates(&files);
     let mut forbidden: Vec<(String, Vec<String>)> = vec![
         ("codegen".into(), vec!["model".into(), "fmi-glue".into()]),
-        ("model".into(), vec!["fmi-glue".into(), "runner".into()]),
+        (
+            "model".into(),
+            vec!["fmi-glue".into(), "runner".into(), "control".into()],
+        ),
+        (
+            "control".into(),
+            vec!["fmi-glue".into(), "runner".into(), "codegen".into()],
+        ),
         ("fmi-glue".into(), vec!["model".into(), "codegen".into()]),
         ("runner".into(), vec!["model".into(), "fmi-glue".into()]),
         // The two front ends share figures through `plotting`, not through each other.
