@@ -1017,3 +1017,60 @@ pub fn implicit_time_vr(vars: &[Variable]) -> Option<ValueReference> {
             .map(|m| m.saturating_add(1))
     }
 }
+
+/// A unit's typed table: from `static ROWS: [Row; N]` (each row a struct with a `variable:
+/// Variable` field and whatever says where its value lives), defines `pub static VARIABLES`
+/// (the variable table the XML, the docs and the glue's checks read), a dense value-reference
+/// index and `fn row(vr) -> Option<&'static Row>`, so a unit's get/set/serialisation dispatch on
+/// its rows without counting.
+///
+/// ```ignore
+/// static ROWS: [Row; N_VARIABLES] = rows();
+/// fmi_glue::variable_rows!(Row, ROWS, N_VARIABLES);
+/// ```
+#[macro_export]
+macro_rules! variable_rows {
+    ($row:ty, $rows:ident, $n:expr) => {
+        /// The variable table: the single source of value references, the XML and the docs.
+        pub static VARIABLES: [$crate::Variable; $n] = {
+            let mut v = [$crate::Variable::real_input("", 0, 0.0); $n];
+            let mut k = 0;
+            while k < $n {
+                v[k] = $rows[k].variable;
+                k += 1;
+            }
+            v
+        };
+
+        /// The largest value reference of the table.
+        const MAX_VR: usize = {
+            let mut m = 0;
+            let mut k = 0;
+            while k < $n {
+                let r = $rows[k].variable.value_reference as usize;
+                if r > m {
+                    m = r;
+                }
+                k += 1;
+            }
+            m
+        };
+
+        /// Value reference → position in the rows (`u16::MAX`: none).
+        static ROW_OF_VR: [u16; MAX_VR + 1] = {
+            let mut a = [u16::MAX; MAX_VR + 1];
+            let mut k = 0;
+            while k < $n {
+                a[$rows[k].variable.value_reference as usize] = k as u16;
+                k += 1;
+            }
+            a
+        };
+
+        /// The row of value reference `r`.
+        fn row(r: u32) -> Option<&'static $row> {
+            let k = *ROW_OF_VR.get(r as usize)?;
+            $rows.get(k as usize)
+        }
+    };
+}

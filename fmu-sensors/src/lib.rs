@@ -271,44 +271,7 @@ const fn rows() -> [Row; N_VARIABLES] {
 
 static ROWS: [Row; N_VARIABLES] = rows();
 
-/// The variable table: the single source of value references, the XML and the docs.
-pub static VARIABLES: [Variable; N_VARIABLES] = {
-    let mut v = [Variable::real_input("", 0, 0.0); N_VARIABLES];
-    let mut k = 0;
-    while k < N_VARIABLES {
-        v[k] = ROWS[k].variable;
-        k += 1;
-    }
-    v
-};
-
-const MAX_VR: usize = {
-    let mut m = 0;
-    let mut k = 0;
-    while k < N_VARIABLES {
-        let r = ROWS[k].variable.value_reference as usize;
-        if r > m {
-            m = r;
-        }
-        k += 1;
-    }
-    m
-};
-
-static ROW_OF_VR: [u16; MAX_VR + 1] = {
-    let mut a = [u16::MAX; MAX_VR + 1];
-    let mut k = 0;
-    while k < N_VARIABLES {
-        a[ROWS[k].variable.value_reference as usize] = k as u16;
-        k += 1;
-    }
-    a
-};
-
-fn row(r: u32) -> Option<&'static Row> {
-    let k = *ROW_OF_VR.get(r as usize)?;
-    ROWS.get(k as usize)
-}
+fmi_glue::variable_rows!(Row, ROWS, N_VARIABLES);
 
 /// One sensor-unit instance.
 #[derive(Clone, Debug)]
