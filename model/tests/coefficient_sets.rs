@@ -4,6 +4,7 @@
 use model::vehicle::{
     parameter_index, COEFFICIENT_SETS, HYDRODYNAMIC_COEFFICIENTS, TIED_COEFFICIENTS,
 };
+use model::PARAMETERS;
 
 fn set(name: &str) -> &'static [&'static str] {
     COEFFICIENT_SETS
@@ -45,5 +46,22 @@ fn tied_pairs_are_added_masses() {
             set("added_mass").contains(a) && set("added_mass").contains(b),
             "{a}, {b}"
         );
+    }
+}
+
+/// A coefficient added to the table in SNAME notation (`X_…` … `N_…`) must join a group, or
+/// the studies, the model-error patterns and law 4 would silently leave it out. The propeller's
+/// `X_prop` and `K_prop` are measured, not hydrodynamic.
+#[test]
+fn every_sname_coefficient_is_in_a_group() {
+    for p in PARAMETERS.iter() {
+        let sname = matches!(p.name.split_once('_'), Some((f, _)) if ["X", "Y", "Z", "K", "M", "N"].contains(&f));
+        if sname && !["X_prop", "K_prop"].contains(&p.name) {
+            assert!(
+                HYDRODYNAMIC_COEFFICIENTS.contains(&p.name),
+                "{} is in no coefficient group (model/src/vehicle/mod.rs)",
+                p.name
+            );
+        }
     }
 }
