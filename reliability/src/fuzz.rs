@@ -255,6 +255,22 @@ impl Draws<'_> {
         s
     }
 
+    /// Half the time, overwrite a few bytes of a serialized FMU state (and sometimes cut it
+    /// short); whether it did.
+    pub(crate) fn maybe_mutate(&mut self, b: &mut Vec<u8>) -> bool {
+        let mutated = self.rng.gen_bool(0.5) && !b.is_empty();
+        if mutated {
+            for _ in 0..self.rng.gen_range(1..4) {
+                let k = self.rng.gen_range(0..b.len());
+                b[k] = self.rng.gen();
+            }
+            if self.rng.gen_bool(0.3) {
+                b.truncate(self.rng.gen_range(0..b.len()));
+            }
+        }
+        mutated
+    }
+
     pub(crate) fn check(&mut self, what: &str, ok: bool, detail: impl FnOnce() -> String) {
         if !ok {
             let text = format!(
@@ -614,16 +630,7 @@ impl Fuzzer<'_> {
                     (slot.bytes.clone(), self.d.rng.gen_bool(0.6))
                 {
                     let mut b = bytes;
-                    let mutated = self.d.rng.gen_bool(0.5) && !b.is_empty();
-                    if mutated {
-                        for _ in 0..self.d.rng.gen_range(1..4) {
-                            let k = self.d.rng.gen_range(0..b.len());
-                            b[k] = self.d.rng.gen();
-                        }
-                        if self.d.rng.gen_bool(0.3) {
-                            b.truncate(self.d.rng.gen_range(0..b.len()));
-                        }
-                    }
+                    let mutated = self.d.maybe_mutate(&mut b);
                     let (s, st) = slot.inst.deserialize(&b);
                     if s == OK {
                         let track = if mutated { Track::Unknown } else { track };
