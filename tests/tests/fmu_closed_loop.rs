@@ -47,6 +47,7 @@ fn fmu_closed_loop_equals_the_pure_rust_mission() {
         (Law::DynamicStateFeedback, 1),
         (Law::Pid, 2),
         (Law::Extended, 3),
+        (Law::Adaptive, 4),
     ] {
         let stop = 200.0;
         let fmu = fmu_mission(index, stop);
@@ -65,7 +66,8 @@ fn fmu_closed_loop_equals_the_pure_rust_mission() {
             worst = worst.max((thrust[k] - s.command.thrust).abs());
         }
         println!("law {index}: max |FMU - pure Rust| over states and thrust = {worst:e}");
-        assert!(worst < 1e-9, "law {index}: {worst}");
+        // The same arithmetic in the same order, on the controller unit's clock: bit for bit.
+        assert_eq!(worst, 0.0, "law {index}");
     }
 }
 
