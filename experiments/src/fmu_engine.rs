@@ -12,7 +12,7 @@ use std::path::{Path, PathBuf};
 use control::guidance::wrap_to_pi;
 use control::mission::{MissionConfig, MissionLog, Sample};
 use control::trajectory::PathErrors;
-use control::{Command, ControllerParams, Diagnostics};
+use control::{Command, Diagnostics};
 use model::physics::STATE_NAMES;
 use model::sensors::SensorConfig;
 use runner::{connect_system, Master, Trajectory, Unit};
@@ -133,8 +133,11 @@ fn samples(rec: &Trajectory) -> Result<Vec<Sample>, String> {
         c("cross_track_error")?,
         c("vertical_error")?,
     );
-    let limits = ControllerParams::default().limits;
-    let at_limit = |v: f64, lo: f64, hi: f64| v <= lo + 1e-12 || v >= hi - 1e-12;
+    let saturated = [
+        c("saturated_thrust")?,
+        c("saturated_stern_plane")?,
+        c("saturated_rudder")?,
+    ];
     Ok((0..rec.time.len())
         .map(|k| {
             let state: [f64; 12] = std::array::from_fn(|i| states[i][k]);
@@ -155,11 +158,8 @@ fn samples(rec: &Trajectory) -> Result<Vec<Sample>, String> {
                 },
                 pitch_error: theta_ref[k] - state[4],
                 yaw_error: wrap_to_pi(psi_ref[k] - state[5]),
-                saturated: [
-                    at_limit(command.thrust, limits.min_thrust, limits.max_thrust),
-                    at_limit(command.stern_plane, -limits.max_fin, limits.max_fin),
-                    at_limit(command.rudder, -limits.max_fin, limits.max_fin),
-                ],
+                // The controller's own flags (Boolean outputs, recorded as 0 / 1).
+                saturated: std::array::from_fn(|i| saturated[i][k] != 0.0),
                 gamma: [0.0; 3], // not an FMU output
             };
             Sample {

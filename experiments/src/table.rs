@@ -642,11 +642,8 @@ pub fn results_markdown(
          the packaged FMUs in the Rust FMI master: plant → controller, and for E4 (sensor \
          noise) plant → sensors → controller with the sensor unit `auv_sensors`, whose noise \
          model and seed are the pure-Rust loop's: both loops give the same states, commands \
-         and errors bit for bit (tested). The *fin sat* and *thrust sat* fractions of the FMU \
-         runs are read from the commands at their limits (the controller unit does not output \
-         its saturation flags); under sensor noise the fin rate limit often holds a command \
-         beyond the range limit short of it, which the pure-Rust loop counts and the FMU runs \
-         do not. All metrics are taken after the {METRICS_FROM:.0} s \
+         and errors bit for bit (tested), the saturation fractions included (the controller \
+         unit outputs its saturation flags, `saturated_*`). All metrics are taken after the {METRICS_FROM:.0} s \
          acceleration ramp. Errors are in the path frame at the reference point (along-track, \
          cross-track, vertical); 3D = the norm of the three. Lower is better in every column, \
          effort included; the best law per column is in **bold** (no mark when all laws show \

@@ -1,9 +1,6 @@
 //! E4 (sensor noise) through the packaged FMUs, plant → sensors → controller, against the
-//! pure-Rust loop with the same seed: the same metrics to the last bit, for every law, but for
-//! the saturation fractions. Those the FMU engine reconstructs from the commands (the controller
-//! unit does not output its saturation flags), and under noise the fin rate limit often keeps a
-//! command that is beyond the range limit off the limit, which the controller counts and the
-//! reconstruction cannot see.
+//! pure-Rust loop with the same seed: the same metrics to the last bit, for every law, the
+//! saturation fractions included (the controller unit outputs its saturation flags).
 
 use std::path::PathBuf;
 
@@ -59,9 +56,9 @@ fn e4_through_three_fmus_has_the_pure_rust_metrics_to_the_last_bit() {
             .map(|s| (s.rms.to_bits(), s.max.to_bits()))
         };
         assert_eq!(errors(&a), errors(&b), "{}", law.short_name());
-        // Range saturation seen in the commands is counted by both.
-        assert!(a.fin_saturation <= b.fin_saturation);
-        assert!(a.thrust_saturation <= b.thrust_saturation);
+        // The controller's own saturation flags, through its Boolean outputs.
+        assert_eq!(a.fin_saturation.to_bits(), b.fin_saturation.to_bits());
+        assert_eq!(a.thrust_saturation.to_bits(), b.thrust_saturation.to_bits());
         // The noise reached the controller: its commands differ from the noise-free run's.
         let clean = rust_engine(&experiments::Case {
             noise: None,

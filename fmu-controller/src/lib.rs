@@ -33,6 +33,7 @@ use model::{VehicleParams, N_PARAMETERS, PARAMETERS};
 pub mod vr {
     pub const INPUTS: u32 = 1;
     pub const OUTPUTS: u32 = 21;
+    pub const SATURATED: u32 = 33;
     pub const LAW: u32 = 40;
     pub const REALS: u32 = 41;
     pub const WAYPOINTS: u32 = 61;
@@ -427,9 +428,27 @@ const OUTPUTS: [OutputRow; 12] = [
     },
 ];
 const N_OUTPUTS: usize = OUTPUTS.len();
+
+/// The Boolean outputs from `vr::SATURATED` on: which actuator command is at its range limit
+/// (`Diagnostics::saturated`, thrust, stern plane, rudder; the fin rate limit is not flagged).
+const SATURATED: [(&str, &str); 3] = [
+    (
+        "saturated_thrust",
+        "thrust command at its range limit (min_thrust or max_thrust)",
+    ),
+    (
+        "saturated_stern_plane",
+        "stern-plane command at its range limit (±max_fin)",
+    ),
+    (
+        "saturated_rudder",
+        "rudder command at its range limit (±max_fin)",
+    ),
+];
 const N_ESTIMATES: usize = ADAPTIVE_ESTIMATES.len();
 const N_VARIABLES: usize = 12
     + N_OUTPUTS
+    + SATURATED.len()
     + 1
     + REAL_PARAMETERS.len()
     + 1
@@ -446,6 +465,8 @@ enum Slot {
     Input(usize),
     /// Output `i` of [`OUTPUTS`], read from the outputs computed once per communication point.
     Output(usize),
+    /// Boolean output `i` of [`SATURATED`], computed with the outputs.
+    Saturated(usize),
     /// A Real parameter in [`Settings`].
     Real(Field),
     /// Vehicle coefficient `model[i]` of [`Settings`], in `model::PARAMETERS` order.
@@ -548,6 +569,16 @@ const fn rows() -> [Row; N_VARIABLES] {
         k += 1;
         i += 1;
     }
+    i = 0;
+    while i < SATURATED.len() {
+        t[k] = Row {
+            variable: Variable::boolean_output(SATURATED[i].0, vr::SATURATED + i as u32, false)
+                .description(SATURATED[i].1),
+            slot: Slot::Saturated(i),
+        };
+        k += 1;
+        i += 1;
+    }
     t[k] = Row {
         variable: Variable::integer_parameter("law", vr::LAW, 1)
             .range(Law::NUMBER_RANGE.0, Law::NUMBER_RANGE.1)
@@ -638,6 +669,8 @@ pub struct ControllerUnit {
     /// The outputs computed from the current inputs at the current time, in [`OUTPUTS`] order
     /// (None: stale). Computed once per communication point, however often they are read.
     outputs: Option<[f64; N_OUTPUTS]>,
+    /// [`SATURATED`] of the same computation (meaningful while `outputs` is Some).
+    saturated: [bool; 3],
 }
 
 fn law_range_message(v: i32) -> String {
@@ -668,7 +701,9 @@ impl ControllerUnit {
                 // Before initialization: the model as set.
                 None => self.settings.model[parameter],
             },
-            Slot::Law | Slot::ModelErrorPattern | Slot::Waypoints => return None,
+            Slot::Saturated(_) | Slot::Law | Slot::ModelErrorPattern | Slot::Waypoints => {
+                return None
+            }
         })
     }
 
@@ -730,7 +765,10 @@ impl ControllerUnit {
 /// Whether a slot holds a value the FMU state must carry (inputs and everything settable;
 /// outputs and estimates are computed or in the controller's own state).
 fn serialized(slot: Slot) -> bool {
-    !matches!(slot, Slot::Output(_) | Slot::Estimate { .. })
+    !matches!(
+        slot,
+        Slot::Output(_) | Slot::Saturated(_) | Slot::Estimate { .. }
+    )
 }
 
 impl CoSimModel for ControllerUnit {
@@ -762,6 +800,7 @@ impl CoSimModel for ControllerUnit {
             time: 0.0,
             controller: None,
             outputs: None,
+            saturated: [false; 3],
         };
         for row in &ROWS {
             let r = row.variable.value_reference;
@@ -787,6 +826,14 @@ impl CoSimModel for ControllerUnit {
     fn set_real(&mut self, r: u32, v: f64) -> Result<(), String> {
         let row = row(r).ok_or_else(|| no_such_variable(r))?;
         self.write_real(row.slot, r, v)
+    }
+
+    fn get_boolean(&self, r: u32) -> Result<bool, String> {
+        match row(r).map(|row| row.slot) {
+            // Before the first computation (a fresh instance): the start value, false.
+            Some(Slot::Saturated(i)) => Ok(self.outputs.is_some() && self.saturated[i]),
+            _ => Err(no_such_variable(r)),
+        }
     }
 
     fn get_integer(&self, r: u32) -> Result<i32, String> {
@@ -848,6 +895,7 @@ impl CoSimModel for ControllerUnit {
         self.outputs = Some(std::array::from_fn(|i| {
             (OUTPUTS[i].value)(&command, &diagnostics)
         }));
+        self.saturated = diagnostics.saturated;
         Ok(())
     }
 
@@ -1005,6 +1053,14 @@ mod tests {
                     checked += 1;
                 }
                 Slot::Input(_) | Slot::Output(_) => assert_eq!(real_start(row), 0.0, "{name}"),
+                Slot::Saturated(i) => {
+                    assert_eq!(
+                        row.variable.kind,
+                        VarKind::Boolean { start: false },
+                        "{name}"
+                    );
+                    assert!(!unit.get_boolean(vr::SATURATED + i as u32).unwrap());
+                }
             }
         }
         assert_eq!(
@@ -1177,5 +1233,33 @@ mod tests {
         let o = u.outputs.unwrap();
         assert_eq!(o[0], c.thrust);
         assert_eq!(o[11], d.errors.vertical);
+    }
+
+    #[test]
+    fn saturation_outputs_are_the_diagnostics() {
+        let log = Logger::silent();
+        let mut u = ControllerUnit::new();
+        u.exit_initialization(&log).unwrap();
+        let flags = |u: &ControllerUnit| -> [bool; 3] {
+            std::array::from_fn(|i| u.get_boolean(vr::SATURATED + i as u32).unwrap())
+        };
+        // On the path at cruise: nothing at a limit. 30 m east of it, heading the wrong way:
+        // the rudder goes to its limit.
+        for (east, heading) in [(0.0, 0.0), (30.0, std::f64::consts::PI)] {
+            u.set_real(vr_of("y"), east).unwrap();
+            u.set_real(vr_of("psi"), heading).unwrap();
+            u.set_real(vr_of("u"), 1.5).unwrap();
+            u.calculate_values(&log).unwrap();
+            let (_, d) = u.build().unwrap().output(0.0, &u.inputs).unwrap();
+            assert_eq!(flags(&u), d.saturated, "east {east}, heading {heading}");
+        }
+        assert!(
+            flags(&u)[2],
+            "the rudder saturates 30 m off the path, heading away"
+        );
+        assert!(
+            u.get_boolean(vr_of("x")).is_err(),
+            "a Real is not a Boolean"
+        );
     }
 }
