@@ -246,11 +246,11 @@ impl Unit {
         self.var(name).vr
     }
 
-    /// Value references of the outputs, in table order.
+    /// Value references of the Real (Float64) outputs, in table order.
     pub fn outputs(&self) -> Vec<u32> {
         self.vars
             .iter()
-            .filter(|v| v.causality == "output")
+            .filter(|v| v.causality == "output" && v.ty == VarType::Real)
             .map(|v| v.vr)
             .collect()
     }
