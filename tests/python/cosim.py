@@ -40,7 +40,7 @@ class Unit:
         return self.fmu.getReal([self.vr[n] for n in names])
 
     def real_outputs(self):
-        return [v.name for v in self.md.modelVariables if v.causality == "output" and v.type == "Real"]
+        return [v.name for v in self.md.modelVariables if v.causality == "output" and v.type in ("Real", "Float64")]
 
     def put(self, names, values):
         self.fmu.setReal([self.vr[n] for n in names], list(values))
@@ -62,7 +62,7 @@ def closed_loop(plant, controller, stop, step=0.02, start=0.0, record=None):
     """Couples by name and runs; returns a list of (t, plant outputs dict, controller outputs dict)."""
     p_out = [n for n in plant.names("output") if n in controller.names("input")]
     c_out = [n for n in controller.names("output") if n in plant.names("input")]
-    c_diag = controller.names("output")
+    c_diag = controller.real_outputs()
     rows = []
     n = int(round((stop - start) / step))
     for k in range(n + 1):
