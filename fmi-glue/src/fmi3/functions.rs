@@ -538,22 +538,16 @@ macro_rules! __fmi3_export_entry {
         $crate::__fmi_export_one!(refuse $c $params $ret
             => F::$v, "Model Exchange is not supported, this FMU implements Co-Simulation only");
     };
-    (@value get $c:ident ($p0:ident : $t0:ty, $p1:ident : $t1:ty, $p2:ident : $t2:ty $(, $p:ident : $t:ty)*) => $type_name:literal) => {
+    (@value $tag:ident $c:ident ($p0:ident : $t0:ty, $p1:ident : $t1:ty, $p2:ident : $t2:ty $(, $p:ident : $t:ty)*) => $type_name:literal) => {
         #[unsafe(no_mangle)]
         pub unsafe extern "C" fn $c($p0: $t0, $p1: $t1, $p2: $t2 $(, $p: $t)*) -> fmi3Status {
             glue::guard_status(|| unsafe {
-                glue::unused_type::<Model>($p0, F::Get(stringify!($c)), $type_name, $p1, $p2)
+                glue::unused_type::<Model>($p0, $crate::__fmi3_export_entry!(@fn $tag $c), $type_name, $p1, $p2)
             })
         }
     };
-    (@value set $c:ident ($p0:ident : $t0:ty, $p1:ident : $t1:ty, $p2:ident : $t2:ty $(, $p:ident : $t:ty)*) => $type_name:literal) => {
-        #[unsafe(no_mangle)]
-        pub unsafe extern "C" fn $c($p0: $t0, $p1: $t1, $p2: $t2 $(, $p: $t)*) -> fmi3Status {
-            glue::guard_status(|| unsafe {
-                glue::unused_type::<Model>($p0, F::Set(stringify!($c)), $type_name, $p1, $p2)
-            })
-        }
-    };
+    (@fn get $c:ident) => { F::Get(stringify!($c)) };
+    (@fn set $c:ident) => { F::Set(stringify!($c)) };
     (@value $tag:ident $c:ident $params:tt => $target:ident) => {
         $crate::__fmi_export_one!(call $c $params fmi3Status => $target);
     };
