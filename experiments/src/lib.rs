@@ -46,10 +46,11 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
 
-use control::mission::{metrics, Metrics, MissionConfig, MissionLog, SensorNoise};
+use control::mission::{metrics, Metrics, MissionLog, SensorNoise};
 use control::trajectory::Trajectory;
-use control::{Controller, ControllerParams, ErrorPattern, Law};
-use model::{Vehicle, VehicleParams};
+use control::{ErrorPattern, Law};
+use model::sensors::SensorConfig;
+pub use scenario::Scenario;
 
 /// Every law, in table order ([`Law::ALL`]).
 pub const LAWS: &[Law] = Law::ALL;
@@ -77,21 +78,13 @@ pub const DEFAULT_CSV_EVERY: usize = 5;
 /// also uses).
 pub const E4_NOISE: SensorNoise = model::sensors::E4_NOISE;
 
-/// One closed-loop mission: a scenario flown with one law.
+/// One closed-loop mission: an experiment flown with one law.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Case {
-    /// The scenario's name (also its output directory).
+    /// The experiment's name (also its output directory).
     pub name: String,
-    pub law: Law,
-    /// Relative error of the hydrodynamic coefficients of the controller's model (0.1 = 10 %).
-    pub model_error: f64,
-    /// How the error is spread over the coefficients.
-    pub model_error_pattern: ErrorPattern,
-    /// Constant ocean current, NED (m/s): the velocity of the water.
-    pub current: [f64; 3],
-    pub noise: Option<SensorNoise>,
-    /// Mission length (s).
-    pub duration: f64,
+    /// What is flown: the mission description every engine takes.
+    pub scenario: Scenario,
 }
 
 /// Runs a [`Case`]: the pluggable closed-loop simulator.
@@ -119,31 +112,15 @@ pub fn trajectory() -> Trajectory {
     control::mission::default_trajectory()
 }
 
-/// The default engine: the pure-Rust closed loop [`control::mission::run`] with the REMUS 100
-/// plant, on [`trajectory`], with the scheme of [`MissionConfig::for_trajectory`].
+/// The default engine: the pure-Rust closed loop ([`Scenario::run_rust`]: the REMUS 100 plant
+/// with the scenario's changes, on [`trajectory`]).
 pub fn rust_engine(case: &Case) -> Result<MissionLog, String> {
-    let traj = trajectory();
-    let mut config = MissionConfig::for_trajectory(&traj).with_current(case.current);
-    config.duration = case.duration;
-    config.noise = case.noise;
-    let params = ControllerParams {
-        law: case.law,
-        model_error: case.model_error,
-        model_error_pattern: case.model_error_pattern,
-        ..Default::default()
-    };
-    let mut controller = Controller::new(params, &VehicleParams::remus100(), traj)
-        .map_err(|e| format!("controller: {e}"))?;
-    Ok(control::mission::run(
-        &Vehicle::remus100(),
-        &mut controller,
-        &config,
-    ))
+    case.scenario.run_rust()
 }
 
-/// A scenario: the settings shared by the three laws' cases.
+/// An experiment of the results table: the settings shared by the laws' cases.
 #[derive(Debug, Clone, PartialEq)]
-pub struct Scenario {
+pub struct Experiment {
     /// Directory name, e.g. `e2_model_error_p10`.
     pub name: String,
     /// Experiment group: `E1` … `E4`.
@@ -156,7 +133,7 @@ pub struct Scenario {
     pub duration: f64,
 }
 
-impl Scenario {
+impl Experiment {
     fn new(name: String, group: &'static str, title: String, duration: f64) -> Self {
         Self {
             name,
@@ -169,23 +146,23 @@ impl Scenario {
         }
     }
 
-    /// This scenario flown with `law`.
+    /// This experiment flown with `law`: the paper's mission with the experiment's model error
+    /// (uniform), current (the vehicle starts drifting with it) and sensor noise.
     pub fn case(&self, law: Law) -> Case {
+        let mut scenario = Scenario::paper().with_law(law).with_current(self.current);
+        scenario.duration = self.duration;
+        scenario.model_error = self.model_error;
+        scenario.sensors = self.noise.map(SensorConfig::from_noise);
         Case {
             name: self.name.clone(),
-            law,
-            model_error: self.model_error,
-            model_error_pattern: ErrorPattern::Uniform,
-            current: self.current,
-            noise: self.noise,
-            duration: self.duration,
+            scenario,
         }
     }
 }
 
 /// All scenarios (E1–E4) with missions of `duration` seconds.
-pub fn scenarios(duration: f64) -> Vec<Scenario> {
-    let mut all = vec![Scenario::new(
+pub fn scenarios(duration: f64) -> Vec<Experiment> {
+    let mut all = vec![Experiment::new(
         "e1_nominal".into(),
         "E1",
         "E1 nominal".into(),
@@ -193,7 +170,7 @@ pub fn scenarios(duration: f64) -> Vec<Scenario> {
     )];
     for pct in [10i32, 20, 50, -10, -20, -50] {
         let sign = if pct > 0 { 'p' } else { 'm' };
-        let mut s = Scenario::new(
+        let mut s = Experiment::new(
             format!("e2_model_error_{sign}{}", pct.abs()),
             "E2",
             format!("E2 model error {pct:+} %"),
@@ -203,7 +180,7 @@ pub fn scenarios(duration: f64) -> Vec<Scenario> {
         all.push(s);
     }
     for (speed, tag) in [(0.2, "0p2"), (0.5, "0p5")] {
-        let mut s = Scenario::new(
+        let mut s = Experiment::new(
             format!("e3_current_east_{tag}"),
             "E3",
             format!("E3 current {speed} m/s from the east"),
@@ -212,7 +189,7 @@ pub fn scenarios(duration: f64) -> Vec<Scenario> {
         s.current = [0.0, -speed, 0.0];
         all.push(s);
     }
-    let mut s = Scenario::new(
+    let mut s = Experiment::new(
         "e4_sensor_noise".into(),
         "E4",
         "E4 sensor noise".into(),
@@ -268,14 +245,13 @@ pub fn e2_mixed_cases(duration: f64, seeds: u64) -> Vec<Case> {
     for level in E2_MIXED_LEVELS {
         for seed in 1..=seeds {
             for &law in LAWS {
+                let mut scenario = Scenario::paper().with_law(law);
+                scenario.duration = duration;
+                scenario.model_error = level;
+                scenario.model_error_pattern = ErrorPattern::MixedSign { seed };
                 cases.push(Case {
                     name: format!("e2_mixed_{:.0}_seed{seed}", 100.0 * level),
-                    law,
-                    model_error: level,
-                    model_error_pattern: ErrorPattern::MixedSign { seed },
-                    current: [0.0; 3],
-                    noise: None,
-                    duration,
+                    scenario,
                 });
             }
         }
@@ -296,17 +272,18 @@ pub fn run_e2_mixed(engine: &dyn Engine, duration: f64, seeds: u64) -> Vec<Mixed
                 Some(metrics(&l.samples, METRICS_FROM).position.rms).filter(|v| v.is_finite())
             }
         });
-        let ErrorPattern::MixedSign { seed } = case.model_error_pattern else {
+        let sc = &case.scenario;
+        let ErrorPattern::MixedSign { seed } = sc.model_error_pattern else {
             unreachable!("mixed cases have mixed patterns")
         };
         match out
             .iter_mut()
-            .find(|m| m.level == case.model_error && m.law == case.law)
+            .find(|m| m.level == sc.model_error && m.law == sc.law)
         {
             Some(m) => m.runs.push((seed, rms)),
             None => out.push(MixedResult {
-                level: case.model_error,
-                law: case.law,
+                level: sc.model_error,
+                law: sc.law,
                 runs: vec![(seed, rms)],
             }),
         }
@@ -334,12 +311,12 @@ impl LawRun {
 
 /// A scenario's runs, one per law, in [`LAWS`] order.
 #[derive(Debug, Clone)]
-pub struct ScenarioResult {
-    pub scenario: Scenario,
+pub struct ExperimentResult {
+    pub experiment: Experiment,
     pub runs: Vec<LawRun>,
 }
 
-impl ScenarioResult {
+impl ExperimentResult {
     /// The run of `law`.
     pub fn run(&self, law: Law) -> Option<&LawRun> {
         self.runs.iter().find(|r| r.law == law)
@@ -382,7 +359,7 @@ impl Default for Options {
 /// What [`run_experiments`] did.
 #[derive(Debug, Clone)]
 pub struct Report {
-    pub results: Vec<ScenarioResult>,
+    pub results: Vec<ExperimentResult>,
     /// The mixed-sign E2 ensembles (empty when no E2 case was selected).
     pub mixed: Vec<MixedResult>,
     /// Law 4's estimates over the E2 ±50 % missions (pure Rust; empty without E2).
@@ -455,7 +432,7 @@ pub use control::mission::use_true_errors;
 /// Runs every scenario with every law; the logs' errors are those of the true state (see
 /// [`use_true_errors`], applied to the cases with sensor noise: without noise the reported
 /// errors are already the true ones).
-pub fn run_scenarios(engine: &dyn Engine, scenarios: &[Scenario]) -> Vec<ScenarioResult> {
+pub fn run_scenarios(engine: &dyn Engine, scenarios: &[Experiment]) -> Vec<ExperimentResult> {
     let cases: Vec<Case> = scenarios
         .iter()
         .flat_map(|s| LAWS.iter().map(|&law| s.case(law)))
@@ -465,15 +442,15 @@ pub fn run_scenarios(engine: &dyn Engine, scenarios: &[Scenario]) -> Vec<Scenari
         .into_iter()
         .zip(&cases)
         .map(|(mut r, case)| {
-            if let (Ok(log), Some(_)) = (&mut r, case.noise) {
+            if let (Ok(log), Some(_)) = (&mut r, case.scenario.sensors) {
                 use_true_errors(log, &traj);
             }
             r
         });
     scenarios
         .iter()
-        .map(|s| ScenarioResult {
-            scenario: s.clone(),
+        .map(|s| ExperimentResult {
+            experiment: s.clone(),
             runs: LAWS
                 .iter()
                 .map(|&law| LawRun {
@@ -501,10 +478,10 @@ fn write_file(path: &Path, text: &str) -> Result<(), String> {
 /// `<out>/<scenario>/`.
 pub fn write_scenario(
     out: &Path,
-    result: &ScenarioResult,
+    result: &ExperimentResult,
     csv_every: usize,
 ) -> Result<Vec<PathBuf>, String> {
-    let dir = out.join(&result.scenario.name);
+    let dir = out.join(&result.experiment.name);
     std::fs::create_dir_all(&dir).map_err(|e| format!("creating {}: {e}", dir.display()))?;
     let mut files = Vec::new();
     for run in &result.runs {
@@ -529,7 +506,7 @@ pub fn run_experiments(engine: &dyn Engine, options: &Options) -> Result<Report,
     } else {
         FULL_DURATION
     };
-    let selected: Vec<Scenario> = scenarios(duration)
+    let selected: Vec<Experiment> = scenarios(duration)
         .into_iter()
         .filter(|s| options.only.is_empty() || options.only.iter().any(|p| s.name.starts_with(p)))
         .collect();
@@ -576,14 +553,14 @@ pub fn run_experiments(engine: &dyn Engine, options: &Options) -> Result<Report,
             match &run.log {
                 Err(e) => problems.push(format!(
                     "{} / {}: engine error: {e}",
-                    r.scenario.name,
+                    r.experiment.name,
                     run.law.short_name()
                 )),
                 Ok(log) => {
                     if let Some(f) = &log.failure {
                         problems.push(format!(
                             "{} / {}: mission failed: {f}",
-                            r.scenario.name,
+                            r.experiment.name,
                             run.law.short_name()
                         ));
                     }

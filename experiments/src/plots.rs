@@ -11,7 +11,7 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::FontStyle;
 
-use crate::{law_file_stem, ScenarioResult, LAWS, METRICS_FROM};
+use crate::{law_file_stem, ExperimentResult, LAWS, METRICS_FROM};
 
 type Area<'a> = DrawingArea<BitMapBackend<'a>, Shift>;
 type PlotResult<T = ()> = Result<T, Box<dyn Error>>;
@@ -297,7 +297,7 @@ fn time_figure(
 }
 
 /// The logs that exist, with their law.
-fn logs(result: &ScenarioResult) -> Vec<(Law, &MissionLog)> {
+fn logs(result: &ExperimentResult) -> Vec<(Law, &MissionLog)> {
     result
         .runs
         .iter()
@@ -763,7 +763,7 @@ pub const PLOTS: &[PlotKind] = &[
 /// Draws every plot of one scenario into `dir`; returns the files written.
 pub fn plot_scenario(
     dir: &Path,
-    result: &ScenarioResult,
+    result: &ExperimentResult,
     traj: &Trajectory,
 ) -> Result<Vec<PathBuf>, String> {
     init_fonts()?;
@@ -771,7 +771,7 @@ pub fn plot_scenario(
     if logs.is_empty() {
         return Ok(Vec::new());
     }
-    let title = &result.scenario.title;
+    let title = &result.experiment.title;
     let end = end_time(&logs);
     let limits = control::ActuatorLimits::default();
     let max_fin = limits.max_fin.to_degrees();
@@ -854,14 +854,14 @@ pub fn plot_scenario(
 /// no E2 case ran.
 pub fn plot_model_error_summary(
     out: &Path,
-    results: &[ScenarioResult],
+    results: &[ExperimentResult],
     mixed: &[crate::MixedResult],
 ) -> Result<Option<PathBuf>, String> {
-    let rows: Vec<&ScenarioResult> = results
+    let rows: Vec<&ExperimentResult> = results
         .iter()
-        .filter(|r| r.scenario.group == "E1" || r.scenario.group == "E2")
+        .filter(|r| r.experiment.group == "E1" || r.experiment.group == "E2")
         .collect();
-    if !rows.iter().any(|r| r.scenario.group == "E2") {
+    if !rows.iter().any(|r| r.experiment.group == "E2") {
         return Ok(None);
     }
     init_fonts()?;
@@ -874,7 +874,7 @@ pub fn plot_model_error_summary(
                     .iter()
                     .filter_map(|r| {
                         let m = r.run(law)?.metrics()?;
-                        Some((100.0 * r.scenario.model_error, m.position.rms))
+                        Some((100.0 * r.experiment.model_error, m.position.rms))
                     })
                     .collect();
                 pts.sort_by(|a, b| a.0.total_cmp(&b.0));

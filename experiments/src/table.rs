@@ -8,7 +8,7 @@ use control::Law;
 use model::VehicleParams;
 
 use crate::estimates::EstimateTrace;
-use crate::{MixedResult, ScenarioResult, LAWS, METRICS_FROM};
+use crate::{ExperimentResult, MixedResult, LAWS, METRICS_FROM};
 
 /// One numeric column of the per-case tables. Lower is better in every column.
 struct Column {
@@ -159,7 +159,7 @@ fn link(base: &Path, rel: &str) -> String {
 }
 
 /// Mean of the signed vertical error after [`METRICS_FROM`] (m; > 0 below the path).
-fn mean_vertical(result: &ScenarioResult, law: Law) -> Option<f64> {
+fn mean_vertical(result: &ExperimentResult, law: Law) -> Option<f64> {
     let log = result.run(law)?.log.as_ref().ok()?;
     let v: Vec<f64> = log
         .samples
@@ -170,12 +170,12 @@ fn mean_vertical(result: &ScenarioResult, law: Law) -> Option<f64> {
     (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64)
 }
 
-fn position_rms(result: &ScenarioResult, law: Law) -> Option<f64> {
+fn position_rms(result: &ExperimentResult, law: Law) -> Option<f64> {
     Some(result.run(law)?.metrics()?.position.rms)
 }
 
 /// "AC vs PID" sentence for one scenario.
-pub fn ac_vs_pid(result: &ScenarioResult) -> String {
+pub fn ac_vs_pid(result: &ExperimentResult) -> String {
     match (
         position_rms(result, Law::DynamicStateFeedback),
         position_rms(result, Law::Pid),
@@ -200,7 +200,7 @@ fn law_label(law: Law) -> &'static str {
 }
 
 /// The per-case table: one row per law, best value of each column in bold.
-fn case_table(s: &mut String, result: &ScenarioResult) {
+fn case_table(s: &mut String, result: &ExperimentResult) {
     let metrics: Vec<(Law, Option<Metrics>)> =
         result.runs.iter().map(|r| (r.law, r.metrics())).collect();
     let cells: Vec<Vec<Option<String>>> = metrics
@@ -289,8 +289,8 @@ fn case_table(s: &mut String, result: &ScenarioResult) {
     }
 }
 
-fn scenario_description(result: &ScenarioResult) -> String {
-    let sc = &result.scenario;
+fn scenario_description(result: &ExperimentResult) -> String {
+    let sc = &result.experiment;
     let mut parts = vec![format!("{:.0} s mission", sc.duration)];
     if sc.model_error != 0.0 {
         parts.push(format!(
@@ -340,13 +340,13 @@ fn mixed_levels(mixed: &[MixedResult]) -> Vec<f64> {
 
 /// Per E2 case (uniform and mixed): the laws ranked on 3D position RMS, and where law 4 and the
 /// paper's law stand against PID and law 3.
-fn e2_findings(s: &mut String, results: &[ScenarioResult], mixed: &[MixedResult]) {
+fn e2_findings(s: &mut String, results: &[ExperimentResult], mixed: &[MixedResult]) {
     let mut rows: Vec<(String, Vec<(Law, f64)>)> = results
         .iter()
-        .filter(|r| r.scenario.group == "E2")
+        .filter(|r| r.experiment.group == "E2")
         .map(|r| {
             (
-                format!("uniform {:+.0} %", 100.0 * r.scenario.model_error),
+                format!("uniform {:+.0} %", 100.0 * r.experiment.model_error),
                 LAWS.iter()
                     .filter_map(|&l| position_rms(r, l).map(|v| (l, v)))
                     .collect(),
@@ -487,11 +487,11 @@ fn estimate_findings(s: &mut String, traces: &[EstimateTrace], base: &Path) {
     );
 }
 
-fn findings(s: &mut String, results: &[ScenarioResult], mixed: &[MixedResult]) {
+fn findings(s: &mut String, results: &[ExperimentResult], mixed: &[MixedResult]) {
     s.push_str("## Findings\n\n");
     let params = VehicleParams::remus100();
     let net_buoyancy = params.buoyancy - params.weight();
-    if let Some(e1) = results.iter().find(|r| r.scenario.group == "E1") {
+    if let Some(e1) = results.iter().find(|r| r.experiment.group == "E1") {
         let means: Vec<String> = LAWS
             .iter()
             .filter_map(|&l| mean_vertical(e1, l).map(|v| format!("{} {v:+.3} m", law_label(l))))
@@ -505,7 +505,7 @@ fn findings(s: &mut String, results: &[ScenarioResult], mixed: &[MixedResult]) {
             means.join(", ")
         );
     }
-    let compared: Vec<(&ScenarioResult, f64, f64)> = results
+    let compared: Vec<(&ExperimentResult, f64, f64)> = results
         .iter()
         .filter_map(|r| {
             Some((
@@ -518,12 +518,12 @@ fn findings(s: &mut String, results: &[ScenarioResult], mixed: &[MixedResult]) {
     let ac_wins: Vec<&str> = compared
         .iter()
         .filter(|(_, a, p)| a < p)
-        .map(|(r, _, _)| r.scenario.name.as_str())
+        .map(|(r, _, _)| r.experiment.name.as_str())
         .collect();
     let pid_wins: Vec<&str> = compared
         .iter()
         .filter(|(_, a, p)| a >= p)
-        .map(|(r, _, _)| r.scenario.name.as_str())
+        .map(|(r, _, _)| r.experiment.name.as_str())
         .collect();
     let _ = writeln!(
         s,
@@ -552,7 +552,7 @@ fn findings(s: &mut String, results: &[ScenarioResult], mixed: &[MixedResult]) {
         for run in &r.runs {
             let Ok(log) = &run.log else { continue };
             if run.metrics().is_some_and(|m| m.position.max > LOST_PATH) {
-                lost.push(format!("{} in {}", law_label(run.law), r.scenario.name));
+                lost.push(format!("{} in {}", law_label(run.law), r.experiment.name));
             }
             if let Some(s) = log
                 .samples
@@ -569,7 +569,7 @@ fn findings(s: &mut String, results: &[ScenarioResult], mixed: &[MixedResult]) {
                 broached.push(format!(
                     "{} in {} (t = {:.0} s)",
                     law_label(run.law),
-                    r.scenario.name,
+                    r.experiment.name,
                     s.time
                 ));
             }
@@ -606,7 +606,7 @@ fn findings(s: &mut String, results: &[ScenarioResult], mixed: &[MixedResult]) {
 /// A 3D position error above this (m) after the ramp counts as having lost the path.
 pub const LOST_PATH: f64 = 10.0;
 
-fn best_position_law(r: &ScenarioResult) -> Option<Law> {
+fn best_position_law(r: &ExperimentResult) -> Option<Law> {
     LAWS.iter()
         .filter_map(|&l| position_rms(r, l).map(|v| (l, v)))
         .min_by(|a, b| a.1.total_cmp(&b.1))
@@ -616,7 +616,7 @@ fn best_position_law(r: &ScenarioResult) -> Option<Law> {
 /// The whole results document. `base` is the output directory as seen from the markdown file
 /// (empty when the file is inside it), for the plot links.
 pub fn results_markdown(
-    results: &[ScenarioResult],
+    results: &[ExperimentResult],
     mixed: &[MixedResult],
     estimates: &[EstimateTrace],
     command: &str,
@@ -667,7 +667,7 @@ pub fn results_markdown(
     }
     s.push_str("---|---|\n");
     for r in results {
-        let _ = write!(s, "| {} |", r.scenario.title);
+        let _ = write!(s, "| {} |", r.experiment.title);
         for &l in LAWS {
             let _ = write!(
                 s,
@@ -727,8 +727,8 @@ pub fn results_markdown(
 
     let mut group = "";
     for r in results {
-        if r.scenario.group != group {
-            group = r.scenario.group;
+        if r.experiment.group != group {
+            group = r.experiment.group;
             let heading = match group {
                 "E1" => "E1: nominal (paper Figs. 3–6)",
                 "E2" => "E2: controller model error (paper Figs. 7–9)",
@@ -745,7 +745,7 @@ pub fn results_markdown(
                 );
             }
         }
-        let _ = writeln!(s, "### {} (`{}`)\n", r.scenario.title, r.scenario.name);
+        let _ = writeln!(s, "### {} (`{}`)\n", r.experiment.title, r.experiment.name);
         let _ = writeln!(s, "{}.\n", scenario_description(r));
         case_table(&mut s, r);
         let _ = writeln!(s, "\nAC vs PID: {}.\n", ac_vs_pid(r));
@@ -755,7 +755,7 @@ pub fn results_markdown(
                 format!(
                     "[{}]({})",
                     k.title,
-                    link(base, &format!("{}/{}", r.scenario.name, k.file))
+                    link(base, &format!("{}/{}", r.experiment.name, k.file))
                 )
             })
             .chain(LAWS.iter().map(|&l| {
@@ -764,7 +764,7 @@ pub fn results_markdown(
                     law_label(l),
                     link(
                         base,
-                        &format!("{}/{}.csv", r.scenario.name, crate::law_file_stem(l))
+                        &format!("{}/{}.csv", r.experiment.name, crate::law_file_stem(l))
                     )
                 )
             }))

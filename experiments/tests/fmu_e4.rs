@@ -60,11 +60,9 @@ fn e4_through_three_fmus_has_the_pure_rust_metrics_to_the_last_bit() {
         assert_eq!(a.fin_saturation.to_bits(), b.fin_saturation.to_bits());
         assert_eq!(a.thrust_saturation.to_bits(), b.thrust_saturation.to_bits());
         // The noise reached the controller: its commands differ from the noise-free run's.
-        let clean = rust_engine(&experiments::Case {
-            noise: None,
-            ..case.clone()
-        })
-        .unwrap();
+        let mut clean = case.clone();
+        clean.scenario.sensors = None;
+        let clean = rust_engine(&clean).unwrap();
         assert_ne!(
             metrics(&clean.samples, METRICS_FROM),
             a,

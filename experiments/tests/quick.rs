@@ -11,10 +11,10 @@ fn out_dir() -> PathBuf {
     dir
 }
 
-fn position_rms(r: &experiments::ScenarioResult, law: Law) -> f64 {
+fn position_rms(r: &experiments::ExperimentResult, law: Law) -> f64 {
     r.run(law)
         .and_then(|run| run.metrics())
-        .unwrap_or_else(|| panic!("{}: no {} run", r.scenario.name, law.short_name()))
+        .unwrap_or_else(|| panic!("{}: no {} run", r.experiment.name, law.short_name()))
         .position
         .rms
 }
@@ -46,24 +46,24 @@ fn quick_e1_e2() {
     // every case, and the model error reaches the commands of every model-based law (the
     // degeneracy of a uniformly scaled model, whose error cancelled in B_a⁻¹ τ_a, is gone).
     let e1 = &report.results[0];
-    assert_eq!(e1.scenario.name, "e1_nominal");
+    assert_eq!(e1.experiment.name, "e1_nominal");
     for r in &report.results {
         for &law in Law::ALL {
             assert!(
                 position_rms(r, law).is_finite(),
                 "{} {law}",
-                r.scenario.name
+                r.experiment.name
             );
         }
     }
     for r in &report.results[1..] {
-        assert_eq!(r.scenario.group, "E2");
+        assert_eq!(r.experiment.group, "E2");
         for &law in Law::ALL.iter().filter(|l| l.is_model_based()) {
             let (a, b) = (position_rms(e1, law), position_rms(r, law));
             assert!(
                 (a - b).abs() > 1e-4 * a,
                 "{} {law}: {b} m, identical to E1's {a} m",
-                r.scenario.name
+                r.experiment.name
             );
         }
     }
@@ -79,7 +79,7 @@ fn quick_e1_e2() {
     for r in &report.results {
         for law in Law::ALL {
             let path = out
-                .join(&r.scenario.name)
+                .join(&r.experiment.name)
                 .join(format!("{}.csv", law.file_stem()));
             let text = std::fs::read_to_string(&path).expect("csv exists");
             let mut lines = text.lines();
@@ -100,7 +100,7 @@ fn quick_e1_e2() {
     // Plots: valid PNG signature and not trivially small.
     for r in &report.results {
         for kind in experiments::plots::PLOTS {
-            let path = out.join(&r.scenario.name).join(kind.file);
+            let path = out.join(&r.experiment.name).join(kind.file);
             let bytes = std::fs::read(&path).expect("png exists");
             assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n", "{}", path.display());
             assert!(

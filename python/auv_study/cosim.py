@@ -27,7 +27,6 @@ from fmpy.fmi2 import FMU2Slave
 STATES = ["x", "y", "z", "phi", "theta", "psi", "u", "v", "w", "p", "q", "r"]
 COMMANDS = ["thrust", "stern_plane", "rudder"]
 ERRORS = ["along_track_error", "cross_track_error", "vertical_error"]
-CURRENT = ["current_north", "current_east", "current_down"]
 
 
 class FmuSource:
@@ -117,7 +116,9 @@ class _Unit:
         return float(self.var[name].start)
 
     def set(self, name, value):
-        v = self.var[name]
+        v = self.var.get(name)
+        if v is None:
+            raise ValueError(f"{self.fmu.instanceName}: the unit has no variable `{name}`")
         if v.type == "Integer":
             self.fmu.setInteger([v.valueReference], [int(value)])
         else:
@@ -219,25 +220,20 @@ class Accumulator:
         return m
 
 
-def _seed_halves(seed):
-    """A 64-bit seed as the sensor unit's ``seed`` and ``seed_high`` (two's-complement int32)."""
-    seed = int(seed) & ((1 << 64) - 1)
-    half = lambda v: v - (1 << 32) if v >= (1 << 31) else v
-    return half(seed & 0xFFFFFFFF), half(seed >> 32)
-
-
 def run_row(row, plant, controller, sensors=None):
     """Flies one ``samples.csv`` row; returns the ``metrics.csv`` row as a dict.
 
-    ``plant``, ``controller`` and ``sensors`` are :class:`FmuSource` objects. Rows with sensor
-    noise (``noise_scale > 0``) put the sensor unit ``auv_sensors`` between plant and controller,
-    configured with the row's σ and seed (white noise at every communication point: the readings
-    of ``model::sensors`` and of the Rust engines); their metrics are of the TRUE position (as in
-    the Rust engine), read from a second controller instance that is fed the true state and only
-    reports its path errors.
+    ``plant``, ``controller`` and ``sensors`` are :class:`FmuSource` objects. What each unit is
+    set to is the row's scenario (``row["scenario"]["units"]``, from ``scenarios.jsonl``: the
+    Rust ``scenario::Scenario::start_values``), applied by name; a scenario with a ``sensors``
+    unit puts ``auv_sensors`` between plant and controller; such runs' metrics are of the TRUE
+    position (as in the Rust engine), read from a second controller instance that is fed the
+    true state and only reports its path errors.
     """
-    duration, h = row["duration"], row["step"]
-    noisy = row["noise_scale"] > 0.0
+    scenario = row["scenario"]
+    duration, h = scenario["duration"], scenario["step"]
+    start = scenario["units"]
+    noisy = "sensors" in start
     units = []
     error = None
     acc = None
@@ -254,23 +250,16 @@ def run_row(row, plant, controller, sensors=None):
             units.insert(1, s)
             twin = _Unit(controller, "true_errors")
             units.append(twin)
-            low, high = _seed_halves(row["noise_seed"])
-            s.set("seed", low)
-            s.set("seed_high", high)
-            sig = [row["noise_position"]] * 3 + [row["noise_attitude"]] * 3 + \
-                [row["noise_velocity"]] * 3 + [row["noise_rate"]] * 3
-            for name, v in zip(STATES, sig):
-                s.set(f"{name}_white", v)
-        for name, v in zip(STATES, row["x0"]):
-            p.set(f"{name}0", v)
-        for name in CURRENT:
-            p.set(name, row[name])
-        for name, v in row["plant"].items():
+            for name, v in start["sensors"].items():
+                s.set(name, v)
+        for name, v in start["plant"].items():
             p.set(name, v)
         for u in [c] + ([twin] if twin else []):
-            u.set("law", law_number(u.md, row["law"]))
-            u.set("model_error", row["model_error"])
-            u.set("model_error_pattern", row["model_error_pattern"])
+            for name, v in start["controller"].items():
+                u.set(name, v)
+            # The table's law name and the scenario's number agree by the unit's own list.
+            if law_number(u.md, row["law"]) != start["controller"].get("law"):
+                raise ValueError(f"law {row['law']!r} is not the scenario's law number")
         acc = Accumulator(row["metrics_from"], c.start("max_fin"))
 
         p_out = p.vrs(STATES)

@@ -1,7 +1,9 @@
 """``samples.csv`` in, ``metrics.csv`` out: the formats of the Rust study crate."""
 
 import csv
+import json
 import math
+import os
 
 # study/src/sample.rs FIXED_COLUMNS
 FIXED = [
@@ -21,10 +23,37 @@ METRIC_COLUMNS = [
 ]
 
 
+# study/src/sample.rs SCENARIOS_FILE
+SCENARIOS = "scenarios.jsonl"
+
+
+def read_scenarios(path):
+    """``scenarios.jsonl`` (written beside ``samples.csv`` by the study crate, one JSON object
+    per run from ``scenario::Scenario::to_json``) as ``{run: scenario}``."""
+    out = {}
+    with open(path) as f:
+        for line, text in enumerate(f, start=1):
+            if not text.strip():
+                continue
+            try:
+                s = json.loads(text)
+            except json.JSONDecodeError as e:
+                raise ValueError(f"{path} line {line}: {e}") from None
+            for key in ("run", "duration", "step", "units"):
+                if key not in s:
+                    raise ValueError(f"{path} line {line}: no `{key}`")
+            if "plant" not in s["units"] or "controller" not in s["units"]:
+                raise ValueError(f"{path} line {line}: a scenario needs a plant and a controller")
+            out[int(s["run"])] = s
+    return out
+
+
 def read_samples(path):
     """Rows of ``samples.csv`` as dicts: numbers parsed (floats round-trip exactly), the
     perturbed plant coefficients under ``row["plant"]`` (name -> value), the initial state under
-    ``row["x0"]`` (12 values)."""
+    ``row["x0"]`` (12 values), and the run's scenario (``scenarios.jsonl`` beside the table:
+    what each unit is set to) under ``row["scenario"]``."""
+    scen_path = os.path.join(os.path.dirname(os.path.abspath(path)), SCENARIOS)
     rows = []
     with open(path, newline="") as f:
         reader = csv.reader(f)
@@ -38,6 +67,9 @@ def read_samples(path):
         for name in plant:
             if not name.startswith("plant."):
                 raise ValueError(f"{path}: column `{name}` is not plant.<coefficient>")
+        if not os.path.isfile(scen_path):
+            raise ValueError(f"{scen_path} is missing: the study crate writes it beside {path}")
+        scenarios = read_scenarios(scen_path)
         for line, fields in enumerate(reader, start=2):
             if not fields:
                 continue
@@ -48,6 +80,12 @@ def read_samples(path):
                 row[k] = v if k == "law" else (int(v) if k in INTS else float(v))
             row["x0"] = [float(v) for v in fields[len(FIXED) : len(FIXED) + 12]]
             row["plant"] = {n[len("plant."):]: float(v) for n, v in zip(plant, fields[len(FIXED) + 12 :])}
+            sc = scenarios.get(row["run"])
+            if sc is None:
+                raise ValueError(f"{scen_path}: no scenario for run {row['run']}")
+            if sc["duration"] != row["duration"] or sc["step"] != row["step"]:
+                raise ValueError(f"{scen_path}: run {row['run']} does not match {path}")
+            row["scenario"] = sc
             rows.append(row)
     return rows
 

@@ -7,14 +7,11 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Mutex;
 use std::time::{Duration, Instant};
 
-use control::mission::{default_trajectory, MissionConfig};
-use control::{Controller, ControllerParams, ErrorPattern};
+use control::mission::default_trajectory;
+use control::ControllerParams;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use model::physics::STATE_NAMES;
-use model::sensors::SensorConfig;
-use model::{Vehicle, VehicleParams, PARAMETERS};
 use rayon::prelude::*;
-use runner::{connect_system, Echo, LoadOptions, Master, Unit};
+use runner::{Echo, LoadOptions};
 
 use crate::metrics::{Accumulator, MetricsRow, RunMetrics};
 use crate::sample::Run;
@@ -40,31 +37,7 @@ impl std::str::FromStr for EngineKind {
     }
 }
 
-/// The packaged units.
-#[derive(Debug, Clone)]
-pub struct Fmus {
-    pub plant: PathBuf,
-    pub controller: PathBuf,
-    pub sensors: PathBuf,
-}
-
-impl Fmus {
-    /// `auv_plant.fmu`, `auv_controller.fmu` and `auv_sensors.fmu` in `dir` (`target/fmu` after
-    /// `cargo xtask fmu`).
-    pub fn in_dir(dir: &Path) -> Result<Self, String> {
-        let f = Self {
-            plant: dir.join("auv_plant.fmu"),
-            controller: dir.join("auv_controller.fmu"),
-            sensors: dir.join("auv_sensors.fmu"),
-        };
-        for p in [&f.plant, &f.controller, &f.sensors] {
-            if !p.is_file() {
-                return Err(format!("{} is missing: run `cargo xtask fmu`", p.display()));
-            }
-        }
-        Ok(f)
-    }
-}
+pub use scenario::Fmus;
 
 /// The FMUs restaged for many runs, with the scratch directory that holds them.
 ///
@@ -78,9 +51,9 @@ pub struct Staged {
     _dir: tempfile::TempDir,
 }
 
-impl Fmus {
-    /// Copies both FMUs with stored entries into a new scratch directory (removed on drop).
-    pub fn stage(&self) -> Result<Staged, String> {
+impl Staged {
+    /// Copies the FMUs with stored entries into a new scratch directory (removed on drop).
+    pub fn new(fmus: &Fmus) -> Result<Staged, String> {
         let dir = tempfile::Builder::new()
             .prefix("study-fmus-")
             .tempdir()
@@ -93,9 +66,9 @@ impl Fmus {
         };
         Ok(Staged {
             fmus: Fmus {
-                plant: copy(&self.plant)?,
-                controller: copy(&self.controller)?,
-                sensors: copy(&self.sensors)?,
+                plant: copy(&fmus.plant)?,
+                controller: copy(&fmus.controller)?,
+                sensors: copy(&fmus.sensors)?,
             },
             _dir: dir,
         })
@@ -205,53 +178,20 @@ pub fn run_one(
     }
 }
 
-/// One run through the packaged FMUs in the runner's Gauss–Seidel master; a row with sensor
-/// noise puts the sensor unit between plant and controller, and its metrics use the errors of
-/// the TRUE state (as [`run_rust`]).
+/// One run through the packaged FMUs in the runner's Gauss–Seidel master
+/// ([`scenario::Scenario::master`]: with the sensor unit between plant and controller for a row
+/// with sensor noise); the metrics use the errors of the TRUE state (as [`run_rust`]).
 pub fn run_fmu(run: &Run, fmus: &Fmus, trace: bool) -> Result<Outcome, String> {
-    let e = |e: runner::RunnerError| format!("run {}: {e}", run.run);
+    let scenario = run.scenario();
     let opts = LoadOptions {
         logging_on: true,
         echo: Echo::Nothing,
     };
-    let mut plant = Unit::load_with(&fmus.plant, "plant", opts).map_err(e)?;
-    let mut controller = Unit::load_with(&fmus.controller, "controller", opts).map_err(e)?;
-    for (name, value) in STATE_NAMES.iter().zip(run.initial_state) {
-        plant.set_real(&format!("{name}0"), value).map_err(e)?;
-    }
-    for (name, value) in ["current_north", "current_east", "current_down"]
-        .iter()
-        .zip(run.current)
-    {
-        plant.set_real(name, value).map_err(e)?;
-    }
-    for &(i, v) in &run.plant {
-        plant.set_real(PARAMETERS[i].name, v).map_err(e)?;
-    }
-    controller.set_integer("law", run.law.number()).map_err(e)?;
-    controller
-        .set_real("model_error", run.model_error)
-        .map_err(e)?;
-    controller
-        .set_integer("model_error_pattern", run.model_error_pattern)
-        .map_err(e)?;
-    let noise = run.sensor_noise();
-    let mut units = vec![plant, controller];
-    if let Some(n) = noise {
-        let mut sensors = Unit::load_with(&fmus.sensors, "sensors", opts).map_err(e)?;
-        let config = SensorConfig::from_noise(n);
-        let (low, high) = config.seed_halves();
-        sensors.set_integer("seed", low).map_err(e)?;
-        sensors.set_integer("seed_high", high).map_err(e)?;
-        for (name, value) in config.named_values() {
-            sensors.set_real(&name, value).map_err(e)?;
-        }
-        units.push(sensors);
-    }
-    let connections = connect_system(&units.iter().collect::<Vec<_>>());
-    let mut master = Master::new(units, connections).map_err(e)?;
+    let mut master = scenario
+        .master(fmus, opts)
+        .map_err(|e| format!("run {}: {e}", run.run))?;
     // The errors of the true state, for noisy rows (the controller's are of what it measured).
-    let true_errors = noise.map(|_| default_trajectory());
+    let true_errors = scenario.sensors.map(|_| default_trajectory());
     let col = |name: &str| {
         master
             .columns()
@@ -294,7 +234,7 @@ pub fn run_fmu(run: &Run, fmus: &Fmus, trace: bool) -> Result<Outcome, String> {
         }
         k += 1;
     };
-    let result = master.run(0.0, run.duration, run.step, &mut rec);
+    let result = scenario.fly(&mut master, &mut rec);
     let error = result.err().map(|err| err.to_string());
     Ok(Outcome {
         engine: "fmu",
@@ -303,28 +243,14 @@ pub fn run_fmu(run: &Run, fmus: &Fmus, trace: bool) -> Result<Outcome, String> {
     })
 }
 
-/// One run in the pure-Rust closed loop (noisy runs' metrics use the errors of the TRUE state,
-/// [`control::mission::use_true_errors`]).
+/// One run in the pure-Rust closed loop ([`scenario::Scenario::run_rust`]; noisy runs' metrics
+/// use the errors of the TRUE state, [`control::mission::use_true_errors`]).
 pub fn run_rust(run: &Run, trace: bool) -> Result<Outcome, String> {
-    let plant = Vehicle::new(run.plant_params()?).map_err(|e| format!("run {}: {e}", run.run))?;
-    let traj = default_trajectory();
-    let mut config = MissionConfig::for_trajectory(&traj);
-    config.duration = run.duration;
-    config.step = run.step;
-    config.current = run.current;
-    config.initial_state = run.initial_state;
-    config.noise = run.sensor_noise();
-    let params = ControllerParams {
-        law: run.law,
-        model_error: run.model_error,
-        model_error_pattern: ErrorPattern::from_integer(run.model_error_pattern)
-            .ok_or_else(|| format!("run {}: bad model_error_pattern", run.run))?,
-        ..Default::default()
-    };
-    let mut controller = Controller::new(params, &VehicleParams::remus100(), traj)
-        .map_err(|e| format!("run {}: controller: {e}", run.run))?;
-    let mut log = control::mission::run(&plant, &mut controller, &config);
-    if config.noise.is_some() {
+    let scenario = run.scenario();
+    let mut log = scenario
+        .run_rust()
+        .map_err(|e| format!("run {}: {e}", run.run))?;
+    if scenario.sensors.is_some() {
         // The metrics are about where the vehicle really is, not where it measured itself.
         control::mission::use_true_errors(&mut log, &default_trajectory());
     }

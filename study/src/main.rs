@@ -5,7 +5,7 @@ use std::process::ExitCode;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
-use study::engine::{hms, prefer_tmpfs, run_until_with};
+use study::engine::{hms, prefer_tmpfs, run_until_with, Staged};
 use study::report::{self, ReportOptions};
 use study::{metrics, sample, EngineKind, Fmus, Plan, Progress, SampleTable, Study};
 
@@ -126,6 +126,9 @@ fn write_samples(a: &Args, plan: &Plan, out: &Path) -> Result<SampleTable, Strin
     let text = std::fs::read_to_string(&a.study).map_err(|e| e.to_string())?;
     std::fs::write(out.join("study.toml"), text).map_err(|e| e.to_string())?;
     table.write(&out.join("samples.csv"))?;
+    let scenarios = out.join(sample::SCENARIOS_FILE);
+    std::fs::write(&scenarios, table.scenarios_jsonl())
+        .map_err(|e| format!("write {}: {e}", scenarios.display()))?;
     if !a.quiet {
         eprintln!(
             "study `{}`: {} cases × {} controllers = {} runs; wrote {} ({:.2} s)",
@@ -162,7 +165,7 @@ fn run(a: &Args) -> Result<(), String> {
     let (plan, out) = load(a)?;
     let table = write_samples(a, &plan, &out)?;
     let found = fmus(a)?;
-    let staged = found.as_ref().map(|f| f.stage()).transpose()?;
+    let staged = found.as_ref().map(Staged::new).transpose()?;
     let fmus = staged.as_ref().map(|s| &s.fmus);
     let threads = if a.threads == 0 {
         rayon::current_num_threads()
@@ -297,7 +300,7 @@ fn report_only(a: &Args) -> Result<(), String> {
         ));
     }
     let found = fmus(a)?;
-    let staged = found.as_ref().map(|f| f.stage()).transpose()?;
+    let staged = found.as_ref().map(Staged::new).transpose()?;
     let mut engines: Vec<&str> = rows.iter().map(|r| r.engine.as_str()).collect();
     engines.sort_unstable();
     engines.dedup();

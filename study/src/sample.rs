@@ -21,12 +21,13 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 use control::mission::{default_trajectory, MissionConfig, SensorNoise};
-use control::Law;
+use control::{ErrorPattern, Law};
 use model::physics::STATE_NAMES;
-use model::vehicle::REMUS100_VALUES;
+use model::sensors::SensorConfig;
 use model::{VehicleParams, N_PARAMETERS, PARAMETERS};
 use rand::{Rng, RngCore, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+use scenario::Scenario;
 
 use crate::spec::{parse_law, Distribution, Plan, StudyError, STEP};
 
@@ -56,9 +57,10 @@ pub struct Run {
     pub initial_state: [f64; 12],
     /// Perturbed plant coefficients: (index into [`PARAMETERS`], plant value).
     pub plant: Vec<(usize, f64)>,
-    /// Error ε of the controller's own model and its pattern (0 uniform, n ≥ 1 mixed seed).
+    /// Error ε of the controller's own model and its pattern (the CSV's integer: 0 uniform,
+    /// n ≥ 1 mixed signs of seed n).
     pub model_error: f64,
-    pub model_error_pattern: i32,
+    pub model_error_pattern: ErrorPattern,
 }
 
 impl Run {
@@ -69,14 +71,31 @@ impl Run {
 
     /// The plant's full parameter set (validated).
     pub fn plant_params(&self) -> Result<VehicleParams, String> {
-        let mut a = REMUS100_VALUES;
-        for &(i, v) in &self.plant {
-            a[i] = v;
+        self.scenario()
+            .plant_params()
+            .map_err(|e| format!("run {}: {e}", self.run))
+    }
+
+    /// What the run flies, as every engine takes it (the Rust loop, the FMUs in the runner,
+    /// and — through `scenarios.jsonl` — the Python engine).
+    pub fn scenario(&self) -> Scenario {
+        Scenario {
+            duration: self.duration,
+            step: self.step,
+            initial_state: self.initial_state,
+            current: self.current,
+            plant: self
+                .plant
+                .iter()
+                .map(|&(i, v)| (PARAMETERS[i].name, v))
+                .collect(),
+            law: self.law,
+            model_error: self.model_error,
+            model_error_pattern: self.model_error_pattern,
+            sensors: self.sensor_noise().map(SensorConfig::from_noise),
+            // The plant unit's default internal RK4 step.
+            ..Scenario::paper()
         }
-        let p = VehicleParams::from_array(&a);
-        p.validate()
-            .map_err(|e| format!("run {}: plant: {e}", self.run))?;
-        Ok(p)
     }
 }
 
@@ -178,7 +197,7 @@ pub fn generate_cases(plan: &Plan, cases: usize) -> Result<SampleTable, StudyErr
         let initial_state = base.with_current(current).initial_state;
         let (model_error, model_error_pattern) = match &s.controller_model {
             Some(c) => c.resolve()?,
-            None => (0.0, 0),
+            None => (0.0, ErrorPattern::Uniform),
         };
         for (li, &law) in plan.laws.iter().enumerate() {
             let run = Run {
@@ -218,6 +237,9 @@ pub fn generate_cases(plan: &Plan, cases: usize) -> Result<SampleTable, StudyErr
         runs,
     })
 }
+
+/// The scenarios of a sample table, beside its `samples.csv` ([`SampleTable::scenarios_jsonl`]).
+pub const SCENARIOS_FILE: &str = "scenarios.jsonl";
 
 /// The fixed columns of `samples.csv`, before `x0…r0` and the `plant.<name>` columns.
 pub const FIXED_COLUMNS: [&str; 20] = [
@@ -283,7 +305,7 @@ impl SampleTable {
                 n.rate,
                 n.seed,
                 r.model_error,
-                r.model_error_pattern
+                r.model_error_pattern.to_integer()
             );
             for v in r.initial_state {
                 let _ = write!(out, ",{v}");
@@ -298,6 +320,21 @@ impl SampleTable {
 
     pub fn write(&self, path: &Path) -> Result<(), String> {
         std::fs::write(path, self.to_csv()).map_err(|e| format!("write {}: {e}", path.display()))
+    }
+
+    /// [`SCENARIOS_FILE`]: one JSON object per line and run, `{"run": n, "duration", "step",
+    /// "units": {unit: {variable: value}}}` ([`scenario::Scenario::to_json`]): what the Python
+    /// engine sets on the units, so that it needs no mapping of its own from the table's columns
+    /// to the units' variables.
+    pub fn scenarios_jsonl(&self) -> String {
+        let mut out = String::new();
+        for r in &self.runs {
+            let mut v = r.scenario().to_json();
+            v["run"] = serde_json::Value::from(r.run);
+            out.push_str(&v.to_string());
+            out.push('\n');
+        }
+        out
     }
 
     /// Reads a `samples.csv` written by [`SampleTable::to_csv`].
@@ -386,7 +423,15 @@ impl SampleTable {
                 model_error: num(18)?,
                 model_error_pattern: f[19]
                     .parse::<i32>()
-                    .map_err(|e| format!("{}: {e}", at(19)))?,
+                    .ok()
+                    .and_then(ErrorPattern::from_integer)
+                    .ok_or_else(|| {
+                        format!(
+                            "{}: `{}` is not a pattern (0 uniform, n >= 1 mixed seed)",
+                            at(19),
+                            f[19]
+                        )
+                    })?,
             });
         }
         Ok(Self { coefficients, runs })

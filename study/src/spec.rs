@@ -7,7 +7,7 @@ use std::collections::HashMap;
 use std::fmt;
 use std::path::Path;
 
-use control::Law;
+use control::{ErrorPattern, Law};
 use model::vehicle::REMUS100_VALUES;
 use model::PARAMETERS;
 use serde::Deserialize;
@@ -71,8 +71,8 @@ pub enum PatternSpec {
 }
 
 impl ControllerModelSpec {
-    /// `(ε, the FMU's model_error_pattern integer)`, validated.
-    pub fn resolve(&self) -> Result<(f64, i32), StudyError> {
+    /// `(ε, its pattern)`, validated.
+    pub fn resolve(&self) -> Result<(f64, ErrorPattern), StudyError> {
         let e = finite("controller_model.error", self.error)?;
         let pattern = match &self.pattern {
             PatternSpec::Uniform => 0,
@@ -102,6 +102,8 @@ impl ControllerModelSpec {
                 format!("{e}: uniform needs (-0.9, 10), mixed signs (-0.9, 0.9)"),
             ));
         }
+        let pattern = ErrorPattern::from_integer(pattern)
+            .ok_or_else(|| StudyError::new("controller_model.pattern", "not a pattern"))?;
         Ok((e, pattern))
     }
 }

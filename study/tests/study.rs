@@ -90,7 +90,7 @@ fn the_controller_model_error_reaches_every_run_and_round_trips() {
         assert!(table
             .runs
             .iter()
-            .all(|r| (r.model_error, r.model_error_pattern) == expected));
+            .all(|r| (r.model_error, r.model_error_pattern.to_integer()) == expected));
         let back = SampleTable::from_csv(&table.to_csv()).unwrap();
         assert_eq!(back.runs, table.runs);
     }
@@ -290,7 +290,7 @@ fn fmu_engine_equals_the_rust_loop_on_a_few_short_runs() {
     let mut plan = plan;
     plan.study.seed = 4; // clean and noisy cases among the first four
     let table = generate_cases(&plan, 4).unwrap();
-    let staged = fmus().stage().unwrap();
+    let staged = study::engine::Staged::new(&fmus()).unwrap();
     let quiet = Progress::new(table.runs.len(), "test", true);
     let fmu = run_all(&table.runs, EngineKind::Fmu, Some(&staged.fmus), 2, &quiet).unwrap();
     let one = run_all(&table.runs, EngineKind::Fmu, Some(&staged.fmus), 1, &quiet).unwrap();

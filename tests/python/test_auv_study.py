@@ -136,7 +136,9 @@ def test_bad_samples_file_is_rejected(tmp_path):
 def test_failed_run_is_reported_not_raised(rust_study):
     d, fmu_dir = rust_study
     row = auv_study.read_samples(d / "samples.csv")[0]
-    row = dict(row, plant=dict(row["plant"], X_uu=float("nan")))
+    # the plant is what the scenario sets on the unit
+    units = dict(row["scenario"]["units"], plant=dict(row["scenario"]["units"]["plant"], X_uu=float("nan")))
+    row = dict(row, scenario=dict(row["scenario"], units=units))
     plant, controller, _ = load_fmus(fmu_dir)
     m = run_local([row], plant, controller)[0]
     assert m["failed"] and m["failure_kind"] == "error" and m["failure"]

@@ -1,0 +1,514 @@
+//! One closed-loop mission, described once, flown by every engine.
+//!
+//! A [`Scenario`] is everything that decides a mission's outcome: the communication step and
+//! length, the plant's start state and coefficients, the ocean current, the control law and the
+//! error of its model, and the navigation sensors between plant and controller. The experiments
+//! (E1–E4), the many-run studies and the Python/Dask engine all describe their runs with it, and
+//! fly them through the two engines here:
+//!
+//! - [`Scenario::run_rust`]: the pure-Rust closed loop ([`control::mission`]);
+//! - [`Scenario::master`] / [`Scenario::run_fmu`]: the packaged units (`auv_plant`,
+//!   `auv_controller`, and `auv_sensors` when the scenario has sensors) in the runner's master.
+//!
+//! The mapping from a scenario to the units' variables is [`Scenario::start_values`], and only
+//! there: the Rust FMU engine applies it, and [`Scenario::to_json`] hands the same list to the
+//! Python engine (`python/auv_study`), which sets each value by name without knowing what it
+//! means. Both loops fly the same path: the default mission ([`default_trajectory`], the
+//! controller unit's default `waypoints`), continuing straight past its end.
+//!
+//! Units: SI throughout (m, s, rad, m/s, rad/s); the state is `[x y z φ θ ψ u v w p q r]`
+//! (NED position, ZYX Euler angles, body-frame velocities), as in [`model::physics`].
+
+use std::path::{Path, PathBuf};
+
+use control::guidance::wrap_to_pi;
+use control::mission::{default_trajectory, MissionConfig, MissionLog, Sample};
+use control::trajectory::PathErrors;
+use control::{Command, Controller, ControllerParams, Diagnostics, ErrorPattern, Law};
+use model::physics::{Current, State, STATE_NAMES};
+use model::sensors::SensorConfig;
+use model::{Vehicle, VehicleParams, PARAMETERS};
+use runner::{connect_system, LoadOptions, Master, Recorder, RunnerError, Unit};
+
+/// The three units a scenario uses, under their instance names in a master.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Role {
+    Plant,
+    Controller,
+    Sensors,
+}
+
+impl Role {
+    /// The instance name (also the prefix of the master's columns: `plant.x`).
+    pub const fn instance_name(self) -> &'static str {
+        match self {
+            Role::Plant => "plant",
+            Role::Controller => "controller",
+            Role::Sensors => "sensors",
+        }
+    }
+
+    /// The packaged unit's file name (`cargo xtask fmu` writes them to `target/fmu`).
+    pub const fn file_name(self) -> &'static str {
+        match self {
+            Role::Plant => "auv_plant.fmu",
+            Role::Controller => "auv_controller.fmu",
+            Role::Sensors => "auv_sensors.fmu",
+        }
+    }
+}
+
+/// A start value of a unit's parameter or input, as the unit's variable type wants it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Value {
+    Real(f64),
+    Integer(i32),
+}
+
+/// One value to set on one unit before initialization.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StartValue {
+    pub unit: Role,
+    /// The unit's variable name (its model description's, e.g. `x0`, `law`, `q_white`).
+    pub name: String,
+    pub value: Value,
+}
+
+/// A closed-loop mission. [`Scenario::paper`] is the paper's nominal one.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Scenario {
+    /// Mission length (s).
+    pub duration: f64,
+    /// Communication step (s): the controller's sample time.
+    pub step: f64,
+    /// The plant's RK4 step (s): each communication step is split into equal steps no longer
+    /// than this (the plant unit's `step`).
+    pub plant_step: f64,
+    /// The plant's state at `t = 0`.
+    pub initial_state: State,
+    /// Constant ocean current, NED (m/s): the velocity of the water.
+    pub current: Current,
+    /// Plant coefficients that differ from the REMUS 100 preset: (name in [`PARAMETERS`],
+    /// value in its unit). The controller's model stays the preset (with [`Self::model_error`]).
+    pub plant: Vec<(&'static str, f64)>,
+    pub law: Law,
+    /// Relative error ε of the hydrodynamic coefficients of the controller's model (0.1 =
+    /// 10 %), spread by [`Self::model_error_pattern`].
+    pub model_error: f64,
+    pub model_error_pattern: ErrorPattern,
+    /// The navigation sensors between plant and controller; `None`: the controller reads the
+    /// plant's true state (two units).
+    pub sensors: Option<SensorConfig>,
+}
+
+impl Default for Scenario {
+    fn default() -> Self {
+        Self::paper()
+    }
+}
+
+impl Scenario {
+    /// The paper's nominal mission: 400 s with 0.02 s steps, the extended law on an exact model,
+    /// starting at rest at the first waypoint heading along the path, no current, ideal sensors.
+    pub fn paper() -> Self {
+        let config = MissionConfig::for_trajectory(&default_trajectory());
+        Self {
+            duration: config.duration,
+            step: config.step,
+            plant_step: config.plant_step,
+            initial_state: config.initial_state,
+            current: config.current,
+            plant: Vec::new(),
+            law: Law::DynamicStateFeedback,
+            model_error: 0.0,
+            model_error_pattern: ErrorPattern::Uniform,
+            sensors: None,
+        }
+    }
+
+    /// This scenario flown with `law`.
+    pub fn with_law(mut self, law: Law) -> Self {
+        self.law = law;
+        self
+    }
+
+    /// Sets a constant current and starts the vehicle at rest in the water, drifting with it
+    /// ([`MissionConfig::with_current`]).
+    pub fn with_current(mut self, current: Current) -> Self {
+        self.current = current;
+        self.initial_state = self.mission_config().with_current(current).initial_state;
+        self
+    }
+
+    /// The pure-Rust loop's settings.
+    pub fn mission_config(&self) -> MissionConfig {
+        let mut config = MissionConfig::for_trajectory(&default_trajectory());
+        config.duration = self.duration;
+        config.step = self.step;
+        config.plant_step = self.plant_step;
+        config.current = self.current;
+        config.initial_state = self.initial_state;
+        config.noise = None; // the sensors are `self.sensors`
+        config
+    }
+
+    /// The controller's settings: the defaults (the unit's defaults) with this law and model
+    /// error.
+    pub fn controller_params(&self) -> ControllerParams {
+        ControllerParams {
+            law: self.law,
+            model_error: self.model_error,
+            model_error_pattern: self.model_error_pattern,
+            ..Default::default()
+        }
+    }
+
+    /// The plant's full, validated parameter set: the REMUS 100 preset with [`Self::plant`].
+    pub fn plant_params(&self) -> Result<VehicleParams, String> {
+        let mut values = model::vehicle::REMUS100_VALUES;
+        for &(name, v) in &self.plant {
+            let i = PARAMETERS
+                .iter()
+                .position(|p| p.name == name)
+                .ok_or_else(|| format!("plant: no coefficient `{name}`"))?;
+            values[i] = v;
+        }
+        let p = VehicleParams::from_array(&values);
+        p.validate().map_err(|e| format!("plant: {e}"))?;
+        Ok(p)
+    }
+
+    /// The units this scenario needs, in the master's order.
+    pub fn roles(&self) -> Vec<Role> {
+        let mut roles = vec![Role::Plant, Role::Controller];
+        if self.sensors.is_some() {
+            roles.push(Role::Sensors);
+        }
+        roles
+    }
+
+    /// What every unit must be set to before initialization for this scenario: the one
+    /// mapping from a scenario to the units' variables (the FMU engines of Rust and Python both
+    /// apply exactly this list). Values equal to a unit's default are included too, so the list
+    /// does not depend on the defaults of the unit it is applied to.
+    pub fn start_values(&self) -> Vec<StartValue> {
+        let mut out = Vec::new();
+        let mut put = |unit, name: String, value| out.push(StartValue { unit, name, value });
+        for (name, &v) in STATE_NAMES.iter().zip(&self.initial_state) {
+            put(Role::Plant, format!("{name}0"), Value::Real(v));
+        }
+        put(Role::Plant, "step".into(), Value::Real(self.plant_step));
+        for (name, &v) in ["current_north", "current_east", "current_down"]
+            .iter()
+            .zip(&self.current)
+        {
+            put(Role::Plant, (*name).to_owned(), Value::Real(v));
+        }
+        for &(name, v) in &self.plant {
+            put(Role::Plant, name.to_owned(), Value::Real(v));
+        }
+        put(
+            Role::Controller,
+            "law".into(),
+            Value::Integer(self.law.number()),
+        );
+        put(
+            Role::Controller,
+            "model_error".into(),
+            Value::Real(self.model_error),
+        );
+        put(
+            Role::Controller,
+            "model_error_pattern".into(),
+            Value::Integer(self.model_error_pattern.to_integer()),
+        );
+        if let Some(config) = &self.sensors {
+            // Per-channel parameters, not a preset.
+            put(Role::Sensors, "preset".into(), Value::Integer(0));
+            let (low, high) = config.seed_halves();
+            put(Role::Sensors, "seed".into(), Value::Integer(low));
+            put(Role::Sensors, "seed_high".into(), Value::Integer(high));
+            for (name, v) in config.named_values() {
+                put(Role::Sensors, name, Value::Real(v));
+            }
+        }
+        out
+    }
+
+    /// The scenario as the Python engine reads it: `{"duration", "step", "units": {instance
+    /// name: {variable: value}}}` (Integer values as JSON integers; floats in shortest
+    /// round-trip form, so Python reads the same `f64`).
+    pub fn to_json(&self) -> serde_json::Value {
+        let mut units = serde_json::Map::new();
+        for role in self.roles() {
+            units.insert(
+                role.instance_name().to_owned(),
+                serde_json::Value::Object(serde_json::Map::new()),
+            );
+        }
+        for s in self.start_values() {
+            let value = match s.value {
+                Value::Real(v) => serde_json::Value::from(v),
+                Value::Integer(i) => serde_json::Value::from(i),
+            };
+            if let Some(serde_json::Value::Object(m)) = units.get_mut(s.unit.instance_name()) {
+                m.insert(s.name, value);
+            }
+        }
+        serde_json::json!({
+            "duration": self.duration,
+            "step": self.step,
+            "units": units,
+        })
+    }
+
+    /// Flies the scenario in the pure-Rust closed loop: the plant of [`Self::plant_params`],
+    /// the controller of [`Self::controller_params`] on the REMUS 100 model, the sensors of
+    /// [`Self::sensors`]. A plant or controller error mid-mission is the log's `failure`; an
+    /// error before the first step (an invalid plant or controller) is `Err`.
+    pub fn run_rust(&self) -> Result<MissionLog, String> {
+        let plant = Vehicle::new(self.plant_params()?).map_err(|e| format!("plant: {e}"))?;
+        let mut controller = Controller::new(
+            self.controller_params(),
+            &VehicleParams::remus100(),
+            default_trajectory(),
+        )
+        .map_err(|e| format!("controller: {e}"))?;
+        Ok(control::mission::run_with_sensors(
+            &plant,
+            &mut controller,
+            &self.mission_config(),
+            self.sensors.as_ref(),
+        ))
+    }
+
+    /// Loads the units from `fmus`, sets [`Self::start_values`] and wires them
+    /// ([`connect_system`]: with sensors, the controller's `x` is fed by `measured_x`). Run it
+    /// with [`Self::fly`] (or `master.run(0.0, duration, step, …)`).
+    pub fn master(&self, fmus: &Fmus, options: LoadOptions) -> Result<Master, String> {
+        let e = |e: RunnerError| e.to_string();
+        let roles = self.roles();
+        let mut units = Vec::new();
+        for &role in &roles {
+            units.push(Unit::load_with(fmus.path(role), role.instance_name(), options).map_err(e)?);
+        }
+        for s in self.start_values() {
+            let Some(k) = roles.iter().position(|&r| r == s.unit) else {
+                continue; // start_values only names units of `roles`
+            };
+            let unit = &mut units[k];
+            match s.value {
+                Value::Real(v) => unit.set_real(&s.name, v),
+                Value::Integer(i) => unit.set_integer(&s.name, i),
+            }
+            .map_err(e)?;
+        }
+        let connections = connect_system(&units.iter().collect::<Vec<_>>());
+        Master::new(units, connections).map_err(e)
+    }
+
+    /// Runs `master` (from [`Self::master`]) over the scenario, `recorder` receiving the
+    /// outputs at every communication point (`0, h, 2h, …, duration`).
+    pub fn fly<R: Recorder + ?Sized>(
+        &self,
+        master: &mut Master,
+        recorder: &mut R,
+    ) -> Result<(), RunnerError> {
+        master
+            .run(0.0, self.duration, self.step, recorder)
+            .map(|_| ())
+    }
+
+    /// Flies the scenario through the packaged units and rebuilds the mission log from their
+    /// outputs ([`LOG_COLUMNS`]), so it compares sample by sample with [`Self::run_rust`]
+    /// (`γ` is not a unit output and stays 0). A unit error mid-mission is the log's
+    /// `failure`.
+    pub fn run_fmu(&self, fmus: &Fmus) -> Result<MissionLog, String> {
+        let mut master = self.master(fmus, LoadOptions::default())?;
+        let mut log = LogRecorder::new(master.columns())?;
+        let result = self.fly(&mut master, &mut log);
+        Ok(MissionLog {
+            samples: log.samples,
+            failure: result.err().map(|err| err.to_string()),
+        })
+    }
+}
+
+/// The packaged units, by role.
+#[derive(Debug, Clone)]
+pub struct Fmus {
+    pub plant: PathBuf,
+    pub controller: PathBuf,
+    pub sensors: PathBuf,
+}
+
+impl Fmus {
+    /// `auv_plant.fmu`, `auv_controller.fmu` and `auv_sensors.fmu` in `dir` (`target/fmu` after
+    /// `cargo xtask fmu`); each must exist.
+    pub fn in_dir(dir: &Path) -> Result<Self, String> {
+        let f = Self {
+            plant: dir.join(Role::Plant.file_name()),
+            controller: dir.join(Role::Controller.file_name()),
+            sensors: dir.join(Role::Sensors.file_name()),
+        };
+        for p in [&f.plant, &f.controller, &f.sensors] {
+            if !p.is_file() {
+                return Err(format!("{} is missing: run `cargo xtask fmu`", p.display()));
+            }
+        }
+        Ok(f)
+    }
+
+    pub fn path(&self, role: Role) -> &Path {
+        match role {
+            Role::Plant => &self.plant,
+            Role::Controller => &self.controller,
+            Role::Sensors => &self.sensors,
+        }
+    }
+}
+
+/// The master's columns a mission log is rebuilt from (the plant's true state, the
+/// controller's command, references, path errors and saturation flags).
+pub const LOG_COLUMNS: [&str; 27] = [
+    "plant.x",
+    "plant.y",
+    "plant.z",
+    "plant.phi",
+    "plant.theta",
+    "plant.psi",
+    "plant.u",
+    "plant.v",
+    "plant.w",
+    "plant.p",
+    "plant.q",
+    "plant.r",
+    "controller.thrust",
+    "controller.stern_plane",
+    "controller.rudder",
+    "controller.x_ref",
+    "controller.y_ref",
+    "controller.z_ref",
+    "controller.theta_ref",
+    "controller.psi_ref",
+    "controller.u_ref",
+    "controller.along_track_error",
+    "controller.cross_track_error",
+    "controller.vertical_error",
+    "controller.saturated_thrust",
+    "controller.saturated_stern_plane",
+    "controller.saturated_rudder",
+];
+
+/// A [`Recorder`] that builds the mission's [`Sample`]s from the units' outputs.
+struct LogRecorder {
+    /// Position in the master's columns of each of [`LOG_COLUMNS`].
+    at: [usize; LOG_COLUMNS.len()],
+    samples: Vec<Sample>,
+}
+
+impl LogRecorder {
+    fn new(columns: &[String]) -> Result<Self, String> {
+        let mut at = [0; LOG_COLUMNS.len()];
+        for (slot, name) in at.iter_mut().zip(LOG_COLUMNS) {
+            *slot = columns
+                .iter()
+                .position(|c| c == name)
+                .ok_or_else(|| format!("no output `{name}` among the units' outputs"))?;
+        }
+        Ok(Self {
+            at,
+            samples: Vec::new(),
+        })
+    }
+}
+
+impl Recorder for LogRecorder {
+    fn record(&mut self, time: f64, values: &[f64]) -> Result<(), RunnerError> {
+        let v: [f64; LOG_COLUMNS.len()] = std::array::from_fn(|i| values[self.at[i]]);
+        let state: State = std::array::from_fn(|i| v[i]);
+        let [thrust, stern_plane, rudder, x_ref, y_ref, z_ref, theta_ref, psi_ref, u_ref, along_track, cross_track, vertical, sat_thrust, sat_stern, sat_rudder] =
+            std::array::from_fn(|i| v[12 + i]);
+        self.samples.push(Sample {
+            time,
+            state,
+            command: Command {
+                thrust,
+                stern_plane,
+                rudder,
+            },
+            diagnostics: Diagnostics {
+                position_ref: [x_ref, y_ref, z_ref],
+                theta_ref,
+                psi_ref,
+                u_ref,
+                errors: PathErrors {
+                    along_track,
+                    cross_track,
+                    vertical,
+                },
+                pitch_error: theta_ref - state[4],
+                yaw_error: wrap_to_pi(psi_ref - state[5]),
+                // The controller's own flags (Boolean outputs, exchanged as 0 / 1).
+                saturated: [sat_thrust != 0.0, sat_stern != 0.0, sat_rudder != 0.0],
+                gamma: [0.0; 3], // not a unit output
+            },
+        });
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn an_unknown_or_invalid_plant_coefficient_is_refused() {
+        let mut s = Scenario::paper();
+        s.plant = vec![("X_nonexistent", 1.0)];
+        assert!(s.plant_params().unwrap_err().contains("X_nonexistent"));
+        s.plant = vec![("mass", f64::NAN)];
+        assert!(s.plant_params().is_err());
+        assert!(s.run_rust().is_err());
+    }
+
+    #[test]
+    fn the_json_form_carries_every_start_value_with_its_type() {
+        let mut s = Scenario::paper()
+            .with_law(Law::Adaptive)
+            .with_current([0.1, -0.2, 0.0]);
+        s.plant = vec![("X_uu", -2.0)];
+        s.model_error_pattern = ErrorPattern::MixedSign { seed: 3 };
+        s.sensors = Some(SensorConfig::from_noise(model::sensors::E4_NOISE));
+        let json = s.to_json();
+        let values = s.start_values();
+        let n: usize = ["plant", "controller", "sensors"]
+            .iter()
+            .map(|u| json["units"][u].as_object().map_or(0, |m| m.len()))
+            .sum();
+        assert_eq!(n, values.len(), "a start value is named twice");
+        for v in &values {
+            let j = &json["units"][v.unit.instance_name()][&v.name];
+            match v.value {
+                Value::Real(x) => assert_eq!(j.as_f64().map(f64::to_bits), Some(x.to_bits())),
+                Value::Integer(i) => assert_eq!(j.as_i64(), Some(i64::from(i)), "{}", v.name),
+            }
+        }
+        assert_eq!(json["duration"].as_f64(), Some(s.duration));
+        assert_eq!(json["step"].as_f64(), Some(s.step));
+        // Without sensors there is no sensor unit at all.
+        s.sensors = None;
+        assert!(s.to_json()["units"].get("sensors").is_none());
+        assert_eq!(s.roles(), [Role::Plant, Role::Controller]);
+    }
+
+    #[test]
+    fn a_current_starts_the_vehicle_drifting_with_the_water() {
+        let s = Scenario::paper().with_current([0.0, -0.5, 0.0]);
+        let psi = s.initial_state[5];
+        // Body-frame velocity of the water at heading ψ (level attitude).
+        assert!((s.initial_state[6] - (-0.5 * psi.sin())).abs() < 1e-15);
+        assert!((s.initial_state[7] - (-0.5 * psi.cos())).abs() < 1e-15);
+        assert_eq!(s.initial_state[..6], Scenario::paper().initial_state[..6]);
+    }
+}

@@ -1,0 +1,140 @@
+//! The two engines fly one scenario to the same numbers, and the start values the FMU engine
+//! sets are the units' own variables. Needs the packaged FMUs (`cargo xtask fmu`).
+
+use std::path::PathBuf;
+
+use control::mission::MissionLog;
+use control::{ErrorPattern, Law};
+use model::sensors::{SensorConfig, E4_NOISE};
+use runner::{Causality, Unit, VarKind};
+use scenario::{Fmus, Role, Scenario, Value};
+
+fn fmus() -> Fmus {
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    let target = std::env::var_os("CARGO_TARGET_DIR")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| root.parent().map(|p| p.join("target")).unwrap_or_default());
+    Fmus::in_dir(&target.join("fmu")).unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// Scenarios that move every part of the description away from the paper's defaults.
+fn scenarios() -> Vec<(&'static str, Scenario)> {
+    let short = |s: Scenario| Scenario {
+        duration: 30.0,
+        ..s
+    };
+    let mut perturbed = short(Scenario::paper().with_law(Law::Adaptive));
+    let nominal = |name: &str| {
+        let i = model::PARAMETERS
+            .iter()
+            .position(|p| p.name == name)
+            .unwrap();
+        model::vehicle::REMUS100_VALUES[i]
+    };
+    perturbed.plant = vec![
+        ("X_uu", 1.2 * nominal("X_uu")),
+        ("M_qq", 1.3 * nominal("M_qq")),
+    ];
+    perturbed.model_error = 0.2;
+    perturbed.model_error_pattern = ErrorPattern::MixedSign { seed: 5 };
+    let mut noisy = short(Scenario::paper().with_law(Law::Pid));
+    noisy.sensors = Some(SensorConfig::from_noise(E4_NOISE));
+    vec![
+        ("paper", short(Scenario::paper())),
+        (
+            "current",
+            short(
+                Scenario::paper()
+                    .with_law(Law::Extended)
+                    .with_current([0.0, -0.3, 0.0]),
+            ),
+        ),
+        ("perturbed", perturbed),
+        ("noisy", noisy),
+    ]
+}
+
+fn assert_same(name: &str, a: &MissionLog, b: &MissionLog) {
+    assert_eq!(a.failure, b.failure, "{name}");
+    assert_eq!(a.samples.len(), b.samples.len(), "{name}");
+    for (x, y) in a.samples.iter().zip(&b.samples) {
+        let bits = |s: &control::mission::Sample| {
+            let d = &s.diagnostics;
+            let mut v: Vec<u64> = s.state.iter().map(|v| v.to_bits()).collect();
+            v.extend(s.command.as_array().map(f64::to_bits));
+            v.extend(d.position_ref.map(f64::to_bits));
+            v.extend([d.theta_ref, d.psi_ref, d.u_ref].map(f64::to_bits));
+            v.extend(
+                [
+                    d.errors.along_track,
+                    d.errors.cross_track,
+                    d.errors.vertical,
+                ]
+                .map(f64::to_bits),
+            );
+            v.extend(d.saturated.map(u64::from));
+            v
+        };
+        assert_eq!(x.time.to_bits(), y.time.to_bits(), "{name}");
+        assert_eq!(bits(x), bits(y), "{name} at t = {}", x.time);
+    }
+}
+
+#[test]
+fn the_fmu_engine_flies_each_scenario_as_the_rust_loop_does() {
+    let fmus = fmus();
+    for (name, s) in scenarios() {
+        let rust = s.run_rust().unwrap();
+        let fmu = s.run_fmu(&fmus).unwrap();
+        assert!(rust.failure.is_none(), "{name}: {:?}", rust.failure);
+        assert_same(name, &fmu, &rust);
+    }
+}
+
+#[test]
+fn each_part_of_a_scenario_changes_the_mission() {
+    // A knob that does not reach the loop would leave the log unchanged.
+    let all = scenarios();
+    let base = all[0].1.run_rust().unwrap();
+    for (name, s) in &all[1..] {
+        let log = s.run_rust().unwrap();
+        let moved = log
+            .samples
+            .iter()
+            .zip(&base.samples)
+            .any(|(a, b)| a.state != b.state);
+        assert!(moved, "{name} flies the paper's mission");
+    }
+}
+
+#[test]
+fn every_start_value_is_a_settable_variable_of_its_unit() {
+    let fmus = fmus();
+    let (_, s) = scenarios()
+        .into_iter()
+        .find(|(n, _)| *n == "noisy")
+        .unwrap();
+    let mut perturbed = s.clone();
+    perturbed.plant = vec![("X_uu", -2.0)];
+    for role in perturbed.roles() {
+        let unit = Unit::load(fmus.path(role), role.instance_name()).unwrap();
+        for v in perturbed.start_values().iter().filter(|v| v.unit == role) {
+            let var = unit
+                .variable(&v.name)
+                .unwrap_or_else(|e| panic!("{:?} {}: {e}", role, v.name));
+            assert!(
+                matches!(var.causality, Causality::Parameter | Causality::Input),
+                "{:?} {} is {:?}",
+                role,
+                v.name,
+                var.causality
+            );
+            let kind_ok = match v.value {
+                Value::Real(_) => var.kind == VarKind::Real,
+                Value::Integer(_) => var.kind == VarKind::Integer,
+            };
+            assert!(kind_ok, "{:?} {}: {:?}", role, v.name, var.kind);
+        }
+    }
+    assert!(perturbed.roles().contains(&Role::Sensors));
+}
