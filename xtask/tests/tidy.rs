@@ -209,6 +209,45 @@ fn model_descriptions_only_from_the_tables() {
     );
 }
 
+/// A mission reaches the units through `scenario::Scenario::start_values` only: the front ends
+/// (experiments, studies, the Python engine) describe a scenario and never set a unit's
+/// variables themselves, so there is one mapping from a mission to the units to keep right.
+#[test]
+fn front_ends_set_no_unit_variables() {
+    const RUST: &[&str] = &["set_real(", "set_integer(", "set_boolean(", "set_from_str("];
+    const PYTHON: &[&str] = &[
+        "current_north",
+        "_white",
+        "model_error_pattern\"",
+        ".set(\"law\"",
+    ];
+    let files = tracked();
+    let mut hits = Vec::new();
+    for path in &files {
+        let s = path.to_string_lossy();
+        let bad: &[&str] = if (s.starts_with("experiments/src/") || s.starts_with("study/src/"))
+            && s.ends_with(".rs")
+        {
+            RUST
+        } else if s.starts_with("python/auv_study/") && s.ends_with(".py") {
+            if s.ends_with("/table.py") {
+                continue; // the sample table's CSV columns, not the units' variables
+            }
+            PYTHON
+        } else {
+            continue;
+        };
+        let text = read(path);
+        for (n, line) in offending_lines(non_test(&text), |c| bad.iter().any(|t| c.contains(t))) {
+            hits.push((s.to_string(), n, line));
+        }
+    }
+    report(
+        "a front end sets unit variables itself (describe it in scenario::Scenario)",
+        &hits,
+    );
+}
+
 /// The generated vehicle code is build output: it is regenerated from the equations and never
 /// committed. Golden files (which say so in their first line) are the only tracked excerpts.
 #[test]
@@ -278,6 +317,16 @@ fn dependencies_point_one_way() {
         ("runner".into(), vec!["model".into(), "fmi-glue".into()]),
         // The two front ends share figures through `plotting`, not through each other.
         ("study".into(), vec!["experiments".into()]),
+        // The mission description sits under the front ends, above the engines it drives.
+        (
+            "scenario".into(),
+            vec![
+                "experiments".into(),
+                "study".into(),
+                "plotting".into(),
+                "fmi-glue".into(),
+            ],
+        ),
         (
             "plotting".into(),
             vec!["experiments".into(), "study".into(), "runner".into()],
