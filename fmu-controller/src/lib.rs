@@ -120,7 +120,7 @@ const EAST: usize = 1;
 const DOWN: usize = 2;
 
 /// Real parameters from `vr::REALS` on (starts: the model's defaults, checked by a test).
-const REAL_PARAMETERS: [RealParameter; 20] = [
+const REAL_PARAMETERS: &[RealParameter] = &[
     real_parameter!(
         "k_p_along",
         "1/s2",
@@ -271,7 +271,7 @@ const REAL_PARAMETERS: [RealParameter; 20] = [
 ];
 
 /// Law 4's Real parameters from `vr::ADAPTIVE` on.
-const ADAPTIVE_PARAMETERS: [RealParameter; 10] = [
+const ADAPTIVE_PARAMETERS: &[RealParameter] = &[
     real_parameter!(
         "adapt_lambda_along",
         "1/s",
@@ -353,7 +353,7 @@ struct OutputRow {
 }
 
 /// The outputs from `vr::OUTPUTS` on: the command (the plant's inputs), then diagnostics.
-const OUTPUTS: [OutputRow; 12] = [
+const OUTPUTS: &[OutputRow] = &[
     OutputRow {
         name: "thrust",
         unit: "N",
@@ -456,6 +456,28 @@ const N_VARIABLES: usize = 12
     + ADAPTIVE_PARAMETERS.len()
     + N_PARAMETERS
     + N_ESTIMATES;
+
+// Each block of value references must end before the next one starts. Value references of
+// existing variables never move (masters, `.ssv` files and user scripts may hold them), so a
+// block that is full gets a new block of its own in `vr` rather than shifting the others.
+const _: () = {
+    let ends = [
+        (vr::INPUTS + 12, vr::OUTPUTS),
+        (vr::OUTPUTS + N_OUTPUTS as u32, vr::SATURATED),
+        (vr::SATURATED + SATURATED.len() as u32, vr::LAW),
+        (vr::REALS + REAL_PARAMETERS.len() as u32, vr::WAYPOINTS),
+        (vr::ADAPTIVE + ADAPTIVE_PARAMETERS.len() as u32, vr::MODEL),
+        (vr::MODEL + N_PARAMETERS as u32, vr::ESTIMATES),
+    ];
+    let mut i = 0;
+    while i < ends.len() {
+        assert!(
+            ends[i].0 <= ends[i].1,
+            "a full value-reference block: give the new rows a block of their own in `vr`"
+        );
+        i += 1;
+    }
+};
 
 /// Where a variable's value lives in [`ControllerUnit`]. Every row of the table carries one;
 /// get, set, FMU-state serialisation and the start values of a new instance all go through it.
