@@ -791,11 +791,17 @@ pub fn validate_variables(vars: &[Variable]) -> Result<(), Vec<String>> {
             }
         }
         if let Some(deps) = v.depends_on {
-            if v.causality != Causality::Output {
+            // A state derivative (Model Exchange) depends on inputs and continuous states; an
+            // output, at a communication point, on inputs only.
+            let derivative = v.derivative.is_some();
+            if v.causality != Causality::Output && !derivative {
                 errors.push(format!(
-                    "\"{n}\": depends_on is only meaningful for outputs (use initial_depends_on)"
+                    "\"{n}\": depends_on is only meaningful for outputs and state derivatives \
+                     (use initial_depends_on)"
                 ));
             }
+            let is_state =
+                |k: &Variable| vars.iter().any(|w| w.derivative == Some(k.value_reference));
             let mut seen = BTreeSet::new();
             for &d in deps {
                 if !seen.insert(d) {
@@ -803,13 +809,16 @@ pub fn validate_variables(vars: &[Variable]) -> Result<(), Vec<String>> {
                 }
                 match by_vr(d) {
                     None => errors.push(format!("\"{n}\": dependency {d} is not in the table")),
-                    Some(k) if !matches!(k.causality, Causality::Input | Causality::Independent) => {
-                        errors.push(format!(
-                            "\"{n}\": dependency \"{}\" is not an input (outputs can only depend on inputs)",
-                            k.name
-                        ))
-                    }
-                    Some(_) => {}
+                    Some(k) if matches!(k.causality, Causality::Input | Causality::Independent) => {}
+                    Some(k) if derivative && is_state(k) => {}
+                    Some(k) if derivative => errors.push(format!(
+                        "\"{n}\": dependency \"{}\" is neither an input nor a continuous state",
+                        k.name
+                    )),
+                    Some(k) => errors.push(format!(
+                        "\"{n}\": dependency \"{}\" is not an input (outputs can only depend on inputs)",
+                        k.name
+                    )),
                 }
             }
         }

@@ -406,7 +406,23 @@ fn invalid_tables_are_rejected_with_reasons() {
             vec![Variable::real_input("u", 0, 0.0).depends_on(&[])],
             "only meaningful for outputs",
         ),
+        // A state derivative may depend on inputs and continuous states, not on parameters.
+        (
+            vec![
+                Variable::real_output("x", 0, 0.0),
+                Variable::real_parameter("k", 1, 1.0),
+                Variable::real_state_derivative("der(x)", 2, 0).depends_on(&[0, 1]),
+            ],
+            "\"k\" is neither an input nor a continuous state",
+        ),
     ];
+    // ... and a derivative on its state and an input is a valid table.
+    let ok = [
+        Variable::real_input("u", 3, 0.0),
+        Variable::real_output("x", 0, 0.0).depends_on(&[]),
+        Variable::real_state_derivative("der(x)", 2, 0).depends_on(&[0, 3]),
+    ];
+    assert_eq!(fmi_glue::variables::validate_variables(&ok), Ok(()));
     for (vars, needle) in cases {
         let e = model_description_fmi2(&info, &vars).unwrap_err();
         assert!(

@@ -131,6 +131,74 @@ static INITIAL_VRS: [u32; 12] = {
     a
 };
 
+/// Whether state derivative `i` depends on the current (the water's velocity): the body-frame
+/// velocity derivatives do, through the relative velocity `ν_r = ν − Rᵀ v_c`; the kinematics
+/// `η' = J(η) ν` (ν over ground) do not. The `derivative_dependencies_are_the_structure` test
+/// checks both against finite differences.
+const fn depends_on_current(i: usize) -> bool {
+    i >= 6
+}
+
+/// The knowns each state derivative depends on (`<ModelStructure><Derivatives>` dependencies),
+/// as value references in ascending order: the states and controls `model`'s
+/// `RHS_JACOBIAN_PATTERN` marks (columns `x … r thrust stern_plane rudder`) and the current for
+/// the velocity derivatives; `DERIVATIVE_KNOWN_COUNT[i]` of row `i` are used.
+static DERIVATIVE_KNOWNS: [[u32; N_INPUTS + 12]; 12] = {
+    let pattern = model::generated::RHS_JACOBIAN_PATTERN;
+    let mut a = [[0u32; N_INPUTS + 12]; 12];
+    let mut i = 0;
+    while i < 12 {
+        let marks = pattern[i].as_bytes();
+        let mut n = 0;
+        // Inputs first (their value references are the smallest), then the states.
+        let mut j = 0;
+        while j < N_INPUTS {
+            let used = if j < N_CONTROLS {
+                marks[12 + j] == b'x'
+            } else {
+                depends_on_current(i)
+            };
+            if used {
+                a[i][n] = vr::INPUTS + j as u32;
+                n += 1;
+            }
+            j += 1;
+        }
+        j = 0;
+        while j < 12 {
+            if marks[j] == b'x' {
+                a[i][n] = vr::OUTPUTS + j as u32;
+                n += 1;
+            }
+            j += 1;
+        }
+        i += 1;
+    }
+    a
+};
+
+/// How many of `DERIVATIVE_KNOWNS[i]` row `i` uses.
+static DERIVATIVE_KNOWN_COUNT: [usize; 12] = {
+    let pattern = model::generated::RHS_JACOBIAN_PATTERN;
+    let mut c = [0usize; 12];
+    let mut i = 0;
+    while i < 12 {
+        let marks = pattern[i].as_bytes();
+        let mut j = 0;
+        while j < marks.len() {
+            if marks[j] == b'x' {
+                c[i] += 1;
+            }
+            j += 1;
+        }
+        if depends_on_current(i) {
+            c[i] += N_INPUTS - N_CONTROLS;
+        }
+        i += 1;
+    }
+    c
+};
+
 /// Where a variable's value lives in [`Plant`]. Every row of the table carries one, and get,
 /// set, FMU-state serialisation and the start values of a new instance all go through it, so a
 /// new variable is one row (and, for a new kind of value, one `Slot` arm).
@@ -201,6 +269,7 @@ const fn rows() -> [Row; N_VARIABLES] {
                 vr::OUTPUTS + i as u32,
             )
             .unit(DERIVATIVE_UNITS[i])
+            .depends_on(DERIVATIVE_KNOWNS[i].split_at(DERIVATIVE_KNOWN_COUNT[i]).0)
             .description("time derivative of the state (Model Exchange)"),
             slot: Slot::Derivative(i),
         };
@@ -743,6 +812,114 @@ mod tests {
             .map(|v| v.name)
             .collect();
         assert_eq!(outputs, STATE_NAMES);
+    }
+
+    /// The declared derivative dependencies are the rhs's structure for every vehicle a master
+    /// may set: every state, control or current component that moves a derivative (central
+    /// differences at states spread over the envelope, attitudes away from θ = ±90°, on the
+    /// REMUS 100 and on perturbed vehicles whose zero coefficients are made non-zero, so that
+    /// couplings the preset lacks show) is declared, and every declared one moves it on some.
+    #[test]
+    fn derivative_dependencies_are_the_structure() {
+        let declared: Vec<Vec<u32>> = ROWS
+            .iter()
+            .filter(|r| matches!(r.slot, Slot::Derivative(_)))
+            .map(|r| r.variable.depends_on.expect("declared").to_vec())
+            .collect();
+        assert_eq!(declared.len(), 12);
+        // Knowns: inputs (controls, current) by value reference, then the states.
+        let knowns: Vec<u32> = (0..N_INPUTS as u32)
+            .map(|j| vr::INPUTS + j)
+            .chain((0..12).map(|j| vr::OUTPUTS + j))
+            .collect();
+        let mut moved = vec![vec![false; knowns.len()]; 12];
+        let mut seed = 0x2545_f491_4f6c_dd1d_u64;
+        let mut draw = |lo: f64, hi: f64| {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            lo + (hi - lo) * (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let at = |name: &str| PARAMETERS.iter().position(|p| p.name == name).unwrap();
+        let mut vehicles = vec![Vehicle::remus100()];
+        for _ in 0..1000 {
+            let mut p = REMUS100_VALUES;
+            for v in p.iter_mut() {
+                *v = if *v == 0.0 {
+                    draw(-0.01, 0.01)
+                } else {
+                    *v * (1.0 + draw(-0.2, 0.2))
+                };
+            }
+            // The added-mass matrix is symmetric.
+            p[at("N_vdot")] = p[at("Y_rdot")];
+            p[at("M_wdot")] = p[at("Z_qdot")];
+            if let Ok(v) = Vehicle::new(VehicleParams::from_array(&p)) {
+                vehicles.push(v);
+            }
+            if vehicles.len() == 20 {
+                break;
+            }
+        }
+        assert_eq!(vehicles.len(), 20, "perturbed vehicles are valid");
+        for case in 0..100 {
+            let vehicle = &vehicles[case % vehicles.len()];
+            let mut x = [0.0; 12];
+            for (k, v) in x.iter_mut().enumerate() {
+                *v = match k {
+                    0..=2 => draw(-50.0, 50.0),
+                    3 | 5 => draw(-3.0, 3.0),
+                    4 => draw(-1.2, 1.2),
+                    6 => draw(0.5, 2.0),
+                    7 | 8 => draw(-0.3, 0.3),
+                    _ => draw(-0.3, 0.3),
+                };
+            }
+            let inputs: Vec<f64> = (0..N_INPUTS)
+                .map(|j| match j {
+                    0 => draw(0.0, 10.0),
+                    1 | 2 => draw(-0.2, 0.2),
+                    _ => draw(-0.5, 0.5),
+                })
+                .collect();
+            let f = |x: &[f64; 12], inputs: &[f64]| {
+                let u = [inputs[0], inputs[1], inputs[2]];
+                let c = [inputs[3], inputs[4], inputs[5]];
+                vehicle.rhs(x, &u, &c).unwrap()
+            };
+            for (k, _) in knowns.iter().enumerate() {
+                let h = 1e-6;
+                let (mut xp, mut xm) = (x, x);
+                let (mut ip, mut im) = (inputs.clone(), inputs.clone());
+                if k < N_INPUTS {
+                    ip[k] += h;
+                    im[k] -= h;
+                } else {
+                    xp[k - N_INPUTS] += h;
+                    xm[k - N_INPUTS] -= h;
+                }
+                let (a, b) = (f(&xp, &ip), f(&xm, &im));
+                for i in 0..12 {
+                    let d = (a[i] - b[i]) / (2.0 * h);
+                    if d.abs() > 1e-9 {
+                        moved[i][k] = true;
+                    }
+                }
+            }
+        }
+        for i in 0..12 {
+            for (k, known) in knowns.iter().enumerate() {
+                let is_declared = declared[i].contains(known);
+                assert_eq!(
+                    is_declared, moved[i][k],
+                    "derivative {i} and known {known}: declared {is_declared}, moves it {}",
+                    moved[i][k]
+                );
+            }
+            let mut sorted = declared[i].clone();
+            sorted.sort_unstable();
+            assert_eq!(sorted, declared[i], "ascending");
+        }
     }
 
     fn start(row: &Row) -> f64 {
