@@ -18,7 +18,7 @@
 use std::ffi::{c_char, c_int, c_void};
 use std::ptr;
 
-use crate::abi::{self, kind, status_name, Handle, Instance, Log, Unit, ERROR, OK};
+use crate::abi::{self, kind, status_name, Handle, Instance, Log, Unit, VarType, ERROR, OK};
 
 /// One misuse case and its outcome.
 #[derive(Clone, Debug)]
@@ -852,13 +852,12 @@ pub fn cases(rec: &mut Recorder) {
         status_and_logging(rec, u);
     }
     controller_strings(rec, abi::controller());
-    // The sensor unit: the glue-level cases (array and value-reference checks are the glue's,
-    // the same code for every unit, and name the plant's and controller's `thrust`), then its
-    // own values.
+    // The sensor unit: the glue-level cases, then its own values.
     let u = abi::sensors();
     handles(rec, u);
     instantiate_cases(rec, u);
     setup_and_step(rec, u);
+    arrays_and_references(rec, u);
     fmu_states(rec, u);
     status_and_logging(rec, u);
     sensor_values(rec, u);
@@ -1481,6 +1480,14 @@ fn setup_and_step(rec: &mut Recorder, u: &Unit) {
 }
 
 fn arrays_and_references(rec: &mut Recorder, u: &Unit) {
+    // Any unit: its first Real output and first Real input stand for every variable (the
+    // checks are the glue's, the same code for every unit).
+    let (input, input_vr) = u
+        .vars
+        .iter()
+        .find(|v| v.causality == "input" && v.ty == VarType::Real)
+        .map(|v| (v.name.clone(), v.vr))
+        .expect("a Real input");
     let i = in_state(u, St::StepComplete);
     let vr = u.outputs()[0];
     let mut v = [0.0f64; 2];
@@ -1568,7 +1575,7 @@ fn arrays_and_references(rec: &mut Recorder, u: &Unit) {
         &format!("unknown value reference {unknown}"),
     );
     let i = in_state(u, St::StepComplete);
-    let s = i.set_real(&[u.vr("thrust").min(u.vr("x")) + 10_000], &[0.0]);
+    let s = i.set_real(&[input_vr.min(vr) + 10_000], &[0.0]);
     rec.status(
         u,
         "unknown value reference to fmi2SetReal",
@@ -1630,22 +1637,22 @@ fn arrays_and_references(rec: &mut Recorder, u: &Unit) {
         "not of type String",
     );
     let i = in_state(u, St::Instantiated);
-    let s = i.set_integer(&[u.vr("thrust")], &[1]);
+    let s = i.set_integer(&[input_vr], &[1]);
     rec.status(
         u,
         "Real input set as Integer",
-        "fmi2SetInteger(c, [thrust], [1])",
+        &format!("fmi2SetInteger(c, [{input}], [1])"),
         ERROR,
         s,
         &[&i.log],
         "not of type Integer",
     );
     let i = in_state(u, St::Instantiated);
-    let s = i.set_boolean(&[u.vr("thrust")], &[1]);
+    let s = i.set_boolean(&[input_vr], &[1]);
     rec.status(
         u,
         "Real input set as Boolean",
-        "fmi2SetBoolean(c, [thrust], [true])",
+        &format!("fmi2SetBoolean(c, [{input}], [true])"),
         ERROR,
         s,
         &[&i.log],
