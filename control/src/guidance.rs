@@ -210,6 +210,18 @@ impl SecondOrderFilter {
     /// A non-positive or non-finite `dt` does not advance; a non-finite `r` is ignored (the
     /// input is taken as the current output).
     pub fn update(&mut self, dt: f64, r: f64) -> FilterOutput {
+        self.update_with_decay(dt, r, |w, dt| (-w * dt).exp())
+    }
+
+    /// [`update`](Self::update) with `e^{−ω dt}` from `decay(ω, dt)` (called only when the
+    /// step needs it), so that a caller with several filters of one `ω` and a constant step
+    /// computes it once.
+    fn update_with_decay(
+        &mut self,
+        dt: f64,
+        r: f64,
+        decay: impl FnOnce(f64, f64) -> f64,
+    ) -> FilterOutput {
         let w = self.omega;
         let r = if r.is_finite() { r } else { self.x };
         if dt.is_finite() && dt > 0.0 {
@@ -219,7 +231,7 @@ impl SecondOrderFilter {
             } else {
                 let e = self.x - r;
                 let b = self.v + w * e;
-                let decay = (-w * dt).exp();
+                let decay = decay(w, dt);
                 self.x = r + (e + b * dt) * decay;
                 self.v = (self.v - w * b * dt) * decay;
             }
@@ -266,13 +278,27 @@ pub struct GuidanceInputs {
 }
 
 /// LOS / ILOS guidance with its filter and integral states (see the module docs).
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone)]
 pub struct Guidance {
     params: LosParams,
     psi_filter: SecondOrderFilter,
     theta_filter: SecondOrderFilter,
     integral: [f64; 2],
     initialised: bool,
+    /// `(dt, e^{−ω dt})` of the last step: both filters share `ω` and masters keep `dt`
+    /// constant, so the exponential is computed once per step length. A cache of a function
+    /// of the parameters, not state: not compared, not saved.
+    filter_decay: Option<(f64, f64)>,
+}
+
+impl PartialEq for Guidance {
+    fn eq(&self, other: &Self) -> bool {
+        self.params == other.params
+            && self.psi_filter == other.psi_filter
+            && self.theta_filter == other.theta_filter
+            && self.integral == other.integral
+            && self.initialised == other.initialised
+    }
 }
 
 impl Guidance {
@@ -286,6 +312,7 @@ impl Guidance {
             theta_filter: SecondOrderFilter::new(params.filter_omega),
             integral: [0.0; 2],
             initialised: false,
+            filter_decay: None,
         })
     }
 
@@ -453,8 +480,18 @@ impl Guidance {
             self.theta_filter.reset(c_theta);
             self.initialised = true;
         }
-        let fp = self.psi_filter.update(dt, c_psi);
-        let ft = self.theta_filter.update(dt, c_theta);
+        // Both filters have ω = `filter_omega`; the same expression as `update`'s, same bits.
+        let cache = &mut self.filter_decay;
+        let mut decay = |w: f64, dt: f64| match *cache {
+            Some((cached_dt, d)) if cached_dt == dt => d,
+            _ => {
+                let d = (-w * dt).exp();
+                *cache = Some((dt, d));
+                d
+            }
+        };
+        let fp = self.psi_filter.update_with_decay(dt, c_psi, &mut decay);
+        let ft = self.theta_filter.update_with_decay(dt, c_theta, &mut decay);
         (fp, ft)
     }
 

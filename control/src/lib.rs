@@ -1117,11 +1117,64 @@ fn desired_body_velocity(
     ]
 }
 
+/// `a⁻¹ b`, or `None` if `a` is (nearly) singular or the result is not finite.
+///
+/// The determinant test is nalgebra's 3×3 `determinant` against `max|a_ij|³`; the solve is
+/// nalgebra's `LU` with partial pivoting (`a.lu().solve(b)`) written out for 3×3: the same
+/// pivot choice (first largest magnitude), multipliers `a_ji · (1/a_ii)`, the same elimination
+/// and substitution order, so the same bits, without its generic loops.
 fn solve3(a: &Matrix3<f64>, b: &Vector3<f64>) -> Option<Vector3<f64>> {
     let det = a.determinant();
     let scale = a.abs().max().powi(3);
     if !(det.is_finite() && det.abs() > 1e-12 * scale.max(1e-300)) {
         return None;
     }
-    a.lu().solve(b).filter(|x| x.iter().all(|v| v.is_finite()))
+    let mut m = [[0.0; 3]; 3];
+    for (r, row) in m.iter_mut().enumerate() {
+        for (c, v) in row.iter_mut().enumerate() {
+            *v = a[(r, c)];
+        }
+    }
+    let mut x = [b[0], b[1], b[2]];
+    for i in 0..3 {
+        let mut piv = i;
+        for r in i + 1..3 {
+            if m[r][i].abs() > m[piv][i].abs() {
+                piv = r;
+            }
+        }
+        let diag = m[piv][i];
+        if diag == 0.0 {
+            continue; // nalgebra skips the column; the back substitution then fails
+        }
+        if piv != i {
+            m.swap(i, piv);
+            x.swap(i, piv);
+        }
+        let inv_diag = 1.0 / diag;
+        for r in i + 1..3 {
+            m[r][i] *= inv_diag;
+            for c in i + 1..3 {
+                m[r][c] -= m[i][c] * m[r][i];
+            }
+        }
+    }
+    // Forward substitution with the unit lower factor, then back substitution.
+    for i in 0..2 {
+        for r in i + 1..3 {
+            x[r] -= x[i] * m[r][i];
+        }
+    }
+    for i in (0..3).rev() {
+        if m[i][i] == 0.0 {
+            return None;
+        }
+        x[i] /= m[i][i];
+        for r in 0..i {
+            x[r] -= x[i] * m[r][i];
+        }
+    }
+    x.iter()
+        .all(|v| v.is_finite())
+        .then(|| Vector3::new(x[0], x[1], x[2]))
 }

@@ -555,6 +555,9 @@ pub struct CubicSpline3 {
     knots: Vec<f64>,
     /// Per segment the coefficients `[a, b, c, d]` of `a + bτ + cτ² + dτ³`, τ = σ − σ_i.
     coeffs: Vec<[Vector3<f64>; 4]>,
+    /// Per segment `[b, 2c, 3d]`, the coefficients of `p'(τ)` (the arc-length inversion
+    /// evaluates `|p'|` a dozen times per call; the products are exact hoists, same bits).
+    derivative_coeffs: Vec<[Vector3<f64>; 3]>,
 }
 
 impl CubicSpline3 {
@@ -622,8 +625,16 @@ impl CubicSpline3 {
                 let d = (m[i + 1] - m[i]) / (6.0 * hi);
                 [a, b, c, d]
             })
+            .collect::<Vec<_>>();
+        let derivative_coeffs = coeffs
+            .iter()
+            .map(|[_, b, c, d]| [*b, 2.0 * c, 3.0 * d])
             .collect();
-        Self { knots, coeffs }
+        Self {
+            knots,
+            coeffs,
+            derivative_coeffs,
+        }
     }
 
     /// Number of segments (waypoints − 1).
@@ -677,8 +688,8 @@ impl CubicSpline3 {
     }
 
     fn speed(&self, segment: usize, t: f64) -> f64 {
-        let [_, b, c, d] = self.coeffs[segment];
-        (b + (2.0 * c + 3.0 * d * t) * t).norm()
+        let [b, c2, d3] = self.derivative_coeffs[segment];
+        (b + (c2 + d3 * t) * t).norm()
     }
 }
 
@@ -813,6 +824,12 @@ pub struct PathStats {
 pub struct Path {
     spline: CubicSpline3,
     stations: Vec<Station>,
+    /// Station lookup without a binary search: the arc length is cut into as many equal
+    /// buckets as there are stations, and `bucket_first[k]` is the number of stations at or
+    /// before the bucket's start; a lookup walks from there (one or two steps).
+    bucket_first: Vec<u32>,
+    /// Buckets per metre of arc length.
+    bucket_scale: f64,
     knot_arc_lengths: Vec<f64>,
     stats: PathStats,
 }
@@ -866,7 +883,14 @@ fn angles(geo: &Geometry) -> [f64; 6] {
 /// `x` wrapped into `(−π, π]`.
 pub fn wrap_to_pi(x: f64) -> f64 {
     use std::f64::consts::{PI, TAU};
-    let y = (x + PI).rem_euclid(TAU) - PI;
+    let shifted = x + PI;
+    // Already in [0, 2π): the remainder is the value itself, exactly; skip the `fmod` call.
+    let rem = if (0.0..TAU).contains(&shifted) {
+        shifted
+    } else {
+        shifted.rem_euclid(TAU)
+    };
+    let y = rem - PI;
     if y <= -PI {
         y + TAU
     } else {
@@ -987,9 +1011,19 @@ impl Path {
             psi: psi_end,
         });
         let net_turn = psi_end - stations[0].psi;
+        let n_buckets = stations.len();
+        let bucket_scale = n_buckets as f64 / s;
+        let bucket_first = (0..n_buckets)
+            .map(|k| {
+                let start = k as f64 / bucket_scale;
+                stations.partition_point(|st| st.s <= start) as u32
+            })
+            .collect();
         Ok(Self {
             spline,
             stations,
+            bucket_first,
+            bucket_scale,
             knot_arc_lengths,
             stats: PathStats {
                 length: s,
@@ -1027,6 +1061,23 @@ impl Path {
         self.locate(s).1
     }
 
+    /// The number of stations with `s_j ≤ s` (what `partition_point` would return), from the
+    /// bucket table: the walks in both directions make it exact whatever the rounding of the
+    /// bucket index.
+    fn stations_at_or_before(&self, s: f64) -> usize {
+        let n = self.stations.len();
+        // `as` saturates: a negative or NaN product gives bucket 0.
+        let bucket = ((s * self.bucket_scale) as usize).min(self.bucket_first.len() - 1);
+        let mut count = self.bucket_first[bucket] as usize;
+        while count < n && self.stations[count].s <= s {
+            count += 1;
+        }
+        while count > 0 && self.stations[count - 1].s > s {
+            count -= 1;
+        }
+        count
+    }
+
     /// Station interval index and σ at arc length s.
     fn locate(&self, s: f64) -> (usize, f64) {
         let s = if s.is_nan() {
@@ -1035,11 +1086,7 @@ impl Path {
             s.clamp(0.0, self.length())
         };
         let n = self.stations.len();
-        let j = self
-            .stations
-            .partition_point(|st| st.s <= s)
-            .saturating_sub(1)
-            .min(n - 2);
+        let j = self.stations_at_or_before(s).saturating_sub(1).min(n - 2);
         let (a, b) = (self.stations[j], self.stations[j + 1]);
         if s <= a.s {
             return (j, a.sigma);
@@ -1347,6 +1394,11 @@ pub struct Trajectory {
     path: Path,
     profile: SpeedProfile,
     end: EndOfPath,
+    /// Parameter-only values of [`EndOfPath::Continue`], computed once: the arc length where
+    /// the deceleration would start, and the path's last point (the reference past the end
+    /// is a straight line from it).
+    decel_start_arc_length: f64,
+    end_point: PathPoint,
 }
 
 /// What the reference does at the end of the path.
@@ -1383,11 +1435,15 @@ impl Trajectory {
         SpeedProfile::new(1.0, cruise_speed, accel_time)?;
         let path = Path::new(&waypoints, end)?;
         let profile = SpeedProfile::new(path.length(), cruise_speed, accel_time)?;
+        let decel_start_arc_length = profile.at(profile.decel_start()).arc_length;
+        let end_point = path.sample(path.length());
         Ok(Self {
             waypoints,
             path,
             profile,
             end: EndOfPath::Stop,
+            decel_start_arc_length,
+            end_point,
         })
     }
 
@@ -1408,7 +1464,7 @@ impl Trajectory {
         let t0 = self.profile.decel_start();
         if self.end == EndOfPath::Continue && t > t0 {
             let u = self.profile.cruise_speed();
-            let s = self.profile.at(t0).arc_length + u * (t - t0);
+            let s = self.decel_start_arc_length + u * (t - t0);
             let sp = SpeedSample {
                 arc_length: s,
                 speed: u,
@@ -1419,7 +1475,7 @@ impl Trajectory {
             if s <= length {
                 return (sp, self.path.sample(s));
             }
-            let end = self.path.sample(length);
+            let end = self.end_point;
             let beyond = s - length;
             let position = std::array::from_fn(|i| end.position[i] + end.tangent[i] * beyond);
             let pp = PathPoint {

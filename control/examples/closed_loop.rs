@@ -1,0 +1,64 @@
+//! One 400 s pure-Rust closed loop of the default mission (the benches' `pure_rust_closed_loop`)
+//! with one law, for instruction counts, and a fingerprint of every logged bit (commands,
+//! diagnostics, states) so that two builds can be compared for bit identity:
+//! `cargo run --release -p control --example closed_loop [law] [model_error]`, e.g. under
+//! `valgrind --tool=callgrind`.
+use control::mission::{default_trajectory, run, MissionConfig};
+use control::{Controller, ControllerParams, Law};
+use model::{Vehicle, VehicleParams};
+
+/// FNV-1a over the bit patterns of the logged numbers.
+fn fingerprint(samples: &[control::mission::Sample]) -> u64 {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    let mut eat = |x: f64| {
+        for byte in x.to_bits().to_le_bytes() {
+            h = (h ^ u64::from(byte)).wrapping_mul(0x0100_0000_01b3);
+        }
+    };
+    for s in samples {
+        s.state.iter().for_each(|&v| eat(v));
+        s.command.as_array().iter().for_each(|&v| eat(v));
+        let d = &s.diagnostics;
+        d.position_ref.iter().for_each(|&v| eat(v));
+        for v in [d.theta_ref, d.psi_ref, d.u_ref, d.pitch_error, d.yaw_error] {
+            eat(v);
+        }
+        for v in [
+            d.errors.along_track,
+            d.errors.cross_track,
+            d.errors.vertical,
+        ] {
+            eat(v);
+        }
+        d.gamma.iter().for_each(|&v| eat(v));
+        d.saturated
+            .iter()
+            .for_each(|&b| eat(f64::from(u8::from(b))));
+    }
+    h
+}
+
+fn main() {
+    let mut args = std::env::args().skip(1);
+    let law = args
+        .next()
+        .map(|s| Law::parse(&s).expect("a law name or number"))
+        .unwrap_or(Law::DynamicStateFeedback);
+    let model_error: f64 = args.next().and_then(|s| s.parse().ok()).unwrap_or(0.0);
+    let traj = default_trajectory();
+    let cfg = MissionConfig::for_trajectory(&traj);
+    let params = ControllerParams {
+        law,
+        model_error,
+        ..Default::default()
+    };
+    let mut ctl = Controller::new(params, &VehicleParams::remus100(), traj).expect("controller");
+    let log = run(&Vehicle::remus100(), &mut ctl, &cfg);
+    println!(
+        "{} samples {} failure {:?} fingerprint {:016x}",
+        law.short_name(),
+        log.samples.len(),
+        log.failure,
+        fingerprint(&log.samples)
+    );
+}
