@@ -88,7 +88,8 @@ pub use crate::adaptive::{AdaptiveParams, AdaptiveVelocity};
 use crate::guidance::{wrap_to_pi, Guidance, GuidanceError, GuidanceInputs, LosParams};
 use crate::trajectory::{PathErrors, Trajectory};
 use model::physics::{
-    euler_trig, index, kinematics, kinematics_trig, PhysicsError, State, Vehicle, N_ADAPTIVE,
+    euler_trig, index, kinematics, kinematics_trig, ActuatedTerms, PhysicsError, State, Vehicle,
+    N_ADAPTIVE,
 };
 use model::vehicle::{ParamError, VehicleParams};
 
@@ -584,6 +585,9 @@ pub struct Controller {
     xi_decay: (f64, [f64; 3]),
     /// The controller's initial model parameters.
     model_params: VehicleParams,
+    /// Laws 1 and 3: the actuated terms of the last output (overwritten by every output; kept
+    /// here so that an output does not zero and copy them).
+    actuated: ActuatedTerms,
 }
 
 impl Controller {
@@ -714,6 +718,13 @@ impl Controller {
             },
             xi_decay: (f64::NAN, [0.0; 3]),
             model_params,
+            actuated: ActuatedTerms {
+                m_a: [0.0; 9],
+                cd_a: [0.0; 9],
+                cd_force: [0.0; 3],
+                g_a: [0.0; 3],
+                b_a: [0.0; 9],
+            },
         })
     }
 
@@ -971,9 +982,14 @@ impl Controller {
                 } else {
                     nu
                 };
-                let terms = self
-                    .model
-                    .actuated_terms_unchecked(&trig, &nu_c, &tangent, b_surge)?;
+                self.model.actuated_terms_into(
+                    &trig,
+                    &nu_c,
+                    &tangent,
+                    b_surge,
+                    &mut self.actuated,
+                )?;
+                let terms = &self.actuated;
                 b_a = Matrix3::from_row_slice(&terms.b_a);
                 let m_a = Matrix3::from_row_slice(&terms.m_a);
                 let cd_a = Matrix3::from_row_slice(&terms.cd_a);
@@ -1060,13 +1076,14 @@ impl Controller {
                 requirement: "must be positive and finite",
             });
         }
-        let Some(p) = self.pending.take() else {
+        let k = self.error_gains();
+        let decays = self.xi_decay(h);
+        // Read in place, not moved out (it is a few hundred bytes).
+        let Some(p) = &self.pending else {
             return Ok(()); // nothing computed yet: nothing to advance
         };
         let _ = self.guidance.step(h, &p.guidance);
         let uses_integral = matches!(self.params.law, Law::Pid | Law::Extended);
-        let k = self.error_gains();
-        let decays = self.xi_decay(h);
         for i in 0..3 {
             // ξ' = −λξ + (λ − K_D) e' − K_P e − K_I ∫e, exact for a held input.
             let l = self.params.lambda[i];

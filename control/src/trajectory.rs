@@ -558,6 +558,9 @@ pub struct CubicSpline3 {
     /// Per segment `[b, 2c, 3d]`, the coefficients of `p'(τ)` (the arc-length inversion
     /// evaluates `|p'|` a dozen times per call; the products are exact hoists, same bits).
     derivative_coeffs: Vec<[Vector3<f64>; 3]>,
+    /// Per segment `max |p''|` (p'' is linear in τ, so its norm is largest at an end), which
+    /// bounds `|d|p'|/dσ|`: the arc-length inversion's Newton error bound.
+    second_derivative_bound: Vec<f64>,
 }
 
 impl CubicSpline3 {
@@ -630,10 +633,16 @@ impl CubicSpline3 {
             .iter()
             .map(|[_, b, c, d]| [*b, 2.0 * c, 3.0 * d])
             .collect();
+        let second_derivative_bound = coeffs
+            .iter()
+            .zip(&h)
+            .map(|([_, _, c, d], hi)| (2.0 * c).norm().max((2.0 * c + 6.0 * d * *hi).norm()))
+            .collect();
         Self {
             knots,
             coeffs,
             derivative_coeffs,
+            second_derivative_bound,
         }
     }
 
@@ -729,6 +738,12 @@ struct Station {
     segment: usize,
     /// Unwrapped path course ψ_p at this station \[rad\].
     psi: f64,
+    /// `[cos ψ_p, sin ψ_p]` here: the course at a point of the interval is this one plus
+    /// the (small) angle of the tangent from this direction.
+    course: [f64; 2],
+    /// `dσ/ds = 1/|p'|` at this station and at the next one, on this station's segment: with
+    /// `σ` and `s` at both ends, a cubic Hermite first guess for the arc-length inversion.
+    dsigma_ds: [f64; 2],
 }
 
 /// Why a path or trajectory could not be built.
@@ -858,10 +873,20 @@ fn geometry(e: &[Vector3<f64>; 4]) -> Geometry {
 
 /// `(ψ_raw, θ, ψ_s, θ_s, ψ_ss, θ_ss)` from the tangent and its arc-length derivatives.
 fn angles(geo: &Geometry) -> [f64; 6] {
+    angles_with(geo, |t| t.y.atan2(t.x), |a, b| -a.atan2(b))
+}
+
+/// [`angles`] with the course `psi(t)` and the pitch `theta(t_z, hypot(t_x, t_y))` computed
+/// by the caller.
+fn angles_with(
+    geo: &Geometry,
+    psi: impl FnOnce(&Vector3<f64>) -> f64,
+    theta: impl FnOnce(f64, f64) -> f64,
+) -> [f64; 6] {
     let (t, t1, t2) = (geo.tangent, geo.d2, geo.d3);
     let h2 = t.x * t.x + t.y * t.y;
     let h = h2.sqrt();
-    let psi = t.y.atan2(t.x);
+    let psi = psi(&t);
     let cross = t.x * t1.y - t.y * t1.x;
     let dot_h = t.x * t1.x + t.y * t1.y;
     let psi_s = cross / h2;
@@ -873,7 +898,7 @@ fn angles(geo: &Geometry) -> [f64; 6] {
     let b2 = (t1.x * t1.x + t1.y * t1.y + t.x * t2.x + t.y * t2.y) / h - b1 * b1 / h;
     let r2 = a * a + b * b;
     let num = b * a1 - a * b1;
-    let theta = -a.atan2(b);
+    let theta = theta(a, b);
     let theta_s = -num / r2;
     let num1 = b * a2 - a * b2; // d(num)/ds: the b1 a1 terms cancel
     let theta_ss = -(num1 * r2 - num * 2.0 * (a * a1 + b * b1)) / (r2 * r2);
@@ -988,6 +1013,8 @@ impl Path {
                     s,
                     segment: seg,
                     psi: psi_station,
+                    course: [0.0; 2],
+                    dsigma_ds: [0.0; 2],
                 });
                 s += ds;
             }
@@ -1009,7 +1036,21 @@ impl Path {
             s,
             segment: last,
             psi: psi_end,
+            course: [0.0; 2],
+            dsigma_ds: [0.0; 2],
         });
+        // Parameter-only values of each interval, for `locate` and `sample`.
+        for j in 0..stations.len() {
+            let st = stations[j];
+            let knot = spline.knots[st.segment];
+            let next_sigma = stations.get(j + 1).map_or(st.sigma, |n| n.sigma);
+            let (sin, cos) = st.psi.sin_cos();
+            stations[j].course = [cos, sin];
+            stations[j].dsigma_ds = [
+                1.0 / spline.speed(st.segment, st.sigma - knot),
+                1.0 / spline.speed(st.segment, next_sigma - knot),
+            ];
+        }
         let net_turn = psi_end - stations[0].psi;
         let n_buckets = stations.len();
         let bucket_scale = n_buckets as f64 / s;
@@ -1106,7 +1147,24 @@ impl Path {
                 .sum::<f64>()
         };
         let (mut lo, mut hi) = (a.sigma, b.sigma);
-        let mut sigma = a.sigma + (b.sigma - a.sigma) * (s - a.s) / (b.s - a.s);
+        // First guess: the cubic Hermite interpolant of σ(s) through both ends with their
+        // slopes dσ/ds (about 1e-8 m off on a 2 m interval: one Newton step lands within the
+        // tolerance, where the linear guess took one or two more); the linear one if the cubic
+        // leaves the bracket. Either converges to the same root, to the tolerance below.
+        let width = b.s - a.s;
+        let u = (s - a.s) / width;
+        let hermite = {
+            let (u2, u3) = (u * u, u * u * u);
+            (2.0 * u3 - 3.0 * u2 + 1.0) * a.sigma
+                + (u3 - 2.0 * u2 + u) * width * a.dsigma_ds[0]
+                + (3.0 * u2 - 2.0 * u3) * b.sigma
+                + (u3 - u2) * width * a.dsigma_ds[1]
+        };
+        let mut sigma = if hermite > lo && hermite < hi {
+            hermite
+        } else {
+            a.sigma + (b.sigma - a.sigma) * u
+        };
         let tol = 4.0 * f64::EPSILON * s.abs().max(1.0);
         for _ in 0..60 {
             let f = a.s + integral(sigma) - s;
@@ -1119,12 +1177,19 @@ impl Path {
                 lo = sigma;
             }
             let g = self.spline.speed(seg, sigma - knot);
-            let newton = sigma - f / g;
-            sigma = if newton > lo && newton < hi {
-                newton
+            let step = f / g;
+            let newton = sigma - step;
+            if newton > lo && newton < hi {
+                sigma = newton;
+                // Taylor: after a Newton step δ the residual is ½ F''(ξ) δ² with
+                // |F''| = |d|p'|/dσ| ≤ max |p''|. Far inside the tolerance, the residual test
+                // (a quadrature) would pass: skip it.
+                if 0.5 * self.spline.second_derivative_bound[seg] * step * step <= 0.25 * tol {
+                    break;
+                }
             } else {
-                0.5 * (lo + hi)
-            };
+                sigma = 0.5 * (lo + hi);
+            }
             if hi - lo <= 4.0 * f64::EPSILON * sigma.abs().max(1.0) {
                 break;
             }
@@ -1139,7 +1204,32 @@ impl Path {
         let seg = station.segment;
         let e = self.spline.eval_v(seg, sigma - self.spline.knots[seg]);
         let geo = geometry(&e);
-        let [psi_raw, theta, psi_s, theta_s, psi_ss, theta_ss] = angles(&geo);
+        // The course relative to the station's, `atan2(sin Δ, cos Δ)` with both scaled by
+        // `hypot(t_x, t_y)`, is the wrapped difference to the station's unwrapped course: no
+        // `atan2` of the full angle and no wrapping; `atan` of the ratio where the angle is
+        // within ±90° (always, on an accepted path). The pitch likewise: `h > 0` on an
+        // accepted path, so `atan2(t_z, h) = atan(t_z / h)`.
+        let [cos_st, sin_st] = station.course;
+        let [psi, theta, psi_s, theta_s, psi_ss, theta_ss] = angles_with(
+            &geo,
+            |t| {
+                let along = cos_st * t.x + sin_st * t.y;
+                let across = cos_st * t.y - sin_st * t.x;
+                let delta = if along > 0.0 {
+                    (across / along).atan()
+                } else {
+                    across.atan2(along)
+                };
+                station.psi + delta
+            },
+            |a, b| {
+                if b > 0.0 {
+                    -(a / b).atan()
+                } else {
+                    -a.atan2(b)
+                }
+            },
+        );
         let s_clamped = if s.is_nan() {
             0.0
         } else {
@@ -1152,7 +1242,7 @@ impl Path {
             second_derivative: arr(geo.d2),
             third_derivative: arr(geo.d3),
             curvature: geo.d2.norm(),
-            psi: station.psi + wrap_to_pi(psi_raw - station.psi),
+            psi,
             theta,
             psi_s,
             theta_s,
@@ -1374,10 +1464,20 @@ pub fn path_frame(psi: f64, theta: f64) -> [[f64; 3]; 3] {
     ]
 }
 
+/// The path-frame axes `[t, n_h, b]` of [`path_frame`] from the unit tangent itself (no
+/// angles: `cos ψ_p = t_x/h`, `sin ψ_p = t_y/h`, `cos θ_p = h`, `sin θ_p = −t_z` with
+/// `h = hypot(t_x, t_y) > 0`), equal to `path_frame(ψ_p, θ_p)` to rounding.
+pub fn tangent_frame(t: [f64; 3]) -> [[f64; 3]; 3] {
+    let h = (t[0] * t[0] + t[1] * t[1]).sqrt();
+    let (cp, sp) = (t[0] / h, t[1] / h);
+    [t, [-sp, cp, 0.0], [-cp * t[2], -sp * t[2], h]]
+}
+
 impl PathErrors {
-    /// The errors of a vehicle at `position` (NED \[m\]) relative to `reference`.
+    /// The errors of a vehicle at `position` (NED \[m\]) relative to `reference` (in the
+    /// frame of its tangent, [`tangent_frame`]).
     pub fn new(reference: &Reference, position: [f64; 3]) -> Self {
-        let [t, n, b] = path_frame(reference.psi_path, reference.theta_path);
+        let [t, n, b] = tangent_frame(reference.tangent);
         let d = v3(position) - v3(reference.position);
         Self {
             along_track: -v3(t).dot(&d),

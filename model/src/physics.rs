@@ -389,6 +389,12 @@ fn finite_result(what: &'static str, values: &[f64]) -> Result<(), PhysicsError>
 /// entry points below on its hot path).
 #[doc(hidden)]
 pub fn check_pose_velocity(eta: &[f64; 6], nu: &[f64; 6]) -> Result<(), PhysicsError> {
+    // The common case in one sum of the 12 values (see `all_finite`) and the pitch test's
+    // first comparison; anything else takes the checks that name the entry.
+    let sum: f64 = (0..6).map(|k| eta[k] + nu[k]).sum();
+    if sum.is_finite() && eta[4].abs() < 1.5 {
+        return Ok(());
+    }
     check_finite("state", eta)?;
     check_finite("state", nu).map_err(|e| match e {
         PhysicsError::NotFinite {
@@ -603,14 +609,30 @@ impl Vehicle {
             g_a: [0.0; 3],
             b_a: [0.0; 9],
         };
+        self.actuated_terms_into(trig, nu, tangent, b_surge, &mut a)?;
+        Ok(a)
+    }
+
+    /// [`Vehicle::actuated_terms_unchecked`] into `out` (every entry overwritten): a caller
+    /// that evaluates the terms at every output keeps one `ActuatedTerms` instead of zeroing
+    /// and copying 33 numbers each time. On an error `out` holds the non-finite values.
+    #[doc(hidden)]
+    pub fn actuated_terms_into(
+        &self,
+        trig: &[f64; 6],
+        nu: &[f64; 6],
+        tangent: &[f64; 3],
+        b_surge: f64,
+        out: &mut ActuatedTerms,
+    ) -> Result<(), PhysicsError> {
         let b = [b_surge];
-        let (m_a, cd_a, cd_force, g_a, b_a) = (
-            &mut a.m_a,
-            &mut a.cd_a,
-            &mut a.cd_force,
-            &mut a.g_a,
-            &mut a.b_a,
-        );
+        let ActuatedTerms {
+            m_a,
+            cd_a,
+            cd_force,
+            g_a,
+            b_a,
+        } = out;
         match &self.actuated {
             ActuatedVariant::General(pc) => {
                 gen::actuated_terms(trig, nu, tangent, &b, pc, m_a, cd_a, cd_force, g_a, b_a)
@@ -619,17 +641,20 @@ impl Vehicle {
                 trig, nu, tangent, &b, pc, m_a, cd_a, cd_force, g_a, b_a,
             ),
         }
-        let finite = all_finite(&a.m_a)
-            & all_finite(&a.cd_a)
-            & all_finite(&a.cd_force)
-            & all_finite(&a.g_a)
-            & all_finite(&a.b_a);
+        // One sum over the 33 values (see `all_finite`): finite whenever they all are.
+        let nine: [f64; 9] = std::array::from_fn(|k| m_a[k] + cd_a[k] + b_a[k]);
+        let three: [f64; 3] = std::array::from_fn(|k| cd_force[k] + g_a[k]);
+        let sum = nine.iter().sum::<f64>() + three.iter().sum::<f64>();
+        let finite = sum.is_finite()
+            || [&m_a[..], &cd_a[..], &cd_force[..], &g_a[..], &b_a[..]]
+                .iter()
+                .all(|part| part.iter().all(|v| v.is_finite()));
         if !finite {
             return Err(PhysicsError::Overflow {
                 what: "the actuated terms",
             });
         }
-        Ok(a)
+        Ok(())
     }
 
     /// `B_a = S B_η` alone (row-major 3×3), at the pose `eta`, the surge speed `b_surge` (m/s) and
@@ -861,6 +886,7 @@ pub fn rotation(phi: f64, theta: f64, psi: f64) -> [[f64; 3]; 3] {
 /// Kinematics `η' = J(η) ν` (position rates in NED, Euler-angle rates).
 /// `[sin φ, cos φ, sin θ, cos θ, sin ψ, cos ψ]` of a pose, computed as the generated code does
 /// (`sin_cos`), for the functions that take them instead of the angles.
+#[inline]
 pub fn euler_trig(eta: &[f64; 6]) -> [f64; 6] {
     let (sf, cf) = eta[3].sin_cos();
     let (st, ct) = eta[4].sin_cos();
@@ -870,6 +896,7 @@ pub fn euler_trig(eta: &[f64; 6]) -> [f64; 6] {
 
 /// [`kinematics`] from the pose's [`euler_trig`], for a state the caller checked.
 #[doc(hidden)]
+#[inline]
 pub fn kinematics_trig(trig: &[f64; 6], nu: &[f64; 6]) -> [f64; 6] {
     let mut out = [0.0; 6];
     gen::kinematics_trig(trig, nu, &mut out);
