@@ -1195,3 +1195,48 @@ fn solve3(a: &Matrix3<f64>, b: &Vector3<f64>) -> Option<Vector3<f64>> {
         .all(|v| v.is_finite())
         .then(|| Vector3::new(x[0], x[1], x[2]))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+
+    #[test]
+    fn solve3_is_nalgebras_lu_bit_for_bit() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(12);
+        let mut checked = 0;
+        for k in 0..20_000 {
+            let mut a: Matrix3<f64> = Matrix3::from_fn(|_, _| rng.gen_range(-10.0..10.0));
+            // Ties and zeros in the pivot columns too.
+            if k % 7 == 0 {
+                a[(1, 0)] = a[(0, 0)];
+            }
+            if k % 11 == 0 {
+                a[(0, 0)] = 0.0;
+            }
+            if k % 13 == 0 {
+                a[(2, 1)] = -a[(1, 1)];
+            }
+            let b: Vector3<f64> = Vector3::from_fn(|_, _| rng.gen_range(-5.0..5.0));
+            let det = a.determinant();
+            let scale = a.abs().max().powi(3);
+            let expected = (det.is_finite() && det.abs() > 1e-12 * scale.max(1e-300))
+                .then(|| a.lu().solve(&b))
+                .flatten()
+                .filter(|x| x.iter().all(|v| v.is_finite()));
+            let got = solve3(&a, &b);
+            match (expected, got) {
+                (Some(e), Some(g)) => {
+                    for i in 0..3 {
+                        assert_eq!(e[i].to_bits(), g[i].to_bits(), "{a} {b}");
+                    }
+                    checked += 1;
+                }
+                (None, None) => {}
+                other => panic!("{a} {b}: {other:?}"),
+            }
+        }
+        assert!(checked > 19_000);
+        assert!(solve3(&Matrix3::zeros(), &Vector3::x()).is_none());
+    }
+}

@@ -1659,3 +1659,182 @@ impl Trajectory {
         PathErrors::new(&self.reference(t), position_ned)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The inversion as it was before the Hermite guess and the Newton error bound: a linear
+    /// first guess between the stations and a residual test after every step.
+    fn locate_linear_guess(path: &Path, s: f64) -> f64 {
+        let s = s.clamp(0.0, path.length());
+        let n = path.stations.len();
+        let j = path
+            .stations
+            .partition_point(|st| st.s <= s)
+            .saturating_sub(1)
+            .min(n - 2);
+        let (a, b) = (path.stations[j], path.stations[j + 1]);
+        if s <= a.s {
+            return a.sigma;
+        }
+        if s >= b.s {
+            return b.sigma;
+        }
+        let seg = a.segment;
+        let knot = path.spline.knots[seg];
+        let integral = |sigma: f64| {
+            let half = 0.5 * (sigma - a.sigma);
+            let mid = 0.5 * (sigma + a.sigma);
+            half * GL_NODES
+                .iter()
+                .zip(GL_WEIGHTS)
+                .map(|(x, w)| w * path.spline.speed(seg, mid + half * x - knot))
+                .sum::<f64>()
+        };
+        let (mut lo, mut hi) = (a.sigma, b.sigma);
+        let mut sigma = a.sigma + (b.sigma - a.sigma) * (s - a.s) / (b.s - a.s);
+        let tol = 4.0 * f64::EPSILON * s.abs().max(1.0);
+        for _ in 0..60 {
+            let f = a.s + integral(sigma) - s;
+            if f.abs() <= tol {
+                break;
+            }
+            if f > 0.0 {
+                hi = sigma;
+            } else {
+                lo = sigma;
+            }
+            let newton = sigma - f / path.spline.speed(seg, sigma - knot);
+            sigma = if newton > lo && newton < hi {
+                newton
+            } else {
+                0.5 * (lo + hi)
+            };
+            if hi - lo <= 4.0 * f64::EPSILON * sigma.abs().max(1.0) {
+                break;
+            }
+        }
+        sigma
+    }
+
+    /// The arc lengths the mission asks for, 0.02 s apart over 400 s, then the same times
+    /// backwards (a master restoring an earlier FMU state jumps back in time), then a jump
+    /// forward again, and every station's own arc length and its neighbours in the last bit.
+    fn queries(traj: &Trajectory) -> Vec<f64> {
+        let forward: Vec<f64> = (0..=20_000)
+            .map(|k| traj.speed_profile().at(k as f64 * 0.02).arc_length)
+            .collect();
+        let mut q = forward.clone();
+        q.extend(forward.iter().rev());
+        q.extend([0.0, 250.0, 3.0, traj.path().length(), 100.0]);
+        for st in &traj.path().stations {
+            q.extend([st.s, st.s.next_down(), st.s.next_up()]);
+        }
+        q
+    }
+
+    #[test]
+    fn station_buckets_find_the_binary_search_station() {
+        let traj = Trajectory::default_mission();
+        let path = traj.path();
+        for s in queries(&traj).into_iter().chain([-1.0, 1e9, -0.0]) {
+            let expected = path.stations.partition_point(|st| st.s <= s);
+            assert_eq!(path.stations_at_or_before(s), expected, "s = {s}");
+        }
+    }
+
+    #[test]
+    fn hermite_started_inversion_finds_the_linear_started_root() {
+        // Both stop within the same tolerance of the one root: they agree to a few ulps at
+        // every query, forwards, backwards and after jumps (the inversion keeps no state).
+        let traj = Trajectory::default_mission();
+        let path = traj.path();
+        let mut worst: f64 = 0.0;
+        for s in queries(&traj) {
+            let (_, new) = path.locate(s);
+            let old = locate_linear_guess(path, s);
+            let scale = old.abs().max(1.0);
+            worst = worst.max((new - old).abs() / scale);
+            assert!(
+                (new - old).abs() <= 16.0 * f64::EPSILON * scale,
+                "s = {s}: σ = {new} against {old}"
+            );
+            // And the root is a root: the arc length from σ is s.
+            let (j, _) = path.locate(s);
+            let a = path.stations[j];
+            let seg = a.segment;
+            let knot = path.spline.knots[seg];
+            let half = 0.5 * (new - a.sigma);
+            let mid = 0.5 * (new + a.sigma);
+            let arc = a.s
+                + half
+                    * GL_NODES
+                        .iter()
+                        .zip(GL_WEIGHTS)
+                        .map(|(x, w)| w * path.spline.speed(seg, mid + half * x - knot))
+                        .sum::<f64>();
+            let s_clamped = s.clamp(0.0, path.length());
+            assert!(
+                (arc - s_clamped).abs() <= 1e-12 * s_clamped.max(1.0),
+                "s = {s}"
+            );
+        }
+        eprintln!("largest relative σ difference: {worst:e}");
+        assert!(worst.is_finite());
+    }
+
+    #[test]
+    fn course_and_pitch_match_the_full_angle_formulas() {
+        let traj = Trajectory::default_mission();
+        let path = traj.path();
+        for s in queries(&traj) {
+            let p = path.sample(s);
+            let (j, sigma) = path.locate(s);
+            let station = path.stations[j];
+            let seg = station.segment;
+            let e = path.spline.eval_v(seg, sigma - path.spline.knots[seg]);
+            let [psi_raw, theta, ..] = angles(&geometry(&e));
+            let psi = station.psi + wrap_to_pi(psi_raw - station.psi);
+            assert!((p.psi - psi).abs() <= 1e-14 * psi.abs().max(1.0), "s = {s}");
+            assert!((p.theta - theta).abs() <= 1e-15, "s = {s}");
+        }
+    }
+
+    #[test]
+    fn tangent_frame_is_the_angle_frame() {
+        let traj = Trajectory::default_mission();
+        for k in 0..=4_000 {
+            let r = traj.reference(k as f64 * 0.1);
+            let a = path_frame(r.psi_path, r.theta_path);
+            let b = tangent_frame(r.tangent);
+            for (ra, rb) in a.iter().zip(&b) {
+                for (x, y) in ra.iter().zip(rb) {
+                    assert!((x - y).abs() <= 1e-15, "t = {}: {a:?} vs {b:?}", r.time);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn wrap_to_pi_shortcut_gives_the_remainder_bits() {
+        use std::f64::consts::{PI, TAU};
+        let full = |x: f64| {
+            let y = (x + PI).rem_euclid(TAU) - PI;
+            if y <= -PI {
+                y + TAU
+            } else {
+                y
+            }
+        };
+        let mut xs = vec![0.0, -0.0, PI, -PI, TAU, -TAU, 1e-300, 3.0 * PI, -7.5, 1e6];
+        for x in [PI, -PI, TAU - PI] {
+            xs.extend([x.next_up(), x.next_down()]);
+        }
+        xs.extend((-2000..=2000).map(|k| k as f64 * 0.0123));
+        for x in xs {
+            assert_eq!(wrap_to_pi(x).to_bits(), full(x).to_bits(), "x = {x}");
+        }
+        assert!(wrap_to_pi(f64::NAN).is_nan());
+    }
+}
