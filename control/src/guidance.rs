@@ -242,6 +242,17 @@ impl SecondOrderFilter {
             accel: w * w * (r - self.x) - 2.0 * w * self.v,
         }
     }
+
+    /// What [`update`](Self::update) returns for a step that does not advance (`dt = 0`).
+    fn output(&self, r: f64) -> FilterOutput {
+        let w = self.omega;
+        let r = if r.is_finite() { r } else { self.x };
+        FilterOutput {
+            value: self.x,
+            rate: self.v,
+            accel: w * w * (r - self.x) - 2.0 * w * self.v,
+        }
+    }
 }
 
 /// Desired attitude for the autopilot: Euler ZYX angles \[rad\] and their time derivatives
@@ -457,6 +468,19 @@ impl Guidance {
         } else {
             0.0
         };
+        if dt == 0.0 {
+            // Nothing moves (a sampled controller's output, or the first call): the filter
+            // outputs at their current states, without the stepping.
+            if !self.initialised {
+                self.psi_filter.reset(c_psi);
+                self.theta_filter.reset(c_theta);
+                self.initialised = true;
+            }
+            return (
+                self.psi_filter.output(c_psi),
+                self.theta_filter.output(c_theta),
+            );
+        }
 
         // ILOS integration (explicit Euler) for the next step.
         if p.integral_gain > 0.0 && dt > 0.0 {

@@ -81,7 +81,7 @@ pub mod trajectory;
 
 use std::fmt;
 
-use nalgebra::{Matrix3, Matrix3x6, Matrix6, Vector3, Vector6};
+use nalgebra::{Matrix3x6, Matrix6, Vector3, Vector6};
 
 use crate::adaptive::{adaptation_signal, coefficients, with_coefficients, Estimator};
 pub use crate::adaptive::{AdaptiveParams, AdaptiveVelocity};
@@ -581,8 +581,11 @@ pub struct Controller {
     /// Law 4: what the last output left for the estimate update (valid while the pending
     /// output says so).
     adaptation: Adaptation,
-    /// `exp(−λ_i h)` of the γ filter for the last step length `h` (masters keep `h` constant).
-    xi_decay: (f64, [f64; 3]),
+    /// `exp(−λ_i h)` of the γ filter and its input gain `(1 − exp(−λ_i h))/λ_i` for the last
+    /// step length `h` (masters keep `h` constant).
+    xi_decay: (f64, [f64; 3], [f64; 3]),
+    /// The shaped error dynamics' gains (a function of the parameters).
+    error_gains: ErrorGains,
     /// The controller's initial model parameters.
     model_params: VehicleParams,
     /// Laws 1 and 3: the actuated terms of the last output (overwritten by every output; kept
@@ -716,7 +719,8 @@ impl Controller {
                 y_a: [0.0; 3 * N_ADAPTIVE],
                 sliding: [0.0; 3],
             },
-            xi_decay: (f64::NAN, [0.0; 3]),
+            xi_decay: (f64::NAN, [0.0; 3], [0.0; 3]),
+            error_gains: Self::compute_error_gains(&params),
             model_params,
             actuated: ActuatedTerms {
                 m_a: [0.0; 9],
@@ -819,10 +823,15 @@ impl Controller {
         &self.trajectory
     }
 
-    /// Gains of the shaped error dynamics `e'' + d e' + p e + i ∫e` of laws 1 and 3.
+    /// Gains of the shaped error dynamics `e'' + d e' + p e + i ∫e` of laws 1 and 3
+    /// (computed once, in [`Controller::new`]).
     fn error_gains(&self) -> ErrorGains {
-        let (kp, kd, l) = (self.params.k_p, self.params.k_d, self.params.lambda);
-        match self.params.law {
+        self.error_gains
+    }
+
+    fn compute_error_gains(params: &ControllerParams) -> ErrorGains {
+        let (kp, kd, l) = (params.k_p, params.k_d, params.lambda);
+        match params.law {
             Law::Extended => ErrorGains {
                 p: std::array::from_fn(|i| kp[i] + kd[i] * l[i]),
                 d: std::array::from_fn(|i| kd[i] + l[i]),
@@ -836,13 +845,15 @@ impl Controller {
         }
     }
 
-    /// `exp(−λ_i h)` per axis, computed once per step length.
-    fn xi_decay(&mut self, h: f64) -> [f64; 3] {
+    /// `exp(−λ_i h)` and `(1 − exp(−λ_i h))/λ_i` per axis, computed once per step length.
+    fn xi_decay(&mut self, h: f64) -> ([f64; 3], [f64; 3]) {
         if self.xi_decay.0 != h {
             let l = self.params.lambda;
-            self.xi_decay = (h, std::array::from_fn(|i| (-l[i] * h).exp()));
+            let decay: [f64; 3] = std::array::from_fn(|i| (-l[i] * h).exp());
+            let input_gain = std::array::from_fn(|i| (1.0 - decay[i]) / l[i]);
+            self.xi_decay = (h, decay, input_gain);
         }
-        self.xi_decay.1
+        (self.xi_decay.1, self.xi_decay.2)
     }
 
     /// Back to the state before the first output.
@@ -920,11 +931,9 @@ impl Controller {
         let mut adaptive = false;
         let tau_a = match self.params.law {
             Law::Adaptive => {
-                b_a = Matrix3::from_row_slice(
-                    &self
-                        .model
-                        .actuated_input_matrix_unchecked(&trig, &tangent, b_surge)?,
-                );
+                b_a = self
+                    .model
+                    .actuated_input_matrix_unchecked(&trig, &tangent, b_surge)?;
                 let a = &self.params.adaptive;
                 let eta_dot_v = Vector6::from_column_slice(&eta_dot);
                 let (nu_e, eta_dot_e) = match a.velocity {
@@ -962,11 +971,9 @@ impl Controller {
                 force - Vector3::from_fn(|i, _| self.adaptive_k[i] * sl[i])
             }
             Law::Pid => {
-                b_a = Matrix3::from_row_slice(
-                    &self
-                        .model
-                        .actuated_input_matrix_unchecked(&trig, &tangent, b_surge)?,
-                );
+                b_a = self
+                    .model
+                    .actuated_input_matrix_unchecked(&trig, &tangent, b_surge)?;
                 Vector3::from_fn(|i, _| {
                     self.pid.k_p[i] * e[i]
                         + self.pid.k_d[i] * e_dot[i]
@@ -990,16 +997,22 @@ impl Controller {
                     &mut self.actuated,
                 )?;
                 let terms = &self.actuated;
-                b_a = Matrix3::from_row_slice(&terms.b_a);
-                let m_a = Matrix3::from_row_slice(&terms.m_a);
-                let cd_a = Matrix3::from_row_slice(&terms.cd_a);
+                b_a = terms.b_a;
                 let k = self.error_gains();
                 let shaped = Vector3::from_fn(|i, _| {
                     accel_d[i] + k.d[i] * e_dot[i] + k.p[i] * e[i] + k.i[i] * self.integral[i]
                 });
                 let g = Vector3::from(self.xi) - e_dot_v;
                 gamma = [g[0], g[1], g[2]];
-                m_a * shaped + Vector3::from(terms.cd_force) + Vector3::from(terms.g_a) - cd_a * g
+                // M_a shaped + S(C+D)η' + S g − (C_a + D_a) γ on the row-major arrays, summed
+                // in nalgebra's order (`gemv`: column by column).
+                let mv = |m: &[f64; 9], x: &Vector3<f64>, i: usize| {
+                    m[3 * i] * x[0] + m[3 * i + 1] * x[1] + m[3 * i + 2] * x[2]
+                };
+                Vector3::from_fn(|i, _| {
+                    mv(&terms.m_a, &shaped, i) + terms.cd_force[i] + terms.g_a[i]
+                        - mv(&terms.cd_a, &g, i)
+                })
             }
         };
         let raw = solve3(&b_a, &tau_a).ok_or(ControlError::SingularInputMatrix)?;
@@ -1077,7 +1090,7 @@ impl Controller {
             });
         }
         let k = self.error_gains();
-        let decays = self.xi_decay(h);
+        let (decays, input_gains) = self.xi_decay(h);
         // Read in place, not moved out (it is a few hundred bytes).
         let Some(p) = &self.pending else {
             return Ok(()); // nothing computed yet: nothing to advance
@@ -1088,8 +1101,7 @@ impl Controller {
             // ξ' = −λξ + (λ − K_D) e' − K_P e − K_I ∫e, exact for a held input.
             let l = self.params.lambda[i];
             let input = (l - k.d[i]) * p.e_dot[i] - k.p[i] * p.e[i] - k.i[i] * self.integral[i];
-            let decay = decays[i];
-            self.xi[i] = decay * self.xi[i] + (1.0 - decay) / l * input;
+            self.xi[i] = decays[i] * self.xi[i] + input_gains[i] * input;
             if self.params.law == Law::Extended && p.saturated[i] {
                 // Saturated: the closed-loop equation γ obeys does not hold, and the filter
                 // would wind up on errors the actuator cannot act on. Restart it (γ = 0, as at
@@ -1140,17 +1152,16 @@ fn desired_body_velocity(
 /// nalgebra's `LU` with partial pivoting (`a.lu().solve(b)`) written out for 3×3: the same
 /// pivot choice (first largest magnitude), multipliers `a_ji · (1/a_ii)`, the same elimination
 /// and substitution order, so the same bits, without its generic loops.
-fn solve3(a: &Matrix3<f64>, b: &Vector3<f64>) -> Option<Vector3<f64>> {
-    let det = a.determinant();
-    let scale = a.abs().max().powi(3);
+fn solve3(a: &[f64; 9], b: &Vector3<f64>) -> Option<Vector3<f64>> {
+    let mut m = [[a[0], a[1], a[2]], [a[3], a[4], a[5]], [a[6], a[7], a[8]]];
+    // nalgebra's 3×3 `determinant`, term by term.
+    let minor_m12_m23 = m[1][1] * m[2][2] - m[2][1] * m[1][2];
+    let minor_m11_m23 = m[1][0] * m[2][2] - m[2][0] * m[1][2];
+    let minor_m11_m22 = m[1][0] * m[2][1] - m[2][0] * m[1][1];
+    let det = m[0][0] * minor_m12_m23 - m[0][1] * minor_m11_m23 + m[0][2] * minor_m11_m22;
+    let scale = a.iter().fold(0.0f64, |acc, v| acc.max(v.abs())).powi(3);
     if !(det.is_finite() && det.abs() > 1e-12 * scale.max(1e-300)) {
         return None;
-    }
-    let mut m = [[0.0; 3]; 3];
-    for (r, row) in m.iter_mut().enumerate() {
-        for (c, v) in row.iter_mut().enumerate() {
-            *v = a[(r, c)];
-        }
     }
     let mut x = [b[0], b[1], b[2]];
     for i in 0..3 {
@@ -1199,6 +1210,7 @@ fn solve3(a: &Matrix3<f64>, b: &Vector3<f64>) -> Option<Vector3<f64>> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use nalgebra::Matrix3;
     use rand::{Rng, SeedableRng};
 
     #[test]
@@ -1224,7 +1236,8 @@ mod tests {
                 .then(|| a.lu().solve(&b))
                 .flatten()
                 .filter(|x| x.iter().all(|v| v.is_finite()));
-            let got = solve3(&a, &b);
+            let row_major: [f64; 9] = std::array::from_fn(|k| a[(k / 3, k % 3)]);
+            let got = solve3(&row_major, &b);
             match (expected, got) {
                 (Some(e), Some(g)) => {
                     for i in 0..3 {
@@ -1237,6 +1250,10 @@ mod tests {
             }
         }
         assert!(checked > 19_000);
-        assert!(solve3(&Matrix3::zeros(), &Vector3::x()).is_none());
+        assert!(solve3(&[0.0; 9], &Vector3::x()).is_none());
+        let mut nan = [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0];
+        assert!(solve3(&nan, &Vector3::x()).is_some());
+        nan[4] = f64::NAN;
+        assert!(solve3(&nan, &Vector3::x()).is_none());
     }
 }
