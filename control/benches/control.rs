@@ -58,6 +58,22 @@ fn benches(c: &mut Criterion) {
         })
     });
     g.finish();
+
+    // What a controller instance pays once: the default trajectory and a controller on it
+    // (its two vehicles, the PID gain matching, law 4's gains).
+    let mut g = c.benchmark_group("construction");
+    g.bench_function("default_trajectory", |b| b.iter(default_trajectory));
+    g.bench_function("controller_new", |b| {
+        b.iter(|| {
+            Controller::new(
+                ControllerParams::default(),
+                &VehicleParams::remus100(),
+                traj.clone(),
+            )
+            .unwrap()
+        })
+    });
+    g.finish();
 }
 
 criterion_group!(control, benches);

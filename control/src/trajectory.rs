@@ -1598,8 +1598,15 @@ impl Trajectory {
 
     /// The default mission at 1.5 m/s with a 50 s ramp.
     pub fn default_mission() -> Self {
-        Self::new(Waypoints::default_mission(), 1.5, 50.0)
-            .expect("the shipped default mission gives a valid trajectory")
+        // Built once per process and cloned: the FMU's defaults and every mission start from
+        // it, and building the path (parse, spline, arc-length table) is ~1e6 instructions.
+        static DEFAULT: std::sync::OnceLock<Trajectory> = std::sync::OnceLock::new();
+        DEFAULT
+            .get_or_init(|| {
+                Self::new(Waypoints::default_mission(), 1.5, 50.0)
+                    .expect("the shipped default mission gives a valid trajectory")
+            })
+            .clone()
     }
 
     /// The waypoints.

@@ -177,6 +177,15 @@ fn benches(c: &mut Criterion) {
         b.iter(|| reference::earth_fixed(&params, black_box(&eta_v), black_box(&nu_v)).unwrap())
     });
     g.finish();
+
+    // What a unit instance pays to build its vehicle: the validation and every precompute
+    // step (rhs, Jacobian, products, earth-fixed, actuated terms, regressors), and the preset.
+    let mut g = c.benchmark_group("construction");
+    g.bench_function("vehicle_new", |b| {
+        b.iter(|| Vehicle::new(black_box(params)).unwrap())
+    });
+    g.bench_function("remus100_params", |b| b.iter(VehicleParams::remus100));
+    g.finish();
 }
 
 criterion_group!(physics, benches);

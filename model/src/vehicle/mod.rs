@@ -174,8 +174,13 @@ impl std::error::Error for ParamError {}
 impl VehicleParams {
     /// The default vehicle: REMUS 100 as identified by Prestero (2001).
     pub fn remus100() -> Self {
-        // The preset is part of the crate and checked by its tests, so this cannot fail.
-        Self::from_toml_str(REMUS100_TOML).expect("the shipped REMUS 100 preset is valid")
+        // Parsed once per process: every unit instance and controller asks for it, and the
+        // TOML parse is a few hundred thousand instructions. The preset is part of the crate
+        // and checked by its tests, so this cannot fail.
+        static PRESET: std::sync::OnceLock<VehicleParams> = std::sync::OnceLock::new();
+        *PRESET.get_or_init(|| {
+            Self::from_toml_str(REMUS100_TOML).expect("the shipped REMUS 100 preset is valid")
+        })
     }
 
     /// Parses and validates a TOML parameter file (every field of [`PARAMETERS`], no others).
