@@ -1,9 +1,9 @@
 //! One 400 s pure-Rust closed loop of the default mission (the benches' `pure_rust_closed_loop`)
 //! with one law, for instruction counts, and a fingerprint of every logged bit (commands,
 //! diagnostics, states) so that two builds can be compared for bit identity:
-//! `cargo run --release -p control --example closed_loop [law] [model_error]`, e.g. under
-//! `valgrind --tool=callgrind`.
-use control::mission::{default_trajectory, run, MissionConfig};
+//! `cargo run --release -p control --example closed_loop [law] [model_error] [current_east]`
+//! (`current_east` in m/s, negative: from the east), e.g. under `valgrind --tool=callgrind`.
+use control::mission::{default_trajectory, metrics, run, MissionConfig};
 use control::{Controller, ControllerParams, Law};
 use model::{Vehicle, VehicleParams};
 
@@ -45,8 +45,12 @@ fn main() {
         .map(|s| Law::parse(&s).expect("a law name or number"))
         .unwrap_or(Law::DynamicStateFeedback);
     let model_error: f64 = args.next().and_then(|s| s.parse().ok()).unwrap_or(0.0);
+    let current_east: f64 = args.next().and_then(|s| s.parse().ok()).unwrap_or(0.0);
     let traj = default_trajectory();
-    let cfg = MissionConfig::for_trajectory(&traj);
+    let mut cfg = MissionConfig::for_trajectory(&traj);
+    if current_east != 0.0 {
+        cfg = cfg.with_current([0.0, current_east, 0.0]);
+    }
     let params = ControllerParams {
         law,
         model_error,
@@ -54,11 +58,16 @@ fn main() {
     };
     let mut ctl = Controller::new(params, &VehicleParams::remus100(), traj).expect("controller");
     let log = run(&Vehicle::remus100(), &mut ctl, &cfg);
+    let m = metrics(&log.samples, 50.0);
     println!(
-        "{} samples {} failure {:?} fingerprint {:016x}",
+        "{} samples {} failure {:?} fingerprint {:016x} cross RMS {:.6} m, vertical max {:.6} m, \
+         fin saturation {:.4} %",
         law.short_name(),
         log.samples.len(),
         log.failure,
-        fingerprint(&log.samples)
+        fingerprint(&log.samples),
+        m.cross.rms,
+        m.vertical.max,
+        100.0 * m.fin_saturation
     );
 }

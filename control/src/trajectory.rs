@@ -33,8 +33,12 @@
 //!    sub-intervals (stations, ≤ 2 m of chord and at least 4 per segment) and integrated with
 //!    5-point Gauss–Legendre quadrature (degree 9 exact; `|p'|` is smooth and, for an accepted
 //!    path, bounded away from zero, so the error is ~1e-12 relative). The inverse `σ(s)` is
-//!    found by binary search of the station table plus safeguarded Newton on
-//!    `F(σ) = s_j + ∫_{σ_j}^{σ} |p'| − s` (bisection whenever Newton leaves the bracket). With
+//!    found by a bucket table over the stations (the station interval without a search) plus
+//!    safeguarded Newton on `F(σ) = s_j + ∫_{σ_j}^{σ} |p'| − s` (bisection whenever Newton
+//!    leaves the bracket), started from the cubic Hermite interpolant of σ(s) through the
+//!    interval's ends and slopes `dσ/ds = 1/|p'|`, and stopped when `|F| ≤ 4ε s` or when the
+//!    Taylor bound of the next residual, `½ max|p''| δ²` after a step δ, is below a quarter of
+//!    that (the inversion keeps no state: a time jump back or forward costs nothing). With
 //!    `v = p'`, `a = p''`, `j = p'''` (derivatives in σ), `g = |v|`, `g' = v·a/g`,
 //!    `g'' = (a·a + v·j − g'²)/g`, the derivatives in arc length are
 //!    `p_s = v/g = t`, `p_ss = f'/g`, `p_sss = (f'' − f' g'/g)/g²`, with `f = v/g`,
