@@ -81,14 +81,15 @@ pub mod trajectory;
 
 use std::fmt;
 
-use nalgebra::{Matrix3, Matrix3x6, Matrix6, Vector3, Vector6};
+use nalgebra::{Matrix3x6, Matrix6, Vector3, Vector6};
 
 use crate::adaptive::{adaptation_signal, coefficients, with_coefficients, Estimator};
 pub use crate::adaptive::{AdaptiveParams, AdaptiveVelocity};
 use crate::guidance::{wrap_to_pi, Guidance, GuidanceError, GuidanceInputs, LosParams};
 use crate::trajectory::{PathErrors, Trajectory};
 use model::physics::{
-    euler_trig, index, kinematics, kinematics_trig, PhysicsError, State, Vehicle, N_ADAPTIVE,
+    euler_trig, index, kinematics, kinematics_trig, ActuatedTerms, PhysicsError, State, Vehicle,
+    N_ADAPTIVE,
 };
 use model::vehicle::{ParamError, VehicleParams};
 
@@ -580,10 +581,16 @@ pub struct Controller {
     /// Law 4: what the last output left for the estimate update (valid while the pending
     /// output says so).
     adaptation: Adaptation,
-    /// `exp(−λ_i h)` of the γ filter for the last step length `h` (masters keep `h` constant).
-    xi_decay: (f64, [f64; 3]),
+    /// `exp(−λ_i h)` of the γ filter and its input gain `(1 − exp(−λ_i h))/λ_i` for the last
+    /// step length `h` (masters keep `h` constant).
+    xi_decay: (f64, [f64; 3], [f64; 3]),
+    /// The shaped error dynamics' gains (a function of the parameters).
+    error_gains: ErrorGains,
     /// The controller's initial model parameters.
     model_params: VehicleParams,
+    /// Laws 1 and 3: the actuated terms of the last output (overwritten by every output; kept
+    /// here so that an output does not zero and copy them).
+    actuated: ActuatedTerms,
 }
 
 impl Controller {
@@ -712,8 +719,16 @@ impl Controller {
                 y_a: [0.0; 3 * N_ADAPTIVE],
                 sliding: [0.0; 3],
             },
-            xi_decay: (f64::NAN, [0.0; 3]),
+            xi_decay: (f64::NAN, [0.0; 3], [0.0; 3]),
+            error_gains: Self::compute_error_gains(&params),
             model_params,
+            actuated: ActuatedTerms {
+                m_a: [0.0; 9],
+                cd_a: [0.0; 9],
+                cd_force: [0.0; 3],
+                g_a: [0.0; 3],
+                b_a: [0.0; 9],
+            },
         })
     }
 
@@ -808,10 +823,15 @@ impl Controller {
         &self.trajectory
     }
 
-    /// Gains of the shaped error dynamics `e'' + d e' + p e + i ∫e` of laws 1 and 3.
+    /// Gains of the shaped error dynamics `e'' + d e' + p e + i ∫e` of laws 1 and 3
+    /// (computed once, in [`Controller::new`]).
     fn error_gains(&self) -> ErrorGains {
-        let (kp, kd, l) = (self.params.k_p, self.params.k_d, self.params.lambda);
-        match self.params.law {
+        self.error_gains
+    }
+
+    fn compute_error_gains(params: &ControllerParams) -> ErrorGains {
+        let (kp, kd, l) = (params.k_p, params.k_d, params.lambda);
+        match params.law {
             Law::Extended => ErrorGains {
                 p: std::array::from_fn(|i| kp[i] + kd[i] * l[i]),
                 d: std::array::from_fn(|i| kd[i] + l[i]),
@@ -825,13 +845,15 @@ impl Controller {
         }
     }
 
-    /// `exp(−λ_i h)` per axis, computed once per step length.
-    fn xi_decay(&mut self, h: f64) -> [f64; 3] {
+    /// `exp(−λ_i h)` and `(1 − exp(−λ_i h))/λ_i` per axis, computed once per step length.
+    fn xi_decay(&mut self, h: f64) -> ([f64; 3], [f64; 3]) {
         if self.xi_decay.0 != h {
             let l = self.params.lambda;
-            self.xi_decay = (h, std::array::from_fn(|i| (-l[i] * h).exp()));
+            let decay: [f64; 3] = std::array::from_fn(|i| (-l[i] * h).exp());
+            let input_gain = std::array::from_fn(|i| (1.0 - decay[i]) / l[i]);
+            self.xi_decay = (h, decay, input_gain);
         }
-        self.xi_decay.1
+        (self.xi_decay.1, self.xi_decay.2)
     }
 
     /// Back to the state before the first output.
@@ -909,11 +931,9 @@ impl Controller {
         let mut adaptive = false;
         let tau_a = match self.params.law {
             Law::Adaptive => {
-                b_a = Matrix3::from_row_slice(
-                    &self
-                        .model
-                        .actuated_input_matrix_unchecked(&trig, &tangent, b_surge)?,
-                );
+                b_a = self
+                    .model
+                    .actuated_input_matrix_unchecked(&trig, &tangent, b_surge)?;
                 let a = &self.params.adaptive;
                 let eta_dot_v = Vector6::from_column_slice(&eta_dot);
                 let (nu_e, eta_dot_e) = match a.velocity {
@@ -951,11 +971,9 @@ impl Controller {
                 force - Vector3::from_fn(|i, _| self.adaptive_k[i] * sl[i])
             }
             Law::Pid => {
-                b_a = Matrix3::from_row_slice(
-                    &self
-                        .model
-                        .actuated_input_matrix_unchecked(&trig, &tangent, b_surge)?,
-                );
+                b_a = self
+                    .model
+                    .actuated_input_matrix_unchecked(&trig, &tangent, b_surge)?;
                 Vector3::from_fn(|i, _| {
                     self.pid.k_p[i] * e[i]
                         + self.pid.k_d[i] * e_dot[i]
@@ -971,19 +989,30 @@ impl Controller {
                 } else {
                     nu
                 };
-                let terms = self
-                    .model
-                    .actuated_terms_unchecked(&trig, &nu_c, &tangent, b_surge)?;
-                b_a = Matrix3::from_row_slice(&terms.b_a);
-                let m_a = Matrix3::from_row_slice(&terms.m_a);
-                let cd_a = Matrix3::from_row_slice(&terms.cd_a);
+                self.model.actuated_terms_into(
+                    &trig,
+                    &nu_c,
+                    &tangent,
+                    b_surge,
+                    &mut self.actuated,
+                )?;
+                let terms = &self.actuated;
+                b_a = terms.b_a;
                 let k = self.error_gains();
                 let shaped = Vector3::from_fn(|i, _| {
                     accel_d[i] + k.d[i] * e_dot[i] + k.p[i] * e[i] + k.i[i] * self.integral[i]
                 });
                 let g = Vector3::from(self.xi) - e_dot_v;
                 gamma = [g[0], g[1], g[2]];
-                m_a * shaped + Vector3::from(terms.cd_force) + Vector3::from(terms.g_a) - cd_a * g
+                // M_a shaped + S(C+D)η' + S g − (C_a + D_a) γ on the row-major arrays, summed
+                // in nalgebra's order (`gemv`: column by column).
+                let mv = |m: &[f64; 9], x: &Vector3<f64>, i: usize| {
+                    m[3 * i] * x[0] + m[3 * i + 1] * x[1] + m[3 * i + 2] * x[2]
+                };
+                Vector3::from_fn(|i, _| {
+                    mv(&terms.m_a, &shaped, i) + terms.cd_force[i] + terms.g_a[i]
+                        - mv(&terms.cd_a, &g, i)
+                })
             }
         };
         let raw = solve3(&b_a, &tau_a).ok_or(ControlError::SingularInputMatrix)?;
@@ -1060,19 +1089,19 @@ impl Controller {
                 requirement: "must be positive and finite",
             });
         }
-        let Some(p) = self.pending.take() else {
+        let k = self.error_gains();
+        let (decays, input_gains) = self.xi_decay(h);
+        // Read in place, not moved out (it is a few hundred bytes).
+        let Some(p) = &self.pending else {
             return Ok(()); // nothing computed yet: nothing to advance
         };
         let _ = self.guidance.step(h, &p.guidance);
         let uses_integral = matches!(self.params.law, Law::Pid | Law::Extended);
-        let k = self.error_gains();
-        let decays = self.xi_decay(h);
         for i in 0..3 {
             // ξ' = −λξ + (λ − K_D) e' − K_P e − K_I ∫e, exact for a held input.
             let l = self.params.lambda[i];
             let input = (l - k.d[i]) * p.e_dot[i] - k.p[i] * p.e[i] - k.i[i] * self.integral[i];
-            let decay = decays[i];
-            self.xi[i] = decay * self.xi[i] + (1.0 - decay) / l * input;
+            self.xi[i] = decays[i] * self.xi[i] + input_gains[i] * input;
             if self.params.law == Law::Extended && p.saturated[i] {
                 // Saturated: the closed-loop equation γ obeys does not hold, and the filter
                 // would wind up on errors the actuator cannot act on. Restart it (γ = 0, as at
@@ -1117,11 +1146,114 @@ fn desired_body_velocity(
     ]
 }
 
-fn solve3(a: &Matrix3<f64>, b: &Vector3<f64>) -> Option<Vector3<f64>> {
-    let det = a.determinant();
-    let scale = a.abs().max().powi(3);
+/// `a⁻¹ b`, or `None` if `a` is (nearly) singular or the result is not finite.
+///
+/// The determinant test is nalgebra's 3×3 `determinant` against `max|a_ij|³`; the solve is
+/// nalgebra's `LU` with partial pivoting (`a.lu().solve(b)`) written out for 3×3: the same
+/// pivot choice (first largest magnitude), multipliers `a_ji · (1/a_ii)`, the same elimination
+/// and substitution order, so the same bits, without its generic loops.
+fn solve3(a: &[f64; 9], b: &Vector3<f64>) -> Option<Vector3<f64>> {
+    let mut m = [[a[0], a[1], a[2]], [a[3], a[4], a[5]], [a[6], a[7], a[8]]];
+    // nalgebra's 3×3 `determinant`, term by term.
+    let minor_m12_m23 = m[1][1] * m[2][2] - m[2][1] * m[1][2];
+    let minor_m11_m23 = m[1][0] * m[2][2] - m[2][0] * m[1][2];
+    let minor_m11_m22 = m[1][0] * m[2][1] - m[2][0] * m[1][1];
+    let det = m[0][0] * minor_m12_m23 - m[0][1] * minor_m11_m23 + m[0][2] * minor_m11_m22;
+    let scale = a.iter().fold(0.0f64, |acc, v| acc.max(v.abs())).powi(3);
     if !(det.is_finite() && det.abs() > 1e-12 * scale.max(1e-300)) {
         return None;
     }
-    a.lu().solve(b).filter(|x| x.iter().all(|v| v.is_finite()))
+    let mut x = [b[0], b[1], b[2]];
+    for i in 0..3 {
+        let mut piv = i;
+        for r in i + 1..3 {
+            if m[r][i].abs() > m[piv][i].abs() {
+                piv = r;
+            }
+        }
+        let diag = m[piv][i];
+        if diag == 0.0 {
+            continue; // nalgebra skips the column; the back substitution then fails
+        }
+        if piv != i {
+            m.swap(i, piv);
+            x.swap(i, piv);
+        }
+        let inv_diag = 1.0 / diag;
+        for r in i + 1..3 {
+            m[r][i] *= inv_diag;
+            for c in i + 1..3 {
+                m[r][c] -= m[i][c] * m[r][i];
+            }
+        }
+    }
+    // Forward substitution with the unit lower factor, then back substitution.
+    for i in 0..2 {
+        for r in i + 1..3 {
+            x[r] -= x[i] * m[r][i];
+        }
+    }
+    for i in (0..3).rev() {
+        if m[i][i] == 0.0 {
+            return None;
+        }
+        x[i] /= m[i][i];
+        for r in 0..i {
+            x[r] -= x[i] * m[r][i];
+        }
+    }
+    x.iter()
+        .all(|v| v.is_finite())
+        .then(|| Vector3::new(x[0], x[1], x[2]))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::Matrix3;
+    use rand::{Rng, SeedableRng};
+
+    #[test]
+    fn solve3_is_nalgebras_lu_bit_for_bit() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(12);
+        let mut checked = 0;
+        for k in 0..20_000 {
+            let mut a: Matrix3<f64> = Matrix3::from_fn(|_, _| rng.gen_range(-10.0..10.0));
+            // Ties and zeros in the pivot columns too.
+            if k % 7 == 0 {
+                a[(1, 0)] = a[(0, 0)];
+            }
+            if k % 11 == 0 {
+                a[(0, 0)] = 0.0;
+            }
+            if k % 13 == 0 {
+                a[(2, 1)] = -a[(1, 1)];
+            }
+            let b: Vector3<f64> = Vector3::from_fn(|_, _| rng.gen_range(-5.0..5.0));
+            let det = a.determinant();
+            let scale = a.abs().max().powi(3);
+            let expected = (det.is_finite() && det.abs() > 1e-12 * scale.max(1e-300))
+                .then(|| a.lu().solve(&b))
+                .flatten()
+                .filter(|x| x.iter().all(|v| v.is_finite()));
+            let row_major: [f64; 9] = std::array::from_fn(|k| a[(k / 3, k % 3)]);
+            let got = solve3(&row_major, &b);
+            match (expected, got) {
+                (Some(e), Some(g)) => {
+                    for i in 0..3 {
+                        assert_eq!(e[i].to_bits(), g[i].to_bits(), "{a} {b}");
+                    }
+                    checked += 1;
+                }
+                (None, None) => {}
+                other => panic!("{a} {b}: {other:?}"),
+            }
+        }
+        assert!(checked > 19_000);
+        assert!(solve3(&[0.0; 9], &Vector3::x()).is_none());
+        let mut nan = [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0];
+        assert!(solve3(&nan, &Vector3::x()).is_some());
+        nan[4] = f64::NAN;
+        assert!(solve3(&nan, &Vector3::x()).is_none());
+    }
 }

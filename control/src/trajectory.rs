@@ -33,8 +33,12 @@
 //!    sub-intervals (stations, ≤ 2 m of chord and at least 4 per segment) and integrated with
 //!    5-point Gauss–Legendre quadrature (degree 9 exact; `|p'|` is smooth and, for an accepted
 //!    path, bounded away from zero, so the error is ~1e-12 relative). The inverse `σ(s)` is
-//!    found by binary search of the station table plus safeguarded Newton on
-//!    `F(σ) = s_j + ∫_{σ_j}^{σ} |p'| − s` (bisection whenever Newton leaves the bracket). With
+//!    found by a bucket table over the stations (the station interval without a search) plus
+//!    safeguarded Newton on `F(σ) = s_j + ∫_{σ_j}^{σ} |p'| − s` (bisection whenever Newton
+//!    leaves the bracket), started from the cubic Hermite interpolant of σ(s) through the
+//!    interval's ends and slopes `dσ/ds = 1/|p'|`, and stopped when `|F| ≤ 4ε s` or when the
+//!    Taylor bound of the next residual, `½ max|p''| δ²` after a step δ, is below a quarter of
+//!    that (the inversion keeps no state: a time jump back or forward costs nothing). With
 //!    `v = p'`, `a = p''`, `j = p'''` (derivatives in σ), `g = |v|`, `g' = v·a/g`,
 //!    `g'' = (a·a + v·j − g'²)/g`, the derivatives in arc length are
 //!    `p_s = v/g = t`, `p_ss = f'/g`, `p_sss = (f'' − f' g'/g)/g²`, with `f = v/g`,
@@ -555,6 +559,12 @@ pub struct CubicSpline3 {
     knots: Vec<f64>,
     /// Per segment the coefficients `[a, b, c, d]` of `a + bτ + cτ² + dτ³`, τ = σ − σ_i.
     coeffs: Vec<[Vector3<f64>; 4]>,
+    /// Per segment `[b, 2c, 3d]`, the coefficients of `p'(τ)` (the arc-length inversion
+    /// evaluates `|p'|` a dozen times per call; the products are exact hoists, same bits).
+    derivative_coeffs: Vec<[Vector3<f64>; 3]>,
+    /// Per segment `max |p''|` (p'' is linear in τ, so its norm is largest at an end), which
+    /// bounds `|d|p'|/dσ|`: the arc-length inversion's Newton error bound.
+    second_derivative_bound: Vec<f64>,
 }
 
 impl CubicSpline3 {
@@ -622,8 +632,22 @@ impl CubicSpline3 {
                 let d = (m[i + 1] - m[i]) / (6.0 * hi);
                 [a, b, c, d]
             })
+            .collect::<Vec<_>>();
+        let derivative_coeffs = coeffs
+            .iter()
+            .map(|[_, b, c, d]| [*b, 2.0 * c, 3.0 * d])
             .collect();
-        Self { knots, coeffs }
+        let second_derivative_bound = coeffs
+            .iter()
+            .zip(&h)
+            .map(|([_, _, c, d], hi)| (2.0 * c).norm().max((2.0 * c + 6.0 * d * *hi).norm()))
+            .collect();
+        Self {
+            knots,
+            coeffs,
+            derivative_coeffs,
+            second_derivative_bound,
+        }
     }
 
     /// Number of segments (waypoints − 1).
@@ -677,8 +701,8 @@ impl CubicSpline3 {
     }
 
     fn speed(&self, segment: usize, t: f64) -> f64 {
-        let [_, b, c, d] = self.coeffs[segment];
-        (b + (2.0 * c + 3.0 * d * t) * t).norm()
+        let [b, c2, d3] = self.derivative_coeffs[segment];
+        (b + (c2 + d3 * t) * t).norm()
     }
 }
 
@@ -718,6 +742,12 @@ struct Station {
     segment: usize,
     /// Unwrapped path course ψ_p at this station \[rad\].
     psi: f64,
+    /// `[cos ψ_p, sin ψ_p]` here: the course at a point of the interval is this one plus
+    /// the (small) angle of the tangent from this direction.
+    course: [f64; 2],
+    /// `dσ/ds = 1/|p'|` at this station and at the next one, on this station's segment: with
+    /// `σ` and `s` at both ends, a cubic Hermite first guess for the arc-length inversion.
+    dsigma_ds: [f64; 2],
 }
 
 /// Why a path or trajectory could not be built.
@@ -813,6 +843,12 @@ pub struct PathStats {
 pub struct Path {
     spline: CubicSpline3,
     stations: Vec<Station>,
+    /// Station lookup without a binary search: the arc length is cut into as many equal
+    /// buckets as there are stations, and `bucket_first[k]` is the number of stations at or
+    /// before the bucket's start; a lookup walks from there (one or two steps).
+    bucket_first: Vec<u32>,
+    /// Buckets per metre of arc length.
+    bucket_scale: f64,
     knot_arc_lengths: Vec<f64>,
     stats: PathStats,
 }
@@ -841,10 +877,20 @@ fn geometry(e: &[Vector3<f64>; 4]) -> Geometry {
 
 /// `(ψ_raw, θ, ψ_s, θ_s, ψ_ss, θ_ss)` from the tangent and its arc-length derivatives.
 fn angles(geo: &Geometry) -> [f64; 6] {
+    angles_with(geo, |t| t.y.atan2(t.x), |a, b| -a.atan2(b))
+}
+
+/// [`angles`] with the course `psi(t)` and the pitch `theta(t_z, hypot(t_x, t_y))` computed
+/// by the caller.
+fn angles_with(
+    geo: &Geometry,
+    psi: impl FnOnce(&Vector3<f64>) -> f64,
+    theta: impl FnOnce(f64, f64) -> f64,
+) -> [f64; 6] {
     let (t, t1, t2) = (geo.tangent, geo.d2, geo.d3);
     let h2 = t.x * t.x + t.y * t.y;
     let h = h2.sqrt();
-    let psi = t.y.atan2(t.x);
+    let psi = psi(&t);
     let cross = t.x * t1.y - t.y * t1.x;
     let dot_h = t.x * t1.x + t.y * t1.y;
     let psi_s = cross / h2;
@@ -856,7 +902,7 @@ fn angles(geo: &Geometry) -> [f64; 6] {
     let b2 = (t1.x * t1.x + t1.y * t1.y + t.x * t2.x + t.y * t2.y) / h - b1 * b1 / h;
     let r2 = a * a + b * b;
     let num = b * a1 - a * b1;
-    let theta = -a.atan2(b);
+    let theta = theta(a, b);
     let theta_s = -num / r2;
     let num1 = b * a2 - a * b2; // d(num)/ds: the b1 a1 terms cancel
     let theta_ss = -(num1 * r2 - num * 2.0 * (a * a1 + b * b1)) / (r2 * r2);
@@ -866,7 +912,14 @@ fn angles(geo: &Geometry) -> [f64; 6] {
 /// `x` wrapped into `(−π, π]`.
 pub fn wrap_to_pi(x: f64) -> f64 {
     use std::f64::consts::{PI, TAU};
-    let y = (x + PI).rem_euclid(TAU) - PI;
+    let shifted = x + PI;
+    // Already in [0, 2π): the remainder is the value itself, exactly; skip the `fmod` call.
+    let rem = if (0.0..TAU).contains(&shifted) {
+        shifted
+    } else {
+        shifted.rem_euclid(TAU)
+    };
+    let y = rem - PI;
     if y <= -PI {
         y + TAU
     } else {
@@ -964,6 +1017,8 @@ impl Path {
                     s,
                     segment: seg,
                     psi: psi_station,
+                    course: [0.0; 2],
+                    dsigma_ds: [0.0; 2],
                 });
                 s += ds;
             }
@@ -985,11 +1040,35 @@ impl Path {
             s,
             segment: last,
             psi: psi_end,
+            course: [0.0; 2],
+            dsigma_ds: [0.0; 2],
         });
+        // Parameter-only values of each interval, for `locate` and `sample`.
+        for j in 0..stations.len() {
+            let st = stations[j];
+            let knot = spline.knots[st.segment];
+            let next_sigma = stations.get(j + 1).map_or(st.sigma, |n| n.sigma);
+            let (sin, cos) = st.psi.sin_cos();
+            stations[j].course = [cos, sin];
+            stations[j].dsigma_ds = [
+                1.0 / spline.speed(st.segment, st.sigma - knot),
+                1.0 / spline.speed(st.segment, next_sigma - knot),
+            ];
+        }
         let net_turn = psi_end - stations[0].psi;
+        let n_buckets = stations.len();
+        let bucket_scale = n_buckets as f64 / s;
+        let bucket_first = (0..n_buckets)
+            .map(|k| {
+                let start = k as f64 / bucket_scale;
+                stations.partition_point(|st| st.s <= start) as u32
+            })
+            .collect();
         Ok(Self {
             spline,
             stations,
+            bucket_first,
+            bucket_scale,
             knot_arc_lengths,
             stats: PathStats {
                 length: s,
@@ -1027,6 +1106,23 @@ impl Path {
         self.locate(s).1
     }
 
+    /// The number of stations with `s_j ≤ s` (what `partition_point` would return), from the
+    /// bucket table: the walks in both directions make it exact whatever the rounding of the
+    /// bucket index.
+    fn stations_at_or_before(&self, s: f64) -> usize {
+        let n = self.stations.len();
+        // `as` saturates: a negative or NaN product gives bucket 0.
+        let bucket = ((s * self.bucket_scale) as usize).min(self.bucket_first.len() - 1);
+        let mut count = self.bucket_first[bucket] as usize;
+        while count < n && self.stations[count].s <= s {
+            count += 1;
+        }
+        while count > 0 && self.stations[count - 1].s > s {
+            count -= 1;
+        }
+        count
+    }
+
     /// Station interval index and σ at arc length s.
     fn locate(&self, s: f64) -> (usize, f64) {
         let s = if s.is_nan() {
@@ -1035,11 +1131,7 @@ impl Path {
             s.clamp(0.0, self.length())
         };
         let n = self.stations.len();
-        let j = self
-            .stations
-            .partition_point(|st| st.s <= s)
-            .saturating_sub(1)
-            .min(n - 2);
+        let j = self.stations_at_or_before(s).saturating_sub(1).min(n - 2);
         let (a, b) = (self.stations[j], self.stations[j + 1]);
         if s <= a.s {
             return (j, a.sigma);
@@ -1059,7 +1151,24 @@ impl Path {
                 .sum::<f64>()
         };
         let (mut lo, mut hi) = (a.sigma, b.sigma);
-        let mut sigma = a.sigma + (b.sigma - a.sigma) * (s - a.s) / (b.s - a.s);
+        // First guess: the cubic Hermite interpolant of σ(s) through both ends with their
+        // slopes dσ/ds (about 1e-8 m off on a 2 m interval: one Newton step lands within the
+        // tolerance, where the linear guess took one or two more); the linear one if the cubic
+        // leaves the bracket. Either converges to the same root, to the tolerance below.
+        let width = b.s - a.s;
+        let u = (s - a.s) / width;
+        let hermite = {
+            let (u2, u3) = (u * u, u * u * u);
+            (2.0 * u3 - 3.0 * u2 + 1.0) * a.sigma
+                + (u3 - 2.0 * u2 + u) * width * a.dsigma_ds[0]
+                + (3.0 * u2 - 2.0 * u3) * b.sigma
+                + (u3 - u2) * width * a.dsigma_ds[1]
+        };
+        let mut sigma = if hermite > lo && hermite < hi {
+            hermite
+        } else {
+            a.sigma + (b.sigma - a.sigma) * u
+        };
         let tol = 4.0 * f64::EPSILON * s.abs().max(1.0);
         for _ in 0..60 {
             let f = a.s + integral(sigma) - s;
@@ -1072,12 +1181,19 @@ impl Path {
                 lo = sigma;
             }
             let g = self.spline.speed(seg, sigma - knot);
-            let newton = sigma - f / g;
-            sigma = if newton > lo && newton < hi {
-                newton
+            let step = f / g;
+            let newton = sigma - step;
+            if newton > lo && newton < hi {
+                sigma = newton;
+                // Taylor: after a Newton step δ the residual is ½ F''(ξ) δ² with
+                // |F''| = |d|p'|/dσ| ≤ max |p''|. Far inside the tolerance, the residual test
+                // (a quadrature) would pass: skip it.
+                if 0.5 * self.spline.second_derivative_bound[seg] * step * step <= 0.25 * tol {
+                    break;
+                }
             } else {
-                0.5 * (lo + hi)
-            };
+                sigma = 0.5 * (lo + hi);
+            }
             if hi - lo <= 4.0 * f64::EPSILON * sigma.abs().max(1.0) {
                 break;
             }
@@ -1092,7 +1208,32 @@ impl Path {
         let seg = station.segment;
         let e = self.spline.eval_v(seg, sigma - self.spline.knots[seg]);
         let geo = geometry(&e);
-        let [psi_raw, theta, psi_s, theta_s, psi_ss, theta_ss] = angles(&geo);
+        // The course relative to the station's, `atan2(sin Δ, cos Δ)` with both scaled by
+        // `hypot(t_x, t_y)`, is the wrapped difference to the station's unwrapped course: no
+        // `atan2` of the full angle and no wrapping; `atan` of the ratio where the angle is
+        // within ±90° (always, on an accepted path). The pitch likewise: `h > 0` on an
+        // accepted path, so `atan2(t_z, h) = atan(t_z / h)`.
+        let [cos_st, sin_st] = station.course;
+        let [psi, theta, psi_s, theta_s, psi_ss, theta_ss] = angles_with(
+            &geo,
+            |t| {
+                let along = cos_st * t.x + sin_st * t.y;
+                let across = cos_st * t.y - sin_st * t.x;
+                let delta = if along > 0.0 {
+                    (across / along).atan()
+                } else {
+                    across.atan2(along)
+                };
+                station.psi + delta
+            },
+            |a, b| {
+                if b > 0.0 {
+                    -(a / b).atan()
+                } else {
+                    -a.atan2(b)
+                }
+            },
+        );
         let s_clamped = if s.is_nan() {
             0.0
         } else {
@@ -1105,7 +1246,7 @@ impl Path {
             second_derivative: arr(geo.d2),
             third_derivative: arr(geo.d3),
             curvature: geo.d2.norm(),
-            psi: station.psi + wrap_to_pi(psi_raw - station.psi),
+            psi,
             theta,
             psi_s,
             theta_s,
@@ -1327,10 +1468,20 @@ pub fn path_frame(psi: f64, theta: f64) -> [[f64; 3]; 3] {
     ]
 }
 
+/// The path-frame axes `[t, n_h, b]` of [`path_frame`] from the unit tangent itself (no
+/// angles: `cos ψ_p = t_x/h`, `sin ψ_p = t_y/h`, `cos θ_p = h`, `sin θ_p = −t_z` with
+/// `h = hypot(t_x, t_y) > 0`), equal to `path_frame(ψ_p, θ_p)` to rounding.
+pub fn tangent_frame(t: [f64; 3]) -> [[f64; 3]; 3] {
+    let h = (t[0] * t[0] + t[1] * t[1]).sqrt();
+    let (cp, sp) = (t[0] / h, t[1] / h);
+    [t, [-sp, cp, 0.0], [-cp * t[2], -sp * t[2], h]]
+}
+
 impl PathErrors {
-    /// The errors of a vehicle at `position` (NED \[m\]) relative to `reference`.
+    /// The errors of a vehicle at `position` (NED \[m\]) relative to `reference` (in the
+    /// frame of its tangent, [`tangent_frame`]).
     pub fn new(reference: &Reference, position: [f64; 3]) -> Self {
-        let [t, n, b] = path_frame(reference.psi_path, reference.theta_path);
+        let [t, n, b] = tangent_frame(reference.tangent);
         let d = v3(position) - v3(reference.position);
         Self {
             along_track: -v3(t).dot(&d),
@@ -1347,6 +1498,11 @@ pub struct Trajectory {
     path: Path,
     profile: SpeedProfile,
     end: EndOfPath,
+    /// Parameter-only values of [`EndOfPath::Continue`], computed once: the arc length where
+    /// the deceleration would start, and the path's last point (the reference past the end
+    /// is a straight line from it).
+    decel_start_arc_length: f64,
+    end_point: PathPoint,
 }
 
 /// What the reference does at the end of the path.
@@ -1383,11 +1539,15 @@ impl Trajectory {
         SpeedProfile::new(1.0, cruise_speed, accel_time)?;
         let path = Path::new(&waypoints, end)?;
         let profile = SpeedProfile::new(path.length(), cruise_speed, accel_time)?;
+        let decel_start_arc_length = profile.at(profile.decel_start()).arc_length;
+        let end_point = path.sample(path.length());
         Ok(Self {
             waypoints,
             path,
             profile,
             end: EndOfPath::Stop,
+            decel_start_arc_length,
+            end_point,
         })
     }
 
@@ -1408,7 +1568,7 @@ impl Trajectory {
         let t0 = self.profile.decel_start();
         if self.end == EndOfPath::Continue && t > t0 {
             let u = self.profile.cruise_speed();
-            let s = self.profile.at(t0).arc_length + u * (t - t0);
+            let s = self.decel_start_arc_length + u * (t - t0);
             let sp = SpeedSample {
                 arc_length: s,
                 speed: u,
@@ -1419,7 +1579,7 @@ impl Trajectory {
             if s <= length {
                 return (sp, self.path.sample(s));
             }
-            let end = self.path.sample(length);
+            let end = self.end_point;
             let beyond = s - length;
             let position = std::array::from_fn(|i| end.position[i] + end.tangent[i] * beyond);
             let pp = PathPoint {
@@ -1442,8 +1602,15 @@ impl Trajectory {
 
     /// The default mission at 1.5 m/s with a 50 s ramp.
     pub fn default_mission() -> Self {
-        Self::new(Waypoints::default_mission(), 1.5, 50.0)
-            .expect("the shipped default mission gives a valid trajectory")
+        // Built once per process and cloned: the FMU's defaults and every mission start from
+        // it, and building the path (parse, spline, arc-length table) is ~1e6 instructions.
+        static DEFAULT: std::sync::OnceLock<Trajectory> = std::sync::OnceLock::new();
+        DEFAULT
+            .get_or_init(|| {
+                Self::new(Waypoints::default_mission(), 1.5, 50.0)
+                    .expect("the shipped default mission gives a valid trajectory")
+            })
+            .clone()
     }
 
     /// The waypoints.
@@ -1501,5 +1668,184 @@ impl Trajectory {
     /// [`PathErrors`] for the frame and signs.
     pub fn path_errors(&self, position_ned: [f64; 3], t: f64) -> PathErrors {
         PathErrors::new(&self.reference(t), position_ned)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The inversion as it was before the Hermite guess and the Newton error bound: a linear
+    /// first guess between the stations and a residual test after every step.
+    fn locate_linear_guess(path: &Path, s: f64) -> f64 {
+        let s = s.clamp(0.0, path.length());
+        let n = path.stations.len();
+        let j = path
+            .stations
+            .partition_point(|st| st.s <= s)
+            .saturating_sub(1)
+            .min(n - 2);
+        let (a, b) = (path.stations[j], path.stations[j + 1]);
+        if s <= a.s {
+            return a.sigma;
+        }
+        if s >= b.s {
+            return b.sigma;
+        }
+        let seg = a.segment;
+        let knot = path.spline.knots[seg];
+        let integral = |sigma: f64| {
+            let half = 0.5 * (sigma - a.sigma);
+            let mid = 0.5 * (sigma + a.sigma);
+            half * GL_NODES
+                .iter()
+                .zip(GL_WEIGHTS)
+                .map(|(x, w)| w * path.spline.speed(seg, mid + half * x - knot))
+                .sum::<f64>()
+        };
+        let (mut lo, mut hi) = (a.sigma, b.sigma);
+        let mut sigma = a.sigma + (b.sigma - a.sigma) * (s - a.s) / (b.s - a.s);
+        let tol = 4.0 * f64::EPSILON * s.abs().max(1.0);
+        for _ in 0..60 {
+            let f = a.s + integral(sigma) - s;
+            if f.abs() <= tol {
+                break;
+            }
+            if f > 0.0 {
+                hi = sigma;
+            } else {
+                lo = sigma;
+            }
+            let newton = sigma - f / path.spline.speed(seg, sigma - knot);
+            sigma = if newton > lo && newton < hi {
+                newton
+            } else {
+                0.5 * (lo + hi)
+            };
+            if hi - lo <= 4.0 * f64::EPSILON * sigma.abs().max(1.0) {
+                break;
+            }
+        }
+        sigma
+    }
+
+    /// The arc lengths the mission asks for, 0.02 s apart over 400 s, then the same times
+    /// backwards (a master restoring an earlier FMU state jumps back in time), then a jump
+    /// forward again, and every station's own arc length and its neighbours in the last bit.
+    fn queries(traj: &Trajectory) -> Vec<f64> {
+        let forward: Vec<f64> = (0..=20_000)
+            .map(|k| traj.speed_profile().at(k as f64 * 0.02).arc_length)
+            .collect();
+        let mut q = forward.clone();
+        q.extend(forward.iter().rev());
+        q.extend([0.0, 250.0, 3.0, traj.path().length(), 100.0]);
+        for st in &traj.path().stations {
+            q.extend([st.s, st.s.next_down(), st.s.next_up()]);
+        }
+        q
+    }
+
+    #[test]
+    fn station_buckets_find_the_binary_search_station() {
+        let traj = Trajectory::default_mission();
+        let path = traj.path();
+        for s in queries(&traj).into_iter().chain([-1.0, 1e9, -0.0]) {
+            let expected = path.stations.partition_point(|st| st.s <= s);
+            assert_eq!(path.stations_at_or_before(s), expected, "s = {s}");
+        }
+    }
+
+    #[test]
+    fn hermite_started_inversion_finds_the_linear_started_root() {
+        // Both stop within the same tolerance of the one root: they agree to a few ulps at
+        // every query, forwards, backwards and after jumps (the inversion keeps no state).
+        let traj = Trajectory::default_mission();
+        let path = traj.path();
+        let mut worst: f64 = 0.0;
+        for s in queries(&traj) {
+            let (_, new) = path.locate(s);
+            let old = locate_linear_guess(path, s);
+            let scale = old.abs().max(1.0);
+            worst = worst.max((new - old).abs() / scale);
+            assert!(
+                (new - old).abs() <= 16.0 * f64::EPSILON * scale,
+                "s = {s}: σ = {new} against {old}"
+            );
+            // And the root is a root: the arc length from σ is s.
+            let (j, _) = path.locate(s);
+            let a = path.stations[j];
+            let seg = a.segment;
+            let knot = path.spline.knots[seg];
+            let half = 0.5 * (new - a.sigma);
+            let mid = 0.5 * (new + a.sigma);
+            let arc = a.s
+                + half
+                    * GL_NODES
+                        .iter()
+                        .zip(GL_WEIGHTS)
+                        .map(|(x, w)| w * path.spline.speed(seg, mid + half * x - knot))
+                        .sum::<f64>();
+            let s_clamped = s.clamp(0.0, path.length());
+            assert!(
+                (arc - s_clamped).abs() <= 1e-12 * s_clamped.max(1.0),
+                "s = {s}"
+            );
+        }
+        eprintln!("largest relative σ difference: {worst:e}");
+        assert!(worst.is_finite());
+    }
+
+    #[test]
+    fn course_and_pitch_match_the_full_angle_formulas() {
+        let traj = Trajectory::default_mission();
+        let path = traj.path();
+        for s in queries(&traj) {
+            let p = path.sample(s);
+            let (j, sigma) = path.locate(s);
+            let station = path.stations[j];
+            let seg = station.segment;
+            let e = path.spline.eval_v(seg, sigma - path.spline.knots[seg]);
+            let [psi_raw, theta, ..] = angles(&geometry(&e));
+            let psi = station.psi + wrap_to_pi(psi_raw - station.psi);
+            assert!((p.psi - psi).abs() <= 1e-14 * psi.abs().max(1.0), "s = {s}");
+            assert!((p.theta - theta).abs() <= 1e-15, "s = {s}");
+        }
+    }
+
+    #[test]
+    fn tangent_frame_is_the_angle_frame() {
+        let traj = Trajectory::default_mission();
+        for k in 0..=4_000 {
+            let r = traj.reference(k as f64 * 0.1);
+            let a = path_frame(r.psi_path, r.theta_path);
+            let b = tangent_frame(r.tangent);
+            for (ra, rb) in a.iter().zip(&b) {
+                for (x, y) in ra.iter().zip(rb) {
+                    assert!((x - y).abs() <= 1e-15, "t = {}: {a:?} vs {b:?}", r.time);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn wrap_to_pi_shortcut_gives_the_remainder_bits() {
+        use std::f64::consts::{PI, TAU};
+        let full = |x: f64| {
+            let y = (x + PI).rem_euclid(TAU) - PI;
+            if y <= -PI {
+                y + TAU
+            } else {
+                y
+            }
+        };
+        let mut xs = vec![0.0, -0.0, PI, -PI, TAU, -TAU, 1e-300, 3.0 * PI, -7.5, 1e6];
+        for x in [PI, -PI, TAU - PI] {
+            xs.extend([x.next_up(), x.next_down()]);
+        }
+        xs.extend((-2000..=2000).map(|k| k as f64 * 0.0123));
+        for x in xs {
+            assert_eq!(wrap_to_pi(x).to_bits(), full(x).to_bits(), "x = {x}");
+        }
+        assert!(wrap_to_pi(f64::NAN).is_nan());
     }
 }
