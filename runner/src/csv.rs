@@ -12,7 +12,7 @@ use crate::master::Recorder;
 pub struct CsvWriter<W: Write> {
     out: W,
     path: Option<PathBuf>,
-    columns: usize,
+    columns: Vec<String>,
     line: String,
 }
 
@@ -51,7 +51,7 @@ impl<W: Write> CsvWriter<W> {
         Ok(CsvWriter {
             out,
             path: None,
-            columns: columns.len(),
+            columns: columns.to_vec(),
             line: String::new(),
         })
     }
@@ -65,11 +65,11 @@ impl<W: Write> CsvWriter<W> {
 
     pub fn write_row(&mut self, t: f64, values: &[f64]) -> Result<(), RunnerError> {
         use std::fmt::Write as _;
-        if values.len() != self.columns {
+        if values.len() != self.columns.len() {
             return Err(RunnerError::InvalidArgument(format!(
                 "CSV row has {} values for {} columns",
                 values.len(),
-                self.columns
+                self.columns.len()
             )));
         }
         self.line.clear();
@@ -94,6 +94,10 @@ impl<W: Write> CsvWriter<W> {
 impl<W: Write> Recorder for CsvWriter<W> {
     fn record(&mut self, t: f64, values: &[f64]) -> Result<(), RunnerError> {
         self.write_row(t, values)
+    }
+
+    fn columns(&self) -> Option<&[String]> {
+        Some(&self.columns)
     }
 }
 

@@ -7,9 +7,11 @@
 //! - [`connect_by_name`], [`connect_system`], [`Connection`]: output → input couplings (by
 //!   name; an input `n` prefers an output `measured_n`, so a sensor unit between plant and
 //!   controller wires itself in).
-//! - [`Master`]: the fixed-step master; [`Recorder`] receives the outputs at every
-//!   communication point, [`CsvWriter`] and [`Trajectory`] are two recorders.
-//! - The `cosim` binary: `cosim PLANT.fmu CONTROLLER.fmu [SENSORS.fmu] --stop 400 --step 0.02 --out results.csv`.
+//! - [`Master`]: the fixed-step master; [`Recorder`] receives the recorded outputs at every
+//!   communication point, [`CsvWriter`] and [`Trajectory`] are two recorders. It records
+//!   every numeric output unless [`Master::record`] selects some columns (`unit.var`): then
+//!   it reads only those and the outputs connected to an input.
+//! - The `cosim` binary: `cosim PLANT.fmu CONTROLLER.fmu [SENSORS.fmu] --stop 400 --step 0.02 --out results.csv [--record plant.x,controller.thrust]`.
 //!
 //! # Master scheme: fixed-step Gauss–Seidel with feed-through
 //!
@@ -27,8 +29,8 @@
 //! the master does at each `t_k`:
 //!
 //! 1. for each unit in order: set its forward inputs from the values already read at
-//!    `t_k`, then read its outputs;
-//! 2. record `t_k` and all outputs;
+//!    `t_k`, then read its outputs (the recorded ones and those connected to an input);
+//! 2. record `t_k` and the recorded outputs;
 //! 3. set every unit's backward inputs from the outputs read at `t_k`;
 //! 4. `fmi2DoStep(t_k, h)` on every unit, in order.
 //!

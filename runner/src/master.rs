@@ -100,6 +100,13 @@ pub fn connect_system(units: &[&Unit]) -> Vec<Connection> {
 /// Receives the recorded values: the time and one value per [`Master::columns`] entry.
 pub trait Recorder {
     fn record(&mut self, t: f64, values: &[f64]) -> Result<(), RunnerError>;
+
+    /// The columns this recorder was made for, if it knows them: [`Master::run`] refuses to
+    /// start when they are not [`Master::columns`] (a recorder made before a
+    /// [`Master::record`] selection would otherwise file values under the wrong names).
+    fn columns(&self) -> Option<&[String]> {
+        None
+    }
 }
 
 impl<F: FnMut(f64, &[f64])> Recorder for F {
@@ -137,6 +144,10 @@ impl Recorder for Trajectory {
         self.time.push(t);
         self.rows.push(values.to_vec());
         Ok(())
+    }
+
+    fn columns(&self) -> Option<&[String]> {
+        Some(&self.columns)
     }
 }
 
@@ -241,21 +252,33 @@ struct Resolved {
     /// Index into the connection list.
     conn: usize,
     from: usize,
-    from_col: usize,
+    from_vr: u32,
     to: usize,
     to_vr: u32,
     kind: VarKind,
     feedthrough: bool,
 }
 
+/// An output the master reads: its unit (index into the unit list), value reference and type.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+struct Output {
+    unit: usize,
+    vr: u32,
+    kind: VarKind,
+}
+
 /// The fixed-step Gauss–Seidel co-simulation master over a set of units.
 pub struct Master {
     units: Vec<Unit>,
     connections: Vec<Connection>,
+    resolved: Vec<Resolved>,
     order: Vec<usize>,
+    /// The recorded columns (`unit.var`); their values are the first `columns.len()` entries
+    /// of `values`, so a record is a slice of it.
     columns: Vec<String>,
     plans: Vec<Plan>,
     warnings: Vec<String>,
+    /// One value per output read: the recorded ones, then those only feeding inputs.
     values: Vec<f64>,
     scratch_real: Vec<f64>,
     scratch_int: Vec<i32>,
@@ -268,6 +291,7 @@ impl fmt::Debug for Master {
             .field("units", &self.units)
             .field("connections", &self.connections)
             .field("order", &self.order())
+            .field("columns", &self.columns)
             .field("warnings", &self.warnings)
             .finish()
     }
@@ -278,6 +302,7 @@ impl Master {
     /// unit comes after every unit that feeds one of its direct-feedthrough inputs. An
     /// algebraic loop (or undeclared dependencies, which count as "all inputs") is broken
     /// at the unit that comes first in `units`, with a warning (see [`Master::warnings`]).
+    /// Every numeric output is recorded until [`Master::record`] selects some.
     pub fn new(units: Vec<Unit>, connections: Vec<Connection>) -> Result<Master, RunnerError> {
         Master::build(units, connections, None)
     }
@@ -327,75 +352,203 @@ impl Master {
                 )));
             }
         }
-        // Value columns: every numeric output of every unit, units in the given order.
-        let mut columns = Vec::new();
-        let mut col_of: HashMap<(usize, u32), usize> = HashMap::new();
-        for (ui, u) in units.iter().enumerate() {
-            for o in u.outputs().filter(|o| o.kind.is_numeric()) {
-                col_of.insert((ui, o.value_reference), columns.len());
-                columns.push(format!("{}.{}", u.name(), o.name));
-            }
-        }
-        let resolved = resolve(&units, &connections, &col_of)?;
+        let resolved = resolve(&units, &connections)?;
         let mut warnings = Vec::new();
         let order = match order {
             Some(order) => order,
             None => dependency_order(&units, &resolved, &mut warnings),
         };
-        let mut position = vec![0; units.len()];
-        for (p, &u) in order.iter().enumerate() {
+        let mut master = Master {
+            units,
+            connections,
+            resolved,
+            order,
+            columns: Vec::new(),
+            plans: Vec::new(),
+            warnings,
+            values: Vec::new(),
+            scratch_real: Vec::new(),
+            scratch_int: Vec::new(),
+            ran: false,
+        };
+        master.warnings.extend(master.feedthrough_warnings());
+        master.record_all();
+        Ok(master)
+    }
+
+    /// Records every numeric output of every unit (units in the order given to the
+    /// constructor, each in model-description order): the default.
+    pub fn record_all(&mut self) {
+        let mut recorded = Vec::new();
+        for (ui, u) in self.units.iter().enumerate() {
+            for o in u.outputs().filter(|o| o.kind.is_numeric()) {
+                let name = format!("{}.{}", u.name(), o.name);
+                let output = Output {
+                    unit: ui,
+                    vr: o.value_reference,
+                    kind: o.kind,
+                };
+                recorded.push((name, output));
+            }
+        }
+        self.plan(recorded);
+    }
+
+    /// Records only these columns, `unit.var` for numeric outputs, in this order (an empty
+    /// selection records nothing). At each communication point the master then reads just
+    /// these outputs and those connected to an input, so a caller that needs a few columns
+    /// does not pay for every output of every unit; connected values flow as before and the
+    /// recorded values are those of [`Master::record_all`], bit for bit. An unknown unit or
+    /// variable, a variable that is not an output, a String output or a column named twice
+    /// is an error, and the previous selection stays.
+    pub fn record<S: AsRef<str>>(&mut self, columns: &[S]) -> Result<(), RunnerError> {
+        if self.ran {
+            return Err(RunnerError::State {
+                unit: self.order().join(","),
+                message: "this master has already run; choose the recorded columns before".into(),
+            });
+        }
+        let mut recorded: Vec<(String, Output)> = Vec::with_capacity(columns.len());
+        for column in columns {
+            let column = column.as_ref();
+            let output = self.output_named(column)?;
+            if recorded.iter().any(|(name, _)| name == column) {
+                return Err(RunnerError::InvalidArgument(format!(
+                    "column '{column}' is recorded twice"
+                )));
+            }
+            recorded.push((column.to_owned(), output));
+        }
+        self.plan(recorded);
+        Ok(())
+    }
+
+    /// The numeric output a column name (`unit.var`) stands for. A unit name may contain
+    /// dots, so every unit whose name and a dot begin the column is tried.
+    fn output_named(&self, column: &str) -> Result<Output, RunnerError> {
+        let mut unit_found = None;
+        for (ui, u) in self.units.iter().enumerate() {
+            let Some(var) = column
+                .strip_prefix(u.name())
+                .and_then(|rest| rest.strip_prefix('.'))
+            else {
+                continue;
+            };
+            let Ok(v) = u.variable(var) else {
+                unit_found.get_or_insert((ui, var));
+                continue;
+            };
+            if v.causality != Causality::Output {
+                return Err(RunnerError::InvalidArgument(format!(
+                    "cannot record '{column}': it is {:?}, not an output",
+                    v.causality
+                )));
+            }
+            if !v.kind.is_numeric() {
+                return Err(RunnerError::InvalidArgument(format!(
+                    "cannot record '{column}': String outputs are not recorded"
+                )));
+            }
+            return Ok(Output {
+                unit: ui,
+                vr: v.value_reference,
+                kind: v.kind,
+            });
+        }
+        Err(match unit_found {
+            Some((ui, var)) => RunnerError::VariableNotFound {
+                unit: self.units[ui].name().to_owned(),
+                name: var.to_owned(),
+            },
+            None => match column.split_once('.') {
+                Some((unit, _)) => RunnerError::UnitNotFound {
+                    name: unit.to_owned(),
+                },
+                None => RunnerError::InvalidArgument(format!(
+                    "cannot record '{column}': a column is UNIT.VARIABLE"
+                )),
+            },
+        })
+    }
+
+    /// Lays out the values (the recorded outputs first, in their order, then the other
+    /// connected sources) and what each unit reads and is given at each communication point.
+    fn plan(&mut self, recorded: Vec<(String, Output)>) {
+        let mut outputs: Vec<Output> = Vec::with_capacity(recorded.len());
+        let mut columns = Vec::with_capacity(recorded.len());
+        for (name, o) in recorded {
+            columns.push(name);
+            outputs.push(o);
+        }
+        let mut slot_of: HashMap<(usize, u32), usize> = outputs
+            .iter()
+            .enumerate()
+            .map(|(slot, o)| ((o.unit, o.vr), slot))
+            .collect();
+        for r in &self.resolved {
+            slot_of.entry((r.from, r.from_vr)).or_insert_with(|| {
+                outputs.push(Output {
+                    unit: r.from,
+                    vr: r.from_vr,
+                    kind: r.kind,
+                });
+                outputs.len() - 1
+            });
+        }
+        let mut position = vec![0; self.units.len()];
+        for (p, &u) in self.order.iter().enumerate() {
             position[u] = p;
         }
-        let mut plans = Vec::with_capacity(order.len());
-        for &ui in &order {
+        let mut plans = Vec::with_capacity(self.order.len());
+        for &ui in &self.order {
             let mut plan = Plan {
                 unit: ui,
                 ..Plan::default()
             };
-            let u = &units[ui];
-            for o in u.outputs() {
-                if let (Some(g), Some(&c)) = (
-                    plan.outputs.group(o.kind),
-                    col_of.get(&(ui, o.value_reference)),
-                ) {
-                    g.push(o.value_reference, c);
+            for (slot, o) in outputs.iter().enumerate().filter(|(_, o)| o.unit == ui) {
+                if let Some(g) = plan.outputs.group(o.kind) {
+                    g.push(o.vr, slot);
                 }
             }
-            for r in resolved.iter().filter(|r| r.to == ui) {
-                let forward = position[r.from] < position[ui];
-                if !forward && r.feedthrough {
-                    warnings.push(format!(
-                        "connection {} feeds a direct-feedthrough input of '{}' but does not come before it: \
-                         '{}' reads its outputs with that input from the previous communication point",
-                        connections[r.conn],
-                        u.name(),
-                        u.name()
-                    ));
-                }
-                let typed = if forward {
+            for r in self.resolved.iter().filter(|r| r.to == ui) {
+                let typed = if position[r.from] < position[ui] {
                     &mut plan.forward
                 } else {
                     &mut plan.backward
                 };
                 if let Some(g) = typed.group(r.kind) {
-                    g.push(r.to_vr, r.from_col);
+                    g.push(r.to_vr, slot_of[&(r.from, r.from_vr)]);
                 }
             }
             plans.push(plan);
         }
-        let n = columns.len();
-        Ok(Master {
-            units,
-            connections,
-            order,
-            columns,
-            plans,
-            warnings,
-            values: vec![0.0; n],
-            scratch_real: Vec::new(),
-            scratch_int: Vec::new(),
-            ran: false,
-        })
+        self.values = vec![0.0; outputs.len()];
+        self.columns = columns;
+        self.plans = plans;
+    }
+
+    /// Connections into a direct-feedthrough input from a unit that does not come before it.
+    fn feedthrough_warnings(&self) -> Vec<String> {
+        let mut position = vec![0; self.units.len()];
+        for (p, &u) in self.order.iter().enumerate() {
+            position[u] = p;
+        }
+        let mut warnings = Vec::new();
+        for &ui in &self.order {
+            let u = &self.units[ui];
+            for r in self.resolved.iter().filter(|r| r.to == ui) {
+                if position[r.from] >= position[ui] && r.feedthrough {
+                    warnings.push(format!(
+                        "connection {} feeds a direct-feedthrough input of '{}' but does not come before it: \
+                         '{}' reads its outputs with that input from the previous communication point",
+                        self.connections[r.conn],
+                        u.name(),
+                        u.name()
+                    ));
+                }
+            }
+        }
+        warnings
     }
 
     pub fn units(&self) -> &[Unit] {
@@ -434,10 +587,16 @@ impl Master {
         self.order.iter().map(|&i| self.units[i].name()).collect()
     }
 
-    /// The recorded columns, `unit.var` for every numeric output of every unit (units in
-    /// the order given to the constructor). The time is not a column.
+    /// The recorded columns, `unit.var`: every numeric output of every unit (units in the
+    /// order given to the constructor), or the [`Master::record`] selection. The time is not
+    /// a column.
     pub fn columns(&self) -> &[String] {
         &self.columns
+    }
+
+    /// An empty in-memory recording with [`Master::columns`].
+    pub fn trajectory(&self) -> Trajectory {
+        Trajectory::new(self.columns.clone())
     }
 
     /// Ordering warnings found while wiring.
@@ -445,9 +604,10 @@ impl Master {
         &self.warnings
     }
 
-    /// Runs from `start` to `stop` with communication step `step`, recording the outputs
-    /// at every communication point including both ends (`steps + 1` records), then
-    /// terminates the units. A master runs once.
+    /// Runs from `start` to `stop` with communication step `step`, recording
+    /// [`Master::columns`] at every communication point including both ends (`steps + 1`
+    /// records), then terminates the units. A master runs once. A recorder that names its
+    /// columns ([`Recorder::columns`]) must name these.
     pub fn run<R: Recorder + ?Sized>(
         &mut self,
         start: f64,
@@ -461,6 +621,15 @@ impl Master {
                 unit: self.order().join(","),
                 message: "this master has already run; load the units again".into(),
             });
+        }
+        if let Some(columns) = recorder.columns() {
+            if columns != self.columns.as_slice() {
+                return Err(RunnerError::InvalidArgument(format!(
+                    "the recorder was made for the columns [{}], the master records [{}]",
+                    columns.join(", "),
+                    self.columns.join(", ")
+                )));
+            }
         }
         for u in &self.units {
             if u.state() != UnitState::Instantiated {
@@ -495,7 +664,7 @@ impl Master {
                 start + k as f64 * step
             };
             self.exchange_outputs()?;
-            recorder.record(t, &self.values)?;
+            recorder.record(t, &self.values[..self.columns.len()])?;
             if k == steps {
                 break;
             }
@@ -676,11 +845,7 @@ pub(crate) fn step_count(start: f64, stop: f64, step: f64) -> Result<usize, Runn
     Ok(n as usize)
 }
 
-fn resolve(
-    units: &[Unit],
-    connections: &[Connection],
-    col_of: &HashMap<(usize, u32), usize>,
-) -> Result<Vec<Resolved>, RunnerError> {
+fn resolve(units: &[Unit], connections: &[Connection]) -> Result<Vec<Resolved>, RunnerError> {
     let find = |name: &str| {
         units
             .iter()
@@ -727,13 +892,10 @@ fn resolve(
                 c.to_unit, c.to_var
             )));
         }
-        let from_col = *col_of.get(&(from, src.value_reference)).ok_or_else(|| {
-            RunnerError::Connection(format!("{c}: the output has no value column"))
-        })?;
         out.push(Resolved {
             conn,
             from,
-            from_col,
+            from_vr: src.value_reference,
             to,
             to_vr: dst.value_reference,
             kind: dst.kind,

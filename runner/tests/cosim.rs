@@ -264,6 +264,128 @@ fn csv_has_a_time_column_and_one_column_per_output() {
 }
 
 #[test]
+fn a_selection_records_exactly_its_columns_with_the_values_of_the_full_recording() {
+    let f = require_fmus!();
+    let _s = common::serial();
+    let (p, c) = load_pair(&f.plant_declared, &f.controller_declared);
+    let conns = connect_by_name(&p, &c);
+    let mut master = Master::new(vec![p, c], conns).unwrap();
+    let full = run(&mut master);
+    assert_eq!(full.columns, ["plant.x", "plant.steps", "controller.u"]);
+
+    // Any order, any subset; the unrecorded ones still flow where they are connected:
+    // `controller.u` needs `plant.x` at every point, and `plant.x` needs `u` back.
+    for selection in [
+        &["controller.u", "plant.steps"][..],
+        &["controller.u"][..],
+        &["plant.steps"][..],
+        &["plant.x", "controller.u", "plant.steps"][..],
+    ] {
+        let (p, c) = load_pair(&f.plant_declared, &f.controller_declared);
+        let conns = connect_by_name(&p, &c);
+        let mut master = Master::new(vec![p, c], conns).unwrap();
+        master.record(selection).unwrap();
+        assert_eq!(master.columns(), selection);
+        let t = run(&mut master);
+        assert_eq!(t.columns, selection);
+        assert_eq!(t.time, full.time);
+        assert!(t.rows.iter().all(|r| r.len() == selection.len()));
+        for name in selection {
+            let got: Vec<u64> = t
+                .column(name)
+                .unwrap()
+                .iter()
+                .map(|v| v.to_bits())
+                .collect();
+            let want: Vec<u64> = full
+                .column(name)
+                .unwrap()
+                .iter()
+                .map(|v| v.to_bits())
+                .collect();
+            assert_eq!(got, want, "{name} with the selection {selection:?}");
+        }
+    }
+
+    // Nothing recorded: the loop runs, with empty records.
+    let (p, c) = load_pair(&f.plant_declared, &f.controller_declared);
+    let conns = connect_by_name(&p, &c);
+    let mut master = Master::new(vec![p, c], conns).unwrap();
+    master.record::<&str>(&[]).unwrap();
+    let t = run(&mut master);
+    assert!(t.columns.is_empty());
+    assert_eq!(t.time.len(), full.time.len());
+    assert!(t.rows.iter().all(Vec::is_empty));
+
+    // Back to everything.
+    let (p, c) = load_pair(&f.plant_declared, &f.controller_declared);
+    let conns = connect_by_name(&p, &c);
+    let mut master = Master::new(vec![p, c], conns).unwrap();
+    master.record(&["plant.x"]).unwrap();
+    master.record_all();
+    assert_eq!(master.columns(), full.columns);
+}
+
+#[test]
+fn a_selection_with_unknown_or_unrecordable_names_is_refused() {
+    let f = require_fmus!();
+    let _s = common::serial();
+    let (p, c) = load_pair(&f.plant_declared, &f.controller_declared);
+    let conns = connect_by_name(&p, &c);
+    let mut master = Master::new(vec![p, c], conns).unwrap();
+    master.record(&["controller.u"]).unwrap();
+    let refused = |master: &mut Master, columns: &[&str]| master.record(columns).unwrap_err();
+    let err = refused(&mut master, &["plant.x", "plant.nope"]);
+    assert!(
+        matches!(&err, RunnerError::VariableNotFound { unit, name } if unit == "plant" && name == "nope"),
+        "{err}"
+    );
+    let err = refused(&mut master, &["ghost.x"]);
+    assert!(
+        matches!(&err, RunnerError::UnitNotFound { name } if name == "ghost"),
+        "{err}"
+    );
+    let err = refused(&mut master, &["plant.a"]);
+    assert!(
+        matches!(&err, RunnerError::InvalidArgument(m) if m.contains("'plant.a'") && m.contains("not an output")),
+        "{err}"
+    );
+    let err = refused(&mut master, &["plant.u"]);
+    assert!(
+        matches!(&err, RunnerError::InvalidArgument(m) if m.contains("not an output")),
+        "{err}"
+    );
+    let err = refused(&mut master, &["x"]);
+    assert!(matches!(err, RunnerError::InvalidArgument(_)), "{err}");
+    let err = refused(&mut master, &["plant.x", "plant.x"]);
+    assert!(
+        matches!(&err, RunnerError::InvalidArgument(m) if m.contains("twice")),
+        "{err}"
+    );
+    // A refused selection leaves the previous one.
+    assert_eq!(master.columns(), ["controller.u"]);
+
+    // A recorder made for other columns is refused before anything runs; the master can
+    // still run with the right one.
+    let mut stale = Trajectory::new(vec!["plant.x".into(), "controller.u".into()]);
+    let err = master
+        .run(0.0, LOOP.stop(), LOOP.h, &mut stale)
+        .unwrap_err();
+    assert!(
+        matches!(&err, RunnerError::InvalidArgument(m) if m.contains("controller.u")),
+        "{err}"
+    );
+    assert!(stale.time.is_empty());
+    let t = run(&mut master);
+    assert_eq!(t.columns, ["controller.u"]);
+    // After the run the selection is fixed.
+    assert!(matches!(
+        master.record(&["plant.x"]),
+        Err(RunnerError::State { .. })
+    ));
+}
+
+#[test]
 fn missing_file_and_non_fmus_are_clear_errors() {
     let err = Unit::load(Path::new("does/not/exist.fmu"), "plant").unwrap_err();
     assert!(matches!(err, RunnerError::FileNotFound { .. }), "{err}");
@@ -507,6 +629,58 @@ fn cosim_binary_runs_and_reports() {
     assert_eq!(text.lines().count(), LOOP.steps + 2);
     assert!((last[1] - xs[LOOP.steps]).abs() < 1e-12);
     assert!((last[3] - us[LOOP.steps]).abs() < 1e-12);
+
+    // --record: only these columns, in this order, with the values of the full recording.
+    let selected = common::out_dir().join("cli_record.csv");
+    let result = cosim(
+        f,
+        &[
+            plant,
+            controller,
+            "--stop",
+            "10",
+            "--step",
+            "0.05",
+            "--out",
+            selected.to_str().unwrap(),
+            "--record",
+            "controller.u,plant.x",
+            "--set",
+            "plant.a=0.5",
+            "--set",
+            "plant.x0=0.2",
+            "--set",
+            "controller.k=3",
+            "--set=controller.ref=2",
+        ],
+    );
+    assert!(
+        result.status.success(),
+        "{}",
+        String::from_utf8_lossy(&result.stderr)
+    );
+    let picked = std::fs::read_to_string(&selected).unwrap();
+    assert_eq!(picked.lines().next(), Some("time,controller.u,plant.x"));
+    for (all, some) in text.lines().skip(1).zip(picked.lines().skip(1)) {
+        let all: Vec<&str> = all.split(',').collect();
+        assert_eq!(some, format!("{},{},{}", all[0], all[3], all[1]));
+    }
+    assert_eq!(picked.lines().count(), text.lines().count());
+    let bad = cosim(
+        f,
+        &[
+            plant,
+            controller,
+            "--stop",
+            "1",
+            "--step",
+            "0.1",
+            "--record",
+            "plant.nope",
+        ],
+    );
+    assert_eq!(bad.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("unit 'plant' has no variable 'nope'"));
 
     let bad = cosim(
         f,

@@ -19,6 +19,9 @@ options:
   --step H              communication step (default: the first FMU's DefaultExperiment
                         stepSize)
   --out FILE            write time and every output (column unit.var) as CSV
+  --record A.X,B.Y,...  record only these outputs (the CSV columns, in this order); the
+                        master then reads just these and the connected ones (--record=
+                        records nothing)
   --set UNIT.VAR=VALUE  set a parameter or start value before initialization; VALUE is
                         parsed as the variable's type (repeatable)
   --order A,B,...       explicit execution order (default: from output dependencies)
@@ -35,6 +38,7 @@ struct Args {
     stop: f64,
     step: Option<f64>,
     out: Option<PathBuf>,
+    record: Option<Vec<String>>,
     sets: Vec<(String, String, String)>,
     order: Option<Vec<String>>,
     echo: Echo,
@@ -57,6 +61,7 @@ fn parse(args: impl IntoIterator<Item = String>) -> Result<Parsed, String> {
     let mut stop = None;
     let mut step = None;
     let mut out = None;
+    let mut record = None;
     let mut sets = Vec::new();
     let mut order = None;
     let mut echo = Echo::Problems;
@@ -78,6 +83,15 @@ fn parse(args: impl IntoIterator<Item = String>) -> Result<Parsed, String> {
             "--stop" => stop = Some(number(&flag, &value(&mut it)?)?),
             "--step" => step = Some(number(&flag, &value(&mut it)?)?),
             "--out" => out = Some(PathBuf::from(value(&mut it)?)),
+            "--record" => {
+                let v = value(&mut it)?;
+                record = Some(
+                    v.split(',')
+                        .map(|s| s.trim().to_owned())
+                        .filter(|s| !s.is_empty())
+                        .collect(),
+                )
+            }
             "--order" => {
                 order = Some(
                     value(&mut it)?
@@ -133,6 +147,7 @@ fn parse(args: impl IntoIterator<Item = String>) -> Result<Parsed, String> {
         stop,
         step,
         out,
+        record,
         sets,
         order,
         echo,
@@ -185,6 +200,9 @@ fn run(args: Args) -> Result<(), RunnerError> {
         }
         None => Master::new(units, connections)?,
     };
+    if let Some(columns) = &args.record {
+        master.record(columns)?;
+    }
     let summary = match &args.out {
         Some(path) => {
             let s = master.run_to_csv(args.start, args.stop, step, path)?;
