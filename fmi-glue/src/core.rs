@@ -261,6 +261,12 @@ impl<M: CoSimModel, S: Lifecycle> Instance<M, S> {
 
     /// The numeric getters: table lookup and type check, then the model. `time` converts the
     /// instance's clock for the implicit independent variable of FMI 3 tables (Float64 only).
+    ///
+    /// One walk over the request checks every value reference ([`Instance::first_unfit`]); the
+    /// model then reads, in order, those before the first that fails, and from there on each
+    /// value is checked and read alone. So a call reports the first failure in `vrs` order
+    /// (a read error of an earlier value, else the check of the failing one), with the same
+    /// message, as a value-by-value loop; only the values that pass cost no message work.
     pub(crate) fn get_values<T: Copy>(
         &mut self,
         vrs: &[ValueReference],
@@ -273,7 +279,14 @@ impl<M: CoSimModel, S: Lifecycle> Instance<M, S> {
             return Ok(Status::Ok);
         }
         self.refresh()?;
-        for (slot, &vr) in out.iter_mut().zip(vrs) {
+        let fit = self.first_unfit(vrs, ty, None).unwrap_or(vrs.len());
+        for (slot, &vr) in out.iter_mut().zip(vrs).take(fit) {
+            match get(&self.core.model, vr) {
+                Ok(value) => *slot = value,
+                Err(e) => return Err(self.read_error(vr, self.variable(vr, ty)?, &e).into()),
+            }
+        }
+        for (slot, &vr) in out.iter_mut().zip(vrs).skip(fit) {
             if let Some(time) = time.filter(|_| Some(vr) == self.implicit_time) {
                 *slot = time(self.core.time);
                 continue;
@@ -311,7 +324,9 @@ impl<M: CoSimModel, S: Lifecycle> Instance<M, S> {
         Ok(Status::Ok)
     }
 
-    /// The setters: table lookup, type and settability checks, then the model.
+    /// The setters: table lookup, type and settability checks, then the model. As in
+    /// [`Instance::get_values`], one walk checks the request, the values before the first
+    /// that fails are set in order, and from there on each is checked and set alone.
     pub(crate) fn set_values<T: Copy>(
         &mut self,
         vrs: &[ValueReference],
@@ -329,7 +344,15 @@ impl<M: CoSimModel, S: Lifecycle> Instance<M, S> {
             .into());
         }
         let phase = self.set_phase()?;
-        for (&vr, &x) in vrs.iter().zip(values) {
+        let fit = self.first_unfit(vrs, ty, Some(phase)).unwrap_or(vrs.len());
+        for (&vr, &x) in vrs.iter().zip(values).take(fit) {
+            if let Err(e) = set(&mut self.core.model, vr, x) {
+                let v = self.variable(vr, ty)?;
+                return Err(format!("value reference {vr} (\"{}\"): {e}", v.name).into());
+            }
+            self.dirty = true;
+        }
+        for (&vr, &x) in vrs.iter().zip(values).skip(fit) {
             let v = self.variable(vr, ty)?;
             v.settable_in(phase)
                 .map_err(|e| format!("value reference {vr}: {e}"))?;

@@ -396,13 +396,43 @@ pub(crate) fn panic_text(payload: &(dyn Any + Send)) -> String {
     }
 }
 
-/// Value reference → table position. Tables with small value references (all of ours) use a
+/// What the getters and setters check about one value reference, looked up once: its table
+/// position, its type and the set phases in which it may be set.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+struct VrEntry {
+    /// Position in `M::VARIABLES` (`u32::MAX`: no variable).
+    index: u32,
+    ty: VarType,
+    /// [`SetPhase::bit`]s of the phases in which [`Variable::can_be_set_in`] holds.
+    settable: u8,
+}
+
+impl VrEntry {
+    const NONE: VrEntry = VrEntry {
+        index: u32::MAX,
+        ty: VarType::String,
+        settable: 0,
+    };
+
+    fn of(index: usize, v: &Variable) -> VrEntry {
+        VrEntry {
+            index: index as u32,
+            ty: v.var_type(),
+            settable: SetPhase::ALL
+                .iter()
+                .filter(|p| v.can_be_set_in(**p))
+                .fold(0, |bits, p| bits | p.bit()),
+        }
+    }
+}
+
+/// Value reference → [`VrEntry`]. Tables with small value references (all of ours) use a
 /// dense array: every get/set looks up each of its value references, so this is on the
 /// master's per-step path; sparse tables fall back to a map.
 #[derive(Debug, Clone)]
 enum VrIndex {
-    Dense(Vec<u32>),
-    Sparse(BTreeMap<ValueReference, usize>),
+    Dense(Vec<VrEntry>),
+    Sparse(BTreeMap<ValueReference, VrEntry>),
 }
 
 impl VrIndex {
@@ -411,28 +441,49 @@ impl VrIndex {
     fn new(vars: &[Variable]) -> Self {
         let max = vars.iter().map(|v| v.value_reference).max().unwrap_or(0);
         if max < Self::DENSE_LIMIT {
-            let mut dense = vec![u32::MAX; max as usize + 1];
+            let mut dense = vec![VrEntry::NONE; max as usize + 1];
             for (i, v) in vars.iter().enumerate() {
-                dense[v.value_reference as usize] = i as u32;
+                dense[v.value_reference as usize] = VrEntry::of(i, v);
             }
             VrIndex::Dense(dense)
         } else {
             VrIndex::Sparse(
                 vars.iter()
                     .enumerate()
-                    .map(|(i, v)| (v.value_reference, i))
+                    .map(|(i, v)| (v.value_reference, VrEntry::of(i, v)))
                     .collect(),
             )
         }
     }
 
-    fn get(&self, vr: ValueReference) -> Option<usize> {
+    fn entry(&self, vr: ValueReference) -> Option<&VrEntry> {
         match self {
-            VrIndex::Dense(d) => d
-                .get(vr as usize)
-                .filter(|&&i| i != u32::MAX)
-                .map(|&i| i as usize),
-            VrIndex::Sparse(m) => m.get(&vr).copied(),
+            VrIndex::Dense(d) => d.get(vr as usize).filter(|e| e.index != u32::MAX),
+            VrIndex::Sparse(m) => m.get(&vr),
+        }
+    }
+
+    fn get(&self, vr: ValueReference) -> Option<usize> {
+        self.entry(vr).map(|e| e.index as usize)
+    }
+
+    /// The position of the first value reference in `vrs` that is not a variable of type
+    /// `ty` (or, with `phase`, not settable in it): one walk over the request, with no message
+    /// built, so that the per-value checks of a get or set cost a load and two compares.
+    fn first_unfit(
+        &self,
+        vrs: &[ValueReference],
+        ty: VarType,
+        phase: Option<SetPhase>,
+    ) -> Option<usize> {
+        let need = phase.map_or(0, SetPhase::bit);
+        let fits = |e: &VrEntry| e.ty == ty && e.settable & need == need;
+        match self {
+            VrIndex::Dense(d) => vrs.iter().position(|&vr| {
+                !d.get(vr as usize)
+                    .is_some_and(|e| e.index != u32::MAX && fits(e))
+            }),
+            VrIndex::Sparse(m) => vrs.iter().position(|vr| !m.get(vr).is_some_and(fits)),
         }
     }
 }
@@ -517,6 +568,16 @@ impl<M: CoSimModel, S: Lifecycle> Instance<M, S> {
     /// Number of live instances of `M` (this FMI version) in this process.
     pub fn live_count() -> usize {
         registry().values().filter(|e| e.key == Self::key()).count()
+    }
+
+    /// See [`VrIndex::first_unfit`].
+    pub fn first_unfit(
+        &self,
+        vrs: &[ValueReference],
+        ty: VarType,
+        phase: Option<SetPhase>,
+    ) -> Option<usize> {
+        self.index.first_unfit(vrs, ty, phase)
     }
 
     /// The table entry for `vr`, checked to be of type `ty`.

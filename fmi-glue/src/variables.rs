@@ -541,7 +541,19 @@ impl Variable {
         if self.variability == Variability::Constant {
             return Err(format!("{} is a constant and cannot be set", what()));
         }
-        let ok = match phase {
+        if self.can_be_set_in(phase) {
+            Ok(())
+        } else {
+            Err(format!("{} cannot be set {}", what(), phase.describe()))
+        }
+    }
+
+    /// [`Variable::settable_in`] without the message (what the setters check per value).
+    pub fn can_be_set_in(&self, phase: SetPhase) -> bool {
+        if self.variability == Variability::Constant {
+            return false;
+        }
+        match phase {
             SetPhase::Instantiated => {
                 self.causality == Causality::Input
                     || matches!(
@@ -561,11 +573,6 @@ impl Variable {
             SetPhase::ContinuousTime => {
                 self.causality == Causality::Input && self.variability == Variability::Continuous
             }
-        };
-        if ok {
-            Ok(())
-        } else {
-            Err(format!("{} cannot be set {}", what(), phase.describe()))
         }
     }
 }
@@ -584,6 +591,19 @@ pub enum SetPhase {
 }
 
 impl SetPhase {
+    /// Every phase.
+    pub const ALL: [SetPhase; 4] = [
+        SetPhase::Instantiated,
+        SetPhase::Initialization,
+        SetPhase::Stepping,
+        SetPhase::ContinuousTime,
+    ];
+
+    /// This phase's bit in a set of phases.
+    pub const fn bit(self) -> u8 {
+        1 << self as u8
+    }
+
     fn describe(self) -> &'static str {
         match self {
             SetPhase::Instantiated => "before initialization",

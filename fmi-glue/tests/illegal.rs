@@ -352,6 +352,59 @@ fn unknown_and_wrongly_typed_value_references<M: Fmi>() {
     assert!(m.logged("not of type String"));
 }
 
+/// A request of many values is checked in one walk, but reports what a value-by-value loop
+/// would: the first failure in request order, with the values before it applied.
+fn a_many_value_request_reports_its_first_failure<M: Fmi>() {
+    // A model rejection before an unknown value reference is the one reported ...
+    let m = M::new("instantiated");
+    assert_eq!(m.set_real(&[vr::TAU, 999], &[-1.0, 1.0]), ERROR);
+    assert!(m.logged("tau must be > 0, got -1"), "{:?}", m.messages());
+    assert!(
+        !m.logged("unknown value reference 999"),
+        "{:?}",
+        m.messages()
+    );
+    // ... and after one, the unknown reference is.
+    let m = M::new("instantiated");
+    assert_eq!(m.set_real(&[999, vr::TAU], &[1.0, -1.0]), ERROR);
+    assert!(
+        m.logged("unknown value reference 999"),
+        "{:?}",
+        m.messages()
+    );
+    assert!(!m.logged("tau must be > 0"), "{:?}", m.messages());
+    // The values before a refused one are set, those after it are not.
+    let m = stepping::<M>();
+    assert_eq!(
+        m.set_real(&[vr::K, vr::TAU, vr::U], &[7.0, 1.0, 9.0]),
+        ERROR
+    );
+    assert!(
+        m.logged("\"tau\" (causality parameter"),
+        "{:?}",
+        m.messages()
+    );
+    assert_eq!(m.real(vr::K), 7.0);
+    assert_ne!(m.real(vr::U), 9.0);
+    // Reads: the wrongly typed reference in the middle is named, whatever follows it.
+    let m = stepping::<M>();
+    assert_eq!(m.get_real(&[vr::X, vr::MODE, 999]).0, ERROR);
+    assert!(m.logged("not of type"), "{:?}", m.messages());
+    assert!(
+        !m.logged("unknown value reference 999"),
+        "{:?}",
+        m.messages()
+    );
+    // And a request that passes reads every value as single reads do.
+    let m = stepping::<M>();
+    let many = [vr::X, vr::Y, vr::U, vr::K, vr::TAU, vr::X0, vr::RATE];
+    let (status, values) = m.get_real(&many);
+    assert_eq!(status, OK);
+    for (&r, v) in many.iter().zip(values) {
+        assert_eq!(v.to_bits(), m.real(r).to_bits(), "value reference {r}");
+    }
+}
+
 fn settability_is_enforced_from_the_table<M: Fmi>() {
     // Outputs: never (initial calculated).
     let m = M::new("instantiated");
@@ -813,6 +866,7 @@ fn random_call_sequences_follow_the_state_machine() {
 
 both!(
     unknown_and_wrongly_typed_value_references,
+    a_many_value_request_reports_its_first_failure,
     settability_is_enforced_from_the_table,
     model_rejections_become_errors,
     a_panic_in_the_model_becomes_fatal,
