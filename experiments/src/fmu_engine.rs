@@ -104,7 +104,8 @@ impl FmuEngine {
         }
         let connections = connect_system(&units.iter().collect::<Vec<_>>());
         let mut master = Master::new(units, connections).map_err(e)?;
-        let mut rec = Trajectory::new(master.columns().to_vec());
+        master.record(&recorded_columns()).map_err(e)?;
+        let mut rec = master.trajectory();
         let result = master.run(0.0, case.duration, STEP, &mut rec);
         let samples = samples(&rec)?;
         Ok(MissionLog {
@@ -112,6 +113,31 @@ impl FmuEngine {
             failure: result.err().map(|err| err.to_string()),
         })
     }
+}
+
+/// The outputs [`samples`] reads (the master reads only these and the connected ones).
+fn recorded_columns() -> Vec<String> {
+    let plant = STATE_NAMES.iter().map(|n| format!("plant.{n}"));
+    let controller = [
+        "thrust",
+        "stern_plane",
+        "rudder",
+        "x_ref",
+        "y_ref",
+        "z_ref",
+        "theta_ref",
+        "psi_ref",
+        "u_ref",
+        "along_track_error",
+        "cross_track_error",
+        "vertical_error",
+        "saturated_thrust",
+        "saturated_stern_plane",
+        "saturated_rudder",
+    ]
+    .iter()
+    .map(|n| format!("controller.{n}"));
+    plant.chain(controller).collect()
 }
 
 /// Rebuilds the mission samples from the recorded FMU outputs.

@@ -205,6 +205,21 @@ pub fn run_one(
     }
 }
 
+/// The outputs [`run_fmu`] reads (the master reads only these and the connected ones).
+const FMU_COLUMNS: [&str; 11] = [
+    "controller.along_track_error",
+    "controller.cross_track_error",
+    "controller.vertical_error",
+    "controller.stern_plane",
+    "controller.rudder",
+    "plant.x",
+    "plant.y",
+    "plant.z",
+    "controller.x_ref",
+    "controller.y_ref",
+    "controller.z_ref",
+];
+
 /// One run through the packaged FMUs in the runner's Gauss–Seidel master; a row with sensor
 /// noise puts the sensor unit between plant and controller, and its metrics use the errors of
 /// the TRUE state (as [`run_rust`]).
@@ -250,6 +265,7 @@ pub fn run_fmu(run: &Run, fmus: &Fmus, trace: bool) -> Result<Outcome, String> {
     }
     let connections = connect_system(&units.iter().collect::<Vec<_>>());
     let mut master = Master::new(units, connections).map_err(e)?;
+    master.record(&FMU_COLUMNS).map_err(e)?;
     // The errors of the true state, for noisy rows (the controller's are of what it measured).
     let true_errors = noise.map(|_| default_trajectory());
     let col = |name: &str| {

@@ -96,16 +96,43 @@ fn benches(c: &mut Criterion) {
         let conns = connect_by_name(&p, &ctl);
         Master::new(vec![p, ctl], conns).unwrap()
     };
-    g.bench_function("two_fmus_in_rust_master", |b| {
-        b.iter_batched(
-            load,
-            |mut m| {
-                let mut sink = |_t: f64, _v: &[f64]| {};
-                m.run(0.0, 400.0, 0.02, &mut sink).unwrap()
-            },
-            BatchSize::PerIteration,
-        )
-    });
+    // Recording every output (the master reads all of them at every point), the eleven a
+    // study's metrics need, and none (only the connected outputs are read).
+    let study_columns = [
+        "controller.along_track_error",
+        "controller.cross_track_error",
+        "controller.vertical_error",
+        "controller.stern_plane",
+        "controller.rudder",
+        "plant.x",
+        "plant.y",
+        "plant.z",
+        "controller.x_ref",
+        "controller.y_ref",
+        "controller.z_ref",
+    ];
+    for (name, columns) in [
+        ("two_fmus_in_rust_master", None),
+        ("two_fmus_record_11_outputs", Some(&study_columns[..])),
+        ("two_fmus_record_nothing", Some(&[][..])),
+    ] {
+        g.bench_function(name, |b| {
+            b.iter_batched(
+                || {
+                    let mut m = load();
+                    if let Some(columns) = columns {
+                        m.record(columns).unwrap();
+                    }
+                    m
+                },
+                |mut m| {
+                    let mut sink = |_t: f64, _v: &[f64]| {};
+                    m.run(0.0, 400.0, 0.02, &mut sink).unwrap()
+                },
+                BatchSize::PerIteration,
+            )
+        });
+    }
     g.bench_function("load_and_instantiate_both_fmus", |b| b.iter(load));
     g.bench_function("pure_rust_closed_loop", |b| {
         b.iter(|| {

@@ -29,6 +29,16 @@ fn sensors_unit(config: &SensorConfig) -> Unit {
 
 /// The default mission through the FMUs, with the sensor unit when `sensors` is given.
 fn fmu_mission(law: i32, stop: f64, sensors: Option<&SensorConfig>) -> Trajectory {
+    fmu_mission_recording(law, stop, sensors, None)
+}
+
+/// [`fmu_mission`] recording only `columns` (every output when `None`).
+fn fmu_mission_recording(
+    law: i32,
+    stop: f64,
+    sensors: Option<&SensorConfig>,
+    columns: Option<&[&str]>,
+) -> Trajectory {
     let plant = load("auv_plant", "plant");
     let mut controller = load("auv_controller", "controller");
     controller.set_integer("law", law).unwrap();
@@ -40,9 +50,45 @@ fn fmu_mission(law: i32, stop: f64, sensors: Option<&SensorConfig>) -> Trajector
     let expected = if sensors.is_some() { 12 + 12 + 3 } else { 15 };
     assert_eq!(connections.len(), expected, "{connections:?}");
     let mut master = Master::new(units, connections).unwrap();
-    let mut rec = Trajectory::new(master.columns().to_vec());
+    if let Some(columns) = columns {
+        master.record(columns).unwrap();
+    }
+    let mut rec = master.trajectory();
     master.run(0.0, stop, STEP, &mut rec).unwrap();
     rec
+}
+
+/// A master recording a few columns reads only those and the connected outputs (not the sensor
+/// unit's validity flags, not law 4's other estimates, not the controller's diagnostics): the
+/// selected columns are those of the full recording, bit for bit, with noisy sensors too.
+#[test]
+fn recording_a_few_columns_gives_the_values_of_the_full_recording() {
+    let columns = [
+        "controller.cross_track_error",
+        "plant.z",
+        "controller.thrust",
+        "sensors.measured_psi",
+        "controller.estimate_X_udot",
+        "plant.x",
+    ];
+    for sensors in [None, Some(SensorConfig::from_noise(E4_NOISE))] {
+        let full = fmu_mission(4, 60.0, sensors.as_ref());
+        let columns: Vec<&str> = columns
+            .iter()
+            .copied()
+            .filter(|c| sensors.is_some() || !c.starts_with("sensors."))
+            .collect();
+        let some = fmu_mission_recording(4, 60.0, sensors.as_ref(), Some(&columns));
+        assert_eq!(some.columns, columns);
+        assert_eq!(some.time, full.time);
+        for column in &columns {
+            let a = full.column(column).unwrap();
+            let b = some.column(column).unwrap();
+            for (k, (x, y)) in a.iter().zip(&b).enumerate() {
+                assert_eq!(x.to_bits(), y.to_bits(), "{column}[{k}]");
+            }
+        }
+    }
 }
 
 #[test]
