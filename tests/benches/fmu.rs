@@ -63,6 +63,8 @@ fn benches(c: &mut Criterion) {
     }
     g.finish();
 
+    // The missions through the FMUs time `Master::run` only: loading, instantiating, freeing
+    // and unloading the units are outside (`load_and_instantiate_both_fmus` times the first two).
     let mut g = c.benchmark_group("mission_400s");
     g.sample_size(10);
     let sensors_path = packaged_fmu("auv_sensors.fmu");
@@ -84,7 +86,9 @@ fn benches(c: &mut Criterion) {
                 },
                 |mut m| {
                     let mut sink = |_t: f64, _v: &[f64]| {};
-                    m.run(0.0, 400.0, 0.02, &mut sink).unwrap()
+                    let summary = m.run(0.0, 400.0, 0.02, &mut sink).unwrap();
+                    // Returned, so that freeing and unloading the units is not timed.
+                    (summary, m)
                 },
                 BatchSize::PerIteration,
             )
@@ -127,7 +131,9 @@ fn benches(c: &mut Criterion) {
                 },
                 |mut m| {
                     let mut sink = |_t: f64, _v: &[f64]| {};
-                    m.run(0.0, 400.0, 0.02, &mut sink).unwrap()
+                    let summary = m.run(0.0, 400.0, 0.02, &mut sink).unwrap();
+                    // Returned, so that freeing and unloading the units is not timed.
+                    (summary, m)
                 },
                 BatchSize::PerIteration,
             )
