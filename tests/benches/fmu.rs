@@ -140,6 +140,16 @@ fn benches(c: &mut Criterion) {
         });
     }
     g.bench_function("load_and_instantiate_both_fmus", |b| b.iter(load));
+    // What one run of a study pays: load, instantiate, the mission recording the eleven
+    // outputs of its metrics, free and unload.
+    g.bench_function("two_fmus_load_run_free", |b| {
+        b.iter(|| {
+            let mut m = load();
+            m.record(&study_columns).unwrap();
+            let mut sink = |_t: f64, _v: &[f64]| {};
+            m.run(0.0, 400.0, 0.02, &mut sink).unwrap()
+        })
+    });
     g.bench_function("pure_rust_closed_loop", |b| {
         b.iter(|| {
             let traj = default_trajectory();
