@@ -325,6 +325,8 @@ impl Scenario {
     /// `failure`.
     pub fn run_fmu(&self, fmus: &Fmus) -> Result<MissionLog, String> {
         let mut master = self.master(fmus, LoadOptions::default())?;
+        // Only what the log needs is read from the units (and what they feed each other).
+        master.record(&LOG_COLUMNS).map_err(|e| e.to_string())?;
         let mut log = LogRecorder::new(master.columns())?;
         let result = self.fly(&mut master, &mut log);
         Ok(MissionLog {

@@ -178,6 +178,21 @@ pub fn run_one(
     }
 }
 
+/// The outputs [`run_fmu`] reads (the master reads only these and the connected ones).
+const FMU_COLUMNS: [&str; 11] = [
+    "controller.along_track_error",
+    "controller.cross_track_error",
+    "controller.vertical_error",
+    "controller.stern_plane",
+    "controller.rudder",
+    "plant.x",
+    "plant.y",
+    "plant.z",
+    "controller.x_ref",
+    "controller.y_ref",
+    "controller.z_ref",
+];
+
 /// One run through the packaged FMUs in the runner's Gauss–Seidel master
 /// ([`scenario::Scenario::master`]: with the sensor unit between plant and controller for a row
 /// with sensor noise); the metrics use the errors of the TRUE state (as [`run_rust`]).
@@ -189,6 +204,9 @@ pub fn run_fmu(run: &Run, fmus: &Fmus, trace: bool) -> Result<Outcome, String> {
     };
     let mut master = scenario
         .master(fmus, opts)
+        .map_err(|e| format!("run {}: {e}", run.run))?;
+    master
+        .record(&FMU_COLUMNS)
         .map_err(|e| format!("run {}: {e}", run.run))?;
     // The errors of the true state, for noisy rows (the controller's are of what it measured).
     let true_errors = scenario.sensors.map(|_| default_trajectory());
