@@ -11,22 +11,23 @@
 use std::path::Path;
 
 use control::mission::MissionLog;
-use scenario::Fmus;
 #[cfg(doc)]
 use scenario::Scenario;
+use scenario::{Fmus, OpenFmus};
 
 use crate::Case;
 
 /// An engine over the FMUs in a directory (`auv_plant.fmu`, `auv_controller.fmu`,
 /// `auv_sensors.fmu`).
 pub struct FmuEngine {
-    fmus: Fmus,
+    fmus: OpenFmus,
 }
 
 impl FmuEngine {
+    /// Unpacks and loads the units once; every case instantiates them.
     pub fn new(dir: &Path) -> Result<Self, String> {
         Ok(Self {
-            fmus: Fmus::in_dir(dir)?,
+            fmus: Fmus::in_dir(dir)?.open()?,
         })
     }
 

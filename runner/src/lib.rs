@@ -1,6 +1,8 @@
 //! Co-simulation runner for FMI 2.0 Co-Simulation FMUs (the AUV plant and controller).
 //!
-//! - [`Unit`]: one FMU, unzipped, its `modelDescription.xml` parsed, the binary loaded and
+//! - [`Fmu`]: an FMU unzipped, its `modelDescription.xml` parsed and its binary loaded once,
+//!   instantiated any number of times (a study's thousand runs unpack each unit once).
+//! - [`Unit`]: one FMU instance, unzipped, its `modelDescription.xml` parsed, the binary loaded and
 //!   instantiated by our own FMI 2.0 loader (`fmi2`: callbacks owned by the instance, the
 //!   model description read with [`fmi_rs`]), with a logger that keeps
 //!   the FMU's messages (and echoes problems to stderr). Typed get/set by variable name.
@@ -62,6 +64,6 @@ pub use crate::master::{
     MEASURED_PREFIX,
 };
 pub use crate::unit::{
-    Causality, Echo, LoadOptions, LogMessage, Unit, UnitState, VarKind, Variability, Variable,
+    Causality, Echo, Fmu, LoadOptions, LogMessage, Unit, UnitState, VarKind, Variability, Variable,
     MESSAGES_ATTACHED,
 };

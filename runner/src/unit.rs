@@ -181,19 +181,38 @@ impl UnitLogger {
 /// binary and removes the directory; after `fmi2Fatal` the instance and its binary are
 /// leaked instead, since FMI 2.0 allows no further call.
 pub struct Unit {
-    // Declared before `_dir`: fields drop in order, so the binary is unloaded before its
-    // directory is removed. Dropped by hand (see `Drop`): leaked after fmi2Fatal.
+    // Dropped by hand (see `Drop`): leaked after fmi2Fatal. The unpacked files outlive it.
     fmu: ManuallyDrop<Instance>,
     name: String,
-    path: PathBuf,
-    model_name: String,
-    variables: Vec<Variable>,
-    by_name: HashMap<String, usize>,
     logger: Arc<UnitLogger>,
     state: Cell<UnitState>,
     time: Cell<Option<f64>>,
+    files: Arc<Unpacked>,
+}
+
+/// An FMU unpacked and read once, instantiated any number of times ([`Fmu::instantiate`]):
+/// the extracted directory, the model description's variables and the binary, kept loaded
+/// for as long as the `Fmu` or one of its units lives (so a many-run study unzips, parses and
+/// links each unit once, not once per run). Cloning is cheap (shared).
+#[derive(Clone)]
+pub struct Fmu {
+    files: Arc<Unpacked>,
+}
+
+struct Unpacked {
+    path: PathBuf,
+    model_name: String,
+    guid: String,
+    variables: Vec<Variable>,
+    by_name: HashMap<String, usize>,
     can_handle_variable_step: bool,
     default_step: Option<f64>,
+    binary: PathBuf,
+    resources: Option<PathBuf>,
+    // Declared before `_dir`: fields drop in order, so the binary is unloaded before its
+    // directory is removed. Instances load the same file, so the library (and its statics)
+    // stays mapped between the runs of a study.
+    _library: libloading::Library,
     _dir: tempfile::TempDir,
 }
 
@@ -284,21 +303,11 @@ fn check_instance_name(name: &str) -> Result<(), RunnerError> {
     }
 }
 
-impl Unit {
-    /// Loads an FMU with the default [`LoadOptions`] (logging on, warnings and errors
-    /// echoed to stderr).
-    pub fn load(fmu_path: &Path, instance_name: &str) -> Result<Unit, RunnerError> {
-        Unit::load_with(fmu_path, instance_name, LoadOptions::default())
-    }
-
-    /// Unzips the FMU, parses its `modelDescription.xml`, loads the platform binary and
-    /// calls `fmi2Instantiate` (Co-Simulation).
-    pub fn load_with(
-        fmu_path: &Path,
-        instance_name: &str,
-        options: LoadOptions,
-    ) -> Result<Unit, RunnerError> {
-        check_instance_name(instance_name)?;
+impl Fmu {
+    /// Unzips the FMU into a temporary directory (removed when the last user is gone), parses
+    /// its `modelDescription.xml` and loads the platform binary; errors say why it is not a
+    /// usable FMI 2.0 Co-Simulation FMU.
+    pub fn open(fmu_path: &Path) -> Result<Fmu, RunnerError> {
         let path = fmu_path.to_path_buf();
         if !fmu_path.exists() {
             return Err(RunnerError::FileNotFound { path });
@@ -386,21 +395,61 @@ impl Unit {
                 });
             }
         }
+        // SAFETY: loading an FMU binary runs its initialisers, which is what loading any FMU
+        // means; the instances load the same file again (the loader shares it).
+        let library =
+            unsafe { libloading::Library::new(&binary) }.map_err(|e| RunnerError::Load {
+                path: path.clone(),
+                reason: format!("cannot load {}: {e}", binary.display()),
+            })?;
+        let default_step = model
+            .defaultExperiment
+            .as_ref()
+            .and_then(|d| d.stepSize.as_deref())
+            .and_then(|s| s.trim().parse().ok());
+        let resources = dir.path().join("resources");
+        Ok(Fmu {
+            files: Arc::new(Unpacked {
+                path,
+                model_name: model.modelName.clone(),
+                guid: model.guid.clone(),
+                variables,
+                by_name,
+                can_handle_variable_step: cs.canHandleVariableCommunicationStepSize,
+                default_step,
+                binary,
+                resources: resources.is_dir().then_some(resources),
+                _library: library,
+                _dir: dir,
+            }),
+        })
+    }
+
+    /// The `.fmu` file.
+    pub fn path(&self) -> &Path {
+        &self.files.path
+    }
+
+    /// Calls `fmi2Instantiate` (Co-Simulation) on the loaded binary: a new, independent unit.
+    pub fn instantiate(
+        &self,
+        instance_name: &str,
+        options: LoadOptions,
+    ) -> Result<Unit, RunnerError> {
+        check_instance_name(instance_name)?;
+        let files = &self.files;
+        let path = files.path.clone();
         let logger = Arc::new(UnitLogger {
             unit: instance_name.to_owned(),
             echo: options.echo,
             messages: Mutex::new(VecDeque::new()),
         });
         let sink = Arc::clone(&logger);
-        let resources = dir.path().join("resources");
         let fmu = Instance::instantiate(InstantiateArgs {
-            binary: &binary,
+            binary: &files.binary,
             instance_name,
-            guid: &model.guid,
-            resource_url: resources
-                .is_dir()
-                .then(|| fmi2::directory_url(&resources))
-                .flatten(),
+            guid: &files.guid,
+            resource_url: files.resources.as_deref().and_then(fmi2::directory_url),
             logging_on: options.logging_on,
             log: Box::new(move |status, category, message| {
                 sink.log_message(status, category, message)
@@ -416,50 +465,58 @@ impl Unit {
                 reason,
             },
         })?;
-        let default_step = model
-            .defaultExperiment
-            .as_ref()
-            .and_then(|d| d.stepSize.as_deref())
-            .and_then(|s| s.trim().parse().ok());
         Ok(Unit {
             fmu: ManuallyDrop::new(fmu),
             name: instance_name.to_owned(),
-            path,
-            model_name: model.modelName.clone(),
-            variables,
-            by_name,
             logger,
             state: Cell::new(UnitState::Instantiated),
             time: Cell::new(None),
-            can_handle_variable_step: cs.canHandleVariableCommunicationStepSize,
-            default_step,
-            _dir: dir,
+            files: Arc::clone(files),
         })
     }
+}
 
-    /// The instance name.
+impl Unit {
+    /// Loads an FMU with the default [`LoadOptions`] (logging on, warnings and errors
+    /// echoed to stderr).
+    pub fn load(fmu_path: &Path, instance_name: &str) -> Result<Unit, RunnerError> {
+        Unit::load_with(fmu_path, instance_name, LoadOptions::default())
+    }
+
+    /// Unzips the FMU, parses its `modelDescription.xml`, loads the platform binary and
+    /// calls `fmi2Instantiate` (Co-Simulation): [`Fmu::open`] then [`Fmu::instantiate`].
+    pub fn load_with(
+        fmu_path: &Path,
+        instance_name: &str,
+        options: LoadOptions,
+    ) -> Result<Unit, RunnerError> {
+        check_instance_name(instance_name)?;
+        Fmu::open(fmu_path)?.instantiate(instance_name, options)
+    }
+
+    /// The instance name.    /// The instance name.
     pub fn name(&self) -> &str {
         &self.name
     }
 
     /// The `.fmu` file this unit was loaded from.
     pub fn path(&self) -> &Path {
-        &self.path
+        &self.files.path
     }
 
     /// `modelName` from the model description.
     pub fn model_name(&self) -> &str {
-        &self.model_name
+        &self.files.model_name
     }
 
     /// `canHandleVariableCommunicationStepSize`.
     pub fn can_handle_variable_step(&self) -> bool {
-        self.can_handle_variable_step
+        self.files.can_handle_variable_step
     }
 
     /// `DefaultExperiment/@stepSize`, when given.
     pub fn default_step(&self) -> Option<f64> {
-        self.default_step
+        self.files.default_step
     }
 
     pub fn state(&self) -> UnitState {
@@ -468,14 +525,15 @@ impl Unit {
 
     /// Every variable, in model-description order.
     pub fn variables(&self) -> &[Variable] {
-        &self.variables
+        &self.files.variables
     }
 
     /// The variable with this name.
     pub fn variable(&self, name: &str) -> Result<&Variable, RunnerError> {
-        self.by_name
+        self.files
+            .by_name
             .get(name)
-            .and_then(|&i| self.variables.get(i))
+            .and_then(|&i| self.files.variables.get(i))
             .ok_or_else(|| RunnerError::VariableNotFound {
                 unit: self.name.clone(),
                 name: name.to_owned(),
@@ -483,13 +541,15 @@ impl Unit {
     }
 
     pub fn inputs(&self) -> impl Iterator<Item = &Variable> {
-        self.variables
+        self.files
+            .variables
             .iter()
             .filter(|v| v.causality == Causality::Input)
     }
 
     pub fn outputs(&self) -> impl Iterator<Item = &Variable> {
-        self.variables
+        self.files
+            .variables
             .iter()
             .filter(|v| v.causality == Causality::Output)
     }
@@ -853,10 +913,10 @@ impl fmt::Debug for Unit {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         f.debug_struct("Unit")
             .field("name", &self.name)
-            .field("path", &self.path)
-            .field("model_name", &self.model_name)
+            .field("path", &self.files.path)
+            .field("model_name", &self.files.model_name)
             .field("state", &self.state.get())
-            .field("variables", &self.variables.len())
+            .field("variables", &self.files.variables.len())
             .finish()
     }
 }

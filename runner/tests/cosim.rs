@@ -748,3 +748,47 @@ fn master_step_cost() {
         summary.init_wall.as_secs_f64() * 1e3
     );
 }
+
+#[test]
+fn one_opened_fmu_gives_independent_units_run_after_run() {
+    let f = require_fmus!();
+    let _s = common::serial();
+    let plant = runner::Fmu::open(&f.plant_declared).unwrap();
+    let controller = runner::Fmu::open(&f.controller_declared).unwrap();
+    let fly = |lp: Loop| {
+        let opts = runner::LoadOptions::default();
+        let mut p = plant.instantiate("plant", opts).unwrap();
+        let mut c = controller.instantiate("controller", opts).unwrap();
+        lp.configure(&mut p, &mut c);
+        let conns = connect_by_name(&p, &c);
+        let mut master = Master::new(vec![p, c], conns).unwrap();
+        run_loop(&mut master, lp).column("plant.x").unwrap()
+    };
+    let first = fly(LOOP);
+    // Two live instances of each at once, with other gains: each keeps its own state.
+    let opts = runner::LoadOptions::default();
+    let other = plant.instantiate("other_plant", opts).unwrap();
+    let stiff = Loop { k: 6.0, ..LOOP };
+    let second = fly(stiff);
+    let third = fly(LOOP);
+    drop(other);
+    let (xs, _) = LOOP.reference(false);
+    assert_close("first", &first, &xs, 1e-12);
+    assert_close("again", &third, &xs, 1e-12);
+    assert_close("stiffer", &second, &stiff.reference(false).0, 1e-12);
+    assert_eq!(
+        first, third,
+        "a run leaves nothing behind for the next instance"
+    );
+    // The opened FMU may go first: a unit keeps its files.
+    let unit = plant.instantiate("plant", opts).unwrap();
+    drop(plant);
+    assert!(unit.variable("x").is_ok());
+    assert!(runner::Fmu::open(Path::new("no/such.fmu")).is_err());
+}
+
+fn run_loop(master: &mut Master, lp: Loop) -> Trajectory {
+    let mut t = Trajectory::new(master.columns().to_vec());
+    master.run(0.0, lp.stop(), lp.h, &mut t).unwrap();
+    t
+}

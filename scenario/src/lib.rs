@@ -28,7 +28,7 @@ use control::{Command, Controller, ControllerParams, Diagnostics, ErrorPattern, 
 use model::physics::{Current, State, STATE_NAMES};
 use model::sensors::SensorConfig;
 use model::{Vehicle, VehicleParams, PARAMETERS};
-use runner::{connect_system, LoadOptions, Master, Recorder, RunnerError, Unit};
+use runner::{connect_system, Fmu, LoadOptions, Master, Recorder, RunnerError};
 
 /// The three units a scenario uses, under their instance names in a master.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -282,15 +282,19 @@ impl Scenario {
         ))
     }
 
-    /// Loads the units from `fmus`, sets [`Self::start_values`] and wires them
+    /// Instantiates the units of `fmus`, sets [`Self::start_values`] and wires them
     /// ([`connect_system`]: with sensors, the controller's `x` is fed by `measured_x`). Run it
     /// with [`Self::fly`] (or `master.run(0.0, duration, step, …)`).
-    pub fn master(&self, fmus: &Fmus, options: LoadOptions) -> Result<Master, String> {
+    pub fn master(&self, fmus: &OpenFmus, options: LoadOptions) -> Result<Master, String> {
         let e = |e: RunnerError| e.to_string();
         let roles = self.roles();
         let mut units = Vec::new();
         for &role in &roles {
-            units.push(Unit::load_with(fmus.path(role), role.instance_name(), options).map_err(e)?);
+            units.push(
+                fmus.get(role)
+                    .instantiate(role.instance_name(), options)
+                    .map_err(e)?,
+            );
         }
         for s in self.start_values() {
             let Some(k) = roles.iter().position(|&r| r == s.unit) else {
@@ -323,7 +327,7 @@ impl Scenario {
     /// outputs ([`LOG_COLUMNS`]), so it compares sample by sample with [`Self::run_rust`]
     /// (`γ` is not a unit output and stays 0). A unit error mid-mission is the log's
     /// `failure`.
-    pub fn run_fmu(&self, fmus: &Fmus) -> Result<MissionLog, String> {
+    pub fn run_fmu(&self, fmus: &OpenFmus) -> Result<MissionLog, String> {
         let mut master = self.master(fmus, LoadOptions::default())?;
         // Only what the log needs is read from the units (and what they feed each other).
         master.record(&LOG_COLUMNS).map_err(|e| e.to_string())?;
@@ -362,6 +366,36 @@ impl Fmus {
     }
 
     pub fn path(&self, role: Role) -> &Path {
+        match role {
+            Role::Plant => &self.plant,
+            Role::Controller => &self.controller,
+            Role::Sensors => &self.sensors,
+        }
+    }
+
+    /// Unpacks and loads the three units once ([`runner::Fmu::open`]): every scenario flown
+    /// from the result instantiates them without unzipping, parsing or linking again.
+    pub fn open(&self) -> Result<OpenFmus, String> {
+        let open = |p: &Path| Fmu::open(p).map_err(|e| e.to_string());
+        Ok(OpenFmus {
+            plant: open(&self.plant)?,
+            controller: open(&self.controller)?,
+            sensors: open(&self.sensors)?,
+        })
+    }
+}
+
+/// The packaged units unpacked and loaded ([`Fmus::open`]), shared by any number of scenarios
+/// and threads.
+#[derive(Clone)]
+pub struct OpenFmus {
+    pub plant: Fmu,
+    pub controller: Fmu,
+    pub sensors: Fmu,
+}
+
+impl OpenFmus {
+    pub fn get(&self, role: Role) -> &Fmu {
         match role {
             Role::Plant => &self.plant,
             Role::Controller => &self.controller,

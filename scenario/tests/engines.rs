@@ -7,14 +7,18 @@ use control::mission::MissionLog;
 use control::{ErrorPattern, Law};
 use model::sensors::{SensorConfig, E4_NOISE};
 use runner::{Causality, Unit, VarKind};
-use scenario::{Fmus, Role, Scenario, Value};
+use scenario::{Fmus, OpenFmus, Role, Scenario, Value};
 
-fn fmus() -> Fmus {
+fn paths() -> Fmus {
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
     let target = std::env::var_os("CARGO_TARGET_DIR")
         .map(PathBuf::from)
         .unwrap_or_else(|| root.parent().map(|p| p.join("target")).unwrap_or_default());
     Fmus::in_dir(&target.join("fmu")).unwrap_or_else(|e| panic!("{e}"))
+}
+
+fn fmus() -> OpenFmus {
+    paths().open().unwrap_or_else(|e| panic!("{e}"))
 }
 
 /// Scenarios that move every part of the description away from the paper's defaults.
@@ -109,7 +113,7 @@ fn each_part_of_a_scenario_changes_the_mission() {
 
 #[test]
 fn every_start_value_is_a_settable_variable_of_its_unit() {
-    let fmus = fmus();
+    let fmus = paths();
     let (_, s) = scenarios()
         .into_iter()
         .find(|(n, _)| *n == "noisy")

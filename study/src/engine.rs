@@ -2,7 +2,6 @@
 //! loop, and the whole table on a rayon pool with progress on stderr.
 
 use std::io::{IsTerminal as _, Write as _};
-use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Mutex;
 use std::time::{Duration, Instant};
@@ -37,84 +36,7 @@ impl std::str::FromStr for EngineKind {
     }
 }
 
-pub use scenario::Fmus;
-
-/// The FMUs restaged for many runs, with the scratch directory that holds them.
-///
-/// The runner unzips a unit for every load (one per run) into `$TMPDIR`. Two things make that
-/// the larger part of a short run's cost, and neither changes what is run: inflating the
-/// 0.8 MB binaries (measured: 60 % of a run's setup) and writing them to a disk-backed `/tmp`.
-/// So a study copies both FMUs once, every entry byte for byte but *stored* (uncompressed),
-/// into a scratch directory, and (see [`prefer_tmpfs`]) points `$TMPDIR` at `/dev/shm`.
-pub struct Staged {
-    pub fmus: Fmus,
-    _dir: tempfile::TempDir,
-}
-
-impl Staged {
-    /// Copies the FMUs with stored entries into a new scratch directory (removed on drop).
-    pub fn new(fmus: &Fmus) -> Result<Staged, String> {
-        let dir = tempfile::Builder::new()
-            .prefix("study-fmus-")
-            .tempdir()
-            .map_err(|e| format!("scratch directory: {e}"))?;
-        let copy = |src: &Path| -> Result<PathBuf, String> {
-            let name = src.file_name().ok_or("FMU path without a file name")?;
-            let dst = dir.path().join(name);
-            restage_stored(src, &dst).map_err(|e| format!("restage {}: {e}", src.display()))?;
-            Ok(dst)
-        };
-        Ok(Staged {
-            fmus: Fmus {
-                plant: copy(&fmus.plant)?,
-                controller: copy(&fmus.controller)?,
-                sensors: copy(&fmus.sensors)?,
-            },
-            _dir: dir,
-        })
-    }
-}
-
-fn restage_stored(src: &Path, dst: &Path) -> Result<(), Box<dyn std::error::Error>> {
-    use std::io::Read as _;
-    let mut zin = zip::ZipArchive::new(std::fs::File::open(src)?)?;
-    let mut zout = zip::ZipWriter::new(std::fs::File::create(dst)?);
-    for i in 0..zin.len() {
-        let mut f = zin.by_index(i)?;
-        let options = zip::write::SimpleFileOptions::default()
-            .compression_method(zip::CompressionMethod::Stored)
-            .large_file(false);
-        if f.is_dir() {
-            zout.add_directory(f.name(), options)?;
-        } else {
-            let mut buf = Vec::with_capacity(f.size() as usize);
-            f.read_to_end(&mut buf)?;
-            zout.start_file(f.name(), options)?;
-            zout.write_all(&buf)?;
-        }
-    }
-    zout.finish()?;
-    Ok(())
-}
-
-/// Points `$TMPDIR` at `/dev/shm` (memory-backed) when it is unset and `/dev/shm` is a
-/// writable directory, so the per-run unzipping of the units never touches the disk. Call
-/// before any thread starts. Returns the directory used.
-pub fn prefer_tmpfs() -> PathBuf {
-    if std::env::var_os("TMPDIR").is_none() {
-        let shm = Path::new("/dev/shm");
-        let writable = shm.is_dir()
-            && tempfile::Builder::new()
-                .prefix("study-probe-")
-                .tempfile_in(shm)
-                .is_ok();
-        if writable {
-            // Edition 2021: safe; called from main before any other thread exists.
-            std::env::set_var("TMPDIR", shm);
-        }
-    }
-    std::env::temp_dir()
-}
+pub use scenario::{Fmus, OpenFmus};
 
 /// A decimated trajectory for the plots (every `TRACE_EVERY`-th point).
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -168,7 +90,7 @@ fn max_fin() -> f64 {
 pub fn run_one(
     run: &Run,
     kind: EngineKind,
-    fmus: Option<&Fmus>,
+    fmus: Option<&OpenFmus>,
     trace: bool,
 ) -> Result<Outcome, String> {
     match (kind, fmus) {
@@ -196,7 +118,7 @@ const FMU_COLUMNS: [&str; 11] = [
 /// One run through the packaged FMUs in the runner's Gauss–Seidel master
 /// ([`scenario::Scenario::master`]: with the sensor unit between plant and controller for a row
 /// with sensor noise); the metrics use the errors of the TRUE state (as [`run_rust`]).
-pub fn run_fmu(run: &Run, fmus: &Fmus, trace: bool) -> Result<Outcome, String> {
+pub fn run_fmu(run: &Run, fmus: &OpenFmus, trace: bool) -> Result<Outcome, String> {
     let scenario = run.scenario();
     let opts = LoadOptions {
         logging_on: true,
@@ -383,7 +305,7 @@ pub fn hms(secs: f64) -> String {
 pub fn run_all(
     runs: &[Run],
     kind: EngineKind,
-    fmus: Option<&Fmus>,
+    fmus: Option<&OpenFmus>,
     threads: usize,
     progress: &Progress,
 ) -> Result<Vec<Outcome>, String> {
@@ -396,7 +318,7 @@ pub fn run_all(
 pub fn run_until(
     runs: &[Run],
     kind: EngineKind,
-    fmus: Option<&Fmus>,
+    fmus: Option<&OpenFmus>,
     threads: usize,
     progress: &Progress,
     stop: Option<&AtomicBool>,
@@ -409,7 +331,7 @@ pub fn run_until(
 pub fn run_until_with(
     runs: &[Run],
     kind: EngineKind,
-    fmus: Option<&Fmus>,
+    fmus: Option<&OpenFmus>,
     threads: usize,
     progress: &Progress,
     stop: Option<&AtomicBool>,

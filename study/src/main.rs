@@ -5,7 +5,7 @@ use std::process::ExitCode;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
-use study::engine::{hms, prefer_tmpfs, run_until_with, Staged};
+use study::engine::{hms, run_until_with};
 use study::report::{self, ReportOptions};
 use study::{metrics, sample, EngineKind, Fmus, Plan, Progress, SampleTable, Study};
 
@@ -165,8 +165,9 @@ fn run(a: &Args) -> Result<(), String> {
     let (plan, out) = load(a)?;
     let table = write_samples(a, &plan, &out)?;
     let found = fmus(a)?;
-    let staged = found.as_ref().map(Staged::new).transpose()?;
-    let fmus = staged.as_ref().map(|s| &s.fmus);
+    // Unpacked and loaded once; every run instantiates them.
+    let opened = found.as_ref().map(Fmus::open).transpose()?;
+    let fmus = opened.as_ref();
     let threads = if a.threads == 0 {
         rayon::current_num_threads()
     } else {
@@ -300,7 +301,7 @@ fn report_only(a: &Args) -> Result<(), String> {
         ));
     }
     let found = fmus(a)?;
-    let staged = found.as_ref().map(Staged::new).transpose()?;
+    let opened = found.as_ref().map(Fmus::open).transpose()?;
     let mut engines: Vec<&str> = rows.iter().map(|r| r.engine.as_str()).collect();
     engines.sort_unstable();
     engines.dedup();
@@ -318,7 +319,7 @@ fn report_only(a: &Args) -> Result<(), String> {
             header: header(a, &note),
             plots: a.plots,
             engine: a.engine,
-            fmus: staged.as_ref().map(|s| &s.fmus),
+            fmus: opened.as_ref(),
         },
     )?;
     if !a.quiet {
@@ -333,8 +334,6 @@ fn main() -> ExitCode {
         print!("{USAGE}");
         return ExitCode::SUCCESS;
     }
-    // Before any thread exists (see engine::prefer_tmpfs).
-    prefer_tmpfs();
     let a = match parse(&argv) {
         Ok(a) if ["run", "sample", "report"].contains(&a.cmd.as_str()) => a,
         Ok(a) => {

@@ -4,7 +4,7 @@ use std::path::Path;
 
 use rayon::prelude::*;
 
-use crate::engine::{run_one, EngineKind, Fmus};
+use crate::engine::{run_one, EngineKind, OpenFmus};
 use crate::metrics::MetricsRow;
 use crate::plots::{self, WorstRun};
 use crate::sample::SampleTable;
@@ -22,7 +22,7 @@ pub struct ReportOptions<'a> {
     pub plots: bool,
     /// Engine used to fly the worst runs again for their trajectories.
     pub engine: EngineKind,
-    pub fmus: Option<&'a Fmus>,
+    pub fmus: Option<&'a OpenFmus>,
 }
 
 /// Writes `summary.md`, `summary.csv` and (optionally) the plots into `out`; returns the

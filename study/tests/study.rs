@@ -290,10 +290,10 @@ fn fmu_engine_equals_the_rust_loop_on_a_few_short_runs() {
     let mut plan = plan;
     plan.study.seed = 4; // clean and noisy cases among the first four
     let table = generate_cases(&plan, 4).unwrap();
-    let staged = study::engine::Staged::new(&fmus()).unwrap();
+    let opened = fmus().open().unwrap();
     let quiet = Progress::new(table.runs.len(), "test", true);
-    let fmu = run_all(&table.runs, EngineKind::Fmu, Some(&staged.fmus), 2, &quiet).unwrap();
-    let one = run_all(&table.runs, EngineKind::Fmu, Some(&staged.fmus), 1, &quiet).unwrap();
+    let fmu = run_all(&table.runs, EngineKind::Fmu, Some(&opened), 2, &quiet).unwrap();
+    let one = run_all(&table.runs, EngineKind::Fmu, Some(&opened), 1, &quiet).unwrap();
     let rust = run_all(&table.runs, EngineKind::Rust, None, 2, &quiet).unwrap();
     let mut noisy = 0;
     for ((r, (a, b)), c) in table.runs.iter().zip(fmu.iter().zip(&rust)).zip(&one) {
@@ -320,7 +320,7 @@ fn fmu_engine_equals_the_rust_loop_on_a_few_short_runs() {
     }
     assert!(noisy > 0 && noisy < table.runs.len());
     // A trace for the plots.
-    let t = run_one(&table.runs[0], EngineKind::Fmu, Some(&staged.fmus), true)
+    let t = run_one(&table.runs[0], EngineKind::Fmu, Some(&opened), true)
         .unwrap()
         .trace
         .unwrap();
