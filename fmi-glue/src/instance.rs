@@ -16,7 +16,7 @@ use std::any::{Any, TypeId};
 use std::collections::BTreeMap;
 use std::ffi::CString;
 use std::panic::{catch_unwind, AssertUnwindSafe};
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
 use std::sync::{Mutex, PoisonError};
 
 use crate::logger::{Logger, Status};
@@ -223,6 +223,27 @@ struct Entry {
 }
 
 static REGISTRY: Mutex<BTreeMap<usize, Entry>> = Mutex::new(BTreeMap::new());
+
+/// Bumped (under the registry lock) every time an entry leaves the registry: a lookup cached
+/// under an older generation may refer to a freed instance and is not used.
+static GENERATION: AtomicU64 = AtomicU64::new(0);
+
+/// Slots of the per-thread lookup cache (handles are `HANDLE_STRIDE` apart, so consecutive
+/// instances of one unit land in different slots).
+const CACHE_SLOTS: usize = 4;
+
+/// A looked-up handle: `(handle, address, key, generation)`.
+type Cached = (usize, usize, TypeId, u64);
+
+thread_local! {
+    /// The last handles this thread resolved, so that the hot path (every call of a master's
+    /// step loop) does not take the process-wide lock: a hit needs the same handle, key and
+    /// generation. A master that frees an instance on one thread while it calls it on another
+    /// breaks FMI's rule against concurrent calls on one instance; the uncached lookup is no
+    /// safer against that (it drops the lock before the call too).
+    static LOOKUPS: std::cell::Cell<[Option<Cached>; CACHE_SLOTS]> =
+        const { std::cell::Cell::new([None; CACHE_SLOTS]) };
+}
 
 fn registry() -> std::sync::MutexGuard<'static, BTreeMap<usize, Entry>> {
     REGISTRY.lock().unwrap_or_else(PoisonError::into_inner)
@@ -535,13 +556,31 @@ impl<M: CoSimModel, S: Lifecycle> Instance<M, S> {
     /// The caller must not hold another reference to the same instance (FMI forbids concurrent
     /// calls on one instance).
     pub unsafe fn lookup<'a>(handle: usize) -> Option<&'a mut Instance<M, S>> {
-        let address = {
-            let reg = registry();
-            let e = reg.get(&handle)?;
-            if e.key != Self::key() {
-                return None;
-            }
-            e.address
+        let key = Self::key();
+        let slot = (handle / HANDLE_STRIDE) % CACHE_SLOTS;
+        // Read before the registry: an entry removed after this point makes the cached
+        // generation stale.
+        let generation = GENERATION.load(Ordering::Acquire);
+        let cached = LOOKUPS.with(|c| c.get()[slot]);
+        let address = if let Some((_, address, _, _)) =
+            cached.filter(|&(h, _, k, g)| h == handle && k == key && g == generation)
+        {
+            address
+        } else {
+            let address = {
+                let reg = registry();
+                let e = reg.get(&handle)?;
+                if e.key != key {
+                    return None;
+                }
+                e.address
+            };
+            LOOKUPS.with(|c| {
+                let mut all = c.get();
+                all[slot] = Some((handle, address, key, generation));
+                c.set(all);
+            });
+            address
         };
         // SAFETY: addresses in the registry come from Box::into_raw of an Instance<M, S> (type
         // checked above) and are removed before the box is freed.
@@ -558,6 +597,8 @@ impl<M: CoSimModel, S: Lifecycle> Instance<M, S> {
         }
         let address = e.address;
         reg.remove(&handle);
+        // Every thread's cached lookups of older generations are void from here on.
+        GENERATION.fetch_add(1, Ordering::Release);
         drop(reg);
         // SAFETY: as in `lookup`; the entry is gone, so no other call can reach the box.
         let mut inst = unsafe { Box::from_raw(address as *mut Instance<M, S>) };

@@ -255,6 +255,21 @@ fn null_foreign_and_freed_component_pointers_are_rejected() {
         "nothing is logged for a dead instance"
     );
 
+    // A handle this thread has just used (its lookup is cached) and another thread then frees
+    // is rejected here too.
+    let m = Master::new("freed_elsewhere");
+    m.init(0.0, None);
+    unsafe {
+        assert_eq!(api::do_step::<Lag>(m.c, 0.0, 0.1, 0), OK);
+    }
+    let handle = m.c as usize;
+    std::thread::spawn(move || unsafe { api::free_instance::<Lag>(handle as fmi2Component) })
+        .join()
+        .unwrap();
+    unsafe {
+        assert_eq!(api::do_step::<Lag>(m.c, 0.1, 0.1, 0), ERROR);
+    }
+
     // A handle of one model type is not accepted by another model's functions.
     let m = Master::new("typed");
     unsafe {
