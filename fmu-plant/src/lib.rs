@@ -142,10 +142,18 @@ const fn depends_on_current(i: usize) -> bool {
 /// The knowns each state derivative depends on (`<ModelStructure><Derivatives>` dependencies),
 /// as value references in ascending order: the states and controls `model`'s
 /// `RHS_JACOBIAN_PATTERN` marks (columns `x … r thrust stern_plane rudder`) and the current for
-/// the velocity derivatives; `DERIVATIVE_KNOWN_COUNT[i]` of row `i` are used.
-static DERIVATIVE_KNOWNS: [[u32; N_INPUTS + 12]; 12] = {
+/// the velocity derivatives. Row `i` uses the first `count[i]` entries of `knowns[i]`.
+struct DerivativeKnowns {
+    knowns: [[u32; N_INPUTS + 12]; 12],
+    count: [usize; 12],
+}
+
+static DERIVATIVE_KNOWNS: DerivativeKnowns = {
     let pattern = model::generated::RHS_JACOBIAN_PATTERN;
-    let mut a = [[0u32; N_INPUTS + 12]; 12];
+    let mut d = DerivativeKnowns {
+        knowns: [[0u32; N_INPUTS + 12]; 12],
+        count: [0; 12],
+    };
     let mut i = 0;
     while i < 12 {
         let marks = pattern[i].as_bytes();
@@ -159,7 +167,7 @@ static DERIVATIVE_KNOWNS: [[u32; N_INPUTS + 12]; 12] = {
                 depends_on_current(i)
             };
             if used {
-                a[i][n] = vr::INPUTS + j as u32;
+                d.knowns[i][n] = vr::INPUTS + j as u32;
                 n += 1;
             }
             j += 1;
@@ -167,36 +175,15 @@ static DERIVATIVE_KNOWNS: [[u32; N_INPUTS + 12]; 12] = {
         j = 0;
         while j < 12 {
             if marks[j] == b'x' {
-                a[i][n] = vr::OUTPUTS + j as u32;
+                d.knowns[i][n] = vr::OUTPUTS + j as u32;
                 n += 1;
             }
             j += 1;
         }
+        d.count[i] = n;
         i += 1;
     }
-    a
-};
-
-/// How many of `DERIVATIVE_KNOWNS[i]` row `i` uses.
-static DERIVATIVE_KNOWN_COUNT: [usize; 12] = {
-    let pattern = model::generated::RHS_JACOBIAN_PATTERN;
-    let mut c = [0usize; 12];
-    let mut i = 0;
-    while i < 12 {
-        let marks = pattern[i].as_bytes();
-        let mut j = 0;
-        while j < marks.len() {
-            if marks[j] == b'x' {
-                c[i] += 1;
-            }
-            j += 1;
-        }
-        if depends_on_current(i) {
-            c[i] += N_INPUTS - N_CONTROLS;
-        }
-        i += 1;
-    }
-    c
+    d
 };
 
 /// Where a variable's value lives in [`Plant`]. Every row of the table carries one, and get,
@@ -269,7 +256,11 @@ const fn rows() -> [Row; N_VARIABLES] {
                 vr::OUTPUTS + i as u32,
             )
             .unit(DERIVATIVE_UNITS[i])
-            .depends_on(DERIVATIVE_KNOWNS[i].split_at(DERIVATIVE_KNOWN_COUNT[i]).0)
+            .depends_on(
+                DERIVATIVE_KNOWNS.knowns[i]
+                    .split_at(DERIVATIVE_KNOWNS.count[i])
+                    .0,
+            )
             .description("time derivative of the state (Model Exchange)"),
             slot: Slot::Derivative(i),
         };

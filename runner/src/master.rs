@@ -495,10 +495,7 @@ impl Master {
                 outputs.len() - 1
             });
         }
-        let mut position = vec![0; self.units.len()];
-        for (p, &u) in self.order.iter().enumerate() {
-            position[u] = p;
-        }
+        let position = self.positions();
         let mut plans = Vec::with_capacity(self.order.len());
         for &ui in &self.order {
             let mut plan = Plan {
@@ -527,12 +524,18 @@ impl Master {
         self.plans = plans;
     }
 
-    /// Connections into a direct-feedthrough input from a unit that does not come before it.
-    fn feedthrough_warnings(&self) -> Vec<String> {
+    /// Each unit's place in the execution order (indexed like the unit list).
+    fn positions(&self) -> Vec<usize> {
         let mut position = vec![0; self.units.len()];
         for (p, &u) in self.order.iter().enumerate() {
             position[u] = p;
         }
+        position
+    }
+
+    /// Connections into a direct-feedthrough input from a unit that does not come before it.
+    fn feedthrough_warnings(&self) -> Vec<String> {
+        let position = self.positions();
         let mut warnings = Vec::new();
         for &ui in &self.order {
             let u = &self.units[ui];

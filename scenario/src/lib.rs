@@ -331,7 +331,7 @@ impl Scenario {
         let mut master = self.master(fmus, LoadOptions::default())?;
         // Only what the log needs is read from the units (and what they feed each other).
         master.record(&LOG_COLUMNS).map_err(|e| e.to_string())?;
-        let mut log = LogRecorder::new(master.columns())?;
+        let mut log = LogRecorder::new();
         let result = self.fly(&mut master, &mut log);
         Ok(MissionLog {
             samples: log.samples,
@@ -436,32 +436,29 @@ pub const LOG_COLUMNS: [&str; 27] = [
     "controller.saturated_rudder",
 ];
 
-/// A [`Recorder`] that builds the mission's [`Sample`]s from the units' outputs.
+/// A [`Recorder`] that builds the mission's [`Sample`]s from the units' outputs, recorded as
+/// [`LOG_COLUMNS`] in that order ([`Master::record`]; the master checks the columns it names).
 struct LogRecorder {
-    /// Position in the master's columns of each of [`LOG_COLUMNS`].
-    at: [usize; LOG_COLUMNS.len()],
+    columns: Vec<String>,
     samples: Vec<Sample>,
 }
 
 impl LogRecorder {
-    fn new(columns: &[String]) -> Result<Self, String> {
-        let mut at = [0; LOG_COLUMNS.len()];
-        for (slot, name) in at.iter_mut().zip(LOG_COLUMNS) {
-            *slot = columns
-                .iter()
-                .position(|c| c == name)
-                .ok_or_else(|| format!("no output `{name}` among the units' outputs"))?;
-        }
-        Ok(Self {
-            at,
+    fn new() -> Self {
+        Self {
+            columns: LOG_COLUMNS.iter().map(|c| c.to_string()).collect(),
             samples: Vec::new(),
-        })
+        }
     }
 }
 
 impl Recorder for LogRecorder {
+    fn columns(&self) -> Option<&[String]> {
+        Some(&self.columns)
+    }
+
     fn record(&mut self, time: f64, values: &[f64]) -> Result<(), RunnerError> {
-        let v: [f64; LOG_COLUMNS.len()] = std::array::from_fn(|i| values[self.at[i]]);
+        let v: [f64; LOG_COLUMNS.len()] = std::array::from_fn(|i| values[i]);
         let state: State = std::array::from_fn(|i| v[i]);
         let [thrust, stern_plane, rudder, x_ref, y_ref, z_ref, theta_ref, psi_ref, u_ref, along_track, cross_track, vertical, sat_thrust, sat_stern, sat_rudder] =
             std::array::from_fn(|i| v[12 + i]);
