@@ -570,13 +570,19 @@ fn actuated_functions(
             v.graph.substitute(m.entries(), &angles_to_trig),
         )
     };
-    let terms = v.actuated_terms(&tangent);
-    let terms = physics::ActuatedTerms {
-        m_a: with_trig(&terms.m_a),
-        cd_a: with_trig(&terms.cd_a),
-        cd_force: v.graph.substitute(&terms.cd_force, &angles_to_trig),
-        g_a: v.graph.substitute(&terms.g_a, &angles_to_trig),
-    };
+    // Laws 1 and 3: the force for the controller's shaped acceleration and γ filter state.
+    let shaped: Vec<Sym> = ["shaped_along", "shaped_pitch", "shaped_yaw"]
+        .iter()
+        .map(|n| v.graph.var(n, VarKind::Runtime))
+        .collect();
+    let gamma: Vec<Sym> = ["gamma_along", "gamma_pitch", "gamma_yaw"]
+        .iter()
+        .map(|n| v.graph.var(n, VarKind::Runtime))
+        .collect();
+    let tau_a = v.graph.substitute(
+        &v.actuated_force(&tangent, &shaped, &gamma),
+        &angles_to_trig,
+    );
     let b_a = with_trig(&v.actuated_input_matrix(&tangent, &surge));
     let eta_dot = v.graph.substitute(&v.kinematics(), &angles_to_trig);
     // The same zeros as `rhs_symmetric` (REMUS and most vehicles): picked by `Vehicle::new`.
@@ -587,9 +593,7 @@ fn actuated_functions(
     let symmetric = |m: &codegen::SymMatrix| {
         codegen::SymMatrix::from_vec(m.rows(), m.cols(), v.graph.substitute(m.entries(), &zeros))
     };
-    let (m_a_sym, cd_a_sym) = (symmetric(&terms.m_a), symmetric(&terms.cd_a));
-    let cd_force_sym = v.graph.substitute(&terms.cd_force, &zeros);
-    let g_a_sym = v.graph.substitute(&terms.g_a, &zeros);
+    let tau_a_sym = v.graph.substitute(&tau_a, &zeros);
     let b_a_sym = symmetric(&b_a);
     // Law 4's regressor in the actuated coordinates: `S τ = Y_a θ + τ_0,a`.
     let theta = v.adaptive_coefficients();
@@ -621,6 +625,16 @@ fn actuated_functions(
         eta_ddot_r,
     );
     let tangent = arg("tangent", "unit path tangent `t` (NED)", &tangent);
+    let shaped = arg(
+        "shaped",
+        "shaped acceleration `a` in the actuated coordinates (m/s², rad/s², rad/s²)",
+        &shaped,
+    );
+    let gamma = arg(
+        "gamma",
+        "velocity error `γ` of the controller's filter (m/s, rad/s, rad/s)",
+        &gamma,
+    );
     let trig = arg(
         "trig",
         "`[sin φ, cos φ, sin θ, cos θ, sin ψ, cos ψ]` of the pose's Euler angles",
@@ -640,40 +654,41 @@ fn actuated_functions(
     };
     vec![
         Function {
-            name: "actuated_terms".into(),
-            doc: "Laws 1 and 3: `M_a, C_a + D_a, S (C_η + D_η) η', S g_η, B_a` in the actuated \
-                  coordinates at `(η, ν)`, no current (`S` from the path tangent)."
+            name: "actuated_force".into(),
+            doc: "Laws 1 and 3: `τ_a = M_a a + S (C_η + D_η) η' + S g_η − (C_a + D_a) γ` and \
+                  `B_a` in the actuated coordinates at `(η, ν)`, no current (`S` from the path \
+                  tangent)."
                 .into(),
             params: Some(params.clone()),
-            inputs: vec![trig.clone(), nu.clone(), tangent.clone(), surge.clone()],
+            inputs: vec![
+                trig.clone(),
+                nu.clone(),
+                tangent.clone(),
+                surge.clone(),
+                shaped.clone(),
+                gamma.clone(),
+            ],
             outputs: vec![
-                Output::matrix("m_a", "`M_a = S M_η Sᵀ`", &terms.m_a),
-                Output::matrix("cd_a", "`C_a + D_a = S (C_η + D_η) Sᵀ`", &terms.cd_a),
-                Output::vector(
-                    "cd_force",
-                    "`S (C_η + D_η) η'`, `η' = J(η) ν` (N, N·m)",
-                    terms.cd_force,
-                ),
-                Output::vector("g_a", "`S g_η` (N, N·m)", terms.g_a),
+                Output::vector("tau_a", "`τ_a` (N, N·m)", tau_a),
                 b_a_output(),
             ],
         },
         Function {
-            name: "actuated_terms_symmetric".into(),
-            doc: "`actuated_terms` for a port/starboard-symmetric vehicle with its origin at the \
+            name: "actuated_force_symmetric".into(),
+            doc: "`actuated_force` for a port/starboard-symmetric vehicle with its origin at the \
                   centre of buoyancy (the parameters in `SYMMETRIC_ZERO_PARAMETERS` are zero)."
                 .into(),
             params: Some(params.clone()),
-            inputs: vec![trig.clone(), nu.clone(), tangent.clone(), surge.clone()],
+            inputs: vec![
+                trig.clone(),
+                nu.clone(),
+                tangent.clone(),
+                surge.clone(),
+                shaped,
+                gamma,
+            ],
             outputs: vec![
-                Output::matrix("m_a", "`M_a = S M_η Sᵀ`", &m_a_sym),
-                Output::matrix("cd_a", "`C_a + D_a = S (C_η + D_η) Sᵀ`", &cd_a_sym),
-                Output::vector(
-                    "cd_force",
-                    "`S (C_η + D_η) η'`, `η' = J(η) ν` (N, N·m)",
-                    cd_force_sym,
-                ),
-                Output::vector("g_a", "`S g_η` (N, N·m)", g_a_sym),
+                Output::vector("tau_a", "`τ_a` (N, N·m)", tau_a_sym),
                 Output::matrix(
                     "b_a",
                     "`B_a = S B_η` at the surge `b_surge` (columns thrust, stern plane, rudder)",

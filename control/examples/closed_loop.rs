@@ -3,37 +3,36 @@
 //! diagnostics, states) so that two builds can be compared for bit identity:
 //! `cargo run --release -p control --example closed_loop [law] [model_error] [current_east]`
 //! (`current_east` in m/s, negative: from the east), e.g. under `valgrind --tool=callgrind`.
+//! With `CLOSED_LOOP_DUMP=FILE` the fingerprinted numbers are also written to `FILE`, one line
+//! per sample, in full precision (`{:e}` round-trips), to measure how far two builds differ.
 use control::mission::{default_trajectory, metrics, run, MissionConfig};
 use control::{Controller, ControllerParams, Law};
 use model::{Vehicle, VehicleParams};
 
+/// The logged numbers of one sample: state, command, diagnostics, saturation flags.
+fn logged(s: &control::mission::Sample) -> Vec<f64> {
+    let d = &s.diagnostics;
+    let mut v: Vec<f64> = s.state.to_vec();
+    v.extend(s.command.as_array());
+    v.extend(d.position_ref);
+    v.extend([d.theta_ref, d.psi_ref, d.u_ref, d.pitch_error, d.yaw_error]);
+    v.extend([
+        d.errors.along_track,
+        d.errors.cross_track,
+        d.errors.vertical,
+    ]);
+    v.extend(d.gamma);
+    v.extend(d.saturated.iter().map(|&b| f64::from(u8::from(b))));
+    v
+}
+
 /// FNV-1a over the bit patterns of the logged numbers.
-fn fingerprint(samples: &[control::mission::Sample]) -> u64 {
+fn fingerprint(rows: &[Vec<f64>]) -> u64 {
     let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    let mut eat = |x: f64| {
+    for x in rows.iter().flatten() {
         for byte in x.to_bits().to_le_bytes() {
             h = (h ^ u64::from(byte)).wrapping_mul(0x0100_0000_01b3);
         }
-    };
-    for s in samples {
-        s.state.iter().for_each(|&v| eat(v));
-        s.command.as_array().iter().for_each(|&v| eat(v));
-        let d = &s.diagnostics;
-        d.position_ref.iter().for_each(|&v| eat(v));
-        for v in [d.theta_ref, d.psi_ref, d.u_ref, d.pitch_error, d.yaw_error] {
-            eat(v);
-        }
-        for v in [
-            d.errors.along_track,
-            d.errors.cross_track,
-            d.errors.vertical,
-        ] {
-            eat(v);
-        }
-        d.gamma.iter().for_each(|&v| eat(v));
-        d.saturated
-            .iter()
-            .for_each(|&b| eat(f64::from(u8::from(b))));
     }
     h
 }
@@ -59,13 +58,22 @@ fn main() {
     let mut ctl = Controller::new(params, &VehicleParams::remus100(), traj).expect("controller");
     let log = run(&Vehicle::remus100(), &mut ctl, &cfg);
     let m = metrics(&log.samples, 50.0);
+    let rows: Vec<Vec<f64>> = log.samples.iter().map(logged).collect();
+    let print = fingerprint(&rows);
+    if let Some(path) = std::env::var_os("CLOSED_LOOP_DUMP") {
+        let text: String = rows
+            .iter()
+            .map(|r| r.iter().map(|x| format!("{x:e} ")).collect::<String>() + "\n")
+            .collect();
+        std::fs::write(&path, text).expect("write the dump");
+    }
     println!(
         "{} samples {} failure {:?} fingerprint {:016x} cross RMS {:.6} m, vertical max {:.6} m, \
          fin saturation {:.4} %",
         law.short_name(),
         log.samples.len(),
         log.failure,
-        fingerprint(&log.samples),
+        print,
         m.cross.rms,
         m.vertical.max,
         100.0 * m.fin_saturation

@@ -88,7 +88,7 @@ pub use crate::adaptive::{AdaptiveParams, AdaptiveVelocity};
 use crate::guidance::{wrap_to_pi, Guidance, GuidanceError, GuidanceInputs, LosParams};
 use crate::trajectory::{PathErrors, Trajectory};
 use model::physics::{
-    euler_trig, index, kinematics, kinematics_trig, ActuatedTerms, PhysicsError, State, Vehicle,
+    euler_trig, index, kinematics, kinematics_trig, ActuatedForce, PhysicsError, State, Vehicle,
     N_ADAPTIVE,
 };
 use model::vehicle::{ParamError, VehicleParams};
@@ -588,9 +588,6 @@ pub struct Controller {
     error_gains: ErrorGains,
     /// The controller's initial model parameters.
     model_params: VehicleParams,
-    /// Laws 1 and 3: the actuated terms of the last output (overwritten by every output; kept
-    /// here so that an output does not zero and copy them).
-    actuated: ActuatedTerms,
 }
 
 impl Controller {
@@ -722,13 +719,6 @@ impl Controller {
             xi_decay: (f64::NAN, [0.0; 3], [0.0; 3]),
             error_gains: Self::compute_error_gains(&params),
             model_params,
-            actuated: ActuatedTerms {
-                m_a: [0.0; 9],
-                cd_a: [0.0; 9],
-                cd_force: [0.0; 3],
-                g_a: [0.0; 3],
-                b_a: [0.0; 9],
-            },
         })
     }
 
@@ -926,7 +916,6 @@ impl Controller {
         };
         // η and ν were checked by `kinematics`; the reference is finite by construction.
         let b_a;
-        let e_dot_v = Vector3::from(e_dot);
         let mut gamma = [0.0; 3];
         let mut adaptive = false;
         let tau_a = match self.params.law {
@@ -989,30 +978,21 @@ impl Controller {
                 } else {
                     nu
                 };
-                self.model.actuated_terms_into(
-                    &trig,
-                    &nu_c,
-                    &tangent,
-                    b_surge,
-                    &mut self.actuated,
-                )?;
-                let terms = &self.actuated;
-                b_a = terms.b_a;
                 let k = self.error_gains();
-                let shaped = Vector3::from_fn(|i, _| {
+                let shaped = std::array::from_fn(|i| {
                     accel_d[i] + k.d[i] * e_dot[i] + k.p[i] * e[i] + k.i[i] * self.integral[i]
                 });
-                let g = Vector3::from(self.xi) - e_dot_v;
-                gamma = [g[0], g[1], g[2]];
-                // M_a shaped + S(C+D)η' + S g − (C_a + D_a) γ on the row-major arrays, summed
-                // in nalgebra's order (`gemv`: column by column).
-                let mv = |m: &[f64; 9], x: &Vector3<f64>, i: usize| {
-                    m[3 * i] * x[0] + m[3 * i + 1] * x[1] + m[3 * i + 2] * x[2]
+                gamma = std::array::from_fn(|i| self.xi[i] - e_dot[i]);
+                // M_a a + S(C+D)η' + S g − (C_a + D_a) γ, generated as one force.
+                let mut terms = ActuatedForce {
+                    tau_a: [0.0; 3],
+                    b_a: [0.0; 9],
                 };
-                Vector3::from_fn(|i, _| {
-                    mv(&terms.m_a, &shaped, i) + terms.cd_force[i] + terms.g_a[i]
-                        - mv(&terms.cd_a, &g, i)
-                })
+                self.model.actuated_force_into(
+                    &trig, &nu_c, &tangent, b_surge, &shaped, &gamma, &mut terms,
+                )?;
+                b_a = terms.b_a;
+                Vector3::from(terms.tau_a)
             }
         };
         let raw = solve3(&b_a, &tau_a).ok_or(ControlError::SingularInputMatrix)?;

@@ -516,21 +516,8 @@ struct Trig {
 }
 
 // -------------------------------------------------------------------------------------------
-// Controller terms in the actuated coordinates (`actuated_terms`, `actuated_input_matrix`).
+// Controller terms in the actuated coordinates (`actuated_force`, `actuated_input_matrix`).
 // -------------------------------------------------------------------------------------------
-
-/// What the model-based control laws need in the actuated coordinates, emitted directly
-/// instead of the full earth-fixed matrices and their products with `S` at run time.
-pub struct ActuatedTerms {
-    /// `M_a = S M_η Sᵀ` (3×3).
-    pub m_a: SymMatrix,
-    /// `C_a + D_a = S (C_η + D_η) Sᵀ` (3×3).
-    pub cd_a: SymMatrix,
-    /// `S (C_η + D_η) η'` with `η' = J(η) ν` (3).
-    pub cd_force: Vec<Sym>,
-    /// `S g_η` (3).
-    pub g_a: Vec<Sym>,
-}
 
 impl Vehicle {
     /// The unit path tangent `t` (NED) as run-time symbols, the input of the selection `S`.
@@ -554,27 +541,30 @@ impl Vehicle {
         (&self.jacobian_j_inverse() * &s_t).named("p_act")
     }
 
-    /// The actuated terms at `(η, ν)` for the tangent `t`, from the body-frame equations:
-    /// with `C_η + D_η = J⁻ᵀ (C + D − M J⁻¹ J') J⁻¹` and `J⁻¹ η' = ν`,
-    /// `M_a = Pᵀ M P`, `C_a + D_a = Pᵀ (C + D − M J⁻¹ J') P`,
-    /// `S (C_η + D_η) η' = Pᵀ ((C + D) ν − M J⁻¹ J' ν)`, `S g_η = Pᵀ g`.
-    pub fn actuated_terms(&self, tangent: &[Sym]) -> ActuatedTerms {
+    /// Laws 1 and 3's force in the actuated coordinates in one pass, for the shaped
+    /// acceleration `a` and the filter's velocity error `γ` as inputs:
+    /// `τ_a = M_a a + S (C_η + D_η) η' + S g_η − (C_a + D_a) γ`
+    /// `    = Pᵀ (M (P a − L w) + (C + D) w + g)` with `w = ν − P γ`, `L = J⁻¹ J'`:
+    /// with `C_η + D_η = J⁻ᵀ (C + D − M J⁻¹ J') J⁻¹` and `J⁻¹ η' = ν`, `M_a = Pᵀ M P`,
+    /// `C_a + D_a = Pᵀ (C + D − M L) P`, `S (C_η + D_η) η' = Pᵀ (C + D − M L) ν` and
+    /// `S g_η = Pᵀ g`, applied to their vectors: only matrix–vector products, no 3×3 matrix
+    /// is formed.
+    pub fn actuated_force(&self, tangent: &[Sym], shaped: &[Sym], gamma: &[Sym]) -> Vec<Sym> {
         let p = self.actuated_projection(tangent);
-        let pt = p.transpose();
         let l = self.jacobian_j_inverse_rate();
         let m = self.mass();
         let cd = &self.coriolis(&m, &self.nu) + &self.damping(&self.nu);
-        let nu = SymMatrix::column(self.nu.clone());
-        // (C + D − M J⁻¹ J') applied to P and to ν from the right (6×3 and 6×1 products only).
-        let inner_p = &(&cd * &p) - &(&m * &(&l * &p));
-        let inner_nu = &(&cd * &nu) - &(&m * &(&l * &nu));
-        let g = SymMatrix::column(self.restoring());
-        ActuatedTerms {
-            m_a: (&pt * &(&m * &p)).named("m_a"),
-            cd_a: (&pt * &inner_p).named("cd_a"),
-            cd_force: (&pt * &inner_nu).named("cd_force_a").entries().to_vec(),
-            g_a: (&pt * &g).named("g_a").entries().to_vec(),
-        }
+        let p_gamma = &p * &SymMatrix::column(gamma.to_vec());
+        let w = SymMatrix::column((0..6).map(|i| &self.nu[i] - p_gamma.get(i, 0)).collect());
+        let p_a = &p * &SymMatrix::column(shaped.to_vec());
+        let body = &(&m * &(&p_a - &(&l * &w))) + &(&cd * &w);
+        let body = &body + &SymMatrix::column(self.restoring());
+        (&p.transpose() * &body)
+            .entries()
+            .iter()
+            .zip(["along", "pitch", "yaw"])
+            .map(|(t, axis)| t.clone().named(&format!("tau_a_{axis}")))
+            .collect()
     }
 
     /// `J⁻¹ J' = diag(Rᵀ Ṙ, T⁻¹ Ṫ)` along `η' = J ν`: `Rᵀ Ṙ = S(ω)` with `ω = [p q r]`

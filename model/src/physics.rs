@@ -123,20 +123,17 @@ pub struct EarthFixed {
     pub b_eta: [f64; 18],
 }
 
-/// The earth-fixed terms the model-based control laws need, in the actuated coordinates of a
-/// path tangent `t` (`S = [tᵀ 0; 0 0 0 0 1 0; 0 0 0 0 0 1]`, see [`crate::control`]), row-major
-/// 3×3 arrays. Generated directly (see `build.rs`), not from [`EarthFixed`].
+/// What laws 1 and 3 need per output, in the actuated coordinates of a path tangent `t`
+/// (`S = [tᵀ 0; 0 0 0 0 1 0; 0 0 0 0 0 1]`, see [`crate::control`]). Generated directly (see
+/// `build.rs`), not from [`EarthFixed`].
 #[derive(Debug, Clone, PartialEq)]
-pub struct ActuatedTerms {
-    /// `M_a = S M_η Sᵀ`.
-    pub m_a: [f64; 9],
-    /// `C_a + D_a = S (C_η + D_η) Sᵀ`.
-    pub cd_a: [f64; 9],
-    /// `S (C_η + D_η) η'` with `η' = J(η) ν` (N, N·m).
-    pub cd_force: [f64; 3],
-    /// `S g_η` (N, N·m).
-    pub g_a: [f64; 3],
-    /// `B_a = S B_η` at the given surge speed (columns thrust, stern plane, rudder).
+pub struct ActuatedForce {
+    /// `τ_a = M_a a + S (C_η + D_η) η' + S g_η − (C_a + D_a) γ` (N, N·m) for the shaped
+    /// acceleration `a` and the filter's velocity error `γ`, with `M_a = S M_η Sᵀ`,
+    /// `C_a + D_a = S (C_η + D_η) Sᵀ` and `η' = J(η) ν`.
+    pub tau_a: [f64; 3],
+    /// `B_a = S B_η` at the given surge speed (row-major 3×3; columns thrust, stern plane,
+    /// rudder).
     pub b_a: [f64; 9],
 }
 
@@ -284,17 +281,17 @@ impl JacobianVariant {
 /// [`RhsVariant`]).
 #[derive(Debug, Clone)]
 enum ActuatedVariant {
-    General([f64; gen::ACTUATED_TERMS_PRECOMPUTED_LEN]),
-    Symmetric([f64; gen::ACTUATED_TERMS_SYMMETRIC_PRECOMPUTED_LEN]),
+    General([f64; gen::ACTUATED_FORCE_PRECOMPUTED_LEN]),
+    Symmetric([f64; gen::ACTUATED_FORCE_SYMMETRIC_PRECOMPUTED_LEN]),
 }
 
 impl ActuatedVariant {
     fn for_params(params: &VehicleParams) -> Self {
         let p = params.to_array();
         if is_symmetric(&p) {
-            ActuatedVariant::Symmetric(gen::actuated_terms_symmetric_precompute(&p))
+            ActuatedVariant::Symmetric(gen::actuated_force_symmetric_precompute(&p))
         } else {
-            ActuatedVariant::General(gen::actuated_terms_precompute(&p))
+            ActuatedVariant::General(gen::actuated_force_precompute(&p))
         }
     }
 }
@@ -577,81 +574,68 @@ impl Vehicle {
         Ok(ef)
     }
 
-    /// The actuated-coordinate terms at `(η, ν)` for the unit path tangent `tangent`, with `B_a`
-    /// evaluated at the surge speed `b_surge` (m/s), no current.
-    pub fn actuated_terms(
+    /// Laws 1 and 3's actuated force at `(η, ν)` for the unit path tangent `tangent`, the
+    /// shaped acceleration `shaped` (m/s², rad/s², rad/s²) and the filter's velocity error
+    /// `gamma` (m/s, rad/s, rad/s), with `B_a` evaluated at the surge speed `b_surge` (m/s), no
+    /// current.
+    pub fn actuated_force(
         &self,
         eta: &[f64; 6],
         nu: &[f64; 6],
         tangent: &[f64; 3],
         b_surge: f64,
-    ) -> Result<ActuatedTerms, PhysicsError> {
+        shaped: &[f64; 3],
+        gamma: &[f64; 3],
+    ) -> Result<ActuatedForce, PhysicsError> {
         check_pose_velocity(eta, nu)?;
         check_finite("path tangent", tangent)?;
         check_finite("surge speed of B", &[b_surge])?;
-        self.actuated_terms_unchecked(&euler_trig(eta), nu, tangent, b_surge)
-    }
-
-    /// [`Vehicle::actuated_terms`] for arguments the caller checked, from the pose's
-    /// [`euler_trig`] (the results are checked).
-    #[doc(hidden)]
-    pub fn actuated_terms_unchecked(
-        &self,
-        trig: &[f64; 6],
-        nu: &[f64; 6],
-        tangent: &[f64; 3],
-        b_surge: f64,
-    ) -> Result<ActuatedTerms, PhysicsError> {
-        let mut a = ActuatedTerms {
-            m_a: [0.0; 9],
-            cd_a: [0.0; 9],
-            cd_force: [0.0; 3],
-            g_a: [0.0; 3],
+        check_finite("shaped acceleration", shaped)?;
+        check_finite("filter velocity error", gamma)?;
+        let mut out = ActuatedForce {
+            tau_a: [0.0; 3],
             b_a: [0.0; 9],
         };
-        self.actuated_terms_into(trig, nu, tangent, b_surge, &mut a)?;
-        Ok(a)
+        self.actuated_force_into(
+            &euler_trig(eta),
+            nu,
+            tangent,
+            b_surge,
+            shaped,
+            gamma,
+            &mut out,
+        )?;
+        Ok(out)
     }
 
-    /// [`Vehicle::actuated_terms_unchecked`] into `out` (every entry overwritten): a caller
-    /// that evaluates the terms at every output keeps one `ActuatedTerms` instead of zeroing
-    /// and copying 33 numbers each time. On an error `out` holds the non-finite values.
+    /// [`Vehicle::actuated_force`] for arguments the caller checked, from the pose's
+    /// [`euler_trig`], into `out` (every entry overwritten; the results are checked, and on an
+    /// error `out` holds the non-finite values).
     #[doc(hidden)]
-    pub fn actuated_terms_into(
+    #[allow(clippy::too_many_arguments)]
+    pub fn actuated_force_into(
         &self,
         trig: &[f64; 6],
         nu: &[f64; 6],
         tangent: &[f64; 3],
         b_surge: f64,
-        out: &mut ActuatedTerms,
+        shaped: &[f64; 3],
+        gamma: &[f64; 3],
+        out: &mut ActuatedForce,
     ) -> Result<(), PhysicsError> {
         let b = [b_surge];
-        let ActuatedTerms {
-            m_a,
-            cd_a,
-            cd_force,
-            g_a,
-            b_a,
-        } = out;
+        let ActuatedForce { tau_a, b_a } = out;
         match &self.actuated {
             ActuatedVariant::General(pc) => {
-                gen::actuated_terms(trig, nu, tangent, &b, pc, m_a, cd_a, cd_force, g_a, b_a)
+                gen::actuated_force(trig, nu, tangent, &b, shaped, gamma, pc, tau_a, b_a)
             }
-            ActuatedVariant::Symmetric(pc) => gen::actuated_terms_symmetric(
-                trig, nu, tangent, &b, pc, m_a, cd_a, cd_force, g_a, b_a,
-            ),
+            ActuatedVariant::Symmetric(pc) => {
+                gen::actuated_force_symmetric(trig, nu, tangent, &b, shaped, gamma, pc, tau_a, b_a)
+            }
         }
-        // One sum over the 33 values (see `all_finite`): finite whenever they all are.
-        let nine: [f64; 9] = std::array::from_fn(|k| m_a[k] + cd_a[k] + b_a[k]);
-        let three: [f64; 3] = std::array::from_fn(|k| cd_force[k] + g_a[k]);
-        let sum = nine.iter().sum::<f64>() + three.iter().sum::<f64>();
-        let finite = sum.is_finite()
-            || [&m_a[..], &cd_a[..], &cd_force[..], &g_a[..], &b_a[..]]
-                .iter()
-                .all(|part| part.iter().all(|v| v.is_finite()));
-        if !finite {
+        if !(all_finite(tau_a) & all_finite(b_a)) {
             return Err(PhysicsError::Overflow {
-                what: "the actuated terms",
+                what: "the actuated force",
             });
         }
         Ok(())

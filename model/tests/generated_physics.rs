@@ -140,10 +140,11 @@ fn earth_fixed_terms_equal_reference() {
     }
 }
 
-/// The controller's generated actuated terms are the reference's earth-fixed terms selected
-/// by `S` (random unit tangents, vehicles, states and surge speeds of `B`).
+/// The controller's generated actuated force is the reference's earth-fixed terms selected by
+/// `S` and applied to the shaped acceleration and the filter's velocity error (random unit
+/// tangents, vehicles, states, inputs and surge speeds of `B`).
 #[test]
-fn actuated_terms_equal_the_selected_reference_terms() {
+fn actuated_force_equals_the_selected_reference_terms() {
     use nalgebra::{Matrix3x6, Vector3};
     let mut rng = ChaCha8Rng::seed_from_u64(78);
     for k in 0..1000 {
@@ -156,18 +157,30 @@ fn actuated_terms_equal_the_selected_reference_terms() {
         let x = random_state(&mut rng);
         let eta: [f64; 6] = x[..6].try_into().unwrap();
         let nu: [f64; 6] = x[6..].try_into().unwrap();
-        let t = Vector3::new(
-            rng.gen_range(-1.0..1.0),
-            rng.gen_range(-1.0..1.0),
-            rng.gen_range(-1.0..1.0),
-        )
-        .normalize();
+        let unit = |rng: &mut ChaCha8Rng| {
+            Vector3::new(
+                rng.gen_range(-1.0..1.0),
+                rng.gen_range(-1.0..1.0),
+                rng.gen_range(-1.0..1.0),
+            )
+        };
+        let t = unit(&mut rng).normalize();
+        let shaped = unit(&mut rng);
+        let gamma = unit(&mut rng);
         let b_surge = rng.gen_range(0.5..2.5);
+        let tangent = [t[0], t[1], t[2]];
         let got = vehicle
-            .actuated_terms(&eta, &nu, &[t[0], t[1], t[2]], b_surge)
+            .actuated_force(
+                &eta,
+                &nu,
+                &tangent,
+                b_surge,
+                &[shaped[0], shaped[1], shaped[2]],
+                &[gamma[0], gamma[1], gamma[2]],
+            )
             .unwrap();
         let b_only = vehicle
-            .actuated_input_matrix(&eta, &[t[0], t[1], t[2]], b_surge)
+            .actuated_input_matrix(&eta, &tangent, b_surge)
             .unwrap();
         let (eta_v, nu_v) = (
             Vector6::from_column_slice(&eta),
@@ -185,29 +198,24 @@ fn actuated_terms_equal_the_selected_reference_terms() {
         s[(2, 5)] = 1.0;
         let eta_dot = Vector6::from_column_slice(&model::physics::kinematics(&eta, &nu).unwrap());
         let cd = want.c_eta + want.d_eta;
+        let parts = [
+            s * want.m_eta * s.transpose() * shaped,
+            s * (cd * eta_dot),
+            s * want.g_eta,
+            -(s * cd * s.transpose() * gamma),
+        ];
+        let want_tau: Vector3<f64> = parts.iter().sum();
+        // Relative to the size of the terms, not of their sum (which may nearly cancel).
+        let scale: f64 = parts.iter().map(|p| p.abs().max()).sum::<f64>();
+        let e = (Vector3::from(got.tau_a) - want_tau).abs().max() / scale;
+        assert!(
+            e < 1e-11,
+            "case {k} tau_a: relative error {e:e}\n got {:?}\nwant {want_tau:?}",
+            got.tau_a
+        );
         let row_major =
             |m: nalgebra::Matrix3<f64>| -> Vec<f64> { m.transpose().as_slice().to_vec() };
         for (name, g, w) in [
-            (
-                "M_a",
-                got.m_a.to_vec(),
-                row_major(s * want.m_eta * s.transpose()),
-            ),
-            (
-                "C_a + D_a",
-                got.cd_a.to_vec(),
-                row_major(s * cd * s.transpose()),
-            ),
-            (
-                "S (C + D) eta'",
-                got.cd_force.to_vec(),
-                (s * (cd * eta_dot)).as_slice().to_vec(),
-            ),
-            (
-                "S g",
-                got.g_a.to_vec(),
-                (s * want.g_eta).as_slice().to_vec(),
-            ),
             ("B_a", got.b_a.to_vec(), row_major(s * want_b.b_eta)),
             ("B_a alone", b_only.to_vec(), row_major(s * want_b.b_eta)),
         ] {
