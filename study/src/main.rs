@@ -219,6 +219,7 @@ fn run(a: &Args) -> Result<(), String> {
         }
         eprintln!("\nstudy: interrupted; finishing the runs in flight (Ctrl-C again to quit now)");
     });
+    let load_before = load_average();
     let t = Instant::now();
     let flown = run_until_with(
         &todo,
@@ -230,6 +231,7 @@ fn run(a: &Args) -> Result<(), String> {
         &|r, o| journal.append(&o.row(r)),
     )?;
     let wall = t.elapsed().as_secs_f64();
+    let load_after = load_average();
     for (o, r) in flown.iter().zip(&todo) {
         if let Some(o) = o {
             done.insert(r.run, o.row(r));
@@ -257,7 +259,8 @@ fn run(a: &Args) -> Result<(), String> {
     let sim = todo.iter().map(|r| r.duration).sum::<f64>();
     let note = format!(
         "Engine: {} on {threads} rayon threads; {} runs{resumed_note} in {} ({:.1} runs/s, \
-         {:.0} simulated seconds per wall second).",
+         {:.0} simulated seconds per wall second; load average {load_before} before, \
+         {load_after} after).",
         match a.engine {
             EngineKind::Fmu => "the packaged FMUs in the Rust FMI master (rows with sensor noise: plant → sensors → controller)",
             EngineKind::Rust => "the pure-Rust closed loop",
@@ -286,6 +289,14 @@ fn run(a: &Args) -> Result<(), String> {
         eprintln!("wrote {}", out.join("summary.md").display());
     }
     Ok(())
+}
+
+/// The 1, 5 and 15 min load averages (Linux), written beside a study's speed: the machine's
+/// other work moves wall times.
+fn load_average() -> String {
+    std::fs::read_to_string("/proc/loadavg")
+        .map(|s| s.split_whitespace().take(3).collect::<Vec<_>>().join(" "))
+        .unwrap_or_else(|_| "unknown".into())
 }
 
 fn report_only(a: &Args) -> Result<(), String> {
