@@ -124,7 +124,7 @@ pub struct EarthFixed {
 }
 
 /// What laws 1 and 3 need per output, in the actuated coordinates of a path tangent `t`
-/// (`S = [tᵀ 0; 0 0 0 0 1 0; 0 0 0 0 0 1]`, see [`crate::control`]). Generated directly (see
+/// (`S = [tᵀ 0; 0 0 0 0 1 0; 0 0 0 0 0 1]`, see the `control` crate). Generated directly (see
 /// `build.rs`), not from [`EarthFixed`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct ActuatedForce {
