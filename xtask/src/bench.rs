@@ -1,5 +1,8 @@
 //! `cargo xtask bench`: the physics benches with the CasADi baseline beside ours, and the
 //! tables of BENCHMARKS.md written from criterion's results of that one run.
+//! `cargo xtask bench targets`: the speed targets of the controller and the FMU path (the
+//! controller per step against a plant step, the 400 s mission through both FMUs against pure
+//! Rust, the 1000-mission study on 2 threads), measured in one run into their own table.
 //!
 //! The baseline is optional: without Python (for CasADi, installed from PyPI into
 //! `target/bench-venv`) or a C compiler it is skipped with a message and only our own
@@ -13,6 +16,8 @@ use crate::util::{capture, project_root, run, Result};
 
 const BEGIN: &str = "<!-- cargo xtask bench: begin (generated, do not edit) -->";
 const END: &str = "<!-- cargo xtask bench: end -->";
+const TARGETS_BEGIN: &str = "<!-- cargo xtask bench targets: begin (generated, do not edit) -->";
+const TARGETS_END: &str = "<!-- cargo xtask bench targets: end -->";
 
 /// (criterion group/name, what it measures) of the physics bench, in table order.
 const PHYSICS_ROWS: &[(&str, &str)] = &[
@@ -100,7 +105,10 @@ const CASADI_ROWS: &[(&str, &str, &str)] = &[
     ),
 ];
 
-pub fn run_benches(args: &[String]) -> Result<()> {
+pub fn run_benches(args: &[String], build_fmus: impl Fn() -> Result<()>) -> Result<()> {
+    if args.first().map(String::as_str) == Some("targets") {
+        return run_targets(build_fmus);
+    }
     let args = args.strip_prefix(&["--".to_string()]).unwrap_or(args);
     let root = project_root();
     let load_before = load_average();
@@ -136,10 +144,145 @@ pub fn run_benches(args: &[String]) -> Result<()> {
     let section = tables(&criterion, baseline.as_ref(), &load_before, &load_after)?;
     let path = root.join("BENCHMARKS.md");
     let text = std::fs::read_to_string(&path).map_err(|e| format!("read BENCHMARKS.md: {e}"))?;
-    let new = replace_section(&text, &section)?;
+    let new = replace_section(&text, BEGIN, END, &section)?;
     std::fs::write(&path, new).map_err(|e| format!("write BENCHMARKS.md: {e}"))?;
     println!("xtask bench: wrote the tables of BENCHMARKS.md");
     Ok(())
+}
+
+/// One study of `studies/speed.toml` (1000 missions of 400 s): its wall time in seconds.
+fn speed_study(root: &Path, engine: &str, threads: usize) -> Result<f64> {
+    let study = root.join("target/release/study");
+    let out = root.join(format!("target/bench-study/{engine}-{threads}"));
+    let threads = threads.to_string();
+    let args = [
+        "run",
+        "studies/speed.toml",
+        "--engine",
+        engine,
+        "--threads",
+        &threads,
+        "--no-plots",
+        "--quiet",
+        "--out",
+        &out.to_string_lossy(),
+    ];
+    let t = std::time::Instant::now();
+    run(&study.to_string_lossy(), &args)?;
+    Ok(t.elapsed().as_secs_f64())
+}
+
+/// The speed targets of the controller and the FMU path, from one run: criterion for the
+/// controller and the 400 s mission, wall time for the 1000-mission study.
+fn run_targets(build_fmus: impl Fn() -> Result<()>) -> Result<()> {
+    let root = project_root();
+    build_fmus()?;
+    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+    run(
+        &cargo,
+        &["build", "--release", "-q", "-p", "study", "--bin", "study"],
+    )?;
+    let load_before = load_average();
+    let criterion_args = ["--warm-up-time", "2", "--measurement-time", "5"];
+    let bench = |package: &str, bench: &str, filter: &str| {
+        let mut args = vec!["bench", "-p", package, "--bench", bench, "--"];
+        args.extend(criterion_args);
+        args.push(filter);
+        run(&cargo, &args)
+    };
+    bench("control", "control", "controller_output_and_advance")?;
+    bench(
+        "integration-tests",
+        "fmu",
+        "mission_400s/(two_fmus_record_11_outputs|pure_rust_closed_loop)",
+    )?;
+    let studies = [
+        ("fmu", 2, speed_study(&root, "fmu", 2)?),
+        ("rust", 2, speed_study(&root, "rust", 2)?),
+        ("fmu", 1, speed_study(&root, "fmu", 1)?),
+        ("rust", 1, speed_study(&root, "rust", 1)?),
+    ];
+    let load_after = load_average();
+    let section = targets_table(
+        &root.join("target/criterion"),
+        &studies,
+        &load_before,
+        &load_after,
+    )?;
+    let path = root.join("BENCHMARKS.md");
+    let text = std::fs::read_to_string(&path).map_err(|e| format!("read BENCHMARKS.md: {e}"))?;
+    let new = replace_section(&text, TARGETS_BEGIN, TARGETS_END, &section)?;
+    std::fs::write(&path, new).map_err(|e| format!("write BENCHMARKS.md: {e}"))?;
+    println!("xtask bench targets: wrote the targets table of BENCHMARKS.md");
+    Ok(())
+}
+
+fn targets_table(
+    criterion: &Path,
+    studies: &[(&str, usize, f64)],
+    load_before: &str,
+    load_after: &str,
+) -> Result<String> {
+    let median =
+        |id: &str| median_ns(criterion, id).ok_or_else(|| format!("no criterion result for {id}"));
+    let met = |ok: bool| if ok { "met" } else { "not met" };
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "Written by `cargo xtask bench targets` from one run: {} cores {}, load average \
+         {load_before} before and {load_after} after (1, 5, 15 min). Criterion medians; the \
+         studies' wall times are those of the whole `study run` command (sampling, runs, \
+         metrics).\n",
+        std::thread::available_parallelism().map_or(0, |n| n.get()),
+        std::env::consts::ARCH
+    );
+    s.push_str("| target | measured | goal | |\n|---|---|---|---|\n");
+    let plant = median("controller_output_and_advance/plant_rk4_step_0.02s")?;
+    for (law, name) in [("ac", "law 1 (AC)"), ("extended", "law 3 (extended)")] {
+        let c = median(&format!("controller_output_and_advance/{law}"))?;
+        let _ = writeln!(
+            s,
+            "| controller output + advance, {name}, / plant RK4 step ({}) | {} = {:.2}× | ≤ 1.0× | {} |",
+            format_ns(plant),
+            format_ns(c),
+            c / plant,
+            met(c <= plant)
+        );
+    }
+    let two = median("mission_400s/two_fmus_record_11_outputs")?;
+    let pure = median("mission_400s/pure_rust_closed_loop")?;
+    let _ = writeln!(
+        s,
+        "| 400 s mission, both FMUs in the Rust master (11 outputs recorded) | {:.1} ms | ≤ 15 ms | {} |",
+        two / 1e6,
+        met(two <= 15e6)
+    );
+    let _ = writeln!(
+        s,
+        "| the same / pure-Rust mission ({:.1} ms) | {:.2} | ≤ 1.2 | {} |",
+        pure / 1e6,
+        two / pure,
+        met(two <= 1.2 * pure)
+    );
+    for &(engine, threads, wall) in studies {
+        let what = match engine {
+            "fmu" => "through the FMUs",
+            _ => "pure-Rust loop",
+        };
+        let goal = if engine == "fmu" && threads == 2 {
+            ("≤ 10 s", met(wall <= 10.0))
+        } else {
+            ("", "")
+        };
+        let _ = writeln!(
+            s,
+            "| 1000 × 400 s missions (`studies/speed.toml`), {what}, {threads} thread{} | {wall:.1} s | {} | {} |",
+            if threads == 1 { "" } else { "s" },
+            goal.0,
+            goal.1
+        );
+    }
+    Ok(s)
 }
 
 struct Baseline {
@@ -283,11 +426,12 @@ fn tables(
     Ok(s)
 }
 
-fn replace_section(text: &str, section: &str) -> Result<String> {
-    let (Some(b), Some(e)) = (text.find(BEGIN), text.find(END)) else {
-        return Err(format!("BENCHMARKS.md lacks the markers {BEGIN} … {END}"));
+/// `text` with what lies between the markers `begin` and `end` replaced by `section`.
+fn replace_section(text: &str, begin: &str, end: &str, section: &str) -> Result<String> {
+    let (Some(b), Some(e)) = (text.find(begin), text.find(end)) else {
+        return Err(format!("BENCHMARKS.md lacks the markers {begin} … {end}"));
     };
-    Ok(format!("{}{BEGIN}\n{section}{}", &text[..b], &text[e..]))
+    Ok(format!("{}{begin}\n{section}{}", &text[..b], &text[e..]))
 }
 
 #[cfg(test)]
@@ -296,10 +440,18 @@ mod tests {
 
     #[test]
     fn replace_section_keeps_the_text_around_the_markers() {
-        let text = format!("before\n{BEGIN}\nold table\n{END}\nafter\n");
-        let new = replace_section(&text, "new table\n").unwrap();
-        assert_eq!(new, format!("before\n{BEGIN}\nnew table\n{END}\nafter\n"));
-        assert!(replace_section("no markers", "x").is_err());
+        let text = format!(
+            "before\n{BEGIN}\nold table\n{END}\n{TARGETS_BEGIN}\nold targets\n{TARGETS_END}\n"
+        );
+        let new = replace_section(&text, BEGIN, END, "new table\n").unwrap();
+        let new = replace_section(&new, TARGETS_BEGIN, TARGETS_END, "new targets\n").unwrap();
+        assert_eq!(
+            new,
+            format!(
+                "before\n{BEGIN}\nnew table\n{END}\n{TARGETS_BEGIN}\nnew targets\n{TARGETS_END}\n"
+            )
+        );
+        assert!(replace_section("no markers", BEGIN, END, "x").is_err());
     }
 
     #[test]

@@ -46,6 +46,9 @@ tasks:
               the same sample table on a Dask scheduler; results/study/<name>/summary.md
   bench [-- CRITERION ARGS]  the physics benches with the CasADi baseline (optional: needs
               Python and a C compiler); writes BENCHMARKS.md's tables from that one run
+  bench targets  the FMUs, then the controller and 400 s mission benches and the
+              1000-mission study (FMU and pure-Rust engines, 2 and 1 threads; minutes);
+              writes BENCHMARKS.md's targets table from that one run
   open-loop   regenerate docs/OPEN-LOOP.md (Prestero's manoeuvres, plane eigenvalues)
   help        this text
 ";
@@ -64,7 +67,7 @@ fn main() -> ExitCode {
         "paper" => paper(),
         "fmu-check" => fmu_check(&args[1..]),
         "open-loop" => open_loop(),
-        "bench" => bench::run_benches(&args[1..]),
+        "bench" => bench::run_benches(&args[1..], || fmu().map(|_| ())),
         "docs" => docs(args.get(1).map(String::as_str) == Some("--check")),
         "reliability" => reliability::run(&args[1..], || fmu().map(|_| ())),
         "valgrind-cosim" => fmu()
