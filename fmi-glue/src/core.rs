@@ -12,7 +12,7 @@ use std::ptr;
 use crate::instance::{new_handle, Core, Fail, Instance, Interface, Lifecycle, Res};
 use crate::logger::Status;
 use crate::model::{CoSimModel, ModelExchange, StepOutcome};
-use crate::variables::{ValueReference, VarType};
+use crate::variables::{SetPhase, ValueReference, VarType};
 
 /// An FMU state handle (`fmi2FMUstate`, `fmi3FMUState`): a key into the instance's saved states.
 type State = *mut std::ffi::c_void;
@@ -133,6 +133,7 @@ pub(crate) unsafe fn c_strs<'a>(
 /// Tolerance for comparing the master's communication point with the instance's clock:
 /// `min(1e-9 * max(1, |t|), h / 2)`. It absorbs the round-off of `t += h` versus `t0 + n*h`
 /// (about 1e-12 relative after 20 000 steps) but never a whole skipped or repeated step.
+#[inline]
 pub fn time_tolerance(t: f64, h: f64) -> f64 {
     (1e-9 * t.abs().max(1.0)).min(0.5 * h)
 }
@@ -262,37 +263,57 @@ impl<M: CoSimModel, S: Lifecycle> Instance<M, S> {
     /// The numeric getters: table lookup and type check, then the model. `time` converts the
     /// instance's clock for the implicit independent variable of FMI 3 tables (Float64 only).
     ///
-    /// One walk over the request checks every value reference ([`Instance::first_unfit`]); the
-    /// model then reads, in order, those before the first that fails, and from there on each
-    /// value is checked and read alone. So a call reports the first failure in `vrs` order
-    /// (a read error of an earlier value, else the check of the failing one), with the same
-    /// message, as a value-by-value loop; only the values that pass cost no message work.
+    /// Each value reference is looked up once ([`Instance::fitting`]: its table position, if
+    /// it is a variable of type `ty`), and the model reads it at that position; at the first
+    /// one that does not fit, the rest of the request goes value by value through the checks
+    /// that build the messages ([`Instance::get_values_checked`]). So a call reports the
+    /// first failure in `vrs` order (a read error of an earlier value, else the check of the
+    /// failing one), with the same message, as a value-by-value loop; only the values that
+    /// pass cost no message work.
     pub(crate) fn get_values<T: Copy>(
         &mut self,
         vrs: &[ValueReference],
         out: &mut [T],
         ty: VarType,
-        get: impl Fn(&M, ValueReference) -> Result<T, String>,
+        get: impl Fn(&M, usize, ValueReference) -> Result<T, String>,
         time: Option<fn(f64) -> T>,
     ) -> Res {
         if vrs.is_empty() {
             return Ok(Status::Ok);
         }
         self.refresh()?;
-        let fit = self.first_unfit(vrs, ty, None).unwrap_or(vrs.len());
-        for (slot, &vr) in out.iter_mut().zip(vrs).take(fit) {
-            match get(&self.core.model, vr) {
+        let need = Self::need(ty, None);
+        for (i, (slot, &vr)) in out.iter_mut().zip(vrs).enumerate() {
+            let Some(at) = self.fitting(vr, need) else {
+                return self.get_values_checked(&vrs[i..], &mut out[i..], ty, get, time);
+            };
+            match get(&self.core.model, at, vr) {
                 Ok(value) => *slot = value,
                 Err(e) => return Err(self.read_error(vr, self.variable(vr, ty)?, &e).into()),
             }
         }
-        for (slot, &vr) in out.iter_mut().zip(vrs).skip(fit) {
+        Ok(Status::Ok)
+    }
+
+    /// The rest of a get from a value reference that failed the quick check on: each value
+    /// checked with its message, then read.
+    #[cold]
+    #[inline(never)]
+    fn get_values_checked<T: Copy>(
+        &mut self,
+        vrs: &[ValueReference],
+        out: &mut [T],
+        ty: VarType,
+        get: impl Fn(&M, usize, ValueReference) -> Result<T, String>,
+        time: Option<fn(f64) -> T>,
+    ) -> Res {
+        for (slot, &vr) in out.iter_mut().zip(vrs) {
             if let Some(time) = time.filter(|_| Some(vr) == self.implicit_time) {
                 *slot = time(self.core.time);
                 continue;
             }
-            let v = self.variable(vr, ty)?;
-            *slot = get(&self.core.model, vr).map_err(|e| self.read_error(vr, v, &e))?;
+            let (at, v) = self.variable_at(vr, ty)?;
+            *slot = get(&self.core.model, at, vr).map_err(|e| self.read_error(vr, v, &e))?;
         }
         Ok(Status::Ok)
     }
@@ -325,14 +346,15 @@ impl<M: CoSimModel, S: Lifecycle> Instance<M, S> {
     }
 
     /// The setters: table lookup, type and settability checks, then the model. As in
-    /// [`Instance::get_values`], one walk checks the request, the values before the first
-    /// that fails are set in order, and from there on each is checked and set alone.
+    /// [`Instance::get_values`], each value reference is looked up once, the values are set
+    /// in order at their table positions, and from the first that does not fit on each is
+    /// checked with its message and set alone ([`Instance::set_values_checked`]).
     pub(crate) fn set_values<T: Copy>(
         &mut self,
         vrs: &[ValueReference],
         values: &[T],
         ty: VarType,
-        set: impl Fn(&mut M, ValueReference, T) -> Result<(), String>,
+        set: impl Fn(&mut M, usize, ValueReference, T) -> Result<(), String>,
     ) -> Res {
         if let Some(t) = self
             .implicit_time
@@ -344,19 +366,37 @@ impl<M: CoSimModel, S: Lifecycle> Instance<M, S> {
             .into());
         }
         let phase = self.set_phase()?;
-        let fit = self.first_unfit(vrs, ty, Some(phase)).unwrap_or(vrs.len());
-        for (&vr, &x) in vrs.iter().zip(values).take(fit) {
-            if let Err(e) = set(&mut self.core.model, vr, x) {
+        let need = Self::need(ty, Some(phase));
+        for (i, (&vr, &x)) in vrs.iter().zip(values).enumerate() {
+            let Some(at) = self.fitting(vr, need) else {
+                return self.set_values_checked(&vrs[i..], &values[i..], ty, phase, set);
+            };
+            if let Err(e) = set(&mut self.core.model, at, vr, x) {
                 let v = self.variable(vr, ty)?;
                 return Err(format!("value reference {vr} (\"{}\"): {e}", v.name).into());
             }
             self.dirty = true;
         }
-        for (&vr, &x) in vrs.iter().zip(values).skip(fit) {
-            let v = self.variable(vr, ty)?;
+        Ok(Status::Ok)
+    }
+
+    /// The rest of a set from a value reference that failed the quick check on: each value
+    /// checked with its message, then set.
+    #[cold]
+    #[inline(never)]
+    fn set_values_checked<T: Copy>(
+        &mut self,
+        vrs: &[ValueReference],
+        values: &[T],
+        ty: VarType,
+        phase: SetPhase,
+        set: impl Fn(&mut M, usize, ValueReference, T) -> Result<(), String>,
+    ) -> Res {
+        for (&vr, &x) in vrs.iter().zip(values) {
+            let (at, v) = self.variable_at(vr, ty)?;
             v.settable_in(phase)
                 .map_err(|e| format!("value reference {vr}: {e}"))?;
-            set(&mut self.core.model, vr, x)
+            set(&mut self.core.model, at, vr, x)
                 .map_err(|e| format!("value reference {vr} (\"{}\"): {e}", v.name))?;
             self.dirty = true;
         }

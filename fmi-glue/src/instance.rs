@@ -178,6 +178,7 @@ macro_rules! life_cycle_states {
                     VarType::String => $string,
                 }
             }
+            #[inline]
             fn set_phase(self) -> Option<$crate::variables::SetPhase> {
                 use $crate::variables::SetPhase;
                 match self {
@@ -196,6 +197,7 @@ macro_rules! life_cycle_states {
 
         impl StateMask {
             /// Whether `s` is in the set.
+            #[inline]
             pub const fn contains(self, s: ModelState) -> bool {
                 self.0 & (s as u16) != 0
             }
@@ -241,8 +243,9 @@ thread_local! {
     /// generation. A master that frees an instance on one thread while it calls it on another
     /// breaks FMI's rule against concurrent calls on one instance; the uncached lookup is no
     /// safer against that (it drops the lock before the call too).
-    static LOOKUPS: std::cell::Cell<[Option<Cached>; CACHE_SLOTS]> =
-        const { std::cell::Cell::new([None; CACHE_SLOTS]) };
+    /// One cell per slot, so that a lookup reads and writes only its own slot.
+    static LOOKUPS: [std::cell::Cell<Option<Cached>>; CACHE_SLOTS] =
+        const { [const { std::cell::Cell::new(None) }; CACHE_SLOTS] };
 }
 
 fn registry() -> std::sync::MutexGuard<'static, BTreeMap<usize, Entry>> {
@@ -418,42 +421,57 @@ pub(crate) fn panic_text(payload: &(dyn Any + Send)) -> String {
 }
 
 /// What the getters and setters check about one value reference, looked up once: its table
-/// position, its type and the set phases in which it may be set.
+/// position, and in one byte its type and the set phases in which it may be set, so that a
+/// request's check is a load, an `and` and a compare per value.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 struct VrEntry {
     /// Position in `M::VARIABLES` (`u32::MAX`: no variable).
     index: u32,
-    ty: VarType,
-    /// [`SetPhase::bit`]s of the phases in which [`Variable::can_be_set_in`] holds.
-    settable: u8,
+    /// [`VrEntry::type_bit`] of the type, and the [`SetPhase::bit`]s (shifted by
+    /// [`VrEntry::PHASE_SHIFT`]) of the phases in which [`Variable::can_be_set_in`] holds;
+    /// 0 for no variable, so that nothing fits it.
+    fits: u8,
 }
 
 impl VrEntry {
     const NONE: VrEntry = VrEntry {
         index: u32::MAX,
-        ty: VarType::String,
-        settable: 0,
+        fits: 0,
     };
+    /// The phase bits sit above the four type bits.
+    const PHASE_SHIFT: u32 = 4;
+
+    const fn type_bit(ty: VarType) -> u8 {
+        1 << ty as u8
+    }
+
+    /// The bits a value reference must have to be read (`phase` None) or set in `phase` as
+    /// a `ty`.
+#[inline]
+    fn need(ty: VarType, phase: Option<SetPhase>) -> u8 {
+        Self::type_bit(ty) | phase.map_or(0, |p| p.bit() << Self::PHASE_SHIFT)
+    }
 
     fn of(index: usize, v: &Variable) -> VrEntry {
         VrEntry {
             index: index as u32,
-            ty: v.var_type(),
-            settable: SetPhase::ALL
+            fits: SetPhase::ALL
                 .iter()
                 .filter(|p| v.can_be_set_in(**p))
-                .fold(0, |bits, p| bits | p.bit()),
+                .fold(Self::type_bit(v.var_type()), |bits, p| {
+                    bits | p.bit() << Self::PHASE_SHIFT
+                }),
         }
     }
 }
 
 /// Value reference → [`VrEntry`]. Tables with small value references (all of ours) use a
 /// dense array: every get/set looks up each of its value references, so this is on the
-/// master's per-step path; sparse tables fall back to a map.
+/// master's per-step path; sparse tables (an empty array) fall back to a map.
 #[derive(Debug, Clone)]
-enum VrIndex {
-    Dense(Vec<VrEntry>),
-    Sparse(BTreeMap<ValueReference, VrEntry>),
+struct VrIndex {
+    dense: Box<[VrEntry]>,
+    sparse: Option<BTreeMap<ValueReference, VrEntry>>,
 }
 
 impl VrIndex {
@@ -466,46 +484,44 @@ impl VrIndex {
             for (i, v) in vars.iter().enumerate() {
                 dense[v.value_reference as usize] = VrEntry::of(i, v);
             }
-            VrIndex::Dense(dense)
+            VrIndex {
+                dense: dense.into_boxed_slice(),
+                sparse: None,
+            }
         } else {
-            VrIndex::Sparse(
-                vars.iter()
-                    .enumerate()
-                    .map(|(i, v)| (v.value_reference, VrEntry::of(i, v)))
-                    .collect(),
-            )
+            VrIndex {
+                dense: Box::new([]),
+                sparse: Some(
+                    vars.iter()
+                        .enumerate()
+                        .map(|(i, v)| (v.value_reference, VrEntry::of(i, v)))
+                        .collect(),
+                ),
+            }
         }
     }
 
-    fn entry(&self, vr: ValueReference) -> Option<&VrEntry> {
-        match self {
-            VrIndex::Dense(d) => d.get(vr as usize).filter(|e| e.index != u32::MAX),
-            VrIndex::Sparse(m) => m.get(&vr),
+    #[inline]
+    fn entry(&self, vr: ValueReference) -> Option<VrEntry> {
+        match self.dense.get(vr as usize) {
+            Some(e) => Some(*e),
+            None => self.sparse.as_ref()?.get(&vr).copied(),
         }
     }
 
     fn get(&self, vr: ValueReference) -> Option<usize> {
-        self.entry(vr).map(|e| e.index as usize)
+        self.entry(vr)
+            .filter(|e| e.index != u32::MAX)
+            .map(|e| e.index as usize)
     }
 
-    /// The position of the first value reference in `vrs` that is not a variable of type
-    /// `ty` (or, with `phase`, not settable in it): one walk over the request, with no message
-    /// built, so that the per-value checks of a get or set cost a load and two compares.
-    fn first_unfit(
-        &self,
-        vrs: &[ValueReference],
-        ty: VarType,
-        phase: Option<SetPhase>,
-    ) -> Option<usize> {
-        let need = phase.map_or(0, SetPhase::bit);
-        let fits = |e: &VrEntry| e.ty == ty && e.settable & need == need;
-        match self {
-            VrIndex::Dense(d) => vrs.iter().position(|&vr| {
-                !d.get(vr as usize)
-                    .is_some_and(|e| e.index != u32::MAX && fits(e))
-            }),
-            VrIndex::Sparse(m) => vrs.iter().position(|vr| !m.get(vr).is_some_and(fits)),
-        }
+    /// The table position of `vr` if it is a variable that can be read as a `ty` (`phase`
+    /// None) or set as one in `phase`, from [`VrEntry::need`]: no message is built, so the
+    /// check of a value that passes costs a load and two compares.
+    #[inline]
+    fn fitting(&self, vr: ValueReference, need: u8) -> Option<usize> {
+        let e = self.entry(vr)?;
+        (e.fits & need == need).then_some(e.index as usize)
     }
 }
 
@@ -561,7 +577,7 @@ impl<M: CoSimModel, S: Lifecycle> Instance<M, S> {
         // Read before the registry: an entry removed after this point makes the cached
         // generation stale.
         let generation = GENERATION.load(Ordering::Acquire);
-        let cached = LOOKUPS.with(|c| c.get()[slot]);
+        let cached = LOOKUPS.with(|c| c[slot].get());
         let address = if let Some((_, address, _, _)) =
             cached.filter(|&(h, _, k, g)| h == handle && k == key && g == generation)
         {
@@ -575,11 +591,7 @@ impl<M: CoSimModel, S: Lifecycle> Instance<M, S> {
                 }
                 e.address
             };
-            LOOKUPS.with(|c| {
-                let mut all = c.get();
-                all[slot] = Some((handle, address, key, generation));
-                c.set(all);
-            });
+            LOOKUPS.with(|c| c[slot].set(Some((handle, address, key, generation))));
             address
         };
         // SAFETY: addresses in the registry come from Box::into_raw of an Instance<M, S> (type
@@ -611,23 +623,35 @@ impl<M: CoSimModel, S: Lifecycle> Instance<M, S> {
         registry().values().filter(|e| e.key == Self::key()).count()
     }
 
-    /// See [`VrIndex::first_unfit`].
-    pub fn first_unfit(
-        &self,
-        vrs: &[ValueReference],
-        ty: VarType,
-        phase: Option<SetPhase>,
-    ) -> Option<usize> {
-        self.index.first_unfit(vrs, ty, phase)
+    /// See [`VrIndex::fitting`].
+    #[inline]
+    pub fn fitting(&self, vr: ValueReference, need: u8) -> Option<usize> {
+        self.index.fitting(vr, need)
+    }
+
+    /// What [`Instance::fitting`] needs of a value reference read as a `ty` (`phase` None) or
+    /// set as one in `phase`.
+#[inline]
+    pub fn need(ty: VarType, phase: Option<SetPhase>) -> u8 {
+        VrEntry::need(ty, phase)
     }
 
     /// The table entry for `vr`, checked to be of type `ty`.
     pub fn variable(&self, vr: ValueReference, ty: VarType) -> Result<&'static Variable, String> {
+        self.variable_at(vr, ty).map(|(_, v)| v)
+    }
+
+    /// The table position and entry of `vr`, checked to be of type `ty`.
+    pub fn variable_at(
+        &self,
+        vr: ValueReference,
+        ty: VarType,
+    ) -> Result<(usize, &'static Variable), String> {
         let vars: &'static [Variable] = M::VARIABLES;
-        let v = self
+        let (at, v) = self
             .index
             .get(vr)
-            .and_then(|i| vars.get(i))
+            .and_then(|i| Some((i, vars.get(i)?)))
             .ok_or_else(|| {
                 if Some(vr) == self.implicit_time {
                     format!("value reference {vr} is the independent variable time (Float64)")
@@ -643,7 +667,7 @@ impl<M: CoSimModel, S: Lifecycle> Instance<M, S> {
                 S::type_name(ty)
             ));
         }
-        Ok(v)
+        Ok((at, v))
     }
 
     /// The message of a value that cannot be read: the variable, the state and the model's reason.

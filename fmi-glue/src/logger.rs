@@ -30,12 +30,14 @@ pub enum Status {
 
 impl Status {
     /// The worse of two statuses.
+    #[inline]
     pub fn worst(self, other: Status) -> Status {
         self.max(other)
     }
 }
 
 impl From<Status> for fmi2Status {
+    #[inline]
     fn from(s: Status) -> fmi2Status {
         match s {
             Status::Ok => fmi2Status::OK,
@@ -48,6 +50,7 @@ impl From<Status> for fmi2Status {
 }
 
 impl From<Status> for fmi3Status {
+    #[inline]
     fn from(s: Status) -> fmi3Status {
         match s {
             Status::Ok => fmi3Status::OK,
@@ -311,6 +314,7 @@ impl Logger {
         self.worst.set(self.worst.get().worst(status));
     }
 
+    #[inline]
     pub(crate) fn take_worst(&self) -> Status {
         self.worst.replace(Status::Ok)
     }

@@ -206,6 +206,27 @@ pub trait CoSimModel: Clone + Send + 'static {
     fn set_real(&mut self, vr: ValueReference, _value: f64) -> Result<(), String> {
         Err(no_such_variable(vr))
     }
+    /// [`CoSimModel::get_real`] of the variable at `position` in [`CoSimModel::VARIABLES`]
+    /// (its value reference is `vr`): the glue has already looked the reference up, so a model
+    /// whose own rows are in table order overrides this to index them by position instead of
+    /// looking the reference up a second time. Default: `get_real(vr)`.
+    #[inline]
+    fn get_real_at(&self, position: usize, vr: ValueReference) -> Result<f64, String> {
+        let _ = position;
+        self.get_real(vr)
+    }
+    /// [`CoSimModel::set_real`] of the variable at `position` (see
+    /// [`CoSimModel::get_real_at`]). Default: `set_real(vr, value)`.
+    #[inline]
+    fn set_real_at(
+        &mut self,
+        position: usize,
+        vr: ValueReference,
+        value: f64,
+    ) -> Result<(), String> {
+        let _ = position;
+        self.set_real(vr, value)
+    }
     /// Value of an Integer variable.
     fn get_integer(&self, vr: ValueReference) -> Result<i32, String> {
         Err(no_such_variable(vr))

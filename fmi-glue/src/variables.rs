@@ -1101,5 +1101,17 @@ macro_rules! variable_rows {
             let k = *ROW_OF_VR.get(r as usize)?;
             $rows.get(k as usize)
         }
+
+        /// The row at table position `position`, where the glue found value reference `r`
+        /// (`CoSimModel::get_real_at`): the rows are the table, so no second lookup; looked
+        /// up by `r` should the two ever disagree.
+        #[allow(dead_code)]
+        #[inline]
+        fn row_at(position: usize, r: u32) -> Option<&'static $row> {
+            match $rows.get(position) {
+                Some(row) if row.variable.value_reference == r => Some(row),
+                _ => row(r),
+            }
+        }
     };
 }

@@ -711,6 +711,7 @@ impl ControllerUnit {
     }
 
     /// The value of a Real slot.
+    #[inline]
     fn read_real(&self, slot: Slot) -> Option<f64> {
         Some(match slot {
             Slot::Input(i) => self.inputs[i],
@@ -730,6 +731,7 @@ impl ControllerUnit {
     }
 
     /// Stores a Real value in a settable slot (finite values only).
+    #[inline]
     fn write_real(&mut self, slot: Slot, r: u32, v: f64) -> Result<(), String> {
         if !v.is_finite() {
             return Err(format!(
@@ -847,6 +849,17 @@ impl CoSimModel for ControllerUnit {
 
     fn set_real(&mut self, r: u32, v: f64) -> Result<(), String> {
         let row = row(r).ok_or_else(|| no_such_variable(r))?;
+        self.write_real(row.slot, r, v)
+    }
+
+    fn get_real_at(&self, position: usize, r: u32) -> Result<f64, String> {
+        row_at(position, r)
+            .and_then(|row| self.read_real(row.slot))
+            .ok_or_else(|| no_such_variable(r))
+    }
+
+    fn set_real_at(&mut self, position: usize, r: u32, v: f64) -> Result<(), String> {
+        let row = row_at(position, r).ok_or_else(|| no_such_variable(r))?;
         self.write_real(row.slot, r, v)
     }
 

@@ -530,13 +530,20 @@ fn parse_unknowns(unknowns: &[u32]) -> Result<Vec<Unknown>, String> {
 }
 
 impl Plant {
-    /// The value in `slot`.
+    /// The value in `slot` (inline: every output read of a step comes here).
+    #[inline]
     fn read(&self, slot: Slot) -> Result<f64, String> {
-        Ok(match slot {
-            Slot::State(i) => self.current_state()[i],
-            Slot::Derivative(i) => self.rhs()?[i],
-            other => self.stored(other),
-        })
+        match slot {
+            Slot::State(i) => Ok(self.current_state()[i]),
+            Slot::Derivative(i) => self.derivative(i),
+            other => Ok(self.stored(other)),
+        }
+    }
+
+    /// State derivative `i` (evaluates the vehicle on the first read after a change).
+    #[inline(never)]
+    fn derivative(&self, i: usize) -> Result<f64, String> {
+        Ok(self.rhs()?[i])
     }
 
     /// The value kept in `slot` (for the states the integrated state, also before
@@ -549,6 +556,29 @@ impl Plant {
             Slot::InitialState(i) => self.initial[i],
             Slot::Step => self.step,
             Slot::Vehicle(i) => self.params[i],
+        }
+    }
+
+    /// Set the Real variable of `row` (value reference `r`): finite values only, the step
+    /// not below its minimum, never a state or derivative.
+    #[inline]
+    fn write(&mut self, row: &Row, r: u32, v: f64) -> Result<(), String> {
+        match row.slot {
+            Slot::Input(_) if !v.is_finite() => Err(format!(
+                "input `{}` must be finite, got {v}",
+                row.variable.name
+            )),
+            Slot::State(_) | Slot::Derivative(_) => Err(no_such_variable(r)),
+            _ if !v.is_finite() => Err(format!(
+                "value reference {r}: parameters must be finite, got {v}"
+            )),
+            Slot::Step if v < MIN_STEP => {
+                Err(format!("`step` must be at least {MIN_STEP} s, got {v}"))
+            }
+            s => {
+                self.store(s, v);
+                Ok(())
+            }
         }
     }
 
@@ -615,6 +645,18 @@ impl CoSimModel for Plant {
         }
     }
 
+    fn get_real_at(&self, position: usize, r: u32) -> Result<f64, String> {
+        match row_at(position, r) {
+            Some(row) => self.read(row.slot),
+            None => Err(no_such_variable(r)),
+        }
+    }
+
+    fn set_real_at(&mut self, position: usize, r: u32, v: f64) -> Result<(), String> {
+        let row = row_at(position, r).ok_or_else(|| no_such_variable(r))?;
+        self.write(row, r, v)
+    }
+
     fn calculate_values(&mut self, _log: &Logger) -> Result<(), ModelError> {
         self.derivatives.set(None);
         Ok(())
@@ -622,23 +664,7 @@ impl CoSimModel for Plant {
 
     fn set_real(&mut self, r: u32, v: f64) -> Result<(), String> {
         let row = row(r).ok_or_else(|| no_such_variable(r))?;
-        match row.slot {
-            Slot::Input(_) if !v.is_finite() => Err(format!(
-                "input `{}` must be finite, got {v}",
-                row.variable.name
-            )),
-            Slot::State(_) | Slot::Derivative(_) => Err(no_such_variable(r)),
-            _ if !v.is_finite() => Err(format!(
-                "value reference {r}: parameters must be finite, got {v}"
-            )),
-            Slot::Step if v < MIN_STEP => {
-                Err(format!("`step` must be at least {MIN_STEP} s, got {v}"))
-            }
-            s => {
-                self.store(s, v);
-                Ok(())
-            }
-        }
+        self.write(row, r, v)
     }
 
     fn exit_initialization(&mut self, log: &Logger) -> Result<(), ModelError> {

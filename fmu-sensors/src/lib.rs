@@ -327,6 +327,37 @@ impl SensorUnit {
         Ok(m)
     }
 
+    /// The Real value of `row` (value reference `r`).
+    fn read_real(&self, row: Option<&Row>, r: u32) -> Result<f64, String> {
+        match row.map(|row| row.slot) {
+            Some(Slot::Measured(i)) => Ok(self.measurement()?.value[i]),
+            Some(s @ (Slot::Input(_) | Slot::Channel(..))) => Ok(self.stored(s)),
+            _ => Err(no_such_variable(r)),
+        }
+    }
+
+    /// Set the Real variable of `row` (value reference `r`): finite inputs, valid channels.
+    fn write_real(&mut self, row: &Row, r: u32, v: f64) -> Result<(), String> {
+        match row.slot {
+            Slot::Input(_) if !v.is_finite() => Err(format!(
+                "input `{}` must be finite, got {v}",
+                row.variable.name
+            )),
+            Slot::Input(_) => {
+                self.store(row.slot, v);
+                Ok(())
+            }
+            Slot::Channel(i, j) => {
+                let mut a = self.channels[i];
+                a[j] = v;
+                Channel::from_array(a).validate(STATE_NAMES[i])?;
+                self.store(row.slot, v);
+                Ok(())
+            }
+            _ => Err(no_such_variable(r)),
+        }
+    }
+
     fn stored(&self, slot: Slot) -> f64 {
         match slot {
             Slot::Input(i) => self.inputs[i],
@@ -396,33 +427,21 @@ impl CoSimModel for SensorUnit {
     }
 
     fn get_real(&self, r: u32) -> Result<f64, String> {
-        match row(r).map(|row| row.slot) {
-            Some(Slot::Measured(i)) => Ok(self.measurement()?.value[i]),
-            Some(s @ (Slot::Input(_) | Slot::Channel(..))) => Ok(self.stored(s)),
-            _ => Err(no_such_variable(r)),
-        }
+        self.read_real(row(r), r)
+    }
+
+    fn get_real_at(&self, position: usize, r: u32) -> Result<f64, String> {
+        self.read_real(row_at(position, r), r)
     }
 
     fn set_real(&mut self, r: u32, v: f64) -> Result<(), String> {
         let row = row(r).ok_or_else(|| no_such_variable(r))?;
-        match row.slot {
-            Slot::Input(_) if !v.is_finite() => Err(format!(
-                "input `{}` must be finite, got {v}",
-                row.variable.name
-            )),
-            Slot::Input(_) => {
-                self.store(row.slot, v);
-                Ok(())
-            }
-            Slot::Channel(i, j) => {
-                let mut a = self.channels[i];
-                a[j] = v;
-                Channel::from_array(a).validate(STATE_NAMES[i])?;
-                self.store(row.slot, v);
-                Ok(())
-            }
-            _ => Err(no_such_variable(r)),
-        }
+        self.write_real(row, r, v)
+    }
+
+    fn set_real_at(&mut self, position: usize, r: u32, v: f64) -> Result<(), String> {
+        let row = row_at(position, r).ok_or_else(|| no_such_variable(r))?;
+        self.write_real(row, r, v)
     }
 
     fn get_integer(&self, r: u32) -> Result<i32, String> {

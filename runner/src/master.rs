@@ -200,17 +200,29 @@ impl fmt::Display for RunSummary {
     }
 }
 
-/// Value references of one type and the value columns they go to or come from.
+/// Value references of one type and the value columns they go to or come from, with the
+/// buffer of the one get or set call per step (sized when the plan is made, so a step
+/// allocates nothing).
 #[derive(Debug, Default)]
 struct Group {
     vrs: Vec<u32>,
     cols: Vec<usize>,
+    /// Real values of the call (Real groups).
+    reals: Vec<f64>,
+    /// Integer and Boolean values of the call (the other groups).
+    ints: Vec<i32>,
 }
 
 impl Group {
     fn push(&mut self, vr: u32, col: usize) {
         self.vrs.push(vr);
         self.cols.push(col);
+    }
+
+    /// Size the call buffers to the value references.
+    fn size_buffers(&mut self) {
+        self.reals = vec![0.0; self.vrs.len()];
+        self.ints = vec![0; self.vrs.len()];
     }
 }
 
@@ -223,6 +235,12 @@ struct Typed {
 }
 
 impl Typed {
+    fn size_buffers(&mut self) {
+        self.real.size_buffers();
+        self.integer.size_buffers();
+        self.boolean.size_buffers();
+    }
+
     fn group(&mut self, kind: VarKind) -> Option<&mut Group> {
         match kind {
             VarKind::Real => Some(&mut self.real),
@@ -280,8 +298,6 @@ pub struct Master {
     warnings: Vec<String>,
     /// One value per output read: the recorded ones, then those only feeding inputs.
     values: Vec<f64>,
-    scratch_real: Vec<f64>,
-    scratch_int: Vec<i32>,
     ran: bool,
 }
 
@@ -367,8 +383,6 @@ impl Master {
             plans: Vec::new(),
             warnings,
             values: Vec::new(),
-            scratch_real: Vec::new(),
-            scratch_int: Vec::new(),
             ran: false,
         };
         master.warnings.extend(master.feedthrough_warnings());
@@ -517,6 +531,9 @@ impl Master {
                     g.push(r.to_vr, slot_of[&(r.from, r.from_vr)]);
                 }
             }
+            plan.outputs.size_buffers();
+            plan.forward.size_buffers();
+            plan.backward.size_buffers();
             plans.push(plan);
         }
         self.values = vec![0.0; outputs.len()];
@@ -721,94 +738,69 @@ impl Master {
 
     /// In execution order: set the unit's forward inputs, then read its outputs.
     fn exchange_outputs(&mut self) -> Result<(), RunnerError> {
-        for plan in &self.plans {
+        for plan in &mut self.plans {
             let u = &self.units[plan.unit];
-            set_inputs(
-                u,
-                &plan.forward,
-                &self.values,
-                &mut self.scratch_real,
-                &mut self.scratch_int,
-            )?;
-            get_outputs(
-                u,
-                &plan.outputs,
-                &mut self.values,
-                &mut self.scratch_real,
-                &mut self.scratch_int,
-            )?;
+            set_inputs(u, &mut plan.forward, &self.values)?;
+            get_outputs(u, &mut plan.outputs, &mut self.values)?;
         }
         Ok(())
     }
 
     /// Set every unit's backward inputs from the values of this communication point.
     fn set_backward(&mut self) -> Result<(), RunnerError> {
-        for plan in &self.plans {
-            set_inputs(
-                &self.units[plan.unit],
-                &plan.backward,
-                &self.values,
-                &mut self.scratch_real,
-                &mut self.scratch_int,
-            )?;
+        for plan in &mut self.plans {
+            set_inputs(&self.units[plan.unit], &mut plan.backward, &self.values)?;
         }
         Ok(())
     }
 }
 
-fn set_inputs(
-    u: &Unit,
-    g: &Typed,
-    values: &[f64],
-    real: &mut Vec<f64>,
-    int: &mut Vec<i32>,
-) -> Result<(), RunnerError> {
-    if !g.real.vrs.is_empty() {
-        real.clear();
-        real.extend(g.real.cols.iter().map(|&c| values[c]));
-        u.set_reals(&g.real.vrs, real)?;
+/// One set call per type: the group's values gathered from their columns into its buffer.
+fn set_inputs(u: &Unit, g: &mut Typed, values: &[f64]) -> Result<(), RunnerError> {
+    let r = &mut g.real;
+    if !r.vrs.is_empty() {
+        for (x, &c) in r.reals.iter_mut().zip(&r.cols) {
+            *x = values[c];
+        }
+        u.set_reals(&r.vrs, &r.reals)?;
     }
-    if !g.integer.vrs.is_empty() {
-        int.clear();
-        int.extend(g.integer.cols.iter().map(|&c| values[c] as i32));
-        u.set_integers(&g.integer.vrs, int)?;
+    let i = &mut g.integer;
+    if !i.vrs.is_empty() {
+        for (x, &c) in i.ints.iter_mut().zip(&i.cols) {
+            *x = values[c] as i32;
+        }
+        u.set_integers(&i.vrs, &i.ints)?;
     }
-    if !g.boolean.vrs.is_empty() {
-        int.clear();
-        int.extend(g.boolean.cols.iter().map(|&c| i32::from(values[c] != 0.0)));
-        u.set_booleans(&g.boolean.vrs, int)?;
+    let b = &mut g.boolean;
+    if !b.vrs.is_empty() {
+        for (x, &c) in b.ints.iter_mut().zip(&b.cols) {
+            *x = i32::from(values[c] != 0.0);
+        }
+        u.set_booleans(&b.vrs, &b.ints)?;
     }
     Ok(())
 }
 
-fn get_outputs(
-    u: &Unit,
-    g: &Typed,
-    values: &mut [f64],
-    real: &mut Vec<f64>,
-    int: &mut Vec<i32>,
-) -> Result<(), RunnerError> {
-    if !g.real.vrs.is_empty() {
-        real.clear();
-        real.resize(g.real.vrs.len(), 0.0);
-        u.get_reals(&g.real.vrs, real)?;
-        for (&c, &v) in g.real.cols.iter().zip(real.iter()) {
+/// One get call per type into the group's buffer, scattered to the value columns.
+fn get_outputs(u: &Unit, g: &mut Typed, values: &mut [f64]) -> Result<(), RunnerError> {
+    let r = &mut g.real;
+    if !r.vrs.is_empty() {
+        u.get_reals(&r.vrs, &mut r.reals)?;
+        for (&c, &v) in r.cols.iter().zip(&r.reals) {
             values[c] = v;
         }
     }
-    if !g.integer.vrs.is_empty() {
-        int.clear();
-        int.resize(g.integer.vrs.len(), 0);
-        u.get_integers(&g.integer.vrs, int)?;
-        for (&c, &v) in g.integer.cols.iter().zip(int.iter()) {
+    let i = &mut g.integer;
+    if !i.vrs.is_empty() {
+        u.get_integers(&i.vrs, &mut i.ints)?;
+        for (&c, &v) in i.cols.iter().zip(&i.ints) {
             values[c] = f64::from(v);
         }
     }
-    if !g.boolean.vrs.is_empty() {
-        int.clear();
-        int.resize(g.boolean.vrs.len(), 0);
-        u.get_booleans(&g.boolean.vrs, int)?;
-        for (&c, &v) in g.boolean.cols.iter().zip(int.iter()) {
+    let b = &mut g.boolean;
+    if !b.vrs.is_empty() {
+        u.get_booleans(&b.vrs, &mut b.ints)?;
+        for (&c, &v) in b.cols.iter().zip(&b.ints) {
             values[c] = if v != 0 { 1.0 } else { 0.0 };
         }
     }

@@ -584,23 +584,30 @@ impl Unit {
         guard.drain(..).collect()
     }
 
+    /// Ok and Warning pass; anything else moves the unit to Failed or Fatal and is the error
+    /// (inline: it is on every call of a step, and a status that passes costs one compare).
+    #[inline]
     fn check(&self, call: &'static str, status: Status) -> Result<(), RunnerError> {
         match status {
             Status::Ok | Status::Warning => Ok(()),
-            other => {
-                match other {
-                    Status::Fatal => self.state.set(UnitState::Fatal),
-                    Status::Error | Status::Invalid(_) => self.state.set(UnitState::Failed),
-                    Status::Discard | Status::Pending | Status::Ok | Status::Warning => {}
-                }
-                Err(RunnerError::Fmi {
-                    unit: self.name.clone(),
-                    call,
-                    status: other.name(),
-                    time: self.time.get(),
-                    messages: drain_messages(&self.logger),
-                })
-            }
+            other => Err(self.failed(call, other)),
+        }
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn failed(&self, call: &'static str, other: Status) -> RunnerError {
+        match other {
+            Status::Fatal => self.state.set(UnitState::Fatal),
+            Status::Error | Status::Invalid(_) => self.state.set(UnitState::Failed),
+            Status::Discard | Status::Pending | Status::Ok | Status::Warning => {}
+        }
+        RunnerError::Fmi {
+            unit: self.name.clone(),
+            call,
+            status: other.name(),
+            time: self.time.get(),
+            messages: drain_messages(&self.logger),
         }
     }
 

@@ -235,7 +235,7 @@ pub unsafe fn get_real<M: CoSimModel>(
         with_instance_reading::<M>(c, Fmi2Function::GetReal, vr, nvr, |inst| {
             let vrs = in_slice(vr, nvr, "vr[]")?;
             let out = out_slice(value, nvr, "value[]")?;
-            inst.get_values(vrs, out, VarType::Real, M::get_real, None)
+            inst.get_values(vrs, out, VarType::Real, M::get_real_at, None)
         })
     }
 }
@@ -254,7 +254,7 @@ pub unsafe fn get_integer<M: CoSimModel>(
         with_instance_reading::<M>(c, Fmi2Function::GetInteger, vr, nvr, |inst| {
             let vrs = in_slice(vr, nvr, "vr[]")?;
             let out = out_slice(value, nvr, "value[]")?;
-            inst.get_values(vrs, out, VarType::Integer, M::get_integer, None)
+            inst.get_values(vrs, out, VarType::Integer, |m, _, r| m.get_integer(r), None)
         })
     }
 }
@@ -277,7 +277,7 @@ pub unsafe fn get_boolean<M: CoSimModel>(
                 vrs,
                 out,
                 VarType::Boolean,
-                |m, r| m.get_boolean(r).map(c_bool),
+                |m, _, r| m.get_boolean(r).map(c_bool),
                 None,
             )
         })
@@ -318,7 +318,7 @@ pub unsafe fn set_real<M: CoSimModel>(
         with_instance::<M>(c, Fmi2Function::SetReal, |inst| {
             let vrs = in_slice(vr, nvr, "vr[]")?;
             let vals = in_slice(value, nvr, "value[]")?;
-            inst.set_values(vrs, vals, VarType::Real, M::set_real)
+            inst.set_values(vrs, vals, VarType::Real, M::set_real_at)
         })
     }
 }
@@ -337,7 +337,7 @@ pub unsafe fn set_integer<M: CoSimModel>(
         with_instance::<M>(c, Fmi2Function::SetInteger, |inst| {
             let vrs = in_slice(vr, nvr, "vr[]")?;
             let vals = in_slice(value, nvr, "value[]")?;
-            inst.set_values(vrs, vals, VarType::Integer, M::set_integer)
+            inst.set_values(vrs, vals, VarType::Integer, |m, _, r, x| m.set_integer(r, x))
         })
     }
 }
@@ -356,7 +356,7 @@ pub unsafe fn set_boolean<M: CoSimModel>(
         with_instance::<M>(c, Fmi2Function::SetBoolean, |inst| {
             let vrs = in_slice(vr, nvr, "vr[]")?;
             let vals = in_slice(value, nvr, "value[]")?;
-            inst.set_values(vrs, vals, VarType::Boolean, |m, r, b| {
+            inst.set_values(vrs, vals, VarType::Boolean, |m, _, r, b| {
                 m.set_boolean(r, b != fmi2False)
             })
         })
@@ -377,7 +377,7 @@ pub unsafe fn set_string<M: CoSimModel>(
         with_instance::<M>(c, Fmi2Function::SetString, |inst| {
             let vrs = in_slice(vr, nvr, "vr[]")?;
             let texts = c_strs(value, nvr, "value[]")?;
-            inst.set_values(vrs, &texts, VarType::String, |m, r, s| m.set_string(r, s))
+            inst.set_values(vrs, &texts, VarType::String, |m, _, r, s| m.set_string(r, s))
         })
     }
 }

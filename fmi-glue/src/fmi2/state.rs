@@ -48,9 +48,11 @@ impl crate::instance::ApiFunction for Fmi2Function {
     fn name(self) -> &'static str {
         Fmi2Function::name(self)
     }
+    #[inline]
     fn allowed_in(self, state: ModelState) -> bool {
         self.allowed().contains(state)
     }
+    #[inline]
     fn interface_only(self) -> Option<Interface> {
         use Fmi2Function::*;
         if self.is_model_exchange_only() {
@@ -157,6 +159,7 @@ const CS_STATUS: StateMask = mask!(StepComplete | StepInProgress | StepFailed | 
 
 impl Fmi2Function {
     /// The states in which the function may be called.
+    #[inline]
     pub fn allowed(self) -> StateMask {
         use Fmi2Function::*;
         match self {
@@ -215,6 +218,7 @@ impl Fmi2Function {
     }
 
     /// Whether the function belongs to the Model Exchange interface only.
+    #[inline]
     pub fn is_model_exchange_only(self) -> bool {
         use Fmi2Function::*;
         matches!(

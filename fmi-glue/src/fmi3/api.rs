@@ -332,7 +332,7 @@ pub unsafe fn get_float64<M: CoSimModel>(
             check_n_values(nvr, n_values)?;
             let vrs = in_slice(vr, nvr, "valueReferences[]")?;
             let out = out_slice(values, nvr, "values[]")?;
-            inst.get_values(vrs, out, VarType::Real, M::get_real, Some(|t| t))
+            inst.get_values(vrs, out, VarType::Real, M::get_real_at, Some(|t| t))
         })
     }
 }
@@ -353,7 +353,7 @@ pub unsafe fn get_int32<M: CoSimModel>(
             check_n_values(nvr, n_values)?;
             let vrs = in_slice(vr, nvr, "valueReferences[]")?;
             let out = out_slice(values, nvr, "values[]")?;
-            inst.get_values(vrs, out, VarType::Integer, M::get_integer, None)
+            inst.get_values(vrs, out, VarType::Integer, |m, _, r| m.get_integer(r), None)
         })
     }
 }
@@ -378,7 +378,7 @@ pub unsafe fn get_boolean<M: CoSimModel>(
                 vrs,
                 out,
                 VarType::Boolean,
-                |m, r| m.get_boolean(r).map(c_bool),
+                |m, _, r| m.get_boolean(r).map(c_bool),
                 None,
             )
         })
@@ -423,7 +423,7 @@ pub unsafe fn set_float64<M: CoSimModel>(
             check_n_values(nvr, n_values)?;
             let vrs = in_slice(vr, nvr, "valueReferences[]")?;
             let vals = in_slice(values, nvr, "values[]")?;
-            inst.set_values(vrs, vals, VarType::Real, M::set_real)
+            inst.set_values(vrs, vals, VarType::Real, M::set_real_at)
         })
     }
 }
@@ -444,7 +444,7 @@ pub unsafe fn set_int32<M: CoSimModel>(
             check_n_values(nvr, n_values)?;
             let vrs = in_slice(vr, nvr, "valueReferences[]")?;
             let vals = in_slice(values, nvr, "values[]")?;
-            inst.set_values(vrs, vals, VarType::Integer, M::set_integer)
+            inst.set_values(vrs, vals, VarType::Integer, |m, _, r, x| m.set_integer(r, x))
         })
     }
 }
@@ -465,7 +465,7 @@ pub unsafe fn set_boolean<M: CoSimModel>(
             check_n_values(nvr, n_values)?;
             let vrs = in_slice(vr, nvr, "valueReferences[]")?;
             let vals = in_slice(values, nvr, "values[]")?;
-            inst.set_values(vrs, vals, VarType::Boolean, |m, r, x| {
+            inst.set_values(vrs, vals, VarType::Boolean, |m, _, r, x| {
                 m.set_boolean(r, x != fmi3False)
             })
         })
@@ -488,7 +488,7 @@ pub unsafe fn set_string<M: CoSimModel>(
             check_n_values(nvr, n_values)?;
             let vrs = in_slice(vr, nvr, "valueReferences[]")?;
             let texts = c_strs(values, nvr, "values[]")?;
-            inst.set_values(vrs, &texts, VarType::String, |m, r, s| m.set_string(r, s))
+            inst.set_values(vrs, &texts, VarType::String, |m, _, r, s| m.set_string(r, s))
         })
     }
 }

@@ -146,6 +146,7 @@ impl Fmi3Function {
     /// not implement (clocks, configuration mode, variable dependencies, output derivatives,
     /// scheduled execution) are "allowed" everywhere but Fatal, so that their call returns
     /// `fmi3Error` with a message that names the missing feature rather than the state.
+    #[inline]
     pub fn allowed(self) -> StateMask {
         use Fmi3Function::*;
         match self {
@@ -201,9 +202,11 @@ impl crate::instance::ApiFunction for Fmi3Function {
     fn name(self) -> &'static str {
         Fmi3Function::name(self)
     }
+    #[inline]
     fn allowed_in(self, state: ModelState) -> bool {
         self.allowed().contains(state)
     }
+    #[inline]
     fn interface_only(self) -> Option<Interface> {
         use Fmi3Function::*;
         match self {
