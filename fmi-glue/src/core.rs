@@ -26,6 +26,7 @@ type State = *mut std::ffi::c_void;
 ///
 /// # Safety
 /// For `n > 0` a non-NULL `ptr` must point to `n` readable `T`s that stay valid for `'a`.
+#[inline]
 pub(crate) unsafe fn in_slice<'a, T>(
     ptr: *const T,
     n: usize,
@@ -50,6 +51,7 @@ pub(crate) unsafe fn in_slice<'a, T>(
 ///
 /// # Safety
 /// As [`in_slice`], for writable memory not aliased by other arguments.
+#[inline]
 pub(crate) unsafe fn out_slice<'a, T>(
     ptr: *mut T,
     n: usize,
@@ -74,6 +76,7 @@ pub(crate) unsafe fn out_slice<'a, T>(
 ///
 /// # Safety
 /// A non-NULL `ptr` must be valid for writes for `'a`.
+#[inline]
 pub(crate) unsafe fn out_ref<'a, T>(ptr: *mut T, what: &str) -> Result<&'a mut T, String> {
     if ptr.is_null() || !ptr.is_aligned() {
         return Err(format!("argument {what} is NULL or misaligned"));
@@ -161,6 +164,51 @@ pub(crate) fn require_serialize<M: CoSimModel>() -> Result<(), Fail> {
         Ok(())
     } else {
         Err("this FMU cannot serialize its state (canSerializeFMUstate=\"false\")".into())
+    }
+}
+
+/// How a getter reads one value of the model (a closure, or [`RealValues`]).
+pub(crate) trait Getter<M, T> {
+    /// The value of the variable at table position `at` (value reference `vr`).
+    fn get(&self, m: &M, at: usize, vr: ValueReference) -> Result<T, String>;
+}
+
+impl<M, T, F: Fn(&M, usize, ValueReference) -> Result<T, String>> Getter<M, T> for F {
+    #[inline(always)]
+    fn get(&self, m: &M, at: usize, vr: ValueReference) -> Result<T, String> {
+        self(m, at, vr)
+    }
+}
+
+/// How a setter stores one value in the model (a closure, or [`RealValues`]).
+pub(crate) trait Setter<M, T> {
+    /// Set the variable at table position `at` (value reference `vr`) to `x`.
+    fn set(&self, m: &mut M, at: usize, vr: ValueReference, x: T) -> Result<(), String>;
+}
+
+impl<M, T, F: Fn(&mut M, usize, ValueReference, T) -> Result<(), String>> Setter<M, T> for F {
+    #[inline(always)]
+    fn set(&self, m: &mut M, at: usize, vr: ValueReference, x: T) -> Result<(), String> {
+        self(m, at, vr, x)
+    }
+}
+
+/// The Real values, through [`CoSimModel::get_real_at`] / [`CoSimModel::set_real_at`] called
+/// from always-inlined methods: the get/set loops of a step then hold the model's own access
+/// (a closure would stay a call of its own there).
+pub(crate) struct RealValues;
+
+impl<M: CoSimModel> Getter<M, f64> for RealValues {
+    #[inline(always)]
+    fn get(&self, m: &M, at: usize, vr: ValueReference) -> Result<f64, String> {
+        m.get_real_at(at, vr)
+    }
+}
+
+impl<M: CoSimModel> Setter<M, f64> for RealValues {
+    #[inline(always)]
+    fn set(&self, m: &mut M, at: usize, vr: ValueReference, x: f64) -> Result<(), String> {
+        m.set_real_at(at, vr, x)
     }
 }
 
@@ -275,24 +323,43 @@ impl<M: CoSimModel, S: Lifecycle> Instance<M, S> {
         vrs: &[ValueReference],
         out: &mut [T],
         ty: VarType,
-        get: impl Fn(&M, usize, ValueReference) -> Result<T, String>,
+        get: impl Getter<M, T>,
         time: Option<fn(f64) -> T>,
     ) -> Res {
         if vrs.is_empty() {
             return Ok(Status::Ok);
         }
         self.refresh()?;
-        let need = Self::need(ty, None);
-        for (i, (slot, &vr)) in out.iter_mut().zip(vrs).enumerate() {
-            let Some(at) = self.fitting(vr, need) else {
-                return self.get_values_checked(&vrs[i..], &mut out[i..], ty, get, time);
-            };
-            match get(&self.core.model, at, vr) {
-                Ok(value) => *slot = value,
-                Err(e) => return Err(self.read_error(vr, self.variable(vr, ty)?, &e).into()),
+        match self.read_fitting(vrs, out, Self::need(ty, None), &get) {
+            Ok(()) => Ok(Status::Ok),
+            Err((i, None)) => self.get_values_checked(&vrs[i..], &mut out[i..], ty, get, time),
+            Err((i, Some(e))) => {
+                let vr = vrs[i];
+                Err(self.read_error(vr, self.variable(vr, ty)?, &e).into())
             }
         }
-        Ok(Status::Ok)
+    }
+
+    /// The loop of [`Instance::get_values`], a function of its own so that the model's read
+    /// is inlined into it: every value read until one does not fit (`Err((i, None))`) or the
+    /// model refuses one (`Err((i, Some(why)))`).
+    #[inline(never)]
+    fn read_fitting<T: Copy>(
+        &self,
+        vrs: &[ValueReference],
+        out: &mut [T],
+        need: u8,
+        get: &impl Getter<M, T>,
+    ) -> Result<(), (usize, Option<String>)> {
+        for (i, (slot, &vr)) in out.iter_mut().zip(vrs).enumerate() {
+            let Some(at) = self.fitting(vr, need) else {
+                return Err((i, None));
+            };
+            *slot = get
+                .get(&self.core.model, at, vr)
+                .map_err(|e| (i, Some(e)))?;
+        }
+        Ok(())
     }
 
     /// The rest of a get from a value reference that failed the quick check on: each value
@@ -304,7 +371,7 @@ impl<M: CoSimModel, S: Lifecycle> Instance<M, S> {
         vrs: &[ValueReference],
         out: &mut [T],
         ty: VarType,
-        get: impl Fn(&M, usize, ValueReference) -> Result<T, String>,
+        get: impl Getter<M, T>,
         time: Option<fn(f64) -> T>,
     ) -> Res {
         for (slot, &vr) in out.iter_mut().zip(vrs) {
@@ -313,7 +380,9 @@ impl<M: CoSimModel, S: Lifecycle> Instance<M, S> {
                 continue;
             }
             let (at, v) = self.variable_at(vr, ty)?;
-            *slot = get(&self.core.model, at, vr).map_err(|e| self.read_error(vr, v, &e))?;
+            *slot = get
+                .get(&self.core.model, at, vr)
+                .map_err(|e| self.read_error(vr, v, &e))?;
         }
         Ok(Status::Ok)
     }
@@ -354,7 +423,7 @@ impl<M: CoSimModel, S: Lifecycle> Instance<M, S> {
         vrs: &[ValueReference],
         values: &[T],
         ty: VarType,
-        set: impl Fn(&mut M, usize, ValueReference, T) -> Result<(), String>,
+        set: impl Setter<M, T>,
     ) -> Res {
         if let Some(t) = self
             .implicit_time
@@ -366,18 +435,36 @@ impl<M: CoSimModel, S: Lifecycle> Instance<M, S> {
             .into());
         }
         let phase = self.set_phase()?;
-        let need = Self::need(ty, Some(phase));
-        for (i, (&vr, &x)) in vrs.iter().zip(values).enumerate() {
-            let Some(at) = self.fitting(vr, need) else {
-                return self.set_values_checked(&vrs[i..], &values[i..], ty, phase, set);
-            };
-            if let Err(e) = set(&mut self.core.model, at, vr, x) {
+        match self.write_fitting(vrs, values, Self::need(ty, Some(phase)), &set) {
+            Ok(()) => Ok(Status::Ok),
+            Err((i, None)) => self.set_values_checked(&vrs[i..], &values[i..], ty, phase, set),
+            Err((i, Some(e))) => {
+                let vr = vrs[i];
                 let v = self.variable(vr, ty)?;
-                return Err(format!("value reference {vr} (\"{}\"): {e}", v.name).into());
+                Err(format!("value reference {vr} (\"{}\"): {e}", v.name).into())
             }
+        }
+    }
+
+    /// The loop of [`Instance::set_values`] (see [`Instance::read_fitting`]): every value set
+    /// in order until one does not fit or the model refuses one.
+    #[inline(never)]
+    fn write_fitting<T: Copy>(
+        &mut self,
+        vrs: &[ValueReference],
+        values: &[T],
+        need: u8,
+        set: &impl Setter<M, T>,
+    ) -> Result<(), (usize, Option<String>)> {
+        for (i, (&vr, &x)) in vrs.iter().zip(values).enumerate() {
+            let Some(at) = self.index.fitting(vr, need) else {
+                return Err((i, None));
+            };
+            set.set(&mut self.core.model, at, vr, x)
+                .map_err(|e| (i, Some(e)))?;
             self.dirty = true;
         }
-        Ok(Status::Ok)
+        Ok(())
     }
 
     /// The rest of a set from a value reference that failed the quick check on: each value
@@ -390,13 +477,13 @@ impl<M: CoSimModel, S: Lifecycle> Instance<M, S> {
         values: &[T],
         ty: VarType,
         phase: SetPhase,
-        set: impl Fn(&mut M, usize, ValueReference, T) -> Result<(), String>,
+        set: impl Setter<M, T>,
     ) -> Res {
         for (&vr, &x) in vrs.iter().zip(values) {
             let (at, v) = self.variable_at(vr, ty)?;
             v.settable_in(phase)
                 .map_err(|e| format!("value reference {vr}: {e}"))?;
-            set(&mut self.core.model, at, vr, x)
+            set.set(&mut self.core.model, at, vr, x)
                 .map_err(|e| format!("value reference {vr} (\"{}\"): {e}", v.name))?;
             self.dirty = true;
         }

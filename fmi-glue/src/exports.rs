@@ -15,13 +15,13 @@ macro_rules! __fmi_export_one {
     (call $c:ident ($($p:ident : $t:ty),*) $ret:ty => $target:ident) => {
         #[unsafe(no_mangle)]
         pub unsafe extern "C" fn $c($($p: $t),*) -> $ret {
-            glue::guard_status(|| unsafe { glue::$target::<Model>($($p),*) })
+            glue::guard_status(move || unsafe { glue::$target::<Model>($($p),*) })
         }
     };
     (unit $c:ident ($($p:ident : $t:ty),*) $ret:ty => $target:ident) => {
         #[unsafe(no_mangle)]
         pub unsafe extern "C" fn $c($($p: $t),*) {
-            glue::guard_unit(|| unsafe { glue::$target::<Model>($($p),*) })
+            glue::guard_unit(move || unsafe { glue::$target::<Model>($($p),*) })
         }
     };
     (const $c:ident () $ret:ty => $target:ident) => {
@@ -33,19 +33,19 @@ macro_rules! __fmi_export_one {
     (instance $c:ident ($($p:ident : $t:ty),*) $ret:ty => $target:ident) => {
         #[unsafe(no_mangle)]
         pub unsafe extern "C" fn $c($($p: $t),*) -> $ret {
-            glue::guard_ptr(|| unsafe { glue::$target::<Model>($($p),*) })
+            glue::guard_ptr(move || unsafe { glue::$target::<Model>($($p),*) })
         }
     };
     (refuse $c:ident ($p0:ident : $t0:ty $(, $p:ident : $t:ty)*) $ret:ty => $f:expr, $why:expr) => {
         #[unsafe(no_mangle)]
         pub unsafe extern "C" fn $c($p0: $t0 $(, $p: $t)*) -> $ret {
-            glue::guard_status(|| unsafe { glue::unsupported::<Model>($p0, $f, $why) })
+            glue::guard_status(move || unsafe { glue::unsupported::<Model>($p0, $f, $why) })
         }
     };
     (refuse_me $c:ident ($p0:ident : $t0:ty $(, $p:ident : $t:ty)*) $ret:ty => $f:expr) => {
         #[unsafe(no_mangle)]
         pub unsafe extern "C" fn $c($p0: $t0 $(, $p: $t)*) -> $ret {
-            glue::guard_status(|| unsafe { glue::model_exchange_unsupported::<Model>($p0, $f) })
+            glue::guard_status(move || unsafe { glue::model_exchange_unsupported::<Model>($p0, $f) })
         }
     };
 }

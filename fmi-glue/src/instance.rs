@@ -368,7 +368,7 @@ pub(crate) struct Instance<M: CoSimModel, S: Lifecycle> {
     /// Something changed since the last `calculate_values`.
     pub dirty: bool,
     /// Value reference → index in `M::VARIABLES` (see [`VrIndex`]).
-    index: VrIndex,
+    pub(crate) index: VrIndex,
     /// Number of continuous states (Model Exchange).
     pub n_states: usize,
     /// Value reference of the implicit independent variable `time` (FMI 3 XMLs of tables that
@@ -447,7 +447,7 @@ impl VrEntry {
 
     /// The bits a value reference must have to be read (`phase` None) or set in `phase` as
     /// a `ty`.
-#[inline]
+    #[inline]
     fn need(ty: VarType, phase: Option<SetPhase>) -> u8 {
         Self::type_bit(ty) | phase.map_or(0, |p| p.bit() << Self::PHASE_SHIFT)
     }
@@ -469,7 +469,7 @@ impl VrEntry {
 /// dense array: every get/set looks up each of its value references, so this is on the
 /// master's per-step path; sparse tables (an empty array) fall back to a map.
 #[derive(Debug, Clone)]
-struct VrIndex {
+pub(crate) struct VrIndex {
     dense: Box<[VrEntry]>,
     sparse: Option<BTreeMap<ValueReference, VrEntry>>,
 }
@@ -519,7 +519,7 @@ impl VrIndex {
     /// None) or set as one in `phase`, from [`VrEntry::need`]: no message is built, so the
     /// check of a value that passes costs a load and two compares.
     #[inline]
-    fn fitting(&self, vr: ValueReference, need: u8) -> Option<usize> {
+    pub(crate) fn fitting(&self, vr: ValueReference, need: u8) -> Option<usize> {
         let e = self.entry(vr)?;
         (e.fits & need == need).then_some(e.index as usize)
     }
@@ -571,6 +571,7 @@ impl<M: CoSimModel, S: Lifecycle> Instance<M, S> {
     /// # Safety
     /// The caller must not hold another reference to the same instance (FMI forbids concurrent
     /// calls on one instance).
+    #[inline(always)]
     pub unsafe fn lookup<'a>(handle: usize) -> Option<&'a mut Instance<M, S>> {
         let key = Self::key();
         let slot = (handle / HANDLE_STRIDE) % CACHE_SLOTS;
@@ -631,7 +632,7 @@ impl<M: CoSimModel, S: Lifecycle> Instance<M, S> {
 
     /// What [`Instance::fitting`] needs of a value reference read as a `ty` (`phase` None) or
     /// set as one in `phase`.
-#[inline]
+    #[inline]
     pub fn need(ty: VarType, phase: Option<SetPhase>) -> u8 {
         VrEntry::need(ty, phase)
     }

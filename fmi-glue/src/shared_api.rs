@@ -89,7 +89,7 @@ macro_rules! version_api {
             categories: *const *const std::ffi::c_char,
         ) -> $Status {
             unsafe {
-                with_instance::<M>(c, $F::SetDebugLogging, |inst| {
+                with_instance::<M>(c, $F::SetDebugLogging, move |inst| {
                     let names = $crate::core::c_strs(categories, n, "categories[]")?;
                     inst.set_debug_logging(
                         concat!($prefix, "SetDebugLogging"),
@@ -106,7 +106,7 @@ macro_rules! version_api {
         /// `c` may be anything.
         pub unsafe fn exit_initialization_mode<M: CoSimModel>(c: $C) -> $Status {
             unsafe {
-                with_instance::<M>(c, $F::ExitInitializationMode, |inst| {
+                with_instance::<M>(c, $F::ExitInitializationMode, move |inst| {
                     inst.exit_initialization_mode()
                 })
             }
@@ -117,7 +117,7 @@ macro_rules! version_api {
         /// # Safety
         /// `c` may be anything.
         pub unsafe fn terminate<M: CoSimModel>(c: $C) -> $Status {
-            unsafe { with_instance::<M>(c, $F::Terminate, |inst| inst.terminate()) }
+            unsafe { with_instance::<M>(c, $F::Terminate, move |inst| inst.terminate()) }
         }
 
         #[doc = concat!("`", $prefix, "Reset`: back to the state after instantiation (debug-logging settings and saved FMU states are kept).")]
@@ -125,7 +125,7 @@ macro_rules! version_api {
         /// # Safety
         /// `c` may be anything.
         pub unsafe fn reset<M: CoSimModel>(c: $C) -> $Status {
-            unsafe { with_instance::<M>(c, $F::Reset, |inst| inst.reset()) }
+            unsafe { with_instance::<M>(c, $F::Reset, move |inst| inst.reset()) }
         }
 
         #[doc = concat!("`", $prefix, "Get", $word, "`: saves a copy of the instance (model, time, life-cycle state).")]
@@ -133,7 +133,7 @@ macro_rules! version_api {
         /// # Safety
         /// `state` must be NULL or point to an FMU state handle.
         pub unsafe fn get_fmu_state<M: CoSimModel>(c: $C, state: *mut $State) -> $Status {
-            unsafe { with_instance::<M>(c, $F::$Get, |inst| inst.get_fmu_state(state, $word)) }
+            unsafe { with_instance::<M>(c, $F::$Get, move |inst| inst.get_fmu_state(state, $word)) }
         }
 
         #[doc = concat!("`", $prefix, "Set", $word, "`: restores a saved state (including its life-cycle state).")]
@@ -141,7 +141,7 @@ macro_rules! version_api {
         /// # Safety
         /// `c` and `state` may be anything (`state` is only a key).
         pub unsafe fn set_fmu_state<M: CoSimModel>(c: $C, state: $State) -> $Status {
-            unsafe { with_instance::<M>(c, $F::$Set, |inst| inst.set_fmu_state(state)) }
+            unsafe { with_instance::<M>(c, $F::$Set, move |inst| inst.set_fmu_state(state)) }
         }
 
         #[doc = concat!("`", $prefix, "Free", $word, "`: frees `*state` and sets it to NULL (`*state == NULL` is a no-op).")]
@@ -149,7 +149,7 @@ macro_rules! version_api {
         /// # Safety
         /// `state` must be NULL or point to an FMU state handle.
         pub unsafe fn free_fmu_state<M: CoSimModel>(c: $C, state: *mut $State) -> $Status {
-            unsafe { with_instance::<M>(c, $F::$Free, |inst| inst.free_fmu_state(state, $word)) }
+            unsafe { with_instance::<M>(c, $F::$Free, move |inst| inst.free_fmu_state(state, $word)) }
         }
 
         #[doc = concat!("`", $prefix, "Serialized", $word, "Size`.")]
@@ -162,7 +162,7 @@ macro_rules! version_api {
             size: *mut usize,
         ) -> $Status {
             unsafe {
-                with_instance::<M>(c, $F::$Size, |inst| {
+                with_instance::<M>(c, $F::$Size, move |inst| {
                     inst.serialized_fmu_state_size(state, size)
                 })
             }
@@ -179,7 +179,7 @@ macro_rules! version_api {
             size: usize,
         ) -> $Status {
             unsafe {
-                with_instance::<M>(c, $F::$Ser, |inst| {
+                with_instance::<M>(c, $F::$Ser, move |inst| {
                     inst.serialize_fmu_state(state, bytes.cast::<u8>(), size)
                 })
             }
@@ -196,7 +196,7 @@ macro_rules! version_api {
             state: *mut $State,
         ) -> $Status {
             unsafe {
-                with_instance::<M>(c, $F::$De, |inst| {
+                with_instance::<M>(c, $F::$De, move |inst| {
                     inst.deserialize_fmu_state(bytes.cast::<u8>(), size, state, $word)
                 })
             }
@@ -208,7 +208,7 @@ macro_rules! version_api {
         /// `c` may be anything.
         pub unsafe fn enter_continuous_time_mode<M: ModelExchange>(c: $C) -> $Status {
             unsafe {
-                with_instance::<M>(c, $F::EnterContinuousTimeMode, |inst| {
+                with_instance::<M>(c, $F::EnterContinuousTimeMode, move |inst| {
                     inst.enter_continuous_time_mode()
                 })
             }
@@ -238,7 +238,7 @@ macro_rules! version_api {
         /// # Safety
         /// `c` may be anything.
         pub unsafe fn set_time<M: ModelExchange>(c: $C, time: $Real) -> $Status {
-            unsafe { with_instance::<M>(c, $F::SetTime, |inst| inst.set_time(time)) }
+            unsafe { with_instance::<M>(c, $F::SetTime, move |inst| inst.set_time(time)) }
         }
 
         #[doc = concat!("`", $prefix, "SetContinuousStates`: `", $n_states, "` must be the number of states.")]
@@ -251,7 +251,7 @@ macro_rules! version_api {
             nx: usize,
         ) -> $Status {
             unsafe {
-                with_instance::<M>(c, $F::SetContinuousStates, |inst| {
+                with_instance::<M>(c, $F::SetContinuousStates, move |inst| {
                     inst.set_continuous_states(x, nx, $n_states, $states)
                 })
             }
@@ -267,7 +267,7 @@ macro_rules! version_api {
             nx: usize,
         ) -> $Status {
             unsafe {
-                with_instance::<M>(c, $F::GetContinuousStates, |inst| {
+                with_instance::<M>(c, $F::GetContinuousStates, move |inst| {
                     inst.continuous_states(x, nx, $n_states, $states)
                 })
             }
@@ -283,7 +283,7 @@ macro_rules! version_api {
             nx: usize,
         ) -> $Status {
             unsafe {
-                with_instance::<M>(c, $F::GetNominalsOfContinuousStates, |inst| {
+                with_instance::<M>(c, $F::GetNominalsOfContinuousStates, move |inst| {
                     inst.nominals(nominals, nx, $n_states, $nominals)
                 })
             }

@@ -711,7 +711,7 @@ impl ControllerUnit {
     }
 
     /// The value of a Real slot.
-    #[inline]
+    #[inline(always)]
     fn read_real(&self, slot: Slot) -> Option<f64> {
         Some(match slot {
             Slot::Input(i) => self.inputs[i],
@@ -731,7 +731,7 @@ impl ControllerUnit {
     }
 
     /// Stores a Real value in a settable slot (finite values only).
-    #[inline]
+    #[inline(always)]
     fn write_real(&mut self, slot: Slot, r: u32, v: f64) -> Result<(), String> {
         if !v.is_finite() {
             return Err(format!(
@@ -852,12 +852,14 @@ impl CoSimModel for ControllerUnit {
         self.write_real(row.slot, r, v)
     }
 
+    #[inline(always)]
     fn get_real_at(&self, position: usize, r: u32) -> Result<f64, String> {
         row_at(position, r)
             .and_then(|row| self.read_real(row.slot))
             .ok_or_else(|| no_such_variable(r))
     }
 
+    #[inline(always)]
     fn set_real_at(&mut self, position: usize, r: u32, v: f64) -> Result<(), String> {
         let row = row_at(position, r).ok_or_else(|| no_such_variable(r))?;
         self.write_real(row.slot, r, v)

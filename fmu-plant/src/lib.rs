@@ -531,7 +531,7 @@ fn parse_unknowns(unknowns: &[u32]) -> Result<Vec<Unknown>, String> {
 
 impl Plant {
     /// The value in `slot` (inline: every output read of a step comes here).
-    #[inline]
+    #[inline(always)]
     fn read(&self, slot: Slot) -> Result<f64, String> {
         match slot {
             Slot::State(i) => Ok(self.current_state()[i]),
@@ -561,7 +561,7 @@ impl Plant {
 
     /// Set the Real variable of `row` (value reference `r`): finite values only, the step
     /// not below its minimum, never a state or derivative.
-    #[inline]
+    #[inline(always)]
     fn write(&mut self, row: &Row, r: u32, v: f64) -> Result<(), String> {
         match row.slot {
             Slot::Input(_) if !v.is_finite() => Err(format!(
@@ -645,6 +645,7 @@ impl CoSimModel for Plant {
         }
     }
 
+    #[inline(always)]
     fn get_real_at(&self, position: usize, r: u32) -> Result<f64, String> {
         match row_at(position, r) {
             Some(row) => self.read(row.slot),
@@ -652,6 +653,7 @@ impl CoSimModel for Plant {
         }
     }
 
+    #[inline(always)]
     fn set_real_at(&mut self, position: usize, r: u32, v: f64) -> Result<(), String> {
         let row = row_at(position, r).ok_or_else(|| no_such_variable(r))?;
         self.write(row, r, v)

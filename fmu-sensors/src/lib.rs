@@ -430,6 +430,7 @@ impl CoSimModel for SensorUnit {
         self.read_real(row(r), r)
     }
 
+    #[inline(always)]
     fn get_real_at(&self, position: usize, r: u32) -> Result<f64, String> {
         self.read_real(row_at(position, r), r)
     }
@@ -439,6 +440,7 @@ impl CoSimModel for SensorUnit {
         self.write_real(row, r, v)
     }
 
+    #[inline(always)]
     fn set_real_at(&mut self, position: usize, r: u32, v: f64) -> Result<(), String> {
         let row = row_at(position, r).ok_or_else(|| no_such_variable(r))?;
         self.write_real(row, r, v)

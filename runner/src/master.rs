@@ -211,6 +211,9 @@ struct Group {
     reals: Vec<f64>,
     /// Integer and Boolean values of the call (the other groups).
     ints: Vec<i32>,
+    /// The first column when `cols` are consecutive columns: a Real call then reads from or
+    /// writes to the value columns themselves, with no gather or scatter.
+    run_start: Option<usize>,
 }
 
 impl Group {
@@ -219,10 +222,16 @@ impl Group {
         self.cols.push(col);
     }
 
-    /// Size the call buffers to the value references.
+    /// Size the call buffers to the value references and note whether the columns are one
+    /// consecutive run.
     fn size_buffers(&mut self) {
         self.reals = vec![0.0; self.vrs.len()];
         self.ints = vec![0; self.vrs.len()];
+        self.run_start = self
+            .cols
+            .first()
+            .copied()
+            .filter(|&first| self.cols.iter().enumerate().all(|(k, &c)| c == first + k));
     }
 }
 
@@ -758,7 +767,9 @@ impl Master {
 /// One set call per type: the group's values gathered from their columns into its buffer.
 fn set_inputs(u: &Unit, g: &mut Typed, values: &[f64]) -> Result<(), RunnerError> {
     let r = &mut g.real;
-    if !r.vrs.is_empty() {
+    if let Some(start) = r.run_start {
+        u.set_reals(&r.vrs, &values[start..start + r.vrs.len()])?;
+    } else if !r.vrs.is_empty() {
         for (x, &c) in r.reals.iter_mut().zip(&r.cols) {
             *x = values[c];
         }
@@ -784,7 +795,9 @@ fn set_inputs(u: &Unit, g: &mut Typed, values: &[f64]) -> Result<(), RunnerError
 /// One get call per type into the group's buffer, scattered to the value columns.
 fn get_outputs(u: &Unit, g: &mut Typed, values: &mut [f64]) -> Result<(), RunnerError> {
     let r = &mut g.real;
-    if !r.vrs.is_empty() {
+    if let Some(start) = r.run_start {
+        u.get_reals(&r.vrs, &mut values[start..start + r.vrs.len()])?;
+    } else if !r.vrs.is_empty() {
         u.get_reals(&r.vrs, &mut r.reals)?;
         for (&c, &v) in r.cols.iter().zip(&r.reals) {
             values[c] = v;

@@ -25,7 +25,7 @@ use std::ptr;
 use super::state::{Fmi2Function, ModelState};
 use super::types::*;
 pub use crate::core::time_tolerance;
-use crate::core::{c_str, c_strs, in_slice, out_ref, out_slice};
+use crate::core::{c_str, c_strs, in_slice, out_ref, out_slice, RealValues};
 use crate::instance::{panic_text, Fail, Interface, Res};
 use crate::logger::{Logger, Status};
 use crate::model::{CoSimModel, ModelExchange};
@@ -199,7 +199,7 @@ pub unsafe fn setup_experiment<M: CoSimModel>(
     let tolerance = (tolerance_defined != fmi2False).then_some(tolerance);
     let stop_time = (stop_time_defined != fmi2False).then_some(stop_time);
     unsafe {
-        with_instance::<M>(c, Fmi2Function::SetupExperiment, |inst| {
+        with_instance::<M>(c, Fmi2Function::SetupExperiment, move |inst| {
             inst.setup_experiment(tolerance, start_time, stop_time)
         })
     }
@@ -211,7 +211,7 @@ pub unsafe fn setup_experiment<M: CoSimModel>(
 /// `c` may be anything.
 pub unsafe fn enter_initialization_mode<M: CoSimModel>(c: fmi2Component) -> fmi2Status {
     unsafe {
-        with_instance::<M>(c, Fmi2Function::EnterInitializationMode, |inst| {
+        with_instance::<M>(c, Fmi2Function::EnterInitializationMode, move |inst| {
             inst.enter_initialization_mode()
         })
     }
@@ -232,10 +232,10 @@ pub unsafe fn get_real<M: CoSimModel>(
     value: *mut fmi2Real,
 ) -> fmi2Status {
     unsafe {
-        with_instance_reading::<M>(c, Fmi2Function::GetReal, vr, nvr, |inst| {
+        with_instance_reading::<M>(c, Fmi2Function::GetReal, vr, nvr, move |inst| {
             let vrs = in_slice(vr, nvr, "vr[]")?;
             let out = out_slice(value, nvr, "value[]")?;
-            inst.get_values(vrs, out, VarType::Real, M::get_real_at, None)
+            inst.get_values(vrs, out, VarType::Real, RealValues, None)
         })
     }
 }
@@ -251,10 +251,16 @@ pub unsafe fn get_integer<M: CoSimModel>(
     value: *mut fmi2Integer,
 ) -> fmi2Status {
     unsafe {
-        with_instance_reading::<M>(c, Fmi2Function::GetInteger, vr, nvr, |inst| {
+        with_instance_reading::<M>(c, Fmi2Function::GetInteger, vr, nvr, move |inst| {
             let vrs = in_slice(vr, nvr, "vr[]")?;
             let out = out_slice(value, nvr, "value[]")?;
-            inst.get_values(vrs, out, VarType::Integer, |m, _, r| m.get_integer(r), None)
+            inst.get_values(
+                vrs,
+                out,
+                VarType::Integer,
+                |m: &M, _, r| m.get_integer(r),
+                None,
+            )
         })
     }
 }
@@ -270,14 +276,14 @@ pub unsafe fn get_boolean<M: CoSimModel>(
     value: *mut fmi2Boolean,
 ) -> fmi2Status {
     unsafe {
-        with_instance_reading::<M>(c, Fmi2Function::GetBoolean, vr, nvr, |inst| {
+        with_instance_reading::<M>(c, Fmi2Function::GetBoolean, vr, nvr, move |inst| {
             let vrs = in_slice(vr, nvr, "vr[]")?;
             let out = out_slice(value, nvr, "value[]")?;
             inst.get_values(
                 vrs,
                 out,
                 VarType::Boolean,
-                |m, _, r| m.get_boolean(r).map(c_bool),
+                |m: &M, _, r| m.get_boolean(r).map(c_bool),
                 None,
             )
         })
@@ -296,7 +302,7 @@ pub unsafe fn get_string<M: CoSimModel>(
     value: *mut fmi2String,
 ) -> fmi2Status {
     unsafe {
-        with_instance_reading::<M>(c, Fmi2Function::GetString, vr, nvr, |inst| {
+        with_instance_reading::<M>(c, Fmi2Function::GetString, vr, nvr, move |inst| {
             let vrs = in_slice(vr, nvr, "vr[]")?;
             let out = out_slice(value, nvr, "value[]")?;
             inst.get_strings(vrs, out)
@@ -315,10 +321,10 @@ pub unsafe fn set_real<M: CoSimModel>(
     value: *const fmi2Real,
 ) -> fmi2Status {
     unsafe {
-        with_instance::<M>(c, Fmi2Function::SetReal, |inst| {
+        with_instance::<M>(c, Fmi2Function::SetReal, move |inst| {
             let vrs = in_slice(vr, nvr, "vr[]")?;
             let vals = in_slice(value, nvr, "value[]")?;
-            inst.set_values(vrs, vals, VarType::Real, M::set_real_at)
+            inst.set_values(vrs, vals, VarType::Real, RealValues)
         })
     }
 }
@@ -334,10 +340,12 @@ pub unsafe fn set_integer<M: CoSimModel>(
     value: *const fmi2Integer,
 ) -> fmi2Status {
     unsafe {
-        with_instance::<M>(c, Fmi2Function::SetInteger, |inst| {
+        with_instance::<M>(c, Fmi2Function::SetInteger, move |inst| {
             let vrs = in_slice(vr, nvr, "vr[]")?;
             let vals = in_slice(value, nvr, "value[]")?;
-            inst.set_values(vrs, vals, VarType::Integer, |m, _, r, x| m.set_integer(r, x))
+            inst.set_values(vrs, vals, VarType::Integer, |m: &mut M, _, r, x| {
+                m.set_integer(r, x)
+            })
         })
     }
 }
@@ -353,10 +361,10 @@ pub unsafe fn set_boolean<M: CoSimModel>(
     value: *const fmi2Boolean,
 ) -> fmi2Status {
     unsafe {
-        with_instance::<M>(c, Fmi2Function::SetBoolean, |inst| {
+        with_instance::<M>(c, Fmi2Function::SetBoolean, move |inst| {
             let vrs = in_slice(vr, nvr, "vr[]")?;
             let vals = in_slice(value, nvr, "value[]")?;
-            inst.set_values(vrs, vals, VarType::Boolean, |m, _, r, b| {
+            inst.set_values(vrs, vals, VarType::Boolean, |m: &mut M, _, r, b| {
                 m.set_boolean(r, b != fmi2False)
             })
         })
@@ -374,10 +382,12 @@ pub unsafe fn set_string<M: CoSimModel>(
     value: *const fmi2String,
 ) -> fmi2Status {
     unsafe {
-        with_instance::<M>(c, Fmi2Function::SetString, |inst| {
+        with_instance::<M>(c, Fmi2Function::SetString, move |inst| {
             let vrs = in_slice(vr, nvr, "vr[]")?;
             let texts = c_strs(value, nvr, "value[]")?;
-            inst.set_values(vrs, &texts, VarType::String, |m, _, r, s| m.set_string(r, s))
+            inst.set_values(vrs, &texts, VarType::String, |m: &mut M, _, r, s| {
+                m.set_string(r, s)
+            })
         })
     }
 }
@@ -404,7 +414,7 @@ pub unsafe fn get_directional_derivative<M: CoSimModel>(
     dv_unknown: *mut fmi2Real,
 ) -> fmi2Status {
     unsafe {
-        with_instance::<M>(c, Fmi2Function::GetDirectionalDerivative, |inst| {
+        with_instance::<M>(c, Fmi2Function::GetDirectionalDerivative, move |inst| {
             if !M::INFO.capabilities.provides_directional_derivative {
                 return Err(
                     "this FMU provides no directional derivatives (providesDirectionalDerivative=\"false\")"
@@ -475,7 +485,7 @@ pub unsafe fn do_step<M: CoSimModel>(
     _no_set_fmu_state_prior_to_current_point: fmi2Boolean,
 ) -> fmi2Status {
     unsafe {
-        with_instance::<M>(c, Fmi2Function::DoStep, |inst| {
+        with_instance::<M>(c, Fmi2Function::DoStep, move |inst| {
             Ok(inst.do_step("fmi2DoStep", current_time, step, || {})?.0)
         })
     }
@@ -525,7 +535,7 @@ pub unsafe fn get_status<M: CoSimModel>(
     value: *mut fmi2Status,
 ) -> fmi2Status {
     unsafe {
-        with_instance::<M>(c, Fmi2Function::GetStatus, |inst| {
+        with_instance::<M>(c, Fmi2Function::GetStatus, move |inst| {
             check_kind(kind)?;
             out_ref(value, "value")?;
             not_available(inst, Fmi2Function::GetStatus, kind)
@@ -544,7 +554,7 @@ pub unsafe fn get_real_status<M: CoSimModel>(
     value: *mut fmi2Real,
 ) -> fmi2Status {
     unsafe {
-        with_instance::<M>(c, Fmi2Function::GetRealStatus, |inst| {
+        with_instance::<M>(c, Fmi2Function::GetRealStatus, move |inst| {
             check_kind(kind)?;
             let out = out_ref(value, "value")?;
             if kind == fmi2LastSuccessfulTime {
@@ -567,7 +577,7 @@ pub unsafe fn get_integer_status<M: CoSimModel>(
     value: *mut fmi2Integer,
 ) -> fmi2Status {
     unsafe {
-        with_instance::<M>(c, Fmi2Function::GetIntegerStatus, |inst| {
+        with_instance::<M>(c, Fmi2Function::GetIntegerStatus, move |inst| {
             check_kind(kind)?;
             out_ref(value, "value")?;
             not_available(inst, Fmi2Function::GetIntegerStatus, kind)
@@ -586,7 +596,7 @@ pub unsafe fn get_boolean_status<M: CoSimModel>(
     value: *mut fmi2Boolean,
 ) -> fmi2Status {
     unsafe {
-        with_instance::<M>(c, Fmi2Function::GetBooleanStatus, |inst| {
+        with_instance::<M>(c, Fmi2Function::GetBooleanStatus, move |inst| {
             check_kind(kind)?;
             let out = out_ref(value, "value")?;
             if kind == fmi2Terminated {
@@ -613,7 +623,7 @@ pub unsafe fn get_string_status<M: CoSimModel>(
     value: *mut fmi2String,
 ) -> fmi2Status {
     unsafe {
-        with_instance::<M>(c, Fmi2Function::GetStringStatus, |inst| {
+        with_instance::<M>(c, Fmi2Function::GetStringStatus, move |inst| {
             check_kind(kind)?;
             out_ref(value, "value")?;
             not_available(inst, Fmi2Function::GetStringStatus, kind)
@@ -653,7 +663,7 @@ pub unsafe fn model_exchange_unsupported<M: CoSimModel>(
 /// `c` may be anything.
 pub unsafe fn enter_event_mode<M: ModelExchange>(c: fmi2Component) -> fmi2Status {
     unsafe {
-        with_instance::<M>(c, Fmi2Function::EnterEventMode, |inst| {
+        with_instance::<M>(c, Fmi2Function::EnterEventMode, move |inst| {
             inst.enter_event_mode()
         })
     }
@@ -669,7 +679,7 @@ pub unsafe fn new_discrete_states<M: ModelExchange>(
     event_info: *mut fmi2EventInfo,
 ) -> fmi2Status {
     unsafe {
-        with_instance::<M>(c, Fmi2Function::NewDiscreteStates, |inst| {
+        with_instance::<M>(c, Fmi2Function::NewDiscreteStates, move |inst| {
             let out = out_ref(event_info, "fmi2eventInfo")?;
             *out = fmi2EventInfo {
                 terminateSimulation: c_bool(inst.core.terminate_requested),
@@ -692,7 +702,7 @@ pub unsafe fn get_derivatives<M: ModelExchange>(
     nx: usize,
 ) -> fmi2Status {
     unsafe {
-        with_instance::<M>(c, Fmi2Function::GetDerivatives, |inst| {
+        with_instance::<M>(c, Fmi2Function::GetDerivatives, move |inst| {
             inst.derivatives(derivatives, nx, "nx")
         })
     }
@@ -724,21 +734,25 @@ pub unsafe fn get_event_indicators<M: ModelExchange>(
 
 /// Run `f`, turning a panic into `fmi2Fatal` (last line of defence; the functions above already
 /// catch and log panics of model code).
+#[inline(always)]
 pub fn guard_status(f: impl FnOnce() -> fmi2Status) -> fmi2Status {
     catch_unwind(AssertUnwindSafe(f)).unwrap_or(fmi2Status::Fatal)
 }
 
 /// Run `f`, turning a panic into NULL.
+#[inline(always)]
 pub fn guard_ptr<T>(f: impl FnOnce() -> *mut T) -> *mut T {
     catch_unwind(AssertUnwindSafe(f)).unwrap_or(ptr::null_mut())
 }
 
 /// Run `f`, turning a panic into NULL.
+#[inline(always)]
 pub fn guard_const_ptr<T>(f: impl FnOnce() -> *const T) -> *const T {
     catch_unwind(AssertUnwindSafe(f)).unwrap_or(ptr::null())
 }
 
 /// Run `f`, swallowing a panic.
+#[inline(always)]
 pub fn guard_unit(f: impl FnOnce()) {
     let _ = catch_unwind(AssertUnwindSafe(f));
 }

@@ -19,7 +19,7 @@ use std::ptr;
 
 use super::state::{Fmi3Function, ModelState};
 use super::types::*;
-use crate::core::{c_str, c_strs, in_slice, out_ref, out_slice, write_opt};
+use crate::core::{c_str, c_strs, in_slice, out_ref, out_slice, write_opt, RealValues};
 use crate::instance::{panic_text, Fail, Interface};
 use crate::logger::{Logger, Status};
 use crate::model::{CoSimModel, ModelExchange};
@@ -286,7 +286,7 @@ pub unsafe fn enter_initialization_mode<M: CoSimModel>(
     let tolerance = (tolerance_defined != fmi3False).then_some(tolerance);
     let stop_time = (stop_time_defined != fmi3False).then_some(stop_time);
     unsafe {
-        with_instance::<M>(c, F::EnterInitializationMode, |inst| {
+        with_instance::<M>(c, F::EnterInitializationMode, move |inst| {
             inst.setup_experiment(tolerance, start_time, stop_time)?;
             inst.enter_initialization_mode()
         })
@@ -300,7 +300,7 @@ pub unsafe fn enter_initialization_mode<M: CoSimModel>(
 /// `c` may be anything.
 pub unsafe fn enter_event_mode<M: CoSimModel>(c: fmi3Instance) -> fmi3Status {
     unsafe {
-        with_instance::<M>(c, F::EnterEventMode, |inst| {
+        with_instance::<M>(c, F::EnterEventMode, move |inst| {
             if inst.core.interface == Interface::CoSimulation {
                 return Err(
                     "this FMU has no event mode in Co-Simulation (hasEventMode=\"false\")".into(),
@@ -328,11 +328,11 @@ pub unsafe fn get_float64<M: CoSimModel>(
     n_values: usize,
 ) -> fmi3Status {
     unsafe {
-        with_instance_reading::<M>(c, F::Get("fmi3GetFloat64"), vr, nvr, |inst| {
+        with_instance_reading::<M>(c, F::Get("fmi3GetFloat64"), vr, nvr, move |inst| {
             check_n_values(nvr, n_values)?;
             let vrs = in_slice(vr, nvr, "valueReferences[]")?;
             let out = out_slice(values, nvr, "values[]")?;
-            inst.get_values(vrs, out, VarType::Real, M::get_real_at, Some(|t| t))
+            inst.get_values(vrs, out, VarType::Real, RealValues, Some(|t| t))
         })
     }
 }
@@ -349,11 +349,17 @@ pub unsafe fn get_int32<M: CoSimModel>(
     n_values: usize,
 ) -> fmi3Status {
     unsafe {
-        with_instance_reading::<M>(c, F::Get("fmi3GetInt32"), vr, nvr, |inst| {
+        with_instance_reading::<M>(c, F::Get("fmi3GetInt32"), vr, nvr, move |inst| {
             check_n_values(nvr, n_values)?;
             let vrs = in_slice(vr, nvr, "valueReferences[]")?;
             let out = out_slice(values, nvr, "values[]")?;
-            inst.get_values(vrs, out, VarType::Integer, |m, _, r| m.get_integer(r), None)
+            inst.get_values(
+                vrs,
+                out,
+                VarType::Integer,
+                |m: &M, _, r| m.get_integer(r),
+                None,
+            )
         })
     }
 }
@@ -370,7 +376,7 @@ pub unsafe fn get_boolean<M: CoSimModel>(
     n_values: usize,
 ) -> fmi3Status {
     unsafe {
-        with_instance_reading::<M>(c, F::Get("fmi3GetBoolean"), vr, nvr, |inst| {
+        with_instance_reading::<M>(c, F::Get("fmi3GetBoolean"), vr, nvr, move |inst| {
             check_n_values(nvr, n_values)?;
             let vrs = in_slice(vr, nvr, "valueReferences[]")?;
             let out = out_slice(values, nvr, "values[]")?;
@@ -378,7 +384,7 @@ pub unsafe fn get_boolean<M: CoSimModel>(
                 vrs,
                 out,
                 VarType::Boolean,
-                |m, _, r| m.get_boolean(r).map(c_bool),
+                |m: &M, _, r| m.get_boolean(r).map(c_bool),
                 None,
             )
         })
@@ -398,7 +404,7 @@ pub unsafe fn get_string<M: CoSimModel>(
     n_values: usize,
 ) -> fmi3Status {
     unsafe {
-        with_instance_reading::<M>(c, F::Get("fmi3GetString"), vr, nvr, |inst| {
+        with_instance_reading::<M>(c, F::Get("fmi3GetString"), vr, nvr, move |inst| {
             check_n_values(nvr, n_values)?;
             let vrs = in_slice(vr, nvr, "valueReferences[]")?;
             let out = out_slice(values, nvr, "values[]")?;
@@ -419,11 +425,11 @@ pub unsafe fn set_float64<M: CoSimModel>(
     n_values: usize,
 ) -> fmi3Status {
     unsafe {
-        with_instance::<M>(c, F::Set("fmi3SetFloat64"), |inst| {
+        with_instance::<M>(c, F::Set("fmi3SetFloat64"), move |inst| {
             check_n_values(nvr, n_values)?;
             let vrs = in_slice(vr, nvr, "valueReferences[]")?;
             let vals = in_slice(values, nvr, "values[]")?;
-            inst.set_values(vrs, vals, VarType::Real, M::set_real_at)
+            inst.set_values(vrs, vals, VarType::Real, RealValues)
         })
     }
 }
@@ -440,11 +446,13 @@ pub unsafe fn set_int32<M: CoSimModel>(
     n_values: usize,
 ) -> fmi3Status {
     unsafe {
-        with_instance::<M>(c, F::Set("fmi3SetInt32"), |inst| {
+        with_instance::<M>(c, F::Set("fmi3SetInt32"), move |inst| {
             check_n_values(nvr, n_values)?;
             let vrs = in_slice(vr, nvr, "valueReferences[]")?;
             let vals = in_slice(values, nvr, "values[]")?;
-            inst.set_values(vrs, vals, VarType::Integer, |m, _, r, x| m.set_integer(r, x))
+            inst.set_values(vrs, vals, VarType::Integer, |m: &mut M, _, r, x| {
+                m.set_integer(r, x)
+            })
         })
     }
 }
@@ -461,11 +469,11 @@ pub unsafe fn set_boolean<M: CoSimModel>(
     n_values: usize,
 ) -> fmi3Status {
     unsafe {
-        with_instance::<M>(c, F::Set("fmi3SetBoolean"), |inst| {
+        with_instance::<M>(c, F::Set("fmi3SetBoolean"), move |inst| {
             check_n_values(nvr, n_values)?;
             let vrs = in_slice(vr, nvr, "valueReferences[]")?;
             let vals = in_slice(values, nvr, "values[]")?;
-            inst.set_values(vrs, vals, VarType::Boolean, |m, _, r, x| {
+            inst.set_values(vrs, vals, VarType::Boolean, |m: &mut M, _, r, x| {
                 m.set_boolean(r, x != fmi3False)
             })
         })
@@ -484,11 +492,13 @@ pub unsafe fn set_string<M: CoSimModel>(
     n_values: usize,
 ) -> fmi3Status {
     unsafe {
-        with_instance::<M>(c, F::Set("fmi3SetString"), |inst| {
+        with_instance::<M>(c, F::Set("fmi3SetString"), move |inst| {
             check_n_values(nvr, n_values)?;
             let vrs = in_slice(vr, nvr, "valueReferences[]")?;
             let texts = c_strs(values, nvr, "values[]")?;
-            inst.set_values(vrs, &texts, VarType::String, |m, _, r, s| m.set_string(r, s))
+            inst.set_values(vrs, &texts, VarType::String, |m: &mut M, _, r, s| {
+                m.set_string(r, s)
+            })
         })
     }
 }
@@ -507,7 +517,7 @@ pub unsafe fn unused_type<M: CoSimModel>(
     nvr: usize,
 ) -> fmi3Status {
     unsafe {
-        with_instance::<M>(c, f, |inst| {
+        with_instance::<M>(c, f, move |inst| {
             let vrs = in_slice(vr, nvr, "valueReferences[]")?;
             match vrs.first() {
                 None => Ok(Status::Ok),
@@ -589,7 +599,7 @@ pub unsafe fn get_directional_derivative<M: CoSimModel>(
     n_sensitivity: usize,
 ) -> fmi3Status {
     unsafe {
-        with_instance::<M>(c, F::GetDirectionalDerivative, |inst| {
+        with_instance::<M>(c, F::GetDirectionalDerivative, move |inst| {
             if n_seed != n_knowns || n_sensitivity != n_unknowns {
                 return Err(format!(
                     "nSeed = {n_seed} must equal nKnowns = {n_knowns} and nSensitivity = \
@@ -624,7 +634,7 @@ pub unsafe fn get_adjoint_derivative<M: CoSimModel>(
     n_sensitivity: usize,
 ) -> fmi3Status {
     unsafe {
-        with_instance::<M>(c, F::GetAdjointDerivative, |inst| {
+        with_instance::<M>(c, F::GetAdjointDerivative, move |inst| {
             if n_seed != n_unknowns || n_sensitivity != n_knowns {
                 return Err(format!(
                     "nSeed = {n_seed} must equal nUnknowns = {n_unknowns} and nSensitivity = \
@@ -670,7 +680,7 @@ pub unsafe fn update_discrete_states<M: CoSimModel>(
     next_event_time: *mut fmi3Float64,
 ) -> fmi3Status {
     unsafe {
-        with_instance::<M>(c, F::UpdateDiscreteStates, |inst| {
+        with_instance::<M>(c, F::UpdateDiscreteStates, move |inst| {
             write_opt(discrete_states_need_update, fmi3False);
             write_opt(terminate_simulation, c_bool(inst.core.terminate_requested));
             write_opt(nominals_changed, fmi3False);
@@ -697,7 +707,7 @@ pub unsafe fn get_continuous_state_derivatives<M: ModelExchange>(
     nx: usize,
 ) -> fmi3Status {
     unsafe {
-        with_instance::<M>(c, F::GetContinuousStateDerivatives, |inst| {
+        with_instance::<M>(c, F::GetContinuousStateDerivatives, move |inst| {
             inst.derivatives(dx, nx, "nContinuousStates")
         })
     }
@@ -748,7 +758,7 @@ pub unsafe fn get_number_of_continuous_states<M: ModelExchange>(
     n: *mut usize,
 ) -> fmi3Status {
     unsafe {
-        with_instance::<M>(c, F::GetNumberOfContinuousStates, |inst| {
+        with_instance::<M>(c, F::GetNumberOfContinuousStates, move |inst| {
             *out_ref(n, "nContinuousStates")? = inst.n_states;
             Ok(Status::Ok)
         })
@@ -766,7 +776,7 @@ pub unsafe fn get_number_of_continuous_states<M: ModelExchange>(
 /// `c` may be anything.
 pub unsafe fn enter_step_mode<M: CoSimModel>(c: fmi3Instance) -> fmi3Status {
     unsafe {
-        with_instance::<M>(c, F::EnterStepMode, |inst| {
+        with_instance::<M>(c, F::EnterStepMode, move |inst| {
             inst.core.state = ModelState::StepMode;
             Ok(Status::Ok)
         })
@@ -793,7 +803,7 @@ pub unsafe fn do_step<M: CoSimModel>(
     last_successful_time: *mut fmi3Float64,
 ) -> fmi3Status {
     unsafe {
-        with_instance::<M>(c, F::DoStep, |inst| {
+        with_instance::<M>(c, F::DoStep, move |inst| {
             let (status, report) = inst.do_step("fmi3DoStep", current_time, step, || {
                 write_opt(event_handling_needed, fmi3False);
                 write_opt(early_return, fmi3False);

@@ -67,11 +67,13 @@ macro_rules! export_fmi3 {
 
 /// Run `f`, turning a panic into `fmi3Fatal` (last line of defence; the functions of [`api`]
 /// already catch and log panics of model code).
+#[inline(always)]
 pub fn guard_status(f: impl FnOnce() -> types::fmi3Status) -> types::fmi3Status {
     std::panic::catch_unwind(std::panic::AssertUnwindSafe(f)).unwrap_or(types::fmi3Status::Fatal)
 }
 
 /// Run `f`, turning a panic into NULL.
+#[inline(always)]
 pub fn guard_const_ptr<T>(f: impl FnOnce() -> *const T) -> *const T {
     std::panic::catch_unwind(std::panic::AssertUnwindSafe(f)).unwrap_or(std::ptr::null())
 }
