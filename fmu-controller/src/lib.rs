@@ -716,7 +716,7 @@ impl ControllerUnit {
         Some(match slot {
             Slot::Input(i) => self.inputs[i],
             // Before the first computation (a fresh instance): the start value.
-            Slot::Output(i) => self.outputs.map_or(0.0, |o| o[i]),
+            Slot::Output(i) => self.outputs.as_ref().map_or(0.0, |o| o[i]),
             Slot::Real(f) => (f.get)(&self.settings),
             Slot::Vehicle(i) => self.settings.model[i],
             Slot::Estimate { theta, parameter } => match &self.controller {
@@ -1019,6 +1019,20 @@ fmi_glue::export_fmi3!(ControllerUnit);
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The glue reads and sets by table position: every Real row answers there as by its
+    /// value reference (finite, non-finite and out-of-range values alike).
+    #[test]
+    fn positional_access_is_access_by_reference() {
+        fmi_glue::fmi2::check_positional_access::<ControllerUnit>(&[
+            0.5,
+            -3.0,
+            1e-9,
+            f64::NAN,
+            f64::INFINITY,
+        ])
+        .unwrap();
+    }
 
     fn vr_of(name: &str) -> u32 {
         ROWS.iter()

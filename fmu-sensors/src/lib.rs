@@ -589,6 +589,20 @@ mod tests {
     use super::*;
     use model::sensors::E4_NOISE;
 
+    /// The glue reads and sets by table position: every Real row answers there as by its
+    /// value reference (finite, non-finite and out-of-range values alike).
+    #[test]
+    fn positional_access_is_access_by_reference() {
+        fmi_glue::fmi2::check_positional_access::<SensorUnit>(&[
+            0.5,
+            -3.0,
+            1e-9,
+            f64::NAN,
+            f64::INFINITY,
+        ])
+        .unwrap();
+    }
+
     #[test]
     fn table_is_valid_and_names_follow_the_scheme() {
         fmi_glue::variables::validate_variables(&VARIABLES).unwrap();

@@ -757,6 +757,57 @@ pub fn guard_unit(f: impl FnOnce()) {
     let _ = catch_unwind(AssertUnwindSafe(f));
 }
 
+/// Check that the positional Real accessors agree with the by-reference ones for every Real
+/// variable of a fresh model: [`CoSimModel::get_real_at`] at the variable's table position,
+/// and at a wrong one (which must fall back to the reference), reads what `get_real` reads
+/// (bit for bit, or the same error), and [`CoSimModel::set_real_at`] has the result and the
+/// effect (every Real read back) of `set_real`, for each of `values`. For the model crates'
+/// tests.
+pub fn check_positional_access<M: CoSimModel>(values: &[f64]) -> Result<(), Vec<String>> {
+    let reals: Vec<(usize, u32)> = M::VARIABLES
+        .iter()
+        .enumerate()
+        .filter(|(_, v)| v.var_type() == VarType::Real)
+        .map(|(at, v)| (at, v.value_reference))
+        .collect();
+    let read_all = |m: &M| -> Vec<Result<u64, String>> {
+        reals
+            .iter()
+            .map(|&(_, vr)| m.get_real(vr).map(f64::to_bits))
+            .collect()
+    };
+    let n = M::VARIABLES.len();
+    let fresh = M::new();
+    let mut errors = Vec::new();
+    for &(at, vr) in &reals {
+        let by_reference = fresh.get_real(vr).map(f64::to_bits);
+        for position in [at, (at + 1) % n] {
+            let by_position = fresh.get_real_at(position, vr).map(f64::to_bits);
+            if by_position != by_reference {
+                errors.push(format!(
+                    "get_real_at({position}, {vr}) = {by_position:?}, get_real({vr}) = {by_reference:?}"
+                ));
+            }
+        }
+        for &x in values {
+            let (mut by_reference, mut by_position) = (M::new(), M::new());
+            let expected = by_reference.set_real(vr, x);
+            let got = by_position.set_real_at(at, vr, x);
+            if got != expected || read_all(&by_position) != read_all(&by_reference) {
+                errors.push(format!(
+                    "set_real_at({at}, {vr}, {x}) = {got:?} differs from set_real = {expected:?} \
+                     (or in its effect)"
+                ));
+            }
+        }
+    }
+    if errors.is_empty() {
+        Ok(())
+    } else {
+        Err(errors)
+    }
+}
+
 /// Compare the model's start values (`M::new()`, read through `get_*`) with the table's `start`
 /// for every variable whose XML has a start value. For the model crates' tests.
 pub fn check_start_values<M: CoSimModel>() -> Result<(), Vec<String>> {
