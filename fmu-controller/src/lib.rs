@@ -711,11 +711,12 @@ impl ControllerUnit {
     }
 
     /// The value of a Real slot.
+    #[inline(always)]
     fn read_real(&self, slot: Slot) -> Option<f64> {
         Some(match slot {
             Slot::Input(i) => self.inputs[i],
             // Before the first computation (a fresh instance): the start value.
-            Slot::Output(i) => self.outputs.map_or(0.0, |o| o[i]),
+            Slot::Output(i) => self.outputs.as_ref().map_or(0.0, |o| o[i]),
             Slot::Real(f) => (f.get)(&self.settings),
             Slot::Vehicle(i) => self.settings.model[i],
             Slot::Estimate { theta, parameter } => match &self.controller {
@@ -730,6 +731,7 @@ impl ControllerUnit {
     }
 
     /// Stores a Real value in a settable slot (finite values only).
+    #[inline(always)]
     fn write_real(&mut self, slot: Slot, r: u32, v: f64) -> Result<(), String> {
         if !v.is_finite() {
             return Err(format!(
@@ -847,6 +849,19 @@ impl CoSimModel for ControllerUnit {
 
     fn set_real(&mut self, r: u32, v: f64) -> Result<(), String> {
         let row = row(r).ok_or_else(|| no_such_variable(r))?;
+        self.write_real(row.slot, r, v)
+    }
+
+    #[inline(always)]
+    fn get_real_at(&self, position: usize, r: u32) -> Result<f64, String> {
+        row_at(position, r)
+            .and_then(|row| self.read_real(row.slot))
+            .ok_or_else(|| no_such_variable(r))
+    }
+
+    #[inline(always)]
+    fn set_real_at(&mut self, position: usize, r: u32, v: f64) -> Result<(), String> {
+        let row = row_at(position, r).ok_or_else(|| no_such_variable(r))?;
         self.write_real(row.slot, r, v)
     }
 
@@ -1004,6 +1019,20 @@ fmi_glue::export_fmi3!(ControllerUnit);
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The glue reads and sets by table position: every Real row answers there as by its
+    /// value reference (finite, non-finite and out-of-range values alike).
+    #[test]
+    fn positional_access_is_access_by_reference() {
+        fmi_glue::fmi2::check_positional_access::<ControllerUnit>(&[
+            0.5,
+            -3.0,
+            1e-9,
+            f64::NAN,
+            f64::INFINITY,
+        ])
+        .unwrap();
+    }
 
     fn vr_of(name: &str) -> u32 {
         ROWS.iter()
