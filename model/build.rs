@@ -471,6 +471,7 @@ fn main() {
         functions,
         constants,
         stats_name: Some("STATS".into()),
+        elementary: Some(physics::ELEMENTARY_FUNCTIONS.into()),
     };
     let (text, _) = emit(&module).unwrap_or_else(|e| panic!("codegen: {e}"));
 

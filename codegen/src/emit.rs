@@ -7,7 +7,8 @@
 //!    only is moved into a separate `<name>_precompute(params) -> [f64; K]` function, and the
 //!    `K` values the run-time part needs are read back from that array (`pc`);
 //! 3. the remaining nodes are emitted in arena (topological) order, one `let` per node, with
-//!    `sin`/`cos` of the same argument fused into one `sin_cos()` call.
+//!    `sin`/`cos` of the same argument fused into one `sin_cos()` call (the `f64` methods, or
+//!    the free functions of [`Module::elementary`]).
 
 use std::collections::{HashMap, HashSet};
 use std::fmt::Write as _;
@@ -158,6 +159,10 @@ pub struct Module {
     pub functions: Vec<Function>,
     pub constants: Vec<Constant>,
     pub stats_name: Option<String>,
+    /// The path of a module whose free functions `sin_cos`, `sin`, `cos` and `tan` (of one
+    /// `f64`) the emitted code calls (`crate::trig::sin_cos(x)`), so that its user chooses the
+    /// implementation in one place; `None`: the methods of `f64` (`x.sin_cos()`).
+    pub elementary: Option<String>,
 }
 
 /// One generated function.
@@ -279,7 +284,7 @@ pub fn emit(module: &Module) -> Result<(String, Vec<(String, Stats)>), EmitError
     let mut rendered = Vec::new();
     let mut stats = Vec::new();
     for f in &module.functions {
-        let (pre, main, st) = lower(f)?;
+        let (pre, main, st) = lower(f, module.elementary.as_deref())?;
         let mut ctx = Context::new();
         ctx.insert("precompute", &pre);
         ctx.insert("function", &main);
@@ -643,8 +648,14 @@ fn body_lines(
     names: &mut Names,
     leaf: &dyn Fn(NodeId) -> Option<String>,
     leaf_hint: &dyn Fn(NodeId) -> Option<String>,
+    elementary: Option<&str>,
     lines: &mut Vec<String>,
 ) -> usize {
+    // `x.sin()` or `path::sin(x)`.
+    let call = |f: &str, arg: &str| match elementary {
+        Some(path) => format!("{path}::{f}({arg})"),
+        None => format!("{arg}.{f}()"),
+    };
     let mut preferred: HashMap<NodeId, String> = graph.inner.borrow().names.clone();
     preferred.extend(term_names(graph, nodes, &preferred, leaf));
     // sin and cos of the same argument, to fuse into one sin_cos call.
@@ -699,10 +710,7 @@ fn body_lines(
             let cn = names.fresh(Some(
                 &preferred.get(&c).cloned().unwrap_or(format!("cos_{arg}")),
             ));
-            lines.push(let_line(
-                &format!("({sn}, {cn})"),
-                &format!("{arg}.sin_cos()"),
-            ));
+            lines.push(let_line(&format!("({sn}, {cn})"), &call("sin_cos", &arg)));
             names.of.insert(s, sn);
             names.of.insert(c, cn);
             ops += 1;
@@ -715,9 +723,9 @@ fn body_lines(
             Mul(a, b) => format!("{} * {}", r(a), r(b)),
             Div(a, b) => format!("{} / {}", r(a), r(b)),
             Neg(a) => format!("-{}", r(a)),
-            Sin(a) => format!("{}.sin()", r(a)),
-            Cos(a) => format!("{}.cos()", r(a)),
-            Tan(a) => format!("{}.tan()", r(a)),
+            Sin(a) => call("sin", &r(a)),
+            Cos(a) => call("cos", &r(a)),
+            Tan(a) => call("tan", &r(a)),
             Abs(a) => format!("{}.abs()", r(a)),
             Sign(a) => format!("sign({})", r(a)),
             Sqrt(a) => format!("{}.sqrt()", r(a)),
@@ -849,7 +857,10 @@ fn normalise_path(path: &str) -> String {
     parts.join("/")
 }
 
-fn lower(f: &Function) -> Result<(Option<PrecomputeView>, FnView, Stats), EmitError> {
+fn lower(
+    f: &Function,
+    elementary: Option<&str>,
+) -> Result<(Option<PrecomputeView>, FnView, Stats), EmitError> {
     let graph = match f.outputs.iter().flat_map(|o| o.entries.iter()).next() {
         Some(s) => s.graph().clone(),
         None => return Err(EmitError(format!("function `{}` has no outputs", f.name))),
@@ -931,8 +942,15 @@ fn lower(f: &Function) -> Result<(Option<PrecomputeView>, FnView, Stats), EmitEr
         let mut names = Names::new('p', &["params", "sign"]);
         let mut lines = Vec::new();
         let leaf = |n: NodeId| var_slot.get(&n).cloned();
-        stats.precompute_ops =
-            body_lines(&graph, &pre_nodes, &mut names, &leaf, &|_| None, &mut lines);
+        stats.precompute_ops = body_lines(
+            &graph,
+            &pre_nodes,
+            &mut names,
+            &leaf,
+            &|_| None,
+            elementary,
+            &mut lines,
+        );
         let values: Vec<String> = boundary.iter().map(|n| names.of[n].clone()).collect();
         pre_names = boundary
             .iter()
@@ -991,7 +1009,15 @@ fn lower(f: &Function) -> Result<(Option<PrecomputeView>, FnView, Stats), EmitEr
         None
     };
     let hint = |n: NodeId| pre_names.get(&n).cloned();
-    stats.runtime_ops = body_lines(&graph, &main_nodes, &mut names, &leaf, &hint, &mut lines);
+    stats.runtime_ops = body_lines(
+        &graph,
+        &main_nodes,
+        &mut names,
+        &leaf,
+        &hint,
+        elementary,
+        &mut lines,
+    );
     for out in &f.outputs {
         for (i, e) in out.entries.iter().enumerate() {
             let value = match graph.const_value(e.id) {

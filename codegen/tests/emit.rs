@@ -125,6 +125,7 @@ fn emitted_text_is_rustfmt_formatted_within_100_columns() {
             },
         ],
         stats_name: Some("STATS".into()),
+        elementary: None,
     };
     let (text, _) = emit(&module).unwrap();
     // The continued string literal still means the same text.
@@ -252,4 +253,86 @@ fn unknown_variable_is_an_error_not_a_panic() {
     };
     let err = emit_module("", &[f]).expect_err("y is in no argument");
     assert!(err.to_string().contains("`y`"), "{err}");
+}
+
+/// With `Module::elementary` set, every sine, cosine and tangent is a call of that module's
+/// functions (none is left to the `f64` methods), and the code computes the same bits as the
+/// methods when the module forwards to them.
+#[test]
+fn elementary_functions_are_called_through_the_given_module() {
+    let g = Graph::new();
+    let m = small_model(&g);
+    let module = |elementary: Option<&str>| Module {
+        header: "test".into(),
+        functions: small_functions(&m),
+        elementary: elementary.map(Into::into),
+        ..Module::default()
+    };
+    let (methods, _) = emit(&module(None)).unwrap();
+    let (routed, _) = emit(&module(Some("crate::elementary"))).unwrap();
+    assert!(methods.contains("angle.sin_cos()") && methods.contains("angle.tan()"));
+    for call in [".sin_cos()", ".sin()", ".cos()", ".tan()"] {
+        assert!(
+            !routed.contains(call),
+            "`{call}` left to the f64 method:\n{routed}"
+        );
+    }
+    assert!(routed.contains("crate::elementary::sin_cos(angle)"));
+    assert!(routed.contains("crate::elementary::tan(angle)"));
+    // Only the calls differ.
+    let normalised = routed
+        .replace("crate::elementary::sin_cos(angle)", "angle.sin_cos()")
+        .replace("crate::elementary::tan(angle)", "angle.tan()");
+    assert_eq!(normalised, methods);
+
+    // Compiled: the provider counts its calls and forwards to the methods.
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("codegen_elementary_test");
+    std::fs::create_dir_all(&dir).unwrap();
+    let provider = "mod elementary {\n    use std::sync::atomic::{AtomicUsize, Ordering};\n    \
+        pub static CALLS: AtomicUsize = AtomicUsize::new(0);\n    \
+        pub fn sin_cos(x: f64) -> (f64, f64) { CALLS.fetch_add(1, Ordering::Relaxed); x.sin_cos() }\n    \
+        pub fn sin(x: f64) -> f64 { CALLS.fetch_add(1, Ordering::Relaxed); x.sin() }\n    \
+        pub fn cos(x: f64) -> f64 { CALLS.fetch_add(1, Ordering::Relaxed); x.cos() }\n    \
+        pub fn tan(x: f64) -> f64 { CALLS.fetch_add(1, Ordering::Relaxed); x.tan() }\n}\n";
+    let main = "fn main() {\n    let pc = small_rhs_precompute(&[1.2, 0.1, 0.5]);\n    \
+        let (mut dx, mut jac) = ([0.0; 2], [0.0; 4]);\n    \
+        small_rhs(&[0.3, -0.7], &pc, &mut dx, &mut jac);\n    \
+        for v in dx.iter().chain(jac.iter()) { println!(\"{}\", v.to_bits()); }\n    \
+        println!(\"calls {}\", elementary::CALLS.load(std::sync::atomic::Ordering::Relaxed));\n}\n";
+    let run = |name: &str, text: &str| -> String {
+        let src = dir.join(format!("{name}.rs"));
+        std::fs::write(
+            &src,
+            format!("#![allow(unused, clippy::all)]\n{provider}{text}\n{main}"),
+        )
+        .unwrap();
+        let exe = dir.join(name);
+        let rustc = std::env::var("RUSTC").unwrap_or_else(|_| "rustc".into());
+        let out = Command::new(rustc)
+            .args(["--edition", "2021", "-O", "-o"])
+            .arg(&exe)
+            .arg(&src)
+            .output()
+            .expect("run rustc");
+        assert!(
+            out.status.success(),
+            "{name} does not compile:\n{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        String::from_utf8(Command::new(&exe).output().unwrap().stdout).unwrap()
+    };
+    let by_methods = run("methods", &methods);
+    let by_module = run("routed", &routed);
+    let values = |s: &str| {
+        s.lines()
+            .filter(|l| !l.starts_with("calls"))
+            .map(String::from)
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(values(&by_methods), values(&by_module));
+    assert!(by_methods.contains("calls 0"), "{by_methods}");
+    assert!(
+        by_module.contains("calls 2"),
+        "one sin_cos and one tan: {by_module}"
+    );
 }

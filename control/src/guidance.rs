@@ -49,6 +49,7 @@
 
 use std::fmt;
 
+use model::trig;
 use serde::Deserialize;
 
 pub use crate::trajectory::wrap_to_pi;
@@ -371,9 +372,9 @@ impl Guidance {
     fn corrections(&self, reference: &Reference, e: &PathErrors) -> (f64, f64, f64) {
         let p = &self.params;
         let k = p.integral_gain;
-        let c_psi = -((e.cross_track + k * self.integral[0]) / p.lookahead_horizontal).atan();
+        let c_psi = -trig::atan((e.cross_track + k * self.integral[0]) / p.lookahead_horizontal);
         let theta_raw = reference.theta_path
-            + ((e.vertical + k * self.integral[1]) / p.lookahead_vertical).atan();
+            + trig::atan((e.vertical + k * self.integral[1]) / p.lookahead_vertical);
         let theta_target = theta_raw.clamp(-p.max_pitch, p.max_pitch);
         (c_psi, theta_target - reference.theta_path, theta_raw)
     }

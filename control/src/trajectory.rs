@@ -83,6 +83,7 @@ use std::fmt;
 use std::path::Path as FsPath;
 use std::str::FromStr;
 
+use model::trig;
 use nalgebra::Vector3;
 
 /// Largest accepted waypoint file / string, in bytes.
@@ -877,7 +878,7 @@ fn geometry(e: &[Vector3<f64>; 4]) -> Geometry {
 
 /// `(ψ_raw, θ, ψ_s, θ_s, ψ_ss, θ_ss)` from the tangent and its arc-length derivatives.
 fn angles(geo: &Geometry) -> [f64; 6] {
-    angles_with(geo, |t| t.y.atan2(t.x), |a, b| -a.atan2(b))
+    angles_with(geo, |t| trig::atan2(t.y, t.x), |a, b| -trig::atan2(a, b))
 }
 
 /// [`angles`] with the course `psi(t)` and the pitch `theta(t_z, hypot(t_x, t_y))` computed
@@ -1048,7 +1049,7 @@ impl Path {
             let st = stations[j];
             let knot = spline.knots[st.segment];
             let next_sigma = stations.get(j + 1).map_or(st.sigma, |n| n.sigma);
-            let (sin, cos) = st.psi.sin_cos();
+            let (sin, cos) = trig::sin_cos(st.psi);
             stations[j].course = [cos, sin];
             stations[j].dsigma_ds = [
                 1.0 / spline.speed(st.segment, st.sigma - knot),
@@ -1220,17 +1221,17 @@ impl Path {
                 let along = cos_st * t.x + sin_st * t.y;
                 let across = cos_st * t.y - sin_st * t.x;
                 let delta = if along > 0.0 {
-                    (across / along).atan()
+                    trig::atan(across / along)
                 } else {
-                    across.atan2(along)
+                    trig::atan2(across, along)
                 };
                 station.psi + delta
             },
             |a, b| {
                 if b > 0.0 {
-                    -(a / b).atan()
+                    -trig::atan(a / b)
                 } else {
-                    -a.atan2(b)
+                    -trig::atan2(a, b)
                 }
             },
         );
@@ -1459,8 +1460,8 @@ pub struct PathErrors {
 
 /// The path-frame axes `[t, n_h, b]` (NED unit vectors) for course ψ and pitch θ \[rad\].
 pub fn path_frame(psi: f64, theta: f64) -> [[f64; 3]; 3] {
-    let (sp, cp) = psi.sin_cos();
-    let (st, ct) = theta.sin_cos();
+    let (sp, cp) = trig::sin_cos(psi);
+    let (st, ct) = trig::sin_cos(theta);
     [
         [cp * ct, sp * ct, -st],
         [-sp, cp, 0.0],

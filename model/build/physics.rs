@@ -8,6 +8,11 @@ use std::collections::HashMap;
 
 use codegen::{Graph, Sym, SymMatrix, VarKind};
 
+/// The module whose `sin_cos`, `sin`, `cos` and `tan` the generated code calls
+/// (`codegen::Module::elementary`): the crate's one choice of trigonometry, shared with the
+/// hand-written plant and controller code.
+pub const ELEMENTARY_FUNCTIONS: &str = "crate::trig";
+
 /// All symbols of the vehicle model.
 pub struct Vehicle {
     pub graph: Graph,

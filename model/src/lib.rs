@@ -41,6 +41,7 @@ pub mod physics;
 #[doc(hidden)]
 pub mod reference;
 pub mod sensors;
+pub mod trig;
 pub mod vehicle;
 
 /// The shipped default mission (`presets/waypoints.txt`: one waypoint per line, `#` comments),

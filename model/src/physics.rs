@@ -8,6 +8,7 @@
 use std::fmt;
 
 use crate::generated as gen;
+use crate::trig;
 use crate::vehicle::{ParamError, VehicleParams};
 
 /// Names of the 12 states, in vector order (also the plant FMU's output names).
@@ -873,9 +874,9 @@ impl Vehicle {
 /// The rotation `R(Θ)` from body to NED (ZYX Euler angles, Fossen 2011 eq. 2.18), row-major:
 /// `v_ned = R v_body`.
 pub fn rotation(phi: f64, theta: f64, psi: f64) -> [[f64; 3]; 3] {
-    let (sf, cf) = phi.sin_cos();
-    let (st, ct) = theta.sin_cos();
-    let (sp, cp) = psi.sin_cos();
+    let (sf, cf) = trig::sin_cos(phi);
+    let (st, ct) = trig::sin_cos(theta);
+    let (sp, cp) = trig::sin_cos(psi);
     [
         [cp * ct, -sp * cf + cp * st * sf, sp * sf + cp * cf * st],
         [sp * ct, cp * cf + sf * st * sp, -cp * sf + st * sp * cf],
@@ -885,12 +886,12 @@ pub fn rotation(phi: f64, theta: f64, psi: f64) -> [[f64; 3]; 3] {
 
 /// Kinematics `η' = J(η) ν` (position rates in NED, Euler-angle rates).
 /// `[sin φ, cos φ, sin θ, cos θ, sin ψ, cos ψ]` of a pose, computed as the generated code does
-/// (`sin_cos`), for the functions that take them instead of the angles.
+/// ([`trig::sin_cos`]), for the functions that take them instead of the angles.
 #[inline]
 pub fn euler_trig(eta: &[f64; 6]) -> [f64; 6] {
-    let (sf, cf) = eta[3].sin_cos();
-    let (st, ct) = eta[4].sin_cos();
-    let (sp, cp) = eta[5].sin_cos();
+    let (sf, cf) = trig::sin_cos(eta[3]);
+    let (st, ct) = trig::sin_cos(eta[4]);
+    let (sp, cp) = trig::sin_cos(eta[5]);
     [sf, cf, st, ct, sp, cp]
 }
 

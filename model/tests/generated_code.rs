@@ -154,6 +154,7 @@ fn vehicle_piece() -> String {
                  generator emits it. Do not edit; rerun the test with BLESS=1."
             .into(),
         functions,
+        elementary: Some(physics::ELEMENTARY_FUNCTIONS.into()),
         ..Module::default()
     };
     emit(&module).expect("emits").0
