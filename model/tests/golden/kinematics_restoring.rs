@@ -30,11 +30,11 @@ pub fn kinematics(eta: &[f64; 6], nu: &[f64; 6], eta_dot: &mut [f64; 6]) {
     let p = nu[3];
     let q = nu[4];
     let r = nu[5];
-    let (sin_theta, cos_theta) = theta.sin_cos();
+    let (sin_theta, cos_theta) = crate::trig::sin_cos(theta);
     let inv_cos_theta = 1.0 / cos_theta;
-    let (sin_phi, cos_phi) = phi.sin_cos();
+    let (sin_phi, cos_phi) = crate::trig::sin_cos(phi);
     let tan_theta = inv_cos_theta * sin_theta;
-    let (sin_psi, cos_psi) = psi.sin_cos();
+    let (sin_psi, cos_psi) = crate::trig::sin_cos(psi);
     let x_dot_t1 = cos_theta * cos_psi;
     let x_dot_t2 = cos_phi * sin_psi;
     let x_dot_t3 = sin_theta * cos_psi;
@@ -83,12 +83,12 @@ pub fn kinematics(eta: &[f64; 6], nu: &[f64; 6], eta_dot: &mut [f64; 6]) {
     let psi_dot_t3 = q * psi_dot_t1;
     let psi_dot_t4 = r * psi_dot_t2;
     let psi_dot = psi_dot_t3 + psi_dot_t4;
-    eta_dot[0] = x_dot; // eta_dot[0], model/build/physics.rs:390
-    eta_dot[1] = y_dot; // eta_dot[1], model/build/physics.rs:390
-    eta_dot[2] = z_dot; // eta_dot[2], model/build/physics.rs:390
-    eta_dot[3] = phi_dot; // eta_dot[3], model/build/physics.rs:390
-    eta_dot[4] = theta_dot; // eta_dot[4], model/build/physics.rs:390
-    eta_dot[5] = psi_dot; // eta_dot[5], model/build/physics.rs:390
+    eta_dot[0] = x_dot; // eta_dot[0], model/build/physics.rs:395
+    eta_dot[1] = y_dot; // eta_dot[1], model/build/physics.rs:395
+    eta_dot[2] = z_dot; // eta_dot[2], model/build/physics.rs:395
+    eta_dot[3] = phi_dot; // eta_dot[3], model/build/physics.rs:395
+    eta_dot[4] = theta_dot; // eta_dot[4], model/build/physics.rs:395
+    eta_dot[5] = psi_dot; // eta_dot[5], model/build/physics.rs:395
 }
 
 /// Number of parameter-only values `restoring` takes from its precompute step.
@@ -146,8 +146,8 @@ pub fn restoring(
 ) {
     let phi = eta[3];
     let theta = eta[4];
-    let (sin_theta, cos_theta) = theta.sin_cos();
-    let (sin_phi, cos_phi) = phi.sin_cos();
+    let (sin_theta, cos_theta) = crate::trig::sin_cos(theta);
+    let (sin_phi, cos_phi) = crate::trig::sin_cos(phi);
     let t1 = sin_theta * sin_phi;
     let t2 = cos_theta * sin_phi;
     let t3 = cos_theta * cos_phi;
@@ -192,22 +192,22 @@ pub fn restoring(
     let d_g_n_dtheta_t1 = t1 * restoring_arm_x;
     let d_g_n_dtheta_t2 = cos_theta * p9;
     let d_g_n_dtheta = d_g_n_dtheta_t1 + d_g_n_dtheta_t2;
-    g[0] = g_x; // g[0], model/build/physics.rs:308
-    g[1] = g_y; // g[1], model/build/physics.rs:308
-    g[2] = g_z; // g[2], model/build/physics.rs:308
-    g[3] = g_k; // g[3], model/build/physics.rs:308
-    g[4] = g_m; // g[4], model/build/physics.rs:308
-    g[5] = g_n; // g[5], model/build/physics.rs:308
-    dg[0] = 0.0; // dg[0][0] = ∂g_x/∂phi, model/build/physics.rs:308
-    dg[1] = d_g_x_dtheta; // dg[0][1] = ∂g_x/∂theta, model/build/physics.rs:308
-    dg[2] = g_z; // dg[1][0] = ∂g_y/∂phi, model/build/physics.rs:308
-    dg[3] = d_g_y_dtheta; // dg[1][1] = ∂g_y/∂theta, model/build/physics.rs:308
-    dg[4] = d_g_z_dphi; // dg[2][0] = ∂g_z/∂phi, model/build/physics.rs:308
-    dg[5] = d_g_z_dtheta; // dg[2][1] = ∂g_z/∂theta, model/build/physics.rs:308
-    dg[6] = d_g_k_dphi; // dg[3][0] = ∂g_k/∂phi, model/build/physics.rs:308
-    dg[7] = d_g_k_dtheta; // dg[3][1] = ∂g_k/∂theta, model/build/physics.rs:308
-    dg[8] = d_g_m_dphi; // dg[4][0] = ∂g_m/∂phi, model/build/physics.rs:308
-    dg[9] = d_g_m_dtheta; // dg[4][1] = ∂g_m/∂theta, model/build/physics.rs:308
-    dg[10] = d_g_n_dphi; // dg[5][0] = ∂g_n/∂phi, model/build/physics.rs:308
-    dg[11] = d_g_n_dtheta; // dg[5][1] = ∂g_n/∂theta, model/build/physics.rs:308
+    g[0] = g_x; // g[0], model/build/physics.rs:313
+    g[1] = g_y; // g[1], model/build/physics.rs:313
+    g[2] = g_z; // g[2], model/build/physics.rs:313
+    g[3] = g_k; // g[3], model/build/physics.rs:313
+    g[4] = g_m; // g[4], model/build/physics.rs:313
+    g[5] = g_n; // g[5], model/build/physics.rs:313
+    dg[0] = 0.0; // dg[0][0] = ∂g_x/∂phi, model/build/physics.rs:313
+    dg[1] = d_g_x_dtheta; // dg[0][1] = ∂g_x/∂theta, model/build/physics.rs:313
+    dg[2] = g_z; // dg[1][0] = ∂g_y/∂phi, model/build/physics.rs:313
+    dg[3] = d_g_y_dtheta; // dg[1][1] = ∂g_y/∂theta, model/build/physics.rs:313
+    dg[4] = d_g_z_dphi; // dg[2][0] = ∂g_z/∂phi, model/build/physics.rs:313
+    dg[5] = d_g_z_dtheta; // dg[2][1] = ∂g_z/∂theta, model/build/physics.rs:313
+    dg[6] = d_g_k_dphi; // dg[3][0] = ∂g_k/∂phi, model/build/physics.rs:313
+    dg[7] = d_g_k_dtheta; // dg[3][1] = ∂g_k/∂theta, model/build/physics.rs:313
+    dg[8] = d_g_m_dphi; // dg[4][0] = ∂g_m/∂phi, model/build/physics.rs:313
+    dg[9] = d_g_m_dtheta; // dg[4][1] = ∂g_m/∂theta, model/build/physics.rs:313
+    dg[10] = d_g_n_dphi; // dg[5][0] = ∂g_n/∂phi, model/build/physics.rs:313
+    dg[11] = d_g_n_dtheta; // dg[5][1] = ∂g_n/∂theta, model/build/physics.rs:313
 }
