@@ -415,7 +415,7 @@ pub fn check_pose_velocity(eta: &[f64; 6], nu: &[f64; 6]) -> Result<(), PhysicsE
 #[inline]
 fn check_pitch(theta: f64) -> Result<(), PhysicsError> {
     // |θ| < 1.5 rad is far from the singularity: skip the cosine on the hot path.
-    if theta.abs() >= 1.5 && theta.cos().abs() < PITCH_SINGULARITY_COS {
+    if theta.abs() >= 1.5 && trig::cos(theta).abs() < PITCH_SINGULARITY_COS {
         Err(PhysicsError::PitchSingularity { theta })
     } else {
         Ok(())
@@ -797,7 +797,7 @@ impl Vehicle {
         // A step that carries θ across ±90° (cos θ changes sign) went through the singularity,
         // where the Euler rates are unbounded: its result is meaningless even when finite.
         let (t0, t1) = (x[index::THETA], x_next[index::THETA]);
-        if t0.abs().max(t1.abs()) >= 1.0 && (t0.cos() < 0.0) != (t1.cos() < 0.0) {
+        if t0.abs().max(t1.abs()) >= 1.0 && (trig::cos(t0) < 0.0) != (trig::cos(t1) < 0.0) {
             return Err(PhysicsError::PitchSingularity {
                 theta: std::f64::consts::FRAC_PI_2.copysign(t0),
             });

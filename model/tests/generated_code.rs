@@ -181,11 +181,24 @@ fn vehicle_piece_matches_golden_file() {
 /// choice, shared with the hand-written plant and controller code), never from `f64`'s methods.
 #[test]
 fn generated_code_calls_the_crates_trig_only() {
-    for method in [".sin_cos()", ".sin()", ".cos()", ".tan()", ".atan(", ".atan2("] {
-        assert!(!GENERATED.contains(method), "generated code calls `{method}`");
+    for method in [
+        ".sin_cos()",
+        ".sin()",
+        ".cos()",
+        ".tan()",
+        ".atan(",
+        ".atan2(",
+    ] {
+        assert!(
+            !GENERATED.contains(method),
+            "generated code calls `{method}`"
+        );
     }
     let calls = GENERATED
         .matches(&format!("{}::sin_cos(", physics::ELEMENTARY_FUNCTIONS))
         .count();
-    assert!(calls >= 20, "only {calls} sin_cos calls through the crate's trig");
+    assert!(
+        calls >= 20,
+        "only {calls} sin_cos calls through the crate's trig"
+    );
 }
