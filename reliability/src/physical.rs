@@ -38,6 +38,10 @@ pub enum Expect {
     InitError(&'static str),
     /// A step returns `fmi2Discard` with this text in the log, within the run.
     Discard(&'static str),
+    /// A step returns `fmi2Discard` with one of these texts in the log: a run that blows up
+    /// exponentially, where which check meets the blow-up first (a non-finite state or the
+    /// pitch singularity) depends on the last bits of the arithmetic.
+    DiscardOneOf(&'static [&'static str]),
     /// Every step `fmi2OK` (finite outputs).
     AllOk,
     /// Either all `fmi2OK` or a `fmi2Discard` with a logged reason (a physically meaningless but
@@ -50,6 +54,7 @@ impl Expect {
         match self {
             Expect::InitError(n) => format!("init fmi2Error: \"{n}\""),
             Expect::Discard(n) => format!("fmi2Discard: \"{n}\""),
+            Expect::DiscardOneOf(n) => format!("fmi2Discard: \"{}\"", n.join("\" or \"")),
             Expect::AllOk => "fmi2OK, finite outputs".into(),
             Expect::OkOrDiscard => {
                 "fmi2OK with finite outputs, or fmi2Discard with a reason".into()
@@ -151,6 +156,9 @@ pub fn plant_run(
         && match expect {
             Expect::InitError(_) => false,
             Expect::Discard(n) => out.last == DISCARD && out.message.contains(n),
+            Expect::DiscardOneOf(n) => {
+                out.last == DISCARD && n.iter().any(|n| out.message.contains(n))
+            }
             Expect::AllOk => out.last == OK,
             Expect::OkOrDiscard => out.last == OK || out.last == DISCARD,
         };
@@ -262,6 +270,9 @@ pub fn closed_loop_run(
         && match expect {
             Expect::InitError(_) => false,
             Expect::Discard(n) => out.last == DISCARD && out.message.contains(n),
+            Expect::DiscardOneOf(n) => {
+                out.last == DISCARD && n.iter().any(|n| out.message.contains(n))
+            }
             Expect::AllOk => out.last == OK,
             Expect::OkOrDiscard => out.last == OK || out.last == DISCARD,
         };
@@ -450,7 +461,9 @@ pub fn run_version(version: Version) -> Vec<Outcome> {
         &[("thrust", 10.0)],
         30_000,
         0.02,
-        Expect::Discard("singularity"),
+        // After 16.5 s the surge speed is ~1e17 m/s and the pitch ~1e7 rad: a thrust one ULP
+        // different ends it one step earlier or later, at the singularity or non-finite.
+        Expect::DiscardOneOf(&["singularity", "diverged"]),
     ));
     v.push(plant_run(
         version,
