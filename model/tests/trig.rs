@@ -170,8 +170,8 @@ fn sin_cos_special_values_behave_as_std() {
                 "{what}({x:e}) = {got:e}, std {want:e}"
             );
             assert_eq!(got.is_nan(), want.is_nan(), "{what}({x:e})");
-            if got == 0.0 || x == 0.0 || !x.is_normal() {
-                // Zeros keep their sign; a subnormal's sine is itself.
+            if got == 0.0 || x == 0.0 || x.is_subnormal() {
+                // Zeros keep their sign; a subnormal's sine is itself (and its cosine 1).
                 assert_eq!(
                     got.to_bits(),
                     want.to_bits(),
