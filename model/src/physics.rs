@@ -8,6 +8,7 @@
 use std::fmt;
 
 use crate::generated as gen;
+use crate::trig;
 use crate::vehicle::{ParamError, VehicleParams};
 
 /// Names of the 12 states, in vector order (also the plant FMU's output names).
@@ -411,7 +412,7 @@ pub fn check_pose_velocity(eta: &[f64; 6], nu: &[f64; 6]) -> Result<(), PhysicsE
 #[inline]
 fn check_pitch(theta: f64) -> Result<(), PhysicsError> {
     // |θ| < 1.5 rad is far from the singularity: skip the cosine on the hot path.
-    if theta.abs() >= 1.5 && theta.cos().abs() < PITCH_SINGULARITY_COS {
+    if theta.abs() >= 1.5 && trig::cos(theta).abs() < PITCH_SINGULARITY_COS {
         Err(PhysicsError::PitchSingularity { theta })
     } else {
         Ok(())
@@ -780,7 +781,7 @@ impl Vehicle {
         // A step that carries θ across ±90° (cos θ changes sign) went through the singularity,
         // where the Euler rates are unbounded: its result is meaningless even when finite.
         let (t0, t1) = (x[index::THETA], x_next[index::THETA]);
-        if t0.abs().max(t1.abs()) >= 1.0 && (t0.cos() < 0.0) != (t1.cos() < 0.0) {
+        if t0.abs().max(t1.abs()) >= 1.0 && (trig::cos(t0) < 0.0) != (trig::cos(t1) < 0.0) {
             return Err(PhysicsError::PitchSingularity {
                 theta: std::f64::consts::FRAC_PI_2.copysign(t0),
             });
@@ -857,9 +858,9 @@ impl Vehicle {
 /// The rotation `R(Θ)` from body to NED (ZYX Euler angles, Fossen 2011 eq. 2.18), row-major:
 /// `v_ned = R v_body`.
 pub fn rotation(phi: f64, theta: f64, psi: f64) -> [[f64; 3]; 3] {
-    let (sf, cf) = phi.sin_cos();
-    let (st, ct) = theta.sin_cos();
-    let (sp, cp) = psi.sin_cos();
+    let (sf, cf) = trig::sin_cos(phi);
+    let (st, ct) = trig::sin_cos(theta);
+    let (sp, cp) = trig::sin_cos(psi);
     [
         [cp * ct, -sp * cf + cp * st * sf, sp * sf + cp * cf * st],
         [sp * ct, cp * cf + sf * st * sp, -cp * sf + st * sp * cf],
@@ -869,12 +870,12 @@ pub fn rotation(phi: f64, theta: f64, psi: f64) -> [[f64; 3]; 3] {
 
 /// Kinematics `η' = J(η) ν` (position rates in NED, Euler-angle rates).
 /// `[sin φ, cos φ, sin θ, cos θ, sin ψ, cos ψ]` of a pose, computed as the generated code does
-/// (`sin_cos`), for the functions that take them instead of the angles.
+/// ([`trig::sin_cos`]), for the functions that take them instead of the angles.
 #[inline]
 pub fn euler_trig(eta: &[f64; 6]) -> [f64; 6] {
-    let (sf, cf) = eta[3].sin_cos();
-    let (st, ct) = eta[4].sin_cos();
-    let (sp, cp) = eta[5].sin_cos();
+    let (sf, cf) = trig::sin_cos(eta[3]);
+    let (st, ct) = trig::sin_cos(eta[4]);
+    let (sp, cp) = trig::sin_cos(eta[5]);
     [sf, cf, st, ct, sp, cp]
 }
 
