@@ -9,25 +9,40 @@ use control::mission::{default_trajectory, metrics, run, MissionConfig};
 use control::{Controller, ControllerParams, Law};
 use model::{Vehicle, VehicleParams};
 
+/// How many numbers [`logged`] gives per sample.
+const LOGGED: usize = 32;
+
 /// The logged numbers of one sample: state, command, diagnostics, saturation flags.
-fn logged(s: &control::mission::Sample) -> Vec<f64> {
+fn logged(s: &control::mission::Sample) -> [f64; LOGGED] {
     let d = &s.diagnostics;
-    let mut v: Vec<f64> = s.state.to_vec();
-    v.extend(s.command.as_array());
-    v.extend(d.position_ref);
-    v.extend([d.theta_ref, d.psi_ref, d.u_ref, d.pitch_error, d.yaw_error]);
-    v.extend([
-        d.errors.along_track,
-        d.errors.cross_track,
-        d.errors.vertical,
-    ]);
-    v.extend(d.gamma);
-    v.extend(d.saturated.iter().map(|&b| f64::from(u8::from(b))));
+    let mut v = [0.0; LOGGED];
+    let parts: [&[f64]; 6] = [
+        &s.state[..],
+        &s.command.as_array(),
+        &d.position_ref,
+        &[d.theta_ref, d.psi_ref, d.u_ref, d.pitch_error, d.yaw_error],
+        &[
+            d.errors.along_track,
+            d.errors.cross_track,
+            d.errors.vertical,
+        ],
+        &d.gamma,
+    ];
+    let mut k = 0;
+    for x in parts.into_iter().flatten() {
+        v[k] = *x;
+        k += 1;
+    }
+    for b in d.saturated {
+        v[k] = f64::from(u8::from(b));
+        k += 1;
+    }
+    assert_eq!(k, LOGGED);
     v
 }
 
 /// FNV-1a over the bit patterns of the logged numbers.
-fn fingerprint(rows: &[Vec<f64>]) -> u64 {
+fn fingerprint(rows: &[[f64; LOGGED]]) -> u64 {
     let mut h: u64 = 0xcbf2_9ce4_8422_2325;
     for x in rows.iter().flatten() {
         for byte in x.to_bits().to_le_bytes() {
@@ -58,7 +73,7 @@ fn main() {
     let mut ctl = Controller::new(params, &VehicleParams::remus100(), traj).expect("controller");
     let log = run(&Vehicle::remus100(), &mut ctl, &cfg);
     let m = metrics(&log.samples, 50.0);
-    let rows: Vec<Vec<f64>> = log.samples.iter().map(logged).collect();
+    let rows: Vec<[f64; LOGGED]> = log.samples.iter().map(logged).collect();
     let print = fingerprint(&rows);
     if let Some(path) = std::env::var_os("CLOSED_LOOP_DUMP") {
         let text: String = rows
