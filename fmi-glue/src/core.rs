@@ -11,7 +11,7 @@ use std::ptr;
 
 use crate::instance::{new_handle, Core, Fail, Instance, Interface, Lifecycle, Res};
 use crate::logger::Status;
-use crate::model::{CoSimModel, ModelExchange, StepOutcome};
+use crate::model::{CoSimModel, DirectReal, ModelExchange, StepOutcome};
 use crate::variables::{SetPhase, ValueReference, VarType};
 
 /// An FMU state handle (`fmi2FMUstate`, `fmi3FMUState`): a key into the instance's saved states.
@@ -387,6 +387,102 @@ impl<M: CoSimModel, S: Lifecycle> Instance<M, S> {
         Ok(Status::Ok)
     }
 
+    /// The Real getter (`fmi2GetReal`, `fmi3GetFloat64`): [`Instance::get_values`], with the
+    /// values the model keeps as plain values ([`CoSimModel::direct_real`]) copied from its
+    /// banks. The copy runs until the first value that is not such a value (or whose bank is
+    /// empty now), and [`Instance::get_values`] does the rest, so the first failure and its
+    /// message are those of the value-by-value loop (a direct read cannot fail).
+    pub(crate) fn get_reals(
+        &mut self,
+        vrs: &[ValueReference],
+        out: &mut [f64],
+        time: Option<fn(f64) -> f64>,
+    ) -> Res {
+        if vrs.is_empty() {
+            return Ok(Status::Ok);
+        }
+        self.refresh()?;
+        let done = self.read_direct(vrs, out);
+        if done == vrs.len() {
+            return Ok(Status::Ok);
+        }
+        self.get_values(
+            &vrs[done..],
+            &mut out[done..],
+            VarType::Real,
+            RealValues,
+            time,
+        )
+    }
+
+    /// The copy loop of [`Instance::get_reals`]: how many values it copied.
+    #[inline(never)]
+    fn read_direct(&self, vrs: &[ValueReference], out: &mut [f64]) -> usize {
+        let need = Self::need(VarType::Real, None);
+        let banks = self.core.model.real_banks();
+        for (i, (slot, &vr)) in out.iter_mut().zip(vrs).enumerate() {
+            let Some(&x) = self
+                .index
+                .direct(vr, need)
+                .and_then(|(bank, at)| banks.get(bank)?.get(at))
+            else {
+                return i;
+            };
+            *slot = x;
+        }
+        vrs.len().min(out.len())
+    }
+
+    /// The Real setter (`fmi2SetReal`, `fmi3SetFloat64`): the checks of
+    /// [`Instance::set_values`] on the whole request, then finite values of variables the
+    /// model keeps as settable plain values stored in its bank until the first other one,
+    /// and from there [`Instance::set_values`]' loop (so a non-finite value, or any other
+    /// failure, gets the model's own message).
+    pub(crate) fn set_reals(&mut self, vrs: &[ValueReference], values: &[f64]) -> Res {
+        if let Some(t) = self.implicit_time.filter(|t| vrs.contains(t)) {
+            return Err(format!(
+                "value reference {t} is the independent variable time, which cannot be set"
+            )
+            .into());
+        }
+        let phase = self.set_phase()?;
+        let done = self.write_direct(vrs, values, Self::need(VarType::Real, Some(phase)));
+        if done == vrs.len() {
+            return Ok(Status::Ok);
+        }
+        self.set_values_in(
+            &vrs[done..],
+            &values[done..],
+            VarType::Real,
+            phase,
+            RealValues,
+        )
+    }
+
+    /// The store loop of [`Instance::set_reals`]: how many values it stored.
+    #[inline(never)]
+    fn write_direct(&mut self, vrs: &[ValueReference], values: &[f64], need: u8) -> usize {
+        let bank = self.core.model.settable_bank();
+        let mut done = 0;
+        for (&vr, &x) in vrs.iter().zip(values) {
+            let Some(slot) = self
+                .index
+                .direct(vr, need)
+                .filter(|&(b, _)| b == usize::from(DirectReal::SETTABLE) && x.is_finite())
+                .and_then(|(_, at)| bank.get_mut(at))
+            else {
+                break;
+            };
+            *slot = x;
+            done += 1;
+        }
+        if done > 0 {
+            self.core.model.settable_bank_written();
+            self.dirty = true;
+        }
+        done
+    }
+
     /// The string getter: the pointers written to `out` stay valid until the next string
     /// getter on this instance (or `Reset`, `SetFMUState`, `FreeInstance`).
     pub(crate) fn get_strings(&mut self, vrs: &[ValueReference], out: &mut [*const c_char]) -> Res {
@@ -435,6 +531,19 @@ impl<M: CoSimModel, S: Lifecycle> Instance<M, S> {
             .into());
         }
         let phase = self.set_phase()?;
+        self.set_values_in(vrs, values, ty, phase, set)
+    }
+
+    /// [`Instance::set_values`] after its checks of the whole request, in `phase`.
+    #[inline(always)]
+    fn set_values_in<T: Copy>(
+        &mut self,
+        vrs: &[ValueReference],
+        values: &[T],
+        ty: VarType,
+        phase: SetPhase,
+        set: impl Setter<M, T>,
+    ) -> Res {
         match self.write_fitting(vrs, values, Self::need(ty, Some(phase)), &set) {
             Ok(()) => Ok(Status::Ok),
             Err((i, None)) => self.set_values_checked(&vrs[i..], &values[i..], ty, phase, set),

@@ -20,7 +20,7 @@ use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
 use std::sync::{Mutex, PoisonError};
 
 use crate::logger::{Logger, Status};
-use crate::model::{CoSimModel, Experiment, ModelError};
+use crate::model::{CoSimModel, DirectReal, Experiment, ModelError};
 use crate::state_bytes::{StateReader, StateWriter};
 use crate::variables::{state_derivatives, SetPhase, ValueReference, VarType, Variable};
 
@@ -431,13 +431,20 @@ struct VrEntry {
     /// [`VrEntry::PHASE_SHIFT`]) of the phases in which [`Variable::can_be_set_in`] holds;
     /// 0 for no variable, so that nothing fits it.
     fits: u8,
+    /// The model's [`DirectReal`] bank of a Real variable kept as a plain value
+    /// ([`VrEntry::NO_BANK`]: none), and its element there.
+    bank: u8,
+    bank_index: u16,
 }
 
 impl VrEntry {
     const NONE: VrEntry = VrEntry {
         index: u32::MAX,
         fits: 0,
+        bank: Self::NO_BANK,
+        bank_index: 0,
     };
+    const NO_BANK: u8 = u8::MAX;
     /// The phase bits sit above the four type bits.
     const PHASE_SHIFT: u32 = 4;
 
@@ -452,8 +459,14 @@ impl VrEntry {
         Self::type_bit(ty) | phase.map_or(0, |p| p.bit() << Self::PHASE_SHIFT)
     }
 
-    fn of(index: usize, v: &Variable) -> VrEntry {
+    fn of(index: usize, v: &Variable, direct: Option<DirectReal>) -> VrEntry {
+        let direct = direct.filter(|d| {
+            v.var_type() == VarType::Real
+                && matches!(d.bank, DirectReal::SETTABLE | DirectReal::COMPUTED)
+        });
         VrEntry {
+            bank: direct.map_or(Self::NO_BANK, |d| d.bank),
+            bank_index: direct.map_or(0, |d| d.index),
             index: index as u32,
             fits: SetPhase::ALL
                 .iter()
@@ -477,12 +490,12 @@ pub(crate) struct VrIndex {
 impl VrIndex {
     const DENSE_LIMIT: ValueReference = 1 << 16;
 
-    fn new(vars: &[Variable]) -> Self {
+    fn new(vars: &[Variable], direct: impl Fn(usize) -> Option<DirectReal>) -> Self {
         let max = vars.iter().map(|v| v.value_reference).max().unwrap_or(0);
         if max < Self::DENSE_LIMIT {
             let mut dense = vec![VrEntry::NONE; max as usize + 1];
             for (i, v) in vars.iter().enumerate() {
-                dense[v.value_reference as usize] = VrEntry::of(i, v);
+                dense[v.value_reference as usize] = VrEntry::of(i, v, direct(i));
             }
             VrIndex {
                 dense: dense.into_boxed_slice(),
@@ -494,7 +507,7 @@ impl VrIndex {
                 sparse: Some(
                     vars.iter()
                         .enumerate()
-                        .map(|(i, v)| (v.value_reference, VrEntry::of(i, v)))
+                        .map(|(i, v)| (v.value_reference, VrEntry::of(i, v, direct(i))))
                         .collect(),
                 ),
             }
@@ -507,6 +520,15 @@ impl VrIndex {
             Some(e) => Some(*e),
             None => self.sparse.as_ref()?.get(&vr).copied(),
         }
+    }
+
+    /// The [`DirectReal`] place of `vr` if it fits `need` (see [`VrIndex::fitting`]) and is
+    /// kept as a plain value: `(bank, element)`.
+    #[inline(always)]
+    pub(crate) fn direct(&self, vr: ValueReference, need: u8) -> Option<(usize, usize)> {
+        let e = self.entry(vr)?;
+        (e.fits & need == need && e.bank != VrEntry::NO_BANK)
+            .then_some((e.bank as usize, e.bank_index as usize))
     }
 
     fn get(&self, vr: ValueReference) -> Option<usize> {
@@ -532,7 +554,7 @@ impl<M: CoSimModel, S: Lifecycle> Instance<M, S> {
         interface: Interface,
         implicit_time: Option<ValueReference>,
     ) -> Instance<M, S> {
-        let index = VrIndex::new(M::VARIABLES);
+        let index = VrIndex::new(M::VARIABLES, M::direct_real);
         Instance {
             magic: S::MAGIC,
             handle: 0,

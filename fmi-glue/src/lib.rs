@@ -91,8 +91,8 @@ pub mod xml;
 pub use instance::Interface;
 pub use logger::{Category, Logger, Status};
 pub use model::{
-    no_such_variable, Capabilities, CoSimModel, DefaultExperiment, Experiment, ModelError,
-    ModelExchange, ModelInfo, StepOutcome,
+    no_such_variable, Capabilities, CoSimModel, DefaultExperiment, DirectReal, Experiment,
+    ModelError, ModelExchange, ModelInfo, StepOutcome,
 };
 pub use variables::{
     BaseUnit, Causality, Initial, Unit, ValueReference, VarKind, VarType, Variability, Variable,

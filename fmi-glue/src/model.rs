@@ -227,6 +227,38 @@ pub trait CoSimModel: Clone + Send + 'static {
         let _ = position;
         self.set_real(vr, value)
     }
+    /// Where the Real variable at `position` in [`CoSimModel::VARIABLES`] is kept as a plain
+    /// value, for the glue's copy loops: element `index` of [`CoSimModel::real_banks`]`()[bank]`.
+    /// Fixed for the model type (asked once per instance). Default: none (every value goes
+    /// through [`CoSimModel::get_real_at`] / [`CoSimModel::set_real_at`]).
+    ///
+    /// The contract, which each model's tests check for every row: whenever the bank is not
+    /// empty, its element is what `get_real_at(position, ..)` returns (`Ok`); and for
+    /// [`DirectReal::SETTABLE`], storing a finite `v` in [`CoSimModel::settable_bank`]`()[index]`
+    /// and then calling [`CoSimModel::settable_bank_written`] is what `set_real_at(position, ..,
+    /// v)` does when it succeeds. Anything else (a non-finite value, an empty bank, a value
+    /// reference that does not fit) goes through the model's own access, with its messages.
+    #[inline]
+    fn direct_real(position: usize) -> Option<DirectReal> {
+        let _ = position;
+        None
+    }
+    /// The banks of [`CoSimModel::direct_real`]: [`DirectReal::SETTABLE`] first (the same
+    /// values as [`CoSimModel::settable_bank`]), then [`DirectReal::COMPUTED`] (read only). An
+    /// empty bank means "not readable directly now" (for example outputs not yet computed).
+    #[inline]
+    fn real_banks(&self) -> [&[f64]; 2] {
+        [&[], &[]]
+    }
+    /// The [`DirectReal::SETTABLE`] bank, for stores of finite values.
+    #[inline]
+    fn settable_bank(&mut self) -> &mut [f64] {
+        &mut []
+    }
+    /// Called once after a set stored values in [`CoSimModel::settable_bank`] (for what a
+    /// set does besides the store, such as dropping outputs computed from the old values).
+    #[inline]
+    fn settable_bank_written(&mut self) {}
     /// Value of an Integer variable.
     fn get_integer(&self, vr: ValueReference) -> Result<i32, String> {
         Err(no_such_variable(vr))
@@ -372,4 +404,21 @@ pub trait ModelExchange: CoSimModel {
     /// `fmi2SetTime` / `fmi3SetTime` (the glue keeps the time itself; override for
     /// time-dependent models).
     fn set_time(&mut self, _time: f64) {}
+}
+
+/// A Real variable kept as a plain value ([`CoSimModel::direct_real`]): element `index` of
+/// bank `bank` of [`CoSimModel::real_banks`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct DirectReal {
+    /// [`DirectReal::SETTABLE`] or [`DirectReal::COMPUTED`].
+    pub bank: u8,
+    /// The element of the bank.
+    pub index: u16,
+}
+
+impl DirectReal {
+    /// The bank of values that are read and set as they are stored (inputs, parameters).
+    pub const SETTABLE: u8 = 0;
+    /// The bank of values that are only read (outputs, states).
+    pub const COMPUTED: u8 = 1;
 }

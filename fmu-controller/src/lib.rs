@@ -21,8 +21,8 @@ use control::trajectory::{EndOfPath, Trajectory, Waypoints, DEFAULT_WAYPOINTS};
 use control::{Command, Controller, ControllerParams, Diagnostics, ErrorPattern, Law};
 use fmi_glue::state_bytes::{StateReader, StateWriter};
 use fmi_glue::{
-    no_such_variable, BaseUnit, Capabilities, CoSimModel, DefaultExperiment, Logger, ModelError,
-    ModelInfo, StepOutcome, Unit, VarKind, Variable,
+    no_such_variable, BaseUnit, Capabilities, CoSimModel, DefaultExperiment, DirectReal, Logger,
+    ModelError, ModelInfo, StepOutcome, Unit, VarKind, Variable,
 };
 use model::physics::{State, ADAPTIVE_COEFFICIENTS, ADAPTIVE_ESTIMATES, ADAPTIVE_TIES};
 use model::physics::{STATE_NAMES, STATE_UNITS};
@@ -852,6 +852,38 @@ impl CoSimModel for ControllerUnit {
         self.write_real(row.slot, r, v)
     }
 
+    /// The inputs are stored as they are set (finite values; a set drops the outputs), the
+    /// outputs read from those computed at the communication point: the glue copies them.
+    #[inline]
+    fn direct_real(position: usize) -> Option<DirectReal> {
+        let (bank, index) = match ROWS.get(position)?.slot {
+            Slot::Input(i) => (DirectReal::SETTABLE, i),
+            Slot::Output(i) => (DirectReal::COMPUTED, i),
+            _ => return None,
+        };
+        Some(DirectReal {
+            bank,
+            index: u16::try_from(index).ok()?,
+        })
+    }
+
+    /// The outputs bank is empty until they are computed (a read then gives the start value
+    /// through `get_real_at`).
+    #[inline(always)]
+    fn real_banks(&self) -> [&[f64]; 2] {
+        [&self.inputs, self.outputs.as_ref().map_or(&[], |o| &o[..])]
+    }
+
+    #[inline(always)]
+    fn settable_bank(&mut self) -> &mut [f64] {
+        &mut self.inputs
+    }
+
+    #[inline(always)]
+    fn settable_bank_written(&mut self) {
+        self.outputs = None;
+    }
+
     #[inline(always)]
     fn get_real_at(&self, position: usize, r: u32) -> Result<f64, String> {
         row_at(position, r)
@@ -1022,6 +1054,16 @@ mod tests {
 
     /// The glue reads and sets by table position: every Real row answers there as by its
     /// value reference (finite, non-finite and out-of-range values alike).
+    /// The rows the glue copies (inputs and what is read as outputs) hold what the model's
+    /// own access reads and sets.
+    #[test]
+    fn direct_access_is_the_models_access() {
+        let direct =
+            fmi_glue::fmi2::check_direct_access::<ControllerUnit>(&[0.5, -3.0, 1e-9, f64::NAN])
+                .unwrap();
+        assert!(direct >= 15, "only {direct} rows kept in banks");
+    }
+
     #[test]
     fn positional_access_is_access_by_reference() {
         fmi_glue::fmi2::check_positional_access::<ControllerUnit>(&[

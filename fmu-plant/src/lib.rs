@@ -38,7 +38,7 @@ use std::cell::Cell;
 
 use fmi_glue::state_bytes::{StateReader, StateWriter};
 use fmi_glue::{
-    no_such_variable, Capabilities, CoSimModel, DefaultExperiment, Logger, ModelError,
+    no_such_variable, Capabilities, CoSimModel, DefaultExperiment, DirectReal, Logger, ModelError,
     ModelExchange, ModelInfo, StepOutcome, Variable,
 };
 use model::physics::{State, STATE_NAMES, STATE_UNITS};
@@ -659,6 +659,31 @@ impl CoSimModel for Plant {
         self.write(row, r, v)
     }
 
+    /// The inputs are stored as they are set (finite values), the states read as they are
+    /// integrated: the glue copies them (the other rows have checks or computations).
+    #[inline]
+    fn direct_real(position: usize) -> Option<DirectReal> {
+        let (bank, index) = match ROWS.get(position)?.slot {
+            Slot::Input(i) => (DirectReal::SETTABLE, i),
+            Slot::State(i) => (DirectReal::COMPUTED, i),
+            _ => return None,
+        };
+        Some(DirectReal {
+            bank,
+            index: u16::try_from(index).ok()?,
+        })
+    }
+
+    #[inline(always)]
+    fn real_banks(&self) -> [&[f64]; 2] {
+        [&self.inputs, self.current_state()]
+    }
+
+    #[inline(always)]
+    fn settable_bank(&mut self) -> &mut [f64] {
+        &mut self.inputs
+    }
+
     fn calculate_values(&mut self, _log: &Logger) -> Result<(), ModelError> {
         self.derivatives.set(None);
         Ok(())
@@ -823,6 +848,15 @@ mod tests {
 
     /// The glue reads and sets by table position: every Real row answers there as by its
     /// value reference (finite, non-finite and out-of-range values alike).
+    /// The rows the glue copies (inputs and what is read as outputs) hold what the model's
+    /// own access reads and sets.
+    #[test]
+    fn direct_access_is_the_models_access() {
+        let direct =
+            fmi_glue::fmi2::check_direct_access::<Plant>(&[0.5, -3.0, 1e-9, f64::NAN]).unwrap();
+        assert!(direct >= 15, "only {direct} rows kept in banks");
+    }
+
     #[test]
     fn positional_access_is_access_by_reference() {
         fmi_glue::fmi2::check_positional_access::<Plant>(&[

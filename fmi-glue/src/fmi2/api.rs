@@ -25,7 +25,7 @@ use std::ptr;
 use super::state::{Fmi2Function, ModelState};
 use super::types::*;
 pub use crate::core::time_tolerance;
-use crate::core::{c_str, c_strs, in_slice, out_ref, out_slice, RealValues};
+use crate::core::{c_str, c_strs, in_slice, out_ref, out_slice};
 use crate::instance::{panic_text, Fail, Interface, Res};
 use crate::logger::{Logger, Status};
 use crate::model::{CoSimModel, ModelExchange};
@@ -235,7 +235,7 @@ pub unsafe fn get_real<M: CoSimModel>(
         with_instance_reading::<M>(c, Fmi2Function::GetReal, vr, nvr, move |inst| {
             let vrs = in_slice(vr, nvr, "vr[]")?;
             let out = out_slice(value, nvr, "value[]")?;
-            inst.get_values(vrs, out, VarType::Real, RealValues, None)
+            inst.get_reals(vrs, out, None)
         })
     }
 }
@@ -324,7 +324,7 @@ pub unsafe fn set_real<M: CoSimModel>(
         with_instance::<M>(c, Fmi2Function::SetReal, move |inst| {
             let vrs = in_slice(vr, nvr, "vr[]")?;
             let vals = in_slice(value, nvr, "value[]")?;
-            inst.set_values(vrs, vals, VarType::Real, RealValues)
+            inst.set_reals(vrs, vals)
         })
     }
 }
@@ -803,6 +803,95 @@ pub fn check_positional_access<M: CoSimModel>(values: &[f64]) -> Result<(), Vec<
     }
     if errors.is_empty() {
         Ok(())
+    } else {
+        Err(errors)
+    }
+}
+
+/// Check [`CoSimModel::direct_real`]'s contract for every Real row, on a new instance and on
+/// one after `calculate_values`: a row kept in a non-empty bank holds there, bit for bit, what
+/// [`CoSimModel::get_real_at`] reads; and for a settable row, storing each finite one of
+/// `values` in [`CoSimModel::settable_bank`] and calling
+/// [`CoSimModel::settable_bank_written`] succeeds where `set_real_at` does and has its effect
+/// (every Real read back, also after `calculate_values`). Returns how many rows are kept in
+/// banks. For the model crates' tests.
+pub fn check_direct_access<M: CoSimModel>(values: &[f64]) -> Result<usize, Vec<String>> {
+    let reals: Vec<(usize, u32)> = M::VARIABLES
+        .iter()
+        .enumerate()
+        .filter(|(_, v)| v.var_type() == VarType::Real)
+        .map(|(at, v)| (at, v.value_reference))
+        .collect();
+    let log = Logger::silent();
+    let read_all = |m: &M| -> Vec<Result<u64, String>> {
+        let mut m = m.clone();
+        let mut all: Vec<_> = reals
+            .iter()
+            .map(|&(_, vr)| m.get_real(vr).map(f64::to_bits))
+            .collect();
+        let computed = m.calculate_values(&log).map_err(|e| format!("{e:?}"));
+        all.push(computed.map(|()| 0));
+        all.extend(
+            reals
+                .iter()
+                .map(|&(_, vr)| m.get_real(vr).map(f64::to_bits)),
+        );
+        all
+    };
+    let fresh = M::new();
+    let mut computed = M::new();
+    let mut errors = Vec::new();
+    if let Err(e) = computed.calculate_values(&log) {
+        errors.push(format!("calculate_values on a new instance: {e:?}"));
+    }
+    let mut direct = 0;
+    for &(at, vr) in &reals {
+        let Some(d) = M::direct_real(at) else {
+            continue;
+        };
+        direct += 1;
+        let index = usize::from(d.index);
+        for (what, m) in [("new", &fresh), ("computed", &computed)] {
+            let bank = m.real_banks().get(usize::from(d.bank)).copied();
+            let Some(bank) = bank.filter(|b| !b.is_empty()) else {
+                continue;
+            };
+            let expected = m.get_real_at(at, vr).map(f64::to_bits);
+            let got = bank
+                .get(index)
+                .map(|x| x.to_bits())
+                .ok_or("outside the bank".into());
+            if got != expected {
+                errors.push(format!(
+                    "{what}: bank {} [{index}] = {got:?}, get_real_at({at}, {vr}) = {expected:?}",
+                    d.bank
+                ));
+            }
+            if d.bank != crate::model::DirectReal::SETTABLE {
+                continue;
+            }
+            for &x in values.iter().filter(|x| x.is_finite()) {
+                let (mut by_call, mut by_store) = (m.clone(), m.clone());
+                let expected = by_call.set_real_at(at, vr, x);
+                let stored = match by_store.settable_bank().get_mut(index) {
+                    Some(slot) => {
+                        *slot = x;
+                        by_store.settable_bank_written();
+                        Ok(())
+                    }
+                    None => Err("outside the bank".to_string()),
+                };
+                if expected != stored || read_all(&by_call) != read_all(&by_store) {
+                    errors.push(format!(
+                        "{what}: storing {x} for value reference {vr} = {stored:?}, \
+                         set_real_at = {expected:?} (or in its effect)"
+                    ));
+                }
+            }
+        }
+    }
+    if errors.is_empty() {
+        Ok(direct)
     } else {
         Err(errors)
     }

@@ -19,7 +19,7 @@ use std::ptr;
 
 use super::state::{Fmi3Function, ModelState};
 use super::types::*;
-use crate::core::{c_str, c_strs, in_slice, out_ref, out_slice, write_opt, RealValues};
+use crate::core::{c_str, c_strs, in_slice, out_ref, out_slice, write_opt};
 use crate::instance::{panic_text, Fail, Interface};
 use crate::logger::{Logger, Status};
 use crate::model::{CoSimModel, ModelExchange};
@@ -332,7 +332,7 @@ pub unsafe fn get_float64<M: CoSimModel>(
             check_n_values(nvr, n_values)?;
             let vrs = in_slice(vr, nvr, "valueReferences[]")?;
             let out = out_slice(values, nvr, "values[]")?;
-            inst.get_values(vrs, out, VarType::Real, RealValues, Some(|t| t))
+            inst.get_reals(vrs, out, Some(|t| t))
         })
     }
 }
@@ -429,7 +429,7 @@ pub unsafe fn set_float64<M: CoSimModel>(
             check_n_values(nvr, n_values)?;
             let vrs = in_slice(vr, nvr, "valueReferences[]")?;
             let vals = in_slice(values, nvr, "values[]")?;
-            inst.set_values(vrs, vals, VarType::Real, RealValues)
+            inst.set_reals(vrs, vals)
         })
     }
 }
