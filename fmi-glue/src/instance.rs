@@ -522,13 +522,13 @@ impl VrIndex {
         }
     }
 
-    /// The [`DirectReal`] place of `vr` if it fits `need` (see [`VrIndex::fitting`]) and is
-    /// kept as a plain value: `(bank, element)`.
+    /// The [`DirectReal`] place `(bank, element)` of `vr` if it fits `need` (see
+    /// [`VrIndex::fitting`]); a variable not kept as a plain value has the bank
+    /// `VrEntry::NO_BANK`, which is no bank (the callers' bank lookup fails on it).
     #[inline(always)]
     pub(crate) fn direct(&self, vr: ValueReference, need: u8) -> Option<(usize, usize)> {
         let e = self.entry(vr)?;
-        (e.fits & need == need && e.bank != VrEntry::NO_BANK)
-            .then_some((e.bank as usize, e.bank_index as usize))
+        (e.fits & need == need).then_some((e.bank as usize, e.bank_index as usize))
     }
 
     fn get(&self, vr: ValueReference) -> Option<usize> {

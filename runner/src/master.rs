@@ -250,6 +250,12 @@ impl Typed {
         self.boolean.size_buffers();
     }
 
+    /// No value reference of any type (the call is skipped).
+    #[inline]
+    fn is_empty(&self) -> bool {
+        self.real.vrs.is_empty() && self.integer.vrs.is_empty() && self.boolean.vrs.is_empty()
+    }
+
     fn group(&mut self, kind: VarKind) -> Option<&mut Group> {
         match kind {
             VarKind::Real => Some(&mut self.real),
@@ -749,15 +755,19 @@ impl Master {
     fn exchange_outputs(&mut self) -> Result<(), RunnerError> {
         for plan in &mut self.plans {
             let u = &self.units[plan.unit];
-            set_inputs(u, &mut plan.forward, &self.values)?;
-            get_outputs(u, &mut plan.outputs, &mut self.values)?;
+            if !plan.forward.is_empty() {
+                set_inputs(u, &mut plan.forward, &self.values)?;
+            }
+            if !plan.outputs.is_empty() {
+                get_outputs(u, &mut plan.outputs, &mut self.values)?;
+            }
         }
         Ok(())
     }
 
     /// Set every unit's backward inputs from the values of this communication point.
     fn set_backward(&mut self) -> Result<(), RunnerError> {
-        for plan in &mut self.plans {
+        for plan in self.plans.iter_mut().filter(|p| !p.backward.is_empty()) {
             set_inputs(&self.units[plan.unit], &mut plan.backward, &self.values)?;
         }
         Ok(())
