@@ -421,4 +421,14 @@ impl DirectReal {
     pub const SETTABLE: u8 = 0;
     /// The bank of values that are only read (outputs, states).
     pub const COMPUTED: u8 = 1;
+
+    /// Element `index` of `bank`, if the index fits the entry (it always does for a unit's
+    /// few dozen rows).
+    #[inline]
+    pub fn at(bank: u8, index: usize) -> Option<DirectReal> {
+        Some(DirectReal {
+            bank,
+            index: u16::try_from(index).ok()?,
+        })
+    }
 }

@@ -856,15 +856,11 @@ impl CoSimModel for ControllerUnit {
     /// outputs read from those computed at the communication point: the glue copies them.
     #[inline]
     fn direct_real(position: usize) -> Option<DirectReal> {
-        let (bank, index) = match ROWS.get(position)?.slot {
-            Slot::Input(i) => (DirectReal::SETTABLE, i),
-            Slot::Output(i) => (DirectReal::COMPUTED, i),
-            _ => return None,
-        };
-        Some(DirectReal {
-            bank,
-            index: u16::try_from(index).ok()?,
-        })
+        match ROWS.get(position)?.slot {
+            Slot::Input(i) => DirectReal::at(DirectReal::SETTABLE, i),
+            Slot::Output(i) => DirectReal::at(DirectReal::COMPUTED, i),
+            _ => None,
+        }
     }
 
     /// The outputs bank is empty until they are computed (a read then gives the start value

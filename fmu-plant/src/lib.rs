@@ -663,15 +663,11 @@ impl CoSimModel for Plant {
     /// integrated: the glue copies them (the other rows have checks or computations).
     #[inline]
     fn direct_real(position: usize) -> Option<DirectReal> {
-        let (bank, index) = match ROWS.get(position)?.slot {
-            Slot::Input(i) => (DirectReal::SETTABLE, i),
-            Slot::State(i) => (DirectReal::COMPUTED, i),
-            _ => return None,
-        };
-        Some(DirectReal {
-            bank,
-            index: u16::try_from(index).ok()?,
-        })
+        match ROWS.get(position)?.slot {
+            Slot::Input(i) => DirectReal::at(DirectReal::SETTABLE, i),
+            Slot::State(i) => DirectReal::at(DirectReal::COMPUTED, i),
+            _ => None,
+        }
     }
 
     #[inline(always)]
