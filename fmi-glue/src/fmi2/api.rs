@@ -757,6 +757,16 @@ pub fn guard_unit(f: impl FnOnce()) {
     let _ = catch_unwind(AssertUnwindSafe(f));
 }
 
+/// `(table position, value reference)` of every Real variable of `M`.
+fn real_rows<M: CoSimModel>() -> Vec<(usize, u32)> {
+    M::VARIABLES
+        .iter()
+        .enumerate()
+        .filter(|(_, v)| v.var_type() == VarType::Real)
+        .map(|(at, v)| (at, v.value_reference))
+        .collect()
+}
+
 /// Check that the positional Real accessors agree with the by-reference ones for every Real
 /// variable of a fresh model: [`CoSimModel::get_real_at`] at the variable's table position,
 /// and at a wrong one (which must fall back to the reference), reads what `get_real` reads
@@ -764,12 +774,7 @@ pub fn guard_unit(f: impl FnOnce()) {
 /// effect (every Real read back) of `set_real`, for each of `values`. For the model crates'
 /// tests.
 pub fn check_positional_access<M: CoSimModel>(values: &[f64]) -> Result<(), Vec<String>> {
-    let reals: Vec<(usize, u32)> = M::VARIABLES
-        .iter()
-        .enumerate()
-        .filter(|(_, v)| v.var_type() == VarType::Real)
-        .map(|(at, v)| (at, v.value_reference))
-        .collect();
+    let reals = real_rows::<M>();
     let read_all = |m: &M| -> Vec<Result<u64, String>> {
         reals
             .iter()
@@ -816,12 +821,7 @@ pub fn check_positional_access<M: CoSimModel>(values: &[f64]) -> Result<(), Vec<
 /// (every Real read back, also after `calculate_values`). Returns how many rows are kept in
 /// banks. For the model crates' tests.
 pub fn check_direct_access<M: CoSimModel>(values: &[f64]) -> Result<usize, Vec<String>> {
-    let reals: Vec<(usize, u32)> = M::VARIABLES
-        .iter()
-        .enumerate()
-        .filter(|(_, v)| v.var_type() == VarType::Real)
-        .map(|(at, v)| (at, v.value_reference))
-        .collect();
+    let reals = real_rows::<M>();
     let log = Logger::silent();
     let read_all = |m: &M| -> Vec<Result<u64, String>> {
         let mut m = m.clone();
