@@ -173,6 +173,27 @@ pub fn assert_rustfmt_fixed_point(text: &str, what: &str) {
     );
 }
 
+/// Compiles `source` (a whole program) with rustc `-O` into `dir/name` and returns what the
+/// program prints.
+fn compile_and_run(dir: &std::path::Path, name: &str, source: &str) -> String {
+    let src = dir.join(format!("{name}.rs"));
+    std::fs::write(&src, format!("#![allow(unused, clippy::all)]\n{source}")).unwrap();
+    let exe = dir.join(name);
+    let rustc = std::env::var("RUSTC").unwrap_or_else(|_| "rustc".into());
+    let out = Command::new(rustc)
+        .args(["--edition", "2021", "-O", "-o"])
+        .arg(&exe)
+        .arg(&src)
+        .output()
+        .expect("run rustc");
+    assert!(
+        out.status.success(),
+        "{name} does not compile:\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8(Command::new(&exe).output().unwrap().stdout).unwrap()
+}
+
 #[test]
 fn emitted_code_compiles_and_equals_the_evaluator() {
     let g = Graph::new();
@@ -192,28 +213,8 @@ fn emitted_code_compiles_and_equals_the_evaluator() {
         );
     }
     main += "}\n";
-    let src = dir.join("main.rs");
-    std::fs::write(
-        &src,
-        format!("#![allow(unused, clippy::all)]\n{text}\n{main}"),
-    )
-    .unwrap();
-    let rustc = std::env::var("RUSTC").unwrap_or_else(|_| "rustc".into());
-    let exe = dir.join("emitted");
-    let out = Command::new(rustc)
-        .args(["--edition", "2021", "-O", "-o"])
-        .arg(&exe)
-        .arg(&src)
-        .output()
-        .expect("run rustc");
-    assert!(
-        out.status.success(),
-        "emitted code does not compile:\n{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let run = Command::new(&exe).output().unwrap();
-    let printed: Vec<f64> = String::from_utf8(run.stdout)
-        .unwrap()
+    let stdout = compile_and_run(&dir, "main", &format!("{text}\n{main}"));
+    let printed: Vec<f64> = stdout
         .lines()
         .map(|l| f64::from_bits(l.parse().unwrap()))
         .collect();
@@ -299,28 +300,8 @@ fn elementary_functions_are_called_through_the_given_module() {
         small_rhs(&[0.3, -0.7], &pc, &mut dx, &mut jac);\n    \
         for v in dx.iter().chain(jac.iter()) { println!(\"{}\", v.to_bits()); }\n    \
         println!(\"calls {}\", elementary::CALLS.load(std::sync::atomic::Ordering::Relaxed));\n}\n";
-    let run = |name: &str, text: &str| -> String {
-        let src = dir.join(format!("{name}.rs"));
-        std::fs::write(
-            &src,
-            format!("#![allow(unused, clippy::all)]\n{provider}{text}\n{main}"),
-        )
-        .unwrap();
-        let exe = dir.join(name);
-        let rustc = std::env::var("RUSTC").unwrap_or_else(|_| "rustc".into());
-        let out = Command::new(rustc)
-            .args(["--edition", "2021", "-O", "-o"])
-            .arg(&exe)
-            .arg(&src)
-            .output()
-            .expect("run rustc");
-        assert!(
-            out.status.success(),
-            "{name} does not compile:\n{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
-        String::from_utf8(Command::new(&exe).output().unwrap().stdout).unwrap()
-    };
+    let run =
+        |name: &str, text: &str| compile_and_run(&dir, name, &format!("{provider}{text}\n{main}"));
     let by_methods = run("methods", &methods);
     let by_module = run("routed", &routed);
     let values = |s: &str| {
