@@ -12,6 +12,7 @@ use std::ptr;
 use crate::instance::{new_handle, Core, Fail, Instance, Interface, Lifecycle, Res};
 use crate::logger::Status;
 use crate::model::{CoSimModel, DirectReal, ModelExchange, StepOutcome};
+use crate::requests::Hit;
 use crate::variables::{SetPhase, ValueReference, VarType};
 
 /// An FMU state handle (`fmi2FMUstate`, `fmi3FMUState`): a key into the instance's saved states.
@@ -391,7 +392,9 @@ impl<M: CoSimModel, S: Lifecycle> Instance<M, S> {
     /// values the model keeps as plain values ([`CoSimModel::direct_real`]) copied from its
     /// banks. The copy runs until the first value that is not such a value (or whose bank is
     /// empty now), and [`Instance::get_values`] does the rest, so the first failure and its
-    /// message are those of the value-by-value loop (a direct read cannot fail).
+    /// message are those of the value-by-value loop (a direct read cannot fail). A request
+    /// whose every value was copied so is remembered, and the same request again is a copy
+    /// from where it resolved to ([`crate::requests`]).
     pub(crate) fn get_reals(
         &mut self,
         vrs: &[ValueReference],
@@ -402,8 +405,18 @@ impl<M: CoSimModel, S: Lifecycle> Instance<M, S> {
             return Ok(Status::Ok);
         }
         self.refresh()?;
+        let need = Self::need(VarType::Real, None);
+        if self.read_resolved(vrs, out, need) {
+            return Ok(Status::Ok);
+        }
         let done = self.read_direct(vrs, out);
         if done == vrs.len() {
+            let index = &self.index;
+            self.resolved_gets.insert(
+                vrs,
+                need,
+                vrs.iter().filter_map(|&vr| index.direct(vr, need)),
+            );
             return Ok(Status::Ok);
         }
         self.get_values(
@@ -413,6 +426,42 @@ impl<M: CoSimModel, S: Lifecycle> Instance<M, S> {
             RealValues,
             time,
         )
+    }
+
+    /// A get of a request resolved before: whether it copied every value (false: the request
+    /// is new, or a bank it reads is shorter now; nothing is reported, the full path runs).
+    #[inline(always)]
+    fn read_resolved(&self, vrs: &[ValueReference], out: &mut [f64], need: u8) -> bool {
+        let Some(hit) = self.resolved_gets.find(vrs, need) else {
+            return false;
+        };
+        if out.len() != vrs.len() {
+            return false;
+        }
+        let banks = self.core.model.real_banks();
+        match hit {
+            Hit::Run { bank, start } => {
+                match banks
+                    .get(bank)
+                    .and_then(|b| b.get(start..start + out.len()))
+                {
+                    Some(values) => {
+                        out.copy_from_slice(values);
+                        true
+                    }
+                    None => false,
+                }
+            }
+            Hit::Each(places) => {
+                for (slot, &(bank, at)) in out.iter_mut().zip(places) {
+                    let Some(&x) = banks.get(bank).and_then(|b| b.get(at)) else {
+                        return false;
+                    };
+                    *slot = x;
+                }
+                true
+            }
+        }
     }
 
     /// The copy loop of [`Instance::get_reals`]: how many values it copied.
@@ -437,8 +486,15 @@ impl<M: CoSimModel, S: Lifecycle> Instance<M, S> {
     /// [`Instance::set_values`] on the whole request, then finite values of variables the
     /// model keeps as settable plain values stored in its bank until the first other one,
     /// and from there [`Instance::set_values`]' loop (so a non-finite value, or any other
-    /// failure, gets the model's own message).
+    /// failure, gets the model's own message). A request stored wholly so is remembered with
+    /// its set phase, and the same request in the same phase again, with finite values, is a
+    /// store to where it resolved to ([`crate::requests`]).
     pub(crate) fn set_reals(&mut self, vrs: &[ValueReference], values: &[f64]) -> Res {
+        if let Some(phase) = self.core.state.set_phase() {
+            if self.write_resolved(vrs, values, Self::need(VarType::Real, Some(phase))) {
+                return Ok(Status::Ok);
+            }
+        }
         if let Some(t) = self.implicit_time.filter(|t| vrs.contains(t)) {
             return Err(format!(
                 "value reference {t} is the independent variable time, which cannot be set"
@@ -446,8 +502,17 @@ impl<M: CoSimModel, S: Lifecycle> Instance<M, S> {
             .into());
         }
         let phase = self.set_phase()?;
-        let done = self.write_direct(vrs, values, Self::need(VarType::Real, Some(phase)));
+        let need = Self::need(VarType::Real, Some(phase));
+        let done = self.write_direct(vrs, values, need);
         if done == vrs.len() {
+            if done > 0 {
+                let index = &self.index;
+                self.resolved_sets.insert(
+                    vrs,
+                    need,
+                    vrs.iter().filter_map(|&vr| index.direct(vr, need)),
+                );
+            }
             return Ok(Status::Ok);
         }
         self.set_values_in(
@@ -457,6 +522,47 @@ impl<M: CoSimModel, S: Lifecycle> Instance<M, S> {
             phase,
             RealValues,
         )
+    }
+
+    /// A set of a request resolved before in this phase (`need`): whether it stored every
+    /// value (false: the request is new, a value is not finite or the bank is shorter now;
+    /// nothing is stored then, the full path runs).
+    #[inline(always)]
+    fn write_resolved(&mut self, vrs: &[ValueReference], values: &[f64], need: u8) -> bool {
+        let Some(hit) = self.resolved_sets.find(vrs, need) else {
+            return false;
+        };
+        // One pass without early exit, so that it vectorises.
+        if values.len() != vrs.len() || !values.iter().fold(true, |ok, x| ok & x.is_finite()) {
+            return false;
+        }
+        let settable = usize::from(DirectReal::SETTABLE);
+        let bank = self.core.model.settable_bank();
+        match hit {
+            Hit::Run { bank: b, start } if b == settable => {
+                match bank.get_mut(start..start + values.len()) {
+                    Some(slots) => slots.copy_from_slice(values),
+                    None => return false,
+                }
+            }
+            Hit::Run { .. } => return false,
+            Hit::Each(places) => {
+                if places
+                    .iter()
+                    .any(|&(b, at)| b != settable || at >= bank.len())
+                {
+                    return false;
+                }
+                for (&(_, at), &x) in places.iter().zip(values) {
+                    if let Some(slot) = bank.get_mut(at) {
+                        *slot = x;
+                    }
+                }
+            }
+        }
+        self.core.model.settable_bank_written();
+        self.dirty = true;
+        true
     }
 
     /// The store loop of [`Instance::set_reals`]: how many values it stored.

@@ -21,6 +21,7 @@ use std::sync::{Mutex, PoisonError};
 
 use crate::logger::{Logger, Status};
 use crate::model::{CoSimModel, DirectReal, Experiment, ModelError};
+use crate::requests::RequestCache;
 use crate::state_bytes::{StateReader, StateWriter};
 use crate::variables::{state_derivatives, SetPhase, ValueReference, VarType, Variable};
 
@@ -369,6 +370,10 @@ pub(crate) struct Instance<M: CoSimModel, S: Lifecycle> {
     pub dirty: bool,
     /// Value reference → index in `M::VARIABLES` (see [`VrIndex`]).
     pub(crate) index: VrIndex,
+    /// The last Real gets and sets copied wholly through the model's banks, for the next
+    /// identical request (see [`crate::requests`]).
+    pub(crate) resolved_gets: RequestCache,
+    pub(crate) resolved_sets: RequestCache,
     /// Number of continuous states (Model Exchange).
     pub n_states: usize,
     /// Value reference of the implicit independent variable `time` (FMI 3 XMLs of tables that
@@ -562,6 +567,8 @@ impl<M: CoSimModel, S: Lifecycle> Instance<M, S> {
             core: Core::fresh(model, interface),
             dirty: true,
             index,
+            resolved_gets: RequestCache::default(),
+            resolved_sets: RequestCache::default(),
             n_states: state_derivatives(M::VARIABLES).len(),
             implicit_time,
             strings: Vec::new(),

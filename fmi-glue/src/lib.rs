@@ -81,6 +81,7 @@ pub mod fmi3;
 mod instance;
 mod logger;
 mod model;
+mod requests;
 mod shared_api;
 pub mod state_bytes;
 pub mod token;
