@@ -268,7 +268,13 @@ fn repeated_requests_read_and_set_what_the_model_holds() {
     calls.push(Call::Reset);
     calls.extend(twice(&[set(&ALL_SETTABLE, &[1.0, 2.0, 3.0, 4.0, 5.0])]));
     calls.push(Call::Enter);
-    calls.extend(twice(&[get(&OUTPUTS), get(&ALL_SETTABLE)]));
+    // The last two requests of the loop are the remembered ones.
+    calls.extend(twice(&[
+        get(&[10, 11, 12]),
+        get(&[11, 12, 13]),
+        get(&OUTPUTS),
+        get(&ALL_SETTABLE),
+    ]));
     let outcomes = same_with_and_without_banks(&calls);
     assert!(
         outcomes.iter().all(|(status, ..)| *status == 0),
