@@ -775,6 +775,7 @@ impl Master {
 }
 
 /// One set call per type: the group's values gathered from their columns into its buffer.
+#[inline(always)]
 fn set_inputs(u: &Unit, g: &mut Typed, values: &[f64]) -> Result<(), RunnerError> {
     let r = &mut g.real;
     if let Some(start) = r.run_start {
@@ -803,6 +804,7 @@ fn set_inputs(u: &Unit, g: &mut Typed, values: &[f64]) -> Result<(), RunnerError
 }
 
 /// One get call per type into the group's buffer, scattered to the value columns.
+#[inline(always)]
 fn get_outputs(u: &Unit, g: &mut Typed, values: &mut [f64]) -> Result<(), RunnerError> {
     let r = &mut g.real;
     if let Some(start) = r.run_start {

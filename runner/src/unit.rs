@@ -768,6 +768,7 @@ impl Unit {
         }
     }
 
+    #[inline(always)]
     pub(crate) fn get_reals(
         &self,
         vrs: &[ValueReference],
@@ -807,6 +808,7 @@ impl Unit {
         self.check("fmi2GetBoolean", status)
     }
 
+    #[inline(always)]
     pub(crate) fn set_reals(
         &self,
         vrs: &[ValueReference],
@@ -894,6 +896,7 @@ impl Unit {
         self.step(t, h)
     }
 
+    #[inline]
     pub(crate) fn step(&self, t: f64, h: f64) -> Result<(), RunnerError> {
         self.time.set(Some(t));
         let status = self.fmu.do_step(t, h);

@@ -40,6 +40,7 @@ pub(crate) enum Status {
 }
 
 impl Status {
+    #[inline]
     fn from_c(value: c_int) -> Status {
         match value {
             0 => Status::Ok,
@@ -299,11 +300,13 @@ impl Instance {
     }
 
     /// `fmi2DoStep(t, h, noSetFMUStatePriorToCurrentPoint = true)`.
+    #[inline]
     pub(crate) fn do_step(&self, t: f64, h: f64) -> Status {
         // SAFETY: a live component of this library.
         Status::from_c(unsafe { (self.api.do_step)(self.component, t, h, 1) })
     }
 
+    #[inline]
     pub(crate) fn get_real(&self, vrs: &[Vr], out: &mut [f64]) -> Status {
         assert_eq!(vrs.len(), out.len(), "one value per value reference");
         // SAFETY: both arrays hold `vrs.len()` elements.
@@ -328,6 +331,7 @@ impl Instance {
         })
     }
 
+    #[inline]
     pub(crate) fn set_real(&self, vrs: &[Vr], values: &[f64]) -> Status {
         assert_eq!(vrs.len(), values.len(), "one value per value reference");
         // SAFETY: both arrays hold `vrs.len()` elements.
