@@ -152,10 +152,11 @@ mod tests {
         let mut cache = RequestCache::default();
         let places = [(0, 2), (0, 1), (1, 3)];
         cache.insert(&[9, 8, 7], 1, places.into_iter());
-        match cache.find(&[9, 8, 7], 1) {
-            Some(Hit::Each(p)) => assert_eq!(p, places),
-            other => panic!("{other:?}"),
-        }
+        let found = cache.find(&[9, 8, 7], 1);
+        assert!(
+            matches!(found, Some(Hit::Each(p)) if p == places),
+            "{found:?}"
+        );
         cache.insert(&[1, 2], 1, [(0, 4), (1, 5)].into_iter());
         assert!(matches!(cache.find(&[1, 2], 1), Some(Hit::Each(_))));
     }

@@ -13,9 +13,7 @@ use std::ffi::CString;
 use common::{callbacks, Log};
 use fmi_glue::fmi2::api;
 use fmi_glue::fmi2::types::*;
-use fmi_glue::{
-    CoSimModel, DirectReal, Experiment, Logger, ModelError, ModelInfo, StepOutcome, Variable,
-};
+use fmi_glue::{CoSimModel, DirectReal, Logger, ModelError, ModelInfo, StepOutcome, Variable};
 
 const INPUTS: usize = 4;
 /// `u0 … u3` (inputs), `p` (a fixed parameter: settable until initialization mode ends),
