@@ -52,12 +52,10 @@
 //!
 //! With `preset ≠ 0` the per-channel parameters are ignored (they keep what was set).
 
-use std::cell::Cell;
-
 use fmi_glue::state_bytes::{StateReader, StateWriter};
 use fmi_glue::{
-    no_such_variable, BaseUnit, Capabilities, CoSimModel, DefaultExperiment, Experiment, Logger,
-    ModelError, ModelInfo, StepOutcome, Unit, Variable,
+    no_such_variable, BaseUnit, Capabilities, CoSimModel, DefaultExperiment, DirectReal,
+    Experiment, Logger, ModelError, ModelInfo, StepOutcome, Unit, Variable,
 };
 use model::physics::{STATE_NAMES, STATE_UNITS};
 use model::sensors::{
@@ -284,8 +282,11 @@ pub struct SensorUnit {
     start_time: f64,
     /// Built by `exit_initialization`.
     sensors: Option<Sensors>,
-    /// The outputs at the current inputs (cleared by `calculate_values`).
-    output: Cell<Option<Measurement>>,
+    /// The outputs at the current inputs and sensor state, when they could be computed:
+    /// computed by `calculate_values` (which the glue calls before a read whenever an input,
+    /// a parameter or the state changed), cleared by every change. While it holds, its values
+    /// are the bank the glue copies the `measured_*` outputs from.
+    output: Option<Measurement>,
 }
 
 impl SensorUnit {
@@ -308,9 +309,16 @@ impl SensorUnit {
     /// The outputs now: after initialization from the running sensors, before it the readings
     /// the sensors built at the start time would give.
     fn measurement(&self) -> Result<Measurement, String> {
-        if let Some(m) = self.output.get() {
-            return Ok(m);
+        match self.output {
+            Some(m) => Ok(m),
+            None => self.compute_measurement(),
         }
+    }
+
+    /// [`SensorUnit::measurement`] computed afresh (the sensors' output is a function of
+    /// their state and the inputs: no draw happens here, so computing it again, or once more
+    /// than it is read, changes no reading).
+    fn compute_measurement(&self) -> Result<Measurement, String> {
         let m = match &self.sensors {
             Some(s) => s.output(&self.inputs),
             None => Sensors::new(self.config()?, self.start_time)?.output(&self.inputs),
@@ -323,7 +331,6 @@ impl SensorUnit {
                 STATE_NAMES[i], m.value[i], self.inputs[i]
             ));
         }
-        self.output.set(Some(m));
         Ok(m)
     }
 
@@ -378,7 +385,7 @@ impl SensorUnit {
             Slot::Preset => self.preset = v as i32,
             Slot::Measured(_) | Slot::Valid(_) => {}
         }
-        self.output.set(None);
+        self.output = None;
     }
 }
 
@@ -414,7 +421,7 @@ impl CoSimModel for SensorUnit {
             preset: 0,
             start_time: 0.0,
             sensors: None,
-            output: Cell::new(None),
+            output: None,
         };
         for row in &ROWS {
             match row.variable.kind {
@@ -475,9 +482,40 @@ impl CoSimModel for SensorUnit {
         }
     }
 
+    /// The outputs, computed once for every read until the next change. One that cannot be
+    /// computed (a configuration error before initialization, an overflow) leaves no bank:
+    /// each read then computes it and reports why, as it did before.
     fn calculate_values(&mut self, _log: &Logger) -> Result<(), ModelError> {
-        self.output.set(None);
+        self.output = self.compute_measurement().ok();
         Ok(())
+    }
+
+    fn direct_real(position: usize) -> Option<DirectReal> {
+        match ROWS.get(position)?.slot {
+            Slot::Input(i) => DirectReal::at(DirectReal::SETTABLE, i),
+            Slot::Measured(i) => DirectReal::at(DirectReal::COMPUTED, i),
+            _ => None,
+        }
+    }
+
+    /// The inputs, and the readings while they are computed (an empty bank otherwise: a read
+    /// then goes through `get_real_at`).
+    #[inline(always)]
+    fn real_banks(&self) -> [&[f64]; 2] {
+        [
+            &self.inputs,
+            self.output.as_ref().map_or(&[], |m| &m.value[..]),
+        ]
+    }
+
+    #[inline(always)]
+    fn settable_bank(&mut self) -> &mut [f64] {
+        &mut self.inputs
+    }
+
+    #[inline(always)]
+    fn settable_bank_written(&mut self) {
+        self.output = None;
     }
 
     fn enter_initialization(
@@ -486,7 +524,7 @@ impl CoSimModel for SensorUnit {
         _log: &Logger,
     ) -> Result<(), ModelError> {
         self.start_time = experiment.start_time;
-        self.output.set(None);
+        self.output = None;
         Ok(())
     }
 
@@ -498,7 +536,7 @@ impl CoSimModel for SensorUnit {
             self.preset, config.seed
         ));
         self.sensors = Some(sensors);
-        self.output.set(None);
+        self.output = None;
         Ok(())
     }
 
@@ -525,7 +563,7 @@ impl CoSimModel for SensorUnit {
             });
         }
         sensors.step(t, h, &self.inputs)?;
-        self.output.set(None);
+        self.output = None;
         Ok(StepOutcome::Complete)
     }
 
@@ -588,6 +626,16 @@ fmi_glue::export_fmi3!(SensorUnit);
 mod tests {
     use super::*;
     use model::sensors::E4_NOISE;
+
+    /// The rows the glue copies (the inputs and the readings) hold what the model's own
+    /// access reads and sets.
+    #[test]
+    fn direct_access_is_the_models_access() {
+        let direct =
+            fmi_glue::fmi2::check_direct_access::<SensorUnit>(&[0.5, -3.0, 1e-9, f64::NAN])
+                .unwrap();
+        assert_eq!(direct, 2 * N_CHANNELS, "rows kept in banks");
+    }
 
     /// The glue reads and sets by table position: every Real row answers there as by its
     /// value reference (finite, non-finite and out-of-range values alike).
