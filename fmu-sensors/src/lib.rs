@@ -637,6 +637,56 @@ mod tests {
         assert_eq!(direct, 2 * N_CHANNELS, "rows kept in banks");
     }
 
+    /// With noisy readings of distinct inputs (each channel its own value), each row kept in
+    /// a bank is at its own place there: before initialization, after it and after a step.
+    #[test]
+    fn each_banked_row_is_its_own_value() {
+        let log = Logger::silent();
+        let mut u = SensorUnit::new();
+        u.set_integer(vr::PRESET, 1).unwrap();
+        u.set_integer(vr::SEED, 42).unwrap();
+        for i in 0..N_CHANNELS {
+            u.set_real(vr::INPUTS + i as u32, 0.1 * (i as f64 + 1.0))
+                .unwrap();
+        }
+        let experiment = Experiment {
+            start_time: 0.0,
+            stop_time: None,
+            tolerance: None,
+        };
+        let check = |u: &mut SensorUnit, when: &str| {
+            u.calculate_values(&log).unwrap();
+            let banks = u.real_banks();
+            let mut seen = Vec::new();
+            for (at, row) in ROWS.iter().enumerate() {
+                let Some(d) = SensorUnit::direct_real(at) else {
+                    continue;
+                };
+                let vr = row.variable.value_reference;
+                let banked = banks[usize::from(d.bank)][usize::from(d.index)];
+                assert_eq!(
+                    Ok(banked.to_bits()),
+                    u.get_real_at(at, vr).map(f64::to_bits),
+                    "{when}: value reference {vr}"
+                );
+                seen.push(banked.to_bits());
+            }
+            seen.sort_unstable();
+            seen.dedup();
+            assert_eq!(
+                seen.len(),
+                2 * N_CHANNELS,
+                "{when}: the values are distinct"
+            );
+        };
+        check(&mut u, "before initialization");
+        u.enter_initialization(&experiment, &log).unwrap();
+        u.exit_initialization(&log).unwrap();
+        check(&mut u, "after initialization");
+        u.do_step(0.0, 0.02, &log).unwrap();
+        check(&mut u, "after a step");
+    }
+
     /// The glue reads and sets by table position: every Real row answers there as by its
     /// value reference (finite, non-finite and out-of-range values alike).
     #[test]
