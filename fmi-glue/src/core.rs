@@ -142,6 +142,20 @@ pub fn time_tolerance(t: f64, h: f64) -> f64 {
     (1e-9 * t.abs().max(1.0)).min(0.5 * h)
 }
 
+/// [`time_tolerance`] with plain comparisons, for a step size that is a number (`DoStep` has
+/// checked it): `f64::max` and `min` also order NaNs, a blend on every step. The same value
+/// for every `t`, NaN included (`NaN.max(1.0)` is 1, and so is the comparison's choice).
+#[inline(always)]
+fn step_time_tolerance(t: f64, h: f64) -> f64 {
+    let scale = if t.abs() > 1.0 { t.abs() } else { 1.0 };
+    let tolerance = 1e-9 * scale;
+    if tolerance < 0.5 * h {
+        tolerance
+    } else {
+        0.5 * h
+    }
+}
+
 /// What a finished `DoStep` tells the master beside its status.
 pub(crate) struct StepReport {
     /// The model asked to end the simulation.
@@ -533,7 +547,11 @@ impl<M: CoSimModel, S: Lifecycle> Instance<M, S> {
             return false;
         };
         // One pass without early exit, so that it vectorises.
-        if values.len() != vrs.len() || !values.iter().fold(true, |ok, x| ok & x.is_finite()) {
+        // `x - x` is 0 exactly for a finite `x` and NaN for the others; one pass without early
+        // exit, so that it vectorises.
+        #[allow(clippy::eq_op)]
+        let finite = values.iter().fold(true, |ok, &x| ok & (x - x == 0.0));
+        if values.len() != vrs.len() || !finite {
             return false;
         }
         let settable = usize::from(DirectReal::SETTABLE);
@@ -916,7 +934,7 @@ impl<M: CoSimModel, S: Lifecycle> Instance<M, S> {
             return Err(format!("currentCommunicationPoint {current_time} is not finite").into());
         }
         let now = self.core.time;
-        let tol = time_tolerance(now, step);
+        let tol = step_time_tolerance(now, step);
         if (current_time - now).abs() > tol {
             return Err(format!(
                 "currentCommunicationPoint {current_time} does not match the FMU's time {now} \
@@ -926,7 +944,7 @@ impl<M: CoSimModel, S: Lifecycle> Instance<M, S> {
             .into());
         }
         if let Some(stop) = self.core.experiment.stop_time {
-            if current_time + step > stop + time_tolerance(stop, step) {
+            if current_time + step > stop + step_time_tolerance(stop, step) {
                 return Err(format!(
                     "a step of {step} from {current_time} passes the stop time {stop}"
                 )
@@ -1079,5 +1097,52 @@ impl<M: ModelExchange, S: Lifecycle> Instance<M, S> {
         let out = unsafe { out_slice(nominals, n, array)? };
         self.core.model.nominals(out);
         Ok(Status::Ok)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_step_tolerance_is_the_time_tolerance() {
+        let times = [
+            0.0,
+            -0.0,
+            0.5,
+            -0.5,
+            1.0,
+            -1.0,
+            1.5,
+            400.0,
+            -7e3,
+            1e12,
+            1e300,
+            f64::MAX,
+            f64::MIN_POSITIVE,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NAN,
+        ];
+        let steps = [
+            1e-300,
+            1e-12,
+            2e-9,
+            1e-3,
+            0.02,
+            1.0,
+            1e9,
+            f64::MAX,
+            f64::INFINITY,
+        ];
+        for t in times {
+            for h in steps {
+                assert_eq!(
+                    step_time_tolerance(t, h).to_bits(),
+                    time_tolerance(t, h).to_bits(),
+                    "t = {t}, h = {h}"
+                );
+            }
+        }
     }
 }
