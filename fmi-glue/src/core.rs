@@ -927,7 +927,8 @@ impl<M: CoSimModel, S: Lifecycle> Instance<M, S> {
         step: f64,
         before_model: impl FnOnce(),
     ) -> Result<(Status, StepReport), Fail> {
-        if !(step.is_finite() && step > 0.0) {
+        // Finite and > 0, in two compares (NaN fails both).
+        if !(step > 0.0 && step < f64::INFINITY) {
             return Err(format!("communicationStepSize {step} must be finite and > 0").into());
         }
         if !current_time.is_finite() {
