@@ -306,13 +306,14 @@ pub struct Master {
     connections: Vec<Connection>,
     resolved: Vec<Resolved>,
     order: Vec<usize>,
-    /// The recorded columns (`unit.var`); their values are the first `columns.len()` entries
-    /// of `values`, so a record is a slice of it.
+    /// The recorded columns (`unit.var`).
     columns: Vec<String>,
     plans: Vec<Plan>,
     warnings: Vec<String>,
-    /// One value per output read: the recorded ones, then those only feeding inputs.
+    /// One value per output read, a block per unit (see [`Master::plan`]).
     values: Vec<f64>,
+    /// Where each column's value is in `values`.
+    recorded: Group,
     ran: bool,
 }
 
@@ -398,6 +399,7 @@ impl Master {
             plans: Vec::new(),
             warnings,
             values: Vec::new(),
+            recorded: Group::default(),
             ran: false,
         };
         master.warnings.extend(master.feedthrough_warnings());
@@ -500,30 +502,40 @@ impl Master {
         })
     }
 
-    /// Lays out the values (the recorded outputs first, in their order, then the other
-    /// connected sources) and what each unit reads and is given at each communication point.
+    /// Lays out the values and what each unit reads and is given at each communication
+    /// point. Each unit's outputs are one block (units in the constructor's order): first
+    /// those feeding an input, in connection order, then the other recorded ones, in column
+    /// order. So a unit's outputs are read, and a unit's inputs fed by one other unit are set,
+    /// as one run of values (no gather or scatter) whenever the types allow, and the recorded
+    /// values are gathered once per point (or are a run themselves, as when every output is
+    /// recorded).
     fn plan(&mut self, recorded: Vec<(String, Output)>) {
-        let mut outputs: Vec<Output> = Vec::with_capacity(recorded.len());
+        let mut blocks: Vec<Vec<Output>> = vec![Vec::new(); self.units.len()];
+        let connected = self.resolved.iter().map(|r| Output {
+            unit: r.from,
+            vr: r.from_vr,
+            kind: r.kind,
+        });
+        for o in connected.chain(recorded.iter().map(|(_, o)| *o)) {
+            let block = &mut blocks[o.unit];
+            if !block.iter().any(|b| b.vr == o.vr && b.kind == o.kind) {
+                block.push(o);
+            }
+        }
+        // Keyed by the type too: FMI 2 numbers value references per type.
+        let mut slot_of: HashMap<(usize, u32, VarKind), usize> = HashMap::new();
+        let mut n_values = 0;
+        for o in blocks.iter().flatten() {
+            slot_of.insert((o.unit, o.vr, o.kind), n_values);
+            n_values += 1;
+        }
         let mut columns = Vec::with_capacity(recorded.len());
+        let mut record = Group::default();
         for (name, o) in recorded {
             columns.push(name);
-            outputs.push(o);
+            record.push(o.vr, slot_of[&(o.unit, o.vr, o.kind)]);
         }
-        let mut slot_of: HashMap<(usize, u32), usize> = outputs
-            .iter()
-            .enumerate()
-            .map(|(slot, o)| ((o.unit, o.vr), slot))
-            .collect();
-        for r in &self.resolved {
-            slot_of.entry((r.from, r.from_vr)).or_insert_with(|| {
-                outputs.push(Output {
-                    unit: r.from,
-                    vr: r.from_vr,
-                    kind: r.kind,
-                });
-                outputs.len() - 1
-            });
-        }
+        record.size_buffers();
         let position = self.positions();
         let mut plans = Vec::with_capacity(self.order.len());
         for &ui in &self.order {
@@ -531,9 +543,9 @@ impl Master {
                 unit: ui,
                 ..Plan::default()
             };
-            for (slot, o) in outputs.iter().enumerate().filter(|(_, o)| o.unit == ui) {
+            for o in &blocks[ui] {
                 if let Some(g) = plan.outputs.group(o.kind) {
-                    g.push(o.vr, slot);
+                    g.push(o.vr, slot_of[&(ui, o.vr, o.kind)]);
                 }
             }
             for r in self.resolved.iter().filter(|r| r.to == ui) {
@@ -543,7 +555,7 @@ impl Master {
                     &mut plan.backward
                 };
                 if let Some(g) = typed.group(r.kind) {
-                    g.push(r.to_vr, slot_of[&(r.from, r.from_vr)]);
+                    g.push(r.to_vr, slot_of[&(r.from, r.from_vr, r.kind)]);
                 }
             }
             plan.outputs.size_buffers();
@@ -551,9 +563,25 @@ impl Master {
             plan.backward.size_buffers();
             plans.push(plan);
         }
-        self.values = vec![0.0; outputs.len()];
+        self.values = vec![0.0; n_values];
         self.columns = columns;
+        self.recorded = record;
         self.plans = plans;
+    }
+
+    /// The recorded values at this point, in column order.
+    #[inline]
+    fn record_values(&mut self) -> &[f64] {
+        let r = &mut self.recorded;
+        match r.run_start {
+            Some(start) => &self.values[start..start + r.cols.len()],
+            None => {
+                for (x, &c) in r.reals.iter_mut().zip(&r.cols) {
+                    *x = self.values[c];
+                }
+                &r.reals
+            }
+        }
     }
 
     /// Each unit's place in the execution order (indexed like the unit list).
@@ -699,7 +727,7 @@ impl Master {
                 start + k as f64 * step
             };
             self.exchange_outputs()?;
-            recorder.record(t, &self.values[..self.columns.len()])?;
+            recorder.record(t, self.record_values())?;
             if k == steps {
                 break;
             }
