@@ -12,7 +12,6 @@ use std::ptr;
 use crate::instance::{new_handle, Core, Fail, Instance, Interface, Lifecycle, Res};
 use crate::logger::Status;
 use crate::model::{CoSimModel, DirectReal, ModelExchange, StepOutcome};
-use crate::requests::Hit;
 use crate::variables::{SetPhase, ValueReference, VarType};
 
 /// An FMU state handle (`fmi2FMUstate`, `fmi3FMUState`): a key into the instance's saved states.
@@ -443,39 +442,27 @@ impl<M: CoSimModel, S: Lifecycle> Instance<M, S> {
     }
 
     /// A get of a request resolved before: whether it copied every value (false: the request
-    /// is new, or a bank it reads is shorter now; nothing is reported, the full path runs).
+    /// is new, or a bank it reads is shorter now; nothing is reported, the full path runs and
+    /// writes the same values where this one did).
     #[inline(always)]
     fn read_resolved(&self, vrs: &[ValueReference], out: &mut [f64], need: u8) -> bool {
-        let Some(hit) = self.resolved_gets.find(vrs, need) else {
+        let Some(segments) = self.resolved_gets.find(vrs, need) else {
             return false;
         };
         if out.len() != vrs.len() {
             return false;
         }
         let banks = self.core.model.real_banks();
-        match hit {
-            Hit::Run { bank, start } => {
-                match banks
-                    .get(bank)
-                    .and_then(|b| b.get(start..start + out.len()))
-                {
-                    Some(values) => {
-                        out.copy_from_slice(values);
-                        true
-                    }
-                    None => false,
-                }
-            }
-            Hit::Each(places) => {
-                for (slot, &(bank, at)) in out.iter_mut().zip(places) {
-                    let Some(&x) = banks.get(bank).and_then(|b| b.get(at)) else {
-                        return false;
-                    };
-                    *slot = x;
-                }
-                true
+        for s in segments {
+            let source = banks
+                .get(s.bank)
+                .and_then(|b| b.get(s.start..s.start + s.len));
+            match (out.get_mut(s.at..s.at + s.len), source) {
+                (Some(slots), Some(values)) => slots.copy_from_slice(values),
+                _ => return false,
             }
         }
+        true
     }
 
     /// The copy loop of [`Instance::get_reals`]: how many values it copied.
@@ -543,10 +530,9 @@ impl<M: CoSimModel, S: Lifecycle> Instance<M, S> {
     /// nothing is stored then, the full path runs).
     #[inline(always)]
     fn write_resolved(&mut self, vrs: &[ValueReference], values: &[f64], need: u8) -> bool {
-        let Some(hit) = self.resolved_sets.find(vrs, need) else {
+        let Some(segments) = self.resolved_sets.find(vrs, need) else {
             return false;
         };
-        // One pass without early exit, so that it vectorises.
         // `x - x` is 0 exactly for a finite `x` and NaN for the others; one pass without early
         // exit, so that it vectorises.
         #[allow(clippy::eq_op)]
@@ -556,26 +542,18 @@ impl<M: CoSimModel, S: Lifecycle> Instance<M, S> {
         }
         let settable = usize::from(DirectReal::SETTABLE);
         let bank = self.core.model.settable_bank();
-        match hit {
-            Hit::Run { bank: b, start } if b == settable => {
-                match bank.get_mut(start..start + values.len()) {
-                    Some(slots) => slots.copy_from_slice(values),
-                    None => return false,
-                }
-            }
-            Hit::Run { .. } => return false,
-            Hit::Each(places) => {
-                if places
-                    .iter()
-                    .any(|&(b, at)| b != settable || at >= bank.len())
-                {
-                    return false;
-                }
-                for (&(_, at), &x) in places.iter().zip(values) {
-                    if let Some(slot) = bank.get_mut(at) {
-                        *slot = x;
-                    }
-                }
+        if segments
+            .iter()
+            .any(|s| s.bank != settable || s.start + s.len > bank.len())
+        {
+            return false;
+        }
+        for s in segments {
+            if let (Some(slots), Some(x)) = (
+                bank.get_mut(s.start..s.start + s.len),
+                values.get(s.at..s.at + s.len),
+            ) {
+                slots.copy_from_slice(x);
             }
         }
         self.core.model.settable_bank_written();

@@ -23,23 +23,23 @@
 
 use crate::variables::ValueReference;
 
-/// Where the values of one resolved request are.
-#[derive(Debug, Clone, PartialEq, Eq)]
-enum Places {
-    /// Elements `start..start + n` of bank `bank`, in order (a unit's outputs or inputs read
-    /// or set as one block).
-    Run { bank: usize, start: usize },
-    /// One `(bank, element)` per value.
-    Each(Vec<(usize, usize)>),
+/// Values `at..at + len` of a request: elements `start..start + len` of bank `bank`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) struct Segment {
+    pub bank: usize,
+    pub start: usize,
+    pub len: usize,
+    pub at: usize,
 }
 
 /// One resolved request: its value references, what they were checked against
-/// (`VrEntry::need`: the type bit, and for a set the phase bit) and where each value is.
+/// (`VrEntry::need`: the type bit, and for a set the phase bit) and where its values are, in
+/// request order.
 #[derive(Debug, Clone)]
 struct Resolved {
     vrs: Vec<ValueReference>,
     need: u8,
-    places: Places,
+    segments: Vec<Segment>,
 }
 
 /// A few resolved requests of one kind (gets, or sets): a master that alternates between two
@@ -51,35 +51,23 @@ pub(crate) struct RequestCache {
     next: usize,
 }
 
-/// What a hit resolved to: the bank elements of the request's values, in request order.
-#[derive(Debug, Clone, Copy)]
-pub(crate) enum Hit<'a> {
-    /// Elements `start..start + n` of bank `bank`.
-    Run { bank: usize, start: usize },
-    /// `(bank, element)` of each value.
-    Each(&'a [(usize, usize)]),
-}
-
 impl RequestCache {
     const SLOTS: usize = 2;
 
-    /// The places of `vrs` if this exact request (same references, same `need`) was resolved.
+    /// Where the values of `vrs` are, if this exact request (same references, same `need`)
+    /// was resolved.
     #[inline(always)]
-    pub(crate) fn find(&self, vrs: &[ValueReference], need: u8) -> Option<Hit<'_>> {
-        self.slots.iter().flatten().find_map(|r| {
-            (r.need == need && r.vrs.as_slice() == vrs).then(|| match &r.places {
-                Places::Run { bank, start } => Hit::Run {
-                    bank: *bank,
-                    start: *start,
-                },
-                Places::Each(places) => Hit::Each(places),
-            })
-        })
+    pub(crate) fn find(&self, vrs: &[ValueReference], need: u8) -> Option<&[Segment]> {
+        self.slots
+            .iter()
+            .flatten()
+            .find(|r| r.need == need && r.vrs.as_slice() == vrs)
+            .map(|r| r.segments.as_slice())
     }
 
-    /// Remember that every value of `vrs`, checked against `need`, is at `places` (in request
-    /// order; the caller has just copied them all through the full checks). Replaces the
-    /// oldest request, reusing its buffers.
+    /// Remember that the values of `vrs`, checked against `need`, are at `places` (one
+    /// `(bank, element)` per value, in request order; the caller has just copied them all
+    /// through the full checks). Replaces the oldest request, reusing its buffers.
     #[cold]
     #[inline(never)]
     pub(crate) fn insert(
@@ -90,37 +78,33 @@ impl RequestCache {
     ) {
         let slot = &mut self.slots[self.next];
         self.next = (self.next + 1) % Self::SLOTS;
-        let old = slot.take();
-        let (mut keep_vrs, mut each) = match old {
-            Some(Resolved {
-                vrs,
-                places: Places::Each(each),
-                ..
-            }) => (vrs, each),
-            Some(Resolved { vrs, .. }) => (vrs, Vec::new()),
+        let (mut kept_vrs, mut segments) = match slot.take() {
+            Some(r) => (r.vrs, r.segments),
             None => (Vec::new(), Vec::new()),
         };
-        keep_vrs.clear();
-        keep_vrs.extend_from_slice(vrs);
-        each.clear();
-        each.extend(places);
-        if each.len() != vrs.len() {
-            return;
+        kept_vrs.clear();
+        kept_vrs.extend_from_slice(vrs);
+        segments.clear();
+        let mut n = 0;
+        for (at, (bank, start)) in places.enumerate() {
+            n += 1;
+            match segments.last_mut() {
+                Some(s) if s.bank == bank && s.start + s.len == start => s.len += 1,
+                _ => segments.push(Segment {
+                    bank,
+                    start,
+                    len: 1,
+                    at,
+                }),
+            }
         }
-        let run = each.first().copied().filter(|&(bank, start)| {
-            each.iter()
-                .enumerate()
-                .all(|(k, &p)| p == (bank, start + k))
-        });
-        let places = match run {
-            Some((bank, start)) => Places::Run { bank, start },
-            None => Places::Each(each),
-        };
-        *slot = Some(Resolved {
-            vrs: keep_vrs,
-            need,
-            places,
-        });
+        if n == vrs.len() {
+            *slot = Some(Resolved {
+                vrs: kept_vrs,
+                need,
+                segments,
+            });
+        }
     }
 }
 
@@ -128,14 +112,20 @@ impl RequestCache {
 mod tests {
     use super::*;
 
+    fn segment(bank: usize, start: usize, len: usize, at: usize) -> Segment {
+        Segment {
+            bank,
+            start,
+            len,
+            at,
+        }
+    }
+
     #[test]
     fn a_request_is_found_only_with_its_references_and_need() {
         let mut cache = RequestCache::default();
         cache.insert(&[3, 4, 5], 1, [(1, 7), (1, 8), (1, 9)].into_iter());
-        assert!(matches!(
-            cache.find(&[3, 4, 5], 1),
-            Some(Hit::Run { bank: 1, start: 7 })
-        ));
+        assert_eq!(cache.find(&[3, 4, 5], 1), Some(&[segment(1, 7, 3, 0)][..]));
         for (vrs, need) in [
             (&[3, 4, 5][..], 2),
             (&[3, 4][..], 1),
@@ -148,17 +138,29 @@ mod tests {
     }
 
     #[test]
-    fn places_that_are_not_one_run_are_kept_one_by_one() {
+    fn consecutive_elements_of_one_bank_are_one_segment() {
         let mut cache = RequestCache::default();
-        let places = [(0, 2), (0, 1), (1, 3)];
-        cache.insert(&[9, 8, 7], 1, places.into_iter());
-        let found = cache.find(&[9, 8, 7], 1);
-        assert!(
-            matches!(found, Some(Hit::Each(p)) if p == places),
-            "{found:?}"
+        let places = [(0, 2), (0, 3), (1, 4), (1, 5), (1, 5), (1, 0), (0, 1)];
+        cache.insert(&[9, 8, 7, 6, 6, 5, 4], 1, places.into_iter());
+        assert_eq!(
+            cache.find(&[9, 8, 7, 6, 6, 5, 4], 1),
+            Some(
+                &[
+                    segment(0, 2, 2, 0),
+                    segment(1, 4, 2, 2),
+                    segment(1, 5, 1, 4),
+                    segment(1, 0, 1, 5),
+                    segment(0, 1, 1, 6),
+                ][..]
+            )
         );
-        cache.insert(&[1, 2], 1, [(0, 4), (1, 5)].into_iter());
-        assert!(matches!(cache.find(&[1, 2], 1), Some(Hit::Each(_))));
+    }
+
+    #[test]
+    fn a_request_with_a_place_missing_is_not_kept() {
+        let mut cache = RequestCache::default();
+        cache.insert(&[1, 2], 1, [(0, 0)].into_iter());
+        assert!(cache.find(&[1, 2], 1).is_none());
     }
 
     #[test]
