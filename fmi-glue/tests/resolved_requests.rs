@@ -252,6 +252,8 @@ fn repeated_requests_read_and_set_what_the_model_holds() {
             // A value the model keeps itself after two from banks.
             get(&[12, 10, 14]),
             get(&[13, 11, 1, 5]),
+            // Element 0 of one bank, then elements 1 and 2 of the other.
+            get(&[1, 11, 12]),
             set(&[1, 2, 3, 4], &[x, -x, 1.5 * x, 7.0]),
             get(&OUTPUTS),
             set(&[4, 3], &[x + 0.5, -2.0]),
