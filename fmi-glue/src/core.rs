@@ -453,6 +453,19 @@ impl<M: CoSimModel, S: Lifecycle> Instance<M, S> {
             return false;
         }
         let banks = self.core.model.real_banks();
+        if let [s] = segments {
+            // One stretch (a unit's outputs read as one block): the whole request.
+            return match banks
+                .get(s.bank)
+                .and_then(|b| b.get(s.start..s.start + out.len()))
+            {
+                Some(values) => {
+                    out.copy_from_slice(values);
+                    true
+                }
+                None => false,
+            };
+        }
         for s in segments {
             let source = banks
                 .get(s.bank)
@@ -542,6 +555,16 @@ impl<M: CoSimModel, S: Lifecycle> Instance<M, S> {
         }
         let settable = usize::from(DirectReal::SETTABLE);
         let bank = self.core.model.settable_bank();
+        if let [s] = segments {
+            // One stretch (a unit's inputs set as one block): the whole request.
+            match bank.get_mut(s.start..s.start + values.len()) {
+                Some(slots) if s.bank == settable => slots.copy_from_slice(values),
+                _ => return false,
+            }
+            self.core.model.settable_bank_written();
+            self.dirty = true;
+            return true;
+        }
         if segments
             .iter()
             .any(|s| s.bank != settable || s.start + s.len > bank.len())
