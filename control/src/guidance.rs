@@ -301,6 +301,9 @@ pub struct Guidance {
     /// constant, so the exponential is computed once per step length. A cache of a function
     /// of the parameters, not state: not compared, not saved.
     filter_decay: Option<(f64, f64)>,
+    /// Parameter-only values (not compared, not saved): the ILOS bounds `Δ/κ` (horizontal,
+    /// vertical; infinite without integral action).
+    integral_bounds: [f64; 2],
 }
 
 impl PartialEq for Guidance {
@@ -325,6 +328,10 @@ impl Guidance {
             integral: [0.0; 2],
             initialised: false,
             filter_decay: None,
+            integral_bounds: [
+                params.lookahead_horizontal / params.integral_gain,
+                params.lookahead_vertical / params.integral_gain,
+            ],
         })
     }
 
@@ -487,15 +494,21 @@ impl Guidance {
         if p.integral_gain > 0.0 && dt > 0.0 {
             let k = p.integral_gain;
             let pitch_saturated = theta_raw.abs() > p.max_pitch;
+            let [bound_h, bound_v] = self.integral_bounds;
             let terms = [
-                (errors.cross_track, p.lookahead_horizontal, true),
-                (errors.vertical, p.lookahead_vertical, !pitch_saturated),
+                (errors.cross_track, p.lookahead_horizontal, bound_h, true),
+                (
+                    errors.vertical,
+                    p.lookahead_vertical,
+                    bound_v,
+                    !pitch_saturated,
+                ),
             ];
-            for (state, (e, delta, active)) in self.integral.iter_mut().zip(terms) {
+            for (state, (e, delta, bound, active)) in self.integral.iter_mut().zip(terms) {
                 if active {
                     let shifted = e + k * *state;
                     let rate = speed * delta * e / (shifted * shifted + delta * delta);
-                    *state = (*state + dt * rate).clamp(-delta / k, delta / k);
+                    *state = (*state + dt * rate).clamp(-bound, bound);
                 }
             }
         }

@@ -749,6 +749,8 @@ struct Station {
     /// `dσ/ds = 1/|p'|` at this station and at the next one, on this station's segment: with
     /// `σ` and `s` at both ends, a cubic Hermite first guess for the arc-length inversion.
     dsigma_ds: [f64; 2],
+    /// `1/(s_{j+1} − s_j)`: the first guess's interval coordinate without a division.
+    inv_width: f64,
 }
 
 /// Why a path or trajectory could not be built.
@@ -802,6 +804,10 @@ pub struct PathPoint {
     pub position: [f64; 3],
     /// Unit tangent `t = dp/ds` \[–\] (direction of travel).
     pub tangent: [f64; 3],
+    /// The other two path-frame axes, the horizontal normal `n_h` and `b = t × n_h` (see the
+    /// module docs), [`tangent_frame`] of the tangent to rounding.
+    pub normal: [f64; 3],
+    pub binormal: [f64; 3],
     /// `d²p/ds²` \[1/m\]: curvature vector, normal to `t`, pointing to the centre of curvature.
     pub second_derivative: [f64; 3],
     /// `d³p/ds³` \[1/m²\] (jumps at the waypoints: the spline is C², not C³).
@@ -908,6 +914,106 @@ fn angles_with(
     let num1 = b * a2 - a * b2; // d(num)/ds: the b1 a1 terms cancel
     let theta_ss = -(num1 * r2 - num * 2.0 * (a * a1 + b * b1)) / (r2 * r2);
     [psi, theta, psi_s, theta_s, psi_ss, theta_ss]
+}
+
+/// What [`Path::sample`] computes from the σ-derivatives: the quantities of [`geometry`] and
+/// [`angles_with`], and the course relative to the station's.
+struct SampledGeometry {
+    tangent: [f64; 3],
+    normal: [f64; 3],
+    binormal: [f64; 3],
+    d2: [f64; 3],
+    d3: [f64; 3],
+    /// `ψ_p` minus the station's course (within ±90° on an accepted path) \[rad\].
+    course_offset: f64,
+    theta: f64,
+    psi_s: f64,
+    theta_s: f64,
+    psi_ss: f64,
+    theta_ss: f64,
+}
+
+/// [`geometry`] and [`angles_with`] for the sampled path, with the divisions replaced by
+/// products with two reciprocals, `1/g` and `1/h`, and the two square roots (`g = |p'|`,
+/// `|p'_h| = hypot(p'_x, p'_y)`) and both arc tangents taken from `p'` directly, so that they
+/// do not wait for one another: the same formulas to rounding (a few ulps, a test compares
+/// them), about two dozen dependent divisions fewer.
+///
+/// `course = [cos, sin]` of the station's course; the course offset is
+/// `atan2(across, along)` of the tangent in that direction (`atan` of the ratio when `along
+/// > 0`, always on an accepted path), the pitch `−atan2(p'_z, |p'_h|)` likewise.
+#[inline]
+fn sampled_geometry(e: &[Vector3<f64>; 4], course: [f64; 2]) -> SampledGeometry {
+    let (v, a, j) = (arr(e[1]), arr(e[2]), arr(e[3]));
+    let dot = |x: &[f64; 3], y: &[f64; 3]| x[0] * y[0] + x[1] * y[1] + x[2] * y[2];
+    // The angles need only the direction of p': start them at once.
+    let [cos_st, sin_st] = course;
+    let along = cos_st * v[0] + sin_st * v[1];
+    let across = cos_st * v[1] - sin_st * v[0];
+    let course_offset = if along > 0.0 {
+        trig::atan(across / along)
+    } else {
+        trig::atan2(across, along)
+    };
+    let gg = dot(&v, &v);
+    let hv = (v[0] * v[0] + v[1] * v[1]).sqrt();
+    let theta = if hv > 0.0 {
+        -trig::atan(v[2] / hv)
+    } else {
+        -trig::atan2(v[2], hv)
+    };
+    let g = gg.sqrt();
+    // 1/g and 1/h (h = |t_h| = |p'_h|/g) from the two roots, side by side.
+    let r = 1.0 / g;
+    let rh = g / hv;
+    let r2 = r * r;
+    let g1 = dot(&v, &a) * r;
+    let g2 = (dot(&a, &a) + dot(&v, &j) - g1 * g1) * r;
+    let (c1, c2, c3) = (g1 * r2, g2 * r2, 2.0 * g1 * g1 * r2 * r);
+    let f1: [f64; 3] = std::array::from_fn(|i| a[i] * r - v[i] * c1);
+    let f2: [f64; 3] =
+        std::array::from_fn(|i| j[i] * r - a[i] * (2.0 * c1) - v[i] * c2 + v[i] * c3);
+    let gr = g1 * r;
+    let t: [f64; 3] = std::array::from_fn(|i| v[i] * r);
+    let t1: [f64; 3] = std::array::from_fn(|i| f1[i] * r);
+    let t2: [f64; 3] = std::array::from_fn(|i| (f2[i] - f1[i] * gr) * r2);
+    // Angle rates (the formulas of `angles_with`).
+    let h = hv * r;
+    let rh2 = rh * rh;
+    let cross = t[0] * t1[1] - t[1] * t1[0];
+    let dot_h = t[0] * t1[0] + t[1] * t1[1];
+    let psi_s = cross * rh2;
+    let psi_ss = (t[0] * t2[1] - t[1] * t2[0]) * rh2 - 2.0 * cross * dot_h * (rh2 * rh2);
+    let (za, za1, za2) = (t[2], t1[2], t2[2]);
+    let b1 = dot_h * rh;
+    let b2 = (t1[0] * t1[0] + t1[1] * t1[1] + t[0] * t2[0] + t[1] * t2[1]) * rh - b1 * b1 * rh;
+    // r_t² = t_z² + h² = |t|² is 1 to rounding, so 1/r_t² = 2 − r_t² to O((r_t² − 1)²).
+    let rt2 = za * za + h * h;
+    let inv_rt2 = 2.0 - rt2;
+    let num = h * za1 - za * b1;
+    let theta_s = -num * inv_rt2;
+    let num1 = h * za2 - za * b2;
+    let theta_ss = -(num1 * rt2 - num * 2.0 * (za * za1 + h * b1)) * (inv_rt2 * inv_rt2);
+    // The frame of `tangent_frame`: cos ψ_p = t_x/h, sin ψ_p = t_y/h, cos θ_p = h.
+    let (cp, sp) = (t[0] * rh, t[1] * rh);
+    SampledGeometry {
+        tangent: t,
+        normal: [-sp, cp, 0.0],
+        binormal: [-cp * t[2], -sp * t[2], h],
+        d2: t1,
+        d3: t2,
+        course_offset,
+        theta,
+        psi_s,
+        theta_s,
+        psi_ss,
+        theta_ss,
+    }
+}
+
+#[inline]
+fn norm(x: [f64; 3]) -> f64 {
+    (x[0] * x[0] + x[1] * x[1] + x[2] * x[2]).sqrt()
 }
 
 /// `x` wrapped into `(−π, π]`.
@@ -1020,6 +1126,7 @@ impl Path {
                     psi: psi_station,
                     course: [0.0; 2],
                     dsigma_ds: [0.0; 2],
+                    inv_width: 0.0,
                 });
                 s += ds;
             }
@@ -1043,12 +1150,15 @@ impl Path {
             psi: psi_end,
             course: [0.0; 2],
             dsigma_ds: [0.0; 2],
+            inv_width: 0.0,
         });
         // Parameter-only values of each interval, for `locate` and `sample`.
         for j in 0..stations.len() {
             let st = stations[j];
             let knot = spline.knots[st.segment];
             let next_sigma = stations.get(j + 1).map_or(st.sigma, |n| n.sigma);
+            // The last station starts no interval.
+            stations[j].inv_width = stations.get(j + 1).map_or(0.0, |n| 1.0 / (n.s - st.s));
             let (sin, cos) = trig::sin_cos(st.psi);
             stations[j].course = [cos, sin];
             stations[j].dsigma_ds = [
@@ -1157,7 +1267,7 @@ impl Path {
         // tolerance, where the linear guess took one or two more); the linear one if the cubic
         // leaves the bracket. Either converges to the same root, to the tolerance below.
         let width = b.s - a.s;
-        let u = (s - a.s) / width;
+        let u = (s - a.s) * a.inv_width;
         let hermite = {
             let (u2, u3) = (u * u, u * u * u);
             (2.0 * u3 - 3.0 * u2 + 1.0) * a.sigma
@@ -1181,8 +1291,9 @@ impl Path {
             } else {
                 lo = sigma;
             }
-            let g = self.spline.speed(seg, sigma - knot);
-            let step = f / g;
+            // 1/|p'| does not wait for the quadrature: only the product does.
+            let inv_g = 1.0 / self.spline.speed(seg, sigma - knot);
+            let step = f * inv_g;
             let newton = sigma - step;
             if newton > lo && newton < hi {
                 sigma = newton;
@@ -1208,33 +1319,7 @@ impl Path {
         let station = self.stations[j];
         let seg = station.segment;
         let e = self.spline.eval_v(seg, sigma - self.spline.knots[seg]);
-        let geo = geometry(&e);
-        // The course relative to the station's, `atan2(sin Δ, cos Δ)` with both scaled by
-        // `hypot(t_x, t_y)`, is the wrapped difference to the station's unwrapped course: no
-        // `atan2` of the full angle and no wrapping; `atan` of the ratio where the angle is
-        // within ±90° (always, on an accepted path). The pitch likewise: `h > 0` on an
-        // accepted path, so `atan2(t_z, h) = atan(t_z / h)`.
-        let [cos_st, sin_st] = station.course;
-        let [psi, theta, psi_s, theta_s, psi_ss, theta_ss] = angles_with(
-            &geo,
-            |t| {
-                let along = cos_st * t.x + sin_st * t.y;
-                let across = cos_st * t.y - sin_st * t.x;
-                let delta = if along > 0.0 {
-                    trig::atan(across / along)
-                } else {
-                    trig::atan2(across, along)
-                };
-                station.psi + delta
-            },
-            |a, b| {
-                if b > 0.0 {
-                    -trig::atan(a / b)
-                } else {
-                    -trig::atan2(a, b)
-                }
-            },
-        );
+        let geo = sampled_geometry(&e, station.course);
         let s_clamped = if s.is_nan() {
             0.0
         } else {
@@ -1243,16 +1328,18 @@ impl Path {
         PathPoint {
             arc_length: s_clamped,
             position: arr(e[0]),
-            tangent: arr(geo.tangent),
-            second_derivative: arr(geo.d2),
-            third_derivative: arr(geo.d3),
-            curvature: geo.d2.norm(),
-            psi,
-            theta,
-            psi_s,
-            theta_s,
-            psi_ss,
-            theta_ss,
+            tangent: geo.tangent,
+            normal: geo.normal,
+            binormal: geo.binormal,
+            second_derivative: geo.d2,
+            third_derivative: geo.d3,
+            curvature: norm(geo.d2),
+            psi: station.psi + geo.course_offset,
+            theta: geo.theta,
+            psi_s: geo.psi_s,
+            theta_s: geo.theta_s,
+            psi_ss: geo.psi_ss,
+            theta_ss: geo.theta_ss,
         }
     }
 }
@@ -1420,6 +1507,10 @@ pub struct Reference {
     pub jerk: [f64; 3],
     /// Unit tangent of the path at `s(t)` (defined also at rest).
     pub tangent: [f64; 3],
+    /// The horizontal normal `n_h` (to starboard) and `b = t × n_h` there: with the tangent,
+    /// the path frame of [`PathErrors`] ([`tangent_frame`] of the tangent, to rounding).
+    pub normal: [f64; 3],
+    pub binormal: [f64; 3],
     /// Path curvature `κ` \[1/m\].
     pub curvature: f64,
     /// Path course `ψ_p` \[rad\] (0 north, π/2 east), unwrapped (continuous along the path).
@@ -1479,15 +1570,16 @@ pub fn tangent_frame(t: [f64; 3]) -> [[f64; 3]; 3] {
 }
 
 impl PathErrors {
-    /// The errors of a vehicle at `position` (NED \[m\]) relative to `reference` (in the
-    /// frame of its tangent, [`tangent_frame`]).
+    /// The errors of a vehicle at `position` (NED \[m\]) relative to `reference` (in its path
+    /// frame `[t, n_h, b]`, [`tangent_frame`] of its tangent to rounding).
     pub fn new(reference: &Reference, position: [f64; 3]) -> Self {
-        let [t, n, b] = tangent_frame(reference.tangent);
-        let d = v3(position) - v3(reference.position);
+        let (t, n, b) = (reference.tangent, reference.normal, reference.binormal);
+        let d: [f64; 3] = std::array::from_fn(|i| position[i] - reference.position[i]);
+        let dot = |x: &[f64; 3]| x[0] * d[0] + x[1] * d[1] + x[2] * d[2];
         Self {
-            along_track: -v3(t).dot(&d),
-            cross_track: v3(n).dot(&d),
-            vertical: v3(b).dot(&d),
+            along_track: -dot(&t),
+            cross_track: dot(&n),
+            vertical: dot(&b),
         }
     }
 }
@@ -1655,6 +1747,8 @@ impl Trajectory {
             acceleration: arr(t2 * (sd * sd) + t1 * sdd),
             jerk: arr(t3 * (sd * sd * sd) + t2 * (3.0 * sd * sdd) + t1 * sddd),
             tangent: pp.tangent,
+            normal: pp.normal,
+            binormal: pp.binormal,
             curvature: pp.curvature,
             psi_path: pp.psi,
             theta_path: pp.theta,
@@ -1811,6 +1905,44 @@ mod tests {
             assert!((p.psi - psi).abs() <= 1e-14 * psi.abs().max(1.0), "s = {s}");
             assert!((p.theta - theta).abs() <= 1e-15, "s = {s}");
         }
+    }
+
+    #[test]
+    fn sampled_geometry_is_the_division_formulas_to_rounding() {
+        // `sample` multiplies by 1/g and 1/h where `geometry` and `angles` divide: every
+        // derivative agrees to a few ulps of its size along the whole path (1e-14 measured).
+        let traj = Trajectory::default_mission();
+        let path = traj.path();
+        let mut worst: f64 = 0.0;
+        for s in queries(&traj) {
+            let p = path.sample(s);
+            let (j, sigma) = path.locate(s);
+            let seg = path.stations[j].segment;
+            let e = path.spline.eval_v(seg, sigma - path.spline.knots[seg]);
+            let geo = geometry(&e);
+            let [_, _, psi_s, theta_s, psi_ss, theta_ss] = angles(&geo);
+            let [_, n, b] = tangent_frame(arr(geo.tangent));
+            let pairs: [(&[f64], [f64; 3]); 6] = [
+                (&p.tangent, arr(geo.tangent)),
+                (&p.second_derivative, arr(geo.d2)),
+                (&p.third_derivative, arr(geo.d3)),
+                (&p.normal, n),
+                (&p.binormal, b),
+                (&[p.psi_s, p.theta_s, p.psi_ss], [psi_s, theta_s, psi_ss]),
+            ];
+            for (got, want) in pairs
+                .iter()
+                .chain(&[(&[p.theta_ss, 0.0, 0.0][..], [theta_ss, 0.0, 0.0])])
+            {
+                let scale = want.iter().fold(0.0f64, |m, x| m.max(x.abs())).max(1e-300);
+                for (g, w) in got.iter().zip(want) {
+                    let rel = (g - w).abs() / scale;
+                    worst = worst.max(rel);
+                    assert!(rel <= 3e-14, "s = {s}: {got:?} against {want:?}");
+                }
+            }
+        }
+        eprintln!("largest difference relative to the vector's size: {worst:e}");
     }
 
     #[test]
