@@ -727,6 +727,9 @@ const GL_WEIGHTS: [f64; 5] = [
     0.236_926_885_056_189_1,
 ];
 
+/// Terms of the arc-length inversion's polynomial per station interval ([`Path`]).
+const INVERSE_TERMS: usize = 10;
+
 /// Sub-intervals per segment: about one per 2 m of chord, at least 4, at most 64.
 fn subdivisions(h: f64) -> usize {
     ((h / 2.0).ceil() as usize).clamp(4, 64)
@@ -856,6 +859,11 @@ pub struct Path {
     bucket_first: Vec<u32>,
     /// Buckets per metre of arc length.
     bucket_scale: f64,
+    /// Per station interval, σ(s) as the linear interpolant between its ends plus a
+    /// polynomial of degree `INVERSE_TERMS − 1` in `x = 2u − 1` (`u` the interval coordinate
+    /// of `s`): the Chebyshev interpolant of the Newton roots, checked against them at
+    /// construction to the inversion's tolerance (`None` where it misses: Newton there).
+    inverse: Vec<Option<[f64; INVERSE_TERMS]>>,
     knot_arc_lengths: Vec<f64>,
     stats: PathStats,
 }
@@ -1175,11 +1183,12 @@ impl Path {
                 stations.partition_point(|st| st.s <= start) as u32
             })
             .collect();
-        Ok(Self {
+        let mut path = Self {
             spline,
             stations,
             bucket_first,
             bucket_scale,
+            inverse: Vec::new(),
             knot_arc_lengths,
             stats: PathStats {
                 length: s,
@@ -1189,7 +1198,91 @@ impl Path {
                 net_turn,
                 total_turn,
             },
-        })
+        };
+        path.inverse = (0..path.stations.len() - 1)
+            .map(|j| path.fit_inverse(j))
+            .collect();
+        Ok(path)
+    }
+
+    /// The station interval's polynomial for σ(s) (see [`Path::inverse`]), or `None` if it
+    /// misses the Newton roots by more than the inversion's tolerance somewhere.
+    fn fit_inverse(&self, j: usize) -> Option<[f64; INVERSE_TERMS]> {
+        let (a, b) = (self.stations[j], self.stations[j + 1]);
+        let n = INVERSE_TERMS;
+        let residual_at = |u: f64| {
+            let s = a.s + (b.s - a.s) * u;
+            // The runtime's interval coordinate and linear part, rounding included.
+            let u = (s - a.s) * a.inv_width;
+            (
+                u,
+                self.locate_newton(j, s) - (a.sigma + (b.sigma - a.sigma) * u),
+            )
+        };
+        // Chebyshev interpolation of the residual at the n Chebyshev points of [−1, 1].
+        let mut cheb = [0.0; INVERSE_TERMS];
+        for k in 0..n {
+            let x = (std::f64::consts::PI * (k as f64 + 0.5) / n as f64).cos();
+            let (u, r) = residual_at(0.5 * (1.0 + x));
+            let x = 2.0 * u - 1.0;
+            let mut t = [0.0; INVERSE_TERMS];
+            (t[0], t[1]) = (1.0, x);
+            for i in 2..n {
+                t[i] = 2.0 * x * t[i - 1] - t[i - 2];
+            }
+            for (c, ti) in cheb.iter_mut().zip(t) {
+                *c += 2.0 / n as f64 * r * ti;
+            }
+        }
+        cheb[0] *= 0.5;
+        // To monomials in x: T_0 = 1, T_1 = x, T_{i+1} = 2x T_i − T_{i−1} (the residual is
+        // millimetres, so the conversion's growth of rounding stays far below 1e-16 m).
+        let mut coeffs = [0.0; INVERSE_TERMS];
+        let (mut t_prev, mut t) = ([0.0; INVERSE_TERMS], [0.0; INVERSE_TERMS]);
+        t_prev[0] = 1.0;
+        t[1] = 1.0;
+        for (i, c) in cheb.iter().enumerate() {
+            let basis = if i == 0 { t_prev } else { t };
+            for (m, b) in coeffs.iter_mut().zip(basis) {
+                *m += c * b;
+            }
+            if i > 0 && i + 1 < n {
+                let mut next = [0.0; INVERSE_TERMS];
+                for k in 0..n {
+                    next[k] = if k > 0 { 2.0 * t[k - 1] } else { 0.0 } - t_prev[k];
+                }
+                (t_prev, t) = (t, next);
+            }
+        }
+        // Checked against the Newton roots at 2n + 1 points from end to end (between the
+        // nodes, where an interpolant is furthest from its function).
+        let checks = 2 * n;
+        for k in 0..=checks {
+            let s = a.s + (b.s - a.s) * (k as f64 / checks as f64);
+            if s >= b.s {
+                break;
+            }
+            let sigma = self.locate_newton(j, s);
+            let fitted = Self::evaluate_inverse(&a, &b, &coeffs, s);
+            // Newton stops within 4ε s of the root (in s, and |ds/dσ| ≈ 1): two roots that
+            // both satisfy it can be 8ε apart.
+            if (fitted - sigma).abs() > 8.0 * f64::EPSILON * sigma.abs().max(1.0) {
+                return None;
+            }
+        }
+        Some(coeffs)
+    }
+
+    /// σ at `s` (inside the interval from station `a` to `b`) from the interval's polynomial.
+    #[inline]
+    fn evaluate_inverse(a: &Station, b: &Station, c: &[f64; INVERSE_TERMS], s: f64) -> f64 {
+        let u = (s - a.s) * a.inv_width;
+        let x = 2.0 * u - 1.0;
+        // Estrin's scheme (four levels of products instead of Horner's nine).
+        let (x2, x4) = (x * x, x * x * x * x);
+        let pair = |k: usize| c[k] + c[k + 1] * x;
+        let r = (pair(0) + x2 * pair(2)) + x4 * ((pair(4) + x2 * pair(6)) + x4 * pair(8));
+        (a.sigma + (b.sigma - a.sigma) * u) + r
     }
 
     /// Total arc length `L` \[m\].
@@ -1234,7 +1327,8 @@ impl Path {
         count
     }
 
-    /// Station interval index and σ at arc length s.
+    /// Station interval index and σ at arc length s: from the interval's polynomial where it
+    /// has one ([`Path::inverse`]), else by Newton ([`Path::locate_newton`]).
     fn locate(&self, s: f64) -> (usize, f64) {
         let s = if s.is_nan() {
             0.0
@@ -1243,12 +1337,27 @@ impl Path {
         };
         let n = self.stations.len();
         let j = self.stations_at_or_before(s).saturating_sub(1).min(n - 2);
-        let (a, b) = (self.stations[j], self.stations[j + 1]);
+        let (a, b) = (&self.stations[j], &self.stations[j + 1]);
         if s <= a.s {
             return (j, a.sigma);
         }
         if s >= b.s {
             return (j, b.sigma);
+        }
+        match &self.inverse[j] {
+            Some(c) => (j, Self::evaluate_inverse(a, b, c, s)),
+            None => (j, self.locate_newton(j, s)),
+        }
+    }
+
+    /// σ at arc length `s` in station interval `j` by safeguarded Newton on the quadrature.
+    fn locate_newton(&self, j: usize, s: f64) -> f64 {
+        let (a, b) = (self.stations[j], self.stations[j + 1]);
+        if s <= a.s {
+            return a.sigma;
+        }
+        if s >= b.s {
+            return b.sigma;
         }
         let seg = a.segment;
         let knot = self.spline.knots[seg];
@@ -1310,7 +1419,7 @@ impl Path {
                 break;
             }
         }
-        (j, sigma)
+        sigma
     }
 
     /// The path at arc length `s` \[m\], clamped to `[0, L]` (NaN gives the start).
@@ -1841,6 +1950,33 @@ mod tests {
     }
 
     #[test]
+    fn inversion_polynomials_give_the_newton_roots() {
+        // Forwards, backwards, at jumps and at every station (the polynomial keeps no state
+        // either), within the distance of two roots that both pass Newton's test.
+        let traj = Trajectory::default_mission();
+        let path = traj.path();
+        let fitted = path.inverse.iter().filter(|c| c.is_some()).count();
+        let mut worst: f64 = 0.0;
+        for s in queries(&traj) {
+            let (j, sigma) = path.locate(s);
+            let s = s.clamp(0.0, path.length());
+            let newton = path.locate_newton(j, s);
+            let rel = (sigma - newton).abs() / newton.abs().max(1.0);
+            worst = worst.max(rel);
+            assert!(
+                rel <= 8.0 * f64::EPSILON,
+                "s = {s}: σ = {sigma} against {newton}"
+            );
+        }
+        eprintln!(
+            "{fitted} of {} intervals fitted, largest relative difference to Newton {worst:e}",
+            path.inverse.len()
+        );
+        // The missions run the polynomials, not the fallback: nearly every interval has one.
+        assert!(fitted * 100 >= 95 * path.inverse.len(), "{fitted} fitted");
+    }
+
+    #[test]
     fn station_buckets_find_the_binary_search_station() {
         let traj = Trajectory::default_mission();
         let path = traj.path();
@@ -1858,7 +1994,10 @@ mod tests {
         let path = traj.path();
         let mut worst: f64 = 0.0;
         for s in queries(&traj) {
-            let (_, new) = path.locate(s);
+            // The Newton iteration itself (`locate` runs the interval polynomials where they
+            // were fitted, the test below).
+            let (j, _) = path.locate(s);
+            let new = path.locate_newton(j, s.clamp(0.0, path.length()));
             let old = locate_linear_guess(path, s);
             let scale = old.abs().max(1.0);
             worst = worst.max((new - old).abs() / scale);
@@ -1922,19 +2061,25 @@ mod tests {
             let geo = geometry(&e);
             let [_, _, psi_s, theta_s, psi_ss, theta_ss] = angles(&geo);
             let [_, n, b] = tangent_frame(arr(geo.tangent));
-            let pairs: [(&[f64], [f64; 3]); 6] = [
-                (&p.tangent, arr(geo.tangent)),
-                (&p.second_derivative, arr(geo.d2)),
-                (&p.third_derivative, arr(geo.d3)),
-                (&p.normal, n),
-                (&p.binormal, b),
-                (&[p.psi_s, p.theta_s, p.psi_ss], [psi_s, theta_s, psi_ss]),
+            // The angle rates are sums of terms of the size of t' and t'' (a level path's
+            // pitch rates are those sums' cancellation): compared on that scale.
+            let rate_scale = [geo.d2.amax(), geo.d3.amax(), geo.d2.norm_squared()]
+                .into_iter()
+                .fold(0.0f64, f64::max);
+            let pairs: [(&[f64], &[f64], f64); 6] = [
+                (&p.tangent, &arr(geo.tangent), 0.0),
+                (&p.second_derivative, &arr(geo.d2), 0.0),
+                (&p.third_derivative, &arr(geo.d3), 0.0),
+                (&p.normal, &n, 0.0),
+                (&p.binormal, &b, 0.0),
+                (
+                    &[p.psi_s, p.theta_s, p.psi_ss, p.theta_ss],
+                    &[psi_s, theta_s, psi_ss, theta_ss],
+                    rate_scale,
+                ),
             ];
-            for (got, want) in pairs
-                .iter()
-                .chain(&[(&[p.theta_ss, 0.0, 0.0][..], [theta_ss, 0.0, 0.0])])
-            {
-                let scale = want.iter().fold(0.0f64, |m, x| m.max(x.abs())).max(1e-300);
+            for (got, want, scale) in pairs {
+                let scale = want.iter().fold(scale, |m, x| m.max(x.abs())).max(1e-300);
                 for (g, w) in got.iter().zip(want) {
                     let rel = (g - w).abs() / scale;
                     worst = worst.max(rel);
