@@ -38,7 +38,12 @@
 //!    leaves the bracket), started from the cubic Hermite interpolant of σ(s) through the
 //!    interval's ends and slopes `dσ/ds = 1/|p'|`, and stopped when `|F| ≤ 4ε s` or when the
 //!    Taylor bound of the next residual, `½ max|p''| δ²` after a step δ, is below a quarter of
-//!    that (the inversion keeps no state: a time jump back or forward costs nothing). With
+//!    that. Newton runs at construction: per station interval, σ(s) minus its linear
+//!    interpolant is interpolated at 10 Chebyshev points of the Newton roots (degree 9,
+//!    evaluated by Estrin's scheme), and kept only if it matches the roots to `8ε σ` (two
+//!    roots that both pass the test above are that far apart) at 21 points end to end; a
+//!    sample evaluates that polynomial, or runs Newton in an interval without one. The
+//!    inversion keeps no state either way: a time jump back or forward costs nothing. With
 //!    `v = p'`, `a = p''`, `j = p'''` (derivatives in σ), `g = |v|`, `g' = v·a/g`,
 //!    `g'' = (a·a + v·j − g'²)/g`, the derivatives in arc length are
 //!    `p_s = v/g = t`, `p_ss = f'/g`, `p_sss = (f'' − f' g'/g)/g²`, with `f = v/g`,
