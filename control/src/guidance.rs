@@ -302,8 +302,9 @@ pub struct Guidance {
     /// of the parameters, not state: not compared, not saved.
     filter_decay: Option<(f64, f64)>,
     /// Parameter-only values (not compared, not saved): the ILOS bounds `Δ/κ` (horizontal,
-    /// vertical; infinite without integral action).
+    /// vertical; infinite without integral action) and `1/Δ` (horizontal, vertical).
     integral_bounds: [f64; 2],
+    inverse_lookaheads: [f64; 2],
 }
 
 impl PartialEq for Guidance {
@@ -331,6 +332,10 @@ impl Guidance {
             integral_bounds: [
                 params.lookahead_horizontal / params.integral_gain,
                 params.lookahead_vertical / params.integral_gain,
+            ],
+            inverse_lookaheads: [
+                1.0 / params.lookahead_horizontal,
+                1.0 / params.lookahead_vertical,
             ],
         })
     }
@@ -379,9 +384,11 @@ impl Guidance {
     fn corrections(&self, reference: &Reference, e: &PathErrors) -> (f64, f64, f64) {
         let p = &self.params;
         let k = p.integral_gain;
-        let c_psi = -trig::atan((e.cross_track + k * self.integral[0]) / p.lookahead_horizontal);
-        let theta_raw = reference.theta_path
-            + trig::atan((e.vertical + k * self.integral[1]) / p.lookahead_vertical);
+        // Products with 1/Δ (computed once) where the arc tangents would wait for a division.
+        let [inv_h, inv_v] = self.inverse_lookaheads;
+        let c_psi = -trig::atan((e.cross_track + k * self.integral[0]) * inv_h);
+        let theta_raw =
+            reference.theta_path + trig::atan((e.vertical + k * self.integral[1]) * inv_v);
         let theta_target = theta_raw.clamp(-p.max_pitch, p.max_pitch);
         (c_psi, theta_target - reference.theta_path, theta_raw)
     }
