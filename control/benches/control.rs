@@ -78,15 +78,6 @@ fn benches(c: &mut Criterion) {
     g.bench_function("spline_evaluate", |b| {
         b.iter(|| traj.path().spline().evaluate(black_box(sigma)))
     });
-    g.bench_function("tmp_atan", |b| {
-        b.iter(|| model::trig::atan(black_box(0.0123)))
-    });
-    g.bench_function("tmp_atan_chain2", |b| {
-        b.iter(|| model::trig::atan(model::trig::atan(black_box(0.0123))))
-    });
-    g.bench_function("tmp_sqrt_div", |b| {
-        b.iter(|| 1.0 / black_box(1.0123f64).sqrt())
-    });
     g.bench_function("speed_profile_at", |b| {
         b.iter(|| traj.speed_profile().at(black_box(t)))
     });
