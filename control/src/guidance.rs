@@ -301,6 +301,10 @@ pub struct Guidance {
     /// constant, so the exponential is computed once per step length. A cache of a function
     /// of the parameters, not state: not compared, not saved.
     filter_decay: Option<(f64, f64)>,
+    /// Parameter-only values (not compared, not saved): the ILOS bounds `Δ/κ` (horizontal,
+    /// vertical; infinite without integral action) and `1/Δ` (horizontal, vertical).
+    integral_bounds: [f64; 2],
+    inverse_lookaheads: [f64; 2],
 }
 
 impl PartialEq for Guidance {
@@ -325,6 +329,14 @@ impl Guidance {
             integral: [0.0; 2],
             initialised: false,
             filter_decay: None,
+            integral_bounds: [
+                params.lookahead_horizontal / params.integral_gain,
+                params.lookahead_vertical / params.integral_gain,
+            ],
+            inverse_lookaheads: [
+                1.0 / params.lookahead_horizontal,
+                1.0 / params.lookahead_vertical,
+            ],
         })
     }
 
@@ -372,9 +384,11 @@ impl Guidance {
     fn corrections(&self, reference: &Reference, e: &PathErrors) -> (f64, f64, f64) {
         let p = &self.params;
         let k = p.integral_gain;
-        let c_psi = -trig::atan((e.cross_track + k * self.integral[0]) / p.lookahead_horizontal);
-        let theta_raw = reference.theta_path
-            + trig::atan((e.vertical + k * self.integral[1]) / p.lookahead_vertical);
+        // Products with 1/Δ (computed once) where the arc tangents would wait for a division.
+        let [inv_h, inv_v] = self.inverse_lookaheads;
+        let c_psi = -trig::atan((e.cross_track + k * self.integral[0]) * inv_h);
+        let theta_raw =
+            reference.theta_path + trig::atan((e.vertical + k * self.integral[1]) * inv_v);
         let theta_target = theta_raw.clamp(-p.max_pitch, p.max_pitch);
         (c_psi, theta_target - reference.theta_path, theta_raw)
     }
@@ -487,15 +501,21 @@ impl Guidance {
         if p.integral_gain > 0.0 && dt > 0.0 {
             let k = p.integral_gain;
             let pitch_saturated = theta_raw.abs() > p.max_pitch;
+            let [bound_h, bound_v] = self.integral_bounds;
             let terms = [
-                (errors.cross_track, p.lookahead_horizontal, true),
-                (errors.vertical, p.lookahead_vertical, !pitch_saturated),
+                (errors.cross_track, p.lookahead_horizontal, bound_h, true),
+                (
+                    errors.vertical,
+                    p.lookahead_vertical,
+                    bound_v,
+                    !pitch_saturated,
+                ),
             ];
-            for (state, (e, delta, active)) in self.integral.iter_mut().zip(terms) {
+            for (state, (e, delta, bound, active)) in self.integral.iter_mut().zip(terms) {
                 if active {
                     let shifted = e + k * *state;
                     let rate = speed * delta * e / (shifted * shifted + delta * delta);
-                    *state = (*state + dt * rate).clamp(-delta / k, delta / k);
+                    *state = (*state + dt * rate).clamp(-bound, bound);
                 }
             }
         }
