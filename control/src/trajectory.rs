@@ -111,6 +111,10 @@ pub const DEFAULT_MISSION: &str = model::DEFAULT_MISSION_FILE;
 /// [`DEFAULT_MISSION`] as one `"x,y,z;x,y,z;…"` line without comments (generated at build
 /// time from the same file), the form an FMU `String` parameter carries.
 pub const DEFAULT_WAYPOINTS: &str = model::generated::DEFAULT_WAYPOINTS;
+/// Cruise speed of the default mission \[m/s\].
+pub const DEFAULT_CRUISE_SPEED: f64 = 1.5;
+/// Acceleration time of the default mission's speed ramp \[s\].
+pub const DEFAULT_ACCEL_TIME: f64 = 50.0;
 
 // ---------------------------------------------------------------------------------------------
 // Waypoints
@@ -1732,6 +1736,24 @@ impl Trajectory {
         cruise_speed: f64,
         accel_time: f64,
     ) -> Result<Self, TrajectoryError> {
+        // The default mission's inputs, bit for bit, give the default mission: a clone of the
+        // process's copy instead of a new path (each controller instance built with the
+        // shipped settings asks for it, and a path fits its arc-length inverse, ~3.5e6
+        // instructions).
+        let default = Self::default_ref();
+        let same_bits = |a: f64, b: f64| a.to_bits() == b.to_bits();
+        let default_points = default.waypoints.points();
+        if same_bits(cruise_speed, DEFAULT_CRUISE_SPEED)
+            && same_bits(accel_time, DEFAULT_ACCEL_TIME)
+            && waypoints.points().len() == default_points.len()
+            && waypoints
+                .points()
+                .iter()
+                .zip(default_points)
+                .all(|(a, b)| a.iter().zip(b).all(|(&x, &y)| same_bits(x, y)))
+        {
+            return Ok(default.clone());
+        }
         Self::with_end_condition(waypoints, cruise_speed, accel_time, SplineEnd::default())
     }
 
@@ -1809,15 +1831,23 @@ impl Trajectory {
 
     /// The default mission at 1.5 m/s with a 50 s ramp.
     pub fn default_mission() -> Self {
-        // Built once per process and cloned: the FMU's defaults and every mission start from
-        // it, and building the path (parse, spline, arc-length table) is ~1e6 instructions.
+        Self::default_ref().clone()
+    }
+
+    /// The default mission, built once per process: the FMU's defaults and every mission
+    /// start from it, and building the path (parse, spline, arc-length table and its
+    /// inverse) is ~3.5e6 instructions.
+    fn default_ref() -> &'static Self {
         static DEFAULT: std::sync::OnceLock<Trajectory> = std::sync::OnceLock::new();
-        DEFAULT
-            .get_or_init(|| {
-                Self::new(Waypoints::default_mission(), 1.5, 50.0)
-                    .expect("the shipped default mission gives a valid trajectory")
-            })
-            .clone()
+        DEFAULT.get_or_init(|| {
+            Self::with_end_condition(
+                Waypoints::default_mission(),
+                DEFAULT_CRUISE_SPEED,
+                DEFAULT_ACCEL_TIME,
+                SplineEnd::default(),
+            )
+            .expect("the shipped default mission gives a valid trajectory")
+        })
     }
 
     /// The waypoints.
@@ -1883,6 +1913,44 @@ impl Trajectory {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_default_inputs_give_the_default_mission_and_other_inputs_their_own() {
+        let fresh = Trajectory::with_end_condition(
+            Waypoints::default_mission(),
+            DEFAULT_CRUISE_SPEED,
+            DEFAULT_ACCEL_TIME,
+            SplineEnd::default(),
+        )
+        .unwrap();
+        let parsed = Waypoints::parse(DEFAULT_WAYPOINTS).unwrap();
+        let cached =
+            Trajectory::new(parsed.clone(), DEFAULT_CRUISE_SPEED, DEFAULT_ACCEL_TIME).unwrap();
+        assert_eq!(cached, fresh);
+        for k in 0..=800 {
+            let t = 0.5 * k as f64;
+            // Debug prints each f64 exactly (and tells −0 from 0).
+            let (a, b) = (cached.reference(t), fresh.reference(t));
+            assert_eq!(format!("{a:?}"), format!("{b:?}"), "t = {t}");
+        }
+        let next_up = |x: f64| f64::from_bits(x.to_bits() + 1);
+        let faster = Trajectory::new(parsed.clone(), next_up(DEFAULT_CRUISE_SPEED), 50.0).unwrap();
+        assert_eq!(
+            faster.speed_profile().cruise_speed(),
+            next_up(DEFAULT_CRUISE_SPEED)
+        );
+        let longer_ramp =
+            Trajectory::new(parsed.clone(), 1.5, next_up(DEFAULT_ACCEL_TIME)).unwrap();
+        assert_eq!(
+            longer_ramp.speed_profile().accel_time(),
+            next_up(DEFAULT_ACCEL_TIME)
+        );
+        let mut points = parsed.points().to_vec();
+        points[1][2] = next_up(points[1][2]);
+        let moved = Waypoints::new(points.clone()).unwrap();
+        let other = Trajectory::new(moved, 1.5, 50.0).unwrap();
+        assert_eq!(other.waypoints().points(), &points[..]);
+    }
 
     /// The inversion as it was before the Hermite guess and the Newton error bound: a linear
     /// first guess between the stations and a residual test after every step.
