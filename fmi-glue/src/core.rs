@@ -936,17 +936,22 @@ impl<M: CoSimModel, S: Lifecycle> Instance<M, S> {
             return Err(format!("currentCommunicationPoint {current_time} is not finite").into());
         }
         let now = self.core.time;
-        let tol = step_time_tolerance(now, step);
-        if (current_time - now).abs() > tol {
-            return Err(format!(
-                "currentCommunicationPoint {current_time} does not match the FMU's time {now} \
-                 (difference {:e}, tolerance {tol:e})",
-                current_time - now
-            )
-            .into());
+        // The tolerances are >= 0, so the exact match and a step ending at or before the stop
+        // time pass without computing them (the same outcome, a shorter common path).
+        if current_time != now {
+            let tol = step_time_tolerance(now, step);
+            if (current_time - now).abs() > tol {
+                return Err(format!(
+                    "currentCommunicationPoint {current_time} does not match the FMU's time {now} \
+                     (difference {:e}, tolerance {tol:e})",
+                    current_time - now
+                )
+                .into());
+            }
         }
         if let Some(stop) = self.core.experiment.stop_time {
-            if current_time + step > stop + step_time_tolerance(stop, step) {
+            let end = current_time + step;
+            if end > stop && end > stop + step_time_tolerance(stop, step) {
                 return Err(format!(
                     "a step of {step} from {current_time} passes the stop time {stop}"
                 )
