@@ -846,13 +846,21 @@ pub(crate) unsafe fn dispatch<M: CoSimModel, F: ApiFunction>(
         }
     };
     let status = status.worst(inst.logger.take_worst());
-    let fatal = <F::State as Lifecycle>::FATAL;
-    match status {
-        Status::Fatal => inst.core.state = fatal,
-        Status::Error if inst.core.state != fatal => {
-            inst.core.state = <F::State as Lifecycle>::ERROR
-        }
-        _ => {}
+    // One compare on the common path; the state change of a failed call is out of line.
+    if status >= Status::Error {
+        enter_failed_state(&mut inst.core.state, status);
     }
     Some(status)
+}
+
+/// The state after a call that returned Error (Error state, unless already Fatal) or Fatal.
+#[cold]
+#[inline(never)]
+fn enter_failed_state<S: Lifecycle>(state: &mut S, status: Status) {
+    let fatal = S::FATAL;
+    match status {
+        Status::Fatal => *state = fatal,
+        Status::Error if *state != fatal => *state = S::ERROR,
+        _ => {}
+    }
 }
