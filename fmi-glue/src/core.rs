@@ -36,15 +36,26 @@ pub(crate) unsafe fn in_slice<'a, T>(
         return Ok(&[]);
     }
     if ptr.is_null() {
-        return Err(format!("argument {what} is NULL (n = {n})"));
+        return Err(null_array(what, n));
     }
     if !ptr.is_aligned() || n > isize::MAX as usize / std::mem::size_of::<T>().max(1) {
-        return Err(format!(
-            "argument {what} is misaligned or n = {n} is too large"
-        ));
+        return Err(unusable_array(what, n));
     }
     // SAFETY: checked non-null and aligned; length and validity are the caller's contract.
     Ok(unsafe { std::slice::from_raw_parts(ptr, n) })
+}
+
+// The messages of refused arrays, out of line: the checks that pass stay a few compares.
+#[cold]
+#[inline(never)]
+fn null_array(what: &str, n: usize) -> String {
+    format!("argument {what} is NULL (n = {n})")
+}
+
+#[cold]
+#[inline(never)]
+fn unusable_array(what: &str, n: usize) -> String {
+    format!("argument {what} is misaligned or n = {n} is too large")
 }
 
 /// Mutable counterpart of [`in_slice`].
@@ -61,12 +72,10 @@ pub(crate) unsafe fn out_slice<'a, T>(
         return Ok(&mut []);
     }
     if ptr.is_null() {
-        return Err(format!("argument {what} is NULL (n = {n})"));
+        return Err(null_array(what, n));
     }
     if !ptr.is_aligned() || n > isize::MAX as usize / std::mem::size_of::<T>().max(1) {
-        return Err(format!(
-            "argument {what} is misaligned or n = {n} is too large"
-        ));
+        return Err(unusable_array(what, n));
     }
     // SAFETY: as in `in_slice`.
     Ok(unsafe { std::slice::from_raw_parts_mut(ptr, n) })
