@@ -12,6 +12,7 @@ use std::ptr;
 use crate::instance::{new_handle, Core, Fail, Instance, Interface, Lifecycle, Res};
 use crate::logger::Status;
 use crate::model::{CoSimModel, DirectReal, ModelExchange, StepOutcome};
+use crate::requests::copy_values;
 use crate::variables::{SetPhase, ValueReference, VarType};
 
 /// An FMU state handle (`fmi2FMUstate`, `fmi3FMUState`): a key into the instance's saved states.
@@ -469,7 +470,7 @@ impl<M: CoSimModel, S: Lifecycle> Instance<M, S> {
                 .and_then(|b| b.get(s.start..s.start + out.len()))
             {
                 Some(values) => {
-                    out.copy_from_slice(values);
+                    copy_values(out, values);
                     true
                 }
                 None => false,
@@ -480,7 +481,7 @@ impl<M: CoSimModel, S: Lifecycle> Instance<M, S> {
                 .get(s.bank)
                 .and_then(|b| b.get(s.start..s.start + s.len));
             match (out.get_mut(s.at..s.at + s.len), source) {
-                (Some(slots), Some(values)) => slots.copy_from_slice(values),
+                (Some(slots), Some(values)) => copy_values(slots, values),
                 _ => return false,
             }
         }
@@ -567,7 +568,7 @@ impl<M: CoSimModel, S: Lifecycle> Instance<M, S> {
         if let [s] = segments {
             // One stretch (a unit's inputs set as one block): the whole request.
             match bank.get_mut(s.start..s.start + values.len()) {
-                Some(slots) if s.bank == settable => slots.copy_from_slice(values),
+                Some(slots) if s.bank == settable => copy_values(slots, values),
                 _ => return false,
             }
             self.core.model.settable_bank_written();
@@ -585,7 +586,7 @@ impl<M: CoSimModel, S: Lifecycle> Instance<M, S> {
                 bank.get_mut(s.start..s.start + s.len),
                 values.get(s.at..s.at + s.len),
             ) {
-                slots.copy_from_slice(x);
+                copy_values(slots, x);
             }
         }
         self.core.model.settable_bank_written();

@@ -61,7 +61,7 @@ impl RequestCache {
         self.slots
             .iter()
             .flatten()
-            .find(|r| r.need == need && r.vrs.as_slice() == vrs)
+            .find(|r| r.need == need && same_references(&r.vrs, vrs))
             .map(|r| r.segments.as_slice())
     }
 
@@ -105,6 +105,35 @@ impl RequestCache {
                 segments,
             });
         }
+    }
+}
+
+/// `a == b`, compared in line for the few references of a unit's inputs or outputs (a call of
+/// `memcmp` costs more than the compares of up to four of them), by `memcmp` beyond.
+#[inline(always)]
+fn same_references(a: &[ValueReference], b: &[ValueReference]) -> bool {
+    if a.len() != b.len() {
+        return false;
+    }
+    match (a, b) {
+        ([a0], [b0]) => a0 == b0,
+        ([a0, a1], [b0, b1]) => (a0 == b0) & (a1 == b1),
+        ([a0, a1, a2], [b0, b1, b2]) => (a0 == b0) & (a1 == b1) & (a2 == b2),
+        ([a0, a1, a2, a3], [b0, b1, b2, b3]) => (a0 == b0) & (a1 == b1) & (a2 == b2) & (a3 == b3),
+        _ => a == b,
+    }
+}
+
+/// `dst.copy_from_slice(src)`, in line for up to four values (cheaper than a call of
+/// `memcpy`), by `memcpy` beyond. Panics as `copy_from_slice` on different lengths.
+#[inline(always)]
+pub(crate) fn copy_values<T: Copy>(dst: &mut [T], src: &[T]) {
+    match (dst, src) {
+        ([d0], [s0]) => *d0 = *s0,
+        ([d0, d1], [s0, s1]) => (*d0, *d1) = (*s0, *s1),
+        ([d0, d1, d2], [s0, s1, s2]) => (*d0, *d1, *d2) = (*s0, *s1, *s2),
+        ([d0, d1, d2, d3], [s0, s1, s2, s3]) => (*d0, *d1, *d2, *d3) = (*s0, *s1, *s2, *s3),
+        (dst, src) => dst.copy_from_slice(src),
     }
 }
 
