@@ -1131,7 +1131,9 @@ fn desired_body_velocity(
 /// The determinant test is nalgebra's 3×3 `determinant` against `max|a_ij|³`; the solve is
 /// nalgebra's `LU` with partial pivoting (`a.lu().solve(b)`) written out for 3×3: the same
 /// pivot choice (first largest magnitude), multipliers `a_ji · (1/a_ii)`, the same elimination
-/// and substitution order, so the same bits, without its generic loops.
+/// and substitution order, without its generic loops. The back substitution multiplies by the
+/// pivots' reciprocals (already computed for the multipliers) where nalgebra divides: the
+/// same result to a few ulps, three dependent divisions fewer.
 fn solve3(a: &[f64; 9], b: &Vector3<f64>) -> Option<Vector3<f64>> {
     let mut m = [[a[0], a[1], a[2]], [a[3], a[4], a[5]], [a[6], a[7], a[8]]];
     // nalgebra's 3×3 `determinant`, term by term.
@@ -1144,6 +1146,9 @@ fn solve3(a: &[f64; 9], b: &Vector3<f64>) -> Option<Vector3<f64>> {
         return None;
     }
     let mut x = [b[0], b[1], b[2]];
+    // 1/u_ii, computed during the elimination: the back substitution multiplies by them
+    // instead of chaining three divisions.
+    let mut inv_pivot = [0.0; 3];
     for i in 0..3 {
         let mut piv = i;
         for r in i + 1..3 {
@@ -1160,6 +1165,7 @@ fn solve3(a: &[f64; 9], b: &Vector3<f64>) -> Option<Vector3<f64>> {
             x.swap(i, piv);
         }
         let inv_diag = 1.0 / diag;
+        inv_pivot[i] = inv_diag;
         for r in i + 1..3 {
             m[r][i] *= inv_diag;
             for c in i + 1..3 {
@@ -1177,7 +1183,7 @@ fn solve3(a: &[f64; 9], b: &Vector3<f64>) -> Option<Vector3<f64>> {
         if m[i][i] == 0.0 {
             return None;
         }
-        x[i] /= m[i][i];
+        x[i] *= inv_pivot[i];
         for r in 0..i {
             x[r] -= x[i] * m[r][i];
         }
@@ -1194,7 +1200,7 @@ mod tests {
     use rand::{Rng, SeedableRng};
 
     #[test]
-    fn solve3_is_nalgebras_lu_bit_for_bit() {
+    fn solve3_is_nalgebras_lu_to_rounding() {
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(12);
         let mut checked = 0;
         for k in 0..20_000 {
@@ -1220,8 +1226,16 @@ mod tests {
             let got = solve3(&row_major, &b);
             match (expected, got) {
                 (Some(e), Some(g)) => {
+                    // Reciprocal products instead of divisions: within a few ulps of the
+                    // solution's size times the condition number's growth.
+                    let cond = (a.norm() * a.try_inverse().expect("regular").norm()).max(1.0);
+                    let size = e.amax().max(f64::MIN_POSITIVE);
                     for i in 0..3 {
-                        assert_eq!(e[i].to_bits(), g[i].to_bits(), "{a} {b}");
+                        let diff = (e[i] - g[i]).abs();
+                        assert!(
+                            diff <= 16.0 * f64::EPSILON * cond * size,
+                            "{a} {b}: {diff:e}"
+                        );
                     }
                     checked += 1;
                 }
