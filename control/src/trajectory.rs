@@ -739,6 +739,16 @@ const GL_WEIGHTS: [f64; 5] = [
 /// Terms of the arc-length inversion's polynomial per station interval ([`Path`]).
 const INVERSE_TERMS: usize = 10;
 
+/// How far a fitted path angle may be from its arc tangent at the same σ \[rad\]: a few
+/// times the rounding noise of those arc tangents themselves as a function of s (~1e-15 to
+/// 5e-15 rad far along the default path, where an interpolant through them starts to follow
+/// the noise), ~90 ulps of a 1 rad angle.
+const ANGLE_FIT_TOLERANCE: f64 = 2e-14;
+
+/// Terms of the angles' polynomials per station interval ([`Path::angle_fits`]), as many as
+/// σ(s) has (more terms follow the arc tangents' rounding noise and miss more often).
+const ANGLE_TERMS: usize = INVERSE_TERMS;
+
 /// Sub-intervals per segment: about one per 2 m of chord, at least 4, at most 64.
 fn subdivisions(h: f64) -> usize {
     ((h / 2.0).ceil() as usize).clamp(4, 64)
@@ -873,6 +883,11 @@ pub struct Path {
     /// of `s`): the Chebyshev interpolant of the Newton roots, checked against them at
     /// construction to the inversion's tolerance (`None` where it misses: Newton there).
     inverse: Vec<Option<[f64; INVERSE_TERMS]>>,
+    /// Per station interval, the course offset and the pitch ([`SampledGeometry`]) as
+    /// polynomials in the same `x`: the Chebyshev interpolants of their arc tangents, checked
+    /// at construction against the arc tangents at the σ that [`Path::locate`] gives, to
+    /// [`ANGLE_FIT_TOLERANCE`] (`None` where they miss: the arc tangents there).
+    angle_fits: Vec<Option<[AngleFit; 2]>>,
     knot_arc_lengths: Vec<f64>,
     stats: PathStats,
 }
@@ -959,26 +974,21 @@ struct SampledGeometry {
 /// `course = [cos, sin]` of the station's course; the course offset is
 /// `atan2(across, along)` of the tangent in that direction (`atan` of the ratio when `along
 /// > 0`, always on an accepted path), the pitch `−atan2(p'_z, |p'_h|)` likewise.
+///
+/// `fitted` gives `(course_offset, theta)` instead, where the interval has them as polynomials
+/// ([`Path::angle_fits`]).
 #[inline]
-fn sampled_geometry(e: &[Vector3<f64>; 4], course: [f64; 2]) -> SampledGeometry {
+fn sampled_geometry(
+    e: &[Vector3<f64>; 4],
+    course: [f64; 2],
+    fitted: Option<(f64, f64)>,
+) -> SampledGeometry {
     let (v, a, j) = (arr(e[1]), arr(e[2]), arr(e[3]));
     let dot = |x: &[f64; 3], y: &[f64; 3]| x[0] * y[0] + x[1] * y[1] + x[2] * y[2];
-    // The angles need only the direction of p': start them at once.
-    let [cos_st, sin_st] = course;
-    let along = cos_st * v[0] + sin_st * v[1];
-    let across = cos_st * v[1] - sin_st * v[0];
-    let course_offset = if along > 0.0 {
-        trig::atan(across / along)
-    } else {
-        trig::atan2(across, along)
-    };
-    let gg = dot(&v, &v);
     let hv = (v[0] * v[0] + v[1] * v[1]).sqrt();
-    let theta = if hv > 0.0 {
-        -trig::atan(v[2] / hv)
-    } else {
-        -trig::atan2(v[2], hv)
-    };
+    // The angles need only the direction of p': start them at once.
+    let (course_offset, theta) = fitted.unwrap_or_else(|| sampled_angles(&v, hv, course));
+    let gg = dot(&v, &v);
     let g = gg.sqrt();
     // 1/g and 1/h (h = |t_h| = |p'_h|/g) from the two roots, side by side.
     let r = 1.0 / g;
@@ -1026,6 +1036,99 @@ fn sampled_geometry(e: &[Vector3<f64>; 4], course: [f64; 2]) -> SampledGeometry 
         psi_ss,
         theta_ss,
     }
+}
+
+/// The course offset and the pitch of [`sampled_geometry`] from `p'`, `|p'_h|` and the
+/// station's course: arc tangents.
+#[inline]
+fn sampled_angles(v: &[f64; 3], hv: f64, course: [f64; 2]) -> (f64, f64) {
+    let [cos_st, sin_st] = course;
+    let along = cos_st * v[0] + sin_st * v[1];
+    let across = cos_st * v[1] - sin_st * v[0];
+    let course_offset = if along > 0.0 {
+        trig::atan(across / along)
+    } else {
+        trig::atan2(across, along)
+    };
+    let theta = if hv > 0.0 {
+        -trig::atan(v[2] / hv)
+    } else {
+        -trig::atan2(v[2], hv)
+    };
+    (course_offset, theta)
+}
+
+/// An angle on a station interval: `base + Σ c_k x^k` (the polynomial fits the difference
+/// from the base, a value the angle takes in the interval, so that the interpolation's
+/// rounding is that of the difference, not of the angle).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct AngleFit {
+    base: f64,
+    coeffs: [f64; ANGLE_TERMS],
+}
+
+impl AngleFit {
+    fn new(nodes: &[(f64, f64); ANGLE_TERMS]) -> Self {
+        let base = nodes[ANGLE_TERMS / 2].1;
+        let diff = nodes.map(|(x, f)| (x, f - base));
+        Self {
+            base,
+            coeffs: chebyshev_monomials(&diff),
+        }
+    }
+
+    #[inline]
+    fn at(&self, x: f64) -> f64 {
+        self.base + estrin(&self.coeffs, x)
+    }
+}
+
+/// The monomial coefficients in `x` of the Chebyshev interpolant through `(x_k, f_k)` at
+/// the Chebyshev points `x_k` of `[−1, 1]` (as rounded by the caller).
+fn chebyshev_monomials<const N: usize>(nodes: &[(f64, f64); N]) -> [f64; N] {
+    let n = N;
+    let mut cheb = [0.0; N];
+    for &(x, r) in nodes {
+        let mut t = [0.0; N];
+        (t[0], t[1]) = (1.0, x);
+        for i in 2..n {
+            t[i] = 2.0 * x * t[i - 1] - t[i - 2];
+        }
+        for (c, ti) in cheb.iter_mut().zip(t) {
+            *c += 2.0 / n as f64 * r * ti;
+        }
+    }
+    cheb[0] *= 0.5;
+    // To monomials in x: T_0 = 1, T_1 = x, T_{i+1} = 2x T_i − T_{i−1} (the fitted functions
+    // are millimetres or fractions of a radian, so the conversion's growth of rounding stays
+    // far below their tolerances).
+    let mut coeffs = [0.0; N];
+    let (mut t_prev, mut t) = ([0.0; N], [0.0; N]);
+    t_prev[0] = 1.0;
+    t[1] = 1.0;
+    for (i, c) in cheb.iter().enumerate() {
+        let basis = if i == 0 { t_prev } else { t };
+        for (m, b) in coeffs.iter_mut().zip(basis) {
+            *m += c * b;
+        }
+        if i > 0 && i + 1 < n {
+            let mut next = [0.0; N];
+            for k in 0..n {
+                next[k] = if k > 0 { 2.0 * t[k - 1] } else { 0.0 } - t_prev[k];
+            }
+            (t_prev, t) = (t, next);
+        }
+    }
+    coeffs
+}
+
+/// The polynomial `Σ c_k x^k` by Estrin's scheme (four levels of products instead of
+/// Horner's nine).
+#[inline]
+fn estrin(c: &[f64; INVERSE_TERMS], x: f64) -> f64 {
+    let (x2, x4) = (x * x, x * x * x * x);
+    let pair = |k: usize| c[k] + c[k + 1] * x;
+    (pair(0) + x2 * pair(2)) + x4 * ((pair(4) + x2 * pair(6)) + x4 * pair(8))
 }
 
 #[inline]
@@ -1198,6 +1301,7 @@ impl Path {
             bucket_first,
             bucket_scale,
             inverse: Vec::new(),
+            angle_fits: Vec::new(),
             knot_arc_lengths,
             stats: PathStats {
                 length: s,
@@ -1208,64 +1312,35 @@ impl Path {
                 total_turn,
             },
         };
-        path.inverse = (0..path.stations.len() - 1)
-            .map(|j| path.fit_inverse(j))
-            .collect();
+        (path.inverse, path.angle_fits) = (0..path.stations.len() - 1)
+            .map(|j| path.fit_interval(j))
+            .unzip();
         Ok(path)
     }
 
     /// The station interval's polynomial for σ(s) (see [`Path::inverse`]), or `None` if it
-    /// misses the Newton roots by more than the inversion's tolerance somewhere.
-    fn fit_inverse(&self, j: usize) -> Option<[f64; INVERSE_TERMS]> {
+    /// misses the Newton roots by more than the inversion's tolerance somewhere; and its
+    /// polynomials for the angles (see [`Path::angle_fits`]), or `None` likewise.
+    #[allow(clippy::type_complexity)]
+    fn fit_interval(&self, j: usize) -> (Option<[f64; INVERSE_TERMS]>, Option<[AngleFit; 2]>) {
         let (a, b) = (self.stations[j], self.stations[j + 1]);
         let n = INVERSE_TERMS;
-        let residual_at = |u: f64| {
-            let s = a.s + (b.s - a.s) * u;
+        // Chebyshev interpolation of the residual of σ(s) from the linear part, at the n
+        // Chebyshev points of [−1, 1].
+        let mut residual = [(0.0, 0.0); INVERSE_TERMS];
+        for (k, node) in residual.iter_mut().enumerate() {
+            let x = (std::f64::consts::PI * (k as f64 + 0.5) / n as f64).cos();
+            let s = a.s + (b.s - a.s) * (0.5 * (1.0 + x));
             // The runtime's interval coordinate and linear part, rounding included.
             let u = (s - a.s) * a.inv_width;
-            (
-                u,
-                self.locate_newton(j, s) - (a.sigma + (b.sigma - a.sigma) * u),
-            )
-        };
-        // Chebyshev interpolation of the residual at the n Chebyshev points of [−1, 1].
-        let mut cheb = [0.0; INVERSE_TERMS];
-        for k in 0..n {
-            let x = (std::f64::consts::PI * (k as f64 + 0.5) / n as f64).cos();
-            let (u, r) = residual_at(0.5 * (1.0 + x));
-            let x = 2.0 * u - 1.0;
-            let mut t = [0.0; INVERSE_TERMS];
-            (t[0], t[1]) = (1.0, x);
-            for i in 2..n {
-                t[i] = 2.0 * x * t[i - 1] - t[i - 2];
-            }
-            for (c, ti) in cheb.iter_mut().zip(t) {
-                *c += 2.0 / n as f64 * r * ti;
-            }
+            let sigma = self.locate_newton(j, s);
+            *node = (2.0 * u - 1.0, sigma - (a.sigma + (b.sigma - a.sigma) * u));
         }
-        cheb[0] *= 0.5;
-        // To monomials in x: T_0 = 1, T_1 = x, T_{i+1} = 2x T_i − T_{i−1} (the residual is
-        // millimetres, so the conversion's growth of rounding stays far below 1e-16 m).
-        let mut coeffs = [0.0; INVERSE_TERMS];
-        let (mut t_prev, mut t) = ([0.0; INVERSE_TERMS], [0.0; INVERSE_TERMS]);
-        t_prev[0] = 1.0;
-        t[1] = 1.0;
-        for (i, c) in cheb.iter().enumerate() {
-            let basis = if i == 0 { t_prev } else { t };
-            for (m, b) in coeffs.iter_mut().zip(basis) {
-                *m += c * b;
-            }
-            if i > 0 && i + 1 < n {
-                let mut next = [0.0; INVERSE_TERMS];
-                for k in 0..n {
-                    next[k] = if k > 0 { 2.0 * t[k - 1] } else { 0.0 } - t_prev[k];
-                }
-                (t_prev, t) = (t, next);
-            }
-        }
+        let coeffs = chebyshev_monomials(&residual);
         // Checked against the Newton roots at 2n + 1 points from end to end (between the
         // nodes, where an interpolant is furthest from its function).
         let checks = 2 * n;
+        let mut inverse = Some(coeffs);
         for k in 0..=checks {
             let s = a.s + (b.s - a.s) * (k as f64 / checks as f64);
             if s >= b.s {
@@ -1276,10 +1351,51 @@ impl Path {
             // Newton stops within 4ε s of the root (in s, and |ds/dσ| ≈ 1): two roots that
             // both satisfy it can be 8ε apart.
             if (fitted - sigma).abs() > 8.0 * f64::EPSILON * sigma.abs().max(1.0) {
-                return None;
+                inverse = None;
+                break;
             }
         }
-        Some(coeffs)
+        // The angles where `sample` evaluates them: at the σ that `locate` gives, and at its
+        // interval coordinate.
+        let angles_at = |s: f64| {
+            let sigma = match &inverse {
+                Some(c) => Self::evaluate_inverse(&a, &b, c, s),
+                None => self.locate_newton(j, s),
+            };
+            let e = self
+                .spline
+                .eval_v(a.segment, sigma - self.spline.knots[a.segment]);
+            let v = arr(e[1]);
+            let angles = sampled_angles(&v, (v[0] * v[0] + v[1] * v[1]).sqrt(), a.course);
+            (2.0 * ((s - a.s) * a.inv_width) - 1.0, angles)
+        };
+        let m = ANGLE_TERMS;
+        let node_s = |k: usize| {
+            let x = (std::f64::consts::PI * (k as f64 + 0.5) / m as f64).cos();
+            a.s + (b.s - a.s) * (0.5 * (1.0 + x))
+        };
+        let (mut course, mut pitch) = ([(0.0, 0.0); ANGLE_TERMS], [(0.0, 0.0); ANGLE_TERMS]);
+        for k in 0..m {
+            let (x, (offset, theta)) = angles_at(node_s(k));
+            course[k] = (x, offset);
+            pitch[k] = (x, theta);
+        }
+        let fits = [AngleFit::new(&course), AngleFit::new(&pitch)];
+        // Checked at both ends and halfway between neighbouring nodes (where an interpolant
+        // is furthest from its function).
+        let ends = [a.s, b.s.next_down()];
+        let between = (1..m).map(|k| 0.5 * (node_s(k - 1) + node_s(k)));
+        let mut angle_fits = Some(fits);
+        for s in ends.into_iter().chain(between) {
+            let (x, (offset, theta)) = angles_at(s);
+            if (fits[0].at(x) - offset).abs() > ANGLE_FIT_TOLERANCE
+                || (fits[1].at(x) - theta).abs() > ANGLE_FIT_TOLERANCE
+            {
+                angle_fits = None;
+                break;
+            }
+        }
+        (inverse, angle_fits)
     }
 
     /// σ at `s` (inside the interval from station `a` to `b`) from the interval's polynomial.
@@ -1287,11 +1403,7 @@ impl Path {
     fn evaluate_inverse(a: &Station, b: &Station, c: &[f64; INVERSE_TERMS], s: f64) -> f64 {
         let u = (s - a.s) * a.inv_width;
         let x = 2.0 * u - 1.0;
-        // Estrin's scheme (four levels of products instead of Horner's nine).
-        let (x2, x4) = (x * x, x * x * x * x);
-        let pair = |k: usize| c[k] + c[k + 1] * x;
-        let r = (pair(0) + x2 * pair(2)) + x4 * ((pair(4) + x2 * pair(6)) + x4 * pair(8));
-        (a.sigma + (b.sigma - a.sigma) * u) + r
+        (a.sigma + (b.sigma - a.sigma) * u) + estrin(c, x)
     }
 
     /// Total arc length `L` \[m\].
@@ -1339,6 +1451,14 @@ impl Path {
     /// Station interval index and σ at arc length s: from the interval's polynomial where it
     /// has one ([`Path::inverse`]), else by Newton ([`Path::locate_newton`]).
     fn locate(&self, s: f64) -> (usize, f64) {
+        let (j, sigma, _) = self.locate_in(s);
+        (j, sigma)
+    }
+
+    /// [`Path::locate`], and `x = 2u − 1` of the interval's polynomials where `s` is strictly
+    /// inside the interval.
+    #[inline]
+    fn locate_in(&self, s: f64) -> (usize, f64, Option<f64>) {
         let s = if s.is_nan() {
             0.0
         } else {
@@ -1348,14 +1468,15 @@ impl Path {
         let j = self.stations_at_or_before(s).saturating_sub(1).min(n - 2);
         let (a, b) = (&self.stations[j], &self.stations[j + 1]);
         if s <= a.s {
-            return (j, a.sigma);
+            return (j, a.sigma, None);
         }
         if s >= b.s {
-            return (j, b.sigma);
+            return (j, b.sigma, None);
         }
+        let x = 2.0 * ((s - a.s) * a.inv_width) - 1.0;
         match &self.inverse[j] {
-            Some(c) => (j, Self::evaluate_inverse(a, b, c, s)),
-            None => (j, self.locate_newton(j, s)),
+            Some(c) => (j, Self::evaluate_inverse(a, b, c, s), Some(x)),
+            None => (j, self.locate_newton(j, s), Some(x)),
         }
     }
 
@@ -1433,11 +1554,15 @@ impl Path {
 
     /// The path at arc length `s` \[m\], clamped to `[0, L]` (NaN gives the start).
     pub fn sample(&self, s: f64) -> PathPoint {
-        let (j, sigma) = self.locate(s);
+        let (j, sigma, x) = self.locate_in(s);
         let station = self.stations[j];
         let seg = station.segment;
         let e = self.spline.eval_v(seg, sigma - self.spline.knots[seg]);
-        let geo = sampled_geometry(&e, station.course);
+        let fitted = match (x, &self.angle_fits[j]) {
+            (Some(x), Some([course, pitch])) => Some((course.at(x), pitch.at(x))),
+            _ => None,
+        };
+        let geo = sampled_geometry(&e, station.course, fitted);
         let s_clamped = if s.is_nan() {
             0.0
         } else {
@@ -2050,6 +2175,46 @@ mod tests {
     }
 
     #[test]
+    fn fitted_path_angles_are_the_arc_tangents_to_rounding() {
+        // `sample` takes the course and the pitch from the intervals' polynomials: they stay
+        // within the fit's tolerance of the arc tangents at the same σ, plus the rounding of
+        // ψ_p = ψ_station + offset, wherever they are queried (also between the check points).
+        let traj = Trajectory::default_mission();
+        let path = traj.path();
+        let fitted = path.angle_fits.iter().filter(|c| c.is_some()).count();
+        let mut worst: f64 = 0.0;
+        for s in queries(&traj)
+            .into_iter()
+            .chain((0..=50_000).map(|k| k as f64 * path.length() / 50_000.0))
+        {
+            let p = path.sample(s);
+            let (j, sigma) = path.locate(s);
+            let seg = path.stations[j].segment;
+            let e = path.spline.eval_v(seg, sigma - path.spline.knots[seg]);
+            let [psi, theta, ..] = angles(&geometry(&e));
+            let psi_diff = wrap_to_pi(p.psi - psi).abs();
+            let theta_diff = (p.theta - theta).abs();
+            worst = worst.max(psi_diff).max(theta_diff);
+            // The fit's tolerance (checked at construction only at some points) plus the
+            // rounding of ψ_station + offset and of the two arc tangents' forms.
+            let psi_tol = ANGLE_FIT_TOLERANCE + 4.0 * f64::EPSILON * p.psi.abs().max(1.0);
+            assert!(psi_diff <= psi_tol, "s = {s}: ψ_p {} against {psi}", p.psi);
+            assert!(
+                theta_diff <= ANGLE_FIT_TOLERANCE + 2.0 * f64::EPSILON,
+                "s = {s}: θ_p {} against {theta}",
+                p.theta
+            );
+        }
+        eprintln!(
+            "{fitted} of {} intervals with fitted angles, largest difference {worst:e} rad",
+            path.angle_fits.len()
+        );
+        // The missions run the polynomials, not the arc tangents: nine intervals in ten
+        // (94 % when written).
+        assert!(fitted * 10 >= 9 * path.angle_fits.len(), "{fitted} fitted");
+    }
+
+    #[test]
     fn station_buckets_find_the_binary_search_station() {
         let traj = Trajectory::default_mission();
         let path = traj.path();
@@ -2114,8 +2279,13 @@ mod tests {
             let e = path.spline.eval_v(seg, sigma - path.spline.knots[seg]);
             let [psi_raw, theta, ..] = angles(&geometry(&e));
             let psi = station.psi + wrap_to_pi(psi_raw - station.psi);
-            assert!((p.psi - psi).abs() <= 1e-14 * psi.abs().max(1.0), "s = {s}");
-            assert!((p.theta - theta).abs() <= 1e-15, "s = {s}");
+            // Within the angle fits' tolerance where an interval has them.
+            let tol = ANGLE_FIT_TOLERANCE;
+            assert!(
+                (p.psi - psi).abs() <= tol + 1e-14 * psi.abs().max(1.0),
+                "s = {s}"
+            );
+            assert!((p.theta - theta).abs() <= tol + 1e-15, "s = {s}");
         }
     }
 
@@ -2172,7 +2342,9 @@ mod tests {
             let b = tangent_frame(r.tangent);
             for (ra, rb) in a.iter().zip(&b) {
                 for (x, y) in ra.iter().zip(rb) {
-                    assert!((x - y).abs() <= 1e-15, "t = {}: {a:?} vs {b:?}", r.time);
+                    // The angles are the fitted ones (within ANGLE_FIT_TOLERANCE).
+                    let tol = 1e-15 + ANGLE_FIT_TOLERANCE;
+                    assert!((x - y).abs() <= tol, "t = {}: {a:?} vs {b:?}", r.time);
                 }
             }
         }
