@@ -42,7 +42,11 @@
 //!    interpolant is interpolated at 10 Chebyshev points of the Newton roots (degree 9,
 //!    evaluated by Estrin's scheme), and kept only if it matches the roots to `8ε σ` (two
 //!    roots that both pass the test above are that far apart) at 21 points end to end; a
-//!    sample evaluates that polynomial, or runs Newton in an interval without one. The
+//!    sample evaluates that polynomial, or runs Newton in an interval without one. The path
+//!    angles of step 4 (the course relative to the station's, and the pitch) get the same
+//!    treatment: per interval, 10-point Chebyshev interpolants of their arc tangents at the
+//!    σ a sample uses, kept if within 2e-14 rad of them at both ends and between neighbouring
+//!    nodes (a sample then makes no `atan` call), the arc tangents elsewhere. The
 //!    inversion keeps no state either way: a time jump back or forward costs nothing. With
 //!    `v = p'`, `a = p''`, `j = p'''` (derivatives in σ), `g = |v|`, `g' = v·a/g`,
 //!    `g'' = (a·a + v·j − g'²)/g`, the derivatives in arc length are
@@ -1863,8 +1867,8 @@ impl Trajectory {
     ) -> Result<Self, TrajectoryError> {
         // The default mission's inputs, bit for bit, give the default mission: a clone of the
         // process's copy instead of a new path (each controller instance built with the
-        // shipped settings asks for it, and a path fits its arc-length inverse, ~3.5e6
-        // instructions).
+        // shipped settings asks for it, and a path fits its arc-length inverse and its angles,
+        // ~5.5e6 instructions).
         let default = Self::default_ref();
         let same_bits = |a: f64, b: f64| a.to_bits() == b.to_bits();
         let default_points = default.waypoints.points();
@@ -1961,7 +1965,7 @@ impl Trajectory {
 
     /// The default mission, built once per process: the FMU's defaults and every mission
     /// start from it, and building the path (parse, spline, arc-length table and its
-    /// inverse) is ~3.5e6 instructions.
+    /// inverse and angle polynomials) is ~5.5e6 instructions.
     fn default_ref() -> &'static Self {
         static DEFAULT: std::sync::OnceLock<Trajectory> = std::sync::OnceLock::new();
         DEFAULT.get_or_init(|| {
