@@ -1316,8 +1316,12 @@ impl Path {
                 total_turn,
             },
         };
+        // The n Chebyshev points of [−1, 1], once for all intervals.
+        let chebyshev_points: [f64; INVERSE_TERMS] = std::array::from_fn(|k| {
+            (std::f64::consts::PI * (k as f64 + 0.5) / INVERSE_TERMS as f64).cos()
+        });
         (path.inverse, path.angle_fits) = (0..path.stations.len() - 1)
-            .map(|j| path.fit_interval(j))
+            .map(|j| path.fit_interval(j, &chebyshev_points))
             .unzip();
         Ok(path)
     }
@@ -1326,14 +1330,18 @@ impl Path {
     /// misses the Newton roots by more than the inversion's tolerance somewhere; and its
     /// polynomials for the angles (see [`Path::angle_fits`]), or `None` likewise.
     #[allow(clippy::type_complexity)]
-    fn fit_interval(&self, j: usize) -> (Option<[f64; INVERSE_TERMS]>, Option<[AngleFit; 2]>) {
+    fn fit_interval(
+        &self,
+        j: usize,
+        chebyshev_points: &[f64; INVERSE_TERMS],
+    ) -> (Option<[f64; INVERSE_TERMS]>, Option<[AngleFit; 2]>) {
         let (a, b) = (self.stations[j], self.stations[j + 1]);
         let n = INVERSE_TERMS;
         // Chebyshev interpolation of the residual of σ(s) from the linear part, at the n
         // Chebyshev points of [−1, 1].
         let mut residual = [(0.0, 0.0); INVERSE_TERMS];
         for (k, node) in residual.iter_mut().enumerate() {
-            let x = (std::f64::consts::PI * (k as f64 + 0.5) / n as f64).cos();
+            let x = chebyshev_points[k];
             let s = a.s + (b.s - a.s) * (0.5 * (1.0 + x));
             // The runtime's interval coordinate and linear part, rounding included.
             let u = (s - a.s) * a.inv_width;
@@ -1375,7 +1383,7 @@ impl Path {
         };
         let m = ANGLE_TERMS;
         let node_s = |k: usize| {
-            let x = (std::f64::consts::PI * (k as f64 + 0.5) / m as f64).cos();
+            let x = chebyshev_points[k];
             a.s + (b.s - a.s) * (0.5 * (1.0 + x))
         };
         let (mut course, mut pitch) = ([(0.0, 0.0); ANGLE_TERMS], [(0.0, 0.0); ANGLE_TERMS]);
@@ -1868,7 +1876,7 @@ impl Trajectory {
         // The default mission's inputs, bit for bit, give the default mission: a clone of the
         // process's copy instead of a new path (each controller instance built with the
         // shipped settings asks for it, and a path fits its arc-length inverse and its angles,
-        // ~5.5e6 instructions).
+        // ~5.1e6 instructions).
         let default = Self::default_ref();
         let same_bits = |a: f64, b: f64| a.to_bits() == b.to_bits();
         let default_points = default.waypoints.points();
@@ -1965,7 +1973,7 @@ impl Trajectory {
 
     /// The default mission, built once per process: the FMU's defaults and every mission
     /// start from it, and building the path (parse, spline, arc-length table and its
-    /// inverse and angle polynomials) is ~5.5e6 instructions.
+    /// inverse and angle polynomials) is ~5.1e6 instructions.
     fn default_ref() -> &'static Self {
         static DEFAULT: std::sync::OnceLock<Trajectory> = std::sync::OnceLock::new();
         DEFAULT.get_or_init(|| {
