@@ -434,12 +434,8 @@ impl<M: CoSimModel, S: Lifecycle> Instance<M, S> {
         }
         let done = self.read_direct(vrs, out);
         if done == vrs.len() {
-            let index = &self.index;
-            self.resolved_gets.insert(
-                vrs,
-                need,
-                vrs.iter().filter_map(|&vr| index.direct(vr, need)),
-            );
+            self.resolved_gets
+                .insert(vrs, need, self.index.places(vrs, need));
             return Ok(Status::Ok);
         }
         self.get_values(
@@ -530,12 +526,8 @@ impl<M: CoSimModel, S: Lifecycle> Instance<M, S> {
         let done = self.write_direct(vrs, values, need);
         if done == vrs.len() {
             if done > 0 {
-                let index = &self.index;
-                self.resolved_sets.insert(
-                    vrs,
-                    need,
-                    vrs.iter().filter_map(|&vr| index.direct(vr, need)),
-                );
+                self.resolved_sets
+                    .insert(vrs, need, self.index.places(vrs, need));
             }
             return Ok(Status::Ok);
         }

@@ -536,6 +536,16 @@ impl VrIndex {
         (e.fits & need == need).then_some((e.bank as usize, e.bank_index as usize))
     }
 
+    /// The [`VrIndex::direct`] places of `vrs`, in order (the ones that have one), for a
+    /// request to remember.
+    pub(crate) fn places<'a>(
+        &'a self,
+        vrs: &'a [ValueReference],
+        need: u8,
+    ) -> impl Iterator<Item = (usize, usize)> + 'a {
+        vrs.iter().filter_map(move |&vr| self.direct(vr, need))
+    }
+
     fn get(&self, vr: ValueReference) -> Option<usize> {
         self.entry(vr)
             .filter(|e| e.index != u32::MAX)
