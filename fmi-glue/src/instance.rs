@@ -346,6 +346,23 @@ impl<M: CoSimModel, S: Lifecycle> Core<M, S> {
             tolerance: r.opt_f64()?,
         };
         let first_step = r.opt_f64()?;
+        // Only a state this FMU wrote passes the checks above, but the bytes come through the
+        // host: a time that is not a number would make every later time check pass or fail
+        // for the wrong reason.
+        let times = [
+            ("time", Some(time)),
+            ("last successful time", Some(last_successful_time)),
+            ("start time", Some(experiment.start_time)),
+            ("stop time", experiment.stop_time),
+            ("tolerance", experiment.tolerance),
+            ("first step", first_step),
+        ];
+        if let Some((name, v)) = times
+            .into_iter()
+            .find_map(|(name, v)| v.filter(|v| !v.is_finite()).map(|v| (name, v)))
+        {
+            return Err(format!("serialized state: {name} {v} is not finite"));
+        }
         let model = M::deserialize_state(r.bytes()?)?;
         r.finish()?;
         Ok(Core {

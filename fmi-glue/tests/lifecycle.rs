@@ -274,6 +274,22 @@ fn serialize_round_trip_into_another_instance<M: Fmi>() {
     assert_eq!(c.deserialize(&bad, &mut sc), ERROR);
     assert!(c.logged("bad magic"));
     assert!(sc.is_null());
+    // A start time (1.0 here, the header's first 1.0: the token is text) that is not a number.
+    let c = M::new("c3");
+    let mut bad = bytes.clone();
+    let one = 1.0f64.to_le_bytes();
+    let at = bad
+        .windows(8)
+        .position(|w| w == one)
+        .expect("the start time 1.0 is in the state");
+    bad[at..at + 8].copy_from_slice(&f64::NAN.to_le_bytes());
+    assert_eq!(c.deserialize(&bad, &mut sc), ERROR);
+    assert!(
+        c.logged("start time NaN is not finite"),
+        "{:?}",
+        c.messages()
+    );
+    assert!(sc.is_null());
     // Too small a buffer.
     assert_eq!(a.serialize_sized(sa, -1).0, ERROR);
     assert!(a.logged("smaller than the serialized state"));
