@@ -908,3 +908,11 @@ impl Drop for Instance<'_> {
         }
     }
 }
+
+impl Instance<'_> {
+    /// `fmi2FreeInstance` on a wrapped foreign handle (no bookkeeping).
+    pub fn free_raw(&self) {
+        // SAFETY: the unit accepts any handle value.
+        unsafe { (self.unit.api.free_instance)(self.c) }
+    }
+}

@@ -700,13 +700,10 @@ fn no_second_law_list() {
 }
 
 /// One idea per file: no tracked source (Rust, without its unit tests; Python) is over about
-/// 1,200 lines. Integration tests and generated code are exempt. The files still to split are
-/// listed and must stay the only ones (the list only shrinks).
+/// 1,200 lines. Integration tests and generated code are exempt.
 #[test]
 fn no_file_over_1200_lines() {
     const LIMIT: usize = 1_200;
-    // Still to split (the FMI 2 misuse harness: oracle, case machinery, suites).
-    const TO_SPLIT: &[&str] = &["reliability/src/misuse.rs"];
     let mut hits = Vec::new();
     for path in tracked() {
         let s = path.to_string_lossy().to_string();
@@ -717,7 +714,7 @@ fn no_file_over_1200_lines() {
         let text = read(&path);
         let code = if is_rust { non_test(&text) } else { &text };
         let lines = code.lines().count();
-        if lines > LIMIT && !TO_SPLIT.contains(&s.as_str()) {
+        if lines > LIMIT {
             hits.push((s, lines, format!("{lines} lines")));
         }
     }
