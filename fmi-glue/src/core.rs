@@ -13,7 +13,7 @@ use crate::instance::{new_handle, Core, Fail, Instance, Interface, Lifecycle, Re
 use crate::logger::Status;
 use crate::model::{CoSimModel, DirectReal, ModelExchange, StepOutcome};
 use crate::requests::copy_values;
-use crate::variables::{SetPhase, ValueReference, VarType};
+use crate::variables::{validate_variables, SetPhase, ValueReference, VarType};
 
 /// An FMU state handle (`fmi2FMUstate`, `fmi3FMUState`): a key into the instance's saved states.
 type State = *mut std::ffi::c_void;
@@ -189,6 +189,54 @@ pub(crate) fn require_serialize<M: CoSimModel>() -> Result<(), Fail> {
     } else {
         Err("this FMU cannot serialize its state (canSerializeFMUstate=\"false\")".into())
     }
+}
+
+/// The argument checks every instantiate function makes, in this order: the instance name
+/// (`name`, as [`c_str`] read it), the version's own check of the requested interface
+/// (`interface`), the instantiation token (the argument `token_name`, compared with what the
+/// messages call `binary_token`), the model's variable table, and a second instance of a model
+/// that can be instantiated only once per process (of FMI version `S`).
+///
+/// # Safety
+/// `token` must be NULL or NUL-terminated.
+pub(crate) unsafe fn check_instantiate<M: CoSimModel, S: Lifecycle, I>(
+    name: Result<Option<&str>, String>,
+    interface: impl FnOnce() -> Result<I, String>,
+    token: *const c_char,
+    token_name: &str,
+    binary_token: &str,
+) -> Result<I, String> {
+    match name? {
+        None | Some("") => return Err("missing instance name".into()),
+        Some(_) => {}
+    }
+    let interface = interface()?;
+    let expected = M::INSTANTIATION_TOKEN;
+    // SAFETY: NULL or NUL-terminated by contract.
+    match unsafe { c_str(token, token_name)? } {
+        None => return Err(format!("{token_name} is NULL")),
+        Some(g) if g != expected.as_str() => {
+            return Err(format!(
+                "{token_name} {g} does not match this binary's {binary_token} {expected} \
+                 (modelDescription.xml and binary are from different builds)"
+            ))
+        }
+        Some(_) => {}
+    }
+    if let Err(errors) = validate_variables(M::VARIABLES) {
+        return Err(format!(
+            "the model's variable table is invalid: {}",
+            errors.join("; ")
+        ));
+    }
+    if M::INFO
+        .capabilities
+        .can_be_instantiated_only_once_per_process
+        && Instance::<M, S>::live_count() > 0
+    {
+        return Err("this FMU can be instantiated only once per process".into());
+    }
+    Ok(interface)
 }
 
 /// How a getter reads one value of the model (a closure, or [`RealValues`]).

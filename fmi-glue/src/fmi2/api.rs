@@ -25,11 +25,11 @@ use std::ptr;
 use super::state::{Fmi2Function, ModelState};
 use super::types::*;
 pub use crate::core::time_tolerance;
-use crate::core::{c_str, c_strs, in_slice, out_ref, out_slice};
+use crate::core::{c_str, c_strs, check_instantiate, in_slice, out_ref, out_slice};
 use crate::instance::{panic_text, Fail, Interface, Res};
 use crate::logger::{Logger, Status};
 use crate::model::{CoSimModel, ModelExchange};
-use crate::variables::{validate_variables, VarType};
+use crate::variables::VarType;
 
 // The entry points both versions share but for their C types (see `crate::shared_api`).
 crate::shared_api::version_api! {
@@ -106,8 +106,17 @@ pub unsafe fn instantiate<M: CoSimModel>(
         &shown_name,
         logging_on != fmi2False,
     );
-    // SAFETY: as for the name.
-    let interface = match unsafe { check_instantiate::<M>(name, fmu_type, fmu_guid) } {
+    // SAFETY: `fmu_guid` is NULL or NUL-terminated by this function's contract.
+    let checked = unsafe {
+        check_instantiate::<M, ModelState, _>(
+            name,
+            || requested_interface::<M>(fmu_type),
+            fmu_guid,
+            "fmuGUID",
+            "instantiation token",
+        )
+    };
+    let interface = match checked {
         Ok(i) => i,
         Err(m) => {
             logger.status(Status::Error, format_args!("fmi2Instantiate: {m}"));
@@ -128,55 +137,16 @@ pub unsafe fn instantiate<M: CoSimModel>(
     inst.register() as fmi2Component
 }
 
-/// The argument checks of `fmi2Instantiate`.
-///
-/// # Safety
-/// As [`instantiate`].
-unsafe fn check_instantiate<M: CoSimModel>(
-    name: Result<Option<&str>, String>,
-    fmu_type: c_int,
-    fmu_guid: fmi2String,
-) -> Result<Interface, String> {
-    match name? {
-        None | Some("") => return Err("missing instance name".into()),
-        Some(_) => {}
-    }
-    let interface = match fmu_type {
-        fmi2CoSimulation => Interface::CoSimulation,
-        fmi2ModelExchange if M::INFO.model_exchange => Interface::ModelExchange,
+/// The interface `fmi2Instantiate` asks for (`fmuType`), if this FMU implements it.
+fn requested_interface<M: CoSimModel>(fmu_type: c_int) -> Result<Interface, String> {
+    match fmu_type {
+        fmi2CoSimulation => Ok(Interface::CoSimulation),
+        fmi2ModelExchange if M::INFO.model_exchange => Ok(Interface::ModelExchange),
         fmi2ModelExchange => {
-            return Err(
-                "fmuType is fmi2ModelExchange, but this FMU implements Co-Simulation only".into(),
-            )
+            Err("fmuType is fmi2ModelExchange, but this FMU implements Co-Simulation only".into())
         }
-        other => return Err(format!("invalid fmuType {other}")),
-    };
-    let expected = M::INSTANTIATION_TOKEN;
-    // SAFETY: NULL or NUL-terminated by contract.
-    match unsafe { c_str(fmu_guid, "fmuGUID")? } {
-        None => return Err("fmuGUID is NULL".into()),
-        Some(g) if g != expected.as_str() => {
-            return Err(format!(
-                "fmuGUID {g} does not match this binary's instantiation token {expected} \
-                 (modelDescription.xml and binary are from different builds)"
-            ))
-        }
-        Some(_) => {}
+        other => Err(format!("invalid fmuType {other}")),
     }
-    if let Err(errors) = validate_variables(M::VARIABLES) {
-        return Err(format!(
-            "the model's variable table is invalid: {}",
-            errors.join("; ")
-        ));
-    }
-    if M::INFO
-        .capabilities
-        .can_be_instantiated_only_once_per_process
-        && Inst::<M>::live_count() > 0
-    {
-        return Err("this FMU can be instantiated only once per process".into());
-    }
-    Ok(interface)
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -19,11 +19,11 @@ use std::ptr;
 
 use super::state::{Fmi3Function, ModelState};
 use super::types::*;
-use crate::core::{c_str, c_strs, in_slice, out_ref, out_slice, write_opt};
+use crate::core::{c_str, c_strs, check_instantiate, in_slice, out_ref, out_slice, write_opt};
 use crate::instance::{panic_text, Fail, Interface};
 use crate::logger::{Logger, Status};
 use crate::model::{CoSimModel, ModelExchange};
-use crate::variables::{implicit_time_vr, validate_variables, VarType};
+use crate::variables::{implicit_time_vr, VarType};
 
 type F = Fmi3Function;
 
@@ -73,46 +73,6 @@ pub fn get_version() -> *const c_char {
     c"3.0".as_ptr()
 }
 
-/// The argument checks shared by the instantiate functions.
-///
-/// # Safety
-/// String arguments must be NULL or NUL-terminated.
-unsafe fn check_instantiate<M: CoSimModel>(
-    name: Result<Option<&str>, String>,
-    token: fmi3String,
-) -> Result<(), String> {
-    match name? {
-        None | Some("") => return Err("missing instance name".into()),
-        Some(_) => {}
-    }
-    let expected = M::INSTANTIATION_TOKEN;
-    // SAFETY: NULL or NUL-terminated by contract.
-    match unsafe { c_str(token, "instantiationToken")? } {
-        None => return Err("instantiationToken is NULL".into()),
-        Some(g) if g != expected.as_str() => {
-            return Err(format!(
-                "instantiationToken {g} does not match this binary's token {expected} \
-                 (modelDescription.xml and binary are from different builds)"
-            ))
-        }
-        Some(_) => {}
-    }
-    if let Err(errors) = validate_variables(M::VARIABLES) {
-        return Err(format!(
-            "the model's variable table is invalid: {}",
-            errors.join("; ")
-        ));
-    }
-    if M::INFO
-        .capabilities
-        .can_be_instantiated_only_once_per_process
-        && Inst::<M>::live_count() > 0
-    {
-        return Err("this FMU can be instantiated only once per process".into());
-    }
-    Ok(())
-}
-
 /// Shared body of the instantiate functions: checks, logger, model, registry.
 ///
 /// # Safety
@@ -130,8 +90,11 @@ unsafe fn instantiate<M: CoSimModel>(
     let logger = Logger::fmi3(log_message, environment, logging_on != fmi3False);
     // SAFETY: NULL or NUL-terminated by contract.
     let name = unsafe { c_str(instance_name, "instanceName") };
-    // SAFETY: as for the name.
-    let checked = unsafe { check_instantiate::<M>(name, token) }.and_then(|()| extra_check());
+    // SAFETY: `token` is NULL or NUL-terminated by the caller's contract.
+    let checked = unsafe {
+        check_instantiate::<M, ModelState, _>(name, || Ok(()), token, "instantiationToken", "token")
+    }
+    .and_then(|()| extra_check());
     if let Err(m) = checked {
         logger.status(Status::Error, format_args!("{function}: {m}"));
         return ptr::null_mut();
