@@ -15,12 +15,17 @@ macro_rules! __fmi_export_one {
     (call $c:ident ($($p:ident : $t:ty),*) $ret:ty => $target:ident) => {
         #[unsafe(no_mangle)]
         pub unsafe extern "C" fn $c($($p: $t),*) -> $ret {
+            // SAFETY: the export has the header's C signature of `$target`, so the master's
+            // arguments carry exactly the contract `glue::$target` states (handles are looked up
+            // in the registry, pointers checked before use).
             glue::guard_status(move || unsafe { glue::$target::<Model>($($p),*) })
         }
     };
     (unit $c:ident ($($p:ident : $t:ty),*) $ret:ty => $target:ident) => {
         #[unsafe(no_mangle)]
         pub unsafe extern "C" fn $c($($p: $t),*) {
+            // SAFETY: as for `call`: the header's signature passes `glue::$target`'s contract on
+            // unchanged (the handle is only a registry key).
             glue::guard_unit(move || unsafe { glue::$target::<Model>($($p),*) })
         }
     };
@@ -33,18 +38,24 @@ macro_rules! __fmi_export_one {
     (instance $c:ident ($($p:ident : $t:ty),*) $ret:ty => $target:ident) => {
         #[unsafe(no_mangle)]
         pub unsafe extern "C" fn $c($($p: $t),*) -> $ret {
+            // SAFETY: as for `call`: strings and callbacks arrive NULL or valid per the header,
+            // which is `glue::$target`'s contract; it checks each for NULL before use.
             glue::guard_ptr(move || unsafe { glue::$target::<Model>($($p),*) })
         }
     };
     (refuse $c:ident ($p0:ident : $t0:ty $(, $p:ident : $t:ty)*) $ret:ty => $f:expr, $why:expr) => {
         #[unsafe(no_mangle)]
         pub unsafe extern "C" fn $c($p0: $t0 $(, $p: $t)*) -> $ret {
+            // SAFETY: `unsupported` only looks the handle `$p0` up in the registry; the other
+            // arguments are never touched.
             glue::guard_status(move || unsafe { glue::unsupported::<Model>($p0, $f, $why) })
         }
     };
     (refuse_me $c:ident ($p0:ident : $t0:ty $(, $p:ident : $t:ty)*) $ret:ty => $f:expr) => {
         #[unsafe(no_mangle)]
         pub unsafe extern "C" fn $c($p0: $t0 $(, $p: $t)*) -> $ret {
+            // SAFETY: `model_exchange_unsupported` only looks the handle `$p0` up in the
+            // registry; the other arguments are never touched.
             glue::guard_status(move || unsafe { glue::model_exchange_unsupported::<Model>($p0, $f) })
         }
     };

@@ -88,6 +88,9 @@ macro_rules! version_api {
             n: usize,
             categories: *const *const std::ffi::c_char,
         ) -> $Status {
+            // SAFETY: `c` is only dereferenced once the registry knows it as a live instance of
+            // `M`; `categories` holds `n` strings, each NULL or NUL-terminated (contract), and
+            // `c_strs` refuses a NULL array or string.
             unsafe {
                 with_instance::<M>(c, $F::SetDebugLogging, move |inst| {
                     let names = $crate::core::c_strs(categories, n, "categories[]")?;
@@ -105,6 +108,8 @@ macro_rules! version_api {
         /// # Safety
         /// `c` may be anything.
         pub unsafe fn exit_initialization_mode<M: CoSimModel>(c: $C) -> $Status {
+            // SAFETY: `c` is only dereferenced once the registry knows it as a live instance of
+            // `M`; the body takes no pointers.
             unsafe {
                 with_instance::<M>(c, $F::ExitInitializationMode, move |inst| {
                     inst.exit_initialization_mode()
@@ -117,6 +122,8 @@ macro_rules! version_api {
         /// # Safety
         /// `c` may be anything.
         pub unsafe fn terminate<M: CoSimModel>(c: $C) -> $Status {
+            // SAFETY: `c` is only dereferenced once the registry knows it as a live instance of
+            // `M`; the body takes no pointers.
             unsafe { with_instance::<M>(c, $F::Terminate, move |inst| inst.terminate()) }
         }
 
@@ -125,6 +132,8 @@ macro_rules! version_api {
         /// # Safety
         /// `c` may be anything.
         pub unsafe fn reset<M: CoSimModel>(c: $C) -> $Status {
+            // SAFETY: `c` is only dereferenced once the registry knows it as a live instance of
+            // `M`; the body takes no pointers.
             unsafe { with_instance::<M>(c, $F::Reset, move |inst| inst.reset()) }
         }
 
@@ -133,6 +142,9 @@ macro_rules! version_api {
         /// # Safety
         /// `state` must be NULL or point to an FMU state handle.
         pub unsafe fn get_fmu_state<M: CoSimModel>(c: $C, state: *mut $State) -> $Status {
+            // SAFETY: `c` is only dereferenced once the registry knows it as a live instance of
+            // `M`; `state` is NULL (refused) or points to a handle (contract); the handle itself is
+            // only a key into the instance's saved states.
             unsafe { with_instance::<M>(c, $F::$Get, move |inst| inst.get_fmu_state(state, $word)) }
         }
 
@@ -141,6 +153,8 @@ macro_rules! version_api {
         /// # Safety
         /// `c` and `state` may be anything (`state` is only a key).
         pub unsafe fn set_fmu_state<M: CoSimModel>(c: $C, state: $State) -> $Status {
+            // SAFETY: `c` is only dereferenced once the registry knows it as a live instance of
+            // `M`; `state` is only a key into the instance's saved states, never dereferenced.
             unsafe { with_instance::<M>(c, $F::$Set, move |inst| inst.set_fmu_state(state)) }
         }
 
@@ -149,6 +163,9 @@ macro_rules! version_api {
         /// # Safety
         /// `state` must be NULL or point to an FMU state handle.
         pub unsafe fn free_fmu_state<M: CoSimModel>(c: $C, state: *mut $State) -> $Status {
+            // SAFETY: `c` is only dereferenced once the registry knows it as a live instance of
+            // `M`; `state` is NULL (refused) or points to a handle (contract); the handle itself is
+            // only a key into the instance's saved states.
             unsafe { with_instance::<M>(c, $F::$Free, move |inst| inst.free_fmu_state(state, $word)) }
         }
 
@@ -161,6 +178,9 @@ macro_rules! version_api {
             state: $State,
             size: *mut usize,
         ) -> $Status {
+            // SAFETY: `c` is only dereferenced once the registry knows it as a live instance of
+            // `M`; `state` is only a key into the saved states, and `size` is NULL (refused) or
+            // points to a `size_t` (contract).
             unsafe {
                 with_instance::<M>(c, $F::$Size, move |inst| {
                     inst.serialized_fmu_state_size(state, size)
@@ -178,6 +198,9 @@ macro_rules! version_api {
             bytes: *mut $Byte,
             size: usize,
         ) -> $Status {
+            // SAFETY: `c` is only dereferenced once the registry knows it as a live instance of
+            // `M`; `state` is only a key into the saved states, and `bytes` holds `size` writable
+            // bytes (contract), checked non-NULL before use.
             unsafe {
                 with_instance::<M>(c, $F::$Ser, move |inst| {
                     inst.serialize_fmu_state(state, bytes.cast::<u8>(), size)
@@ -195,6 +218,9 @@ macro_rules! version_api {
             size: usize,
             state: *mut $State,
         ) -> $Status {
+            // SAFETY: `c` is only dereferenced once the registry knows it as a live instance of
+            // `M`; `bytes` holds `size` readable bytes and `state` points to a handle (contract),
+            // both checked non-NULL before use.
             unsafe {
                 with_instance::<M>(c, $F::$De, move |inst| {
                     inst.deserialize_fmu_state(bytes.cast::<u8>(), size, state, $word)
@@ -207,6 +233,8 @@ macro_rules! version_api {
         /// # Safety
         /// `c` may be anything.
         pub unsafe fn enter_continuous_time_mode<M: ModelExchange>(c: $C) -> $Status {
+            // SAFETY: `c` is only dereferenced once the registry knows it as a live instance of
+            // `M`; the body takes no pointers.
             unsafe {
                 with_instance::<M>(c, $F::EnterContinuousTimeMode, move |inst| {
                     inst.enter_continuous_time_mode()
@@ -224,6 +252,8 @@ macro_rules! version_api {
             enter_event_mode: *mut $Boolean,
             terminate_simulation: *mut $Boolean,
         ) -> $Status {
+            // SAFETY: `c` is only dereferenced once the registry knows it as a live instance of
+            // `M`; each out pointer is NULL (refused by `out_ref`) or valid for writes (contract).
             unsafe {
                 with_instance::<M>(c, $F::CompletedIntegratorStep, |_| {
                     *$crate::core::out_ref(enter_event_mode, "enterEventMode")? = $False;
@@ -238,6 +268,8 @@ macro_rules! version_api {
         /// # Safety
         /// `c` may be anything.
         pub unsafe fn set_time<M: ModelExchange>(c: $C, time: $Real) -> $Status {
+            // SAFETY: `c` is only dereferenced once the registry knows it as a live instance of
+            // `M`; the other argument is a plain number.
             unsafe { with_instance::<M>(c, $F::SetTime, move |inst| inst.set_time(time)) }
         }
 
@@ -250,6 +282,9 @@ macro_rules! version_api {
             x: *const $Real,
             nx: usize,
         ) -> $Status {
+            // SAFETY: `c` is only dereferenced once the registry knows it as a live instance of
+            // `M`; `x` holds `nx` values (contract), and `nx` is checked against the model's states
+            // and `x` against NULL before reading.
             unsafe {
                 with_instance::<M>(c, $F::SetContinuousStates, move |inst| {
                     inst.set_continuous_states(x, nx, $n_states, $states)
@@ -266,6 +301,9 @@ macro_rules! version_api {
             x: *mut $Real,
             nx: usize,
         ) -> $Status {
+            // SAFETY: `c` is only dereferenced once the registry knows it as a live instance of
+            // `M`; `x` holds `nx` writable values (contract), and `nx` is checked against the
+            // model's states and `x` against NULL before writing.
             unsafe {
                 with_instance::<M>(c, $F::GetContinuousStates, move |inst| {
                     inst.continuous_states(x, nx, $n_states, $states)
@@ -282,6 +320,9 @@ macro_rules! version_api {
             nominals: *mut $Real,
             nx: usize,
         ) -> $Status {
+            // SAFETY: `c` is only dereferenced once the registry knows it as a live instance of
+            // `M`; `nominals` holds `nx` writable values (contract), and `nx` is checked against
+            // the model's states and the pointer against NULL before writing.
             unsafe {
                 with_instance::<M>(c, $F::GetNominalsOfContinuousStates, move |inst| {
                     inst.nominals(nominals, nx, $n_states, $nominals)

@@ -59,7 +59,11 @@ impl Lib {
             path.display()
         );
         let c = CString::new(path.to_str().unwrap()).unwrap();
+        // SAFETY: `c` is a NUL-terminated path that outlives the call; dlopen has no other
+        // precondition.
         let h = unsafe { libc::dlopen(c.as_ptr(), libc::RTLD_NOW | libc::RTLD_LOCAL) };
+        // SAFETY: dlopen just failed, so dlerror returns a NUL-terminated message (non-NULL), valid
+        // until the next dl call on this thread.
         assert!(!h.is_null(), "dlopen failed: {}", unsafe {
             CStr::from_ptr(libc::dlerror()).to_string_lossy()
         });
@@ -68,6 +72,8 @@ impl Lib {
 
     fn raw(&self, name: &str) -> *mut c_void {
         let c = CString::new(name).unwrap();
+        // SAFETY: `self.0` is a handle dlopen returned (the library stays loaded while `self`
+        // lives) and `c` a NUL-terminated name.
         unsafe { libc::dlsym(self.0, c.as_ptr()) }
     }
 
@@ -77,6 +83,8 @@ impl Lib {
         let p = self.raw(name);
         assert!(!p.is_null(), "{name} not exported");
         assert_eq!(std::mem::size_of::<T>(), std::mem::size_of::<*mut c_void>());
+        // SAFETY: `p` is a non-NULL symbol of the same size as `T`, and the caller's contract makes
+        // `T` its function pointer type.
         unsafe { std::mem::transmute_copy(&p) }
     }
 }
@@ -90,6 +98,8 @@ fn every_fmi2_function_is_exported_by_the_cdylib() {
         .filter(|n| lib.raw(n).is_null())
         .collect();
     assert!(missing.is_empty(), "missing: {missing:?}");
+    // SAFETY: fmi2GetVersion has the header's signature `Version` and returns a static
+    // NUL-terminated string.
     unsafe {
         let v: Version = lib.sym("fmi2GetVersion");
         assert_eq!(CStr::from_ptr(v()).to_str().unwrap(), "2.0");
@@ -101,6 +111,8 @@ fn simulate_through_dlsym() {
     let lib = Lib::open();
     let log = Box::<Log>::default();
     let cb = callbacks(&log);
+    // SAFETY: each symbol is cast to the FMI 2.0 header's signature of its name; every pointer
+    // passed is a live local, literal or CString, and `cb` (on `log`) outlives the instances.
     unsafe {
         let instantiate: Instantiate = lib.sym("fmi2Instantiate");
         let setup: Setup = lib.sym("fmi2SetupExperiment");

@@ -18,6 +18,9 @@ fn life_cycle_through_the_exported_symbols() {
     let log = Box::<Log>::default();
     let cb = callbacks(&log);
     let g = token();
+    // SAFETY: the exported functions are the glue's own (same signatures as the header); every
+    // pointer passed is a live literal, local or CString, and `cb` (on `log`) outlives the
+    // instance.
     unsafe {
         assert_eq!(CStr::from_ptr(x::fmi2GetVersion()).to_str().unwrap(), "2.0");
         assert_eq!(
@@ -79,6 +82,9 @@ fn model_exchange_functions_return_error_with_a_message() {
     let log = Box::<Log>::default();
     let cb = callbacks(&log);
     let g = token();
+    // SAFETY: the exported functions are the glue's own (same signatures as the header); every
+    // pointer passed is a live literal, local or CString, and `cb` (on `log`) outlives the
+    // instance.
     unsafe {
         let c = x::fmi2Instantiate(
             c"me".as_ptr(),

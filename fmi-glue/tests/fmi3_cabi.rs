@@ -27,12 +27,16 @@ impl Lib {
             path.display()
         );
         let c = CString::new(path.to_str().unwrap()).unwrap();
+        // SAFETY: `c` is a NUL-terminated path that outlives the call; dlopen has no other
+        // precondition.
         let h = unsafe { libc::dlopen(c.as_ptr(), libc::RTLD_NOW | libc::RTLD_LOCAL) };
         assert!(!h.is_null());
         Lib(h)
     }
     fn raw(&self, name: &str) -> *mut c_void {
         let c = CString::new(name).unwrap();
+        // SAFETY: `self.0` is a handle dlopen returned (the library stays loaded while `self`
+        // lives) and `c` a NUL-terminated name.
         unsafe { libc::dlsym(self.0, c.as_ptr()) }
     }
     /// # Safety
@@ -40,6 +44,8 @@ impl Lib {
     unsafe fn sym<T: Copy>(&self, name: &str) -> T {
         let p = self.raw(name);
         assert!(!p.is_null(), "{name} not exported");
+        // SAFETY: `p` is a non-NULL symbol, and the caller's contract makes `T` its function
+        // pointer type.
         unsafe { std::mem::transmute_copy(&p) }
     }
 }
@@ -52,9 +58,12 @@ unsafe extern "C" fn log_message(
     category: fmi3String,
     message: fmi3String,
 ) {
+    // SAFETY: the glue's logger passes NUL-terminated category and message strings, valid during
+    // the callback.
     let cat = unsafe { CStr::from_ptr(category) }
         .to_string_lossy()
         .into_owned();
+    // SAFETY: as for `category`: a NUL-terminated string valid during the callback.
     let msg = unsafe { CStr::from_ptr(message) }
         .to_string_lossy()
         .into_owned();
@@ -139,6 +148,8 @@ fn every_fmi3_function_is_exported() {
     assert!(missing.is_empty(), "missing: {missing:?}");
     // The FMI 2 set is there too (one cdylib, both versions).
     assert!(!lib.raw("fmi2DoStep").is_null());
+    // SAFETY: fmi3GetVersion has this signature in the FMI 3.0 header and returns a static
+    // NUL-terminated string.
     unsafe {
         let v: unsafe extern "C" fn() -> *const c_char = lib.sym("fmi3GetVersion");
         assert_eq!(CStr::from_ptr(v()).to_str().unwrap(), "3.0");
@@ -149,6 +160,8 @@ fn every_fmi3_function_is_exported() {
 fn co_simulation_through_dlsym() {
     let lib = Lib::open();
     let token = CString::new(demo::Lag::INSTANTIATION_TOKEN.as_str()).unwrap();
+    // SAFETY: each symbol is cast to the FMI 3.0 header's signature of its name; every pointer
+    // passed is a live local, literal or CString during the calls.
     unsafe {
         let inst: InstCs = lib.sym("fmi3InstantiateCoSimulation");
         let inst_me: InstMe = lib.sym("fmi3InstantiateModelExchange");

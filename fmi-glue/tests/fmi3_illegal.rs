@@ -46,6 +46,8 @@ fn calls() -> Vec<(&'static str, Call)> {
         ("fmi3EnterInitializationMode", |m| m.enter_init()),
         ("fmi3ExitInitializationMode", |m| m.exit_init()),
         ("fmi3EnterStepMode", |m| {
+            // SAFETY: the glue looks `m.c` up in its registry before any use; the function takes
+            // nothing else.
             status3(unsafe { api3::enter_step_mode::<Lag>(m.c) })
         }),
         ("fmi3DoStep", |m| m.step(0.0, 0.1)),
@@ -58,6 +60,8 @@ fn calls() -> Vec<(&'static str, Call)> {
         ("fmi3GetDirectionalDerivative", |m| {
             let (unknown, known, seed) = ([vr::Y], [vr::U], [1.0]);
             let mut out = [f64::NAN];
+            // SAFETY: the glue looks `m.c` up in its registry before any use; every array is a live
+            // local of the length passed.
             status3(unsafe {
                 api3::get_directional_derivative::<Lag>(
                     m.c,
@@ -75,6 +79,8 @@ fn calls() -> Vec<(&'static str, Call)> {
         ("fmi3GetAdjointDerivative", |m| {
             let (unknown, known, seed) = ([vr::Y], [vr::U], [1.0]);
             let mut out = [f64::NAN];
+            // SAFETY: the glue looks `m.c` up in its registry before any use; every array is a live
+            // local of the length passed.
             status3(unsafe {
                 api3::get_adjoint_derivative::<Lag>(
                     m.c,

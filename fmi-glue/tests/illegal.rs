@@ -59,6 +59,8 @@ fn calls() -> Vec<(&'static str, Call)> {
         ("fmi2SetInteger", |m| m.set_integer(&[vr::MODE], &[1])),
         ("fmi2SetBoolean", |m| m.set_boolean(&[vr::ENABLED], &[1])),
         ("fmi2SetString", |m| m.set_string(&[vr::LABEL], &["x"])),
+        // SAFETY: the glue looks the handle up in its registry before any use; cancel_step takes
+        // nothing else.
         ("fmi2CancelStep", |m| unsafe {
             api::cancel_step::<Lag>(m.c)
         }),
@@ -68,6 +70,8 @@ fn calls() -> Vec<(&'static str, Call)> {
         ("fmi2GetDirectionalDerivative", |m| {
             let (u, k, s) = ([vr::Y], [vr::U], [1.0]);
             let mut o = [0.0];
+            // SAFETY: the glue looks the handle up in its registry before any use; each array is a
+            // live local of the length passed.
             unsafe {
                 api::get_directional_derivative::<Lag>(
                     m.c,
@@ -221,6 +225,9 @@ fn null_foreign_and_freed_component_pointers_are_rejected() {
     for c in [ptr::null_mut(), foreign, odd] {
         let x = [0u32];
         let mut v = [0.0];
+        // SAFETY: the glue looks the handle up in its registry before any use, so NULL, a stack
+        // address and an arbitrary number are only refused; `x` and `v` are live one-element
+        // arrays.
         unsafe {
             assert_eq!(api::do_step::<Lag>(c, 0.0, 0.1, 0), ERROR);
             assert_eq!(api::enter_initialization_mode::<Lag>(c), ERROR);
@@ -245,6 +252,8 @@ fn null_foreign_and_freed_component_pointers_are_rejected() {
     m.free();
     m.clear_log();
     let _others: Vec<Master> = (0..8).map(|i| Master::new(&format!("o{i}"))).collect();
+    // SAFETY: the glue looks the handle up in its registry before any use: a freed handle is no
+    // longer in it and is refused without being dereferenced.
     unsafe {
         assert_eq!(api::do_step::<Lag>(stale, 0.0, 0.1, 0), ERROR);
         assert_eq!(api::terminate::<Lag>(stale), ERROR);
@@ -259,19 +268,26 @@ fn null_foreign_and_freed_component_pointers_are_rejected() {
     // is rejected here too.
     let m = Master::new("freed_elsewhere");
     m.init(0.0, None);
+    // SAFETY: `m.c` is a live instance of `Lag`; the other arguments are plain numbers.
     unsafe {
         assert_eq!(api::do_step::<Lag>(m.c, 0.0, 0.1, 0), OK);
     }
     let handle = m.c as usize;
+    // SAFETY: free_instance only removes a registered handle (any value is accepted) and the
+    // registry is shared by all threads.
     std::thread::spawn(move || unsafe { api::free_instance::<Lag>(handle as fmi2Component) })
         .join()
         .unwrap();
+    // SAFETY: the glue looks the handle up in its registry before any use: the handle freed on the
+    // other thread is refused without being dereferenced.
     unsafe {
         assert_eq!(api::do_step::<Lag>(m.c, 0.1, 0.1, 0), ERROR);
     }
 
     // A handle of one model type is not accepted by another model's functions.
     let m = Master::new("typed");
+    // SAFETY: the glue looks the handle up in its registry before any use, which also records the
+    // model type: a `Lag` handle is refused by `Other`'s functions.
     unsafe {
         assert_eq!(api::enter_initialization_mode::<Other>(m.c), ERROR);
         api::free_instance::<Other>(m.c); // not freed: wrong type
@@ -284,6 +300,8 @@ fn null_value_and_reference_arrays() {
     let m = instance_at(At::StepComplete);
     let vrs = [vr::X];
     let mut out = [0.0];
+    // SAFETY: the glue looks the handle up in its registry before any use; the NULL `vr` is refused
+    // before use and `out` is a live one-element array.
     unsafe {
         assert_eq!(
             api::get_real::<Lag>(m.c, ptr::null(), 1, out.as_mut_ptr()),
@@ -296,6 +314,8 @@ fn null_value_and_reference_arrays() {
         m.messages()
     );
     let m = instance_at(At::StepComplete);
+    // SAFETY: the glue looks the handle up in its registry before any use; `vrs` is a live
+    // one-element array and the NULL value array is refused before use.
     unsafe {
         assert_eq!(
             api::get_real::<Lag>(m.c, vrs.as_ptr(), 1, ptr::null_mut()),
@@ -304,6 +324,8 @@ fn null_value_and_reference_arrays() {
     }
     assert!(m.logged("argument value[] is NULL"));
     let m = instance_at(At::StepComplete);
+    // SAFETY: the glue looks the handle up in its registry before any use; `vrs` is a live
+    // one-element array and the NULL value array is refused before use.
     unsafe {
         assert_eq!(
             api::set_real::<Lag>(m.c, vrs.as_ptr(), 1, ptr::null()),
@@ -312,6 +334,8 @@ fn null_value_and_reference_arrays() {
     }
     let m = instance_at(At::StepComplete);
     let s = [ptr::null()];
+    // SAFETY: the glue looks the handle up in its registry before any use; the one-element array of
+    // strings is live and its NULL entry is refused before use.
     unsafe {
         assert_eq!(
             api::set_string::<Lag>(m.c, [vr::LABEL].as_ptr(), 1, s.as_ptr()),
@@ -319,10 +343,14 @@ fn null_value_and_reference_arrays() {
         );
     }
     let m = instance_at(At::StepComplete);
+    // SAFETY: the glue looks the handle up in its registry before any use; the NULL state pointer
+    // is refused before use.
     unsafe {
         assert_eq!(api::get_fmu_state::<Lag>(m.c, ptr::null_mut()), ERROR);
     }
     let m = instance_at(At::StepComplete);
+    // SAFETY: the glue looks the handle up in its registry before any use; the NULL value pointer
+    // is refused before use.
     unsafe {
         assert_eq!(
             api::get_real_status::<Lag>(m.c, fmi2LastSuccessfulTime, ptr::null_mut()),
@@ -330,6 +358,8 @@ fn null_value_and_reference_arrays() {
         );
     }
     let m = instance_at(At::StepComplete);
+    // SAFETY: `add(1)` stays inside `buf`; the glue refuses the misaligned pointer before writing
+    // through it, and looks `m.c` up in its registry.
     unsafe {
         // Misaligned value array.
         let mut buf = [0u8; 16];
@@ -540,6 +570,8 @@ fn setup_experiment_checks() {
     assert_eq!(m.setup(1.0, Some(0.5)), ERROR);
     assert!(m.logged("before startTime"));
     let m = instance_at(At::Instantiated);
+    // SAFETY: the glue looks the handle up in its registry before any use; the other arguments are
+    // plain numbers.
     let s = unsafe { api::setup_experiment::<Lag>(m.c, fmi2True, -1.0, 0.0, fmi2False, 0.0) };
     assert_eq!(s, ERROR);
 }
@@ -553,6 +585,8 @@ fn instantiate_failures() {
     let call = |name: fmi2String,
                 ty: i32,
                 guid: fmi2String,
+                // SAFETY: the name, token and callbacks are NULL or live (a CString, a literal, a
+                // local struct) during the call; the glue checks each for NULL before reading it.
                 functions: *const fmi2CallbackFunctions| unsafe {
         api::instantiate::<Lag>(name, ty, guid, ptr::null(), functions, fmi2False, fmi2False)
     };
@@ -618,6 +652,8 @@ fn fmu_state_handle_checks<M: Fmi>() {
 fn status_queries() {
     let m = instance_at(At::StepComplete);
     let mut st = fmi2Status::OK;
+    // SAFETY: the glue looks the handle up in its registry before any use; `st` and the other out
+    // values are live locals.
     unsafe {
         assert_eq!(
             api::get_status::<Lag>(m.c, fmi2DoStepStatus, &mut st),
@@ -651,12 +687,16 @@ fn status_queries() {
 #[test]
 fn unsupported_derivative_functions() {
     let m = instance_at(At::StepComplete);
+    // SAFETY: the glue looks the handle up in its registry before any use; the arrays are never
+    // read (the function is refused).
     let s = unsafe {
         api::set_real_input_derivatives::<Lag>(m.c, ptr::null(), 0, ptr::null(), ptr::null())
     };
     assert_eq!(s, ERROR);
     assert!(m.logged("canInterpolateInputs"));
     let m = instance_at(At::StepComplete);
+    // SAFETY: the glue looks the handle up in its registry before any use; the arrays are never
+    // touched (the function is refused).
     let s = unsafe {
         api::get_real_output_derivatives::<Lag>(m.c, ptr::null(), 0, ptr::null(), ptr::null_mut())
     };
@@ -671,6 +711,8 @@ fn capabilities_are_enforced() {
     let cb = callbacks(&log);
     let g = std::ffi::CString::new(<Other as fmi_glue::CoSimModel>::INSTANTIATION_TOKEN.as_str())
         .unwrap();
+    // SAFETY: the name literal, the token CString and `cb` (built on `log`, which outlives the
+    // instance) are live; the glue copies the callback struct.
     let c = unsafe {
         api::instantiate::<Other>(
             c"o".as_ptr(),
@@ -683,6 +725,8 @@ fn capabilities_are_enforced() {
         )
     };
     assert!(!c.is_null());
+    // SAFETY: `c` is a live instance of `Other` until the free below; every pointer passed is a
+    // live local.
     unsafe {
         assert_eq!(api::enter_initialization_mode::<Other>(c), OK);
         assert_eq!(api::exit_initialization_mode::<Other>(c), OK);
@@ -701,6 +745,8 @@ fn capabilities_are_enforced() {
             .any(|m| m.contains("cannot handle variable communication step sizes")),
         "{msgs:?}"
     );
+    // SAFETY: `c` is a live instance of `Other` until the free at the end; `s` and `size` are live
+    // locals.
     unsafe {
         assert_eq!(api::reset::<Other>(c), OK);
         let mut s: fmi2FMUstate = ptr::null_mut();
@@ -820,6 +866,8 @@ fn random_call_sequences_follow_the_state_machine() {
                     (F::SetFMUstate, st)
                 }
                 12 => (F::GetRealStatus, m.real_status(fmi2LastSuccessfulTime).0),
+                // SAFETY: the glue looks the handle up in its registry before any use; cancel_step
+                // takes nothing else.
                 _ => (F::CancelStep, unsafe { api::cancel_step::<Lag>(m.c) }),
             };
             trace.push(format!("{} in {before:?} -> {status:?}", f.name()));

@@ -52,6 +52,7 @@ fn version_and_platform() {
 }
 
 fn api_str(p: *const std::ffi::c_char) -> String {
+    // SAFETY: callers pass the glue's version and platform strings, static NUL-terminated literals.
     unsafe { std::ffi::CStr::from_ptr(p) }
         .to_str()
         .unwrap()
@@ -133,6 +134,9 @@ fn strings_round_trip_and_pointers_stay_valid_until_next_call<M: Fmi>() {
     assert_eq!(m.step(0.0, 0.1), OK);
     let _ = m.real(vr::X);
     for p in &raw {
+        // SAFETY: the getter returned non-NULL pointers into the instance's string buffers, which
+        // stay valid until its next fmi2GetString (the calls in between are not that), and the
+        // strings are NUL-terminated.
         let text = unsafe { std::ffi::CStr::from_ptr(*p) }.to_str().unwrap();
         assert_eq!(text, "héllo wörld");
     }
@@ -147,8 +151,10 @@ fn strings_round_trip_and_pointers_stay_valid_until_next_call<M: Fmi>() {
 fn empty_value_arrays_are_fine() {
     let m = Master::new("empty");
     m.init(0.0, None);
+    // SAFETY: `m.c` is a live instance; with `nvr == 0` the glue never looks at the arrays.
     let s = unsafe { api::get_real::<Lag>(m.c, std::ptr::null(), 0, std::ptr::null_mut()) };
     assert_eq!(s, OK);
+    // SAFETY: `m.c` is a live instance; with `nvr == 0` the glue never looks at the arrays.
     let s = unsafe { api::set_real::<Lag>(m.c, std::ptr::null(), 0, std::ptr::null()) };
     assert_eq!(s, OK);
 }
@@ -344,6 +350,7 @@ fn directional_derivative() {
     let known = [vr::U, vr::K];
     let seed = [1.0, 10.0];
     let mut out = [f64::NAN; 2];
+    // SAFETY: `m.c` is a live instance; every array is a live local of the length passed.
     let s = unsafe {
         api::get_directional_derivative::<Lag>(
             m.c,
@@ -359,6 +366,7 @@ fn directional_derivative() {
     assert_eq!(out, [3.0 * 1.0 + 2.0 * 10.0, 0.0]);
     // A non-Real reference is rejected by the glue.
     let bad = [vr::STEPS];
+    // SAFETY: `m.c` is a live instance; every array is a live local of the length passed.
     let s = unsafe {
         api::get_directional_derivative::<Lag>(
             m.c,
@@ -386,6 +394,7 @@ fn logging_policy() {
     // Switch on one category.
     let m = Master::with_logging("loud", false);
     let cats = [c"logEvents".as_ptr()];
+    // SAFETY: `m.c` is a live instance; `cats` holds one NUL-terminated literal.
     let s = unsafe { api::set_debug_logging::<Lag>(m.c, fmi2True, 1, cats.as_ptr()) };
     assert_eq!(s, OK);
     m.init(0.0, None);
@@ -408,10 +417,12 @@ fn logging_policy() {
     // Unknown category: warning (logged, since logStatusWarning is switched on in the same
     // call), instance stays usable.
     let cats = [c"logStatusWarning".as_ptr(), c"logNonsense".as_ptr()];
+    // SAFETY: `m.c` is a live instance; `cats` holds two NUL-terminated literals.
     let s = unsafe { api::set_debug_logging::<Lag>(m.c, fmi2True, 2, cats.as_ptr()) };
     assert_eq!(s, WARNING);
     assert!(m.logged("logNonsense"));
     // All off.
+    // SAFETY: `m.c` is a live instance; with `n == 0` the category array is not read.
     let s = unsafe { api::set_debug_logging::<Lag>(m.c, fmi2False, 0, std::ptr::null()) };
     assert_eq!(s, OK);
     m.clear_log();
@@ -419,6 +430,7 @@ fn logging_policy() {
     assert!(m.records().is_empty());
     // logAll switches everything on.
     let cats = [c"logAll".as_ptr()];
+    // SAFETY: `m.c` is a live instance; `cats` holds one NUL-terminated literal.
     let s = unsafe { api::set_debug_logging::<Lag>(m.c, fmi2True, 1, cats.as_ptr()) };
     assert_eq!(s, OK);
     assert_eq!(m.step(0.2, 0.1), WARNING);
@@ -431,6 +443,8 @@ fn null_logger_is_allowed() {
     let mut cb = callbacks(&log);
     cb.logger = None;
     let g = token();
+    // SAFETY: the name literal and token CString are live during the call, and `cb` is a local the
+    // glue copies (its logger NULL on purpose).
     let c = unsafe {
         api::instantiate::<Lag>(
             c"nolog".as_ptr(),
@@ -443,6 +457,8 @@ fn null_logger_is_allowed() {
         )
     };
     assert!(!c.is_null());
+    // SAFETY: `c` is a live instance of `Lag` until the free at the end; the other arguments are
+    // plain numbers.
     unsafe {
         assert_eq!(api::enter_initialization_mode::<Lag>(c), OK);
         assert_eq!(api::exit_initialization_mode::<Lag>(c), OK);

@@ -26,7 +26,11 @@ struct Lib(*mut c_void);
 impl Lib {
     fn open(path: &str) -> Lib {
         let c = CString::new(path).unwrap();
+        // SAFETY: `c` is a NUL-terminated path that outlives the call; dlopen has no other
+        // precondition.
         let h = unsafe { libc::dlopen(c.as_ptr(), libc::RTLD_NOW | libc::RTLD_LOCAL) };
+        // SAFETY: dlopen just failed, so dlerror returns a non-NULL NUL-terminated message, valid
+        // until the next dl call on this thread.
         assert!(!h.is_null(), "dlopen {path}: {}", unsafe {
             CStr::from_ptr(libc::dlerror()).to_string_lossy()
         });
@@ -36,8 +40,12 @@ impl Lib {
     /// `T` must be the function pointer type of the symbol.
     unsafe fn sym<T: Copy>(&self, name: &str) -> T {
         let c = CString::new(name).unwrap();
+        // SAFETY: `self.0` is a live dlopen handle (the library is never closed) and `c` a
+        // NUL-terminated name.
         let p = unsafe { libc::dlsym(self.0, c.as_ptr()) };
         assert!(!p.is_null(), "{name} not exported");
+        // SAFETY: `p` is a non-NULL symbol, and the caller's contract makes `T` its function
+        // pointer type.
         unsafe { std::mem::transmute_copy(&p) }
     }
 }
@@ -173,6 +181,9 @@ fn main() {
     };
     println!("library: {path}");
     println!("ns per call (median of 7 runs)");
+    // SAFETY: each symbol is cast to the header's signature of its name; the instances get live
+    // names, the token and `cb` (plain data the glue copies), and every array passed is a live
+    // local, literal or constant of the length passed.
     unsafe {
         // --- FMI 2.0 Co-Simulation --------------------------------------------------------
         let inst2: I2 = lib.sym("fmi2Instantiate");

@@ -466,6 +466,8 @@ impl Unit {
 unsafe fn resolve(lib: *mut c_void) -> Result<Api, String> {
     macro_rules! sym {
         ($name:literal) => {{
+            // SAFETY: `lib` is a live `dlopen` handle (the caller's contract) and the name a
+            // NUL-terminated literal.
             let p = unsafe { libc::dlsym(lib, concat!($name, "\0").as_ptr().cast()) };
             if p.is_null() {
                 return Err(format!("symbol {} is not exported", $name));

@@ -358,6 +358,8 @@ unsafe fn resolve(lib: *mut c_void, resolved: &mut Vec<&'static str>) -> Result<
     macro_rules! sym {
         ($name:literal) => {{
             resolved.push($name);
+            // SAFETY: `lib` is a live `dlopen` handle (the caller's contract) and the name a
+            // NUL-terminated literal.
             let p = unsafe { libc::dlsym(lib, concat!($name, "\0").as_ptr().cast()) };
             if p.is_null() {
                 return Err(format!("symbol {} is not exported", $name));

@@ -720,3 +720,54 @@ fn no_file_over_1200_lines() {
     }
     report("a file over ~1,200 lines (split it by idea)", &hits);
 }
+
+/// Every `unsafe` block says why it is sound: a `// SAFETY:` comment right above it (or above
+/// the `let … =` it is the value of, as rustfmt wraps it). Clippy's `undocumented_unsafe_blocks`
+/// checks the same in each crate's own code; this also reaches the blocks that macros write into
+/// other crates (the glue's exports), which clippy does not look at.
+#[test]
+fn every_unsafe_block_says_why() {
+    let mut hits = Vec::new();
+    for path in tracked() {
+        let s = path.to_string_lossy().to_string();
+        if !s.ends_with(".rs") {
+            continue;
+        }
+        let text = read(&path);
+        let lines: Vec<&str> = text.lines().collect();
+        for (i, line) in lines.iter().enumerate() {
+            let code = line.split("//").next().unwrap_or("");
+            if !opens_unsafe_block(code) {
+                continue;
+            }
+            let mut start = i;
+            while start > 0 && lines[start - 1].trim_end().ends_with('=') {
+                start -= 1;
+            }
+            let documented = lines[..start]
+                .iter()
+                .rev()
+                .map(|l| l.trim())
+                .take_while(|l| l.starts_with("//"))
+                .any(|l| l.contains("SAFETY:"));
+            if !documented {
+                hits.push((s.clone(), i + 1, line.trim().to_string()));
+            }
+        }
+    }
+    report(
+        "an unsafe block without a `// SAFETY:` comment above it saying why it is sound",
+        &hits,
+    );
+}
+
+/// Whether `code` opens an `unsafe { … }` block (not an `unsafe fn`, `impl` or `extern`).
+fn opens_unsafe_block(code: &str) -> bool {
+    code.match_indices("unsafe").any(|(at, word)| {
+        let word_start = code[..at]
+            .chars()
+            .next_back()
+            .is_none_or(|c| !(c.is_alphanumeric() || c == '_'));
+        word_start && code[at + word.len()..].trim_start().starts_with('{')
+    })
+}

@@ -168,6 +168,8 @@ pub unsafe fn setup_experiment<M: CoSimModel>(
 ) -> fmi2Status {
     let tolerance = (tolerance_defined != fmi2False).then_some(tolerance);
     let stop_time = (stop_time_defined != fmi2False).then_some(stop_time);
+    // SAFETY: `c` is only dereferenced once the registry knows it as a live instance of `M`; the
+    // other arguments are plain numbers.
     unsafe {
         with_instance::<M>(c, Fmi2Function::SetupExperiment, move |inst| {
             inst.setup_experiment(tolerance, start_time, stop_time)
@@ -180,6 +182,8 @@ pub unsafe fn setup_experiment<M: CoSimModel>(
 /// # Safety
 /// `c` may be anything.
 pub unsafe fn enter_initialization_mode<M: CoSimModel>(c: fmi2Component) -> fmi2Status {
+    // SAFETY: `c` is only dereferenced once the registry knows it as a live instance of `M`; the
+    // body takes no pointers.
     unsafe {
         with_instance::<M>(c, Fmi2Function::EnterInitializationMode, move |inst| {
             inst.enter_initialization_mode()
@@ -201,6 +205,9 @@ pub unsafe fn get_real<M: CoSimModel>(
     nvr: usize,
     value: *mut fmi2Real,
 ) -> fmi2Status {
+    // SAFETY: `c` is only dereferenced once the registry knows it as a live instance of `M`; `vr`
+    // and `value` hold `nvr` elements by this function's contract, and `in_slice`/`out_slice`
+    // refuse them NULL or misaligned before they are used.
     unsafe {
         with_instance_reading::<M>(c, Fmi2Function::GetReal, vr, nvr, move |inst| {
             let vrs = in_slice(vr, nvr, "vr[]")?;
@@ -220,6 +227,9 @@ pub unsafe fn get_integer<M: CoSimModel>(
     nvr: usize,
     value: *mut fmi2Integer,
 ) -> fmi2Status {
+    // SAFETY: `c` is only dereferenced once the registry knows it as a live instance of `M`; `vr`
+    // and `value` hold `nvr` elements (contract), checked non-NULL and aligned by
+    // `in_slice`/`out_slice`.
     unsafe {
         with_instance_reading::<M>(c, Fmi2Function::GetInteger, vr, nvr, move |inst| {
             let vrs = in_slice(vr, nvr, "vr[]")?;
@@ -245,6 +255,9 @@ pub unsafe fn get_boolean<M: CoSimModel>(
     nvr: usize,
     value: *mut fmi2Boolean,
 ) -> fmi2Status {
+    // SAFETY: `c` is only dereferenced once the registry knows it as a live instance of `M`; `vr`
+    // and `value` hold `nvr` elements (contract), checked non-NULL and aligned by
+    // `in_slice`/`out_slice`.
     unsafe {
         with_instance_reading::<M>(c, Fmi2Function::GetBoolean, vr, nvr, move |inst| {
             let vrs = in_slice(vr, nvr, "vr[]")?;
@@ -271,6 +284,9 @@ pub unsafe fn get_string<M: CoSimModel>(
     nvr: usize,
     value: *mut fmi2String,
 ) -> fmi2Status {
+    // SAFETY: `c` is only dereferenced once the registry knows it as a live instance of `M`; `vr`
+    // and `value` hold `nvr` elements (contract), checked non-NULL and aligned by
+    // `in_slice`/`out_slice`; the pointers written point into the instance's own string buffer.
     unsafe {
         with_instance_reading::<M>(c, Fmi2Function::GetString, vr, nvr, move |inst| {
             let vrs = in_slice(vr, nvr, "vr[]")?;
@@ -290,6 +306,9 @@ pub unsafe fn set_real<M: CoSimModel>(
     nvr: usize,
     value: *const fmi2Real,
 ) -> fmi2Status {
+    // SAFETY: `c` is only dereferenced once the registry knows it as a live instance of `M`; `vr`
+    // and `value` hold `nvr` elements by contract and are only read, after `in_slice` checked them
+    // non-NULL and aligned.
     unsafe {
         with_instance::<M>(c, Fmi2Function::SetReal, move |inst| {
             let vrs = in_slice(vr, nvr, "vr[]")?;
@@ -309,6 +328,9 @@ pub unsafe fn set_integer<M: CoSimModel>(
     nvr: usize,
     value: *const fmi2Integer,
 ) -> fmi2Status {
+    // SAFETY: `c` is only dereferenced once the registry knows it as a live instance of `M`; `vr`
+    // and `value` hold `nvr` elements by contract and are only read, after `in_slice` checked them
+    // non-NULL and aligned.
     unsafe {
         with_instance::<M>(c, Fmi2Function::SetInteger, move |inst| {
             let vrs = in_slice(vr, nvr, "vr[]")?;
@@ -330,6 +352,9 @@ pub unsafe fn set_boolean<M: CoSimModel>(
     nvr: usize,
     value: *const fmi2Boolean,
 ) -> fmi2Status {
+    // SAFETY: `c` is only dereferenced once the registry knows it as a live instance of `M`; `vr`
+    // and `value` hold `nvr` elements by contract and are only read, after `in_slice` checked them
+    // non-NULL and aligned.
     unsafe {
         with_instance::<M>(c, Fmi2Function::SetBoolean, move |inst| {
             let vrs = in_slice(vr, nvr, "vr[]")?;
@@ -351,6 +376,9 @@ pub unsafe fn set_string<M: CoSimModel>(
     nvr: usize,
     value: *const fmi2String,
 ) -> fmi2Status {
+    // SAFETY: `c` is only dereferenced once the registry knows it as a live instance of `M`; `vr`
+    // and `value` hold `nvr` elements and each string is NULL or NUL-terminated (contract);
+    // `c_strs` refuses NULL arrays and strings.
     unsafe {
         with_instance::<M>(c, Fmi2Function::SetString, move |inst| {
             let vrs = in_slice(vr, nvr, "vr[]")?;
@@ -383,6 +411,9 @@ pub unsafe fn get_directional_derivative<M: CoSimModel>(
     dv_known: *const fmi2Real,
     dv_unknown: *mut fmi2Real,
 ) -> fmi2Status {
+    // SAFETY: `c` is only dereferenced once the registry knows it as a live instance of `M`; each
+    // array has the length passed beside it (contract) and `in_slice`/`out_slice` refuse NULL or
+    // misaligned ones.
     unsafe {
         with_instance::<M>(c, Fmi2Function::GetDirectionalDerivative, move |inst| {
             if !M::INFO.capabilities.provides_directional_derivative {
@@ -411,6 +442,8 @@ pub unsafe fn set_real_input_derivatives<M: CoSimModel>(
     _order: *const fmi2Integer,
     _value: *const fmi2Real,
 ) -> fmi2Status {
+    // SAFETY: `c` is only dereferenced once the registry knows it as a live instance of `M`; the
+    // arrays are never read.
     unsafe {
         with_instance::<M>(c, Fmi2Function::SetRealInputDerivatives, |_| {
             Err("input derivatives are not supported (canInterpolateInputs=\"false\")".into())
@@ -429,6 +462,8 @@ pub unsafe fn get_real_output_derivatives<M: CoSimModel>(
     _order: *const fmi2Integer,
     _value: *mut fmi2Real,
 ) -> fmi2Status {
+    // SAFETY: `c` is only dereferenced once the registry knows it as a live instance of `M`; the
+    // arrays are never touched.
     unsafe {
         with_instance::<M>(c, Fmi2Function::GetRealOutputDerivatives, |_| {
             Err("output derivatives are not supported (maxOutputDerivativeOrder=\"0\")".into())
@@ -454,6 +489,8 @@ pub unsafe fn do_step<M: CoSimModel>(
     step: fmi2Real,
     _no_set_fmu_state_prior_to_current_point: fmi2Boolean,
 ) -> fmi2Status {
+    // SAFETY: `c` is only dereferenced once the registry knows it as a live instance of `M`; the
+    // other arguments are plain numbers.
     unsafe {
         with_instance::<M>(c, Fmi2Function::DoStep, move |inst| {
             Ok(inst.do_step("fmi2DoStep", current_time, step, || {})?.0)
@@ -466,6 +503,8 @@ pub unsafe fn do_step<M: CoSimModel>(
 /// # Safety
 /// `c` may be anything.
 pub unsafe fn cancel_step<M: CoSimModel>(c: fmi2Component) -> fmi2Status {
+    // SAFETY: `c` is only dereferenced once the registry knows it as a live instance of `M`; the
+    // body touches nothing.
     unsafe { with_instance::<M>(c, Fmi2Function::CancelStep, |_| Ok(Status::Ok)) }
 }
 
@@ -504,6 +543,8 @@ pub unsafe fn get_status<M: CoSimModel>(
     kind: c_int,
     value: *mut fmi2Status,
 ) -> fmi2Status {
+    // SAFETY: `c` is only dereferenced once the registry knows it as a live instance of `M`;
+    // `value` is NULL (refused by `out_ref`) or points to an `fmi2Status` (contract).
     unsafe {
         with_instance::<M>(c, Fmi2Function::GetStatus, move |inst| {
             check_kind(kind)?;
@@ -523,6 +564,8 @@ pub unsafe fn get_real_status<M: CoSimModel>(
     kind: c_int,
     value: *mut fmi2Real,
 ) -> fmi2Status {
+    // SAFETY: `c` is only dereferenced once the registry knows it as a live instance of `M`;
+    // `value` is NULL (refused by `out_ref`) or points to an `fmi2Real` (contract).
     unsafe {
         with_instance::<M>(c, Fmi2Function::GetRealStatus, move |inst| {
             check_kind(kind)?;
@@ -546,6 +589,8 @@ pub unsafe fn get_integer_status<M: CoSimModel>(
     kind: c_int,
     value: *mut fmi2Integer,
 ) -> fmi2Status {
+    // SAFETY: `c` is only dereferenced once the registry knows it as a live instance of `M`;
+    // `value` is NULL (refused by `out_ref`) or points to an `fmi2Integer` (contract).
     unsafe {
         with_instance::<M>(c, Fmi2Function::GetIntegerStatus, move |inst| {
             check_kind(kind)?;
@@ -565,6 +610,8 @@ pub unsafe fn get_boolean_status<M: CoSimModel>(
     kind: c_int,
     value: *mut fmi2Boolean,
 ) -> fmi2Status {
+    // SAFETY: `c` is only dereferenced once the registry knows it as a live instance of `M`;
+    // `value` is NULL (refused by `out_ref`) or points to an `fmi2Boolean` (contract).
     unsafe {
         with_instance::<M>(c, Fmi2Function::GetBooleanStatus, move |inst| {
             check_kind(kind)?;
@@ -592,6 +639,8 @@ pub unsafe fn get_string_status<M: CoSimModel>(
     kind: c_int,
     value: *mut fmi2String,
 ) -> fmi2Status {
+    // SAFETY: `c` is only dereferenced once the registry knows it as a live instance of `M`;
+    // `value` is NULL (refused by `out_ref`) or points to an `fmi2String` (contract).
     unsafe {
         with_instance::<M>(c, Fmi2Function::GetStringStatus, move |inst| {
             check_kind(kind)?;
@@ -620,6 +669,8 @@ pub unsafe fn model_exchange_unsupported<M: CoSimModel>(
     } else {
         Fmi2Function::EnterEventMode
     };
+    // SAFETY: `c` is only dereferenced once the registry knows it as a live instance of `M`; the
+    // body only returns an error.
     unsafe {
         with_instance::<M>(c, f, |_| {
             Err("Model Exchange is not supported, this FMU implements Co-Simulation only".into())
@@ -632,6 +683,8 @@ pub unsafe fn model_exchange_unsupported<M: CoSimModel>(
 /// # Safety
 /// `c` may be anything.
 pub unsafe fn enter_event_mode<M: ModelExchange>(c: fmi2Component) -> fmi2Status {
+    // SAFETY: `c` is only dereferenced once the registry knows it as a live instance of `M`; the
+    // body takes no pointers.
     unsafe {
         with_instance::<M>(c, Fmi2Function::EnterEventMode, move |inst| {
             inst.enter_event_mode()
@@ -648,6 +701,8 @@ pub unsafe fn new_discrete_states<M: ModelExchange>(
     c: fmi2Component,
     event_info: *mut fmi2EventInfo,
 ) -> fmi2Status {
+    // SAFETY: `c` is only dereferenced once the registry knows it as a live instance of `M`;
+    // `event_info` is NULL (refused by `out_ref`) or points to an `fmi2EventInfo` (contract).
     unsafe {
         with_instance::<M>(c, Fmi2Function::NewDiscreteStates, move |inst| {
             let out = out_ref(event_info, "fmi2eventInfo")?;
@@ -671,6 +726,9 @@ pub unsafe fn get_derivatives<M: ModelExchange>(
     derivatives: *mut fmi2Real,
     nx: usize,
 ) -> fmi2Status {
+    // SAFETY: `c` is only dereferenced once the registry knows it as a live instance of `M`;
+    // `derivatives` holds `nx` values (contract), and `derivatives` checks `nx` against the model's
+    // states and the pointer before writing.
     unsafe {
         with_instance::<M>(c, Fmi2Function::GetDerivatives, move |inst| {
             inst.derivatives(derivatives, nx, "nx")
@@ -687,6 +745,8 @@ pub unsafe fn get_event_indicators<M: ModelExchange>(
     _indicators: *mut fmi2Real,
     ni: usize,
 ) -> fmi2Status {
+    // SAFETY: `c` is only dereferenced once the registry knows it as a live instance of `M`; the
+    // array is never touched.
     unsafe {
         with_instance::<M>(c, Fmi2Function::GetEventIndicators, |_| {
             if ni == 0 {

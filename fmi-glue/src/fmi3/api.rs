@@ -134,6 +134,8 @@ pub unsafe fn instantiate_model_exchange<M: CoSimModel>(
     environment: fmi3InstanceEnvironment,
     log_message: fmi3LogMessageCallback,
 ) -> fmi3Instance {
+    // SAFETY: the strings are NULL or NUL-terminated and the callback NULL or valid for the
+    // instance's lifetime, as this function's contract passes on to `instantiate`.
     unsafe {
         instantiate::<M>(
             "fmi3InstantiateModelExchange",
@@ -177,6 +179,8 @@ pub unsafe fn instantiate_co_simulation<M: CoSimModel>(
     log_message: fmi3LogMessageCallback,
     _intermediate_update: fmi3IntermediateUpdateCallback,
 ) -> fmi3Instance {
+    // SAFETY: as for `instantiate_model_exchange`; `required` is never read (`n_required > 0` is
+    // refused).
     unsafe {
         instantiate::<M>(
             "fmi3InstantiateCoSimulation",
@@ -248,6 +252,8 @@ pub unsafe fn enter_initialization_mode<M: CoSimModel>(
 ) -> fmi3Status {
     let tolerance = (tolerance_defined != fmi3False).then_some(tolerance);
     let stop_time = (stop_time_defined != fmi3False).then_some(stop_time);
+    // SAFETY: `c` is only dereferenced once the registry knows it as a live instance of `M`; the
+    // other arguments are plain numbers.
     unsafe {
         with_instance::<M>(c, F::EnterInitializationMode, move |inst| {
             inst.setup_experiment(tolerance, start_time, stop_time)?;
@@ -262,6 +268,8 @@ pub unsafe fn enter_initialization_mode<M: CoSimModel>(
 /// # Safety
 /// `c` may be anything.
 pub unsafe fn enter_event_mode<M: CoSimModel>(c: fmi3Instance) -> fmi3Status {
+    // SAFETY: `c` is only dereferenced once the registry knows it as a live instance of `M`; the
+    // body takes no pointers.
     unsafe {
         with_instance::<M>(c, F::EnterEventMode, move |inst| {
             if inst.core.interface == Interface::CoSimulation {
@@ -290,6 +298,10 @@ pub unsafe fn get_float64<M: CoSimModel>(
     values: *mut fmi3Float64,
     n_values: usize,
 ) -> fmi3Status {
+    // SAFETY: `c` is only dereferenced once the registry knows it as a live instance of `M`; `vr`
+    // holds `nvr` value references and `values` `n_values` elements (contract); `check_n_values`
+    // makes the counts equal and `in_slice`/`out_slice` refuse NULL or misaligned arrays before
+    // use.
     unsafe {
         with_instance_reading::<M>(c, F::Get("fmi3GetFloat64"), vr, nvr, move |inst| {
             check_n_values(nvr, n_values)?;
@@ -311,6 +323,10 @@ pub unsafe fn get_int32<M: CoSimModel>(
     values: *mut fmi3Int32,
     n_values: usize,
 ) -> fmi3Status {
+    // SAFETY: `c` is only dereferenced once the registry knows it as a live instance of `M`; `vr`
+    // holds `nvr` value references and `values` `n_values` elements (contract); `check_n_values`
+    // makes the counts equal and `in_slice`/`out_slice` refuse NULL or misaligned arrays before
+    // use.
     unsafe {
         with_instance_reading::<M>(c, F::Get("fmi3GetInt32"), vr, nvr, move |inst| {
             check_n_values(nvr, n_values)?;
@@ -338,6 +354,10 @@ pub unsafe fn get_boolean<M: CoSimModel>(
     values: *mut fmi3Boolean,
     n_values: usize,
 ) -> fmi3Status {
+    // SAFETY: `c` is only dereferenced once the registry knows it as a live instance of `M`; `vr`
+    // holds `nvr` value references and `values` `n_values` elements (contract); `check_n_values`
+    // makes the counts equal and `in_slice`/`out_slice` refuse NULL or misaligned arrays before
+    // use.
     unsafe {
         with_instance_reading::<M>(c, F::Get("fmi3GetBoolean"), vr, nvr, move |inst| {
             check_n_values(nvr, n_values)?;
@@ -366,6 +386,10 @@ pub unsafe fn get_string<M: CoSimModel>(
     values: *mut fmi3String,
     n_values: usize,
 ) -> fmi3Status {
+    // SAFETY: `c` is only dereferenced once the registry knows it as a live instance of `M`; `vr`
+    // holds `nvr` value references and `values` `n_values` elements (contract); `check_n_values`
+    // makes the counts equal and `in_slice`/`out_slice` refuse NULL or misaligned arrays before
+    // use. The pointers written point into the instance's own string buffer.
     unsafe {
         with_instance_reading::<M>(c, F::Get("fmi3GetString"), vr, nvr, move |inst| {
             check_n_values(nvr, n_values)?;
@@ -387,6 +411,9 @@ pub unsafe fn set_float64<M: CoSimModel>(
     values: *const fmi3Float64,
     n_values: usize,
 ) -> fmi3Status {
+    // SAFETY: `c` is only dereferenced once the registry knows it as a live instance of `M`; `vr`
+    // holds `nvr` value references and `values` `n_values` elements (contract), only read;
+    // `check_n_values` makes the counts equal and `in_slice` refuses NULL or misaligned arrays.
     unsafe {
         with_instance::<M>(c, F::Set("fmi3SetFloat64"), move |inst| {
             check_n_values(nvr, n_values)?;
@@ -408,6 +435,9 @@ pub unsafe fn set_int32<M: CoSimModel>(
     values: *const fmi3Int32,
     n_values: usize,
 ) -> fmi3Status {
+    // SAFETY: `c` is only dereferenced once the registry knows it as a live instance of `M`; `vr`
+    // holds `nvr` value references and `values` `n_values` elements (contract), only read;
+    // `check_n_values` makes the counts equal and `in_slice` refuses NULL or misaligned arrays.
     unsafe {
         with_instance::<M>(c, F::Set("fmi3SetInt32"), move |inst| {
             check_n_values(nvr, n_values)?;
@@ -431,6 +461,9 @@ pub unsafe fn set_boolean<M: CoSimModel>(
     values: *const fmi3Boolean,
     n_values: usize,
 ) -> fmi3Status {
+    // SAFETY: `c` is only dereferenced once the registry knows it as a live instance of `M`; `vr`
+    // holds `nvr` value references and `values` `n_values` elements (contract), only read;
+    // `check_n_values` makes the counts equal and `in_slice` refuses NULL or misaligned arrays.
     unsafe {
         with_instance::<M>(c, F::Set("fmi3SetBoolean"), move |inst| {
             check_n_values(nvr, n_values)?;
@@ -454,6 +487,10 @@ pub unsafe fn set_string<M: CoSimModel>(
     values: *const fmi3String,
     n_values: usize,
 ) -> fmi3Status {
+    // SAFETY: `c` is only dereferenced once the registry knows it as a live instance of `M`; `vr`
+    // holds `nvr` value references and `values` `n_values` elements (contract), only read;
+    // `check_n_values` makes the counts equal and `in_slice` refuses NULL or misaligned arrays.
+    // Each string is NULL or NUL-terminated (contract) and `c_strs` refuses NULL ones.
     unsafe {
         with_instance::<M>(c, F::Set("fmi3SetString"), move |inst| {
             check_n_values(nvr, n_values)?;
@@ -479,6 +516,9 @@ pub unsafe fn unused_type<M: CoSimModel>(
     vr: *const fmi3ValueReference,
     nvr: usize,
 ) -> fmi3Status {
+    // SAFETY: `c` is only dereferenced once the registry knows it as a live instance of `M`; `vr`
+    // holds `nvr` value references (contract), checked non-NULL and aligned by `in_slice`; the
+    // value arrays are never touched.
     unsafe {
         with_instance::<M>(c, f, move |inst| {
             let vrs = in_slice(vr, nvr, "valueReferences[]")?;
@@ -523,6 +563,8 @@ pub unsafe fn unsupported<M: CoSimModel>(
     f: Fmi3Function,
     why: &'static str,
 ) -> fmi3Status {
+    // SAFETY: `c` is only dereferenced once the registry knows it as a live instance of `M`; the
+    // body only returns an error.
     unsafe { with_instance::<M>(c, f, |_| Err(why.into())) }
 }
 
@@ -561,6 +603,9 @@ pub unsafe fn get_directional_derivative<M: CoSimModel>(
     sensitivity: *mut fmi3Float64,
     n_sensitivity: usize,
 ) -> fmi3Status {
+    // SAFETY: `c` is only dereferenced once the registry knows it as a live instance of `M`; each
+    // array has the length passed beside it (contract), the counts are checked to pair up, and
+    // `in_slice`/`out_slice` refuse NULL or misaligned arrays.
     unsafe {
         with_instance::<M>(c, F::GetDirectionalDerivative, move |inst| {
             if n_seed != n_knowns || n_sensitivity != n_unknowns {
@@ -596,6 +641,9 @@ pub unsafe fn get_adjoint_derivative<M: CoSimModel>(
     sensitivity: *mut fmi3Float64,
     n_sensitivity: usize,
 ) -> fmi3Status {
+    // SAFETY: `c` is only dereferenced once the registry knows it as a live instance of `M`; each
+    // array has the length passed beside it (contract), the counts are checked to pair up, and
+    // `in_slice`/`out_slice` refuse NULL or misaligned arrays.
     unsafe {
         with_instance::<M>(c, F::GetAdjointDerivative, move |inst| {
             if n_seed != n_unknowns || n_sensitivity != n_knowns {
@@ -624,6 +672,8 @@ pub unsafe fn get_adjoint_derivative<M: CoSimModel>(
 /// # Safety
 /// `c` may be anything.
 pub unsafe fn evaluate_discrete_states<M: CoSimModel>(c: fmi3Instance) -> fmi3Status {
+    // SAFETY: `c` is only dereferenced once the registry knows it as a live instance of `M`; the
+    // body touches nothing.
     unsafe { with_instance::<M>(c, F::EvaluateDiscreteStates, |_| Ok(Status::Ok)) }
 }
 
@@ -642,6 +692,8 @@ pub unsafe fn update_discrete_states<M: CoSimModel>(
     next_event_time_defined: *mut fmi3Boolean,
     next_event_time: *mut fmi3Float64,
 ) -> fmi3Status {
+    // SAFETY: `c` is only dereferenced once the registry knows it as a live instance of `M`; each
+    // out pointer is NULL (`write_opt` then skips it) or valid for writes (contract).
     unsafe {
         with_instance::<M>(c, F::UpdateDiscreteStates, move |inst| {
             write_opt(discrete_states_need_update, fmi3False);
@@ -669,6 +721,9 @@ pub unsafe fn get_continuous_state_derivatives<M: ModelExchange>(
     dx: *mut fmi3Float64,
     nx: usize,
 ) -> fmi3Status {
+    // SAFETY: `c` is only dereferenced once the registry knows it as a live instance of `M`; `dx`
+    // holds `nx` values (contract), and `derivatives` checks `nx` against the model's states and
+    // the pointer before writing.
     unsafe {
         with_instance::<M>(c, F::GetContinuousStateDerivatives, move |inst| {
             inst.derivatives(dx, nx, "nContinuousStates")
@@ -685,6 +740,8 @@ pub unsafe fn get_event_indicators<M: ModelExchange>(
     _indicators: *mut fmi3Float64,
     ni: usize,
 ) -> fmi3Status {
+    // SAFETY: `c` is only dereferenced once the registry knows it as a live instance of `M`; the
+    // array is never touched.
     unsafe {
         with_instance::<M>(c, F::GetEventIndicators, |_| {
             if ni == 0 {
@@ -704,6 +761,8 @@ pub unsafe fn get_number_of_event_indicators<M: ModelExchange>(
     c: fmi3Instance,
     n: *mut usize,
 ) -> fmi3Status {
+    // SAFETY: `c` is only dereferenced once the registry knows it as a live instance of `M`; `n` is
+    // NULL (refused by `out_ref`) or points to a `size_t` (contract).
     unsafe {
         with_instance::<M>(c, F::GetNumberOfEventIndicators, |_| {
             *out_ref(n, "nEventIndicators")? = 0;
@@ -720,6 +779,8 @@ pub unsafe fn get_number_of_continuous_states<M: ModelExchange>(
     c: fmi3Instance,
     n: *mut usize,
 ) -> fmi3Status {
+    // SAFETY: `c` is only dereferenced once the registry knows it as a live instance of `M`; `n` is
+    // NULL (refused by `out_ref`) or points to a `size_t` (contract).
     unsafe {
         with_instance::<M>(c, F::GetNumberOfContinuousStates, move |inst| {
             *out_ref(n, "nContinuousStates")? = inst.n_states;
@@ -738,6 +799,8 @@ pub unsafe fn get_number_of_continuous_states<M: ModelExchange>(
 /// # Safety
 /// `c` may be anything.
 pub unsafe fn enter_step_mode<M: CoSimModel>(c: fmi3Instance) -> fmi3Status {
+    // SAFETY: `c` is only dereferenced once the registry knows it as a live instance of `M`; the
+    // body takes no pointers.
     unsafe {
         with_instance::<M>(c, F::EnterStepMode, move |inst| {
             inst.core.state = ModelState::StepMode;
@@ -765,6 +828,8 @@ pub unsafe fn do_step<M: CoSimModel>(
     early_return: *mut fmi3Boolean,
     last_successful_time: *mut fmi3Float64,
 ) -> fmi3Status {
+    // SAFETY: `c` is only dereferenced once the registry knows it as a live instance of `M`; each
+    // out pointer is NULL (`write_opt` then skips it) or valid for writes (contract).
     unsafe {
         with_instance::<M>(c, F::DoStep, move |inst| {
             let (status, report) = inst.do_step("fmi3DoStep", current_time, step, || {

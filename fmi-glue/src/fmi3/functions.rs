@@ -541,6 +541,9 @@ macro_rules! __fmi3_export_entry {
     (@value $tag:ident $c:ident ($p0:ident : $t0:ty, $p1:ident : $t1:ty, $p2:ident : $t2:ty $(, $p:ident : $t:ty)*) => $type_name:literal) => {
         #[unsafe(no_mangle)]
         pub unsafe extern "C" fn $c($p0: $t0, $p1: $t1, $p2: $t2 $(, $p: $t)*) -> fmi3Status {
+            // SAFETY: the header's signature gives `unused_type` its contract: the handle is only
+            // a registry key, the value references `$p1` (`$p2` of them) are checked before use and
+            // the value array is never touched.
             glue::guard_status(|| unsafe {
                 glue::unused_type::<Model>($p0, $crate::__fmi3_export_entry!(@fn $tag $c), $type_name, $p1, $p2)
             })

@@ -444,6 +444,8 @@ impl Master {
         let cb = callbacks(&log);
         let n = CString::new(name).unwrap();
         let g = token();
+        // SAFETY: the name and token are live CStrings and `cb` a live callback struct, all
+        // outliving the call (the glue copies the struct).
         let c = unsafe {
             api::instantiate::<Lag>(
                 n.as_ptr(),
@@ -488,6 +490,8 @@ impl Master {
     }
 
     pub fn setup(&self, start: f64, stop: Option<f64>) -> fmi2Status {
+        // SAFETY: the glue looks `self.c` up before use, so any handle is sound; the other
+        // arguments are plain numbers.
         unsafe {
             api::setup_experiment::<Lag>(
                 self.c,
@@ -501,10 +505,12 @@ impl Master {
     }
 
     pub fn enter_init(&self) -> fmi2Status {
+        // SAFETY: the glue looks `self.c` up before use, so any handle is sound.
         unsafe { api::enter_initialization_mode::<Lag>(self.c) }
     }
 
     pub fn exit_init(&self) -> fmi2Status {
+        // SAFETY: the glue looks `self.c` up before use, so any handle is sound.
         unsafe { api::exit_initialization_mode::<Lag>(self.c) }
     }
 
@@ -516,24 +522,32 @@ impl Master {
     }
 
     pub fn step(&self, t: f64, h: f64) -> fmi2Status {
+        // SAFETY: the glue looks `self.c` up before use, so any handle is sound; the other
+        // arguments are plain numbers.
         unsafe { api::do_step::<Lag>(self.c, t, h, fmi2False) }
     }
 
     pub fn terminate(&self) -> fmi2Status {
+        // SAFETY: the glue looks `self.c` up before use, so any handle is sound.
         unsafe { api::terminate::<Lag>(self.c) }
     }
 
     pub fn reset(&self) -> fmi2Status {
+        // SAFETY: the glue looks `self.c` up before use, so any handle is sound.
         unsafe { api::reset::<Lag>(self.c) }
     }
 
     pub fn set_real(&self, vrs: &[u32], vals: &[f64]) -> fmi2Status {
         assert_eq!(vrs.len(), vals.len());
+        // SAFETY: the glue looks `self.c` up before use, so any handle is sound; `vrs` and `vals`
+        // are live slices of the length passed (asserted equal).
         unsafe { api::set_real::<Lag>(self.c, vrs.as_ptr(), vrs.len(), vals.as_ptr()) }
     }
 
     pub fn get_real(&self, vrs: &[u32]) -> (fmi2Status, Vec<f64>) {
         let mut out = vec![f64::NAN; vrs.len()];
+        // SAFETY: the glue looks `self.c` up before use, so any handle is sound; `vrs` and `out`
+        // are live buffers of `vrs.len()` elements.
         let s = unsafe { api::get_real::<Lag>(self.c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) };
         (s, out)
     }
@@ -545,23 +559,31 @@ impl Master {
     }
 
     pub fn set_integer(&self, vrs: &[u32], vals: &[i32]) -> fmi2Status {
+        // SAFETY: the glue looks `self.c` up before use, so any handle is sound; `vrs` and
+        // `vals` are live slices, and callers pass one value per reference.
         unsafe { api::set_integer::<Lag>(self.c, vrs.as_ptr(), vrs.len(), vals.as_ptr()) }
     }
 
     pub fn get_integer(&self, vrs: &[u32]) -> (fmi2Status, Vec<i32>) {
         let mut out = vec![-999; vrs.len()];
         let s =
+            // SAFETY: the glue looks `self.c` up before use, so any handle is sound; `vrs` and
+            // `out` are live buffers of `vrs.len()` elements.
             unsafe { api::get_integer::<Lag>(self.c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) };
         (s, out)
     }
 
     pub fn set_boolean(&self, vrs: &[u32], vals: &[i32]) -> fmi2Status {
+        // SAFETY: the glue looks `self.c` up before use, so any handle is sound; `vrs` and
+        // `vals` are live slices, and callers pass one value per reference.
         unsafe { api::set_boolean::<Lag>(self.c, vrs.as_ptr(), vrs.len(), vals.as_ptr()) }
     }
 
     pub fn get_boolean(&self, vrs: &[u32]) -> (fmi2Status, Vec<i32>) {
         let mut out = vec![-999; vrs.len()];
         let s =
+            // SAFETY: the glue looks `self.c` up before use, so any handle is sound; `vrs` and
+            // `out` are live buffers of `vrs.len()` elements.
             unsafe { api::get_boolean::<Lag>(self.c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) };
         (s, out)
     }
@@ -569,6 +591,8 @@ impl Master {
     pub fn set_string(&self, vrs: &[u32], vals: &[&str]) -> fmi2Status {
         let owned: Vec<CString> = vals.iter().map(|s| CString::new(*s).unwrap()).collect();
         let ptrs: Vec<fmi2String> = owned.iter().map(|s| s.as_ptr()).collect();
+        // SAFETY: the glue looks `self.c` up before use, so any handle is sound; `ptrs` point into
+        // `owned`, NUL-terminated CStrings alive until after the call.
         unsafe { api::set_string::<Lag>(self.c, vrs.as_ptr(), vrs.len(), ptrs.as_ptr()) }
     }
 
@@ -576,6 +600,8 @@ impl Master {
     pub fn get_string_raw(&self, vrs: &[u32]) -> (fmi2Status, Vec<fmi2String>) {
         let mut out = vec![std::ptr::null(); vrs.len()];
         let s =
+            // SAFETY: the glue looks `self.c` up before use, so any handle is sound; `vrs` and
+            // `out` are live buffers of `vrs.len()` elements.
             unsafe { api::get_string::<Lag>(self.c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) };
         (s, out)
     }
@@ -586,24 +612,34 @@ impl Master {
     }
 
     pub fn get_fmu_state(&self, state: &mut fmi2FMUstate) -> fmi2Status {
+        // SAFETY: the glue looks `self.c` up before use, so any handle is sound; `state` is a live
+        // `&mut` to a handle slot.
         unsafe { api::get_fmu_state::<Lag>(self.c, state) }
     }
 
     pub fn set_fmu_state(&self, state: fmi2FMUstate) -> fmi2Status {
+        // SAFETY: the glue looks `self.c` up before use, so any handle is sound; the state handle
+        // is only a key into the instance's saved states.
         unsafe { api::set_fmu_state::<Lag>(self.c, state) }
     }
 
     pub fn free_fmu_state(&self, state: &mut fmi2FMUstate) -> fmi2Status {
+        // SAFETY: the glue looks `self.c` up before use, so any handle is sound; `state` is a live
+        // `&mut` to a handle slot.
         unsafe { api::free_fmu_state::<Lag>(self.c, state) }
     }
 
     pub fn serialize(&self, state: fmi2FMUstate) -> (fmi2Status, Vec<u8>) {
         let mut size = 0usize;
+        // SAFETY: the glue looks `self.c` up before use, so any handle is sound; `size` is a live
+        // local.
         let s = unsafe { api::serialized_fmu_state_size::<Lag>(self.c, state, &mut size) };
         if s != OK {
             return (s, Vec::new());
         }
         let mut buf = vec![0u8; size];
+        // SAFETY: the glue looks `self.c` up before use, so any handle is sound; `buf` holds
+        // exactly the `buf.len()` bytes passed.
         let s = unsafe {
             api::serialize_fmu_state::<Lag>(self.c, state, buf.as_mut_ptr().cast(), buf.len())
         };
@@ -611,6 +647,8 @@ impl Master {
     }
 
     pub fn deserialize(&self, bytes: &[u8], state: &mut fmi2FMUstate) -> fmi2Status {
+        // SAFETY: the glue looks `self.c` up before use, so any handle is sound; `bytes` is a live
+        // slice of the length passed and `state` a live `&mut`.
         unsafe {
             api::deserialize_fmu_state::<Lag>(self.c, bytes.as_ptr().cast(), bytes.len(), state)
         }
@@ -618,17 +656,23 @@ impl Master {
 
     pub fn real_status(&self, kind: i32) -> (fmi2Status, f64) {
         let mut v = f64::NAN;
+        // SAFETY: the glue looks `self.c` up before use, so any handle is sound; `v` is a live
+        // local.
         let s = unsafe { api::get_real_status::<Lag>(self.c, kind, &mut v) };
         (s, v)
     }
 
     pub fn boolean_status(&self, kind: i32) -> (fmi2Status, i32) {
         let mut v = -1;
+        // SAFETY: the glue looks `self.c` up before use, so any handle is sound; `v` is a live
+        // local.
         let s = unsafe { api::get_boolean_status::<Lag>(self.c, kind, &mut v) };
         (s, v)
     }
 
     pub fn free(&self) {
+        // SAFETY: the glue frees only a live handle of `Lag` and ignores any other value (also a
+        // second free).
         unsafe { api::free_instance::<Lag>(self.c) }
     }
 }
@@ -801,11 +845,15 @@ impl Fmi for Master {
     }
     fn serialize_sized(&self, state: *mut c_void, extra: isize) -> (fmi2Status, Vec<u8>) {
         let mut size = 0usize;
+        // SAFETY: the glue looks `self.c` up before use, so any handle is sound; `size` is a live
+        // local.
         let s = unsafe { api::serialized_fmu_state_size::<Lag>(self.c, state, &mut size) };
         if s != OK {
             return (s, Vec::new());
         }
         let mut buf = vec![0u8; size.saturating_add_signed(extra)];
+        // SAFETY: the glue looks `self.c` up before use, so any handle is sound; `buf` holds
+        // exactly the `buf.len()` bytes passed.
         let s = unsafe {
             api::serialize_fmu_state::<Lag>(self.c, state, buf.as_mut_ptr().cast(), buf.len())
         };
@@ -885,6 +933,8 @@ impl Fmi for Master3 {
         let log = Box::<Log>::default();
         let n = CString::new(name).unwrap();
         let g = token();
+        // SAFETY: the name and token are live CStrings, `required` is NULL with count 0, and the
+        // logger's environment is `log`, boxed in the returned Master for the instance's lifetime.
         let c = unsafe {
             api3::instantiate_co_simulation::<Lag>(
                 n.as_ptr(),
@@ -922,6 +972,8 @@ impl Fmi for Master3 {
     }
     fn enter_init(&self) -> fmi2Status {
         let (start, stop) = self.experiment.get();
+        // SAFETY: the glue looks `self.c` up before use, so any handle is sound; the other
+        // arguments are plain numbers.
         status3(unsafe {
             api3::enter_initialization_mode::<Lag>(
                 self.c,
@@ -934,10 +986,13 @@ impl Fmi for Master3 {
         })
     }
     fn exit_init(&self) -> fmi2Status {
+        // SAFETY: the glue looks `self.c` up before use, so any handle is sound.
         status3(unsafe { api3::exit_initialization_mode::<Lag>(self.c) })
     }
     fn step(&self, t: f64, h: f64) -> fmi2Status {
         let (mut event, mut terminate, mut early, mut last) = (9u8, 9u8, 9u8, f64::NAN);
+        // SAFETY: the glue looks `self.c` up before use, so any handle is sound; the four out
+        // pointers are live locals.
         let s = unsafe {
             api3::do_step::<Lag>(
                 self.c,
@@ -957,29 +1012,39 @@ impl Fmi for Master3 {
         status3(s)
     }
     fn terminate(&self) -> fmi2Status {
+        // SAFETY: the glue looks `self.c` up before use, so any handle is sound.
         status3(unsafe { api3::terminate::<Lag>(self.c) })
     }
     fn reset(&self) -> fmi2Status {
+        // SAFETY: the glue looks `self.c` up before use, so any handle is sound.
         status3(unsafe { api3::reset::<Lag>(self.c) })
     }
     fn set_real(&self, vrs: &[u32], vals: &[f64]) -> fmi2Status {
         assert_eq!(vrs.len(), vals.len());
         let n = Self::n(vrs);
+        // SAFETY: the glue looks `self.c` up before use, so any handle is sound; `vrs` and `vals`
+        // are live slices of the length `n` passed (asserted equal).
         status3(unsafe { api3::set_float64::<Lag>(self.c, vrs.as_ptr(), n, vals.as_ptr(), n) })
     }
     fn get_real(&self, vrs: &[u32]) -> (fmi2Status, Vec<f64>) {
         let mut out = vec![f64::NAN; vrs.len()];
         let n = Self::n(vrs);
+        // SAFETY: the glue looks `self.c` up before use, so any handle is sound; `vrs` and `out`
+        // are live buffers of `n` elements.
         let s = unsafe { api3::get_float64::<Lag>(self.c, vrs.as_ptr(), n, out.as_mut_ptr(), n) };
         (status3(s), out)
     }
     fn set_integer(&self, vrs: &[u32], vals: &[i32]) -> fmi2Status {
         let n = Self::n(vrs);
+        // SAFETY: the glue looks `self.c` up before use, so any handle is sound; `vrs` and
+        // `vals` are live slices, and callers pass one value per reference.
         status3(unsafe { api3::set_int32::<Lag>(self.c, vrs.as_ptr(), n, vals.as_ptr(), n) })
     }
     fn get_integer(&self, vrs: &[u32]) -> (fmi2Status, Vec<i32>) {
         let mut out = vec![-999; vrs.len()];
         let n = Self::n(vrs);
+        // SAFETY: the glue looks `self.c` up before use, so any handle is sound; `vrs` and `out`
+        // are live buffers of `n` elements.
         let s = unsafe { api3::get_int32::<Lag>(self.c, vrs.as_ptr(), n, out.as_mut_ptr(), n) };
         (status3(s), out)
     }
@@ -987,11 +1052,15 @@ impl Fmi for Master3 {
         // Any non-zero value is true: pass the low byte, or 1 for values whose low byte is 0.
         let bytes: Vec<u8> = vals.iter().map(|&v| u8::from(v != 0)).collect();
         let n = Self::n(vrs);
+        // SAFETY: the glue looks `self.c` up before use, so any handle is sound; `bytes` has one
+        // element per value reference.
         status3(unsafe { api3::set_boolean::<Lag>(self.c, vrs.as_ptr(), n, bytes.as_ptr(), n) })
     }
     fn get_boolean(&self, vrs: &[u32]) -> (fmi2Status, Vec<i32>) {
         let mut out = vec![99u8; vrs.len()];
         let n = Self::n(vrs);
+        // SAFETY: the glue looks `self.c` up before use, so any handle is sound; `vrs` and `out`
+        // are live buffers of `n` elements.
         let s = unsafe { api3::get_boolean::<Lag>(self.c, vrs.as_ptr(), n, out.as_mut_ptr(), n) };
         (status3(s), out.into_iter().map(i32::from).collect())
     }
@@ -999,35 +1068,51 @@ impl Fmi for Master3 {
         let owned: Vec<CString> = vals.iter().map(|s| CString::new(*s).unwrap()).collect();
         let ptrs: Vec<*const c_char> = owned.iter().map(|s| s.as_ptr()).collect();
         let n = Self::n(vrs);
+        // SAFETY: the glue looks `self.c` up before use, so any handle is sound; `ptrs` point into
+        // `owned`, NUL-terminated CStrings alive until after the call.
         status3(unsafe { api3::set_string::<Lag>(self.c, vrs.as_ptr(), n, ptrs.as_ptr(), n) })
     }
     fn get_string_raw(&self, vrs: &[u32]) -> (fmi2Status, Vec<*const c_char>) {
         let mut out = vec![std::ptr::null(); vrs.len()];
         let n = Self::n(vrs);
+        // SAFETY: the glue looks `self.c` up before use, so any handle is sound; `vrs` and `out`
+        // are live buffers of `n` elements.
         let s = unsafe { api3::get_string::<Lag>(self.c, vrs.as_ptr(), n, out.as_mut_ptr(), n) };
         (status3(s), out)
     }
     fn get_fmu_state(&self, state: &mut *mut c_void) -> fmi2Status {
+        // SAFETY: the glue looks `self.c` up before use, so any handle is sound; `state` is a live
+        // `&mut` to a handle slot.
         status3(unsafe { api3::get_fmu_state::<Lag>(self.c, state) })
     }
     fn set_fmu_state(&self, state: *mut c_void) -> fmi2Status {
+        // SAFETY: the glue looks `self.c` up before use, so any handle is sound; the state handle
+        // is only a key into the instance's saved states.
         status3(unsafe { api3::set_fmu_state::<Lag>(self.c, state) })
     }
     fn free_fmu_state(&self, state: &mut *mut c_void) -> fmi2Status {
+        // SAFETY: the glue looks `self.c` up before use, so any handle is sound; `state` is a live
+        // `&mut` to a handle slot.
         status3(unsafe { api3::free_fmu_state::<Lag>(self.c, state) })
     }
     fn serialize_sized(&self, state: *mut c_void, extra: isize) -> (fmi2Status, Vec<u8>) {
         let mut size = 0usize;
+        // SAFETY: the glue looks `self.c` up before use, so any handle is sound; `size` is a live
+        // local.
         let s = unsafe { api3::serialized_fmu_state_size::<Lag>(self.c, state, &mut size) };
         if s != fmi3::fmi3Status::OK {
             return (status3(s), Vec::new());
         }
         let mut buf = vec![0u8; size.saturating_add_signed(extra)];
         let s =
+            // SAFETY: the glue looks `self.c` up before use, so any handle is sound; `buf` holds
+            // exactly the `buf.len()` bytes passed.
             unsafe { api3::serialize_fmu_state::<Lag>(self.c, state, buf.as_mut_ptr(), buf.len()) };
         (status3(s), buf)
     }
     fn deserialize(&self, bytes: &[u8], state: &mut *mut c_void) -> fmi2Status {
+        // SAFETY: the glue looks `self.c` up before use, so any handle is sound; `bytes` is a live
+        // slice of the length passed and `state` a live `&mut`.
         status3(unsafe {
             api3::deserialize_fmu_state::<Lag>(self.c, bytes.as_ptr(), bytes.len(), state)
         })
@@ -1039,6 +1124,8 @@ impl Fmi for Master3 {
         self.last_step.get().0
     }
     fn free(&self) {
+        // SAFETY: the glue frees only a live handle of `Lag` and ignores any other value (also a
+        // second free).
         unsafe { api3::free_instance::<Lag>(self.c) }
     }
 }

@@ -19,8 +19,8 @@ pub(super) fn arrays_and_references(rec: &mut Recorder, u: &Unit) {
     let vr = u.outputs()[0];
     let mut v = [0.0f64; 2];
     let a = &u.api;
-    // SAFETY (this block): every non-NULL pointer points to a live buffer of the length passed,
-    // or deliberately misaligned within one.
+    // SAFETY: every non-NULL pointer points to a live buffer of the length passed; the NULL
+    // arrays are refused by the unit before any access.
     unsafe {
         rec.status(
             u,
