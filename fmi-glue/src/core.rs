@@ -130,11 +130,12 @@ pub(crate) unsafe fn c_strs<'a>(
     n: usize,
     what: &str,
 ) -> Result<Vec<&'a str>, String> {
-    // SAFETY: forwarded contract.
+    // SAFETY: `ptr` holds `n` string pointers (this function's contract); `in_slice` refuses
+    // it NULL or misaligned.
     let list = unsafe { in_slice(ptr, n, what)? };
     let mut texts = Vec::with_capacity(list.len());
     for (i, &p) in list.iter().enumerate() {
-        // SAFETY: forwarded contract.
+        // SAFETY: each string is NULL or NUL-terminated (contract); NULL is refused below.
         match unsafe { c_str(p, what)? } {
             Some(s) => texts.push(s),
             None => return Err(format!("{}[{i}] is NULL", what.trim_end_matches("[]"))),
@@ -814,7 +815,7 @@ impl<M: CoSimModel, S: Lifecycle> Instance<M, S> {
     /// `state` must be NULL or point to an FMU state handle.
     pub(crate) unsafe fn get_fmu_state(&mut self, state: *mut State, what: &str) -> Res {
         require_fmu_state::<M>()?;
-        // SAFETY: forwarded contract.
+        // SAFETY: `state` is NULL (refused by `out_ref`) or points to a handle (contract).
         let slot = unsafe { out_ref(state, what)? };
         let core = self.core.clone();
         self.store_state(slot, core)
@@ -836,7 +837,7 @@ impl<M: CoSimModel, S: Lifecycle> Instance<M, S> {
     /// As [`Instance::get_fmu_state`].
     pub(crate) unsafe fn free_fmu_state(&mut self, state: *mut State, what: &str) -> Res {
         require_fmu_state::<M>()?;
-        // SAFETY: forwarded contract.
+        // SAFETY: `state` is NULL (refused by `out_ref`) or points to a handle (contract).
         let slot = unsafe { out_ref(state, what)? };
         if slot.is_null() {
             return Ok(Status::Ok);
@@ -858,7 +859,7 @@ impl<M: CoSimModel, S: Lifecycle> Instance<M, S> {
         size: *mut usize,
     ) -> Res {
         require_serialize::<M>()?;
-        // SAFETY: forwarded contract.
+        // SAFETY: `size` is NULL (refused by `out_ref`) or points to a `size_t` (contract).
         let out = unsafe { out_ref(size, "size")? };
         *out = self.saved_state(state)?.serialize()?.len();
         Ok(Status::Ok)
@@ -883,7 +884,8 @@ impl<M: CoSimModel, S: Lifecycle> Instance<M, S> {
             )
             .into());
         }
-        // SAFETY: forwarded contract (size >= data.len()).
+        // SAFETY: `bytes` holds `size` writable bytes (contract) and `size >= data.len()` was
+        // checked above; `out_slice` refuses NULL.
         let out = unsafe { out_slice(bytes, data.len(), "serializedState[]")? };
         out.copy_from_slice(&data);
         Ok(Status::Ok)
@@ -902,9 +904,9 @@ impl<M: CoSimModel, S: Lifecycle> Instance<M, S> {
         what: &str,
     ) -> Res {
         require_serialize::<M>()?;
-        // SAFETY: forwarded contract.
+        // SAFETY: `bytes` holds `size` readable bytes (contract); `in_slice` refuses NULL.
         let data = unsafe { in_slice(bytes, size, "serializedState[]")? };
-        // SAFETY: forwarded contract.
+        // SAFETY: `state` is NULL (refused by `out_ref`) or points to a handle (contract).
         let slot = unsafe { out_ref(state, what)? };
         let core = Core::<M, S>::deserialize(data, self.core.interface)?;
         self.store_state(slot, core)
@@ -1100,7 +1102,8 @@ impl<M: ModelExchange, S: Lifecycle> Instance<M, S> {
         array: &str,
     ) -> Res {
         self.check_n_states(n, count)?;
-        // SAFETY: forwarded contract.
+        // SAFETY: `x` holds `n` values (contract), `n` was checked against the model's states,
+        // and `in_slice` refuses NULL or misaligned pointers.
         let x = unsafe { in_slice(x, n, array)? };
         self.core.model.set_continuous_states(x)?;
         self.dirty = true;
@@ -1114,7 +1117,8 @@ impl<M: ModelExchange, S: Lifecycle> Instance<M, S> {
     /// As [`out_slice`].
     pub(crate) unsafe fn derivatives(&mut self, dx: *mut f64, n: usize, count: &str) -> Res {
         self.check_n_states(n, count)?;
-        // SAFETY: forwarded contract.
+        // SAFETY: `dx` holds `n` writable values (contract), `n` was checked against the model's
+        // states, and `out_slice` refuses NULL or misaligned pointers.
         let out = unsafe { out_slice(dx, n, "derivatives[]")? };
         self.refresh()?;
         let mut d = vec![0.0; n];
@@ -1135,7 +1139,8 @@ impl<M: ModelExchange, S: Lifecycle> Instance<M, S> {
         array: &str,
     ) -> Res {
         self.check_n_states(n, count)?;
-        // SAFETY: forwarded contract.
+        // SAFETY: `x` holds `n` writable values (contract), `n` was checked against the model's
+        // states, and `out_slice` refuses NULL or misaligned pointers.
         let out = unsafe { out_slice(x, n, array)? };
         self.core.model.continuous_states(out)?;
         Ok(Status::Ok)
@@ -1153,7 +1158,8 @@ impl<M: ModelExchange, S: Lifecycle> Instance<M, S> {
         array: &str,
     ) -> Res {
         self.check_n_states(n, count)?;
-        // SAFETY: forwarded contract.
+        // SAFETY: `nominals` holds `n` writable values (contract), `n` was checked against the
+        // model's states, and `out_slice` refuses NULL or misaligned pointers.
         let out = unsafe { out_slice(nominals, n, array)? };
         self.core.model.nominals(out);
         Ok(Status::Ok)

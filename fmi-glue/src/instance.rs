@@ -754,7 +754,8 @@ impl<M: CoSimModel, S: Lifecycle> Instance<M, S> {
     /// # Safety
     /// As [`crate::core::in_slice`].
     pub unsafe fn describe_vrs(&self, vrs: *const ValueReference, n: usize) -> Option<String> {
-        // SAFETY: forwarded contract.
+        // SAFETY: `vrs` holds `n` value references (the getter's contract); `in_slice` refuses
+        // NULL or misaligned arrays.
         let vrs = unsafe { crate::core::in_slice(vrs, n, "vr[]") }.ok()?;
         const SHOWN: usize = 3;
         let names: Vec<String> = vrs

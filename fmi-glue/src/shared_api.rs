@@ -44,7 +44,8 @@ macro_rules! version_api {
             f: $F,
             body: impl FnOnce(&mut Inst<M>) -> $crate::instance::Res,
         ) -> $Status {
-            // SAFETY: forwarded contract.
+            // SAFETY: `dispatch` only dereferences `c` once the registry knows it as a live
+            // instance of `M` of this version; `body`'s pointers are its caller's contract.
             unsafe { $crate::instance::dispatch::<M, $F>(c as usize, f, |_| None, body) }
                 .map(Into::into)
                 .unwrap_or(<$Status>::Error)
@@ -61,9 +62,11 @@ macro_rules! version_api {
             nvr: usize,
             body: impl FnOnce(&mut Inst<M>) -> $crate::instance::Res,
         ) -> $Status {
-            // SAFETY: forwarded contract.
+            // SAFETY: `vr` holds `nvr` value references (the getter's contract), checked by
+            // `in_slice` inside `describe_vrs`.
             let subject = |inst: &Inst<M>| unsafe { inst.describe_vrs(vr, nvr) };
-            // SAFETY: forwarded contract.
+            // SAFETY: `dispatch` only dereferences `c` once the registry knows it as a live
+            // instance of `M` of this version; `body`'s pointers are its caller's contract.
             unsafe { $crate::instance::dispatch::<M, $F>(c as usize, f, subject, body) }
                 .map(Into::into)
                 .unwrap_or(<$Status>::Error)

@@ -180,7 +180,7 @@ impl Library {
         let life = match self.subject.version() {
             // SAFETY: `lib` is a live handle of an FMI library of that version.
             Version::Fmi2 => unsafe { life_fmi2(lib, &name, &self.token) },
-            // SAFETY: as above.
+            // SAFETY: `lib` is a live handle of an FMI 3 library (the subject's version).
             Version::Fmi3 => unsafe { life_fmi3(lib, &name, &self.token) },
         };
         // SAFETY: `lib` came from dlopen above and nothing of it is used after this.
@@ -209,7 +209,7 @@ fn dl_error() -> String {
     if e.is_null() {
         "unknown error".into()
     } else {
-        // SAFETY: as above.
+        // SAFETY: `e` is non-NULL here, and dlerror's strings are NUL-terminated.
         unsafe { CStr::from_ptr(e) }.to_string_lossy().into_owned()
     }
 }

@@ -53,7 +53,8 @@ pub(super) fn arrays_and_references(rec: &mut Recorder, u: &Unit) {
         );
     }
     let i = in_state(u, St::StepComplete);
-    // SAFETY: as above.
+    // SAFETY: with `nvr = 0` the unit never looks at the arrays; `odd` points one byte into
+    // the live `buf`, and the unit refuses it as misaligned before reading.
     unsafe {
         rec.status(
             u,
@@ -77,7 +78,8 @@ pub(super) fn arrays_and_references(rec: &mut Recorder, u: &Unit) {
         );
     }
     let i = in_state(u, St::StepComplete);
-    // SAFETY: as above; the length check rejects before any element is read.
+    // SAFETY: `vr` and `v` are live, and the unit refuses `nvr = SIZE_MAX` by its length
+    // check before reading any element.
     unsafe {
         rec.status(
             u,
