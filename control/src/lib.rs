@@ -59,12 +59,14 @@ use crate::trajectory::{PathErrors, Trajectory};
 use model::physics::{euler_trig, kinematics_trig, PhysicsError, State, Vehicle, N_ADAPTIVE};
 use model::vehicle::{ParamError, VehicleParams};
 
-/// Releases this crate's process caches (the default mission's trajectory) and those of
+/// Releases this crate's process caches (the default mission's trajectory and the recent
+/// missions' memo) and those of
 /// `model`: the controller unit's unload hook (`fmi_glue::release_at_unload!`) calls it, so a
 /// host that loads and unloads the unit once per run does not lose them with the library
 /// (`model::process`). The next use builds them again.
 pub fn release_process_caches() {
     trajectory::DEFAULT_TRAJECTORY.release();
+    trajectory::TRAJECTORIES.release();
     model::process::release_process_caches();
 }
 

@@ -20,12 +20,15 @@
 //! assert!(fmi_glue::variables::validate_variables(VARS).is_ok());
 //! ```
 //!
-//! Table rules (checked by [`validate_variables`], which `fmi2Instantiate` and the XML writer run):
+//! Table rules (checked by [`validate_variables`], which the XML writer runs, and which
+//! `fmi2Instantiate` / `fmi3Instantiate*` run once per table and process through
+//! [`validate_variables_once`]):
 //! value references are unique across the whole table (no aliases, no Real/Integer sharing a
 //! number), names are unique, and the causality / variability / initial combination is one that
 //! FMI 2.0 allows (tables 1 and 2 of section 2.2.7).
 
 use std::collections::BTreeSet;
+use std::sync::atomic::{AtomicU64, Ordering};
 
 /// FMI value reference.
 pub type ValueReference = u32;
@@ -701,6 +704,53 @@ pub fn initial_unknowns(vars: &[Variable]) -> Vec<usize> {
         })
         .map(|(i, _)| i)
         .collect()
+}
+
+/// The tables that passed [`validate_variables`] in this process, each as its address and
+/// length (see [`table_key`]); 0 is an empty slot. Plain atomics: nothing to release at unload.
+static VALID_TABLES: [AtomicU64; 4] = [const { AtomicU64::new(0) }; 4];
+
+/// A table's address (below 2⁴⁸ on every x86-64 and AArch64 process) and length (below 2¹⁶)
+/// in one word, so that a slot is read and written whole; `None` for any other table, which is
+/// then validated every time. A table is a `'static` slice of immutable data, so the same
+/// address and length are the same table for as long as the library that holds it is loaded
+/// (and these slots live in that library too).
+fn table_key(vars: &'static [Variable]) -> Option<u64> {
+    let address = vars.as_ptr() as usize as u64;
+    let len = vars.len() as u64;
+    (address < 1 << 48 && len < 1 << 16).then_some(address << 16 | len)
+}
+
+/// [`validate_variables`], remembered per table: what `fmi2Instantiate` and
+/// `fmi3Instantiate*` run on every call, where the full check of a unit's table (a few hundred
+/// rows and their dependencies) would cost more than the rest of an instantiation. A table
+/// that fails is checked again on every call (and so reported every time); one that passes is
+/// remembered in one of a few slots (a process holding more valid tables than slots checks
+/// the others every time).
+pub fn validate_variables_once(vars: &'static [Variable]) -> Result<(), Vec<String>> {
+    let key = table_key(vars);
+    if let Some(k) = key {
+        if VALID_TABLES.iter().any(|s| s.load(Ordering::Acquire) == k) {
+            return Ok(());
+        }
+    }
+    validate_variables(vars)?;
+    if let Some(k) = key {
+        for slot in &VALID_TABLES {
+            match slot.compare_exchange(0, k, Ordering::AcqRel, Ordering::Acquire) {
+                Ok(_) => break,
+                Err(held) if held == k => break,
+                Err(_) => {}
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Whether [`validate_variables_once`] has remembered `vars` as valid (for the tests).
+#[doc(hidden)]
+pub fn table_remembered(vars: &'static [Variable]) -> bool {
+    table_key(vars).is_some_and(|k| VALID_TABLES.iter().any(|s| s.load(Ordering::Acquire) == k))
 }
 
 /// Check a variable table against the FMI 2.0 rules and this crate's table rules. Returns every

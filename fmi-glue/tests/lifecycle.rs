@@ -487,3 +487,34 @@ both!(
     reset_goes_back_to_instantiated,
     instances_on_several_threads,
 );
+
+/// `fmi2Instantiate` checks a unit's table once per process: a valid table is remembered, an
+/// invalid one is checked (and refused) on every call.
+#[test]
+fn a_valid_table_is_remembered_and_an_invalid_one_refused_every_time() {
+    use fmi_glue::variables::{table_remembered, validate_variables_once};
+    use fmi_glue::Variable;
+    static VALID: [Variable; 2] = [
+        Variable::real_input("a", 0, 1.0),
+        Variable::real_input("b", 1, 2.0),
+    ];
+    // Two variables named alike: the table is invalid.
+    static INVALID: [Variable; 2] = [
+        Variable::real_input("a", 0, 1.0),
+        Variable::real_input("a", 1, 2.0),
+    ];
+    assert!(!table_remembered(&VALID));
+    validate_variables_once(&VALID).unwrap();
+    assert!(table_remembered(&VALID));
+    validate_variables_once(&VALID).unwrap();
+    // A prefix of a valid table starts at the same address but is another table.
+    assert!(!table_remembered(&VALID[..1]));
+    for _ in 0..2 {
+        let errors = validate_variables_once(&INVALID).unwrap_err();
+        assert!(
+            errors.iter().any(|e| e.contains("used twice")),
+            "{errors:?}"
+        );
+        assert!(!table_remembered(&INVALID));
+    }
+}

@@ -22,7 +22,9 @@
 //! plant first gets the command without delay; `doStep` then advances the controller's
 //! internal states (γ filter, integrals, guidance filter) with those inputs held.
 
-use control::trajectory::{EndOfPath, Trajectory, Waypoints, DEFAULT_WAYPOINTS};
+use control::trajectory::{
+    EndOfPath, Trajectory, Waypoints, DEFAULT_ACCEL_TIME, DEFAULT_CRUISE_SPEED, DEFAULT_WAYPOINTS,
+};
 use control::{Controller, ControllerParams, ErrorPattern, Law};
 use fmi_glue::state_bytes::{StateReader, StateWriter};
 use fmi_glue::{
@@ -69,12 +71,10 @@ struct Settings {
 impl Settings {
     /// The model crate's defaults (what the table's start values must equal).
     fn model_defaults() -> Self {
-        let trajectory = Trajectory::default_mission();
-        let speed = trajectory.speed_profile();
         Settings {
             params: ControllerParams::default(),
-            cruise_speed: speed.cruise_speed(),
-            accel_time: speed.accel_time(),
+            cruise_speed: DEFAULT_CRUISE_SPEED,
+            accel_time: DEFAULT_ACCEL_TIME,
             waypoints: DEFAULT_WAYPOINTS.to_string(),
             model: VehicleParams::remus100().to_array(),
         }
@@ -350,8 +350,11 @@ impl ControllerUnit {
     fn write_string(&mut self, slot: Slot, r: u32, v: &str) -> Result<(), String> {
         match slot {
             Slot::Waypoints => {
-                // Parse now so a bad string is reported where it is set.
-                Waypoints::parse(v).map_err(|e| format!("`waypoints`: {e}"))?;
+                // Parse now so a bad string is reported where it is set (the shipped default,
+                // every new instance's start value, parses: `default_waypoints_parse`).
+                if v != DEFAULT_WAYPOINTS {
+                    Waypoints::parse(v).map_err(|e| format!("`waypoints`: {e}"))?;
+                }
                 self.settings.waypoints = v.to_string();
                 self.outputs = None;
                 Ok(())
@@ -864,6 +867,26 @@ mod tests {
     fn table_is_valid() {
         fmi_glue::variables::validate_variables(&VARIABLES).unwrap();
         fmi_glue::fmi2::check_start_values::<ControllerUnit>().unwrap();
+    }
+
+    /// A new instance stores the shipped waypoints without parsing them (`write_string`): they
+    /// parse, and they and the default speeds are the default mission's.
+    #[test]
+    fn default_waypoints_parse() {
+        let parsed = Waypoints::parse(DEFAULT_WAYPOINTS).unwrap();
+        let default = Trajectory::default_mission();
+        assert_eq!(&parsed, default.waypoints());
+        let speed = default.speed_profile();
+        assert_eq!(
+            speed.cruise_speed().to_bits(),
+            DEFAULT_CRUISE_SPEED.to_bits()
+        );
+        assert_eq!(speed.accel_time().to_bits(), DEFAULT_ACCEL_TIME.to_bits());
+        // Any other string is still parsed when it is set.
+        let mut unit = ControllerUnit::new();
+        let r = vr_of("waypoints");
+        assert!(unit.write_string(Slot::Waypoints, r, "0,0,0;x").is_err());
+        assert_eq!(unit.settings.waypoints, DEFAULT_WAYPOINTS);
     }
 
     /// Every start value in the table is the model crate's default, by name: the controller's

@@ -10,7 +10,8 @@
 //!   outlives the mapping that holds it;
 //! - [`ProcessCache`]: a value built on first use and shared by reference count, which its
 //!   crate's `release_process_caches` drops; each unit calls those from its unload hook
-//!   (`fmi_glue::release_at_unload!`), and the next load builds it again.
+//!   (`fmi_glue::release_at_unload!`), and the next load builds it again; [`ProcessMemo`] is
+//!   the same for a few values under their keys.
 //!
 //! See ARCHITECTURE.md ("Process-wide state in the units") for why the caches are released at
 //! unload rather than never built or kept resident.
@@ -92,6 +93,71 @@ impl<T> Default for ProcessCache<T> {
     }
 }
 
+/// A few values built on first use and shared by reference count, each under its key (a
+/// memo of the last few distinct builds: the oldest is dropped for a new one when it is full);
+/// like [`ProcessCache`], its crate's `release_process_caches` drops them all with
+/// [`ProcessMemo::release`], and a user's own reference outlives both.
+pub struct ProcessMemo<K, V, const N: usize> {
+    slot: Mutex<Vec<(K, Arc<V>)>>,
+}
+
+impl<K: PartialEq, V, const N: usize> ProcessMemo<K, V, N> {
+    /// Empty until the first [`ProcessMemo::get_or_try_init`].
+    pub const fn new() -> Self {
+        Self {
+            slot: Mutex::new(Vec::new()),
+        }
+    }
+
+    /// The value under `key`, built by `init` if there is none (under the memo's lock: one
+    /// build however many threads ask at once). A failed build is not remembered.
+    pub fn get_or_try_init<E>(
+        &self,
+        key: K,
+        init: impl FnOnce() -> Result<V, E>,
+    ) -> Result<Arc<V>, E> {
+        let mut slot = self.slot.lock().unwrap_or_else(PoisonError::into_inner);
+        if let Some((_, v)) = slot.iter().find(|(k, _)| *k == key) {
+            return Ok(v.clone());
+        }
+        let value = Arc::new(init()?);
+        if N == 0 {
+            return Ok(value);
+        }
+        if slot.len() >= N {
+            slot.remove(0);
+        }
+        slot.push((key, value.clone()));
+        Ok(value)
+    }
+
+    /// Drops the memo's references (and the memo's own storage); the next
+    /// [`ProcessMemo::get_or_try_init`] builds again.
+    pub fn release(&self) {
+        let values = std::mem::take(&mut *self.slot.lock().unwrap_or_else(PoisonError::into_inner));
+        drop(values);
+    }
+
+    /// How many values are remembered.
+    pub fn len(&self) -> usize {
+        self.slot
+            .lock()
+            .unwrap_or_else(PoisonError::into_inner)
+            .len()
+    }
+
+    /// Whether none is.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+}
+
+impl<K: PartialEq, V, const N: usize> Default for ProcessMemo<K, V, N> {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
 /// Releases the process caches of `model` (the vehicle preset is a [`ProcessConstant`]: there
 /// are none today). A unit calls this, or the `release_process_caches` of a crate above, from
 /// its unload hook.
@@ -125,6 +191,36 @@ mod tests {
         });
         assert_eq!(builds, 2);
         assert_eq!(*third, vec![5]);
+    }
+
+    #[test]
+    fn a_memo_builds_once_per_key_keeps_the_newest_and_forgets_failures() {
+        let memo: ProcessMemo<u32, String, 2> = ProcessMemo::new();
+        let mut builds = 0;
+        let mut get = |k: u32| {
+            memo.get_or_try_init(k, || {
+                builds += 1;
+                if k == 9 {
+                    Err("no")
+                } else {
+                    Ok(format!("v{k}"))
+                }
+            })
+        };
+        let a = get(1).unwrap();
+        let again = get(1).unwrap();
+        assert!(Arc::ptr_eq(&a, &again));
+        assert_eq!(*get(2).unwrap(), "v2");
+        assert_eq!(get(9), Err("no"));
+        assert_eq!(get(9), Err("no"));
+        // 1 and 2 built once, the failure twice; a third key drops the oldest, 1.
+        assert_eq!(*get(3).unwrap(), "v3");
+        assert!(!Arc::ptr_eq(&a, &get(1).unwrap()));
+        assert_eq!(builds, 6);
+        assert_eq!(memo.len(), 2);
+        memo.release();
+        assert!(memo.is_empty());
+        assert_eq!(*a, "v1");
     }
 
     #[test]

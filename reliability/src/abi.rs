@@ -645,6 +645,15 @@ impl Log {
         self.records.lock().map(|v| v.clone()).unwrap_or_default()
     }
 
+    /// What was logged after the first `n` records (the fuzzers' per-call check: a copy of
+    /// the new records only, where `records()` would copy the instance's whole log).
+    pub fn records_since(&self, n: usize) -> Vec<Record> {
+        self.records
+            .lock()
+            .map(|v| v.get(n..).map_or_else(Vec::new, <[Record]>::to_vec))
+            .unwrap_or_default()
+    }
+
     /// Record one message (the FMI 3 logger).
     pub(crate) fn push(&self, rec: Record) {
         if let Ok(mut v) = self.records.lock() {

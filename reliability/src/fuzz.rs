@@ -306,7 +306,7 @@ impl Fuzzer<'_> {
             .check("status in range", (OK..=ERROR).contains(&s), || {
                 format!("{name} returned {}", abi::status_name(s))
             });
-        let new: Vec<abi::Record> = slot.inst.log.records().split_off(logged_before);
+        let new: Vec<abi::Record> = slot.inst.log.records_since(logged_before);
         match slot.track {
             Track::Freed => {
                 self.d.check("freed handle rejected", s == ERROR, || {
@@ -570,7 +570,7 @@ impl Fuzzer<'_> {
                     if so >= ERROR {
                         // The controller cannot compute its command from the inputs it holds:
                         // an error (logged) that moves it to the Error state.
-                        let logged = slot.inst.log.records().split_off(before_get);
+                        let logged = slot.inst.log.records_since(before_get);
                         self.d.check(
                             "an error logs its reason",
                             logged.iter().any(|r| r.status >= ERROR),

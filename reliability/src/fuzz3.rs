@@ -75,7 +75,7 @@ impl Fuzzer<'_> {
             .check("status in range", (OK..=ERROR).contains(&s), || {
                 format!("{name} returned {}", status_name(s))
             });
-        let new: Vec<crate::abi::Record> = slot.inst.log.records().split_off(logged_before);
+        let new: Vec<crate::abi::Record> = slot.inst.log.records_since(logged_before);
         let prior = slot.track;
         match prior {
             Track::Freed => {
@@ -140,7 +140,7 @@ impl Fuzzer<'_> {
             || format!("{}: {detail}: {v:?}", slot.inst.unit.id),
         );
         if so >= ERROR {
-            let logged = slot.inst.log.records().split_off(before);
+            let logged = slot.inst.log.records_since(before);
             self.d.check(
                 "an error logs its reason",
                 logged.iter().any(|r| r.status >= ERROR),

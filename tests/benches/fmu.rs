@@ -6,14 +6,42 @@ use std::hint::black_box;
 use control::mission::{default_trajectory, run, MissionConfig};
 use control::{Controller, ControllerParams};
 use criterion::{criterion_group, criterion_main, BatchSize, Criterion};
-use integration_tests::packaged_fmu;
+use integration_tests::{packaged_fmu, TWENTY_WAYPOINTS};
 use model::sensors::{SensorConfig, Sensors, E4_NOISE};
 use model::{Vehicle, VehicleParams};
-use runner::{connect_by_name, connect_system, Master, Unit};
+use runner::{connect_by_name, connect_system, Fmu, LoadOptions, Master, Unit};
 
 fn benches(c: &mut Criterion) {
     let plant_path = packaged_fmu("auv_plant.fmu");
     let controller_path = packaged_fmu("auv_controller.fmu");
+
+    // One instance on an opened unit: fmi2Instantiate, fmi2SetupExperiment and the
+    // initialization (for the custom mission, the controller's `waypoints` set before it);
+    // freeing is outside (`tests/examples/instances.rs` gives the instruction counts).
+    let mut g = c.benchmark_group("instantiate_setup_initialise");
+    for (name, file, waypoints) in [
+        ("plant", "auv_plant.fmu", None),
+        ("controller_default_mission", "auv_controller.fmu", None),
+        (
+            "controller_20_waypoints",
+            "auv_controller.fmu",
+            Some(TWENTY_WAYPOINTS),
+        ),
+        ("sensors", "auv_sensors.fmu", None),
+    ] {
+        let fmu = Fmu::open(&packaged_fmu(file)).unwrap();
+        g.bench_function(name, |b| {
+            b.iter_with_large_drop(|| {
+                let mut unit = fmu.instantiate("unit", LoadOptions::default()).unwrap();
+                if let Some(w) = waypoints {
+                    unit.set_string("waypoints", w).unwrap();
+                }
+                unit.setup(0.0, 400.0).unwrap();
+                unit
+            })
+        });
+    }
+    g.finish();
 
     let mut g = c.benchmark_group("plant_step_0.02s");
     let mut plant = Unit::load(&plant_path, "plant").unwrap();

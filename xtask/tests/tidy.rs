@@ -539,7 +539,8 @@ fn process_state_in_the_units_is_released_at_unload() {
     );
 }
 
-/// Every `ProcessCache` static is released by its crate's `release_process_caches`, and every
+/// Every `ProcessCache` and `ProcessMemo` static is released by its crate's
+/// `release_process_caches`, and every
 /// unit registers the unload hook that calls them.
 #[test]
 fn process_caches_are_released_by_the_unload_hook() {
@@ -552,7 +553,8 @@ fn process_caches_are_released_by_the_unload_hook() {
         let all: String = sources.iter().map(|(_, t)| t.as_str()).collect();
         for (file, text) in &sources {
             for (n, line) in offending_lines(non_test(text), |c| {
-                static_name(c).is_some() && c.contains("ProcessCache<")
+                static_name(c).is_some()
+                    && (c.contains("ProcessCache<") || c.contains("ProcessMemo<"))
             }) {
                 let name = static_name(&line).unwrap_or_default();
                 if !all.contains(&format!("{name}.release()")) {

@@ -123,6 +123,37 @@ pub const DEFAULT_ACCEL_TIME: f64 = 50.0;
 pub(crate) static DEFAULT_TRAJECTORY: model::process::ProcessCache<Trajectory> =
     model::process::ProcessCache::new();
 
+/// The other missions [`Trajectory::new`] built last in this process, under their inputs'
+/// bits (a controller unit builds its trajectory at each output read in Initialization Mode
+/// and again when it leaves it, and a study builds the same custom mission for every run);
+/// released by [`crate::release_process_caches`].
+pub(crate) static TRAJECTORIES: TrajectoryMemo = model::process::ProcessMemo::new();
+
+/// The last four missions' trajectories under their inputs.
+pub(crate) type TrajectoryMemo = model::process::ProcessMemo<TrajectoryKey, Trajectory, 4>;
+
+/// The inputs of [`Trajectory::new`], bit for bit.
+#[derive(Debug, PartialEq)]
+pub(crate) struct TrajectoryKey {
+    points: Vec<[u64; 3]>,
+    cruise_speed: u64,
+    accel_time: u64,
+}
+
+impl TrajectoryKey {
+    fn new(waypoints: &Waypoints, cruise_speed: f64, accel_time: f64) -> Self {
+        Self {
+            points: waypoints
+                .points()
+                .iter()
+                .map(|p| p.map(f64::to_bits))
+                .collect(),
+            cruise_speed: cruise_speed.to_bits(),
+            accel_time: accel_time.to_bits(),
+        }
+    }
+}
+
 #[inline]
 fn v3(p: [f64; 3]) -> Vector3<f64> {
     Vector3::new(p[0], p[1], p[2])
@@ -262,7 +293,8 @@ impl PathErrors {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Trajectory {
     waypoints: Waypoints,
-    path: Path,
+    /// Shared by the clones (the process's copies of the default and the recent missions).
+    path: std::sync::Arc<Path>,
     profile: SpeedProfile,
     end: EndOfPath,
     /// Parameter-only values of [`EndOfPath::Continue`], computed once: the arc length where
@@ -295,7 +327,7 @@ impl Trajectory {
         // The default mission's inputs, bit for bit, give the default mission: a clone of the
         // process's copy instead of a new path (each controller instance built with the
         // shipped settings asks for it, and a path fits its arc-length inverse and its angles,
-        // ~5.1e6 instructions).
+        // ~5.1e6 instructions; the clone shares the path).
         let default = Self::default_ref();
         let same_bits = |a: f64, b: f64| a.to_bits() == b.to_bits();
         let default_points = default.waypoints.points();
@@ -310,7 +342,23 @@ impl Trajectory {
         {
             return Ok(default.as_ref().clone());
         }
-        Self::with_end_condition(waypoints, cruise_speed, accel_time, SplineEnd::default())
+        // Any other mission: the same inputs, bit for bit, give the same trajectory, so one
+        // built lately is shared (its path by reference: a clone copies the waypoints only).
+        Self::remembered_in(&TRAJECTORIES, waypoints, cruise_speed, accel_time)
+    }
+
+    /// The trajectory of these inputs from `memo`, built there if it has none.
+    fn remembered_in(
+        memo: &TrajectoryMemo,
+        waypoints: Waypoints,
+        cruise_speed: f64,
+        accel_time: f64,
+    ) -> Result<Self, TrajectoryError> {
+        let key = TrajectoryKey::new(&waypoints, cruise_speed, accel_time);
+        memo.get_or_try_init(key, || {
+            Self::with_end_condition(waypoints, cruise_speed, accel_time, SplineEnd::default())
+        })
+        .map(|t| t.as_ref().clone())
     }
 
     /// As [`Trajectory::new`] with a chosen spline end condition.
@@ -328,7 +376,7 @@ impl Trajectory {
         let end_point = path.sample(path.length());
         Ok(Self {
             waypoints,
-            path,
+            path: std::sync::Arc::new(path),
             profile,
             end: EndOfPath::Stop,
             decel_start_arc_length,
@@ -801,6 +849,46 @@ mod tests {
             assert_eq!(wrap_to_pi(x).to_bits(), full(x).to_bits(), "x = {x}");
         }
         assert!(wrap_to_pi(f64::NAN).is_nan());
+    }
+
+    /// A weave of 20 waypoints (a user's own mission).
+    fn weave() -> Waypoints {
+        let text: Vec<String> = (0..20)
+            .map(|k| {
+                let k = f64::from(k);
+                format!(
+                    "{},{},{}",
+                    60.0 * k,
+                    35.0 * (0.8 * k).sin(),
+                    8.0 + 3.0 * (0.5 * k).sin()
+                )
+            })
+            .collect();
+        Waypoints::parse(&text.join(";")).unwrap()
+    }
+
+    #[test]
+    fn a_remembered_mission_shares_its_path_and_is_the_fresh_build_bit_for_bit() {
+        let memo = TrajectoryMemo::new();
+        let first = Trajectory::remembered_in(&memo, weave(), 1.5, 40.0).unwrap();
+        let again = Trajectory::remembered_in(&memo, weave(), 1.5, 40.0).unwrap();
+        assert!(std::sync::Arc::ptr_eq(&first.path, &again.path));
+        // Another speed (by one ulp) is another mission.
+        let other = Trajectory::remembered_in(&memo, weave(), 1.5f64.next_up(), 40.0).unwrap();
+        assert!(!std::sync::Arc::ptr_eq(&first.path, &other.path));
+        assert_eq!(memo.len(), 2);
+        // Debug prints every number exactly: equal text is equal bits.
+        let fresh =
+            Trajectory::with_end_condition(weave(), 1.5, 40.0, SplineEnd::default()).unwrap();
+        assert_eq!(format!("{fresh:?}"), format!("{again:?}"));
+        assert_eq!(
+            format!("{fresh:?}"),
+            format!("{:?}", Trajectory::new(weave(), 1.5, 40.0).unwrap())
+        );
+        // A failed build is not remembered.
+        let bad = Trajectory::remembered_in(&memo, weave(), -1.0, 40.0);
+        assert!(matches!(bad, Err(TrajectoryError::InvalidCruiseSpeed(_))));
+        assert_eq!(memo.len(), 2);
     }
 
     #[test]

@@ -29,7 +29,7 @@ use crate::core::{c_str, c_strs, in_slice, out_ref, out_slice};
 use crate::instance::{panic_text, Fail, Interface, Res};
 use crate::logger::{Logger, Status};
 use crate::model::{CoSimModel, ModelExchange};
-use crate::variables::{validate_variables, VarType};
+use crate::variables::{validate_variables_once, VarType};
 
 // The entry points both versions share but for their C types (see `crate::shared_api`).
 crate::shared_api::version_api! {
@@ -163,7 +163,7 @@ unsafe fn check_instantiate<M: CoSimModel>(
         }
         Some(_) => {}
     }
-    if let Err(errors) = validate_variables(M::VARIABLES) {
+    if let Err(errors) = validate_variables_once(M::VARIABLES) {
         return Err(format!(
             "the model's variable table is invalid: {}",
             errors.join("; ")

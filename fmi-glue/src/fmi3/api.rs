@@ -23,7 +23,7 @@ use crate::core::{c_str, c_strs, in_slice, out_ref, out_slice, write_opt};
 use crate::instance::{panic_text, Fail, Interface};
 use crate::logger::{Logger, Status};
 use crate::model::{CoSimModel, ModelExchange};
-use crate::variables::{implicit_time_vr, validate_variables, VarType};
+use crate::variables::{implicit_time_vr, validate_variables_once, VarType};
 
 type F = Fmi3Function;
 
@@ -97,7 +97,7 @@ unsafe fn check_instantiate<M: CoSimModel>(
         }
         Some(_) => {}
     }
-    if let Err(errors) = validate_variables(M::VARIABLES) {
+    if let Err(errors) = validate_variables_once(M::VARIABLES) {
         return Err(format!(
             "the model's variable table is invalid: {}",
             errors.join("; ")
