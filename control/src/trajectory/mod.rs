@@ -127,9 +127,10 @@ pub(crate) static DEFAULT_TRAJECTORY: model::process::ProcessCache<Trajectory> =
 /// bits (a controller unit builds its trajectory at each output read in Initialization Mode
 /// and again when it leaves it, and a study builds the same custom mission for every run);
 /// released by [`crate::release_process_caches`].
-pub(crate) static TRAJECTORIES: TrajectoryMemo = model::process::ProcessMemo::new();
+pub(crate) static TRAJECTORIES: model::process::ProcessMemo<TrajectoryKey, Trajectory, 4> =
+    model::process::ProcessMemo::new();
 
-/// The last four missions' trajectories under their inputs.
+/// The type of [`TRAJECTORIES`] (the tests use their own).
 pub(crate) type TrajectoryMemo = model::process::ProcessMemo<TrajectoryKey, Trajectory, 4>;
 
 /// The inputs of [`Trajectory::new`], bit for bit.
