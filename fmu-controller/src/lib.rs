@@ -629,8 +629,9 @@ impl CoSimModel for ControllerUnit {
 // One cdylib, both FMI versions (the symbol sets do not overlap); Co-Simulation only.
 fmi_glue::export_fmi2!(ControllerUnit);
 fmi_glue::export_fmi3!(ControllerUnit);
-// The default mission's trajectory is cached for the process: released when the library is
-// unloaded (hosts that load the unit once per run would lose it with the mapping otherwise).
+// The default mission's trajectory and the recent missions' are cached for the process: released
+// when the library is unloaded (hosts that load the unit once per run would lose them with the
+// mapping otherwise).
 fmi_glue::release_at_unload!(control::release_process_caches);
 
 #[cfg(test)]
