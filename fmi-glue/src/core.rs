@@ -13,7 +13,7 @@ use crate::instance::{new_handle, Core, Fail, Instance, Interface, Lifecycle, Re
 use crate::logger::Status;
 use crate::model::{CoSimModel, DirectReal, ModelExchange, StepOutcome};
 use crate::requests::copy_values;
-use crate::variables::{validate_variables, SetPhase, ValueReference, VarType};
+use crate::variables::{validate_variables_once, SetPhase, ValueReference, VarType};
 
 /// An FMU state handle (`fmi2FMUstate`, `fmi3FMUState`): a key into the instance's saved states.
 type State = *mut std::ffi::c_void;
@@ -224,7 +224,7 @@ pub(crate) unsafe fn check_instantiate<M: CoSimModel, S: Lifecycle, I>(
         }
         Some(_) => {}
     }
-    if let Err(errors) = validate_variables(M::VARIABLES) {
+    if let Err(errors) = validate_variables_once(M::VARIABLES) {
         return Err(format!(
             "the model's variable table is invalid: {}",
             errors.join("; ")
