@@ -84,7 +84,9 @@
 //! Defaults are MSS's: `Δ_h = Δ_v = 20 m`, `γ_h = γ_v = 0.001`, `M = 20°`, `ε = 0.001 rad`,
 //! `R = 5 m`, `K_f = 0.5`, `r_max = 5°/s`, `T = 1 s`, `λ = 1` (ALOS mode), `K_d = 0`,
 //! `K_σ = 0.05`, `φ_b = 0.1`, pitch `K_p = 5`, `K_d = 2 s`, `K_i = 0.3 1/s`, `K_w = 5 s/m`,
-//! fins ±15°.
+//! fins ±15°. Flown as law 5 the controller's limits govern instead (±13.6°, the fin stop of
+//! Prestero's REMUS 100, the vehicle every law flies): a deflection limit belongs to the vehicle,
+//! and MSS's ±15° to MSS's REMUS model; `max_fin` binds an [`AlosState`] flown on its own.
 //! Not from MSS: the speed PI (MSS has none) and the fin rate limit, 30°/s, which every law of
 //! this project flies with (MSS has none).
 //!

@@ -432,7 +432,9 @@ fn scenario_description(result: &ExperimentResult) -> String {
              160° after 500 s and growing to 0.65 m/s after 800 s (first-order changes, 10 s), \
              0.1 m/s vertical current, driven into the plant's current inputs at every \
              communication point; ALOS flies the straight lines between the waypoints (its \
-             errors are to its active segment), the other laws the smooth reference through them"
+             errors are to its active segment), the other laws the smooth reference through them; \
+             every law's fins stop at this vehicle's ±13.6° (Prestero's REMUS 100; MSS's script \
+             limits its own model's fins to ±15°, a property of that vehicle, not of the autopilot)"
                 .to_owned(),
         );
     }
