@@ -11,6 +11,7 @@ the Rust master does.
 """
 
 import atexit
+import bisect
 import ctypes
 import hashlib
 import io
@@ -27,6 +28,34 @@ from fmpy.fmi2 import FMU2Slave
 STATES = ["x", "y", "z", "phi", "theta", "psi", "u", "v", "w", "p", "q", "r"]
 COMMANDS = ["thrust", "stern_plane", "rudder"]
 ERRORS = ["along_track_error", "cross_track_error", "vertical_error"]
+# scenario/src/lib.rs CURRENT_INPUTS: the plant's current inputs, north, east, down (m/s)
+CURRENT = ["current_north", "current_east", "current_down"]
+
+
+class CurrentProfile:
+    """A scenario's ``current_profile`` (``[[t, north, east, down], ...]``, times increasing):
+    ``control::mission::CurrentProfile::at`` operation for operation, so the current is the Rust
+    engines' to the bit."""
+
+    def __init__(self, table):
+        if not table:
+            raise ValueError("a current profile needs at least one point")
+        self.times = [float(p[0]) for p in table]
+        self.values = [[float(v) for v in p[1:4]] for p in table]
+        if any(b <= a for a, b in zip(self.times, self.times[1:])):
+            raise ValueError("current profile times must increase")
+
+    def at(self, t):
+        # The first point after t (every point before it is at or before t).
+        i = bisect.bisect_right(self.times, t)
+        if i == 0:
+            return list(self.values[0])
+        if i == len(self.times):
+            return list(self.values[-1])
+        t0, t1 = self.times[i - 1], self.times[i]
+        c0, c1 = self.values[i - 1], self.values[i]
+        s = (t - t0) / (t1 - t0)
+        return [c0[k] + s * (c1[k] - c0[k]) for k in range(3)]
 
 
 class FmuSource:
@@ -230,7 +259,9 @@ def run_row(row, plant, controller, sensors=None):
     Rust ``scenario::Scenario::start_values``), applied by name; a scenario with a ``sensors``
     unit puts ``auv_sensors`` between plant and controller; such runs' metrics are of the TRUE
     position (as in the Rust engine), read from a second controller instance that is fed the
-    true state and only reports its path errors.
+    true state and only reports its path errors. A scenario with a ``current_profile`` (a
+    time-varying current) has it driven into the plant's current inputs at every communication
+    point (and once in initialization), held over the step, as the Rust master drives them.
     """
     scenario = row["scenario"]
     duration, h = scenario["duration"], scenario["step"]
@@ -263,6 +294,15 @@ def run_row(row, plant, controller, sensors=None):
             if law_number(u.md, row["law"]) != start["controller"].get("law"):
                 raise ValueError(f"law {row['law']!r} is not the scenario's law number")
         acc = Accumulator(row["metrics_from"], c.start("max_fin"))
+        profile = scenario.get("current_profile")
+        profile = CurrentProfile(profile) if profile is not None else None
+        p_current = p.vrs(CURRENT)
+        current = (ctypes.c_double * 3)()
+
+        def drive(t):
+            if profile is not None:
+                current[:] = profile.at(t)
+                p.set_from(p_current, current)
 
         p_out = p.vrs(STATES)
         c_in = c.vrs(STATES)
@@ -283,6 +323,7 @@ def run_row(row, plant, controller, sensors=None):
             unit.fmu.enterInitializationMode()
         # One exchange in initialization mode, as the Rust master does (the controller reads 0
         # until initialised, so this only matters for FMUs that compute outputs earlier).
+        drive(0.0)
         p.get_into(p_out, y)
         if s is None:
             c.set_from(c_in, y)
@@ -300,6 +341,7 @@ def run_row(row, plant, controller, sensors=None):
         n = int(round(duration / h))
         for k in range(n + 1):
             t = duration if k == n else 0.0 + k * h
+            drive(t)
             p.get_into(p_out, y)
             if s is None:
                 c.set_from(c_in, y)

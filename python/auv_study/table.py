@@ -24,6 +24,8 @@ FIXED = [
 ]
 STATES = ["x", "y", "z", "phi", "theta", "psi", "u", "v", "w", "p", "q", "r"]
 INTS = {"run", "case", "noise_seed", "model_error_pattern"}
+# study/src/sample.rs SCENARIO_COLUMN: last, when the study names a scenario other than the paper's
+SCENARIO_COLUMN = "scenario"
 
 # study/src/metrics.rs COLUMNS
 METRIC_COLUMNS = [
@@ -73,11 +75,13 @@ def read_samples(path):
         x0 = [f"{s}0" for s in STATES]
         if header[len(FIXED) : len(FIXED) + 12] != x0:
             raise ValueError(f"{path}: columns x0..r0 missing after the fixed columns")
+        named = header[-1] == SCENARIO_COLUMN
+        end = len(header) - int(named)
         # study/src/sample.rs STRUCTURE_COLUMNS: present when the study has [structure]
-        structure = [c for c in header[len(FIXED) + 12 :] if c.startswith("structure.")]
-        if structure and header[-len(STRUCTURE) :] != STRUCTURE:
+        structure = [c for c in header[len(FIXED) + 12 : end] if c.startswith("structure.")]
+        if structure and header[end - len(STRUCTURE) : end] != STRUCTURE:
             raise ValueError(f"{path}: the structure columns must be {STRUCTURE}, last")
-        plant = header[len(FIXED) + 12 : len(header) - len(structure)]
+        plant = header[len(FIXED) + 12 : end - len(structure)]
         for name in plant:
             if not name.startswith("plant."):
                 raise ValueError(f"{path}: column `{name}` is not plant.<coefficient>")
@@ -98,8 +102,10 @@ def read_samples(path):
             # units get them from the scenario, like every other value.
             row["structure"] = {
                 n[len("structure."):]: float(v)
-                for n, v in zip(structure, fields[len(header) - len(structure) :])
+                for n, v in zip(structure, fields[end - len(structure) : end])
             }
+            # The mission's name (the units get the mission itself from the scenario).
+            row["scenario_name"] = fields[-1] if named else "paper"
             sc = scenarios.get(row["run"])
             if sc is None:
                 raise ValueError(f"{scen_path}: no scenario for run {row['run']}")

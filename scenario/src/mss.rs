@@ -55,13 +55,27 @@ pub const VERTICAL_CURRENT: f64 = 0.1;
 const SAMPLE_SPACING: f64 = 2.0;
 const CHANGE_SAMPLES: usize = 30;
 
+/// How much E6's current grows: its final speed over its first (1.3).
+pub const CURRENT_GROWTH: f64 = CURRENT_SPEED.1 / CURRENT_SPEED.0;
+
+/// How far E6's current turns (deg, clockwise seen from above).
+pub const CURRENT_TURN_DEG: f64 = CURRENT_DIRECTION_DEG.1 - CURRENT_DIRECTION_DEG.0;
+
 /// E6's current, NED (m/s): `[V cos β, V sin β, w_c]` with speed `V` and direction `β`
 /// following the script's first-order changes (module docs).
 pub fn current_profile() -> CurrentProfile {
-    let (v0, v1) = CURRENT_SPEED;
+    current_profile_from(CURRENT_SPEED.0, CURRENT_DIRECTION_DEG.0)
+}
+
+/// E6's current starting at `speed` (m/s) towards `toward_deg` (clockwise from north) instead
+/// of 0.5 m/s towards 150°: the same changes at the same times, the turn by
+/// [`CURRENT_TURN_DEG`] and the growth by [`CURRENT_GROWTH`], the same vertical current (a
+/// study's `[current]` draws these two; MSS's own values give [`current_profile`]).
+pub fn current_profile_from(speed: f64, toward_deg: f64) -> CurrentProfile {
+    let (v0, v1) = (speed, speed * CURRENT_GROWTH);
     let (b0, b1) = (
-        CURRENT_DIRECTION_DEG.0.to_radians(),
-        CURRENT_DIRECTION_DEG.1.to_radians(),
+        toward_deg.to_radians(),
+        (toward_deg + CURRENT_TURN_DEG).to_radians(),
     );
     // The first-order approach from `from` to `to` starting at `start`, exact at the end of
     // the sampled window.
@@ -160,6 +174,27 @@ mod tests {
             let speed = 0.65 - 0.15 * (-t / CHANGE_TIME_CONSTANT).exp();
             let (v, _) = speed_and_direction(p.at(GROWTH_START + t));
             assert!((v - speed).abs() < 1e-3, "{t}: {v} vs {speed}");
+        }
+    }
+
+    #[test]
+    fn a_drawn_start_gives_the_scripts_changes_from_there() {
+        // MSS's own start is the script's profile, to the bit.
+        let own = current_profile_from(CURRENT_SPEED.0, CURRENT_DIRECTION_DEG.0);
+        assert_eq!(own, current_profile());
+        let p = current_profile_from(0.2, -30.0);
+        assert_eq!(p.points().len(), current_profile().points().len());
+        for (t, speed, direction) in [
+            (0.0, 0.2, -30.0),
+            (TURN_START, 0.2, -30.0),
+            (GROWTH_START, 0.2, -20.0),
+            (DURATION, 0.26, -20.0),
+        ] {
+            let c = p.at(t);
+            let (v, b) = speed_and_direction(c);
+            assert!((v - speed).abs() < 1e-12, "t = {t}: {v} m/s");
+            assert!((b - direction).abs() < 1e-9, "t = {t}: {b}°");
+            assert_eq!(c[2], VERTICAL_CURRENT);
         }
     }
 

@@ -31,6 +31,7 @@
 //! controllers = ["AC", "PID", "extended"]
 //! metrics_from = 50.0            # optional (default 50 s: after the acceleration ramp)
 //! lost_path = 10.0               # optional (default 10 m): 3D error above it = lost the path
+//! scenario = "paper"             # optional: the mission, "paper" (default) or "mss_remus100"
 //!
 //! [perturbation]                 # optional: the PLANT's coefficients; controllers stay nominal
 //! distribution = "uniform"       # "uniform": ε in [−relative, relative]; "normal": σ = relative
@@ -45,8 +46,8 @@
 //! relative = 0.3                 # optional: overrides the section's relative / distribution
 //! distribution = "normal"
 //!
-//! [current]                      # optional: a constant current per case
-//! speed = [0.0, 0.3]             # m/s: [low, high] uniform, or a number (fixed)
+//! [current]                      # optional: a constant current per case (with mss_remus100:
+//! speed = [0.0, 0.3]             #   the start of its time-varying one, see below)
 //! toward_deg = [0.0, 360.0]      # direction the water flows TOWARD, clockwise from north
 //!
 //! [noise]                        # optional: sensor noise on the state the controller sees
@@ -84,6 +85,19 @@
 //! sampled plant is validated (positive-definite mass matrix) before anything runs.
 //!
 //! How the values are drawn and why the table is reproducible: see [`sample`].
+//!
+//! # The mission
+//! `scenario` picks what every run flies ([`spec::ScenarioName`]): `"paper"` (the default) is
+//! the paper's mission from rest in a constant current; `"mss_remus100"` is E6,
+//! [`scenario::Scenario::mss_remus100`]: MSS's seven waypoints (the controller unit's
+//! `waypoints`), its start state and its time-varying current, which both engines (and the Dask
+//! engine) drive into the plant's current inputs at every communication point. There `[current]`
+//! draws the current's START (speed, direction): it turns 10° further after 500 s and grows by
+//! 1.3 after 800 s as MSS's does, with MSS's 0.1 m/s vertical current
+//! ([`scenario::mss::current_profile_from`]); without `[current]` it is MSS's own (0.5 m/s
+//! towards 150°). `duration` is the study's (E6 is 1400 s). Such a study takes no `[noise]` (the
+//! noisy rows' true-state metrics are to the paper's path), and `samples.csv` gets a last
+//! column `scenario`.
 //!
 //! # Sensor noise
 //! With `--engine fmu` a row with noise (scale > 0) is flown plant → sensors → controller, the

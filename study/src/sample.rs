@@ -28,7 +28,9 @@ use rand::{Rng, RngCore, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use scenario::Scenario;
 
-use crate::spec::{parse_law, structure_actuator_ranges, Distribution, Plan, StudyError, STEP};
+use crate::spec::{
+    parse_law, structure_actuator_ranges, Distribution, Plan, ScenarioName, StudyError, STEP,
+};
 use model::actuators::{ActuatorParams, PropellerModel};
 
 /// One run: a case flown by one controller. Everything an engine needs is here.
@@ -65,6 +67,9 @@ pub struct Run {
     pub actuators: ActuatorParams,
     /// The controller's thrust limit (N).
     pub max_thrust: f64,
+    /// The mission flown (the study's `scenario`). With `mss_remus100` the current is a profile
+    /// starting at `current` (`current_speed` towards `current_toward_deg`).
+    pub scenario_name: ScenarioName,
 }
 
 impl Run {
@@ -83,6 +88,16 @@ impl Run {
     /// What the run flies, as every engine takes it (the Rust loop, the FMUs in the runner,
     /// and — through `scenarios.jsonl` — the Python engine).
     pub fn scenario(&self) -> Scenario {
+        let base = match self.scenario_name {
+            ScenarioName::Paper => Scenario::paper(),
+            ScenarioName::MssRemus100 => Scenario {
+                current_profile: Some(scenario::mss::current_profile_from(
+                    self.current_speed,
+                    self.current_toward_deg,
+                )),
+                ..Scenario::mss_remus100()
+            },
+        };
         Scenario {
             duration: self.duration,
             step: self.step,
@@ -99,8 +114,9 @@ impl Run {
             sensors: self.sensor_noise().map(SensorConfig::from_noise),
             actuators: self.actuators,
             max_thrust: self.max_thrust,
-            // The plant unit's default internal RK4 step.
-            ..Scenario::paper()
+            // The plant unit's default internal RK4 step, the scenario's mission and current
+            // profile.
+            ..base
         }
     }
 }
@@ -114,6 +130,9 @@ pub struct SampleTable {
     /// Whether the study has a `[structure]` section: then the [`STRUCTURE_COLUMNS`] follow the
     /// coefficients.
     pub structure: bool,
+    /// Whether the study names a `scenario` other than the paper's: then the last column is
+    /// [`SCENARIO_COLUMN`].
+    pub scenario_column: bool,
     pub runs: Vec<Run>,
 }
 
@@ -142,6 +161,10 @@ impl Run {
         ]
     }
 }
+
+/// The last column of `samples.csv` when the study flies another mission than the paper's: the
+/// scenario's name (`mss_remus100`).
+pub const SCENARIO_COLUMN: &str = "scenario";
 
 /// Box–Muller on the case stream (1 − U keeps the logarithm finite).
 fn normal(rng: &mut ChaCha8Rng) -> f64 {
@@ -200,15 +223,26 @@ pub fn generate_cases(plan: &Plan, cases: usize) -> Result<SampleTable, StudyErr
             .iter()
             .map(|c| (c.index, c.nominal * (1.0 + draws[c.entry][c.member])))
             .collect();
-        let (mut speed, mut toward) = (0.0, 0.0);
+        let (mut speed, mut toward) = match s.scenario {
+            ScenarioName::Paper => (0.0, 0.0),
+            ScenarioName::MssRemus100 => (
+                scenario::mss::CURRENT_SPEED.0,
+                scenario::mss::CURRENT_DIRECTION_DEG.0,
+            ),
+        };
         if let Some(c) = &s.current {
             let (a, b) = c.speed.bounds();
             speed = a + (b - a) * rng.gen::<f64>();
             let (a, b) = c.toward_deg.bounds();
             toward = a + (b - a) * rng.gen::<f64>();
         }
-        let th = toward.to_radians();
-        let current = [speed * th.cos(), speed * th.sin(), 0.0];
+        let current = match s.scenario {
+            ScenarioName::Paper => {
+                let th = toward.to_radians();
+                [speed * th.cos(), speed * th.sin(), 0.0]
+            }
+            ScenarioName::MssRemus100 => scenario::mss::current_profile_from(speed, toward).at(0.0),
+        };
         let (mut scale, mut noise) = (
             0.0,
             SensorNoise {
@@ -251,7 +285,10 @@ pub fn generate_cases(plan: &Plan, cases: usize) -> Result<SampleTable, StudyErr
                 PropellerModel::from_integer(st.propeller_model).unwrap_or_default();
             max_thrust = st.max_thrust.unwrap_or(max_thrust);
         }
-        let initial_state = base.with_current(current).initial_state;
+        let initial_state = match s.scenario {
+            ScenarioName::Paper => base.with_current(current).initial_state,
+            ScenarioName::MssRemus100 => scenario::mss::initial_state(),
+        };
         let (model_error, model_error_pattern) = match &s.controller_model {
             Some(c) => c.resolve()?,
             None => (0.0, ErrorPattern::Uniform),
@@ -276,6 +313,7 @@ pub fn generate_cases(plan: &Plan, cases: usize) -> Result<SampleTable, StudyErr
                 model_error_pattern,
                 actuators,
                 max_thrust,
+                scenario_name: s.scenario,
             };
             if li == 0 {
                 run.plant_params().map_err(|e| {
@@ -303,6 +341,7 @@ pub fn generate_cases(plan: &Plan, cases: usize) -> Result<SampleTable, StudyErr
             )
             .collect(),
         structure: s.structure.is_some(),
+        scenario_column: s.scenario != ScenarioName::Paper,
         runs,
     })
 }
@@ -348,6 +387,11 @@ impl SampleTable {
                     .filter(|_| self.structure)
                     .map(|c| c.to_string()),
             )
+            .chain(
+                std::iter::once(SCENARIO_COLUMN)
+                    .filter(|_| self.scenario_column)
+                    .map(str::to_owned),
+            )
             .collect()
     }
 
@@ -383,6 +427,9 @@ impl SampleTable {
             fields.extend(r.plant.iter().map(|(_, v)| v.to_string()));
             if self.structure {
                 fields.extend(r.structure_values().iter().map(f64::to_string));
+            }
+            if self.scenario_column {
+                fields.push(r.scenario_name.as_str().to_owned());
             }
             out.push_str(&crate::metrics::csv_record(fields));
         }
@@ -427,8 +474,16 @@ impl SampleTable {
         }
         let mut coefficients = Vec::new();
         let mut indices = Vec::new();
-        let structure = header.ends_with(&STRUCTURE_COLUMNS);
-        let n_plant = header.len()
+        let scenario_column = header.last() == Some(&SCENARIO_COLUMN);
+        let n_columns = header.len() - usize::from(scenario_column);
+        let structure = header[..n_columns].ends_with(&STRUCTURE_COLUMNS);
+        if header.len() < n_fixed + 12 + usize::from(scenario_column) {
+            return Err(format!(
+                "not a samples table: the columns x0…r0 must follow {}",
+                FIXED_COLUMNS.join(",")
+            ));
+        }
+        let n_plant = n_columns
             - n_fixed
             - 12
             - if structure {
@@ -496,6 +551,18 @@ impl SampleTable {
                     .ok_or_else(|| format!("{}: not a propeller model (0, 1, 2)", at(k + 4)))?;
                 max_thrust = num(k + 5)?;
             }
+            let scenario_name = if scenario_column {
+                let k = header.len() - 1;
+                ScenarioName::parse(f[k]).ok_or_else(|| {
+                    format!(
+                        "{}: `{}` is not a scenario (paper, mss_remus100)",
+                        at(k),
+                        f[k]
+                    )
+                })?
+            } else {
+                ScenarioName::Paper
+            };
             runs.push(Run {
                 run: int(0)? as usize,
                 case: int(1)? as usize,
@@ -531,11 +598,13 @@ impl SampleTable {
                     })?,
                 actuators,
                 max_thrust,
+                scenario_name,
             });
         }
         Ok(Self {
             coefficients,
             structure,
+            scenario_column,
             runs,
         })
     }

@@ -50,6 +50,49 @@ pub struct Study {
     /// Structural plant changes (coefficient factors, actuator options), drawn per case.
     #[serde(default)]
     pub structure: Option<StructureSpec>,
+    /// The mission every run flies (default `"paper"`, the paper's; `"mss_remus100"`: E6).
+    #[serde(default)]
+    pub scenario: ScenarioName,
+}
+
+/// `scenario = "…"`: the mission a study's runs fly, each a [`scenario::Scenario`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
+pub enum ScenarioName {
+    /// [`scenario::Scenario::paper`]: the paper's mission (the default trajectory from rest),
+    /// in a constant current (`[current]`).
+    #[default]
+    #[serde(rename = "paper")]
+    Paper,
+    /// [`scenario::Scenario::mss_remus100`], E6: MSS's waypoints, start state and time-varying
+    /// current. `[current]` then draws the profile's starting speed and direction: the current
+    /// turns 10° further and grows by the profile's factor 1.3 as MSS's does
+    /// ([`scenario::mss::current_profile_from`]); without `[current]` it is MSS's own.
+    #[serde(rename = "mss_remus100")]
+    MssRemus100,
+}
+
+impl ScenarioName {
+    /// The name in study files and in `samples.csv`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            ScenarioName::Paper => "paper",
+            ScenarioName::MssRemus100 => "mss_remus100",
+        }
+    }
+
+    pub fn parse(name: &str) -> Option<Self> {
+        [ScenarioName::Paper, ScenarioName::MssRemus100]
+            .into_iter()
+            .find(|s| s.as_str() == name)
+    }
+
+    /// How much the current grows over the mission: its largest speed over its starting one.
+    pub fn current_growth(self) -> f64 {
+        match self {
+            ScenarioName::Paper => 1.0,
+            ScenarioName::MssRemus100 => scenario::mss::CURRENT_GROWTH,
+        }
+    }
 }
 
 /// `[structure]`: a plant the controller was not derived from, drawn once per case. Every range
@@ -538,10 +581,22 @@ impl Study {
                     format!("must be >= 0 and [low, high] with low <= high, got [{a}, {b}]"),
                 ));
             }
-            if b > 2.0 {
+            let growth = self.scenario.current_growth();
+            if b * growth > 2.0 {
                 return Err(StudyError::new(
                     "current.speed",
-                    format!("{b} m/s is beyond the vehicle's top speed (~2.3 m/s); the limit is 2"),
+                    format!(
+                        "{b} m/s{} is beyond the vehicle's top speed (~2.3 m/s); the limit is 2",
+                        if growth > 1.0 {
+                            format!(
+                                ", growing to {} m/s in `{}`,",
+                                b * growth,
+                                self.scenario.as_str()
+                            )
+                        } else {
+                            String::new()
+                        }
+                    ),
                 ));
             }
             let (a, b) = c.toward_deg.bounds();
@@ -575,6 +630,16 @@ impl Study {
                     return Err(StudyError::new(f, format!("must be >= 0, got {v}")));
                 }
             }
+        }
+        if self.scenario != ScenarioName::Paper && self.noise.is_some() {
+            // The noisy rows' metrics are of the true state, to the paper's path.
+            return Err(StudyError::new(
+                "noise",
+                format!(
+                    "sensor noise is flown with scenario = \"paper\" only, not `{}`",
+                    self.scenario.as_str()
+                ),
+            ));
         }
         if let Some(c) = &self.controller_model {
             c.resolve()?;

@@ -160,3 +160,62 @@ def test_failed_run_is_reported_not_raised(rust_study):
     plant, controller, _ = load_fmus(fmu_dir)
     m = run_local([row], plant, controller)[0]
     assert m["failed"] and m["failure_kind"] == "error" and m["failure"]
+
+
+# E6 in a study (`scenario = "mss_remus100"`): MSS's waypoints and its time-varying current, whose
+# start each case draws; 530 s takes the runs through the current's turn at 500 s.
+MSS_STUDY = """
+name = "pytest-mss"
+cases = 1
+seed = 5
+duration = 530.0
+metrics_from = 490.0
+lost_path = 50.0
+controllers = ["ALOS", "extended"]
+scenario = "mss_remus100"
+
+[current]
+speed = [0.3, 0.7]
+toward_deg = [120.0, 180.0]
+"""
+
+
+@pytest.fixture(scope="module")
+def rust_mss_study(tmp_path_factory, study_binary, plant_fmu):
+    d = tmp_path_factory.mktemp("study_mss")
+    (d / "study.toml").write_text(MSS_STUDY)
+    fmu_dir = str(plant_fmu).rsplit("/", 1)[0]
+    subprocess.run(
+        [study_binary, "run", str(d / "study.toml"), "--out", str(d), "--fmu-dir", fmu_dir,
+         "--no-plots", "--quiet"],
+        check=True,
+    )
+    return d, fmu_dir
+
+
+def test_the_python_engine_flies_the_time_varying_current_of_e6(rust_mss_study, tmp_path):
+    d, fmu_dir = rust_mss_study
+    rows = auv_study.read_samples(d / "samples.csv")
+    assert [r["law"] for r in rows] == ["ALOS", "extended"]
+    assert {r["scenario_name"] for r in rows} == {"mss_remus100"}
+    for r in rows:
+        table = r["scenario"]["current_profile"]
+        profile = auv_study.cosim.CurrentProfile(table)
+        # The drawn start is where the table starts; the current then turns and grows.
+        assert profile.at(0.0) == [r["current_north"], r["current_east"], r["current_down"]]
+        assert profile.at(530.0) != profile.at(0.0)
+        assert r["scenario"]["units"]["controller"]["waypoints"]
+    plant, controller, _ = load_fmus(fmu_dir)
+    py = run_local(rows, plant, controller)
+    assert not any(m["failed"] for m in py), py
+    rust = _read(d / "metrics.csv")
+    assert {r["engine"] for r in rust} == {"fmu"}
+    out = tmp_path / "metrics.csv"
+    auv_study.write_metrics(out, py)
+    _assert_same(rust, _read(out))
+    # Flown in the start current held constant, the same rows give other numbers: the table
+    # is what the plant saw.
+    held = [dict(r, scenario={k: v for k, v in r["scenario"].items() if k != "current_profile"})
+            for r in rows]
+    constant = run_local(held, plant, controller)
+    assert all(a["cross_rms"] != b["cross_rms"] for a, b in zip(py, constant))
