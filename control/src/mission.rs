@@ -76,76 +76,9 @@ impl MissionConfig {
     }
 }
 
-/// The ocean current over time (NED, m/s): a piecewise-linear table of `(time s, current)`
-/// points, held at the first value before the first time and at the last after the last. The
-/// loop holds the value at each communication point `t_k` over `[t_k, t_k + h]`, as a master
-/// that sets the plant's `current_*` inputs at every communication point does. A one-point
-/// table is a constant current: [`CurrentProfile::at`] returns that value exactly, so a
-/// constant profile flies bit for bit as [`MissionConfig::current`] does.
-#[derive(Debug, Clone, PartialEq)]
-pub struct CurrentProfile {
-    points: Vec<(f64, Current)>,
-}
-
-impl CurrentProfile {
-    /// The same current at all times.
-    pub fn constant(current: Current) -> Self {
-        Self {
-            points: vec![(0.0, current)],
-        }
-    }
-
-    /// A table of `(time s, NED current m/s)`: at least one point, every number finite, times
-    /// strictly increasing.
-    pub fn new(points: Vec<(f64, Current)>) -> Result<Self, String> {
-        if points.is_empty() {
-            return Err("a current profile needs at least one point".into());
-        }
-        for (i, (t, c)) in points.iter().enumerate() {
-            if !(t.is_finite() && c.iter().all(|v| v.is_finite())) {
-                return Err(format!(
-                    "current profile point {i} is not finite: {t} s, {c:?}"
-                ));
-            }
-        }
-        for (i, w) in points.windows(2).enumerate() {
-            if w[1].0 <= w[0].0 {
-                return Err(format!(
-                    "current profile times must increase: point {} at {} s follows {} s",
-                    i + 1,
-                    w[1].0,
-                    w[0].0
-                ));
-            }
-        }
-        Ok(Self { points })
-    }
-
-    pub fn points(&self) -> &[(f64, Current)] {
-        &self.points
-    }
-
-    /// Whether the table has one value at all times.
-    pub fn is_constant(&self) -> bool {
-        self.points.iter().all(|(_, c)| *c == self.points[0].1)
-    }
-
-    /// The current at time `t` (s), linear between the table's points.
-    pub fn at(&self, t: f64) -> Current {
-        let p = &self.points;
-        // First point after t: everything before it is at or before t.
-        let i = p.partition_point(|(time, _)| *time <= t);
-        if i == 0 {
-            return p[0].1;
-        }
-        if i == p.len() {
-            return p[p.len() - 1].1;
-        }
-        let ((t0, c0), (t1, c1)) = (p[i - 1], p[i]);
-        let s = (t - t0) / (t1 - t0);
-        std::array::from_fn(|k| c0[k] + s * (c1[k] - c0[k]))
-    }
-}
+/// The ocean current over time: [`model::current::CurrentProfile`] (the plant unit reads the
+/// same table from its `current_schedule`).
+pub use model::current::CurrentProfile;
 
 /// One logged sample at a communication point.
 #[derive(Debug, Clone, Copy, PartialEq)]

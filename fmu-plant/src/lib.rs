@@ -14,6 +14,20 @@
 //! | 207 | parameter `propeller_model` (Integer): 0 ideal thruster, 1 propeller map driven by `thrust`, 2 by `propeller_speed` |
 //! | 211–213 | locals: the actuator states (`thruster_state`, `stern_plane_delivered`, `rudder_delivered`) |
 //! | 214 | local `delivered_thrust` (N): the thrust the vehicle receives now |
+//! | 215 | parameter `current_schedule` (String): a current over time, added to the `current_*` inputs |
+//!
+//! **Current**: the water's velocity the vehicle sees is the `current_north/east/down` inputs
+//! plus, when `current_schedule` is set, the schedule's value at the time: a table
+//! `"t,north,east,down;t,north,east,down;…"` (s, m/s NED; times increasing), linear between
+//! its points and held at its first and last values outside them
+//! ([`model::current::CurrentProfile`], the table a scenario's time-varying current is). In
+//! Co-Simulation a step from `t` flies the value at `t`, held over the step, exactly as a master
+//! setting the inputs to the schedule's values at every communication point would; in Model
+//! Exchange and for `der(·)` it is the value at the unit's time (the experiment's start time,
+//! then the end of the last step, or `SetTime`). So a master that cannot drive inputs over time
+//! (an SSP parameter set alone) flies a time-varying current, and an empty schedule (the
+//! default) leaves the inputs as they are: the plant is then the one without the parameter, bit
+//! for bit.
 //!
 //! **Actuators** ([`model::actuators`]): with the defaults (every option off) the vehicle takes
 //! `thrust`, `stern_plane` and `rudder` as they are, and the unit is Prestero's plant bit for
@@ -63,6 +77,7 @@ use model::actuators::{
     ActuatorParams, ActuatorState, Actuators, PropellerModel, ACTUATOR_PARAMETERS,
     N_ACTUATOR_PARAMETERS,
 };
+use model::current::CurrentProfile;
 use model::physics::{State, STATE_NAMES, STATE_UNITS};
 use model::vehicle::REMUS100_VALUES;
 use model::{Vehicle, VehicleParams, N_PARAMETERS, PARAMETERS};
@@ -80,6 +95,7 @@ pub mod vr {
     pub const PROPELLER_MODEL: u32 = 207;
     pub const ACTUATOR_STATES: u32 = 211;
     pub const DELIVERED_THRUST: u32 = 214;
+    pub const CURRENT_SCHEDULE: u32 = 215;
 }
 
 const N_INPUTS: usize = 6;
@@ -93,7 +109,7 @@ const DEFAULT_STEP: f64 = 0.02;
 /// step is discarded instead of keeping the call busy for hours.
 const MAX_SUBSTEPS: f64 = 1e6;
 const N_VARIABLES: usize =
-    N_INPUTS + 12 + 12 + 12 + 1 + N_PARAMETERS + 1 + N_ACTUATOR_PARAMETERS + 1 + 3 + 1;
+    N_INPUTS + 12 + 12 + 12 + 1 + N_PARAMETERS + 1 + N_ACTUATOR_PARAMETERS + 1 + 3 + 1 + 1;
 const ACTUATOR_STATE_NAMES: [&str; 3] = [
     "thruster_state",
     "stern_plane_delivered",
@@ -118,7 +134,7 @@ const INPUT_DOCS: [&str; N_INPUTS] = [
     "propeller thrust along body x",
     "stern-plane deflection (positive: trailing edge down, pitches the nose down)",
     "rudder deflection (positive: turns to port)",
-    "ocean current, north component (constant in NED)",
+    "ocean current, north component (NED; current_schedule, when set, adds to it)",
     "ocean current, east component",
     "ocean current, down component",
 ];
@@ -252,6 +268,8 @@ enum Slot {
     ActuatorState(usize),
     /// The thrust the vehicle receives (computed).
     DeliveredThrust,
+    /// `current_schedule` (String; kept as its table).
+    CurrentSchedule,
 }
 
 /// One row of the plant's table: the FMI variable and where its value lives.
@@ -413,6 +431,16 @@ const fn rows() -> [Row; N_VARIABLES] {
         slot: Slot::DeliveredThrust,
     };
     k += 1;
+    t[k] = Row {
+        variable: Variable::string_parameter("current_schedule", vr::CURRENT_SCHEDULE, "")
+            .description(
+            "ocean current over time, added to the current_* inputs: \"t,north,east,down;...\" \
+                 (s, m/s NED, times increasing; linear between points, held outside them; a \
+                 step from t flies the value at t); empty: none",
+        ),
+        slot: Slot::CurrentSchedule,
+    };
+    k += 1;
     assert!(k == N_VARIABLES, "every row filled");
     t
 }
@@ -446,18 +474,35 @@ pub struct Plant {
     /// The derivatives at the current state and inputs, computed on first read after a change
     /// (cleared by `calculate_values`, which the glue calls after every change).
     derivatives: Cell<Option<State>>,
+    /// `current_schedule` (`None`: empty).
+    schedule: Option<CurrentProfile>,
+    /// The unit's time (s): the experiment's start, then the end of the last step (or
+    /// `SetTime`); where `der(·)` take the schedule's value.
+    time: f64,
 }
 
 impl Plant {
-    /// The control inputs and the current (the table's first `N_CONTROLS` inputs, then the
-    /// current's north, east, down).
+    /// The control inputs and the current at the unit's time (the table's first `N_CONTROLS`
+    /// inputs, then the current's north, east, down with the schedule's value added).
     fn input(&self) -> ([f64; N_CONTROLS], [f64; 3]) {
-        let (u, c) = self.inputs.split_at(N_CONTROLS);
+        let (u, _) = self.inputs.split_at(N_CONTROLS);
         let mut controls = [0.0; N_CONTROLS];
-        let mut current = [0.0; 3];
         controls.copy_from_slice(u);
-        current.copy_from_slice(c);
-        (controls, current)
+        (controls, self.current_at(self.time))
+    }
+
+    /// The current the vehicle sees at `t`: the inputs, plus the schedule's value when there is
+    /// one (without one, the inputs untouched).
+    fn current_at(&self, t: f64) -> [f64; 3] {
+        let mut current = [0.0; 3];
+        current.copy_from_slice(&self.inputs[N_CONTROLS..]);
+        if let Some(schedule) = &self.schedule {
+            let scheduled = schedule.at(t);
+            for (c, s) in current.iter_mut().zip(scheduled) {
+                *c += s;
+            }
+        }
+        current
     }
 
     /// The vehicle: after initialization the one built then; before (Initialization Mode, where
@@ -735,7 +780,7 @@ impl Plant {
             Slot::Actuator(i) => self.actuator_params[i],
             Slot::PropellerModel => f64::from(self.propeller_model.to_integer()),
             Slot::ActuatorState(i) => self.actuator_state.to_array()[i],
-            Slot::DeliveredThrust => 0.0,
+            Slot::DeliveredThrust | Slot::CurrentSchedule => 0.0,
         }
     }
 
@@ -752,7 +797,8 @@ impl Plant {
             | Slot::Derivative(_)
             | Slot::PropellerModel
             | Slot::ActuatorState(_)
-            | Slot::DeliveredThrust => Err(no_such_variable(r)),
+            | Slot::DeliveredThrust
+            | Slot::CurrentSchedule => Err(no_such_variable(r)),
             Slot::Actuator(i) => {
                 // The model's own validation, which names the parameter.
                 let mut values = self.actuator_params;
@@ -801,15 +847,37 @@ impl Plant {
                 a[i] = v;
                 self.actuator_state = ActuatorState::from_array(&a);
             }
-            Slot::DeliveredThrust => {}
+            Slot::DeliveredThrust | Slot::CurrentSchedule => {}
         }
+    }
+
+    /// Sets `current_schedule` (parsed here, so a bad table is reported where it is set).
+    fn set_schedule(&mut self, text: &str) -> Result<(), String> {
+        self.schedule = if text.trim().is_empty() {
+            None
+        } else {
+            Some(CurrentProfile::parse(text).map_err(|e| format!("`current_schedule`: {e}"))?)
+        };
+        self.derivatives.set(None);
+        Ok(())
+    }
+
+    /// `current_schedule` as read back (the table in its text form; empty: none).
+    fn schedule_text(&self) -> String {
+        self.schedule
+            .as_ref()
+            .map(CurrentProfile::to_text)
+            .unwrap_or_default()
     }
 }
 
 /// Whether a slot is part of the serialized FMU state (everything but what is computed: the
 /// derivatives and the delivered thrust). The actuator states are.
 fn serialized(slot: Slot) -> bool {
-    !matches!(slot, Slot::Derivative(_) | Slot::DeliveredThrust)
+    !matches!(
+        slot,
+        Slot::Derivative(_) | Slot::DeliveredThrust | Slot::CurrentSchedule
+    )
 }
 
 impl CoSimModel for Plant {
@@ -845,15 +913,45 @@ impl CoSimModel for Plant {
             actuators: Actuators::default(),
             actuator_state: ActuatorState::default(),
             derivatives: Cell::new(None),
+            schedule: None,
+            time: 0.0,
         };
         for row in &ROWS {
             match row.variable.kind {
                 fmi_glue::VarKind::Real { start, .. } => p.store(row.slot, start),
                 fmi_glue::VarKind::Integer { start, .. } => p.store(row.slot, f64::from(start)),
+                fmi_glue::VarKind::String { start } if row.slot == Slot::CurrentSchedule => {
+                    // The table's start value is the empty schedule.
+                    let _ = p.set_schedule(start);
+                }
                 _ => {}
             }
         }
         p
+    }
+
+    fn get_string(&self, r: u32) -> Result<String, String> {
+        match slot(r) {
+            Some(Slot::CurrentSchedule) => Ok(self.schedule_text()),
+            _ => Err(no_such_variable(r)),
+        }
+    }
+
+    fn set_string(&mut self, r: u32, v: &str) -> Result<(), String> {
+        match slot(r) {
+            Some(Slot::CurrentSchedule) => self.set_schedule(v),
+            _ => Err(no_such_variable(r)),
+        }
+    }
+
+    fn enter_initialization(
+        &mut self,
+        experiment: &fmi_glue::Experiment,
+        _log: &Logger,
+    ) -> Result<(), ModelError> {
+        self.time = experiment.start_time;
+        self.derivatives.set(None);
+        Ok(())
     }
 
     fn get_integer(&self, r: u32) -> Result<i32, String> {
@@ -958,7 +1056,8 @@ impl CoSimModel for Plant {
             .vehicle
             .as_ref()
             .ok_or_else(|| ModelError::Error("doStep before initialization".into()))?;
-        let (_, c) = self.input();
+        // The current at the step's start, held over the step.
+        let c = self.current_at(t);
         let command = self.command();
         if h / self.step > MAX_SUBSTEPS {
             return Ok(StepOutcome::Discard {
@@ -986,6 +1085,7 @@ impl CoSimModel for Plant {
             Ok(next) => {
                 self.state = next;
                 self.actuator_state = actuator_state;
+                self.time = t + h;
                 self.derivatives.set(None);
                 Ok(StepOutcome::Complete)
             }
@@ -997,14 +1097,16 @@ impl CoSimModel for Plant {
         }
     }
 
-    /// The stored value of every row but the derivatives, in table order, then whether the
-    /// vehicle was built.
+    /// The stored value of every Real and Integer row but the computed ones, in table order,
+    /// then whether the vehicle was built, the current schedule and the unit's time.
     fn serialize_state(&self) -> Result<Vec<u8>, String> {
         let mut w = StateWriter::new();
         for row in ROWS.iter().filter(|row| serialized(row.slot)) {
             w.f64(self.stored(row.slot));
         }
         w.bool(self.vehicle.is_some());
+        w.str(&self.schedule_text());
+        w.f64(self.time);
         Ok(w.finish())
     }
 
@@ -1022,6 +1124,12 @@ impl CoSimModel for Plant {
             p.store(row.slot, v);
         }
         let initialised = r.bool()?;
+        p.set_schedule(&r.string()?)
+            .map_err(|e| format!("serialized {e}"))?;
+        p.time = r.f64()?;
+        if !p.time.is_finite() {
+            return Err(format!("serialized time is not finite: {}", p.time));
+        }
         r.finish()?;
         if initialised {
             p.vehicle = Some(
@@ -1102,6 +1210,12 @@ impl ModelExchange for Plant {
     fn derivatives(&mut self, dx: &mut [f64]) -> Result<(), ModelError> {
         dx.copy_from_slice(&self.rhs()?);
         Ok(())
+    }
+
+    /// The time a `current_schedule` is read at.
+    fn set_time(&mut self, time: f64) {
+        self.time = time;
+        self.derivatives.set(None);
     }
 }
 
@@ -1261,6 +1375,10 @@ mod tests {
     fn start(row: &Row) -> f64 {
         match row.variable.kind {
             fmi_glue::VarKind::Real { start, .. } => start,
+            fmi_glue::VarKind::String { start } => {
+                assert_eq!(start, "", "{}: no schedule by default", row.variable.name);
+                0.0
+            }
             _ => panic!("{} is not Real", row.variable.name),
         }
     }
@@ -1305,6 +1423,11 @@ mod tests {
                 Slot::ActuatorState(_) | Slot::DeliveredThrust => {
                     assert_eq!(start(row), 0.0, "{name}")
                 }
+                Slot::CurrentSchedule => {
+                    assert_eq!(plant.get_string(row.variable.value_reference).unwrap(), "");
+                    assert_eq!(start(row), 0.0);
+                    continue;
+                }
                 Slot::State(_) | Slot::Derivative(_) => {}
             }
             if !matches!(row.slot, Slot::Derivative(_)) {
@@ -1327,6 +1450,7 @@ mod tests {
                         | Slot::PropellerModel
                         | Slot::ActuatorState(_)
                         | Slot::DeliveredThrust
+                        | Slot::CurrentSchedule
                 )
             })
             .collect();
@@ -1563,5 +1687,97 @@ mod tests {
         let expect = a.propeller_thrust(20.0, p.state[6]);
         assert!((get(&p, "delivered_thrust") - expect).abs() < 1e-12 * expect.abs());
         assert_eq!(get(&p, "thruster_state"), 20.0);
+    }
+
+    /// `current_schedule`: a plant reading the table flies, step for step and bit for bit, as
+    /// one whose current inputs a master sets to the table's values at every communication
+    /// point; the inputs add to it; the FMU state carries it and the time; a bad table is
+    /// refused where it is set and an empty one removes it.
+    #[test]
+    fn a_current_schedule_flies_as_inputs_set_at_every_point() {
+        let profile = CurrentProfile::new(vec![
+            (0.2, [0.1, -0.3, 0.05]),
+            (0.5, [-0.4, 0.2, 0.0]),
+            (0.9, [0.3, 0.3, -0.1]),
+        ])
+        .unwrap();
+        let text = profile.to_text();
+        let r = vr::CURRENT_SCHEDULE;
+        let x = [0.0, 0.0, 5.0, 0.0, 0.02, 0.3, 1.2, 0.0, 0.0, 0.0, 0.0, 0.0];
+        let u = [10.0, 0.05, -0.1];
+        let (h, steps) = (0.02, 60);
+        let start = |schedule: &str| {
+            let mut p = Plant::new();
+            p.set_string(r, schedule).unwrap();
+            for (i, v) in x.iter().enumerate() {
+                p.set_real(vr::INITIAL_STATE + i as u32, *v).unwrap();
+            }
+            p.enter_initialization(
+                &fmi_glue::Experiment {
+                    start_time: 0.0,
+                    stop_time: None,
+                    tolerance: None,
+                },
+                &Logger::silent(),
+            )
+            .unwrap();
+            p.exit_initialization(&Logger::silent()).unwrap();
+            p.inputs[..3].copy_from_slice(&u);
+            p
+        };
+        let mut scheduled = start(&text);
+        assert_eq!(scheduled.get_string(r).unwrap(), text);
+        let mut driven = start("");
+        let mut still = start("");
+        let mut restored = None;
+        for k in 0..steps {
+            let t = k as f64 * h;
+            driven.inputs[N_CONTROLS..].copy_from_slice(&profile.at(t));
+            still.inputs[N_CONTROLS..].copy_from_slice(&profile.at(0.0));
+            for p in [&mut scheduled, &mut driven, &mut still] {
+                assert!(matches!(
+                    p.do_step(t, h, &Logger::silent()).unwrap(),
+                    StepOutcome::Complete
+                ));
+            }
+            if k == steps / 2 {
+                restored =
+                    Some(Plant::deserialize_state(&scheduled.serialize_state().unwrap()).unwrap());
+            }
+        }
+        let bits = |p: &Plant| p.state.map(f64::to_bits);
+        assert_eq!(bits(&scheduled), bits(&driven));
+        assert_ne!(
+            bits(&scheduled),
+            bits(&still),
+            "the schedule's changes reached the vehicle"
+        );
+        // The derivatives are at the unit's time: the end of the last step.
+        driven.inputs[N_CONTROLS..].copy_from_slice(&profile.at(steps as f64 * h));
+        assert_eq!(scheduled.rhs().unwrap(), driven.rhs().unwrap());
+        // A restored state goes on as the original did.
+        let mut q = restored.unwrap();
+        assert_eq!(q.get_string(r).unwrap(), text);
+        for k in steps / 2 + 1..steps {
+            q.do_step(k as f64 * h, h, &Logger::silent()).unwrap();
+        }
+        assert_eq!(bits(&q), bits(&scheduled));
+        // The inputs add to the schedule.
+        let mut p = start(&text);
+        p.set_real(vr::INPUTS + 4, 0.25).unwrap();
+        let mut expected = profile.at(0.6);
+        expected[1] += 0.25;
+        assert_eq!(p.current_at(0.6), expected);
+        p.set_time(0.6);
+        assert_eq!(p.input().1, expected);
+        // Refused where set (the old table stays), removed by an empty string.
+        for bad in ["0,1,2", "1,0,0,0;0,0,0,0", "0,inf,0,0"] {
+            let e = p.set_string(r, bad).unwrap_err();
+            assert!(e.contains("current_schedule"), "{e}");
+            assert_eq!(p.get_string(r).unwrap(), text);
+        }
+        p.set_string(r, " ").unwrap();
+        assert_eq!(p.get_string(r).unwrap(), "");
+        assert_eq!(p.current_at(0.6), [0.0, 0.25, 0.0]);
     }
 }

@@ -37,6 +37,7 @@
 //!   N_uudr u² δr]`, with `u` the relative surge speed.
 
 pub mod actuators;
+pub mod current;
 pub mod open_loop;
 pub mod physics;
 pub mod process;
