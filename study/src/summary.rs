@@ -212,7 +212,30 @@ pub fn describe(plan: &Plan) -> String {
             parts.join(", ")
         );
     }
+    let mss = s.scenario == crate::spec::ScenarioName::MssRemus100;
+    if mss {
+        out.push_str(
+            "- mission: E6, MSS's REMUS 100 mission (`scenario = \"mss_remus100\"`: its seven \
+             waypoints, its start state, its time-varying current)\n",
+        );
+    }
+    let changes = format!(
+        "turning {}° further after {} s and growing by {} after {} s, {} m/s vertical",
+        scenario::mss::CURRENT_TURN_DEG,
+        scenario::mss::TURN_START,
+        scenario::mss::CURRENT_GROWTH,
+        scenario::mss::GROWTH_START,
+        scenario::mss::VERTICAL_CURRENT
+    );
     match &s.current {
+        None if mss => {
+            let _ = writeln!(
+                out,
+                "- current: MSS's, {} m/s toward {}° at the start, {changes}",
+                scenario::mss::CURRENT_SPEED.0,
+                scenario::mss::CURRENT_DIRECTION_DEG.0
+            );
+        }
         None => out.push_str("- current: none\n"),
         Some(c) => {
             let (a, b) = c.speed.bounds();
@@ -220,7 +243,12 @@ pub fn describe(plan: &Plan) -> String {
             let _ = writeln!(
                 out,
                 "- current: speed uniform in [{a}, {b}] m/s, flowing toward [{d0}, {d1}]° \
-                 (clockwise from north), constant per run"
+                 (clockwise from north), {}",
+                if mss {
+                    format!("at the start, then {changes}")
+                } else {
+                    "constant per run".to_owned()
+                }
             );
         }
     }
