@@ -28,8 +28,6 @@ from fmpy.fmi2 import FMU2Slave
 STATES = ["x", "y", "z", "phi", "theta", "psi", "u", "v", "w", "p", "q", "r"]
 COMMANDS = ["thrust", "stern_plane", "rudder"]
 ERRORS = ["along_track_error", "cross_track_error", "vertical_error"]
-# scenario/src/lib.rs CURRENT_INPUTS: the plant's current inputs, north, east, down (m/s)
-CURRENT = ["current_north", "current_east", "current_down"]
 
 
 class CurrentProfile:
@@ -296,7 +294,8 @@ def run_row(row, plant, controller, sensors=None):
         acc = Accumulator(row["metrics_from"], c.start("max_fin"))
         profile = scenario.get("current_profile")
         profile = CurrentProfile(profile) if profile is not None else None
-        p_current = p.vrs(CURRENT)
+        # The plant inputs the table drives, named by the scenario.
+        p_current = p.vrs(scenario["current_inputs"]) if profile is not None else None
         current = (ctypes.c_double * 3)()
 
         def drive(t):

@@ -342,7 +342,7 @@ impl Scenario {
     /// name: {variable: value}}}` (Integer values as JSON integers; floats in shortest
     /// round-trip form, so Python reads the same `f64`), and with a time-varying current
     /// `"current_profile": [[t, north, east, down], …]`, the table that drives the plant's
-    /// [`CURRENT_INPUTS`] at every communication point.
+    /// [`CURRENT_INPUTS`] at every communication point, and `"current_inputs"`, their names.
     pub fn to_json(&self) -> serde_json::Value {
         let mut units = serde_json::Map::new();
         for role in self.roles() {
@@ -373,6 +373,8 @@ impl Scenario {
                 .map(|&(t, c)| [t, c[0], c[1], c[2]])
                 .collect();
             json["current_profile"] = serde_json::json!(table);
+            // The plant inputs the table drives, in its columns' order.
+            json["current_inputs"] = serde_json::json!(CURRENT_INPUTS);
         }
         json
     }
