@@ -86,6 +86,23 @@ pub enum Value {
     String(String),
 }
 
+/// How a time-varying current ([`Scenario::current_profile`]) reaches the plant unit.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum CurrentRoute {
+    /// The master sets the plant's [`CURRENT_INPUTS`] to the profile's value at every
+    /// communication point ([`Master::drive`]).
+    #[default]
+    Driven,
+    /// The plant reads the profile itself from its `current_schedule` parameter (a start
+    /// value; the inputs stay 0): what a master that cannot drive inputs over time flies, from
+    /// parameter values alone (the SSP's E6 parameter sets).
+    Scheduled,
+}
+
+/// The plant unit's parameter that holds a current over time (`model::current::CurrentProfile`'s
+/// text form), added to its current inputs.
+pub const CURRENT_SCHEDULE: &str = "current_schedule";
+
 /// One value to set on one unit before initialization.
 #[derive(Debug, Clone, PartialEq)]
 pub struct StartValue {
@@ -276,16 +293,38 @@ impl Scenario {
     /// apply exactly this list). Values equal to a unit's default are included too, so the list
     /// does not depend on the defaults of the unit it is applied to.
     pub fn start_values(&self) -> Vec<StartValue> {
+        self.start_values_for(CurrentRoute::Driven)
+    }
+
+    /// [`Self::start_values`] for a time-varying current delivered by `route`: with
+    /// [`CurrentRoute::Scheduled`] the plant's current inputs are 0 and its
+    /// [`CURRENT_SCHEDULE`] is the profile (a constant current stays on the inputs).
+    pub fn start_values_for(&self, route: CurrentRoute) -> Vec<StartValue> {
+        let scheduled = match (&self.current_profile, route) {
+            (Some(profile), CurrentRoute::Scheduled) => Some(profile),
+            _ => None,
+        };
         let mut out = Vec::new();
         let mut put = |unit, name: String, value| out.push(StartValue { unit, name, value });
         for (name, &v) in STATE_NAMES.iter().zip(&self.initial_state) {
             put(Role::Plant, format!("{name}0"), Value::Real(v));
         }
         put(Role::Plant, "step".into(), Value::Real(self.plant_step));
-        // With a profile, the inputs start at its first value (the master drives them on).
-        let current = self.current_over_time().at(0.0);
+        // With a profile, the inputs start at its first value (the master drives them on), or
+        // are 0 and the plant reads the profile from its schedule.
+        let current = match scheduled {
+            None => self.current_over_time().at(0.0),
+            Some(_) => [0.0; 3],
+        };
         for (name, &v) in CURRENT_INPUTS.iter().zip(&current) {
             put(Role::Plant, (*name).to_owned(), Value::Real(v));
+        }
+        if let Some(profile) = scheduled {
+            put(
+                Role::Plant,
+                CURRENT_SCHEDULE.to_owned(),
+                Value::String(profile.to_text()),
+            );
         }
         for &(name, v) in &self.plant {
             put(Role::Plant, name.to_owned(), Value::Real(v));
@@ -407,6 +446,17 @@ impl Scenario {
     /// [`Self::current_profile`] drives the plant's [`CURRENT_INPUTS`]. Run it
     /// with [`Self::fly`] (or `master.run(0.0, duration, step, …)`).
     pub fn master(&self, fmus: &OpenFmus, options: LoadOptions) -> Result<Master, String> {
+        self.master_via(fmus, options, CurrentRoute::Driven)
+    }
+
+    /// [`Self::master`] with a time-varying current delivered by `route`
+    /// ([`CurrentRoute::Scheduled`]: no input is driven, the plant reads its schedule).
+    pub fn master_via(
+        &self,
+        fmus: &OpenFmus,
+        options: LoadOptions,
+        route: CurrentRoute,
+    ) -> Result<Master, String> {
         let e = |e: RunnerError| e.to_string();
         let roles = self.roles();
         let mut units = Vec::new();
@@ -417,7 +467,7 @@ impl Scenario {
                     .map_err(e)?,
             );
         }
-        for s in self.start_values() {
+        for s in self.start_values_for(route) {
             let Some(k) = roles.iter().position(|&r| r == s.unit) else {
                 continue; // start_values only names units of `roles`
             };
@@ -431,7 +481,11 @@ impl Scenario {
         }
         let connections = connect_system(&units.iter().collect::<Vec<_>>());
         let mut master = Master::new(units, connections).map_err(e)?;
-        if let Some(profile) = &self.current_profile {
+        if let Some(profile) = self
+            .current_profile
+            .as_ref()
+            .filter(|_| route == CurrentRoute::Driven)
+        {
             let profile = std::sync::Arc::new(profile.clone());
             for (k, name) in CURRENT_INPUTS.iter().enumerate() {
                 let profile = std::sync::Arc::clone(&profile);
@@ -463,7 +517,12 @@ impl Scenario {
     /// (`γ` is not a unit output and stays 0). A unit error mid-mission is the log's
     /// `failure`.
     pub fn run_fmu(&self, fmus: &OpenFmus) -> Result<MissionLog, String> {
-        let mut master = self.master(fmus, LoadOptions::default())?;
+        self.run_fmu_via(fmus, CurrentRoute::Driven)
+    }
+
+    /// [`Self::run_fmu`] with a time-varying current delivered by `route`.
+    pub fn run_fmu_via(&self, fmus: &OpenFmus, route: CurrentRoute) -> Result<MissionLog, String> {
+        let mut master = self.master_via(fmus, LoadOptions::default(), route)?;
         // Only what the log needs is read from the units (and what they feed each other).
         master.record(&LOG_COLUMNS).map_err(|e| e.to_string())?;
         let mut log = LogRecorder::new();

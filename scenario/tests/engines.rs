@@ -222,3 +222,53 @@ fn a_current_profile_reaches_both_engines_and_a_constant_one_changes_nothing() {
         &b,
     );
 }
+
+/// A time-varying current flies the same when the plant reads it from its own
+/// `current_schedule` (no input driven: what a master without a driver flies from parameter
+/// values) as when the master drives the plant's current inputs: the scenarios' varying
+/// current, and E6 with law 5 through the current's turn at 500 s, bit for bit.
+#[test]
+fn a_scheduled_current_flies_as_the_driven_one() {
+    use scenario::{CurrentRoute, CURRENT_INPUTS, CURRENT_SCHEDULE};
+    let fmus = fmus();
+    let (_, varying) = scenarios()
+        .into_iter()
+        .find(|(n, _)| *n == "varying current")
+        .unwrap();
+    let e6 = Scenario {
+        duration: 530.0,
+        ..Scenario::mss_remus100().with_law(Law::Alos)
+    };
+    for (name, s) in [("varying current", varying), ("E6", e6)] {
+        let values = s.start_values_for(CurrentRoute::Scheduled);
+        let plant = |n: &str| {
+            values
+                .iter()
+                .find(|v| v.unit == Role::Plant && v.name == n)
+                .map(|v| v.value.clone())
+        };
+        for input in CURRENT_INPUTS {
+            assert_eq!(plant(input), Some(Value::Real(0.0)), "{name}");
+        }
+        let Some(Value::String(text)) = plant(CURRENT_SCHEDULE) else {
+            panic!("{name}: no schedule");
+        };
+        assert_eq!(
+            CurrentProfile::parse(&text).unwrap(),
+            *s.current_profile.as_ref().unwrap()
+        );
+        let driven = s.run_fmu(&fmus).unwrap();
+        assert!(driven.failure.is_none(), "{name}: {:?}", driven.failure);
+        assert_same(
+            name,
+            &s.run_fmu_via(&fmus, CurrentRoute::Scheduled).unwrap(),
+            &driven,
+        );
+    }
+    // Without a profile the routes are the same list.
+    let paper = Scenario::paper().with_current([0.1, 0.2, 0.0]);
+    assert_eq!(
+        paper.start_values_for(CurrentRoute::Scheduled),
+        paper.start_values()
+    );
+}
