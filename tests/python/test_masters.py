@@ -70,7 +70,10 @@ def _law_sets(system_ssp):
     out = []
     for resource in resources:
         ps = read_ssv(system_ssp, resource=resource)
-        (law,) = [p.value for p in ps.parameters if p.name == "law"]
+        laws = [p.value for p in ps.parameters if p.name == "law"]
+        if not laws:
+            continue  # a mission's set (E6), not a law's
+        (law,) = laws
         out.append((ps.name, int(law)))
     return sorted(out, key=lambda s: s[1])
 
@@ -418,3 +421,70 @@ def test_fmpy_selects_a_parameter_set_by_name(system_ssp):
         _assert_tracks(series, f"fmpy, SSP, set {name}", name)
         finals[name] = float(r["plant.z"][-1])
     assert len(set(finals.values())) == len(finals)
+
+
+# --- E6 from parameter sets alone -------------------------------------------------------------
+
+E6_SETS = {"plant": "e6_mss_remus100_plant", "controller": "e6_mss_remus100_controller"}
+
+
+def _e6_values(system_ssp):
+    """E6's shipped sets (`resources/e6_mss_remus100_<component>.ssv`) as Ecos identifiers:
+    {"plant::x0": ("Real", 0.0), ...}."""
+    from fmpy.ssp.ssd import read_ssv
+
+    out = {}
+    for component, name in E6_SETS.items():
+        ps = read_ssv(system_ssp, resource=f"resources/{name}.ssv")
+        assert ps.name == name
+        for p in ps.parameters:
+            out[f"{component}::{p.name}"] = (p.type, p.value)
+    return out
+
+
+def _ecos_e6(ecos, system_ssp, values, stop):
+    """Ecos from the SSP with `values` set before init and the ALOS law's set; the plant's
+    position and the controller's crab-angle estimate every 1 s."""
+    sim = ecos.EcosSimulation(ssp_path=system_ssp, step_size=0.02)
+    for identifier, (kind, value) in values.items():
+        {"Real": lambda i, v: sim.set_real(i, float(v)),
+         "Integer": lambda i, v: sim.set_integer(i, int(v)),
+         "String": lambda i, v: sim.set_string(i, str(v))}[kind](identifier, value)
+    sim.set_integer("controller::law", dict(_law_sets(system_ssp))["ALOS"])
+    sim.init()
+    rows = []
+    while sim.get_time() < stop - 1e-9:
+        sim.step(50)
+        rows.append([sim.get_time(), *(sim.get_real(f"plant::{n}") for n in ("x", "y", "z")),
+                     sim.get_real("controller::alos_crab_horizontal")])
+    schedule = sim.get_string("plant::current_schedule")
+    sim.terminate()
+    sim.free()
+    return np.array(rows), schedule
+
+
+def test_ecos_flies_e6_from_the_ssp_parameter_sets(ecos, system_ssp):
+    """E6 (MSS's REMUS 100 mission, law 5) from the SSP alone: its two shipped parameter sets
+    give the plant its start and its time-varying current (`current_schedule`, read by the
+    plant; the current inputs stay 0) and the controller MSS's waypoints. The current is seen:
+    the same values with the schedule emptied fly another vehicle, whose crab-angle estimate
+    stays smaller; the vehicle heads for the second waypoint and stays near the first leg."""
+    values = _e6_values(system_ssp)
+    kind, schedule = values["plant::current_schedule"]
+    assert kind == "String" and schedule.count(";") > 2
+    assert all(values[f"plant::current_{n}"] == ("Real", 0.0) for n in ("north", "east", "down"))
+    assert values["controller::waypoints"][1].count(";") == 6
+    e6, read_back = _ecos_e6(ecos, system_ssp, values, STOP)
+    assert read_back == schedule
+    still = dict(values, **{"plant::current_schedule": ("String", "")})
+    calm, _ = _ecos_e6(ecos, system_ssp, still, STOP)
+    assert np.all(np.isfinite(e6))
+    assert np.max(np.abs(e6[:, 1:4] - calm[:, 1:4])) > 1.0, "the current moved the vehicle"
+    assert np.max(np.abs(e6[:, 4])) > np.max(np.abs(calm[:, 4]))
+    # From (0, 0, 0) towards (-20, 200, 10): after 100 s about 100+ m along the first leg,
+    # within ALOS's 5 m acceptance radius of its line.
+    x, y, z = e6[-1, 1:4]
+    leg = np.array([-20.0, 200.0, 10.0])
+    along = np.dot([x, y, z], leg) / np.linalg.norm(leg)
+    off = np.linalg.norm(np.array([x, y, z]) - along * leg / np.linalg.norm(leg))
+    assert 50.0 < along < 201.0 and off < ALOS_BOUNDS["cross_track_error"], (along, off)

@@ -191,7 +191,18 @@ fn print_linkage(archive: &std::path::Path, so: &str, linkage: &xtask::fmu::Link
 /// `target/fmu/auv_system.ssp` (a parameter set per law, the default one bound) and the OSP files beside
 /// it, from the FMI 2 archives just written.
 fn system_ssp(out: &std::path::Path) -> Result<Vec<std::path::PathBuf>> {
-    let paths = xtask::ssp::write_systems(out)?;
+    // E6's values come from the scenario crate (the one mapping from a mission to the units'
+    // variables), through its binary: xtask links no mission code.
+    xtask::fmu::cargo(&["build", "--release", "-q", "-p", "scenario", "--bin", "scenario-values"])?;
+    let values = xtask::fmu::target_dir().join("release/scenario-values");
+    let printed = std::process::Command::new(&values)
+        .output()
+        .map_err(|e| format!("cannot run {}: {e}", values.display()))?;
+    if !printed.status.success() {
+        return Err(format!("{} failed ({})", values.display(), printed.status).into());
+    }
+    let e6 = xtask::ssp::parse_mission_values(&String::from_utf8_lossy(&printed.stdout))?;
+    let paths = xtask::ssp::write_systems(out, &e6)?;
     xtask::osp::write_system(out)?;
     Ok(paths)
 }

@@ -32,7 +32,10 @@
 //! bindings of one component the tools disagree on what applies (SSP 1.0: the later binding wins;
 //! libcosim: the first; OMSimulator's command line: sorted by file name), with one they all apply
 //! the same. The other sets are selected the way README's "Selecting a controller law" says for
-//! each tool.
+//! each tool. E6 ships as two more unbound sets, `e6_mss_remus100_plant.ssv` and
+//! `e6_mss_remus100_controller.ssv` ([`e6_set_name`]): the scenario crate's start values for
+//! E6 with the plant reading its current from `current_schedule`, printed by its
+//! `scenario-values` binary, so a master that drives no inputs flies E6 from the SSP alone.
 
 use std::collections::BTreeSet;
 
@@ -397,6 +400,8 @@ pub enum ParameterValue {
     Real(f64),
     /// `ssv:Integer`.
     Integer(i64),
+    /// `ssv:String`.
+    String(String),
 }
 
 /// An SSP 1.0 parameter-value file (`ssv:ParameterSet`) with the given name and parameters
@@ -425,6 +430,7 @@ pub fn parameter_set_ssv(name: &str, parameters: &[(String, ParameterValue)]) ->
         let (tag, text) = match value {
             ParameterValue::Real(x) => ("ssv:Real", real(*x)),
             ParameterValue::Integer(n) => ("ssv:Integer", n.to_string()),
+            ParameterValue::String(text) => ("ssv:String", text.clone()),
         };
         ev(Event::Empty(start(tag, &[("value", text.as_str())])));
         ev(Event::End(BytesEnd::new("ssv:Parameter")));
@@ -563,23 +569,63 @@ pub const SYSTEMS: [System; 2] = [
     ),
 ];
 
+/// One value of a mission's parameter sets: (component, parameter, value).
+pub type MissionValue = (String, String, ParameterValue);
+
+/// The name of E6's parameter set for `component` (`resources/<name>.ssv`).
+pub fn e6_set_name(component: &str) -> String {
+    format!("e6_mss_remus100_{component}")
+}
+
+/// Reads the `scenario-values` binary's output (`unit  kind  name  value` per line, tab
+/// separated) into [`MissionValue`]s.
+pub fn parse_mission_values(text: &str) -> Result<Vec<MissionValue>, String> {
+    text.lines()
+        .filter(|l| !l.trim().is_empty())
+        .map(|line| {
+            let fields: Vec<&str> = line.splitn(4, '\t').collect();
+            let [unit, kind, name, value] = fields[..] else {
+                return Err(format!("not `unit kind name value`: {line}"));
+            };
+            let value = match kind {
+                "Real" => ParameterValue::Real(
+                    value.parse().map_err(|e| format!("{line}: {e}"))?,
+                ),
+                "Integer" => ParameterValue::Integer(
+                    value.parse().map_err(|e| format!("{line}: {e}"))?,
+                ),
+                "String" => ParameterValue::String(value.to_string()),
+                other => return Err(format!("{line}: unknown kind `{other}`")),
+            };
+            Ok((unit.to_string(), name.to_string(), value))
+        })
+        .collect()
+}
+
 /// Writes every system of [`SYSTEMS`] (`out/auv_system.ssp`, `out/auv_system_sensors.ssp`)
-/// from the FMI 2 archives in `out`. Returns the paths.
-pub fn write_systems(out: &std::path::Path) -> Result<Vec<std::path::PathBuf>, String> {
+/// from the FMI 2 archives in `out`, each with E6's parameter sets from `e6` (one per component
+/// it names, unbound). Returns the paths.
+pub fn write_systems(
+    out: &std::path::Path,
+    e6: &[MissionValue],
+) -> Result<Vec<std::path::PathBuf>, String> {
     SYSTEMS
         .iter()
-        .map(|(stem, description, members)| write_system(out, stem, description, members))
+        .map(|(stem, description, members)| write_system(out, stem, description, members, e6))
         .collect()
 }
 
 /// Writes `out/<stem>.ssp` from the FMI 2 archives `out/<id>.fmu` of `members` (components
-/// named as given), with a parameter set per controller law on the component `controller`.
-/// Returns the path.
+/// named as given), with a parameter set per controller law on the component `controller` and
+/// E6's sets ([`e6_set_name`]: `e6`'s values of each member, named relative to it; a value
+/// for a component that is not a member is an error only if no member has values). Returns the
+/// path.
 pub fn write_system(
     out: &std::path::Path,
     stem: &str,
     description: &str,
     members: &[(&str, &str)],
+    e6: &[MissionValue],
 ) -> Result<std::path::PathBuf, String> {
     let mut components = Vec::new();
     let mut controller_vars = Vec::new();
@@ -605,6 +651,24 @@ pub fn write_system(
         let ssv = parameter_set_ssv(name, &[("law".to_string(), ParameterValue::Integer(*law))]);
         resources.push((source_of(name), ssv.into_bytes()));
     }
+    // E6's sets, unbound like the law sets: a master applies them with a law's set.
+    let mut e6_sets = Vec::new();
+    for &(component, _) in members {
+        let values: Vec<(String, ParameterValue)> = e6
+            .iter()
+            .filter(|(c, _, _)| c == component)
+            .map(|(_, n, v)| (n.clone(), v.clone()))
+            .collect();
+        if values.is_empty() {
+            continue;
+        }
+        let name = e6_set_name(component);
+        resources.push((source_of(&name), parameter_set_ssv(&name, &values).into_bytes()));
+        e6_sets.push(name);
+    }
+    if e6_sets.is_empty() && !e6.is_empty() {
+        return Err(format!("{stem}: E6's values name none of its components"));
+    }
     // Only the default law's set is bound: tools disagree on which of several bindings wins
     // (module docs); the others ship in resources/ and are selected per tool (README).
     let default_set = sets
@@ -629,6 +693,7 @@ pub fn write_system(
         connections.len(),
         sets.iter()
             .map(|s| s.0.as_str())
+            .chain(e6_sets.iter().map(String::as_str))
             .collect::<Vec<_>>()
             .join(", ")
     );
