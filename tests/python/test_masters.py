@@ -457,10 +457,11 @@ def _ecos_e6(ecos, system_ssp, values, stop):
         sim.step(50)
         rows.append([sim.get_time(), *(sim.get_real(f"plant::{n}") for n in ("x", "y", "z")),
                      sim.get_real("controller::alos_crab_horizontal")])
-    schedule = sim.get_string("plant::current_schedule")
+    # Not read back with get_string: ecospy 0.7.2 copies a String into a 1024-byte buffer
+    # (longer ones are cut there, and from about 3 kB the heap is corrupted).
     sim.terminate()
     sim.free()
-    return np.array(rows), schedule
+    return np.array(rows)
 
 
 def test_ecos_flies_e6_from_the_ssp_parameter_sets(ecos, system_ssp):
@@ -472,18 +473,20 @@ def test_ecos_flies_e6_from_the_ssp_parameter_sets(ecos, system_ssp):
     values = _e6_values(system_ssp)
     kind, schedule = values["plant::current_schedule"]
     assert kind == "String" and schedule.count(";") > 2
-    assert all(values[f"plant::current_{n}"] == ("Real", 0.0) for n in ("north", "east", "down"))
+    for n in ("north", "east", "down"):
+        kind, value = values[f"plant::current_{n}"]
+        assert kind == "Real" and float(value) == 0.0, n
     assert values["controller::waypoints"][1].count(";") == 6
-    e6, read_back = _ecos_e6(ecos, system_ssp, values, STOP)
-    assert read_back == schedule
+    e6 = _ecos_e6(ecos, system_ssp, values, STOP)
     still = dict(values, **{"plant::current_schedule": ("String", "")})
-    calm, _ = _ecos_e6(ecos, system_ssp, still, STOP)
+    calm = _ecos_e6(ecos, system_ssp, still, STOP)
     assert np.all(np.isfinite(e6))
     assert np.max(np.abs(e6[:, 1:4] - calm[:, 1:4])) > 1.0, "the current moved the vehicle"
     assert np.max(np.abs(e6[:, 4])) > np.max(np.abs(calm[:, 4]))
-    # From (0, 0, 0) towards (-20, 200, 10): after 100 s about 100+ m along the first leg,
-    # within ALOS's 5 m acceptance radius of its line.
-    x, y, z = e6[-1, 1:4]
+    # From (0, 0, 0) towards (-20, 200, 10), ALOS cruising at about 2 m/s: at 60 s on the
+    # first leg (about 201 m long), within ALOS's 5 m acceptance radius of its line.
+    t, x, y, z = e6[59, :4]
+    assert abs(t - 60.0) < 1e-6
     leg = np.array([-20.0, 200.0, 10.0])
     along = np.dot([x, y, z], leg) / np.linalg.norm(leg)
     off = np.linalg.norm(np.array([x, y, z]) - along * leg / np.linalg.norm(leg))

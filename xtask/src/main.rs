@@ -193,7 +193,15 @@ fn print_linkage(archive: &std::path::Path, so: &str, linkage: &xtask::fmu::Link
 fn system_ssp(out: &std::path::Path) -> Result<Vec<std::path::PathBuf>> {
     // E6's values come from the scenario crate (the one mapping from a mission to the units'
     // variables), through its binary: xtask links no mission code.
-    xtask::fmu::cargo(&["build", "--release", "-q", "-p", "scenario", "--bin", "scenario-values"])?;
+    xtask::fmu::cargo(&[
+        "build",
+        "--release",
+        "-q",
+        "-p",
+        "scenario",
+        "--bin",
+        "scenario-values",
+    ])?;
     let values = xtask::fmu::target_dir().join("release/scenario-values");
     let printed = std::process::Command::new(&values)
         .output()

@@ -588,12 +588,10 @@ pub fn parse_mission_values(text: &str) -> Result<Vec<MissionValue>, String> {
                 return Err(format!("not `unit kind name value`: {line}"));
             };
             let value = match kind {
-                "Real" => ParameterValue::Real(
-                    value.parse().map_err(|e| format!("{line}: {e}"))?,
-                ),
-                "Integer" => ParameterValue::Integer(
-                    value.parse().map_err(|e| format!("{line}: {e}"))?,
-                ),
+                "Real" => ParameterValue::Real(value.parse().map_err(|e| format!("{line}: {e}"))?),
+                "Integer" => {
+                    ParameterValue::Integer(value.parse().map_err(|e| format!("{line}: {e}"))?)
+                }
                 "String" => ParameterValue::String(value.to_string()),
                 other => return Err(format!("{line}: unknown kind `{other}`")),
             };
@@ -663,7 +661,10 @@ pub fn write_system(
             continue;
         }
         let name = e6_set_name(component);
-        resources.push((source_of(&name), parameter_set_ssv(&name, &values).into_bytes()));
+        resources.push((
+            source_of(&name),
+            parameter_set_ssv(&name, &values).into_bytes(),
+        ));
         e6_sets.push(name);
     }
     if e6_sets.is_empty() && !e6.is_empty() {
