@@ -207,7 +207,7 @@ fn system_ssp(out: &std::path::Path) -> Result<Vec<std::path::PathBuf>> {
         .output()
         .map_err(|e| format!("cannot run {}: {e}", values.display()))?;
     if !printed.status.success() {
-        return Err(format!("{} failed ({})", values.display(), printed.status).into());
+        return Err(format!("{} failed ({})", values.display(), printed.status));
     }
     let e6 = xtask::ssp::parse_mission_values(&String::from_utf8_lossy(&printed.stdout))?;
     let paths = xtask::ssp::write_systems(out, &e6)?;
