@@ -1097,22 +1097,28 @@ impl CoSimModel for Plant {
         }
     }
 
-    /// The stored value of every Real and Integer row but the computed ones, in table order,
-    /// then whether the vehicle was built, the current schedule and the unit's time.
+    /// The current schedule and the unit's time, then the stored value of every Real and
+    /// Integer row but the computed ones, in table order, then whether the vehicle was built.
     fn serialize_state(&self) -> Result<Vec<u8>, String> {
         let mut w = StateWriter::new();
+        w.str(&self.schedule_text());
+        w.f64(self.time);
         for row in ROWS.iter().filter(|row| serialized(row.slot)) {
             w.f64(self.stored(row.slot));
         }
         w.bool(self.vehicle.is_some());
-        w.str(&self.schedule_text());
-        w.f64(self.time);
         Ok(w.finish())
     }
 
     fn deserialize_state(bytes: &[u8]) -> Result<Self, String> {
         let mut r = StateReader::new(bytes);
         let mut p = Plant::new();
+        p.set_schedule(&r.string()?)
+            .map_err(|e| format!("serialized {e}"))?;
+        p.time = r.f64()?;
+        if !p.time.is_finite() {
+            return Err(format!("serialized time is not finite: {}", p.time));
+        }
         for row in ROWS.iter().filter(|row| serialized(row.slot)) {
             let v = r.f64()?;
             if !v.is_finite() {
@@ -1124,12 +1130,6 @@ impl CoSimModel for Plant {
             p.store(row.slot, v);
         }
         let initialised = r.bool()?;
-        p.set_schedule(&r.string()?)
-            .map_err(|e| format!("serialized {e}"))?;
-        p.time = r.f64()?;
-        if !p.time.is_finite() {
-            return Err(format!("serialized time is not finite: {}", p.time));
-        }
         r.finish()?;
         if initialised {
             p.vehicle = Some(
