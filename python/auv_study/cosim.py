@@ -24,8 +24,7 @@ import zipfile
 import fmpy
 from fmpy.fmi2 import FMU2Slave
 
-STATES = ["x", "y", "z", "phi", "theta", "psi", "u", "v", "w", "p", "q", "r"]
-COMMANDS = ["thrust", "stern_plane", "rudder"]
+from ._generated import COMMANDS, STATES
 ERRORS = ["along_track_error", "cross_track_error", "vertical_error"]
 
 

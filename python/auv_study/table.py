@@ -5,36 +5,9 @@ import json
 import math
 import os
 
-# study/src/sample.rs STRUCTURE_COLUMNS
-STRUCTURE = [
-    "structure.fin_time_constant",
-    "structure.fin_rate_limit",
-    "structure.thruster_time_constant",
-    "structure.propeller_kj",
-    "structure.propeller_model",
-    "structure.max_thrust",
-]
+from ._generated import FIXED_COLUMNS, METRIC_COLUMNS, SCENARIOS_FILE, STATES, STRUCTURE_COLUMNS
 
-# study/src/sample.rs FIXED_COLUMNS
-FIXED = [
-    "run", "case", "law", "duration", "step", "metrics_from", "lost_path",
-    "current_north", "current_east", "current_down", "current_speed", "current_toward_deg",
-    "noise_scale", "noise_position", "noise_attitude", "noise_velocity", "noise_rate",
-    "noise_seed", "model_error", "model_error_pattern",
-]
-STATES = ["x", "y", "z", "phi", "theta", "psi", "u", "v", "w", "p", "q", "r"]
 INTS = {"run", "case", "noise_seed", "model_error_pattern"}
-
-# study/src/metrics.rs COLUMNS
-METRIC_COLUMNS = [
-    "run", "case", "law", "engine", "samples", "end_time",
-    "along_rms", "along_max", "cross_rms", "cross_max", "vertical_rms", "vertical_max",
-    "vertical_mean", "rms_3d", "max_3d", "fin_saturation", "failed", "failure_kind", "failure",
-]
-
-
-# study/src/sample.rs SCENARIOS_FILE
-SCENARIOS = "scenarios.jsonl"
 
 
 def read_scenarios(path):
@@ -63,21 +36,22 @@ def read_samples(path):
     perturbed plant coefficients under ``row["plant"]`` (name -> value), the initial state under
     ``row["x0"]`` (12 values), and the run's scenario (``scenarios.jsonl`` beside the table:
     what each unit is set to) under ``row["scenario"]``."""
-    scen_path = os.path.join(os.path.dirname(os.path.abspath(path)), SCENARIOS)
+    scen_path = os.path.join(os.path.dirname(os.path.abspath(path)), SCENARIOS_FILE)
     rows = []
     with open(path, newline="") as f:
         reader = csv.reader(f)
         header = next(reader)
-        if header[: len(FIXED)] != FIXED:
-            raise ValueError(f"{path}: not a samples table (header must start with {FIXED})")
+        if header[: len(FIXED_COLUMNS)] != FIXED_COLUMNS:
+            raise ValueError(f"{path}: not a samples table (header must start with {FIXED_COLUMNS})")
+        fixed, states = len(FIXED_COLUMNS), len(FIXED_COLUMNS) + len(STATES)
         x0 = [f"{s}0" for s in STATES]
-        if header[len(FIXED) : len(FIXED) + 12] != x0:
+        if header[fixed:states] != x0:
             raise ValueError(f"{path}: columns x0..r0 missing after the fixed columns")
-        # study/src/sample.rs STRUCTURE_COLUMNS: present when the study has [structure]
-        structure = [c for c in header[len(FIXED) + 12 :] if c.startswith("structure.")]
-        if structure and header[-len(STRUCTURE) :] != STRUCTURE:
-            raise ValueError(f"{path}: the structure columns must be {STRUCTURE}, last")
-        plant = header[len(FIXED) + 12 : len(header) - len(structure)]
+        # present when the study has [structure]
+        structure = [c for c in header[states:] if c.startswith("structure.")]
+        if structure and header[-len(STRUCTURE_COLUMNS) :] != STRUCTURE_COLUMNS:
+            raise ValueError(f"{path}: the structure columns must be {STRUCTURE_COLUMNS}, last")
+        plant = header[states : len(header) - len(structure)]
         for name in plant:
             if not name.startswith("plant."):
                 raise ValueError(f"{path}: column `{name}` is not plant.<coefficient>")
@@ -90,10 +64,10 @@ def read_samples(path):
             if len(fields) != len(header):
                 raise ValueError(f"{path} line {line}: {len(fields)} fields, header has {len(header)}")
             row = {}
-            for k, v in zip(FIXED, fields):
+            for k, v in zip(FIXED_COLUMNS, fields):
                 row[k] = v if k == "law" else (int(v) if k in INTS else float(v))
-            row["x0"] = [float(v) for v in fields[len(FIXED) : len(FIXED) + 12]]
-            row["plant"] = {n[len("plant."):]: float(v) for n, v in zip(plant, fields[len(FIXED) + 12 :])}
+            row["x0"] = [float(v) for v in fields[fixed:states]]
+            row["plant"] = {n[len("plant."):]: float(v) for n, v in zip(plant, fields[states:])}
             # The structural knobs (plant actuator options, the controllers' max_thrust); the
             # units get them from the scenario, like every other value.
             row["structure"] = {

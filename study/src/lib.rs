@@ -100,6 +100,7 @@ pub mod engine;
 pub mod memory;
 pub mod metrics;
 pub mod plots;
+pub mod python;
 pub mod report;
 pub mod sample;
 pub mod spec;

@@ -26,6 +26,10 @@ enum Command {
     Sample(Args),
     /// Report from DIR/samples.csv and DIR/metrics.csv
     Report(Args),
+    /// Print the Python module of the names shared with the Rust tables (`cargo xtask docs`
+    /// writes it to python/auv_study/_generated.py)
+    #[command(hide = true)]
+    PythonNames,
 }
 
 #[derive(clap::Args)]
@@ -352,6 +356,10 @@ fn main() -> ExitCode {
             load(a).and_then(|(plan, out)| write_samples(a, &plan, &out).map(|_| ()))
         }
         Some(Command::Report(a)) => report_only(a),
+        Some(Command::PythonNames) => {
+            print!("{}", study::python::module());
+            Ok(())
+        }
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

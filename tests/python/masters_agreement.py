@@ -33,13 +33,15 @@ import tempfile
 import numpy as np
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(ROOT / "python"))  # auv_study, when run as a script
+
+from auv_study._generated import COMMANDS, STATES  # noqa: E402
+
 FMU_DIR = ROOT / "target" / "fmu"
 STOP = 400.0
 STEP = 0.02
 STEPS = int(round(STOP / STEP))
 POSITION = ["x", "y", "z"]
-STATES = ["x", "y", "z", "phi", "theta", "psi", "u", "v", "w", "p", "q", "r"]
-COMMANDS = ["thrust", "stern_plane", "rudder"]
 # The missions: name -> (units in the runner's execution order, controller law, SSP).
 CASES = {
     "plant + controller, law 1 (AC)": (("plant", "controller"), 1, "auv_system.ssp"),

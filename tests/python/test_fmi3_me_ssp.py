@@ -12,10 +12,9 @@ from fmpy.fmi2 import FMU2Model
 from fmpy.fmi3 import FMU3Model, FMU3Slave
 from fmpy.validation import validate_fmu
 
+from auv_study._generated import COMMANDS, STATES
 from cosim import Unit, closed_loop
 
-STATES = ["x", "y", "z", "phi", "theta", "psi", "u", "v", "w", "p", "q", "r"]
-CONTROLS = ["thrust", "stern_plane", "rudder"]
 # A short open-loop manoeuvre from cruise that stays bounded: the depth and lateral planes are
 # open-loop unstable, so 20 s of small constant fins only.
 MANOEUVRE = {"u0": 1.5, "z0": 10.0, "thrust": 3.86, "stern_plane": 0.01, "rudder": 0.01}
@@ -186,8 +185,8 @@ def test_directional_derivatives_match_central_differences(plant_fmu, plant_fmi3
     fmu, d, vr, set_states, derivatives, set_real = _model_exchange(
         plant_fmu if version == 2 else plant_fmi3_fmu, version)
     ders = [vr[f"der({n})"] for n in STATES]
-    knowns = [vr[n] for n in STATES] + [vr[n] for n in CONTROLS]
-    set_real([vr[n] for n in CONTROLS], CMD)
+    knowns = [vr[n] for n in STATES] + [vr[n] for n in COMMANDS]
+    set_real([vr[n] for n in COMMANDS], CMD)
     set_states(POINT)
     J = np.zeros((12, 15))
     for j in range(15):
@@ -207,7 +206,7 @@ def test_directional_derivatives_match_central_differences(plant_fmu, plant_fmi3
                 x[j] += sgn * h
             else:
                 u[j - 12] += sgn * h
-            set_real([vr[n] for n in CONTROLS], u)
+            set_real([vr[n] for n in COMMANDS], u)
             set_states(x)
             vals.append(derivatives())
         fd[:, j] = (vals[0] - vals[1]) / (2 * h)
@@ -215,7 +214,7 @@ def test_directional_derivatives_match_central_differences(plant_fmu, plant_fmi3
     print(f"FMI {version}: max |J - FD| / max(1, |FD|) = {err:.3e}")
     assert err < 1e-6, err
     # Outputs are the states: identity with respect to the states, zero wrt the inputs.
-    set_real([vr[n] for n in CONTROLS], CMD)
+    set_real([vr[n] for n in COMMANDS], CMD)
     set_states(POINT)
     seed = [0.0] * 15
     seed[4] = 2.0

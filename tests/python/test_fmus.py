@@ -6,6 +6,7 @@ import fmpy
 from fmpy.validation import validate_fmu
 import pytest
 
+from auv_study._generated import COMMANDS, STATES
 from cosim import Unit, closed_loop
 
 TRIM_SPEED = math.sqrt(3.86 / 1.62)
@@ -21,17 +22,15 @@ def test_both_units_validate(plant_fmu, controller_fmu):
 def test_units_have_the_bound_names(plant_fmu, controller_fmu):
     plant = fmpy.read_model_description(plant_fmu)
     ctrl = fmpy.read_model_description(controller_fmu)
-    states = ["x", "y", "z", "phi", "theta", "psi", "u", "v", "w", "p", "q", "r"]
-    inputs = ["thrust", "stern_plane", "rudder"]
     by = lambda md, c: [v.name for v in md.modelVariables if v.causality == c]
-    assert by(plant, "output") == states
-    assert by(plant, "input")[:3] == inputs
+    assert by(plant, "output") == STATES
+    assert by(plant, "input")[:3] == COMMANDS
     # propeller_speed: the shaft-speed command of propeller_model 2 (unconnected otherwise)
     assert set(by(plant, "input")) == set(
-        inputs + ["current_north", "current_east", "current_down", "propeller_speed"]
+        COMMANDS + ["current_north", "current_east", "current_down", "propeller_speed"]
     )
-    assert by(ctrl, "input") == states
-    assert by(ctrl, "output")[:3] == inputs
+    assert by(ctrl, "input") == STATES
+    assert by(ctrl, "output")[:3] == COMMANDS
     assert plant.coSimulation.modelIdentifier == "auv_plant"
     assert ctrl.coSimulation.modelIdentifier == "auv_controller"
 

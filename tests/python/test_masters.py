@@ -21,11 +21,10 @@ import zipfile
 import numpy as np
 import pytest
 
+from auv_study._generated import COMMANDS, STATES
 from conftest import FMU_DIR
 
 HERE = pathlib.Path(__file__).resolve().parent
-STATES = ["x", "y", "z", "phi", "theta", "psi", "u", "v", "w", "p", "q", "r"]
-COMMANDS = ["thrust", "stern_plane", "rudder"]
 TRACKED = ["along_track_error", "cross_track_error", "vertical_error"]
 BOUNDS = {"along_track_error": 0.5, "cross_track_error": 0.5, "vertical_error": 1.0}
 CRUISE_FROM = 60.0

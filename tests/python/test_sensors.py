@@ -7,10 +7,10 @@ import math
 import fmpy
 from fmpy.validation import validate_fmu
 
+from auv_study._generated import STATES
 from auv_study.noise import Gaussian
 from cosim import Unit, connections, system_loop
 
-STATES = ["x", "y", "z", "phi", "theta", "psi", "u", "v", "w", "p", "q", "r"]
 E4 = {"position": 0.1, "attitude": math.radians(0.5), "velocity": 0.02, "rate": math.radians(0.2)}
 
 

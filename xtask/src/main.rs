@@ -66,7 +66,8 @@ enum Task {
     /// again in release), valgrind on the C-ABI driver and on `cosim` with third-party units,
     /// then the Python tests (fmpy, libcosim, Ecos, Dask) in a local venv (.venv).
     Test,
-    /// Regenerate (or check) docs/VARIABLES.md, the variable tables of the units
+    /// Regenerate (or check) docs/VARIABLES.md, the variable tables of the units, and
+    /// python/auv_study/_generated.py, the names Python shares with the Rust tables
     Docs {
         /// Fail instead of writing when the file is out of date
         #[arg(long)]
@@ -343,7 +344,8 @@ fn test() -> Result<()> {
     python::pytest()
 }
 
-/// `docs/VARIABLES.md` from the units' own model descriptions (the tables are the source).
+/// `docs/VARIABLES.md` from the units' own model descriptions (the tables are the source), and
+/// `python/auv_study/_generated.py` from the study's tables (`study::python`).
 /// With `check`, fail instead of writing when the file is out of date (CI runs that).
 fn docs(check: bool) -> Result<()> {
     let mut text = String::from(
@@ -364,11 +366,23 @@ fn docs(check: bool) -> Result<()> {
             xtask::fmu::variables_markdown(&xml)?
         ));
     }
-    let path = project_root().join("docs/VARIABLES.md");
+    generated("docs/VARIABLES.md", &text, check)?;
+    // The names the Python engine shares with the Rust tables (states, commands, the study's
+    // CSV columns), from the study binary that writes those tables.
+    cargo(&["build", "--release", "-q", "-p", "study", "--bin", "study"])?;
+    let study = xtask::fmu::target_dir().join("release/study");
+    let names = util::capture(&study.to_string_lossy(), &["python-names"])?;
+    generated("python/auv_study/_generated.py", &names, check)
+}
+
+/// Writes a generated file (relative to the project root), or with `check` fails when the
+/// tracked one differs from `text`.
+fn generated(relative: &str, text: &str, check: bool) -> Result<()> {
+    let path = project_root().join(relative);
     if check {
         let current = std::fs::read_to_string(&path).unwrap_or_default();
         if current != text {
-            return Err("docs/VARIABLES.md is out of date: run `cargo xtask docs`".into());
+            return Err(format!("{relative} is out of date: run `cargo xtask docs`"));
         }
         println!("{} is up to date", path.display());
         return Ok(());
