@@ -230,7 +230,7 @@ fn front_ends_set_no_unit_variables() {
         {
             RUST
         } else if s.starts_with("python/auv_study/") && s.ends_with(".py") {
-            if s.ends_with("/table.py") {
+            if s.ends_with("/table.py") || s.ends_with("/_generated.py") {
                 continue; // the sample table's CSV columns, not the units' variables
             }
             PYTHON
