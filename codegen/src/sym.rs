@@ -95,11 +95,6 @@ impl Sym {
     pub fn to_text(&self) -> String {
         self.graph.to_text(self.id)
     }
-
-    /// Identity of the node, for tests of sharing.
-    pub fn node_index(&self) -> u32 {
-        self.id.0
-    }
 }
 
 impl PartialEq for Sym {

@@ -375,11 +375,6 @@ impl Guidance {
         &self.params
     }
 
-    /// ILOS integral states `[y_i, z_i]` \[m\].
-    pub fn integral_state(&self) -> [f64; 2] {
-        self.integral
-    }
-
     /// Back to the initial state (integrals 0; filters restart on the next update).
     pub fn reset(&mut self) {
         self.integral = [0.0; 2];

@@ -320,7 +320,7 @@ impl MixedResult {
 }
 
 /// The mixed-sign E2 cases: every level, seed `1..=seeds` and law.
-pub fn e2_mixed_cases(duration: f64, seeds: u64) -> Vec<Case> {
+fn e2_mixed_cases(duration: f64, seeds: u64) -> Vec<Case> {
     let mut cases = Vec::new();
     for level in E2_MIXED_LEVELS {
         for seed in 1..=seeds {
@@ -340,7 +340,7 @@ pub fn e2_mixed_cases(duration: f64, seeds: u64) -> Vec<Case> {
 }
 
 /// Runs the mixed-sign E2 ensembles (seeds `1..=seeds`) with `engine`.
-pub fn run_e2_mixed(engine: &dyn Engine, duration: f64, seeds: u64) -> Vec<MixedResult> {
+fn run_e2_mixed(engine: &dyn Engine, duration: f64, seeds: u64) -> Vec<MixedResult> {
     let cases = e2_mixed_cases(duration, seeds);
     let logs = run_cases(engine, &cases);
     let mut out: Vec<MixedResult> = Vec::new();
@@ -457,7 +457,7 @@ pub struct Report {
 
 /// Maps `f` over `items` on all available cores (scoped threads pulling from a shared index);
 /// the results keep the order of `items`.
-pub fn parallel_map<T, R, F>(items: &[T], f: F) -> Vec<R>
+fn parallel_map<T, R, F>(items: &[T], f: F) -> Vec<R>
 where
     T: Sync,
     R: Send,
@@ -490,7 +490,7 @@ where
 }
 
 /// Runs `cases` with `engine` in parallel. A panicking engine counts as an engine error.
-pub fn run_cases(engine: &dyn Engine, cases: &[Case]) -> Vec<Result<MissionLog, String>> {
+fn run_cases(engine: &dyn Engine, cases: &[Case]) -> Vec<Result<MissionLog, String>> {
     parallel_map(cases, |case| {
         std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| engine.run(case))).unwrap_or_else(
             |p| {
@@ -541,7 +541,7 @@ pub fn use_true_segment_errors(log: &mut MissionLog, traj: &Trajectory) {
 /// Runs every scenario with every law; the logs' errors are those of the true state (see
 /// [`use_true_errors`], and [`use_true_segment_errors`] for law 5, applied to the cases with
 /// sensor noise: without noise the reported errors are already the true ones).
-pub fn run_scenarios(engine: &dyn Engine, scenarios: &[Experiment]) -> Vec<ExperimentResult> {
+fn run_scenarios(engine: &dyn Engine, scenarios: &[Experiment]) -> Vec<ExperimentResult> {
     let cases: Vec<Case> = scenarios
         .iter()
         .flat_map(|s| LAWS.iter().map(|&law| s.case(law)))
@@ -589,7 +589,7 @@ fn write_file(path: &Path, text: &str) -> Result<(), String> {
 
 /// Writes one scenario's CSV files (every `csv_every`-th sample) and plots into
 /// `<out>/<scenario>/`.
-pub fn write_scenario(
+fn write_scenario(
     out: &Path,
     result: &ExperimentResult,
     csv_every: usize,

@@ -11,7 +11,7 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::FontStyle;
 
-use crate::{law_file_stem, ExperimentResult, LAWS, METRICS_FROM};
+use crate::{ExperimentResult, LAWS, METRICS_FROM};
 
 type Area<'a> = DrawingArea<BitMapBackend<'a>, Shift>;
 type PlotResult<T = ()> = Result<T, Box<dyn Error>>;
@@ -964,11 +964,4 @@ pub fn plot_model_error_summary(
     };
     stringify(&path, draw())?;
     Ok(Some(path))
-}
-
-/// File names of the per-law CSV files, for tests and tools.
-pub fn csv_names() -> Vec<String> {
-    LAWS.iter()
-        .map(|&l| format!("{}.csv", law_file_stem(l)))
-        .collect()
 }

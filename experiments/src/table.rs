@@ -204,7 +204,7 @@ pub fn utc_date_today() -> String {
 }
 
 /// Proleptic Gregorian date of a day count since 1970-01-01.
-pub fn civil_from_days(days: i64) -> (i64, u32, u32) {
+fn civil_from_days(days: i64) -> (i64, u32, u32) {
     let z = days + 719_468;
     let era = z.div_euclid(146_097);
     let doe = z.rem_euclid(146_097);
@@ -274,7 +274,7 @@ fn position_rms(result: &ExperimentResult, law: Law) -> Option<f64> {
 }
 
 /// "AC vs PID" sentence for one scenario.
-pub fn ac_vs_pid(result: &ExperimentResult) -> String {
+fn ac_vs_pid(result: &ExperimentResult) -> String {
     match (
         position_rms(result, Law::DynamicStateFeedback),
         position_rms(result, Law::Pid),

@@ -2,7 +2,8 @@
 //! FMU crate adds to its model adapter and variable table.
 //!
 //! `cargo build --release -p fmi-glue --example lag_fmu --features demo` gives
-//! `target/release/examples/liblag_fmu.so`; `cargo xtask fmu-demo` packages it as `lag.fmu`.
+//! `target/release/examples/liblag_fmu.so` (`cargo test -p fmi-glue` builds it in debug for the
+//! C-boundary tests, which load it with `dlopen`).
 
 fmi_glue::export_fmi2!(fmi_glue::demo::Lag);
 fmi_glue::export_fmi3!(fmi_glue::demo::Lag);

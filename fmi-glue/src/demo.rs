@@ -2,7 +2,8 @@
 //! first-order lag `x' = (u - x) / tau` with a feed-through output `y = k u`.
 //!
 //! Built as a real cdylib by the `lag_fmu` example (`cargo build --release -p fmi-glue --example
-//! lag_fmu --features demo`) and packaged by `cargo xtask fmu-demo` into `target/fmu/lag.fmu`.
+//! lag_fmu --features demo`), which the C-boundary tests (`tests/cabi.rs`, `tests/fmi3_cabi.rs`)
+//! load.
 //! Behind the `demo` feature so that the FMU binaries do not carry it.
 
 use crate::state_bytes::{StateReader, StateWriter};

@@ -6,7 +6,7 @@
 //! switches all or the named ones). The C logger is called with the format `"%s"` and the message
 //! as its one argument, so a `%` in a message is never interpreted.
 
-use std::cell::{Cell, RefCell};
+use std::cell::Cell;
 use std::ffi::{c_void, CStr, CString};
 use std::fmt::Display;
 
@@ -134,17 +134,6 @@ impl Category {
     }
 }
 
-/// A logged message, as kept by [`Logger::capture`].
-#[derive(Clone, Debug, PartialEq, Eq)]
-pub struct Captured {
-    /// Status passed to the logger.
-    pub status: Status,
-    /// Category.
-    pub category: Category,
-    /// Message text.
-    pub message: String,
-}
-
 enum Sink {
     Silent,
     Fmi2 {
@@ -156,7 +145,6 @@ enum Sink {
         callback: fmi3LogMessageCallback,
         environment: *mut c_void,
     },
-    Capture(RefCell<Vec<Captured>>),
 }
 
 /// The logger handed to model callbacks. Also records the worst status a model reported through
@@ -174,23 +162,6 @@ impl Logger {
             sink: Sink::Silent,
             enabled: [false; 5],
             worst: Cell::new(Status::Ok),
-        }
-    }
-
-    /// A logger that keeps every message in memory, all categories on (for tests of model code).
-    pub fn capture() -> Logger {
-        Logger {
-            sink: Sink::Capture(RefCell::new(Vec::new())),
-            enabled: [true; 5],
-            worst: Cell::new(Status::Ok),
-        }
-    }
-
-    /// Messages kept by a [`Logger::capture`] logger (empty for others).
-    pub fn captured(&self) -> Vec<Captured> {
-        match &self.sink {
-            Sink::Capture(v) => v.borrow().clone(),
-            _ => Vec::new(),
         }
     }
 
@@ -264,11 +235,6 @@ impl Logger {
         }
         match &self.sink {
             Sink::Silent => {}
-            Sink::Capture(v) => v.borrow_mut().push(Captured {
-                status,
-                category,
-                message: message.to_string(),
-            }),
             Sink::Fmi2 {
                 callback: Some(cb),
                 environment,

@@ -436,12 +436,6 @@ impl Variable {
         self
     }
 
-    /// Mark the variable as the derivative of the state with value reference `state`.
-    pub const fn derivative_of(mut self, state: ValueReference) -> Self {
-        self.derivative = Some(state);
-        self
-    }
-
     /// Unit of a Real variable (compile error in a const table if not Real).
     pub const fn unit(mut self, unit: &'static str) -> Self {
         match &mut self.kind {

@@ -270,7 +270,7 @@ impl ActuatorParams {
     }
 
     /// The shaft speed (rev/s) that gives `thrust` (N) at zero advance.
-    pub fn shaft_speed_for_thrust(&self, thrust: f64) -> f64 {
+    fn shaft_speed_for_thrust(&self, thrust: f64) -> f64 {
         (thrust.abs() / (self.rho_d4() * self.propeller_kt0))
             .sqrt()
             .copysign(thrust)

@@ -77,8 +77,9 @@ impl<T> ProcessCache<T> {
         drop(value);
     }
 
-    /// Whether a value is cached.
-    pub fn is_built(&self) -> bool {
+    /// Whether a value is cached (for the tests).
+    #[cfg(test)]
+    fn is_built(&self) -> bool {
         self.slot
             .lock()
             .unwrap_or_else(PoisonError::into_inner)

@@ -66,7 +66,7 @@ impl<W: Write> CsvWriter<W> {
         }
     }
 
-    pub fn write_row(&mut self, t: f64, values: &[f64]) -> Result<(), RunnerError> {
+    fn write_row(&mut self, t: f64, values: &[f64]) -> Result<(), RunnerError> {
         use std::fmt::Write as _;
         if values.len() != self.columns.len() {
             return Err(RunnerError::InvalidArgument(format!(

@@ -722,16 +722,6 @@ impl Master {
             })
     }
 
-    /// For setting parameters before [`Master::run`].
-    pub fn unit_mut(&mut self, name: &str) -> Result<&mut Unit, RunnerError> {
-        self.units
-            .iter_mut()
-            .find(|u| u.name() == name)
-            .ok_or_else(|| RunnerError::UnitNotFound {
-                name: name.to_owned(),
-            })
-    }
-
     pub fn into_units(self) -> Vec<Unit> {
         self.units
     }

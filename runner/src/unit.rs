@@ -230,7 +230,6 @@ struct Unpacked {
     guid: String,
     variables: Vec<Variable>,
     by_name: HashMap<String, usize>,
-    can_handle_variable_step: bool,
     default_step: Option<f64>,
     binary: PathBuf,
     resources: Option<PathBuf>,
@@ -442,7 +441,6 @@ impl Fmu {
                 guid: model.guid.clone(),
                 variables,
                 by_name,
-                can_handle_variable_step: cs.canHandleVariableCommunicationStepSize,
                 default_step,
                 binary,
                 resources: resources.is_dir().then_some(resources),
@@ -537,11 +535,6 @@ impl Unit {
         &self.files.model_name
     }
 
-    /// `canHandleVariableCommunicationStepSize`.
-    pub fn can_handle_variable_step(&self) -> bool {
-        self.files.can_handle_variable_step
-    }
-
     /// `DefaultExperiment/@stepSize`, when given.
     pub fn default_step(&self) -> Option<f64> {
         self.files.default_step
@@ -600,16 +593,6 @@ impl Unit {
             .lock()
             .unwrap_or_else(|e| e.into_inner());
         guard.iter().cloned().collect()
-    }
-
-    /// Removes and returns the messages logged so far.
-    pub fn take_messages(&self) -> Vec<LogMessage> {
-        let mut guard = self
-            .logger
-            .messages
-            .lock()
-            .unwrap_or_else(|e| e.into_inner());
-        guard.drain(..).collect()
     }
 
     /// Ok and Warning pass; anything else moves the unit to Failed or Fatal and is the error

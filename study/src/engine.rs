@@ -252,7 +252,7 @@ pub fn run_all(
 
 /// [`run_all`] that skips the runs not yet started once `stop` is set (Ctrl-C): `None` for a
 /// skipped run.
-pub fn run_until(
+fn run_until(
     runs: &[Run],
     kind: EngineKind,
     fmus: Option<&OpenFmus>,
@@ -265,7 +265,7 @@ pub fn run_until(
 
 /// [`run_until`], calling `on_done` with every finished run as it finishes (from the worker
 /// thread; e.g. to append it to the study's journal). An error from `on_done` stops the study.
-pub fn run_until_with(
+fn run_until_with(
     runs: &[Run],
     kind: EngineKind,
     fmus: Option<&OpenFmus>,

@@ -6,7 +6,7 @@ use std::sync::Mutex;
 
 /// The process's resident set size in bytes (`VmRSS` of `/proc/self/status`, Linux); `None`
 /// elsewhere.
-pub fn resident_bytes() -> Option<u64> {
+fn resident_bytes() -> Option<u64> {
     let text = std::fs::read_to_string("/proc/self/status").ok()?;
     let line = text.lines().find(|l| l.starts_with("VmRSS:"))?;
     let kib: u64 = line.split_whitespace().nth(1)?.parse().ok()?;

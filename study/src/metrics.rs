@@ -214,7 +214,7 @@ pub fn to_csv(rows: &[MetricsRow]) -> String {
 
 /// One row of `metrics.csv`, with its newline (numbers in Rust's shortest round-trip form, so a
 /// row read back and written again is the same text).
-pub fn csv_line(r: &MetricsRow) -> String {
+fn csv_line(r: &MetricsRow) -> String {
     let m = &r.metrics;
     csv_record([
         r.run.to_string(),

@@ -213,7 +213,7 @@ pub fn missing_fmi2_symbols(elf: &[u8]) -> Result<Vec<&'static str>, String> {
 }
 
 /// The functions of `version` missing from the dynamic symbol table of an ELF shared library.
-pub fn missing_symbols(elf: &[u8], version: FmiVersion) -> Result<Vec<&'static str>, String> {
+fn missing_symbols(elf: &[u8], version: FmiVersion) -> Result<Vec<&'static str>, String> {
     use object::read::elf::ElfFile64;
     use object::{Object, ObjectSymbol};
     let file = ElfFile64::<object::Endianness>::parse(elf)
@@ -398,7 +398,7 @@ pub fn check_linkage(elf: &[u8], glibc_max: [u32; 3]) -> Result<Linkage, String>
 }
 
 /// The "Platform" section of a unit's HTML page.
-pub fn platform_html(linkage: &Linkage, build: Build) -> String {
+fn platform_html(linkage: &Linkage, build: Build) -> String {
     let needs = linkage
         .glibc
         .map(|v| format!("GLIBC_{}", version_string(v)))
@@ -421,7 +421,7 @@ pub fn platform_html(linkage: &Linkage, build: Build) -> String {
 }
 
 /// `html` with `section` inserted before `</body>` (appended if there is none).
-pub fn with_platform_section(html: &str, section: &str) -> String {
+fn with_platform_section(html: &str, section: &str) -> String {
     match html.rfind("</body>") {
         Some(at) => format!("{}{section}{}", &html[..at], &html[at..]),
         None => format!("{html}{section}"),
@@ -430,7 +430,7 @@ pub fn with_platform_section(html: &str, section: &str) -> String {
 
 /// Every `.so` in an archive (`.fmu` or `.ssp`), also inside archives it contains (an SSP's
 /// `resources/*.fmu`): `(path in the archive, bytes)`, nested paths joined with `!/`.
-pub fn archive_binaries(bytes: &[u8], prefix: &str) -> Result<Vec<(String, Vec<u8>)>, String> {
+fn archive_binaries(bytes: &[u8], prefix: &str) -> Result<Vec<(String, Vec<u8>)>, String> {
     let mut zip =
         ZipArchive::new(std::io::Cursor::new(bytes)).map_err(|e| format!("{prefix}{e}"))?;
     let mut found = Vec::new();
@@ -508,7 +508,7 @@ pub fn entries_from_parts(
 }
 
 /// The archive entries of an FMU of `version` from its parts.
-pub fn entries_for(
+fn entries_for(
     version: FmiVersion,
     id: &str,
     xml: String,
@@ -523,20 +523,10 @@ pub fn entries_for(
 }
 
 /// Packages one of the project's FMU crates: builds nothing (call [`build_cdylibs_baseline`] or
-/// [`build_cdylibs`] first), runs the crate's `<id>-describe` binary for the XML and the HTML
-/// page, checks the library's symbols (and, for the baseline, its glibc needs), and writes
-/// `<out_dir>/<id>.fmu`.
-pub fn package_crate(
-    build: Build,
-    package: &str,
-    id: &str,
-    out_dir: &Path,
-) -> Result<PathBuf, String> {
-    package_crate_version(build, package, id, out_dir, FmiVersion::Fmi2)
-}
-
-/// [`package_crate`] for either FMI version: the same shared library (it exports both function
-/// sets), the XML from `<id>-describe` (FMI 3: `--fmi3`), `<out_dir>/<file name of version>`.
+/// [`build_cdylibs`] first), runs the crate's `<id>-describe` binary for the XML (FMI 3:
+/// `--fmi3`) and the HTML page, checks the library's symbols (and, for the baseline, its glibc
+/// needs), and writes `<out_dir>/<file name of version>`: the same shared library for either
+/// version (it exports both function sets).
 /// The HTML page gains a "Platform" section with what the binary needs from the system.
 pub fn package_crate_version(
     build: Build,
@@ -613,7 +603,7 @@ pub fn zip_entries(entries: &[(String, Vec<u8>)]) -> Result<Vec<u8>, String> {
 }
 
 /// FMI archive paths: relative, `/`-separated, no `.`/`..` components, no leading `./` or `/`.
-pub fn check_entry_name(name: &str) -> Result<(), String> {
+fn check_entry_name(name: &str) -> Result<(), String> {
     let bad = name.is_empty()
         || name.starts_with('/')
         || name.contains('\\')

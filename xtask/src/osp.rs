@@ -178,7 +178,7 @@ pub const GROUPS: &[Group] = &[
 ];
 
 /// The groups a unit has, with the causality of their variables (`input` or `output`).
-pub fn groups_of(unit: &str, vars: &[Fmi2Variable]) -> Result<Vec<(Group, String)>, String> {
+fn groups_of(unit: &str, vars: &[Fmi2Variable]) -> Result<Vec<(Group, String)>, String> {
     let by_name: BTreeMap<&str, &Fmi2Variable> =
         vars.iter().map(|v| (v.name.as_str(), v)).collect();
     let mut out = Vec::new();

@@ -59,7 +59,7 @@ pub fn install_into(venv: &std::path::Path, requirements: &str, stamp: &str) -> 
 
 /// Ecos's wheel links Debian's oneTBB runtime (`libtbb.so.12`), which it does not bundle:
 /// install `libtbb12` when it is missing and we may (root), else say what to install.
-pub fn ensure_libtbb() -> Result<()> {
+fn ensure_libtbb() -> Result<()> {
     let found = [
         "/usr/lib/x86_64-linux-gnu/libtbb.so.12",
         "/usr/lib/libtbb.so.12",

@@ -132,7 +132,7 @@ pub fn variables_from_fmi2_xml(xml: &str) -> Result<Vec<Fmi2Variable>, String> {
 }
 
 /// Inputs and outputs of an FMI 2.0 `modelDescription.xml` (ScalarVariables in file order).
-pub fn ports_from_fmi2_xml(xml: &str) -> Result<Vec<Port>, String> {
+fn ports_from_fmi2_xml(xml: &str) -> Result<Vec<Port>, String> {
     Ok(variables_from_fmi2_xml(xml)?
         .into_iter()
         .filter(|v| matches!(v.causality.as_str(), "input" | "output"))
@@ -401,7 +401,7 @@ pub enum ParameterValue {
 
 /// An SSP 1.0 parameter-value file (`ssv:ParameterSet`) with the given name and parameters
 /// (names relative to the component it is bound to).
-pub fn parameter_set_ssv(name: &str, parameters: &[(String, ParameterValue)]) -> String {
+fn parameter_set_ssv(name: &str, parameters: &[(String, ParameterValue)]) -> String {
     let mut w = Writer::new_with_indent(Vec::new(), b' ', 2);
     let mut ev = |e: Event<'_>| {
         let _ = w.write_event(e);
@@ -440,7 +440,7 @@ pub fn parameter_set_ssv(name: &str, parameters: &[(String, ParameterValue)]) ->
 /// (`"control law: 1 = AC: … 2 = PID: …"`, written from `control::Law::CATALOGUE`; the same rule
 /// as the Python engine's `laws_of`): a number, ` = `, a name of letters, digits, `_`, `+` or
 /// `-`, and `:`, at the start or after a space, `:` or `.`. The set names are these names.
-pub fn laws_in_catalogue(description: &str) -> Vec<(i64, String)> {
+fn laws_in_catalogue(description: &str) -> Vec<(i64, String)> {
     let b = description.as_bytes();
     let mut found = Vec::new();
     let mut i = 0;
@@ -473,9 +473,7 @@ pub fn laws_in_catalogue(description: &str) -> Vec<(i64, String)> {
 /// `(set name, law)` for every value of the controller's `law` range (its `min`..`max` in the
 /// model description), named as its description's catalogue names them, and the default law
 /// (its `start`).
-pub fn law_parameter_sets(
-    controller: &[Fmi2Variable],
-) -> Result<(Vec<(String, i64)>, i64), String> {
+fn law_parameter_sets(controller: &[Fmi2Variable]) -> Result<(Vec<(String, i64)>, i64), String> {
     let law = controller
         .iter()
         .find(|v| v.name == "law" && v.type_name == "Integer")
@@ -512,7 +510,7 @@ pub fn law_parameter_sets(
 
 /// The `.ssp` bytes: `SystemStructure.ssd` first, then each component's FMU at its source path,
 /// then the other resources (`(path, bytes)`, e.g. parameter sets).
-pub fn ssp_archive(
+fn ssp_archive(
     ssd: &str,
     components: &[Component],
     resources: &[(String, Vec<u8>)],

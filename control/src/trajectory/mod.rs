@@ -342,11 +342,6 @@ impl Trajectory {
         self
     }
 
-    /// What the reference does at the end of the path.
-    pub fn end_of_path(&self) -> EndOfPath {
-        self.end
-    }
-
     /// Arc length `s(t)` and its derivatives, and the path point there (extrapolated straight
     /// past the end for [`EndOfPath::Continue`]).
     fn motion(&self, t: f64) -> (SpeedSample, PathPoint) {

@@ -149,7 +149,7 @@ impl CubicSpline3 {
     }
 
     /// Segment index containing σ (clamped to the spline), the segment to the right at a knot.
-    pub fn segment_of(&self, sigma: f64) -> usize {
+    fn segment_of(&self, sigma: f64) -> usize {
         let idx = self.knots.partition_point(|k| *k <= sigma);
         idx.saturating_sub(1).min(self.segment_count() - 1)
     }
