@@ -31,6 +31,7 @@ mod eval;
 mod graph;
 mod matrix;
 mod sym;
+pub mod testing;
 
 pub use ad::Mode;
 pub use emit::{

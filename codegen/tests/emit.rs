@@ -137,40 +137,13 @@ fn emitted_text_is_rustfmt_formatted_within_100_columns() {
         .map(str::trim_start)
         .collect();
     assert_eq!(unescaped, long_text);
-    for (k, line) in text.lines().enumerate() {
-        assert!(
-            line.chars().count() <= 100,
-            "line {} is {} columns: {line}",
-            k + 1,
-            line.chars().count()
-        );
-    }
-    assert_rustfmt_fixed_point(&text, "small_rhs");
+    codegen::testing::assert_within_100_columns(&text, "small_rhs");
+    codegen::testing::assert_rustfmt_fixed_point(&text, "small_rhs", &scratch());
 }
 
-/// Asserts that rustfmt leaves `text` unchanged (skips with a message without rustfmt).
-pub fn assert_rustfmt_fixed_point(text: &str, what: &str) {
-    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("codegen_rustfmt_test");
-    std::fs::create_dir_all(&dir).unwrap();
-    let file = dir.join(format!("{what}.rs"));
-    std::fs::write(&file, text).unwrap();
-    let out = match Command::new("rustfmt")
-        .args(["--edition", "2021", "--check"])
-        .arg(&file)
-        .output()
-    {
-        Ok(out) => out,
-        Err(e) => {
-            eprintln!("rustfmt not runnable ({e}): formatting check skipped");
-            return;
-        }
-    };
-    assert!(
-        out.status.success(),
-        "rustfmt would change the emitted text of {what}:\n{}{}",
-        String::from_utf8_lossy(&out.stdout),
-        String::from_utf8_lossy(&out.stderr)
-    );
+/// This test binary's scratch directory for rustfmt.
+fn scratch() -> PathBuf {
+    PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("codegen_rustfmt_test")
 }
 
 /// Compiles `source` (a whole program) with rustc `-O` into `dir/name` and returns what the

@@ -954,30 +954,17 @@ mod tests {
     /// other, and the FMU state carries it.
     #[test]
     fn every_row_sets_and_gets_its_own_value() {
-        let rows: Vec<&Row> = ROWS.iter().filter(|r| settable(r)).collect();
-        let all = |u: &ControllerUnit| -> Vec<f64> {
-            rows.iter()
-                .map(|r| u.get_real(r.variable.value_reference).unwrap())
-                .collect()
-        };
-        for (k, row) in rows.iter().enumerate() {
-            let mut u = ControllerUnit::new();
-            let before = all(&u);
-            let v = before[k] + 0.25 + k as f64;
-            u.set_real(row.variable.value_reference, v).unwrap();
-            let after = all(&u);
-            for (j, (a, b)) in before.iter().zip(&after).enumerate() {
-                let expect = if j == k { v } else { *a };
-                assert_eq!(
-                    *b, expect,
-                    "set {} changed {}",
-                    row.variable.name, rows[j].variable.name
-                );
-            }
-            let w = ControllerUnit::deserialize_state(&u.serialize_state().unwrap()).unwrap();
-            assert_eq!(all(&w), after, "{}", row.variable.name);
-            assert_eq!(w.settings, u.settings, "{}", row.variable.name);
-        }
+        let rows: Vec<_> = ROWS
+            .iter()
+            .filter(|r| settable(r))
+            .map(|r| (r.variable.value_reference, r.variable.name))
+            .collect();
+        fmi_glue::testing::assert_each_real_sets_only_itself(
+            &rows,
+            |u: &ControllerUnit, w: &ControllerUnit, name| {
+                assert_eq!(w.settings, u.settings, "{name}")
+            },
+        );
         // The integers and the string too.
         let mut u = ControllerUnit::new();
         u.set_integer(vr::LAW, Law::Pid.number()).unwrap();

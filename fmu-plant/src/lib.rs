@@ -1317,7 +1317,7 @@ mod tests {
     /// Each settable row reaches its own slot: setting one changes that variable and no other.
     #[test]
     fn every_row_sets_and_gets_its_own_value() {
-        let settable: Vec<&Row> = ROWS
+        let settable: Vec<_> = ROWS
             .iter()
             .filter(|r| {
                 !matches!(
@@ -1329,31 +1329,9 @@ mod tests {
                         | Slot::DeliveredThrust
                 )
             })
+            .map(|r| (r.variable.value_reference, r.variable.name))
             .collect();
-        let all = |p: &Plant| -> Vec<f64> {
-            settable
-                .iter()
-                .map(|r| p.get_real(r.variable.value_reference).unwrap())
-                .collect()
-        };
-        for (k, row) in settable.iter().enumerate() {
-            let mut p = Plant::new();
-            let before = all(&p);
-            let v = before[k] + 0.25 + k as f64;
-            p.set_real(row.variable.value_reference, v).unwrap();
-            let after = all(&p);
-            for (j, (a, b)) in before.iter().zip(&after).enumerate() {
-                let expect = if j == k { v } else { *a };
-                assert_eq!(
-                    *b, expect,
-                    "set {} changed {}",
-                    row.variable.name, settable[j].variable.name
-                );
-            }
-            // The serialized state carries it.
-            let q = Plant::deserialize_state(&p.serialize_state().unwrap()).unwrap();
-            assert_eq!(all(&q), after, "{}", row.variable.name);
-        }
+        fmi_glue::testing::assert_each_real_sets_only_itself(&settable, |_: &Plant, _, _| {});
     }
 
     fn initialised(x: State, u: [f64; 3]) -> Plant {

@@ -28,41 +28,15 @@ fn manifest_dir() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
-/// Asserts that rustfmt leaves `text` unchanged; skips with a message without rustfmt.
+/// rustfmt leaves `text` unchanged.
 fn assert_rustfmt_fixed_point(text: &str, what: &str) {
     let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("model_rustfmt_check");
-    std::fs::create_dir_all(&dir).unwrap();
-    let file = dir.join(format!("{what}.rs"));
-    std::fs::write(&file, text).unwrap();
-    let out = match Command::new("rustfmt")
-        .args(["--edition", "2021", "--check"])
-        .arg(&file)
-        .output()
-    {
-        Ok(out) => out,
-        Err(e) => {
-            eprintln!("rustfmt not runnable ({e}): formatting check skipped");
-            return;
-        }
-    };
-    let diff = String::from_utf8_lossy(&out.stdout);
-    assert!(
-        out.status.success(),
-        "rustfmt would change {what}:\n{}",
-        diff.chars().take(3000).collect::<String>()
-    );
-}
-
-fn assert_narrow(text: &str, what: &str) {
-    for (k, line) in text.lines().enumerate() {
-        let width = line.chars().count();
-        assert!(width <= 100, "{what}:{}: {width} columns: {line}", k + 1);
-    }
+    codegen::testing::assert_rustfmt_fixed_point(text, what, &dir);
 }
 
 #[test]
 fn generated_module_is_rustfmt_formatted_within_100_columns() {
-    assert_narrow(GENERATED, "vehicle_generated.rs");
+    codegen::testing::assert_within_100_columns(GENERATED, "vehicle_generated.rs");
     assert_rustfmt_fixed_point(GENERATED, "vehicle_generated");
 }
 
@@ -172,7 +146,7 @@ fn vehicle_piece_matches_golden_file() {
         text, want,
         "emitted text changed; inspect and rerun with BLESS=1 if intended"
     );
-    assert_narrow(&text, "golden");
+    codegen::testing::assert_within_100_columns(&text, "golden");
     assert_rustfmt_fixed_point(&text, "kinematics_restoring");
     assert!(Path::new(&golden).exists());
 }
