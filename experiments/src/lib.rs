@@ -509,38 +509,9 @@ fn run_cases(engine: &dyn Engine, cases: &[Case]) -> Vec<Result<MissionLog, Stri
 ///
 pub use control::mission::use_true_errors;
 
-/// [`use_true_errors`] for law 5, which follows the straight lines between the waypoints and
-/// no timed reference: the cross-track and vertical errors of the true position to the
-/// segment that is active when the switching rule (inside the sphere of acceptance at a
-/// sample, the next segment from the next one) is replayed on the true positions; the
-/// along-track error stays zero. Without noise this is the law's own switching and errors.
-pub fn use_true_segment_errors(log: &mut MissionLog, traj: &Trajectory) {
-    let params = control::AlosParams::DEFAULT;
-    let Ok(autopilot) = control::alos::AlosState::new(traj.waypoints().points(), &params) else {
-        return; // the law could not have flown these waypoints: nothing was logged
-    };
-    let mut active = 0;
-    for s in &mut log.samples {
-        let p = [s.state[0], s.state[1], s.state[2]];
-        let segment = autopilot.segment(active);
-        let [_, cross, vertical] = segment.errors(p);
-        let d = &mut s.diagnostics;
-        d.errors.cross_track = cross;
-        d.errors.vertical = vertical;
-        d.pitch_error = d.theta_ref - s.state[4];
-        d.yaw_error = control::trajectory::wrap_to_pi(d.psi_ref - s.state[5]);
-        let inside = segment.end.is_some_and(|e| {
-            (0..3).map(|i| (p[i] - e[i]).powi(2)).sum::<f64>().sqrt() < params.acceptance_radius
-        });
-        if inside {
-            active += 1;
-        }
-    }
-}
-
-/// Runs every scenario with every law; the logs' errors are those of the true state (see
-/// [`use_true_errors`], and [`use_true_segment_errors`] for law 5, applied to the cases with
-/// sensor noise: without noise the reported errors are already the true ones).
+/// Runs every scenario with every law; the logs' errors are those of the true state (the one
+/// rule, [`scenario::TrueErrors`], applied to the cases with sensor noise: without noise the
+/// reported errors are already the true ones).
 fn run_scenarios(engine: &dyn Engine, scenarios: &[Experiment]) -> Vec<ExperimentResult> {
     let cases: Vec<Case> = scenarios
         .iter()
@@ -551,11 +522,9 @@ fn run_scenarios(engine: &dyn Engine, scenarios: &[Experiment]) -> Vec<Experimen
         .zip(&cases)
         .map(|(mut r, case)| {
             if let (Ok(log), Some(_)) = (&mut r, case.scenario.sensors) {
-                let traj = case.scenario.trajectory().unwrap_or_else(|_| trajectory());
-                if case.scenario.law == Law::Alos {
-                    use_true_segment_errors(log, &traj);
-                } else {
-                    use_true_errors(log, &traj);
+                // A scenario whose law cannot fly its reference logged nothing to correct.
+                if let Ok(mut truth) = scenario::TrueErrors::of(&case.scenario) {
+                    truth.apply(log);
                 }
             }
             r
@@ -765,7 +734,9 @@ mod tests {
         assert!(log.failure.is_none());
         let mut recomputed = log.clone();
         let traj = case.scenario.trajectory().unwrap();
-        use_true_segment_errors(&mut recomputed, &traj);
+        scenario::TrueErrors::of(&case.scenario)
+            .unwrap()
+            .apply(&mut recomputed);
         // The switch is in the log: the reference position jumps to the next segment.
         let first = traj.waypoints().points()[1];
         assert!(log
@@ -782,7 +753,9 @@ mod tests {
         let case = scenarios(20.0)[0].case(Law::DynamicStateFeedback);
         let reported = rust_engine(&case).unwrap();
         let mut recomputed = reported.clone();
-        use_true_errors(&mut recomputed, &trajectory());
+        scenario::TrueErrors::of(&case.scenario)
+            .unwrap()
+            .apply(&mut recomputed);
         for (a, b) in reported.samples.iter().zip(&recomputed.samples) {
             let (a, b) = (&a.diagnostics, &b.diagnostics);
             for (x, y) in [

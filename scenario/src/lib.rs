@@ -34,6 +34,8 @@ use model::{Vehicle, VehicleParams, PARAMETERS};
 
 mod presets;
 pub use presets::PlantPreset;
+mod true_errors;
+pub use true_errors::TrueErrors;
 
 /// The excitation mission (`missions/excitation.txt`: turns both ways, a dive and climbs), in
 /// the project's waypoint format.

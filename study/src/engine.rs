@@ -3,7 +3,6 @@
 
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
-use control::mission::default_trajectory;
 use control::ControllerParams;
 use rayon::prelude::*;
 use runner::{Echo, LoadOptions};
@@ -127,7 +126,12 @@ pub fn run_fmu(run: &Run, fmus: &OpenFmus, trace: bool) -> Result<Outcome, Strin
         .record(&FMU_COLUMNS)
         .map_err(|e| format!("run {}: {e}", run.run))?;
     // The errors of the true state, for noisy rows (the controller's are of what it measured).
-    let true_errors = scenario.sensors.map(|_| default_trajectory());
+    let mut true_errors = match scenario.sensors {
+        Some(_) => {
+            Some(scenario::TrueErrors::of(&scenario).map_err(|e| format!("run {}: {e}", run.run))?)
+        }
+        None => None,
+    };
     let col = |name: &str| {
         master
             .columns()
@@ -152,10 +156,10 @@ pub fn run_fmu(run: &Run, fmus: &OpenFmus, trace: bool) -> Result<Outcome, Strin
     let mut tr = trace.then(Trace::default);
     let mut k = 0usize;
     let mut rec = |t: f64, v: &[f64]| {
-        let (along, cross, vertical) = match &true_errors {
+        let (along, cross, vertical) = match true_errors.as_mut() {
             None => (v[c[0]], v[c[1]], v[c[2]]),
-            Some(traj) => {
-                let e = traj.path_errors([v[p[0]], v[p[1]], v[p[2]]], t);
+            Some(truth) => {
+                let e = truth.at(t, [v[p[0]], v[p[1]], v[p[2]]]);
                 (e.along_track, e.cross_track, e.vertical)
             }
         };
@@ -188,7 +192,9 @@ pub fn run_rust(run: &Run, trace: bool) -> Result<Outcome, String> {
         .map_err(|e| format!("run {}: {e}", run.run))?;
     if scenario.sensors.is_some() {
         // The metrics are about where the vehicle really is, not where it measured itself.
-        control::mission::use_true_errors(&mut log, &default_trajectory());
+        scenario::TrueErrors::of(&scenario)
+            .map_err(|e| format!("run {}: {e}", run.run))?
+            .apply(&mut log);
     }
     let mut acc = Accumulator::new(run.metrics_from, max_fin());
     let mut tr = trace.then(Trace::default);

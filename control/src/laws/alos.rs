@@ -63,6 +63,7 @@ impl Alos {
 
 impl ControlLaw for Alos {
     const MODEL_BASED: bool = false;
+    const SEGMENT_GUIDANCE: bool = true;
 
     fn validate(params: &ControllerParams) -> Result<(), ControlError> {
         params.alos.validate().map_err(control_error)

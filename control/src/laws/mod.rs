@@ -103,6 +103,11 @@ pub trait ControlLaw: Sized + Clone + fmt::Debug {
     /// changes it).
     const MODEL_BASED: bool;
 
+    /// Whether the law follows the straight lines between the waypoints with its own switching
+    /// (no timed reference): then its errors are to the active segment, and the true errors of
+    /// a run replay that switching on the true positions (`scenario::TrueErrors`).
+    const SEGMENT_GUIDANCE: bool = false;
+
     /// Checks this law's own parameters. Called for every registered law whichever flies (a
     /// master sets them all, and a bad value is an error where it is set).
     fn validate(params: &ControllerParams) -> Result<(), ControlError> {
@@ -226,6 +231,14 @@ macro_rules! control_laws {
             /// ([`ControlLaw::MODEL_BASED`]).
             pub const fn is_model_based(self) -> bool {
                 match self { $( Law::$variant => <$module::$law as ControlLaw>::MODEL_BASED, )* }
+            }
+
+            /// Whether the law follows the waypoints' segments with its own switching
+            /// ([`ControlLaw::SEGMENT_GUIDANCE`]).
+            pub const fn has_segment_guidance(self) -> bool {
+                match self {
+                    $( Law::$variant => <$module::$law as ControlLaw>::SEGMENT_GUIDANCE, )*
+                }
             }
         }
 
