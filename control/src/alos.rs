@@ -105,6 +105,19 @@ use crate::Command;
 use model::physics::{check_pose_velocity, index, PhysicsError, State};
 use model::trig;
 
+/// MSS's REMUS 100 waypoints (`SIMremus100.m`), NED (m): `x = [0 −20 −100 0 200 200 400]`,
+/// `y = [0 200 600 950 1300 1800 2200]`, `z = [0 10 100 100 50 50 50]` (scenario E6 flies them;
+/// the autopilot's tests too).
+pub const MSS_WAYPOINTS: [[f64; 3]; 7] = [
+    [0.0, 0.0, 0.0],
+    [-20.0, 200.0, 10.0],
+    [-100.0, 600.0, 100.0],
+    [0.0, 950.0, 100.0],
+    [200.0, 1300.0, 50.0],
+    [200.0, 1800.0, 50.0],
+    [400.0, 2200.0, 50.0],
+];
+
 /// Every gain and limit of the ALOS autopilot. [`Default`] is the published MSS REMUS 100 set
 /// (module docs) with the Nomoto gain of this plant, plus this project's speed PI and fin rate
 /// limit.

@@ -4,7 +4,9 @@
 //! error; waypoints switch inside the sphere of acceptance; the autopilot commands do not step
 //! at a switch; the dynamic state restores the autopilot exactly.
 
-use control::alos::{crab_angles, projection, AlosDiagnostics, AlosError, AlosParams, AlosState};
+use control::alos::{
+    crab_angles, projection, AlosDiagnostics, AlosError, AlosParams, AlosState, MSS_WAYPOINTS,
+};
 use control::Command;
 use model::physics::{index, rotation, Current, State};
 use model::Vehicle;
@@ -70,17 +72,6 @@ fn start(position: [f64; 3], psi: f64, speed: f64, current: Current) -> State {
     x[index::U] += speed;
     x
 }
-
-/// MSS's REMUS 100 waypoints (`SIMremus100.m`), NED (m).
-const MSS_WAYPOINTS: [[f64; 3]; 7] = [
-    [0.0, 0.0, 0.0],
-    [-20.0, 200.0, 10.0],
-    [-100.0, 600.0, 100.0],
-    [0.0, 950.0, 100.0],
-    [200.0, 1300.0, 50.0],
-    [200.0, 1800.0, 50.0],
-    [400.0, 2200.0, 50.0],
-];
 
 #[test]
 fn in_a_constant_current_the_estimates_converge_to_the_true_crab_angles() {

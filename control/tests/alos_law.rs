@@ -2,24 +2,13 @@
 //! controller's actuator limits (so with equal limits it is the autopilot flown on its own),
 //! reports its estimates and active waypoint, checks its parameters and its restored state.
 
-use control::alos::{AlosParams, AlosState};
+use control::alos::{AlosParams, AlosState, MSS_WAYPOINTS};
 use control::trajectory::{Trajectory, Waypoints};
 use control::{ControlError, Controller, ControllerParams, Law};
 use model::physics::{index, State};
 use model::{Vehicle, VehicleParams};
 
 const STEP: f64 = 0.02;
-
-/// MSS's REMUS 100 waypoints (`SIMremus100.m`), NED (m).
-const MSS_WAYPOINTS: [[f64; 3]; 7] = [
-    [0.0, 0.0, 0.0],
-    [-20.0, 200.0, 10.0],
-    [-100.0, 600.0, 100.0],
-    [0.0, 950.0, 100.0],
-    [200.0, 1300.0, 50.0],
-    [200.0, 1800.0, 50.0],
-    [400.0, 2200.0, 50.0],
-];
 
 fn trajectory() -> Trajectory {
     Trajectory::new(Waypoints::new(MSS_WAYPOINTS.to_vec()).unwrap(), 1.5, 50.0).unwrap()

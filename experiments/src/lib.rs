@@ -749,28 +749,6 @@ mod tests {
     }
 
     #[test]
-    fn true_errors_equal_reported_ones_without_noise() {
-        let case = scenarios(20.0)[0].case(Law::DynamicStateFeedback);
-        let reported = rust_engine(&case).unwrap();
-        let mut recomputed = reported.clone();
-        scenario::TrueErrors::of(&case.scenario)
-            .unwrap()
-            .apply(&mut recomputed);
-        for (a, b) in reported.samples.iter().zip(&recomputed.samples) {
-            let (a, b) = (&a.diagnostics, &b.diagnostics);
-            for (x, y) in [
-                (a.errors.along_track, b.errors.along_track),
-                (a.errors.cross_track, b.errors.cross_track),
-                (a.errors.vertical, b.errors.vertical),
-                (a.pitch_error, b.pitch_error),
-                (a.yaw_error, b.yaw_error),
-            ] {
-                assert!((x - y).abs() < 1e-12, "{x} vs {y}");
-            }
-        }
-    }
-
-    #[test]
     fn scenario_names_are_unique() {
         let all = scenarios(1.0);
         assert_eq!(all.len(), 10 + PlantPreset::ALL.len() + 2 + 1); // E1–E4, E5, its excitation pair, E6

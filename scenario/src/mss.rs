@@ -22,17 +22,8 @@ use model::physics::{index, State};
 
 use crate::Scenario;
 
-/// MSS's REMUS 100 waypoints, NED (m): `x = [0 −20 −100 0 200 200 400]`,
-/// `y = [0 200 600 950 1300 1800 2200]`, `z = [0 10 100 100 50 50 50]`.
-pub const WAYPOINTS: [[f64; 3]; 7] = [
-    [0.0, 0.0, 0.0],
-    [-20.0, 200.0, 10.0],
-    [-100.0, 600.0, 100.0],
-    [0.0, 950.0, 100.0],
-    [200.0, 1300.0, 50.0],
-    [200.0, 1800.0, 50.0],
-    [400.0, 2200.0, 50.0],
-];
+/// MSS's REMUS 100 waypoints ([`control::alos::MSS_WAYPOINTS`]).
+pub const WAYPOINTS: [[f64; 3]; 7] = control::alos::MSS_WAYPOINTS;
 
 /// Mission length (s).
 pub const DURATION: f64 = 1400.0;

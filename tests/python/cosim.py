@@ -36,8 +36,11 @@ class Unit:
         else:
             self.fmu.setString([v.valueReference], [str(value)])
 
+    def vrs(self, names):
+        return [self.vr[n] for n in names]
+
     def get(self, names):
-        return self.fmu.getReal([self.vr[n] for n in names])
+        return self.fmu.getReal(self.vrs(names))
 
     def real_outputs(self):
         return [v.name for v in self.md.modelVariables if v.causality == "output" and v.type in ("Real", "Float64")]

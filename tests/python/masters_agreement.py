@@ -25,7 +25,6 @@ import json
 import os
 import pathlib
 import re
-import shutil
 import subprocess
 import sys
 import tempfile
@@ -36,6 +35,7 @@ ROOT = pathlib.Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT / "python"))  # auv_study, when run as a script
 
 from auv_study._generated import COMMANDS, STATES  # noqa: E402
+from cosim import Unit, connections  # noqa: E402  (the tests' fmpy master, beside this file)
 
 FMU_DIR = ROOT / "target" / "fmu"
 STOP = 400.0
@@ -93,45 +93,9 @@ def run_runner(binary, units, law, coupling):
 # --- fmpy, by hand ----------------------------------------------------------------------------
 
 
-class _Unit:
-    def __init__(self, name):
-        import fmpy
-        from fmpy.fmi2 import FMU2Slave
-
-        path = fmu(name)
-        self.name = name
-        self.md = fmpy.read_model_description(path)
-        self.dir = fmpy.extract(path)
-        self.fmu = FMU2Slave(guid=self.md.guid, unzipDirectory=self.dir,
-                             modelIdentifier=self.md.coSimulation.modelIdentifier,
-                             instanceName=name)
-        self.var = {v.name: v for v in self.md.modelVariables}
-        self.fmu.instantiate()
-
-    def names(self, causality):
-        return [v.name for v in self.md.modelVariables if v.causality == causality]
-
-    def vrs(self, names):
-        return [self.var[n].valueReference for n in names]
-
-    def close(self):
-        self.fmu.terminate()
-        self.fmu.freeInstance()
-        shutil.rmtree(self.dir, ignore_errors=True)
-
-
-def _wires(units):
-    """Our runner's wiring rule: input `n` from the first other unit with an output `measured_n`,
-    else from the first with an output `n` (every connection here is Real)."""
-    out = []
-    for dst in units:
-        for name in dst.names("input"):
-            for wanted in ("measured_" + name, name):
-                src = next((u for u in units if u is not dst and wanted in u.names("output")), None)
-                if src is not None:
-                    out.append((src, wanted, dst, name))
-                    break
-    return out
+def _unit(name):
+    """The packaged unit `auv_<name>` in the tests' fmpy master (`cosim.Unit`)."""
+    return Unit(fmu(name), name)
 
 
 def run_fmpy_by_hand(names, law, coupling, zero_start=False):
@@ -140,10 +104,10 @@ def run_fmpy_by_hand(names, law, coupling, zero_start=False):
     every output is read. Jacobi: every output is read before any input is set; at
     initialization as many passes as units. `zero_start`: fmpy's `simulate_ssp` start (no
     exchange at initialization, every input 0 for the first step), for the record only."""
-    units = [_Unit(n) for n in names]
+    units = [_unit(n) for n in names]
     try:
         by_name = {u.name: u for u in units}
-        wires = _wires(units)
+        wires = connections(units)
         rank = {u.name: i for i, u in enumerate(units)}
         forward = {u.name: [] for u in units}
         backward = []

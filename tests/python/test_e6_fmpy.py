@@ -42,7 +42,7 @@ def runner_run(tmp_path_factory, plant_fmu, controller_fmu):
 def fly_fmpy(starts, currents):
     """The mission in fmpy: one row per communication point, the plant's state then the
     controller's OUTPUTS; `currents[k]` is driven into the plant at point k."""
-    plant, controller = units = [ma._Unit("plant"), ma._Unit("controller")]
+    plant, controller = units = [ma._unit("plant"), ma._unit("controller")]
     by_name = {u.name: u for u in units}
     try:
         for s in starts:
@@ -54,7 +54,7 @@ def fly_fmpy(starts, currents):
                 u.fmu.setInteger(vr, [int(s["value"])])
             else:
                 u.fmu.setString(vr, [s["value"]])
-        wires = ma._wires(units)
+        wires = ma.connections(units)
         assert not any(dst is plant and name in CURRENT for _, _, dst, name in wires)
         forward = [w for w in wires if w[0] is plant]
         backward = [w for w in wires if w[0] is controller]
