@@ -84,6 +84,7 @@ mod model;
 mod requests;
 mod shared_api;
 pub mod state_bytes;
+#[cfg(feature = "testing")]
 pub mod testing;
 pub mod token;
 pub mod unload;

@@ -1,5 +1,6 @@
 //! Checks a unit's own tests share: written once here, called by each FMU crate with its model
-//! and its rows.
+//! and its rows (the `testing` feature, which the FMU crates enable for their tests only).
+#![allow(clippy::panic, clippy::expect_used)] // test assertions: a failure is the finding
 
 use crate::{CoSimModel, ValueReference};
 

@@ -4,7 +4,6 @@
 //! (regenerate with `BLESS=1 cargo test -p model --test generated_code`).
 
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 use codegen::{emit, Argument, Function, Module, Output};
 
