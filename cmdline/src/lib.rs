@@ -306,10 +306,13 @@ pub mod testing {
     }
 
     /// A unit's `<id>-describe` binary (`fmi_glue::xml::describe_main`): `--help` prints the
-    /// usage and writes nothing under `project`, an unknown flag (`--fmi4`) and a flag of the
-    /// other version (`--html` with `--fmi3`) are usage errors that name it. Each FMU crate's
-    /// command-line test calls it with its binary.
-    pub fn assert_describe_command_line(exe: &str, project: &Path) {
+    /// usage and writes nothing in the workspace (the parent of the crate's `manifest_dir`), an
+    /// unknown flag (`--fmi4`) and a flag of the other version (`--html` with `--fmi3`) are
+    /// usage errors that name it. Each FMU crate's command-line test calls it with its binary.
+    pub fn assert_describe_command_line(exe: &str, manifest_dir: &str) {
+        let project = Path::new(manifest_dir)
+            .parent()
+            .unwrap_or(Path::new(manifest_dir));
         assert_help_has_no_side_effects(exe, &["--help"], project);
         assert_usage_error(exe, &["--fmi4"], "--fmi4");
         assert_usage_error(exe, &["--fmi3", "--html"], "--html");

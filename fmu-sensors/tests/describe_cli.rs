@@ -3,11 +3,6 @@
 
 #[test]
 fn help_writes_nothing_and_a_bad_flag_exits_2() {
-    let project = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-        .parent()
-        .unwrap();
-    cmdline::testing::assert_describe_command_line(
-        env!("CARGO_BIN_EXE_auv_sensors-describe"),
-        project,
-    );
+    let exe = env!("CARGO_BIN_EXE_auv_sensors-describe");
+    cmdline::testing::assert_describe_command_line(exe, env!("CARGO_MANIFEST_DIR"));
 }
