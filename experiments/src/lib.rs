@@ -320,7 +320,7 @@ impl MixedResult {
 }
 
 /// The mixed-sign E2 cases: every level, seed `1..=seeds` and law.
-pub fn e2_mixed_cases(duration: f64, seeds: u64) -> Vec<Case> {
+fn e2_mixed_cases(duration: f64, seeds: u64) -> Vec<Case> {
     let mut cases = Vec::new();
     for level in E2_MIXED_LEVELS {
         for seed in 1..=seeds {
@@ -340,7 +340,7 @@ pub fn e2_mixed_cases(duration: f64, seeds: u64) -> Vec<Case> {
 }
 
 /// Runs the mixed-sign E2 ensembles (seeds `1..=seeds`) with `engine`.
-pub fn run_e2_mixed(engine: &dyn Engine, duration: f64, seeds: u64) -> Vec<MixedResult> {
+fn run_e2_mixed(engine: &dyn Engine, duration: f64, seeds: u64) -> Vec<MixedResult> {
     let cases = e2_mixed_cases(duration, seeds);
     let logs = run_cases(engine, &cases);
     let mut out: Vec<MixedResult> = Vec::new();
@@ -457,7 +457,7 @@ pub struct Report {
 
 /// Maps `f` over `items` on all available cores (scoped threads pulling from a shared index);
 /// the results keep the order of `items`.
-pub fn parallel_map<T, R, F>(items: &[T], f: F) -> Vec<R>
+fn parallel_map<T, R, F>(items: &[T], f: F) -> Vec<R>
 where
     T: Sync,
     R: Send,
@@ -490,7 +490,7 @@ where
 }
 
 /// Runs `cases` with `engine` in parallel. A panicking engine counts as an engine error.
-pub fn run_cases(engine: &dyn Engine, cases: &[Case]) -> Vec<Result<MissionLog, String>> {
+fn run_cases(engine: &dyn Engine, cases: &[Case]) -> Vec<Result<MissionLog, String>> {
     parallel_map(cases, |case| {
         std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| engine.run(case))).unwrap_or_else(
             |p| {
@@ -509,39 +509,10 @@ pub fn run_cases(engine: &dyn Engine, cases: &[Case]) -> Vec<Result<MissionLog, 
 ///
 pub use control::mission::use_true_errors;
 
-/// [`use_true_errors`] for law 5, which follows the straight lines between the waypoints and
-/// no timed reference: the cross-track and vertical errors of the true position to the
-/// segment that is active when the switching rule (inside the sphere of acceptance at a
-/// sample, the next segment from the next one) is replayed on the true positions; the
-/// along-track error stays zero. Without noise this is the law's own switching and errors.
-pub fn use_true_segment_errors(log: &mut MissionLog, traj: &Trajectory) {
-    let params = control::AlosParams::DEFAULT;
-    let Ok(autopilot) = control::alos::AlosState::new(traj.waypoints().points(), &params) else {
-        return; // the law could not have flown these waypoints: nothing was logged
-    };
-    let mut active = 0;
-    for s in &mut log.samples {
-        let p = [s.state[0], s.state[1], s.state[2]];
-        let segment = autopilot.segment(active);
-        let [_, cross, vertical] = segment.errors(p);
-        let d = &mut s.diagnostics;
-        d.errors.cross_track = cross;
-        d.errors.vertical = vertical;
-        d.pitch_error = d.theta_ref - s.state[4];
-        d.yaw_error = control::trajectory::wrap_to_pi(d.psi_ref - s.state[5]);
-        let inside = segment.end.is_some_and(|e| {
-            (0..3).map(|i| (p[i] - e[i]).powi(2)).sum::<f64>().sqrt() < params.acceptance_radius
-        });
-        if inside {
-            active += 1;
-        }
-    }
-}
-
-/// Runs every scenario with every law; the logs' errors are those of the true state (see
-/// [`use_true_errors`], and [`use_true_segment_errors`] for law 5, applied to the cases with
-/// sensor noise: without noise the reported errors are already the true ones).
-pub fn run_scenarios(engine: &dyn Engine, scenarios: &[Experiment]) -> Vec<ExperimentResult> {
+/// Runs every scenario with every law; the logs' errors are those of the true state (the one
+/// rule, [`scenario::TrueErrors`], applied to the cases with sensor noise: without noise the
+/// reported errors are already the true ones).
+fn run_scenarios(engine: &dyn Engine, scenarios: &[Experiment]) -> Vec<ExperimentResult> {
     let cases: Vec<Case> = scenarios
         .iter()
         .flat_map(|s| LAWS.iter().map(|&law| s.case(law)))
@@ -551,11 +522,9 @@ pub fn run_scenarios(engine: &dyn Engine, scenarios: &[Experiment]) -> Vec<Exper
         .zip(&cases)
         .map(|(mut r, case)| {
             if let (Ok(log), Some(_)) = (&mut r, case.scenario.sensors) {
-                let traj = case.scenario.trajectory().unwrap_or_else(|_| trajectory());
-                if case.scenario.law == Law::Alos {
-                    use_true_segment_errors(log, &traj);
-                } else {
-                    use_true_errors(log, &traj);
+                // A scenario whose law cannot fly its reference logged nothing to correct.
+                if let Ok(mut truth) = scenario::TrueErrors::of(&case.scenario) {
+                    truth.apply(log);
                 }
             }
             r
@@ -589,7 +558,7 @@ fn write_file(path: &Path, text: &str) -> Result<(), String> {
 
 /// Writes one scenario's CSV files (every `csv_every`-th sample) and plots into
 /// `<out>/<scenario>/`.
-pub fn write_scenario(
+fn write_scenario(
     out: &Path,
     result: &ExperimentResult,
     csv_every: usize,
@@ -765,7 +734,9 @@ mod tests {
         assert!(log.failure.is_none());
         let mut recomputed = log.clone();
         let traj = case.scenario.trajectory().unwrap();
-        use_true_segment_errors(&mut recomputed, &traj);
+        scenario::TrueErrors::of(&case.scenario)
+            .unwrap()
+            .apply(&mut recomputed);
         // The switch is in the log: the reference position jumps to the next segment.
         let first = traj.waypoints().points()[1];
         assert!(log
@@ -774,26 +745,6 @@ mod tests {
             .any(|s| s.diagnostics.position_ref[2] > first[2]));
         for (a, b) in log.samples.iter().zip(&recomputed.samples) {
             assert_eq!(a.diagnostics.errors, b.diagnostics.errors, "t = {}", a.time);
-        }
-    }
-
-    #[test]
-    fn true_errors_equal_reported_ones_without_noise() {
-        let case = scenarios(20.0)[0].case(Law::DynamicStateFeedback);
-        let reported = rust_engine(&case).unwrap();
-        let mut recomputed = reported.clone();
-        use_true_errors(&mut recomputed, &trajectory());
-        for (a, b) in reported.samples.iter().zip(&recomputed.samples) {
-            let (a, b) = (&a.diagnostics, &b.diagnostics);
-            for (x, y) in [
-                (a.errors.along_track, b.errors.along_track),
-                (a.errors.cross_track, b.errors.cross_track),
-                (a.errors.vertical, b.errors.vertical),
-                (a.pitch_error, b.pitch_error),
-                (a.yaw_error, b.yaw_error),
-            ] {
-                assert!((x - y).abs() < 1e-12, "{x} vs {y}");
-            }
         }
     }
 
