@@ -239,13 +239,6 @@ pub struct CycleReport {
     pub seconds: f64,
 }
 
-impl CycleReport {
-    /// Growth in kB (negative: it shrank).
-    pub fn growth_kb(&self) -> i64 {
-        self.rss_after_kb as i64 - self.rss_before_kb as i64
-    }
-}
-
 /// `warmup` cycles, then RSS, then `n` cycles, then RSS.
 pub fn cycles(warmup: usize, n: usize) -> CycleReport {
     for k in 0..warmup {
