@@ -606,14 +606,17 @@ impl Hold {
 
     /// The smallest eigenvalue of the Gram matrix `G` of the filtered regressor (in `φ`,
     /// rows scaled by [`ROW_SCALE`]; N²·s). Zero until the mission has excited every
-    /// direction; computed on demand.
+    /// direction; computed on demand (the controller unit's output `gram_smallest_eigenvalue`
+    /// computes it when read, at most once per communication point).
     pub fn gram_smallest_eigenvalue(&self) -> f64 {
         let g = nalgebra::DMatrix::from_row_slice(N_COMPOSITE, N_COMPOSITE, &self.gram[..]);
         let eig = nalgebra::SymmetricEigen::new(g);
+        // `G` is a sum of `Wᵀ W` terms, so positive semi-definite: rounding below zero is 0.
         eig.eigenvalues
             .iter()
             .copied()
             .fold(f64::INFINITY, f64::min)
+            .max(0.0)
     }
 
     /// The Gram matrix (row-major, symmetric).

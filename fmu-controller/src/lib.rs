@@ -12,6 +12,7 @@
 //! | 80–90 | parameters of law 4's composite adaptation, input gains, current observer, known lags and speed governor (`adapt_composite_gamma` … `governor_width`) |
 //! | 100… | parameters: the controller's own (nominal) vehicle model, same names as the plant's |
 //! | 200… | outputs `estimate_<coefficient>`: law 4's current estimates (other laws: the fixed model) |
+//! | 229 | output `gram_smallest_eigenvalue`: the smallest eigenvalue of law 4's composite Gram matrix (other laws: 0) |
 //! | 300–302 | outputs of law 5: `alos_crab_horizontal`, `alos_crab_vertical` (rad), `alos_active_waypoint` (other laws: 0) |
 //! | 310–332 | parameters of law 5: `alos_*` (lookaheads, adaptation, projection, acceptance radius, LOS observer, heading, pitch and speed gains) |
 //!
@@ -51,6 +52,8 @@ pub mod vr {
     pub const MODEL: u32 = 100;
     /// Law 4's estimates, `ADAPTIVE_ESTIMATES` order.
     pub const ESTIMATES: u32 = 200;
+    /// The smallest eigenvalue of law 4's composite Gram matrix.
+    pub const GRAM_SMALLEST_EIGENVALUE: u32 = 229;
 }
 
 /// Everything a master can set before initialization, typed: the controller's parameters as
@@ -92,7 +95,7 @@ const N_OUTPUTS: usize = OUTPUTS.len();
 
 const N_ESTIMATES: usize = ADAPTIVE_ESTIMATES.len();
 const N_VARIABLES: usize =
-    12 + N_OUTPUTS + SATURATED.len() + SETTINGS.len() + N_PARAMETERS + N_ESTIMATES;
+    12 + N_OUTPUTS + SATURATED.len() + SETTINGS.len() + N_PARAMETERS + N_ESTIMATES + 1;
 
 /// Where a variable's value lives in [`ControllerUnit`]. Every row of the table carries one;
 /// get, set, FMU-state serialisation and the start values of a new instance all go through it.
@@ -114,6 +117,8 @@ enum Slot {
         theta: usize,
         parameter: usize,
     },
+    /// Law 4's smallest Gram eigenvalue, computed when read (once per communication point).
+    GramEigenvalue,
     Law,
     ModelErrorPattern,
     Waypoints,
@@ -247,6 +252,21 @@ const fn rows() -> [Row; N_VARIABLES] {
         k += 1;
         i += 1;
     }
+    t[k] = Row {
+        variable: Variable::real_output(
+            "gram_smallest_eigenvalue",
+            vr::GRAM_SMALLEST_EIGENVALUE,
+            0.0,
+        )
+        .unit("N2.s")
+        .description(
+            "law 4: smallest eigenvalue of the Gram matrix of the composite adaptation's \
+             filtered regressor (how well its least-excited direction is known; 0 until every \
+             direction is excited, and with composite adaptation off; other laws: 0)",
+        ),
+        slot: Slot::GramEigenvalue,
+    };
+    k += 1;
     assert!(k == N_VARIABLES);
     t
 }
@@ -268,6 +288,10 @@ pub struct ControllerUnit {
     outputs: Option<[f64; N_OUTPUTS]>,
     /// [`SATURATED`] of the same computation (meaningful while `outputs` is Some).
     saturated: [bool; 3],
+    /// Law 4's smallest Gram eigenvalue, once computed for the controller's current state (a
+    /// 29×29 symmetric eigendecomposition: only when read, at most once per communication
+    /// point; None: not computed since the controller last changed).
+    gram_eigenvalue: std::cell::Cell<Option<f64>>,
 }
 
 fn law_range_message(v: i32) -> String {
@@ -298,6 +322,17 @@ impl ControllerUnit {
                 Some(c) => c.estimates()[theta],
                 // Before initialization: the model as set.
                 None => self.settings.model[parameter],
+            },
+            Slot::GramEigenvalue => match &self.controller {
+                Some(c) => match self.gram_eigenvalue.get() {
+                    Some(v) => v,
+                    None => {
+                        let v = c.gram_smallest_eigenvalue().unwrap_or(0.0);
+                        self.gram_eigenvalue.set(Some(v));
+                        v
+                    }
+                },
+                None => 0.0,
             },
             Slot::Saturated(_) | Slot::Law | Slot::ModelErrorPattern | Slot::Waypoints => {
                 return None
@@ -366,7 +401,7 @@ impl ControllerUnit {
 fn serialized(slot: Slot) -> bool {
     !matches!(
         slot,
-        Slot::Output(_) | Slot::Saturated(_) | Slot::Estimate { .. }
+        Slot::Output(_) | Slot::Saturated(_) | Slot::Estimate { .. } | Slot::GramEigenvalue
     )
 }
 
@@ -387,6 +422,8 @@ impl CoSimModel for ControllerUnit {
             Unit::new("N.s/m", BaseUnit::mech(1, 0, -1, 0)),
             Unit::new("N/m", BaseUnit::mech(1, 0, -2, 0)),
             Unit::new("s/m", BaseUnit::mech(0, -1, 1, 0)),
+            // Law 4's Gram matrix (rows in N, parameters relative: N²·s).
+            Unit::new("N2.s", BaseUnit::mech(2, 2, -3, 0)),
         ],
         ..ModelInfo::new(
             "auv_controller",
@@ -405,6 +442,7 @@ impl CoSimModel for ControllerUnit {
             controller: None,
             outputs: None,
             saturated: [false; 3],
+            gram_eigenvalue: std::cell::Cell::new(None),
         };
         for row in &ROWS {
             let r = row.variable.value_reference;
@@ -521,6 +559,7 @@ impl CoSimModel for ControllerUnit {
         ));
         self.controller = Some(controller);
         self.outputs = None;
+        self.gram_eigenvalue.set(None);
         Ok(())
     }
 
@@ -619,6 +658,7 @@ impl CoSimModel for ControllerUnit {
         }
         self.time = t + h;
         self.outputs = None;
+        self.gram_eigenvalue.set(None);
         Ok(StepOutcome::Complete)
     }
 }
@@ -817,6 +857,7 @@ mod tests {
         ("estimate_N_ur", 225),
         ("estimate_N_vdot", 226),
         ("estimate_M_wdot", 227),
+        ("gram_smallest_eigenvalue", 229),
         ("alos_crab_horizontal", 300),
         ("alos_crab_vertical", 301),
         ("alos_active_waypoint", 302),
@@ -914,7 +955,9 @@ mod tests {
                     assert_eq!(start, defaults.waypoints);
                     checked += 1;
                 }
-                Slot::Input(_) | Slot::Output(_) => assert_eq!(real_start(row), 0.0, "{name}"),
+                Slot::Input(_) | Slot::Output(_) | Slot::GramEigenvalue => {
+                    assert_eq!(real_start(row), 0.0, "{name}")
+                }
                 Slot::Saturated(i) => {
                     assert_eq!(
                         row.variable.kind,
@@ -1000,8 +1043,14 @@ mod tests {
 
     /// A unit flown for some steps with law 4 from a wrong model, so its estimates moved.
     fn flown_unit() -> ControllerUnit {
+        flown_unit_with(|_| {})
+    }
+
+    /// [`flown_unit`] with more settings made before initialization.
+    fn flown_unit_with(settings: impl FnOnce(&mut ControllerUnit)) -> ControllerUnit {
         let log = Logger::silent();
         let mut u = ControllerUnit::new();
+        settings(&mut u);
         u.set_integer(vr::LAW, Law::Adaptive.number()).unwrap();
         u.set_real(vr_of("model_error"), 0.3).unwrap();
         u.set_integer(vr::MODEL_ERROR_PATTERN, 4).unwrap();
@@ -1070,6 +1119,55 @@ mod tests {
         v.do_step(8.0, 0.02, &log).unwrap();
         assert_eq!(estimates(&u), estimates(&v));
         assert!(ControllerUnit::deserialize_state(&bytes[..bytes.len() - 3]).is_err());
+    }
+
+    /// The Gram output is the controller's smallest Gram eigenvalue for the state it is in:
+    /// 0 before initialization, for a law without one and with composite adaptation off; the
+    /// controller's own number otherwise, the same after a restored FMU state, and computed
+    /// anew after a step (never a stale value).
+    #[test]
+    fn gram_output_is_the_controllers_smallest_eigenvalue() {
+        let log = Logger::silent();
+        let gram = vr::GRAM_SMALLEST_EIGENVALUE;
+        let mut fresh = ControllerUnit::new();
+        assert_eq!(fresh.get_real(gram).unwrap(), 0.0);
+        assert!(
+            fresh.set_real(gram, 1.0).is_err(),
+            "an output is not settable"
+        );
+        fresh.exit_initialization(&log).unwrap();
+        assert_eq!(
+            fresh.get_real(gram).unwrap(),
+            0.0,
+            "law 1 has no Gram matrix"
+        );
+        // Law 4 with composite adaptation off: nothing accumulates.
+        let u = flown_unit();
+        assert_eq!(u.get_real(gram).unwrap(), 0.0);
+        // On: the controller's own number.
+        let mut u = flown_unit_with(|u| {
+            u.set_real(vr_of("adapt_composite_gamma"), 0.5).unwrap();
+        });
+        let direct = |u: &ControllerUnit| {
+            let c = u.controller.as_ref().unwrap();
+            let g = c.hold().unwrap().gram();
+            assert!(g.iter().any(|&x| x != 0.0), "the Gram matrix took data");
+            c.gram_smallest_eigenvalue().unwrap()
+        };
+        let before = direct(&u);
+        assert!(before.is_finite() && before >= 0.0, "{before}");
+        assert_eq!(u.get_real(gram).unwrap(), before);
+        let v = ControllerUnit::deserialize_state(&u.serialize_state().unwrap()).unwrap();
+        assert_eq!(v.get_real(gram).unwrap(), before);
+        // A step changes the Gram matrix; the output is computed again for it.
+        let g0 = *u.controller.as_ref().unwrap().hold().unwrap().gram();
+        u.do_step(8.0, 0.02, &log).unwrap();
+        assert_ne!(&g0, u.controller.as_ref().unwrap().hold().unwrap().gram());
+        assert!(
+            u.gram_eigenvalue.get().is_none(),
+            "a step drops the computed value"
+        );
+        assert_eq!(u.get_real(gram).unwrap(), direct(&u));
     }
 
     /// The outputs are computed once from the inputs and read from that: a read after a set
