@@ -58,12 +58,17 @@
 //! composite adaptation on a filtered prediction error with a forgetting Gram matrix
 //! ([`Hold`]): the prediction uses all six accelerations (filtered, from velocity differences),
 //! so the unactuated ones are no longer a disturbance there, and the tracking term's rate
-//! `γ` can be small (0.05; at 1.0 it drifted the estimates on the paper's path):
-//! [`AdaptiveParams::COMPOSITE`]. **Off by default** (`composite_gamma = 0`, `γ = 1`, the
-//! tracking-error law alone, input gains fixed at 1): the composite fit does not model the
-//! current, and in a 0.5 m/s beam current (E3) it loses the path (3D RMS 82 m against 2.6 m
-//! without it), while on the structurally mismatched plants of E5 it helps (the combined plant
-//! 0.067 m against 0.117 m); numbers in ARCHITECTURE.md ("Law 4"). Optional: a current observer
+//! `γ` can be small (0.05; at 1.0 it drifted the estimates on the paper's path). The fit
+//! also estimates the net buoyancy error (an earth-fixed vertical force, which the along-track
+//! row sees where the path dives or climbs), which the law then applies. **On by default**
+//! ([`AdaptiveParams::DEFAULT`]; the tracking-error law alone is
+//! [`AdaptiveParams::TRACKING_ONLY`]). The fit's model has no current, and in a 0.5 m/s beam
+//! current (E3) it drove the estimates and input gains where the path was lost (3D RMS 82 m):
+//! so a current *detector* (an observer of the horizontal current from the sway over the
+//! ground, whose estimate is used for nothing else) freezes the composite fit while it sees a
+//! current above `composite_max_current` (or, until it has found it, sway it cannot explain),
+//! and the tracking term then adapts at `frozen_gamma` (1, as without composite adaptation).
+//! Numbers in ARCHITECTURE.md ("Law 4"). Optional: a current observer used in the law
 //! (off by default, see [`Hold`]) and known actuator lags. While thrust saturates, a speed
 //! governor ([`governed`], on by default) holds the reference back, with a derived along-track
 //! bound ([`governor_bound`]).
@@ -108,8 +113,10 @@ impl AdaptiveParams {
         // Roots of the AC law's s² + K_D s + K_P (0.4, 0.4 along; 1, 1 in pitch and yaw).
         lambda: [0.4, 1.0, 1.0],
         k_s: [0.4, 1.0, 1.0],
-        // The tracking-error law alone (see the module docs: the composite term is opt-in).
-        gamma: 1.0,
+        // The composite term identifies; the tracking term adapts slowly (1.0 drifted the
+        // estimates on the paper's path), and at `frozen_gamma` while a current freezes the
+        // composite term.
+        gamma: 0.05,
         sigma: 1e-3,
         dead_zone: 0.01,
         bound: 4.0,
@@ -117,12 +124,18 @@ impl AdaptiveParams {
         hold: HoldParams::DEFAULT,
     };
 
-    /// The composite configuration: the filtered prediction error identifies the coefficients
-    /// and the input gains (`composite_gamma` 0.5), the tracking term adapts slowly (`γ` 0.05).
-    pub const COMPOSITE: Self = Self {
-        gamma: 0.05,
+    /// The composite configuration: the filtered prediction error identifies the coefficients,
+    /// the input gains and the buoyancy error (`composite_gamma` 0.5), the tracking term adapts
+    /// slowly (`γ` 0.05), a current detector freezes the composite term. The default.
+    pub const COMPOSITE: Self = Self::DEFAULT;
+
+    /// The tracking-error law alone (the default before composite adaptation held in a
+    /// current): `γ` 1, no composite term, input gains and buoyancy fixed.
+    pub const TRACKING_ONLY: Self = Self {
+        gamma: 1.0,
         hold: HoldParams {
-            composite_gamma: 0.5,
+            composite_gamma: 0.0,
+            detector_gain: 0.0,
             ..HoldParams::DEFAULT
         },
         ..Self::DEFAULT
@@ -309,8 +322,16 @@ pub fn adaptation_signal(s: [f64; 3], saturated: [bool; 3], dead_zone: f64) -> [
 /// columns of the controller's `B_a`; 1 = the controller's model).
 pub const N_INPUT_GAINS: usize = 3;
 
-/// Length of the composite parameter vector `φ = [θ_i / θ_0,i …, κ_thrust, κ_stern, κ_rudder]`.
-pub const N_COMPOSITE: usize = N_ADAPTIVE + N_INPUT_GAINS;
+/// Length of the composite parameter vector
+/// `φ = [θ_i / θ_0,i …, κ_thrust, κ_stern, κ_rudder, ΔB / B_s]`: the coefficients, the input
+/// gains and the net buoyancy error `ΔB` (N) in units of [`BUOYANCY_SCALE`].
+pub const N_COMPOSITE: usize = N_ADAPTIVE + N_INPUT_GAINS + 1;
+
+/// Index of the buoyancy error in `φ`.
+const BUOYANCY: usize = N_ADAPTIVE + N_INPUT_GAINS;
+
+/// Unit `B_s` of the buoyancy error in `φ` (N): of the order of the other entries' 1.
+pub const BUOYANCY_SCALE: f64 = 10.0;
 
 /// Numbers the Gram matrix keeps in the dynamic state (its upper triangle).
 pub const N_GRAM: usize = N_COMPOSITE * (N_COMPOSITE + 1) / 2;
@@ -341,6 +362,19 @@ pub struct HoldParams {
     pub current_gain: f64,
     /// Largest current the observer may estimate (m/s, per NED component).
     pub max_current: f64,
+    /// Rate of the current *detector* (1/s; 0 = none): an observer of the same form as the
+    /// current observer whose estimate is used for one thing only, to freeze the composite
+    /// adaptation while the horizontal current it sees exceeds `composite_max_current` (m/s)
+    /// (released below half of it). The composite fit's model has no current; a current makes
+    /// its prediction wrong and would drive the estimates and input gains wrong.
+    pub detector_gain: f64,
+    pub composite_max_current: f64,
+    /// Rate `γ` of the tracking-error term while the composite adaptation is frozen (1/J):
+    /// the law then adapts as it does without composite adaptation.
+    pub frozen_gamma: f64,
+    /// Largest net buoyancy error the composite fit may estimate (N; 0 = not estimated): the
+    /// controller's buoyancy minus the vehicle's is estimated in `[−b, b]` and used by the law.
+    pub buoyancy_bound: f64,
     /// Known first-order time constants of the fin servos and of the thruster (s); 0 = none.
     /// The prediction then uses the modelled applied deflections and thrust, not the commands.
     pub fin_lag: f64,
@@ -361,7 +395,7 @@ impl Default for HoldParams {
 impl HoldParams {
     /// The defaults (a constant, so that tables can take their start values from it).
     pub const DEFAULT: Self = Self {
-        composite_gamma: 0.0,
+        composite_gamma: 0.5,
         filter_pole: 3.0,
         memory: 100.0,
         excitation_floor: 0.3,
@@ -369,6 +403,10 @@ impl HoldParams {
         // Off by default: the trim angle of attack biases it (see the type's docs).
         current_gain: 0.0,
         max_current: 2.0,
+        detector_gain: 0.2,
+        composite_max_current: 0.1,
+        frozen_gamma: 1.0,
+        buoyancy_bound: 30.0,
         fin_lag: 0.0,
         thrust_lag: 0.0,
         governor_start: 1.0,
@@ -384,6 +422,10 @@ impl HoldParams {
             ("adapt_excitation_floor", self.excitation_floor),
             ("adapt_current_gain", self.current_gain),
             ("adapt_max_current", self.max_current),
+            ("adapt_detector_gain", self.detector_gain),
+            ("adapt_composite_max_current", self.composite_max_current),
+            ("adapt_frozen_gamma", self.frozen_gamma),
+            ("adapt_buoyancy_bound", self.buoyancy_bound),
             ("fin_lag", self.fin_lag),
             ("thrust_lag", self.thrust_lag),
             ("governor_start", self.governor_start),
@@ -504,7 +546,9 @@ pub const GOVERNOR_WARNING: &str = "thrust is saturated and the vehicle falls be
 /// first-order filter `F = λ_f / (s + λ_f)`; `F[Y_M η̈] ≈ Y_M F[η̈]` (exact while the attitude is
 /// constant over `1/λ_f`) and `F[η̈]` is the filtered difference quotient of the measured `η̇`,
 /// so no acceleration is measured and noise is attenuated by the filter. In `φ`
-/// (`θ_i / θ_0,i` and `κ`) the filtered relation is `W φ = y` (3 rows, scaled by
+/// (`θ_i / θ_0,i`, `κ` and `ΔB / B_s`; a buoyancy error adds `ΔB t_z` to the along-track row
+/// only, the origin being the centre of buoyancy, tested) the filtered relation is `W φ = y`
+/// (3 rows, scaled by
 /// [`ROW_SCALE`]). The Gram matrix `G = ∫ e^{−(t−τ)/T} Wᵀ W dτ` and `c = ∫ e^{−(t−τ)/T} Wᵀ y dτ`
 /// are kept (exponential forgetting, memory `T`); the update is the Jacobi-preconditioned
 /// gradient `φ̇_i = −γ_c (G φ − c)_i / max(G_ii, ρ ḡ)`, `ḡ` the mean of the diagonal and `ρ` =
@@ -551,6 +595,14 @@ pub struct Hold {
     applied: Option<[f64; 3]>,
     /// Estimated current, NED (m/s).
     pub current: [f64; 3],
+    /// The current detector's estimate, NED (m/s; horizontal), and whether it holds the
+    /// composite adaptation frozen.
+    pub detected_current: [f64; 3],
+    pub composite_frozen: bool,
+    /// Estimated net buoyancy error `ΔB̂` (N: the vehicle's buoyancy minus the model's) and
+    /// the filtered vertical component of the path tangent (its column in the along-track row).
+    pub buoyancy_error: f64,
+    filtered_tangent_z: f64,
     pub governor: Governor,
     /// Last step's thrust saturation (engages the governor).
     pub thrust_saturated: bool,
@@ -570,6 +622,8 @@ pub const HOLD_STATE_LEN: usize = N_INPUT_GAINS
     + N_COMPOSITE
     + 4
     + 3
+    + 4
+    + 2
     + 5;
 
 impl Hold {
@@ -588,6 +642,10 @@ impl Hold {
             cross: [0.0; N_COMPOSITE],
             applied: None,
             current: [0.0; 3],
+            detected_current: [0.0; 3],
+            composite_frozen: false,
+            buoyancy_error: 0.0,
+            filtered_tangent_z: 0.0,
             governor: Governor::default(),
             thrust_saturated: false,
         }
@@ -646,6 +704,22 @@ impl Hold {
         h: f64,
     ) -> Result<(), model::physics::PhysicsError> {
         let applied = self.applied.unwrap_or(sample.command);
+        if p.detector_gain > 0.0 {
+            let innovation = observe_current(
+                &mut self.detected_current,
+                p.detector_gain,
+                p.max_current,
+                sample,
+                h,
+            );
+            // The current it has found, or (until it has found it) what it has not explained.
+            let seen = self.detected_current[0]
+                .hypot(self.detected_current[1])
+                .max(innovation.abs());
+            let limit = if self.composite_frozen { 0.5 } else { 1.0 } * p.composite_max_current;
+            // NaN (never from the clamped estimate) counts as a current.
+            self.composite_frozen = seen.is_nan() || seen > limit;
+        }
         if p.composite_gamma > 0.0 {
             self.composite(p, model, estimator, sample, &applied, h)?;
         }
@@ -659,20 +733,7 @@ impl Hold {
             }
         }));
         if p.current_gain > 0.0 {
-            let r = rotation_from_trig(&sample.trig);
-            let c = &self.current;
-            let body: [f64; 3] =
-                std::array::from_fn(|i| r[0][i] * c[0] + r[1][i] * c[1] + r[2][i] * c[2]);
-            // Sway over the ground minus the current's share of it (heave is left out: the trim
-            // angle of attack makes the relative heave nonzero); only the horizontal current.
-            let err = sample.nu[1] - body[1];
-            for k in 0..2 {
-                let d = h * p.current_gain * r[k][1] * err;
-                let next = self.current[k] + d;
-                if next.is_finite() {
-                    self.current[k] = next.clamp(-p.max_current, p.max_current);
-                }
-            }
+            let _ = observe_current(&mut self.current, p.current_gain, p.max_current, sample, h);
         }
         // Governor: the reference clock ran at `clock_rate` over this step.
         let g = &mut self.governor;
@@ -787,6 +848,7 @@ impl Hold {
         self.last_known = z1.tau_known;
         self.last_b = b_a;
         self.filtered_accel = filtered;
+        self.filtered_tangent_z = d * self.filtered_tangent_z + (1.0 - d) * sample.tangent[2];
         // W φ = y, rows scaled.
         let prior = &estimator.prior;
         let mut w = [[0.0; N_COMPOSITE]; 3];
@@ -802,8 +864,16 @@ impl Hold {
             }
             y[r] = -scale * (self.filtered_known[r] + z2.tau_known[r] - z1.tau_known[r]);
         }
+        // A buoyancy error ΔB is an earth-fixed vertical force (the origin is the centre of
+        // buoyancy: no moment), seen by the along-track row through the tangent's slope.
+        if p.buoyancy_bound > 0.0 {
+            w[0][BUOYANCY] = self.filtered_tangent_z * BUOYANCY_SCALE / ROW_SCALE[0];
+        }
         if !(w.iter().flatten().all(|v| v.is_finite()) && y.iter().all(|v| v.is_finite())) {
             return Ok(()); // nothing usable this step; the memory keeps what it had
+        }
+        if self.composite_frozen {
+            return Ok(()); // frozen: the filters run on, the fit neither learns nor moves
         }
         let forget = (-h / p.memory).exp();
         let n = N_COMPOSITE;
@@ -821,8 +891,10 @@ impl Hold {
         let phi: [f64; N_COMPOSITE] = std::array::from_fn(|i| {
             if i < N_ADAPTIVE {
                 estimator.theta[i] / prior[i]
-            } else {
+            } else if i < BUOYANCY {
                 self.gains.gain[i - N_ADAPTIVE]
+            } else {
+                self.buoyancy_error / BUOYANCY_SCALE
             }
         });
         let trace: f64 = (0..n).map(|i| self.gram[i * n + i]).sum();
@@ -838,14 +910,19 @@ impl Hold {
         estimator.step(&projected, h);
         let gain_rate: [f64; N_INPUT_GAINS] = std::array::from_fn(|c| rate[N_ADAPTIVE + c]);
         self.gains.step(&gain_rate, h);
+        let next = self.buoyancy_error + h * BUOYANCY_SCALE * rate[BUOYANCY];
+        if next.is_finite() {
+            self.buoyancy_error = next.clamp(-p.buoyancy_bound, p.buoyancy_bound);
+        }
         Ok(())
     }
 
     /// Everything that evolves, as numbers (fixed length [`HOLD_STATE_LEN`]): `κ̂`, the filters
     /// (`F[Y]` 3×N, `F[τ_0]`, `F[S B_a diag(u)]` 3×3, `F[η̈]`), the last sample
     /// `(has, time, η̇ 6)` with its `Y` (3×N), `τ_0` and `B_a` (3×3), the upper triangle of `G` and `c`, the modelled applied inputs
-    /// `(has, thrust, stern, rudder)`, the current, and the governor
-    /// `(delay, engaged, warned, warning pending, last thrust saturation)`.
+    /// `(has, thrust, stern, rudder)`, the current, the detected current (3) and whether it
+    /// freezes the composite adaptation, the buoyancy error and the filtered tangent slope, and
+    /// the governor `(delay, engaged, warned, warning pending, last thrust saturation)`.
     pub fn dynamic_state(&self, v: &mut Vec<f64>) {
         let start = v.len();
         v.extend_from_slice(&self.gains.gain);
@@ -867,6 +944,10 @@ impl Hold {
         v.push(flag(self.applied.is_some()));
         v.extend_from_slice(&self.applied.unwrap_or([0.0; 3]));
         v.extend_from_slice(&self.current);
+        v.extend_from_slice(&self.detected_current);
+        v.push(flag(self.composite_frozen));
+        v.push(self.buoyancy_error);
+        v.push(self.filtered_tangent_z);
         let g = &self.governor;
         v.extend_from_slice(&[
             g.delay,
@@ -916,6 +997,17 @@ impl Hold {
         self.applied = (applied[0] != 0.0).then(|| [applied[1], applied[2], applied[3]]);
         let current = take(3);
         self.current = std::array::from_fn(|i| current[i].clamp(-p.max_current, p.max_current));
+        let detected = take(4);
+        self.detected_current =
+            std::array::from_fn(|i| detected[i].clamp(-p.max_current, p.max_current));
+        self.composite_frozen = detected[3] != 0.0;
+        let b = take(2);
+        self.buoyancy_error = if b[0].is_finite() {
+            b[0].clamp(-p.buoyancy_bound, p.buoyancy_bound)
+        } else {
+            0.0
+        };
+        self.filtered_tangent_z = b[1];
         let g = take(5);
         self.governor = Governor {
             delay: g[0].max(0.0),
@@ -925,6 +1017,32 @@ impl Hold {
         };
         self.thrust_saturated = g[4] != 0.0;
     }
+}
+
+/// One step of a horizontal current observer (the current observer's and the detector's form,
+/// see [`Hold`]): the body-frame sway over the ground minus the estimate's share of it drives
+/// the estimate, clamped to `max` per component (non-finite steps are skipped).
+/// Returns the innovation (the relative sway the estimate implies, m/s).
+fn observe_current(
+    estimate: &mut [f64; 3],
+    gain: f64,
+    max: f64,
+    sample: &HoldSample,
+    h: f64,
+) -> f64 {
+    let r = rotation_from_trig(&sample.trig);
+    let c = *estimate;
+    let body: [f64; 3] = std::array::from_fn(|i| r[0][i] * c[0] + r[1][i] * c[1] + r[2][i] * c[2]);
+    // Sway over the ground minus the current's share of it (heave is left out: the trim
+    // angle of attack makes the relative heave nonzero); only the horizontal current.
+    let err = sample.nu[1] - body[1];
+    for k in 0..2 {
+        let next = estimate[k] + h * gain * r[k][1] * err;
+        if next.is_finite() {
+            estimate[k] = next.clamp(-max, max);
+        }
+    }
+    err
 }
 
 fn flag(b: bool) -> f64 {

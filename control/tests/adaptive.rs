@@ -427,7 +427,7 @@ fn fly_law4(
     (c, log)
 }
 
-/// Law 4 with composite adaptation (what these tests are about; off by default).
+/// Law 4 with composite adaptation (what these tests are about; the default).
 fn law4() -> ControllerParams {
     ControllerParams {
         law: Law::Adaptive,
@@ -556,7 +556,7 @@ fn excitation_mission() -> Trajectory {
 }
 
 #[test]
-#[ignore = "target of issue 23 not met yet: 7 of 26 with AdaptiveParams::COMPOSITE (9 with composite_gamma 2, excitation_floor 0.1)"]
+#[ignore = "target of issue 23 not met yet: 7 of 26 with the default (composite) law 4 (9 with composite_gamma 2, excitation_floor 0.1)"]
 fn on_an_excitation_mission_ten_coefficients_end_within_ten_percent() {
     let truth = VehicleParams::remus100();
     let params = ControllerParams {
@@ -579,7 +579,7 @@ fn on_an_excitation_mission_ten_coefficients_end_within_ten_percent() {
 }
 
 #[test]
-#[ignore = "target of issue 23 not met yet: X_udot 50 -> 55.3 % at -50 % uniform"]
+#[ignore = "target of issue 23 not met yet: X_udot 50 -> 56 % at -50 % uniform"]
 fn on_the_paper_path_no_estimate_ends_more_than_five_points_farther_from_the_truth() {
     let truth = VehicleParams::remus100();
     for (error, pattern) in [
@@ -613,7 +613,7 @@ fn on_the_paper_path_no_estimate_ends_more_than_five_points_farther_from_the_tru
 }
 
 #[test]
-#[ignore = "target of issue 23 not met yet: rudder 0.483, stern plane 0.605 (the stern plane saturates and depth is lost)"]
+#[ignore = "target of issue 23 not met yet: rudder 0.488, stern plane 0.590 (the stern plane saturates and depth is lost)"]
 fn with_half_as_effective_fins_the_fin_effectiveness_estimates_end_within_ten_percent() {
     let plant = plant_with(&["Y_uudr", "N_uudr", "Z_uuds", "M_uuds"], 0.5);
     let (c, _) = fly_law4(&plant, law4(), default_trajectory(), 400.0);
@@ -706,4 +706,97 @@ fn the_dynamic_state_carries_every_new_state() {
         t += h;
     }
     assert_eq!(a.dynamic_state(), b.dynamic_state());
+}
+
+/// The buoyancy column of the composite fit: a buoyancy change `ΔB` of the vehicle changes
+/// the actuated rows' known force by `[ΔB t_z, 0, 0]` (an earth-fixed vertical force at the
+/// origin, the centre of buoyancy), for any pose, motion and path tangent.
+#[test]
+fn a_buoyancy_error_is_a_vertical_force_seen_by_the_along_track_row_only() {
+    let mut rng = ChaCha8Rng::seed_from_u64(29);
+    let delta = 5.0;
+    for _ in 0..200 {
+        let params = random_vehicle(&mut rng);
+        let mut a = params.to_array();
+        a[parameter_index("buoyancy").unwrap()] += delta;
+        let (v0, v1) = (
+            Vehicle::new(params).unwrap(),
+            Vehicle::new(VehicleParams::from_array(&a)).unwrap(),
+        );
+        let eta = random6(&mut rng, [50.0, 50.0, 20.0, 1.0, 1.2, 3.1]);
+        let nu = random6(&mut rng, [2.0, 0.5, 0.5, 0.5, 0.5, 0.5]);
+        let rd = random6(&mut rng, [2.0, 2.0, 1.0, 0.5, 0.5, 0.5]);
+        let rdd = random6(&mut rng, [0.5, 0.5, 0.5, 0.3, 0.3, 0.3]);
+        let t = random6(&mut rng, [1.0; 6]);
+        let norm = (t[0] * t[0] + t[1] * t[1] + t[2] * t[2]).sqrt();
+        let tangent = [t[0] / norm, t[1] / norm, t[2] / norm];
+        let r0 = v0
+            .adaptive_regressor_actuated(&eta, &nu, &rd, &rdd, &tangent)
+            .unwrap();
+        let r1 = v1
+            .adaptive_regressor_actuated(&eta, &nu, &rd, &rdd, &tangent)
+            .unwrap();
+        let expected = [delta * tangent[2], 0.0, 0.0];
+        for row in 0..3 {
+            let d = r1.tau_known[row] - r0.tau_known[row];
+            assert!(
+                (d - expected[row]).abs() < 1e-9 * (1.0 + r0.tau_known[row].abs()),
+                "row {row}: {d} vs {}",
+                expected[row]
+            );
+        }
+        assert_eq!(r0.y, r1.y, "the regressor does not depend on the buoyancy");
+    }
+}
+
+/// The current detector: in a beam current the composite fit (whose model has no current) is
+/// frozen as soon as the current moves the vehicle, so the input gains and the buoyancy error
+/// stay where they started; without a current it is not frozen and they adapt.
+#[test]
+fn in_a_current_the_composite_fit_is_frozen_and_leaves_gains_and_buoyancy_alone() {
+    let truth = VehicleParams::remus100();
+    let traj = default_trajectory();
+    for (current, frozen) in [([0.0, -0.5, 0.0], true), ([0.0; 3], false)] {
+        let mut cfg = MissionConfig::for_trajectory(&traj);
+        cfg.duration = 150.0;
+        cfg.current = current;
+        let mut params = law4();
+        params.model_error = 0.3;
+        let mut c = Controller::new(params, &truth, traj.clone()).unwrap();
+        let log = control::mission::run(&Vehicle::new(truth).unwrap(), &mut c, &cfg);
+        assert!(log.failure.is_none(), "{:?}", log.failure);
+        let hold = c.hold().expect("law 4");
+        println!(
+            "current {current:?}: frozen {}, gains {:?}, buoyancy error {:e} N, detected {:?}",
+            hold.composite_frozen, hold.gains.gain, hold.buoyancy_error, hold.detected_current
+        );
+        assert_eq!(hold.composite_frozen, frozen);
+        if frozen {
+            // Only the first steps, before the current has moved the vehicle, are fitted.
+            for g in hold.gains.gain {
+                assert!((g - 1.0).abs() < 1e-3, "{g}");
+            }
+            assert!(hold.buoyancy_error.abs() < 0.01, "{}", hold.buoyancy_error);
+            let seen = hold.detected_current[0].hypot(hold.detected_current[1]);
+            assert!((seen - 0.5).abs() < 0.1, "{seen}");
+        } else {
+            assert!(hold.gains.gain.iter().any(|&g| g != 1.0));
+        }
+    }
+}
+
+/// The buoyancy error is identified where the path dives and climbs: on a neutrally buoyant
+/// plant (the model is 7 N positively buoyant) the estimate ends within 10 % of the difference.
+#[test]
+fn on_a_neutrally_buoyant_plant_the_buoyancy_error_is_identified() {
+    let model = VehicleParams::remus100();
+    let mut a = model.to_array();
+    let weight = a[parameter_index("mass").unwrap()] * 9.81;
+    let truth = weight - a[parameter_index("buoyancy").unwrap()];
+    a[parameter_index("buoyancy").unwrap()] = weight;
+    let plant = VehicleParams::from_array(&a);
+    let (c, _) = fly_law4(&plant, law4(), default_trajectory(), 400.0);
+    let est = c.hold().expect("law 4").buoyancy_error;
+    println!("buoyancy error: estimate {est:.3} N, truth {truth:.3} N");
+    assert!((est - truth).abs() < 0.1 * truth.abs(), "{est} vs {truth}");
 }

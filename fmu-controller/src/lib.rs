@@ -9,7 +9,7 @@
 //! | 40–61 | parameters: `law`, gains, λ, guidance, `model_error`, speed profile, limits, `waypoints` |
 //! | 62 | parameter `model_error_pattern` (0 = uniform, n ≥ 1 = mixed signs with seed n) |
 //! | 70–79 | parameters of law 4: `adapt_lambda_*`, `adapt_k_*`, `adapt_gamma`, `adapt_sigma`, `adapt_dead_zone`, `adapt_bound` |
-//! | 80–90 | parameters of law 4's composite adaptation, input gains, current observer, known lags and speed governor (`adapt_composite_gamma` … `governor_width`) |
+//! | 80–94 | parameters of law 4's composite adaptation, input gains, current observer, known lags, speed governor, current detector and buoyancy estimate (`adapt_composite_gamma` … `governor_width`, `adapt_detector_gain` … `adapt_buoyancy_bound`) |
 //! | 100… | parameters: the controller's own (nominal) vehicle model, same names as the plant's |
 //! | 200… | outputs `estimate_<coefficient>`: law 4's current estimates (other laws: the fixed model) |
 //! | 229 | output `gram_smallest_eigenvalue`: the smallest eigenvalue of law 4's composite Gram matrix (other laws: 0) |
@@ -858,6 +858,10 @@ mod tests {
         ("estimate_N_vdot", 226),
         ("estimate_M_wdot", 227),
         ("gram_smallest_eigenvalue", 229),
+        ("adapt_detector_gain", 91),
+        ("adapt_composite_max_current", 92),
+        ("adapt_frozen_gamma", 93),
+        ("adapt_buoyancy_bound", 94),
         ("alos_crab_horizontal", 300),
         ("alos_crab_vertical", 301),
         ("alos_active_waypoint", 302),
@@ -1142,12 +1146,12 @@ mod tests {
             "law 1 has no Gram matrix"
         );
         // Law 4 with composite adaptation off: nothing accumulates.
-        let u = flown_unit();
-        assert_eq!(u.get_real(gram).unwrap(), 0.0);
-        // On: the controller's own number.
-        let mut u = flown_unit_with(|u| {
-            u.set_real(vr_of("adapt_composite_gamma"), 0.5).unwrap();
+        let u = flown_unit_with(|u| {
+            u.set_real(vr_of("adapt_composite_gamma"), 0.0).unwrap();
         });
+        assert_eq!(u.get_real(gram).unwrap(), 0.0);
+        // On (the default): the controller's own number.
+        let mut u = flown_unit();
         let direct = |u: &ControllerUnit| {
             let c = u.controller.as_ref().unwrap();
             let g = c.hold().unwrap().gram();

@@ -159,8 +159,11 @@ impl ControlLaw for Adaptive {
         )?;
         // S τ = Y_a θ + τ_0,a (the regressor comes selected by S).
         let theta = &self.estimator.theta;
+        // The estimated buoyancy error is an earth-fixed vertical force: along-track row only.
+        let buoyancy = [self.hold.buoyancy_error * tangent[2], 0.0, 0.0];
         let force = Vector3::from_fn(|r, _| {
-            reg.tau_known[r]
+            buoyancy[r]
+                + reg.tau_known[r]
                 + (0..N_ADAPTIVE)
                     .map(|i| reg.y[r * N_ADAPTIVE + i] * theta[i])
                     .sum::<f64>()
@@ -200,7 +203,14 @@ impl ControlLaw for Adaptive {
         self.tracking.advance(h);
         let a = &self.params;
         let signal = adaptation_signal(self.sliding, saturated, a.dead_zone);
-        let rate = self.estimator.rate(&self.y_a, &signal, a.gamma, a.sigma);
+        // While the composite adaptation is frozen (a current), the tracking term adapts at
+        // the rate it has without composite adaptation.
+        let gamma = if self.hold.composite_frozen {
+            a.hold.frozen_gamma
+        } else {
+            a.gamma
+        };
+        let rate = self.estimator.rate(&self.y_a, &signal, gamma, a.sigma);
         self.estimator.step(&rate, h);
         self.hold.update(
             &a.hold,
@@ -255,3 +265,4 @@ impl ControlLaw for Adaptive {
         Some(&self.estimator)
     }
 }
+
