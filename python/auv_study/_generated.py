@@ -37,3 +37,7 @@ METRIC_COLUMNS = [
 
 # Written beside `samples.csv` (`study::sample::SCENARIOS_FILE`).
 SCENARIOS_FILE = "scenarios.jsonl"
+
+# The last column of `samples.csv` when the study names a scenario other than the paper's
+# (`study::sample::SCENARIO_COLUMN`).
+SCENARIO_COLUMN = "scenario"
