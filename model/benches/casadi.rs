@@ -5,6 +5,11 @@
 //! compiles it with the system C compiler at `-O3` and links it here. Run without it, this
 //! bench says so and measures nothing. Before timing, both sides are evaluated on the same
 //! inputs and must agree (relative 1e-10: the order of operations differs).
+//!
+//! CasADi's code comes in two variants: for the general vehicle, and with the structural
+//! specialisation that `Vehicle` runs for REMUS (`SYMMETRIC_ZERO_PARAMETERS` folded in as
+//! constant zeros, every other parameter a run-time input), the like-for-like baseline of the
+//! checked `Vehicle::linearize`.
 
 #[cfg(casadi_baseline)]
 mod baseline {
@@ -29,60 +34,46 @@ mod baseline {
         sz_w: *mut CasadiInt,
     ) -> i32;
 
+    /// Declares CasADi's generated entry points: `NAME` (evaluation) and `NAME_work` (sizes).
+    macro_rules! casadi_functions {
+        ($($eval:ident, $work:ident;)*) => {
+            extern "C" {
+                $(
+                    fn $eval(
+                        arg: *const *const f64,
+                        res: *const *mut f64,
+                        iw: *mut CasadiInt,
+                        w: *mut f64,
+                        mem: i32,
+                    ) -> i32;
+                    fn $work(
+                        sz_arg: *mut CasadiInt,
+                        sz_res: *mut CasadiInt,
+                        sz_iw: *mut CasadiInt,
+                        sz_w: *mut CasadiInt,
+                    ) -> i32;
+                )*
+            }
+        };
+    }
+
+    casadi_functions! {
+        cas_precompute, cas_precompute_work;
+        cas_rhs, cas_rhs_work;
+        cas_rk4, cas_rk4_work;
+        cas_jac, cas_jac_work;
+        cas_sym_precompute, cas_sym_precompute_work;
+        cas_sym_rhs, cas_sym_rhs_work;
+        cas_sym_rk4, cas_sym_rk4_work;
+        cas_sym_jac, cas_sym_jac_work;
+    }
+
     extern "C" {
-        fn cas_precompute(
-            arg: *const *const f64,
-            res: *const *mut f64,
-            iw: *mut CasadiInt,
-            w: *mut f64,
-            mem: i32,
-        ) -> i32;
-        fn cas_precompute_work(
-            a: *mut CasadiInt,
-            r: *mut CasadiInt,
-            iw: *mut CasadiInt,
-            w: *mut CasadiInt,
-        ) -> i32;
-        fn cas_rhs(
-            arg: *const *const f64,
-            res: *const *mut f64,
-            iw: *mut CasadiInt,
-            w: *mut f64,
-            mem: i32,
-        ) -> i32;
-        fn cas_rhs_work(
-            a: *mut CasadiInt,
-            r: *mut CasadiInt,
-            iw: *mut CasadiInt,
-            w: *mut CasadiInt,
-        ) -> i32;
-        fn cas_rk4(
-            arg: *const *const f64,
-            res: *const *mut f64,
-            iw: *mut CasadiInt,
-            w: *mut f64,
-            mem: i32,
-        ) -> i32;
-        fn cas_rk4_work(
-            a: *mut CasadiInt,
-            r: *mut CasadiInt,
-            iw: *mut CasadiInt,
-            w: *mut CasadiInt,
-        ) -> i32;
-        fn cas_jac(
-            arg: *const *const f64,
-            res: *const *mut f64,
-            iw: *mut CasadiInt,
-            w: *mut f64,
-            mem: i32,
-        ) -> i32;
-        fn cas_jac_work(
-            a: *mut CasadiInt,
-            r: *mut CasadiInt,
-            iw: *mut CasadiInt,
-            w: *mut CasadiInt,
-        ) -> i32;
         fn prestero_casadi_casadi_int_size() -> i32;
+        /// CasADi's sparsity of output `i`: rows, columns, column starts, row indices.
+        fn cas_sym_precompute_sparsity_out(i: CasadiInt) -> *const CasadiInt;
+        /// The parameters folded into the `cas_sym_*` functions, comma-separated.
+        fn cas_sym_zero_parameters() -> *const std::ffi::c_char;
     }
 
     /// One CasADi function with its work arrays, allocated once.
@@ -160,6 +151,134 @@ mod baseline {
         out
     }
 
+    /// One CasADi variant: its `M⁻¹` (in the variant's own layout, computed once by its
+    /// `precompute`) and its three functions of the state.
+    struct Variant {
+        minv: Vec<f64>,
+        rhs: Casadi,
+        rk4: Casadi,
+        jac: Casadi,
+    }
+
+    type Jacobian = ([f64; 12], [f64; 144], [f64; 36]);
+
+    impl Variant {
+        fn general(p: &[f64]) -> Self {
+            let mut minv = vec![0.0; 36];
+            Casadi::new(cas_precompute, cas_precompute_work)
+                .call(&[p.as_ptr()], &[minv.as_mut_ptr()]);
+            Self {
+                minv,
+                rhs: Casadi::new(cas_rhs, cas_rhs_work),
+                rk4: Casadi::new(cas_rk4, cas_rk4_work),
+                jac: Casadi::new(cas_jac, cas_jac_work),
+            }
+        }
+
+        fn symmetric(p: &[f64]) -> Self {
+            // SAFETY: CasADi's sparsity of the 6x6 `M⁻¹`: [rows, columns, 7 column starts, row
+            // indices]; the number of non-zeros is the last column start.
+            let nnz = unsafe {
+                let sp = cas_sym_precompute_sparsity_out(0);
+                assert_eq!((*sp, *sp.add(1)), (6, 6), "M⁻¹ is 6x6");
+                *sp.add(2 + 6) as usize
+            };
+            let mut minv = vec![0.0; nnz];
+            Casadi::new(cas_sym_precompute, cas_sym_precompute_work)
+                .call(&[p.as_ptr()], &[minv.as_mut_ptr()]);
+            Self {
+                minv,
+                rhs: Casadi::new(cas_sym_rhs, cas_sym_rhs_work),
+                rk4: Casadi::new(cas_sym_rk4, cas_sym_rk4_work),
+                jac: Casadi::new(cas_sym_jac, cas_sym_jac_work),
+            }
+        }
+
+        #[inline(always)]
+        fn rhs(&mut self, x: &[f64; 12], u: &[f64; 3], cur: &[f64; 3], p: &[f64]) -> [f64; 12] {
+            let mut dx = [0.0; 12];
+            let args = [
+                x.as_ptr(),
+                u.as_ptr(),
+                cur.as_ptr(),
+                p.as_ptr(),
+                self.minv.as_ptr(),
+            ];
+            self.rhs.call(&args, &[dx.as_mut_ptr()]);
+            dx
+        }
+
+        #[inline(always)]
+        fn rk4(
+            &mut self,
+            x: &[f64; 12],
+            u: &[f64; 3],
+            cur: &[f64; 3],
+            p: &[f64],
+            h: &f64,
+        ) -> [f64; 12] {
+            let mut out = [0.0; 12];
+            let args = [
+                x.as_ptr(),
+                u.as_ptr(),
+                cur.as_ptr(),
+                p.as_ptr(),
+                self.minv.as_ptr(),
+                h,
+            ];
+            self.rk4.call(&args, &[out.as_mut_ptr()]);
+            out
+        }
+
+        #[inline(always)]
+        fn jac(&mut self, x: &[f64; 12], u: &[f64; 3], cur: &[f64; 3], p: &[f64]) -> Jacobian {
+            let (mut dx, mut fx, mut fu) = ([0.0; 12], [0.0; 144], [0.0; 36]);
+            let args = [
+                x.as_ptr(),
+                u.as_ptr(),
+                cur.as_ptr(),
+                p.as_ptr(),
+                self.minv.as_ptr(),
+            ];
+            self.jac
+                .call(&args, &[dx.as_mut_ptr(), fx.as_mut_ptr(), fu.as_mut_ptr()]);
+            (dx, fx, fu)
+        }
+    }
+
+    /// CasADi's Jacobians in our (row-major) layout.
+    fn row_major((dx, fx, fu): Jacobian) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
+        (dx.to_vec(), transpose(&fx, 12, 12), transpose(&fu, 12, 3))
+    }
+
+    /// The folded parameters of the `cas_sym_*` functions are ours, exactly: the names match
+    /// `SYMMETRIC_ZERO_PARAMETERS`, and changing one parameter changes the symmetric Jacobian
+    /// if and only if it is not among them (a folded one is a constant in CasADi's graph).
+    fn check_symmetric_folding(p: &[f64; model::vehicle::N_PARAMETERS]) {
+        // SAFETY: a NUL-terminated string literal of the linked library.
+        let folded = unsafe { std::ffi::CStr::from_ptr(cas_sym_zero_parameters()) };
+        let folded: Vec<&str> = folded.to_str().unwrap().split(',').collect();
+        assert_eq!(
+            folded,
+            model::generated::SYMMETRIC_ZERO_PARAMETERS,
+            "CasADi's symmetric variant folds other parameters than ours"
+        );
+        let (x, u, cur) = inputs();
+        let base = Variant::symmetric(p).jac(&x, &u, &cur, p);
+        for (i, info) in model::PARAMETERS.iter().enumerate() {
+            let mut q = *p;
+            q[i] += 1e-3 * (1.0 + q[i].abs());
+            let changed = Variant::symmetric(&q).jac(&x, &u, &cur, &q) != base;
+            assert_eq!(
+                changed,
+                !folded.contains(&info.name),
+                "parameter {}: the symmetric CasADi Jacobian {} when it changes",
+                info.name,
+                if changed { "changes" } else { "stays" }
+            );
+        }
+    }
+
     pub fn benches(c: &mut Criterion) {
         // SAFETY: a constant query of the linked library.
         let int_size = unsafe { prestero_casadi_casadi_int_size() };
@@ -167,77 +286,88 @@ mod baseline {
         let params = VehicleParams::remus100();
         let p = params.to_array();
         let vehicle = Vehicle::new(params).unwrap();
+        assert!(
+            vehicle.uses_symmetric_rhs(),
+            "REMUS should run our symmetric specialisation"
+        );
         let (x, u, cur) = inputs();
-        let h = [0.02];
+        let h = 0.02;
 
-        let mut pre = Casadi::new(cas_precompute, cas_precompute_work);
-        let mut minv = [0.0; 36];
-        pre.call(&[p.as_ptr()], &[minv.as_mut_ptr()]);
-        let mut rhs = Casadi::new(cas_rhs, cas_rhs_work);
-        let mut rk4 = Casadi::new(cas_rk4, cas_rk4_work);
-        let mut jac = Casadi::new(cas_jac, cas_jac_work);
-        let args = [
-            x.as_ptr(),
-            u.as_ptr(),
-            cur.as_ptr(),
-            p.as_ptr(),
-            minv.as_ptr(),
-        ];
-        let rk4_args = [
-            x.as_ptr(),
-            u.as_ptr(),
-            cur.as_ptr(),
-            p.as_ptr(),
-            minv.as_ptr(),
-            h.as_ptr(),
-        ];
+        let mut general = Variant::general(&p);
+        let mut symmetric = Variant::symmetric(&p);
+        check_symmetric_folding(&p);
 
-        // Same numbers first.
-        let mut dx = [0.0; 12];
-        rhs.call(&args, &[dx.as_mut_ptr()]);
-        assert_close("rhs", &vehicle.rhs(&x, &u, &cur).unwrap(), &dx);
-        let mut x_next = [0.0; 12];
-        rk4.call(&rk4_args, &[x_next.as_mut_ptr()]);
-        assert_close(
-            "rk4",
-            &vehicle.rk4_step(&x, &u, &cur, h[0]).unwrap(),
-            &x_next,
-        );
-        let (mut jdx, mut dfdx, mut dfdu) = ([0.0; 12], [0.0; 144], [0.0; 36]);
-        jac.call(
-            &args,
-            &[jdx.as_mut_ptr(), dfdx.as_mut_ptr(), dfdu.as_mut_ptr()],
-        );
+        // Same numbers first: both CasADi variants against ours (and so against each other).
         let lin = vehicle.linearize(&x, &u, &cur).unwrap();
-        assert_close("jacobian dx", &lin.dx, &jdx);
-        assert_close("dfdx", &lin.dfdx, &transpose(&dfdx, 12, 12));
-        assert_close("dfdu", &lin.dfdu, &transpose(&dfdu, 12, 3));
+        let ours_jac = (lin.dx.to_vec(), lin.dfdx.to_vec(), lin.dfdu.to_vec());
         let pc_sym = model::generated::rhs_jacobian_symmetric_precompute(&p);
         let (mut sdx, mut sfx, mut sfu) = ([0.0; 12], [0.0; 144], [0.0; 36]);
         model::generated::rhs_jacobian_symmetric(
             &x, &u, &cur, &pc_sym, &mut sdx, &mut sfx, &mut sfu,
         );
-        assert_close("symmetric dfdx", &sfx, &transpose(&dfdx, 12, 12));
-        assert_close("symmetric dfdu", &sfu, &transpose(&dfdu, 12, 3));
-        println!("CasADi baseline: rhs, RK4 step and Jacobians agree with ours (rel. 1e-10)");
+        for (name, cas) in [("general", &mut general), ("symmetric", &mut symmetric)] {
+            assert_close(
+                &format!("{name} rhs"),
+                &vehicle.rhs(&x, &u, &cur).unwrap(),
+                &cas.rhs(&x, &u, &cur, &p),
+            );
+            assert_close(
+                &format!("{name} rk4"),
+                &vehicle.rk4_step(&x, &u, &cur, h).unwrap(),
+                &cas.rk4(&x, &u, &cur, &p, &h),
+            );
+            let (jdx, jfx, jfu) = row_major(cas.jac(&x, &u, &cur, &p));
+            assert_close(&format!("{name} jacobian dx"), &ours_jac.0, &jdx);
+            assert_close(&format!("{name} dfdx"), &ours_jac.1, &jfx);
+            assert_close(&format!("{name} dfdu"), &ours_jac.2, &jfu);
+            assert_close(&format!("{name}: ours symmetric dfdx"), &sfx, &jfx);
+            assert_close(&format!("{name}: ours symmetric dfdu"), &sfu, &jfu);
+        }
+        println!(
+            "CasADi baseline (general and symmetric): rhs, RK4 step and Jacobians agree with \
+             ours (rel. 1e-10)"
+        );
+
+        if let Some(n) = std::env::var("CASADI_BENCH_CALLS")
+            .ok()
+            .and_then(|n| n.parse().ok())
+        {
+            // For instruction counts (callgrind): each function exactly `n` times, no criterion.
+            for _ in 0..n {
+                black_box(general.rhs(black_box(&x), &u, &cur, &p));
+                black_box(symmetric.rhs(black_box(&x), &u, &cur, &p));
+                black_box(vehicle.rhs(black_box(&x), &u, &cur).unwrap());
+                black_box(general.rk4(black_box(&x), &u, &cur, &p, &h));
+                black_box(symmetric.rk4(black_box(&x), &u, &cur, &p, &h));
+                black_box(vehicle.rk4_step(black_box(&x), &u, &cur, h).unwrap());
+                black_box(general.jac(black_box(&x), &u, &cur, &p));
+                black_box(symmetric.jac(black_box(&x), &u, &cur, &p));
+                black_box(vehicle.linearize(black_box(&x), &u, &cur).unwrap());
+                let (mut dx, mut fx, mut fu) = ([0.0; 12], [0.0; 144], [0.0; 36]);
+                model::generated::rhs_jacobian_symmetric(
+                    black_box(&x),
+                    &u,
+                    &cur,
+                    &pc_sym,
+                    &mut dx,
+                    &mut fx,
+                    &mut fu,
+                );
+                black_box((dx, fx, fu));
+            }
+            println!("CasADi baseline: each function called {n} times (CASADI_BENCH_CALLS)");
+            return;
+        }
 
         let pc_general = model::generated::rhs_precompute(&p);
         let pc_jacobian = model::generated::rhs_jacobian_precompute(&p);
 
         let mut g = c.benchmark_group("casadi_rhs");
         g.bench_function("casadi", |b| {
-            b.iter(|| {
-                let mut dx = [0.0; 12];
-                let args = [
-                    black_box(&x).as_ptr(),
-                    black_box(&u).as_ptr(),
-                    black_box(&cur).as_ptr(),
-                    p.as_ptr(),
-                    minv.as_ptr(),
-                ];
-                rhs.call(&args, &[dx.as_mut_ptr()]);
-                dx
-            })
+            b.iter(|| general.rhs(black_box(&x), black_box(&u), black_box(&cur), &p))
+        });
+        g.bench_function("casadi_symmetric", |b| {
+            b.iter(|| symmetric.rhs(black_box(&x), black_box(&u), black_box(&cur), &p))
         });
         g.bench_function("ours_checked", |b| {
             b.iter(|| {
@@ -263,19 +393,10 @@ mod baseline {
 
         let mut g = c.benchmark_group("casadi_rk4_step");
         g.bench_function("casadi", |b| {
-            b.iter(|| {
-                let mut out = [0.0; 12];
-                let args = [
-                    black_box(&x).as_ptr(),
-                    black_box(&u).as_ptr(),
-                    black_box(&cur).as_ptr(),
-                    p.as_ptr(),
-                    minv.as_ptr(),
-                    h.as_ptr(),
-                ];
-                rk4.call(&args, &[out.as_mut_ptr()]);
-                out
-            })
+            b.iter(|| general.rk4(black_box(&x), black_box(&u), black_box(&cur), &p, &h))
+        });
+        g.bench_function("casadi_symmetric", |b| {
+            b.iter(|| symmetric.rk4(black_box(&x), black_box(&u), black_box(&cur), &p, &h))
         });
         g.bench_function("ours_checked", |b| {
             b.iter(|| {
@@ -288,18 +409,10 @@ mod baseline {
 
         let mut g = c.benchmark_group("casadi_jacobian");
         g.bench_function("casadi", |b| {
-            b.iter(|| {
-                let (mut dx, mut fx, mut fu) = ([0.0; 12], [0.0; 144], [0.0; 36]);
-                let args = [
-                    black_box(&x).as_ptr(),
-                    black_box(&u).as_ptr(),
-                    black_box(&cur).as_ptr(),
-                    p.as_ptr(),
-                    minv.as_ptr(),
-                ];
-                jac.call(&args, &[dx.as_mut_ptr(), fx.as_mut_ptr(), fu.as_mut_ptr()]);
-                (dx, fx, fu)
-            })
+            b.iter(|| general.jac(black_box(&x), black_box(&u), black_box(&cur), &p))
+        });
+        g.bench_function("casadi_symmetric", |b| {
+            b.iter(|| symmetric.jac(black_box(&x), black_box(&u), black_box(&cur), &p))
         });
         g.bench_function("ours_checked", |b| {
             b.iter(|| {

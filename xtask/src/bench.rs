@@ -103,7 +103,35 @@ const CASADI_ROWS: &[(&str, &str, &str)] = &[
         "casadi_jacobian/ours_checked_before",
         "rhs + ∂f/∂x + ∂f/∂u (ours: general code, per-value `is_finite` scans)",
     ),
+    (
+        "casadi_rhs/casadi_symmetric",
+        "casadi_rhs/ours_checked",
+        "rhs (ours: public, checked; CasADi: symmetric specialisation)",
+    ),
+    (
+        "casadi_rk4_step/casadi_symmetric",
+        "casadi_rk4_step/ours_checked",
+        "RK4 step (ours: checked; CasADi: symmetric specialisation)",
+    ),
+    (
+        SYMMETRIC_TARGET.0,
+        SYMMETRIC_TARGET.1,
+        "rhs + ∂f/∂x + ∂f/∂u (ours: checked; CasADi: symmetric specialisation)",
+    ),
+    (
+        "casadi_jacobian/casadi_symmetric",
+        "casadi_jacobian/ours_symmetric_unchecked",
+        "rhs + ∂f/∂x + ∂f/∂u (both symmetric specialisation, ours unchecked)",
+    ),
 ];
+
+/// (CasADi's row, ours) of the like-for-like target: our checked Jacobian (`Vehicle::linearize`,
+/// which runs the symmetric specialisation for REMUS) at most CasADi's code with the same
+/// specialisation.
+const SYMMETRIC_TARGET: (&str, &str) = (
+    "casadi_jacobian/casadi_symmetric",
+    "casadi_jacobian/ours_checked",
+);
 
 /// `cargo xtask bench [targets] [-- CRITERION ARGS]`.
 #[derive(clap::Args)]
@@ -349,6 +377,7 @@ fn build_baseline(root: &Path) -> Result<Baseline> {
         &[
             "model/benches/casadi/prestero.py",
             "model/src/vehicle/table.rs",
+            "model/build.rs",
             &out.to_string_lossy(),
         ],
     )?;
@@ -438,7 +467,11 @@ fn tables(
                 s,
                 "Ours beside CasADi's C code for the same equations (`model/benches/casadi/prestero.py`, \
                  all parameters run-time inputs, `M⁻¹` computed once per parameter set on both \
-                 sides; {}). Both give the same numbers (checked before timing, relative 1e-10).\n",
+                 sides; {}). CasADi's code in two variants: for the general vehicle, and with \
+                 the structural specialisation ours runs for REMUS (the parameters of \
+                 `SYMMETRIC_ZERO_PARAMETERS` folded in as constant zeros, `M⁻¹` with the block \
+                 structure they leave, every other parameter a run-time input). Both variants \
+                 give our numbers (checked before timing, relative 1e-10).\n",
                 b.versions
             );
             s.push_str("| work | CasADi | ours | ours / CasADi |\n|---|---|---|---|\n");
@@ -453,6 +486,16 @@ fn tables(
                     format_ns(t),
                     format_ns(o),
                     o / t
+                );
+            }
+            let (theirs, ours) = SYMMETRIC_TARGET;
+            if let (Some(t), Some(o)) = (median_ns(criterion, theirs), median_ns(criterion, ours)) {
+                let _ = writeln!(
+                    s,
+                    "\nTarget: our checked Jacobian ≤ 1.0× CasADi's with the same specialisation: \
+                     **{:.2}×**, {}.",
+                    o / t,
+                    if o <= t { "met" } else { "not met" }
                 );
             }
         }

@@ -7,10 +7,17 @@ from model/src/vehicle/table.rs), not translated from the generated code. Emits 
 - ``cas_rhs(x, u, c, p, minv) -> dx``;
 - ``cas_rk4(x, u, c, p, minv, h) -> x_next`` (one classical RK4 step);
 - ``cas_jac(x, u, c, p, minv) -> (dx, dfdx, dfdu)`` with dense row-major-agnostic outputs
-  (CasADi writes column-major; the bench transposes when it compares).
+  (CasADi writes column-major; the bench transposes when it compares);
+- ``cas_sym_precompute``, ``cas_sym_rhs``, ``cas_sym_rk4``, ``cas_sym_jac``: the same with our
+  symmetric specialisation, the parameters of ``SYMMETRIC_ZERO_PARAMETERS`` (read from
+  model/build.rs) folded in as constant zeros. Their ``p`` is the same full vector (the folded
+  entries are not read) and ``minv`` is sparse with the block structure those zeros leave
+  (CasADi's sparse layout: the bench passes ``cas_sym_precompute``'s output through);
+- ``cas_sym_zero_parameters()``: the folded names, comma-separated, so the bench can check
+  that they are the ones our symmetric path folds.
 
-All vehicle parameters are run-time inputs, as in ours. Usage:
-``python prestero.py TABLE_RS OUT_DIR``.
+All other vehicle parameters are run-time inputs, as in ours. Usage:
+``python prestero.py TABLE_RS BUILD_RS OUT_DIR``.
 """
 
 import re
@@ -24,6 +31,39 @@ def parameter_names(table_rs: str) -> list[str]:
     return re.findall(r"^\s*(\w+), \"[^\"]*\", \"", table_rs, flags=re.M)
 
 
+def symmetric_zero_names(build_rs: str) -> list[str]:
+    found = re.search(r"const SYMMETRIC_ZERO_PARAMETERS: &\[&str\] = &\[([^\]]*)\];", build_rs)
+    if not found:
+        sys.exit("SYMMETRIC_ZERO_PARAMETERS not found in build.rs")
+    return re.findall(r'"(\w+)"', found.group(1))
+
+
+def block_sparsity(mm):
+    """The structural pattern of M^-1: rows and columns of M that are connected (through its
+    structural non-zeros) share a block; M is symmetric, so its inverse has no entries outside
+    those blocks."""
+    n = mm.size1()
+    block = list(range(n))
+
+    def root(i):
+        while block[i] != i:
+            i = block[i]
+        return i
+
+    sp = mm.sparsity()
+    for j in range(n):
+        for k in range(sp.colind()[j], sp.colind()[j + 1]):
+            i = sp.row()[k]
+            if not mm[i, j].is_zero():
+                block[root(i)] = root(j)
+    pattern = cs.DM.zeros(n, n)
+    for i in range(n):
+        for j in range(n):
+            if root(i) == root(j):
+                pattern[i, j] = 1
+    return cs.sparsify(pattern).sparsity()
+
+
 def skew(a):
     return cs.vertcat(
         cs.horzcat(0, -a[2], a[1]),
@@ -32,13 +72,14 @@ def skew(a):
     )
 
 
-def build(names: list[str]):
+def build(names: list[str], zeros: list[str], prefix: str):
+    """The four functions, named ``{prefix}_precompute`` etc., with the parameters in ``zeros``
+    folded in as constant zeros (none for the general vehicle)."""
     x = cs.SX.sym("x", 12)
     u_in = cs.SX.sym("u", 3)
     cur = cs.SX.sym("c", 3)
     p = cs.SX.sym("p", len(names))
-    P = {n: p[i] for i, n in enumerate(names)}
-    minv = cs.SX.sym("minv", 6, 6)
+    P = {n: cs.SX(0) if n in zeros else p[i] for i, n in enumerate(names)}
 
     def mass_matrix():
         m = P["mass"]
@@ -58,6 +99,15 @@ def build(names: list[str]):
         ]:
             m_a[i, j] = -P[n]
         return m_rb + m_a
+
+    m_inv = cs.inv(mass_matrix())
+    if zeros:
+        # The zeros decouple M; give M^-1 the structure they leave, as our generator does.
+        sparsity = block_sparsity(mass_matrix())
+        m_inv = cs.project(m_inv, sparsity)
+        minv = cs.SX.sym("minv", sparsity)
+    else:
+        minv = cs.SX.sym("minv", 6, 6)
 
     def rhs(s):
         eta, nu = s[0:6], s[6:12]
@@ -135,24 +185,36 @@ def build(names: list[str]):
     dfdx = cs.densify(cs.jacobian(dx, x))
     dfdu = cs.densify(cs.jacobian(dx, u_in))
     return [
-        cs.Function("cas_precompute", [p], [cs.inv(mass_matrix())]),
-        cs.Function("cas_rhs", [x, u_in, cur, p, minv], [dx]),
-        cs.Function("cas_rk4", [x, u_in, cur, p, minv, h], [x_next]),
-        cs.Function("cas_jac", [x, u_in, cur, p, minv], [dx, dfdx, dfdu]),
+        cs.Function(f"{prefix}_precompute", [p], [m_inv]),
+        cs.Function(f"{prefix}_rhs", [x, u_in, cur, p, minv], [dx]),
+        cs.Function(f"{prefix}_rk4", [x, u_in, cur, p, minv, h], [x_next]),
+        cs.Function(f"{prefix}_jac", [x, u_in, cur, p, minv], [dx, dfdx, dfdu]),
     ]
 
 
 def main():
-    table_rs, out_dir = Path(sys.argv[1]), Path(sys.argv[2])
+    table_rs, build_rs, out_dir = (Path(a) for a in sys.argv[1:4])
     names = parameter_names(table_rs.read_text())
     if len(names) < 40:
         sys.exit(f"found only {len(names)} parameters in {table_rs}")
+    zeros = symmetric_zero_names(build_rs.read_text())
+    unknown = [n for n in zeros if n not in names]
+    if not zeros or unknown:
+        sys.exit(f"symmetric zeros {zeros}: not parameters {unknown}")
     out_dir.mkdir(parents=True, exist_ok=True)
     gen = cs.CodeGenerator("prestero_casadi.c", {"casadi_int": "long long int"})
-    for f in build(names):
+    for f in build(names, [], "cas") + build(names, zeros, "cas_sym"):
         gen.add(f)
     gen.generate(str(out_dir) + "/")
-    print(f"CasADi {cs.__version__}: {len(names)} parameters -> {out_dir}/prestero_casadi.c")
+    with open(out_dir / "prestero_casadi.c", "a") as c:
+        c.write(
+            "\nconst char *cas_sym_zero_parameters(void) {\n"
+            f'  return "{",".join(zeros)}";\n}}\n'
+        )
+    print(
+        f"CasADi {cs.__version__}: {len(names)} parameters, symmetric variant with "
+        f"{', '.join(zeros)} folded -> {out_dir}/prestero_casadi.c"
+    )
 
 
 if __name__ == "__main__":
