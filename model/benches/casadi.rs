@@ -176,13 +176,19 @@ mod baseline {
         }
 
         fn symmetric(p: &[f64]) -> Self {
-            // SAFETY: CasADi's sparsity of the 6x6 `M⁻¹`: [rows, columns, 7 column starts, row
-            // indices]; the number of non-zeros is the last column start.
+            // SAFETY: CasADi's sparsity of the 6x6 `M⁻¹`: [rows, columns, 1] when dense, else
+            // [rows, columns, 7 column starts from 0, row indices] (the number of non-zeros is
+            // the last column start).
             let nnz = unsafe {
                 let sp = cas_sym_precompute_sparsity_out(0);
                 assert_eq!((*sp, *sp.add(1)), (6, 6), "M⁻¹ is 6x6");
-                *sp.add(2 + 6) as usize
+                if *sp.add(2) == 1 {
+                    36
+                } else {
+                    *sp.add(2 + 6) as usize
+                }
             };
+            assert!(nnz <= 36, "M⁻¹ has {nnz} non-zeros");
             let mut minv = vec![0.0; nnz];
             Casadi::new(cas_sym_precompute, cas_sym_precompute_work)
                 .call(&[p.as_ptr()], &[minv.as_mut_ptr()]);
