@@ -539,6 +539,44 @@ mod tests {
         assert!(replace_section("no markers", BEGIN, END, "x").is_err());
     }
 
+    /// Criterion's estimates file with `median` as the median's point estimate.
+    fn write_estimate(criterion: &Path, id: &str, median: f64) {
+        let est = criterion.join(id).join("new");
+        std::fs::create_dir_all(&est).unwrap();
+        std::fs::write(
+            est.join("estimates.json"),
+            format!(r#"{{"median":{{"point_estimate":{median},"standard_error":0.1}}}}"#),
+        )
+        .unwrap();
+    }
+
+    #[test]
+    fn the_like_for_like_target_compares_checked_jacobian_with_symmetric_casadi() {
+        let dir = std::env::temp_dir().join(format!("xtask-bench-target-{}", std::process::id()));
+        let baseline = Baseline {
+            lib: dir.join("lib.a"),
+            versions: "test".into(),
+        };
+        for (ours_checked, met) in [(90.0, "met"), (110.0, "not met")] {
+            let ids = CASADI_ROWS
+                .iter()
+                .flat_map(|(theirs, ours, _)| [*theirs, *ours])
+                .chain(PHYSICS_ROWS.iter().map(|(id, _)| *id));
+            for id in ids {
+                write_estimate(&dir, id, 500.0);
+            }
+            write_estimate(&dir, SYMMETRIC_TARGET.0, 100.0);
+            write_estimate(&dir, SYMMETRIC_TARGET.1, ours_checked);
+            let table = tables(&dir, Some(&baseline), "0 0 0", "0 0 0").unwrap();
+            let ratio = ours_checked / 100.0;
+            assert!(
+                table.contains(&format!("**{ratio:.2}×**, {met}.")),
+                "{table}"
+            );
+        }
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
     #[test]
     fn median_is_read_from_criterion_estimates() {
         let dir = std::env::temp_dir().join(format!("xtask-bench-test-{}", std::process::id()));
