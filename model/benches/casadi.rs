@@ -161,9 +161,12 @@ mod baseline {
     }
 
     type Jacobian = ([f64; 12], [f64; 144], [f64; 36]);
+    /// The full parameter vector: both variants read it (the symmetric one not its folded
+    /// entries).
+    type Params = [f64; model::N_PARAMETERS];
 
     impl Variant {
-        fn general(p: &[f64]) -> Self {
+        fn general(p: &Params) -> Self {
             let mut minv = vec![0.0; 36];
             Casadi::new(cas_precompute, cas_precompute_work)
                 .call(&[p.as_ptr()], &[minv.as_mut_ptr()]);
@@ -175,7 +178,7 @@ mod baseline {
             }
         }
 
-        fn symmetric(p: &[f64]) -> Self {
+        fn symmetric(p: &Params) -> Self {
             // SAFETY: CasADi's sparsity of the 6x6 `M⁻¹`: [rows, columns, 1] when dense, else
             // [rows, columns, 7 column starts from 0, row indices] (the number of non-zeros is
             // the last column start).
@@ -201,7 +204,7 @@ mod baseline {
         }
 
         #[inline(always)]
-        fn rhs(&mut self, x: &[f64; 12], u: &[f64; 3], cur: &[f64; 3], p: &[f64]) -> [f64; 12] {
+        fn rhs(&mut self, x: &[f64; 12], u: &[f64; 3], cur: &[f64; 3], p: &Params) -> [f64; 12] {
             let mut dx = [0.0; 12];
             let args = [
                 x.as_ptr(),
@@ -220,7 +223,7 @@ mod baseline {
             x: &[f64; 12],
             u: &[f64; 3],
             cur: &[f64; 3],
-            p: &[f64],
+            p: &Params,
             h: &f64,
         ) -> [f64; 12] {
             let mut out = [0.0; 12];
@@ -237,7 +240,7 @@ mod baseline {
         }
 
         #[inline(always)]
-        fn jac(&mut self, x: &[f64; 12], u: &[f64; 3], cur: &[f64; 3], p: &[f64]) -> Jacobian {
+        fn jac(&mut self, x: &[f64; 12], u: &[f64; 3], cur: &[f64; 3], p: &Params) -> Jacobian {
             let (mut dx, mut fx, mut fu) = ([0.0; 12], [0.0; 144], [0.0; 36]);
             let args = [
                 x.as_ptr(),
@@ -260,7 +263,7 @@ mod baseline {
     /// The folded parameters of the `cas_sym_*` functions are ours, exactly: the names match
     /// `SYMMETRIC_ZERO_PARAMETERS`, and changing one parameter changes the symmetric Jacobian
     /// if and only if it is not among them (a folded one is a constant in CasADi's graph).
-    fn check_symmetric_folding(p: &[f64; model::vehicle::N_PARAMETERS]) {
+    fn check_symmetric_folding(p: &Params) {
         // SAFETY: a NUL-terminated string literal of the linked library.
         let folded = unsafe { std::ffi::CStr::from_ptr(cas_sym_zero_parameters()) };
         let folded: Vec<&str> = folded.to_str().unwrap().split(',').collect();
