@@ -2,10 +2,11 @@
 //! current, with the current's start drawn per case, flown the same by both local engines
 //! (`cargo xtask fmu` first for the packaged units).
 
-use std::path::PathBuf;
+mod common;
 
+use common::fmus;
 use control::Law;
-use study::engine::{run_all, EngineKind, Fmus, Progress};
+use study::engine::{run_all, EngineKind, Progress};
 use study::sample::{generate, generate_cases, SampleTable, SCENARIO_COLUMN};
 use study::spec::ScenarioName;
 use study::Study;
@@ -105,13 +106,6 @@ fn every_run_flies_e6_from_its_drawn_current_and_the_table_round_trips() {
     for r in &generate_cases(&own, 2).unwrap().runs {
         assert_eq!(r.scenario().current_profile, e6.current_profile);
     }
-}
-
-fn fmus() -> Fmus {
-    let target = std::env::var_os("CARGO_TARGET_DIR")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../target"));
-    Fmus::in_dir(&target.join("fmu")).unwrap_or_else(|e| panic!("{e}"))
 }
 
 /// Through the current's turn at 500 s: the FMU engine drives the plant's current inputs from

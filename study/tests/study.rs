@@ -2,9 +2,12 @@
 //! metrics format, and a handful of short runs through the packaged FMUs against the pure-Rust
 //! loop (`cargo xtask fmu` first).
 
+mod common;
+
 use std::path::PathBuf;
 
-use study::engine::{run_all, run_one, EngineKind, Fmus, Progress};
+use common::fmus;
+use study::engine::{run_all, run_one, EngineKind, Progress};
 use study::metrics::{self, Accumulator, MetricsRow};
 use study::sample::{generate, generate_cases, SampleTable};
 use study::summary::{percentile, percentiles};
@@ -272,13 +275,6 @@ fn percentiles_interpolate_and_rank_unfinished_runs_last() {
     assert_eq!(percentile(&v, 100.0), 5.0);
     let p = percentiles([1.0, f64::INFINITY, 2.0].into_iter());
     assert_eq!((p.p50, p.max), (2.0, f64::INFINITY));
-}
-
-fn fmus() -> Fmus {
-    let target = std::env::var_os("CARGO_TARGET_DIR")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../target"));
-    Fmus::in_dir(&target.join("fmu")).unwrap_or_else(|e| panic!("{e}"))
 }
 
 #[test]

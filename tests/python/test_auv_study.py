@@ -53,10 +53,11 @@ PYTHON_DIR = pathlib.Path(__file__).resolve().parents[2] / "python"
 NUMERIC = [c for c in auv_study.METRIC_COLUMNS if c not in ("law", "engine", "failure_kind", "failure")]
 
 
-@pytest.fixture(scope="module")
-def rust_study(tmp_path_factory, study_binary, plant_fmu):
-    d = tmp_path_factory.mktemp("study")
-    (d / "study.toml").write_text(STUDY)
+def run_rust_study(tmp_path_factory, name, text, study_binary, plant_fmu):
+    """Runs the study file `text` with the Rust study binary (FMU engine) in a fresh directory;
+    returns (that directory, the directory of the packaged units)."""
+    d = tmp_path_factory.mktemp(name)
+    (d / "study.toml").write_text(text)
     fmu_dir = str(plant_fmu).rsplit("/", 1)[0]
     subprocess.run(
         [study_binary, "run", str(d / "study.toml"), "--out", str(d), "--fmu-dir", fmu_dir,
@@ -64,6 +65,11 @@ def rust_study(tmp_path_factory, study_binary, plant_fmu):
         check=True,
     )
     return d, fmu_dir
+
+
+@pytest.fixture(scope="module")
+def rust_study(tmp_path_factory, study_binary, plant_fmu):
+    return run_rust_study(tmp_path_factory, "study", STUDY, study_binary, plant_fmu)
 
 
 def _read(path):
@@ -182,15 +188,7 @@ toward_deg = [120.0, 180.0]
 
 @pytest.fixture(scope="module")
 def rust_mss_study(tmp_path_factory, study_binary, plant_fmu):
-    d = tmp_path_factory.mktemp("study_mss")
-    (d / "study.toml").write_text(MSS_STUDY)
-    fmu_dir = str(plant_fmu).rsplit("/", 1)[0]
-    subprocess.run(
-        [study_binary, "run", str(d / "study.toml"), "--out", str(d), "--fmu-dir", fmu_dir,
-         "--no-plots", "--quiet"],
-        check=True,
-    )
-    return d, fmu_dir
+    return run_rust_study(tmp_path_factory, "study_mss", MSS_STUDY, study_binary, plant_fmu)
 
 
 def test_the_python_engine_flies_the_time_varying_current_of_e6(rust_mss_study, tmp_path):
