@@ -288,6 +288,19 @@ mod baseline {
         }
     }
 
+    /// `Vehicle::linearize_into` as a function of its own, so that callgrind counts it by name
+    /// (it is `#[inline]`, and would otherwise dissolve into the loop that counts it).
+    #[inline(never)]
+    fn linearize_into_counted(
+        vehicle: &Vehicle,
+        x: &[f64; 12],
+        u: &[f64; 3],
+        cur: &[f64; 3],
+        into: &mut model::physics::Linearization,
+    ) {
+        vehicle.linearize_into(x, u, cur, into).unwrap();
+    }
+
     pub fn benches(c: &mut Criterion) {
         // SAFETY: a constant query of the linked library.
         let int_size = unsafe { prestero_casadi_casadi_int_size() };
@@ -342,6 +355,7 @@ mod baseline {
             .and_then(|n| n.parse().ok())
         {
             // For instruction counts (callgrind): each function exactly `n` times, no criterion.
+            let mut into = vehicle.linearize(&x, &u, &cur).unwrap();
             for _ in 0..n {
                 black_box(general.rhs(black_box(&x), &u, &cur, &p));
                 black_box(symmetric.rhs(black_box(&x), &u, &cur, &p));
@@ -352,6 +366,8 @@ mod baseline {
                 black_box(general.jac(black_box(&x), &u, &cur, &p));
                 black_box(symmetric.jac(black_box(&x), &u, &cur, &p));
                 black_box(vehicle.linearize(black_box(&x), &u, &cur).unwrap());
+                linearize_into_counted(&vehicle, black_box(&x), &u, &cur, &mut into);
+                black_box(&into);
                 let (mut dx, mut fx, mut fu) = ([0.0; 12], [0.0; 144], [0.0; 36]);
                 model::generated::rhs_jacobian_symmetric(
                     black_box(&x),
@@ -428,6 +444,16 @@ mod baseline {
                 vehicle
                     .linearize(black_box(&x), black_box(&u), black_box(&cur))
                     .unwrap()
+            })
+        });
+        // The same checks into the caller's buffer, as CasADi's functions write theirs.
+        let mut into = vehicle.linearize(&x, &u, &cur).unwrap();
+        g.bench_function("ours_checked_into", |b| {
+            b.iter(|| {
+                vehicle
+                    .linearize_into(black_box(&x), black_box(&u), black_box(&cur), &mut into)
+                    .unwrap();
+                black_box(&into);
             })
         });
         let pc_jacobian_symmetric = model::generated::rhs_jacobian_symmetric_precompute(&p);

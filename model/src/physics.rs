@@ -481,17 +481,33 @@ impl Vehicle {
         u_in: &Input,
         current: &Current,
     ) -> Result<Linearization, PhysicsError> {
-        Self::check(x, u_in, current)?;
         let mut lin = Linearization {
             dx: [0.0; 12],
             dfdx: [0.0; 144],
             dfdu: [0.0; 36],
         };
-        self.jacobian.eval(x, u_in, current, &mut lin);
+        self.linearize_into(x, u_in, current, &mut lin)?;
+        Ok(lin)
+    }
+
+    /// [`Vehicle::linearize`] into the caller's `lin`, with the same checks: for a caller that
+    /// linearizes again and again (and the like-for-like comparison with code generators that
+    /// write into output buffers), it skips clearing and copying out the 1.5 kB result. The
+    /// generated Jacobians write every entry, so `lin` need not be cleared; after an error it
+    /// holds nothing meaningful.
+    #[inline]
+    pub fn linearize_into(
+        &self,
+        x: &State,
+        u_in: &Input,
+        current: &Current,
+        lin: &mut Linearization,
+    ) -> Result<(), PhysicsError> {
+        Self::check(x, u_in, current)?;
+        self.jacobian.eval(x, u_in, current, lin);
         finite_result("the right-hand side", &lin.dx)?;
         finite_result("the Jacobian", &lin.dfdx)?;
-        finite_result("the Jacobian", &lin.dfdu)?;
-        Ok(lin)
+        finite_result("the Jacobian", &lin.dfdu)
     }
 
     /// `x'` and the directional derivative `J v = ∂f/∂x v_x + ∂f/∂u_in v_u` in one forward

@@ -141,6 +141,35 @@ fn hub_jacobian_equals_the_per_entry_symbolic_jacobian() {
     }
 }
 
+/// `linearize_into` gives `linearize`'s result bit for bit into a buffer holding anything (the
+/// generated Jacobians must write every entry, symmetric and general), and refuses what
+/// `linearize` refuses.
+#[test]
+fn linearize_into_overwrites_any_buffer_with_linearize_s_result() {
+    let mut rng = ChaCha8Rng::seed_from_u64(17);
+    for case in 0..100 {
+        let vehicle = Vehicle::new(vehicle(&mut rng, case)).unwrap();
+        assert_eq!(vehicle.uses_symmetric_rhs(), case.is_multiple_of(2));
+        let x = random_state(&mut rng);
+        let (u, c) = random_input(&mut rng);
+        let want = vehicle.linearize(&x, &u, &c).unwrap();
+        let garbage = [f64::NAN, 1e300, -3.0][case % 3];
+        let mut got = model::physics::Linearization {
+            dx: [garbage; 12],
+            dfdx: [garbage; 144],
+            dfdu: [garbage; 36],
+        };
+        vehicle.linearize_into(&x, &u, &c, &mut got).unwrap();
+        assert_eq!(got, want, "case {case}");
+        let mut bad = x;
+        bad[6] = f64::INFINITY; // (not NaN: the error carries the value, and NaN ≠ NaN)
+        assert_eq!(
+            vehicle.linearize_into(&bad, &u, &c, &mut got),
+            Err(vehicle.linearize(&bad, &u, &c).unwrap_err())
+        );
+    }
+}
+
 /// `J v` and `wᵀ J` of the generated sweeps equal the products with the generated Jacobian,
 /// and their `dx` is the rhs to the last bit (the same nodes in the same order).
 #[test]
