@@ -869,8 +869,13 @@ impl Hold {
         if p.buoyancy_bound > 0.0 {
             w[0][BUOYANCY] = self.filtered_tangent_z * BUOYANCY_SCALE / ROW_SCALE[0];
         }
-        if !(w.iter().flatten().all(|v| v.is_finite()) && y.iter().all(|v| v.is_finite())) {
-            return Ok(()); // nothing usable this step; the memory keeps what it had
+        // Nothing usable this step (the memory keeps what it had) when a number is not finite,
+        // or so large that `G`'s products, or the squares its eigendecomposition forms, would
+        // overflow: |w|, |y| ≤ 1e50 keeps `G` below ~1e100 × min(memory, time) (a state beyond is
+        // far outside any mission; the fuzzer found one that made `λ_min(G)` infinite).
+        const LARGEST: f64 = 1e50;
+        if !(w.iter().flatten().chain(&y).all(|v| v.abs() <= LARGEST)) {
+            return Ok(());
         }
         if self.composite_frozen {
             return Ok(()); // frozen: the filters run on, the fit neither learns nor moves

@@ -43,12 +43,32 @@ fn bounded_fuzz_pass_fmi3() {
     bounded_pass(3, 1_000);
 }
 
+/// Sequences where `cargo xtask reliability` once found a violation, flown again up to and
+/// including the sequence that showed it: (FMI version, seed, sequences).
+const FOUND: [(u32, u64, u64); 1] = [
+    // Law 4's Gram matrix overflowed on an absurd but finite state, so that the controller's
+    // `gram_smallest_eigenvalue` was infinite after an OK step (seed 1069, sequence 521).
+    (3, 1069, 522),
+];
+
+#[test]
+fn sequences_that_once_found_a_violation_find_none() {
+    for (version, seed, sequences) in FOUND {
+        pass(version, seed, sequences);
+    }
+}
+
 /// `sequences` sequences through FMI `version` in a child process.
 fn bounded_pass(version: u32, sequences: u64) {
     let seed: u64 = std::env::var("RELIABILITY_FUZZ_SEED")
         .ok()
         .and_then(|s| s.parse().ok())
         .unwrap_or(20_261_213);
+    pass(version, seed, sequences);
+}
+
+/// `sequences` sequences from `seed` through FMI `version` in a child process: no violation.
+fn pass(version: u32, seed: u64, sequences: u64) {
     let mut cmd = Command::new(std::env::current_exe().unwrap());
     cmd.args(["fuzz_child", "--exact", "--nocapture", "--test-threads=1"])
         .env(CHILD, format!("{seed}:{sequences}:{version}"));
