@@ -147,15 +147,8 @@ fn effort_table(s: &mut String, result: &ExperimentResult) {
         .map(|(_, m)| m.is_some_and(|m| m.position.max > LOST_PATH))
         .collect();
     let cell = |m: &Metrics, c: &Column| format!("{:.*}", c.decimals, (c.value)(m));
-    s.push_str("\nTracking and effort:\n\n| law |");
-    for c in EFFORT_COLUMNS {
-        let _ = write!(s, " {} |", c.header);
-    }
-    s.push_str("\n|---|");
-    for _ in EFFORT_COLUMNS {
-        s.push_str("---:|");
-    }
-    s.push('\n');
+    s.push_str("\nTracking and effort:\n\n");
+    law_table_header(s, EFFORT_COLUMNS.iter().map(|c| c.header), None);
     let best: Vec<Option<String>> = EFFORT_COLUMNS
         .iter()
         .map(|c| {
@@ -353,15 +346,7 @@ fn case_table(s: &mut String, result: &ExperimentResult) {
             }
         }
     }
-    s.push_str("| law |");
-    for c in COLUMNS {
-        let _ = write!(s, " {} |", c.header);
-    }
-    s.push_str(" best in |\n|---|");
-    for _ in COLUMNS {
-        s.push_str("---:|");
-    }
-    s.push_str("---:|\n");
+    law_table_header(s, COLUMNS.iter().map(|c| c.header), Some("best in"));
     for (i, (law, _)) in metrics.iter().enumerate() {
         let _ = write!(s, "| {} |", law_label(*law));
         for j in 0..COLUMNS.len() {
@@ -1082,6 +1067,23 @@ pub fn results_markdown(
         let _ = writeln!(s, "Plots and data: {}.\n", links.join(" · "));
     }
     s
+}
+
+/// The header of a table with one row per law: `| law |`, the column headers and an optional
+/// last column, then the alignment line (numbers right-aligned).
+fn law_table_header<'a>(
+    s: &mut String,
+    headers: impl ExactSizeIterator<Item = &'a str>,
+    last: Option<&'a str>,
+) {
+    let n = headers.len() + usize::from(last.is_some());
+    s.push_str("| law |");
+    for h in headers.chain(last) {
+        let _ = write!(s, " {h} |");
+    }
+    s.push_str("\n|---|");
+    s.push_str(&"---:|".repeat(n));
+    s.push('\n');
 }
 
 #[cfg(test)]
