@@ -249,20 +249,97 @@ pub fn all_units() -> [&'static Unit; 3] {
     [plant(), controller(), sensors()]
 }
 
+/// The environment variable naming a directory of entries unpacked once
+/// (`<dir>/<archive file name>/<entry>`, written by [`Unpacked::units`]): a process that has it
+/// reads a unit's model description and loads its library from there instead of inflating the
+/// archive. The fuzzer's parent sets it for its children, which otherwise each inflated the
+/// three archives again (about a fifth of a 300-sequence child's instructions).
+pub const UNPACKED_DIR_ENV: &str = "RELIABILITY_UNPACKED_DIR";
+
+/// Where [`UNPACKED_DIR_ENV`] holds `entry` of `archive`, if it is set and the file is there.
+fn unpacked(archive: &Path, entry: &str) -> Option<PathBuf> {
+    let dir = std::env::var_os(UNPACKED_DIR_ENV)?;
+    let path = PathBuf::from(dir).join(archive.file_name()?).join(entry);
+    path.is_file().then_some(path)
+}
+
+/// The units' model descriptions and libraries unpacked once into a temporary directory, for
+/// child processes to read through [`UNPACKED_DIR_ENV`]; removed again on drop.
+pub struct Unpacked {
+    dir: PathBuf,
+}
+
+impl Unpacked {
+    /// The three units' entries (FMI 3 archives if `fmi3`) unpacked from [`fmu_dir`].
+    pub fn units(fmi3: bool) -> Result<Unpacked, String> {
+        let unpacked = Unpacked {
+            dir: std::env::temp_dir().join(format!("reliability-unpacked-{}", std::process::id())),
+        };
+        for id in [PLANT, CONTROLLER, SENSORS] {
+            let (archive, library) = if fmi3 {
+                (
+                    format!("{id}-fmi3.fmu"),
+                    format!("binaries/x86_64-linux/{id}.so"),
+                )
+            } else {
+                (format!("{id}.fmu"), format!("binaries/linux64/{id}.so"))
+            };
+            let archive = fmu_dir().join(archive);
+            for entry in ["modelDescription.xml", library.as_str()] {
+                let bytes = read_entry(&archive, entry)?;
+                let to = unpacked
+                    .dir
+                    .join(archive.file_name().ok_or("archive without a name")?)
+                    .join(entry);
+                if let Some(parent) = to.parent() {
+                    std::fs::create_dir_all(parent).map_err(|e| e.to_string())?;
+                }
+                std::fs::write(&to, bytes).map_err(|e| format!("{}: {e}", to.display()))?;
+            }
+        }
+        Ok(unpacked)
+    }
+
+    /// The directory, the value of [`UNPACKED_DIR_ENV`] for the children.
+    pub fn dir(&self) -> &Path {
+        &self.dir
+    }
+}
+
+impl Drop for Unpacked {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.dir);
+    }
+}
+
 /// Unpack the shared library `entry` of `archive` to a temporary file, `dlopen` it (never
 /// closed) and remove the file again; `tag` names the temporary directory. Returns the handle
-/// and where the file was.
+/// and where the file was. With [`UNPACKED_DIR_ENV`] holding the entry, that file is loaded in
+/// place (and kept).
 pub(crate) fn open_library(
     archive: &Path,
     entry: &str,
     id: &str,
     tag: &str,
 ) -> Result<(*mut c_void, PathBuf), String> {
+    if let Some(library) = unpacked(archive, entry) {
+        let lib = dlopen(&library)?;
+        return Ok((lib, library));
+    }
     let so = read_entry(archive, entry)?;
     let dir = std::env::temp_dir().join(format!("{tag}-{}", std::process::id()));
     std::fs::create_dir_all(&dir).map_err(|e| e.to_string())?;
     let library = dir.join(format!("{id}.so"));
     std::fs::write(&library, so).map_err(|e| e.to_string())?;
+    let lib = dlopen(&library)?;
+    // The mapping stays; the file is not needed any more.
+    let _ = std::fs::remove_file(&library);
+    let _ = std::fs::remove_dir(&dir);
+    Ok((lib, library))
+}
+
+/// `dlopen` the file `library` (`RTLD_NOW | RTLD_LOCAL`, never closed).
+fn dlopen(library: &Path) -> Result<*mut c_void, String> {
     let path =
         CString::new(library.to_str().ok_or("non-UTF-8 temp path")?).map_err(|e| e.to_string())?;
     // SAFETY: loading a shared library runs its initialisers; these are our own units.
@@ -276,13 +353,14 @@ pub(crate) fn open_library(
             why.to_string_lossy()
         ));
     }
-    // The mapping stays; the file is not needed any more.
-    let _ = std::fs::remove_file(&library);
-    let _ = std::fs::remove_dir(&dir);
-    Ok((lib, library))
+    Ok(lib)
 }
 
+/// The bytes of `name` in `archive` (from [`UNPACKED_DIR_ENV`] when it holds them).
 pub(crate) fn read_entry(archive: &Path, name: &str) -> Result<Vec<u8>, String> {
+    if let Some(path) = unpacked(archive, name) {
+        return std::fs::read(&path).map_err(|e| format!("{}: {e}", path.display()));
+    }
     let file = std::fs::File::open(archive).map_err(|e| {
         format!(
             "{}: {e} (run `cargo xtask fmu` first to build the units)",

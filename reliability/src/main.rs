@@ -283,10 +283,13 @@ fn fuzz_for(seconds: f64, first_seed: u64, fmi3: bool) -> Result<FuzzRun, String
         first_seed,
     };
     let chunk = 1_000u64;
+    // The archives inflated once here (inside the timed window), not in every child.
+    let unpacked = abi::Unpacked::units(fmi3)?;
     loop {
         let seed = first_seed + run.chunks;
         let mut cmd = Command::new(&exe);
-        cmd.args(["fuzz-child", &seed.to_string(), &chunk.to_string()]);
+        cmd.args(["fuzz-child", &seed.to_string(), &chunk.to_string()])
+            .env(abi::UNPACKED_DIR_ENV, unpacked.dir());
         if fmi3 {
             cmd.arg("--fmi3");
         }

@@ -2,10 +2,12 @@
 //! or a hang of a unit is reported (with its seed and sequence) instead of killing the test
 //! runner. The long run: `cargo xtask reliability --fuzz-seconds N`.
 
+use std::path::Path;
 use std::process::Command;
 use std::time::Duration;
 
-use reliability::fuzz::{self, Stats};
+use reliability::abi::{Unpacked, UNPACKED_DIR_ENV};
+use reliability::fuzz::{self, ChildOutcome, Stats};
 use reliability::fuzz3;
 
 const CHILD: &str = "RELIABILITY_FUZZ_CHILD";
@@ -67,12 +69,61 @@ fn bounded_pass(version: u32, sequences: u64) {
     pass(version, seed, sequences);
 }
 
-/// `sequences` sequences from `seed` through FMI `version` in a child process: no violation.
-fn pass(version: u32, seed: u64, sequences: u64) {
+/// The children of a fuzz run read the units unpacked once by the parent: the same statuses
+/// call for call as children that inflate the archives themselves, and what they load is the
+/// unpacked file (a library swapped there is what runs), which is removed with the guard.
+#[test]
+fn children_read_the_units_unpacked_once() {
+    for (version, fmi3) in [(2, false), (3, true)] {
+        let (seed, sequences) = (4_242, 60);
+        let own = Stats::parse(&child(version, seed, sequences, None).stdout).unwrap();
+        let unpacked = Unpacked::units(fmi3).unwrap();
+        let dir = unpacked.dir().to_path_buf();
+        let shared = Stats::parse(&child(version, seed, sequences, Some(&dir)).stdout).unwrap();
+        assert_eq!(shared.result_line(), own.result_line());
+        assert!(shared.executions > 10 * sequences && shared.violations.is_empty());
+        // The plant's library replaced by the sensor unit's in the unpacked directory: the
+        // child loads that one (the plant's symbols are missing), so it cannot fuzz normally.
+        let (plant, sensors) = if fmi3 {
+            (
+                "auv_plant-fmi3.fmu/binaries/x86_64-linux/auv_plant.so",
+                "auv_sensors-fmi3.fmu/binaries/x86_64-linux/auv_sensors.so",
+            )
+        } else {
+            (
+                "auv_plant.fmu/binaries/linux64/auv_plant.so",
+                "auv_sensors.fmu/binaries/linux64/auv_sensors.so",
+            )
+        };
+        std::fs::copy(dir.join(sensors), dir.join(plant)).unwrap();
+        let swapped = child(version, seed, sequences, Some(&dir));
+        assert!(
+            swapped.code != Some(0)
+                || Stats::parse(&swapped.stdout).map(|s| s.result_line())
+                    != Some(own.result_line()),
+            "a swapped library in the unpacked directory changed nothing"
+        );
+        drop(unpacked);
+        assert!(!dir.exists(), "{} left behind", dir.display());
+    }
+}
+
+/// A child running `sequences` sequences from `seed` through FMI `version`, with the units
+/// unpacked in `unpacked` if given.
+fn child(version: u32, seed: u64, sequences: u64, unpacked: Option<&Path>) -> ChildOutcome {
     let mut cmd = Command::new(std::env::current_exe().unwrap());
     cmd.args(["fuzz_child", "--exact", "--nocapture", "--test-threads=1"])
         .env(CHILD, format!("{seed}:{sequences}:{version}"));
-    let out = fuzz::spawn_child(cmd, Duration::from_secs(120)).unwrap();
+    match unpacked {
+        Some(dir) => cmd.env(UNPACKED_DIR_ENV, dir),
+        None => cmd.env_remove(UNPACKED_DIR_ENV),
+    };
+    fuzz::spawn_child(cmd, Duration::from_secs(120)).unwrap()
+}
+
+/// `sequences` sequences from `seed` through FMI `version` in a child process: no violation.
+fn pass(version: u32, seed: u64, sequences: u64) {
+    let out = child(version, seed, sequences, None);
     assert!(
         !out.timed_out && out.code == Some(0),
         "the fuzz child died (code {:?}, signal {:?}, timed out {}) in {:?}\n{}",
