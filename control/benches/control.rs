@@ -10,23 +10,9 @@ use control::{Controller, ControllerParams, Law};
 use criterion::{criterion_group, criterion_main, Criterion};
 use model::VehicleParams;
 
-fn state_at(traj: &control::trajectory::Trajectory, t: f64) -> [f64; 12] {
-    let r = traj.reference(t);
-    let tan = r.tangent;
-    let mut x = [0.0; 12];
-    x[0] = r.position[0] - 0.05;
-    x[1] = r.position[1] + 0.08;
-    x[2] = r.position[2] + 0.04;
-    x[3] = 0.01;
-    x[4] = (-tan[2]).atan2(tan[0].hypot(tan[1])) + 0.01;
-    x[5] = tan[1].atan2(tan[0]) + 0.01;
-    x[6] = 1.45;
-    x[7] = 0.02;
-    x[8] = -0.01;
-    x[10] = -0.004;
-    x[11] = 0.003;
-    x
-}
+#[path = "shared/state.rs"]
+mod state;
+use state::state_at;
 
 fn benches(c: &mut Criterion) {
     let traj = default_trajectory();

@@ -234,8 +234,8 @@ fn speed_study(root: &Path, engine: &str, threads: usize) -> Result<f64> {
 /// controller and the 400 s mission, wall time for the 1000-mission study.
 fn run_targets(build_fmus: impl Fn() -> Result<()>, quiet: bool) -> Result<()> {
     let root = project_root();
-    // The FMUs and the study binary, two benches, four studies.
-    let progress = cmdline::Progress::new(7, "xtask bench targets", "stages", quiet);
+    // The FMUs and the binaries, two benches, four studies, the instruction counts.
+    let progress = cmdline::Progress::new(8, "xtask bench targets", "stages", quiet);
     let step = |what: &str| {
         progress.inc(1);
         progress.set_message(what);
@@ -246,6 +246,26 @@ fn run_targets(build_fmus: impl Fn() -> Result<()>, quiet: bool) -> Result<()> {
     run(
         &cargo,
         &["build", "--release", "-q", "-p", "study", "--bin", "study"],
+    )?;
+    // What callgrind counts: the controller bench's work, the mission in `cosim` and in the
+    // pure-Rust example.
+    run(
+        &cargo,
+        &[
+            "build",
+            "--release",
+            "-q",
+            "-p",
+            "control",
+            "--example",
+            "step_instructions",
+            "--example",
+            "closed_loop",
+        ],
+    )?;
+    run(
+        &cargo,
+        &["build", "--release", "-q", "-p", "runner", "--bin", "cosim"],
     )?;
     let load_before = load_average();
     let criterion_args = ["--warm-up-time", "2", "--measurement-time", "5"];
@@ -270,12 +290,21 @@ fn run_targets(build_fmus: impl Fn() -> Result<()>, quiet: bool) -> Result<()> {
         ));
         studies.push((engine, threads, speed_study(&root, engine, threads)?));
     }
+    step("instruction counts (callgrind)");
+    let instructions = match target_instructions(&root) {
+        Ok(i) => Some(i),
+        Err(why) => {
+            println!("xtask bench targets: instruction counts skipped: {why}");
+            None
+        }
+    };
     progress.inc(1);
     progress.finish();
     let load_after = load_average();
     let section = targets_table(
         &root.join("target/criterion"),
         &studies,
+        instructions.as_ref(),
         &load_before,
         &load_after,
     )?;
@@ -287,9 +316,123 @@ fn run_targets(build_fmus: impl Fn() -> Result<()>, quiet: bool) -> Result<()> {
     Ok(())
 }
 
+/// The eleven outputs a study's metrics read, which the mission bench
+/// (`mission_400s/two_fmus_record_11_outputs`) records.
+const STUDY_COLUMNS: &str = "controller.along_track_error,controller.cross_track_error,\
+controller.vertical_error,controller.stern_plane,controller.rudder,plant.x,plant.y,plant.z,\
+controller.x_ref,controller.y_ref,controller.z_ref";
+
+/// Instructions (callgrind, deterministic where the times are not) of the targets' work.
+struct Instructions {
+    /// One iteration of the controller bench: law 1, law 3, the plant's RK4 step.
+    ac: f64,
+    extended: f64,
+    plant: f64,
+    /// `Master::run` of the 400 s mission through both units recording the study's eleven
+    /// outputs (`cosim --record`), and `control::mission::run` of the pure-Rust mission of
+    /// law 1 (`closed_loop` example), the two benches' timed work.
+    fmu_mission: f64,
+    pure_mission: f64,
+}
+
+/// callgrind's total of `program args` (the instructions inside `toggle` only, if given).
+fn callgrind_total(
+    root: &Path,
+    name: &str,
+    toggle: Option<&str>,
+    program: &str,
+    args: &[&str],
+) -> Result<f64> {
+    let dir = root.join("target/bench-callgrind");
+    std::fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+    let out = dir.join(format!("{name}.out"));
+    let mut vg = vec![
+        "--tool=callgrind".to_string(),
+        format!("--callgrind-out-file={}", out.display()),
+    ];
+    if let Some(f) = toggle {
+        vg.push(format!("--toggle-collect={f}"));
+    }
+    vg.push(root.join(program).to_string_lossy().into_owned());
+    vg.extend(args.iter().map(|a| a.to_string()));
+    let vg: Vec<&str> = vg.iter().map(String::as_str).collect();
+    capture("valgrind", &vg)?;
+    let text = std::fs::read_to_string(&out).map_err(|e| format!("{}: {e}", out.display()))?;
+    let total: f64 = text
+        .lines()
+        .find_map(|l| l.strip_prefix("totals:"))
+        .and_then(|t| t.trim().parse().ok())
+        .ok_or_else(|| format!("{}: no totals line", out.display()))?;
+    if total <= 0.0 {
+        return Err(format!("{name}: no instructions inside {toggle:?}"));
+    }
+    Ok(total)
+}
+
+/// The instruction counts of the targets' work under callgrind (about a minute).
+fn target_instructions(root: &Path) -> Result<Instructions> {
+    // One iteration of the controller bench: runs of 1 and 1,001 iterations, differenced.
+    let per_iteration = |what: &str| -> Result<f64> {
+        let example = "target/release/examples/step_instructions";
+        let one = callgrind_total(root, &format!("step-{what}-1"), None, example, &[what, "1"])?;
+        let many = callgrind_total(
+            root,
+            &format!("step-{what}-1001"),
+            None,
+            example,
+            &[what, "1001"],
+        )?;
+        Ok((many - one) / 1000.0)
+    };
+    let fmu = |name: &str| format!("target/fmu/{name}.fmu");
+    let (plant_fmu, controller_fmu) = (fmu("auv_plant"), fmu("auv_controller"));
+    Ok(Instructions {
+        ac: per_iteration("ac")?,
+        extended: per_iteration("extended")?,
+        plant: per_iteration("plant")?,
+        fmu_mission: callgrind_total(
+            root,
+            "cosim-mission",
+            Some("runner::master::Master::run"),
+            "target/release/cosim",
+            &[
+                "--stop",
+                "400",
+                "--step",
+                "0.02",
+                "--record",
+                STUDY_COLUMNS,
+                &plant_fmu,
+                &controller_fmu,
+            ],
+        )?,
+        pure_mission: callgrind_total(
+            root,
+            "pure-rust-mission",
+            Some("control::mission::run"),
+            "target/release/examples/closed_loop",
+            &["1"],
+        )?,
+    })
+}
+
+/// `1234567.0` → `1,234,567`.
+fn thousands(x: f64) -> String {
+    let digits = format!("{:.0}", x.round());
+    let mut out = String::new();
+    for (k, c) in digits.chars().enumerate() {
+        if k > 0 && (digits.len() - k).is_multiple_of(3) {
+            out.push(',');
+        }
+        out.push(c);
+    }
+    out
+}
+
 fn targets_table(
     criterion: &Path,
     studies: &[(&str, usize, f64)],
+    instructions: Option<&Instructions>,
     load_before: &str,
     load_after: &str,
 ) -> Result<String> {
@@ -302,37 +445,54 @@ fn targets_table(
         "Written by `cargo xtask bench targets` from one run: {} cores {}, load average \
          {load_before} before and {load_after} after (1, 5, 15 min). Criterion medians; the \
          studies' wall times are those of the whole `study run` command (sampling, runs, \
-         metrics).\n",
+         metrics). Instructions: callgrind's counts of the same work (deterministic): one \
+         iteration of the controller bench (`step_instructions` example, runs of 1 and 1,001 \
+         iterations differenced), `Master::run` of the mission in `cosim --record` with the \
+         eleven columns, `control::mission::run` of the `closed_loop` example (law 1).\n",
         std::thread::available_parallelism().map_or(0, |n| n.get()),
         std::env::consts::ARCH
     );
-    s.push_str("| target | measured | goal | |\n|---|---|---|---|\n");
+    s.push_str(
+        "| target | measured | goal | | instructions (callgrind) |\n|---|---|---|---|---|\n",
+    );
+    let counted = |f: &dyn Fn(&Instructions) -> String| instructions.map_or("—".into(), f);
     let plant = median("controller_output_and_advance/plant_rk4_step_0.02s")?;
     for (law, name) in [("ac", "law 1 (AC)"), ("extended", "law 3 (extended)")] {
         let c = median(&format!("controller_output_and_advance/{law}"))?;
         let _ = writeln!(
             s,
-            "| controller output + advance, {name}, / plant RK4 step ({}) | {} = {:.2}× | ≤ 1.0× | {} |",
+            "| controller output + advance, {name}, / plant RK4 step ({}) | {} = {:.2}× | ≤ 1.0× | {} | {} |",
             format_ns(plant),
             format_ns(c),
             c / plant,
-            met(c <= plant)
+            met(c <= plant),
+            counted(&|i| {
+                let n = if law == "ac" { i.ac } else { i.extended };
+                format!("{} / {} = {:.2}×", thousands(n), thousands(i.plant), n / i.plant)
+            })
         );
     }
     let two = median("mission_400s/two_fmus_record_11_outputs")?;
     let pure = median("mission_400s/pure_rust_closed_loop")?;
     let _ = writeln!(
         s,
-        "| 400 s mission, both FMUs in the Rust master (11 outputs recorded) | {:.1} ms | ≤ 15 ms | {} |",
+        "| 400 s mission, both FMUs in the Rust master (11 outputs recorded) | {:.1} ms | ≤ 15 ms | {} | {} |",
         two / 1e6,
-        met(two <= 15e6)
+        met(two <= 15e6),
+        counted(&|i| format!("{:.1} M", i.fmu_mission / 1e6))
     );
     let _ = writeln!(
         s,
-        "| the same / pure-Rust mission ({:.1} ms) | {:.2} | ≤ 1.2 | {} |",
+        "| the same / pure-Rust mission ({:.1} ms) | {:.2} | ≤ 1.2 | {} | {} |",
         pure / 1e6,
         two / pure,
-        met(two <= 1.2 * pure)
+        met(two <= 1.2 * pure),
+        counted(&|i| format!(
+            "{:.1} M / {:.1} M = {:.2}",
+            i.fmu_mission / 1e6,
+            i.pure_mission / 1e6,
+            i.fmu_mission / i.pure_mission
+        ))
     );
     for &(engine, threads, wall) in studies {
         let what = match engine {
@@ -346,7 +506,7 @@ fn targets_table(
         };
         let _ = writeln!(
             s,
-            "| 1000 × 400 s missions (`studies/speed.toml`), {what}, {threads} thread{} | {wall:.1} s | {} | {} |",
+            "| 1000 × 400 s missions (`studies/speed.toml`), {what}, {threads} thread{} | {wall:.1} s | {} | {} | |",
             if threads == 1 { "" } else { "s" },
             goal.0,
             goal.1
@@ -574,6 +734,62 @@ mod tests {
                 "{table}"
             );
         }
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn the_targets_table_puts_the_instruction_counts_beside_the_times() {
+        let dir = std::env::temp_dir().join(format!("xtask-bench-targets-{}", std::process::id()));
+        for (id, ns) in [
+            ("controller_output_and_advance/plant_rk4_step_0.02s", 400.0),
+            ("controller_output_and_advance/ac", 440.0),
+            ("controller_output_and_advance/extended", 380.0),
+            ("mission_400s/two_fmus_record_11_outputs", 16e6),
+            ("mission_400s/pure_rust_closed_loop", 14e6),
+        ] {
+            write_estimate(&dir, id, ns);
+        }
+        let counts = Instructions {
+            ac: 3_300.0,
+            extended: 3_410.0,
+            plant: 3_100.0,
+            fmu_mission: 181.6e6,
+            pure_mission: 138.3e6,
+        };
+        let studies = [("fmu", 2, 9.5)];
+        let table = targets_table(&dir, &studies, Some(&counts), "0 0 0", "0 0 0").unwrap();
+        let row = |start: &str| {
+            table
+                .lines()
+                .find(|l| l.starts_with(start))
+                .unwrap_or_else(|| panic!("no row {start}:\n{table}"))
+                .to_string()
+        };
+        assert!(
+            row("| controller output + advance, law 1")
+                .ends_with("| 440 ns = 1.10× | ≤ 1.0× | not met | 3,300 / 3,100 = 1.06× |"),
+            "{table}"
+        );
+        assert!(
+            row("| controller output + advance, law 3")
+                .ends_with("| 380 ns = 0.95× | ≤ 1.0× | met | 3,410 / 3,100 = 1.10× |"),
+            "{table}"
+        );
+        assert!(
+            row("| 400 s mission").ends_with("| 16.0 ms | ≤ 15 ms | not met | 181.6 M |"),
+            "{table}"
+        );
+        assert!(
+            row("| the same / pure-Rust")
+                .ends_with("| 1.14 | ≤ 1.2 | met | 181.6 M / 138.3 M = 1.31 |"),
+            "{table}"
+        );
+        // Without callgrind the column says so, the times are still there.
+        let table = targets_table(&dir, &studies, None, "0 0 0", "0 0 0").unwrap();
+        assert!(
+            table.contains("| 16.0 ms | ≤ 15 ms | not met | — |"),
+            "{table}"
+        );
         std::fs::remove_dir_all(&dir).unwrap();
     }
 
