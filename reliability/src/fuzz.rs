@@ -184,6 +184,33 @@ pub(crate) struct Draws<'a> {
     pub(crate) op: usize,
 }
 
+/// Append `x` as `f64`'s `Display` writes it (the shortest digits that read back as `x`, in
+/// positional notation), for the fuzzer's waypoint strings: ryu finds the same shortest digits
+/// several times faster than the formatting machinery and writes them the same way for
+/// magnitudes in 1e-5..1e16 but for a trailing `.0` on integers. The two may pick different
+/// digits only when `x` lies exactly halfway between two shortest candidates (ryu rounds the
+/// tie to even), which needs `x`'s exact decimal expansion to end one digit after them, at 18
+/// significant digits or fewer; `x = m 2^-k` with `m` odd has `m 5^k`, at least `0.69 k`
+/// digits, so with `k ≥ 27` binary digits after the point no tie exists. Anything else (fewer
+/// binary fractional digits: integers, halves, …; zero, subnormals, non-finite values, an
+/// exponent) goes through `Display` itself.
+pub fn push_display(out: &mut String, x: f64, digits: &mut ryu::Buffer) {
+    let bits = x.to_bits();
+    let biased = ((bits >> 52) & 0x7ff) as i32;
+    let mantissa = (bits & ((1 << 52) - 1)) | (1 << 52);
+    // x = mantissa 2^(biased - 1075) for a normal x: the binary digits after the point.
+    let fraction_bits = 1075 - biased - mantissa.trailing_zeros() as i32;
+    if biased != 0 && biased != 0x7ff && fraction_bits >= 27 {
+        let text = digits.format_finite(x);
+        if !text.contains('e') {
+            out.push_str(text);
+            return;
+        }
+    }
+    use std::fmt::Write as _;
+    let _ = write!(out, "{x}");
+}
+
 impl Draws<'_> {
     pub(crate) fn real(&mut self) -> f64 {
         match self.rng.gen_range(0..4) {
@@ -218,14 +245,21 @@ impl Draws<'_> {
 
     pub(crate) fn waypoints(&mut self) -> String {
         let n = self.rng.gen_range(0..20);
+        let mut digits = ryu::Buffer::new();
         let mut pts: Vec<String> = (0..n)
             .map(|k| {
-                format!(
-                    "{},{},{}",
+                // `"{x},{y},{z}"`, the draws in that order.
+                let mut p = String::with_capacity(64);
+                push_display(
+                    &mut p,
                     k as f64 * self.rng.gen_range(1.0..80.0),
-                    self.rng.gen_range(-50.0..50.0),
-                    self.rng.gen_range(0.0..30.0)
-                )
+                    &mut digits,
+                );
+                p.push(',');
+                push_display(&mut p, self.rng.gen_range(-50.0..50.0), &mut digits);
+                p.push(',');
+                push_display(&mut p, self.rng.gen_range(0.0..30.0), &mut digits);
+                p
             })
             .collect();
         let mut s = pts.join(";");

@@ -150,3 +150,47 @@ fn pass(version: u32, seed: u64, sequences: u64) {
         stats.violations.join("\n")
     );
 }
+
+/// The fuzzer's waypoint strings are written as `f64`'s `Display` writes them (so a seed's
+/// sequences are what they were): over the three ranges it draws from, every binade, integers
+/// and the special values.
+#[test]
+fn waypoint_numbers_are_written_as_display_writes_them() {
+    use rand::{Rng, SeedableRng};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+    let mut digits = ryu::Buffer::new();
+    let mut check = |x: f64| {
+        let mut ours = String::new();
+        fuzz::push_display(&mut ours, x, &mut digits);
+        assert_eq!(ours, format!("{x}"), "{x:e} ({:#x})", x.to_bits());
+    };
+    for _ in 0..300_000 {
+        check(f64::from(rng.gen_range(0..20)) * rng.gen_range(1.0..80.0));
+        check(rng.gen_range(-50.0..50.0));
+        check(rng.gen_range(0.0..30.0));
+        check(f64::from_bits(rng.gen()));
+        check(rng.gen_range(-1e6..1e6_f64).round());
+    }
+    for e in -1074..1024 {
+        let x = 2f64.powi(e);
+        for y in [x, -x, x * 1.1, x.next_up(), x.next_down()] {
+            check(y);
+        }
+    }
+    for x in [
+        0.0,
+        -0.0,
+        1e-5,
+        9.999e-6,
+        1e16,
+        1e15,
+        123456789012345680.0,
+        f64::MAX,
+        f64::MIN_POSITIVE,
+        f64::NAN,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+    ] {
+        check(x);
+    }
+}
