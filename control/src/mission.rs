@@ -140,6 +140,30 @@ pub fn run_with_actuators(
     sensors: Option<&SensorConfig>,
     current: &CurrentProfile,
 ) -> MissionLog {
+    run_observed(
+        plant,
+        actuators,
+        controller,
+        config,
+        sensors,
+        current,
+        &mut |_, _| {},
+    )
+}
+
+/// [`run_with_actuators`] that hands `observe` every sample together with the controller
+/// right after its output there, which is what a controller unit reports at that
+/// communication point (law 4's estimates, input gains, Gram matrix). The mission is the
+/// same bit for bit.
+pub fn run_observed(
+    plant: &Vehicle,
+    actuators: &Actuators,
+    controller: &mut Controller,
+    config: &MissionConfig,
+    sensors: Option<&SensorConfig>,
+    current: &CurrentProfile,
+    observe: &mut dyn FnMut(&Sample, &Controller),
+) -> MissionLog {
     let mut actuator_state = ActuatorState::default();
     let n = (config.duration / config.step).round() as usize;
     let mut x = config.initial_state;
@@ -170,12 +194,14 @@ pub fn run_with_actuators(
             Ok(out) => out,
             Err(e) => return fail(samples, t, &e),
         };
-        samples.push(Sample {
+        let sample = Sample {
             time: t,
             state: x,
             command,
             diagnostics,
-        });
+        };
+        observe(&sample, controller);
+        samples.push(sample);
         if k == n {
             break;
         }

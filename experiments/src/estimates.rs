@@ -1,12 +1,15 @@
-//! What law 4 learns: its estimates over a mission from a wrong model, against the truth.
+//! What law 4 learns: its estimates over a mission from a wrong model, against the truth, and
+//! on E5's excitation mission its coefficient and input-gain estimates against the plant's.
 
 use std::path::{Path, PathBuf};
 
 use control::mission::MissionConfig;
 use control::{Controller, ControllerParams, ErrorPattern, Law};
+use model::actuators::PropellerModel;
 use model::physics::{ADAPTIVE_COEFFICIENTS, N_ADAPTIVE};
 use model::{Vehicle, VehicleParams};
 use plotters::prelude::*;
+use scenario::Scenario;
 
 use crate::plots::{init_fonts, FONT};
 
@@ -18,7 +21,14 @@ pub struct EstimateTrace {
     pub estimates: Vec<[f64; N_ADAPTIVE]>,
     pub prior: [f64; N_ADAPTIVE],
     pub truth: [f64; N_ADAPTIVE],
+    /// The input gains `κ̂` (thrust, stern plane, rudder) at the same times, and what they
+    /// should converge to (`None`: not plotted).
+    pub gains: Vec<[f64; 3]>,
+    pub gain_truth: Option<[f64; 3]>,
 }
+
+/// The input gains' names, in `κ` order.
+pub const INPUT_GAINS: [&str; 3] = ["thrust gain", "stern-plane gain", "rudder gain"];
 
 impl EstimateTrace {
     /// `|θ̂/θ − 1|` at the start and at the end, per coefficient.
@@ -64,12 +74,15 @@ pub fn trace(
         estimates: Vec::new(),
         prior: c.estimator().prior,
         truth: control::adaptive::coefficients(&truth),
+        gains: Vec::new(),
+        gain_truth: None,
     };
     for k in 0..=n {
         let t = k as f64 * config.step;
         if k % every == 0 {
             out.times.push(t);
             out.estimates.push(*c.estimates());
+            out.gains.push(c.hold().map_or([1.0; 3], |h| h.gains.gain));
         }
         if k == n {
             break;
@@ -87,6 +100,115 @@ pub fn trace(
         c.advance(config.step).map_err(|e| e.to_string())?;
     }
     Ok(out)
+}
+
+/// Flies `scenario` (law 4, pure Rust: [`Scenario::run_rust_observed`], the mission the
+/// results table reports when flown in Rust) and records what the controller reports every
+/// second: its coefficient estimates and input gains, against the plant's coefficients and the
+/// input gains that make the controller's model the plant ([`input_gain_truth`]).
+pub fn trace_scenario(title: &str, scenario: &Scenario) -> Result<EstimateTrace, String> {
+    if scenario.law != Law::Adaptive {
+        return Err(format!("{title}: the estimates are law 4's"));
+    }
+    let plant = scenario.plant_params()?;
+    let model = control::perturbed_model(
+        &VehicleParams::remus100(),
+        scenario.model_error,
+        scenario.model_error_pattern,
+    )
+    .map_err(|e| e.to_string())?;
+    let every = (1.0 / scenario.step).round().max(1.0) as usize;
+    let mut out = EstimateTrace {
+        title: title.to_string(),
+        times: Vec::new(),
+        estimates: Vec::new(),
+        prior: control::adaptive::coefficients(&model),
+        truth: control::adaptive::coefficients(&plant),
+        gains: Vec::new(),
+        gain_truth: None,
+    };
+    let mut k = 0usize;
+    let mut thrust_ratio = (0.0, 0usize);
+    let log = scenario.run_rust_observed(&mut |sample, c| {
+        if k.is_multiple_of(every) {
+            out.times.push(sample.time);
+            out.estimates.push(*c.estimates());
+            out.gains.push(c.hold().map_or([1.0; 3], |h| h.gains.gain));
+        }
+        k += 1;
+        if sample.time >= crate::METRICS_FROM {
+            if let Some(r) = thrust_map_ratio(scenario, sample) {
+                thrust_ratio = (thrust_ratio.0 + r, thrust_ratio.1 + 1);
+            }
+        }
+    })?;
+    if let Some(f) = log.failure {
+        return Err(format!("{title}: {f}"));
+    }
+    let [_, stern, rudder] = input_gain_truth(&plant, &model);
+    let thrust = if thrust_ratio.1 > 0 {
+        thrust_ratio.0 / thrust_ratio.1 as f64
+    } else {
+        1.0
+    };
+    out.gain_truth = Some([thrust, stern, rudder]);
+    Ok(out)
+}
+
+/// The input gains that turn the controller's fin authority into the plant's: the pitch
+/// row's `M_uuds` and the yaw row's `N_uudr` ratios (the rows the stern plane and rudder
+/// mostly act in), and 1 for thrust (see [`trace_scenario`] for a propeller map).
+pub fn input_gain_truth(plant: &VehicleParams, model: &VehicleParams) -> [f64; 3] {
+    let ratio = |name: &str| {
+        let i = model::vehicle::parameter_index(name).expect("fin lift is a parameter");
+        plant.to_array()[i] / model.to_array()[i]
+    };
+    [1.0, ratio("M_uuds"), ratio("N_uudr")]
+}
+
+/// With a propeller map, the thrust the plant delivers over the thrust commanded, at the
+/// sample's surge speed and with the shaft at the commanded speed (quasi-static: the map's
+/// thrust gain then is this ratio; `None` without a map or for a command below 1 N).
+fn thrust_map_ratio(scenario: &Scenario, sample: &control::mission::Sample) -> Option<f64> {
+    let a = &scenario.actuators;
+    let command = sample.command.as_array()[0];
+    if a.propeller_model != PropellerModel::ThrustCommand || command < 1.0 {
+        return None;
+    }
+    let d = a.propeller_diameter;
+    let n = (command / (a.water_density * d * d * d * d * a.propeller_kt0)).sqrt();
+    // No current in the cases this is used for: the surge over the ground is the advance speed.
+    Some(a.propeller_thrust(n, sample.state[model::physics::index::U]) / command)
+}
+
+/// What the figure draws: per coefficient and then per input gain (when its truth is known),
+/// the name and `(time, estimate / truth)`.
+pub fn normalised(tr: &EstimateTrace) -> Vec<(&'static str, Vec<(f64, f64)>)> {
+    let mut series: Vec<(&'static str, Vec<(f64, f64)>)> = (0..N_ADAPTIVE)
+        .map(|i| {
+            (
+                ADAPTIVE_COEFFICIENTS[i],
+                tr.times
+                    .iter()
+                    .zip(&tr.estimates)
+                    .map(|(t, e)| (*t, e[i] / tr.truth[i]))
+                    .collect(),
+            )
+        })
+        .collect();
+    if let Some(truth) = tr.gain_truth {
+        for (c, name) in INPUT_GAINS.iter().enumerate() {
+            series.push((
+                name,
+                tr.times
+                    .iter()
+                    .zip(&tr.gains)
+                    .map(|(t, g)| (*t, g[c] / truth[c]))
+                    .collect(),
+            ));
+        }
+    }
+    series
 }
 
 /// Colour of a coefficient by its group (added mass, drag, lift).
@@ -113,8 +235,13 @@ pub fn plot(path: &Path, traces: &[EstimateTrace]) -> Result<PathBuf, String> {
             let mut chart = ChartBuilder::on(panel)
                 .caption(
                     format!(
-                        "{}: estimate / truth (blue added mass, vermillion drag, green lift)",
-                        tr.title
+                        "{}: estimate / truth (added mass blue, drag vermillion, lift green{})",
+                        tr.title,
+                        if tr.gain_truth.is_some() {
+                            "; gains black, grey, pink"
+                        } else {
+                            ""
+                        }
                     ),
                     (FONT, 24),
                 )
@@ -135,6 +262,7 @@ pub fn plot(path: &Path, traces: &[EstimateTrace]) -> Result<PathBuf, String> {
                 [(0.0, 1.0), (end, 1.0)],
                 BLACK.stroke_width(2),
             ))?;
+            let series = normalised(tr);
             let mut moved: Vec<(usize, f64)> = (0..N_ADAPTIVE)
                 .map(|i| {
                     let last = tr.estimates.last().map_or(tr.prior[i], |e| e[i]);
@@ -142,27 +270,43 @@ pub fn plot(path: &Path, traces: &[EstimateTrace]) -> Result<PathBuf, String> {
                 })
                 .collect();
             moved.sort_by(|a, b| b.1.total_cmp(&a.1));
-            for (rank, &(i, _)) in moved.iter().enumerate() {
-                let name = ADAPTIVE_COEFFICIENTS[i];
-                let pts: Vec<(f64, f64)> = tr
-                    .times
+            // The coefficients, the six that moved most labelled, then the input gains (black,
+            // all labelled).
+            let order = moved
+                .iter()
+                .enumerate()
+                .map(|(rank, &(i, _))| (i, rank < 6))
+                .chain((N_ADAPTIVE..series.len()).map(|i| (i, true)));
+            for (i, labelled) in order {
+                let (name, values) = &series[i];
+                let gain = i >= N_ADAPTIVE;
+                let color = if gain {
+                    [BLACK, RGBColor(120, 120, 120), RGBColor(204, 121, 167)][i - N_ADAPTIVE]
+                } else {
+                    group_color(name)
+                };
+                let pts: Vec<(f64, f64)> = values
                     .iter()
-                    .zip(&tr.estimates)
-                    .map(|(t, e)| (*t, (e[i] / tr.truth[i]).clamp(0.0, 2.6)))
+                    .map(|&(t, v)| (t, v.clamp(0.0, 2.6)))
                     .collect();
-                let width = if rank < 6 { 3 } else { 1 };
                 let last = *pts.last().unwrap_or(&(0.0, 1.0));
                 chart.draw_series(LineSeries::new(
                     pts,
-                    group_color(name)
-                        .mix(if rank < 6 { 1.0 } else { 0.45 })
-                        .stroke_width(width),
+                    color
+                        .mix(if labelled { 1.0 } else { 0.45 })
+                        .stroke_width(if gain {
+                            4
+                        } else if labelled {
+                            3
+                        } else {
+                            1
+                        }),
                 ))?;
-                if rank < 6 {
+                if labelled {
                     chart.draw_series(std::iter::once(Text::new(
                         name.to_string(),
                         (last.0 + end * 0.005, last.1),
-                        (FONT, 15).into_font().color(&group_color(name)),
+                        (FONT, 15).into_font().color(&color),
                     )))?;
                 }
             }
@@ -172,4 +316,64 @@ pub fn plot(path: &Path, traces: &[EstimateTrace]) -> Result<PathBuf, String> {
     };
     draw().map_err(|e| format!("{}: {e}", path.display()))?;
     Ok(path.to_path_buf())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The figure's data is what the controller reported: at a time of the trace, the
+    /// estimates and input gains of a controller flown independently over the same scenario up
+    /// to that time, and what it draws is each over its truth.
+    #[test]
+    fn the_excitation_figure_draws_what_the_controller_reported() {
+        let experiment = crate::scenarios(12.0)
+            .into_iter()
+            .find(|s| s.name == "e5_excitation_combined")
+            .expect("the case exists");
+        let scenario = experiment.case(Law::Adaptive).scenario;
+        let tr = trace_scenario("test", &scenario).unwrap();
+        assert_eq!(tr.times.len(), 13);
+        let k = 10;
+        assert_eq!(tr.times[k], 10.0);
+        // The same mission flown to 10 s by hand (the scenario's plant, actuators and
+        // controller), its controller read at the end.
+        let mut short = scenario.clone();
+        short.duration = tr.times[k];
+        let mut c = Controller::new(
+            short.controller_params(),
+            &VehicleParams::remus100(),
+            short.trajectory().unwrap(),
+        )
+        .unwrap();
+        let log = control::mission::run_with_actuators(
+            &Vehicle::new(short.plant_params().unwrap()).unwrap(),
+            &model::actuators::Actuators::new(short.actuators).unwrap(),
+            &mut c,
+            &short.mission_config(),
+            None,
+            &short.current_over_time(),
+        );
+        assert!(log.failure.is_none());
+        assert_eq!(tr.estimates[k], *c.estimates());
+        let gains = c.hold().expect("law 4").gains.gain;
+        assert_eq!(tr.gains[k], gains);
+        // Law 4 has learnt something by then (so the comparison is not of two priors).
+        assert_ne!(tr.estimates[k], tr.prior);
+        assert_ne!(gains, [1.0; 3]);
+        // The plant's fins are half as effective as the controller's model.
+        let truth = tr.gain_truth.expect("E5 traces have gain truths");
+        assert_eq!((truth[1], truth[2]), (0.5, 0.5));
+        let series = normalised(&tr);
+        assert_eq!(series.len(), N_ADAPTIVE + 3);
+        for (i, (name, values)) in series.iter().enumerate() {
+            let expected = if i < N_ADAPTIVE {
+                assert_eq!(*name, ADAPTIVE_COEFFICIENTS[i]);
+                tr.estimates[k][i] / tr.truth[i]
+            } else {
+                gains[i - N_ADAPTIVE] / truth[i - N_ADAPTIVE]
+            };
+            assert_eq!(values[k], (10.0, expected), "{name}");
+        }
+    }
 }

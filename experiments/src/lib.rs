@@ -436,6 +436,9 @@ impl Default for Options {
     }
 }
 
+/// The figure of law 4's estimates on E5's excitation mission (in the output directory).
+pub const E5_ESTIMATES_PLOT: &str = "e5_excitation_estimates.png";
+
 /// What [`run_experiments`] did.
 #[derive(Debug, Clone)]
 pub struct Report {
@@ -444,6 +447,9 @@ pub struct Report {
     pub mixed: Vec<MixedResult>,
     /// Law 4's estimates over the E2 ±50 % missions (pure Rust; empty without E2).
     pub estimates: Vec<estimates::EstimateTrace>,
+    /// Law 4's estimates and input gains over E5's excitation-mission cases (pure Rust; empty
+    /// when none was selected).
+    pub excitation_estimates: Vec<estimates::EstimateTrace>,
     /// The results table (as written to `<out>/results.md`).
     pub markdown: String,
     /// Every file written.
@@ -649,6 +655,12 @@ pub fn run_experiments(engine: &dyn Engine, options: &Options) -> Result<Report,
     } else {
         Vec::new()
     };
+    // Law 4's estimates and input gains against the plant's on the excitation mission (E5).
+    let excitation_traces = selected
+        .iter()
+        .filter(|s| s.excitation)
+        .map(|s| estimates::trace_scenario(&s.title, &s.case(Law::Adaptive).scenario))
+        .collect::<Result<Vec<_>, _>>()?;
     let mission_time = t0.elapsed();
     let t1 = std::time::Instant::now();
 
@@ -691,12 +703,20 @@ pub fn run_experiments(engine: &dyn Engine, options: &Options) -> Result<Report,
             &traces,
         )?);
     }
+    if !excitation_traces.is_empty() {
+        std::fs::create_dir_all(&options.out).map_err(|e| e.to_string())?;
+        files.push(estimates::plot(
+            &options.out.join(E5_ESTIMATES_PLOT),
+            &excitation_traces,
+        )?);
+    }
 
     let date = table::utc_date_today();
     let markdown = table::results_markdown(
         &results,
         &mixed,
         &traces,
+        &excitation_traces,
         &options.command,
         &date,
         Path::new(""),
@@ -706,7 +726,15 @@ pub fn run_experiments(engine: &dyn Engine, options: &Options) -> Result<Report,
     files.push(md_path);
     if let Some(extra) = &options.results_md {
         let base = table::relative_dir(extra, &options.out);
-        let md = table::results_markdown(&results, &mixed, &traces, &options.command, &date, &base);
+        let md = table::results_markdown(
+            &results,
+            &mixed,
+            &traces,
+            &excitation_traces,
+            &options.command,
+            &date,
+            &base,
+        );
         write_file(extra, &md)?;
         files.push(extra.clone());
     }
@@ -714,6 +742,7 @@ pub fn run_experiments(engine: &dyn Engine, options: &Options) -> Result<Report,
         results,
         mixed,
         estimates: traces,
+        excitation_estimates: excitation_traces,
         markdown,
         files,
         problems,

@@ -609,6 +609,55 @@ fn estimate_findings(s: &mut String, traces: &[EstimateTrace], base: &Path) {
     );
 }
 
+/// What law 4 learns on E5's excitation mission: per case how many coefficients end within
+/// 10 % of the plant's, where the input gains end against theirs, and the figure.
+fn excitation_estimate_findings(s: &mut String, traces: &[EstimateTrace], base: &Path) {
+    if traces.is_empty() {
+        return;
+    }
+    for tr in traces {
+        let errs = tr.relative_errors();
+        let within: Vec<&str> = errs
+            .iter()
+            .filter(|(_, _, after)| *after < 0.1)
+            .map(|(n, _, _)| *n)
+            .collect();
+        let started = errs.iter().filter(|(_, before, _)| *before < 0.1).count();
+        let gains = match (tr.gain_truth, tr.gains.last()) {
+            (Some(truth), Some(last)) => {
+                let parts: Vec<String> = crate::estimates::INPUT_GAINS
+                    .iter()
+                    .enumerate()
+                    .map(|(c, name)| format!("{name} {:.3} (plant {:.3})", last[c], truth[c]))
+                    .collect();
+                format!("; input gains at the end: {}", parts.join(", "))
+            }
+            _ => String::new(),
+        };
+        let _ = writeln!(
+            s,
+            "- **What law 4 learns, {}**: {} of {} coefficients end within 10 % of the \
+             plant's ({}; {started} started within 10 %){gains}.",
+            tr.title,
+            within.len(),
+            errs.len(),
+            if within.is_empty() {
+                "none".into()
+            } else {
+                within.join(", ")
+            },
+        );
+    }
+    let _ = writeln!(
+        s,
+        "\nLaw 4's estimates on the excitation mission, each over its truth (pure-Rust loop; \
+         a thrust gain's truth with a propeller map is the map's mean thrust over the \
+         command after {METRICS_FROM:.0} s):\n\n![law 4's estimates on the excitation \
+         mission]({})\n",
+        link(base, crate::E5_ESTIMATES_PLOT)
+    );
+}
+
 fn findings(s: &mut String, results: &[ExperimentResult], mixed: &[MixedResult]) {
     s.push_str("## Findings\n\n");
     let params = VehicleParams::remus100();
@@ -904,6 +953,7 @@ pub fn results_markdown(
     results: &[ExperimentResult],
     mixed: &[MixedResult],
     estimates: &[EstimateTrace],
+    excitation_estimates: &[EstimateTrace],
     command: &str,
     date: &str,
     base: &Path,
@@ -1035,6 +1085,9 @@ pub fn results_markdown(
                     "![3D position RMS vs model error]({})\n",
                     link(base, "e2_model_error_summary.png")
                 );
+            }
+            if group == "E5" {
+                excitation_estimate_findings(&mut s, excitation_estimates, base);
             }
         }
         let _ = writeln!(s, "### {} (`{}`)\n", r.experiment.title, r.experiment.name);

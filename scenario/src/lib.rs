@@ -425,6 +425,15 @@ impl Scenario {
     /// [`Self::sensors`]. A plant or controller error mid-mission is the log's `failure`; an
     /// error before the first step (an invalid plant or controller) is `Err`.
     pub fn run_rust(&self) -> Result<MissionLog, String> {
+        self.run_rust_observed(&mut |_, _| {})
+    }
+
+    /// [`Self::run_rust`] handing `observe` each sample with the controller right after its
+    /// output there ([`control::mission::run_observed`]).
+    pub fn run_rust_observed(
+        &self,
+        observe: &mut dyn FnMut(&Sample, &Controller),
+    ) -> Result<MissionLog, String> {
         let plant = Vehicle::new(self.plant_params()?).map_err(|e| format!("plant: {e}"))?;
         let actuators = Actuators::new(self.actuators).map_err(|e| format!("plant: {e}"))?;
         let mut controller = Controller::new(
@@ -433,13 +442,14 @@ impl Scenario {
             self.trajectory()?,
         )
         .map_err(|e| format!("controller: {e}"))?;
-        Ok(control::mission::run_with_actuators(
+        Ok(control::mission::run_observed(
             &plant,
             &actuators,
             &mut controller,
             &self.mission_config(),
             self.sensors.as_ref(),
             &self.current_over_time(),
+            observe,
         ))
     }
 
