@@ -536,27 +536,18 @@ fn with_the_exact_model_on_the_exact_plant_the_estimates_stay_put() {
     }
 }
 
-/// A mission that excites the dynamics as sea trials do: a slow start, alternating turns of
-/// more than 90°, dives and climbs.
+/// The shipped excitation mission (`missions/excitation.txt`: turns both ways, dives and
+/// climbs, in the spirit of sea trials), flown as the scenarios fly it (1.5 m/s, 50 s ramp,
+/// continuing straight past its end).
 fn excitation_mission() -> Trajectory {
-    let points = vec![
-        [0.0, 0.0, 5.0],
-        [60.0, 0.0, 5.0],
-        [90.0, 40.0, 15.0],
-        [60.0, 80.0, 25.0],
-        [100.0, 110.0, 10.0],
-        [150.0, 80.0, 20.0],
-        [120.0, 30.0, 8.0],
-        [170.0, 0.0, 18.0],
-        [230.0, 30.0, 6.0],
-    ];
-    Trajectory::new(Waypoints::new(points).unwrap(), 1.5, 50.0)
+    let points = Waypoints::parse(include_str!("../../missions/excitation.txt")).unwrap();
+    Trajectory::new(points, 1.5, 50.0)
         .unwrap()
         .with_end_of_path(EndOfPath::Continue)
 }
 
 #[test]
-#[ignore = "target of issue 23 not met yet: 7 of 26 with the default (composite) law 4 (9 with composite_gamma 2, excitation_floor 0.1)"]
+#[ignore = "target of issue 23 not met yet: 7 of 26 with the default law 4 (10 with excitation_floor 0.05, 13 with 0.01, which make X_udot drift on the paper path; ARCHITECTURE.md, Law 4)"]
 fn on_an_excitation_mission_ten_coefficients_end_within_ten_percent() {
     let truth = VehicleParams::remus100();
     let params = ControllerParams {
@@ -579,7 +570,7 @@ fn on_an_excitation_mission_ten_coefficients_end_within_ten_percent() {
 }
 
 #[test]
-#[ignore = "target of issue 23 not met yet: X_udot 50 -> 56 % at -50 % uniform"]
+#[ignore = "target of issue 23 not met yet: X_udot 50 -> 56 % at -50 % uniform, moved in the first 6 s at rest (full-rate preconditioned steps on a nearly empty Gram matrix; ARCHITECTURE.md, Law 4)"]
 fn on_the_paper_path_no_estimate_ends_more_than_five_points_farther_from_the_truth() {
     let truth = VehicleParams::remus100();
     for (error, pattern) in [
@@ -613,7 +604,7 @@ fn on_the_paper_path_no_estimate_ends_more_than_five_points_farther_from_the_tru
 }
 
 #[test]
-#[ignore = "target of issue 23 not met yet: rudder 0.488, stern plane 0.590 (the stern plane saturates and depth is lost)"]
+#[ignore = "target of issue 23 not met yet: rudder 0.488, stern plane 0.590 (the stern plane is at its limit 97 % of the time: 0.54 at 40 s, then the pinned deflection excites nothing that separates it from the pitch moments; ARCHITECTURE.md, Law 4)"]
 fn with_half_as_effective_fins_the_fin_effectiveness_estimates_end_within_ten_percent() {
     let plant = plant_with(&["Y_uudr", "N_uudr", "Z_uuds", "M_uuds"], 0.5);
     let (c, _) = fly_law4(&plant, law4(), default_trajectory(), 400.0);
