@@ -73,7 +73,9 @@
 //! governor ([`governed`], on by default) holds the reference back, with a derived along-track
 //! bound ([`governor_bound`]).
 
-use model::physics::{Regressor, ADAPTIVE_COEFFICIENTS, ADAPTIVE_TIES, N_ADAPTIVE};
+use model::physics::{
+    Regressor, ACTUATED_REGRESSOR_PATTERN, ADAPTIVE_COEFFICIENTS, ADAPTIVE_TIES, N_ADAPTIVE,
+};
 use model::vehicle::{parameter_index, VehicleParams};
 
 /// Which velocity the regressor is evaluated at.
@@ -252,8 +254,17 @@ impl Estimator {
     pub fn rate(&self, y_sel: &[f64], s: &[f64], gamma: f64, sigma: f64) -> [f64; N_ADAPTIVE] {
         let k = s.len();
         debug_assert_eq!(y_sel.len(), k * N_ADAPTIVE);
+        // Law 4's three actuated rows: the same sums, with the row count known (unrolled).
+        let three = <&[f64; 3 * N_ADAPTIVE]>::try_from(y_sel)
+            .ok()
+            .zip(<&[f64; 3]>::try_from(s).ok());
         std::array::from_fn(|i| {
-            let ys: f64 = (0..k).map(|r| y_sel[r * N_ADAPTIVE + i] * s[r]).sum();
+            let ys: f64 = match three {
+                Some((y, s)) => {
+                    y[i] * s[0] + y[N_ADAPTIVE + i] * s[1] + y[2 * N_ADAPTIVE + i] * s[2]
+                }
+                None => (0..k).map(|r| y_sel[r * N_ADAPTIVE + i] * s[r]).sum(),
+            };
             let raw = self.gain(gamma, i) * (-ys) - sigma * (self.theta[i] - self.prior[i]);
             let at_lower = self.theta[i] <= self.lower[i] && raw < 0.0;
             let at_upper = self.theta[i] >= self.upper[i] && raw > 0.0;
@@ -588,7 +599,8 @@ pub struct Hold {
     last_y: Box<[f64; 3 * N_ADAPTIVE]>,
     last_known: [f64; 3],
     last_b: [f64; 9],
-    /// Full symmetric `G` (row-major `N_COMPOSITE²`) and `c`.
+    /// `G`: its upper triangle in [`GramPlan`]'s storage order (row-major `N_COMPOSITE²`, the
+    /// lower triangle unused), and `c`.
     gram: Box<[f64; N_COMPOSITE * N_COMPOSITE]>,
     cross: [f64; N_COMPOSITE],
     /// Modelled applied inputs (thrust, stern plane, rudder) through the known lags.
@@ -607,6 +619,145 @@ pub struct Hold {
     /// Last step's thrust saturation (engages the governor).
     pub thrust_saturated: bool,
 }
+
+/// Where the composite fit's `W` and `G` can be non-zero, and the order `G` is stored in.
+///
+/// The generated regressor's structural zeros (`ACTUATED_REGRESSOR_PATTERN`) are zero in
+/// every row of `W` they are in (the filters start at zero and only ever add regressor
+/// values), so `G_ij` is zero wherever no row can be non-zero in both columns `i` and `j`
+/// (along-track-only drag and lift against the moment coefficients: a quarter of `G`). The
+/// columns of `φ` are stored grouped by the rows they can be non-zero in (their "row mask":
+/// along-track only, all three rows, pitch and yaw, yaw only), so that in each row of `G` the
+/// entries from the diagonal on that can be non-zero are one contiguous run: only those runs of
+/// the upper triangle are updated, and `G φ` is formed from them.
+struct GramPlan {
+    /// The columns of `φ` in storage order.
+    order: [usize; N_COMPOSITE],
+    /// Storage position of each column of `φ`.
+    position: [usize; N_COMPOSITE],
+    /// For each storage row, the end of its run (the run starts at the diagonal; an empty run
+    /// for a column in no row of `W`).
+    end: [usize; N_COMPOSITE],
+}
+
+/// Bit `r` set: row `r` of `W` may be non-zero in column `i` of `φ` (the input gains in every
+/// row, the buoyancy error in the along-track row).
+const fn row_mask(i: usize) -> u8 {
+    if i < N_ADAPTIVE {
+        let mut mask = 0;
+        let mut r = 0;
+        while r < 3 {
+            if ACTUATED_REGRESSOR_PATTERN[r].as_bytes()[i] == b'x' {
+                mask |= 1 << r;
+            }
+            r += 1;
+        }
+        mask
+    } else if i < BUOYANCY {
+        0b111
+    } else {
+        0b001
+    }
+}
+
+impl GramPlan {
+    /// The storage order of the row masks: each row's masks next to each other as far as three
+    /// rows allow (the masks there are today, along-track only, all, pitch and yaw, and yaw
+    /// only, come out as one run per row), and the columns in no row last.
+    const MASK_ORDER: [u8; 8] = [0b001, 0b011, 0b101, 0b111, 0b110, 0b010, 0b100, 0];
+
+    const fn new() -> Self {
+        let mut order = [0; N_COMPOSITE];
+        let mut position = [0; N_COMPOSITE];
+        let mut k = 0;
+        let mut m = 0;
+        while m < 8 {
+            let mut i = 0;
+            while i < N_COMPOSITE {
+                if row_mask(i) == Self::MASK_ORDER[m] {
+                    order[k] = i;
+                    position[i] = k;
+                    k += 1;
+                }
+                i += 1;
+            }
+            m += 1;
+        }
+        // The run of a row ends after the last column it shares a row with (entries inside
+        // the run that cannot be non-zero are computed as the exact zeros they are).
+        let mut end = [0; N_COMPOSITE];
+        let mut a = 0;
+        while a < N_COMPOSITE {
+            let mut b = a;
+            while b < N_COMPOSITE {
+                if row_mask(order[a]) & row_mask(order[b]) != 0 {
+                    end[a] = b + 1;
+                }
+                b += 1;
+            }
+            a += 1;
+        }
+        Self {
+            order,
+            position,
+            end,
+        }
+    }
+
+    /// Whether `G_ij` (columns of `φ`) can be non-zero.
+    fn coupled(i: usize, j: usize) -> bool {
+        row_mask(i) & row_mask(j) != 0
+    }
+
+    /// Index of `G_ij` (columns of `φ`) in the storage: its upper triangle in storage order.
+    fn index(&self, i: usize, j: usize) -> usize {
+        let (a, b) = (self.position[i], self.position[j]);
+        a.min(b) * N_COMPOSITE + a.max(b)
+    }
+
+    /// `G ← forget G + h Wᵀ W` on the runs (`w` in storage order), and returns `G φ` of the
+    /// updated `G` (`phi` and the result in storage order).
+    fn update(
+        &self,
+        gram: &mut [f64; N_COMPOSITE * N_COMPOSITE],
+        w: &[[f64; N_COMPOSITE]; 3],
+        phi: &[f64; N_COMPOSITE],
+        forget: f64,
+        h: f64,
+    ) -> [f64; N_COMPOSITE] {
+        let n = N_COMPOSITE;
+        let mut product = [0.0; N_COMPOSITE];
+        let [w0, w1, w2] = w;
+        for i in 0..n {
+            let end = self.end[i];
+            if end <= i {
+                continue;
+            }
+            let row = &mut gram[i * n + i..i * n + end];
+            let len = row.len();
+            let (a0, a1, a2, phi_i) = (w0[i], w1[i], w2[i], phi[i]);
+            let (w0, w1, w2) = (&w0[i..i + len], &w1[i..i + len], &w2[i..i + len]);
+            let (phi, product_run) = (&phi[i..i + len], &mut product[i..i + len]);
+            // The update and `G_ij φ_i` into `(G φ)_j` past the diagonal, then the row's own
+            // `Σ_j G_ij φ_j` (`G_ii φ_i` once).
+            row[0] = forget * row[0] + h * (a0 * a0 + a1 * a1 + a2 * a2);
+            for k in 1..len {
+                let v = forget * row[k] + h * (a0 * w0[k] + a1 * w1[k] + a2 * w2[k]);
+                row[k] = v;
+                product_run[k] += v * phi_i;
+            }
+            let mut dot = 0.0;
+            for k in 0..len {
+                dot += row[k] * phi[k];
+            }
+            product_run[0] += dot;
+        }
+        product
+    }
+}
+
+/// The storage order of `G` (see [`GramPlan`]).
+static PLAN: GramPlan = GramPlan::new();
 
 /// Length of [`Hold::dynamic_state`].
 pub const HOLD_STATE_LEN: usize = N_INPUT_GAINS
@@ -667,7 +818,7 @@ impl Hold {
     /// direction; computed on demand (the controller unit's output `gram_smallest_eigenvalue`
     /// computes it when read, at most once per communication point).
     pub fn gram_smallest_eigenvalue(&self) -> f64 {
-        let g = nalgebra::DMatrix::from_row_slice(N_COMPOSITE, N_COMPOSITE, &self.gram[..]);
+        let g = nalgebra::DMatrix::from_row_slice(N_COMPOSITE, N_COMPOSITE, &self.gram());
         let eig = nalgebra::SymmetricEigen::new(g);
         // `G` is a sum of `Wᵀ W` terms, so positive semi-definite: rounding below zero is 0.
         eig.eigenvalues
@@ -677,9 +828,14 @@ impl Hold {
             .max(0.0)
     }
 
-    /// The Gram matrix (row-major, symmetric).
-    pub fn gram(&self) -> &[f64; N_COMPOSITE * N_COMPOSITE] {
-        &self.gram
+    /// The Gram matrix (row-major in the order of `φ`, symmetric).
+    pub fn gram(&self) -> [f64; N_COMPOSITE * N_COMPOSITE] {
+        std::array::from_fn(|k| self.gram_entry(k / N_COMPOSITE, k % N_COMPOSITE))
+    }
+
+    /// `G_ij` (columns of `φ`).
+    fn gram_entry(&self, i: usize, j: usize) -> f64 {
+        self.gram[PLAN.index(i, j)]
     }
 
     /// The warning to log, once (then `None`).
@@ -812,13 +968,8 @@ impl Hold {
             &[0.0; 6],
             &sample.tangent,
         )?;
-        let z2 = model.adaptive_regressor_actuated_unchecked(
-            trig,
-            &nu_r,
-            &eta_dot_r,
-            &accel,
-            &sample.tangent,
-        )?;
+        // The regressor's acceleration part `Y_M η̈` (its rest does not depend on `η̈`).
+        let z_accel = model.adaptive_regressor_accel_unchecked(trig, &accel, &sample.tangent)?;
         let surge = nu_r[0];
         let b_a = model.actuated_input_matrix_unchecked(trig, &sample.tangent, surge)?;
         if first {
@@ -849,32 +1000,40 @@ impl Hold {
         self.last_b = b_a;
         self.filtered_accel = filtered;
         self.filtered_tangent_z = d * self.filtered_tangent_z + (1.0 - d) * sample.tangent[2];
-        // W φ = y, rows scaled.
+        // W φ = y, rows scaled, columns in the Gram matrix's storage order (structural zeros
+        // left at zero).
         let prior = &estimator.prior;
+        let at = &PLAN.position;
         let mut w = [[0.0; N_COMPOSITE]; 3];
         let mut y = [0.0; 3];
         for r in 0..3 {
             let scale = 1.0 / ROW_SCALE[r];
             for i in 0..N_ADAPTIVE {
-                let k = r * N_ADAPTIVE + i;
-                w[r][i] = scale * (self.filtered_y[k] + z2.y[k] - z1.y[k]) * prior[i];
+                if row_mask(i) & (1 << r) != 0 {
+                    let k = r * N_ADAPTIVE + i;
+                    w[r][at[i]] = scale * (self.filtered_y[k] + z_accel.y[k]) * prior[i];
+                }
             }
             for c in 0..N_INPUT_GAINS {
-                w[r][N_ADAPTIVE + c] = -scale * self.filtered_input[3 * r + c];
+                w[r][at[N_ADAPTIVE + c]] = -scale * self.filtered_input[3 * r + c];
             }
-            y[r] = -scale * (self.filtered_known[r] + z2.tau_known[r] - z1.tau_known[r]);
+            y[r] = -scale * (self.filtered_known[r] + z_accel.tau_known[r]);
         }
         // A buoyancy error ΔB is an earth-fixed vertical force (the origin is the centre of
         // buoyancy: no moment), seen by the along-track row through the tangent's slope.
         if p.buoyancy_bound > 0.0 {
-            w[0][BUOYANCY] = self.filtered_tangent_z * BUOYANCY_SCALE / ROW_SCALE[0];
+            w[0][at[BUOYANCY]] = self.filtered_tangent_z * BUOYANCY_SCALE / ROW_SCALE[0];
         }
         // Nothing usable this step (the memory keeps what it had) when a number is not finite,
         // or so large that `G`'s products, or the squares its eigendecomposition forms, would
         // overflow: |w|, |y| ≤ 1e50 keeps `G` below ~1e100 × min(memory, time) (a state beyond is
         // far outside any mission; the fuzzer found one that made `λ_min(G)` infinite).
         const LARGEST: f64 = 1e50;
-        if !(w.iter().flatten().chain(&y).all(|v| v.abs() <= LARGEST)) {
+        let mut usable = y.iter().fold(true, |ok, v| ok & (v.abs() <= LARGEST));
+        for row in &w {
+            usable &= row.iter().fold(true, |ok, v| ok & (v.abs() <= LARGEST));
+        }
+        if !usable {
             return Ok(());
         }
         if self.composite_frozen {
@@ -882,18 +1041,14 @@ impl Hold {
         }
         let forget = (-h / p.memory).exp();
         let n = N_COMPOSITE;
-        for i in 0..n {
-            let wi = [w[0][i], w[1][i], w[2][i]];
+        for (k, &i) in PLAN.order.iter().enumerate() {
+            let wi = [w[0][k], w[1][k], w[2][k]];
             self.cross[i] =
                 forget * self.cross[i] + h * (wi[0] * y[0] + wi[1] * y[1] + wi[2] * y[2]);
-            for j in i..n {
-                let v = forget * self.gram[i * n + j]
-                    + h * (wi[0] * w[0][j] + wi[1] * w[1][j] + wi[2] * w[2][j]);
-                self.gram[i * n + j] = v;
-                self.gram[j * n + i] = v;
-            }
         }
-        let phi: [f64; N_COMPOSITE] = std::array::from_fn(|i| {
+        // φ in storage order.
+        let phi: [f64; N_COMPOSITE] = std::array::from_fn(|k| {
+            let i = PLAN.order[k];
             if i < N_ADAPTIVE {
                 estimator.theta[i] / prior[i]
             } else if i < BUOYANCY {
@@ -902,13 +1057,13 @@ impl Hold {
                 self.buoyancy_error / BUOYANCY_SCALE
             }
         });
-        let trace: f64 = (0..n).map(|i| self.gram[i * n + i]).sum();
+        let product = PLAN.update(&mut self.gram, &w, &phi, forget, h);
+        let diagonal = |i: usize| self.gram[at[i] * (n + 1)];
+        let trace: f64 = (0..n).map(diagonal).sum();
         let floor = p.excitation_floor * trace / n as f64 + f64::MIN_POSITIVE;
         let rate: [f64; N_COMPOSITE] = std::array::from_fn(|i| {
-            let row = &self.gram[i * n..(i + 1) * n];
-            let residual: f64 =
-                row.iter().zip(&phi).map(|(g, f)| g * f).sum::<f64>() - self.cross[i];
-            -p.composite_gamma * residual / self.gram[i * n + i].max(floor)
+            let residual = product[at[i]] - self.cross[i];
+            -p.composite_gamma * residual / diagonal(i).max(floor)
         });
         let theta_rate: [f64; N_ADAPTIVE] = std::array::from_fn(|i| rate[i] * prior[i]);
         let projected = estimator.rate_projected(&theta_rate);
@@ -943,7 +1098,7 @@ impl Hold {
         v.extend_from_slice(&self.last_known);
         v.extend_from_slice(&self.last_b);
         for i in 0..N_COMPOSITE {
-            v.extend_from_slice(&self.gram[i * N_COMPOSITE + i..(i + 1) * N_COMPOSITE]);
+            v.extend((i..N_COMPOSITE).map(|j| self.gram_entry(i, j)));
         }
         v.extend_from_slice(&self.cross);
         v.push(flag(self.applied.is_some()));
@@ -990,11 +1145,11 @@ impl Hold {
         self.last_y.copy_from_slice(take(3 * N_ADAPTIVE));
         self.last_known.copy_from_slice(take(3));
         self.last_b.copy_from_slice(take(9));
+        // The structural zeros (zero in any state the law produces) are kept zero.
         for i in 0..N_COMPOSITE {
             let row = take(N_COMPOSITE - i);
             for (j, &x) in (i..N_COMPOSITE).zip(row) {
-                self.gram[i * N_COMPOSITE + j] = x;
-                self.gram[j * N_COMPOSITE + i] = x;
+                self.gram[PLAN.index(i, j)] = if GramPlan::coupled(i, j) { x } else { 0.0 };
             }
         }
         self.cross.copy_from_slice(take(N_COMPOSITE));
