@@ -47,6 +47,27 @@ fn benches(c: &mut Criterion) {
             })
         });
     }
+    // Law 4 with composite adaptation off (`adapt_composite_gamma = 0`), in the same run.
+    let defaults = control::adaptive::AdaptiveParams::DEFAULT;
+    let params = ControllerParams {
+        law: Law::Adaptive,
+        adaptive: control::adaptive::AdaptiveParams {
+            hold: control::adaptive::HoldParams {
+                composite_gamma: 0.0,
+                ..defaults.hold
+            },
+            ..defaults
+        },
+        ..Default::default()
+    };
+    let mut ctl = Controller::new(params, &VehicleParams::remus100(), traj.clone()).unwrap();
+    g.bench_function("adaptive_composite_off", |b| {
+        b.iter(|| {
+            let out = ctl.output(80.0, black_box(&x)).unwrap();
+            ctl.advance(0.02).unwrap();
+            black_box(out)
+        })
+    });
     // The plant's step of the same length at the same state, in the same run: the target is
     // "controller output plus advance at most one plant step".
     let plant = model::Vehicle::remus100();

@@ -599,9 +599,9 @@ pub struct Hold {
     last_y: Box<[f64; 3 * N_ADAPTIVE]>,
     last_known: [f64; 3],
     last_b: [f64; 9],
-    /// `G`: its upper triangle in [`GramPlan`]'s storage order (row-major `N_COMPOSITE²`, the
-    /// lower triangle unused), and `c`.
-    gram: Box<[f64; N_COMPOSITE * N_COMPOSITE]>,
+    /// `G`: its upper triangle in [`GramPlan`]'s storage order (row-major, rows of
+    /// `GRAM_STRIDE`; the lower triangle and the padding unused), and `c`.
+    gram: Box<[f64; GRAM_STORE]>,
     cross: [f64; N_COMPOSITE],
     /// Modelled applied inputs (thrust, stern plane, rudder) through the known lags.
     applied: Option<[f64; 3]>,
@@ -629,7 +629,9 @@ pub struct Hold {
 /// columns of `φ` are stored grouped by the rows they can be non-zero in (their "row mask":
 /// along-track only, all three rows, pitch and yaw, yaw only), so that in each row of `G` the
 /// entries from the diagonal on that can be non-zero are one contiguous run: only those runs of
-/// the upper triangle are updated, and `G φ` is formed from them.
+/// the upper triangle are updated, and `G φ` is formed from the entries that can be non-zero.
+/// Each number is computed as the dense computation does (the left-out terms are exact zeros),
+/// so the law's results are the same to the bit.
 struct GramPlan {
     /// The columns of `φ` in storage order.
     order: [usize; N_COMPOSITE],
@@ -638,6 +640,11 @@ struct GramPlan {
     /// For each storage row, the end of its run (the run starts at the diagonal; an empty run
     /// for a column in no row of `W`).
     end: [usize; N_COMPOSITE],
+    /// For each column `i` of `φ`, the columns `j` with `G_ij` possibly non-zero (ascending),
+    /// where `G_ij` is stored, and how many.
+    columns: [[u8; N_COMPOSITE]; N_COMPOSITE],
+    storage: [[u16; N_COMPOSITE]; N_COMPOSITE],
+    n_columns: [u8; N_COMPOSITE],
 }
 
 /// Bit `r` set: row `r` of `W` may be non-zero in column `i` of `φ` (the input gains in every
@@ -697,10 +704,32 @@ impl GramPlan {
             }
             a += 1;
         }
+        let mut columns = [[0; N_COMPOSITE]; N_COMPOSITE];
+        let mut storage = [[0; N_COMPOSITE]; N_COMPOSITE];
+        let mut n_columns = [0; N_COMPOSITE];
+        let mut i = 0;
+        while i < N_COMPOSITE {
+            let mut j = 0;
+            while j < N_COMPOSITE {
+                if row_mask(i) & row_mask(j) != 0 {
+                    let (a, b) = (position[i], position[j]);
+                    let (a, b) = if a < b { (a, b) } else { (b, a) };
+                    let k = n_columns[i] as usize;
+                    columns[i][k] = j as u8;
+                    storage[i][k] = (a * GRAM_STRIDE + b) as u16;
+                    n_columns[i] += 1;
+                }
+                j += 1;
+            }
+            i += 1;
+        }
         Self {
             order,
             position,
             end,
+            columns,
+            storage,
+            n_columns,
         }
     }
 
@@ -712,49 +741,54 @@ impl GramPlan {
     /// Index of `G_ij` (columns of `φ`) in the storage: its upper triangle in storage order.
     fn index(&self, i: usize, j: usize) -> usize {
         let (a, b) = (self.position[i], self.position[j]);
-        a.min(b) * N_COMPOSITE + a.max(b)
+        a.min(b) * GRAM_STRIDE + a.max(b)
     }
 
-    /// `G ← forget G + h Wᵀ W` on the runs (`w` in storage order), and returns `G φ` of the
-    /// updated `G` (`phi` and the result in storage order).
+    /// `G ← forget G + h Wᵀ W` on the runs (`w` in storage order): each entry as the dense
+    /// update computes it (`forget G_ij + h Σ_r w_ri w_rj`, the rows in order), so the same
+    /// numbers.
     fn update(
         &self,
-        gram: &mut [f64; N_COMPOSITE * N_COMPOSITE],
+        gram: &mut [f64; GRAM_STORE],
         w: &[[f64; N_COMPOSITE]; 3],
-        phi: &[f64; N_COMPOSITE],
         forget: f64,
         h: f64,
-    ) -> [f64; N_COMPOSITE] {
-        let n = N_COMPOSITE;
-        let mut product = [0.0; N_COMPOSITE];
+    ) {
+        let (n, s) = (N_COMPOSITE, GRAM_STRIDE);
         let [w0, w1, w2] = w;
         for i in 0..n {
             let end = self.end[i];
             if end <= i {
                 continue;
             }
-            let row = &mut gram[i * n + i..i * n + end];
+            let row = &mut gram[i * s + i..i * s + end];
             let len = row.len();
-            let (a0, a1, a2, phi_i) = (w0[i], w1[i], w2[i], phi[i]);
+            let (a0, a1, a2) = (w0[i], w1[i], w2[i]);
             let (w0, w1, w2) = (&w0[i..i + len], &w1[i..i + len], &w2[i..i + len]);
-            let (phi, product_run) = (&phi[i..i + len], &mut product[i..i + len]);
-            // The update and `G_ij φ_i` into `(G φ)_j` past the diagonal, then the row's own
-            // `Σ_j G_ij φ_j` (`G_ii φ_i` once).
-            row[0] = forget * row[0] + h * (a0 * a0 + a1 * a1 + a2 * a2);
-            for k in 1..len {
-                let v = forget * row[k] + h * (a0 * w0[k] + a1 * w1[k] + a2 * w2[k]);
-                row[k] = v;
-                product_run[k] += v * phi_i;
-            }
-            let mut dot = 0.0;
             for k in 0..len {
-                dot += row[k] * phi[k];
+                row[k] = forget * row[k] + h * (a0 * w0[k] + a1 * w1[k] + a2 * w2[k]);
             }
-            product_run[0] += dot;
         }
-        product
+    }
+
+    /// `(G φ)_i` (columns of `φ`, `phi` in that order): the dense row sum in column order with
+    /// the structural zeros left out (each an exact zero there), so the same number.
+    fn product_row(&self, gram: &[f64; GRAM_STORE], phi: &[f64; 32], i: usize) -> f64 {
+        let (columns, at) = (&self.columns[i], &self.storage[i]);
+        let mut sum = -0.0;
+        // The masks change no index (all are in range by construction); they let the
+        // compiler drop the bounds checks of this loop.
+        for (&j, &k) in columns.iter().zip(at).take(usize::from(self.n_columns[i])) {
+            sum += gram[usize::from(k) & (GRAM_STORE - 1)] * phi[usize::from(j) & 31];
+        }
+        sum
     }
 }
+
+/// Row stride and size of `G`'s storage (rows padded to a power of two).
+const GRAM_STRIDE: usize = 32;
+const GRAM_STORE: usize = GRAM_STRIDE * GRAM_STRIDE;
+const _: () = assert!(N_COMPOSITE <= GRAM_STRIDE);
 
 /// The storage order of `G` (see [`GramPlan`]).
 static PLAN: GramPlan = GramPlan::new();
@@ -789,7 +823,7 @@ impl Hold {
             last_y: Box::new([0.0; 3 * N_ADAPTIVE]),
             last_known: [0.0; 3],
             last_b: [0.0; 9],
-            gram: Box::new([0.0; N_COMPOSITE * N_COMPOSITE]),
+            gram: Box::new([0.0; GRAM_STORE]),
             cross: [0.0; N_COMPOSITE],
             applied: None,
             current: [0.0; 3],
@@ -968,8 +1002,13 @@ impl Hold {
             &[0.0; 6],
             &sample.tangent,
         )?;
-        // The regressor's acceleration part `Y_M η̈` (its rest does not depend on `η̈`).
-        let z_accel = model.adaptive_regressor_accel_unchecked(trig, &accel, &sample.tangent)?;
+        let z2 = model.adaptive_regressor_actuated_unchecked(
+            trig,
+            &nu_r,
+            &eta_dot_r,
+            &accel,
+            &sample.tangent,
+        )?;
         let surge = nu_r[0];
         let b_a = model.actuated_input_matrix_unchecked(trig, &sample.tangent, surge)?;
         if first {
@@ -1011,13 +1050,13 @@ impl Hold {
             for i in 0..N_ADAPTIVE {
                 if row_mask(i) & (1 << r) != 0 {
                     let k = r * N_ADAPTIVE + i;
-                    w[r][at[i]] = scale * (self.filtered_y[k] + z_accel.y[k]) * prior[i];
+                    w[r][at[i]] = scale * (self.filtered_y[k] + z2.y[k] - z1.y[k]) * prior[i];
                 }
             }
             for c in 0..N_INPUT_GAINS {
                 w[r][at[N_ADAPTIVE + c]] = -scale * self.filtered_input[3 * r + c];
             }
-            y[r] = -scale * (self.filtered_known[r] + z_accel.tau_known[r]);
+            y[r] = -scale * (self.filtered_known[r] + z2.tau_known[r] - z1.tau_known[r]);
         }
         // A buoyancy error ΔB is an earth-fixed vertical force (the origin is the centre of
         // buoyancy: no moment), seen by the along-track row through the tangent's slope.
@@ -1046,23 +1085,24 @@ impl Hold {
             self.cross[i] =
                 forget * self.cross[i] + h * (wi[0] * y[0] + wi[1] * y[1] + wi[2] * y[2]);
         }
-        // φ in storage order.
-        let phi: [f64; N_COMPOSITE] = std::array::from_fn(|k| {
-            let i = PLAN.order[k];
+        PLAN.update(&mut self.gram, &w, forget, h);
+        // φ (padded to the product's index range).
+        let phi: [f64; 32] = std::array::from_fn(|i| {
             if i < N_ADAPTIVE {
                 estimator.theta[i] / prior[i]
             } else if i < BUOYANCY {
                 self.gains.gain[i - N_ADAPTIVE]
-            } else {
+            } else if i == BUOYANCY {
                 self.buoyancy_error / BUOYANCY_SCALE
+            } else {
+                0.0
             }
         });
-        let product = PLAN.update(&mut self.gram, &w, &phi, forget, h);
-        let diagonal = |i: usize| self.gram[at[i] * (n + 1)];
+        let diagonal = |i: usize| self.gram[at[i] * (GRAM_STRIDE + 1)];
         let trace: f64 = (0..n).map(diagonal).sum();
         let floor = p.excitation_floor * trace / n as f64 + f64::MIN_POSITIVE;
         let rate: [f64; N_COMPOSITE] = std::array::from_fn(|i| {
-            let residual = product[at[i]] - self.cross[i];
+            let residual = PLAN.product_row(&self.gram, &phi, i) - self.cross[i];
             -p.composite_gamma * residual / diagonal(i).max(floor)
         });
         let theta_rate: [f64; N_ADAPTIVE] = std::array::from_fn(|i| rate[i] * prior[i]);

@@ -1175,9 +1175,9 @@ mod tests {
         let v = ControllerUnit::deserialize_state(&u.serialize_state().unwrap()).unwrap();
         assert_eq!(v.get_real(gram).unwrap(), before);
         // A step changes the Gram matrix; the output is computed again for it.
-        let g0 = *u.controller.as_ref().unwrap().hold().unwrap().gram();
+        let g0 = u.controller.as_ref().unwrap().hold().unwrap().gram();
         u.do_step(8.0, 0.02, &log).unwrap();
-        assert_ne!(&g0, u.controller.as_ref().unwrap().hold().unwrap().gram());
+        assert_ne!(g0, u.controller.as_ref().unwrap().hold().unwrap().gram());
         assert!(
             u.gram_eigenvalue.get().is_none(),
             "a step drops the computed value"

@@ -280,6 +280,85 @@ fn actuated_regressor_is_the_selected_full_regressor() {
     }
 }
 
+/// Law 4's regressor's acceleration part is what the acceleration adds to the regressor (the
+/// regressor at `η̈_r` minus the one at zero), and the entries `ACTUATED_REGRESSOR_PATTERN`
+/// calls structural zeros are exactly zero in both, for symmetric and general vehicles
+/// (random states, reference motions and tangents).
+#[test]
+fn actuated_regressor_acceleration_part_and_structural_zeros() {
+    use model::physics::{euler_trig, ACTUATED_REGRESSOR_PATTERN, N_ADAPTIVE};
+    assert_eq!(ACTUATED_REGRESSOR_PATTERN.len(), 3);
+    let mut rng = ChaCha8Rng::seed_from_u64(83);
+    let mut zeros_seen = 0;
+    for k in 0..400 {
+        let params = if k % 2 == 0 {
+            VehicleParams::remus100()
+        } else {
+            random_vehicle(&mut rng)
+        };
+        let vehicle = Vehicle::new(params).unwrap();
+        let x = random_state(&mut rng);
+        let eta: [f64; 6] = x[..6].try_into().unwrap();
+        let nu: [f64; 6] = x[6..].try_into().unwrap();
+        let motion = |rng: &mut ChaCha8Rng| -> [f64; 6] {
+            std::array::from_fn(|_| rng.gen_range(-1.0..1.0))
+        };
+        let (v_r, a_r) = (motion(&mut rng), motion(&mut rng));
+        let t = nalgebra::Vector3::new(
+            rng.gen_range(-1.0..1.0),
+            rng.gen_range(-1.0..1.0),
+            rng.gen_range(-1.0..1.0),
+        )
+        .normalize();
+        let tangent = [t[0], t[1], t[2]];
+        let at = |a: &[f64; 6]| {
+            vehicle
+                .adaptive_regressor_actuated(&eta, &nu, &v_r, a, &tangent)
+                .unwrap()
+        };
+        let (with, without) = (at(&a_r), at(&[0.0; 6]));
+        let part = vehicle
+            .adaptive_regressor_accel_unchecked(&euler_trig(&eta), &a_r, &tangent)
+            .unwrap();
+        let want_y: Vec<f64> = with.y.iter().zip(&without.y).map(|(a, b)| a - b).collect();
+        let want_tau: Vec<f64> = (0..3)
+            .map(|r| with.tau_known[r] - without.tau_known[r])
+            .collect();
+        // Relative to the regressor's own size (the difference cancels).
+        let scale = with.y.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let tau_scale = with.tau_known.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        for (i, (g, w)) in part.y.iter().zip(&want_y).enumerate() {
+            assert!(
+                (g - w).abs() <= 1e-12 * scale,
+                "case {k}, Y_M[{i}]: {g:e} vs {w:e}"
+            );
+        }
+        for (r, (g, w)) in part.tau_known.iter().zip(&want_tau).enumerate() {
+            assert!(
+                (g - w).abs() <= 1e-12 * tau_scale,
+                "case {k}, τ_0,M[{r}]: {g:e} vs {w:e}"
+            );
+        }
+        for r in 0..3 {
+            let row = ACTUATED_REGRESSOR_PATTERN[r].as_bytes();
+            assert_eq!(row.len(), N_ADAPTIVE);
+            for i in 0..N_ADAPTIVE {
+                let e = r * N_ADAPTIVE + i;
+                if row[i] == b'.' {
+                    zeros_seen += 1;
+                    assert!(
+                        with.y[e] == 0.0 && without.y[e] == 0.0 && part.y[e] == 0.0,
+                        "case {k}: Y_a[{r}][{i}] is called a structural zero"
+                    );
+                } else {
+                    assert_eq!(row[i], b'x');
+                }
+            }
+        }
+    }
+    assert!(zeros_seen > 0, "the pattern has structural zeros to check");
+}
+
 #[test]
 fn jacobians_equal_central_differences() {
     let mut rng = ChaCha8Rng::seed_from_u64(5);
