@@ -1342,4 +1342,62 @@ mod tests {
         assert_eq!(estimate_source(ADAPTIVE_ESTIMATES.len()), None);
         assert_eq!(coefficients(&with_coefficients(&params, &theta)), theta);
     }
+
+    /// The Gram matrix updated and multiplied on the entries that can be non-zero equals the
+    /// dense computation to the bit, for random rows `W` with the regressor's structural zeros
+    /// (and random `G` there), over many steps; its saved upper triangle restores it.
+    #[test]
+    fn sparse_gram_equals_the_dense_one_bit_for_bit() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(23);
+        let n = N_COMPOSITE;
+        let mut hold = Hold::new(&HoldParams::DEFAULT);
+        let mut dense = vec![0.0; n * n];
+        let (forget, h) = ((-0.02f64 / 20.0).exp(), 0.02);
+        let mut coupled = 0;
+        for step in 0..200 {
+            // Rows of W in the order of φ, zero where the mask says so.
+            let w: [[f64; N_COMPOSITE]; 3] = std::array::from_fn(|r| {
+                std::array::from_fn(|i| {
+                    if row_mask(i) & (1 << r) != 0 {
+                        rng.gen_range(-3.0..3.0)
+                    } else {
+                        0.0
+                    }
+                })
+            });
+            for i in 0..n {
+                for j in 0..n {
+                    let sum = w[0][i] * w[0][j] + w[1][i] * w[1][j] + w[2][i] * w[2][j];
+                    dense[i * n + j] = forget * dense[i * n + j] + h * sum;
+                }
+            }
+            let stored: [[f64; N_COMPOSITE]; 3] =
+                std::array::from_fn(|r| std::array::from_fn(|k| w[r][PLAN.order[k]]));
+            PLAN.update(&mut hold.gram, &stored, forget, h);
+            let g = hold.gram();
+            for k in 0..n * n {
+                assert_eq!(g[k].to_bits(), dense[k].to_bits(), "step {step}, entry {k}");
+            }
+            let phi: [f64; 32] =
+                std::array::from_fn(|i| if i < n { rng.gen_range(-2.0..2.0) } else { 0.0 });
+            for i in 0..n {
+                let want: f64 = (0..n).map(|j| dense[i * n + j] * phi[j]).sum();
+                let got = PLAN.product_row(&hold.gram, &phi, i);
+                assert_eq!(got.to_bits(), want.to_bits(), "step {step}, (G φ)_{i}");
+            }
+            coupled = (0..n * n).filter(|&k| dense[k] != 0.0).count();
+        }
+        // The structural zeros are there (else this checks nothing sparse) and the rest fills.
+        assert!(
+            coupled < n * n && coupled > n * n / 2,
+            "{coupled} non-zero entries"
+        );
+        // Saved and restored through the dynamic state (the upper triangle in φ's order).
+        let mut v = Vec::new();
+        hold.dynamic_state(&mut v);
+        let mut back = Hold::new(&HoldParams::DEFAULT);
+        back.set_dynamic_state(&HoldParams::DEFAULT, &v);
+        assert_eq!(back.gram(), hold.gram());
+    }
 }
