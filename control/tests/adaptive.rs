@@ -6,6 +6,7 @@ use control::adaptive::{coefficients, with_coefficients, Estimator};
 use control::{perturbed_model, ErrorPattern};
 use model::physics::{ADAPTIVE_COEFFICIENTS, ADAPTIVE_TIES, N_ADAPTIVE};
 use model::vehicle::{parameter_index, HYDRODYNAMIC_COEFFICIENTS};
+use model::testing::random_vehicle;
 use model::{Vehicle, VehicleParams};
 use nalgebra::{Matrix6, Vector6};
 use rand::{Rng, SeedableRng};
@@ -13,30 +14,6 @@ use rand_chacha::ChaCha8Rng;
 
 fn mat6(a: &[f64; 36]) -> Matrix6<f64> {
     Matrix6::from_row_slice(a)
-}
-
-/// REMUS 100 with every hydrodynamic coefficient and the rigid-body quantities randomised
-/// (a valid vehicle: ties equal, mass matrix positive definite).
-fn random_vehicle(rng: &mut ChaCha8Rng) -> VehicleParams {
-    loop {
-        let mut a = VehicleParams::remus100().to_array();
-        for (i, info) in model::PARAMETERS.iter().enumerate() {
-            let hydro = HYDRODYNAMIC_COEFFICIENTS.contains(&info.name);
-            let rigid = ["mass", "I_xx", "I_yy", "I_zz", "buoyancy"].contains(&info.name);
-            if hydro || rigid {
-                a[i] *= rng.gen_range(0.5..1.5);
-            }
-        }
-        a[parameter_index("z_g").unwrap()] = rng.gen_range(0.0..0.05);
-        a[parameter_index("x_g").unwrap()] = rng.gen_range(-0.02..0.02);
-        for (lead, follow) in ADAPTIVE_TIES {
-            a[parameter_index(follow).unwrap()] = a[parameter_index(lead).unwrap()];
-        }
-        let p = VehicleParams::from_array(&a);
-        if p.validate().is_ok() {
-            return p;
-        }
-    }
 }
 
 fn random6(rng: &mut ChaCha8Rng, scale: [f64; 6]) -> [f64; 6] {

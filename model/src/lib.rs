@@ -44,6 +44,8 @@ pub mod process;
 #[doc(hidden)]
 pub mod reference;
 pub mod sensors;
+#[cfg(feature = "testing")]
+pub mod testing;
 pub mod trig;
 pub mod vehicle;
 

@@ -3,6 +3,7 @@
 
 use model::physics::{index, PITCH_SINGULARITY_COS};
 use model::reference;
+use model::testing::random_vehicle;
 use model::{PhysicsError, Vehicle, VehicleParams};
 use nalgebra::{Matrix6, Vector6};
 use rand::{Rng, SeedableRng};
@@ -39,31 +40,6 @@ fn random_input(rng: &mut ChaCha8Rng) -> ([f64; 3], [f64; 3]) {
             rng.gen_range(-0.1..0.1),
         ],
     )
-}
-
-/// REMUS with every coefficient perturbed and the structural zeros (CG offsets, products of
-/// inertia) made non-zero, so every generated term is exercised; kept valid.
-fn random_vehicle(rng: &mut ChaCha8Rng) -> VehicleParams {
-    let base = VehicleParams::remus100();
-    loop {
-        let mut a = base.to_array();
-        for v in a.iter_mut() {
-            *v *= rng.gen_range(0.7..1.3);
-        }
-        let mut p = VehicleParams::from_array(&a);
-        p.x_g = rng.gen_range(-0.02..0.02);
-        p.y_g = rng.gen_range(-0.01..0.01);
-        p.x_b = rng.gen_range(-0.02..0.02);
-        p.z_b = rng.gen_range(-0.01..0.01);
-        p.I_xy = rng.gen_range(-0.01..0.01);
-        p.I_xz = rng.gen_range(-0.01..0.01);
-        p.I_yz = rng.gen_range(-0.05..0.05);
-        p.N_vdot = p.Y_rdot;
-        p.M_wdot = p.Z_qdot;
-        if p.validate().is_ok() {
-            return p;
-        }
-    }
 }
 
 fn max_rel(a: &[f64], b: &[f64]) -> f64 {

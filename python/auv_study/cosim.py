@@ -1,6 +1,6 @@
 """One run: the packaged FMUs co-simulated with fmpy, with the scheme of the Rust master
-(``runner/src/lib.rs``; ``tests/python/cosim.py`` is the same loop for the tests) and the
-metrics of ``study/src/metrics.rs``.
+(``runner/src/lib.rs``: :class:`Coupled`, which the Python tests fly too) and the metrics of
+``study/src/metrics.rs``.
 
 Scheme, at every communication point ``t_k = k h`` (and ``t_N = duration``): read the plant's
 outputs -> (noisy rows: set the sensor unit's inputs, read its ``measured_`` outputs) -> set the
@@ -117,26 +117,48 @@ def law_number(model_description, name):
     raise ValueError(f"unknown law {name!r}: the controller has {sorted(laws)}")
 
 
-class _Unit:
+GAUSS_SEIDEL = "gauss-seidel"
+JACOBI = "jacobi"
+
+
+class Unit:
+    """One FMI 2 co-simulation instance called ``name`` of the FMU ``src`` (an
+    :class:`FmuSource` or the path of an ``.fmu``), unzipped once per process. The loop calls
+    fmpy's ctypes functions directly (its wrappers convert lists at every call)."""
+
     def __init__(self, src, name):
+        if not isinstance(src, FmuSource):
+            src = FmuSource.from_path(src)
+        self.name = name
         self.dir, self.md = _unzipped(src)
         self.var = {v.name: v for v in self.md.modelVariables}
-        self.fmu = FMU2Slave(
+        self.vr = {n: v.valueReference for n, v in self.var.items()}
+        self.fmu = self._instantiate()
+
+    def _instantiate(self):
+        fmu = FMU2Slave(
             guid=self.md.guid,
             unzipDirectory=self.dir,
             modelIdentifier=self.md.coSimulation.modelIdentifier,
-            instanceName=name,
+            instanceName=self.name,
         )
-        self.fmu.instantiate(loggingOn=False)
-        # fmpy's ctypes functions, called directly in the loop (its wrappers convert lists).
-        fn = getattr(self.fmu, "_functions", {})
+        fmu.instantiate(loggingOn=False)
+        fn = getattr(fmu, "_functions", {})
         self._get = fn.get("fmi2GetReal")
         self._set = fn.get("fmi2SetReal")
         self._step = fn.get("fmi2DoStep")
-        self.c = self.fmu.component
+        self.c = fmu.component
+        return fmu
+
+    def names(self, causality):
+        return [v.name for v in self.md.modelVariables if v.causality == causality]
+
+    def real_outputs(self):
+        return [v.name for v in self.md.modelVariables
+                if v.causality == "output" and v.type in ("Real", "Float64")]
 
     def vrs(self, names):
-        return (ctypes.c_uint * len(names))(*[self.var[n].valueReference for n in names])
+        return (ctypes.c_uint * len(names))(*[self.vr[n] for n in names])
 
     def start(self, name):
         return float(self.var[name].start)
@@ -144,13 +166,23 @@ class _Unit:
     def set(self, name, value):
         v = self.var.get(name)
         if v is None:
-            raise ValueError(f"{self.fmu.instanceName}: the unit has no variable `{name}`")
+            raise ValueError(f"{self.name}: the unit has no variable `{name}`")
         if v.type == "Integer":
             self.fmu.setInteger([v.valueReference], [int(value)])
+        elif v.type == "Boolean":
+            self.fmu.setBoolean([v.valueReference], [bool(value)])
         elif v.type == "String":
             self.fmu.setString([v.valueReference], [str(value)])
         else:
             self.fmu.setReal([v.valueReference], [float(value)])
+
+    def get(self, names):
+        buf = (ctypes.c_double * len(names))()
+        self.get_into(self.vrs(names), buf)
+        return list(buf)
+
+    def put(self, names, values):
+        self.set_from(self.vrs(names), (ctypes.c_double * len(names))(*values))
 
     def get_into(self, vrs, buf):
         if self._get is None:
@@ -158,7 +190,7 @@ class _Unit:
             return
         status = self._get(self.c, vrs, len(vrs), buf)
         if status > 1:
-            raise RuntimeError(f"{self.fmu.instanceName}: fmi2GetReal returned status {status}")
+            raise RuntimeError(f"{self.name}: fmi2GetReal returned status {status}")
 
     def set_from(self, vrs, buf, n=None):
         n = len(vrs) if n is None else n
@@ -167,7 +199,7 @@ class _Unit:
             return
         status = self._set(self.c, vrs, n, buf)
         if status > 1:
-            raise RuntimeError(f"{self.fmu.instanceName}: fmi2SetReal returned status {status}")
+            raise RuntimeError(f"{self.name}: fmi2SetReal returned status {status}")
 
     def do_step(self, t, h):
         if self._step is None:
@@ -175,16 +207,173 @@ class _Unit:
             return
         status = self._step(self.c, t, h, 1)
         if status > 1:
-            raise RuntimeError(
-                f"{self.fmu.instanceName}: fmi2DoStep(t = {t:.2f} s) returned status {status}"
-            )
+            raise RuntimeError(f"{self.name}: fmi2DoStep(t = {t:.2f} s) returned status {status}")
 
-    def close(self, terminate):
+    def enter_initialization(self, start=0.0, stop=None):
+        self.fmu.setupExperiment(startTime=start, stopTime=stop)
+        self.fmu.enterInitializationMode()
+
+    def exit_initialization(self):
+        self.fmu.exitInitializationMode()
+
+    def initialize(self, start=0.0, stop=None, **parameters):
+        """Initialization without an exchange: the parameters set, then in and out of
+        initialization mode (a :class:`Coupled` system's ``initialize`` exchanges inside)."""
+        self.fmu.setupExperiment(startTime=start, stopTime=stop)
+        for name, value in parameters.items():
+            self.set(name, value)
+        self.fmu.enterInitializationMode()
+        self.exit_initialization()
+
+    def close(self, terminate=True):
         try:
             if terminate:
                 self.fmu.terminate()
         finally:
             self.fmu.freeInstance()
+
+
+def connections(units):
+    """The wiring rule of the project's masters for any number of units: each input `n` is fed
+    by the first other unit with an output `measured_n`, else by the first with an output `n`.
+    Returns [(source unit, output name, destination unit, input name)]."""
+    out = []
+    for dst in units:
+        for name in dst.names("input"):
+            for wanted in ("measured_" + name, name):
+                src = next((u for u in units if u is not dst and wanted in u.names("output")), None)
+                if src is not None:
+                    out.append((src, wanted, dst, name))
+                    break
+    return out
+
+
+class Coupled:
+    """Units wired output -> input and stepped together at fixed communication points: the
+    scheme of the Rust master (``runner/src/lib.rs``).
+
+    ``wires`` (default :func:`connections`) are ``(source, output, destination, input)``;
+    ``reads`` (``{unit: [output names]}``) are outputs read besides the wired ones. An exchange
+    in Gauss-Seidel (``coupling``): for each unit in the given order, its inputs from earlier
+    units are set, then its outputs read; the inputs from later units are set after every
+    output is read. In Jacobi every output is read before any input is set.
+    """
+
+    def __init__(self, units, wires=None, coupling=GAUSS_SEIDEL, reads=None):
+        if coupling not in (GAUSS_SEIDEL, JACOBI):
+            raise ValueError(f"unknown coupling {coupling!r}")
+        self.units = list(units)
+        self.coupling = coupling
+        self.wires = connections(self.units) if wires is None else list(wires)
+        reads = reads or {}
+        self.read_names = {}
+        for u in self.units:
+            names = []
+            for n in [o for s, o, _, _ in self.wires if s is u] + list(reads.get(u, [])):
+                if n not in names:
+                    names.append(n)
+            self.read_names[u] = names
+        self._read_vrs = {u: u.vrs(n) for u, n in self.read_names.items()}
+        self._buffers = {u: (ctypes.c_double * len(n))() for u, n in self.read_names.items()}
+        rank = {u: i for i, u in enumerate(self.units)}
+        groups = {}
+        for src, out, dst, name in self.wires:
+            idx, names = groups.setdefault((src, dst), ([], []))
+            idx.append(self.read_names[src].index(out))
+            names.append(name)
+        self._forward = {u: [] for u in self.units}
+        self._backward = []
+        for (src, dst), (idx, names) in groups.items():
+            n = len(idx)
+            # The source's buffer itself when the wired outputs are its first reads in order.
+            gather = None if idx == list(range(n)) else idx
+            buf = self._buffers[src] if gather is None else (ctypes.c_double * n)()
+            group = (src, dst, dst.vrs(names), n, buf, gather)
+            if coupling == GAUSS_SEIDEL and rank[src] < rank[dst]:
+                self._forward[dst].append(group)
+            else:
+                self._backward.append(group)
+
+    def _pass(self, group):
+        src, dst, vrs, n, buf, gather = group
+        if gather is not None:
+            b = self._buffers[src]
+            buf[:] = [b[i] for i in gather]
+        dst.set_from(vrs, buf, n)
+
+    def exchange(self):
+        """One exchange of every wire."""
+        for u in self.units:
+            for g in self._forward[u]:
+                self._pass(g)
+            if self.read_names[u]:
+                u.get_into(self._read_vrs[u], self._buffers[u])
+        for g in self._backward:
+            self._pass(g)
+
+    def buffer(self, unit):
+        """What ``unit``'s reads gave at the last exchange (ctypes, in ``read_names`` order)."""
+        return self._buffers[unit]
+
+    def values(self, unit):
+        """``{output: value}`` of ``unit``'s reads at the last exchange."""
+        return dict(zip(self.read_names[unit], self._buffers[unit]))
+
+    def initialize(self, start=0.0, stop=None, passes=None, drive=None):
+        """Every unit into initialization mode, ``passes`` exchanges (default: one in
+        Gauss-Seidel, as many as units in Jacobi; ``drive(0, start)`` before each), out again.
+        Start values are set before (``Unit.set``)."""
+        for u in self.units:
+            u.enter_initialization(start, stop)
+        if passes is None:
+            passes = 1 if self.coupling == GAUSS_SEIDEL else len(self.units)
+        for _ in range(passes):
+            if drive is not None:
+                drive(0, start)
+            self.exchange()
+        for u in self.units:
+            u.exit_initialization()
+
+    def run(self, stop, step, start=0.0, drive=None, record=None, exchange_first=True):
+        """The points ``t_k = start + k step`` up to ``t_N = stop``: at each, ``drive(k, t)``
+        (inputs a master sets itself), an exchange, ``record(k, t)`` (its results that are
+        not None are returned in a list), then every unit steps (not after the last point, so
+        the units are left at ``stop``). ``exchange_first=False``: no exchange at ``start``
+        (the inputs stay as they are)."""
+        rows = []
+        n = int(round((stop - start) / step))
+        for k in range(n + 1):
+            t = stop if k == n else start + k * step
+            if drive is not None:
+                drive(k, t)
+            if exchange_first or k > 0:
+                self.exchange()
+            if record is not None:
+                row = record(k, t)
+                if row is not None:
+                    rows.append(row)
+            if k == n:
+                break
+            for u in self.units:
+                u.do_step(t, step)
+        return rows
+
+
+def closed_loop(plant, controller, stop, step=0.02, start=0.0):
+    """Plant and controller, already initialized, wired by name and flown from ``start`` to
+    ``stop`` in Gauss-Seidel (plant first); returns ``[(t, {plant's wired outputs},
+    {controller's Real outputs})]``, one per point."""
+    system = Coupled([plant, controller], reads={controller: controller.real_outputs()})
+    return system.run(stop, step, start=start, record=lambda k, t: (
+        t, system.values(plant), system.values(controller)))
+
+
+def system_loop(units, stop, step=0.02, start=0.0):
+    """``units``, already initialized, wired by :func:`connections` and flown in Gauss-Seidel
+    in the given order; returns ``[(t, {unit name: {Real output: value}})]``."""
+    system = Coupled(units, reads={u: u.real_outputs() for u in units})
+    return system.run(stop, step, start=start, record=lambda k, t: (
+        t, {u.name: system.values(u) for u in units}))
 
 
 class Accumulator:
@@ -255,10 +444,14 @@ def run_row(row, plant, controller, sensors=None):
     set to is the row's scenario (``row["scenario"]["units"]``, from ``scenarios.jsonl``: the
     Rust ``scenario::Scenario::start_values``), applied by name; a scenario with a ``sensors``
     unit puts ``auv_sensors`` between plant and controller; such runs' metrics are of the TRUE
-    position (as in the Rust engine), read from a second controller instance that is fed the
-    true state and only reports its path errors. A scenario with a ``current_profile`` (a
-    time-varying current) has it driven into the plant's current inputs at every communication
-    point (and once in initialization), held over the step, as the Rust master drives them.
+    position (as in the Rust engines: ``scenario::TrueErrors``, the one true-error rule), read
+    from a second controller instance, the meter, that is fed the true state and only reports
+    its errors: it is set to the scenario's controller values and then to
+    ``row["scenario"]["true_error_meter"]``, the values under which a controller's errors are
+    the rule's (written by the Rust side from the rule, ``TrueErrors::METER_VALUES``). A
+    scenario with a ``current_profile`` (a time-varying current) has it driven into the plant's
+    current inputs at every communication point (and once in initialization), held over the
+    step, as the Rust master drives them.
     """
     scenario = row["scenario"]
     duration, h = scenario["duration"], scenario["step"]
@@ -268,28 +461,34 @@ def run_row(row, plant, controller, sensors=None):
     error = None
     acc = None
     try:
-        p = _Unit(plant, "plant")
+        p = Unit(plant, "plant")
         units.append(p)
-        c = _Unit(controller, "controller")
+        c = Unit(controller, "controller")
         units.append(c)
-        twin = s = None
+        meter = s = None
         if noisy:
             if sensors is None:
                 raise ValueError("a row with sensor noise needs the sensor unit (auv_sensors.fmu)")
-            s = _Unit(sensors, "sensors")
+            if "true_error_meter" not in scenario:
+                raise ValueError("a row with sensor noise needs the scenario's true_error_meter "
+                                 "(a samples table of an older study: draw it again)")
+            s = Unit(sensors, "sensors")
             units.insert(1, s)
-            twin = _Unit(controller, "true_errors")
-            units.append(twin)
+            meter = Unit(controller, "true_errors")
+            units.append(meter)
             for name, v in start["sensors"].items():
                 s.set(name, v)
         for name, v in start["plant"].items():
             p.set(name, v)
-        for u in [c] + ([twin] if twin else []):
+        for u in [c] + ([meter] if meter else []):
             for name, v in start["controller"].items():
                 u.set(name, v)
             # The table's law name and the scenario's number agree by the unit's own list.
             if law_number(u.md, row["law"]) != start["controller"].get("law"):
                 raise ValueError(f"law {row['law']!r} is not the scenario's law number")
+        if meter:
+            for name, v in scenario["true_error_meter"].items():
+                meter.set(name, v)
         acc = Accumulator(row["metrics_from"], c.start("max_fin"))
         profile = scenario.get("current_profile")
         profile = CurrentProfile(profile) if profile is not None else None
@@ -297,68 +496,34 @@ def run_row(row, plant, controller, sensors=None):
         p_current = p.vrs(scenario["current_inputs"]) if profile is not None else None
         current = (ctypes.c_double * 3)()
 
-        def drive(t):
+        def drive(k, t):
             if profile is not None:
                 current[:] = profile.at(t)
                 p.set_from(p_current, current)
 
-        p_out = p.vrs(STATES)
-        c_in = c.vrs(STATES)
-        c_out = c.vrs(COMMANDS + ERRORS)
-        p_in = p.vrs(COMMANDS)
-        y = (ctypes.c_double * 12)()
-        meas = (ctypes.c_double * 12)()
-        u = (ctypes.c_double * 6)()
-        if twin:
-            t_in = twin.vrs(STATES)
-            t_out = twin.vrs(ERRORS)
-            e_true = (ctypes.c_double * 3)()
-            s_in = s.vrs(STATES)
-            s_out = s.vrs(["measured_" + n for n in STATES])
+        # The wires of the Rust master: plant -> (sensors ->) controller -> plant; the meter
+        # reads the plant's state.
+        source = p if s is None else s
+        prefix = "" if s is None else "measured_"
+        wires = [(source, prefix + n, c, n) for n in STATES]
+        wires += [(c, n, p, n) for n in COMMANDS]
+        if s is not None:
+            wires += [(p, n, s, n) for n in STATES] + [(p, n, meter, n) for n in STATES]
+        system = Coupled(units, wires, reads={c: ERRORS, meter: ERRORS} if meter else {c: ERRORS})
+        out = system.buffer(c)
+        i_err = [system.read_names[c].index(n) for n in ERRORS]
+        i_fin = [system.read_names[c].index(n) for n in ("stern_plane", "rudder")]
+        errors = system.buffer(meter) if meter else out
+        j_err = [system.read_names[meter].index(n) for n in ERRORS] if meter else i_err
 
-        for unit in units:
-            unit.fmu.setupExperiment(startTime=0.0, stopTime=duration)
-            unit.fmu.enterInitializationMode()
+        def record(k, t):
+            acc.push(t, errors[j_err[0]], errors[j_err[1]], errors[j_err[2]], out[i_fin[0]],
+                     out[i_fin[1]])
+
         # One exchange in initialization mode, as the Rust master does (the controller reads 0
         # until initialised, so this only matters for FMUs that compute outputs earlier).
-        drive(0.0)
-        p.get_into(p_out, y)
-        if s is None:
-            c.set_from(c_in, y)
-        else:
-            s.set_from(s_in, y)
-            s.get_into(s_out, meas)
-            c.set_from(c_in, meas)
-        if twin:
-            twin.set_from(t_in, y)
-        c.get_into(c_out, u)
-        p.set_from(p_in, u, 3)
-        for unit in units:
-            unit.fmu.exitInitializationMode()
-
-        n = int(round(duration / h))
-        for k in range(n + 1):
-            t = duration if k == n else 0.0 + k * h
-            drive(t)
-            p.get_into(p_out, y)
-            if s is None:
-                c.set_from(c_in, y)
-            else:
-                s.set_from(s_in, y)
-                s.get_into(s_out, meas)
-                c.set_from(c_in, meas)
-                twin.set_from(t_in, y)
-            c.get_into(c_out, u)
-            if twin is None:
-                acc.push(t, u[3], u[4], u[5], u[1], u[2])
-            else:
-                twin.get_into(t_out, e_true)
-                acc.push(t, e_true[0], e_true[1], e_true[2], u[1], u[2])
-            if k == n:
-                break
-            p.set_from(p_in, u, 3)
-            for unit in units:
-                unit.do_step(t, h)
+        system.initialize(0.0, duration, drive=drive)
+        system.run(duration, h, drive=drive, record=record)
     except Exception as e:  # the run failed; its metrics cover the points recorded so far
         error = f"{type(e).__name__}: {e}"
     finally:

@@ -383,7 +383,9 @@ impl Scenario {
     /// name: {variable: value}}}` (Integer values as JSON integers; floats in shortest
     /// round-trip form, so Python reads the same `f64`), and with a time-varying current
     /// `"current_profile": [[t, north, east, down], …]`, the table that drives the plant's
-    /// [`CURRENT_INPUTS`] at every communication point, and `"current_inputs"`, their names.
+    /// [`CURRENT_INPUTS`] at every communication point, and `"current_inputs"`, their names;
+    /// `"true_error_meter"`: {controller variable: value}, [`TrueErrors::METER_VALUES`], how
+    /// that engine measures the true errors of a run with sensor noise.
     pub fn to_json(&self) -> serde_json::Value {
         let mut units = serde_json::Map::new();
         for role in self.roles() {
@@ -406,6 +408,10 @@ impl Scenario {
             "duration": self.duration,
             "step": self.step,
             "units": units,
+            "true_error_meter": TrueErrors::METER_VALUES
+                .iter()
+                .map(|&(name, v)| (name.to_owned(), serde_json::Value::from(v)))
+                .collect::<serde_json::Map<_, _>>(),
         });
         if let Some(profile) = &self.current_profile {
             let table: Vec<[f64; 4]> = profile
@@ -736,6 +742,9 @@ mod tests {
                 Value::Integer(i) => assert_eq!(j.as_i64(), Some(i64::from(*i)), "{}", v.name),
                 Value::String(text) => assert_eq!(j.as_str(), Some(text.as_str()), "{}", v.name),
             }
+        }
+        for (name, v) in TrueErrors::METER_VALUES {
+            assert_eq!(json["true_error_meter"][name].as_f64(), Some(v), "{name}");
         }
         assert_eq!(json["duration"].as_f64(), Some(s.duration));
         assert_eq!(json["step"].as_f64(), Some(s.step));

@@ -11,6 +11,10 @@
 //!
 //! and the pitch and yaw errors of the true attitude to the logged references. Without noise
 //! this is what the controller reported.
+//!
+//! A master without this code (the Python engine) measures the rule with a second controller
+//! instance, the *meter*: set to the scenario's controller values and then to
+//! [`TrueErrors::METER_VALUES`], fed the true state, its reported errors are the rule's.
 
 use control::alos::AlosState;
 use control::guidance::wrap_to_pi;
@@ -32,6 +36,16 @@ pub enum TrueErrors {
 }
 
 impl TrueErrors {
+    /// The controller values (over the scenario's) under which a controller instance fed the
+    /// TRUE state reports this rule's errors: its reference on the mission clock. A law on the
+    /// timed path reference reports the errors of the position it is fed to the trajectory at
+    /// the sample's time, except while law 4's speed governor holds its reference clock back
+    /// (it follows the instance's own thrust saturation), which a width of 0 switches off; a
+    /// segment law's switching on the positions it is fed is the replay. The Python engine
+    /// reads them from the scenario's JSON form (`true_error_meter`,
+    /// [`Scenario::to_json`]).
+    pub const METER_VALUES: [(&'static str, f64); 1] = [("governor_width", 0.0)];
+
     /// The rule for the scenario's law and reference.
     pub fn of(scenario: &Scenario) -> Result<TrueErrors, String> {
         let traj = scenario.trajectory()?;

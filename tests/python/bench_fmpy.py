@@ -1,11 +1,13 @@
 """fmpy's own per-step cost beside the Rust master, for scale (BENCHMARKS.md):
 `.venv/bin/python tests/python/bench_fmpy.py` after `cargo xtask fmu`."""
 import pathlib
+import sys
 import time
 
-from cosim import Unit, closed_loop
-
 ROOT = pathlib.Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(ROOT / "python"))  # auv_study
+
+from auv_study.cosim import Unit, closed_loop  # noqa: E402
 
 
 def main():
@@ -28,7 +30,7 @@ def main():
     t0 = time.perf_counter()
     closed_loop(plant, ctrl, stop=400.0)
     wall = time.perf_counter() - t0
-    print(f"fmpy closed loop of both units, 400 s at 0.02 s (tests/python/cosim.py): {wall * 1e3:.0f} ms "
+    print(f"fmpy closed loop of both units, 400 s at 0.02 s (auv_study.cosim.closed_loop): {wall * 1e3:.0f} ms "
           f"({wall / 20000 * 1e6:.1f} us per master step)")
 
 

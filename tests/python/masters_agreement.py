@@ -21,6 +21,7 @@ table from a fresh run:
 """
 import argparse
 import csv
+import ctypes
 import json
 import os
 import pathlib
@@ -35,7 +36,7 @@ ROOT = pathlib.Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT / "python"))  # auv_study, when run as a script
 
 from auv_study._generated import COMMANDS, STATES  # noqa: E402
-from cosim import Unit, connections  # noqa: E402  (the tests' fmpy master, beside this file)
+from auv_study.cosim import GAUSS_SEIDEL, JACOBI, Coupled, Unit  # noqa: E402
 
 FMU_DIR = ROOT / "target" / "fmu"
 STOP = 400.0
@@ -49,8 +50,6 @@ CASES = {
     "plant + sensors + controller, law 1": (("plant", "sensors", "controller"), 1,
                                             "auv_system_sensors.ssp"),
 }
-GAUSS_SEIDEL = "gauss-seidel"
-JACOBI = "jacobi"
 # Same scheme, same units, same arithmetic: what two masters may differ by (m). The only
 # legitimate difference is in the last bits of the communication times a master passes
 # (libcosim counts nanoseconds, Ecos adds the step up).
@@ -94,70 +93,35 @@ def run_runner(binary, units, law, coupling):
 
 
 def _unit(name):
-    """The packaged unit `auv_<name>` in the tests' fmpy master (`cosim.Unit`)."""
+    """The packaged unit `auv_<name>` in fmpy (`auv_study.cosim.Unit`)."""
     return Unit(fmu(name), name)
 
 
 def run_fmpy_by_hand(names, law, coupling, zero_start=False):
-    """A master written here over fmpy's FMU2Slave, in the given order. Gauss-Seidel: each
-    unit's inputs from earlier units are set before its outputs are read, the rest after
-    every output is read. Jacobi: every output is read before any input is set; at
-    initialization as many passes as units. `zero_start`: fmpy's `simulate_ssp` start (no
-    exchange at initialization, every input 0 for the first step), for the record only."""
+    """The units over fmpy's FMU2Slave in the given order, mastered by `auv_study`'s loop
+    (`cosim.Coupled`: Gauss-Seidel sets each unit's inputs from earlier units before its
+    outputs are read, the rest after every output is read; Jacobi reads every output before it
+    sets any input, and at initialization makes as many passes as units). `zero_start`: fmpy's
+    `simulate_ssp` start (no exchange at initialization, every input 0 for the first step), for
+    the record only."""
     units = [_unit(n) for n in names]
     try:
         by_name = {u.name: u for u in units}
-        wires = connections(units)
-        rank = {u.name: i for i, u in enumerate(units)}
-        forward = {u.name: [] for u in units}
-        backward = []
-        for w in wires:
-            src, _, dst, _ = w
-            if coupling == GAUSS_SEIDEL and rank[src.name] < rank[dst.name]:
-                forward[dst.name].append(w)
-            else:
-                backward.append(w)
-        reads = {u.name: sorted({o for s, o, _, _ in wires if s is u}) for u in units}
-        values = {}
-
-        def set_wires(ws):
-            for src, out, dst, name in ws:
-                dst.fmu.setReal(dst.vrs([name]), [values[src.name][out]])
-
-        def exchange():
-            for u in units:
-                set_wires(forward[u.name])
-                outs = reads[u.name]
-                values[u.name] = dict(zip(outs, u.fmu.getReal(u.vrs(outs))))
-            set_wires(backward)
-
-        law_vr = by_name["controller"].vrs(["law"])
-        for u in units:
-            u.fmu.setupExperiment(startTime=0.0, stopTime=STOP)
-            if u.name == "controller":
-                u.fmu.setInteger(law_vr, [law])
-            u.fmu.enterInitializationMode()
-        if not zero_start:
-            for _ in range(1 if coupling == GAUSS_SEIDEL else len(units)):
-                exchange()
-        for u in units:
-            u.fmu.exitInitializationMode()
+        by_name["controller"].set("law", law)
+        system = Coupled(units, coupling=coupling)
+        system.initialize(0.0, STOP, passes=0 if zero_start else None)
         if zero_start:
-            for _, _, dst, name in wires:
-                dst.fmu.setReal(dst.vrs([name]), [0.0])
+            for _, _, dst, name in system.wires:
+                dst.put([name], [0.0])
         plant = by_name["plant"]
         position_vrs = plant.vrs(POSITION)
-        rows = []
-        for k in range(STEPS + 1):
-            t = STOP if k == STEPS else k * STEP
-            if not (zero_start and k == 0):
-                exchange()
-            rows.append([t, *plant.fmu.getReal(position_vrs)])
-            if k == STEPS:
-                break
-            for u in units:
-                u.fmu.doStep(currentCommunicationPoint=t, communicationStepSize=STEP)
-        rows = np.array(rows)
+        position = (ctypes.c_double * len(POSITION))()
+
+        def record(k, t):
+            plant.get_into(position_vrs, position)
+            return [t, *position]
+
+        rows = np.array(system.run(STOP, STEP, record=record, exchange_first=not zero_start))
         return {"time": rows[:, 0], **{n: rows[:, 1 + i] for i, n in enumerate(POSITION)}}
     finally:
         for u in units:

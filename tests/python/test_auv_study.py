@@ -217,3 +217,56 @@ def test_the_python_engine_flies_the_time_varying_current_of_e6(rust_mss_study, 
             for r in rows]
     constant = run_local(held, plant, controller)
     assert all(a["cross_rms"] != b["cross_rms"] for a, b in zip(py, constant))
+
+
+# Law 4 on a thrust-limited vehicle under sensor noise: thrust saturates and its speed governor
+# holds the law's reference clock back, so the true errors depend on how they are measured.
+GOVERNED_STUDY = """
+name = "pytest-governed"
+cases = 2
+seed = 3
+duration = 120.0
+metrics_from = 20.0
+controllers = ["adaptive"]
+
+[noise]
+scales = [1.0]
+position = 0.1
+attitude_deg = 0.5
+velocity = 0.02
+rate_deg = 0.2
+
+[structure]
+max_thrust = MAX_THRUST
+"""
+GOVERNED_MAX_THRUST = 6.0
+
+
+@pytest.fixture(scope="module")
+def rust_governed_study(tmp_path_factory, study_binary, plant_fmu):
+    text = GOVERNED_STUDY.replace("MAX_THRUST", repr(GOVERNED_MAX_THRUST))
+    return run_rust_study(tmp_path_factory, "study_governed", text, study_binary, plant_fmu)
+
+
+def test_the_python_engine_measures_true_errors_by_the_rust_rule(rust_governed_study, tmp_path):
+    """The Python engine's true errors (its meter instance, set to the scenario's
+    `true_error_meter`) are `scenario::TrueErrors`' while law 4's governor engages: the
+    metrics are the Rust FMU engine's to 1e-9. A meter that is a plain second controller (its
+    governor follows its own saturation) measures other errors here, so the case tests it."""
+    d, fmu_dir = rust_governed_study
+    rows = auv_study.read_samples(d / "samples.csv")
+    assert rows and all(r["law"] == "adaptive" and r["noise_scale"] == 1.0 for r in rows)
+    assert all(r["scenario"]["units"]["controller"]["max_thrust"] == GOVERNED_MAX_THRUST
+               for r in rows)
+    plant, controller, sensors = load_fmus(fmu_dir)
+    py = run_local(rows, plant, controller, sensors=sensors)
+    assert not any(m["failed"] for m in py), py
+    out = tmp_path / "metrics.csv"
+    auv_study.write_metrics(out, py)
+    rust = _read(d / "metrics.csv")
+    assert {r["engine"] for r in rust} == {"fmu"}
+    _assert_same(rust, _read(out))
+    twin = [dict(r, scenario=dict(r["scenario"], true_error_meter={})) for r in rows]
+    plain = run_local(twin, plant, controller, sensors=sensors)
+    assert any(abs(a["along_rms"] - b["along_rms"]) > 1e-6 for a, b in zip(py, plain)), \
+        "the governor never engaged: the case does not tell the rules apart"

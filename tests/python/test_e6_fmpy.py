@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 
 import masters_agreement as ma
+from auv_study.cosim import Coupled
 
 DURATION = 100.0
 STEP = 0.02
@@ -40,57 +41,27 @@ def runner_run(tmp_path_factory, plant_fmu, controller_fmu):
 
 
 def fly_fmpy(starts, currents):
-    """The mission in fmpy: one row per communication point, the plant's state then the
-    controller's OUTPUTS; `currents[k]` is driven into the plant at point k."""
+    """The mission in fmpy, in `auv_study`'s loop (`cosim.Coupled`, Gauss-Seidel): one row per
+    communication point, the plant's state then the controller's OUTPUTS; `currents[k]` is
+    driven into the plant at point k."""
     plant, controller = units = [ma._unit("plant"), ma._unit("controller")]
     by_name = {u.name: u for u in units}
     try:
         for s in starts:
-            u = by_name[s["unit"]]
-            vr = u.vrs([s["name"]])
-            if s["kind"] == "real":
-                u.fmu.setReal(vr, [float(s["value"])])
-            elif s["kind"] == "integer":
-                u.fmu.setInteger(vr, [int(s["value"])])
-            else:
-                u.fmu.setString(vr, [s["value"]])
-        wires = ma.connections(units)
-        assert not any(dst is plant and name in CURRENT for _, _, dst, name in wires)
-        forward = [w for w in wires if w[0] is plant]
-        backward = [w for w in wires if w[0] is controller]
-        values = {}
+            value = s["value"]
+            by_name[s["unit"]].set(s["name"], {"real": float, "integer": int}.get(s["kind"], str)(value))
+        system = Coupled(units, reads={plant: ma.STATES, controller: OUTPUTS})
+        assert not any(dst is plant and name in CURRENT for _, _, dst, name in system.wires)
 
-        def exchange():
-            for u, ws in ((plant, []), (controller, forward)):
-                for src, out, dst, name in ws:
-                    dst.fmu.setReal(dst.vrs([name]), [values[src.name][out]])
-                outs = sorted({o for s, o, _, _ in wires if s is u})
-                values[u.name] = dict(zip(outs, u.fmu.getReal(u.vrs(outs))))
-            for src, out, dst, name in backward:
-                dst.fmu.setReal(dst.vrs([name]), [values[src.name][out]])
+        def drive(k, t):
+            plant.put(CURRENT, currents[k])
 
-        def drive(k):
-            plant.fmu.setReal(plant.vrs(CURRENT), list(currents[k]))
+        def record(k, t):
+            return [t, *(system.values(plant)[n] for n in ma.STATES),
+                    *(system.values(controller)[n] for n in OUTPUTS)]
 
-        for u in units:
-            u.fmu.setupExperiment(startTime=0.0, stopTime=DURATION)
-            u.fmu.enterInitializationMode()
-        drive(0)
-        exchange()
-        for u in units:
-            u.fmu.exitInitializationMode()
-        steps = int(round(DURATION / STEP))
-        rows = []
-        for k in range(steps + 1):
-            t = DURATION if k == steps else k * STEP
-            drive(k)
-            exchange()
-            rows.append([t, *plant.fmu.getReal(plant.vrs(ma.STATES)),
-                         *controller.fmu.getReal(controller.vrs(OUTPUTS))])
-            if k == steps:
-                break
-            for u in units:
-                u.fmu.doStep(currentCommunicationPoint=t, communicationStepSize=STEP)
+        system.initialize(0.0, DURATION, drive=drive)
+        rows = system.run(DURATION, STEP, drive=drive, record=record)
         # The projection's bound M + eps, from the controller's model description.
         bound = sum(float(controller.var[n].start)
                     for n in ("alos_crab_bound", "alos_projection_margin"))

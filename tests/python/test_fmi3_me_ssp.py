@@ -13,7 +13,7 @@ from fmpy.fmi3 import FMU3Model, FMU3Slave
 from fmpy.validation import validate_fmu
 
 from auv_study._generated import COMMANDS, STATES
-from cosim import Unit, closed_loop
+from auv_study.cosim import Unit, closed_loop
 
 # A short open-loop manoeuvre from cruise that stays bounded: the depth and lateral planes are
 # open-loop unstable, so 20 s of small constant fins only.
@@ -75,16 +75,14 @@ def test_model_exchange_with_cvode_matches_the_rk4_co_simulation(plant_fmu, plan
 
 
 class Unit3(Unit):
-    """cosim.Unit for an FMI 3 Co-Simulation FMU."""
+    """auv_study's cosim.Unit for an FMI 3 Co-Simulation FMU (through fmpy's FMU3Slave)."""
 
-    def __init__(self, path, name):
-        self.md = fmpy.read_model_description(path)
-        self.dir = fmpy.extract(path)
-        self.fmu = FMU3Slave(guid=self.md.guid, unzipDirectory=self.dir,
-                             modelIdentifier=self.md.coSimulation.modelIdentifier, instanceName=name)
-        self.vr = {v.name: v.valueReference for v in self.md.modelVariables}
-        self.var = {v.name: v for v in self.md.modelVariables}
-        self.fmu.instantiate()
+    def _instantiate(self):
+        fmu = FMU3Slave(guid=self.md.guid, unzipDirectory=self.dir,
+                        modelIdentifier=self.md.coSimulation.modelIdentifier,
+                        instanceName=self.name)
+        fmu.instantiate()
+        return fmu
 
     def set(self, name, value):
         v = self.var[name]
@@ -93,13 +91,17 @@ class Unit3(Unit):
          "Boolean": lambda: self.fmu.setBoolean([v.valueReference], [bool(value)]),
          "String": lambda: self.fmu.setString([v.valueReference], [str(value)])}[v.type]()
 
-    def get(self, names):
-        return self.fmu.getFloat64([self.vr[n] for n in names])
+    def get_into(self, vrs, buf):
+        buf[:] = self.fmu.getFloat64(list(vrs))
 
-    def put(self, names, values):
-        self.fmu.setFloat64([self.vr[n] for n in names], list(values))
+    def set_from(self, vrs, buf, n=None):
+        n = len(vrs) if n is None else n
+        self.fmu.setFloat64(list(vrs)[:n], list(buf)[:n])
 
-    def initialize(self, start=0.0, **parameters):
+    def do_step(self, t, h):
+        self.fmu.doStep(currentCommunicationPoint=t, communicationStepSize=h)
+
+    def initialize(self, start=0.0, stop=None, **parameters):
         for k, v in parameters.items():
             self.set(k, v)
         self.fmu.enterInitializationMode(startTime=start)

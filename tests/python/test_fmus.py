@@ -7,7 +7,7 @@ from fmpy.validation import validate_fmu
 import pytest
 
 from auv_study._generated import COMMANDS, STATES
-from cosim import Unit, closed_loop
+from auv_study.cosim import Unit, closed_loop
 
 TRIM_SPEED = math.sqrt(3.86 / 1.62)
 WEIGHT = 30.479103 * 9.81

@@ -9,7 +9,7 @@ from fmpy.validation import validate_fmu
 
 from auv_study._generated import STATES
 from auv_study.noise import Gaussian
-from cosim import Unit, connections, system_loop
+from auv_study.cosim import Unit, connections, system_loop
 
 E4 = {"position": 0.1, "attitude": math.radians(0.5), "velocity": 0.02, "rate": math.radians(0.2)}
 
