@@ -239,7 +239,7 @@ rate_deg = 0.2
 [structure]
 max_thrust = MAX_THRUST
 """
-GOVERNED_MAX_THRUST = 6.0
+GOVERNED_MAX_THRUST = 5.0
 
 
 @pytest.fixture(scope="module")
