@@ -693,7 +693,10 @@ fn a_buoyancy_error_is_a_vertical_force_seen_by_the_along_track_row_only() {
     let mut rng = ChaCha8Rng::seed_from_u64(29);
     let delta = 5.0;
     for _ in 0..200 {
-        let params = random_vehicle(&mut rng);
+        let mut params = random_vehicle(&mut rng);
+        // The claim is about a vehicle whose origin is its centre of buoyancy.
+        params.x_b = 0.0;
+        params.z_b = 0.0;
         let mut a = params.to_array();
         a[parameter_index("buoyancy").unwrap()] += delta;
         let (v0, v1) = (
