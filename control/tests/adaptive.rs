@@ -5,8 +5,8 @@
 use control::adaptive::{coefficients, with_coefficients, Estimator};
 use control::{perturbed_model, ErrorPattern};
 use model::physics::{ADAPTIVE_COEFFICIENTS, ADAPTIVE_TIES, N_ADAPTIVE};
-use model::vehicle::{parameter_index, HYDRODYNAMIC_COEFFICIENTS};
 use model::testing::random_vehicle;
+use model::vehicle::{parameter_index, HYDRODYNAMIC_COEFFICIENTS};
 use model::{Vehicle, VehicleParams};
 use nalgebra::{Matrix6, Vector6};
 use rand::{Rng, SeedableRng};
