@@ -184,11 +184,12 @@ class Unit:
     def put(self, names, values):
         self.set_from(self.vrs(names), (ctypes.c_double * len(names))(*values))
 
-    def get_into(self, vrs, buf):
+    def get_into(self, vrs, buf, n=None):
+        n = len(vrs) if n is None else n
         if self._get is None:
-            buf[:] = self.fmu.getReal(list(vrs))
+            buf[:n] = self.fmu.getReal(list(vrs)[:n])
             return
-        status = self._get(self.c, vrs, len(vrs), buf)
+        status = self._get(self.c, vrs, n, buf)
         if status > 1:
             raise RuntimeError(f"{self.name}: fmi2GetReal returned status {status}")
 
@@ -281,35 +282,33 @@ class Coupled:
             idx, names = groups.setdefault((src, dst), ([], []))
             idx.append(self.read_names[src].index(out))
             names.append(name)
-        self._forward = {u: [] for u in self.units}
-        self._backward = []
+        forward = {u: [] for u in self.units}
+        backward = []
         for (src, dst), (idx, names) in groups.items():
             n = len(idx)
             # The source's buffer itself when the wired outputs are its first reads in order.
             gather = None if idx == list(range(n)) else idx
             buf = self._buffers[src] if gather is None else (ctypes.c_double * n)()
-            group = (src, dst, dst.vrs(names), n, buf, gather)
+            op = (dst.set_from, dst.vrs(names), buf, n, gather, self._buffers[src])
             if coupling == GAUSS_SEIDEL and rank[src] < rank[dst]:
-                self._forward[dst].append(group)
+                forward[dst].append(op)
             else:
-                self._backward.append(group)
-
-    def _pass(self, group):
-        src, dst, vrs, n, buf, gather = group
-        if gather is not None:
-            b = self._buffers[src]
-            buf[:] = [b[i] for i in gather]
-        dst.set_from(vrs, buf, n)
+                backward.append(op)
+        # An exchange as one flat list of calls `f(vrs, buf, n)`, after `buf` is gathered.
+        self._plan = []
+        for u in self.units:
+            self._plan += forward[u]
+            if self.read_names[u]:
+                b = self._buffers[u]
+                self._plan.append((u.get_into, self._read_vrs[u], b, len(b), None, None))
+        self._plan += backward
 
     def exchange(self):
         """One exchange of every wire."""
-        for u in self.units:
-            for g in self._forward[u]:
-                self._pass(g)
-            if self.read_names[u]:
-                u.get_into(self._read_vrs[u], self._buffers[u])
-        for g in self._backward:
-            self._pass(g)
+        for f, vrs, buf, n, gather, src in self._plan:
+            if gather is not None:
+                buf[:] = [src[i] for i in gather]
+            f(vrs, buf, n)
 
     def buffer(self, unit):
         """What ``unit``'s reads gave at the last exchange (ctypes, in ``read_names`` order)."""
@@ -497,9 +496,8 @@ def run_row(row, plant, controller, sensors=None):
         current = (ctypes.c_double * 3)()
 
         def drive(k, t):
-            if profile is not None:
-                current[:] = profile.at(t)
-                p.set_from(p_current, current)
+            current[:] = profile.at(t)
+            p.set_from(p_current, current)
 
         # The wires of the Rust master: plant -> (sensors ->) controller -> plant; the meter
         # reads the plant's state.
@@ -522,6 +520,7 @@ def run_row(row, plant, controller, sensors=None):
 
         # One exchange in initialization mode, as the Rust master does (the controller reads 0
         # until initialised, so this only matters for FMUs that compute outputs earlier).
+        drive = drive if profile is not None else None
         system.initialize(0.0, duration, drive=drive)
         system.run(duration, h, drive=drive, record=record)
     except Exception as e:  # the run failed; its metrics cover the points recorded so far

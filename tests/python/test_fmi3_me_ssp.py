@@ -91,8 +91,9 @@ class Unit3(Unit):
          "Boolean": lambda: self.fmu.setBoolean([v.valueReference], [bool(value)]),
          "String": lambda: self.fmu.setString([v.valueReference], [str(value)])}[v.type]()
 
-    def get_into(self, vrs, buf):
-        buf[:] = self.fmu.getFloat64(list(vrs))
+    def get_into(self, vrs, buf, n=None):
+        n = len(vrs) if n is None else n
+        buf[:n] = self.fmu.getFloat64(list(vrs)[:n])
 
     def set_from(self, vrs, buf, n=None):
         n = len(vrs) if n is None else n
