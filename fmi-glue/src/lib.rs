@@ -15,8 +15,8 @@
 //! A model that also implements [`ModelExchange`] (continuous states = the variables its
 //! `real_state_derivative` entries point to) and sets `ModelInfo::model_exchange` is exported
 //! with `export_fmi2!(M, model_exchange)` / `export_fmi3!(M, model_exchange)`; the XML writers
-//! ([`xml::model_description_fmi2`], [`xml::model_description_fmi3`]) derive both versions'
-//! `modelDescription.xml` from the same table:
+//! (`xml::model_description_fmi2`, `xml::model_description_fmi3`, the `xml` feature) derive
+//! both versions' `modelDescription.xml` from the same table:
 //!
 //! ```
 //! use fmi_glue::{CoSimModel, ModelInfo, StepOutcome, ModelError, Logger, Variable, Capabilities};

@@ -8,7 +8,7 @@
 //! given reason and returns `fmi3Error`; `me` forwards for a unit exported with
 //! `model_exchange` and refuses (Model Exchange not supported) for a Co-Simulation-only one.
 //! In `values`, `get`/`set` forward to the named function, or, given a type name, refuse with
-//! "this FMU has no <type> variables" (unless no value reference is passed). `clock` functions
+//! "this FMU has no `<type>` variables" (unless no value reference is passed). `clock` functions
 //! are refused (no clocks). `free` functions have no instance argument: `const` returns a static string, `instance`
 //! creates an instance (NULL on failure).
 
