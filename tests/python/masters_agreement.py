@@ -3,7 +3,7 @@ the paper's AC law, and law 4, the adaptive law) and the three-unit sensor syste
 sensors -> controller, law 1), at a fixed communication step of 0.02 s, in
 
 - our runner (the `cosim` binary), Gauss-Seidel and Jacobi (`--coupling`);
-- fmpy, mastered by hand here step by step in either scheme, and its own `simulate_ssp`;
+- fmpy, mastered by hand (`auv_study.cosim.Coupled`) in either scheme, and its own `simulate_ssp`;
 - libcosim (`libcosimpy`, from the shipped SSPs; in a child process, since it aborts its host
   on a unit error);
 - Ecos (`ecospy`, the same units and connections).
