@@ -375,6 +375,17 @@ pub struct HoldParams {
     /// Largest net buoyancy error the composite fit may estimate (N; 0 = not estimated): the
     /// controller's buoyancy minus the vehicle's is estimated in `[−b, b]` and used by the law.
     pub buoyancy_bound: f64,
+    /// Current feed-forward (0 = off, 1 = on; a weight in `[0, 1]`): while the detector
+    /// freezes the composite fit, law 4 uses the detector's current in the relative velocity of
+    /// its regressor and `B_a`, and steers the crab angle that current needs
+    /// ([`crate::guidance::crab_angle`]). With the fit not frozen (no current seen) nothing
+    /// changes. The weight ramps in with the reference speed: 0 below half of
+    /// `current_speed` (m/s), 1 from `current_speed` on (at low speed the fins have no
+    /// authority against the current the law would then compensate).
+    pub current_feedforward: f64,
+    pub current_speed: f64,
+    /// Largest crab angle the feed-forward steers (rad).
+    pub max_crab: f64,
     /// Known first-order time constants of the fin servos and of the thruster (s); 0 = none.
     /// The prediction then uses the modelled applied deflections and thrust, not the commands.
     pub fin_lag: f64,
@@ -407,6 +418,9 @@ impl HoldParams {
         composite_max_current: 0.1,
         frozen_gamma: 1.0,
         buoyancy_bound: 30.0,
+        current_feedforward: 1.0,
+        current_speed: 1.5,
+        max_crab: std::f64::consts::FRAC_PI_4,
         fin_lag: 0.0,
         thrust_lag: 0.0,
         governor_start: 1.0,
@@ -426,6 +440,7 @@ impl HoldParams {
             ("adapt_composite_max_current", self.composite_max_current),
             ("adapt_frozen_gamma", self.frozen_gamma),
             ("adapt_buoyancy_bound", self.buoyancy_bound),
+            ("adapt_current_speed", self.current_speed),
             ("fin_lag", self.fin_lag),
             ("thrust_lag", self.thrust_lag),
             ("governor_start", self.governor_start),
@@ -443,6 +458,18 @@ impl HoldParams {
             if !(v.is_finite() && v > 0.0) {
                 return Err((name, v, "must be positive and finite"));
             }
+        }
+        if !(self.current_feedforward.is_finite()
+            && (0.0..=1.0).contains(&self.current_feedforward))
+        {
+            return Err((
+                "adapt_current_feedforward",
+                self.current_feedforward,
+                "must be in [0, 1]",
+            ));
+        }
+        if !(self.max_crab.is_finite() && self.max_crab > 0.0 && self.max_crab < 1.5) {
+            return Err(("adapt_max_crab", self.max_crab, "must be in (0, 1.5) rad"));
         }
         if !(self.gain_bound.is_finite() && self.gain_bound > 1.0) {
             return Err((
@@ -655,6 +682,41 @@ impl Hold {
     pub fn relative_velocity(&self, trig: &[f64; 6], nu: &[f64; 6]) -> [f64; 6] {
         let r = rotation_from_trig(trig);
         let c = &self.current;
+        let mut v = *nu;
+        for (i, vi) in v.iter_mut().take(3).enumerate() {
+            *vi -= r[0][i] * c[0] + r[1][i] * c[1] + r[2][i] * c[2];
+        }
+        v
+    }
+
+    /// The current law 4 uses (NED, m/s) at a reference speed `reference_speed` (m/s): the
+    /// detector's estimate, weighted by the current feed-forward and its speed ramp, while the
+    /// detector freezes the composite fit; otherwise the current observer's estimate (zero
+    /// unless `current_gain > 0`).
+    pub fn law_current(&self, p: &HoldParams, reference_speed: f64) -> [f64; 3] {
+        if p.current_feedforward > 0.0 && self.composite_frozen {
+            let ramp = if p.current_speed > 0.0 {
+                (2.0 * reference_speed / p.current_speed - 1.0).clamp(0.0, 1.0)
+            } else {
+                1.0
+            };
+            let w = if ramp.is_finite() {
+                p.current_feedforward * ramp
+            } else {
+                0.0
+            };
+            let c = &self.detected_current;
+            [w * c[0], w * c[1], 0.0]
+        } else {
+            self.current
+        }
+    }
+
+    /// `ν_r = ν − [Rᵀ c; 0]` for a current `c` (NED) ([`Hold::relative_velocity`] with the
+    /// current given).
+    pub fn relative_velocity_in(current: &[f64; 3], trig: &[f64; 6], nu: &[f64; 6]) -> [f64; 6] {
+        let r = rotation_from_trig(trig);
+        let c = current;
         let mut v = *nu;
         for (i, vi) in v.iter_mut().take(3).enumerate() {
             *vi -= r[0][i] * c[0] + r[1][i] * c[1] + r[2][i] * c[2];

@@ -569,3 +569,53 @@ impl Guidance {
         }
     }
 }
+
+/// The crab angle `β` that makes the velocity over the ground follow the path in a known
+/// horizontal current, with its first two time derivatives (law 4's current feed-forward; no
+/// other law calls it): `ψ_d = ψ_p + β + c_ψ`.
+///
+/// In the path's horizontal frame (along `(cos ψ_p, sin ψ_p)`, across to starboard) the
+/// current `c` (NED, m/s; the vertical component is ignored) has components `c_a`, `c_c`;
+/// the vehicle must move through the water at `w = (V − c_a, −c_c)` for the velocity over the
+/// ground `(V, 0)`, `V = ṡ |t_h|` the reference's horizontal speed, so `β = atan2(−c_c, V − c_a)`.
+/// The derivatives follow from `ċ_a = ψ̇_p c_c`, `ċ_c = −ψ̇_p c_a` (the path frame turns with the
+/// path) and `V̇ = s̈ |t_h|` (the slope's change neglected). `β` is limited to `±max_crab`
+/// (then its derivatives are 0). Zero current: `(0, 0, 0)`.
+pub fn crab_angle(reference: &Reference, current: [f64; 3], max_crab: f64) -> [f64; 3] {
+    let [cn, ce, _] = current;
+    if cn == 0.0 && ce == 0.0 {
+        return [0.0; 3];
+    }
+    let (sp, cp) = reference.psi_path.sin_cos();
+    let c_a = cn * cp + ce * sp;
+    let c_c = -cn * sp + ce * cp;
+    let horizontal = reference.tangent[0].hypot(reference.tangent[1]);
+    let v = reference.along_track_speed * horizontal;
+    let v_dot = reference.along_track_accel * horizontal;
+    let (w, w_dot) = (reference.psi_path_rate, reference.psi_path_accel);
+    let (a, b) = (v - c_a, -c_c);
+    let a_dot = v_dot - w * c_c;
+    let b_dot = w * c_a;
+    let a_ddot = -w_dot * c_c + w * w * c_a;
+    let b_ddot = w_dot * c_a + w * w * c_c;
+    let d = a * a + b * b;
+    let beta = b.atan2(a);
+    if !(d > 0.0 && d.is_finite() && beta.abs() <= max_crab) {
+        let limited = if beta.is_finite() {
+            beta.clamp(-max_crab, max_crab)
+        } else {
+            0.0
+        };
+        return [limited, 0.0, 0.0];
+    }
+    let n = a * b_dot - b * a_dot;
+    let n_dot = a * b_ddot - b * a_ddot;
+    let d_dot = 2.0 * (a * a_dot + b * b_dot);
+    let rate = n / d;
+    let accel = (n_dot * d - n * d_dot) / (d * d);
+    if rate.is_finite() && accel.is_finite() {
+        [beta, rate, accel]
+    } else {
+        [beta, 0.0, 0.0]
+    }
+}

@@ -892,6 +892,9 @@ mod tests {
         ("alos_cruise_speed", 330),
         ("alos_speed_kp", 331),
         ("alos_speed_ki", 332),
+        ("adapt_current_feedforward", 95),
+        ("adapt_current_speed", 96),
+        ("adapt_max_crab", 97),
         ];
         let mut seen = std::collections::BTreeMap::new();
         for row in &ROWS {

@@ -2,7 +2,7 @@
 //! written out.
 //!
 //! Value references never move (masters, `.ssv` files and user scripts hold them), so the table
-//! is append-only: a new row goes at the end of its list with a reference no row has (95–99
+//! is append-only: a new row goes at the end of its list with a reference no row has (98–99
 //! are free before the vehicle model's block at `vr::MODEL`, 229–299 after the estimates,
 //! and everything after law 5's block at 300–332), and the test `value_references_never_move` holds today's map. Start values are the `control` crate's defaults
 //! (`ControllerParams::DEFAULT`, the default mission's speed profile): a row names where its value
@@ -219,4 +219,7 @@ pub(crate) const SETTINGS: &[Row] = &[
     real!(330, "alos_cruise_speed", "m/s", "law 5: surge speed reference (the law holds it, not the trajectory's profile)", params.alos.cruise_speed),
     real!(331, "alos_speed_kp", "N.s/m", "law 5: speed PI proportional gain", params.alos.speed_kp),
     real!(332, "alos_speed_ki", "N/m", "law 5: speed PI integral gain", params.alos.speed_ki),
+    real!(95, "adapt_current_feedforward", "1", "law 4: weight in [0, 1] of the current feed-forward: while the detector freezes the composite adaptation, its current enters the regressor's relative velocity and the crab angle is steered; 0 = off", params.adaptive.hold.current_feedforward),
+    real!(96, "adapt_current_speed", "m/s", "law 4: the current feed-forward ramps in with the reference speed, from 0 at half of this to full weight at it; 0 = no ramp", params.adaptive.hold.current_speed),
+    real!(97, "adapt_max_crab", "rad", "law 4: largest crab angle the current feed-forward steers", params.adaptive.hold.max_crab),
 ];

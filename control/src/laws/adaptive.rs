@@ -15,6 +15,7 @@ use crate::adaptive::{
     adaptation_signal, coefficients, governed, AdaptiveParams, AdaptiveVelocity, Estimator, Hold,
     HoldSample, HOLD_STATE_LEN,
 };
+use crate::guidance::{crab_angle, wrap_to_pi};
 use crate::{ControlError, ControllerParams};
 
 /// Law 4's state: integral-LOS path tracking, the estimator, the input gains, composite
@@ -117,11 +118,24 @@ impl ControlLaw for Adaptive {
         let position = [m.x[index::X], m.x[index::Y], m.x[index::Z]];
         let (reference, clock_rate) =
             governed(m.trajectory, &self.hold, &self.params.hold, m.t, position);
-        let tracked = self.tracking.errors_at(m, reference);
+        let mut tracked = self.tracking.errors_at(m, reference);
+        // The current the law compensates (zero unless the detector sees one, or the observer
+        // is on): the crab angle it needs is fed forward into the heading reference.
+        let current = self.hold.law_current(&self.params.hold, reference.along_track_speed);
+        if current[0] != 0.0 || current[1] != 0.0 {
+            let [beta, beta_rate, beta_accel] =
+                crab_angle(&tracked.reference, current, self.params.hold.max_crab);
+            tracked.att.psi += beta;
+            tracked.att.psi_rate += beta_rate;
+            tracked.att.psi_accel += beta_accel;
+            tracked.e[2] = wrap_to_pi(tracked.att.psi - m.x[index::PSI]);
+            tracked.e_dot[2] = tracked.att.psi_rate - m.eta_dot[5];
+            tracked.accel_d[2] = tracked.att.psi_accel;
+        }
         let (e, e_dot, accel_d) = (tracked.e, tracked.e_dot, tracked.accel_d);
         let tangent = tracked.reference.tangent;
-        // The hydrodynamics see the velocity through the estimated current.
-        let nu_r = self.hold.relative_velocity(&m.trig, &m.nu);
+        // The hydrodynamics see the velocity through the current.
+        let nu_r = Hold::relative_velocity_in(&current, &m.trig, &m.nu);
         let b_surge = nu_r[0].max(m.params.speed_floor);
         let b_a = m
             .model
@@ -147,7 +161,7 @@ impl ControlLaw for Adaptive {
         let mut eta_dot_r = eta_dot_e + s.transpose() * (v_ra - s * eta_dot_e);
         // Through the water: minus the estimated current (zero without one).
         for i in 0..3 {
-            eta_dot_r[i] -= self.hold.current[i];
+            eta_dot_r[i] -= current[i];
         }
         let eta_ddot_r = s.transpose() * a_ra;
         let reg = m.model.adaptive_regressor_actuated_unchecked(
