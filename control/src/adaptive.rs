@@ -386,6 +386,15 @@ pub struct HoldParams {
     pub current_speed: f64,
     /// Largest crab angle the feed-forward steers (rad).
     pub max_crab: f64,
+    /// Measurement-noise detector (0 = none): the velocity noise `σ̂` (m/s) is estimated from
+    /// the second differences of the measured linear body velocity over `noise_memory` (s)
+    /// ([`NoiseDetector`]), and the composite fit freezes while `σ̂` exceeds
+    /// `composite_max_noise` (released below half of it); the tracking term keeps its rate `γ`.
+    /// The fit's regressor and its filtered acceleration are built from the measured velocity,
+    /// so noise enters both sides of `W φ = y` (errors in variables) and biases the fit: with
+    /// E4's noise the added masses went to their lower bounds.
+    pub composite_max_noise: f64,
+    pub noise_memory: f64,
     /// Known first-order time constants of the fin servos and of the thruster (s); 0 = none.
     /// The prediction then uses the modelled applied deflections and thrust, not the commands.
     pub fin_lag: f64,
@@ -421,6 +430,8 @@ impl HoldParams {
         current_feedforward: 1.0,
         current_speed: 1.5,
         max_crab: std::f64::consts::FRAC_PI_4,
+        composite_max_noise: 0.005,
+        noise_memory: 10.0,
         fin_lag: 0.0,
         thrust_lag: 0.0,
         governor_start: 1.0,
@@ -441,6 +452,7 @@ impl HoldParams {
             ("adapt_frozen_gamma", self.frozen_gamma),
             ("adapt_buoyancy_bound", self.buoyancy_bound),
             ("adapt_current_speed", self.current_speed),
+            ("adapt_composite_max_noise", self.composite_max_noise),
             ("fin_lag", self.fin_lag),
             ("thrust_lag", self.thrust_lag),
             ("governor_start", self.governor_start),
@@ -454,6 +466,7 @@ impl HoldParams {
         for (name, v) in [
             ("adapt_filter_pole", self.filter_pole),
             ("adapt_memory", self.memory),
+            ("adapt_noise_memory", self.noise_memory),
         ] {
             if !(v.is_finite() && v > 0.0) {
                 return Err((name, v, "must be positive and finite"));
@@ -633,6 +646,10 @@ pub struct Hold {
     pub governor: Governor,
     /// Last step's thrust saturation (engages the governor).
     pub thrust_saturated: bool,
+    /// Whether the law's [`NoiseDetector`] sees measurement noise: the composite fit then
+    /// neither learns nor moves (set by the law before each [`Hold::update`]; the detector's
+    /// state is the law's, so this is not part of [`Hold::dynamic_state`]).
+    pub noise_frozen: bool,
 }
 
 /// Length of [`Hold::dynamic_state`].
@@ -675,6 +692,7 @@ impl Hold {
             filtered_tangent_z: 0.0,
             governor: Governor::default(),
             thrust_saturated: false,
+            noise_frozen: false,
         }
     }
 
@@ -783,7 +801,13 @@ impl Hold {
             self.composite_frozen = seen.is_nan() || seen > limit;
         }
         if p.composite_gamma > 0.0 {
-            self.composite(p, model, estimator, sample, &applied, h)?;
+            // Measurement noise freezes the fit as a current does, for this step only: the
+            // flag kept is the current detector's.
+            let current_frozen = self.composite_frozen;
+            self.composite_frozen |= self.noise_frozen;
+            let fitted = self.composite(p, model, estimator, sample, &applied, h);
+            self.composite_frozen = current_frozen;
+            fitted?;
         }
         // Actuator model: the lagged commands (exact for a held command).
         let lag = [p.thrust_lag, p.fin_lag, p.fin_lag];
@@ -1083,6 +1107,102 @@ impl Hold {
             warning_pending: g[3] != 0.0,
         };
         self.thrust_saturated = g[4] != 0.0;
+    }
+}
+
+/// Second differences the noise detector takes before it decides (the composite fit waits
+/// for it).
+pub const NOISE_WARM_UP: u32 = 10;
+
+/// Length of [`NoiseDetector::dynamic_state`].
+pub const NOISE_STATE_LEN: usize = 9;
+
+/// The measurement-noise detector of law 4 (see [`HoldParams::composite_max_noise`]).
+///
+/// The true motion is smooth at the sampling rate: the second difference of the linear body
+/// velocity `Δ²ν_k = ν_k − 2ν_{k−1} + ν_{k−2}` is `ν̈ h²` (about 1e-5 m/s at h = 0.02 s on the
+/// missions), while white noise of standard deviation `σ` per component gives
+/// `E[|Δ²n|²] = 18 σ²` over three components. So `σ̂² = EWMA(|Δ²ν|² / 18)` (memory
+/// `noise_memory`) estimates the noise, and a jump of the acceleration (a saturation switching
+/// on) adds one spike that the average spreads over the memory.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct NoiseDetector {
+    /// The last two linear body velocities (the newer last) and how many samples were taken
+    /// (the second differences are `count − 2`).
+    last: [[f64; 3]; 2],
+    count: u32,
+    /// `σ̂²` ((m/s)²) and whether it freezes the composite fit.
+    pub variance: f64,
+    pub noisy: bool,
+}
+
+impl NoiseDetector {
+    /// The estimated velocity noise `σ̂` (m/s).
+    pub fn sigma(&self) -> f64 {
+        self.variance.sqrt()
+    }
+
+    /// One sample `nu` (the measured body velocity) after a step of `h` (s). Non-finite
+    /// samples are skipped; `σ̂` stays finite and non-negative for any input.
+    pub fn update(&mut self, p: &HoldParams, nu: &[f64; 6], h: f64) {
+        if p.composite_max_noise <= 0.0 {
+            return;
+        }
+        let v = [nu[0], nu[1], nu[2]];
+        if !v.iter().all(|x| x.is_finite()) {
+            return;
+        }
+        if self.count >= 2 {
+            let [a, b] = self.last;
+            let d2: f64 = (0..3)
+                .map(|i| {
+                    let d = v[i] - 2.0 * b[i] + a[i];
+                    d * d
+                })
+                .sum::<f64>()
+                / 18.0;
+            // The running mean until the memory is reached (no start-up bias towards 0).
+            let n = f64::from(self.count - 1);
+            let f = (1.0 - (-h.max(0.0) / p.noise_memory).exp()).max(1.0 / n);
+            let next = self.variance + f * (d2 - self.variance);
+            if next.is_finite() {
+                self.variance = next.max(0.0);
+            }
+        }
+        self.last = [self.last[1], v];
+        self.count = self.count.saturating_add(1).min(NOISE_WARM_UP + 2);
+        let limit = if self.noisy { 0.5 } else { 1.0 } * p.composite_max_noise;
+        self.noisy = self.sigma() > limit;
+    }
+
+    /// Whether the detector has seen [`NOISE_WARM_UP`] second differences (until then it
+    /// does not know whether the measurements are noisy).
+    pub fn warmed_up(&self) -> bool {
+        self.count >= NOISE_WARM_UP + 2
+    }
+
+    /// `[count, ν_{k−2} (3), ν_{k−1} (3), σ̂², noisy]`.
+    pub fn dynamic_state(&self, v: &mut Vec<f64>) {
+        v.push(f64::from(self.count));
+        v.extend_from_slice(&self.last[0]);
+        v.extend_from_slice(&self.last[1]);
+        v.push(self.variance);
+        v.push(flag(self.noisy));
+    }
+
+    /// Restores [`NoiseDetector::dynamic_state`] (length checked by the caller; the count is
+    /// clamped, a non-finite or negative variance restarts at 0).
+    pub fn set_dynamic_state(&mut self, v: &[f64]) {
+        debug_assert_eq!(v.len(), NOISE_STATE_LEN);
+        // `as` saturates (NaN to 0): the count stays in 0..=NOISE_WARM_UP + 2.
+        self.count = (v[0] as u32).min(NOISE_WARM_UP + 2);
+        self.last = [[v[1], v[2], v[3]], [v[4], v[5], v[6]]];
+        self.variance = if v[7].is_finite() && v[7] >= 0.0 {
+            v[7]
+        } else {
+            0.0
+        };
+        self.noisy = v[8] != 0.0;
     }
 }
 

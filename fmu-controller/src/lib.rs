@@ -895,6 +895,8 @@ mod tests {
         ("adapt_current_feedforward", 95),
         ("adapt_current_speed", 96),
         ("adapt_max_crab", 97),
+        ("adapt_composite_max_noise", 98),
+        ("adapt_noise_memory", 99),
         ];
         let mut seen = std::collections::BTreeMap::new();
         for row in &ROWS {

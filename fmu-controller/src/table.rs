@@ -2,8 +2,7 @@
 //! written out.
 //!
 //! Value references never move (masters, `.ssv` files and user scripts hold them), so the table
-//! is append-only: a new row goes at the end of its list with a reference no row has (98–99
-//! are free before the vehicle model's block at `vr::MODEL`, 229–299 after the estimates,
+//! is append-only: a new row goes at the end of its list with a reference no row has (229–299 after the estimates,
 //! and everything after law 5's block at 300–332), and the test `value_references_never_move` holds today's map. Start values are the `control` crate's defaults
 //! (`ControllerParams::DEFAULT`, the default mission's speed profile): a row names where its value
 //! lives in [`Settings`] and its start is read from there, so a default is written once.
@@ -222,4 +221,6 @@ pub(crate) const SETTINGS: &[Row] = &[
     real!(95, "adapt_current_feedforward", "1", "law 4: weight in [0, 1] of the current feed-forward: while the detector freezes the composite adaptation, its current enters the regressor's relative velocity and the crab angle is steered; 0 = off", params.adaptive.hold.current_feedforward),
     real!(96, "adapt_current_speed", "m/s", "law 4: the current feed-forward ramps in with the reference speed, from 0 at half of this to full weight at it; 0 = no ramp", params.adaptive.hold.current_speed),
     real!(97, "adapt_max_crab", "rad", "law 4: largest crab angle the current feed-forward steers", params.adaptive.hold.max_crab),
+    real!(98, "adapt_composite_max_noise", "m/s", "law 4: the composite adaptation freezes while the velocity noise estimated from second differences of the measured body velocity exceeds this (and until the estimate has 10 samples), and resumes below half of it; 0 = no noise detector", params.adaptive.hold.composite_max_noise),
+    real!(99, "adapt_noise_memory", "s", "law 4: memory of the measurement-noise estimate (exponentially weighted mean, the running mean before)", params.adaptive.hold.noise_memory),
 ];

@@ -13,7 +13,7 @@ use super::tracking::{self, PathTracking};
 use super::{ControlLaw, LawOutput, Measured, Setup};
 use crate::adaptive::{
     adaptation_signal, coefficients, governed, AdaptiveParams, AdaptiveVelocity, Estimator, Hold,
-    HoldSample, HOLD_STATE_LEN,
+    HoldSample, NoiseDetector, HOLD_STATE_LEN, NOISE_STATE_LEN,
 };
 use crate::guidance::{crab_angle, wrap_to_pi};
 use crate::{ControlError, ControllerParams};
@@ -38,6 +38,8 @@ pub struct Adaptive {
     y_a: [f64; 3 * N_ADAPTIVE],
     /// The sliding variable `s` of the last output.
     sliding: [f64; 3],
+    /// Measurement noise, which freezes the composite fit ([`NoiseDetector`]).
+    noise: NoiseDetector,
 }
 
 impl ControlLaw for Adaptive {
@@ -109,6 +111,7 @@ impl ControlLaw for Adaptive {
             k: std::array::from_fn(|i| m_a[(i, i)] * p.adaptive.k_s[i]),
             y_a: [0.0; 3 * N_ADAPTIVE],
             sliding: [0.0; 3],
+            noise: NoiseDetector::default(),
         })
     }
 
@@ -226,6 +229,10 @@ impl ControlLaw for Adaptive {
         };
         let rate = self.estimator.rate(&self.y_a, &signal, gamma, a.sigma);
         self.estimator.step(&rate, h);
+        self.noise.update(&a.hold, &self.sample.nu, h);
+        // Measurement noise freezes the composite fit (and so does not knowing yet).
+        self.hold.noise_frozen = a.hold.composite_max_noise > 0.0
+            && (self.noise.noisy || !self.noise.warmed_up());
         self.hold.update(
             &a.hold,
             &self.model,
@@ -252,16 +259,18 @@ impl ControlLaw for Adaptive {
         self.tracking.reset();
         self.estimator.theta = self.estimator.prior;
         self.hold = Hold::new(&self.params.hold);
+        self.noise = NoiseDetector::default();
     }
 
     fn state_len(&self) -> usize {
-        tracking::STATE_LEN + N_ADAPTIVE + HOLD_STATE_LEN
+        tracking::STATE_LEN + N_ADAPTIVE + HOLD_STATE_LEN + NOISE_STATE_LEN
     }
 
     fn save_state(&self, out: &mut Vec<f64>) {
         self.tracking.save_state(out);
         out.extend_from_slice(&self.estimator.theta);
         self.hold.dynamic_state(out);
+        self.noise.dynamic_state(out);
     }
 
     fn restore_state(&mut self, s: &[f64]) {
@@ -271,8 +280,13 @@ impl ControlLaw for Adaptive {
             .copy_from_slice(&s[tracking::STATE_LEN..tracking::STATE_LEN + N_ADAPTIVE]);
         // Clamped into the bounds.
         self.estimator.step(&[0.0; N_ADAPTIVE], 0.0);
+        let hold = tracking::STATE_LEN + N_ADAPTIVE;
         self.hold
-            .set_dynamic_state(&self.params.hold, &s[tracking::STATE_LEN + N_ADAPTIVE..]);
+            .set_dynamic_state(&self.params.hold, &s[hold..hold + HOLD_STATE_LEN]);
+        self.noise
+            .set_dynamic_state(&s[hold + HOLD_STATE_LEN..hold + HOLD_STATE_LEN + NOISE_STATE_LEN]);
+        self.hold.noise_frozen = self.params.hold.composite_max_noise > 0.0
+            && (self.noise.noisy || !self.noise.warmed_up());
     }
 
     fn estimator(&self) -> Option<&Estimator> {
