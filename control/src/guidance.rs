@@ -579,7 +579,7 @@ impl Guidance {
 /// the vehicle must move through the water at `w = (V − c_a, −c_c)` for the velocity over the
 /// ground `(V, 0)`, `V = ṡ |t_h|` the reference's horizontal speed, so `β = atan2(−c_c, V − c_a)`.
 /// The derivatives follow from `ċ_a = ψ̇_p c_c`, `ċ_c = −ψ̇_p c_a` (the path frame turns with the
-/// path) and `V̇ = s̈ |t_h|` (the slope's change neglected). `β` is limited to `±max_crab`
+/// path) and `V̇ = s̈ |t_h| + ṡ t_z θ̇_p` (`V̈` neglected in `β̈`). `β` is limited to `±max_crab`
 /// (then its derivatives are 0). Zero current: `(0, 0, 0)`.
 pub fn crab_angle(reference: &Reference, current: [f64; 3], max_crab: f64) -> [f64; 3] {
     let [cn, ce, _] = current;
@@ -589,9 +589,12 @@ pub fn crab_angle(reference: &Reference, current: [f64; 3], max_crab: f64) -> [f
     let (sp, cp) = reference.psi_path.sin_cos();
     let c_a = cn * cp + ce * sp;
     let c_c = -cn * sp + ce * cp;
+    // |t_h| = cos θ_p and t_z = −sin θ_p, so d|t_h|/dt = t_z θ̇_p.
     let horizontal = reference.tangent[0].hypot(reference.tangent[1]);
+    let horizontal_rate = reference.tangent[2] * reference.theta_path_rate;
     let v = reference.along_track_speed * horizontal;
-    let v_dot = reference.along_track_accel * horizontal;
+    let v_dot =
+        reference.along_track_accel * horizontal + reference.along_track_speed * horizontal_rate;
     let (w, w_dot) = (reference.psi_path_rate, reference.psi_path_accel);
     let (a, b) = (v - c_a, -c_c);
     let a_dot = v_dot - w * c_c;

@@ -800,3 +800,182 @@ fn on_a_neutrally_buoyant_plant_the_buoyancy_error_is_identified() {
     println!("buoyancy error: estimate {est:.3} N, truth {truth:.3} N");
     assert!((est - truth).abs() < 0.1 * truth.abs(), "{est} vs {truth}");
 }
+
+/// The crab-angle feed-forward: no current, no crab; in a current the velocity through the
+/// water at heading `ψ_p + β` plus the current moves along the path, and `β̇` is the time
+/// derivative of `β` along the mission's reference.
+#[test]
+fn the_crab_angle_makes_the_velocity_over_the_ground_follow_the_path() {
+    use control::guidance::crab_angle;
+    let traj = default_trajectory();
+    let mut rng = ChaCha8Rng::seed_from_u64(31);
+    let max = std::f64::consts::FRAC_PI_4;
+    for _ in 0..500 {
+        let t = rng.gen_range(0.0..400.0);
+        let r = traj.reference(t);
+        assert_eq!(
+            crab_angle(&r, [0.0, 0.0, rng.gen_range(-1.0..1.0)], max),
+            [0.0; 3]
+        );
+        let c = [rng.gen_range(-0.6..0.6), rng.gen_range(-0.6..0.6), 0.0];
+        let [beta, rate, _] = crab_angle(&r, c, max);
+        let v = r.along_track_speed * r.tangent[0].hypot(r.tangent[1]);
+        if v < 1.0 {
+            continue; // the start, where a large current asks for more than `max`
+        }
+        assert!(beta.abs() < max);
+        // Through the water at the speed that makes the along-path ground speed `v`.
+        let heading = r.psi_path + beta;
+        let (sp, cp) = r.psi_path.sin_cos();
+        let c_along = c[0] * cp + c[1] * sp;
+        let water = (v - c_along) / beta.cos();
+        let ground = [water * heading.cos() + c[0], water * heading.sin() + c[1]];
+        let across = -ground[0] * sp + ground[1] * cp;
+        let along = ground[0] * cp + ground[1] * sp;
+        assert!(across.abs() < 1e-9, "across-path ground speed {across}");
+        assert!((along - v).abs() < 1e-9, "along {along} vs {v}");
+        // β̇ against a central difference along the reference.
+        let d = 1e-4;
+        let ahead = crab_angle(&traj.reference(t + d), c, max)[0];
+        let behind = crab_angle(&traj.reference(t - d), c, max)[0];
+        let numeric = (ahead - behind) / (2.0 * d);
+        assert!(
+            (numeric - rate).abs() < 1e-6 + 1e-3 * rate.abs(),
+            "t {t}: rate {rate} vs {numeric}"
+        );
+    }
+}
+
+/// The current law 4 compensates: zero while the detector has not frozen the fit (so with no
+/// current the law is the law without feed-forward); while frozen, the detected current
+/// weighted by the speed ramp, never more than what was detected.
+#[test]
+fn the_law_uses_a_current_only_while_the_detector_sees_one() {
+    let p = HoldParams::default();
+    let mut rng = ChaCha8Rng::seed_from_u64(37);
+    for _ in 0..500 {
+        let mut hold = Hold::new(&p);
+        let speed = rng.gen_range(-1.0..3.0);
+        hold.detected_current = [rng.gen_range(-2.0..2.0), rng.gen_range(-2.0..2.0), 0.0];
+        assert_eq!(hold.law_current(&p, speed), [0.0; 3]);
+        hold.composite_frozen = true;
+        let c = hold.law_current(&p, speed);
+        let w = if speed <= 0.5 * p.current_speed {
+            0.0
+        } else if speed >= p.current_speed {
+            1.0
+        } else {
+            c[0] / hold.detected_current[0]
+        };
+        assert!((0.0..=1.0).contains(&w), "{w}");
+        for i in 0..2 {
+            assert!((c[i] - w * hold.detected_current[i]).abs() <= 1e-12);
+        }
+        assert_eq!(c[2], 0.0);
+        let off = HoldParams {
+            current_feedforward: 0.0,
+            ..p
+        };
+        assert_eq!(hold.law_current(&off, speed), [0.0; 3]);
+    }
+}
+
+/// The noise detector estimates white velocity noise on a smooth motion, sees none without
+/// it, and its estimate stays finite and non-negative for any input.
+#[test]
+fn the_noise_detector_estimates_white_velocity_noise_and_ignores_smooth_motion() {
+    use control::adaptive::NoiseDetector;
+    let p = HoldParams::default();
+    let h = 0.02;
+    let mut rng = ChaCha8Rng::seed_from_u64(41);
+    for sigma in [0.0, 0.002, 0.02, 0.05] {
+        let mut d = NoiseDetector::default();
+        for k in 0..5000 {
+            let t = k as f64 * h;
+            // A turning, accelerating vehicle: smooth at the sampling rate.
+            let smooth = [
+                1.5 * (1.0 - (-t / 20.0).exp()),
+                0.1 * (0.3 * t).sin(),
+                0.05 * (0.2 * t).cos(),
+            ];
+            let mut nu = [0.0; 6];
+            for i in 0..3 {
+                // Uniform noise of standard deviation sigma.
+                nu[i] = smooth[i] + sigma * 3f64.sqrt() * rng.gen_range(-1.0..1.0);
+            }
+            d.update(&p, &nu, h);
+        }
+        println!("sigma {sigma}: estimate {:.5}", d.sigma());
+        assert!(
+            (d.sigma() - sigma).abs() < 0.2 * sigma + 1e-4,
+            "{}",
+            d.sigma()
+        );
+        assert_eq!(d.noisy, sigma > p.composite_max_noise);
+        assert!(d.warmed_up());
+    }
+    let mut d = NoiseDetector::default();
+    for _ in 0..2000 {
+        let nu: [f64; 6] = std::array::from_fn(|_| match rng.gen_range(0..10) {
+            0 => f64::NAN,
+            1 => f64::INFINITY,
+            2 => 1e300,
+            _ => rng.gen_range(-3.0..3.0),
+        });
+        d.update(&p, &nu, rng.gen_range(0.0..0.5));
+        assert!(
+            d.variance.is_finite() && d.variance >= 0.0,
+            "{}",
+            d.variance
+        );
+    }
+}
+
+/// In a current, with noisy velocity measurements, the state carries the current
+/// feed-forward and the noise detector: a controller restored half way continues as the one
+/// that ran.
+#[test]
+fn the_dynamic_state_carries_the_feed_forward_and_the_noise_detector() {
+    let truth = VehicleParams::remus100();
+    let plant = Vehicle::new(truth).unwrap();
+    let traj = default_trajectory();
+    let params = law4();
+    let current = [0.0, -0.4, 0.0];
+    let mut a = Controller::new(params, &truth, traj.clone()).unwrap();
+    let mut x = MissionConfig::for_trajectory(&traj).initial_state;
+    let h = 0.02;
+    let mut t = 0.0;
+    let mut rng = ChaCha8Rng::seed_from_u64(43);
+    let mut noise = || -> [f64; 3] { std::array::from_fn(|_| rng.gen_range(-0.03..0.03)) };
+    let mut step = |c: &mut Controller, x: &mut [f64; 12], t: f64, n: [f64; 3]| {
+        let mut measured = *x;
+        for i in 0..3 {
+            measured[6 + i] += n[i];
+        }
+        let (cmd, _) = c.output(t, &measured).unwrap();
+        *x = plant.rk4_step(x, &cmd.as_array(), &current, h).unwrap();
+        c.advance(h).unwrap();
+        cmd
+    };
+    for _ in 0..4000 {
+        step(&mut a, &mut x, t, noise());
+        t += h;
+    }
+    let hold = a.hold().expect("law 4");
+    assert!(hold.composite_frozen && hold.noise_frozen);
+    assert!(hold.law_current(&params.adaptive.hold, 1.5) != [0.0; 3]);
+    let state = a.dynamic_state();
+    assert_eq!(state.len(), a.dynamic_state_len());
+    let mut b = Controller::new(params, &truth, traj).unwrap();
+    b.set_dynamic_state(&state).unwrap();
+    assert_eq!(b.dynamic_state(), state);
+    let mut xb = x;
+    for _ in 0..500 {
+        let n = noise();
+        let ca = step(&mut a, &mut x, t, n);
+        let cb = step(&mut b, &mut xb, t, n);
+        assert_eq!(ca, cb);
+        t += h;
+    }
+    assert_eq!(a.dynamic_state(), b.dynamic_state());
+}
