@@ -68,6 +68,10 @@
 //! ground, whose estimate is used for nothing else) freezes the composite fit while it sees a
 //! current above `composite_max_current` (or, until it has found it, sway it cannot explain),
 //! and the tracking term then adapts at `frozen_gamma` (1, as without composite adaptation).
+//! While it is frozen, the detector's current is fed forward: into the regressor's relative
+//! velocity and `B_a`, and as the crab angle it needs into the heading reference
+//! ([`Hold::law_current`], [`crate::guidance::crab_angle`]). Measurement noise biases the fit
+//! too (errors in variables), so a [`NoiseDetector`] freezes it under noise.
 //! Numbers in ARCHITECTURE.md ("Law 4"). Optional: a current observer used in the law
 //! (off by default, see [`Hold`]) and known actuator lags. While thrust saturates, a speed
 //! governor ([`governed`], on by default) holds the reference back, with a derived along-track
