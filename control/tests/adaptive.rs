@@ -947,7 +947,7 @@ fn the_dynamic_state_carries_the_feed_forward_and_the_noise_detector() {
     let mut t = 0.0;
     let mut rng = ChaCha8Rng::seed_from_u64(43);
     let mut noise = || -> [f64; 3] { std::array::from_fn(|_| rng.gen_range(-0.03..0.03)) };
-    let mut step = |c: &mut Controller, x: &mut [f64; 12], t: f64, n: [f64; 3]| {
+    let step = |c: &mut Controller, x: &mut [f64; 12], t: f64, n: [f64; 3]| {
         let mut measured = *x;
         for i in 0..3 {
             measured[6 + i] += n[i];
