@@ -13,8 +13,9 @@ use super::tracking::{self, PathTracking};
 use super::{ControlLaw, LawOutput, Measured, Setup};
 use crate::adaptive::{
     adaptation_signal, coefficients, governed, AdaptiveParams, AdaptiveVelocity, Estimator, Hold,
-    HoldSample, HOLD_STATE_LEN,
+    HoldSample, NoiseDetector, HOLD_STATE_LEN, NOISE_STATE_LEN,
 };
+use crate::guidance::{crab_angle, wrap_to_pi};
 use crate::{ControlError, ControllerParams};
 
 /// Law 4's state: integral-LOS path tracking, the estimator, the input gains, composite
@@ -37,6 +38,8 @@ pub struct Adaptive {
     y_a: [f64; 3 * N_ADAPTIVE],
     /// The sliding variable `s` of the last output.
     sliding: [f64; 3],
+    /// Measurement noise, which freezes the composite fit ([`NoiseDetector`]).
+    noise: NoiseDetector,
 }
 
 impl ControlLaw for Adaptive {
@@ -108,6 +111,7 @@ impl ControlLaw for Adaptive {
             k: std::array::from_fn(|i| m_a[(i, i)] * p.adaptive.k_s[i]),
             y_a: [0.0; 3 * N_ADAPTIVE],
             sliding: [0.0; 3],
+            noise: NoiseDetector::default(),
         })
     }
 
@@ -117,11 +121,24 @@ impl ControlLaw for Adaptive {
         let position = [m.x[index::X], m.x[index::Y], m.x[index::Z]];
         let (reference, clock_rate) =
             governed(m.trajectory, &self.hold, &self.params.hold, m.t, position);
-        let tracked = self.tracking.errors_at(m, reference);
+        let mut tracked = self.tracking.errors_at(m, reference);
+        // The current the law compensates (zero unless the detector sees one, or the observer
+        // is on): the crab angle it needs is fed forward into the heading reference.
+        let current = self.hold.law_current(&self.params.hold, reference.along_track_speed);
+        if current[0] != 0.0 || current[1] != 0.0 {
+            let [beta, beta_rate, beta_accel] =
+                crab_angle(&tracked.reference, current, self.params.hold.max_crab);
+            tracked.att.psi += beta;
+            tracked.att.psi_rate += beta_rate;
+            tracked.att.psi_accel += beta_accel;
+            tracked.e[2] = wrap_to_pi(tracked.att.psi - m.x[index::PSI]);
+            tracked.e_dot[2] = tracked.att.psi_rate - m.eta_dot[5];
+            tracked.accel_d[2] = tracked.att.psi_accel;
+        }
         let (e, e_dot, accel_d) = (tracked.e, tracked.e_dot, tracked.accel_d);
         let tangent = tracked.reference.tangent;
-        // The hydrodynamics see the velocity through the estimated current.
-        let nu_r = self.hold.relative_velocity(&m.trig, &m.nu);
+        // The hydrodynamics see the velocity through the current.
+        let nu_r = Hold::relative_velocity_in(&current, &m.trig, &m.nu);
         let b_surge = nu_r[0].max(m.params.speed_floor);
         let b_a = m
             .model
@@ -147,7 +164,7 @@ impl ControlLaw for Adaptive {
         let mut eta_dot_r = eta_dot_e + s.transpose() * (v_ra - s * eta_dot_e);
         // Through the water: minus the estimated current (zero without one).
         for i in 0..3 {
-            eta_dot_r[i] -= self.hold.current[i];
+            eta_dot_r[i] -= current[i];
         }
         let eta_ddot_r = s.transpose() * a_ra;
         let reg = m.model.adaptive_regressor_actuated_unchecked(
@@ -212,6 +229,10 @@ impl ControlLaw for Adaptive {
         };
         let rate = self.estimator.rate(&self.y_a, &signal, gamma, a.sigma);
         self.estimator.step(&rate, h);
+        self.noise.update(&a.hold, &self.sample.nu, h);
+        // Measurement noise freezes the composite fit (and so does not knowing yet).
+        self.hold.noise_frozen = a.hold.composite_max_noise > 0.0
+            && (self.noise.noisy || !self.noise.warmed_up());
         self.hold.update(
             &a.hold,
             &self.model,
@@ -238,16 +259,18 @@ impl ControlLaw for Adaptive {
         self.tracking.reset();
         self.estimator.theta = self.estimator.prior;
         self.hold = Hold::new(&self.params.hold);
+        self.noise = NoiseDetector::default();
     }
 
     fn state_len(&self) -> usize {
-        tracking::STATE_LEN + N_ADAPTIVE + HOLD_STATE_LEN
+        tracking::STATE_LEN + N_ADAPTIVE + HOLD_STATE_LEN + NOISE_STATE_LEN
     }
 
     fn save_state(&self, out: &mut Vec<f64>) {
         self.tracking.save_state(out);
         out.extend_from_slice(&self.estimator.theta);
         self.hold.dynamic_state(out);
+        self.noise.dynamic_state(out);
     }
 
     fn restore_state(&mut self, s: &[f64]) {
@@ -257,8 +280,13 @@ impl ControlLaw for Adaptive {
             .copy_from_slice(&s[tracking::STATE_LEN..tracking::STATE_LEN + N_ADAPTIVE]);
         // Clamped into the bounds.
         self.estimator.step(&[0.0; N_ADAPTIVE], 0.0);
+        let hold = tracking::STATE_LEN + N_ADAPTIVE;
         self.hold
-            .set_dynamic_state(&self.params.hold, &s[tracking::STATE_LEN + N_ADAPTIVE..]);
+            .set_dynamic_state(&self.params.hold, &s[hold..hold + HOLD_STATE_LEN]);
+        self.noise
+            .set_dynamic_state(&s[hold + HOLD_STATE_LEN..hold + HOLD_STATE_LEN + NOISE_STATE_LEN]);
+        self.hold.noise_frozen = self.params.hold.composite_max_noise > 0.0
+            && (self.noise.noisy || !self.noise.warmed_up());
     }
 
     fn estimator(&self) -> Option<&Estimator> {
