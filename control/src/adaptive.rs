@@ -103,6 +103,11 @@ pub struct AdaptiveParams {
     /// Bound factor `b > 1`: each estimate stays between `θ_0 / b` and `θ_0 b` (same sign).
     pub bound: f64,
     pub velocity: AdaptiveVelocity,
+    /// Allocation aware of the fin range: 1 (the default) solves the along-track row for the
+    /// thrust again with the fins clipped to `±max_fin` whenever a fin command exceeds it, so
+    /// the thrust does not cancel the along-track force of a deflection the fins will not
+    /// make ([`thrust_for_limited_fins`]); 0 = the plain `B_a⁻¹ τ_a`.
+    pub limited_allocation: f64,
     /// Input gains, composite adaptation, current, actuator lag and speed governor.
     pub hold: HoldParams,
 }
@@ -121,6 +126,7 @@ impl AdaptiveParams {
         dead_zone: 0.01,
         bound: 4.0,
         velocity: AdaptiveVelocity::Measured,
+        limited_allocation: 1.0,
         hold: HoldParams::DEFAULT,
     };
 
@@ -300,6 +306,44 @@ impl Estimator {
                     .sum::<f64>()
         })
     }
+}
+
+/// The command `[thrust, stern plane, rudder]` of `B_a diag(κ̂) u = τ_a` (`b_a` row-major, rows
+/// along-track, pitch, yaw; columns thrust, stern plane, rudder) when the fins will be clipped
+/// to `±max_fin`: `raw` (the unlimited solution) with the fins clipped and the thrust solved
+/// from the along-track row with the clipped fins,
+/// `u_0 = (τ_0 − b_01 κ̂_1 ū_1 − b_02 κ̂_2 ū_2) / (b_00 κ̂_0)`.
+///
+/// Off the path's vertical plane the fins' lift has a component along the track (the stern
+/// plane's `Z` force times `sin θ` relative to the tangent), and `B_a⁻¹` makes the thrust
+/// cancel it. When a fin command beyond the range is clipped, the thrust still cancels the
+/// force of the deflection that was asked for, not of the one made: the along-track force is
+/// wrong by `b_01 κ̂_1 (u_1 − ū_1)`, which at a pitch of 25° and a stern command of a few times
+/// its range is several newtons, and the thrust swings between its limits with the pitch.
+/// With the clipped fins the along-track row is met exactly (as far as thrust allows); the
+/// pitch and yaw rows cannot be met while their fin is clipped anyway. `raw` is returned
+/// unchanged when no fin is beyond its range or the thrust's coefficient is not usable.
+pub fn thrust_for_limited_fins(
+    b_a: &[f64; 9],
+    gains: &[f64; 3],
+    tau_along: f64,
+    raw: [f64; 3],
+    max_fin: f64,
+) -> [f64; 3] {
+    let fins = [
+        raw[1].clamp(-max_fin, max_fin),
+        raw[2].clamp(-max_fin, max_fin),
+    ];
+    if fins == [raw[1], raw[2]] {
+        return raw;
+    }
+    let thrust_coefficient = b_a[0] * gains[0];
+    let thrust = (tau_along - b_a[1] * gains[1] * fins[0] - b_a[2] * gains[2] * fins[1])
+        / thrust_coefficient;
+    if thrust_coefficient.abs() < 1e-9 || !thrust.is_finite() {
+        return raw;
+    }
+    [thrust, fins[0], fins[1]]
 }
 
 /// The sliding variable actually used for adaptation: zero on saturated axes, all zero inside

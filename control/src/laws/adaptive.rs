@@ -12,7 +12,7 @@ use super::actuated::{desired_body_velocity, mat6, selection, solve3};
 use super::tracking::{self, PathTracking};
 use super::{ControlLaw, LawOutput, Measured, Setup};
 use crate::adaptive::{
-    adaptation_signal, coefficients, governed, AdaptiveParams, AdaptiveVelocity, Estimator, Hold,
+    adaptation_signal, coefficients, governed, thrust_for_limited_fins, AdaptiveParams, AdaptiveVelocity, Estimator, Hold,
     HoldSample, HOLD_STATE_LEN,
 };
 use crate::{ControlError, ControllerParams};
@@ -61,6 +61,13 @@ impl ControlLaw for Adaptive {
                     requirement: "must be finite and >= 0",
                 });
             }
+        }
+        if !(a.limited_allocation == 0.0 || a.limited_allocation == 1.0) {
+            return Err(ControlError::BadParameter {
+                name: "adapt_limited_allocation",
+                value: a.limited_allocation,
+                requirement: "must be 0 (off) or 1 (on)",
+            });
         }
         if !(a.bound.is_finite() && a.bound > 1.0) {
             return Err(ControlError::BadParameter {
@@ -177,6 +184,18 @@ impl ControlLaw for Adaptive {
         for i in 0..3 {
             raw[i] /= self.hold.gains.gain[i];
         }
+        let raw = [raw[0], raw[1], raw[2]];
+        let raw = if a.limited_allocation > 0.0 {
+            thrust_for_limited_fins(
+                &b_a,
+                &self.hold.gains.gain,
+                tau_a[0],
+                raw,
+                m.params.limits.max_fin,
+            )
+        } else {
+            raw
+        };
         self.sample = HoldSample {
             time: m.t,
             trig: m.trig,
@@ -189,7 +208,7 @@ impl ControlLaw for Adaptive {
             clock_rate,
         };
         Ok(LawOutput {
-            raw: [raw[0], raw[1], raw[2]],
+            raw,
             diagnostics: path_diagnostics(&tracked, [0.0; 3]),
         })
     }
