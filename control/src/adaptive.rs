@@ -310,8 +310,9 @@ impl Estimator {
 
 /// The command `[thrust, stern plane, rudder]` of `B_a diag(κ̂) u = τ_a` (`b_a` row-major, rows
 /// along-track, pitch, yaw; columns thrust, stern plane, rudder) when the fins will be clipped
-/// to `±max_fin`: `raw` (the unlimited solution) with the fins clipped and the thrust solved
-/// from the along-track row with the clipped fins,
+/// to `±max_fin`: `raw` (the unlimited solution) with the thrust solved from the along-track
+/// row with the clipped fins (the fin commands are returned unclipped, so the actuator limits
+/// clip them and report the saturation that freezes the adaptation of that axis),
 /// `u_0 = (τ_0 − b_01 κ̂_1 ū_1 − b_02 κ̂_2 ū_2) / (b_00 κ̂_0)`.
 ///
 /// Off the path's vertical plane the fins' lift has a component along the track (the stern
@@ -343,7 +344,8 @@ pub fn thrust_for_limited_fins(
     if thrust_coefficient.abs() < 1e-9 || !thrust.is_finite() {
         return raw;
     }
-    [thrust, fins[0], fins[1]]
+    // The fin commands stay as asked: the limits clip them and report the saturation.
+    [thrust, raw[1], raw[2]]
 }
 
 /// The sliding variable actually used for adaptation: zero on saturated axes, all zero inside
