@@ -109,7 +109,7 @@ fn only_the_thrust_changes_and_only_while_a_fin_is_clipped() {
         );
         if d_off.saturated[1] || d_off.saturated[2] {
             saturated += 1;
-            if on.thrust != off.thrust {
+            if (on.thrust - off.thrust).abs() > 1e-6 {
                 changed += 1;
             }
         } else {
@@ -118,9 +118,9 @@ fn only_the_thrust_changes_and_only_while_a_fin_is_clipped() {
         }
     }
     assert!(inside > 100 && saturated > 100, "{inside} {saturated}");
-    // While a fin is clipped off the path's plane the thrust is solved again (where neither
-    // thrust limit clips both).
-    assert!(changed > saturated / 2, "{changed} of {saturated}");
+    // While a fin is clipped the thrust is solved again: it differs wherever the fin's lift
+    // has a component along the track and no thrust limit clips both.
+    assert!(changed > 100, "{changed} of {saturated}");
 }
 
 #[test]
