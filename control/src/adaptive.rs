@@ -14,7 +14,9 @@
 //! - reference velocity `η̇_r,a = η̇_a,d + Λ e`, reference acceleration `η̈_r,a = η̈_a,d + Λ ė`,
 //! - sliding variable `s = η̇_a − η̇_r,a = −(ė + Λ e)`,
 //! - command `τ_a = S (Y θ̂ + τ_0) − K s`, `K = diag(m_ii k_i)` (`m_ii` the controller's actuated
-//!   inertia at cruise), `u_in = B_a⁻¹ τ_a`,
+//!   inertia at cruise), `u_in = B_a⁻¹ τ_a` (while a fin command is beyond its range, the
+//!   thrust is solved from the along-track row with the clipped fin:
+//!   [`thrust_for_limited_fins`]),
 //! - adaptation `θ̂' = Proj(Γ (−(S Y)ᵀ s̄ − σ (θ̂ − θ_0)))`, `Γ = γ diag(θ_0,i²)` (`γ` in 1/J, so
 //!   each coefficient's *relative* rate is `γ` times the power its term does along `s`),
 //!   `θ_0` the initial model, `s̄ = s` except on a saturated axis (0) and inside the dead zone.
