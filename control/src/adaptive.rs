@@ -110,6 +110,12 @@ pub struct AdaptiveParams {
     /// the thrust does not cancel the along-track force of a deflection the fins will not
     /// make ([`thrust_for_limited_fins`]); 0 = the plain `B_a⁻¹ τ_a`.
     pub limited_allocation: f64,
+    /// 1 = the tracking term does not adapt on a pitch or yaw axis while its fin is at its range
+    /// limit (the textbook rule); 0 (the default) = it does, and only a saturated thrust freezes
+    /// its (along-track) axis. Projection onto the signed bounds and σ-modification keep the
+    /// estimates bounded whatever the signal; on plants whose fins sit at their limit most of
+    /// the time the freeze left the pitch and yaw rows unadapted for most of the mission.
+    pub freeze_saturated_fins: f64,
     /// Input gains, composite adaptation, current, actuator lag and speed governor.
     pub hold: HoldParams,
 }
@@ -129,6 +135,7 @@ impl AdaptiveParams {
         bound: 4.0,
         velocity: AdaptiveVelocity::Measured,
         limited_allocation: 1.0,
+        freeze_saturated_fins: 0.0,
         hold: HoldParams::DEFAULT,
     };
 

@@ -10,7 +10,7 @@
 //! | 62 | parameter `model_error_pattern` (0 = uniform, n ≥ 1 = mixed signs with seed n) |
 //! | 70–79 | parameters of law 4: `adapt_lambda_*`, `adapt_k_*`, `adapt_gamma`, `adapt_sigma`, `adapt_dead_zone`, `adapt_bound` |
 //! | 80–94 | parameters of law 4's composite adaptation, input gains, current observer, known lags, speed governor, current detector and buoyancy estimate (`adapt_composite_gamma` … `governor_width`, `adapt_detector_gain` … `adapt_buoyancy_bound`) |
-//! | 95 | parameter of law 4: `adapt_limited_allocation` (the thrust solved with the fins clipped to their range) |
+//! | 95–96 | parameters of law 4: `adapt_limited_allocation` (the thrust solved with the fins clipped to their range), `adapt_freeze_saturated_fins` |
 //! | 100… | parameters: the controller's own (nominal) vehicle model, same names as the plant's |
 //! | 200… | outputs `estimate_<coefficient>`: law 4's current estimates (other laws: the fixed model) |
 //! | 229 | output `gram_smallest_eigenvalue`: the smallest eigenvalue of law 4's composite Gram matrix (other laws: 0) |
@@ -868,6 +868,7 @@ mod tests {
         ("adapt_frozen_gamma", 93),
         ("adapt_buoyancy_bound", 94),
         ("adapt_limited_allocation", 95),
+        ("adapt_freeze_saturated_fins", 96),
         ("alos_crab_horizontal", 300),
         ("alos_crab_vertical", 301),
         ("alos_active_waypoint", 302),

@@ -2,7 +2,7 @@
 //! written out.
 //!
 //! Value references never move (masters, `.ssv` files and user scripts hold them), so the table
-//! is append-only: a new row goes at the end of its list with a reference no row has (96–99
+//! is append-only: a new row goes at the end of its list with a reference no row has (97–99
 //! are free before the vehicle model's block at `vr::MODEL`, 229–299 after the estimates,
 //! and everything after law 5's block at 300–332), and the test `value_references_never_move` holds today's map. Start values are the `control` crate's defaults
 //! (`ControllerParams::DEFAULT`, the default mission's speed profile): a row names where its value
@@ -197,6 +197,7 @@ pub(crate) const SETTINGS: &[Row] = &[
     real!(93, "adapt_frozen_gamma", "1/J", "law 4: adaptation rate gamma of the tracking-error term while the composite adaptation is frozen", params.adaptive.hold.frozen_gamma),
     real!(94, "adapt_buoyancy_bound", "N", "law 4: largest net buoyancy error the composite adaptation may estimate; 0 = not estimated", params.adaptive.hold.buoyancy_bound),
     real!(95, "adapt_limited_allocation", "1", "law 4: 1 = when a fin command exceeds max_fin, the thrust is solved from the along-track row with the fins clipped (not cancelling the along-track force of a deflection the fins will not make); 0 = plain B_a^-1 tau_a", params.adaptive.limited_allocation),
+    real!(96, "adapt_freeze_saturated_fins", "1", "law 4: 1 = the tracking-error adaptation of the pitch (yaw) axis stops while the stern plane (rudder) is at its range limit; 0 = only a saturated thrust stops its axis", params.adaptive.freeze_saturated_fins),
     real!(310, "alos_lookahead_horizontal", "m", "law 5: horizontal lookahead distance Delta_h", params.alos.lookahead_horizontal),
     real!(311, "alos_lookahead_vertical", "m", "law 5: vertical lookahead distance Delta_v", params.alos.lookahead_vertical),
     real!(312, "alos_adaptation_horizontal", "1/(m.s)", "law 5: adaptation gain gamma_h of the horizontal crab-angle estimate", params.alos.adaptation_horizontal),

@@ -62,12 +62,17 @@ impl ControlLaw for Adaptive {
                 });
             }
         }
-        if !(a.limited_allocation == 0.0 || a.limited_allocation == 1.0) {
-            return Err(ControlError::BadParameter {
-                name: "adapt_limited_allocation",
-                value: a.limited_allocation,
-                requirement: "must be 0 (off) or 1 (on)",
-            });
+        for (name, v) in [
+            ("adapt_limited_allocation", a.limited_allocation),
+            ("adapt_freeze_saturated_fins", a.freeze_saturated_fins),
+        ] {
+            if !(v == 0.0 || v == 1.0) {
+                return Err(ControlError::BadParameter {
+                    name,
+                    value: v,
+                    requirement: "must be 0 (off) or 1 (on)",
+                });
+            }
         }
         if !(a.bound.is_finite() && a.bound > 1.0) {
             return Err(ControlError::BadParameter {
@@ -221,7 +226,13 @@ impl ControlLaw for Adaptive {
     fn advance(&mut self, h: f64, saturated: [bool; 3]) -> Result<(), ControlError> {
         self.tracking.advance(h);
         let a = &self.params;
-        let signal = adaptation_signal(self.sliding, saturated, a.dead_zone);
+        // A clipped fin freezes its axis only if asked to (a saturated thrust always does).
+        let frozen = if a.freeze_saturated_fins > 0.0 {
+            saturated
+        } else {
+            [saturated[0], false, false]
+        };
+        let signal = adaptation_signal(self.sliding, frozen, a.dead_zone);
         // While the composite adaptation is frozen (a current), the tracking term adapts at
         // the rate it has without composite adaptation.
         let gamma = if self.hold.composite_frozen {
