@@ -1,6 +1,7 @@
-//! Law 4's allocation with the fins clipped to their range (`adapt_limited_allocation`): the
-//! along-track row is met with the fins that will be applied, the fins are what they were, and
-//! inside the range nothing changes.
+//! Law 4 under fin saturation. The allocation with the fins clipped to their range
+//! (`adapt_limited_allocation`): the along-track row is met with the fins that will be applied,
+//! the fins are what they were, and inside the range nothing changes. The freeze of a clipped
+//! fin's axis (`adapt_freeze_saturated_fins`): on, it stops that axis adapting; off, it does not.
 
 use control::adaptive::thrust_for_limited_fins;
 use control::mission::default_trajectory;
@@ -126,17 +127,67 @@ fn only_the_thrust_changes_and_only_while_a_fin_is_clipped() {
 #[test]
 fn the_setting_is_on_or_off() {
     for v in [0.5, -1.0, f64::NAN, 2.0] {
-        let params = ControllerParams {
-            law: Law::Adaptive,
-            adaptive: control::AdaptiveParams {
-                limited_allocation: v,
-                ..control::AdaptiveParams::DEFAULT
-            },
-            ..Default::default()
-        };
-        assert!(
-            Controller::new(params, &VehicleParams::remus100(), default_trajectory()).is_err(),
-            "{v}"
-        );
+        for which in 0..2 {
+            let mut adaptive = control::AdaptiveParams::DEFAULT;
+            if which == 0 {
+                adaptive.limited_allocation = v;
+            } else {
+                adaptive.freeze_saturated_fins = v;
+            }
+            let params = ControllerParams {
+                law: Law::Adaptive,
+                adaptive,
+                ..Default::default()
+            };
+            assert!(
+                Controller::new(params, &VehicleParams::remus100(), default_trajectory()).is_err(),
+                "{v}"
+            );
+        }
     }
+}
+
+/// Law 4 with only the tracking-error adaptation (no composite term, no leakage, no dead zone)
+/// and the given freeze setting.
+fn tracking_only(freeze: f64) -> Controller {
+    let mut adaptive = control::AdaptiveParams::TRACKING_ONLY;
+    adaptive.freeze_saturated_fins = freeze;
+    adaptive.sigma = 0.0;
+    adaptive.dead_zone = 0.0;
+    adaptive.hold.governor_width = 0.0;
+    let params = ControllerParams {
+        law: Law::Adaptive,
+        adaptive,
+        ..Default::default()
+    };
+    Controller::new(params, &VehicleParams::remus100(), default_trajectory()).unwrap()
+}
+
+#[test]
+fn a_clipped_fin_stops_its_axis_adapting_only_when_asked_to() {
+    // Far off the path, slow and pitched: every actuator at a range limit.
+    let mut x = [0.0; 12];
+    x[0] = -30.0;
+    x[2] = 25.0;
+    x[4] = 0.5;
+    x[5] = 1.0;
+    x[6] = 0.3;
+    x[10] = 0.2;
+    x[11] = -0.3;
+    let mut moved = [false; 2];
+    for (k, freeze) in [1.0, 0.0].into_iter().enumerate() {
+        let mut c = tracking_only(freeze);
+        let before = c.estimator().theta;
+        let (_, d) = c.output(100.0, &x).unwrap();
+        assert_eq!(
+            d.saturated,
+            [true, true, true],
+            "the case must saturate all three"
+        );
+        c.advance(0.02).unwrap();
+        moved[k] = c.estimator().theta != before;
+    }
+    // Frozen: no axis adapts (thrust, stern plane and rudder all clipped); not frozen: the
+    // pitch and yaw axes do.
+    assert_eq!(moved, [false, true]);
 }
