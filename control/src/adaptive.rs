@@ -19,7 +19,8 @@
 //!   [`thrust_for_limited_fins`]),
 //! - adaptation `θ̂' = Proj(Γ (−(S Y)ᵀ s̄ − σ (θ̂ − θ_0)))`, `Γ = γ diag(θ_0,i²)` (`γ` in 1/J, so
 //!   each coefficient's *relative* rate is `γ` times the power its term does along `s`),
-//!   `θ_0` the initial model, `s̄ = s` except on a saturated axis (0) and inside the dead zone.
+//!   `θ_0` the initial model, `s̄ = s` except on a saturated axis (0; by default only the
+//!   thrust's, see [`AdaptiveParams::freeze_saturated_fins`]) and inside the dead zone.
 //!
 //! The 6-vectors fed to `Y` are `η̇_r = η̇_e + Sᵀ (η̇_r,a − S η̇_e)` and `η̈_r = Sᵀ η̈_r,a`; the
 //! unactuated directions carry the velocity `η̇_e` at which the law evaluates its model: the
@@ -49,7 +50,9 @@
 //! what remains is a local robustness argument, and σ-modification (leakage to the prior) and
 //! the dead zone keep the estimates from drifting on what the perturbation and noise feed in.
 //! Saturation: when an actuator is at a range limit the applied τ is not the commanded one,
-//! and that axis' `s` says nothing about `θ̃`, so it is left out of the adaptation.
+//! and that axis' `s` says nothing about `θ̃`, so it is left out of the adaptation (by default
+//! only for thrust: a clipped fin's axis keeps adapting, see
+//! [`AdaptiveParams::freeze_saturated_fins`]).
 //! Coefficients that the actuated subsystem hardly sees (roll terms, `K_pdot`, `K_pp`) are
 //! not identifiable here; they stay near their prior.
 //!

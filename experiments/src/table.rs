@@ -940,8 +940,8 @@ pub fn results_markdown(
          the same value; a run that lost the path, 3D error above 10 m, competes in no \
          column); *best in* counts the bold cells. *fin sat* = fraction of the time either \
          fin is at its ±13.6° deflection limit (the 30°/s rate limit is applied but not counted; \
-         range saturation also freezes the integrators of PID and extended and law 4's \
-         adaptation on that axis). A case \
+         range saturation also freezes the integrators of PID and extended; a saturated \
+         thrust freezes law 4's along-track adaptation). A case \
          where a law loses the path shows as metres to hundreds of metres of error: read those \
          rows as \"failed\", not as numbers to compare.\n"
     );
