@@ -613,7 +613,7 @@ fn on_the_paper_path_no_estimate_ends_more_than_five_points_farther_from_the_tru
 }
 
 #[test]
-#[ignore = "target of issue 23 not met yet: rudder 0.488, stern plane 0.590 (the stern plane saturates and depth is lost)"]
+#[ignore = "target of issue 23 not met yet: the stern-plane gain ends at 2.34 (the stern plane saturates and depth is lost, for every law)"]
 fn with_half_as_effective_fins_the_fin_effectiveness_estimates_end_within_ten_percent() {
     let plant = plant_with(&["Y_uudr", "N_uudr", "Z_uuds", "M_uuds"], 0.5);
     let (c, _) = fly_law4(&plant, law4(), default_trajectory(), 400.0);
