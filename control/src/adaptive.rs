@@ -14,10 +14,13 @@
 //! - reference velocity `η̇_r,a = η̇_a,d + Λ e`, reference acceleration `η̈_r,a = η̈_a,d + Λ ė`,
 //! - sliding variable `s = η̇_a − η̇_r,a = −(ė + Λ e)`,
 //! - command `τ_a = S (Y θ̂ + τ_0) − K s`, `K = diag(m_ii k_i)` (`m_ii` the controller's actuated
-//!   inertia at cruise), `u_in = B_a⁻¹ τ_a`,
+//!   inertia at cruise), `u_in = B_a⁻¹ τ_a` (while a fin command is beyond its range, the
+//!   thrust is solved from the along-track row with the clipped fin:
+//!   [`thrust_for_limited_fins`]),
 //! - adaptation `θ̂' = Proj(Γ (−(S Y)ᵀ s̄ − σ (θ̂ − θ_0)))`, `Γ = γ diag(θ_0,i²)` (`γ` in 1/J, so
 //!   each coefficient's *relative* rate is `γ` times the power its term does along `s`),
-//!   `θ_0` the initial model, `s̄ = s` except on a saturated axis (0) and inside the dead zone.
+//!   `θ_0` the initial model, `s̄ = s` except on a saturated axis (0; by default only the
+//!   thrust's, see [`AdaptiveParams::freeze_saturated_fins`]) and inside the dead zone.
 //!
 //! The 6-vectors fed to `Y` are `η̇_r = η̇_e + Sᵀ (η̇_r,a − S η̇_e)` and `η̈_r = Sᵀ η̈_r,a`; the
 //! unactuated directions carry the velocity `η̇_e` at which the law evaluates its model: the
@@ -47,7 +50,9 @@
 //! what remains is a local robustness argument, and σ-modification (leakage to the prior) and
 //! the dead zone keep the estimates from drifting on what the perturbation and noise feed in.
 //! Saturation: when an actuator is at a range limit the applied τ is not the commanded one,
-//! and that axis' `s` says nothing about `θ̃`, so it is left out of the adaptation.
+//! and that axis' `s` says nothing about `θ̃`, so it is left out of the adaptation (by default
+//! only for thrust: a clipped fin's axis keeps adapting, see
+//! [`AdaptiveParams::freeze_saturated_fins`]).
 //! Coefficients that the actuated subsystem hardly sees (roll terms, `K_pdot`, `K_pp`) are
 //! not identifiable here; they stay near their prior.
 //!
@@ -109,6 +114,17 @@ pub struct AdaptiveParams {
     /// Bound factor `b > 1`: each estimate stays between `θ_0 / b` and `θ_0 b` (same sign).
     pub bound: f64,
     pub velocity: AdaptiveVelocity,
+    /// Allocation aware of the fin range: 1 (the default) solves the along-track row for the
+    /// thrust again with the fins clipped to `±max_fin` whenever a fin command exceeds it, so
+    /// the thrust does not cancel the along-track force of a deflection the fins will not
+    /// make ([`thrust_for_limited_fins`]); 0 = the plain `B_a⁻¹ τ_a`.
+    pub limited_allocation: f64,
+    /// 1 = the tracking term does not adapt on a pitch or yaw axis while its fin is at its range
+    /// limit (the textbook rule); 0 (the default) = it does, and only a saturated thrust freezes
+    /// its (along-track) axis. Projection onto the signed bounds and σ-modification keep the
+    /// estimates bounded whatever the signal; on plants whose fins sit at their limit most of
+    /// the time the freeze left the pitch and yaw rows unadapted for most of the mission.
+    pub freeze_saturated_fins: f64,
     /// Input gains, composite adaptation, current, actuator lag and speed governor.
     pub hold: HoldParams,
 }
@@ -127,6 +143,8 @@ impl AdaptiveParams {
         dead_zone: 0.01,
         bound: 4.0,
         velocity: AdaptiveVelocity::Measured,
+        limited_allocation: 1.0,
+        freeze_saturated_fins: 0.0,
         hold: HoldParams::DEFAULT,
     };
 
@@ -315,6 +333,46 @@ impl Estimator {
                     .sum::<f64>()
         })
     }
+}
+
+/// The command `[thrust, stern plane, rudder]` of `B_a diag(κ̂) u = τ_a` (`b_a` row-major, rows
+/// along-track, pitch, yaw; columns thrust, stern plane, rudder) when the fins will be clipped
+/// to `±max_fin`: `raw` (the unlimited solution) with the thrust solved from the along-track
+/// row with the clipped fins (the fin commands are returned unclipped, so the actuator limits
+/// clip them and report the saturation that freezes the adaptation of that axis),
+/// `u_0 = (τ_0 − b_01 κ̂_1 ū_1 − b_02 κ̂_2 ū_2) / (b_00 κ̂_0)`.
+///
+/// Off the path's vertical plane the fins' lift has a component along the track (the stern
+/// plane's `Z` force times `sin θ` relative to the tangent), and `B_a⁻¹` makes the thrust
+/// cancel it. When a fin command beyond the range is clipped, the thrust still cancels the
+/// force of the deflection that was asked for, not of the one made: the along-track force is
+/// wrong by `b_01 κ̂_1 (u_1 − ū_1)`, which at a pitch of 25° and a stern command of a few times
+/// its range is several newtons, and the thrust swings between its limits with the pitch.
+/// With the clipped fins the along-track row is met exactly (as far as thrust allows); the
+/// pitch and yaw rows cannot be met while their fin is clipped anyway. `raw` is returned
+/// unchanged when no fin is beyond its range or the thrust's coefficient is not usable.
+pub fn thrust_for_limited_fins(
+    b_a: &[f64; 9],
+    gains: &[f64; 3],
+    tau_along: f64,
+    raw: [f64; 3],
+    max_fin: f64,
+) -> [f64; 3] {
+    let fins = [
+        raw[1].clamp(-max_fin, max_fin),
+        raw[2].clamp(-max_fin, max_fin),
+    ];
+    if fins == [raw[1], raw[2]] {
+        return raw;
+    }
+    let thrust_coefficient = b_a[0] * gains[0];
+    let thrust = (tau_along - b_a[1] * gains[1] * fins[0] - b_a[2] * gains[2] * fins[1])
+        / thrust_coefficient;
+    if thrust_coefficient.abs() < 1e-9 || !thrust.is_finite() {
+        return raw;
+    }
+    // The fin commands stay as asked: the limits clip them and report the saturation.
+    [thrust, raw[1], raw[2]]
 }
 
 /// The sliding variable actually used for adaptation: zero on saturated axes, all zero inside

@@ -581,7 +581,7 @@ fn on_the_paper_path_no_estimate_ends_more_than_five_points_farther_from_the_tru
 }
 
 #[test]
-#[ignore = "target of issue 23 not met yet: rudder 0.488, stern plane 0.590 (the stern plane is at its limit 97 % of the time: 0.54 at 40 s, then the pinned deflection excites nothing that separates it from the pitch moments; ARCHITECTURE.md, Law 4)"]
+#[ignore = "target of issue 23 not met yet: rudder 0.488 ok, the stern-plane gain ends at 2.34 (the stern plane is at its limit 97 % of the time and depth is lost, for every law; 0.590 before the fin-limited thrust and adapt_freeze_saturated_fins = 0 became the defaults; a pinned deflection excites nothing that separates its gain from the pitch moments; ARCHITECTURE.md, Law 4)"]
 fn with_half_as_effective_fins_the_fin_effectiveness_estimates_end_within_ten_percent() {
     let plant = plant_with(&["Y_uudr", "N_uudr", "Z_uuds", "M_uuds"], 0.5);
     let (c, _) = fly_law4(&plant, law4(), default_trajectory(), 400.0);

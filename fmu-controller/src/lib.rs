@@ -10,6 +10,8 @@
 //! | 62 | parameter `model_error_pattern` (0 = uniform, n ≥ 1 = mixed signs with seed n) |
 //! | 70–79 | parameters of law 4: `adapt_lambda_*`, `adapt_k_*`, `adapt_gamma`, `adapt_sigma`, `adapt_dead_zone`, `adapt_bound` |
 //! | 80–94 | parameters of law 4's composite adaptation, input gains, current observer, known lags, speed governor, current detector and buoyancy estimate (`adapt_composite_gamma` … `governor_width`, `adapt_detector_gain` … `adapt_buoyancy_bound`) |
+//! | 95–99 | parameters of law 4's current feed-forward and noise detector: `adapt_current_feedforward` … `adapt_noise_memory` |
+//! | 333–334 | parameters of law 4: `adapt_limited_allocation` (the thrust solved with the fins clipped to their range), `adapt_freeze_saturated_fins` |
 //! | 100… | parameters: the controller's own (nominal) vehicle model, same names as the plant's |
 //! | 200… | outputs `estimate_<coefficient>`: law 4's current estimates (other laws: the fixed model) |
 //! | 229 | output `gram_smallest_eigenvalue`: the smallest eigenvalue of law 4's composite Gram matrix (other laws: 0) |
@@ -897,6 +899,8 @@ mod tests {
         ("adapt_max_crab", 97),
         ("adapt_composite_max_noise", 98),
         ("adapt_noise_memory", 99),
+        ("adapt_limited_allocation", 333),
+        ("adapt_freeze_saturated_fins", 334),
         ];
         let mut seen = std::collections::BTreeMap::new();
         for row in &ROWS {

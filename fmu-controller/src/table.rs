@@ -2,8 +2,9 @@
 //! written out.
 //!
 //! Value references never move (masters, `.ssv` files and user scripts hold them), so the table
-//! is append-only: a new row goes at the end of its list with a reference no row has (229–299 after the estimates,
-//! and everything after law 5's block at 300–332), and the test `value_references_never_move` holds today's map. Start values are the `control` crate's defaults
+//! is append-only: a new row goes at the end of its list with a reference no row has (230–299
+//! after the estimates and the Gram output, and everything after 334),
+//! and the test `value_references_never_move` holds today's map. Start values are the `control` crate's defaults
 //! (`ControllerParams::DEFAULT`, the default mission's speed profile): a row names where its value
 //! lives in [`Settings`] and its start is read from there, so a default is written once.
 //! The families generated from other tables (the measured state, the vehicle model, the
@@ -223,4 +224,6 @@ pub(crate) const SETTINGS: &[Row] = &[
     real!(97, "adapt_max_crab", "rad", "law 4: largest crab angle the current feed-forward steers", params.adaptive.hold.max_crab),
     real!(98, "adapt_composite_max_noise", "m/s", "law 4: the composite adaptation freezes while the velocity noise estimated from second differences of the measured body velocity exceeds this (and until the estimate has 10 samples), and resumes below half of it; 0 = no noise detector", params.adaptive.hold.composite_max_noise),
     real!(99, "adapt_noise_memory", "s", "law 4: memory of the measurement-noise estimate (exponentially weighted mean, the running mean before)", params.adaptive.hold.noise_memory),
+    real!(333, "adapt_limited_allocation", "1", "law 4: 1 = when a fin command exceeds max_fin, the thrust is solved from the along-track row with the fins clipped (not cancelling the along-track force of a deflection the fins will not make); 0 = plain B_a^-1 tau_a", params.adaptive.limited_allocation),
+    real!(334, "adapt_freeze_saturated_fins", "1", "law 4: 1 = the tracking-error adaptation of the pitch (yaw) axis stops while the stern plane (rudder) is at its range limit; 0 = only a saturated thrust stops its axis", params.adaptive.freeze_saturated_fins),
 ];

@@ -12,8 +12,9 @@ use super::actuated::{desired_body_velocity, mat6, selection, solve3};
 use super::tracking::{self, PathTracking};
 use super::{ControlLaw, LawOutput, Measured, Setup};
 use crate::adaptive::{
-    adaptation_signal, coefficients, governed, AdaptiveParams, AdaptiveVelocity, Estimator, Hold,
-    HoldSample, NoiseDetector, HOLD_STATE_LEN, NOISE_STATE_LEN,
+    adaptation_signal, coefficients, governed, thrust_for_limited_fins, AdaptiveParams,
+    AdaptiveVelocity, Estimator, Hold, HoldSample, NoiseDetector, HOLD_STATE_LEN,
+    NOISE_STATE_LEN,
 };
 use crate::guidance::{crab_angle, wrap_to_pi};
 use crate::{ControlError, ControllerParams};
@@ -62,6 +63,18 @@ impl ControlLaw for Adaptive {
                     name,
                     value: v,
                     requirement: "must be finite and >= 0",
+                });
+            }
+        }
+        for (name, v) in [
+            ("adapt_limited_allocation", a.limited_allocation),
+            ("adapt_freeze_saturated_fins", a.freeze_saturated_fins),
+        ] {
+            if !(v == 0.0 || v == 1.0) {
+                return Err(ControlError::BadParameter {
+                    name,
+                    value: v,
+                    requirement: "must be 0 (off) or 1 (on)",
                 });
             }
         }
@@ -194,6 +207,18 @@ impl ControlLaw for Adaptive {
         for i in 0..3 {
             raw[i] /= self.hold.gains.gain[i];
         }
+        let raw = [raw[0], raw[1], raw[2]];
+        let raw = if a.limited_allocation > 0.0 {
+            thrust_for_limited_fins(
+                &b_a,
+                &self.hold.gains.gain,
+                tau_a[0],
+                raw,
+                m.params.limits.max_fin,
+            )
+        } else {
+            raw
+        };
         self.sample = HoldSample {
             time: m.t,
             trig: m.trig,
@@ -206,7 +231,7 @@ impl ControlLaw for Adaptive {
             clock_rate,
         };
         Ok(LawOutput {
-            raw: [raw[0], raw[1], raw[2]],
+            raw,
             diagnostics: path_diagnostics(&tracked, [0.0; 3]),
         })
     }
@@ -219,7 +244,13 @@ impl ControlLaw for Adaptive {
     fn advance(&mut self, h: f64, saturated: [bool; 3]) -> Result<(), ControlError> {
         self.tracking.advance(h);
         let a = &self.params;
-        let signal = adaptation_signal(self.sliding, saturated, a.dead_zone);
+        // A clipped fin freezes its axis only if asked to (a saturated thrust always does).
+        let frozen = if a.freeze_saturated_fins > 0.0 {
+            saturated
+        } else {
+            [saturated[0], false, false]
+        };
+        let signal = adaptation_signal(self.sliding, frozen, a.dead_zone);
         // While the composite adaptation is frozen (a current), the tracking term adapts at
         // the rate it has without composite adaptation.
         let gamma = if self.hold.composite_frozen {
