@@ -124,6 +124,8 @@ pub struct AdaptiveParams {
     /// its (along-track) axis. Projection onto the signed bounds and σ-modification keep the
     /// estimates bounded whatever the signal; on plants whose fins sit at their limit most of
     /// the time the freeze left the pitch and yaw rows unadapted for most of the mission.
+    /// While the composite fit is frozen (a current) a clipped fin freezes its axis whatever
+    /// this says: the tracking term then adapts at `frozen_gamma` and would wind up.
     pub freeze_saturated_fins: f64,
     /// Input gains, composite adaptation, current, actuator lag and speed governor.
     pub hold: HoldParams,

@@ -1,7 +1,8 @@
 //! Law 4 under fin saturation. The allocation with the fins clipped to their range
 //! (`adapt_limited_allocation`): the along-track row is met with the fins that will be applied,
 //! the fins are what they were, and inside the range nothing changes. The freeze of a clipped
-//! fin's axis (`adapt_freeze_saturated_fins`): on, it stops that axis adapting; off, it does not.
+//! fin's axis (`adapt_freeze_saturated_fins`): on, it stops that axis adapting; off, it does not,
+//! except while the composite fit is frozen (a current), when it always does.
 
 use control::adaptive::thrust_for_limited_fins;
 use control::mission::default_trajectory;
@@ -190,4 +191,62 @@ fn a_clipped_fin_stops_its_axis_adapting_only_when_asked_to() {
     // Frozen: no axis adapts (thrust, stern plane and rudder all clipped); not frozen: the
     // pitch and yaw axes do.
     assert_eq!(moved, [false, true]);
+}
+
+#[test]
+fn while_the_composite_fit_is_frozen_a_clipped_fin_stops_its_axis_adapting() {
+    // Law 4 (freeze setting off) flown in a 0.4 m/s beam current until its detector freezes
+    // the composite fit; a copy of that state in a unit with the freeze setting on must then
+    // adapt exactly as the original on a state that clips every actuator: the setting makes
+    // no difference while the tracking term runs at its fast in-a-current rate.
+    let truth = VehicleParams::remus100();
+    let plant = model::physics::Vehicle::new(truth).unwrap();
+    let traj = default_trajectory();
+    let with = |freeze: f64| {
+        let mut adaptive = control::AdaptiveParams::DEFAULT;
+        adaptive.freeze_saturated_fins = freeze;
+        ControllerParams {
+            law: Law::Adaptive,
+            adaptive,
+            ..Default::default()
+        }
+    };
+    let mut off = Controller::new(with(0.0), &truth, traj.clone()).unwrap();
+    let mut x = control::mission::MissionConfig::for_trajectory(&traj).initial_state;
+    let (h, current) = (0.02, [0.0, -0.4, 0.0]);
+    let mut t = 0.0;
+    for _ in 0..4000 {
+        let (cmd, _) = off.output(t, &x).unwrap();
+        x = plant.rk4_step(&x, &cmd.as_array(), &current, h).unwrap();
+        off.advance(h).unwrap();
+        t += h;
+    }
+    assert!(
+        off.hold().expect("law 4").composite_frozen,
+        "the detector must freeze the fit"
+    );
+    let mut on = Controller::new(with(1.0), &truth, traj).unwrap();
+    on.set_dynamic_state(&off.dynamic_state()).unwrap();
+    // Far off the path, slow and pitched: every actuator at a range limit.
+    let mut far = [0.0; 12];
+    far[0] = -30.0;
+    far[2] = 25.0;
+    far[4] = 0.5;
+    far[5] = 1.0;
+    far[6] = 0.3;
+    far[10] = 0.2;
+    far[11] = -0.3;
+    let before = off.estimator().theta;
+    for c in [&mut off, &mut on] {
+        let (_, d) = c.output(t, &far).unwrap();
+        assert_eq!(
+            d.saturated,
+            [true, true, true],
+            "the case must saturate all three"
+        );
+        c.advance(h).unwrap();
+    }
+    assert_eq!(off.estimator().theta, on.estimator().theta);
+    // Not vacuous: the leakage moves the estimates on both, by the same step.
+    assert_ne!(off.estimator().theta, before);
 }

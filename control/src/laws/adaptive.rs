@@ -244,8 +244,11 @@ impl ControlLaw for Adaptive {
     fn advance(&mut self, h: f64, saturated: [bool; 3]) -> Result<(), ControlError> {
         self.tracking.advance(h);
         let a = &self.params;
-        // A clipped fin freezes its axis only if asked to (a saturated thrust always does).
-        let frozen = if a.freeze_saturated_fins > 0.0 {
+        // A clipped fin freezes its axis if asked to, or while the composite fit is frozen (a
+        // current): the tracking term then adapts at `frozen_gamma`, 20 times its usual rate,
+        // and a saturated axis's error would wind its estimates up. A saturated thrust always
+        // freezes its axis.
+        let frozen = if a.freeze_saturated_fins > 0.0 || self.hold.composite_frozen {
             saturated
         } else {
             [saturated[0], false, false]
