@@ -164,9 +164,8 @@ fn tracking_only(freeze: f64) -> Controller {
     Controller::new(params, &VehicleParams::remus100(), default_trajectory()).unwrap()
 }
 
-#[test]
-fn a_clipped_fin_stops_its_axis_adapting_only_when_asked_to() {
-    // Far off the path, slow and pitched: every actuator at a range limit.
+/// Far off the path, slow and pitched: a state at which law 4 clips every actuator.
+fn every_actuator_clipped() -> [f64; 12] {
     let mut x = [0.0; 12];
     x[0] = -30.0;
     x[2] = 25.0;
@@ -175,6 +174,12 @@ fn a_clipped_fin_stops_its_axis_adapting_only_when_asked_to() {
     x[6] = 0.3;
     x[10] = 0.2;
     x[11] = -0.3;
+    x
+}
+
+#[test]
+fn a_clipped_fin_stops_its_axis_adapting_only_when_asked_to() {
+    let x = every_actuator_clipped();
     let mut moved = [false; 2];
     for (k, freeze) in [1.0, 0.0].into_iter().enumerate() {
         let mut c = tracking_only(freeze);
@@ -227,15 +232,7 @@ fn while_the_composite_fit_is_frozen_a_clipped_fin_stops_its_axis_adapting() {
     );
     let mut on = Controller::new(with(1.0), &truth, traj).unwrap();
     on.set_dynamic_state(&off.dynamic_state()).unwrap();
-    // Far off the path, slow and pitched: every actuator at a range limit.
-    let mut far = [0.0; 12];
-    far[0] = -30.0;
-    far[2] = 25.0;
-    far[4] = 0.5;
-    far[5] = 1.0;
-    far[6] = 0.3;
-    far[10] = 0.2;
-    far[11] = -0.3;
+    let far = every_actuator_clipped();
     let before = off.estimator().theta;
     for c in [&mut off, &mut on] {
         let (_, d) = c.output(t, &far).unwrap();
