@@ -112,12 +112,18 @@ fn concurrent_opens_agree_and_share_one_entry() {
         assert_eq!(usable(fmu), "concurrent");
     }
     assert!(entries(root).contains(&key));
-    // No staging directory is left behind by the losers of the race.
-    assert!(
-        !entries(root).iter().any(|n| n.starts_with('.')),
-        "{:?}",
-        entries(root)
-    );
+    // No staging directory is left behind by the losers of the race. The other tests of this
+    // binary share the root and may be extracting their own archives right now, so a staging
+    // directory counts only if it holds this test's unit (its renamed model description).
+    let ours = |name: &String| {
+        std::fs::read_to_string(root.join(name).join("modelDescription.xml"))
+            .is_ok_and(|xml| xml.contains("modelName=\"concurrent\""))
+    };
+    let left: Vec<String> = entries(root)
+        .into_iter()
+        .filter(|n| n.starts_with('.') && ours(n))
+        .collect();
+    assert!(left.is_empty(), "{left:?}");
 }
 
 #[test]
