@@ -532,8 +532,8 @@ fn write_if_changed(path: &std::path::Path, text: &str) {
 
 /// The controller's terms in the actuated coordinates (see `Vehicle::actuated_terms` in
 /// `build/physics.rs`): what laws 1 and 3 need, and the input matrix alone for the laws that
-/// need nothing else (PID, law 4), law 4's regressor and its acceleration part, and the
-/// regressor's structural non-zeros (constants).
+/// need nothing else (PID, law 4), law 4's regressor, and the regressor's structural non-zeros
+/// (constants).
 fn actuated_functions(
     v: &physics::Vehicle,
     params: &Argument,
@@ -613,21 +613,7 @@ fn actuated_functions(
         .collect();
     let tau_r_a_sym = v.graph.substitute(&tau_r_a, &zeros);
     let tau_known_a_sym = v.graph.substitute(&tau_known_a, &zeros);
-    // Its part linear in the reference acceleration, `Y_M η̈_r` (law 4's composite fit).
-    let tau_m_a = v.graph.substitute(
-        &v.reference_force_actuated_accel(&tangent, eta_ddot_r),
-        &angles_to_trig,
-    );
-    let tau_known_m_a: Vec<Sym> = v
-        .graph
-        .substitute(&tau_m_a, &theta_zero)
-        .into_iter()
-        .zip(["along", "pitch", "yaw"])
-        .map(|(t, axis)| t.named(&format!("tau_known_m_a_{axis}")))
-        .collect();
-    let tau_m_a_sym = v.graph.substitute(&tau_m_a, &zeros);
-    let tau_known_m_a_sym = v.graph.substitute(&tau_known_m_a, &zeros);
-    // The structural non-zeros of `Y_a` (the acceleration part's are among them): zero for
+    // The structural non-zeros of `Y_a`: zero for
     // every vehicle of the variant and every argument, so law 4's Gram matrix skips them.
     let regressor_pattern = |name: &str, variant: &str, tau: &[Sym]| {
         let y = SymMatrix::jacobian(tau, &theta);
@@ -644,8 +630,7 @@ fn actuated_functions(
             name: name.into(),
             doc: format!(
                 "Structural non-zeros of `Y_a` ({variant}), a row per actuated row, columns \
-                 `ADAPTIVE_COEFFICIENTS`: `x` may be non-zero, `.` is zero for every argument \
-                 (and so is the same entry of the acceleration part)."
+                 `ADAPTIVE_COEFFICIENTS`: `x` may be non-zero, `.` is zero for every argument."
             ),
             value: ConstValue::CommentedStrList(rows),
         }
@@ -793,48 +778,6 @@ fn actuated_functions(
                     "tau_known_a",
                     "`τ_0,a = S τ|_{θ=0}` (N, N·m)",
                     tau_known_a_sym,
-                ),
-            ],
-        },
-        Function {
-            name: "actuated_regressor_accel".into(),
-            doc: "The part of `actuated_regressor` linear in the reference acceleration: \
-                  `S M_η η̈_r = Y_M θ + τ_0,M` (the rest of `S τ` does not depend on `η̈_r`)."
-                .into(),
-            params: Some(params.clone()),
-            inputs: vec![trig.clone(), eta_ddot_r.clone(), tangent.clone()],
-            outputs: vec![
-                Output::jacobian(
-                    "y_m",
-                    "`Y_M = ∂(S M_η η̈_r)/∂θ` (3 × N_θ, row-major)",
-                    &tau_m_a,
-                    &theta,
-                ),
-                Output::vector(
-                    "tau_known_m",
-                    "`τ_0,M = S M_η η̈_r|_{θ=0}` (N, N·m)",
-                    tau_known_m_a,
-                ),
-            ],
-        },
-        Function {
-            name: "actuated_regressor_accel_symmetric".into(),
-            doc: "`actuated_regressor_accel` for a port/starboard-symmetric vehicle with its \
-                  origin at the centre of buoyancy (`SYMMETRIC_ZERO_PARAMETERS` are zero)."
-                .into(),
-            params: Some(params.clone()),
-            inputs: vec![trig.clone(), eta_ddot_r.clone(), tangent.clone()],
-            outputs: vec![
-                Output::jacobian(
-                    "y_m",
-                    "`Y_M = ∂(S M_η η̈_r)/∂θ` (3 × N_θ, row-major)",
-                    &tau_m_a_sym,
-                    &theta,
-                ),
-                Output::vector(
-                    "tau_known_m",
-                    "`τ_0,M = S M_η η̈_r|_{θ=0}` (N, N·m)",
-                    tau_known_m_a_sym,
                 ),
             ],
         },

@@ -627,25 +627,3 @@ impl Vehicle {
             .collect()
     }
 }
-
-impl Vehicle {
-    /// The part of [`Vehicle::reference_force_actuated`] that is linear in the reference
-    /// acceleration, `Pᵀ M J⁻¹ η̈_r` (tied partners replaced as there): the rest does not depend
-    /// on `η̈_r`, so the full force at `η̈_r` is the force at zero acceleration plus this.
-    /// Law 4's composite fit needs it alone (its filtered acceleration term).
-    pub fn reference_force_actuated_accel(&self, tangent: &[Sym], eta_ddot_r: &[Sym]) -> Vec<Sym> {
-        let p = self.actuated_projection(tangent);
-        let nu_r_dot = &self.jacobian_j_inverse() * &SymMatrix::column(eta_ddot_r.to_vec());
-        let tau = &p.transpose() * &(&self.mass() * &nu_r_dot);
-        let ties: Vec<(Sym, Sym)> = ADAPTIVE_TIES
-            .iter()
-            .map(|(lead, follow)| (self.p(follow), self.p(lead)))
-            .collect();
-        self.graph
-            .substitute(tau.entries(), &ties)
-            .into_iter()
-            .zip(["along", "pitch", "yaw"])
-            .map(|(t, axis)| t.named(&format!("tau_accel_a_{axis}")))
-            .collect()
-    }
-}

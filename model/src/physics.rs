@@ -152,8 +152,7 @@ pub const ADAPTIVE_ESTIMATES: &[(&str, usize, &str)] = gen::ADAPTIVE_ESTIMATES;
 /// Symmetric added-mass pairs `(estimated, follows)`: the second equals the first.
 pub const ADAPTIVE_TIES: &[(&str, &str)] = gen::ADAPTIVE_TIES;
 
-/// Structural non-zeros of [`ActuatedRegressor::y`] (`Y_a`, and so of its acceleration part
-/// [`Vehicle::adaptive_regressor_accel_unchecked`]): a row of [`N_ADAPTIVE`] characters per
+/// Structural non-zeros of [`ActuatedRegressor::y`] (`Y_a`): a row of [`N_ADAPTIVE`] characters per
 /// actuated row, `x` where an entry may be non-zero, `.` where it is exactly zero for every
 /// vehicle and argument (from the generator; a symmetric vehicle's regressor has these zeros
 /// and more).
@@ -304,33 +303,20 @@ impl ActuatedVariant {
     }
 }
 
-/// Which generated actuated regressor (and its acceleration part) a vehicle uses (as
-/// [`RhsVariant`]).
+/// Which generated actuated regressor a vehicle uses (as [`RhsVariant`]).
 #[derive(Debug, Clone)]
 enum ActuatedRegressorVariant {
-    General(
-        [f64; gen::ACTUATED_REGRESSOR_PRECOMPUTED_LEN],
-        [f64; gen::ACTUATED_REGRESSOR_ACCEL_PRECOMPUTED_LEN],
-    ),
-    Symmetric(
-        [f64; gen::ACTUATED_REGRESSOR_SYMMETRIC_PRECOMPUTED_LEN],
-        [f64; gen::ACTUATED_REGRESSOR_ACCEL_SYMMETRIC_PRECOMPUTED_LEN],
-    ),
+    General([f64; gen::ACTUATED_REGRESSOR_PRECOMPUTED_LEN]),
+    Symmetric([f64; gen::ACTUATED_REGRESSOR_SYMMETRIC_PRECOMPUTED_LEN]),
 }
 
 impl ActuatedRegressorVariant {
     fn for_params(params: &VehicleParams) -> Self {
         let p = params.to_array();
         if is_symmetric(&p) {
-            Self::Symmetric(
-                gen::actuated_regressor_symmetric_precompute(&p),
-                gen::actuated_regressor_accel_symmetric_precompute(&p),
-            )
+            Self::Symmetric(gen::actuated_regressor_symmetric_precompute(&p))
         } else {
-            Self::General(
-                gen::actuated_regressor_precompute(&p),
-                gen::actuated_regressor_accel_precompute(&p),
-            )
+            Self::General(gen::actuated_regressor_precompute(&p))
         }
     }
 }
@@ -755,44 +741,12 @@ impl Vehicle {
         };
         let (y, tau) = (&mut r.y, &mut r.tau_known);
         match &self.actuated_regressor {
-            ActuatedRegressorVariant::General(pc, _) => {
+            ActuatedRegressorVariant::General(pc) => {
                 gen::actuated_regressor(trig, nu, eta_dot_r, eta_ddot_r, tangent, pc, y, tau)
             }
-            ActuatedRegressorVariant::Symmetric(pc, _) => gen::actuated_regressor_symmetric(
+            ActuatedRegressorVariant::Symmetric(pc) => gen::actuated_regressor_symmetric(
                 trig, nu, eta_dot_r, eta_ddot_r, tangent, pc, y, tau,
             ),
-        }
-        if !(all_finite(&r.y) & all_finite(&r.tau_known)) {
-            return Err(PhysicsError::Overflow {
-                what: "the regressor",
-            });
-        }
-        Ok(r)
-    }
-
-    /// The part of [`Vehicle::adaptive_regressor_actuated`] linear in the reference
-    /// acceleration, `S M_η η̈_r = Y_M θ + τ_0,M` (the rest of the regressor does not depend on
-    /// `η̈_r`: the regressor at `η̈_r` is the one at zero acceleration plus this), for arguments
-    /// the caller checked, from the pose's [`euler_trig`] (the results are checked).
-    #[doc(hidden)]
-    pub fn adaptive_regressor_accel_unchecked(
-        &self,
-        trig: &[f64; 6],
-        eta_ddot_r: &[f64; 6],
-        tangent: &[f64; 3],
-    ) -> Result<ActuatedRegressor, PhysicsError> {
-        let mut r = ActuatedRegressor {
-            y: [0.0; 3 * N_ADAPTIVE],
-            tau_known: [0.0; 3],
-        };
-        let (y, tau) = (&mut r.y, &mut r.tau_known);
-        match &self.actuated_regressor {
-            ActuatedRegressorVariant::General(_, pc) => {
-                gen::actuated_regressor_accel(trig, eta_ddot_r, tangent, pc, y, tau)
-            }
-            ActuatedRegressorVariant::Symmetric(_, pc) => {
-                gen::actuated_regressor_accel_symmetric(trig, eta_ddot_r, tangent, pc, y, tau)
-            }
         }
         if !(all_finite(&r.y) & all_finite(&r.tau_known)) {
             return Err(PhysicsError::Overflow {

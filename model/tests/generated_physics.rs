@@ -256,13 +256,12 @@ fn actuated_regressor_is_the_selected_full_regressor() {
     }
 }
 
-/// Law 4's regressor's acceleration part is what the acceleration adds to the regressor (the
-/// regressor at `η̈_r` minus the one at zero), and the entries `ACTUATED_REGRESSOR_PATTERN`
-/// calls structural zeros are exactly zero in both, for symmetric and general vehicles
+/// The entries `ACTUATED_REGRESSOR_PATTERN` calls structural zeros are exactly zero in law 4's
+/// regressor, with and without a reference acceleration, for symmetric and general vehicles
 /// (random states, reference motions and tangents).
 #[test]
-fn actuated_regressor_acceleration_part_and_structural_zeros() {
-    use model::physics::{euler_trig, ACTUATED_REGRESSOR_PATTERN, N_ADAPTIVE};
+fn actuated_regressor_structural_zeros() {
+    use model::physics::{ACTUATED_REGRESSOR_PATTERN, N_ADAPTIVE};
     assert_eq!(ACTUATED_REGRESSOR_PATTERN.len(), 3);
     let mut rng = ChaCha8Rng::seed_from_u64(83);
     let mut zeros_seen = 0;
@@ -293,28 +292,6 @@ fn actuated_regressor_acceleration_part_and_structural_zeros() {
                 .unwrap()
         };
         let (with, without) = (at(&a_r), at(&[0.0; 6]));
-        let part = vehicle
-            .adaptive_regressor_accel_unchecked(&euler_trig(&eta), &a_r, &tangent)
-            .unwrap();
-        let want_y: Vec<f64> = with.y.iter().zip(&without.y).map(|(a, b)| a - b).collect();
-        let want_tau: Vec<f64> = (0..3)
-            .map(|r| with.tau_known[r] - without.tau_known[r])
-            .collect();
-        // Relative to the regressor's own size (the difference cancels).
-        let scale = with.y.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-        let tau_scale = with.tau_known.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-        for (i, (g, w)) in part.y.iter().zip(&want_y).enumerate() {
-            assert!(
-                (g - w).abs() <= 1e-12 * scale,
-                "case {k}, Y_M[{i}]: {g:e} vs {w:e}"
-            );
-        }
-        for (r, (g, w)) in part.tau_known.iter().zip(&want_tau).enumerate() {
-            assert!(
-                (g - w).abs() <= 1e-12 * tau_scale,
-                "case {k}, τ_0,M[{r}]: {g:e} vs {w:e}"
-            );
-        }
         for r in 0..3 {
             let row = ACTUATED_REGRESSOR_PATTERN[r].as_bytes();
             assert_eq!(row.len(), N_ADAPTIVE);
@@ -323,7 +300,7 @@ fn actuated_regressor_acceleration_part_and_structural_zeros() {
                 if row[i] == b'.' {
                     zeros_seen += 1;
                     assert!(
-                        with.y[e] == 0.0 && without.y[e] == 0.0 && part.y[e] == 0.0,
+                        with.y[e] == 0.0 && without.y[e] == 0.0,
                         "case {k}: Y_a[{r}][{i}] is called a structural zero"
                     );
                 } else {
