@@ -204,6 +204,44 @@ fn actuated_force_equals_the_selected_reference_terms() {
     }
 }
 
+/// A random case for law 4's regressor: Prestero's vehicle for even `k`, a random one for odd,
+/// a random state, reference velocity and acceleration, and a random unit path tangent.
+struct RegressorCase {
+    vehicle: Vehicle,
+    eta: [f64; 6],
+    nu: [f64; 6],
+    v_r: [f64; 6],
+    a_r: [f64; 6],
+    tangent: [f64; 3],
+}
+
+fn regressor_case(rng: &mut ChaCha8Rng, k: usize) -> RegressorCase {
+    let params = if k.is_multiple_of(2) {
+        VehicleParams::remus100()
+    } else {
+        random_vehicle(rng)
+    };
+    let vehicle = Vehicle::new(params).unwrap();
+    let x = random_state(rng);
+    let motion =
+        |rng: &mut ChaCha8Rng| -> [f64; 6] { std::array::from_fn(|_| rng.gen_range(-1.0..1.0)) };
+    let (v_r, a_r) = (motion(rng), motion(rng));
+    let t = nalgebra::Vector3::new(
+        rng.gen_range(-1.0..1.0),
+        rng.gen_range(-1.0..1.0),
+        rng.gen_range(-1.0..1.0),
+    )
+    .normalize();
+    RegressorCase {
+        vehicle,
+        eta: x[..6].try_into().unwrap(),
+        nu: x[6..].try_into().unwrap(),
+        v_r,
+        a_r,
+        tangent: [t[0], t[1], t[2]],
+    }
+}
+
 /// Law 4's regressor generated in the actuated coordinates is the full regressor selected by
 /// `S` (random unit tangents, vehicles, states and reference motions).
 #[test]
@@ -211,26 +249,14 @@ fn actuated_regressor_is_the_selected_full_regressor() {
     use model::physics::N_ADAPTIVE;
     let mut rng = ChaCha8Rng::seed_from_u64(79);
     for k in 0..500 {
-        let params = if k % 2 == 0 {
-            VehicleParams::remus100()
-        } else {
-            random_vehicle(&mut rng)
-        };
-        let vehicle = Vehicle::new(params).unwrap();
-        let x = random_state(&mut rng);
-        let eta: [f64; 6] = x[..6].try_into().unwrap();
-        let nu: [f64; 6] = x[6..].try_into().unwrap();
-        let motion = |rng: &mut ChaCha8Rng| -> [f64; 6] {
-            std::array::from_fn(|_| rng.gen_range(-1.0..1.0))
-        };
-        let (v_r, a_r) = (motion(&mut rng), motion(&mut rng));
-        let t = nalgebra::Vector3::new(
-            rng.gen_range(-1.0..1.0),
-            rng.gen_range(-1.0..1.0),
-            rng.gen_range(-1.0..1.0),
-        )
-        .normalize();
-        let tangent = [t[0], t[1], t[2]];
+        let RegressorCase {
+            vehicle,
+            eta,
+            nu,
+            v_r,
+            a_r,
+            tangent,
+        } = regressor_case(&mut rng, k);
         let full = vehicle.adaptive_regressor(&eta, &nu, &v_r, &a_r).unwrap();
         let got = vehicle
             .adaptive_regressor_actuated(&eta, &nu, &v_r, &a_r, &tangent)
@@ -238,7 +264,7 @@ fn actuated_regressor_is_the_selected_full_regressor() {
         // S picks t·(rows x, y, z), row θ and row ψ.
         let select = |rows: &dyn Fn(usize) -> f64| -> [f64; 3] {
             [
-                t[0] * rows(0) + t[1] * rows(1) + t[2] * rows(2),
+                tangent[0] * rows(0) + tangent[1] * rows(1) + tangent[2] * rows(2),
                 rows(4),
                 rows(5),
             ]
@@ -266,26 +292,14 @@ fn actuated_regressor_structural_zeros() {
     let mut rng = ChaCha8Rng::seed_from_u64(83);
     let mut zeros_seen = 0;
     for k in 0..400 {
-        let params = if k % 2 == 0 {
-            VehicleParams::remus100()
-        } else {
-            random_vehicle(&mut rng)
-        };
-        let vehicle = Vehicle::new(params).unwrap();
-        let x = random_state(&mut rng);
-        let eta: [f64; 6] = x[..6].try_into().unwrap();
-        let nu: [f64; 6] = x[6..].try_into().unwrap();
-        let motion = |rng: &mut ChaCha8Rng| -> [f64; 6] {
-            std::array::from_fn(|_| rng.gen_range(-1.0..1.0))
-        };
-        let (v_r, a_r) = (motion(&mut rng), motion(&mut rng));
-        let t = nalgebra::Vector3::new(
-            rng.gen_range(-1.0..1.0),
-            rng.gen_range(-1.0..1.0),
-            rng.gen_range(-1.0..1.0),
-        )
-        .normalize();
-        let tangent = [t[0], t[1], t[2]];
+        let RegressorCase {
+            vehicle,
+            eta,
+            nu,
+            v_r,
+            a_r,
+            tangent,
+        } = regressor_case(&mut rng, k);
         let at = |a: &[f64; 6]| {
             vehicle
                 .adaptive_regressor_actuated(&eta, &nu, &v_r, a, &tangent)
