@@ -504,9 +504,8 @@ fn with_the_exact_model_on_the_exact_plant_the_estimates_stay_put() {
         .fold(0.0f64, f64::max);
     let gains = c.hold().expect("law 4").gains.gain;
     println!("largest relative estimate change {worst:.3}, input gains {gains:?}");
-    // The filtered prediction error is zero up to the discretisation and the filter's
-    // commutation with the attitude (about 1 % of the inertial force in the dives), which the
-    // least-excited coefficients see most.
+    // The filtered prediction error is zero up to the discretisation (the mass terms' product
+    // is taken at the end of each step), which the least-excited coefficients see most.
     assert!(worst < 0.15, "{worst}");
     for g in gains {
         assert!((g - 1.0).abs() < 0.05, "{gains:?}");
@@ -547,7 +546,6 @@ fn on_an_excitation_mission_ten_coefficients_end_within_ten_percent() {
 }
 
 #[test]
-#[ignore = "target of issue 23 not met yet: X_udot 50 -> 56 % at -50 % uniform, moved in the first 6 s at rest (full-rate preconditioned steps on a nearly empty Gram matrix; ARCHITECTURE.md, Law 4)"]
 fn on_the_paper_path_no_estimate_ends_more_than_five_points_farther_from_the_truth() {
     let truth = VehicleParams::remus100();
     for (error, pattern) in [

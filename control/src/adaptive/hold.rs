@@ -269,9 +269,12 @@ pub const GOVERNOR_WARNING: &str = "thrust is saturated and the vehicle falls be
 /// The actuated rows of the dynamics hold at every instant:
 /// `S B_a diag(u_applied) κ = Y(η, ν_r, J ν_r, 0) θ + τ_0 + Y_M(η) η̈ θ + S M_RB,η η̈`, with
 /// `Y_M η̈` the part of the regressor linear in the acceleration. Both sides go through the same
-/// first-order filter `F = λ_f / (s + λ_f)`; `F[Y_M η̈] ≈ Y_M F[η̈]` (exact while the attitude is
-/// constant over `1/λ_f`) and `F[η̈]` is the filtered difference quotient of the measured `η̇`,
-/// so no acceleration is measured and noise is attenuated by the filter. In `φ`
+/// first-order filter `F = λ_f / (s + λ_f)`. The mass terms are filtered as products: over each
+/// step the input to `F` is `Y_M(η) q` (and `S M_RB,η q`), `q` the difference quotient of the
+/// measured `η̇` (the mean acceleration over the step), so no acceleration is measured and
+/// noise is attenuated by the filter. (Filtering `q` and multiplying by the present `Y_M`,
+/// `F[Y_M η̈] ≈ Y_M F[η̈]`, is exact only while the attitude is constant over `1/λ_f`; its
+/// error biased the estimates while the vehicle starts from rest.) In `φ`
 /// (`θ_i / θ_0,i`, `κ` and `ΔB / B_s`; a buoyancy error adds `ΔB t_z` to the along-track row
 /// only, the origin being the centre of buoyancy, tested) the filtered relation is `W φ = y`
 /// (3 rows, scaled by
@@ -307,7 +310,6 @@ pub struct Hold {
     filtered_known: [f64; 3],
     /// `F[S B_a diag(u)]`, row-major 3×3.
     filtered_input: [f64; 9],
-    filtered_accel: [f64; 6],
     last_eta_dot: Option<(f64, [f64; 6])>,
     /// The last sample's velocity regressor `Y(η, ν_r, J ν_r, 0)`, its `τ_0` and `B_a`: the
     /// filters take the mean of two samples, centred where the difference quotient is.
@@ -517,7 +519,6 @@ pub const HOLD_STATE_LEN: usize = N_INPUT_GAINS
     + 3 * N_ADAPTIVE
     + 3
     + 9
-    + 6
     + 8
     + 3 * N_ADAPTIVE
     + 3
@@ -537,7 +538,6 @@ impl Hold {
             filtered_y: Box::new([0.0; 3 * N_ADAPTIVE]),
             filtered_known: [0.0; 3],
             filtered_input: [0.0; 9],
-            filtered_accel: [0.0; 6],
             last_eta_dot: None,
             last_y: Box::new([0.0; 3 * N_ADAPTIVE]),
             last_known: [0.0; 3],
@@ -735,27 +735,6 @@ impl Hold {
         };
         self.last_eta_dot = Some((sample.time, sample.eta_dot));
         let d = (-p.filter_pole * h).exp();
-        // The linear part is filtered in body axes: in a steady turn the earth-fixed
-        // acceleration rotates with the vehicle and its filtered value would lag by the angle
-        // ω/λ_f, while in body axes it is constant (and `S M_η` rotates with the vehicle too).
-        let rot = rotation_from_trig(trig);
-        let body: [f64; 3] = std::array::from_fn(|i| {
-            rot[0][i] * quotient[0] + rot[1][i] * quotient[1] + rot[2][i] * quotient[2]
-        });
-        let input = [
-            body[0],
-            body[1],
-            body[2],
-            quotient[3],
-            quotient[4],
-            quotient[5],
-        ];
-        let filtered: [f64; 6] =
-            std::array::from_fn(|i| d * self.filtered_accel[i] + (1.0 - d) * input[i]);
-        let mut accel = filtered;
-        for (i, a) in accel.iter_mut().take(3).enumerate() {
-            *a = rot[i][0] * filtered[0] + rot[i][1] * filtered[1] + rot[i][2] * filtered[2];
-        }
         let z1 = model.adaptive_regressor_actuated_unchecked(
             trig,
             &nu_r,
@@ -767,7 +746,7 @@ impl Hold {
             trig,
             &nu_r,
             &eta_dot_r,
-            &accel,
+            &quotient,
             &sample.tangent,
         )?;
         let surge = nu_r[0];
@@ -777,17 +756,22 @@ impl Hold {
             self.last_known = z1.tau_known;
             self.last_b = b_a;
         }
-        // Filters of the means over the last step (centred as the difference quotient is).
-        for ((f, x), x0) in self
+        // Filters of the means over the last step (centred as the difference quotient is):
+        // the velocity terms' mean of two samples, and the mass terms `Y_M(η) η̈` as the
+        // product of this sample's `Y_M` with the mean acceleration (the product is filtered,
+        // not the acceleration: `F[Y_M η̈] ≠ Y_M F[η̈]` while the attitude changes).
+        for (((f, x), x0), xa) in self
             .filtered_y
             .iter_mut()
             .zip(&z1.y)
             .zip(self.last_y.iter())
+            .zip(&z2.y)
         {
-            *f = d * *f + (1.0 - d) * 0.5 * (x + x0);
+            *f = d * *f + (1.0 - d) * (0.5 * (x + x0) + (xa - x));
         }
         for r in 0..3 {
-            let known = 0.5 * (z1.tau_known[r] + self.last_known[r]);
+            let known =
+                0.5 * (z1.tau_known[r] + self.last_known[r]) + (z2.tau_known[r] - z1.tau_known[r]);
             self.filtered_known[r] = d * self.filtered_known[r] + (1.0 - d) * known;
             for c in 0..3 {
                 let k = 3 * r + c;
@@ -798,7 +782,6 @@ impl Hold {
         self.last_y.copy_from_slice(&z1.y);
         self.last_known = z1.tau_known;
         self.last_b = b_a;
-        self.filtered_accel = filtered;
         self.filtered_tangent_z = d * self.filtered_tangent_z + (1.0 - d) * sample.tangent[2];
         // W φ = y, rows scaled, columns in the Gram matrix's storage order (structural zeros
         // left at zero).
@@ -811,13 +794,13 @@ impl Hold {
             for i in 0..N_ADAPTIVE {
                 if row_mask(i) & (1 << r) != 0 {
                     let k = r * N_ADAPTIVE + i;
-                    w[r][at[i]] = scale * (self.filtered_y[k] + z2.y[k] - z1.y[k]) * prior[i];
+                    w[r][at[i]] = scale * self.filtered_y[k] * prior[i];
                 }
             }
             for c in 0..N_INPUT_GAINS {
                 w[r][at[N_ADAPTIVE + c]] = -scale * self.filtered_input[3 * r + c];
             }
-            y[r] = -scale * (self.filtered_known[r] + z2.tau_known[r] - z1.tau_known[r]);
+            y[r] = -scale * self.filtered_known[r];
         }
         // A buoyancy error ΔB is an earth-fixed vertical force (the origin is the centre of
         // buoyancy: no moment), seen by the along-track row through the tangent's slope.
@@ -839,6 +822,7 @@ impl Hold {
         if self.composite_frozen {
             return Ok(()); // frozen: the filters run on, the fit neither learns nor moves
         }
+
         let forget = (-h / p.memory).exp();
         let n = N_COMPOSITE;
         for (k, &i) in PLAN.order.iter().enumerate() {
@@ -879,7 +863,7 @@ impl Hold {
     }
 
     /// Everything that evolves, as numbers (fixed length [`HOLD_STATE_LEN`]): `κ̂`, the filters
-    /// (`F[Y]` 3×N, `F[τ_0]`, `F[S B_a diag(u)]` 3×3, `F[η̈]`), the last sample
+    /// (`F[Y]` 3×N, `F[τ_0]`, `F[S B_a diag(u)]` 3×3), the last sample
     /// `(has, time, η̇ 6)` with its `Y` (3×N), `τ_0` and `B_a` (3×3), the upper triangle of `G` and `c`, the modelled applied inputs
     /// `(has, thrust, stern, rudder)`, the current, the detected current (3) and whether it
     /// freezes the composite adaptation, the buoyancy error and the filtered tangent slope, and
@@ -890,7 +874,6 @@ impl Hold {
         v.extend_from_slice(&self.filtered_y[..]);
         v.extend_from_slice(&self.filtered_known);
         v.extend_from_slice(&self.filtered_input);
-        v.extend_from_slice(&self.filtered_accel);
         let (t, e) = self.last_eta_dot.unwrap_or((0.0, [0.0; 6]));
         v.push(flag(self.last_eta_dot.is_some()));
         v.push(t);
@@ -939,7 +922,6 @@ impl Hold {
         self.filtered_y.copy_from_slice(take(3 * N_ADAPTIVE));
         self.filtered_known.copy_from_slice(take(3));
         self.filtered_input.copy_from_slice(take(9));
-        self.filtered_accel.copy_from_slice(take(6));
         let last = take(8);
         self.last_eta_dot =
             (last[0] != 0.0).then(|| (last[1], std::array::from_fn(|i| last[2 + i])));
