@@ -506,9 +506,9 @@ fn with_the_exact_model_on_the_exact_plant_the_estimates_stay_put() {
     println!("largest relative estimate change {worst:.3}, input gains {gains:?}");
     // The filtered prediction error is zero up to the discretisation (the mass terms' product
     // is taken at the end of each step), which the least-excited coefficients see most.
-    assert!(worst < 0.15, "{worst}");
+    assert!(worst < 0.05, "{worst}");
     for g in gains {
-        assert!((g - 1.0).abs() < 0.05, "{gains:?}");
+        assert!((g - 1.0).abs() < 0.02, "{gains:?}");
     }
 }
 
@@ -523,7 +523,7 @@ fn excitation_mission() -> Trajectory {
 }
 
 #[test]
-#[ignore = "target of issue 23 not met yet: 7 of 26 with the default law 4 (10 with excitation_floor 0.05, 13 with 0.01, which make X_udot drift on the paper path; ARCHITECTURE.md, Law 4)"]
+#[ignore = "target of issue 23 not met yet: 8 of 26 with the default law 4 (10 with excitation_floor 0.05 or lower, which make X_udot or N_rdot end 10-15 points farther on the paper path; ARCHITECTURE.md, Law 4)"]
 fn on_an_excitation_mission_ten_coefficients_end_within_ten_percent() {
     let truth = VehicleParams::remus100();
     let params = ControllerParams {
@@ -579,7 +579,7 @@ fn on_the_paper_path_no_estimate_ends_more_than_five_points_farther_from_the_tru
 }
 
 #[test]
-#[ignore = "target of issue 23 not met yet: rudder 0.488 ok, the stern-plane gain ends at 2.34 (the stern plane is at its limit 97 % of the time and depth is lost, for every law; 0.590 before the fin-limited thrust and adapt_freeze_saturated_fins = 0 became the defaults; a pinned deflection excites nothing that separates its gain from the pitch moments; ARCHITECTURE.md, Law 4)"]
+#[ignore = "target of issue 23 not met yet: the stern-plane gain ends at 2.38, rudder 0.71 (the stern plane is at its limit 97 % of the time and depth is lost, for every law); the tracking-error term drags them: with adapt_gamma 0 they end at 0.500 and 0.510 (ARCHITECTURE.md, Law 4)"]
 fn with_half_as_effective_fins_the_fin_effectiveness_estimates_end_within_ten_percent() {
     let plant = plant_with(&["Y_uudr", "N_uudr", "Z_uuds", "M_uuds"], 0.5);
     let (c, _) = fly_law4(&plant, law4(), default_trajectory(), 400.0);

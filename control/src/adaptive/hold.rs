@@ -76,9 +76,9 @@ pub struct HoldParams {
     /// the second differences of the measured linear body velocity over `noise_memory` (s)
     /// ([`NoiseDetector`]), and the composite fit freezes while `σ̂` exceeds
     /// `composite_max_noise` (released below half of it); the tracking term keeps its rate `γ`.
-    /// The fit's regressor and its filtered acceleration are built from the measured velocity,
-    /// so noise enters both sides of `W φ = y` (errors in variables) and biases the fit: with
-    /// E4's noise the added masses went to their lower bounds.
+    /// The fit's regressor and the difference quotient in its mass terms come from the
+    /// measured velocity, so noise enters both sides of `W φ = y` (errors in variables) and
+    /// biases the fit: with E4's noise the added masses went to their lower bounds.
     pub composite_max_noise: f64,
     pub noise_memory: f64,
     /// Known first-order time constants of the fin servos and of the thruster (s); 0 = none.
