@@ -87,6 +87,7 @@ use model::physics::{
 };
 use model::vehicle::{parameter_index, VehicleParams};
 
+mod fit;
 mod hold;
 mod noise;
 pub use hold::*;

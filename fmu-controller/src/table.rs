@@ -226,4 +226,5 @@ pub(crate) const SETTINGS: &[Row] = &[
     real!(99, "adapt_noise_memory", "s", "law 4: memory of the measurement-noise estimate (exponentially weighted mean, the running mean before)", params.adaptive.hold.noise_memory),
     real!(333, "adapt_limited_allocation", "1", "law 4: 1 = when a fin command exceeds max_fin, the thrust is solved from the along-track row with the fins clipped (not cancelling the along-track force of a deflection the fins will not make); 0 = plain B_a^-1 tau_a", params.adaptive.limited_allocation),
     real!(334, "adapt_freeze_saturated_fins", "1", "law 4: 1 = the tracking-error adaptation of the pitch (yaw) axis stops while the stern plane (rudder) is at its range limit; 0 = only a saturated thrust stops its axis (and, while the composite adaptation is frozen in a current, a clipped fin too)", params.adaptive.freeze_saturated_fins),
+    real!(335, "adapt_composite_every", "1", "law 4: the composite fit's schedule, a whole number N in [1, 1000]: its filters run at every step, its Gram matrix and gradient step at every N-th, with step length N times the step; 1 = every step", params.adaptive.hold.composite_every),
 ];

@@ -2,6 +2,7 @@
 //! filtered prediction error with a forgetting Gram matrix, the current, the actuator lag model
 //! and the speed governor. Everything here is law 4's; the other laws never call it.
 
+use super::fit::{accumulate, preconditioned_rate, row_mask, GramPlan, GRAM_STORE, PLAN};
 use super::*;
 
 /// Input gains estimated beside `θ`: thrust, stern plane, rudder (the multipliers `κ` of the
@@ -14,7 +15,7 @@ pub const N_INPUT_GAINS: usize = 3;
 pub const N_COMPOSITE: usize = N_ADAPTIVE + N_INPUT_GAINS + 1;
 
 /// Index of the buoyancy error in `φ`.
-const BUOYANCY: usize = N_ADAPTIVE + N_INPUT_GAINS;
+pub(super) const BUOYANCY: usize = N_ADAPTIVE + N_INPUT_GAINS;
 
 /// Unit `B_s` of the buoyancy error in `φ` (N): of the order of the other entries' 1.
 pub const BUOYANCY_SCALE: f64 = 10.0;
@@ -90,6 +91,10 @@ pub struct HoldParams {
     /// `governor_start + governor_width` (m). A width of 0 switches the governor off.
     pub governor_start: f64,
     pub governor_width: f64,
+    /// Schedule of the composite fit (a whole number `N ≥ 1`): the filters run at every step,
+    /// the Gram matrix, `c` and the gradient step only at every `N`-th, with the step length
+    /// `N h` (its forgetting `e^{−N h / T}` and weight `N h`). 1 (the default) = every step.
+    pub composite_every: f64,
 }
 
 impl Default for HoldParams {
@@ -122,6 +127,7 @@ impl HoldParams {
         thrust_lag: 0.0,
         governor_start: 1.0,
         governor_width: 2.0,
+        composite_every: 1.0,
     };
 }
 
@@ -170,6 +176,15 @@ impl HoldParams {
         if !(self.max_crab.is_finite() && self.max_crab > 0.0 && self.max_crab < 1.5) {
             return Err(("adapt_max_crab", self.max_crab, "must be in (0, 1.5) rad"));
         }
+        if !(self.composite_every.fract() == 0.0
+            && (1.0..=MAX_COMPOSITE_EVERY).contains(&self.composite_every))
+        {
+            return Err((
+                "adapt_composite_every",
+                self.composite_every,
+                "must be a whole number in [1, 1000]",
+            ));
+        }
         if !(self.gain_bound.is_finite() && self.gain_bound > 1.0) {
             return Err((
                 "adapt_gain_bound",
@@ -180,6 +195,9 @@ impl HoldParams {
         Ok(())
     }
 }
+
+/// Largest [`HoldParams::composite_every`].
+const MAX_COMPOSITE_EVERY: f64 = 1000.0;
 
 /// The input gains `κ` with their projection box `[1 / b_κ, b_κ]`.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -316,7 +334,7 @@ pub struct Hold {
     last_b: [f64; 9],
     /// `G`: its upper triangle in [`GramPlan`]'s storage order (row-major, rows of
     /// `GRAM_STRIDE`; the lower triangle and the padding unused), and `c`.
-    gram: Box<[f64; GRAM_STORE]>,
+    pub(super) gram: Box<[f64; GRAM_STORE]>,
     cross: [f64; N_COMPOSITE],
     /// Modelled applied inputs (thrust, stern plane, rudder) through the known lags.
     applied: Option<[f64; 3]>,
@@ -337,180 +355,10 @@ pub struct Hold {
     /// neither learns nor moves (set by the law before each [`Hold::update`]; the detector's
     /// state is the law's, so this is not part of [`Hold::dynamic_state`]).
     pub noise_frozen: bool,
+    /// Steps since the composite fit last learned ([`HoldParams::composite_every`]; it learns
+    /// when this is 0).
+    fit_phase: f64,
 }
-
-/// Where the composite fit's `W` and `G` can be non-zero, and the order `G` is stored in.
-///
-/// The generated regressor's structural zeros (`ACTUATED_REGRESSOR_PATTERN`) are zero in
-/// every row of `W` they are in (the filters start at zero and only ever add regressor
-/// values), so `G_ij` is zero wherever no row can be non-zero in both columns `i` and `j`
-/// (along-track-only drag and lift against the moment coefficients: a quarter of `G`). The
-/// columns of `φ` are stored grouped by the rows they can be non-zero in (their "row mask":
-/// along-track only, all three rows, pitch and yaw, yaw only), so that in each row of `G` the
-/// entries from the diagonal on that can be non-zero are one contiguous run: only those runs of
-/// the upper triangle are updated, and `G φ` is formed from the entries that can be non-zero.
-/// Each number is computed as the dense computation does (the left-out terms are exact zeros),
-/// so the law's results are the same to the bit.
-struct GramPlan {
-    /// The columns of `φ` in storage order.
-    order: [usize; N_COMPOSITE],
-    /// Storage position of each column of `φ`.
-    position: [usize; N_COMPOSITE],
-    /// For each storage row, the end of its run (the run starts at the diagonal; an empty run
-    /// for a column in no row of `W`).
-    end: [usize; N_COMPOSITE],
-    /// For each column `i` of `φ`, the columns `j` with `G_ij` possibly non-zero (ascending),
-    /// where `G_ij` is stored, and how many.
-    columns: [[u8; N_COMPOSITE]; N_COMPOSITE],
-    storage: [[u16; N_COMPOSITE]; N_COMPOSITE],
-    n_columns: [u8; N_COMPOSITE],
-}
-
-/// Bit `r` set: row `r` of `W` may be non-zero in column `i` of `φ` (the input gains in every
-/// row, the buoyancy error in the along-track row).
-const fn row_mask(i: usize) -> u8 {
-    if i < N_ADAPTIVE {
-        let mut mask = 0;
-        let mut r = 0;
-        while r < 3 {
-            if ACTUATED_REGRESSOR_PATTERN[r].as_bytes()[i] == b'x' {
-                mask |= 1 << r;
-            }
-            r += 1;
-        }
-        mask
-    } else if i < BUOYANCY {
-        0b111
-    } else {
-        0b001
-    }
-}
-
-impl GramPlan {
-    /// The storage order of the row masks: each row's masks next to each other as far as three
-    /// rows allow (the masks there are today, along-track only, all, pitch and yaw, and yaw
-    /// only, come out as one run per row), and the columns in no row last.
-    const MASK_ORDER: [u8; 8] = [0b001, 0b011, 0b101, 0b111, 0b110, 0b010, 0b100, 0];
-
-    const fn new() -> Self {
-        let mut order = [0; N_COMPOSITE];
-        let mut position = [0; N_COMPOSITE];
-        let mut k = 0;
-        let mut m = 0;
-        while m < 8 {
-            let mut i = 0;
-            while i < N_COMPOSITE {
-                if row_mask(i) == Self::MASK_ORDER[m] {
-                    order[k] = i;
-                    position[i] = k;
-                    k += 1;
-                }
-                i += 1;
-            }
-            m += 1;
-        }
-        // The run of a row ends after the last column it shares a row with (entries inside
-        // the run that cannot be non-zero are computed as the exact zeros they are).
-        let mut end = [0; N_COMPOSITE];
-        let mut a = 0;
-        while a < N_COMPOSITE {
-            let mut b = a;
-            while b < N_COMPOSITE {
-                if row_mask(order[a]) & row_mask(order[b]) != 0 {
-                    end[a] = b + 1;
-                }
-                b += 1;
-            }
-            a += 1;
-        }
-        let mut columns = [[0; N_COMPOSITE]; N_COMPOSITE];
-        let mut storage = [[0; N_COMPOSITE]; N_COMPOSITE];
-        let mut n_columns = [0; N_COMPOSITE];
-        let mut i = 0;
-        while i < N_COMPOSITE {
-            let mut j = 0;
-            while j < N_COMPOSITE {
-                if row_mask(i) & row_mask(j) != 0 {
-                    let (a, b) = (position[i], position[j]);
-                    let (a, b) = if a < b { (a, b) } else { (b, a) };
-                    let k = n_columns[i] as usize;
-                    columns[i][k] = j as u8;
-                    storage[i][k] = (a * GRAM_STRIDE + b) as u16;
-                    n_columns[i] += 1;
-                }
-                j += 1;
-            }
-            i += 1;
-        }
-        Self {
-            order,
-            position,
-            end,
-            columns,
-            storage,
-            n_columns,
-        }
-    }
-
-    /// Whether `G_ij` (columns of `φ`) can be non-zero.
-    fn coupled(i: usize, j: usize) -> bool {
-        row_mask(i) & row_mask(j) != 0
-    }
-
-    /// Index of `G_ij` (columns of `φ`) in the storage: its upper triangle in storage order.
-    fn index(&self, i: usize, j: usize) -> usize {
-        let (a, b) = (self.position[i], self.position[j]);
-        a.min(b) * GRAM_STRIDE + a.max(b)
-    }
-
-    /// `G ← forget G + h Wᵀ W` on the runs (`w` in storage order): each entry as the dense
-    /// update computes it (`forget G_ij + h Σ_r w_ri w_rj`, the rows in order), so the same
-    /// numbers.
-    fn update(
-        &self,
-        gram: &mut [f64; GRAM_STORE],
-        w: &[[f64; N_COMPOSITE]; 3],
-        forget: f64,
-        h: f64,
-    ) {
-        let (n, s) = (N_COMPOSITE, GRAM_STRIDE);
-        let [w0, w1, w2] = w;
-        for i in 0..n {
-            let end = self.end[i];
-            if end <= i {
-                continue;
-            }
-            let row = &mut gram[i * s + i..i * s + end];
-            let len = row.len();
-            let (a0, a1, a2) = (w0[i], w1[i], w2[i]);
-            let (w0, w1, w2) = (&w0[i..i + len], &w1[i..i + len], &w2[i..i + len]);
-            for k in 0..len {
-                row[k] = forget * row[k] + h * (a0 * w0[k] + a1 * w1[k] + a2 * w2[k]);
-            }
-        }
-    }
-
-    /// `(G φ)_i` (columns of `φ`, `phi` in that order): the dense row sum in column order with
-    /// the structural zeros left out (each an exact zero there), so the same number.
-    fn product_row(&self, gram: &[f64; GRAM_STORE], phi: &[f64; 32], i: usize) -> f64 {
-        let (columns, at) = (&self.columns[i], &self.storage[i]);
-        let mut sum = -0.0;
-        // The masks change no index (all are in range by construction); they let the
-        // compiler drop the bounds checks of this loop.
-        for (&j, &k) in columns.iter().zip(at).take(usize::from(self.n_columns[i])) {
-            sum += gram[usize::from(k) & (GRAM_STORE - 1)] * phi[usize::from(j) & 31];
-        }
-        sum
-    }
-}
-
-/// Row stride and size of `G`'s storage (rows padded to a power of two).
-const GRAM_STRIDE: usize = 32;
-const GRAM_STORE: usize = GRAM_STRIDE * GRAM_STRIDE;
-const _: () = assert!(N_COMPOSITE <= GRAM_STRIDE);
-
-/// The storage order of `G` (see [`GramPlan`]).
-static PLAN: GramPlan = GramPlan::new();
 
 /// Length of [`Hold::dynamic_state`].
 pub const HOLD_STATE_LEN: usize = N_INPUT_GAINS
@@ -528,7 +376,8 @@ pub const HOLD_STATE_LEN: usize = N_INPUT_GAINS
     + 3
     + 4
     + 2
-    + 5;
+    + 5
+    + 1;
 
 impl Hold {
     pub fn new(params: &HoldParams) -> Self {
@@ -553,6 +402,7 @@ impl Hold {
             governor: Governor::default(),
             thrust_saturated: false,
             noise_frozen: false,
+            fit_phase: 0.0,
         }
     }
 
@@ -763,13 +613,24 @@ impl Hold {
             &[0.0; 6],
             &sample.tangent,
         )?;
-        let z2 = model.adaptive_regressor_actuated_unchecked(
-            trig,
-            &nu_r,
-            &eta_dot_r,
-            &accel,
-            &sample.tangent,
-        )?;
+        // The fit learns at every `composite_every`-th step (the filters run at every step).
+        let learn = self.fit_phase == 0.0;
+        self.fit_phase = if self.fit_phase + 1.0 < p.composite_every {
+            self.fit_phase + 1.0
+        } else {
+            0.0
+        };
+        let z2 = if learn {
+            Some(model.adaptive_regressor_actuated_unchecked(
+                trig,
+                &nu_r,
+                &eta_dot_r,
+                &accel,
+                &sample.tangent,
+            )?)
+        } else {
+            None
+        };
         let surge = nu_r[0];
         let b_a = model.actuated_input_matrix_unchecked(trig, &sample.tangent, surge)?;
         if first {
@@ -800,6 +661,9 @@ impl Hold {
         self.last_b = b_a;
         self.filtered_accel = filtered;
         self.filtered_tangent_z = d * self.filtered_tangent_z + (1.0 - d) * sample.tangent[2];
+        let Some(z2) = z2 else {
+            return Ok(()); // not a step the fit learns at
+        };
         // W φ = y, rows scaled, columns in the Gram matrix's storage order (structural zeros
         // left at zero).
         let prior = &estimator.prior;
@@ -839,14 +703,10 @@ impl Hold {
         if self.composite_frozen {
             return Ok(()); // frozen: the filters run on, the fit neither learns nor moves
         }
+        // The step the fit takes: `N h` at every `N`-th step (`h` itself for `N` = 1).
+        let h = p.composite_every * h;
         let forget = (-h / p.memory).exp();
-        let n = N_COMPOSITE;
-        for (k, &i) in PLAN.order.iter().enumerate() {
-            let wi = [w[0][k], w[1][k], w[2][k]];
-            self.cross[i] =
-                forget * self.cross[i] + h * (wi[0] * y[0] + wi[1] * y[1] + wi[2] * y[2]);
-        }
-        PLAN.update(&mut self.gram, &w, forget, h);
+        accumulate(&mut self.gram, &mut self.cross, &w, &y, forget, h);
         // φ (padded to the product's index range).
         let phi: [f64; 32] = std::array::from_fn(|i| {
             if i < N_ADAPTIVE {
@@ -859,13 +719,13 @@ impl Hold {
                 0.0
             }
         });
-        let diagonal = |i: usize| self.gram[at[i] * (GRAM_STRIDE + 1)];
-        let trace: f64 = (0..n).map(diagonal).sum();
-        let floor = p.excitation_floor * trace / n as f64 + f64::MIN_POSITIVE;
-        let rate: [f64; N_COMPOSITE] = std::array::from_fn(|i| {
-            let residual = PLAN.product_row(&self.gram, &phi, i) - self.cross[i];
-            -p.composite_gamma * residual / diagonal(i).max(floor)
-        });
+        let rate = preconditioned_rate(
+            &self.gram,
+            &self.cross,
+            &phi,
+            p.composite_gamma,
+            p.excitation_floor,
+        );
         let theta_rate: [f64; N_ADAPTIVE] = std::array::from_fn(|i| rate[i] * prior[i]);
         let projected = estimator.rate_projected(&theta_rate);
         estimator.step(&projected, h);
@@ -883,7 +743,8 @@ impl Hold {
     /// `(has, time, η̇ 6)` with its `Y` (3×N), `τ_0` and `B_a` (3×3), the upper triangle of `G` and `c`, the modelled applied inputs
     /// `(has, thrust, stern, rudder)`, the current, the detected current (3) and whether it
     /// freezes the composite adaptation, the buoyancy error and the filtered tangent slope, and
-    /// the governor `(delay, engaged, warned, warning pending, last thrust saturation)`.
+    /// the governor `(delay, engaged, warned, warning pending, last thrust saturation)`,
+    /// and the steps since the fit last learned.
     pub fn dynamic_state(&self, v: &mut Vec<f64>) {
         let start = v.len();
         v.extend_from_slice(&self.gains.gain);
@@ -917,6 +778,7 @@ impl Hold {
             flag(g.warning_pending),
             flag(self.thrust_saturated),
         ]);
+        v.push(self.fit_phase);
         debug_assert_eq!(v.len() - start, HOLD_STATE_LEN);
     }
 
@@ -977,6 +839,12 @@ impl Hold {
             warning_pending: g[3] != 0.0,
         };
         self.thrust_saturated = g[4] != 0.0;
+        let phase = take(1)[0];
+        self.fit_phase = if (0.0..p.composite_every).contains(&phase) {
+            phase.floor()
+        } else {
+            0.0
+        };
     }
 }
 
@@ -1077,67 +945,4 @@ pub fn governed_reference(
     reference.psi_path_accel *= r2;
     reference.theta_path_accel *= r2;
     reference
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// The Gram matrix updated and multiplied on the entries that can be non-zero equals the
-    /// dense computation to the bit, for random rows `W` with the regressor's structural zeros
-    /// (and random `G` there), over many steps; its saved upper triangle restores it.
-    #[test]
-    fn sparse_gram_equals_the_dense_one_bit_for_bit() {
-        use rand::{Rng, SeedableRng};
-        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(23);
-        let n = N_COMPOSITE;
-        let mut hold = Hold::new(&HoldParams::DEFAULT);
-        let mut dense = vec![0.0; n * n];
-        let (forget, h) = ((-0.02f64 / 20.0).exp(), 0.02);
-        let mut coupled = 0;
-        for step in 0..200 {
-            // Rows of W in the order of φ, zero where the mask says so.
-            let w: [[f64; N_COMPOSITE]; 3] = std::array::from_fn(|r| {
-                std::array::from_fn(|i| {
-                    if row_mask(i) & (1 << r) != 0 {
-                        rng.gen_range(-3.0..3.0)
-                    } else {
-                        0.0
-                    }
-                })
-            });
-            for i in 0..n {
-                for j in 0..n {
-                    let sum = w[0][i] * w[0][j] + w[1][i] * w[1][j] + w[2][i] * w[2][j];
-                    dense[i * n + j] = forget * dense[i * n + j] + h * sum;
-                }
-            }
-            let stored: [[f64; N_COMPOSITE]; 3] =
-                std::array::from_fn(|r| std::array::from_fn(|k| w[r][PLAN.order[k]]));
-            PLAN.update(&mut hold.gram, &stored, forget, h);
-            let g = hold.gram();
-            for k in 0..n * n {
-                assert_eq!(g[k].to_bits(), dense[k].to_bits(), "step {step}, entry {k}");
-            }
-            let phi: [f64; 32] =
-                std::array::from_fn(|i| if i < n { rng.gen_range(-2.0..2.0) } else { 0.0 });
-            for i in 0..n {
-                let want: f64 = (0..n).map(|j| dense[i * n + j] * phi[j]).sum();
-                let got = PLAN.product_row(&hold.gram, &phi, i);
-                assert_eq!(got.to_bits(), want.to_bits(), "step {step}, (G φ)_{i}");
-            }
-            coupled = (0..n * n).filter(|&k| dense[k] != 0.0).count();
-        }
-        // The structural zeros are there (else this checks nothing sparse) and the rest fills.
-        assert!(
-            coupled < n * n && coupled > n * n / 2,
-            "{coupled} non-zero entries"
-        );
-        // Saved and restored through the dynamic state (the upper triangle in φ's order).
-        let mut v = Vec::new();
-        hold.dynamic_state(&mut v);
-        let mut back = Hold::new(&HoldParams::DEFAULT);
-        back.set_dynamic_state(&HoldParams::DEFAULT, &v);
-        assert_eq!(back.gram(), hold.gram());
-    }
 }
