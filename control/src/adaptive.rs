@@ -284,41 +284,49 @@ impl Estimator {
     pub fn rate(&self, y_sel: &[f64], s: &[f64], gamma: f64, sigma: f64) -> [f64; N_ADAPTIVE] {
         let k = s.len();
         debug_assert_eq!(y_sel.len(), k * N_ADAPTIVE);
-        // Law 4's three actuated rows: the same sums, with the row count known (unrolled).
-        let three = <&[f64; 3 * N_ADAPTIVE]>::try_from(y_sel)
+        // `(S Y)ᵀ s` per coefficient, the rows in order; law 4's three actuated rows with the
+        // row count known (the same sums, unrolled).
+        let mut ys = [0.0; N_ADAPTIVE];
+        match <&[f64; 3 * N_ADAPTIVE]>::try_from(y_sel)
             .ok()
-            .zip(<&[f64; 3]>::try_from(s).ok());
-        std::array::from_fn(|i| {
-            let ys: f64 = match three {
-                Some((y, s)) => {
-                    y[i] * s[0] + y[N_ADAPTIVE + i] * s[1] + y[2 * N_ADAPTIVE + i] * s[2]
+            .zip(<&[f64; 3]>::try_from(s).ok())
+        {
+            Some((y, s)) => {
+                let (y0, rest) = y.split_at(N_ADAPTIVE);
+                let (y1, y2) = rest.split_at(N_ADAPTIVE);
+                for i in 0..N_ADAPTIVE {
+                    ys[i] = y0[i] * s[0] + y1[i] * s[1] + y2[i] * s[2];
                 }
-                None => (0..k).map(|r| y_sel[r * N_ADAPTIVE + i] * s[r]).sum(),
-            };
-            let raw = self.gain(gamma, i) * (-ys) - sigma * (self.theta[i] - self.prior[i]);
-            let at_lower = self.theta[i] <= self.lower[i] && raw < 0.0;
-            let at_upper = self.theta[i] >= self.upper[i] && raw > 0.0;
-            if at_lower || at_upper || !raw.is_finite() {
-                0.0
-            } else {
-                raw
             }
-        })
+            None => {
+                for (i, v) in ys.iter_mut().enumerate() {
+                    *v = (0..k).map(|r| y_sel[r * N_ADAPTIVE + i] * s[r]).sum();
+                }
+            }
+        }
+        let mut raw = [0.0; N_ADAPTIVE];
+        for i in 0..N_ADAPTIVE {
+            raw[i] = self.gain(gamma, i) * (-ys[i]) - sigma * (self.theta[i] - self.prior[i]);
+        }
+        self.rate_projected(&raw)
     }
 
     /// `rate` with the components that would leave the box at a bound zeroed (non-finite ones
     /// too).
     pub fn rate_projected(&self, rate: &[f64; N_ADAPTIVE]) -> [f64; N_ADAPTIVE] {
-        std::array::from_fn(|i| {
+        let mut out = [0.0; N_ADAPTIVE];
+        // Without short-circuits, so that the loop is branch-free (the same selections).
+        for i in 0..N_ADAPTIVE {
             let raw = rate[i];
-            let at_lower = self.theta[i] <= self.lower[i] && raw < 0.0;
-            let at_upper = self.theta[i] >= self.upper[i] && raw > 0.0;
-            if at_lower || at_upper || !raw.is_finite() {
+            let at_lower = (self.theta[i] <= self.lower[i]) & (raw < 0.0);
+            let at_upper = (self.theta[i] >= self.upper[i]) & (raw > 0.0);
+            out[i] = if at_lower | at_upper | !raw.is_finite() {
                 0.0
             } else {
                 raw
-            }
-        })
+            };
+        }
+        out
     }
 
     /// One explicit Euler step of length `h` (s), then clamps into the box (so the estimates

@@ -179,6 +179,8 @@ pub(super) static PLAN: GramPlan = GramPlan::new();
 
 /// `c ← forget c + h Wᵀ y` and `G ← forget G + h Wᵀ W` (`w` in [`GramPlan`]'s storage order,
 /// `c` in the order of `φ`).
+// Inlined into the composite update (as a call it cost ~500 instructions per step more).
+#[inline(always)]
 pub(super) fn accumulate(
     gram: &mut [f64; GRAM_STORE],
     cross: &mut [f64; N_COMPOSITE],
@@ -196,6 +198,8 @@ pub(super) fn accumulate(
 
 /// The Jacobi-preconditioned gradient `φ̇_i = −γ_c (G φ − c)_i / max(G_ii, ρ ḡ)` (`ḡ` the mean
 /// of `G`'s diagonal, `ρ` = `floor`; `phi` padded with zeros to the product's index range).
+// Inlined into the composite update (as a call it cost ~500 instructions per step more).
+#[inline(always)]
 pub(super) fn preconditioned_rate(
     gram: &[f64; GRAM_STORE],
     cross: &[f64; N_COMPOSITE],

@@ -621,15 +621,15 @@ impl Hold {
             0.0
         };
         let z2 = if learn {
-            Some(model.adaptive_regressor_actuated_unchecked(
+            model.adaptive_regressor_actuated_unchecked(
                 trig,
                 &nu_r,
                 &eta_dot_r,
                 &accel,
                 &sample.tangent,
-            )?)
+            )?
         } else {
-            None
+            z1.clone() // not used: the fit does not learn at this step
         };
         let surge = nu_r[0];
         let b_a = model.actuated_input_matrix_unchecked(trig, &sample.tangent, surge)?;
@@ -661,9 +661,9 @@ impl Hold {
         self.last_b = b_a;
         self.filtered_accel = filtered;
         self.filtered_tangent_z = d * self.filtered_tangent_z + (1.0 - d) * sample.tangent[2];
-        let Some(z2) = z2 else {
+        if !learn {
             return Ok(()); // not a step the fit learns at
-        };
+        }
         // W φ = y, rows scaled, columns in the Gram matrix's storage order (structural zeros
         // left at zero).
         let prior = &estimator.prior;
