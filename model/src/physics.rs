@@ -739,7 +739,23 @@ impl Vehicle {
             y: [0.0; 3 * N_ADAPTIVE],
             tau_known: [0.0; 3],
         };
-        let (y, tau) = (&mut r.y, &mut r.tau_known);
+        self.adaptive_regressor_actuated_into(trig, nu, eta_dot_r, eta_ddot_r, tangent, &mut r)?;
+        Ok(r)
+    }
+
+    /// [`Vehicle::adaptive_regressor_actuated_unchecked`] written into `out` (every entry; not
+    /// moved through the result). On an error `out` holds the non-finite evaluation.
+    #[doc(hidden)]
+    pub fn adaptive_regressor_actuated_into(
+        &self,
+        trig: &[f64; 6],
+        nu: &[f64; 6],
+        eta_dot_r: &[f64; 6],
+        eta_ddot_r: &[f64; 6],
+        tangent: &[f64; 3],
+        out: &mut ActuatedRegressor,
+    ) -> Result<(), PhysicsError> {
+        let (y, tau) = (&mut out.y, &mut out.tau_known);
         match &self.actuated_regressor {
             ActuatedRegressorVariant::General(pc) => {
                 gen::actuated_regressor(trig, nu, eta_dot_r, eta_ddot_r, tangent, pc, y, tau)
@@ -748,12 +764,12 @@ impl Vehicle {
                 trig, nu, eta_dot_r, eta_ddot_r, tangent, pc, y, tau,
             ),
         }
-        if !(all_finite(&r.y) & all_finite(&r.tau_known)) {
+        if !(all_finite(&out.y) & all_finite(&out.tau_known)) {
             return Err(PhysicsError::Overflow {
                 what: "the regressor",
             });
         }
-        Ok(r)
+        Ok(())
     }
 
     /// The adaptive law's regressor at `(η, ν)` along the reference motion `(η̇_r, η̈_r)`:

@@ -5,7 +5,7 @@
 
 use nalgebra::{Vector3, Vector6};
 
-use model::physics::{index, kinematics, Vehicle, N_ADAPTIVE};
+use model::physics::{index, kinematics, ActuatedRegressor, Vehicle, N_ADAPTIVE};
 
 use super::ac::path_diagnostics;
 use super::actuated::{desired_body_velocity, mat6, selection, solve3};
@@ -35,8 +35,10 @@ pub struct Adaptive {
     model: Vehicle,
     /// `K = diag(m_ii k_i)` (N·s/m, N·m·s/rad).
     k: [f64; 3],
-    /// `S Y` of the last output (3 × N_θ, row-major).
-    y_a: [f64; 3 * N_ADAPTIVE],
+    /// `S Y` and `τ_0,a` of the last output, and where the next output evaluates them (swapped
+    /// in when it succeeds, so a failed output leaves the last one's).
+    reg: Box<ActuatedRegressor>,
+    next_reg: Box<ActuatedRegressor>,
     /// The sliding variable `s` of the last output.
     sliding: [f64; 3],
     /// Measurement noise, which freezes the composite fit ([`NoiseDetector`]).
@@ -122,7 +124,14 @@ impl ControlLaw for Adaptive {
             },
             model: setup.model.clone(),
             k: std::array::from_fn(|i| m_a[(i, i)] * p.adaptive.k_s[i]),
-            y_a: [0.0; 3 * N_ADAPTIVE],
+            reg: Box::new(ActuatedRegressor {
+                y: [0.0; 3 * N_ADAPTIVE],
+                tau_known: [0.0; 3],
+            }),
+            next_reg: Box::new(ActuatedRegressor {
+                y: [0.0; 3 * N_ADAPTIVE],
+                tau_known: [0.0; 3],
+            }),
             sliding: [0.0; 3],
             noise: NoiseDetector::default(),
         })
@@ -180,13 +189,15 @@ impl ControlLaw for Adaptive {
             eta_dot_r[i] -= current[i];
         }
         let eta_ddot_r = s.transpose() * a_ra;
-        let reg = m.model.adaptive_regressor_actuated_unchecked(
+        m.model.adaptive_regressor_actuated_into(
             &m.trig,
             &nu_e,
             &std::array::from_fn(|i| eta_dot_r[i]),
             &std::array::from_fn(|i| eta_ddot_r[i]),
             &tangent,
+            &mut self.next_reg,
         )?;
+        let reg = &*self.next_reg;
         // S τ = Y_a θ + τ_0,a (the regressor comes selected by S).
         let theta = &self.estimator.theta;
         // The estimated buoyancy error is an earth-fixed vertical force: along-track row only.
@@ -198,7 +209,8 @@ impl ControlLaw for Adaptive {
                     .map(|i| reg.y[r * N_ADAPTIVE + i] * theta[i])
                     .sum::<f64>()
         });
-        self.y_a = reg.y;
+        // The regressor of this output is the one the next advance adapts with.
+        std::mem::swap(&mut self.reg, &mut self.next_reg);
         let sl = [sliding[0], sliding[1], sliding[2]];
         self.sliding = sl;
         let tau_a = force - Vector3::from_fn(|i, _| self.k[i] * sl[i]);
@@ -261,7 +273,7 @@ impl ControlLaw for Adaptive {
         } else {
             a.gamma
         };
-        let rate = self.estimator.rate(&self.y_a, &signal, gamma, a.sigma);
+        let rate = self.estimator.rate(&self.reg.y, &signal, gamma, a.sigma);
         self.estimator.step(&rate, h);
         self.noise.update(&a.hold, &self.sample.nu, h);
         // Measurement noise freezes the composite fit (and so does not knowing yet).
