@@ -65,6 +65,9 @@ struct Args {
     /// Ocean current east (m/s; negative: from the east)
     #[arg(default_value_t = 0.0)]
     current_east: f64,
+    /// Law 4's composite-fit schedule `adapt_composite_every` (default: the controller's)
+    #[arg(long)]
+    composite_every: Option<f64>,
 }
 
 fn law(s: &str) -> Result<Law, String> {
@@ -80,11 +83,14 @@ fn main() {
     if current_east != 0.0 {
         cfg = cfg.with_current([0.0, current_east, 0.0]);
     }
-    let params = ControllerParams {
+    let mut params = ControllerParams {
         law,
         model_error,
         ..Default::default()
     };
+    if let Some(n) = args.composite_every {
+        params.adaptive.hold.composite_every = n;
+    }
     let mut ctl = Controller::new(params, &VehicleParams::remus100(), traj).expect("controller");
     let log = run(&Vehicle::remus100(), &mut ctl, &cfg);
     let m = metrics(&log.samples, 50.0);

@@ -2,7 +2,7 @@
 //! `controller_output_and_advance`) repeated `n` times, for instruction counts: under
 //! `valgrind --tool=callgrind`, the difference of two runs with different `n` divided by the
 //! difference of `n` is the work of one iteration, without the set-up.
-//! `cargo run --release -p control --example step_instructions -- <ac|pid|extended|adaptive|plant> <n>`
+//! `cargo run --release -p control --example step_instructions -- <ac|pid|extended|adaptive|plant> <n> [--composite-every N]`
 use std::hint::black_box;
 
 use control::mission::default_trajectory;
@@ -19,6 +19,9 @@ struct Args {
     what: String,
     /// How many iterations
     n: u64,
+    /// Law 4's composite-fit schedule `adapt_composite_every` (default: the controller's)
+    #[arg(long)]
+    composite_every: Option<f64>,
 }
 
 fn main() {
@@ -47,10 +50,13 @@ fn main() {
             );
             std::process::exit(2)
         });
-    let params = ControllerParams {
+    let mut params = ControllerParams {
         law,
         ..Default::default()
     };
+    if let Some(n) = args.composite_every {
+        params.adaptive.hold.composite_every = n;
+    }
     let mut ctl = Controller::new(params, &VehicleParams::remus100(), traj).unwrap();
     for _ in 0..args.n {
         let out = ctl.output(80.0, black_box(&x)).unwrap();
