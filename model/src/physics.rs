@@ -727,6 +727,7 @@ impl Vehicle {
     /// [`Vehicle::adaptive_regressor_actuated`] for arguments the caller checked, from the pose's
     /// [`euler_trig`] (the results are checked).
     #[doc(hidden)]
+    #[inline]
     pub fn adaptive_regressor_actuated_unchecked(
         &self,
         trig: &[f64; 6],
@@ -746,6 +747,7 @@ impl Vehicle {
     /// [`Vehicle::adaptive_regressor_actuated_unchecked`] written into `out` (every entry; not
     /// moved through the result). On an error `out` holds the non-finite evaluation.
     #[doc(hidden)]
+    #[inline]
     pub fn adaptive_regressor_actuated_into(
         &self,
         trig: &[f64; 6],
