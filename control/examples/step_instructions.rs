@@ -2,7 +2,7 @@
 //! `controller_output_and_advance`) repeated `n` times, for instruction counts: under
 //! `valgrind --tool=callgrind`, the difference of two runs with different `n` divided by the
 //! difference of `n` is the work of one iteration, without the set-up.
-//! `cargo run --release -p control --example step_instructions -- <ac|pid|extended|adaptive|plant> <n> [--composite-every N]`
+//! `cargo run --release -p control --example step_instructions -- <ac|pid|extended|adaptive|plant> <n> [--composite-every N] [--composite-gamma G]`
 use std::hint::black_box;
 
 use control::mission::default_trajectory;
@@ -22,6 +22,9 @@ struct Args {
     /// Law 4's composite-fit schedule `adapt_composite_every` (default: the controller's)
     #[arg(long)]
     composite_every: Option<f64>,
+    /// Law 4's `adapt_composite_gamma` (0 = no composite fit; default: the controller's)
+    #[arg(long)]
+    composite_gamma: Option<f64>,
 }
 
 fn main() {
@@ -56,6 +59,9 @@ fn main() {
     };
     if let Some(n) = args.composite_every {
         params.adaptive.hold.composite_every = n;
+    }
+    if let Some(g) = args.composite_gamma {
+        params.adaptive.hold.composite_gamma = g;
     }
     let mut ctl = Controller::new(params, &VehicleParams::remus100(), traj).unwrap();
     for _ in 0..args.n {
