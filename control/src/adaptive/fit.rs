@@ -158,11 +158,13 @@ impl GramPlan {
     /// `(G φ)_i` (columns of `φ`, `phi` in that order): the dense row sum in column order with
     /// the structural zeros left out (each an exact zero there), so the same number.
     pub(super) fn product_row(&self, gram: &[f64; GRAM_STORE], phi: &[f64; 32], i: usize) -> f64 {
-        let (columns, at) = (&self.columns[i], &self.storage[i]);
+        let n = usize::from(self.n_columns[i]);
+        let (columns, at) = (&self.columns[i][..n], &self.storage[i][..n]);
         let mut sum = -0.0;
         // The masks change no index (all are in range by construction); they let the
-        // compiler drop the bounds checks of this loop.
-        for (&j, &k) in columns.iter().zip(at).take(usize::from(self.n_columns[i])) {
+        // compiler drop the bounds checks of this loop. Two slices of one length zipped, not
+        // `take` on the zip (which was left an iterator chain in some builds).
+        for (&j, &k) in columns.iter().zip(at) {
             sum += gram[usize::from(k) & (GRAM_STORE - 1)] * phi[usize::from(j) & 31];
         }
         sum
@@ -198,7 +200,9 @@ pub(super) fn accumulate(
 
 /// The Jacobi-preconditioned gradient `φ̇_i = −γ_c (G φ − c)_i / max(G_ii, ρ ḡ)` (`ḡ` the mean
 /// of `G`'s diagonal, `ρ` = `floor`; `phi` padded with zeros to the product's index range).
-// Inlined into the composite update (as a call it cost ~500 instructions per step more).
+// Inlined into the composite update. How cheap its products are depends on what else the
+// caller inlines: 4.7 instructions a product in one build (the loops unrolled over the
+// constant plan), 10–12 in another (BENCHMARKS.md, law 4's per-output cost).
 #[inline(always)]
 pub(super) fn preconditioned_rate(
     gram: &[f64; GRAM_STORE],
@@ -212,10 +216,14 @@ pub(super) fn preconditioned_rate(
     let diagonal = |i: usize| gram[at[i] * (GRAM_STRIDE + 1)];
     let trace: f64 = (0..n).map(diagonal).sum();
     let floor = floor * trace / n as f64 + f64::MIN_POSITIVE;
-    std::array::from_fn(|i| {
+    // A plain loop, not `array::from_fn`: its closure was left out of line in some builds
+    // (~9,000 instructions per step more), depending on what else the caller inlined.
+    let mut rate = [0.0; N_COMPOSITE];
+    for (i, r) in rate.iter_mut().enumerate() {
         let residual = PLAN.product_row(gram, phi, i) - cross[i];
-        -gamma * residual / diagonal(i).max(floor)
-    })
+        *r = -gamma * residual / diagonal(i).max(floor);
+    }
+    rate
 }
 
 #[cfg(test)]
