@@ -3,10 +3,12 @@
 //!
 //! **Handles, not addresses.** The handle given to the master (and every saved FMU state) is an
 //! opaque, never-reused number from a process-wide counter, looked up in a registry behind a
-//! `Mutex`. A NULL, foreign, stale (freed), wrong-model or wrong-FMI-version handle is therefore
-//! rejected without ever being dereferenced, even if the allocator has reused the freed memory.
-//! The instance itself still carries a magic cookie, checked after the lookup, as a guard against
-//! memory corruption.
+//! `Mutex`, with a lock-free table of the registered handles in front of it (`Slot`: a handle is
+//! in it from registration until just before it leaves the registry). A NULL, foreign, stale
+//! (freed), wrong-model or wrong-FMI-version handle is therefore rejected without ever being
+//! dereferenced, even if the allocator has reused the freed memory. The instance itself still
+//! carries a magic cookie, its handle and its type's key, checked after the lookup, as a guard
+//! against memory corruption.
 //!
 //! **One instance type for both versions.** [`Instance`] is generic over the life-cycle state
 //! type ([`Lifecycle`]: `fmi2::ModelState` or `fmi3::ModelState`); the registry key includes it,
@@ -16,7 +18,7 @@ use std::any::{Any, TypeId};
 use std::collections::BTreeMap;
 use std::ffi::CString;
 use std::panic::{catch_unwind, AssertUnwindSafe};
-use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
+use std::sync::atomic::{fence, AtomicUsize, Ordering};
 use std::sync::{Mutex, PoisonError};
 
 use crate::logger::{Logger, Status};
@@ -227,26 +229,75 @@ struct Entry {
 
 static REGISTRY: Mutex<BTreeMap<usize, Entry>> = Mutex::new(BTreeMap::new());
 
-/// Bumped (under the registry lock) every time an entry leaves the registry: a lookup cached
-/// under an older generation may refer to a freed instance and is not used.
-static GENERATION: AtomicU64 = AtomicU64::new(0);
+/// Slots of the table of registered handles (handles are `HANDLE_STRIDE` apart, so the
+/// instances alive at one time, which have recent handles, land in different slots).
+const TABLE_SLOTS: usize = 64;
 
-/// Slots of the per-thread lookup cache (handles are `HANDLE_STRIDE` apart, so consecutive
-/// instances of one unit land in different slots).
-const CACHE_SLOTS: usize = 4;
+/// One slot of [`TABLE`]: a registered handle and the address of its instance. Written only
+/// under the registry lock (when an instance is registered or looked up in the registry, and
+/// cleared before it leaves the registry), read without the lock as a sequence lock: `handle`
+/// is 0 while the slot is rewritten, and a read counts only if it saw the same handle before and
+/// after the address. So the hot path (every call of a master's step loop) takes no lock and no
+/// thread-local access. A master that frees an instance on one thread while it calls it on
+/// another breaks FMI's rule against concurrent calls on one instance; the registry lookup is no
+/// safer against that (it drops the lock before the call too).
+struct Slot {
+    handle: AtomicUsize,
+    address: AtomicUsize,
+}
 
-/// A looked-up handle: `(handle, address, key, generation)`.
-type Cached = (usize, usize, TypeId, u64);
+impl Slot {
+    /// Points the slot at `handle`'s instance (under the registry lock).
+    fn fill(&self, handle: usize, address: usize) {
+        self.handle.store(0, Ordering::Relaxed);
+        fence(Ordering::Release);
+        self.address.store(address, Ordering::Relaxed);
+        self.handle.store(handle, Ordering::Release);
+    }
 
-thread_local! {
-    /// The last handles this thread resolved, so that the hot path (every call of a master's
-    /// step loop) does not take the process-wide lock: a hit needs the same handle, key and
-    /// generation. A master that frees an instance on one thread while it calls it on another
-    /// breaks FMI's rule against concurrent calls on one instance; the uncached lookup is no
-    /// safer against that (it drops the lock before the call too).
-    /// One cell per slot, so that a lookup reads and writes only its own slot.
-    static LOOKUPS: [std::cell::Cell<Option<Cached>>; CACHE_SLOTS] =
-        const { [const { std::cell::Cell::new(None) }; CACHE_SLOTS] };
+    /// Empties the slot if it holds `handle` (under the registry lock, before the instance
+    /// leaves the registry).
+    fn clear(&self, handle: usize) {
+        if self.handle.load(Ordering::Relaxed) == handle {
+            self.handle.store(0, Ordering::Release);
+        }
+    }
+
+    /// The address the slot holds for `handle` (never 0, the empty slot's value), if it holds
+    /// `handle` throughout the read.
+    #[inline(always)]
+    fn address_of(&self, handle: usize) -> Option<usize> {
+        if handle == 0 || self.handle.load(Ordering::Acquire) != handle {
+            return None;
+        }
+        let address = self.address.load(Ordering::Relaxed);
+        fence(Ordering::Acquire);
+        (self.handle.load(Ordering::Relaxed) == handle).then_some(address)
+    }
+}
+
+/// The registered handles by slot (see [`Slot`]); a handle not found here is looked up in the
+/// registry.
+static TABLE: [Slot; TABLE_SLOTS] = [const {
+    Slot {
+        handle: AtomicUsize::new(0),
+        address: AtomicUsize::new(0),
+    }
+}; TABLE_SLOTS];
+
+#[inline(always)]
+fn slot_of(handle: usize) -> &'static Slot {
+    &TABLE[(handle / HANDLE_STRIDE) % TABLE_SLOTS]
+}
+
+/// The first fields of every [`Instance`], whatever its model (`#[repr(C)]` on both): what a
+/// lookup through [`TABLE`] checks before it takes the address as an `Instance<M, S>`.
+#[repr(C)]
+struct Header {
+    magic: u64,
+    handle: usize,
+    /// `TypeId` of the `Instance<M, S>` (as the registry's key).
+    key: TypeId,
 }
 
 fn registry() -> std::sync::MutexGuard<'static, BTreeMap<usize, Entry>> {
@@ -390,9 +441,10 @@ impl<M: CoSimModel, S: Lifecycle> Core<M, S> {
     }
 }
 
+#[repr(C)]
 pub(crate) struct Instance<M: CoSimModel, S: Lifecycle> {
-    magic: u64,
-    pub handle: usize,
+    /// First, at the same place in every instance (see [`Header`]).
+    header: Header,
     pub logger: Logger,
     pub core: Core<M, S>,
     /// Something changed since the last `calculate_values`.
@@ -600,8 +652,11 @@ impl<M: CoSimModel, S: Lifecycle> Instance<M, S> {
     ) -> Instance<M, S> {
         let index = VrIndex::new(M::VARIABLES, M::direct_real);
         Instance {
-            magic: S::MAGIC,
-            handle: 0,
+            header: Header {
+                magic: S::MAGIC,
+                handle: 0,
+                key: Self::key(),
+            },
             logger,
             core: Core::fresh(model, interface),
             dirty: true,
@@ -622,15 +677,17 @@ impl<M: CoSimModel, S: Lifecycle> Instance<M, S> {
     /// Move into the registry; returns the handle.
     pub fn register(mut self: Box<Self>) -> usize {
         let handle = new_handle();
-        self.handle = handle;
+        self.header.handle = handle;
         let address = Box::into_raw(self) as usize;
-        registry().insert(
+        let mut reg = registry();
+        reg.insert(
             handle,
             Entry {
                 address,
                 key: Self::key(),
             },
         );
+        slot_of(handle).fill(handle, address);
         handle
     }
 
@@ -642,31 +699,28 @@ impl<M: CoSimModel, S: Lifecycle> Instance<M, S> {
     #[inline(always)]
     pub unsafe fn lookup<'a>(handle: usize) -> Option<&'a mut Instance<M, S>> {
         let key = Self::key();
-        let slot = (handle / HANDLE_STRIDE) % CACHE_SLOTS;
-        // Read before the registry: an entry removed after this point makes the cached
-        // generation stale.
-        let generation = GENERATION.load(Ordering::Acquire);
-        let cached = LOOKUPS.with(|c| c[slot].get());
-        let address = if let Some((_, address, _, _)) =
-            cached.filter(|&(h, _, k, g)| h == handle && k == key && g == generation)
-        {
-            address
-        } else {
-            let address = {
+        let slot = slot_of(handle);
+        let address = match slot.address_of(handle) {
+            Some(address) => address,
+            None => {
                 let reg = registry();
                 let e = reg.get(&handle)?;
                 if e.key != key {
                     return None;
                 }
+                slot.fill(handle, e.address);
                 e.address
-            };
-            LOOKUPS.with(|c| c[slot].set(Some((handle, address, key, generation))));
-            address
+            }
         };
-        // SAFETY: addresses in the registry come from Box::into_raw of an Instance<M, S> (type
-        // checked above) and are removed before the box is freed.
-        let inst = unsafe { &mut *(address as *mut Instance<M, S>) };
-        (inst.magic == S::MAGIC && inst.handle == handle).then_some(inst)
+        // SAFETY: addresses in the table and the registry come from Box::into_raw of an
+        // `Instance` of some model and version, which is `#[repr(C)]` with its `Header` first, and
+        // leave both before the box is freed; the header is not written while registered.
+        let header = unsafe { &*(address as *const Header) };
+        if header.key != key || header.magic != S::MAGIC || header.handle != handle {
+            return None;
+        }
+        // SAFETY: the header says it is an `Instance<M, S>` (type checked by its key).
+        Some(unsafe { &mut *(address as *mut Instance<M, S>) })
     }
 
     /// Take the instance out of the registry (for `FreeInstance`).
@@ -677,13 +731,13 @@ impl<M: CoSimModel, S: Lifecycle> Instance<M, S> {
             return None;
         }
         let address = e.address;
+        slot_of(handle).clear(handle);
         reg.remove(&handle);
-        // Every thread's cached lookups of older generations are void from here on.
-        GENERATION.fetch_add(1, Ordering::Release);
         drop(reg);
-        // SAFETY: as in `lookup`; the entry is gone, so no other call can reach the box.
+        // SAFETY: as in `lookup`; the entry is gone from the registry and the table, so no
+        // other call can reach the box.
         let mut inst = unsafe { Box::from_raw(address as *mut Instance<M, S>) };
-        inst.magic = 0;
+        inst.header.magic = 0;
         Some(inst)
     }
 

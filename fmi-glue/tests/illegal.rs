@@ -296,6 +296,38 @@ fn null_foreign_and_freed_component_pointers_are_rejected() {
 }
 
 #[test]
+fn many_live_instances_each_reach_their_own_and_freed_ones_none() {
+    // More live instances than the glue's lock-free table of handles has slots (64), so that
+    // handles share slots: every call must reach its own instance (through the table or the
+    // registry), and a freed handle must be refused whichever handle took its slot since.
+    let masters: Vec<Master> = (0..150).map(|i| Master::new(&format!("m{i}"))).collect();
+    for (k, m) in masters.iter().enumerate().rev() {
+        m.init(0.0, None);
+        assert_eq!(m.set_real(&[vr::U], &[k as f64]), OK, "instance {k}");
+    }
+    for (k, m) in masters.iter().enumerate() {
+        if k % 3 == 0 {
+            m.free();
+        }
+    }
+    let _newer: Vec<Master> = (0..70).map(|i| Master::new(&format!("n{i}"))).collect();
+    for round in 0..2 {
+        for (k, m) in masters.iter().enumerate() {
+            let (status, u) = m.get_real(&[vr::U]);
+            if k % 3 == 0 {
+                assert_eq!(status, ERROR, "freed instance {k}, round {round}");
+            } else {
+                assert_eq!(
+                    (status, u),
+                    (OK, vec![k as f64]),
+                    "instance {k}, round {round}"
+                );
+            }
+        }
+    }
+}
+
+#[test]
 fn null_value_and_reference_arrays() {
     let m = instance_at(At::StepComplete);
     let vrs = [vr::X];
