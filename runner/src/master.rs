@@ -196,6 +196,26 @@ struct Plan {
     backward: Typed,
 }
 
+/// Which of a plan's three call groups a [`Call`] makes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Which {
+    Forward,
+    Outputs,
+    Backward,
+}
+
+/// One get or set of a communication point, listed from the plans when a run starts (so the
+/// step loop makes only the calls that have values and goes straight to a Real call whose
+/// columns are one run).
+#[derive(Debug, Clone, Copy)]
+struct Call {
+    plan: usize,
+    unit: usize,
+    which: Which,
+    /// The first value column when the group is Real values only, in consecutive columns.
+    real_run: Option<usize>,
+}
+
 /// A connection resolved to unit and variable indices.
 #[derive(Debug, Clone, Copy)]
 struct Resolved {
@@ -831,6 +851,9 @@ impl Master {
         }
         let init_wall = init_start.elapsed();
 
+        // The step loop's calls, in the order of `exchange_outputs` and `set_backward`.
+        let (exchange, backward) = self.calls();
+        let stepped: Vec<usize> = self.plans.iter().map(|p| p.unit).collect();
         let loop_start = Instant::now();
         for k in 0..=steps {
             let t = if k == steps {
@@ -838,15 +861,17 @@ impl Master {
             } else {
                 start + k as f64 * step
             };
-            self.set_driven(t)?;
-            self.exchange_outputs()?;
+            if !self.driven.is_empty() {
+                self.set_driven(t)?;
+            }
+            self.make_calls(&exchange)?;
             recorder.record(t, self.record_values())?;
             if k == steps {
                 break;
             }
-            self.set_backward()?;
-            for plan in &self.plans {
-                self.units[plan.unit].step(t, step)?;
+            self.make_calls(&backward)?;
+            for &ui in &stepped {
+                self.units[ui].step(t, step)?;
             }
         }
         let wall = loop_start.elapsed();
@@ -891,6 +916,61 @@ impl Master {
         let summary = self.run(start, stop, step, &mut csv)?;
         csv.finish()?;
         Ok(summary)
+    }
+
+    /// The calls of [`Master::exchange_outputs`] (in execution order, each unit's forward
+    /// inputs, then its outputs) and of [`Master::set_backward`], empty groups left out.
+    fn calls(&self) -> (Vec<Call>, Vec<Call>) {
+        let call = |p: usize, which: Which| {
+            let plan = &self.plans[p];
+            let typed = match which {
+                Which::Forward => &plan.forward,
+                Which::Outputs => &plan.outputs,
+                Which::Backward => &plan.backward,
+            };
+            let real_only = typed.integer.vrs.is_empty() && typed.boolean.vrs.is_empty();
+            (!typed.is_empty()).then_some(Call {
+                plan: p,
+                unit: plan.unit,
+                which,
+                real_run: typed.real.run_start.filter(|_| real_only),
+            })
+        };
+        let exchange = (0..self.plans.len())
+            .flat_map(|p| [call(p, Which::Forward), call(p, Which::Outputs)])
+            .flatten()
+            .collect();
+        let backward = (0..self.plans.len())
+            .filter_map(|p| call(p, Which::Backward))
+            .collect();
+        (exchange, backward)
+    }
+
+    /// Makes `calls` in order (what [`Master::calls`] listed).
+    #[inline(always)]
+    fn make_calls(&mut self, calls: &[Call]) -> Result<(), RunnerError> {
+        for c in calls {
+            let plan = &mut self.plans[c.plan];
+            let u = &self.units[c.unit];
+            let typed = match c.which {
+                Which::Forward => &mut plan.forward,
+                Which::Outputs => &mut plan.outputs,
+                Which::Backward => &mut plan.backward,
+            };
+            match (c.real_run, c.which) {
+                (Some(start), Which::Outputs) => {
+                    let vrs = &typed.real.vrs;
+                    u.get_reals(vrs, &mut self.values[start..start + vrs.len()])?;
+                }
+                (Some(start), _) => {
+                    let vrs = &typed.real.vrs;
+                    u.set_reals(vrs, &self.values[start..start + vrs.len()])?;
+                }
+                (None, Which::Outputs) => get_outputs(u, typed, &mut self.values)?,
+                (None, _) => set_inputs(u, typed, &self.values)?,
+            }
+        }
+        Ok(())
     }
 
     /// In execution order: set the unit's forward inputs, then read its outputs.

@@ -629,13 +629,20 @@ impl Unit {
         }
     }
 
+    #[inline(always)]
     fn require_usable(&self, what: &str) -> Result<(), RunnerError> {
         match self.state.get() {
             UnitState::Failed | UnitState::Fatal | UnitState::Terminated => {
-                Err(self.state_error(format!("cannot {what}: the unit is {:?}", self.state.get())))
+                Err(self.unusable(what))
             }
             _ => Ok(()),
         }
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn unusable(&self, what: &str) -> RunnerError {
+        self.state_error(format!("cannot {what}: the unit is {:?}", self.state.get()))
     }
 
     fn typed(&self, name: &str, kinds: &[VarKind]) -> Result<&Variable, RunnerError> {

@@ -396,7 +396,7 @@ impl Instance {
         Status::from_c(unsafe { (self.api.do_step)(self.component, t, h, 1) })
     }
 
-    #[inline]
+    #[inline(always)]
     pub(crate) fn get_real(&self, vrs: &[Vr], out: &mut [f64]) -> Status {
         assert_eq!(vrs.len(), out.len(), "one value per value reference");
         // SAFETY: both arrays hold `vrs.len()` elements.
@@ -421,7 +421,7 @@ impl Instance {
         })
     }
 
-    #[inline]
+    #[inline(always)]
     pub(crate) fn set_real(&self, vrs: &[Vr], values: &[f64]) -> Status {
         assert_eq!(vrs.len(), values.len(), "one value per value reference");
         // SAFETY: both arrays hold `vrs.len()` elements.
