@@ -562,8 +562,18 @@ impl<M: CoSimModel, S: Lifecycle> Instance<M, S> {
     /// its set phase, and the same request in the same phase again, with finite values, is a
     /// store to where it resolved to ([`crate::requests`]).
     pub(crate) fn set_reals(&mut self, vrs: &[ValueReference], values: &[f64]) -> Res {
-        if let Some(phase) = self.core.state.set_phase() {
-            if self.write_resolved(vrs, values, Self::need(VarType::Real, Some(phase))) {
+        // A step loop's sets come in the stepping state, whose set phase is `Stepping`: its
+        // `need` is a constant.
+        let need = if self.core.state == S::STEPPING {
+            Some(Self::need(VarType::Real, Some(SetPhase::Stepping)))
+        } else {
+            self.core
+                .state
+                .set_phase()
+                .map(|phase| Self::need(VarType::Real, Some(phase)))
+        };
+        if let Some(need) = need {
+            if self.write_resolved(vrs, values, need) {
                 return Ok(Status::Ok);
             }
         }

@@ -58,10 +58,14 @@ impl RequestCache {
     /// was resolved.
     #[inline(always)]
     pub(crate) fn find(&self, vrs: &[ValueReference], need: u8) -> Option<&[Segment]> {
-        self.slots
-            .iter()
-            .flatten()
-            .find(|r| r.need == need && same_references(&r.vrs, vrs))
+        // The newest first: a master's initialization requests come before its step loop's.
+        let hit = |k: usize| {
+            self.slots[k % Self::SLOTS]
+                .as_ref()
+                .filter(|r| r.need == need && same_references(&r.vrs, vrs))
+        };
+        hit(self.next + Self::SLOTS - 1)
+            .or_else(|| hit(self.next))
             .map(|r| r.segments.as_slice())
     }
 
@@ -190,6 +194,24 @@ mod tests {
         let mut cache = RequestCache::default();
         cache.insert(&[1, 2], 1, [(0, 0)].into_iter());
         assert!(cache.find(&[1, 2], 1).is_none());
+    }
+
+    #[test]
+    fn in_line_compares_and_copies_are_the_slices_own() {
+        for n in 0..=20usize {
+            let a: Vec<u32> = (0..n as u32).map(|k| 3 * k + 1).collect();
+            assert!(same_references(&a, &a.clone()), "{n}");
+            for k in 0..n {
+                let mut b = a.clone();
+                b[k] += 1;
+                assert!(!same_references(&a, &b), "{n}: differs at {k}");
+            }
+            assert!(!same_references(&a, &a[..n.saturating_sub(1)]) || n == 0);
+            let src: Vec<f64> = a.iter().map(|&x| f64::from(x) + 0.5).collect();
+            let mut dst = vec![f64::NAN; n];
+            copy_values(&mut dst, &src);
+            assert_eq!(dst, src, "{n}");
+        }
     }
 
     #[test]
