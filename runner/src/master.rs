@@ -12,6 +12,10 @@ use crate::error::RunnerError;
 use crate::unit::{Causality, Unit, UnitState, VarKind};
 use crate::warm::{self, WarmStarts};
 
+mod plan;
+
+use plan::{get_outputs, set_inputs, Group, Plan};
+
 /// Receives the recorded values: the time and one value per [`Master::columns`] entry.
 pub trait Recorder {
     fn record(&mut self, t: f64, values: &[f64]) -> Result<(), RunnerError>;
@@ -115,105 +119,6 @@ impl fmt::Display for RunSummary {
         }
         Ok(())
     }
-}
-
-/// Value references of one type and the value columns they go to or come from, with the
-/// buffer of the one get or set call per step (sized when the plan is made, so a step
-/// allocates nothing).
-#[derive(Debug, Default)]
-struct Group {
-    vrs: Vec<u32>,
-    cols: Vec<usize>,
-    /// Real values of the call (Real groups).
-    reals: Vec<f64>,
-    /// Integer and Boolean values of the call (the other groups).
-    ints: Vec<i32>,
-    /// The first column when `cols` are consecutive columns: a Real call then reads from or
-    /// writes to the value columns themselves, with no gather or scatter.
-    run_start: Option<usize>,
-}
-
-impl Group {
-    fn push(&mut self, vr: u32, col: usize) {
-        self.vrs.push(vr);
-        self.cols.push(col);
-    }
-
-    /// Size the call buffers to the value references and note whether the columns are one
-    /// consecutive run.
-    fn size_buffers(&mut self) {
-        self.reals = vec![0.0; self.vrs.len()];
-        self.ints = vec![0; self.vrs.len()];
-        self.run_start = self
-            .cols
-            .first()
-            .copied()
-            .filter(|&first| self.cols.iter().enumerate().all(|(k, &c)| c == first + k));
-    }
-}
-
-#[derive(Debug, Default)]
-struct Typed {
-    real: Group,
-    /// Integer and Enumeration.
-    integer: Group,
-    boolean: Group,
-}
-
-impl Typed {
-    fn size_buffers(&mut self) {
-        self.real.size_buffers();
-        self.integer.size_buffers();
-        self.boolean.size_buffers();
-    }
-
-    /// No value reference of any type (the call is skipped).
-    #[inline]
-    fn is_empty(&self) -> bool {
-        self.real.vrs.is_empty() && self.integer.vrs.is_empty() && self.boolean.vrs.is_empty()
-    }
-
-    fn group(&mut self, kind: VarKind) -> Option<&mut Group> {
-        match kind {
-            VarKind::Real => Some(&mut self.real),
-            VarKind::Integer | VarKind::Enumeration => Some(&mut self.integer),
-            VarKind::Boolean => Some(&mut self.boolean),
-            VarKind::String => None,
-        }
-    }
-}
-
-/// What the master does for one unit, at its position in the execution order.
-#[derive(Debug, Default)]
-struct Plan {
-    unit: usize,
-    /// Outputs read at each communication point, into their value columns.
-    outputs: Typed,
-    /// Inputs fed by units earlier in the order: set before reading this unit's outputs.
-    forward: Typed,
-    /// Inputs fed by this unit or later ones: set after all outputs are read, before
-    /// the `doStep`s.
-    backward: Typed,
-}
-
-/// Which of a plan's three call groups a [`Call`] makes.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Which {
-    Forward,
-    Outputs,
-    Backward,
-}
-
-/// One get or set of a communication point, listed from the plans when a run starts (so the
-/// step loop makes only the calls that have values and goes straight to a Real call whose
-/// columns are one run).
-#[derive(Debug, Clone, Copy)]
-struct Call {
-    plan: usize,
-    unit: usize,
-    which: Which,
-    /// The first value column when the group is Real values only, in consecutive columns.
-    real_run: Option<usize>,
 }
 
 /// A connection resolved to unit and variable indices.
@@ -918,61 +823,6 @@ impl Master {
         Ok(summary)
     }
 
-    /// The calls of [`Master::exchange_outputs`] (in execution order, each unit's forward
-    /// inputs, then its outputs) and of [`Master::set_backward`], empty groups left out.
-    fn calls(&self) -> (Vec<Call>, Vec<Call>) {
-        let call = |p: usize, which: Which| {
-            let plan = &self.plans[p];
-            let typed = match which {
-                Which::Forward => &plan.forward,
-                Which::Outputs => &plan.outputs,
-                Which::Backward => &plan.backward,
-            };
-            let real_only = typed.integer.vrs.is_empty() && typed.boolean.vrs.is_empty();
-            (!typed.is_empty()).then_some(Call {
-                plan: p,
-                unit: plan.unit,
-                which,
-                real_run: typed.real.run_start.filter(|_| real_only),
-            })
-        };
-        let exchange = (0..self.plans.len())
-            .flat_map(|p| [call(p, Which::Forward), call(p, Which::Outputs)])
-            .flatten()
-            .collect();
-        let backward = (0..self.plans.len())
-            .filter_map(|p| call(p, Which::Backward))
-            .collect();
-        (exchange, backward)
-    }
-
-    /// Makes `calls` in order (what [`Master::calls`] listed).
-    #[inline(always)]
-    fn make_calls(&mut self, calls: &[Call]) -> Result<(), RunnerError> {
-        for c in calls {
-            let plan = &mut self.plans[c.plan];
-            let u = &self.units[c.unit];
-            let typed = match c.which {
-                Which::Forward => &mut plan.forward,
-                Which::Outputs => &mut plan.outputs,
-                Which::Backward => &mut plan.backward,
-            };
-            match (c.real_run, c.which) {
-                (Some(start), Which::Outputs) => {
-                    let vrs = &typed.real.vrs;
-                    u.get_reals(vrs, &mut self.values[start..start + vrs.len()])?;
-                }
-                (Some(start), _) => {
-                    let vrs = &typed.real.vrs;
-                    u.set_reals(vrs, &self.values[start..start + vrs.len()])?;
-                }
-                (None, Which::Outputs) => get_outputs(u, typed, &mut self.values)?,
-                (None, _) => set_inputs(u, typed, &self.values)?,
-            }
-        }
-        Ok(())
-    }
-
     /// In execution order: set the unit's forward inputs, then read its outputs.
     fn exchange_outputs(&mut self) -> Result<(), RunnerError> {
         for plan in &mut self.plans {
@@ -1029,64 +879,6 @@ impl Master {
         }
         Ok(())
     }
-}
-
-/// One set call per type: the group's values gathered from their columns into its buffer.
-#[inline(always)]
-fn set_inputs(u: &Unit, g: &mut Typed, values: &[f64]) -> Result<(), RunnerError> {
-    let r = &mut g.real;
-    if let Some(start) = r.run_start {
-        u.set_reals(&r.vrs, &values[start..start + r.vrs.len()])?;
-    } else if !r.vrs.is_empty() {
-        for (x, &c) in r.reals.iter_mut().zip(&r.cols) {
-            *x = values[c];
-        }
-        u.set_reals(&r.vrs, &r.reals)?;
-    }
-    let i = &mut g.integer;
-    if !i.vrs.is_empty() {
-        for (x, &c) in i.ints.iter_mut().zip(&i.cols) {
-            *x = values[c] as i32;
-        }
-        u.set_integers(&i.vrs, &i.ints)?;
-    }
-    let b = &mut g.boolean;
-    if !b.vrs.is_empty() {
-        for (x, &c) in b.ints.iter_mut().zip(&b.cols) {
-            *x = i32::from(values[c] != 0.0);
-        }
-        u.set_booleans(&b.vrs, &b.ints)?;
-    }
-    Ok(())
-}
-
-/// One get call per type into the group's buffer, scattered to the value columns.
-#[inline(always)]
-fn get_outputs(u: &Unit, g: &mut Typed, values: &mut [f64]) -> Result<(), RunnerError> {
-    let r = &mut g.real;
-    if let Some(start) = r.run_start {
-        u.get_reals(&r.vrs, &mut values[start..start + r.vrs.len()])?;
-    } else if !r.vrs.is_empty() {
-        u.get_reals(&r.vrs, &mut r.reals)?;
-        for (&c, &v) in r.cols.iter().zip(&r.reals) {
-            values[c] = v;
-        }
-    }
-    let i = &mut g.integer;
-    if !i.vrs.is_empty() {
-        u.get_integers(&i.vrs, &mut i.ints)?;
-        for (&c, &v) in i.cols.iter().zip(&i.ints) {
-            values[c] = f64::from(v);
-        }
-    }
-    let b = &mut g.boolean;
-    if !b.vrs.is_empty() {
-        u.get_booleans(&b.vrs, &mut b.ints)?;
-        for (&c, &v) in b.cols.iter().zip(&b.ints) {
-            values[c] = if v != 0 { 1.0 } else { 0.0 };
-        }
-    }
-    Ok(())
 }
 
 /// The number of steps of `step` from `start` to `stop`; `stop - start` must be a whole

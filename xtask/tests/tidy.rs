@@ -503,11 +503,6 @@ const PROCESS_STATE_ALLOWED: &[(&str, &str, &str)] = &[
         "REGISTRY: Mutex<",
         "the handle registry: emptied by the last free, its map dropped by the unload hook",
     ),
-    (
-        "fmi-glue/src/instance.rs",
-        "thread_local!",
-        "const-initialised `Cell`s of plain data: no destructor, no heap",
-    ),
 ];
 
 #[test]
