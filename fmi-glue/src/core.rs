@@ -373,8 +373,7 @@ impl<M: CoSimModel, S: Lifecycle> Instance<M, S> {
     /// states are kept).
     pub(crate) fn reset(&mut self) -> Res {
         self.core.model.reset();
-        let model = self.core.model.clone();
-        self.core = Core::fresh(model, self.core.interface);
+        self.core.refresh();
         self.strings.clear();
         self.dirty = true;
         Ok(Status::Ok)

@@ -304,10 +304,13 @@ fn registry() -> std::sync::MutexGuard<'static, BTreeMap<usize, Entry>> {
     REGISTRY.lock().unwrap_or_else(PoisonError::into_inner)
 }
 
-/// Frees the registry's map when no instance is left (an emptied map keeps its root node):
-/// the unload hook's part of the glue (`crate::unload`). A host's instances that were never
-/// freed stay registered.
+/// Frees the model types' value-reference indexes (instances keep their own copies), and the
+/// registry's map when no instance is left (an emptied map keeps its root node): the unload
+/// hook's part of the glue (`crate::unload`). A host's instances that were never freed stay
+/// registered.
 pub(crate) fn release_registry() {
+    let indexes = std::mem::take(&mut *INDEXES.lock().unwrap_or_else(PoisonError::into_inner));
+    drop(indexes);
     let mut reg = registry();
     if reg.is_empty() {
         let emptied = std::mem::take(&mut *reg);
@@ -345,6 +348,31 @@ impl<M: CoSimModel, S: Lifecycle> Core<M, S> {
             },
             first_step: None,
         }
+    }
+
+    /// In place, what [`Core::fresh`] makes of this core's model and interface (for `Reset`:
+    /// no copy of the model, which a unit may keep large tables in).
+    pub fn refresh(&mut self) {
+        let Core {
+            model: _,
+            state,
+            interface: _,
+            time,
+            last_successful_time,
+            terminate_requested,
+            experiment,
+            first_step,
+        } = self;
+        *state = S::INSTANTIATED;
+        *time = 0.0;
+        *last_successful_time = 0.0;
+        *terminate_requested = false;
+        *experiment = Experiment {
+            start_time: 0.0,
+            stop_time: None,
+            tolerance: None,
+        };
+        *first_step = None;
     }
 
     /// Glue header + the model's own bytes.
@@ -573,8 +601,25 @@ pub(crate) struct VrIndex {
     sparse: Option<BTreeMap<ValueReference, VrEntry>>,
 }
 
+/// The value-reference index of each model type built so far, copied for every new instance
+/// (it is the same for all instances of a type: built from `M::VARIABLES` and
+/// `M::direct_real`). Emptied by the unload hook ([`release_registry`]).
+static INDEXES: Mutex<Vec<(TypeId, VrIndex)>> = Mutex::new(Vec::new());
+
 impl VrIndex {
     const DENSE_LIMIT: ValueReference = 1 << 16;
+
+    /// [`VrIndex::new`] of model `M`, built once per type and process and copied after.
+    fn of_model<M: CoSimModel>() -> Self {
+        let key = TypeId::of::<M>();
+        let mut built = INDEXES.lock().unwrap_or_else(PoisonError::into_inner);
+        if let Some((_, index)) = built.iter().find(|(k, _)| *k == key) {
+            return index.clone();
+        }
+        let index = VrIndex::new(M::VARIABLES, M::direct_real);
+        built.push((key, index.clone()));
+        index
+    }
 
     fn new(vars: &[Variable], direct: impl Fn(usize) -> Option<DirectReal>) -> Self {
         let max = vars.iter().map(|v| v.value_reference).max().unwrap_or(0);
@@ -650,7 +695,7 @@ impl<M: CoSimModel, S: Lifecycle> Instance<M, S> {
         interface: Interface,
         implicit_time: Option<ValueReference>,
     ) -> Instance<M, S> {
-        let index = VrIndex::new(M::VARIABLES, M::direct_real);
+        let index = VrIndex::of_model::<M>();
         Instance {
             header: Header {
                 magic: S::MAGIC,
@@ -956,5 +1001,30 @@ fn enter_failed_state<S: Lifecycle>(state: &mut S, status: Status) {
         Status::Fatal => *state = fatal,
         Status::Error if *state != fatal => *state = S::ERROR,
         _ => {}
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::demo::Lag;
+
+    #[test]
+    fn an_instance_gets_the_index_its_model_builds() {
+        let built = format!("{:?}", VrIndex::new(Lag::VARIABLES, Lag::direct_real));
+        for round in 0..2 {
+            // The first copy after a release builds the index again.
+            assert_eq!(
+                format!("{:?}", VrIndex::of_model::<Lag>()),
+                built,
+                "{round}"
+            );
+            assert_eq!(
+                format!("{:?}", VrIndex::of_model::<Lag>()),
+                built,
+                "{round}"
+            );
+            release_registry();
+        }
     }
 }

@@ -503,6 +503,11 @@ const PROCESS_STATE_ALLOWED: &[(&str, &str, &str)] = &[
         "REGISTRY: Mutex<",
         "the handle registry: emptied by the last free, its map dropped by the unload hook",
     ),
+    (
+        "fmi-glue/src/instance.rs",
+        "INDEXES: Mutex<",
+        "the model types' value-reference indexes: dropped by the unload hook",
+    ),
 ];
 
 #[test]
