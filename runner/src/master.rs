@@ -12,6 +12,10 @@ use crate::error::RunnerError;
 use crate::unit::{Causality, Unit, UnitState, VarKind};
 use crate::warm::{self, WarmStarts};
 
+mod plan;
+
+use plan::{get_outputs, set_inputs, Group, Plan};
+
 /// Receives the recorded values: the time and one value per [`Master::columns`] entry.
 pub trait Recorder {
     fn record(&mut self, t: f64, values: &[f64]) -> Result<(), RunnerError>;
@@ -115,85 +119,6 @@ impl fmt::Display for RunSummary {
         }
         Ok(())
     }
-}
-
-/// Value references of one type and the value columns they go to or come from, with the
-/// buffer of the one get or set call per step (sized when the plan is made, so a step
-/// allocates nothing).
-#[derive(Debug, Default)]
-struct Group {
-    vrs: Vec<u32>,
-    cols: Vec<usize>,
-    /// Real values of the call (Real groups).
-    reals: Vec<f64>,
-    /// Integer and Boolean values of the call (the other groups).
-    ints: Vec<i32>,
-    /// The first column when `cols` are consecutive columns: a Real call then reads from or
-    /// writes to the value columns themselves, with no gather or scatter.
-    run_start: Option<usize>,
-}
-
-impl Group {
-    fn push(&mut self, vr: u32, col: usize) {
-        self.vrs.push(vr);
-        self.cols.push(col);
-    }
-
-    /// Size the call buffers to the value references and note whether the columns are one
-    /// consecutive run.
-    fn size_buffers(&mut self) {
-        self.reals = vec![0.0; self.vrs.len()];
-        self.ints = vec![0; self.vrs.len()];
-        self.run_start = self
-            .cols
-            .first()
-            .copied()
-            .filter(|&first| self.cols.iter().enumerate().all(|(k, &c)| c == first + k));
-    }
-}
-
-#[derive(Debug, Default)]
-struct Typed {
-    real: Group,
-    /// Integer and Enumeration.
-    integer: Group,
-    boolean: Group,
-}
-
-impl Typed {
-    fn size_buffers(&mut self) {
-        self.real.size_buffers();
-        self.integer.size_buffers();
-        self.boolean.size_buffers();
-    }
-
-    /// No value reference of any type (the call is skipped).
-    #[inline]
-    fn is_empty(&self) -> bool {
-        self.real.vrs.is_empty() && self.integer.vrs.is_empty() && self.boolean.vrs.is_empty()
-    }
-
-    fn group(&mut self, kind: VarKind) -> Option<&mut Group> {
-        match kind {
-            VarKind::Real => Some(&mut self.real),
-            VarKind::Integer | VarKind::Enumeration => Some(&mut self.integer),
-            VarKind::Boolean => Some(&mut self.boolean),
-            VarKind::String => None,
-        }
-    }
-}
-
-/// What the master does for one unit, at its position in the execution order.
-#[derive(Debug, Default)]
-struct Plan {
-    unit: usize,
-    /// Outputs read at each communication point, into their value columns.
-    outputs: Typed,
-    /// Inputs fed by units earlier in the order: set before reading this unit's outputs.
-    forward: Typed,
-    /// Inputs fed by this unit or later ones: set after all outputs are read, before
-    /// the `doStep`s.
-    backward: Typed,
 }
 
 /// A connection resolved to unit and variable indices.
@@ -831,6 +756,9 @@ impl Master {
         }
         let init_wall = init_start.elapsed();
 
+        // The step loop's calls, in the order of `exchange_outputs` and `set_backward`.
+        let (exchange, backward) = self.calls();
+        let stepped: Vec<usize> = self.plans.iter().map(|p| p.unit).collect();
         let loop_start = Instant::now();
         for k in 0..=steps {
             let t = if k == steps {
@@ -838,15 +766,17 @@ impl Master {
             } else {
                 start + k as f64 * step
             };
-            self.set_driven(t)?;
-            self.exchange_outputs()?;
+            if !self.driven.is_empty() {
+                self.set_driven(t)?;
+            }
+            self.make_calls(&exchange)?;
             recorder.record(t, self.record_values())?;
             if k == steps {
                 break;
             }
-            self.set_backward()?;
-            for plan in &self.plans {
-                self.units[plan.unit].step(t, step)?;
+            self.make_calls(&backward)?;
+            for &ui in &stepped {
+                self.units[ui].step(t, step)?;
             }
         }
         let wall = loop_start.elapsed();
@@ -949,64 +879,6 @@ impl Master {
         }
         Ok(())
     }
-}
-
-/// One set call per type: the group's values gathered from their columns into its buffer.
-#[inline(always)]
-fn set_inputs(u: &Unit, g: &mut Typed, values: &[f64]) -> Result<(), RunnerError> {
-    let r = &mut g.real;
-    if let Some(start) = r.run_start {
-        u.set_reals(&r.vrs, &values[start..start + r.vrs.len()])?;
-    } else if !r.vrs.is_empty() {
-        for (x, &c) in r.reals.iter_mut().zip(&r.cols) {
-            *x = values[c];
-        }
-        u.set_reals(&r.vrs, &r.reals)?;
-    }
-    let i = &mut g.integer;
-    if !i.vrs.is_empty() {
-        for (x, &c) in i.ints.iter_mut().zip(&i.cols) {
-            *x = values[c] as i32;
-        }
-        u.set_integers(&i.vrs, &i.ints)?;
-    }
-    let b = &mut g.boolean;
-    if !b.vrs.is_empty() {
-        for (x, &c) in b.ints.iter_mut().zip(&b.cols) {
-            *x = i32::from(values[c] != 0.0);
-        }
-        u.set_booleans(&b.vrs, &b.ints)?;
-    }
-    Ok(())
-}
-
-/// One get call per type into the group's buffer, scattered to the value columns.
-#[inline(always)]
-fn get_outputs(u: &Unit, g: &mut Typed, values: &mut [f64]) -> Result<(), RunnerError> {
-    let r = &mut g.real;
-    if let Some(start) = r.run_start {
-        u.get_reals(&r.vrs, &mut values[start..start + r.vrs.len()])?;
-    } else if !r.vrs.is_empty() {
-        u.get_reals(&r.vrs, &mut r.reals)?;
-        for (&c, &v) in r.cols.iter().zip(&r.reals) {
-            values[c] = v;
-        }
-    }
-    let i = &mut g.integer;
-    if !i.vrs.is_empty() {
-        u.get_integers(&i.vrs, &mut i.ints)?;
-        for (&c, &v) in i.cols.iter().zip(&i.ints) {
-            values[c] = f64::from(v);
-        }
-    }
-    let b = &mut g.boolean;
-    if !b.vrs.is_empty() {
-        u.get_booleans(&b.vrs, &mut b.ints)?;
-        for (&c, &v) in b.cols.iter().zip(&b.ints) {
-            values[c] = if v != 0 { 1.0 } else { 0.0 };
-        }
-    }
-    Ok(())
 }
 
 /// The number of steps of `step` from `start` to `stop`; `stop - start` must be a whole

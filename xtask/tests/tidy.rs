@@ -505,8 +505,8 @@ const PROCESS_STATE_ALLOWED: &[(&str, &str, &str)] = &[
     ),
     (
         "fmi-glue/src/instance.rs",
-        "thread_local!",
-        "const-initialised `Cell`s of plain data: no destructor, no heap",
+        "INDEXES: Mutex<",
+        "the model types' value-reference indexes: dropped by the unload hook",
     ),
 ];
 
