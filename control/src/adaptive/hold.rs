@@ -93,7 +93,9 @@ pub struct HoldParams {
     pub governor_width: f64,
     /// Schedule of the composite fit (a whole number `N ≥ 1`): the filters run at every step,
     /// the Gram matrix, `c` and the gradient step only at every `N`-th, with the step length
-    /// `N h` (its forgetting `e^{−N h / T}` and weight `N h`). 1 (the default) = every step.
+    /// `N h` (its forgetting `e^{−N h / T}` and weight `N h`). 1 = every step; the default 10
+    /// halves law 4's work per step and moves its results by about 0.1 % (ARCHITECTURE.md,
+    /// "Law 4": the fit forgets over 100 s and filters at 3 rad/s; it learns at 5 Hz).
     pub composite_every: f64,
 }
 
@@ -127,7 +129,7 @@ impl HoldParams {
         thrust_lag: 0.0,
         governor_start: 1.0,
         governor_width: 2.0,
-        composite_every: 1.0,
+        composite_every: 10.0,
     };
 }
 
