@@ -329,17 +329,18 @@ struct Instructions {
     extended: f64,
     plant: f64,
     /// `Master::run` of the 400 s mission through both units recording the study's eleven
-    /// outputs (`cosim --record`), and `control::mission::run` of the pure-Rust mission of
-    /// law 1 (`closed_loop` example), the two benches' timed work.
+    /// outputs (`cosim --record`), and `control::mission::default_trajectory` + `run` of the
+    /// pure-Rust mission of law 1 (`closed_loop` example): the same work, trajectory included.
     fmu_mission: f64,
     pure_mission: f64,
 }
 
-/// callgrind's total of `program args` (the instructions inside `toggle` only, if given).
+/// callgrind's total of `program args` (the instructions inside the `toggle` functions only,
+/// if any are given).
 fn callgrind_total(
     root: &Path,
     name: &str,
-    toggle: Option<&str>,
+    toggle: &[&str],
     program: &str,
     args: &[&str],
 ) -> Result<f64> {
@@ -350,7 +351,7 @@ fn callgrind_total(
         "--tool=callgrind".to_string(),
         format!("--callgrind-out-file={}", out.display()),
     ];
-    if let Some(f) = toggle {
+    for f in toggle {
         vg.push(format!("--toggle-collect={f}"));
     }
     vg.push(root.join(program).to_string_lossy().into_owned());
@@ -374,11 +375,11 @@ fn target_instructions(root: &Path) -> Result<Instructions> {
     // One iteration of the controller bench: runs of 1 and 1,001 iterations, differenced.
     let per_iteration = |what: &str| -> Result<f64> {
         let example = "target/release/examples/step_instructions";
-        let one = callgrind_total(root, &format!("step-{what}-1"), None, example, &[what, "1"])?;
+        let one = callgrind_total(root, &format!("step-{what}-1"), &[], example, &[what, "1"])?;
         let many = callgrind_total(
             root,
             &format!("step-{what}-1001"),
-            None,
+            &[],
             example,
             &[what, "1001"],
         )?;
@@ -393,7 +394,7 @@ fn target_instructions(root: &Path) -> Result<Instructions> {
         fmu_mission: callgrind_total(
             root,
             "cosim-mission",
-            Some("runner::master::Master::run"),
+            &["runner::master::Master::run"],
             "target/release/cosim",
             &[
                 "--stop",
@@ -409,7 +410,12 @@ fn target_instructions(root: &Path) -> Result<Instructions> {
         pure_mission: callgrind_total(
             root,
             "pure-rust-mission",
-            Some("control::mission::run"),
+            // The trajectory too: the FMU mission builds it inside `Master::run` (the
+            // controller unit's initialization), the pure-Rust one before `mission::run`.
+            &[
+                "control::mission::default_trajectory",
+                "control::mission::run",
+            ],
             "target/release/examples/closed_loop",
             &["1"],
         )?,
@@ -448,7 +454,7 @@ fn targets_table(
          metrics). Instructions: callgrind's counts of the same work (deterministic): one \
          iteration of the controller bench (`step_instructions` example, runs of 1 and 1,001 \
          iterations differenced), `Master::run` of the mission in `cosim --record` with the \
-         eleven columns, `control::mission::run` of the `closed_loop` example (law 1).\n",
+         eleven columns (the controller builds its trajectory in it), `control::mission::default_trajectory` and `control::mission::run` of the `closed_loop` example (law 1: the same work in pure Rust, trajectory included).\n",
         std::thread::available_parallelism().map_or(0, |n| n.get()),
         std::env::consts::ARCH
     );
