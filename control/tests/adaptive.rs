@@ -817,38 +817,80 @@ fn the_crab_angle_makes_the_velocity_over_the_ground_follow_the_path() {
     }
 }
 
-/// The current law 4 compensates: zero while the detector has not frozen the fit (so with no
-/// current the law is the law without feed-forward); while frozen, the detected current
-/// weighted by the speed ramp, never more than what was detected.
+/// The current law 4 compensates. While the detector freezes the fit: the detected current
+/// weighted by the speed ramp, never more than what was detected. Not frozen: with
+/// `weak_current = 0` none (so with no current the law is the law without feed-forward); with
+/// it, the same as frozen times a weight in `[0, 1]` of the estimate's speed, 0 up to
+/// `weak_current`, 1 from `weak_current_full`, linear between.
 #[test]
-fn the_law_uses_a_current_only_while_the_detector_sees_one() {
+fn the_law_uses_a_current_while_the_detector_sees_one_and_a_weak_one_scaled() {
     let p = HoldParams::default();
+    assert!(p.weak_current > 0.0 && p.weak_current_full > p.weak_current);
+    let only_frozen = HoldParams {
+        weak_current: 0.0,
+        ..p
+    };
     let mut rng = ChaCha8Rng::seed_from_u64(37);
-    for _ in 0..500 {
+    for k in 0..2000 {
         let mut hold = Hold::new(&p);
         let speed = rng.gen_range(-1.0..3.0);
-        hold.detected_current = [rng.gen_range(-2.0..2.0), rng.gen_range(-2.0..2.0), 0.0];
-        assert_eq!(hold.law_current(&p, speed), [0.0; 3]);
+        // Half the draws in the weak range, where the weight is neither 0 nor 1.
+        let size = if k % 2 == 0 { 0.1 } else { 2.0 };
+        hold.detected_current = [rng.gen_range(-size..size), rng.gen_range(-size..size), 0.0];
+        let detected = hold.detected_current;
+        assert_eq!(hold.law_current(&only_frozen, speed), [0.0; 3]);
+        let weak = hold.law_current(&p, speed);
         hold.composite_frozen = true;
         let c = hold.law_current(&p, speed);
+        assert_eq!(hold.law_current(&only_frozen, speed), c);
         let w = if speed <= 0.5 * p.current_speed {
             0.0
         } else if speed >= p.current_speed {
             1.0
         } else {
-            c[0] / hold.detected_current[0]
+            c[0] / detected[0]
         };
         assert!((0.0..=1.0).contains(&w), "{w}");
         for i in 0..2 {
-            assert!((c[i] - w * hold.detected_current[i]).abs() <= 1e-12);
+            assert!((c[i] - w * detected[i]).abs() <= 1e-12);
         }
         assert_eq!(c[2], 0.0);
+        // Not frozen: the frozen feed-forward scaled by the weak-current weight.
+        let magnitude = detected[0].hypot(detected[1]);
+        let strength =
+            ((magnitude - p.weak_current) / (p.weak_current_full - p.weak_current)).clamp(0.0, 1.0);
+        for i in 0..3 {
+            assert!(
+                (weak[i] - strength * c[i]).abs() <= 1e-12,
+                "{weak:?} vs {strength} × {c:?}"
+            );
+        }
+        if magnitude <= p.weak_current {
+            assert_eq!(weak, [0.0; 3]);
+        }
         let off = HoldParams {
             current_feedforward: 0.0,
             ..p
         };
         assert_eq!(hold.law_current(&off, speed), [0.0; 3]);
+        hold.composite_frozen = false;
+        assert_eq!(hold.law_current(&off, speed), [0.0; 3]);
     }
+    // The weight's end must lie above its start.
+    for full in [p.weak_current, 0.0, f64::NAN] {
+        let bad = HoldParams {
+            weak_current_full: full,
+            ..p
+        };
+        assert_eq!(bad.check().unwrap_err().0, "adapt_weak_current_full");
+    }
+    assert!(HoldParams {
+        weak_current: 0.0,
+        weak_current_full: 0.0,
+        ..p
+    }
+    .check()
+    .is_ok());
 }
 
 /// The noise detector estimates white velocity noise on a smooth motion, sees none without

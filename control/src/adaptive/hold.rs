@@ -70,6 +70,17 @@ pub struct HoldParams {
     /// authority against the current the law would then compensate).
     pub current_feedforward: f64,
     pub current_speed: f64,
+    /// The feed-forward below the detector's threshold (m/s; `weak_current = 0`: none): while
+    /// the composite fit is not frozen by a current, the detector's current is fed forward as
+    /// well (with the same weight and speed ramp), scaled by how far its speed `|ĉ|` is above
+    /// `weak_current`: 0 up to it, 1 from `weak_current_full` on, linear between. Law 4 is
+    /// sensitive to a current of a few cm/s (its regressor reads the sway over the ground as
+    /// side-slip through the water), while the detector sees up to 0.03 m/s without any current
+    /// on the nominal vehicle (side-slip in turns, the sway of the roll the propeller torque
+    /// gives on the legs), more on plants far from the model; fed forward, that cost more than
+    /// it saved: the floor keeps most of it out.
+    pub weak_current: f64,
+    pub weak_current_full: f64,
     /// Largest crab angle the feed-forward steers (rad).
     pub max_crab: f64,
     /// Measurement-noise detector (0 = none): the velocity noise `σ̂` (m/s) is estimated from
@@ -115,6 +126,8 @@ impl HoldParams {
         buoyancy_bound: 30.0,
         current_feedforward: 1.0,
         current_speed: 1.5,
+        weak_current: 0.03,
+        weak_current_full: 0.06,
         max_crab: std::f64::consts::FRAC_PI_4,
         composite_max_noise: 0.005,
         noise_memory: 10.0,
@@ -138,6 +151,7 @@ impl HoldParams {
             ("adapt_frozen_gamma", self.frozen_gamma),
             ("adapt_buoyancy_bound", self.buoyancy_bound),
             ("adapt_current_speed", self.current_speed),
+            ("adapt_weak_current", self.weak_current),
             ("adapt_composite_max_noise", self.composite_max_noise),
             ("fin_lag", self.fin_lag),
             ("thrust_lag", self.thrust_lag),
@@ -165,6 +179,15 @@ impl HoldParams {
                 "adapt_current_feedforward",
                 self.current_feedforward,
                 "must be in [0, 1]",
+            ));
+        }
+        if self.weak_current > 0.0
+            && !(self.weak_current_full.is_finite() && self.weak_current_full > self.weak_current)
+        {
+            return Err((
+                "adapt_weak_current_full",
+                self.weak_current_full,
+                "must be finite and > adapt_weak_current (when that is > 0)",
             ));
         }
         if !(self.max_crab.is_finite() && self.max_crab > 0.0 && self.max_crab < 1.5) {
@@ -569,25 +592,37 @@ impl Hold {
 
     /// The current law 4 uses (NED, m/s) at a reference speed `reference_speed` (m/s): the
     /// detector's estimate, weighted by the current feed-forward and its speed ramp, while the
-    /// detector freezes the composite fit; otherwise the current observer's estimate (zero
-    /// unless `current_gain > 0`).
+    /// detector freezes the composite fit; below the detector's threshold, the same scaled by
+    /// [`HoldParams::weak_current`]'s weight when that is above 0; otherwise the current
+    /// observer's estimate (zero unless `current_gain > 0`).
     pub fn law_current(&self, p: &HoldParams, reference_speed: f64) -> [f64; 3] {
-        if p.current_feedforward > 0.0 && self.composite_frozen {
-            let ramp = if p.current_speed > 0.0 {
-                (2.0 * reference_speed / p.current_speed - 1.0).clamp(0.0, 1.0)
-            } else {
-                1.0
-            };
-            let w = if ramp.is_finite() {
-                p.current_feedforward * ramp
-            } else {
-                0.0
-            };
-            let c = &self.detected_current;
-            [w * c[0], w * c[1], 0.0]
-        } else {
-            self.current
+        if p.current_feedforward <= 0.0 {
+            return self.current;
         }
+        let c = &self.detected_current;
+        let strength = if self.composite_frozen {
+            1.0
+        } else if p.weak_current > 0.0 {
+            let speed = c[0].hypot(c[1]);
+            ((speed - p.weak_current) / (p.weak_current_full - p.weak_current)).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        // NaN (not from the clamped estimate) counts as none.
+        if strength.is_nan() || strength <= 0.0 {
+            return self.current;
+        }
+        let ramp = if p.current_speed > 0.0 {
+            (2.0 * reference_speed / p.current_speed - 1.0).clamp(0.0, 1.0)
+        } else {
+            1.0
+        };
+        let w = if ramp.is_finite() {
+            p.current_feedforward * ramp * strength
+        } else {
+            0.0
+        };
+        [w * c[0], w * c[1], 0.0]
     }
 
     /// `ν_r = ν − [Rᵀ c; 0]` for a current `c` (NED) ([`Hold::relative_velocity`] with the
