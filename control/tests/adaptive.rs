@@ -820,8 +820,9 @@ fn the_crab_angle_makes_the_velocity_over_the_ground_follow_the_path() {
 /// The current law 4 compensates. While the detector freezes the fit: the detected current
 /// weighted by the speed ramp, never more than what was detected. Not frozen: with
 /// `weak_current = 0` none (so with no current the law is the law without feed-forward); with
-/// it, the same as frozen times a weight in `[0, 1]` of the estimate's speed, 0 up to
-/// `weak_current`, 1 from `weak_current_full`, linear between.
+/// it, the leg observer's current (the detector's with `weak_yaw_rate = 0`) as it would be fed
+/// forward frozen, times a weight in `[0, 1]` of its speed, 0 up to `weak_current`, 1 from
+/// `weak_current_full`, linear between.
 #[test]
 fn the_law_uses_a_current_while_the_detector_sees_one_and_a_weak_one_scaled() {
     let p = HoldParams::default();
@@ -839,9 +840,19 @@ fn the_law_uses_a_current_while_the_detector_sees_one_and_a_weak_one_scaled() {
         hold.detected_current = [rng.gen_range(-size..size), rng.gen_range(-size..size), 0.0];
         let detected = hold.detected_current;
         assert_eq!(hold.law_current(&only_frozen, speed), [0.0; 3]);
-        let weak = hold.law_current(&p, speed);
+        let ungated = HoldParams {
+            weak_yaw_rate: 0.0,
+            ..p
+        };
+        let weak = hold.law_current(&ungated, speed);
+        // With the gate, the leg observer's estimate (zero here) is the one fed forward.
+        assert_eq!(hold.law_current(&p, speed), [0.0; 3]);
+        hold.leg_current = detected;
+        assert_eq!(hold.law_current(&p, speed), weak);
+        hold.leg_current = [0.0; 3];
         hold.composite_frozen = true;
         let c = hold.law_current(&p, speed);
+        assert_eq!(hold.law_current(&ungated, speed), c);
         assert_eq!(hold.law_current(&only_frozen, speed), c);
         let w = if speed <= 0.5 * p.current_speed {
             0.0
@@ -891,6 +902,53 @@ fn the_law_uses_a_current_while_the_detector_sees_one_and_a_weak_one_scaled() {
     }
     .check()
     .is_ok());
+}
+
+/// The leg observer learns only while the measured yaw rate is below the gate: in a turn it
+/// holds its estimate, on a leg it moves towards the sway over the ground as the detector does.
+#[test]
+fn the_leg_observer_learns_only_off_turns() {
+    let model = Vehicle::remus100();
+    let p = HoldParams {
+        composite_gamma: 0.0,
+        ..Default::default()
+    };
+    assert!(p.weak_yaw_rate > 0.0);
+    let mut rng = ChaCha8Rng::seed_from_u64(47);
+    for _ in 0..200 {
+        let mut hold = Hold::new(&p);
+        let mut est = Estimator::new(coefficients(&VehicleParams::remus100()), 4.0);
+        let psi = rng.gen_range(-3.0..3.0);
+        let sway = rng.gen_range(-0.2..0.2);
+        let turning = rng.gen_bool(0.5);
+        let r = if turning {
+            p.weak_yaw_rate * rng.gen_range(1.0..20.0) * if rng.gen_bool(0.5) { 1.0 } else { -1.0 }
+        } else {
+            p.weak_yaw_rate * rng.gen_range(-0.99..0.99)
+        };
+        let sample = HoldSample {
+            time: 0.0,
+            trig: model::physics::euler_trig(&[0.0, 0.0, 0.0, 0.0, 0.0, psi]),
+            nu: [1.5, sway, 0.0, 0.0, 0.0, r],
+            eta_dot: [0.0; 6],
+            tangent: [1.0, 0.0, 0.0],
+            command: [0.0; 3],
+            thrust_saturated: false,
+            along_track_error: 0.0,
+            clock_rate: 1.0,
+        };
+        for _ in 0..50 {
+            hold.update(&p, &model, &mut est, &sample, 0.02).unwrap();
+        }
+        // The detector learns either way.
+        let d = &hold.detected_current;
+        assert!(sway == 0.0 || d[0].hypot(d[1]) > 0.0);
+        if turning {
+            assert_eq!(hold.leg_current, [0.0; 3]);
+        } else {
+            assert_eq!(hold.leg_current, hold.detected_current);
+        }
+    }
 }
 
 /// The noise detector estimates white velocity noise on a smooth motion, sees none without

@@ -12,7 +12,7 @@
 //! | 80–94 | parameters of law 4's composite adaptation, input gains, current observer, known lags, speed governor, current detector and buoyancy estimate (`adapt_composite_gamma` … `governor_width`, `adapt_detector_gain` … `adapt_buoyancy_bound`) |
 //! | 95–99 | parameters of law 4's current feed-forward and noise detector: `adapt_current_feedforward` … `adapt_noise_memory` |
 //! | 333–334 | parameters of law 4: `adapt_limited_allocation` (the thrust solved with the fins clipped to their range), `adapt_freeze_saturated_fins` |
-//! | 345–346 | parameters of law 4's current feed-forward below the detector's threshold: `adapt_weak_current`, `adapt_weak_current_full` |
+//! | 345–347 | parameters of law 4's current feed-forward below the detector's threshold: `adapt_weak_current`, `adapt_weak_current_full`, `adapt_weak_yaw_rate` |
 //! | 100… | parameters: the controller's own (nominal) vehicle model, same names as the plant's |
 //! | 200… | outputs `estimate_<coefficient>`: law 4's current estimates (other laws: the fixed model) |
 //! | 229 | output `gram_smallest_eigenvalue`: the smallest eigenvalue of law 4's composite Gram matrix (other laws: 0) |
@@ -904,6 +904,7 @@ mod tests {
         ("adapt_freeze_saturated_fins", 334),
         ("adapt_weak_current", 345),
         ("adapt_weak_current_full", 346),
+        ("adapt_weak_yaw_rate", 347),
         ];
         let mut seen = std::collections::BTreeMap::new();
         for row in &ROWS {

@@ -81,6 +81,11 @@ pub struct HoldParams {
     /// it saved: the floor keeps most of it out.
     pub weak_current: f64,
     pub weak_current_full: f64,
+    /// Below the threshold the estimate fed forward is that of a second observer of the
+    /// detector's form and rate, which learns only while the measured yaw rate is below
+    /// `weak_yaw_rate` (rad/s; 0 = the detector's own estimate): the side-slip of a turn is
+    /// not a current.
+    pub weak_yaw_rate: f64,
     /// Largest crab angle the feed-forward steers (rad).
     pub max_crab: f64,
     /// Measurement-noise detector (0 = none): the velocity noise `σ̂` (m/s) is estimated from
@@ -128,6 +133,7 @@ impl HoldParams {
         current_speed: 1.5,
         weak_current: 0.03,
         weak_current_full: 0.06,
+        weak_yaw_rate: 0.05,
         max_crab: std::f64::consts::FRAC_PI_4,
         composite_max_noise: 0.005,
         noise_memory: 10.0,
@@ -152,6 +158,7 @@ impl HoldParams {
             ("adapt_buoyancy_bound", self.buoyancy_bound),
             ("adapt_current_speed", self.current_speed),
             ("adapt_weak_current", self.weak_current),
+            ("adapt_weak_yaw_rate", self.weak_yaw_rate),
             ("adapt_composite_max_noise", self.composite_max_noise),
             ("fin_lag", self.fin_lag),
             ("thrust_lag", self.thrust_lag),
@@ -349,6 +356,9 @@ pub struct Hold {
     /// composite adaptation frozen.
     pub detected_current: [f64; 3],
     pub composite_frozen: bool,
+    /// The estimate fed forward below the detector's threshold ([`HoldParams::weak_yaw_rate`];
+    /// NED, m/s, horizontal).
+    pub leg_current: [f64; 3],
     /// Estimated net buoyancy error `ΔB̂` (N: the vehicle's buoyancy minus the model's) and
     /// the filtered vertical component of the path tangent (its column in the along-track row).
     pub buoyancy_error: f64,
@@ -550,6 +560,7 @@ pub const HOLD_STATE_LEN: usize = N_INPUT_GAINS
     + 4
     + 3
     + 4
+    + 3
     + 2
     + 5;
 
@@ -570,6 +581,7 @@ impl Hold {
             applied: None,
             current: [0.0; 3],
             detected_current: [0.0; 3],
+            leg_current: [0.0; 3],
             composite_frozen: false,
             buoyancy_error: 0.0,
             filtered_tangent_z: 0.0,
@@ -599,7 +611,11 @@ impl Hold {
         if p.current_feedforward <= 0.0 {
             return self.current;
         }
-        let c = &self.detected_current;
+        let c = if self.composite_frozen || p.weak_yaw_rate <= 0.0 {
+            &self.detected_current
+        } else {
+            &self.leg_current
+        };
         let strength = if self.composite_frozen {
             1.0
         } else if p.weak_current > 0.0 {
@@ -699,6 +715,19 @@ impl Hold {
             let limit = if self.composite_frozen { 0.5 } else { 1.0 } * p.composite_max_current;
             // NaN (never from the clamped estimate) counts as a current.
             self.composite_frozen = seen.is_nan() || seen > limit;
+        }
+        if p.detector_gain > 0.0
+            && p.weak_current > 0.0
+            && p.weak_yaw_rate > 0.0
+            && sample.nu[5].abs() < p.weak_yaw_rate
+        {
+            let _ = observe_current(
+                &mut self.leg_current,
+                p.detector_gain,
+                p.max_current,
+                sample,
+                h,
+            );
         }
         if p.composite_gamma > 0.0 {
             // Measurement noise freezes the fit as a current does, for this step only: the
@@ -917,7 +946,7 @@ impl Hold {
     /// (`F[Y]` 3×N, `F[τ_0]`, `F[S B_a diag(u)]` 3×3, `F[η̈]`), the last sample
     /// `(has, time, η̇ 6)` with its `Y` (3×N), `τ_0` and `B_a` (3×3), the upper triangle of `G` and `c`, the modelled applied inputs
     /// `(has, thrust, stern, rudder)`, the current, the detected current (3) and whether it
-    /// freezes the composite adaptation, the buoyancy error and the filtered tangent slope, and
+    /// freezes the composite adaptation, the leg current (3), the buoyancy error and the filtered tangent slope, and
     /// the governor `(delay, engaged, warned, warning pending, last thrust saturation)`.
     pub fn dynamic_state(&self, v: &mut Vec<f64>) {
         let start = v.len();
@@ -942,6 +971,7 @@ impl Hold {
         v.extend_from_slice(&self.current);
         v.extend_from_slice(&self.detected_current);
         v.push(flag(self.composite_frozen));
+        v.extend_from_slice(&self.leg_current);
         v.push(self.buoyancy_error);
         v.push(self.filtered_tangent_z);
         let g = &self.governor;
@@ -997,6 +1027,8 @@ impl Hold {
         self.detected_current =
             std::array::from_fn(|i| detected[i].clamp(-p.max_current, p.max_current));
         self.composite_frozen = detected[3] != 0.0;
+        let leg = take(3);
+        self.leg_current = std::array::from_fn(|i| leg[i].clamp(-p.max_current, p.max_current));
         let b = take(2);
         self.buoyancy_error = if b[0].is_finite() {
             b[0].clamp(-p.buoyancy_bound, p.buoyancy_bound)
