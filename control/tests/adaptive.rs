@@ -815,37 +815,137 @@ fn the_crab_angle_makes_the_velocity_over_the_ground_follow_the_path() {
     }
 }
 
-/// The current law 4 compensates: zero while the detector has not frozen the fit (so with no
-/// current the law is the law without feed-forward); while frozen, the detected current
-/// weighted by the speed ramp, never more than what was detected.
+/// The current law 4 compensates. While the detector freezes the fit: the detected current
+/// weighted by the speed ramp, never more than what was detected. Not frozen: with
+/// `weak_current = 0` none (so with no current the law is the law without feed-forward); with
+/// it, the leg observer's current (the detector's with `weak_yaw_rate = 0`) as it would be fed
+/// forward frozen, times a weight in `[0, 1]` of its speed, 0 up to `weak_current`, 1 from
+/// `weak_current_full`, linear between.
 #[test]
-fn the_law_uses_a_current_only_while_the_detector_sees_one() {
+fn the_law_uses_a_current_while_the_detector_sees_one_and_a_weak_one_scaled() {
     let p = HoldParams::default();
+    assert!(p.weak_current > 0.0 && p.weak_current_full > p.weak_current);
+    let only_frozen = HoldParams {
+        weak_current: 0.0,
+        ..p
+    };
     let mut rng = ChaCha8Rng::seed_from_u64(37);
-    for _ in 0..500 {
+    for k in 0..2000 {
         let mut hold = Hold::new(&p);
         let speed = rng.gen_range(-1.0..3.0);
-        hold.detected_current = [rng.gen_range(-2.0..2.0), rng.gen_range(-2.0..2.0), 0.0];
+        // Half the draws in the weak range, where the weight is neither 0 nor 1.
+        let size = if k % 2 == 0 { 0.1 } else { 2.0 };
+        hold.detected_current = [rng.gen_range(-size..size), rng.gen_range(-size..size), 0.0];
+        let detected = hold.detected_current;
+        assert_eq!(hold.law_current(&only_frozen, speed), [0.0; 3]);
+        let ungated = HoldParams {
+            weak_yaw_rate: 0.0,
+            ..p
+        };
+        let weak = hold.law_current(&ungated, speed);
+        // With the gate, the leg observer's estimate (zero here) is the one fed forward.
         assert_eq!(hold.law_current(&p, speed), [0.0; 3]);
+        hold.leg_current = detected;
+        assert_eq!(hold.law_current(&p, speed), weak);
+        hold.leg_current = [0.0; 3];
         hold.composite_frozen = true;
         let c = hold.law_current(&p, speed);
+        assert_eq!(hold.law_current(&ungated, speed), c);
+        assert_eq!(hold.law_current(&only_frozen, speed), c);
         let w = if speed <= 0.5 * p.current_speed {
             0.0
         } else if speed >= p.current_speed {
             1.0
         } else {
-            c[0] / hold.detected_current[0]
+            c[0] / detected[0]
         };
         assert!((0.0..=1.0).contains(&w), "{w}");
         for i in 0..2 {
-            assert!((c[i] - w * hold.detected_current[i]).abs() <= 1e-12);
+            assert!((c[i] - w * detected[i]).abs() <= 1e-12);
         }
         assert_eq!(c[2], 0.0);
+        // Not frozen: the frozen feed-forward scaled by the weak-current weight.
+        let magnitude = detected[0].hypot(detected[1]);
+        let strength =
+            ((magnitude - p.weak_current) / (p.weak_current_full - p.weak_current)).clamp(0.0, 1.0);
+        for i in 0..3 {
+            assert!(
+                (weak[i] - strength * c[i]).abs() <= 1e-12,
+                "{weak:?} vs {strength} × {c:?}"
+            );
+        }
+        if magnitude <= p.weak_current {
+            assert_eq!(weak, [0.0; 3]);
+        }
         let off = HoldParams {
             current_feedforward: 0.0,
             ..p
         };
         assert_eq!(hold.law_current(&off, speed), [0.0; 3]);
+        hold.composite_frozen = false;
+        assert_eq!(hold.law_current(&off, speed), [0.0; 3]);
+    }
+    // The weight's end must lie above its start.
+    for full in [p.weak_current, 0.0, f64::NAN] {
+        let bad = HoldParams {
+            weak_current_full: full,
+            ..p
+        };
+        assert_eq!(bad.check().unwrap_err().0, "adapt_weak_current_full");
+    }
+    assert!(HoldParams {
+        weak_current: 0.0,
+        weak_current_full: 0.0,
+        ..p
+    }
+    .check()
+    .is_ok());
+}
+
+/// The leg observer learns only while the measured yaw rate is below the gate: in a turn it
+/// holds its estimate, on a leg it moves towards the sway over the ground as the detector does.
+#[test]
+fn the_leg_observer_learns_only_off_turns() {
+    let model = Vehicle::remus100();
+    let p = HoldParams {
+        composite_gamma: 0.0,
+        ..Default::default()
+    };
+    assert!(p.weak_yaw_rate > 0.0);
+    let mut rng = ChaCha8Rng::seed_from_u64(47);
+    for _ in 0..200 {
+        let mut hold = Hold::new(&p);
+        let mut est = Estimator::new(coefficients(&VehicleParams::remus100()), 4.0);
+        let psi = rng.gen_range(-3.0..3.0);
+        let sway = rng.gen_range(-0.2..0.2);
+        let turning = rng.gen_bool(0.5);
+        let r = if turning {
+            p.weak_yaw_rate * rng.gen_range(1.0..20.0) * if rng.gen_bool(0.5) { 1.0 } else { -1.0 }
+        } else {
+            p.weak_yaw_rate * rng.gen_range(-0.99..0.99)
+        };
+        let sample = HoldSample {
+            time: 0.0,
+            trig: model::physics::euler_trig(&[0.0, 0.0, 0.0, 0.0, 0.0, psi]),
+            nu: [1.5, sway, 0.0, 0.0, 0.0, r],
+            eta_dot: [0.0; 6],
+            tangent: [1.0, 0.0, 0.0],
+            command: [0.0; 3],
+            thrust_saturated: false,
+            along_track_error: 0.0,
+            clock_rate: 1.0,
+        };
+        for _ in 0..50 {
+            hold.update(&p, &model, &mut est, &sample, 0.02).unwrap();
+        }
+        // The detector learns either way.
+        let d = &hold.detected_current;
+        assert!(sway == 0.0 || d[0].hypot(d[1]) > 0.0);
+        if turning {
+            assert_eq!(hold.leg_current, [0.0; 3]);
+        } else {
+            assert_eq!(hold.leg_current, hold.detected_current);
+        }
     }
 }
 

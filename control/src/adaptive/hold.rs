@@ -71,6 +71,22 @@ pub struct HoldParams {
     /// authority against the current the law would then compensate).
     pub current_feedforward: f64,
     pub current_speed: f64,
+    /// The feed-forward below the detector's threshold (m/s; `weak_current = 0`: none): while
+    /// the composite fit is not frozen by a current, the detector's current is fed forward as
+    /// well (with the same weight and speed ramp), scaled by how far its speed `|ĉ|` is above
+    /// `weak_current`: 0 up to it, 1 from `weak_current_full` on, linear between. Law 4 is
+    /// sensitive to a current of a few cm/s (its regressor reads the sway over the ground as
+    /// side-slip through the water), while the detector sees up to 0.03 m/s without any current
+    /// on the nominal vehicle (side-slip in turns, the sway of the roll the propeller torque
+    /// gives on the legs), more on plants far from the model; fed forward, that cost more than
+    /// it saved: the floor keeps most of it out.
+    pub weak_current: f64,
+    pub weak_current_full: f64,
+    /// Below the threshold the estimate fed forward is that of a second observer of the
+    /// detector's form and rate, which learns only while the measured yaw rate is below
+    /// `weak_yaw_rate` (rad/s; 0 = the detector's own estimate): the side-slip of a turn is
+    /// not a current.
+    pub weak_yaw_rate: f64,
     /// Largest crab angle the feed-forward steers (rad).
     pub max_crab: f64,
     /// Measurement-noise detector (0 = none): the velocity noise `σ̂` (m/s) is estimated from
@@ -122,6 +138,9 @@ impl HoldParams {
         buoyancy_bound: 30.0,
         current_feedforward: 1.0,
         current_speed: 1.5,
+        weak_current: 0.03,
+        weak_current_full: 0.06,
+        weak_yaw_rate: 0.05,
         max_crab: std::f64::consts::FRAC_PI_4,
         composite_max_noise: 0.005,
         noise_memory: 10.0,
@@ -146,6 +165,8 @@ impl HoldParams {
             ("adapt_frozen_gamma", self.frozen_gamma),
             ("adapt_buoyancy_bound", self.buoyancy_bound),
             ("adapt_current_speed", self.current_speed),
+            ("adapt_weak_current", self.weak_current),
+            ("adapt_weak_yaw_rate", self.weak_yaw_rate),
             ("adapt_composite_max_noise", self.composite_max_noise),
             ("fin_lag", self.fin_lag),
             ("thrust_lag", self.thrust_lag),
@@ -173,6 +194,15 @@ impl HoldParams {
                 "adapt_current_feedforward",
                 self.current_feedforward,
                 "must be in [0, 1]",
+            ));
+        }
+        if self.weak_current > 0.0
+            && !(self.weak_current_full.is_finite() && self.weak_current_full > self.weak_current)
+        {
+            return Err((
+                "adapt_weak_current_full",
+                self.weak_current_full,
+                "must be finite and > adapt_weak_current (when that is > 0)",
             ));
         }
         if !(self.max_crab.is_finite() && self.max_crab > 0.0 && self.max_crab < 1.5) {
@@ -348,6 +378,9 @@ pub struct Hold {
     /// composite adaptation frozen.
     pub detected_current: [f64; 3],
     pub composite_frozen: bool,
+    /// The estimate fed forward below the detector's threshold ([`HoldParams::weak_yaw_rate`];
+    /// NED, m/s, horizontal).
+    pub leg_current: [f64; 3],
     /// Estimated net buoyancy error `ΔB̂` (N: the vehicle's buoyancy minus the model's) and
     /// the filtered vertical component of the path tangent (its column in the along-track row).
     pub buoyancy_error: f64,
@@ -378,6 +411,7 @@ pub const HOLD_STATE_LEN: usize = N_INPUT_GAINS
     + 4
     + 3
     + 4
+    + 3
     + 2
     + 5
     + 1;
@@ -398,6 +432,7 @@ impl Hold {
             applied: None,
             current: [0.0; 3],
             detected_current: [0.0; 3],
+            leg_current: [0.0; 3],
             composite_frozen: false,
             buoyancy_error: 0.0,
             filtered_tangent_z: 0.0,
@@ -421,25 +456,41 @@ impl Hold {
 
     /// The current law 4 uses (NED, m/s) at a reference speed `reference_speed` (m/s): the
     /// detector's estimate, weighted by the current feed-forward and its speed ramp, while the
-    /// detector freezes the composite fit; otherwise the current observer's estimate (zero
-    /// unless `current_gain > 0`).
+    /// detector freezes the composite fit; below the detector's threshold, the same scaled by
+    /// [`HoldParams::weak_current`]'s weight when that is above 0; otherwise the current
+    /// observer's estimate (zero unless `current_gain > 0`).
     pub fn law_current(&self, p: &HoldParams, reference_speed: f64) -> [f64; 3] {
-        if p.current_feedforward > 0.0 && self.composite_frozen {
-            let ramp = if p.current_speed > 0.0 {
-                (2.0 * reference_speed / p.current_speed - 1.0).clamp(0.0, 1.0)
-            } else {
-                1.0
-            };
-            let w = if ramp.is_finite() {
-                p.current_feedforward * ramp
-            } else {
-                0.0
-            };
-            let c = &self.detected_current;
-            [w * c[0], w * c[1], 0.0]
-        } else {
-            self.current
+        if p.current_feedforward <= 0.0 {
+            return self.current;
         }
+        let c = if self.composite_frozen || p.weak_yaw_rate <= 0.0 {
+            &self.detected_current
+        } else {
+            &self.leg_current
+        };
+        let strength = if self.composite_frozen {
+            1.0
+        } else if p.weak_current > 0.0 {
+            let speed = c[0].hypot(c[1]);
+            ((speed - p.weak_current) / (p.weak_current_full - p.weak_current)).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        // NaN (not from the clamped estimate) counts as none.
+        if strength.is_nan() || strength <= 0.0 {
+            return self.current;
+        }
+        let ramp = if p.current_speed > 0.0 {
+            (2.0 * reference_speed / p.current_speed - 1.0).clamp(0.0, 1.0)
+        } else {
+            1.0
+        };
+        let w = if ramp.is_finite() {
+            p.current_feedforward * ramp * strength
+        } else {
+            0.0
+        };
+        [w * c[0], w * c[1], 0.0]
     }
 
     /// `ν_r = ν − [Rᵀ c; 0]` for a current `c` (NED) ([`Hold::relative_velocity`] with the
@@ -516,6 +567,19 @@ impl Hold {
             let limit = if self.composite_frozen { 0.5 } else { 1.0 } * p.composite_max_current;
             // NaN (never from the clamped estimate) counts as a current.
             self.composite_frozen = seen.is_nan() || seen > limit;
+        }
+        if p.detector_gain > 0.0
+            && p.weak_current > 0.0
+            && p.weak_yaw_rate > 0.0
+            && sample.nu[5].abs() < p.weak_yaw_rate
+        {
+            let _ = observe_current(
+                &mut self.leg_current,
+                p.detector_gain,
+                p.max_current,
+                sample,
+                h,
+            );
         }
         if p.composite_gamma > 0.0 {
             // Measurement noise freezes the fit as a current does, for this step only: the
@@ -724,9 +788,9 @@ impl Hold {
     /// (`F[Y]` 3×N, `F[τ_0]`, `F[S B_a diag(u)]` 3×3), the last sample
     /// `(has, time, η̇ 6)` with its `Y` (3×N), `τ_0` and `B_a` (3×3), the upper triangle of `G` and `c`, the modelled applied inputs
     /// `(has, thrust, stern, rudder)`, the current, the detected current (3) and whether it
-    /// freezes the composite adaptation, the buoyancy error and the filtered tangent slope, and
-    /// the governor `(delay, engaged, warned, warning pending, last thrust saturation)`,
-    /// and the steps since the fit last learned.
+    /// freezes the composite adaptation, the leg current (3), the buoyancy error and the
+    /// filtered tangent slope, the governor `(delay, engaged, warned, warning pending, last
+    /// thrust saturation)`, and the steps since the fit last learned.
     pub fn dynamic_state(&self, v: &mut Vec<f64>) {
         let start = v.len();
         v.extend_from_slice(&self.gains.gain);
@@ -749,6 +813,7 @@ impl Hold {
         v.extend_from_slice(&self.current);
         v.extend_from_slice(&self.detected_current);
         v.push(flag(self.composite_frozen));
+        v.extend_from_slice(&self.leg_current);
         v.push(self.buoyancy_error);
         v.push(self.filtered_tangent_z);
         let g = &self.governor;
@@ -804,6 +869,8 @@ impl Hold {
         self.detected_current =
             std::array::from_fn(|i| detected[i].clamp(-p.max_current, p.max_current));
         self.composite_frozen = detected[3] != 0.0;
+        let leg = take(3);
+        self.leg_current = std::array::from_fn(|i| leg[i].clamp(-p.max_current, p.max_current));
         let b = take(2);
         self.buoyancy_error = if b[0].is_finite() {
             b[0].clamp(-p.buoyancy_bound, p.buoyancy_bound)
