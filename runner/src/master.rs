@@ -522,8 +522,8 @@ impl Master {
 
     /// Lays out the values and what each unit reads and is given at each communication
     /// point. Each unit's outputs are one block (units in the constructor's order): first
-    /// those feeding an input, in connection order, then the other recorded ones, in column
-    /// order. So a unit's outputs are read, and a unit's inputs fed by one other unit are set,
+    /// those feeding an input, in connection order, then the other recorded ones, in
+    /// value-reference order. So a unit's outputs are read, and a unit's inputs fed by one other unit are set,
     /// as one run of values (no gather or scatter) whenever the types allow, and the recorded
     /// values are gathered once per point (or are a run themselves, as when every output is
     /// recorded).
@@ -534,11 +534,24 @@ impl Master {
             vr: r.from_vr,
             kind: r.kind,
         });
-        for o in connected.chain(recorded.iter().map(|(_, o)| *o)) {
+        for o in connected {
             let block = &mut blocks[o.unit];
             if !block.iter().any(|b| b.vr == o.vr && b.kind == o.kind) {
                 block.push(o);
             }
+        }
+        let fed: Vec<usize> = blocks.iter().map(Vec::len).collect();
+        for (_, o) in &recorded {
+            let block = &mut blocks[o.unit];
+            if !block.iter().any(|b| b.vr == o.vr && b.kind == o.kind) {
+                block.push(*o);
+            }
+        }
+        // The recorded ones in value-reference order: a unit that keeps its outputs in
+        // value-reference order then reads them in fewer stretches (the recording gathers
+        // them in column order all the same).
+        for (block, &fed) in blocks.iter_mut().zip(&fed) {
+            block[fed..].sort_by_key(|o| o.vr);
         }
         // Keyed by the type too: FMI 2 numbers value references per type.
         let mut slot_of: HashMap<(usize, u32, VarKind), usize> = HashMap::new();
