@@ -302,6 +302,42 @@ fn law_range_message(v: i32) -> String {
 }
 
 impl ControllerUnit {
+    /// The output cache from the controller of the run (its own function: the step loop's
+    /// calls do not pay the initialization path's stack frame).
+    #[inline(never)]
+    fn compute_outputs(&mut self) -> Result<(), ModelError> {
+        let Some(controller) = self.controller.as_mut() else {
+            return self.compute_initial_outputs();
+        };
+        let (command, diagnostics) = controller
+            .output(self.time, &self.inputs)
+            .map_err(|e| ModelError::Error(e.to_string()))?;
+        self.store_outputs(&command, &diagnostics);
+        Ok(())
+    }
+
+    /// Initialization Mode: the outputs of the controller `exit_initialization` will build
+    /// from the current parameters (recomputed on every change, never cached).
+    #[cold]
+    #[inline(never)]
+    fn compute_initial_outputs(&mut self) -> Result<(), ModelError> {
+        let (command, diagnostics) = self
+            .build()
+            .map_err(ModelError::Error)?
+            .output(self.time, &self.inputs)
+            .map_err(|e| ModelError::Error(e.to_string()))?;
+        self.store_outputs(&command, &diagnostics);
+        Ok(())
+    }
+
+    #[inline(always)]
+    fn store_outputs(&mut self, command: &control::Command, diagnostics: &control::Diagnostics) {
+        self.outputs = Some(std::array::from_fn(|i| {
+            (OUTPUTS[i].value)(command, diagnostics)
+        }));
+        self.saturated = diagnostics.saturated;
+    }
+
     fn build(&self) -> Result<Controller, String> {
         let s = &self.settings;
         let waypoints = Waypoints::parse(&s.waypoints).map_err(|e| format!("`waypoints`: {e}"))?;
@@ -569,23 +605,13 @@ impl CoSimModel for ControllerUnit {
         Ok(())
     }
 
+    #[inline(always)]
     fn calculate_values(&mut self, _log: &Logger) -> Result<(), ModelError> {
-        let (command, diagnostics) = match self.controller.as_mut() {
-            Some(_) if self.outputs.is_some() => return Ok(()),
-            Some(controller) => controller.output(self.time, &self.inputs),
-            // Initialization Mode: the outputs of the controller `exit_initialization` will
-            // build from the current parameters (recomputed on every change, never cached).
-            None => self
-                .build()
-                .map_err(ModelError::Error)?
-                .output(self.time, &self.inputs),
+        match &self.controller {
+            Some(_) if self.outputs.is_some() => Ok(()),
+            Some(_) => self.compute_outputs(),
+            None => self.compute_initial_outputs(),
         }
-        .map_err(|e| ModelError::Error(e.to_string()))?;
-        self.outputs = Some(std::array::from_fn(|i| {
-            (OUTPUTS[i].value)(&command, &diagnostics)
-        }));
-        self.saturated = diagnostics.saturated;
-        Ok(())
     }
 
     fn reset(&mut self) {
