@@ -522,8 +522,8 @@ impl Master {
 
     /// Lays out the values and what each unit reads and is given at each communication
     /// point. Each unit's outputs are one block (units in the constructor's order): first
-    /// those feeding an input, in connection order, then the other recorded ones, in
-    /// value-reference order. So a unit's outputs are read, and a unit's inputs fed by one other unit are set,
+    /// those feeding an input, in connection order, then the other recorded ones, in column
+    /// order if the recorded values are then one run, else in value-reference order. So a unit's outputs are read, and a unit's inputs fed by one other unit are set,
     /// as one run of values (no gather or scatter) whenever the types allow, and the recorded
     /// values are gathered once per point (or are a run themselves, as when every output is
     /// recorded).
@@ -547,19 +547,37 @@ impl Master {
                 block.push(*o);
             }
         }
-        // The recorded ones in value-reference order: a unit that keeps its outputs in
-        // value-reference order then reads them in fewer stretches (the recording gathers
-        // them in column order all the same).
-        for (block, &fed) in blocks.iter_mut().zip(&fed) {
-            block[fed..].sort_by_key(|o| o.vr);
-        }
         // Keyed by the type too: FMI 2 numbers value references per type.
-        let mut slot_of: HashMap<(usize, u32, VarKind), usize> = HashMap::new();
-        let mut n_values = 0;
-        for o in blocks.iter().flatten() {
-            slot_of.insert((o.unit, o.vr, o.kind), n_values);
-            n_values += 1;
+        let slots = |blocks: &[Vec<Output>]| -> HashMap<(usize, u32, VarKind), usize> {
+            let outputs = blocks.iter().flatten();
+            outputs
+                .enumerate()
+                .map(|(slot, o)| ((o.unit, o.vr, o.kind), slot))
+                .collect()
+        };
+        let mut slot_of = slots(&blocks);
+        let recorded_slots: Vec<usize> = recorded
+            .iter()
+            .map(|(_, o)| slot_of[&(o.unit, o.vr, o.kind)])
+            .collect();
+        let recorded_run = match recorded_slots.first() {
+            Some(&first) => recorded_slots
+                .iter()
+                .enumerate()
+                .all(|(k, &slot)| slot == first + k),
+            None => true,
+        };
+        // Unless the recorded values are one run as laid out (as when every output is
+        // recorded), the recorded ones in value-reference order: a unit that keeps its outputs
+        // in value-reference order then reads them in fewer stretches (the recording gathers
+        // them in column order all the same).
+        if !recorded_run {
+            for (block, &fed) in blocks.iter_mut().zip(&fed) {
+                block[fed..].sort_by_key(|o| o.vr);
+            }
+            slot_of = slots(&blocks);
         }
+        let n_values = slot_of.len();
         let mut columns = Vec::with_capacity(recorded.len());
         let mut record = Group::default();
         for (name, o) in recorded {
