@@ -21,19 +21,6 @@ fn cache() -> &'static Path {
     })
 }
 
-fn plant_fmu() -> Option<PathBuf> {
-    let p = common::workspace_root().join("target/fmu/auv_plant.fmu");
-    if p.is_file() {
-        Some(p)
-    } else {
-        common::note(&format!(
-            "{} missing (run `cargo xtask fmu`): skipped",
-            p.display()
-        ));
-        None
-    }
-}
-
 /// `source` rewritten with its model name replaced by `name` (everything else as it was).
 fn renamed_copy(source: &Path, name: &str, out: &Path) {
     let mut zin = zip::ZipArchive::new(std::fs::File::open(source).unwrap()).unwrap();
@@ -79,7 +66,9 @@ fn usable(fmu: &Fmu) -> String {
 #[test]
 fn a_changed_archive_is_extracted_again_not_served_from_the_old_entry() {
     let root = cache();
-    let Some(plant) = plant_fmu() else { return };
+    let Some(plant) = common::packaged("auv_plant") else {
+        return;
+    };
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("unit.fmu");
     renamed_copy(&plant, "first_name", &path);
@@ -97,7 +86,9 @@ fn a_changed_archive_is_extracted_again_not_served_from_the_old_entry() {
 #[test]
 fn concurrent_opens_agree_and_share_one_entry() {
     let root = cache();
-    let Some(plant) = plant_fmu() else { return };
+    let Some(plant) = common::packaged("auv_plant") else {
+        return;
+    };
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("unit.fmu");
     renamed_copy(&plant, "concurrent", &path);
@@ -129,7 +120,9 @@ fn concurrent_opens_agree_and_share_one_entry() {
 #[test]
 fn a_damaged_entry_is_extracted_again() {
     let root = cache();
-    let Some(plant) = plant_fmu() else { return };
+    let Some(plant) = common::packaged("auv_plant") else {
+        return;
+    };
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("unit.fmu");
     renamed_copy(&plant, "damaged", &path);

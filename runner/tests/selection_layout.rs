@@ -4,26 +4,11 @@
 
 mod common;
 
-use std::path::PathBuf;
-
 use runner::{connect_by_name, Master, Trajectory, Unit};
 
-fn packaged(name: &str) -> Option<PathBuf> {
-    let p = common::workspace_root().join(format!("target/fmu/{name}.fmu"));
-    if p.is_file() {
-        Some(p)
-    } else {
-        common::note(&format!(
-            "{} missing (run `cargo xtask fmu`): skipped",
-            p.display()
-        ));
-        None
-    }
-}
-
 fn mission(selection: Option<&[&str]>) -> Option<Trajectory> {
-    let plant = Unit::load(&packaged("auv_plant")?, "plant").unwrap();
-    let controller = Unit::load(&packaged("auv_controller")?, "controller").unwrap();
+    let plant = Unit::load(&common::packaged("auv_plant")?, "plant").unwrap();
+    let controller = Unit::load(&common::packaged("auv_controller")?, "controller").unwrap();
     let connections = connect_by_name(&plant, &controller);
     let mut master = Master::new(vec![plant, controller], connections).unwrap();
     if let Some(columns) = selection {

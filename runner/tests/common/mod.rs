@@ -43,6 +43,21 @@ pub fn note(message: &str) {
     let _ = writeln!(std::io::stderr().lock(), "{message}");
 }
 
+/// The packaged unit `target/fmu/<name>.fmu` (`cargo xtask fmu`), or `None` with a note saying
+/// why the test is skipped.
+pub fn packaged(name: &str) -> Option<PathBuf> {
+    let p = workspace_root().join(format!("target/fmu/{name}.fmu"));
+    if p.is_file() {
+        Some(p)
+    } else {
+        note(&format!(
+            "{} missing (run `cargo xtask fmu`): skipped",
+            p.display()
+        ));
+        None
+    }
+}
+
 fn venv() -> PathBuf {
     match std::env::var_os("RUNNER_TEST_VENV") {
         Some(v) => PathBuf::from(v),
